@@ -1,0 +1,1 @@
+crest_add_library(NAME common HEADERS errors.hpp)

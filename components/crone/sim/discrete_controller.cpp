@@ -1,0 +1,172 @@
+#include "crone/sim/discrete_controller.hpp"
+
+#include <sstream>
+
+#include "common/errors.hpp"
+
+namespace crest::crone {
+
+DiscreteReset DiscretizeReset(const ResetSystem& system, double sample_time_s,
+                              std::optional<double> prewarp_rad_s) {
+  system.Validate("reset system");
+  const int n = system.order();
+  if (n > kMaxResetStates) {
+    std::ostringstream msg;
+    msg << "reset element has " << n << " states; at most " << kMaxResetStates << " are supported";
+    throw InvalidSpec(msg.str());
+  }
+  const double c = TustinConstant(sample_time_s, prewarp_rad_s);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  DiscreteReset d;
+  d.Ad = Eigen::MatrixXd(0, 0);
+  d.Bd = Eigen::MatrixXd(0, 1);
+  if (n > 0) {
+    const Eigen::PartialPivLU<Eigen::MatrixXd> m(I - system.base.A / c);
+    d.Ad = m.solve(I + system.base.A / c);
+    d.Bd = m.solve(system.base.B) / c;
+  }
+  d.C = system.base.C;
+  d.D = system.base.D;
+  d.reset_matrix = system.reset_matrix.size() == 0 ? Eigen::MatrixXd(I) : system.reset_matrix;
+  return d;
+}
+
+DiscreteController Discretize(const CroneResetDesign& design, double sample_rate_hz,
+                              std::optional<double> prewarp_hz) {
+  if (!std::isfinite(sample_rate_hz) || sample_rate_hz <= 0.0) {
+    std::ostringstream msg;
+    msg << "sample_rate_hz = " << sample_rate_hz << " must be a positive number";
+    throw InvalidSpec("sample_rate_hz", msg.str());
+  }
+  const double nyquist_hz = sample_rate_hz / 2.0;
+  const Crone1Spec& s = design.spec;
+  for (auto [key, hz] : {std::pair{"design.lag_corner_hz", s.lag_corner_hz},
+                         std::pair{"design.lowpass_corner_hz", s.lowpass_corner_hz},
+                         std::pair{"design.crossover_hz", s.crossover_hz}}) {
+    if (hz >= nyquist_hz) {
+      std::ostringstream msg;
+      msg << key << " = " << hz << " Hz is not below the Nyquist frequency " << nyquist_hz
+          << " Hz of sample_rate_hz = " << sample_rate_hz;
+      throw InvalidSpec(key, msg.str());
+    }
+  }
+  std::optional<double> prewarp_rad_s;
+  if (prewarp_hz) {
+    if (!std::isfinite(*prewarp_hz) || *prewarp_hz <= 0.0 || *prewarp_hz >= nyquist_hz) {
+      std::ostringstream msg;
+      msg << "discretization.prewarp_hz = " << *prewarp_hz << " must be in (0, " << nyquist_hz
+          << ") Hz";
+      throw InvalidSpec("discretization.prewarp_hz", msg.str());
+    }
+    prewarp_rad_s = HzToRadS(*prewarp_hz);
+  }
+  const double t = 1.0 / sample_rate_hz;
+  DiscreteController c;
+  c.sample_rate_hz = sample_rate_hz;
+  c.prewarp_hz = prewarp_hz;
+  c.nonreset = Tustin(ToCascade(design.nonreset), t, prewarp_rad_s);
+  c.reset = DiscretizeReset(design.reset, t, prewarp_rad_s);
+  c.strategy = design.reset_spec.strategy;
+  c.reset_base = ResetBase(design.reset_spec.strategy, design.spec);
+  c.gamma = design.reset_spec.gamma;
+  c.p = design.reset_spec.p;
+  return c;
+}
+
+DiscreteController WithResetFractions(const DiscreteController& controller, double gamma,
+                                      double p) {
+  if (controller.strategy == ResetStrategy::kNone) {
+    throw InvalidSpec("reset.strategy", "a controller without reset (strategy none) has no gamma or p to change");
+  }
+  DiscreteController c = controller;
+  const std::optional<double> prewarp_rad_s =
+      controller.prewarp_hz ? std::optional<double>(HzToRadS(*controller.prewarp_hz)) : std::nullopt;
+  c.reset = DiscretizeReset(ConvexReset(controller.reset_base, gamma, p), controller.sample_time_s(),
+                            prewarp_rad_s);
+  c.gamma = gamma;
+  c.p = p;
+  return c;
+}
+
+void DiscreteResetElement::Configure(const DiscreteReset& reset) {
+  if (reset.order() > kMaxResetStates) {
+    std::ostringstream msg;
+    msg << "reset element has " << reset.order() << " states; at most " << kMaxResetStates
+        << " are supported";
+    throw InvalidSpec(msg.str());
+  }
+  const int n = reset.order();
+  x_.setZero(n);
+  ad_.resize(n, n);
+  reset_matrix_.resize(n, n);
+  bd_.resize(n);
+  c_.resize(n);
+  UpdateMatrices(reset);
+  ClearState();
+}
+
+bool DiscreteResetElement::UpdateMatrices(const DiscreteReset& reset) noexcept {
+  if (reset.order() != x_.size()) return false;
+  d_ = reset.D(0, 0);
+  if (reset.order() == 0) return true;
+  ad_ = reset.Ad;
+  reset_matrix_ = reset.reset_matrix;
+  bd_ = reset.Bd.col(0);
+  c_ = reset.C.row(0);
+  return true;
+}
+
+void DiscreteResetElement::ClearState() noexcept {
+  x_.setZero();
+  e_prev_ = 0.0;
+  reset_fired_ = false;
+}
+
+double DiscreteResetElement::Step(double e) noexcept {
+  if (x_.size() > 0) {
+    x_ = ad_ * x_ + bd_ * (e_prev_ + e);
+    // A sign change between e_(k-1) and e_k, or e_k = 0 (compared, not multiplied: a product of
+    // two tiny errors can underflow to zero).
+    reset_fired_ = e == 0.0 || (e > 0.0 && e_prev_ < 0.0) || (e < 0.0 && e_prev_ > 0.0);
+    if (reset_fired_) x_ = reset_matrix_ * x_;
+  }
+  e_prev_ = e;
+  return c_.dot(x_) + d_ * e;
+}
+
+void BiquadCascade::Configure(const DiscreteCascade& cascade) {
+  cascade_ = cascade;
+  w1_.assign(cascade.sections.size(), 0.0);
+  w2_.assign(cascade.sections.size(), 0.0);
+}
+
+void BiquadCascade::ClearState() noexcept {
+  std::fill(w1_.begin(), w1_.end(), 0.0);
+  std::fill(w2_.begin(), w2_.end(), 0.0);
+}
+
+double BiquadCascade::Step(double x) noexcept {
+  double v = cascade_.gain * x;
+  for (size_t i = 0; i < cascade_.sections.size(); ++i) {
+    const DiscreteSection& s = cascade_.sections[i];
+    const double y = s.b0 * v + w1_[i];
+    w1_[i] = s.b1 * v - s.a1 * y + w2_[i];
+    w2_[i] = s.b2 * v - s.a2 * y;
+    v = y;
+  }
+  return v;
+}
+
+void DiscreteResetController::Configure(const DiscreteController& controller) {
+  reset_.Configure(controller.reset);
+  nonreset_.Configure(controller.nonreset);
+}
+
+void DiscreteResetController::ClearState() noexcept {
+  reset_.ClearState();
+  nonreset_.ClearState();
+}
+
+double DiscreteResetController::Step(double e) noexcept { return nonreset_.Step(reset_.Step(e)); }
+
+}  // namespace crest::crone

@@ -1,0 +1,127 @@
+#pragma once
+// The discretised CRONE reset controller: what a controller file holds, and the allocation-free
+// object that runs it sample by sample.
+//
+//   e_k -> Sigma*_r (discrete reset element) -> u_r,k -> Sigma_nr (biquad cascade) -> u_k
+//
+// Sigma_nr is discretised with Tustin per section (optional prewarp). Sigma*_r is integrated with the
+// trapezoidal rule on its own state,
+//   x_k = Ad x_(k-1) + Bd (e_(k-1) + e_k),  Ad = (I - A/c)^-1 (I + A/c),  Bd = (I - A/c)^-1 B / c
+// (c the Tustin constant), whose transfer function is exactly the Tustin one while x_k stays the
+// continuous state, so that the reset map A_rho acts on the state it is defined for. The element
+// resets at sample k when e_k and e_(k-1) differ in sign or e_k = 0: x_k <- A_rho x_k, before the
+// output u_r,k = C x_k + D e_k is computed.
+
+#include <optional>
+#include <vector>
+
+#include "crone/core/sections.hpp"
+#include "crone/design/crone1.hpp"
+
+namespace crest::crone {
+
+// The largest reset-element order the real-time objects hold without allocating (Sigma*_r of a
+// one-state base has two states).
+inline constexpr int kMaxResetStates = 8;
+
+struct DiscreteReset {
+  Eigen::MatrixXd Ad, Bd, C, D, reset_matrix;
+  int order() const { return static_cast<int>(Ad.rows()); }
+};
+
+// Throws InvalidSpec when the system is invalid or has more than kMaxResetStates states.
+DiscreteReset DiscretizeReset(const ResetSystem& system, double sample_time_s,
+                              std::optional<double> prewarp_rad_s = std::nullopt);
+
+struct DiscreteController {
+  double sample_rate_hz = 0.0;
+  std::optional<double> prewarp_hz;
+  DiscreteCascade nonreset;
+  DiscreteReset reset;
+  // Where the reset part came from, so that gamma and p can be changed live.
+  ResetStrategy strategy = ResetStrategy::kNone;
+  StateSpace reset_base;
+  double gamma = 0.0;
+  double p = 1.0;
+
+  double sample_time_s() const { return 1.0 / sample_rate_hz; }
+};
+
+// Throws InvalidSpec when the sample rate is not positive, a corner frequency of the design is at or
+// above Nyquist, or the prewarp frequency is not below Nyquist.
+DiscreteController Discretize(const CroneResetDesign& design, double sample_rate_hz,
+                              std::optional<double> prewarp_hz = std::nullopt);
+
+// The same controller with a new reset fraction and linear share (a live update): only the reset
+// element's output and reset matrices change, so its states carry over unchanged.
+DiscreteController WithResetFractions(const DiscreteController& controller, double gamma, double p);
+
+// Runs a DiscreteReset. Configure allocates nothing either: the matrices are fixed-capacity.
+class DiscreteResetElement {
+ public:
+  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxResetStates,
+                               kMaxResetStates>;
+  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxResetStates, 1>;
+  using Row = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxResetStates>;
+
+  DiscreteResetElement() = default;
+  explicit DiscreteResetElement(const DiscreteReset& reset) { Configure(reset); }
+
+  // Sets the matrices and clears the state. Throws InvalidSpec for more than kMaxResetStates states.
+  void Configure(const DiscreteReset& reset);
+  // Replaces the matrices of a same-order element, keeping the state (a bumpless update).
+  // Returns false, changing nothing, when the order differs.
+  bool UpdateMatrices(const DiscreteReset& reset) noexcept;
+  void ClearState() noexcept;
+
+  double Step(double e) noexcept;
+  bool reset_fired() const { return reset_fired_; }
+  const Vector& state() const { return x_; }
+
+ private:
+  Matrix ad_, reset_matrix_;
+  Vector bd_, x_;
+  Row c_;
+  double d_ = 0.0;
+  double e_prev_ = 0.0;
+  bool reset_fired_ = false;
+};
+
+// Runs a DiscreteCascade in direct form II transposed.
+class BiquadCascade {
+ public:
+  BiquadCascade() = default;
+  explicit BiquadCascade(const DiscreteCascade& cascade) { Configure(cascade); }
+
+  void Configure(const DiscreteCascade& cascade);  // allocates
+  void ClearState() noexcept;
+  double Step(double x) noexcept;
+
+  const DiscreteCascade& cascade() const { return cascade_; }
+
+ private:
+  DiscreteCascade cascade_;
+  std::vector<double> w1_, w2_;
+};
+
+// The whole controller. Configure allocates; Step does not.
+class DiscreteResetController {
+ public:
+  DiscreteResetController() = default;
+  explicit DiscreteResetController(const DiscreteController& controller) { Configure(controller); }
+
+  void Configure(const DiscreteController& controller);
+  void ClearState() noexcept;
+  // Applies a new gamma/p (same strategy and base) at this sample boundary, keeping every state.
+  bool UpdateReset(const DiscreteReset& reset) noexcept { return reset_.UpdateMatrices(reset); }
+
+  // u_k for the error e_k.
+  double Step(double e) noexcept;
+  bool reset_fired() const { return reset_.reset_fired(); }
+
+ private:
+  DiscreteResetElement reset_;
+  BiquadCascade nonreset_;
+};
+
+}  // namespace crest::crone

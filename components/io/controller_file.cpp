@@ -1,0 +1,135 @@
+#include "io/controller_file.hpp"
+
+#include "common/errors.hpp"
+#include "io/json_util.hpp"
+#include "io/strict_yaml.hpp"
+
+namespace crest::io {
+
+nlohmann::json ControllerToJson(const ControllerFile& file) {
+  const crone::DiscreteController& c = file.controller;
+  nlohmann::json sections = nlohmann::json::array();
+  for (const auto& s : c.nonreset.sections) {
+    sections.push_back({{"b", {s.b0, s.b1, s.b2}}, {"a", {1.0, s.a1, s.a2}}});
+  }
+  nlohmann::json j;
+  j["format"] = "crest-controller";
+  j["version"] = 1;
+  j["sample_rate_hz"] = c.sample_rate_hz;
+  j["discretization"] = {{"method", "tustin"},
+                         {"prewarp_hz", c.prewarp_hz ? nlohmann::json(*c.prewarp_hz) : nlohmann::json()}};
+  j["nonreset"] = {{"gain", c.nonreset.gain}, {"sections", sections}};
+  j["reset"] = {{"strategy", std::string(crone::ToString(c.strategy))},
+                {"gamma", c.gamma},
+                {"p", c.p},
+                {"base",
+                 {{"A", MatrixToJson(c.reset_base.A)},
+                  {"B", MatrixToJson(c.reset_base.B)},
+                  {"C", MatrixToJson(c.reset_base.C)},
+                  {"D", MatrixToJson(c.reset_base.D)}}},
+                {"Ad", MatrixToJson(c.reset.Ad)},
+                {"Bd", MatrixToJson(c.reset.Bd)},
+                {"C", MatrixToJson(c.reset.C)},
+                {"D", MatrixToJson(c.reset.D)},
+                {"reset_matrix", MatrixToJson(c.reset.reset_matrix)}};
+  j["design"] = file.design;
+  j["certificate"] = file.certificate;
+  return j;
+}
+
+ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& source) {
+  auto fail = [&](const std::string& what) -> void { throw InvalidSpec(source + ": " + what); };
+  if (!j.is_object() || j.value("format", "") != "crest-controller") {
+    fail("not a crest controller file (format must be \"crest-controller\")");
+  }
+  if (j.value("version", 0) != 1) fail("version " + j.value("version", nlohmann::json()).dump() + " is not supported (expected 1)");
+  ControllerFile file;
+  crone::DiscreteController& c = file.controller;
+  c.sample_rate_hz = JsonNumber(j, "sample_rate_hz", source);
+  if (c.sample_rate_hz <= 0.0) fail("sample_rate_hz must be positive");
+  c.nonreset.sample_time_s = 1.0 / c.sample_rate_hz;
+  if (j.contains("discretization") && j["discretization"].contains("prewarp_hz") &&
+      !j["discretization"]["prewarp_hz"].is_null()) {
+    c.prewarp_hz = JsonNumber(j["discretization"], "prewarp_hz", source + ": discretization");
+  }
+  if (!j.contains("nonreset")) fail("missing key nonreset");
+  const auto& nr = j["nonreset"];
+  c.nonreset.gain = JsonNumber(nr, "gain", source + ": nonreset");
+  if (!nr.contains("sections") || !nr["sections"].is_array()) fail("nonreset.sections must be a list");
+  for (size_t i = 0; i < nr["sections"].size(); ++i) {
+    const auto& s = nr["sections"][i];
+    const std::string where = "nonreset.sections[" + std::to_string(i) + "]";
+    const Eigen::MatrixXd b = MatrixFromJson(nlohmann::json::array({s.value("b", nlohmann::json())}), source + ": " + where + ".b");
+    const Eigen::MatrixXd a = MatrixFromJson(nlohmann::json::array({s.value("a", nlohmann::json())}), source + ": " + where + ".a");
+    if (b.cols() != 3 || a.cols() != 3 || a(0, 0) != 1.0) {
+      fail(where + " must have b = [b0, b1, b2] and a = [1, a1, a2]");
+    }
+    c.nonreset.sections.push_back({b(0, 0), b(0, 1), b(0, 2), a(0, 1), a(0, 2)});
+  }
+  if (!j.contains("reset")) fail("missing key reset");
+  const auto& r = j["reset"];
+  const auto strategy = crone::ParseResetStrategy(r.value("strategy", ""));
+  if (!strategy) fail("reset.strategy " + r.value("strategy", nlohmann::json()).dump() + " is not integrator, fof, lag or none");
+  c.strategy = *strategy;
+  c.gamma = JsonNumber(r, "gamma", source + ": reset");
+  c.p = JsonNumber(r, "p", source + ": reset");
+  try {
+    crone::ValidateResetFractions(c.gamma, c.p, "reset.");
+  } catch (const InvalidSpec& e) {
+    fail(e.what());
+  }
+  auto matrix = [&](const nlohmann::json& parent, const char* key, const std::string& where) {
+    if (!parent.contains(key)) fail("missing key " + where + key);
+    return MatrixFromJson(parent[key], source + ": " + where + key);
+  };
+  if (!r.contains("base")) fail("missing key reset.base");
+  c.reset_base = {matrix(r["base"], "A", "reset.base."), matrix(r["base"], "B", "reset.base."),
+                  matrix(r["base"], "C", "reset.base."), matrix(r["base"], "D", "reset.base.")};
+  c.reset = {matrix(r, "Ad", "reset."), matrix(r, "Bd", "reset."), matrix(r, "C", "reset."),
+             matrix(r, "D", "reset."), matrix(r, "reset_matrix", "reset.")};
+  // A zero-state system reads back as 0x0 matrices ([] has no column count): restore the shapes.
+  auto fix_empty = [](Eigen::MatrixXd& a, Eigen::MatrixXd& b, Eigen::MatrixXd& cc) {
+    if (a.size() == 0) {
+      a.resize(0, 0);
+      b.resize(0, 1);
+      cc.resize(1, 0);
+    }
+  };
+  fix_empty(c.reset_base.A, c.reset_base.B, c.reset_base.C);
+  fix_empty(c.reset.Ad, c.reset.Bd, c.reset.C);
+  if (c.reset.order() == 0) c.reset.reset_matrix.resize(0, 0);
+  try {
+    c.reset_base.Validate("reset.base");
+    crone::StateSpace discrete{c.reset.Ad, c.reset.Bd, c.reset.C, c.reset.D};
+    discrete.Validate("reset (Ad, Bd, C, D)");
+    if (c.reset.reset_matrix.rows() != c.reset.order() || c.reset.reset_matrix.cols() != c.reset.order()) {
+      throw InvalidSpec("reset.reset_matrix must be " + std::to_string(c.reset.order()) + "x" +
+                        std::to_string(c.reset.order()));
+    }
+    if (c.reset.order() > crone::kMaxResetStates) {
+      throw InvalidSpec("reset has " + std::to_string(c.reset.order()) + " states; at most " +
+                        std::to_string(crone::kMaxResetStates) + " are supported");
+    }
+  } catch (const InvalidSpec& e) {
+    fail(e.what());
+  }
+  file.design = j.value("design", nlohmann::json::object());
+  file.certificate = j.value("certificate", nlohmann::json());
+  return file;
+}
+
+void SaveControllerFile(const std::filesystem::path& path, const ControllerFile& file) {
+  WriteFileAtomically(path, ControllerToJson(file).dump(2) + "\n");
+}
+
+ControllerFile LoadControllerFile(const std::filesystem::path& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadFile(path));
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InvalidSpec(path.string() + ": not valid JSON: " + e.what());
+  }
+  return ControllerFromJson(j, path.string());
+}
+
+}  // namespace crest::io

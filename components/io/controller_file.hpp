@@ -1,0 +1,36 @@
+#pragma once
+// The controller file: a discretised CRONE reset controller as JSON, written by `crest design`
+// and loaded by the reset_controller component.
+//
+//   { "format": "crest-controller", "version": 1, "sample_rate_hz": 20000,
+//     "discretization": { "method": "tustin", "prewarp_hz": null },
+//     "nonreset": { "gain": g, "sections": [ { "b": [b0, b1, b2], "a": [1, a1, a2] }, ... ] },
+//     "reset": { "strategy": "lag", "gamma": 0.5, "p": 0.5,
+//                "base": { "A": [[..]], "B": [[..]], "C": [[..]], "D": [[..]] },
+//                "Ad": ..., "Bd": ..., "C": ..., "D": ..., "reset_matrix": ... },
+//     "design": { ...what it was designed from, for people... },
+//     "certificate": null or { "certified": bool, ... } }
+//
+// Numbers are written with 17 significant digits, so a file read back gives the identical doubles.
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "crone/sim/discrete_controller.hpp"
+
+namespace crest::io {
+
+struct ControllerFile {
+  crone::DiscreteController controller;
+  nlohmann::json design = nlohmann::json::object();  // informational
+  nlohmann::json certificate;                        // null until certified
+};
+
+nlohmann::json ControllerToJson(const ControllerFile& file);
+// Validates every field; throws InvalidSpec "<source>: <key> ..." on anything malformed.
+ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& source);
+
+void SaveControllerFile(const std::filesystem::path& path, const ControllerFile& file);
+ControllerFile LoadControllerFile(const std::filesystem::path& path);
+
+}  // namespace crest::io

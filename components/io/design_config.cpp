@@ -1,0 +1,159 @@
+#include "io/design_config.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include "common/errors.hpp"
+
+namespace crest::io {
+
+using crone::Complex;
+
+crone::FrequencyData LoadFrequencyDataCsv(const std::filesystem::path& path) {
+  std::istringstream in(ReadFile(path));
+  std::string line;
+  std::vector<double> omega;
+  std::vector<Complex> values;
+  int line_number = 0;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    if (!header_seen) {
+      if (line != "hz,magnitude,phase_deg") {
+        throw InvalidSpec(path.string() + ":" + std::to_string(line_number) + ": header '" + line +
+                          "' must be hz,magnitude,phase_deg");
+      }
+      header_seen = true;
+      continue;
+    }
+    std::istringstream row(line);
+    std::string cell;
+    std::vector<double> cells;
+    while (std::getline(row, cell, ',')) {
+      try {
+        size_t used = 0;
+        cells.push_back(std::stod(cell, &used));
+        if (used != cell.size()) throw std::invalid_argument(cell);
+      } catch (const std::exception&) {
+        throw InvalidSpec(path.string() + ":" + std::to_string(line_number) + ": '" + cell +
+                          "' is not a number");
+      }
+    }
+    if (cells.size() != 3) {
+      throw InvalidSpec(path.string() + ":" + std::to_string(line_number) +
+                        ": expected 3 columns hz, magnitude, phase_deg, got " +
+                        std::to_string(cells.size()));
+    }
+    omega.push_back(crone::HzToRadS(cells[0]));
+    values.push_back(std::polar(cells[1], crone::DegToRad(cells[2])));
+  }
+  try {
+    return crone::FrequencyData(std::move(omega), std::move(values));
+  } catch (const InvalidSpec& e) {
+    throw InvalidSpec(path.string() + ": " + e.what());
+  }
+}
+
+DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base_dir) {
+  DesignConfig c;
+  c.source = root.source();
+
+  StrictMap plant = root.Map("plant");
+  const double delay_s = plant.Number("delay_s", 0.0);
+  if (delay_s < 0.0) plant.Fail("delay_s", "plant.delay_s = " + std::to_string(delay_s) + " must be >= 0");
+  const bool has_model = plant.Has("numerator") || plant.Has("denominator");
+  const bool has_data = plant.Has("frequency_data");
+  if (!has_model && !has_data) {
+    plant.Fail("numerator", "plant needs numerator and denominator, or frequency_data");
+  }
+  if (has_model) {
+    const std::vector<double> num = plant.Numbers("numerator");
+    const std::vector<double> den = plant.Numbers("denominator");
+    try {
+      c.plant_model = crone::Zpk::FromPolynomials(num, den, delay_s);
+    } catch (const InvalidSpec& e) {
+      plant.Fail("numerator", std::string("plant: ") + e.what());
+    }
+    if (c.plant_model->relative_degree() < 0) {
+      plant.Fail("numerator", "plant: the numerator degree exceeds the denominator degree (improper plant)");
+    }
+    c.plant = crone::Plant::FromModel(*c.plant_model);
+  }
+  if (has_data) {
+    std::filesystem::path file = plant.String("frequency_data");
+    if (file.is_relative()) file = base_dir / file;
+    c.plant = crone::Plant::FromData(LoadFrequencyDataCsv(file), delay_s);
+  }
+  plant.Finish();
+
+  StrictMap design = root.Map("design");
+  crone::Crone1Spec& d = c.design;
+  d.phase_margin_deg = design.Number("phase_margin_deg");
+  d.crossover_hz = design.Number("crossover_hz");
+  d.lead_corner_hz = design.Number("lead_corner_hz");
+  d.lag_corner_hz = design.Number("lag_corner_hz");
+  d.integrator_corner_hz = design.Number("integrator_corner_hz");
+  d.lowpass_corner_hz = design.Number("lowpass_corner_hz");
+  d.integrator_order = design.Integer("integrator_order", d.integrator_order);
+  d.lowpass_order = design.Integer("lowpass_order", d.lowpass_order);
+  d.oustaloup_cells = design.Integer("oustaloup_cells", d.oustaloup_cells);
+  d.include_delay_in_design = design.Boolean("include_delay_in_design", d.include_delay_in_design);
+  if (design.Has("c0_gain")) {
+    const std::string gain = design.String("c0_gain");
+    const auto parsed = crone::ParseC0Gain(gain);
+    if (!parsed) design.Fail("c0_gain", "design.c0_gain = " + gain + " must be describing_function or linear");
+    d.c0_gain = *parsed;
+  }
+  design.Finish();
+
+  StrictMap reset = root.Map("reset");
+  const std::string strategy = reset.String("strategy");
+  const auto parsed = crone::ParseResetStrategy(strategy);
+  if (!parsed) {
+    reset.Fail("strategy", "reset.strategy = " + strategy + " must be integrator, fof, lag or none");
+  }
+  c.reset.strategy = *parsed;
+  if (c.reset.strategy == crone::ResetStrategy::kNone) {
+    c.reset.gamma = reset.Number("gamma", 1.0);
+    c.reset.p = reset.Number("p", 1.0);
+  } else {
+    c.reset.gamma = reset.Number("gamma");
+    c.reset.p = reset.Number("p");
+  }
+  reset.Finish();
+
+  c.sample_rate_hz = root.Number("sample_rate_hz");
+  if (auto disc = root.OptionalMap("discretization")) {
+    const std::string method = disc->String("method", "tustin");
+    if (method != "tustin") disc->Fail("method", "discretization.method = " + method + " must be tustin");
+    c.prewarp_hz = disc->OptionalNumber("prewarp_hz");
+    disc->Finish();
+  }
+
+  WithSource(c.source, [&] {
+    d.Validate();
+    c.reset.Validate();
+    if (c.sample_rate_hz <= 0.0) {
+      throw InvalidSpec("sample_rate_hz", "sample_rate_hz = " + std::to_string(c.sample_rate_hz) +
+                                              " must be positive");
+    }
+  });
+  return c;
+}
+
+DesignConfig ParseDesignConfig(const std::string& text, const std::string& name,
+                               const std::filesystem::path& base_dir) {
+  Source source{name};
+  StrictMap root(ParseYaml(text, source), "", source);
+  DesignConfig c = ReadDesignConfig(root, base_dir);
+  root.Finish();
+  return c;
+}
+
+DesignConfig LoadDesignConfig(const std::filesystem::path& path) {
+  return ParseDesignConfig(ReadFile(path), path.string(), path.parent_path());
+}
+
+}  // namespace crest::io

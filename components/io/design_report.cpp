@@ -1,0 +1,86 @@
+#include "io/design_report.hpp"
+
+#include "io/json_util.hpp"
+
+namespace crest::io {
+
+using namespace crest::crone;
+
+namespace {
+
+nlohmann::json OptionalJson(const std::optional<double>& v, double scale = 1.0) {
+  return v ? nlohmann::json(*v * scale) : nlohmann::json();
+}
+
+}  // namespace
+
+nlohmann::json MarginsToJson(const Margins& m) {
+  nlohmann::json crossovers = nlohmann::json::array();
+  for (double w : m.crossovers_rad_s) crossovers.push_back(RadSToHz(w));
+  return {{"crossover_hz", OptionalJson(m.crossover_rad_s, 1.0 / kTwoPi)},
+          {"phase_margin_deg", OptionalJson(m.phase_margin_rad, 180.0 / kPi)},
+          {"gain_margin_db", OptionalJson(m.gain_margin_db)},
+          {"phase_crossover_hz", OptionalJson(m.phase_crossover_rad_s, 1.0 / kTwoPi)},
+          {"lower_gain_margin_db", OptionalJson(m.lower_gain_margin_db)},
+          {"crossovers_hz", crossovers}};
+}
+
+nlohmann::json DesignToJson(const DesignConfig& config, const CroneResetDesign& design,
+                            const DesignAnalysis& analysis, const std::vector<double>& eval_hz) {
+  const Plant& plant = config.plant;
+  const CroneResetDesign& linear = analysis.linear_reference;
+  const LoopFunction loop = OpenLoop(design, plant, true);
+  const LoopFunction reference = OpenLoop(linear, plant, true);
+  const double wcg = HzToRadS(design.spec.crossover_hz);
+
+  nlohmann::json j;
+  j["source"] = config.source.name;
+  j["strategy"] = std::string(ToString(design.reset_spec.strategy));
+  j["gamma"] = design.reset_spec.gamma;
+  j["p"] = design.reset_spec.p;
+  j["nu"] = design.nu;
+  j["nu_linear"] = design.nu_linear;
+  j["nu_star"] = design.nu;
+  j["c0"] = design.c0;
+  j["phase_lead_deg"] = RadToDeg(design.phase_lead_rad);
+  j["design_basis"] = {{"include_delay_in_design", design.spec.include_delay_in_design},
+                       {"c0_gain", std::string(ToString(design.spec.c0_gain))},
+                       {"plant_delay_s", plant.delay_s()},
+                       {"plant_from", plant.model() ? "model" : "frequency_data"}};
+  j["oustaloup"] = {{"exponent", design.oustaloup_exponent},
+                    {"cells", design.spec.oustaloup_cells},
+                    {"phase_ripple_deg", RadToDeg(design.oustaloup_phase_ripple_rad)}};
+  j["nonreset"] = ZpkToJson(design.nonreset);
+  nlohmann::json reset = ZpkToJson(design.reset_base_tf);
+  reset["state_space"] = {{"A", MatrixToJson(design.reset.base.A)},
+                          {"B", MatrixToJson(design.reset.base.B)},
+                          {"C", MatrixToJson(design.reset.base.C)},
+                          {"D", MatrixToJson(design.reset.base.D)},
+                          {"reset_matrix", MatrixToJson(design.reset.reset_matrix)}};
+  j["reset"] = reset;
+  j["open_loop"] = MarginsToJson(analysis.margins);
+  j["linear_reference"] = {{"nu", linear.nu},
+                           {"c0", linear.c0},
+                           {"open_loop", MarginsToJson(analysis.linear_margins)}};
+  nlohmann::json advantage = nlohmann::json::array();
+  for (double hz : {design.spec.crossover_hz / 10.0, design.spec.crossover_hz * 10.0}) {
+    advantage.push_back({{"hz", hz}, {"db", GainAdvantageDb(loop, reference, HzToRadS(hz), wcg)}});
+  }
+  j["gain_advantage_db"] = advantage;
+  j["sample_rate_hz"] = config.sample_rate_hz;
+  if (!eval_hz.empty()) {
+    nlohmann::json eval = nlohmann::json::array();
+    for (double hz : eval_hz) {
+      const double w = HzToRadS(hz);
+      eval.push_back({{"hz", hz},
+                      {"nonreset", ComplexToJson(design.nonreset.Evaluate(w))},
+                      {"reset_df", ComplexToJson(design.ResetResponse(w))},
+                      {"open_loop", ComplexToJson(loop(w).value)},
+                      {"gain_advantage_db", GainAdvantageDb(loop, reference, w, wcg)}});
+    }
+    j["eval"] = eval;
+  }
+  return j;
+}
+
+}  // namespace crest::io

@@ -1,0 +1,74 @@
+#include "io/json_util.hpp"
+
+#include <cmath>
+
+#include "common/errors.hpp"
+
+namespace crest::io {
+
+nlohmann::json MatrixToJson(const Eigen::MatrixXd& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int i = 0; i < m.rows(); ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+Eigen::MatrixXd MatrixFromRows(const std::vector<std::vector<double>>& rows, const std::string& where) {
+  const size_t cols = rows.empty() ? 0 : rows.front().size();
+  Eigen::MatrixXd m(rows.size(), cols);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (rows[i].size() != cols) {
+      throw InvalidSpec(where + ": row " + std::to_string(i) + " has " +
+                        std::to_string(rows[i].size()) + " entries, row 0 has " +
+                        std::to_string(cols) + " (rows must have equal length)");
+    }
+    for (size_t j = 0; j < cols; ++j) {
+      if (!std::isfinite(rows[i][j])) {
+        throw InvalidSpec(where + ": entry (" + std::to_string(i) + ", " + std::to_string(j) +
+                          ") is not a finite number");
+      }
+      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = rows[i][j];
+    }
+  }
+  return m;
+}
+
+Eigen::MatrixXd MatrixFromJson(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array()) throw InvalidSpec(where + " must be a list of rows");
+  std::vector<std::vector<double>> rows;
+  for (const auto& row : j) {
+    if (!row.is_array()) throw InvalidSpec(where + " must be a list of rows");
+    std::vector<double> r;
+    for (const auto& v : row) {
+      if (!v.is_number()) throw InvalidSpec(where + ": entry '" + v.dump() + "' is not a number");
+      r.push_back(v.get<double>());
+    }
+    rows.push_back(std::move(r));
+  }
+  return MatrixFromRows(rows, where);
+}
+
+nlohmann::json ComplexToJson(const crone::Complex& c) { return {c.real(), c.imag()}; }
+
+nlohmann::json ZpkToJson(const crone::Zpk& zpk) {
+  nlohmann::json zeros = nlohmann::json::array(), poles = nlohmann::json::array();
+  for (const auto& z : zpk.zeros()) zeros.push_back(ComplexToJson(z));
+  for (const auto& p : zpk.poles()) poles.push_back(ComplexToJson(p));
+  return {{"gain", zpk.gain()}, {"zeros_rad_s", zeros}, {"poles_rad_s", poles}};
+}
+
+double JsonNumber(const nlohmann::json& object, const std::string& key, const std::string& where) {
+  if (!object.is_object() || !object.contains(key)) {
+    throw InvalidSpec(where + ": missing key " + key);
+  }
+  const auto& v = object.at(key);
+  if (!v.is_number() || !std::isfinite(v.get<double>())) {
+    throw InvalidSpec(where + ": " + key + " = " + v.dump() + " is not a finite number");
+  }
+  return v.get<double>();
+}
+
+}  // namespace crest::io

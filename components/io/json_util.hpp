@@ -1,0 +1,24 @@
+#pragma once
+// JSON conversions for the crone types, with validation on the way in.
+
+#include <Eigen/Dense>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "crone/core/zpk.hpp"
+
+namespace crest::io {
+
+nlohmann::json MatrixToJson(const Eigen::MatrixXd& m);
+// Rows of numbers; throws InvalidSpec "<where>: ..." when ragged, not numbers or not finite.
+Eigen::MatrixXd MatrixFromJson(const nlohmann::json& j, const std::string& where);
+Eigen::MatrixXd MatrixFromRows(const std::vector<std::vector<double>>& rows, const std::string& where);
+
+// {"gain": k, "zeros_rad_s": [[re, im], ...], "poles_rad_s": [[re, im], ...]}
+nlohmann::json ZpkToJson(const crone::Zpk& zpk);
+nlohmann::json ComplexToJson(const crone::Complex& c);
+
+// A finite number at key of an object; throws InvalidSpec "<where>.key ..." otherwise.
+double JsonNumber(const nlohmann::json& object, const std::string& key, const std::string& where);
+
+}  // namespace crest::io

@@ -1,0 +1,216 @@
+#include "io/strict_yaml.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "common/errors.hpp"
+
+namespace crest::io {
+
+int KeyLines::Find(const std::string& key) const {
+  std::string k = key;
+  while (!k.empty()) {
+    auto it = lines_.find(k);
+    if (it != lines_.end()) return it->second;
+    const auto dot = k.find_last_of('.');
+    if (dot == std::string::npos) break;
+    k.resize(dot);
+  }
+  return 0;
+}
+
+std::string Source::Locate(const std::string& key, const std::string& message) const {
+  const int line = key.empty() ? 0 : lines->Find(key);
+  std::ostringstream out;
+  out << name;
+  if (line > 0) out << ":" << line;
+  out << ": " << message;
+  return out.str();
+}
+
+YAML::Node ParseYaml(const std::string& text, const Source& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    std::ostringstream msg;
+    msg << source.name << ":" << e.mark.line + 1 << ": YAML syntax error: " << e.msg;
+    throw InvalidSpec(msg.str());
+  }
+  if (!root.IsMap()) throw InvalidSpec(source.name + ": the document must be a mapping of keys");
+  return root;
+}
+
+std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidSpec(path.string() + ": cannot be read (missing or no permission)");
+  std::ostringstream content;
+  content << in.rdbuf();
+  return content.str();
+}
+
+YAML::Node LoadYamlFile(const std::filesystem::path& path, const Source& source) {
+  return ParseYaml(ReadFile(path), source);
+}
+
+StrictMap::StrictMap(YAML::Node node, std::string path, Source source)
+    : node_(std::move(node)), path_(std::move(path)), source_(std::move(source)) {
+  if (!node_.IsMap()) {
+    std::ostringstream msg;
+    msg << (path_.empty() ? std::string("document") : path_) << " must be a mapping of keys";
+    throw InvalidSpec(source_.Locate(path_, msg.str()));
+  }
+  for (const auto& kv : node_) {
+    source_.lines->Set(PathOf(kv.first.as<std::string>()), kv.first.Mark().line + 1);
+  }
+}
+
+std::string StrictMap::PathOf(const std::string& key) const {
+  return path_.empty() ? key : path_ + "." + key;
+}
+
+void StrictMap::Fail(const std::string& key, const std::string& message) const {
+  throw InvalidSpec(PathOf(key), source_.Locate(PathOf(key), message));
+}
+
+bool StrictMap::Has(const std::string& key) const { return static_cast<bool>(node_[key]); }
+
+YAML::Node StrictMap::Get(const std::string& key) {
+  YAML::Node value = node_[key];
+  if (!value) {
+    std::ostringstream msg;
+    msg << "missing key " << PathOf(key);
+    throw InvalidSpec(PathOf(key), source_.Locate(path_, msg.str()));
+  }
+  read_.push_back(key);
+  return value;
+}
+
+double StrictMap::ToNumber(const YAML::Node& node, const std::string& key) const {
+  double value = 0.0;
+  bool ok = node.IsScalar();
+  if (ok) {
+    try {
+      value = node.as<double>();
+    } catch (const YAML::Exception&) {
+      ok = false;
+    }
+  }
+  if (!ok) Fail(key, PathOf(key) + " = '" + YAML::Dump(node) + "' is not a number");
+  if (!std::isfinite(value)) Fail(key, PathOf(key) + " = " + node.Scalar() + " is not a finite number");
+  return value;
+}
+
+double StrictMap::Number(const std::string& key) { return ToNumber(Get(key), key); }
+
+double StrictMap::Number(const std::string& key, double fallback) {
+  return Has(key) ? Number(key) : fallback;
+}
+
+std::optional<double> StrictMap::OptionalNumber(const std::string& key) {
+  if (!Has(key) || Get(key).IsNull()) return std::nullopt;
+  return Number(key);
+}
+
+int StrictMap::Integer(const std::string& key) {
+  const YAML::Node node = Get(key);
+  try {
+    if (node.IsScalar()) return node.as<int>();
+  } catch (const YAML::Exception&) {
+  }
+  Fail(key, PathOf(key) + " = '" + YAML::Dump(node) + "' is not an integer");
+}
+
+int StrictMap::Integer(const std::string& key, int fallback) {
+  return Has(key) ? Integer(key) : fallback;
+}
+
+bool StrictMap::Boolean(const std::string& key, bool fallback) {
+  if (!Has(key)) return fallback;
+  const YAML::Node node = Get(key);
+  try {
+    if (node.IsScalar()) return node.as<bool>();
+  } catch (const YAML::Exception&) {
+  }
+  Fail(key, PathOf(key) + " = '" + YAML::Dump(node) + "' is not true or false");
+}
+
+std::string StrictMap::String(const std::string& key) {
+  const YAML::Node node = Get(key);
+  if (!node.IsScalar()) Fail(key, PathOf(key) + " must be a string");
+  return node.Scalar();
+}
+
+std::string StrictMap::String(const std::string& key, const std::string& fallback) {
+  return Has(key) ? String(key) : fallback;
+}
+
+std::vector<double> StrictMap::Numbers(const std::string& key) {
+  const YAML::Node node = Get(key);
+  if (!node.IsSequence()) Fail(key, PathOf(key) + " must be a list of numbers");
+  std::vector<double> out;
+  for (size_t i = 0; i < node.size(); ++i) {
+    out.push_back(ToNumber(node[i], key + "[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+std::vector<std::vector<double>> StrictMap::Rows(const std::string& key) {
+  const YAML::Node node = Get(key);
+  if (!node.IsSequence()) Fail(key, PathOf(key) + " must be a list of rows");
+  std::vector<std::vector<double>> rows;
+  for (size_t i = 0; i < node.size(); ++i) {
+    const std::string row_key = key + "[" + std::to_string(i) + "]";
+    if (!node[i].IsSequence()) Fail(key, PathOf(row_key) + " must be a list of numbers");
+    std::vector<double> row;
+    for (size_t j = 0; j < node[i].size(); ++j)
+      row.push_back(ToNumber(node[i][j], row_key + "[" + std::to_string(j) + "]"));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+StrictMap StrictMap::Map(const std::string& key) { return StrictMap(Get(key), PathOf(key), source_); }
+
+std::optional<StrictMap> StrictMap::OptionalMap(const std::string& key) {
+  if (!Has(key)) return std::nullopt;
+  return Map(key);
+}
+
+void StrictMap::Finish() const {
+  for (const auto& kv : node_) {
+    const std::string key = kv.first.as<std::string>();
+    if (std::find(read_.begin(), read_.end(), key) == read_.end()) {
+      Fail(key, "unknown key " + PathOf(key));
+    }
+  }
+}
+
+void WriteFileAtomically(const std::filesystem::path& path, const std::string& content) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
+  if (ec) throw InvalidSpec(path.parent_path().string() + ": cannot create folder: " + ec.message());
+  const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << content;
+    out.flush();
+    if (!out) {
+      fs::remove(tmp, ec);
+      throw InvalidSpec(path.string() + ": cannot be written");
+    }
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InvalidSpec(path.string() + ": cannot be written: " + ec.message());
+  }
+}
+
+}  // namespace crest::io

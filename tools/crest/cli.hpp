@@ -1,0 +1,31 @@
+#pragma once
+// Shared pieces of the crest command line: exit codes and the error guard every command runs in.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace crest::cli {
+
+// Exit codes of every crest command.
+enum ExitCode : int {
+  kOk = 0,
+  kFailure = 1,     // a run or computation failed (numerical failure, a component died, ...)
+  kBadInput = 2,    // a file, key or argument cannot be used; nothing was started or written
+  kNotCertified = 3 // the controller has no stability certificate
+};
+
+// Runs a command body; maps InvalidSpec to kBadInput and other exceptions to kFailure, printing
+// "crest <command>: <message>" to stderr.
+int Guard(const std::string& command, const std::function<int()>& body);
+
+// Each command adds its subcommand to app and stores its exit code in *exit_code when it runs.
+void AddDesignCommand(CLI::App& app, int* exit_code);
+void AddDfCommand(CLI::App& app, int* exit_code);
+void AddBodeCommand(CLI::App& app, int* exit_code);
+
+// Frequencies from "--eval-hz 1,10,100": positive and finite, or InvalidSpec naming the option.
+void CheckFrequencies(const std::vector<double>& hz, const std::string& option);
+
+}  // namespace crest::cli

@@ -1,0 +1,142 @@
+// crest design CONFIG.yaml [--json] [--eval-hz F1,F2,...] [--out DIR]
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "crest/bode.hpp"
+#include "crest/cli.hpp"
+#include "crone/sim/discrete_controller.hpp"
+#include "io/controller_file.hpp"
+#include "io/design_report.hpp"
+
+namespace crest::cli {
+namespace {
+
+using namespace crest::crone;
+
+struct DesignOptions {
+  std::string config;
+  bool json = false;
+  std::vector<double> eval_hz;
+  std::string out;
+};
+
+std::string Fixed(const nlohmann::json& v, int digits, const char* unit = "") {
+  if (v.is_null()) return "none";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f%s", digits, v.get<double>(), unit);
+  return buf;
+}
+
+std::string Summary(const nlohmann::json& j) {
+  std::ostringstream out;
+  const auto& ol = j["open_loop"];
+  const auto& lin = j["linear_reference"]["open_loop"];
+  out << "crest design " << j["source"].get<std::string>() << "\n"
+      << "  reset strategy      " << j["strategy"].get<std::string>() << ", gamma = "
+      << j["gamma"].get<double>() << ", p = " << j["p"].get<double>() << "\n"
+      << "  nu (eq. alpha)      " << Fixed(j["nu_linear"], 4) << "   order of the linear CRONE-1 design\n"
+      << "  Phi_r(w_cg)         " << Fixed(j["phase_lead_deg"], 3, " deg")
+      << "   describing-function phase lead of Sigma*_r\n"
+      << "  nu* (eq. nu*)       " << Fixed(j["nu"], 4) << "   order used\n"
+      << "  C0                  " << j["c0"].get<double>() << "   ("
+      << j["design_basis"]["c0_gain"].get<std::string>() << " gain)\n"
+      << "  Oustaloup           exponent " << Fixed(j["oustaloup"]["exponent"], 4) << ", "
+      << j["oustaloup"]["cells"].get<int>() << " cells, phase ripple "
+      << Fixed(j["oustaloup"]["phase_ripple_deg"], 3, " deg") << "\n"
+      << "  open loop, DF, plant with its " << j["design_basis"]["plant_delay_s"].get<double>() * 1e6
+      << " us delay:\n"
+      << "    reset design      crossover " << Fixed(ol["crossover_hz"], 2, " Hz") << ", phase margin "
+      << Fixed(ol["phase_margin_deg"], 2, " deg") << ", gain margin " << Fixed(ol["gain_margin_db"], 2, " dB")
+      << "\n"
+      << "    linear (p = 1)    crossover " << Fixed(lin["crossover_hz"], 2, " Hz") << ", phase margin "
+      << Fixed(lin["phase_margin_deg"], 2, " deg") << ", gain margin "
+      << Fixed(lin["gain_margin_db"], 2, " dB") << "\n";
+  for (const auto& a : j["gain_advantage_db"]) {
+    out << "  gain advantage      " << Fixed(a["db"], 2, " dB") << " at " << a["hz"].get<double>()
+        << " Hz over the linear design (positive is better)\n";
+  }
+  if (j.contains("certificate")) {
+    const auto& c = j["certificate"];
+    out << "  stability           " << (c.value("certified", false) ? "certified" : "NOT certified");
+    if (c.contains("reason") && !c["reason"].is_null()) out << ": " << c["reason"].get<std::string>();
+    out << "\n";
+  }
+  return out.str();
+}
+
+std::string Markdown(const nlohmann::json& j, const std::string& bode_file) {
+  std::ostringstream md;
+  const auto& ol = j["open_loop"];
+  md << "# CRONE reset design: " << j["source"].get<std::string>() << "\n\n"
+     << "Strategy **" << j["strategy"].get<std::string>() << "** reset, gamma = " << j["gamma"].get<double>()
+     << ", p = " << j["p"].get<double>() << ".\n\n"
+     << "| quantity | value | meaning |\n|---|---|---|\n"
+     << "| nu | " << Fixed(j["nu_linear"], 4) << " | order of the linear CRONE-1 design, eq. (alpha) |\n"
+     << "| Phi_r(w_cg) | " << Fixed(j["phase_lead_deg"], 3, " deg") << " | DF phase lead of Sigma*_r at the crossover |\n"
+     << "| nu* | " << Fixed(j["nu"], 4) << " | renewed order, eq. (nu*) |\n"
+     << "| C0 | " << j["c0"].get<double>() << " | unit loop gain at w_cg (" << j["design_basis"]["c0_gain"].get<std::string>() << " gain) |\n"
+     << "| crossover | " << Fixed(ol["crossover_hz"], 2, " Hz") << " | DF open loop, plant with delay |\n"
+     << "| phase margin | " << Fixed(ol["phase_margin_deg"], 2, " deg") << " | same |\n"
+     << "| gain margin | " << Fixed(ol["gain_margin_db"], 2, " dB") << " | same |\n";
+  for (const auto& a : j["gain_advantage_db"]) {
+    md << "| gain advantage at " << a["hz"].get<double>() << " Hz | " << Fixed(a["db"], 2, " dB")
+       << " | over the linear design (p = 1); positive is better |\n";
+  }
+  md << "\nThe design basis: the plant phase in eq. (alpha) "
+     << (j["design_basis"]["include_delay_in_design"].get<bool>() ? "includes" : "leaves out")
+     << " the delay (the paper leaves it out); every margin above is computed on the plant with "
+        "its delay.\n\n";
+  if (!bode_file.empty()) md << "![open loop](" << bode_file << ")\n";
+  return md.str();
+}
+
+int RunDesign(const DesignOptions& o) {
+  CheckFrequencies(o.eval_hz, "--eval-hz");
+  const io::DesignConfig config = io::LoadDesignConfig(o.config);
+  CroneResetDesign design;
+  io::ControllerFile controller;
+  io::WithSource(config.source, [&] {
+    design = DesignCroneReset(config.plant, config.design, config.reset);
+    controller.controller = Discretize(design, config.sample_rate_hz, config.prewarp_hz);
+  });
+  const DesignAnalysis analysis = AnalyzeDesign(design, config.plant);
+  nlohmann::json report = io::DesignToJson(config, design, analysis, o.eval_hz);
+  controller.design = report;
+  controller.design.erase("eval");
+
+  if (!o.out.empty()) {
+    // Everything is computed before the first file is written; each file is written atomically.
+    const std::filesystem::path dir(o.out);
+    plot::Figure fig = OpenLoopBode(
+        "open loop (DF), plant with delay", config.plant,
+        {{"linear CRONE (p = 1)", &analysis.linear_reference}, {"reset (DF)", &design}},
+        std::max(0.1, config.design.crossover_hz / 1000.0), config.sample_rate_hz / 2.0);
+    plot::Render(fig, dir / "bode.svg");
+    io::WriteFileAtomically(dir / "design.json", report.dump(2) + "\n");
+    io::SaveControllerFile(dir / "controller.json", controller);
+    io::WriteFileAtomically(dir / "report.md", Markdown(report, "bode.svg"));
+  }
+  if (o.json) {
+    std::cout << report.dump(2) << "\n";
+  } else {
+    std::cout << Summary(report);
+    if (!o.out.empty()) std::cout << "  wrote               " << o.out << "/{design.json, controller.json, report.md, bode.svg}\n";
+  }
+  return kOk;
+}
+
+}  // namespace
+
+void AddDesignCommand(CLI::App& app, int* exit_code) {
+  auto o = std::make_shared<DesignOptions>();
+  CLI::App* cmd = app.add_subcommand("design", "Design a CRONE reset controller from a config file");
+  cmd->add_option("config", o->config, "design config (YAML)")->required();
+  cmd->add_flag("--json", o->json, "print the design as one JSON object");
+  cmd->add_option("--eval-hz", o->eval_hz, "frequencies (Hz) at which to evaluate the parts")
+      ->delimiter(',');
+  cmd->add_option("--out", o->out, "write design.json, controller.json, report.md, bode.svg here");
+  cmd->callback([o, exit_code] { *exit_code = Guard("design", [&] { return RunDesign(*o); }); });
+}
+
+}  // namespace crest::cli

@@ -1,0 +1,20 @@
+// crest: CRONE reset control design, analysis and the distributed real-time runtime.
+#include <CLI/CLI.hpp>
+
+#include "crest/cli.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"crest: CRONE reset control design, analysis and distributed runtime"};
+  app.require_subcommand(1);
+  int exit_code = crest::cli::kOk;
+  crest::cli::AddDesignCommand(app, &exit_code);
+  crest::cli::AddDfCommand(app, &exit_code);
+  crest::cli::AddBodeCommand(app, &exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : crest::cli::kBadInput;
+  }
+  return exit_code;
+}
