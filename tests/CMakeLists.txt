@@ -1,0 +1,64 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# crest_add_test(<name> SOURCES ... LIBS ...): one gtest binary, its tests discovered into ctest.
+function(crest_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} crest_test_support GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CREST_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    CREST_EXECUTABLE="$<TARGET_FILE:crest>")
+  crest_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
+endfunction()
+
+add_library(crest_test_support support/alloc_counter.cpp support/paper.cpp)
+target_include_directories(crest_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(crest_test_support PUBLIC crest::crone_core GTest::gtest)
+crest_set_warnings(crest_test_support)
+
+crest_add_test(crone_core_test
+  SOURCES unit/crone/core/zpk_test.cpp unit/crone/core/sections_test.cpp
+          unit/crone/core/state_space_test.cpp unit/crone/core/frequency_data_test.cpp
+  LIBS crest::crone_core)
+crest_add_test(crone_df_test
+  SOURCES unit/crone/df/describing_function_test.cpp unit/crone/df/reset_system_test.cpp
+  LIBS crest::crone_df)
+crest_add_test(crone_design_test
+  SOURCES unit/crone/design/oustaloup_test.cpp unit/crone/design/crone1_test.cpp
+          unit/crone/design/analysis_test.cpp
+  LIBS crest::crone_design)
+crest_add_test(crone_sim_test
+  SOURCES unit/crone/sim/discrete_controller_test.cpp unit/crone/sim/harmonics_test.cpp
+  LIBS crest::crone_sim)
+crest_add_test(io_test
+  SOURCES unit/io/design_config_test.cpp unit/io/controller_file_test.cpp
+          unit/io/element_file_test.cpp
+  LIBS crest::io)
+crest_add_test(consistency_test
+  SOURCES consistency/df_vs_simulation_test.cpp
+  LIBS crest::crone_sim)
+crest_add_test(cli_test SOURCES cli/design_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(cli_test crest)
+
+# Second opinions from an independent implementation (Debian's python3 with numpy and scipy).
+find_program(CREST_DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(CREST_DEBIAN_PYTHON)
+  add_test(NAME python_crosscheck.describing_function
+           COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consistency/python/df_crosscheck.py
+                   $<TARGET_FILE:crest>)
+  add_test(NAME python_crosscheck.design
+           COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consistency/python/design_crosscheck.py
+                   $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR}/deploy/designs/paper_table1.yaml)
+endif()
+
+# find_package(crest) from a separate project, against an installed copy.
+add_test(NAME package.find_package
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package/consumer
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package-test
+                 -DGENERATOR=${CMAKE_GENERATOR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_package_test.cmake)
+set_tests_properties(package.find_package PROPERTIES TIMEOUT 600)

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 
 namespace crest::io {
 
@@ -62,7 +63,7 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
 
   StrictMap plant = root.Map("plant");
   const double delay_s = plant.Number("delay_s", 0.0);
-  if (delay_s < 0.0) plant.Fail("delay_s", "plant.delay_s = " + std::to_string(delay_s) + " must be >= 0");
+  if (delay_s < 0.0) plant.Fail("delay_s", "plant.delay_s = " + FormatNumber(delay_s) + " must be >= 0");
   const bool has_model = plant.Has("numerator") || plant.Has("denominator");
   const bool has_data = plant.Has("frequency_data");
   if (!has_model && !has_data) {
@@ -136,7 +137,7 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
     d.Validate();
     c.reset.Validate();
     if (c.sample_rate_hz <= 0.0) {
-      throw InvalidSpec("sample_rate_hz", "sample_rate_hz = " + std::to_string(c.sample_rate_hz) +
+      throw InvalidSpec("sample_rate_hz", "sample_rate_hz = " + FormatNumber(c.sample_rate_hz) +
                                               " must be positive");
     }
   });

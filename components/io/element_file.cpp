@@ -1,6 +1,7 @@
 #include "io/element_file.hpp"
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "io/json_util.hpp"
 #include "io/strict_yaml.hpp"
 
@@ -29,7 +30,7 @@ crone::ResetSystem ParseResetElement(const std::string& text, const std::string&
   Eigen::MatrixXd reset_matrix;
   if (has_gamma) {
     const double gamma = root.Number("gamma");
-    if (gamma < 0.0 || gamma > 1.0) root.Fail("gamma", "gamma = " + std::to_string(gamma) + " outside [0, 1]");
+    if (gamma < 0.0 || gamma > 1.0) root.Fail("gamma", "gamma = " + FormatNumber(gamma) + " outside [0, 1]");
     reset_matrix = gamma * Eigen::MatrixXd::Identity(base.order(), base.order());
   } else {
     reset_matrix = matrix("reset_matrix");
@@ -42,7 +43,7 @@ crone::ResetSystem ParseResetElement(const std::string& text, const std::string&
   crone::ResetSystem system{base, reset_matrix};
   if (root.Has("p")) {
     const double p = root.Number("p");
-    if (p < 0.0 || p > 1.0) root.Fail("p", "p = " + std::to_string(p) + " outside [0, 1]");
+    if (p < 0.0 || p > 1.0) root.Fail("p", "p = " + FormatNumber(p) + " outside [0, 1]");
     system = crone::ConvexReset(base, reset_matrix, p);
   }
   root.Finish();

@@ -17,9 +17,10 @@ int KeyLines::Find(const std::string& key) const {
   while (!k.empty()) {
     auto it = lines_.find(k);
     if (it != lines_.end()) return it->second;
-    const auto dot = k.find_last_of('.');
-    if (dot == std::string::npos) break;
-    k.resize(dot);
+    // Parent of "a.b[2]" is "a.b", of "a.b" is "a".
+    const auto cut = k.find_last_of(".[");
+    if (cut == std::string::npos) break;
+    k.resize(cut);
   }
   return 0;
 }

@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+
+# Design-side figures: `crest design` in-process for Table I (target under 20 ms).
+add_executable(bench_design bench_design.cpp)
+target_compile_definitions(bench_design PRIVATE CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_design PRIVATE crest::io benchmark::benchmark benchmark::benchmark_main)
+crest_set_warnings(bench_design)

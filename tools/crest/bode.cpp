@@ -8,15 +8,15 @@ using namespace crest::crone;
 
 plot::Figure OpenLoopBode(const std::string& title, const Plant& plant,
                           const std::vector<LabelledDesign>& designs, double f_min_hz,
-                          double f_max_hz) {
+                          double f_max_hz, bool with_delay) {
   plot::Figure fig;
   fig.title = title;
   fig.xlabel = "frequency (Hz)";
   fig.log_x = true;
-  fig.panels = {{"|L| (dB)", {}, false}, {"arg L (deg)", {}, false}};
+  fig.panels = {{"|L| (dB)", {}, false, {}, {}}, {"arg L (deg)", {}, false, -360.0, 0.0}};
   constexpr int kPoints = 600;
   for (const LabelledDesign& d : designs) {
-    const LoopFunction loop = OpenLoop(*d.design, plant, true);
+    const LoopFunction loop = OpenLoop(*d.design, plant, with_delay);
     plot::Series mag{d.label, {}, {}}, phase{d.label, {}, {}};
     for (int i = 0; i <= kPoints; ++i) {
       const double hz = f_min_hz * std::pow(f_max_hz / f_min_hz, double(i) / kPoints);

@@ -14,10 +14,10 @@ struct LabelledDesign {
   const crone::CroneResetDesign* design;
 };
 
-// Magnitude (dB) and phase (deg) of L = Sigma_nr N_r P on the plant with its delay, from
-// f_min_hz to f_max_hz.
+// Magnitude (dB) and phase (deg, drawn in [-360, 0]) of L = Sigma_nr N_r P, on the plant with or
+// without its delay, from f_min_hz to f_max_hz.
 plot::Figure OpenLoopBode(const std::string& title, const crone::Plant& plant,
                           const std::vector<LabelledDesign>& designs, double f_min_hz,
-                          double f_max_hz);
+                          double f_max_hz, bool with_delay = true);
 
 }  // namespace crest::cli

@@ -4,6 +4,7 @@
 
 #include "crest/bode.hpp"
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "crest/cli.hpp"
 #include "io/design_config.hpp"
 
@@ -17,6 +18,7 @@ struct BodeOptions {
   std::string out;
   std::vector<double> p;
   double f_min_hz = 0.0, f_max_hz = 0.0;
+  bool without_delay = false;
 };
 
 int RunBode(const BodeOptions& o) {
@@ -27,7 +29,7 @@ int RunBode(const BodeOptions& o) {
   designs.reserve(ps.size());
   io::WithSource(config.source, [&] {
     for (double p : ps) {
-      if (!(p >= 0.0 && p <= 1.0)) throw InvalidSpec("--p = " + std::to_string(p) + " outside [0, 1]");
+      if (!(p >= 0.0 && p <= 1.0)) throw InvalidSpec("--p = " + FormatNumber(p) + " outside [0, 1]");
       ResetSpec r = config.reset;
       r.p = p;
       designs.push_back(DesignCroneReset(config.plant, config.design, r));
@@ -36,8 +38,9 @@ int RunBode(const BodeOptions& o) {
   std::vector<LabelledDesign> labelled;
   for (size_t i = 0; i < designs.size(); ++i) {
     std::ostringstream label;
-    label << (ps[i] == 1.0 ? "linear, p = 1" : "reset (DF), p = ") ;
-    if (ps[i] != 1.0) label << ps[i];
+    label.precision(3);
+    label << std::fixed << (ps[i] == 1.0 ? "linear, p = 1" : "reset (DF), p = ");
+    if (ps[i] != 1.0) label << std::defaultfloat << ps[i] << std::fixed;
     label << ", nu = " << designs[i].nu;
     labelled.push_back({label.str(), &designs[i]});
   }
@@ -45,8 +48,8 @@ int RunBode(const BodeOptions& o) {
   const double f_max = o.f_max_hz > 0 ? o.f_max_hz : config.sample_rate_hz / 2.0;
   std::ostringstream title;
   title << "open loop: CRONE-1 " << ToString(config.reset.strategy) << " reset, gamma = "
-        << config.reset.gamma << " (DF, plant with delay)";
-  plot::Render(OpenLoopBode(title.str(), config.plant, labelled, f_min, f_max), o.out);
+        << config.reset.gamma << " (DF, plant " << (o.without_delay ? "without" : "with") << " delay)";
+  plot::Render(OpenLoopBode(title.str(), config.plant, labelled, f_min, f_max, !o.without_delay), o.out);
   std::cout << "wrote " << o.out << "\n";
   return kOk;
 }
@@ -61,6 +64,7 @@ void AddBodeCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--p", o->p, "values of p to draw (default: 1 and the config's p)")->delimiter(',');
   cmd->add_option("--f-min-hz", o->f_min_hz, "lowest frequency (default crossover/1000)");
   cmd->add_option("--f-max-hz", o->f_max_hz, "highest frequency (default Nyquist)");
+  cmd->add_flag("--without-delay", o->without_delay, "draw the loop on the plant without its delay (the paper's Fig. bode)");
   cmd->callback([o, exit_code] { *exit_code = Guard("bode", [&] { return RunBode(*o); }); });
 }
 

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 
 namespace crest::cli {
 
@@ -22,7 +23,7 @@ int Guard(const std::string& command, const std::function<int()>& body) {
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option) {
   for (double f : hz) {
     if (!std::isfinite(f) || f <= 0.0) {
-      throw InvalidSpec(option + " = " + std::to_string(f) + " must be a positive frequency in Hz");
+      throw InvalidSpec(option + " = " + FormatNumber(f) + " must be a positive frequency in Hz");
     }
   }
 }

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "crest/cli.hpp"
 #include "crone/df/describing_function.hpp"
 #include "io/element_file.hpp"

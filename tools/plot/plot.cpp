@@ -56,6 +56,8 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
     const Panel& panel = figure.panels[p];
     gp << (panel.log_y ? "set logscale y\n" : "unset logscale y\n");
     gp << "set ylabel " << Quote(panel.ylabel) << "\n";
+    gp << "set yrange [" << (panel.y_min ? std::to_string(*panel.y_min) : std::string("*")) << ":"
+       << (panel.y_max ? std::to_string(*panel.y_max) : std::string("*")) << "]\n";
     gp << "set xlabel " << Quote(p + 1 == figure.panels.size() ? figure.xlabel : "") << "\n";
     gp << "plot ";
     for (size_t s = 0; s < panel.series.size(); ++s) {

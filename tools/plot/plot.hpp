@@ -2,6 +2,7 @@
 // Figures for reports: stacked panels of line plots rendered by gnuplot to SVG or PNG.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@ struct Panel {
   std::string ylabel;
   std::vector<Series> series;
   bool log_y = false;
+  std::optional<double> y_min, y_max;  // fixed range; automatic when unset
 };
 
 struct Figure {

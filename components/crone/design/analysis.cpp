@@ -32,11 +32,9 @@ double PhaseFromMinus180(double phase_rad) { return WrapPi(phase_rad + kPi); }
 
 LoopFunction OpenLoop(const CroneResetDesign& design, const Plant& plant, bool with_delay) {
   return [&design, &plant, with_delay](double w) {
-    const Complex value =
-        design.ControllerResponse(w) * plant.Evaluate(w, with_delay);
-    const double phase =
-        design.nonreset.PhaseRad(w) + design.ResetPhaseRad(w) + plant.PhaseRad(w, with_delay);
-    return LoopPoint{value, phase};
+    const auto [controller, controller_phase] = design.ControllerResponseAndPhase(w);
+    return LoopPoint{controller * plant.Evaluate(w, with_delay),
+                     controller_phase + plant.PhaseRad(w, with_delay)};
   };
 }
 
@@ -59,17 +57,17 @@ Margins ComputeMargins(const LoopFunction& loop, double omega_min_rad_s, double 
 
   const int n = static_cast<int>(std::ceil(std::log10(omega_max_rad_s / omega_min_rad_s) *
                                            points_per_decade));
-  std::vector<double> grid(n + 1);
-  for (int i = 0; i <= n; ++i)
-    grid[i] = omega_min_rad_s * std::pow(omega_max_rad_s / omega_min_rad_s, double(i) / n);
-
   Margins m;
   std::vector<double> phase_crossings;
-  double g_prev = log_gain(grid[0]), p_prev = phase_indicator(grid[0]);
-  for (int i = 1; i <= n; ++i) {
-    const double g = log_gain(grid[i]), p = phase_indicator(grid[i]);
-    if ((g < 0.0) != (g_prev < 0.0)) m.crossovers_rad_s.push_back(Bisect(log_gain, grid[i - 1], grid[i]));
-    if ((p < 0.0) != (p_prev < 0.0)) phase_crossings.push_back(Bisect(phase_indicator, grid[i - 1], grid[i]));
+  double w_prev = omega_min_rad_s, g_prev = 0.0, p_prev = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double w = omega_min_rad_s * std::pow(omega_max_rad_s / omega_min_rad_s, double(i) / n);
+    const LoopPoint point = loop(w);  // one evaluation per grid point for both indicators
+    const double g = std::log(std::abs(point.value));
+    const double p = std::sin((point.phase_rad + kPi) / 2.0);
+    if (i > 0 && (g < 0.0) != (g_prev < 0.0)) m.crossovers_rad_s.push_back(Bisect(log_gain, w_prev, w));
+    if (i > 0 && (p < 0.0) != (p_prev < 0.0)) phase_crossings.push_back(Bisect(phase_indicator, w_prev, w));
+    w_prev = w;
     g_prev = g;
     p_prev = p;
   }

@@ -166,17 +166,21 @@ Zpk NonresetPart(ResetStrategy strategy, const Crone1Spec& spec, double nu) {
 }
 
 Complex CroneResetDesign::ResetResponse(double omega_rad_s) const {
-  if (reset.order() == 0) return reset.base.D(0, 0);
-  return DescribingFunction(reset, omega_rad_s);
-}
-
-double CroneResetDesign::ResetPhaseRad(double omega_rad_s) const {
-  if (reset.order() == 0) return reset_base_tf.PhaseRad(omega_rad_s);
-  return reset_base_tf.PhaseRad(omega_rad_s) + PhaseLeadRad(reset, omega_rad_s);
+  // DesignCroneReset validated the reset part once.
+  return DescribingFunctionOfValidated(reset, omega_rad_s);
 }
 
 Complex CroneResetDesign::ControllerResponse(double omega_rad_s) const {
   return nonreset.Evaluate(omega_rad_s) * ResetResponse(omega_rad_s);
+}
+
+std::pair<Complex, double> CroneResetDesign::ControllerResponseAndPhase(double omega_rad_s) const {
+  const Complex reset_value = ResetResponse(omega_rad_s);
+  double reset_phase = reset_base_tf.PhaseRad(omega_rad_s);
+  if (reset.order() > 0) {
+    reset_phase += WrapPi(std::arg(reset_value) - std::arg(reset_base_tf.Evaluate(omega_rad_s)));
+  }
+  return {nonreset.Evaluate(omega_rad_s) * reset_value, nonreset.PhaseRad(omega_rad_s) + reset_phase};
 }
 
 CroneResetDesign DesignCroneReset(const Plant& plant, const Crone1Spec& spec,

@@ -98,12 +98,14 @@ struct CroneResetDesign {
   Zpk reset_base_tf;      // the linear base of Sigma_r
   ResetSystem reset;      // Sigma*_r
 
-  // The describing function of Sigma*_r (its linear response for kNone).
+  // The describing function of Sigma*_r (its linear response for kNone). Assumes the design came
+  // from DesignCroneReset, which validated the reset part.
   Complex ResetResponse(double omega_rad_s) const;
-  // Continuous phase of ResetResponse: the base phase plus Phi_r(omega).
-  double ResetPhaseRad(double omega_rad_s) const;
   // Sigma_nr(j omega) times ResetResponse: the controller's describing function.
   Complex ControllerResponse(double omega_rad_s) const;
+  // Both at once (one describing-function evaluation): value and continuous phase of the
+  // controller's describing function; the reset part's phase is its base phase plus Phi_r.
+  std::pair<Complex, double> ControllerResponseAndPhase(double omega_rad_s) const;
 };
 
 // The full design for a plant: order, phase lead, C0 and the two parts.

@@ -38,12 +38,9 @@ Eigen::VectorXcd Resolvent(const Eigen::MatrixXd& A, double omega_rad_s, const E
   return m.partialPivLu().solve(v);
 }
 
-}  // namespace
-
-Eigen::MatrixXd ThetaD(const ResetSystem& system, double omega_rad_s) {
-  CheckFrequency(omega_rad_s);
-  system.Validate("reset system");
-  CheckStableBase(system);
+// Theta_D = (2 w^2/pi) Delta Delta_D^-1 (I - A_rho) Lambda^-1, without checks. Sets *singular
+// when Delta_D or Lambda is numerically singular.
+Eigen::MatrixXd ThetaDUnchecked(const ResetSystem& system, double omega_rad_s, bool* singular) {
   const int n = system.order();
   const Eigen::MatrixXd& A = system.base.A;
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
@@ -51,19 +48,60 @@ Eigen::MatrixXd ThetaD(const ResetSystem& system, double omega_rad_s) {
   const Eigen::MatrixXd delta = I + E;
   const Eigen::MatrixXd delta_d = I + system.reset_matrix * E;
   const Eigen::MatrixXd lambda = omega_rad_s * omega_rad_s * I + A * A;
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu_delta_d(delta_d), lu_lambda(lambda);
+  if (singular) *singular = lu_delta_d.rcond() < 1e-13 || lu_lambda.rcond() < 1e-13;
+  return (2.0 * omega_rad_s * omega_rad_s / kPi) * delta * lu_delta_d.solve(I - system.reset_matrix) *
+         lu_lambda.inverse();
+}
 
-  Eigen::FullPivLU<Eigen::MatrixXd> lu_delta_d(delta_d), lu_lambda(lambda);
-  if (lu_delta_d.rcond() < 1e-13 || lu_lambda.rcond() < 1e-13) {
-    std::ostringstream msg;
-    msg << "describing function is singular at " << RadSToHz(omega_rad_s)
-        << " Hz (Delta_D rcond " << lu_delta_d.rcond() << ", Lambda rcond " << lu_lambda.rcond()
-        << ")";
-    throw NumericalError(msg.str());
+// H_1, H_3, ... without checks.
+std::vector<Harmonic> HarmonicsUnchecked(const ResetSystem& system, double omega_rad_s,
+                                         int max_harmonic, bool* singular) {
+  std::vector<Harmonic> out;
+  if (system.order() == 0) {
+    out.push_back({1, Complex(system.base.D(0, 0), 0.0)});
+    for (int n = 3; n <= max_harmonic; n += 2) out.push_back({n, Complex(0.0, 0.0)});
+    return out;
   }
-  // Theta = (2 w^2/pi) Delta Delta_D^-1 (I - A_rho) Lambda^-1; Lambda^-1 from the right.
-  const Eigen::MatrixXd right = lu_lambda.solve(Eigen::MatrixXd::Identity(n, n));
-  const Eigen::MatrixXd middle = lu_delta_d.solve(I - system.reset_matrix);
-  return (2.0 * omega_rad_s * omega_rad_s / kPi) * delta * middle * right;
+  const Eigen::MatrixXd theta = ThetaDUnchecked(system, omega_rad_s, singular);
+  const Eigen::VectorXcd b = system.base.B.col(0).cast<Complex>();
+  const Eigen::RowVectorXcd c = system.base.C.row(0).cast<Complex>();
+  const Eigen::VectorXcd jtheta_b = Complex(0.0, 1.0) * (theta * system.base.B.col(0)).cast<Complex>();
+  for (int n = 1; n <= max_harmonic; n += 2) {
+    const double w = n * omega_rad_s;
+    Complex h = c * Resolvent(system.base.A, w, n == 1 ? Eigen::VectorXcd(b + jtheta_b) : jtheta_b);
+    if (n == 1) h += system.base.D(0, 0);
+    out.push_back({n, h});
+  }
+  return out;
+}
+
+void ThrowIfSingular(bool singular, double omega_rad_s) {
+  if (!singular) return;
+  std::ostringstream msg;
+  msg << "describing function is singular at " << RadSToHz(omega_rad_s)
+      << " Hz (Delta_D = I + A_rho exp(pi A/omega) or Lambda = omega^2 I + A^2 is singular)";
+  throw NumericalError(msg.str());
+}
+
+}  // namespace
+
+void ValidateForDescribingFunction(const ResetSystem& system) {
+  system.Validate("reset system");
+  CheckStableBase(system);
+}
+
+Eigen::MatrixXd ThetaD(const ResetSystem& system, double omega_rad_s) {
+  CheckFrequency(omega_rad_s);
+  ValidateForDescribingFunction(system);
+  bool singular = false;
+  Eigen::MatrixXd theta = ThetaDUnchecked(system, omega_rad_s, &singular);
+  ThrowIfSingular(singular, omega_rad_s);
+  return theta;
+}
+
+Complex DescribingFunctionOfValidated(const ResetSystem& system, double omega_rad_s) {
+  return HarmonicsUnchecked(system, omega_rad_s, 1, nullptr).front().h;
 }
 
 std::vector<Harmonic> Harmonics(const ResetSystem& system, double omega_rad_s, int max_harmonic) {
@@ -72,20 +110,11 @@ std::vector<Harmonic> Harmonics(const ResetSystem& system, double omega_rad_s, i
     msg << "harmonics: the highest harmonic " << max_harmonic << " must be >= 1";
     throw InvalidSpec(msg.str());
   }
-  const Eigen::MatrixXd theta = ThetaD(system, omega_rad_s);
-  const Eigen::VectorXcd b = system.base.B.col(0).cast<Complex>();
-  const Eigen::RowVectorXcd c = system.base.C.row(0).cast<Complex>();
-  const Eigen::VectorXcd jtheta_b = Complex(0.0, 1.0) * (theta * system.base.B.col(0)).cast<Complex>();
-  std::vector<Harmonic> out;
-  for (int n = 1; n <= max_harmonic; n += 2) {
-    const double w = n * omega_rad_s;
-    Complex h = system.order() == 0 ? Complex(0.0, 0.0) : Complex(c * Resolvent(system.base.A, w, jtheta_b));
-    if (n == 1) {
-      h += system.order() == 0 ? Complex(0.0, 0.0) : Complex(c * Resolvent(system.base.A, w, b));
-      h += system.base.D(0, 0);
-    }
-    out.push_back({n, h});
-  }
+  CheckFrequency(omega_rad_s);
+  ValidateForDescribingFunction(system);
+  bool singular = false;
+  std::vector<Harmonic> out = HarmonicsUnchecked(system, omega_rad_s, max_harmonic, &singular);
+  ThrowIfSingular(singular, omega_rad_s);
   return out;
 }
 

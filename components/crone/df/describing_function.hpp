@@ -39,6 +39,15 @@ std::vector<Harmonic> Harmonics(const ResetSystem& system, double omega_rad_s, i
 // Phi_r(omega) = arg G_DF(j omega) - arg G_base(j omega), in (-pi, pi].
 double PhaseLeadRad(const ResetSystem& system, double omega_rad_s);
 
+// Checks once what every function above checks on each call: a valid system with a stable base.
+// Throws InvalidSpec.
+void ValidateForDescribingFunction(const ResetSystem& system);
+
+// The describing function of a system already validated by ValidateForDescribingFunction, for
+// frequency sweeps: no re-validation, and a singular Delta_D or Lambda gives a non-finite result
+// instead of an exception. omega must be positive.
+Complex DescribingFunctionOfValidated(const ResetSystem& system, double omega_rad_s);
+
 // The paper's closed forms, as printed, for cross-checks.
 namespace closed_form {
 

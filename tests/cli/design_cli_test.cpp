@@ -1,0 +1,124 @@
+// The crest executable end to end: JSON contracts, exit codes, and no partial output on errors.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int exit_code;
+  std::string out;  // stdout and stderr
+};
+
+CommandResult Crest(const std::string& args) {
+  const std::string command = std::string(CREST_EXECUTABLE) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+const std::string kPaper = std::string(CREST_SOURCE_DIR) + "/deploy/designs/paper_table1.yaml";
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("crest-cli-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(CrestDesign, JsonHasTheIssueFields) {
+  const CommandResult r = Crest("design " + kPaper + " --json --eval-hz 10,100,1000");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"nu", "c0", "phase_lead_deg", "nonreset", "reset", "open_loop"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  for (const char* part : {"nonreset", "reset"})
+    for (const char* key : {"gain", "zeros_rad_s", "poles_rad_s"}) EXPECT_TRUE(j[part].contains(key)) << part << key;
+  for (const char* key : {"crossover_hz", "phase_margin_deg", "gain_margin_db"})
+    EXPECT_TRUE(j["open_loop"][key].is_number()) << key;
+  ASSERT_EQ(j["eval"].size(), 3u);
+  for (const auto& e : j["eval"])
+    for (const char* key : {"hz", "nonreset", "reset_df", "open_loop"}) EXPECT_TRUE(e.contains(key)) << key;
+  EXPECT_NEAR(j["nu"].get<double>(), 0.71087, 1e-5);
+  EXPECT_NEAR(j["phase_lead_deg"].get<double>(), 10.5257, 1e-4);
+  // The open loop at the crossover has unit gain: C0 was chosen for it.
+  const auto& at100 = j["eval"][1]["open_loop"];
+  EXPECT_NEAR(std::hypot(at100[0].get<double>(), at100[1].get<double>()), 1.0, 1e-9);
+  // The nonreset gain is k in k prod(s - z)/prod(s - p): 2.387e10/0.0285 in the paper.
+  EXPECT_NEAR(j["nonreset"]["gain"].get<double>() / (2.387e10 / 0.0285), 1.0, 0.005);
+}
+
+TEST(CrestDesign, OutWritesTheReportFiles) {
+  const fs::path dir = TempDir("out");
+  const CommandResult r = Crest("design " + kPaper + " --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  for (const char* f : {"design.json", "controller.json", "report.md", "bode.svg"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  std::ifstream in(dir / "controller.json");
+  const auto controller = nlohmann::json::parse(in);
+  EXPECT_EQ(controller["format"], "crest-controller");
+  EXPECT_EQ(controller["sample_rate_hz"], 20000.0);
+  fs::remove_all(dir);
+}
+
+TEST(CrestDesign, BadInputExitsTwoAndLeavesNothing) {
+  const fs::path dir = TempDir("bad");
+  const fs::path config = dir / "bad.yaml";
+  std::ifstream in(kPaper);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text.replace(text.find("gamma: 0.5"), 10, "gamma: 7");
+  std::ofstream(config) << text;
+  const fs::path out = dir / "out";
+  const CommandResult r = Crest("design " + config.string() + " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("bad.yaml:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("reset.gamma = 7 outside [0, 1]"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+  const CommandResult missing = Crest("design " + (dir / "nope.yaml").string());
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.out.find("nope.yaml: cannot be read"), std::string::npos) << missing.out;
+  EXPECT_EQ(Crest("design " + kPaper + " --eval-hz 10,-3").exit_code, 2);
+  fs::remove_all(dir);
+}
+
+TEST(CrestDf, CleggElementJson) {
+  const fs::path dir = TempDir("df");
+  std::ofstream(dir / "clegg.yaml") << "A: [[0]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\ngamma: 0\n";
+  const CommandResult r = Crest("df " + (dir / "clegg.yaml").string() + " --eval-hz 1,10 --harmonics 5 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["points"].size(), 2u);
+  const auto& p = j["points"][0];
+  EXPECT_NEAR(p["phase_lead_deg"].get<double>(), 51.854, 1e-3);
+  ASSERT_EQ(p["harmonics"].size(), 3u);
+  EXPECT_EQ(p["harmonics"][2]["n"], 5);
+  for (const char* key : {"hz", "df", "linear", "phase_lead_deg", "harmonics"}) EXPECT_TRUE(p.contains(key));
+  std::ofstream(dir / "bad.yaml") << "A: [[0]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\ngamma: 0\nlabel: x\n";
+  const CommandResult bad = Crest("df " + (dir / "bad.yaml").string() + " --eval-hz 1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.out.find("unknown key label"), std::string::npos) << bad.out;
+  fs::remove_all(dir);
+}
+
+TEST(CrestBode, WritesSvgAndPng) {
+  const fs::path dir = TempDir("bode");
+  ASSERT_EQ(Crest("bode " + kPaper + " --out " + (dir / "b.svg").string() + " --p 1,0.5,0").exit_code, 0);
+  ASSERT_EQ(Crest("bode " + kPaper + " --out " + (dir / "b.png").string()).exit_code, 0);
+  EXPECT_GT(fs::file_size(dir / "b.svg"), 1000u);
+  EXPECT_GT(fs::file_size(dir / "b.png"), 1000u);
+  EXPECT_EQ(Crest("bode " + kPaper + " --out " + (dir / "b.pdf").string()).exit_code, 2);
+  fs::remove_all(dir);
+}
+
+}  // namespace

@@ -1,0 +1,83 @@
+#include "io/controller_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "common/errors.hpp"
+
+namespace crest::io {
+namespace {
+
+ControllerFile TableIController(crone::ResetStrategy strategy = crone::ResetStrategy::kLag) {
+  const crone::Plant plant = crone::Plant::FromModel(
+      crone::Zpk::FromPolynomials({0.5474}, {0.5718, 0.95, 146.3}, 2.5e-4));
+  const auto d = crone::DesignCroneReset(plant, crone::Crone1Spec{}, {strategy, 0.5, 0.5});
+  return {crone::Discretize(d, 20000.0), {{"nu", d.nu}}, nullptr};
+}
+
+TEST(ControllerFile, RoundTripIsBitIdentical) {
+  for (auto strategy : {crone::ResetStrategy::kLag, crone::ResetStrategy::kNone,
+                        crone::ResetStrategy::kIntegrator}) {
+    const ControllerFile original = TableIController(strategy);
+    const std::filesystem::path path =
+        std::filesystem::temp_directory_path() / ("crest-controller-test-" + std::to_string(::getpid()) + ".json");
+    SaveControllerFile(path, original);
+    const ControllerFile loaded = LoadControllerFile(path);
+    std::filesystem::remove(path);
+    const auto& a = original.controller;
+    const auto& b = loaded.controller;
+    EXPECT_EQ(a.nonreset.gain, b.nonreset.gain);
+    ASSERT_EQ(a.nonreset.sections.size(), b.nonreset.sections.size());
+    for (size_t i = 0; i < a.nonreset.sections.size(); ++i) {
+      EXPECT_EQ(a.nonreset.sections[i].b0, b.nonreset.sections[i].b0);
+      EXPECT_EQ(a.nonreset.sections[i].b1, b.nonreset.sections[i].b1);
+      EXPECT_EQ(a.nonreset.sections[i].a2, b.nonreset.sections[i].a2);
+    }
+    EXPECT_EQ(a.reset.Ad, b.reset.Ad);
+    EXPECT_EQ(a.reset.Bd, b.reset.Bd);
+    EXPECT_EQ(a.reset.C, b.reset.C);
+    EXPECT_EQ(a.reset.reset_matrix, b.reset.reset_matrix);
+    EXPECT_EQ(a.reset_base.A, b.reset_base.A);
+    EXPECT_EQ(a.strategy, b.strategy);
+    // Same numbers, same outputs.
+    crone::DiscreteResetController ra(a), rb(b);
+    for (int k = 0; k < 2000; ++k) {
+      const double e = std::sin(0.013 * k);
+      ASSERT_EQ(ra.Step(e), rb.Step(e)) << k;
+    }
+  }
+}
+
+TEST(ControllerFile, MalformedFilesAreRefusedWithTheirKey) {
+  nlohmann::json j = ControllerToJson(TableIController());
+  auto error = [](const nlohmann::json& doc) {
+    try {
+      ControllerFromJson(doc, "c.json");
+    } catch (const InvalidSpec& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  nlohmann::json bad = j;
+  bad["reset"]["gamma"] = 2.0;
+  EXPECT_EQ(error(bad), "c.json: reset.gamma = 2 outside [0, 1]");
+  bad = j;
+  bad["reset"]["Ad"] = {{1.0, 0.0}};
+  EXPECT_NE(error(bad).find("reset (Ad, Bd, C, D): A is 1x2, not square"), std::string::npos) << error(bad);
+  bad = j;
+  bad["sample_rate_hz"] = "fast";
+  EXPECT_EQ(error(bad), "c.json: sample_rate_hz = \"fast\" is not a finite number");
+  bad = j;
+  bad["format"] = "something";
+  EXPECT_NE(error(bad).find("not a crest controller file"), std::string::npos);
+  bad = j;
+  bad["nonreset"]["sections"][0]["a"] = {2.0, 0.1, 0.2};
+  EXPECT_NE(error(bad).find("nonreset.sections[0] must have"), std::string::npos) << error(bad);
+  bad = j;
+  bad["reset"].erase("base");
+  EXPECT_EQ(error(bad), "c.json: missing key reset.base");
+}
+
+}  // namespace
+}  // namespace crest::io
