@@ -14,8 +14,9 @@ function(crest_add_test name)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
 endfunction()
 
-add_library(crest_test_support support/alloc_counter.cpp support/paper.cpp)
+add_library(crest_test_support support/alloc_counter.cpp support/paper.cpp support/run_command.cpp)
 target_include_directories(crest_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(crest_test_support PRIVATE CREST_EXECUTABLE="$<TARGET_FILE:crest>")
 target_link_libraries(crest_test_support PUBLIC crest::crone_core GTest::gtest)
 crest_set_warnings(crest_test_support)
 
@@ -33,6 +34,10 @@ crest_add_test(crone_design_test
 crest_add_test(crone_sim_test
   SOURCES unit/crone/sim/discrete_controller_test.cpp unit/crone/sim/harmonics_test.cpp
   LIBS crest::crone_sim)
+crest_add_test(crone_stability_test
+  SOURCES unit/crone/stability/sdp_test.cpp unit/crone/stability/closed_loop_test.cpp
+          unit/crone/stability/certificate_test.cpp
+  LIBS crest::crone_stability)
 crest_add_test(io_test
   SOURCES unit/io/design_config_test.cpp unit/io/controller_file_test.cpp
           unit/io/element_file_test.cpp
@@ -40,7 +45,8 @@ crest_add_test(io_test
 crest_add_test(consistency_test
   SOURCES consistency/df_vs_simulation_test.cpp
   LIBS crest::crone_sim)
-crest_add_test(cli_test SOURCES cli/design_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test crest)
 
 # Second opinions from an independent implementation (Debian's python3 with numpy and scipy).

@@ -1,7 +1,7 @@
 # File formats: strict YAML parameters, design configs, controller files, design reports.
 crest_add_library(NAME io
   SOURCES strict_yaml.cpp design_config.cpp json_util.cpp controller_file.cpp design_report.cpp
-          element_file.cpp
+          element_file.cpp certificate_json.cpp
   HEADERS strict_yaml.hpp strict_yaml_inl.hpp design_config.hpp json_util.hpp controller_file.hpp
-          design_report.hpp element_file.hpp
-  DEPS crest::crone_sim yaml-cpp nlohmann_json::nlohmann_json)
+          design_report.hpp element_file.hpp certificate_json.hpp
+  DEPS crest::crone_sim crest::crone_stability yaml-cpp nlohmann_json::nlohmann_json)

@@ -101,6 +101,7 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
   d.lowpass_order = design.Integer("lowpass_order", d.lowpass_order);
   d.oustaloup_cells = design.Integer("oustaloup_cells", d.oustaloup_cells);
   d.include_delay_in_design = design.Boolean("include_delay_in_design", d.include_delay_in_design);
+  d.gain_factor = design.Number("gain_factor", d.gain_factor);
   if (design.Has("c0_gain")) {
     const std::string gain = design.String("c0_gain");
     const auto parsed = crone::ParseC0Gain(gain);
@@ -131,6 +132,16 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
     if (method != "tustin") disc->Fail("method", "discretization.method = " + method + " must be tustin");
     c.prewarp_hz = disc->OptionalNumber("prewarp_hz");
     disc->Finish();
+  }
+
+  if (auto stability = root.OptionalMap("stability")) {
+    const std::string delay = stability->String("delay", "ignore");
+    try {
+      c.stability_delay = crone::DelayTreatment::Parse(delay);
+    } catch (const InvalidSpec& e) {
+      stability->Fail("delay", e.what());
+    }
+    stability->Finish();
   }
 
   WithSource(c.source, [&] {

@@ -9,6 +9,7 @@
 //   reset: { strategy: lag, gamma: 0.5, p: 0.5 }
 //   sample_rate_hz: 20000
 //   discretization: { prewarp_hz: 100 }        # optional; Tustin without prewarp by default
+//   stability: { delay: ignore }                 # optional; or pade:N (the certificate's delay model)
 //
 // plant may instead (or also) give `frequency_data: FILE.csv` (columns hz, magnitude, phase_deg,
 // with a header line; the delay is in the data and delay_s says how large it is); the design then
@@ -22,6 +23,7 @@
 
 #include "crone/core/plant.hpp"
 #include "crone/design/crone1.hpp"
+#include "crone/stability/closed_loop.hpp"
 #include "io/strict_yaml.hpp"
 
 namespace crest::io {
@@ -34,6 +36,7 @@ struct DesignConfig {
   crone::ResetSpec reset;
   double sample_rate_hz = 0.0;
   std::optional<double> prewarp_hz;
+  crone::DelayTreatment stability_delay;  // how the certificate treats the plant delay
 };
 
 // Throws InvalidSpec "file:line: key = value ..." for any bad, missing or unknown key.

@@ -1,41 +1,22 @@
 // The crest executable end to end: JSON contracts, exit codes, and no partial output on errors.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "support/run_command.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
+using crest::test::CommandResult;
+using crest::test::Crest;
 
-struct CommandResult {
-  int exit_code;
-  std::string out;  // stdout and stderr
-};
-
-CommandResult Crest(const std::string& args) {
-  const std::string command = std::string(CREST_EXECUTABLE) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+fs::path TempDir(const std::string& name) { return crest::test::TempDir("cli-" + name); }
 
 const std::string kPaper = std::string(CREST_SOURCE_DIR) + "/deploy/designs/paper_table1.yaml";
-
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("crest-cli-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 TEST(CrestDesign, JsonHasTheIssueFields) {
   const CommandResult r = Crest("design " + kPaper + " --json --eval-hz 10,100,1000");
@@ -50,6 +31,8 @@ TEST(CrestDesign, JsonHasTheIssueFields) {
   ASSERT_EQ(j["eval"].size(), 3u);
   for (const auto& e : j["eval"])
     for (const char* key : {"hz", "nonreset", "reset_df", "open_loop"}) EXPECT_TRUE(e.contains(key)) << key;
+  // The certificate status travels with the design.
+  EXPECT_TRUE(j["certificate"]["certified"].get<bool>());
   EXPECT_NEAR(j["nu"].get<double>(), 0.71087, 1e-5);
   EXPECT_NEAR(j["phase_lead_deg"].get<double>(), 10.5257, 1e-4);
   // The open loop at the crossover has unit gain: C0 was chosen for it.
@@ -68,6 +51,8 @@ TEST(CrestDesign, OutWritesTheReportFiles) {
   std::ifstream in(dir / "controller.json");
   const auto controller = nlohmann::json::parse(in);
   EXPECT_EQ(controller["format"], "crest-controller");
+  EXPECT_TRUE(controller["certificate"]["certified"].get<bool>());
+  EXPECT_EQ(controller["certificate"]["delay"], "ignore");
   EXPECT_EQ(controller["sample_rate_hz"], 20000.0);
   fs::remove_all(dir);
 }

@@ -5,3 +5,9 @@ add_executable(bench_design bench_design.cpp)
 target_compile_definitions(bench_design PRIVATE CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_design PRIVATE crest::io benchmark::benchmark benchmark::benchmark_main)
 crest_set_warnings(bench_design)
+
+# The stability certificate for Table I (target: solve under 100 ms).
+add_executable(bench_stability bench_stability.cpp)
+target_compile_definitions(bench_stability PRIVATE CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_stability PRIVATE crest::io benchmark::benchmark benchmark::benchmark_main)
+crest_set_warnings(bench_stability)

@@ -3,9 +3,12 @@
 #include <iostream>
 #include <sstream>
 
+#include "common/errors.hpp"
 #include "crest/bode.hpp"
 #include "crest/cli.hpp"
 #include "crone/sim/discrete_controller.hpp"
+#include "crone/stability/certificate.hpp"
+#include "io/certificate_json.hpp"
 #include "io/controller_file.hpp"
 #include "io/design_report.hpp"
 
@@ -102,8 +105,19 @@ int RunDesign(const DesignOptions& o) {
   });
   const DesignAnalysis analysis = AnalyzeDesign(design, config.plant);
   nlohmann::json report = io::DesignToJson(config, design, analysis, o.eval_hz);
+  // The certificate travels with the controller: the controller component refuses a file that
+  // does not carry a passing one.
+  try {
+    const StabilityCertificate cert = CertifyDesign(design, config.plant_model, config.stability_delay);
+    report["certificate"] = io::CertificateToJson(cert);
+    controller.certificate = io::CertificateSummaryJson(cert);
+  } catch (const InvalidSpec& e) {
+    report["certificate"] = {{"certified", false}, {"status", "not_computed"}, {"reason", e.what()}};
+    controller.certificate = report["certificate"];
+  }
   controller.design = report;
   controller.design.erase("eval");
+  controller.design.erase("certificate");
 
   if (!o.out.empty()) {
     // Everything is computed before the first file is written; each file is written atomically.

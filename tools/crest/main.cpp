@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   crest::cli::AddDesignCommand(app, &exit_code);
   crest::cli::AddDfCommand(app, &exit_code);
   crest::cli::AddBodeCommand(app, &exit_code);
+  crest::cli::AddStabilityCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

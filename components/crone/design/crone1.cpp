@@ -79,6 +79,8 @@ void Crone1Spec::Validate() const {
     Fail("design.integrator_order", integrator_order, "must be in 0..4");
   if (lowpass_order < 0 || lowpass_order > 4)
     Fail("design.lowpass_order", lowpass_order, "must be in 0..4");
+  if (!std::isfinite(gain_factor) || gain_factor <= 0.0)
+    Fail("design.gain_factor", gain_factor, "must be a positive number");
   if (oustaloup_cells < 1 || oustaloup_cells > 32)
     Fail("design.oustaloup_cells", oustaloup_cells, "must be in 1..32");
 }
@@ -220,7 +222,7 @@ CroneResetDesign DesignCroneReset(const Plant& plant, const Crone1Spec& spec,
   const double reset_gain = spec.c0_gain == C0Gain::kDescribingFunction
                                 ? std::abs(d.ResetResponse(wcg))
                                 : d.reset_base_tf.Magnitude(wcg);
-  d.c0 = 1.0 / (unit.Magnitude(wcg) * reset_gain * plant.Magnitude(wcg));
+  d.c0 = spec.gain_factor / (unit.Magnitude(wcg) * reset_gain * plant.Magnitude(wcg));
   d.nonreset = unit * d.c0;
   return d;
 }

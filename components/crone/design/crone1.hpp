@@ -55,6 +55,9 @@ struct Crone1Spec {
   // Gain used for C0: the describing-function gain of Sigma*_r at w_cg (reproduces the paper) or
   // its linear base gain.
   C0Gain c0_gain = C0Gain::kDescribingFunction;
+  // Multiplies C0 after it is chosen for unit loop gain at w_cg (gain-margin and robustness
+  // studies); 1 leaves the design as specified.
+  double gain_factor = 1.0;
 
   // Throws InvalidSpec naming the key ("design.lead_corner_hz") and value.
   void Validate() const;

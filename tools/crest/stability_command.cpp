@@ -1,0 +1,86 @@
+// crest stability CONFIG.yaml [--json] [--delay ignore|pade:N]
+#include <cstdio>
+#include <iostream>
+
+#include "common/errors.hpp"
+#include "crest/cli.hpp"
+#include "crone/stability/certificate.hpp"
+#include "io/certificate_json.hpp"
+#include "io/design_config.hpp"
+
+namespace crest::cli {
+namespace {
+
+using namespace crest::crone;
+
+struct StabilityOptions {
+  std::string config;
+  bool json = false;
+  std::string delay;
+};
+
+std::string Interval(const nlohmann::json& j) {
+  if (j.is_null()) return "empty (no beta works)";
+  auto end = [](const nlohmann::json& x) { return x.is_number() ? std::to_string(x.get<double>()) : x.get<std::string>(); };
+  return "(" + end(j[0]) + ", " + end(j[1]) + ")";
+}
+
+int RunStability(const StabilityOptions& o) {
+  io::DesignConfig config = io::LoadDesignConfig(o.config);
+  if (!o.delay.empty()) config.stability_delay = DelayTreatment::Parse(o.delay);
+  nlohmann::json j;
+  io::WithSource(config.source, [&] {
+    if (config.plant_model && config.plant_model->poles().empty()) {
+      throw InvalidSpec("plant.denominator",
+                        "plant has no states (its denominator is a constant): the stability "
+                        "certificate needs a dynamic, strictly proper plant model");
+    }
+    const CroneResetDesign design = DesignCroneReset(config.plant, config.design, config.reset);
+    j = io::CertificateToJson(CertifyDesign(design, config.plant_model, config.stability_delay));
+  });
+  j["source"] = config.source.name;
+  if (o.json) {
+    std::cout << j.dump(2) << "\n";
+  } else {
+    const auto& v = j["verification"];
+    std::cout << "crest stability " << config.source.name << "\n"
+              << "  certified           " << (j["certified"].get<bool>() ? "yes" : "NO") << " ("
+              << j["status"].get<std::string>() << ", " << j["method"].get<std::string>()
+              << ", delay: " << j["delay"].get<std::string>() << ")\n";
+    if (!j["reason"].is_null()) std::cout << "  reason              " << j["reason"].get<std::string>() << "\n";
+    std::cout << "  states              " << j["states"] << " (" << j["reset_states"] << " reset)\n"
+              << "  base linear loop    " << (j["base_linear_stable"].get<bool>() ? "stable" : "NOT stable") << "\n";
+    if (j["reset_states"].get<int>() > 0 && j["base_linear_stable"].get<bool>()) {
+      std::cout << "  margin t*           " << j["margin"] << "\n"
+                << "  beta, P_rho         " << j["beta"].dump() << ", " << j["p_rho"].dump() << "\n"
+                << "  eig P               " << j["p_eigenvalues"].dump() << "\n"
+                << "  verification        " << (v["passed"].get<bool>() ? "passed" : "FAILED")
+                << ": min eig P " << v["min_p_eigenvalue"] << ", max eig A'P+PA "
+                << v["max_lyapunov_eigenvalue"] << ", equality residual " << v["equality_residual"]
+                << ", " << v["resets"] << " simulated resets, worst dV/V at a reset "
+                << v["worst_reset_increase"] << "\n";
+      if (!j["frequency_domain"].is_null()) {
+        std::cout << "  beta/P_rho          " << j.value("beta_over_p_rho", 0.0) << "\n"
+                  << "  frequency domain    beta in " << Interval(j["frequency_domain"]["beta_interval"])
+                  << " for P_rho = 1\n"
+                  << "  LMI                 beta in " << Interval(j["lmi_beta_interval"]) << " for P_rho = 1\n"
+                  << "  methods agree       " << (j["methods_agree"].get<bool>() ? "yes" : "NO") << "\n";
+      }
+    }
+  }
+  return j["certified"].get<bool>() ? kOk : kNotCertified;
+}
+
+}  // namespace
+
+void AddStabilityCommand(CLI::App& app, int* exit_code) {
+  auto o = std::make_shared<StabilityOptions>();
+  CLI::App* cmd = app.add_subcommand("stability", "H_beta stability certificate of a design (Theorem 2)");
+  cmd->add_option("config", o->config, "design config (YAML)")->required();
+  cmd->add_flag("--json", o->json, "print the certificate as JSON");
+  cmd->add_option("--delay", o->delay, "plant delay in the LMI: ignore (paper) or pade:N (overrides the config)");
+  cmd->callback([o, exit_code] { *exit_code = Guard("stability", [&] { return RunStability(*o); }); });
+  cmd->footer("Exit code 0 when certified, 3 when not, 2 for bad input.");
+}
+
+}  // namespace crest::cli
