@@ -1,3 +1,4 @@
 add_subdirectory(common)
 add_subdirectory(crone)
 add_subdirectory(io)
+add_subdirectory(transport)

@@ -8,6 +8,8 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libsdp-dev liblapack-dev libblas-dev
+  libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless cyclonedds-dev cyclonedds-tools
+  libtinyxml2-dev iproute2
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox python3 python3-numpy python3-scipy
 )

@@ -1,0 +1,220 @@
+#pragma once
+// The crest transport: typed publishers and subscribers over plain message structs, with three
+// interchangeable backends chosen at run time.
+//
+//   memory      in-process, for composed deployments and tests
+//   fastdds     eProsima Fast DDS 2.9
+//   cyclonedds  Eclipse Cyclone DDS 0.10
+//
+// Nothing read from the wire is trusted: a subscriber drops and counts messages that fail
+// Validate (non-finite values, bad sizes), messages whose sample index goes backwards, and counts
+// gaps in the sample index. Reads say whether data is new, stale or missing (never silently
+// reused). No vendor type appears here.
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "transport/backend.hpp"
+#include "transport/validation.hpp"
+
+namespace crest::transport {
+
+enum class ReadStatus {
+  kNew,    // a sample not read before
+  kStale,  // nothing new since the last kNew; out holds that sample again
+  kNone,   // nothing received yet; out untouched
+};
+
+struct NetworkOptions {
+  // Address or interface name the DDS backends use ("lo", "127.0.0.1", "10.0.0.1", "eth0").
+  std::string interface = "lo";
+  // Unicast discovery peers (addresses); empty with multicast means multicast discovery only.
+  std::vector<std::string> peers{"127.0.0.1"};
+  bool multicast = false;
+  // Fast DDS shared memory between Fast DDS processes on one host (never crosses vendors).
+  bool shared_memory = true;
+};
+
+struct BusOptions {
+  std::string backend = "memory";  // memory | fastdds | cyclonedds
+  int domain_id = 0;
+  std::string partition = "crest";
+  // Folder holding fastdds.xml and cyclonedds.xml (deploy/qos).
+  std::filesystem::path qos_dir;
+  Mode mode = Mode::kLockstep;
+  // Realtime samples deadline = deadline_periods / sample_rate_hz (a watchdog).
+  double sample_rate_hz = 20000.0;
+  int deadline_periods = 4;
+  std::string participant_name = "crest";
+  NetworkOptions network;
+};
+
+// Counters of one subscriber.
+struct SubscriberStats {
+  uint64_t received = 0;          // messages taken from the backend
+  uint64_t accepted = 0;          // handed to the caller as kNew
+  uint64_t invalid_dropped = 0;   // failed Validate
+  uint64_t regressions_dropped = 0;  // sample index not beyond the last accepted
+  uint64_t sequence_gaps = 0;     // samples missing between accepted messages
+  uint64_t stale_reads = 0;       // reads that returned kStale
+  uint64_t deadline_missed = 0;   // from the backend's deadline watchdog
+  uint64_t liveliness_lost = 0;
+  const char* last_invalid = nullptr;  // why the last invalid message was dropped
+};
+
+class Bus;
+
+template <typename T>
+class Publisher {
+ public:
+  Publisher() = default;
+  // False when the backend refused the sample (never blocks longer than the QoS allows).
+  bool Write(const T& message) noexcept { return raw_ && raw_->Write(&message); }
+  int matched_readers() const noexcept { return raw_ ? raw_->matched_readers() : 0; }
+  explicit operator bool() const { return static_cast<bool>(raw_); }
+
+ private:
+  friend class Bus;
+  explicit Publisher(std::unique_ptr<RawWriter> raw) : raw_(std::move(raw)) {}
+  std::unique_ptr<RawWriter> raw_;
+};
+
+template <typename T>
+class Subscriber {
+ public:
+  Subscriber() = default;
+
+  // Takes the oldest valid sample not read before. Does not allocate for messages without strings.
+  ReadStatus Take(T& out) noexcept;
+  // As Take, waiting up to timeout for a new sample first.
+  ReadStatus Wait(T& out, std::chrono::nanoseconds timeout) noexcept;
+
+  const SubscriberStats& stats() noexcept;
+  // Writers this reader has matched. A writer may see a reader before the reader sees the writer,
+  // and a VOLATILE reader gets nothing written before it matched: wait for both sides.
+  int matched_writers() const noexcept { return raw_ ? raw_->events().matched_writers : 0; }
+  explicit operator bool() const { return static_cast<bool>(raw_); }
+
+ private:
+  friend class Bus;
+  explicit Subscriber(std::unique_ptr<RawReader> raw) : raw_(std::move(raw)) {}
+  bool Accept(const T& m) noexcept;
+
+  std::unique_ptr<RawReader> raw_;
+  T scratch_{};
+  T last_{};
+  bool has_last_ = false;
+  uint64_t next_k_ = 0;  // first index expected next (kPerSample, kBlock)
+  SubscriberStats stats_;
+};
+
+class Bus {
+ public:
+  // Throws InvalidSpec naming the option when the backend is unknown or not built, the QoS file
+  // is missing or malformed, or the domain id is outside 0..232.
+  static std::unique_ptr<Bus> Create(const BusOptions& options);
+  ~Bus();
+
+  // Endpoints must not outlive their Bus.
+  template <typename T>
+  Publisher<T> CreatePublisher(const std::string& topic = MessageTraits<T>::kTopic) {
+    return Publisher<T>(backend_->CreateWriter(Spec<T>(topic)));
+  }
+  template <typename T>
+  Subscriber<T> CreateSubscriber(const std::string& topic = MessageTraits<T>::kTopic) {
+    return Subscriber<T>(backend_->CreateReader(Spec<T>(topic)));
+  }
+
+  const BusOptions& options() const { return options_; }
+  QosPolicy Qos(TopicClass c) const { return backend_->Qos(c); }
+
+  // The backends this build has ("memory", "fastdds", "cyclonedds").
+  static std::vector<std::string> Backends();
+
+ private:
+  Bus(BusOptions options, std::unique_ptr<BusBackend> backend)
+      : options_(std::move(options)), backend_(std::move(backend)) {}
+  template <typename T>
+  TopicSpec Spec(const std::string& topic) const {
+    return {topic, MessageTraits<T>::kType, MessageTraits<T>::kClass, backend_->Qos(MessageTraits<T>::kClass)};
+  }
+
+  BusOptions options_;
+  std::unique_ptr<BusBackend> backend_;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+template <typename T>
+bool Subscriber<T>::Accept(const T& m) noexcept {
+  if (const char* problem = Validate(m)) {
+    ++stats_.invalid_dropped;
+    stats_.last_invalid = problem;
+    return false;
+  }
+  constexpr SequenceRule rule = MessageTraits<T>::kSequence;
+  if constexpr (rule == SequenceRule::kNone) {
+    return true;
+  } else {
+    if (has_last_ && m.k < next_k_) {
+      ++stats_.regressions_dropped;
+      return false;
+    }
+    if constexpr (rule != SequenceRule::kIncreasing) {
+      if (has_last_ && m.k > next_k_) stats_.sequence_gaps += m.k - next_k_;
+    }
+    if constexpr (rule == SequenceRule::kBlock) {
+      next_k_ = m.k + m.count;
+    } else {
+      next_k_ = m.k + 1;
+    }
+    return true;
+  }
+}
+
+template <typename T>
+ReadStatus Subscriber<T>::Take(T& out) noexcept {
+  if (!raw_) return ReadStatus::kNone;
+  while (raw_->TakeNext(&scratch_)) {
+    ++stats_.received;
+    if (!Accept(scratch_)) continue;
+    ++stats_.accepted;
+    last_ = scratch_;
+    has_last_ = true;
+    out = last_;
+    return ReadStatus::kNew;
+  }
+  if (!has_last_) return ReadStatus::kNone;
+  ++stats_.stale_reads;
+  out = last_;
+  return ReadStatus::kStale;
+}
+
+template <typename T>
+ReadStatus Subscriber<T>::Wait(T& out, std::chrono::nanoseconds timeout) noexcept {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    const uint64_t stale = stats_.stale_reads;
+    const ReadStatus s = Take(out);
+    if (s == ReadStatus::kNew) return s;
+    // Undo the stale count of this internal poll: only the final answer counts.
+    stats_.stale_reads = stale;
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline || !raw_->WaitForData(deadline - now)) return Take(out);
+  }
+}
+
+template <typename T>
+const SubscriberStats& Subscriber<T>::stats() noexcept {
+  if (raw_) {
+    const ReaderEvents e = raw_->events();
+    stats_.deadline_missed = e.deadline_missed;
+    stats_.liveliness_lost = e.liveliness_lost;
+  }
+  return stats_;
+}
+
+}  // namespace crest::transport

@@ -1,0 +1,277 @@
+#include "transport/cyclonedds/cyclonedds_backend.hpp"
+
+#include <dds/dds.h>
+
+#include <arpa/inet.h>
+
+#include <condition_variable>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <type_traits>
+
+#include "common/errors.hpp"
+#include "crest.h"
+#include "transport/bus.hpp"
+
+namespace crest::transport {
+namespace {
+
+// Field-by-field conversion between the plain structs and idlc's C structs, with compile-time
+// checks that the IDL and messages.hpp agree on every field's type and array size.
+#define CREST_CYC_OUT_S(type, name)                                   \
+  static_assert(std::is_same_v<decltype(out.name), type>, #name);     \
+  out.name = in.name;
+#define CREST_CYC_OUT_A(type, name, size)                                              \
+  static_assert(sizeof(out.name) == sizeof(type) * size &&                             \
+                std::is_same_v<std::remove_extent_t<decltype(out.name)>, type>, #name); \
+  std::memcpy(out.name, in.name.data(), sizeof(out.name));
+#define CREST_CYC_OUT_STR(name) out.name = const_cast<char*>(in.name.c_str());
+#define CREST_CYC_IN_S(type, name) out.name = in.name;
+#define CREST_CYC_IN_A(type, name, size) std::memcpy(out.name.data(), in.name, sizeof(in.name));
+#define CREST_CYC_IN_STR(name) out.name = in.name ? in.name : "";
+#define CREST_CYC_CONVERSION(Name)                                                          \
+  [[maybe_unused]] void ToWire(const messages::Name& in, crest_msg_##Name& out) {           \
+    CREST_FIELDS_##Name(CREST_CYC_OUT_S, CREST_CYC_OUT_A, CREST_CYC_OUT_STR)                \
+  }                                                                                         \
+  [[maybe_unused]] void FromWire(const crest_msg_##Name& in, messages::Name& out) {         \
+    CREST_FIELDS_##Name(CREST_CYC_IN_S, CREST_CYC_IN_A, CREST_CYC_IN_STR)                   \
+  }
+CREST_MESSAGES(CREST_CYC_CONVERSION)
+#undef CREST_CYC_CONVERSION
+
+dds_duration_t ToCyclone(const std::optional<std::chrono::nanoseconds>& d) {
+  return d ? static_cast<dds_duration_t>(d->count()) : DDS_INFINITY;
+}
+
+dds_qos_t* ToCyclone(const QosPolicy& p) {
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, p.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT, DDS_SECS(1));
+  dds_qset_history(q, p.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, p.depth);
+  if (p.keep_all && p.max_samples > 0) dds_qset_resource_limits(q, p.max_samples, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  dds_qset_durability(q, p.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  dds_qset_deadline(q, ToCyclone(p.deadline));
+  dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, ToCyclone(p.liveliness_lease));
+  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(q, 1, &xcdr1);
+  return q;
+}
+
+struct Listener {
+  std::mutex mutex;
+  std::condition_variable cv;
+  uint64_t arrivals = 0;
+  std::atomic<uint64_t> deadline_missed{0};
+  std::atomic<uint64_t> liveliness_lost{0};
+  std::atomic<int> matched{0};
+};
+
+void OnDataAvailable(dds_entity_t, void* arg) {
+  auto* l = static_cast<Listener*>(arg);
+  {
+    std::lock_guard<std::mutex> lock(l->mutex);
+    ++l->arrivals;
+  }
+  l->cv.notify_one();
+}
+void OnDeadlineMissed(dds_entity_t, const dds_requested_deadline_missed_status_t s, void* arg) {
+  static_cast<Listener*>(arg)->deadline_missed = s.total_count;
+}
+void OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t s, void* arg) {
+  if (s.not_alive_count_change > 0) static_cast<Listener*>(arg)->liveliness_lost += static_cast<uint64_t>(s.not_alive_count_change);
+}
+void OnMatched(dds_entity_t, const dds_subscription_matched_status_t s, void* arg) {
+  static_cast<Listener*>(arg)->matched = static_cast<int>(s.current_count);
+}
+
+template <typename Plain, typename Wire>
+class CycloneWriter : public RawWriter {
+ public:
+  explicit CycloneWriter(dds_entity_t writer) : writer_(writer) {}
+  ~CycloneWriter() override { dds_delete(writer_); }
+  bool Write(const void* message) noexcept override {
+    Wire wire{};
+    ToWire(*static_cast<const Plain*>(message), wire);
+    return dds_write(writer_, &wire) == DDS_RETCODE_OK;
+  }
+  int matched_readers() const noexcept override {
+    dds_publication_matched_status_t s{};
+    dds_get_publication_matched_status(writer_, &s);
+    return static_cast<int>(s.current_count);
+  }
+
+ private:
+  dds_entity_t writer_;
+};
+
+template <typename Plain, typename Wire>
+class CycloneReader : public RawReader {
+ public:
+  CycloneReader(dds_entity_t reader, std::unique_ptr<Listener> listener, const dds_topic_descriptor_t* desc)
+      : reader_(reader), listener_(std::move(listener)), desc_(desc) {}
+  ~CycloneReader() override {
+    dds_delete(reader_);
+    // Strings taken into wire_ were allocated by Cyclone.
+    dds_sample_free(&wire_, desc_, DDS_FREE_CONTENTS);
+  }
+  bool TakeNext(void* message) noexcept override {
+    void* samples[1] = {&wire_};
+    dds_sample_info_t info;
+    while (dds_take(reader_, samples, &info, 1, 1) == 1) {
+      if (!info.valid_data) continue;
+      FromWire(wire_, *static_cast<Plain*>(message));
+      return true;
+    }
+    return false;
+  }
+  bool WaitForData(std::chrono::nanoseconds timeout) noexcept override {
+    std::unique_lock<std::mutex> lock(listener_->mutex);
+    const uint64_t seen = listener_->arrivals;
+    return listener_->cv.wait_for(lock, timeout, [&] { return listener_->arrivals != seen; });
+  }
+  ReaderEvents events() const noexcept override {
+    return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(), listener_->matched.load()};
+  }
+
+ private:
+  dds_entity_t reader_;
+  std::unique_ptr<Listener> listener_;
+  const dds_topic_descriptor_t* desc_;
+  Wire wire_{};
+};
+
+// A process creates each Cyclone domain once, with the configuration of its first Bus.
+struct Domains {
+  std::mutex mutex;
+  std::map<int, std::pair<dds_entity_t, int>> domains;  // id -> (entity, users)
+};
+Domains& GetDomains() {
+  static Domains d;
+  return d;
+}
+
+std::string DomainConfig(const BusOptions& o) {
+  in_addr probe{};
+  const bool is_address = inet_pton(AF_INET, o.network.interface.c_str(), &probe) == 1;
+  std::ostringstream x;
+  x << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface "
+    << (is_address ? "address" : "name") << "=\"" << o.network.interface << "\"/></Interfaces>"
+    << "<AllowMulticast>" << (o.network.multicast ? "true" : "false") << "</AllowMulticast></General>"
+    << "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>";
+  if (!o.network.peers.empty()) {
+    x << "<Peers>";
+    for (const std::string& p : o.network.peers) x << "<Peer address=\"" << p << "\"/>";
+    x << "</Peers>";
+  }
+  x << "</Discovery><Tracing><Verbosity>warning</Verbosity></Tracing></Domain></CycloneDDS>";
+  return x.str();
+}
+
+class CycloneDdsBackend : public BusBackend {
+ public:
+  CycloneDdsBackend(const BusOptions& o, QosTable qos) : domain_id_(o.domain_id), qos_(std::move(qos)) {
+    {
+      Domains& d = GetDomains();
+      std::lock_guard<std::mutex> lock(d.mutex);
+      auto& slot = d.domains[domain_id_];
+      if (slot.second == 0) {
+        const std::string config = DomainConfig(o);
+        slot.first = dds_create_domain(static_cast<dds_domainid_t>(domain_id_), config.c_str());
+        if (slot.first < 0) {
+          d.domains.erase(domain_id_);
+          throw InvalidSpec("bus: Cyclone DDS could not create domain " + std::to_string(domain_id_) + ": " +
+                            dds_strretcode(slot.first));
+        }
+      }
+      ++slot.second;
+    }
+    dds_qos_t* pq = dds_create_qos();
+    dds_qset_entity_name(pq, o.participant_name.c_str());
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id_), pq, nullptr);
+    dds_delete_qos(pq);
+    if (participant_ < 0) throw InvalidSpec(std::string("bus: Cyclone DDS could not create a participant: ") + dds_strretcode(participant_));
+    dds_qos_t* part = dds_create_qos();
+    dds_qset_partition1(part, o.partition.c_str());
+    publisher_ = dds_create_publisher(participant_, part, nullptr);
+    subscriber_ = dds_create_subscriber(participant_, part, nullptr);
+    dds_delete_qos(part);
+  }
+
+  ~CycloneDdsBackend() override {
+    dds_delete(participant_);
+    Domains& d = GetDomains();
+    std::lock_guard<std::mutex> lock(d.mutex);
+    auto it = d.domains.find(domain_id_);
+    if (it != d.domains.end() && --it->second.second == 0) {
+      dds_delete(it->second.first);
+      d.domains.erase(it);
+    }
+  }
+
+  QosPolicy Qos(TopicClass c) const override { return qos_.at(c); }
+
+  std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) override {
+    switch (spec.type) {
+#define CREST_CYC_WRITER(Name)                                                                       \
+  case messages::MessageType::k##Name: {                                                             \
+    dds_qos_t* q = ToCyclone(spec.qos);                                                              \
+    const dds_entity_t w = dds_create_writer(publisher_, Topic(&crest_msg_##Name##_desc, spec.topic), q, nullptr); \
+    dds_delete_qos(q);                                                                               \
+    if (w < 0) throw InvalidSpec("bus: Cyclone DDS could not create a writer for " + spec.topic + ": " + dds_strretcode(w)); \
+    return std::make_unique<CycloneWriter<messages::Name, crest_msg_##Name>>(w);                     \
+  }
+      CREST_MESSAGES(CREST_CYC_WRITER)
+#undef CREST_CYC_WRITER
+    }
+    return nullptr;
+  }
+
+  std::unique_ptr<RawReader> CreateReader(const TopicSpec& spec) override {
+    switch (spec.type) {
+#define CREST_CYC_READER(Name)                                                                       \
+  case messages::MessageType::k##Name: {                                                             \
+    auto listener = std::make_unique<Listener>();                                                    \
+    dds_listener_t* l = dds_create_listener(listener.get());                                         \
+    dds_lset_data_available(l, OnDataAvailable);                                                     \
+    dds_lset_requested_deadline_missed(l, OnDeadlineMissed);                                         \
+    dds_lset_liveliness_changed(l, OnLiveliness);                                                    \
+    dds_lset_subscription_matched(l, OnMatched);                                                     \
+    dds_qos_t* q = ToCyclone(spec.qos);                                                              \
+    const dds_entity_t r = dds_create_reader(subscriber_, Topic(&crest_msg_##Name##_desc, spec.topic), q, l); \
+    dds_delete_qos(q);                                                                               \
+    dds_delete_listener(l);                                                                          \
+    if (r < 0) throw InvalidSpec("bus: Cyclone DDS could not create a reader for " + spec.topic + ": " + dds_strretcode(r)); \
+    return std::make_unique<CycloneReader<messages::Name, crest_msg_##Name>>(r, std::move(listener), &crest_msg_##Name##_desc); \
+  }
+      CREST_MESSAGES(CREST_CYC_READER)
+#undef CREST_CYC_READER
+    }
+    return nullptr;
+  }
+
+ private:
+  dds_entity_t Topic(const dds_topic_descriptor_t* desc, const std::string& name) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    const dds_entity_t t = dds_create_topic(participant_, desc, name.c_str(), nullptr, nullptr);
+    if (t < 0) throw InvalidSpec("bus: Cyclone DDS could not create topic " + name + ": " + dds_strretcode(t));
+    topics_[name] = t;
+    return t;
+  }
+
+  int domain_id_;
+  QosTable qos_;
+  dds_entity_t participant_ = 0, publisher_ = 0, subscriber_ = 0;
+  std::mutex mutex_;
+  std::map<std::string, dds_entity_t> topics_;
+};
+
+}  // namespace
+
+std::unique_ptr<BusBackend> CreateCycloneDdsBackend(const BusOptions& options, QosTable qos) {
+  return std::make_unique<CycloneDdsBackend>(options, std::move(qos));
+}
+
+}  // namespace crest::transport

@@ -1,0 +1,337 @@
+#include "transport/fastdds/fastdds_backend.hpp"
+
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+
+#include <condition_variable>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <map>
+#include <mutex>
+#include <set>
+#include <type_traits>
+
+#include "common/errors.hpp"
+#include "crestPubSubTypes.h"
+#include "transport/bus.hpp"
+
+namespace crest::transport {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::rtps::IPLocator;
+using eprosima::fastrtps::rtps::Locator_t;
+
+// Field-by-field conversion between the plain structs and fastddsgen's classes, with compile-time
+// checks that the IDL and messages.hpp agree on every field's type and array size.
+#define CREST_FAST_OUT_S(type, name)                                                 \
+  static_assert(std::is_same_v<std::decay_t<decltype(out.name())>, type>, #name);   \
+  out.name(in.name);
+#define CREST_FAST_OUT_A(type, name, size)                                                        \
+  static_assert(std::is_same_v<std::decay_t<decltype(out.name())>, std::array<type, size>>, #name); \
+  out.name(in.name);
+#define CREST_FAST_OUT_STR(name) out.name(in.name);
+#define CREST_FAST_IN_S(type, name) out.name = in.name();
+#define CREST_FAST_IN_A(type, name, size) out.name = in.name();
+#define CREST_FAST_IN_STR(name) out.name = in.name();
+#define CREST_FAST_CONVERSION(Name)                                                            \
+  [[maybe_unused]] void ToWire(const messages::Name& in, crest::msg::Name& out) {              \
+    CREST_FIELDS_##Name(CREST_FAST_OUT_S, CREST_FAST_OUT_A, CREST_FAST_OUT_STR)                \
+  }                                                                                            \
+  [[maybe_unused]] void FromWire(const crest::msg::Name& in, messages::Name& out) {            \
+    CREST_FIELDS_##Name(CREST_FAST_IN_S, CREST_FAST_IN_A, CREST_FAST_IN_STR)                   \
+  }
+CREST_MESSAGES(CREST_FAST_CONVERSION)
+#undef CREST_FAST_CONVERSION
+
+std::optional<std::chrono::nanoseconds> ToDuration(const eprosima::fastrtps::Duration_t& d) {
+  if (d == eprosima::fastrtps::c_TimeInfinite) return std::nullopt;
+  return std::chrono::seconds(d.seconds) + std::chrono::nanoseconds(d.nanosec);
+}
+
+eprosima::fastrtps::Duration_t FromDuration(std::chrono::nanoseconds d) {
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(d.count() / 1000000000),
+                                        static_cast<uint32_t>(d.count() % 1000000000));
+}
+
+template <typename Q>
+QosPolicy ToPolicy(const Q& q) {
+  QosPolicy p;
+  p.reliable = q.reliability().kind == dds::RELIABLE_RELIABILITY_QOS;
+  p.keep_all = q.history().kind == dds::KEEP_ALL_HISTORY_QOS;
+  p.depth = p.keep_all ? 1 : q.history().depth;
+  p.max_samples = p.keep_all ? q.resource_limits().max_samples : -1;
+  p.transient_local = q.durability().kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  p.deadline = ToDuration(q.deadline().period);
+  p.liveliness_lease = ToDuration(q.liveliness().lease_duration);
+  return p;
+}
+
+// The IPv4 address of an interface name ("lo"), or the text itself when it is an address.
+std::string InterfaceAddress(const std::string& interface) {
+  in_addr probe{};
+  if (inet_pton(AF_INET, interface.c_str(), &probe) == 1) return interface;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) throw InvalidSpec("bus.network.interface: cannot list network interfaces");
+  std::string found;
+  for (ifaddrs* i = list; i; i = i->ifa_next) {
+    if (i->ifa_addr && i->ifa_addr->sa_family == AF_INET && interface == i->ifa_name) {
+      char buf[INET_ADDRSTRLEN];
+      inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, buf, sizeof buf);
+      found = buf;
+      break;
+    }
+  }
+  freeifaddrs(list);
+  if (found.empty()) throw InvalidSpec("bus.network.interface: no IPv4 interface named '" + interface + "'");
+  return found;
+}
+
+class Listener : public dds::DataReaderListener {
+ public:
+  void on_data_available(dds::DataReader*) override {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      ++arrivals;
+    }
+    cv.notify_one();
+  }
+  void on_requested_deadline_missed(dds::DataReader*, const dds::RequestedDeadlineMissedStatus& s) override {
+    deadline_missed = static_cast<uint64_t>(s.total_count);
+  }
+  void on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) override {
+    if (s.not_alive_count_change > 0) liveliness_lost += static_cast<uint64_t>(s.not_alive_count_change);
+  }
+  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
+    matched = s.current_count;
+  }
+
+  std::mutex mutex;
+  std::condition_variable cv;
+  uint64_t arrivals = 0;
+  std::atomic<uint64_t> deadline_missed{0};
+  std::atomic<uint64_t> liveliness_lost{0};
+  std::atomic<int> matched{0};
+};
+
+template <typename Plain, typename Wire>
+class FastWriter : public RawWriter {
+ public:
+  FastWriter(dds::Publisher* publisher, dds::DataWriter* writer) : publisher_(publisher), writer_(writer) {}
+  ~FastWriter() override { publisher_->delete_datawriter(writer_); }
+  bool Write(const void* message) noexcept override {
+    ToWire(*static_cast<const Plain*>(message), wire_);
+    return writer_->write(&wire_);
+  }
+  int matched_readers() const noexcept override {
+    dds::PublicationMatchedStatus s;
+    writer_->get_publication_matched_status(s);
+    return s.current_count;
+  }
+
+ private:
+  dds::Publisher* publisher_;
+  dds::DataWriter* writer_;
+  Wire wire_;
+};
+
+template <typename Plain, typename Wire>
+class FastReader : public RawReader {
+ public:
+  FastReader(dds::Subscriber* subscriber, dds::DataReader* reader, std::unique_ptr<Listener> listener)
+      : subscriber_(subscriber), reader_(reader), listener_(std::move(listener)) {}
+  // The reader goes first: its listener must outlive it.
+  ~FastReader() override { subscriber_->delete_datareader(reader_); }
+  bool TakeNext(void* message) noexcept override {
+    dds::SampleInfo info;
+    while (reader_->take_next_sample(&wire_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;  // dispose or unregister notices carry no data
+      FromWire(wire_, *static_cast<Plain*>(message));
+      return true;
+    }
+    return false;
+  }
+  bool WaitForData(std::chrono::nanoseconds timeout) noexcept override {
+    // on_data_available fires only for new arrivals: the caller drains first, then waits.
+    std::unique_lock<std::mutex> lock(listener_->mutex);
+    const uint64_t seen = listener_->arrivals;
+    if (reader_->get_unread_count() > 0) return true;
+    return listener_->cv.wait_for(lock, timeout, [&] { return listener_->arrivals != seen; });
+  }
+  ReaderEvents events() const noexcept override {
+    return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(), listener_->matched.load()};
+  }
+
+ private:
+  dds::Subscriber* subscriber_;
+  dds::DataReader* reader_;
+  std::unique_ptr<Listener> listener_;
+  Wire wire_;
+};
+
+class FastDdsBackend : public BusBackend {
+ public:
+  explicit FastDdsBackend(const BusOptions& o) : options_(o) {
+    auto* factory = dds::DomainParticipantFactory::get_instance();
+    const std::filesystem::path qos_file = o.qos_dir / "fastdds.xml";
+    LoadProfiles(qos_file);
+
+    dds::DomainParticipantQos pqos = dds::PARTICIPANT_QOS_DEFAULT;
+    pqos.name(o.participant_name);
+    pqos.transport().use_builtin_transports = false;
+    const std::string address = InterfaceAddress(o.network.interface);
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    udp->interfaceWhiteList.push_back(address);
+    udp->maxInitialPeersRange = 32;  // enough participants per host for mixed-vendor deployments
+    pqos.transport().user_transports.push_back(udp);
+    if (o.network.shared_memory) {
+      pqos.transport().user_transports.push_back(
+          std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+    }
+    auto& builtin = pqos.wire_protocol().builtin;
+    for (const std::string& peer : o.network.peers) {
+      Locator_t locator;
+      if (!IPLocator::setIPv4(locator, peer)) throw InvalidSpec("bus.network.peers: '" + peer + "' is not an IPv4 address");
+      locator.port = 0;  // well-known ports of every participant id up to maxInitialPeersRange
+      builtin.initialPeersList.push_back(locator);
+    }
+    if (!o.network.multicast) {
+      // Explicit unicast metatraffic locators: no multicast discovery at all.
+      Locator_t meta;
+      IPLocator::setIPv4(meta, address);
+      meta.port = 0;
+      builtin.metatrafficUnicastLocatorList.push_back(meta);
+      pqos.wire_protocol().default_unicast_locator_list.push_back(meta);
+    }
+    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pqos);
+    if (!participant_) throw InvalidSpec("bus: Fast DDS could not create a participant on domain " + std::to_string(o.domain_id));
+
+    dds::PublisherQos pub = dds::PUBLISHER_QOS_DEFAULT;
+    pub.partition().push_back(o.partition.c_str());
+    publisher_ = participant_->create_publisher(pub);
+    dds::SubscriberQos sub = dds::SUBSCRIBER_QOS_DEFAULT;
+    sub.partition().push_back(o.partition.c_str());
+    subscriber_ = participant_->create_subscriber(sub);
+    if (!publisher_ || !subscriber_) throw InvalidSpec("bus: Fast DDS could not create a publisher or subscriber");
+
+    for (TopicClass c : {TopicClass::kSamples, TopicClass::kConfiguration, TopicClass::kTelemetry, TopicClass::kHealth}) {
+      const std::string profile = ProfileName(c, o.mode);
+      dds::DataWriterQos w;
+      dds::DataReaderQos r;
+      if (publisher_->get_datawriter_qos_from_profile(profile, w) != ReturnCode_t::RETCODE_OK ||
+          subscriber_->get_datareader_qos_from_profile(profile, r) != ReturnCode_t::RETCODE_OK) {
+        throw InvalidSpec(qos_file.string() + ": missing data_writer or data_reader profile '" + profile + "'");
+      }
+      if (c == TopicClass::kSamples && o.mode == Mode::kRealtime) {
+        const auto deadline = std::chrono::nanoseconds(static_cast<long long>(1e9 * o.deadline_periods / o.sample_rate_hz));
+        w.deadline().period = FromDuration(deadline);
+        r.deadline().period = FromDuration(deadline);
+      }
+      w.data_sharing().off();
+      r.data_sharing().off();
+      if (!(ToPolicy(w) == ToPolicy(r))) {
+        throw InvalidSpec(qos_file.string() + ": profile " + profile + ": data_writer (" + ToPolicy(w).Describe() +
+                          ") and data_reader (" + ToPolicy(r).Describe() + ") differ; crest uses one QoS per class");
+      }
+      writer_qos_[c] = w;
+      reader_qos_[c] = r;
+    }
+  }
+
+  ~FastDdsBackend() override {
+    if (participant_) {
+      participant_->delete_contained_entities();
+      dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    }
+  }
+
+  QosPolicy Qos(TopicClass c) const override { return ToPolicy(writer_qos_.at(c)); }
+
+  std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) override {
+    switch (spec.type) {
+#define CREST_FAST_WRITER(Name)                                                                       \
+  case messages::MessageType::k##Name: {                                                              \
+    dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                             \
+    dds::DataWriter* w = publisher_->create_datawriter(topic, writer_qos_.at(spec.topic_class));        \
+    if (!w) throw InvalidSpec("bus: Fast DDS could not create a writer for " + spec.topic);          \
+    return std::make_unique<FastWriter<messages::Name, crest::msg::Name>>(publisher_, w);                          \
+  }
+      CREST_MESSAGES(CREST_FAST_WRITER)
+#undef CREST_FAST_WRITER
+    }
+    return nullptr;
+  }
+
+  std::unique_ptr<RawReader> CreateReader(const TopicSpec& spec) override {
+    switch (spec.type) {
+#define CREST_FAST_READER(Name)                                                                       \
+  case messages::MessageType::k##Name: {                                                              \
+    dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                             \
+    auto listener = std::make_unique<Listener>();                                                      \
+    dds::DataReader* r = subscriber_->create_datareader(topic, reader_qos_.at(spec.topic_class),       \
+                                                        listener.get(), dds::StatusMask::all());      \
+    if (!r) throw InvalidSpec("bus: Fast DDS could not create a reader for " + spec.topic);          \
+    return std::make_unique<FastReader<messages::Name, crest::msg::Name>>(subscriber_, r, std::move(listener));     \
+  }
+      CREST_MESSAGES(CREST_FAST_READER)
+#undef CREST_FAST_READER
+    }
+    return nullptr;
+  }
+
+ private:
+  static void LoadProfiles(const std::filesystem::path& file) {
+    static std::mutex mutex;
+    static std::set<std::string> loaded;
+    std::lock_guard<std::mutex> lock(mutex);
+    if (loaded.count(file.string())) return;
+    if (!std::filesystem::exists(file)) throw InvalidSpec(file.string() + ": QoS file not found");
+    if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file.string()) != ReturnCode_t::RETCODE_OK) {
+      throw InvalidSpec(file.string() + ": Fast DDS rejected the profile file (see its log above)");
+    }
+    loaded.insert(file.string());
+  }
+
+  template <typename PubSubType>
+  dds::Topic* GetTopic(const std::string& name) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    dds::TypeSupport type(new PubSubType());
+    type.register_type(participant_);
+    dds::Topic* topic = participant_->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (!topic) throw InvalidSpec("bus: Fast DDS could not create topic " + name + " of type " + type.get_type_name());
+    topics_[name] = topic;
+    return topic;
+  }
+
+  BusOptions options_;
+  dds::DomainParticipant* participant_ = nullptr;
+  dds::Publisher* publisher_ = nullptr;
+  dds::Subscriber* subscriber_ = nullptr;
+  std::mutex mutex_;
+  std::map<std::string, dds::Topic*> topics_;
+  std::map<TopicClass, dds::DataWriterQos> writer_qos_;
+  std::map<TopicClass, dds::DataReaderQos> reader_qos_;
+};
+
+}  // namespace
+
+std::unique_ptr<BusBackend> CreateFastDdsBackend(const BusOptions& options) {
+  return std::make_unique<FastDdsBackend>(options);
+}
+
+}  // namespace crest::transport

@@ -1,0 +1,65 @@
+// Fast DDS and Cyclone DDS on the wire: for every topic type, a Fast DDS writer reaches a Cyclone
+// reader and the reverse, with identical field values. Both participants live in this process and
+// talk over UDP on loopback (shared memory never crosses vendors), so every sample is serialized
+// (XCDR1, @final) by one vendor and deserialized by the other.
+#include <gtest/gtest.h>
+
+#include "support/bus_helpers.hpp"
+#include "transport/bus.hpp"
+
+namespace crest::transport {
+namespace {
+
+using namespace std::chrono_literals;
+
+template <typename T>
+T Valid(uint64_t seed) {
+  T m = test::FilledMessage<T>(seed);
+  if constexpr (std::is_same_v<T, messages::LoopSignals>) m.count = 100, m.reset.fill(1);
+  if constexpr (std::is_same_v<T, messages::ExcitationPlan>) m.kind = 3, m.lines = 256, m.sweep_law = 1;
+  if constexpr (std::is_same_v<T, messages::ControllerConfig>) m.kind = 2, m.controller_json = std::string(20000, 'c');
+  if constexpr (std::is_same_v<T, messages::ConfigStatus>) m.state = 2, m.reason.back() = '\0';
+  if constexpr (std::is_same_v<T, messages::ComponentStatus>) m.state = 5, m.name.back() = '\0', m.last_error.back() = '\0';
+  if constexpr (std::is_same_v<T, messages::FrequencyResponse>) m.coherence = 0.5;
+  return m;
+}
+
+class Interop : public ::testing::TestWithParam<std::pair<std::string, std::string>> {};
+
+TEST_P(Interop, EveryTypeCrossesWithIdenticalFields) {
+  const auto [writer_vendor, reader_vendor] = GetParam();
+  const int domain = writer_vendor == "fastdds" ? 120 : 121;
+  auto writer_bus = Bus::Create(test::LoopbackOptions(writer_vendor, domain));
+  auto reader_bus = Bus::Create(test::LoopbackOptions(reader_vendor, domain));
+  int checked = 0;
+  auto check = [&](auto tag) {
+    using T = decltype(tag);
+    const std::string topic = "interop_" + std::string(MessageTraits<T>::kTypeName);
+    auto sub = reader_bus->CreateSubscriber<T>(topic);
+    auto pub = writer_bus->CreatePublisher<T>(topic);
+    ASSERT_TRUE(test::WaitUntil([&] { return pub.matched_readers() > 0 && sub.matched_writers() > 0; }))
+        << MessageTraits<T>::kTypeName << ": " << writer_vendor << " writer never matched a " << reader_vendor << " reader";
+    const T sent = Valid<T>(static_cast<uint64_t>(checked) + 3);
+    ASSERT_EQ(Validate(sent), nullptr);
+    ASSERT_TRUE(pub.Write(sent));
+    T got{};
+    ASSERT_EQ(sub.Wait(got, 10s), ReadStatus::kNew) << MessageTraits<T>::kTypeName;
+    EXPECT_TRUE(got == sent) << MessageTraits<T>::kTypeName << " differs after " << writer_vendor << " -> " << reader_vendor;
+    EXPECT_EQ(sub.stats().invalid_dropped, 0u);
+    ++checked;
+  };
+#define CREST_INTEROP_TYPE(Name) check(messages::Name{});
+  CREST_MESSAGES(CREST_INTEROP_TYPE)
+#undef CREST_INTEROP_TYPE
+  EXPECT_EQ(checked, 11);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, Interop,
+                         ::testing::Values(std::make_pair(std::string("fastdds"), std::string("cyclonedds")),
+                                           std::make_pair(std::string("cyclonedds"), std::string("fastdds"))),
+                         [](const auto& param_info) {
+                           return param_info.param.first + "_to_" + param_info.param.second;
+                         });
+
+}  // namespace
+}  // namespace crest::transport

@@ -1,0 +1,218 @@
+// The same publish/subscribe behaviour on every backend (memory, fastdds, cyclonedds).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/errors.hpp"
+#include "support/bus_helpers.hpp"
+#include "transport/bus.hpp"
+
+namespace crest::transport {
+namespace {
+
+using namespace std::chrono_literals;
+using test::LoopbackOptions;
+using test::WaitUntil;
+
+// Each test case runs in its own process (ctest), possibly in parallel: each gets its own domain.
+int Domain(const std::string& backend, int test) {
+  const int base = backend == "memory" ? 0 : backend == "fastdds" ? 40 : 80;
+  return base + test;
+}
+
+class PubSub : public ::testing::TestWithParam<std::string> {
+ protected:
+  std::unique_ptr<Bus> MakeBus(int test, Mode mode = Mode::kLockstep, const std::string& partition = "crest") {
+    BusOptions o = LoopbackOptions(GetParam(), Domain(GetParam(), test), mode);
+    o.partition = partition;
+    return Bus::Create(o);
+  }
+  template <typename T>
+  void WaitMatched(const Publisher<T>& p, const Subscriber<T>& s) {
+    ASSERT_TRUE(WaitUntil([&] { return p.matched_readers() > 0 && s.matched_writers() > 0; }))
+        << "no match on " << GetParam();
+  }
+};
+
+messages::Position At(uint64_t k, double x = 0.0) {
+  messages::Position p;
+  p.k = k;
+  p.stamp_ns = static_cast<int64_t>(k) * 50000;
+  p.position_m = x;
+  p.flags = messages::kFlagValid;
+  return p;
+}
+
+TEST_P(PubSub, OrderedDeliveryAndLossDetection) {
+  auto bus = MakeBus(1);
+  auto sub = bus->CreateSubscriber<messages::Position>();
+  auto pub = bus->CreatePublisher<messages::Position>();
+  WaitMatched(pub, sub);
+  for (uint64_t k = 0; k < 20; ++k) {
+    if (k == 7) continue;
+    ASSERT_TRUE(pub.Write(At(k, 1e-6 * static_cast<double>(k))));
+  }
+  std::vector<uint64_t> got;
+  messages::Position p;
+  while (got.size() < 19 && sub.Wait(p, 5s) == ReadStatus::kNew) got.push_back(p.k);
+  ASSERT_EQ(got.size(), 19u);
+  for (size_t i = 1; i < got.size(); ++i) EXPECT_GT(got[i], got[i - 1]);
+  EXPECT_EQ(sub.stats().sequence_gaps, 1u);
+  EXPECT_EQ(sub.stats().accepted, 19u);
+  EXPECT_EQ(p.position_m, 1e-6 * 19.0);
+  // Nothing new: the last sample again, marked stale.
+  EXPECT_EQ(sub.Take(p), ReadStatus::kStale);
+  EXPECT_EQ(p.k, 19u);
+  EXPECT_EQ(sub.stats().stale_reads, 1u);
+}
+
+TEST_P(PubSub, RegressionsAndInvalidMessagesAreDroppedAndCounted) {
+  auto bus = MakeBus(2);
+  auto sub = bus->CreateSubscriber<messages::Position>();
+  auto pub = bus->CreatePublisher<messages::Position>();
+  WaitMatched(pub, sub);
+  pub.Write(At(5));
+  pub.Write(At(3));       // regression
+  pub.Write(At(6, NAN));  // invalid
+  pub.Write(At(7));
+  std::vector<uint64_t> got;
+  messages::Position p;
+  ASSERT_TRUE(WaitUntil([&] {
+    while (sub.Take(p) == ReadStatus::kNew) got.push_back(p.k);
+    return sub.stats().received == 4;
+  }));
+  EXPECT_EQ(got, (std::vector<uint64_t>{5, 7}));
+  EXPECT_EQ(sub.stats().regressions_dropped, 1u);
+  EXPECT_EQ(sub.stats().invalid_dropped, 1u);
+  EXPECT_STREQ(sub.stats().last_invalid, "position_m is not finite");
+  EXPECT_EQ(sub.stats().sequence_gaps, 1u);  // 6 never arrived valid
+}
+
+TEST_P(PubSub, NothingYetIsNoneAndWaitTimesOut) {
+  auto bus = MakeBus(3);
+  auto sub = bus->CreateSubscriber<messages::DriveCommand>();
+  messages::DriveCommand d;
+  d.command = 42.0;
+  EXPECT_EQ(sub.Take(d), ReadStatus::kNone);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(sub.Wait(d, 50ms), ReadStatus::kNone);
+  EXPECT_GE(std::chrono::steady_clock::now() - start, 45ms);
+  EXPECT_EQ(d.command, 42.0);  // untouched
+}
+
+TEST_P(PubSub, AnotherDomainOrPartitionReceivesNothing) {
+  auto bus = MakeBus(4);
+  auto other_domain = MakeBus(5);
+  auto other_partition = MakeBus(4, Mode::kLockstep, "elsewhere");
+  auto same = bus->CreateSubscriber<messages::Position>();
+  auto a = other_domain->CreateSubscriber<messages::Position>();
+  auto b = other_partition->CreateSubscriber<messages::Position>();
+  auto pub = bus->CreatePublisher<messages::Position>();
+  WaitMatched(pub, same);
+  std::this_thread::sleep_for(300ms);  // time to match wrongly, were it going to
+  EXPECT_EQ(pub.matched_readers(), 1);
+  for (uint64_t k = 0; k < 10; ++k) pub.Write(At(k));
+  messages::Position p;
+  ASSERT_TRUE(WaitUntil([&] { return same.Take(p) == ReadStatus::kNew && p.k == 9; }) || p.k == 9);
+  std::this_thread::sleep_for(200ms);
+  EXPECT_EQ(a.Take(p), ReadStatus::kNone);
+  EXPECT_EQ(b.Take(p), ReadStatus::kNone);
+  EXPECT_EQ(a.stats().received, 0u);
+  EXPECT_EQ(b.stats().received, 0u);
+}
+
+TEST_P(PubSub, LateJoiningReaderGetsTheCurrentConfiguration) {
+  auto bus = MakeBus(6);
+  auto pub = bus->CreatePublisher<messages::ControllerConfig>();
+  messages::ControllerConfig c;
+  c.kind = 1;
+  c.gamma = 0.5;
+  for (uint64_t k = 1; k <= 3; ++k) {
+    c.k = k;
+    c.config_id = static_cast<uint32_t>(k);
+    c.p = 0.25 * static_cast<double>(k);
+    pub.Write(c);
+  }
+  // A reader that joins after the last write (KEEP_LAST 1, TRANSIENT_LOCAL).
+  auto late_bus = MakeBus(6);
+  auto sub = late_bus->CreateSubscriber<messages::ControllerConfig>();
+  messages::ControllerConfig got;
+  ASSERT_EQ(sub.Wait(got, 10s), ReadStatus::kNew);
+  EXPECT_EQ(got.config_id, 3u);
+  EXPECT_EQ(got.p, 0.75);
+  EXPECT_EQ(sub.Wait(got, 300ms), ReadStatus::kStale);  // only the current value
+}
+
+TEST_P(PubSub, DeadlineMissIsReported) {
+  BusOptions o = LoopbackOptions(GetParam(), Domain(GetParam(), 7), Mode::kRealtime);
+  o.sample_rate_hz = 100.0;  // deadline 2 periods = 20 ms
+  o.deadline_periods = 2;
+  auto bus = Bus::Create(o);
+  EXPECT_EQ(bus->Qos(TopicClass::kSamples).deadline, std::chrono::nanoseconds(20ms));
+  auto sub = bus->CreateSubscriber<messages::Position>();
+  auto pub = bus->CreatePublisher<messages::Position>();
+  WaitMatched(pub, sub);
+  messages::Position p;
+  for (uint64_t k = 0; k < 5; ++k) {
+    pub.Write(At(k));
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(WaitUntil([&] { sub.Take(p); return p.k == 4; }));
+  EXPECT_EQ(sub.stats().deadline_missed, 0u);
+  // The writer falls silent for 10 deadlines.
+  std::this_thread::sleep_for(200ms);
+  EXPECT_TRUE(WaitUntil([&] { return sub.stats().deadline_missed >= 3; }, 2000ms))
+      << "missed " << sub.stats().deadline_missed;
+}
+
+TEST_P(PubSub, EveryMessageTypeArrivesFieldForField) {
+  auto bus = MakeBus(8);
+  auto check = [&](auto tag) {
+    using T = decltype(tag);
+    auto sub = bus->CreateSubscriber<T>("roundtrip_" + std::string(MessageTraits<T>::kTypeName));
+    auto pub = bus->CreatePublisher<T>("roundtrip_" + std::string(MessageTraits<T>::kTypeName));
+    WaitMatched(pub, sub);
+    T sent = test::FilledMessage<T>(11);
+    if constexpr (std::is_same_v<T, messages::LoopSignals>) sent.count = 100, sent.reset.fill(1);
+    if constexpr (std::is_same_v<T, messages::ExcitationPlan>) sent.kind = 1, sent.lines = 256, sent.sweep_law = 1;
+    if constexpr (std::is_same_v<T, messages::ControllerConfig>) sent.kind = 2;
+    if constexpr (std::is_same_v<T, messages::ConfigStatus>) sent.state = 1, sent.reason.back() = '\0';
+    if constexpr (std::is_same_v<T, messages::ComponentStatus>) sent.state = 2, sent.name.back() = '\0', sent.last_error.back() = '\0';
+    if constexpr (std::is_same_v<T, messages::FrequencyResponse>) sent.coherence = 0.97;
+    ASSERT_EQ(Validate(sent), nullptr) << MessageTraits<T>::kTypeName;
+    ASSERT_TRUE(pub.Write(sent));
+    T got{};
+    ASSERT_EQ(sub.Wait(got, 10s), ReadStatus::kNew) << MessageTraits<T>::kTypeName;
+    EXPECT_TRUE(got == sent) << MessageTraits<T>::kTypeName;
+  };
+#define CREST_CHECK_TYPE(Name) check(messages::Name{});
+  CREST_MESSAGES(CREST_CHECK_TYPE)
+#undef CREST_CHECK_TYPE
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, PubSub, ::testing::ValuesIn(Bus::Backends()),
+                         [](const auto& param_info) { return param_info.param; });
+
+TEST(Bus, BadOptionsAreClearErrors) {
+  BusOptions o;
+  o.backend = "zeromq";
+  EXPECT_THROW(Bus::Create(o), InvalidSpec);
+  o.backend = "memory";
+  o.domain_id = 400;
+  EXPECT_THROW(Bus::Create(o), InvalidSpec);
+  o.domain_id = 1;
+  o.qos_dir = "/nonexistent";
+  try {
+    Bus::Create(o);
+    FAIL();
+  } catch (const InvalidSpec& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/cyclonedds.xml"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Bus, AllThreeBackendsAreBuilt) {
+  EXPECT_EQ(Bus::Backends(), (std::vector<std::string>{"memory", "fastdds", "cyclonedds"}));
+}
+
+}  // namespace
+}  // namespace crest::transport

@@ -1,0 +1,60 @@
+#include "transport/validation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace crest::transport {
+namespace {
+
+TEST(Validate, PhysicalValuesMustBeFinite) {
+  messages::Position p;
+  EXPECT_EQ(Validate(p), nullptr);
+  p.position_m = NAN;
+  EXPECT_STREQ(Validate(p), "position_m is not finite");
+  p.position_m = INFINITY;
+  EXPECT_STREQ(Validate(p), "position_m is not finite");
+  messages::LoopSignals b;
+  b.count = 10;
+  EXPECT_EQ(Validate(b), nullptr);
+  b.u[57] = -INFINITY;
+  EXPECT_STREQ(Validate(b), "u has a non-finite entry");
+}
+
+TEST(Validate, SizesAndEnumerations) {
+  messages::LoopSignals b;
+  b.count = 0;
+  EXPECT_STREQ(Validate(b), "count outside 1..100");
+  b.count = 101;
+  EXPECT_STREQ(Validate(b), "count outside 1..100");
+  b.count = 3;
+  b.reset[1] = 7;
+  EXPECT_STREQ(Validate(b), "reset flag is not 0 or 1");
+  messages::ExcitationPlan plan;
+  plan.lines = 300;
+  EXPECT_STREQ(Validate(plan), "lines exceeds 256");
+  plan.lines = 2;
+  plan.frequency_hz[0] = 10.0;
+  EXPECT_STREQ(Validate(plan), "frequency_hz of a line is not positive");
+  messages::ControllerConfig config;
+  config.kind = 1;
+  config.gamma = 1.5;
+  EXPECT_STREQ(Validate(config), "gamma or p outside [0, 1]");
+  config.kind = 9;
+  EXPECT_NE(Validate(config), nullptr);
+}
+
+TEST(Validate, TextFieldsMustBeTerminated) {
+  messages::ComponentStatus s;
+  messages::SetText(s.name, "controller");
+  EXPECT_EQ(Validate(s), nullptr);
+  EXPECT_EQ(messages::Text(s.name), "controller");
+  s.name.fill('x');
+  EXPECT_STREQ(Validate(s), "name is not NUL-terminated");
+  messages::SetText(s.name, std::string(500, 'y'));  // truncated, still terminated
+  EXPECT_EQ(Validate(s), nullptr);
+  EXPECT_EQ(messages::Text(s.name).size(), 63u);
+}
+
+}  // namespace
+}  // namespace crest::transport
