@@ -8,7 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libsdp-dev liblapack-dev libblas-dev
-  libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless cyclonedds-dev cyclonedds-tools
+  libfastrtps-dev libfastcdr-dev fastddsgen cyclonedds-dev cyclonedds-tools
   libtinyxml2-dev iproute2
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox python3 python3-numpy python3-scipy
@@ -18,6 +18,8 @@ missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# fastddsgen runs on Java but does not depend on a runtime package.
+command -v java > /dev/null || missing+=(openjdk-17-jre-headless)
 if ((${#missing[@]})); then
   echo "crest: installing Debian packages: ${missing[*]}"
   if [[ $(id -u) -eq 0 ]]; then sudo=(); elif command -v sudo > /dev/null; then sudo=(sudo); else
