@@ -49,7 +49,7 @@ crest_add_test(transport_test
   SOURCES unit/transport/validation_test.cpp unit/transport/pubsub_test.cpp
           unit/transport/interop_test.cpp unit/transport/qos_files_test.cpp
   LIBS crest::transport)
-crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.cpp
+crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.cpp cli/bench_cli_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test crest)
 

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -41,6 +42,9 @@ class RawReader {
   // Blocks until data may be waiting or the timeout passes; returns false on timeout.
   virtual bool WaitForData(std::chrono::nanoseconds timeout) noexcept = 0;
   virtual ReaderEvents events() const noexcept = 0;
+  // Called, on the middleware's own thread, whenever data arrives (after it can be taken). Set it
+  // before data flows; an empty function removes it.
+  virtual void SetDataCallback(std::function<void()> callback) = 0;
 };
 
 class BusBackend {

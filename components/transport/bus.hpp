@@ -96,6 +96,13 @@ class Subscriber {
   // Writers this reader has matched. A writer may see a reader before the reader sees the writer,
   // and a VOLATILE reader gets nothing written before it matched: wait for both sides.
   int matched_writers() const noexcept { return raw_ ? raw_->events().matched_writers : 0; }
+  // Runs callback on the middleware's receive thread each time data arrives, typically to Take it
+  // there and save a thread hop (DDS listeners beat waitsets by tens of microseconds a round trip).
+  // The callback and other calls on this subscriber must not run concurrently. For the memory
+  // backend it runs in the writer's thread, after the write.
+  void SetDataCallback(std::function<void()> callback) {
+    if (raw_) raw_->SetDataCallback(std::move(callback));
+  }
   explicit operator bool() const { return static_cast<bool>(raw_); }
 
  private:

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   crest::cli::AddDfCommand(app, &exit_code);
   crest::cli::AddBodeCommand(app, &exit_code);
   crest::cli::AddStabilityCommand(app, &exit_code);
+  crest::cli::AddBenchCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

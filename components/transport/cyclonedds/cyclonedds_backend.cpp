@@ -62,6 +62,8 @@ struct Listener {
   std::mutex mutex;
   std::condition_variable cv;
   uint64_t arrivals = 0;
+  std::mutex callback_mutex;  // held while the callback runs
+  std::function<void()> callback;
   std::atomic<uint64_t> deadline_missed{0};
   std::atomic<uint64_t> liveliness_lost{0};
   std::atomic<int> matched{0};
@@ -74,6 +76,10 @@ void OnDataAvailable(dds_entity_t, void* arg) {
     ++l->arrivals;
   }
   l->cv.notify_one();
+  // Under its own lock, so that removing the callback waits for a running one; no copy, no
+  // allocation per sample.
+  std::lock_guard<std::mutex> lock(l->callback_mutex);
+  if (l->callback) l->callback();
 }
 void OnDeadlineMissed(dds_entity_t, const dds_requested_deadline_missed_status_t s, void* arg) {
   static_cast<Listener*>(arg)->deadline_missed = s.total_count;
@@ -132,6 +138,10 @@ class CycloneReader : public RawReader {
   }
   ReaderEvents events() const noexcept override {
     return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(), listener_->matched.load()};
+  }
+  void SetDataCallback(std::function<void()> callback) override {
+    std::lock_guard<std::mutex> lock(listener_->callback_mutex);
+    listener_->callback = std::move(callback);
   }
 
  private:

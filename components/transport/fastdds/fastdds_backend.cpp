@@ -108,6 +108,10 @@ class Listener : public dds::DataReaderListener {
       ++arrivals;
     }
     cv.notify_one();
+    // Under its own lock, so that removing the callback waits for a running one; no copy, no
+    // allocation per sample on the receive thread.
+    std::lock_guard<std::mutex> lock(callback_mutex);
+    if (callback) callback();
   }
   void on_requested_deadline_missed(dds::DataReader*, const dds::RequestedDeadlineMissedStatus& s) override {
     deadline_missed = static_cast<uint64_t>(s.total_count);
@@ -122,6 +126,8 @@ class Listener : public dds::DataReaderListener {
   std::mutex mutex;
   std::condition_variable cv;
   uint64_t arrivals = 0;
+  std::mutex callback_mutex;  // held while the callback runs
+  std::function<void()> callback;
   std::atomic<uint64_t> deadline_missed{0};
   std::atomic<uint64_t> liveliness_lost{0};
   std::atomic<int> matched{0};
@@ -173,6 +179,10 @@ class FastReader : public RawReader {
   }
   ReaderEvents events() const noexcept override {
     return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(), listener_->matched.load()};
+  }
+  void SetDataCallback(std::function<void()> callback) override {
+    std::lock_guard<std::mutex> lock(listener_->callback_mutex);
+    listener_->callback = std::move(callback);
   }
 
  private:

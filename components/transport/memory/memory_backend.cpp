@@ -34,6 +34,7 @@ class Channel : public ChannelBase {
   std::vector<T> history;  // transient local: up to history_depth newest samples, oldest first
   size_t history_depth = 0;
   int writers = 0;
+  int callbacks = 0;  // readers with a data callback
 };
 
 // A bounded ring buffer allocated once: Push never allocates for messages without strings.
@@ -70,6 +71,19 @@ class MemoryReader : public RawReader {
       head_ = (head_ + 1) % ring_.size();  // KEEP_LAST: the oldest makes room
     }
     cv_.notify_one();
+  }
+
+  void SetDataCallback(std::function<void()> callback) override {
+    std::lock_guard<std::mutex> channel_lock(channel_->mutex);
+    std::lock_guard<std::mutex> lock(callback_mutex_);
+    channel_->callbacks += (callback ? 1 : 0) - (callback_ ? 1 : 0);
+    callback_ = std::move(callback);
+  }
+  // Runs the data callback outside the channel and queue locks (the callback may write to other
+  // channels), under its own lock so that removing it waits for a running one.
+  void NotifyCallback() {
+    std::lock_guard<std::mutex> lock(callback_mutex_);
+    if (callback_) callback_();
   }
 
   bool TakeNext(void* message) noexcept override {
@@ -115,6 +129,8 @@ class MemoryReader : public RawReader {
   mutable Clock::time_point deadline_mark_{};
   bool has_arrival_ = false;
   mutable uint64_t deadline_missed_ = 0;
+  std::mutex callback_mutex_;  // held while the callback runs
+  std::function<void()> callback_;
 };
 
 template <typename T>
@@ -131,11 +147,20 @@ class MemoryWriter : public RawWriter {
   }
   bool Write(const void* message) noexcept override {
     const T& m = *static_cast<const T*>(message);
-    std::lock_guard<std::mutex> lock(channel_->mutex);
-    for (MemoryReader<T>* r : channel_->readers) r->PushLocked(m);
-    if (channel_->history_depth > 0) {
-      if (channel_->history.size() == channel_->history_depth) channel_->history.erase(channel_->history.begin());
-      channel_->history.push_back(m);
+    bool any_callback = false;
+    {
+      std::lock_guard<std::mutex> lock(channel_->mutex);
+      for (MemoryReader<T>* r : channel_->readers) r->PushLocked(m);
+      if (channel_->history_depth > 0) {
+        if (channel_->history.size() == channel_->history_depth) channel_->history.erase(channel_->history.begin());
+        channel_->history.push_back(m);
+      }
+      any_callback = channel_->callbacks > 0;
+    }
+    if (any_callback) {
+      // Readers are notified outside the channel lock. Readers are created and destroyed during
+      // set-up, not while data flows, so the list is stable here.
+      for (MemoryReader<T>* r : channel_->readers) r->NotifyCallback();
     }
     return true;
   }

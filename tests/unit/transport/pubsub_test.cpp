@@ -1,7 +1,9 @@
 // The same publish/subscribe behaviour on every backend (memory, fastdds, cyclonedds).
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <thread>
 
 #include "common/errors.hpp"
 #include "support/bus_helpers.hpp"
@@ -188,6 +190,36 @@ TEST_P(PubSub, EveryMessageTypeArrivesFieldForField) {
 #define CREST_CHECK_TYPE(Name) check(messages::Name{});
   CREST_MESSAGES(CREST_CHECK_TYPE)
 #undef CREST_CHECK_TYPE
+}
+
+TEST_P(PubSub, DataCallbackRunsOnArrivalAndCanBeRemovedWhileDataFlows) {
+  auto bus = MakeBus(9);
+  auto sub = bus->CreateSubscriber<messages::Position>();
+  auto pub = bus->CreatePublisher<messages::Position>();
+  WaitMatched(pub, sub);
+  std::atomic<int> taken{0};
+  messages::Position p;
+  sub.SetDataCallback([&] {
+    while (sub.Take(p) == ReadStatus::kNew) ++taken;
+  });
+  for (uint64_t k = 0; k < 50; ++k) pub.Write(At(k));
+  EXPECT_TRUE(WaitUntil([&] { return taken == 50; })) << taken;
+  // Removing the callback while a writer keeps going must be safe (it waits for a running one).
+  std::atomic<bool> stop{false};
+  std::thread writer([&] {
+    for (uint64_t k = 50; !stop; ++k) {
+      pub.Write(At(k));
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    }
+  });
+  std::this_thread::sleep_for(20ms);
+  sub.SetDataCallback({});
+  const int after_removal = taken;
+  std::this_thread::sleep_for(50ms);
+  stop = true;
+  writer.join();
+  EXPECT_EQ(taken, after_removal);  // no callback after removal
+  EXPECT_GT(after_removal, 50);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, PubSub, ::testing::ValuesIn(Bus::Backends()),
