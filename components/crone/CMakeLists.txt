@@ -16,8 +16,8 @@ crest_add_library(NAME crone_design
   DEPS crest::crone_df)
 
 crest_add_library(NAME crone_sim
-  SOURCES sim/discrete_controller.cpp sim/harmonics.cpp
-  HEADERS sim/discrete_controller.hpp sim/harmonics.hpp
+  SOURCES sim/discrete_controller.cpp sim/harmonics.cpp sim/discrete_plant.cpp
+  HEADERS sim/discrete_controller.hpp sim/harmonics.hpp sim/discrete_plant.hpp
   DEPS crest::crone_design)
 
 # CSDP from Debian's libsdp-dev: no CMake or pkg-config file.

@@ -9,7 +9,8 @@
 //                "base": { "A": [[..]], "B": [[..]], "C": [[..]], "D": [[..]] },
 //                "Ad": ..., "Bd": ..., "C": ..., "D": ..., "reset_matrix": ... },
 //     "design": { ...what it was designed from, for people... },
-//     "certificate": null or { "certified": bool, ... } }
+//     "certificate": null or { "certified": bool, ... },
+//     "certification_basis": { "nonreset": zpk, "plant": zpk with delay_s, "delay": "ignore" } }
 //
 // Numbers are written with 17 significant digits, so a file read back gives the identical doubles.
 
@@ -17,14 +18,42 @@
 #include <nlohmann/json.hpp>
 
 #include "crone/sim/discrete_controller.hpp"
+#include "crone/stability/certificate.hpp"
 
 namespace crest::io {
+
+// What a live update of gamma and p is certified against: the loop's other parts.
+struct CertificationBasis {
+  crone::Zpk nonreset;  // Sigma_nr, continuous
+  crone::Zpk plant;     // with its delay
+  crone::DelayTreatment delay;
+};
 
 struct ControllerFile {
   crone::DiscreteController controller;
   nlohmann::json design = nlohmann::json::object();  // informational
   nlohmann::json certificate;                        // null until certified
+  std::optional<CertificationBasis> basis;
 };
+
+// A design config turned into a controller: the design, its discretisation, its certificate (when
+// the plant model allows one) and the certification basis, ready to save.
+struct DesignedController {
+  crone::CroneResetDesign design;
+  ControllerFile file;
+  std::optional<crone::StabilityCertificate> certificate;  // empty when it could not be computed
+  std::string certificate_error;                           // why, then
+};
+// Throws InvalidSpec located in the config file for a design that cannot be made.
+struct DesignConfig;
+DesignedController DesignController(const DesignConfig& config, const crone::CertifyOptions& options = {});
+
+// Whether the file carries a certificate that says certified.
+bool IsCertified(const ControllerFile& file);
+
+// The certificate of the same loop with new reset fractions (a live update). Throws InvalidSpec
+// when the file has no certification basis or the fractions are out of range.
+crone::StabilityCertificate CertifyWithFractions(const ControllerFile& file, double gamma, double p);
 
 nlohmann::json ControllerToJson(const ControllerFile& file);
 // Validates every field; throws InvalidSpec "<source>: <key> ..." on anything malformed.

@@ -60,6 +60,27 @@ nlohmann::json ZpkToJson(const crone::Zpk& zpk) {
   return {{"gain", zpk.gain()}, {"zeros_rad_s", zeros}, {"poles_rad_s", poles}};
 }
 
+crone::Zpk ZpkFromJson(const nlohmann::json& j, const std::string& where) {
+  auto roots = [&](const char* key) {
+    std::vector<crone::Complex> out;
+    if (!j.contains(key) || !j[key].is_array()) throw InvalidSpec(where + ": missing list " + key);
+    for (const auto& r : j[key]) {
+      if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number())
+        throw InvalidSpec(where + ": " + key + " entries must be [re, im]");
+      out.emplace_back(r[0].get<double>(), r[1].get<double>());
+    }
+    return out;
+  };
+  try {
+    return crone::Zpk(JsonNumber(j, "gain", where), roots("zeros_rad_s"), roots("poles_rad_s"),
+                      j.contains("delay_s") ? JsonNumber(j, "delay_s", where) : 0.0);
+  } catch (const InvalidSpec& e) {
+    const std::string what = e.what();
+    if (what.rfind(where, 0) == 0) throw;
+    throw InvalidSpec(where + ": " + what);
+  }
+}
+
 double JsonNumber(const nlohmann::json& object, const std::string& key, const std::string& where) {
   if (!object.is_object() || !object.contains(key)) {
     throw InvalidSpec(where + ": missing key " + key);

@@ -17,6 +17,8 @@ Eigen::MatrixXd MatrixFromRows(const std::vector<std::vector<double>>& rows, con
 // {"gain": k, "zeros_rad_s": [[re, im], ...], "poles_rad_s": [[re, im], ...]}
 nlohmann::json ZpkToJson(const crone::Zpk& zpk);
 nlohmann::json ComplexToJson(const crone::Complex& c);
+// The inverse of ZpkToJson (plus "delay_s" when present); throws InvalidSpec "<where>: ...".
+crone::Zpk ZpkFromJson(const nlohmann::json& j, const std::string& where);
 
 // A finite number at key of an object; throws InvalidSpec "<where>.key ..." otherwise.
 double JsonNumber(const nlohmann::json& object, const std::string& key, const std::string& where);

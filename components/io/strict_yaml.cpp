@@ -161,6 +161,23 @@ std::vector<double> StrictMap::Numbers(const std::string& key) {
   return out;
 }
 
+std::vector<std::string> StrictMap::Strings(const std::string& key) {
+  const YAML::Node node = Get(key);
+  if (!node.IsSequence()) Fail(key, PathOf(key) + " must be a list of strings");
+  std::vector<std::string> out;
+  for (size_t i = 0; i < node.size(); ++i) {
+    if (!node[i].IsScalar()) Fail(key, PathOf(key) + "[" + std::to_string(i) + "] must be a string");
+    out.push_back(node[i].Scalar());
+  }
+  return out;
+}
+
+std::vector<std::string> StrictMap::Keys() const {
+  std::vector<std::string> keys;
+  for (const auto& kv : node_) keys.push_back(kv.first.as<std::string>());
+  return keys;
+}
+
 std::vector<std::vector<double>> StrictMap::Rows(const std::string& key) {
   const YAML::Node node = Get(key);
   if (!node.IsSequence()) Fail(key, PathOf(key) + " must be a list of rows");

@@ -58,6 +58,9 @@ class StrictMap {
   std::string String(const std::string& key);
   std::string String(const std::string& key, const std::string& fallback);
   std::vector<double> Numbers(const std::string& key);
+  std::vector<std::string> Strings(const std::string& key);
+  // The keys of this map, in file order.
+  std::vector<std::string> Keys() const;
   // A list of rows of numbers (a matrix); rows may differ in length, the caller checks.
   std::vector<std::vector<double>> Rows(const std::string& key);
 

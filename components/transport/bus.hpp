@@ -92,7 +92,7 @@ class Subscriber {
   // As Take, waiting up to timeout for a new sample first.
   ReadStatus Wait(T& out, std::chrono::nanoseconds timeout) noexcept;
 
-  const SubscriberStats& stats() noexcept;
+  const SubscriberStats& stats() const noexcept;
   // Writers this reader has matched. A writer may see a reader before the reader sees the writer,
   // and a VOLATILE reader gets nothing written before it matched: wait for both sides.
   int matched_writers() const noexcept { return raw_ ? raw_->events().matched_writers : 0; }
@@ -115,7 +115,7 @@ class Subscriber {
   T last_{};
   bool has_last_ = false;
   uint64_t next_k_ = 0;  // first index expected next (kPerSample, kBlock)
-  SubscriberStats stats_;
+  mutable SubscriberStats stats_;  // the backend's event counts are folded in when read
 };
 
 class Bus {
@@ -215,7 +215,7 @@ ReadStatus Subscriber<T>::Wait(T& out, std::chrono::nanoseconds timeout) noexcep
 }
 
 template <typename T>
-const SubscriberStats& Subscriber<T>::stats() noexcept {
+const SubscriberStats& Subscriber<T>::stats() const noexcept {
   if (raw_) {
     const ReaderEvents e = raw_->events();
     stats_.deadline_missed = e.deadline_missed;

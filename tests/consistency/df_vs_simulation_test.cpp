@@ -46,7 +46,9 @@ Measured Simulate(const ResetSystem& system, double w, double decay_rad_s) {
     const long phase = k % kPerPeriod;
     const double e = (phase % (kPerPeriod / 2) == 0) ? 0.0 : std::sin(kTwoPi * static_cast<double>(phase) / kPerPeriod);
     // The output the element would give without resetting at this sample.
-    const DiscreteResetElement::Vector x_before = d.Ad * element.state() + d.Bd * (e_prev + e);
+    const Eigen::VectorXd x =
+        Eigen::Map<const Eigen::VectorXd>(element.state().data(), d.order());
+    const Eigen::VectorXd x_before = d.Ad * x + d.Bd * (e_prev + e);
     const double u_before = (d.C * x_before)(0, 0) + d.D(0, 0) * e;
     double u = element.Step(e);
     if (element.reset_fired()) u = 0.5 * (u + u_before);

@@ -26,6 +26,9 @@ void AddDfCommand(CLI::App& app, int* exit_code);
 void AddBodeCommand(CLI::App& app, int* exit_code);
 void AddStabilityCommand(CLI::App& app, int* exit_code);
 void AddBenchCommand(CLI::App& app, int* exit_code);
+void AddProcessCommand(CLI::App& app, int* exit_code);
+void AddLaunchCommand(CLI::App& app, int* exit_code);
+void AddSimulateCommand(CLI::App& app, int* exit_code);
 
 // Frequencies from "--eval-hz 1,10,100": positive and finite, or InvalidSpec naming the option.
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option);

@@ -7,7 +7,6 @@
 #include "crest/bode.hpp"
 #include "crest/cli.hpp"
 #include "crone/sim/discrete_controller.hpp"
-#include "crone/stability/certificate.hpp"
 #include "io/certificate_json.hpp"
 #include "io/controller_file.hpp"
 #include "io/design_report.hpp"
@@ -97,24 +96,14 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file) {
 int RunDesign(const DesignOptions& o) {
   CheckFrequencies(o.eval_hz, "--eval-hz");
   const io::DesignConfig config = io::LoadDesignConfig(o.config);
-  CroneResetDesign design;
-  io::ControllerFile controller;
-  io::WithSource(config.source, [&] {
-    design = DesignCroneReset(config.plant, config.design, config.reset);
-    controller.controller = Discretize(design, config.sample_rate_hz, config.prewarp_hz);
-  });
+  io::DesignedController designed = io::DesignController(config);
+  const CroneResetDesign& design = designed.design;
+  io::ControllerFile& controller = designed.file;
   const DesignAnalysis analysis = AnalyzeDesign(design, config.plant);
   nlohmann::json report = io::DesignToJson(config, design, analysis, o.eval_hz);
-  // The certificate travels with the controller: the controller component refuses a file that
-  // does not carry a passing one.
-  try {
-    const StabilityCertificate cert = CertifyDesign(design, config.plant_model, config.stability_delay);
-    report["certificate"] = io::CertificateToJson(cert);
-    controller.certificate = io::CertificateSummaryJson(cert);
-  } catch (const InvalidSpec& e) {
-    report["certificate"] = {{"certified", false}, {"status", "not_computed"}, {"reason", e.what()}};
-    controller.certificate = report["certificate"];
-  }
+  report["certificate"] = designed.certificate ? io::CertificateToJson(*designed.certificate)
+                                               : controller.certificate;
+  // The controller file keeps the design's summary (not its frequency evaluations).
   controller.design = report;
   controller.design.erase("eval");
   controller.design.erase("certificate");

@@ -12,6 +12,9 @@ int main(int argc, char** argv) {
   crest::cli::AddBodeCommand(app, &exit_code);
   crest::cli::AddStabilityCommand(app, &exit_code);
   crest::cli::AddBenchCommand(app, &exit_code);
+  crest::cli::AddProcessCommand(app, &exit_code);
+  crest::cli::AddLaunchCommand(app, &exit_code);
+  crest::cli::AddSimulateCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

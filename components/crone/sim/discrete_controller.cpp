@@ -95,49 +95,75 @@ void DiscreteResetElement::Configure(const DiscreteReset& reset) {
         << " are supported";
     throw InvalidSpec(msg.str());
   }
-  const int n = reset.order();
-  x_.setZero(n);
-  ad_.resize(n, n);
-  reset_matrix_.resize(n, n);
-  bd_.resize(n);
-  c_.resize(n);
+  n_ = reset.order();
   UpdateMatrices(reset);
   ClearState();
 }
 
 bool DiscreteResetElement::UpdateMatrices(const DiscreteReset& reset) noexcept {
-  if (reset.order() != x_.size()) return false;
+  if (reset.order() != n_) return false;
   d_ = reset.D(0, 0);
-  if (reset.order() == 0) return true;
-  ad_ = reset.Ad;
-  reset_matrix_ = reset.reset_matrix;
-  bd_ = reset.Bd.col(0);
-  c_ = reset.C.row(0);
+  for (int i = 0; i < n_; ++i) {
+    for (int j = 0; j < n_; ++j) {
+      ad_[static_cast<size_t>(i * n_ + j)] = reset.Ad(i, j);
+      reset_matrix_[static_cast<size_t>(i * n_ + j)] = reset.reset_matrix(i, j);
+    }
+    bd_[i] = reset.Bd(i, 0);
+    c_[i] = reset.C(0, i);
+  }
   return true;
 }
 
 void DiscreteResetElement::ClearState() noexcept {
-  x_.setZero();
+  x_.fill(0.0);
   e_prev_ = 0.0;
   reset_fired_ = false;
 }
 
 double DiscreteResetElement::Step(double e) noexcept {
-  if (x_.size() > 0) {
-    x_ = ad_ * x_ + bd_ * (e_prev_ + e);
+  if (n_ > 0) {
+    const double in = e_prev_ + e;
+    for (int i = 0; i < n_; ++i) {
+      double v = bd_[i] * in;
+      for (int j = 0; j < n_; ++j) v += ad_[static_cast<size_t>(i * n_ + j)] * x_[j];
+      next_[i] = v;
+    }
     // A sign change between e_(k-1) and e_k, or e_k = 0 (compared, not multiplied: a product of
     // two tiny errors can underflow to zero).
     reset_fired_ = e == 0.0 || (e > 0.0 && e_prev_ < 0.0) || (e < 0.0 && e_prev_ > 0.0);
-    if (reset_fired_) x_ = reset_matrix_ * x_;
+    if (reset_fired_) {
+      for (int i = 0; i < n_; ++i) {
+        double v = 0.0;
+        for (int j = 0; j < n_; ++j) v += reset_matrix_[static_cast<size_t>(i * n_ + j)] * next_[j];
+        x_[i] = v;
+      }
+    } else {
+      for (int i = 0; i < n_; ++i) x_[i] = next_[i];
+    }
   }
   e_prev_ = e;
-  return c_.dot(x_) + d_ * e;
+  double u = d_ * e;
+  for (int i = 0; i < n_; ++i) u += c_[i] * x_[i];
+  return u;
+}
+
+void DiscreteResetElement::CopyStateFrom(const DiscreteResetElement& other) noexcept {
+  if (other.n_ != n_) return;
+  x_ = other.x_;
+  e_prev_ = other.e_prev_;
+  reset_fired_ = other.reset_fired_;
 }
 
 void BiquadCascade::Configure(const DiscreteCascade& cascade) {
   cascade_ = cascade;
   w1_.assign(cascade.sections.size(), 0.0);
   w2_.assign(cascade.sections.size(), 0.0);
+}
+
+void BiquadCascade::CopyStateFrom(const BiquadCascade& other) noexcept {
+  if (!SameStructure(other)) return;
+  std::copy(other.w1_.begin(), other.w1_.end(), w1_.begin());
+  std::copy(other.w2_.begin(), other.w2_.end(), w2_.begin());
 }
 
 void BiquadCascade::ClearState() noexcept {

@@ -12,6 +12,7 @@
 // resets at sample k when e_k and e_(k-1) differ in sign or e_k = 0: x_k <- A_rho x_k, before the
 // output u_r,k = C x_k + D e_k is computed.
 
+#include <array>
 #include <optional>
 #include <vector>
 
@@ -56,13 +57,12 @@ DiscreteController Discretize(const CroneResetDesign& design, double sample_rate
 // element's output and reset matrices change, so its states carry over unchanged.
 DiscreteController WithResetFractions(const DiscreteController& controller, double gamma, double p);
 
-// Runs a DiscreteReset. Configure allocates nothing either: the matrices are fixed-capacity.
+// Runs a DiscreteReset. Configure allocates nothing either: the matrices are fixed-capacity
+// arrays, and Step loops over the actual order (a handful of states: plain loops beat a dynamic
+// matrix-vector product several times over).
 class DiscreteResetElement {
  public:
-  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxResetStates,
-                               kMaxResetStates>;
-  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxResetStates, 1>;
-  using Row = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxResetStates>;
+  using Vector = std::array<double, kMaxResetStates>;
 
   DiscreteResetElement() = default;
   explicit DiscreteResetElement(const DiscreteReset& reset) { Configure(reset); }
@@ -77,11 +77,14 @@ class DiscreteResetElement {
   double Step(double e) noexcept;
   bool reset_fired() const { return reset_fired_; }
   const Vector& state() const { return x_; }
+  int order() const { return n_; }
+  // Takes over another same-order element's state and last error (a bumpless switch).
+  void CopyStateFrom(const DiscreteResetElement& other) noexcept;
 
  private:
-  Matrix ad_, reset_matrix_;
-  Vector bd_, x_;
-  Row c_;
+  int n_ = 0;
+  std::array<double, kMaxResetStates * kMaxResetStates> ad_{}, reset_matrix_{};  // row-major
+  Vector bd_{}, c_{}, x_{}, next_{};
   double d_ = 0.0;
   double e_prev_ = 0.0;
   bool reset_fired_ = false;
@@ -96,6 +99,9 @@ class BiquadCascade {
   void Configure(const DiscreteCascade& cascade);  // allocates
   void ClearState() noexcept;
   double Step(double x) noexcept;
+  // Same number of sections: the states of one can carry over to the other.
+  bool SameStructure(const BiquadCascade& other) const noexcept { return w1_.size() == other.w1_.size(); }
+  void CopyStateFrom(const BiquadCascade& other) noexcept;
 
   const DiscreteCascade& cascade() const { return cascade_; }
 
@@ -118,6 +124,16 @@ class DiscreteResetController {
   // u_k for the error e_k.
   double Step(double e) noexcept;
   bool reset_fired() const { return reset_.reset_fired(); }
+
+  // A controller of the same structure (sections and reset order) can take over this one's states,
+  // which makes switching between them bumpless in the states.
+  bool SameStructure(const DiscreteResetController& other) const noexcept {
+    return reset_.order() == other.reset_.order() && nonreset_.SameStructure(other.nonreset_);
+  }
+  void CopyStateFrom(const DiscreteResetController& other) noexcept {
+    reset_.CopyStateFrom(other.reset_);
+    nonreset_.CopyStateFrom(other.nonreset_);
+  }
 
  private:
   DiscreteResetElement reset_;

@@ -100,8 +100,13 @@ ResetClosedLoop BuildClosedLoop(const ResetSystem& reset_part, const StateSpace&
   return loop;
 }
 
-ResetClosedLoop BuildClosedLoop(const CroneResetDesign& design, const Zpk& plant_model,
-                                DelayTreatment delay) {
+ResetSystem ReducedResetPart(const StateSpace& base, ResetStrategy strategy, double gamma, double p) {
+  if (strategy == ResetStrategy::kNone || p == 1.0 || gamma == 1.0) return PartialReset(base, 1.0);
+  if (p == 0.0) return PartialReset(base, gamma);
+  return ConvexReset(base, gamma, p);
+}
+
+StateSpace NonresetAndPlant(const Zpk& nonreset, const Zpk& plant_model, DelayTreatment delay) {
   Zpk plant = plant_model.WithoutDelay();
   if (delay.pade_order > 0 && plant_model.delay_s() > 0.0) {
     plant = plant * PadeDelay(plant_model.delay_s(), delay.pade_order);
@@ -111,18 +116,15 @@ ResetClosedLoop BuildClosedLoop(const CroneResetDesign& design, const Zpk& plant
                       std::to_string(plant.relative_degree()) +
                       "): the reset surface e = 0 needs a strictly proper plant");
   }
-  const StateSpace nrp = Series(Realize(ToCascade(design.nonreset)), Realize(ToCascade(plant)));
+  return Series(Realize(ToCascade(nonreset)), Realize(ToCascade(plant)));
+}
+
+ResetClosedLoop BuildClosedLoop(const CroneResetDesign& design, const Zpk& plant_model,
+                                DelayTreatment delay) {
   const ResetSpec& spec = design.reset_spec;
-  const StateSpace base = ResetBase(spec.strategy, design.spec);
-  ResetSystem reset_part;
-  if (spec.strategy == ResetStrategy::kNone || spec.p == 1.0 || spec.gamma == 1.0) {
-    reset_part = PartialReset(base, 1.0);  // linear: no reset states
-  } else if (spec.p == 0.0) {
-    reset_part = PartialReset(base, spec.gamma);
-  } else {
-    reset_part = ConvexReset(base, spec.gamma, spec.p);
-  }
-  ResetClosedLoop loop = BuildClosedLoop(reset_part, nrp);
+  ResetClosedLoop loop = BuildClosedLoop(
+      ReducedResetPart(ResetBase(spec.strategy, design.spec), spec.strategy, spec.gamma, spec.p),
+      NonresetAndPlant(design.nonreset, plant_model, delay));
   loop.delay = delay.ToString();
   return loop;
 }

@@ -55,9 +55,16 @@ struct ResetClosedLoop {
 // (the reset surface e = 0 needs a strictly proper loop).
 ResetClosedLoop BuildClosedLoop(const ResetSystem& reset_part, const StateSpace& nrp);
 
-// From a design and its plant model. Sigma*_r is reduced to what the loop can see: the reset copy
-// alone when p = 0 (the linear copy is unobservable), no reset states at all when the reset part is
-// linear (strategy none, p = 1 or gamma = 1).
+// Sigma*_r of a one-strategy base reduced to what the loop can see: the reset copy alone when
+// p = 0 (the linear copy is unobservable), no reset states at all when the reset part is linear
+// (strategy none, p = 1 or gamma = 1).
+ResetSystem ReducedResetPart(const StateSpace& base, ResetStrategy strategy, double gamma, double p);
+
+// Sigma_nr and the plant in series, the plant's delay ignored or replaced by a Pade approximant.
+// Throws InvalidSpec when the plant is not strictly proper.
+StateSpace NonresetAndPlant(const Zpk& nonreset, const Zpk& plant_model, DelayTreatment delay);
+
+// From a design and its plant model: BuildClosedLoop(ReducedResetPart(...), NonresetAndPlant(...)).
 ResetClosedLoop BuildClosedLoop(const CroneResetDesign& design, const Zpk& plant_model,
                                 DelayTreatment delay);
 

@@ -13,7 +13,7 @@ ControllerFile TableIController(crone::ResetStrategy strategy = crone::ResetStra
   const crone::Plant plant = crone::Plant::FromModel(
       crone::Zpk::FromPolynomials({0.5474}, {0.5718, 0.95, 146.3}, 2.5e-4));
   const auto d = crone::DesignCroneReset(plant, crone::Crone1Spec{}, {strategy, 0.5, 0.5});
-  return {crone::Discretize(d, 20000.0), {{"nu", d.nu}}, nullptr};
+  return {crone::Discretize(d, 20000.0), {{"nu", d.nu}}, nullptr, std::nullopt};
 }
 
 TEST(ControllerFile, RoundTripIsBitIdentical) {

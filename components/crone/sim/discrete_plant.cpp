@@ -1,0 +1,84 @@
+#include "crone/sim/discrete_plant.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "common/errors.hpp"
+
+namespace crest::crone {
+namespace {
+
+// (exp(A h), int_0^h exp(A s) ds B) from one exponential of the augmented matrix.
+std::pair<Eigen::MatrixXd, Eigen::VectorXd> Hold(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, double h) {
+  const int n = static_cast<int>(a.rows());
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  m.topLeftCorner(n, n) = a * h;
+  m.topRightCorner(n, 1) = b * h;
+  const Eigen::MatrixXd e = m.exp();
+  return {e.topLeftCorner(n, n), e.topRightCorner(n, 1)};
+}
+
+}  // namespace
+
+DiscretePlant::DiscretePlant(const Zpk& plant, double sample_time_s) {
+  if (!(sample_time_s > 0.0) || !std::isfinite(sample_time_s)) {
+    throw InvalidSpec("plant emulator: sample time must be positive");
+  }
+  if (plant.poles().empty()) throw InvalidSpec("plant has no states: the emulator needs a dynamic plant");
+  if (plant.relative_degree() < 1) {
+    throw InvalidSpec("plant must be strictly proper (its output cannot depend on the input of the same instant)");
+  }
+  const StateSpace ss = Realize(ToCascade(plant.WithoutDelay()));
+  const double samples = plant.delay_s() / sample_time_s;
+  delay_samples_ = static_cast<int>(std::floor(samples + 1e-9));
+  delay_fraction_ = samples - delay_samples_;
+  if (delay_fraction_ < 1e-9) delay_fraction_ = 0.0;
+  const double t = sample_time_s, f = delay_fraction_;
+  n_ = ss.order();
+  if (n_ > kMaxOrder) {
+    throw InvalidSpec("plant emulator: the plant has " + std::to_string(n_) + " states; at most " +
+                      std::to_string(kMaxOrder) + " are supported");
+  }
+  const Eigen::VectorXd b = ss.B.col(0);
+  const Eigen::MatrixXd phi = Hold(ss.A, b, t).first;
+  const auto [phi_rest, int_rest] = Hold(ss.A, b, (1.0 - f) * t);
+  const Eigen::VectorXd gamma_a = f > 0.0 ? Eigen::VectorXd(phi_rest * Hold(ss.A, b, f * t).second)
+                                          : Eigen::VectorXd::Zero(b.size());
+  for (int i = 0; i < n_; ++i) {
+    for (int j = 0; j < n_; ++j) phi_[static_cast<size_t>(i * n_ + j)] = phi(i, j);
+    gamma_a_[i] = gamma_a(i);
+    gamma_b_[i] = int_rest(i);
+    c_[i] = ss.C(0, i);
+  }
+  history_.assign(static_cast<size_t>(delay_samples_) + 2, 0.0);
+}
+
+double DiscretePlant::Output() const noexcept {
+  double y = 0.0;
+  for (int i = 0; i < n_; ++i) y += c_[i] * x_[i];
+  return y;
+}
+
+void DiscretePlant::Step(double u) noexcept {
+  const size_t n = history_.size();
+  // u_(k-d) and u_(k-d-1): the input now is u_k, the history holds u_(k-1), u_(k-2), ...
+  const double u_d = delay_samples_ == 0 ? u : history_[(head_ + delay_samples_ - 1) % n];
+  const double u_d1 = history_[(head_ + delay_samples_) % n];
+  for (int i = 0; i < n_; ++i) {
+    double v = gamma_b_[i] * u_d + gamma_a_[i] * u_d1;
+    for (int j = 0; j < n_; ++j) v += phi_[static_cast<size_t>(i * n_ + j)] * x_[j];
+    next_[i] = v;
+  }
+  for (int i = 0; i < n_; ++i) x_[i] = next_[i];
+  head_ = (head_ + n - 1) % n;
+  history_[head_] = u;
+}
+
+void DiscretePlant::Reset() noexcept {
+  x_.fill(0.0);
+  std::fill(history_.begin(), history_.end(), 0.0);
+  head_ = 0;
+}
+
+}  // namespace crest::crone

@@ -1,0 +1,54 @@
+#pragma once
+// A plant with input delay, discretised exactly for a zero-order-hold input (the plant emulator's
+// model and crest simulate's).
+//
+// With sample time T and delay tau = (d + f) T (d whole samples, 0 <= f < 1), the held input
+// u_k acts on the plant over [(k + d + f) T, (k + d + f + 1) T), so over one sample
+//   x_(k+1) = Phi x_k + Gamma_a u_(k-d-1) + Gamma_b u_(k-d)
+//   Phi = exp(A T),  Gamma_b = int_0^((1-f) T) exp(A s) ds B,  Gamma_a = exp(A (1-f) T) int_0^(f T) exp(A s) ds B
+// (the modified z-transform; Gamma_a = 0 when the delay is whole samples, as the paper's 250 us
+// is at 20 kHz). The integrals come from exponentials of [[A, B], [0, 0]]. y_k = C x_k: the plant
+// must be strictly proper. Step() is allocation-free.
+
+#include <array>
+#include <vector>
+
+#include "crone/core/state_space.hpp"
+#include "crone/core/zpk.hpp"
+
+namespace crest::crone {
+
+class DiscretePlant {
+ public:
+  DiscretePlant() = default;
+  // Throws InvalidSpec for a plant that is not strictly proper, has no states, or a sample time
+  // that is not positive.
+  DiscretePlant(const Zpk& plant, double sample_time_s);
+
+  // The output at the current sample (before Step): y_k = C x_k.
+  double Output() const noexcept;
+  // Applies the held input u_k over one sample: x_k -> x_(k+1).
+  void Step(double u) noexcept;
+  void Reset() noexcept;
+
+  int delay_samples() const { return delay_samples_; }
+  double delay_fraction() const { return delay_fraction_; }
+  int order() const { return n_; }
+
+  // The largest plant order (the paper's stage is 2; resonances add 2 each).
+  static constexpr int kMaxOrder = 16;
+
+ private:
+  // Plain arrays and loops over the actual order: for a handful of states this is several times
+  // faster than a dynamic matrix-vector product (crest simulate runs it 10^7 times a second).
+  int n_ = 0;
+  std::array<double, kMaxOrder * kMaxOrder> phi_{};  // row-major
+  std::array<double, kMaxOrder> gamma_a_{}, gamma_b_{}, c_{}, x_{}, next_{};
+  int delay_samples_ = 0;
+  double delay_fraction_ = 0.0;
+  // Past inputs u_(k-1), u_(k-2), ...: history_[(head_ + i) % size] is u_(k-1-i).
+  std::vector<double> history_;
+  size_t head_ = 0;
+};
+
+}  // namespace crest::crone

@@ -1,0 +1,28 @@
+#pragma once
+// encoder_acquisition: encoder counts from a device backend to position in metres (resolution,
+// offset, direction) with validity flags. Device sim reads the plant emulator's encoder_counts;
+// a hardware driver replaces it (see README.md for the interface). Publishes position.
+
+#include "loop/cores.hpp"
+#include "runtime/component.hpp"
+
+namespace crest::components {
+
+class EncoderAcquisition : public runtime::Component {
+ public:
+  void Configure(runtime::ComponentContext& ctx) override;
+  bool Ready() override;
+  void BindTrigger(std::function<void()> step) override { counts_.SetDataCallback(std::move(step)); }
+  runtime::StepStatus Step() noexcept override;
+  bool Finished() const override { return samples_ > 0 && done_ >= samples_; }
+  runtime::Counters counters() const override;
+
+ private:
+  std::unique_ptr<loop::EncoderCore> core_;
+  transport::Subscriber<messages::EncoderCounts> counts_;
+  runtime::RoutedPublisher<messages::Position> position_;
+  int expected_readers_ = 0, expected_writers_ = 0;
+  uint64_t samples_ = 0, done_ = 0;
+};
+
+}  // namespace crest::components

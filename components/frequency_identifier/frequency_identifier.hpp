@@ -1,0 +1,35 @@
+#pragma once
+// frequency_identifier: publishes an excitation plan (here a stepped sine on whole-sample periods)
+// that the controller synthesises in the loop, collects the loop-signal blocks and writes the raw
+// data of the excitation window (crest loop-record CSV) and the plan (JSON) to the run folder.
+
+#include "loop/cores.hpp"
+#include "loop/record.hpp"
+#include "runtime/component.hpp"
+
+namespace crest::components {
+
+class FrequencyIdentifier : public runtime::Component {
+ public:
+  void Configure(runtime::ComponentContext& ctx) override;
+  bool Ready() override;
+  void BindTrigger(std::function<void()>) override {}
+  runtime::StepStatus Step() noexcept override { return runtime::StepStatus::kNoInput; }
+  void Poll() override;
+  bool Finished() const override { return finished_; }
+  runtime::Counters counters() const override;
+
+ private:
+  loop::IdentifierParams params_;
+  messages::ExcitationPlan plan_{};
+  loop::Excitation excitation_;
+  runtime::RoutedPublisher<messages::ExcitationPlan> plan_out_;
+  transport::Subscriber<messages::LoopSignals> signals_;
+  std::unique_ptr<loop::RecordWriter> raw_;
+  int expected_readers_ = 0, expected_writers_ = 0;
+  double sample_rate_hz_ = 0.0;
+  uint64_t last_k_ = 0, samples_ = 0;
+  bool finished_ = false;
+};
+
+}  // namespace crest::components

@@ -1,0 +1,94 @@
+#include "loop/closed_loop.hpp"
+
+#include <sstream>
+
+#include "common/errors.hpp"
+#include "common/format.hpp"
+
+namespace crest::loop {
+
+UpdateDecision DecideFractionsUpdate(const io::ControllerFile& file, const crone::DiscreteController& current,
+                                     double gamma, double p, bool allow_uncertified) {
+  UpdateDecision d;
+  const crone::StabilityCertificate cert = io::CertifyWithFractions(file, gamma, p);
+  if (!cert.certified()) {
+    if (!allow_uncertified) {
+      d.reason = "gamma = " + FormatNumber(gamma) + ", p = " + FormatNumber(p) + " is not certified: " + cert.reason;
+      return d;
+    }
+    d.uncertified = true;
+  }
+  d.next = crone::WithResetFractions(current, gamma, p);
+  d.accepted = true;
+  return d;
+}
+
+FractionsUpdate ParseFractionsUpdate(const std::string& text, const crone::DiscreteController& current) {
+  FractionsUpdate u;
+  u.gamma = current.gamma;
+  u.p = current.p;
+  const auto colon = text.find(':');
+  auto bad = [&] { throw InvalidSpec("--update '" + text + "' must look like K:p=0.25,gamma=0.5"); };
+  if (colon == std::string::npos) bad();
+  try {
+    size_t used = 0;
+    u.apply_k = std::stoull(text.substr(0, colon), &used);
+    if (used != colon) bad();
+  } catch (const std::exception&) {
+    bad();
+  }
+  std::stringstream rest(text.substr(colon + 1));
+  std::string item;
+  while (std::getline(rest, item, ',')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) bad();
+    const std::string key = item.substr(0, eq);
+    double value = 0.0;
+    try {
+      value = std::stod(item.substr(eq + 1));
+    } catch (const std::exception&) {
+      bad();
+    }
+    if (key == "p") u.p = value;
+    else if (key == "gamma") u.gamma = value;
+    else bad();
+  }
+  crone::ValidateResetFractions(u.gamma, u.p, "--update ");
+  return u;
+}
+
+std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
+                                          const std::optional<FractionsUpdate>& update, bool allow_uncertified,
+                                          const std::function<void(const LoopSample&)>& sink) {
+  if (!io::IsCertified(setup.controller.controller) && !(allow_uncertified || setup.controller.allow_uncertified)) {
+    throw InvalidSpec(setup.controller.controller_source + ": the controller is not certified; refusing to run it "
+                      "(allow uncertified controllers to run it anyway)");
+  }
+  const double fs = setup.sample_rate_hz;
+  EmulatorCore emulator(setup.emulator, fs);
+  const EncoderCore encoder(setup.encoder);
+  ControllerCore controller(setup.controller, fs);
+  ActuatorCore actuator(setup.actuator, fs);
+  if (setup.identifier) controller.SetExcitation(SteppedSinePlan(*setup.identifier, fs, 1));
+
+  std::optional<UpdateOutcome> outcome;
+  if (update) {
+    const UpdateDecision d = DecideFractionsUpdate(setup.controller.controller, controller.current(), update->gamma,
+                                                   update->p, allow_uncertified || setup.controller.allow_uncertified);
+    outcome = UpdateOutcome{d.accepted, 0, d.reason};
+    if (d.accepted) controller.Schedule(d.next, update->apply_k);
+  }
+  for (uint64_t k = 0; k < samples; ++k) {
+    const double y = encoder.Position(emulator.Counts());
+    const LoopSample s = controller.Step(k, y);
+    uint32_t flags = 0;
+    emulator.Step(actuator.Command(s.u, &flags));
+    sink(s);
+    if (outcome && outcome->accepted && outcome->applied_at_k == 0) {
+      if (const auto applied = controller.TakeApplied()) outcome->applied_at_k = *applied;
+    }
+  }
+  return outcome;
+}
+
+}  // namespace crest::loop

@@ -1,0 +1,197 @@
+#include "loop/cores.hpp"
+
+#include <cmath>
+
+#include "common/errors.hpp"
+#include "common/format.hpp"
+
+namespace crest::loop {
+
+using crone::kTwoPi;
+
+namespace {
+
+crone::Zpk WithResonances(const EmulatorParams& p) {
+  crone::Zpk plant = p.plant;
+  for (const Resonance& r : p.resonances) {
+    const double w = crone::HzToRadS(r.frequency_hz), z = r.damping;
+    const double wd = w * std::sqrt(std::max(0.0, 1.0 - z * z));
+    // w^2 / (s^2 + 2 z w s + w^2): unit DC gain.
+    plant = plant * crone::Zpk(w * w, {}, {crone::Complex(-z * w, wd), crone::Complex(-z * w, -wd)});
+  }
+  return plant;
+}
+
+}  // namespace
+
+EmulatorCore::EmulatorCore(const EmulatorParams& params, double sample_rate_hz)
+    : params_(params), sample_time_s_(1.0 / sample_rate_hz),
+      plant_(WithResonances(params), 1.0 / sample_rate_hz), rng_(params.seed), normal_(0.0, 1.0) {
+  if (params_.sensor_noise_m > 0.0) noise_ = params_.sensor_noise_m * normal_(rng_);
+}
+
+double EmulatorCore::Position() const noexcept { return plant_.Output() + params_.initial_position_m; }
+
+int64_t EmulatorCore::Counts() const noexcept {
+  return static_cast<int64_t>(std::floor((Position() + noise_) / params_.encoder_resolution_m));
+}
+
+void EmulatorCore::Step(double u) noexcept {
+  const Disturbance& d = params_.disturbance;
+  double force = u + d.bias;
+  if (d.amplitude != 0.0) force += d.amplitude * std::sin(kTwoPi * d.frequency_hz * sample_time_s_ * static_cast<double>(k_));
+  plant_.Step(force);
+  ++k_;
+  if (params_.sensor_noise_m > 0.0) noise_ = params_.sensor_noise_m * normal_(rng_);
+}
+
+ActuatorCore::ActuatorCore(const ActuatorParams& params, double sample_rate_hz)
+    : params_(params), max_step_(params.slew_per_s / sample_rate_hz), last_(params.safe_value) {}
+
+double ActuatorCore::Quantise(double v) const noexcept {
+  if (params_.dac_bits == 0) return v;
+  const double q = 2.0 * params_.dac_range / std::ldexp(1.0, params_.dac_bits);
+  return std::clamp(std::round(v / q) * q, -params_.dac_range, params_.dac_range);
+}
+
+double ActuatorCore::Command(double u, uint32_t* flags) noexcept {
+  uint32_t f = messages::kFlagValid;
+  double v = u;
+  if (v > params_.limit || v < -params_.limit) {
+    v = std::clamp(v, -params_.limit, params_.limit);
+    f |= messages::kFlagSaturated;
+  }
+  if (std::abs(v - last_) > max_step_) {
+    v = last_ + std::copysign(max_step_, v - last_);
+    f |= messages::kFlagSlewLimited;
+  }
+  last_ = v;
+  if (flags) *flags = f;
+  return Quantise(v);
+}
+
+double ActuatorCore::Safe() noexcept {
+  last_ = params_.safe_value;
+  return Quantise(params_.safe_value);
+}
+
+void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz) {
+  plan_ = plan;
+  lines_ = 0;
+  end_k_ = plan.start_k;
+  if (plan.kind == 0) return;
+  if (plan.kind != 1) {
+    throw InvalidSpec("excitation plan kind " + std::to_string(plan.kind) +
+                      " cannot be synthesised by this controller (stepped sine only)");
+  }
+  lines_ = static_cast<int>(plan.lines);
+  uint64_t at = plan.start_k;
+  for (int i = 0; i < lines_; ++i) {
+    const double samples = sample_rate_hz / plan.frequency_hz[i];
+    period_[i] = std::llround(samples);
+    if (period_[i] < 2 || std::abs(samples - static_cast<double>(period_[i])) > 1e-9 * samples) {
+      throw InvalidSpec("excitation plan line " + std::to_string(i) + ": " + FormatNumber(plan.frequency_hz[i]) +
+                        " Hz is not a whole number of samples per period at " + FormatNumber(sample_rate_hz) + " Hz");
+    }
+    start_[i] = at;
+    settle_samples_[i] = static_cast<uint64_t>(plan.settle_cycles) * static_cast<uint64_t>(period_[i]);
+    measure_samples_[i] = static_cast<uint64_t>(plan.measure_cycles) * static_cast<uint64_t>(period_[i]);
+    at += settle_samples_[i] + measure_samples_[i];
+  }
+  end_k_ = at;
+}
+
+double Excitation::At(uint64_t k) const noexcept {
+  if (lines_ == 0 || k < plan_.start_k || k >= end_k_) return 0.0;
+  // The line holding k (lines are few; a linear scan is cheaper than anything clever).
+  int i = lines_ - 1;
+  while (i > 0 && k < start_[i]) --i;
+  // The phase index in whole samples keeps every period identical to the last bit.
+  const int64_t m = static_cast<int64_t>(k - start_[i]) % period_[i];
+  return plan_.amplitude_m * plan_.amplitude_scale[i] *
+         std::sin(kTwoPi * static_cast<double>(m) / static_cast<double>(period_[i]) + plan_.phase_rad[i]);
+}
+
+messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
+  messages::ExcitationPlan plan{};
+  plan.plan_id = plan_id;
+  plan.kind = 1;
+  plan.start_k = static_cast<uint64_t>(std::llround(p.start_s * sample_rate_hz));
+  plan.amplitude_m = p.amplitude_m;
+  plan.lines = static_cast<uint32_t>(p.frequencies_hz.size());
+  plan.settle_cycles = static_cast<uint32_t>(p.settle_cycles);
+  plan.measure_cycles = static_cast<uint32_t>(p.measure_cycles);
+  for (size_t i = 0; i < p.frequencies_hz.size(); ++i) {
+    const double period = std::max(2.0, std::round(sample_rate_hz / p.frequencies_hz[i]));
+    plan.frequency_hz[i] = sample_rate_hz / period;  // snapped: a whole number of samples per period
+    plan.amplitude_scale[i] = 1.0;
+    plan.phase_rad[i] = 0.0;
+  }
+  return plan;
+}
+
+double Reference::At(uint64_t k) const noexcept {
+  const double t = static_cast<double>(k) / fs_;
+  if (p_.duration_s > 0.0 && p_.kind != ReferenceKind::kConstant && t >= p_.duration_s) return 0.0;
+  switch (p_.kind) {
+    case ReferenceKind::kNone: return 0.0;
+    case ReferenceKind::kConstant: return p_.position_m;
+    case ReferenceKind::kStep: return t >= p_.at_s ? p_.amplitude_m : 0.0;
+    case ReferenceKind::kSine: return p_.amplitude_m * std::sin(kTwoPi * p_.frequency_hz * t);
+  }
+  return 0.0;
+}
+
+ControllerCore::ControllerCore(const ControllerParams& params, double sample_rate_hz)
+    : reference_(params.reference, sample_rate_hz),
+      active_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
+      next_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
+      current_data_(params.controller.controller) {}
+
+void ControllerCore::SetExcitation(const messages::ExcitationPlan& plan) {
+  excitation_.Set(plan, current_data_.sample_rate_hz);
+  has_excitation_ = plan.kind != 0;
+}
+
+LoopSample ControllerCore::Step(uint64_t k, double y) noexcept {
+  if (slot_.load(std::memory_order_acquire) == kPending && k >= apply_k_) {
+    next_->CopyStateFrom(*active_);
+    active_.swap(next_);
+    applied_k_ = k;
+    slot_.store(kApplied, std::memory_order_release);
+  }
+  LoopSample s;
+  s.k = k;
+  s.r = reference_.At(k);
+  s.y = y;
+  s.n = has_excitation_ ? excitation_.At(k) : 0.0;
+  s.e = s.r - (s.y + s.n);
+  s.u = active_->Step(s.e);
+  s.reset = active_->reset_fired();
+  return s;
+}
+
+bool ControllerCore::Schedule(const crone::DiscreteController& next, uint64_t apply_k) {
+  if (slot_.load(std::memory_order_acquire) != kEmpty) return false;
+  // next_ is idle while the slot is empty: configure it here, off the real-time path.
+  next_->Configure(next);
+  if (!next_->SameStructure(*active_)) {
+    next_->Configure(current_data_);
+    throw InvalidSpec("the new controller has a different structure (sections or reset states) "
+                      "than the running one; it cannot take over its states");
+  }
+  next_data_ = next;
+  apply_k_ = apply_k;
+  slot_.store(kPending, std::memory_order_release);
+  return true;
+}
+
+std::optional<uint64_t> ControllerCore::TakeApplied() noexcept {
+  if (slot_.load(std::memory_order_acquire) != kApplied) return std::nullopt;
+  std::swap(current_data_, next_data_);
+  const uint64_t k = applied_k_;
+  slot_.store(kEmpty, std::memory_order_release);
+  return k;
+}
+
+}  // namespace crest::loop

@@ -1,0 +1,154 @@
+#pragma once
+// The I/O-free cores of the five components. The components wrap them with bus endpoints;
+// crest simulate composes them directly. Same code, same order of operations: a lockstep run of the
+// distributed components and crest simulate give bit-identical loop signals. Every Step is
+// noexcept and allocation-free after construction.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <random>
+
+#include "crone/sim/discrete_controller.hpp"
+#include "crone/sim/discrete_plant.hpp"
+#include "loop/params.hpp"
+#include "transport/messages.hpp"
+
+namespace crest::loop {
+
+// One sample of the loop as the controller sees it (the recorded signals).
+struct LoopSample {
+  uint64_t k = 0;
+  double r = 0.0;  // reference, m
+  double y = 0.0;  // measured position, m
+  double n = 0.0;  // excitation added at the sensor, m
+  double e = 0.0;  // r - (y + n), m
+  double u = 0.0;  // controller output, input units
+  bool reset = false;
+};
+
+// The stage: the plant with delay (ZOH), extra resonances, a disturbance force at its input,
+// sensor noise and the encoder's quantisation.
+class EmulatorCore {
+ public:
+  EmulatorCore(const EmulatorParams& params, double sample_rate_hz);
+  uint64_t k() const { return k_; }
+  // The encoder counts at sample k: floor((y_k + noise_k) / resolution).
+  int64_t Counts() const noexcept;
+  // The true position y_k (no noise, no quantisation).
+  double Position() const noexcept;
+  // Applies the drive command u_k (plus the disturbance at k) over one sample; k advances.
+  void Step(double u) noexcept;
+
+ private:
+  EmulatorParams params_;
+  double sample_time_s_;
+  crone::DiscretePlant plant_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_;
+  double noise_ = 0.0;
+  uint64_t k_ = 0;
+};
+
+// Counts to metres: direction * counts * resolution - offset.
+class EncoderCore {
+ public:
+  explicit EncoderCore(const EncoderParams& params) : params_(params) {}
+  double Position(int64_t counts) const noexcept {
+    return params_.direction * (static_cast<double>(counts) * params_.resolution_m) - params_.offset_m;
+  }
+
+ private:
+  EncoderParams params_;
+};
+
+// Limits, slew rate and DAC quantisation; the safe value when commands stop.
+class ActuatorCore {
+ public:
+  ActuatorCore(const ActuatorParams& params, double sample_rate_hz);
+  // The drive command for u_k; *flags gets kFlagSaturated and kFlagSlewLimited as they apply.
+  double Command(double u, uint32_t* flags) noexcept;
+  // The output when the watchdog has gone off (slew-limited towards the safe value is not used:
+  // a stage under a lost controller is driven to the safe value at once).
+  double Safe() noexcept;
+  const ActuatorParams& params() const { return params_; }
+
+ private:
+  double Quantise(double v) const noexcept;
+  ActuatorParams params_;
+  double max_step_;
+  double last_ = 0.0;
+};
+
+// n_k from an excitation plan (stepped sine: line i runs settle + measure whole periods, the
+// periods being whole numbers of samples).
+class Excitation {
+ public:
+  Excitation() = default;
+  explicit Excitation(const messages::ExcitationPlan& plan, double sample_rate_hz) { Set(plan, sample_rate_hz); }
+  // Throws InvalidSpec for a plan this generator cannot synthesise.
+  void Set(const messages::ExcitationPlan& plan, double sample_rate_hz);
+  double At(uint64_t k) const noexcept;
+  // The first sample after the plan.
+  uint64_t end_k() const { return end_k_; }
+  // Samples per period of line i, and the first sample of its measurement.
+  int64_t period_samples(int line) const { return period_[line]; }
+  uint64_t measure_start(int line) const { return start_[line] + settle_samples_[line]; }
+  uint64_t measure_samples(int line) const { return measure_samples_[line]; }
+  int lines() const { return lines_; }
+
+ private:
+  messages::ExcitationPlan plan_{};
+  int lines_ = 0;
+  std::array<int64_t, messages::kMaxPlanLines> period_{};
+  std::array<uint64_t, messages::kMaxPlanLines> start_{}, settle_samples_{}, measure_samples_{};
+  uint64_t end_k_ = 0;
+};
+
+// The stepped-sine plan of an identifier: frequencies snapped to whole-sample periods (f = fs/P),
+// back to back from start_s.
+messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& params, double sample_rate_hz, uint32_t plan_id);
+
+// r_k from the controller's reference parameters.
+class Reference {
+ public:
+  Reference(const ReferenceParams& params, double sample_rate_hz) : p_(params), fs_(sample_rate_hz) {}
+  double At(uint64_t k) const noexcept;
+
+ private:
+  ReferenceParams p_;
+  double fs_;
+};
+
+// The controller's computation: reference, excitation, error and the CRONE reset controller, with
+// live updates applied at a sample boundary.
+class ControllerCore {
+ public:
+  ControllerCore(const ControllerParams& params, double sample_rate_hz);
+
+  LoopSample Step(uint64_t k, double y) noexcept;
+
+  void SetExcitation(const messages::ExcitationPlan& plan);  // before the run
+
+  // Live update, prepared off the real-time path: the controller to switch to at sample apply_k
+  // (or at the first sample after it is ready). It must have this one's structure, so that every
+  // state carries over. Returns false (and changes nothing) while another update is pending.
+  bool Schedule(const crone::DiscreteController& next, uint64_t apply_k);
+  // The sample at which the last scheduled update took effect, once it has; each is reported once.
+  std::optional<uint64_t> TakeApplied() noexcept;
+
+  const crone::DiscreteController& current() const { return current_data_; }
+
+ private:
+  enum Slot : int { kEmpty, kPending, kApplied };
+  Reference reference_;
+  Excitation excitation_;
+  bool has_excitation_ = false;
+  std::unique_ptr<crone::DiscreteResetController> active_, next_;
+  crone::DiscreteController current_data_, next_data_;
+  std::atomic<int> slot_{kEmpty};
+  uint64_t apply_k_ = 0, applied_k_ = 0;
+};
+
+}  // namespace crest::loop

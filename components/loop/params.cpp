@@ -1,0 +1,192 @@
+#include "loop/params.hpp"
+
+#include "common/errors.hpp"
+#include "common/format.hpp"
+#include "io/strict_yaml.hpp"
+#include "transport/messages.hpp"
+
+namespace crest::loop {
+namespace {
+
+using io::StrictMap;
+
+// Opens a parameter file as a strict root map; f reads the keys; unknown keys are errors.
+template <typename F>
+auto WithParams(const std::filesystem::path& file, F&& f) {
+  io::Source source{file.string()};
+  StrictMap root(io::LoadYamlFile(file, source), "", source);
+  auto params = f(root);
+  root.Finish();
+  return params;
+}
+
+std::filesystem::path Relative(const std::filesystem::path& file, const std::string& path) {
+  std::filesystem::path p(path);
+  return p.is_relative() ? file.parent_path() / p : p;
+}
+
+void Require(StrictMap& m, const std::string& key, bool ok, const std::string& message) {
+  if (!ok) m.Fail(key, m.PathOf(key) + " " + message);
+}
+
+}  // namespace
+
+EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
+  return WithParams(file, [&](StrictMap& m) {
+    EmulatorParams p;
+    const bool inline_plant = m.Has("plant"), from_design = m.Has("plant_from_design");
+    if (inline_plant == from_design) m.Fail("plant", "give exactly one of plant and plant_from_design");
+    if (from_design) {
+      const std::filesystem::path design = Relative(file, m.String("plant_from_design"));
+      const io::DesignConfig config = io::LoadDesignConfig(design);
+      if (!config.plant_model) m.Fail("plant_from_design", design.string() + " has no plant model (numerator, denominator)");
+      p.plant = *config.plant_model;
+    } else {
+      StrictMap plant = m.Map("plant");
+      try {
+        p.plant = crone::Zpk::FromPolynomials(plant.Numbers("numerator"), plant.Numbers("denominator"),
+                                              plant.Number("delay_s", 0.0));
+      } catch (const InvalidSpec& e) {
+        if (std::string(e.what()).rfind(file.string(), 0) == 0) throw;
+        plant.Fail("numerator", e.what());
+      }
+      plant.Finish();
+    }
+    p.encoder_resolution_m = m.Number("encoder_resolution_m", p.encoder_resolution_m);
+    Require(m, "encoder_resolution_m", p.encoder_resolution_m > 0.0, "must be positive");
+    p.initial_position_m = m.Number("initial_position_m", p.initial_position_m);
+    p.sensor_noise_m = m.Number("sensor_noise_m", p.sensor_noise_m);
+    Require(m, "sensor_noise_m", p.sensor_noise_m >= 0.0, "must be >= 0");
+    if (auto d = m.OptionalMap("disturbance")) {
+      p.disturbance.bias = d->Number("bias", 0.0);
+      p.disturbance.amplitude = d->Number("amplitude", 0.0);
+      p.disturbance.frequency_hz = d->Number("frequency_hz", 0.0);
+      Require(*d, "frequency_hz", p.disturbance.frequency_hz >= 0.0, "must be >= 0");
+      d->Finish();
+    }
+    if (m.Has("resonances")) {
+      for (const auto& row : m.Rows("resonances")) {
+        if (row.size() != 2 || !(row[0] > 0.0) || !(row[1] > 0.0))
+          m.Fail("resonances", "resonances entries must be [frequency_hz, damping], both positive");
+        p.resonances.push_back({row[0], row[1]});
+      }
+    }
+    p.seed = static_cast<uint64_t>(m.Integer("seed", 1));
+    return p;
+  });
+}
+
+EncoderParams LoadEncoderParams(const std::filesystem::path& file) {
+  return WithParams(file, [&](StrictMap& m) {
+    EncoderParams p;
+    p.device = m.String("device", p.device);
+    Require(m, "device", p.device == "sim", "= " + p.device + " is not a known device (sim)");
+    p.resolution_m = m.Number("resolution_m", p.resolution_m);
+    Require(m, "resolution_m", p.resolution_m > 0.0, "must be positive");
+    p.offset_m = m.Number("offset_m", p.offset_m);
+    p.direction = m.Integer("direction", p.direction);
+    Require(m, "direction", p.direction == 1 || p.direction == -1, "must be 1 or -1");
+    return p;
+  });
+}
+
+ControllerParams LoadControllerParams(const std::filesystem::path& file, double sample_rate_hz) {
+  return WithParams(file, [&](StrictMap& m) {
+    ControllerParams p;
+    StrictMap c = m.Map("controller");
+    const bool has_file = c.Has("file"), has_design = c.Has("design");
+    if (has_file == has_design) c.Fail("file", "controller needs exactly one of file and design");
+    if (has_file) {
+      const std::filesystem::path path = Relative(file, c.String("file"));
+      p.controller = io::LoadControllerFile(path);
+      p.controller_source = path.string();
+    } else {
+      const std::filesystem::path path = Relative(file, c.String("design"));
+      // The certificate only (the frequency-domain second opinion is for crest stability).
+      crone::CertifyOptions certify;
+      certify.frequency_domain = false;
+      p.controller = io::DesignController(io::LoadDesignConfig(path), certify).file;
+      p.controller_source = path.string();
+    }
+    c.Finish();
+    if (p.controller.controller.sample_rate_hz != sample_rate_hz) {
+      m.Fail("controller", p.controller_source + " was discretised at " +
+                               FormatNumber(p.controller.controller.sample_rate_hz) +
+                               " Hz, the deployment runs at " + FormatNumber(sample_rate_hz) + " Hz");
+    }
+    if (auto r = m.OptionalMap("reference")) {
+      const std::string kind = r->String("kind", "none");
+      if (kind == "none") {
+        p.reference.kind = ReferenceKind::kNone;
+      } else if (kind == "constant") {
+        p.reference.kind = ReferenceKind::kConstant;
+        p.reference.position_m = r->Number("position_m");
+      } else if (kind == "step") {
+        p.reference.kind = ReferenceKind::kStep;
+        p.reference.amplitude_m = r->Number("amplitude_m");
+        p.reference.at_s = r->Number("at_s", 0.0);
+        p.reference.duration_s = r->Number("duration_s", 0.0);
+      } else if (kind == "sine") {
+        p.reference.kind = ReferenceKind::kSine;
+        p.reference.amplitude_m = r->Number("amplitude_m");
+        p.reference.frequency_hz = r->Number("frequency_hz");
+        p.reference.duration_s = r->Number("duration_s", 0.0);
+        Require(*r, "frequency_hz", p.reference.frequency_hz > 0.0 && p.reference.frequency_hz < sample_rate_hz / 2,
+                "must be in (0, Nyquist)");
+      } else {
+        r->Fail("kind", "reference.kind = " + kind + " must be none, constant, step or sine");
+      }
+      r->Finish();
+    }
+    p.excitation_from_identifier = m.Boolean("excitation_from_identifier", p.excitation_from_identifier);
+    p.loop_signals_block = m.Integer("loop_signals_block", p.loop_signals_block);
+    Require(m, "loop_signals_block", p.loop_signals_block >= 1 && p.loop_signals_block <= messages::kLoopBlockSamples,
+            "must be in 1..100");
+    p.allow_uncertified = m.Boolean("allow_uncertified", p.allow_uncertified);
+    return p;
+  });
+}
+
+ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
+  return WithParams(file, [&](StrictMap& m) {
+    ActuatorParams p;
+    p.device = m.String("device", p.device);
+    Require(m, "device", p.device == "sim", "= " + p.device + " is not a known device (sim)");
+    p.limit = m.Number("limit", p.limit);
+    Require(m, "limit", p.limit > 0.0, "must be positive");
+    p.slew_per_s = m.Number("slew_per_s", p.slew_per_s);
+    Require(m, "slew_per_s", p.slew_per_s > 0.0, "must be positive");
+    p.dac_bits = m.Integer("dac_bits", p.dac_bits);
+    Require(m, "dac_bits", p.dac_bits >= 0 && p.dac_bits <= 32, "must be in 0..32 (0: no quantisation)");
+    p.dac_range = m.Number("dac_range", p.dac_range);
+    Require(m, "dac_range", p.dac_range > 0.0, "must be positive");
+    p.safe_value = m.Number("safe_value", p.safe_value);
+    Require(m, "safe_value", std::abs(p.safe_value) <= p.limit, "must be within the limit");
+    p.watchdog_periods = m.Integer("watchdog_periods", p.watchdog_periods);
+    Require(m, "watchdog_periods", p.watchdog_periods >= 1, "must be >= 1");
+    return p;
+  });
+}
+
+IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
+  return WithParams(file, [&](StrictMap& m) {
+    IdentifierParams p;
+    p.method = m.String("method", p.method);
+    Require(m, "method", p.method == "stepped", "= " + p.method + " is not a supported method (stepped)");
+    if (m.Has("frequencies_hz")) p.frequencies_hz = m.Numbers("frequencies_hz");
+    Require(m, "frequencies_hz", !p.frequencies_hz.empty() && p.frequencies_hz.size() <= messages::kMaxPlanLines,
+            "needs 1..256 frequencies");
+    for (double f : p.frequencies_hz) Require(m, "frequencies_hz", f > 0.0, "entries must be positive");
+    p.amplitude_m = m.Number("amplitude_m", p.amplitude_m);
+    Require(m, "amplitude_m", p.amplitude_m > 0.0, "must be positive");
+    p.settle_cycles = m.Integer("settle_cycles", p.settle_cycles);
+    p.measure_cycles = m.Integer("measure_cycles", p.measure_cycles);
+    Require(m, "measure_cycles", p.measure_cycles >= 1 && p.settle_cycles >= 0, "needs measure_cycles >= 1, settle_cycles >= 0");
+    p.start_s = m.Number("start_s", p.start_s);
+    Require(m, "start_s", p.start_s >= 0.0, "must be >= 0");
+    p.output = m.String("output", p.output);
+    return p;
+  });
+}
+
+}  // namespace crest::loop

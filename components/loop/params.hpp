@@ -1,0 +1,93 @@
+#pragma once
+// Parameters of the five components, as plain structs with defaults, loaded strictly from YAML
+// (unknown keys are errors naming file, line and key). The component classes and crest simulate
+// load them with the same functions, so a parameter file means the same thing everywhere.
+// Units are in the names; components/<name>/README.md documents each key.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "crone/core/zpk.hpp"
+#include "io/controller_file.hpp"
+#include "io/design_config.hpp"
+
+namespace crest::loop {
+
+struct Resonance {
+  double frequency_hz = 0.0;
+  double damping = 0.0;
+};
+
+struct Disturbance {
+  double bias = 0.0;          // constant force at the plant input, input units
+  double amplitude = 0.0;     // sinusoidal part, input units
+  double frequency_hz = 0.0;
+};
+
+struct EmulatorParams {
+  crone::Zpk plant;                       // with its delay
+  double encoder_resolution_m = 1e-8;     // the paper's Renishaw RLE10: 10 nm
+  double initial_position_m = 0.0;
+  double sensor_noise_m = 0.0;            // std of white noise on the position before quantisation
+  Disturbance disturbance;
+  std::vector<Resonance> resonances;      // extra lightly damped modes, w^2/(s^2 + 2 zeta w s + w^2) each
+  uint64_t seed = 1;
+};
+
+struct EncoderParams {
+  std::string device = "sim";  // sim: counts from the plant emulator over the bus
+  double resolution_m = 1e-8;
+  double offset_m = 0.0;
+  int direction = 1;           // +1 or -1
+};
+
+enum class ReferenceKind { kNone, kConstant, kStep, kSine };
+struct ReferenceParams {
+  ReferenceKind kind = ReferenceKind::kNone;
+  double position_m = 0.0;     // constant
+  double amplitude_m = 0.0;    // step, sine
+  double at_s = 0.0;           // step time
+  double frequency_hz = 0.0;   // sine
+  double duration_s = 0.0;     // step, sine: the reference returns to 0 after this long (0: never)
+};
+
+struct ControllerParams {
+  io::ControllerFile controller;           // from controller.file, or designed from controller.design
+  std::string controller_source;           // the file it came from, for messages
+  ReferenceParams reference;
+  bool excitation_from_identifier = false; // wait for an excitation plan before the run starts
+  int loop_signals_block = 100;
+  bool allow_uncertified = false;
+};
+
+struct ActuatorParams {
+  std::string device = "sim";   // sim: drive command to the plant emulator over the bus
+  double limit = 10.0;          // |command| <= limit, input units
+  double slew_per_s = 1e9;      // rate limit, input units per second
+  int dac_bits = 16;            // quantisation step 2 dac_range / 2^dac_bits; 0: none
+  double dac_range = 10.0;
+  double safe_value = 0.0;
+  int watchdog_periods = 10;    // realtime: safe value after this many periods without a command
+};
+
+struct IdentifierParams {
+  std::string method = "stepped";
+  std::vector<double> frequencies_hz{10, 20, 50, 100, 200, 500, 1000};
+  double amplitude_m = 1e-7;
+  int settle_cycles = 10;
+  int measure_cycles = 10;
+  double start_s = 0.05;
+  std::string output = "identifier_raw.csv";
+};
+
+// Each throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key. sample_rate_hz is
+// the deployment's.
+EmulatorParams LoadEmulatorParams(const std::filesystem::path& file);
+EncoderParams LoadEncoderParams(const std::filesystem::path& file);
+ControllerParams LoadControllerParams(const std::filesystem::path& file, double sample_rate_hz);
+ActuatorParams LoadActuatorParams(const std::filesystem::path& file);
+IdentifierParams LoadIdentifierParams(const std::filesystem::path& file);
+
+}  // namespace crest::loop

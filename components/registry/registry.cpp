@@ -1,0 +1,91 @@
+#include "registry/registry.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include "actuator_output/actuator_output.hpp"
+#include "common/errors.hpp"
+#include "encoder_acquisition/encoder_acquisition.hpp"
+#include "frequency_identifier/frequency_identifier.hpp"
+#include "plant_emulator/plant_emulator.hpp"
+#include "reset_controller/reset_controller.hpp"
+#include "io/controller_file.hpp"
+#include "runtime/host.hpp"
+
+namespace crest::components {
+
+std::unique_ptr<runtime::Component> CreateComponent(const std::string& kind) {
+  if (kind == "plant_emulator") return std::make_unique<PlantEmulator>();
+  if (kind == "encoder_acquisition") return std::make_unique<EncoderAcquisition>();
+  if (kind == "reset_controller") return std::make_unique<ResetController>();
+  if (kind == "actuator_output") return std::make_unique<ActuatorOutput>();
+  if (kind == "frequency_identifier") return std::make_unique<FrequencyIdentifier>();
+  throw InvalidSpec("unknown component kind '" + kind + "'");
+}
+
+void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
+  for (const auto& [kind, file] : spec.params) {
+    if (kind == "plant_emulator") loop::LoadEmulatorParams(file);
+    else if (kind == "encoder_acquisition") loop::LoadEncoderParams(file);
+    else if (kind == "actuator_output") loop::LoadActuatorParams(file);
+    else if (kind == "frequency_identifier") loop::LoadIdentifierParams(file);
+    else if (kind == "reset_controller") {
+      const loop::ControllerParams p = loop::LoadControllerParams(file, spec.sample_rate_hz);
+      if (!io::IsCertified(p.controller) && !(allow_uncertified || p.allow_uncertified)) {
+        const auto& c = p.controller.certificate;
+        throw InvalidSpec(file.string() + ": controller " + p.controller_source + " is not certified (" +
+                          (c.is_object() && c.contains("reason") && c["reason"].is_string() ? c["reason"].get<std::string>()
+                                                                                              : std::string("no certificate")) +
+                          "); nothing was started. Use --allow-uncertified to run it anyway.");
+      }
+    }
+  }
+}
+
+loop::LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec) {
+  for (const char* kind : {"plant_emulator", "encoder_acquisition", "reset_controller", "actuator_output"}) {
+    if (!spec.params.count(kind)) {
+      throw InvalidSpec(spec.file.string() + ": crest simulate needs a " + kind + " in the deployment");
+    }
+  }
+  loop::LoopSetup s;
+  s.sample_rate_hz = spec.sample_rate_hz;
+  s.emulator = loop::LoadEmulatorParams(spec.params.at("plant_emulator"));
+  s.encoder = loop::LoadEncoderParams(spec.params.at("encoder_acquisition"));
+  s.controller = loop::LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz);
+  s.actuator = loop::LoadActuatorParams(spec.params.at("actuator_output"));
+  if (spec.params.count("frequency_identifier") && s.controller.excitation_from_identifier) {
+    s.identifier = loop::LoadIdentifierParams(spec.params.at("frequency_identifier"));
+  }
+  return s;
+}
+
+int ComponentMain(const std::string& kind, int argc, char** argv) {
+  CLI::App app{"crest component " + kind};
+  runtime::ProcessOptions o;
+  std::string deploy;
+  app.add_option("deploy", deploy, "deploy file naming the process that hosts " + kind)->required();
+  app.add_option("--domain", o.domain, "DDS domain id (overrides the deploy file)");
+  app.add_option("--bus", o.bus, "bus backend (overrides the deploy file)");
+  app.add_option("--duration-s", o.duration_s, "run length in seconds (overrides the deploy file)");
+  app.add_option("--run-dir", o.run_dir, "folder for the files components write");
+  app.add_flag("--allow-uncertified", o.allow_uncertified, "run an uncertified controller (logged)");
+  app.add_flag("--exit-when-finished", o.exit_when_finished, "exit after the last sample instead of waiting for SIGTERM");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  o.deploy = deploy;
+  try {
+    const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
+    const runtime::ProcessSpec* p = spec.ProcessOf(kind);
+    if (!p) throw InvalidSpec(deploy + ": no process runs " + kind);
+    o.process = p->name;
+  } catch (const InvalidSpec& e) {
+    std::fprintf(stderr, "crest-%s: %s\n", kind.c_str(), e.what());
+    return 2;
+  }
+  return runtime::RunProcess(o, CreateComponent);
+}
+
+}  // namespace crest::components

@@ -1,0 +1,179 @@
+#include "reset_controller/reset_controller.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "common/errors.hpp"
+#include "io/controller_file.hpp"
+#include "loop/closed_loop.hpp"
+
+namespace crest::components {
+
+void ResetController::Configure(runtime::ComponentContext& ctx) {
+  run_ = ctx.run();
+  params_ = loop::LoadControllerParams(ctx.params_file(), run_.sample_rate_hz);
+  const bool allow = run_.allow_uncertified || params_.allow_uncertified;
+  if (!io::IsCertified(params_.controller)) {
+    const auto& c = params_.controller.certificate;
+    const std::string reason = c.is_object() && c.contains("reason") && c["reason"].is_string()
+                                   ? c["reason"].get<std::string>()
+                                   : std::string("no certificate");
+    if (!allow) {
+      throw InvalidSpec(params_.controller_source + ": the controller is not certified (" + reason +
+                        "); refusing to run it. Start with --allow-uncertified to run it anyway.");
+    }
+    spdlog::warn("reset_controller: running the UNCERTIFIED controller {} ({}) because uncertified "
+                 "controllers were allowed",
+                 params_.controller_source, reason);
+  }
+  core_ = std::make_unique<loop::ControllerCore>(params_, run_.sample_rate_hz);
+  position_ = ctx.Subscribe<messages::Position>("position");
+  plan_ = ctx.Subscribe<messages::ExcitationPlan>("excitation_plan");
+  config_ = ctx.Subscribe<messages::ControllerConfig>("controller_config");
+  effort_ = ctx.Publish<messages::ControlEffort>("control_effort");
+  signals_ = ctx.Publish<messages::LoopSignals>("loop_signals");
+  status_ = ctx.Publish<messages::ConfigStatus>("config_status");
+  expected_effort_readers_ = ctx.ExpectedReaders("control_effort");
+  expected_signal_readers_ = ctx.ExpectedReaders("loop_signals");
+  expected_position_writers_ = ctx.ExpectedWriters("position");
+  blocks_ = std::make_unique<runtime::SpscQueue<messages::LoopSignals>>(1024);
+  block_.count = 0;
+}
+
+bool ResetController::Ready() {
+  const bool peers = effort_.matched_readers() >= expected_effort_readers_ &&
+                     signals_.matched_readers() >= expected_signal_readers_ &&
+                     position_.matched_writers() >= expected_position_writers_;
+  return peers && (plan_received_ || !params_.excitation_from_identifier) &&
+         (config_received_ || !run_.expect_config);
+}
+
+void ResetController::FlushBlock() noexcept {
+  if (block_.count == 0) return;
+  if (!blocks_->Push(block_)) {
+    // The queue is full: in lockstep nothing may be lost, so publish here; in realtime count it.
+    ++telemetry_direct_;
+    signals_.Write(block_);
+  }
+  block_.count = 0;
+}
+
+runtime::StepStatus ResetController::Step() noexcept {
+  messages::Position p;
+  runtime::StepStatus status = runtime::StepStatus::kNoInput;
+  while (position_.Take(p) == transport::ReadStatus::kNew) {
+    const loop::LoopSample s = core_->Step(p.k, p.position_m);
+    messages::ControlEffort e;
+    e.k = p.k;
+    e.stamp_ns = p.stamp_ns;
+    e.effort = s.u;
+    e.flags = messages::kFlagValid | (s.reset ? messages::kFlagResetFired : 0u);
+    effort_.Write(e);
+    if (block_.count == 0) {
+      block_.k = s.k;
+      block_.stamp_ns = p.stamp_ns;
+    }
+    const uint32_t i = block_.count++;
+    block_.r[i] = s.r;
+    block_.y[i] = s.y;
+    block_.n[i] = s.n;
+    block_.e[i] = s.e;
+    block_.u[i] = s.u;
+    block_.reset[i] = s.reset ? 1 : 0;
+    if (block_.count == static_cast<uint32_t>(params_.loop_signals_block) || (run_.samples > 0 && s.k + 1 >= run_.samples))
+      FlushBlock();
+    done_.store(s.k + 1, std::memory_order_release);
+    status = runtime::StepStatus::kOk;
+  }
+  return status;
+}
+
+void ResetController::Answer(uint32_t config_id, bool accepted, uint64_t applied_at_k, const std::string& reason) {
+  messages::ConfigStatus s;
+  s.k = config_id;  // one answer per configuration, in order
+  s.config_id = config_id;
+  s.state = accepted ? 1 : 2;
+  s.applied_at_k = applied_at_k;
+  messages::SetText(s.reason, reason);
+  status_.Write(s);
+  if (!accepted) {
+    spdlog::warn("reset_controller: configuration {} refused: {}", config_id, reason);
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    last_error_ = "configuration " + std::to_string(config_id) + " refused: " + reason;
+  } else {
+    spdlog::info("reset_controller: configuration {} applied at sample {}", config_id, applied_at_k);
+  }
+}
+
+void ResetController::HandleConfig(const messages::ControllerConfig& c) {
+  const bool allow = run_.allow_uncertified || params_.allow_uncertified;
+  try {
+    crone::DiscreteController next;
+    if (c.kind == 1) {
+      const loop::UpdateDecision d = loop::DecideFractionsUpdate(params_.controller, core_->current(), c.gamma, c.p, allow);
+      if (!d.accepted) {
+        Answer(c.config_id, false, 0, d.reason);
+        return;
+      }
+      if (d.uncertified) spdlog::warn("reset_controller: applying UNCERTIFIED gamma {} p {}", c.gamma, c.p);
+      next = d.next;
+    } else {
+      const io::ControllerFile file = io::ControllerFromJson(nlohmann::json::parse(c.controller_json), "controller_config");
+      if (!io::IsCertified(file) && !allow) {
+        Answer(c.config_id, false, 0, "the new controller file is not certified");
+        return;
+      }
+      next = file.controller;
+    }
+    if (!core_->Schedule(next, c.k)) {
+      Answer(c.config_id, false, 0, "another update is still pending");
+      return;
+    }
+    pending_config_id_ = c.config_id;
+  } catch (const std::exception& e) {
+    Answer(c.config_id, false, 0, e.what());
+  }
+}
+
+void ResetController::Poll() {
+  messages::ExcitationPlan plan;
+  while (plan_.Take(plan) == transport::ReadStatus::kNew) {
+    try {
+      core_->SetExcitation(plan);
+      plan_received_ = true;
+      spdlog::info("reset_controller: excitation plan {} with {} lines from sample {}", plan.plan_id, plan.lines, plan.start_k);
+    } catch (const InvalidSpec& e) {
+      std::lock_guard<std::mutex> lock(error_mutex_);
+      last_error_ = e.what();
+      spdlog::error("reset_controller: excitation plan refused: {}", e.what());
+    }
+  }
+  messages::ControllerConfig config;
+  while (config_.Take(config) == transport::ReadStatus::kNew) {
+    config_received_ = true;
+    HandleConfig(config);
+  }
+  if (const auto applied = core_->TakeApplied()) Answer(pending_config_id_, true, *applied, "");
+  messages::LoopSignals b;
+  while (blocks_->Pop(b)) signals_.Write(b);
+}
+
+bool ResetController::Finished() const {
+  return run_.samples > 0 && done_.load(std::memory_order_acquire) >= run_.samples && blocks_->Empty();
+}
+
+runtime::Counters ResetController::counters() const {
+  runtime::Counters c;
+  c.samples = done_.load();
+  const auto& s = position_.stats();
+  c.sequence_gaps = s.sequence_gaps;
+  c.invalid_dropped = s.invalid_dropped + s.regressions_dropped + plan_.stats().invalid_dropped + config_.stats().invalid_dropped;
+  c.missed_deadlines = s.deadline_missed;
+  return c;
+}
+
+std::string ResetController::last_error() const {
+  std::lock_guard<std::mutex> lock(error_mutex_);
+  return last_error_;
+}
+
+}  // namespace crest::components

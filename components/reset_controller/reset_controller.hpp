@@ -1,0 +1,55 @@
+#pragma once
+// reset_controller: the discretised CRONE reset controller of a controller file made by
+// crest design (or designed at start-up from a design config). Position in, control effort out;
+// the excitation of an identifier's plan is added at the sensor (the controller sees y + n); loop
+// signals stream in blocks. Live updates (new gamma and p, or a whole controller file) are
+// accepted only when certified, applied at the sample boundary they name (states carried over),
+// and answered with a config status. An uncertified controller is refused unless the component
+// runs with allow_uncertified (then a warning says so). See README.md.
+
+#include <mutex>
+
+#include "loop/cores.hpp"
+#include "runtime/component.hpp"
+#include "runtime/spsc_queue.hpp"
+
+namespace crest::components {
+
+class ResetController : public runtime::Component {
+ public:
+  void Configure(runtime::ComponentContext& ctx) override;
+  bool Ready() override;
+  void BindTrigger(std::function<void()> step) override { position_.SetDataCallback(std::move(step)); }
+  runtime::StepStatus Step() noexcept override;
+  void Poll() override;
+  bool Finished() const override;
+  runtime::Counters counters() const override;
+  std::string last_error() const override;
+
+ private:
+  void HandleConfig(const messages::ControllerConfig& config);
+  void Answer(uint32_t config_id, bool accepted, uint64_t applied_at_k, const std::string& reason);
+  void FlushBlock() noexcept;
+
+  loop::ControllerParams params_;
+  std::unique_ptr<loop::ControllerCore> core_;
+  transport::Subscriber<messages::Position> position_;
+  transport::Subscriber<messages::ExcitationPlan> plan_;
+  transport::Subscriber<messages::ControllerConfig> config_;
+  runtime::RoutedPublisher<messages::ControlEffort> effort_;
+  runtime::RoutedPublisher<messages::LoopSignals> signals_;
+  runtime::RoutedPublisher<messages::ConfigStatus> status_;
+  runtime::RunSettings run_;
+  int expected_effort_readers_ = 0, expected_signal_readers_ = 0, expected_position_writers_ = 0;
+  bool plan_received_ = false, config_received_ = false;
+  // The block being filled on the stepping thread, and finished blocks for Poll to publish.
+  messages::LoopSignals block_{};
+  std::unique_ptr<runtime::SpscQueue<messages::LoopSignals>> blocks_;
+  std::atomic<uint64_t> done_{0};
+  uint64_t telemetry_direct_ = 0;
+  uint32_t pending_config_id_ = 0;
+  mutable std::mutex error_mutex_;
+  std::string last_error_;
+};
+
+}  // namespace crest::components

@@ -1,0 +1,140 @@
+#pragma once
+// What a crest component implements, and what the runtime gives it.
+//
+// Lifecycle: Configure (reads parameters, creates endpoints, allocates; may throw) -> Ready (peers
+// connected, expected configuration received) -> Start (the clock owner publishes sample 0) and
+// Step, called by the runtime whenever the component's trigger input has data -> SafeStop ->
+// destruction (endpoints and DDS entities deleted). Step is noexcept and allocation-free; Poll runs
+// off the real-time path (configuration handling, statuses, telemetry).
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "runtime/deploy.hpp"
+#include "transport/bus.hpp"
+
+namespace crest::runtime {
+
+enum class ComponentState : uint8_t {
+  kConfigured = 0,
+  kReady = 1,
+  kRunning = 2,
+  kStopping = 3,
+  kFinished = 4,
+  kFailed = 5,
+};
+
+enum class StepStatus { kOk, kNoInput, kDone, kFailed };
+
+struct Counters {
+  uint64_t samples = 0;
+  uint64_t late = 0;
+  uint64_t missed_deadlines = 0;
+  uint64_t sequence_gaps = 0;
+  uint64_t invalid_dropped = 0;
+};
+
+// How this run goes (from the deploy file and the launcher's command line).
+struct RunSettings {
+  transport::Mode mode = transport::Mode::kLockstep;
+  double sample_rate_hz = 20000.0;
+  uint64_t samples = 0;                // run length; 0: until stopped
+  bool allow_uncertified = false;      // the controller accepts uncertified controllers (logged)
+  bool expect_config = false;          // the launcher sends controller configuration before the start
+  bool with_launcher = false;          // crest launch records loop signals: wait for it
+  std::filesystem::path run_dir = ".";  // where components write their files
+};
+
+// Writes to the memory bus, the DDS bus, or both, as the topic's peers require.
+template <typename T>
+class RoutedPublisher {
+ public:
+  RoutedPublisher() = default;
+  RoutedPublisher(transport::Publisher<T> local, transport::Publisher<T> external)
+      : local_(std::move(local)), external_(std::move(external)) {}
+  bool Write(const T& m) noexcept {
+    bool ok = true;
+    if (local_) ok = local_.Write(m) && ok;
+    if (external_) ok = external_.Write(m) && ok;
+    return ok;
+  }
+  int matched_readers() const noexcept {
+    return (local_ ? local_.matched_readers() : 0) + (external_ ? external_.matched_readers() : 0);
+  }
+
+ private:
+  transport::Publisher<T> local_, external_;
+};
+
+class ComponentContext {
+ public:
+  ComponentContext(std::string name, std::filesystem::path params, RunSettings run, const DeploySpec& deploy,
+                   const ProcessSpec& process, transport::Bus* local, transport::Bus* external)
+      : name_(std::move(name)), params_(std::move(params)), run_(std::move(run)), deploy_(deploy),
+        process_(process), local_(local), external_(external) {}
+
+  const std::string& name() const { return name_; }
+  const std::filesystem::path& params_file() const { return params_; }
+  const RunSettings& run() const { return run_; }
+
+  template <typename T>
+  RoutedPublisher<T> Publish(const std::string& topic) {
+    const Route r = RouteOf(deploy_, process_, topic);
+    return RoutedPublisher<T>(r.local && local_ ? local_->CreatePublisher<T>(topic) : transport::Publisher<T>(),
+                              r.external && external_ ? external_->CreatePublisher<T>(topic) : transport::Publisher<T>());
+  }
+  // From the bus where the topic's writers are (in-process when one is, else DDS).
+  template <typename T>
+  transport::Subscriber<T> Subscribe(const std::string& topic) {
+    const bool writer_here = WriterInProcess(topic);
+    transport::Bus* bus = writer_here && local_ ? local_ : external_;
+    return bus->CreateSubscriber<T>(topic);
+  }
+
+  // How many readers a publication of this component must match before the run starts, and how
+  // many writers a subscription must (the launcher counts when it takes part).
+  int ExpectedReaders(const std::string& topic) const;
+  int ExpectedWriters(const std::string& topic) const;
+
+ private:
+  bool WriterInProcess(const std::string& topic) const;
+
+  std::string name_;
+  std::filesystem::path params_;
+  RunSettings run_;
+  const DeploySpec& deploy_;
+  const ProcessSpec& process_;
+  transport::Bus* local_;
+  transport::Bus* external_;
+};
+
+class Component {
+ public:
+  virtual ~Component() = default;
+
+  virtual void Configure(ComponentContext& ctx) = 0;
+  // Every peer connected and any configuration it waits for received.
+  virtual bool Ready() = 0;
+  // The runtime's step function, to be called (on the middleware's thread) whenever the trigger
+  // input has data; empty to unbind. A component without a trigger ignores it.
+  virtual void BindTrigger(std::function<void()> step) = 0;
+  // The clock owner starts the run (publishes sample 0); others do nothing.
+  virtual bool IsClockOwner() const { return false; }
+  virtual void Start() {}
+  virtual StepStatus Step() noexcept = 0;
+  // Off the real-time path, every 10 ms: configuration answers, telemetry, bookkeeping.
+  virtual void Poll() {}
+  // Outputs to their safe values (the actuator) before the process stops.
+  virtual void SafeStop() noexcept {}
+  virtual bool Finished() const = 0;
+  virtual Counters counters() const = 0;
+  virtual std::string last_error() const { return {}; }
+};
+
+// Makes a component of a kind (components/registry provides crest's).
+using ComponentFactory = std::function<std::unique_ptr<Component>(const std::string& kind)>;
+
+}  // namespace crest::runtime

@@ -1,0 +1,214 @@
+#include "runtime/deploy.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "common/errors.hpp"
+
+namespace crest::runtime {
+
+const TopicUse& TopicsOf(const std::string& kind) {
+  static const std::map<std::string, TopicUse> table{
+      {"plant_emulator", {{"encoder_counts", "component_status"}, {"drive_command", "component_status"}}},
+      {"encoder_acquisition", {{"position", "component_status"}, {"encoder_counts", "component_status"}}},
+      {"reset_controller",
+       {{"control_effort", "loop_signals", "config_status", "component_status"},
+        {"position", "excitation_plan", "controller_config", "component_status"}}},
+      {"actuator_output", {{"drive_command", "component_status"}, {"control_effort", "component_status"}}},
+      {"frequency_identifier", {{"excitation_plan", "component_status"}, {"loop_signals", "component_status"}}},
+      {"launcher", {{"controller_config", "component_status"}, {"loop_signals", "config_status", "component_status"}}},
+  };
+  auto it = table.find(kind);
+  if (it == table.end()) throw InvalidSpec("unknown component kind '" + kind + "'");
+  return it->second;
+}
+
+Route RouteOf(const DeploySpec& spec, const ProcessSpec& process, const std::string& topic) {
+  Route r;
+  auto uses = [&](const std::string& kind) {
+    const TopicUse& t = TopicsOf(kind);
+    return std::count(t.publishes.begin(), t.publishes.end(), topic) + std::count(t.subscribes.begin(), t.subscribes.end(), topic) > 0;
+  };
+  for (const HostSpec& h : spec.hosts) {
+    for (const ProcessSpec& p : h.processes) {
+      const bool same = &p == &process;
+      for (const std::string& c : p.components) {
+        if (!uses(c)) continue;
+        (same ? r.local : r.external) = true;
+      }
+    }
+  }
+  if (uses("launcher")) r.external = true;
+  return r;
+}
+
+const HostSpec* DeploySpec::FindHost(const std::string& host_name) const {
+  for (const HostSpec& h : hosts)
+    if (h.name == host_name) return &h;
+  return nullptr;
+}
+
+const ProcessSpec* DeploySpec::ProcessOf(const std::string& component, const HostSpec** host) const {
+  for (const HostSpec& h : hosts) {
+    for (const ProcessSpec& p : h.processes) {
+      if (std::find(p.components.begin(), p.components.end(), component) != p.components.end()) {
+        if (host) *host = &h;
+        return &p;
+      }
+    }
+  }
+  return nullptr;
+}
+
+std::vector<std::string> DeploySpec::Components() const {
+  std::vector<std::string> out;
+  for (const HostSpec& h : hosts)
+    for (const ProcessSpec& p : h.processes) out.insert(out.end(), p.components.begin(), p.components.end());
+  return out;
+}
+
+uint64_t DeploySpec::Samples(double seconds) const {
+  return static_cast<uint64_t>(std::llround(seconds * sample_rate_hz));
+}
+
+DeploySpec LoadDeploy(const std::filesystem::path& file) {
+  DeploySpec d;
+  d.file = file;
+  d.source = io::Source{file.string()};
+  io::StrictMap root(io::LoadYamlFile(file, d.source), "", d.source);
+  const std::filesystem::path dir = file.parent_path();
+  d.name = root.String("name", file.stem().string());
+  const std::string mode = root.String("mode");
+  if (mode == "lockstep") d.mode = transport::Mode::kLockstep;
+  else if (mode == "realtime") d.mode = transport::Mode::kRealtime;
+  else root.Fail("mode", "mode = " + mode + " must be lockstep or realtime");
+  d.sample_rate_hz = root.Number("sample_rate_hz");
+  if (!(d.sample_rate_hz > 0.0)) root.Fail("sample_rate_hz", "sample_rate_hz must be positive");
+  d.duration_s = root.Number("duration_s", d.duration_s);
+  if (!(d.duration_s > 0.0)) root.Fail("duration_s", "duration_s must be positive");
+  d.deadline_periods = root.Integer("deadline_periods", d.deadline_periods);
+  if (d.deadline_periods < 1) root.Fail("deadline_periods", "deadline_periods must be >= 1");
+  d.domain_id = root.Integer("domain_id", 0);
+  if (d.domain_id < 0 || d.domain_id > 232) root.Fail("domain_id", "domain_id must be in 0..232");
+  d.partition = root.String("partition", d.partition);
+  d.qos_dir = dir / root.String("qos_dir", "qos");
+  if (!std::filesystem::exists(d.qos_dir / "fastdds.xml") || !std::filesystem::exists(d.qos_dir / "cyclonedds.xml")) {
+    root.Fail("qos_dir", "qos_dir " + d.qos_dir.string() + " must hold fastdds.xml and cyclonedds.xml");
+  }
+
+  transport::NetworkOptions network;
+  auto parse_network = [&](io::StrictMap& m, transport::NetworkOptions n) {
+    n.interface = m.String("interface", n.interface);
+    if (m.Has("peers")) n.peers = m.Strings("peers");
+    n.multicast = m.Boolean("multicast", n.multicast);
+    n.shared_memory = m.Boolean("shared_memory", n.shared_memory);
+    m.Finish();
+    return n;
+  };
+  if (auto n = root.OptionalMap("network")) network = parse_network(*n, network);
+
+  io::StrictMap hosts = root.Map("hosts");
+  std::set<std::string> seen_components, seen_processes;
+  for (const std::string& host_name : hosts.Keys()) {
+    io::StrictMap h = hosts.Map(host_name);
+    HostSpec host;
+    host.name = host_name;
+    host.network = network;
+    if (auto n = h.OptionalMap("network")) host.network = parse_network(*n, network);
+    io::StrictMap processes = h.Map("processes");
+    for (const std::string& process_name : processes.Keys()) {
+      io::StrictMap p = processes.Map(process_name);
+      ProcessSpec process;
+      process.name = process_name;
+      if (!seen_processes.insert(process_name).second)
+        processes.Fail(process_name, "process name " + process_name + " is used twice (names are unique across hosts)");
+      process.bus = p.String("bus");
+      if (process.bus != "memory" && process.bus != "fastdds" && process.bus != "cyclonedds")
+        p.Fail("bus", p.PathOf("bus") + " = " + process.bus + " must be memory, fastdds or cyclonedds");
+      process.components = p.Strings("components");
+      if (process.components.empty()) p.Fail("components", p.PathOf("components") + " is empty");
+      for (const std::string& c : process.components) {
+        const auto& kinds = ComponentKinds();
+        if (std::find(kinds.begin(), kinds.end(), c) == kinds.end()) {
+          p.Fail("components", "unknown component '" + c + "' in " + p.PathOf("components") +
+                                   " (known: plant_emulator, encoder_acquisition, reset_controller, "
+                                   "actuator_output, frequency_identifier)");
+        }
+        if (!seen_components.insert(c).second)
+          p.Fail("components", "component " + c + " appears in two processes; each runs once");
+      }
+      p.Finish();
+      host.processes.push_back(std::move(process));
+    }
+    processes.Finish();
+    h.Finish();
+    d.hosts.push_back(std::move(host));
+  }
+  hosts.Finish();
+  if (d.hosts.empty()) root.Fail("hosts", "hosts is empty");
+
+  io::StrictMap components = root.Map("components");
+  for (const std::string& c : components.Keys()) {
+    if (!seen_components.count(c)) {
+      components.Fail(c, "parameters for " + c + ", which no process runs");
+    }
+    const std::filesystem::path params = dir / components.String(c);
+    if (!std::filesystem::exists(params)) {
+      components.Fail(c, "parameter file " + params.string() + " of " + c + " does not exist");
+    }
+    d.params[c] = params;
+  }
+  for (const std::string& c : seen_components) {
+    if (!d.params.count(c)) components.Fail(c, "no parameter file for " + c + " (components." + c + ")");
+  }
+  components.Finish();
+  root.Finish();
+
+  // A memory-bus process must hold every peer of its topics.
+  for (const HostSpec& h : d.hosts) {
+    for (const ProcessSpec& p : h.processes) {
+      if (p.bus != "memory") continue;
+      for (const std::string& c : p.components) {
+        const TopicUse& t = TopicsOf(c);
+        for (const auto& topic : t.publishes) {
+          if (RouteOf(d, p, topic).external && topic != "component_status" && topic != "loop_signals" && topic != "config_status") {
+            throw InvalidSpec(d.source.Locate("hosts", "process " + p.name + " uses bus memory but topic " + topic +
+                                                           " has peers in other processes; give it a DDS bus"));
+          }
+        }
+      }
+    }
+  }
+  return d;
+}
+
+void OverrideBuses(DeploySpec& spec, const std::string& overrides) {
+  if (overrides.empty()) return;
+  auto check = [](const std::string& bus) {
+    if (bus != "fastdds" && bus != "cyclonedds" && bus != "memory")
+      throw InvalidSpec("--bus " + bus + " must be fastdds, cyclonedds or memory");
+  };
+  if (overrides.find('=') == std::string::npos) {
+    check(overrides);
+    for (HostSpec& h : spec.hosts)
+      for (ProcessSpec& p : h.processes) p.bus = overrides;
+    return;
+  }
+  std::stringstream list(overrides);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) throw InvalidSpec("--bus '" + item + "' must be process=backend");
+    const std::string name = item.substr(0, eq), bus = item.substr(eq + 1);
+    check(bus);
+    bool found = false;
+    for (HostSpec& h : spec.hosts)
+      for (ProcessSpec& p : h.processes)
+        if (p.name == name) p.bus = bus, found = true;
+    if (!found) throw InvalidSpec("--bus: no process named '" + name + "' in " + spec.file.string());
+  }
+}
+
+}  // namespace crest::runtime

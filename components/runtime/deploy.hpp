@@ -1,0 +1,97 @@
+#pragma once
+// Deploy files: which components run in which process on which host, over which bus.
+//
+//   name: local
+//   mode: lockstep                 # lockstep | realtime
+//   sample_rate_hz: 20000
+//   duration_s: 0.5                # default run length (crest launch --duration-s overrides)
+//   domain_id: 10
+//   partition: crest
+//   qos_dir: qos                   # relative to this file: fastdds.xml and cyclonedds.xml
+//   network: { interface: 127.0.0.1, peers: [127.0.0.1], multicast: false, shared_memory: true }
+//   hosts:
+//     local:
+//       processes:
+//         emulator:   { bus: cyclonedds, components: [plant_emulator] }
+//         controller: { bus: fastdds, components: [reset_controller] }
+//         ...
+//   components:                    # each component's parameter file (shared, not copied)
+//     plant_emulator: params/plant_emulator.yaml
+//     reset_controller: params/reset_controller.yaml
+//
+// A host may override network (interface, peers) for its processes. Everything is checked when
+// the file is loaded, before any process starts.
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "io/strict_yaml.hpp"
+#include "transport/bus.hpp"
+
+namespace crest::runtime {
+
+// The component kinds crest knows.
+inline const std::vector<std::string>& ComponentKinds() {
+  static const std::vector<std::string> kinds{"plant_emulator", "encoder_acquisition", "reset_controller",
+                                              "actuator_output", "frequency_identifier"};
+  return kinds;
+}
+
+struct ProcessSpec {
+  std::string name;
+  std::string bus;  // memory | fastdds | cyclonedds (memory: every component must be in this process)
+  std::vector<std::string> components;
+};
+
+struct HostSpec {
+  std::string name;
+  transport::NetworkOptions network;
+  std::vector<ProcessSpec> processes;
+};
+
+struct DeploySpec {
+  io::Source source;
+  std::filesystem::path file;
+  std::string name;
+  transport::Mode mode = transport::Mode::kLockstep;
+  double sample_rate_hz = 20000.0;
+  double duration_s = 1.0;
+  int deadline_periods = 4;
+  int domain_id = 0;
+  std::string partition = "crest";
+  std::filesystem::path qos_dir;
+  std::vector<HostSpec> hosts;
+  std::map<std::string, std::filesystem::path> params;  // component -> parameter file
+
+  // The process hosting a component, and its host.
+  const ProcessSpec* ProcessOf(const std::string& component, const HostSpec** host = nullptr) const;
+  const HostSpec* FindHost(const std::string& name) const;
+  std::vector<std::string> Components() const;
+  uint64_t Samples(double duration_s) const;
+};
+
+// Parses and checks the file: keys, modes, hosts and processes, every component named once and
+// known, every parameter file present. Throws InvalidSpec "file:line: ...".
+DeploySpec LoadDeploy(const std::filesystem::path& file);
+
+// Applies "--bus B" (every process) or "--bus proc=B,proc2=B2" (some processes); throws
+// InvalidSpec for an unknown process or backend.
+void OverrideBuses(DeploySpec& spec, const std::string& overrides);
+
+// Topics every component kind publishes and subscribes (the launcher is an endpoint too).
+struct TopicUse {
+  std::vector<std::string> publishes, subscribes;
+};
+const TopicUse& TopicsOf(const std::string& kind);
+
+// Where a process reads and writes a topic: the in-process memory bus for peers in the same
+// process, the process's DDS bus for peers elsewhere (and the launcher, always elsewhere).
+struct Route {
+  bool local = false;     // some peer in this process
+  bool external = false;  // some peer in another process (or the launcher)
+};
+Route RouteOf(const DeploySpec& spec, const ProcessSpec& process, const std::string& topic);
+
+}  // namespace crest::runtime

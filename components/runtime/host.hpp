@@ -1,0 +1,36 @@
+#pragma once
+// One process of a deployment: creates its buses and components, waits for its peers, runs, stops
+// cleanly on SIGINT/SIGTERM (actuator to its safe value, DDS entities deleted so no shared-memory
+// files are left), and publishes every component's status at 10 Hz.
+//
+// Exit codes: 0 finished or stopped on request, 1 a component failed or its peers never came,
+// 2 bad configuration (nothing was started).
+
+#include <filesystem>
+#include <string>
+
+#include "runtime/component.hpp"
+
+namespace crest::runtime {
+
+struct ProcessOptions {
+  std::filesystem::path deploy;
+  std::string process;            // which process of the deploy file
+  int domain = -1;                // override the deploy file's domain id
+  std::string bus;                // --bus override (see OverrideBuses)
+  double duration_s = 0.0;        // 0: the deploy file's
+  bool allow_uncertified = false;
+  bool expect_config = false;
+  bool with_launcher = false;
+  bool exit_when_finished = false;  // otherwise wait for SIGTERM once finished (the launcher's way)
+  std::filesystem::path run_dir = ".";
+  double ready_timeout_s = 60.0;
+};
+
+int RunProcess(const ProcessOptions& options, const ComponentFactory& factory);
+
+// Installs SIGINT and SIGTERM handlers that request a clean stop.
+void InstallStopHandlers();
+bool StopRequested();
+
+}  // namespace crest::runtime

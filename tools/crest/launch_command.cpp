@@ -1,0 +1,296 @@
+// crest launch DEPLOY.yaml [--host NAME] [--bus B] [--duration-s T] [--record FILE.csv] ...
+//
+// Checks the whole deployment (every parameter file, the controller's certificate) before starting
+// anything, starts this host's processes, waits for every component (the clock owner starts the
+// run once all are ready), records the loop signals as they arrive, and stops everything cleanly.
+// A process that dies is named with its exit status; the others are stopped (the actuator goes to
+// its safe value) and crest launch exits non-zero, keeping everything recorded up to then.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "common/errors.hpp"
+#include "crest/cli.hpp"
+#include "loop/record.hpp"
+#include "registry/registry.hpp"
+#include "runtime/component.hpp"
+
+namespace crest::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+struct LaunchOptions {
+  std::string deploy;
+  std::string host;
+  std::string bus;
+  double duration_s = 0.0;
+  std::string record;
+  int domain = -1;
+  std::string update;
+  bool allow_uncertified = false;
+  std::string run_dir = ".";
+  bool json = false;
+  double timeout_s = 60.0;
+};
+
+volatile sig_atomic_t g_interrupted = 0;
+void OnInterrupt(int) { g_interrupted = 1; }
+
+struct Child {
+  std::string name;
+  pid_t pid = -1;
+  bool exited = false;
+  int status = 0;
+};
+
+std::string Describe(int status) {
+  if (WIFEXITED(status)) return "exit status " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return std::string("killed by signal ") + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+  return "status " + std::to_string(status);
+}
+
+pid_t Spawn(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    static const std::string self = "/proc/self/exe";
+    argv.push_back(const_cast<char*>(self.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(self.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int RunLaunch(const LaunchOptions& o) {
+  runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
+  runtime::OverrideBuses(spec, o.bus);
+  if (o.domain >= 0) spec.domain_id = o.domain;
+  components::CheckDeployment(spec, o.allow_uncertified);
+  const runtime::HostSpec* host = nullptr;
+  if (!o.host.empty()) {
+    host = spec.FindHost(o.host);
+    if (!host) throw InvalidSpec("--host " + o.host + ": no such host in " + o.deploy);
+  } else if (spec.hosts.size() == 1) {
+    host = &spec.hosts.front();
+  } else {
+    std::string names;
+    for (const auto& h : spec.hosts) names += (names.empty() ? "" : ", ") + h.name;
+    throw InvalidSpec(o.deploy + " has several hosts (" + names + "): say which with --host");
+  }
+  const double duration = o.duration_s > 0.0 ? o.duration_s : spec.duration_s;
+  const uint64_t samples = spec.Samples(duration);
+  std::optional<loop::FractionsUpdate> update;
+  if (!o.update.empty()) {
+    if (!spec.params.count("reset_controller")) throw InvalidSpec("--update: the deployment has no reset_controller");
+    const loop::ControllerParams cp = loop::LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz);
+    update = loop::ParseFractionsUpdate(o.update, cp.controller.controller);
+    if (update->apply_k >= samples) throw InvalidSpec("--update: sample " + std::to_string(update->apply_k) + " is past the run's " + std::to_string(samples));
+  }
+
+  // The launcher's own endpoints: it records, answers for itself in the start barrier, and sends
+  // configuration. It joins the controller's DDS bus (any DDS bus when the controller's is memory).
+  std::string launcher_bus;
+  if (const runtime::ProcessSpec* p = spec.ProcessOf("reset_controller"); p && p->bus != "memory") launcher_bus = p->bus;
+  for (const auto& h : spec.hosts)
+    for (const auto& p : h.processes)
+      if (launcher_bus.empty() && p.bus != "memory") launcher_bus = p.bus;
+  if (launcher_bus.empty()) throw InvalidSpec(o.deploy + ": crest launch needs a DDS bus to observe the run (every process uses memory)");
+  transport::BusOptions bus;
+  bus.backend = launcher_bus;
+  bus.domain_id = spec.domain_id;
+  bus.partition = spec.partition;
+  bus.qos_dir = spec.qos_dir;
+  bus.mode = spec.mode;
+  bus.sample_rate_hz = spec.sample_rate_hz;
+  bus.deadline_periods = spec.deadline_periods;
+  bus.participant_name = "crest:launcher";
+  bus.network = host->network;
+  auto b = transport::Bus::Create(bus);
+  auto signals = b->CreateSubscriber<messages::LoopSignals>();
+  auto statuses = b->CreateSubscriber<messages::ComponentStatus>();
+  auto answers = b->CreateSubscriber<messages::ConfigStatus>();
+  auto status_out = b->CreatePublisher<messages::ComponentStatus>();
+  auto config_out = b->CreatePublisher<messages::ControllerConfig>();
+  if (update) {
+    // Transient local: the controller gets it when it joins, before the clock starts, and applies
+    // it at the sample it names.
+    messages::ControllerConfig c;
+    c.k = update->apply_k;
+    c.config_id = 1;
+    c.kind = 1;
+    c.gamma = update->gamma;
+    c.p = update->p;
+    config_out.Write(c);
+  }
+  std::unique_ptr<loop::RecordWriter> record;
+  if (!o.record.empty()) record = std::make_unique<loop::RecordWriter>(o.record, spec.sample_rate_hz);
+
+  struct sigaction sa {};
+  sa.sa_handler = OnInterrupt;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  std::vector<Child> children;
+  const auto start = Clock::now();
+  for (const runtime::ProcessSpec& p : host->processes) {
+    std::vector<std::string> args{"process", o.deploy, "--process", p.name, "--domain", std::to_string(spec.domain_id),
+                                  "--duration-s", std::to_string(duration), "--with-launcher", "--run-dir", o.run_dir};
+    if (!o.bus.empty()) args.insert(args.end(), {"--bus", o.bus});
+    if (o.allow_uncertified) args.push_back("--allow-uncertified");
+    if (update && std::find(p.components.begin(), p.components.end(), "reset_controller") != p.components.end())
+      args.push_back("--expect-config");
+    children.push_back({p.name, Spawn(args)});
+  }
+
+  std::map<std::string, uint8_t> states;
+  nlohmann::json config_answers = nlohmann::json::array();
+  uint64_t next_k = 0, recorded = 0;
+  int exit_code = kOk;
+  std::string failure;
+  auto last_progress = Clock::now(), last_status = Clock::now() - 1s, last_print = Clock::now();
+  uint64_t status_k = 0;
+  for (;;) {
+    if (Clock::now() - last_status > 100ms) {
+      messages::ComponentStatus s{};
+      s.k = ++status_k;
+      messages::SetText(s.name, "launcher");
+      s.state = static_cast<uint8_t>(runtime::ComponentState::kReady);
+      status_out.Write(s);
+      last_status = Clock::now();
+    }
+    messages::LoopSignals block;
+    while (signals.Take(block) == transport::ReadStatus::kNew) {
+      for (uint32_t i = 0; i < block.count; ++i) {
+        if (record) record->Write({block.k + i, block.r[i], block.y[i], block.n[i], block.e[i], block.u[i], block.reset[i] != 0});
+      }
+      if (record) record->Flush();
+      recorded += block.count;
+      next_k = block.k + block.count;
+      last_progress = Clock::now();
+    }
+    messages::ComponentStatus s;
+    while (statuses.Take(s) == transport::ReadStatus::kNew) states[messages::Text(s.name)] = s.state;
+    messages::ConfigStatus a;
+    while (answers.Take(a) == transport::ReadStatus::kNew) {
+      config_answers.push_back({{"config_id", a.config_id}, {"accepted", a.state == 1}, {"applied_at_k", a.applied_at_k},
+                                {"reason", messages::Text(a.reason)}});
+      if (!o.json) {
+        std::cerr << "crest launch: configuration " << a.config_id << (a.state == 1 ? " applied at sample " + std::to_string(a.applied_at_k)
+                                                                                   : " refused: " + messages::Text(a.reason)) << "\n";
+      }
+    }
+    for (Child& c : children) {
+      if (c.exited) continue;
+      int status = 0;
+      if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
+        c.exited = true;
+        c.status = status;
+        if (failure.empty()) failure = "process " + c.name + " died before the run finished (" + Describe(status) + ")";
+      }
+    }
+    if (!failure.empty()) {
+      exit_code = kFailure;
+      break;
+    }
+    bool all_finished = !spec.Components().empty();
+    for (const std::string& c : spec.Components()) {
+      if (!host || std::none_of(host->processes.begin(), host->processes.end(), [&](const auto& p) {
+            return std::find(p.components.begin(), p.components.end(), c) != p.components.end();
+          }))
+        continue;  // on another host: not ours to wait for
+      all_finished = all_finished && states.count(c) && states[c] == static_cast<uint8_t>(runtime::ComponentState::kFinished);
+    }
+    if (all_finished && recorded >= samples) break;
+    if (g_interrupted) {
+      failure = "interrupted";
+      exit_code = kFailure;
+      break;
+    }
+    if (Clock::now() - last_progress > std::chrono::duration<double>(o.timeout_s)) {
+      failure = "no progress for " + std::to_string(o.timeout_s) + " s (recorded " + std::to_string(recorded) + " of " +
+                std::to_string(samples) + " samples)";
+      exit_code = kFailure;
+      break;
+    }
+    if (!o.json && Clock::now() - last_print > 1s) {
+      std::cerr << "crest launch: " << next_k << " / " << samples << " samples\r" << std::flush;
+      last_print = Clock::now();
+    }
+    std::this_thread::sleep_for(2ms);
+  }
+  if (record) record->Flush();
+  // Stop every process still running and wait for it.
+  for (Child& c : children)
+    if (!c.exited) kill(c.pid, SIGTERM);
+  const auto stop_deadline = Clock::now() + 15s;
+  for (Child& c : children) {
+    while (!c.exited) {
+      int status = 0;
+      if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
+        c.exited = true;
+        c.status = status;
+      } else if (Clock::now() > stop_deadline) {
+        kill(c.pid, SIGKILL);
+      } else {
+        std::this_thread::sleep_for(5ms);
+      }
+    }
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  nlohmann::json processes = nlohmann::json::array();
+  for (const Child& c : children) {
+    processes.push_back({{"name", c.name}, {"exit", Describe(c.status)}, {"ok", WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0}});
+    if (exit_code == kOk && !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
+      exit_code = kFailure;
+      failure = "process " + c.name + " ended with " + Describe(c.status);
+    }
+  }
+  const nlohmann::json summary = {{"deploy", o.deploy}, {"mode", std::string(transport::ToString(spec.mode))},
+                                  {"samples", samples}, {"recorded", recorded}, {"wall_s", wall},
+                                  {"samples_per_s", static_cast<double>(recorded) / wall},
+                                  {"record", o.record}, {"processes", processes}, {"config_status", config_answers},
+                                  {"ok", exit_code == kOk}, {"failure", failure.empty() ? nlohmann::json() : nlohmann::json(failure)}};
+  if (o.json) {
+    std::cout << summary.dump(2) << "\n";
+  } else {
+    std::cerr << "\n";
+    std::cout << "crest launch " << o.deploy << ": " << recorded << " of " << samples << " samples in "
+              << wall << " s (" << static_cast<int>(static_cast<double>(recorded) / wall) << " samples/s)"
+              << (o.record.empty() ? "" : ", record " + o.record) << "\n";
+    for (const Child& c : children) std::cout << "  " << c.name << ": " << Describe(c.status) << "\n";
+    if (!failure.empty()) std::cout << "  FAILED: " << failure << "\n";
+  }
+  return exit_code;
+}
+
+}  // namespace
+
+void AddLaunchCommand(CLI::App& app, int* exit_code) {
+  auto o = std::make_shared<LaunchOptions>();
+  CLI::App* cmd = app.add_subcommand("launch", "Start and supervise this host's processes of a deployment");
+  cmd->add_option("deploy", o->deploy, "deploy file")->required();
+  cmd->add_option("--host", o->host, "which host of the deploy file this is");
+  cmd->add_option("--bus", o->bus, "bus for every process (fastdds, cyclonedds) or per process: name=bus,...");
+  cmd->add_option("--duration-s", o->duration_s, "run length (default: the deploy file's)");
+  cmd->add_option("--record", o->record, "write the loop signals (k, r, y, n, e, u, reset) to this CSV");
+  cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)");
+  cmd->add_option("--update", o->update, "a live controller update K:p=..,gamma=.. applied at sample K");
+  cmd->add_flag("--allow-uncertified", o->allow_uncertified, "run uncertified controllers and updates (logged)");
+  cmd->add_option("--run-dir", o->run_dir, "folder for files the components write");
+  cmd->add_option("--timeout-s", o->timeout_s, "give up after this long without progress");
+  cmd->add_flag("--json", o->json, "print a JSON summary");
+  cmd->callback([o, exit_code] { *exit_code = Guard("launch", [&] { return RunLaunch(*o); }); });
+}
+
+}  // namespace crest::cli
