@@ -48,6 +48,7 @@ runtime::Counters ActuatorOutput::counters() const {
   c.sequence_gaps = s.sequence_gaps;
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
   c.missed_deadlines = s.deadline_missed;
+  c.failed_writes = drive_.failed_writes();
   return c;
 }
 

@@ -1,1 +1,1 @@
-crest_add_library(NAME common HEADERS errors.hpp format.hpp)
+crest_add_library(NAME common HEADERS errors.hpp format.hpp rounding.hpp)

@@ -38,6 +38,7 @@ runtime::Counters EncoderAcquisition::counters() const {
   c.sequence_gaps = s.sequence_gaps;
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
   c.missed_deadlines = s.deadline_missed;
+  c.failed_writes = position_.failed_writes();
   return c;
 }
 

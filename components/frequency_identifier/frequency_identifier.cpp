@@ -66,6 +66,7 @@ runtime::Counters FrequencyIdentifier::counters() const {
   const auto& s = signals_.stats();
   c.sequence_gaps = s.sequence_gaps;
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
+  c.failed_writes = plan_out_.failed_writes();
   return c;
 }
 

@@ -59,7 +59,7 @@ FractionsUpdate ParseFractionsUpdate(const std::string& text, const crone::Discr
 
 std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
                                           const std::optional<FractionsUpdate>& update, bool allow_uncertified,
-                                          const std::function<void(const LoopSample&)>& sink) {
+                                          const SampleSink& sink) {
   if (!io::IsCertified(setup.controller.controller) && !(allow_uncertified || setup.controller.allow_uncertified)) {
     throw InvalidSpec(setup.controller.controller_source + ": the controller is not certified; refusing to run it "
                       "(allow uncertified controllers to run it anyway)");
@@ -78,14 +78,20 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
     outcome = UpdateOutcome{d.accepted, 0, d.reason};
     if (d.accepted) controller.Schedule(d.next, update->apply_k);
   }
+  std::vector<LoopSample> block(kSimulateBlock);
+  size_t filled = 0;
   for (uint64_t k = 0; k < samples; ++k) {
     const double y = encoder.Position(emulator.Counts());
     const LoopSample s = controller.Step(k, y);
     uint32_t flags = 0;
     emulator.Step(actuator.Command(s.u, &flags));
-    sink(s);
-    if (outcome && outcome->accepted && outcome->applied_at_k == 0) {
-      if (const auto applied = controller.TakeApplied()) outcome->applied_at_k = *applied;
+    block[filled++] = s;
+    if (filled == block.size() || k + 1 == samples) {
+      sink(std::span<const LoopSample>(block.data(), filled));
+      filled = 0;
+      if (outcome && outcome->accepted && outcome->applied_at_k == 0) {
+        if (const auto applied = controller.TakeApplied()) outcome->applied_at_k = *applied;
+      }
     }
   }
   return outcome;

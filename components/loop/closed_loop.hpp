@@ -4,6 +4,7 @@
 // emulator). This is crest simulate, the reference every distributed run is compared against.
 
 #include <functional>
+#include <span>
 #include <optional>
 #include <string>
 
@@ -47,10 +48,13 @@ struct UpdateOutcome {
   std::string reason;
 };
 
-// Runs `samples` samples and hands every one to sink. Throws InvalidSpec for an uncertified
-// controller unless allowed.
+// Runs `samples` samples and hands them to sink in order, in blocks of up to kSimulateBlock (one
+// call per block: a call per sample would cost a fifth of the loop). Throws InvalidSpec for an
+// uncertified controller unless allowed.
+inline constexpr size_t kSimulateBlock = 128;
+using SampleSink = std::function<void(std::span<const LoopSample>)>;
 std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
                                           const std::optional<FractionsUpdate>& update, bool allow_uncertified,
-                                          const std::function<void(const LoopSample&)>& sink);
+                                          const SampleSink& sink);
 
 }  // namespace crest::loop

@@ -4,6 +4,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/rounding.hpp"
 
 namespace crest::loop {
 
@@ -26,32 +27,40 @@ crone::Zpk WithResonances(const EmulatorParams& p) {
 
 EmulatorCore::EmulatorCore(const EmulatorParams& params, double sample_rate_hz)
     : params_(params), sample_time_s_(1.0 / sample_rate_hz),
-      plant_(WithResonances(params), 1.0 / sample_rate_hz), rng_(params.seed), normal_(0.0, 1.0) {
+      plant_(WithResonances(params), 1.0 / sample_rate_hz), rng_(params.seed), normal_(0.0, 1.0),
+      counts_per_m_(1.0 / params.encoder_resolution_m) {
   if (params_.sensor_noise_m > 0.0) noise_ = params_.sensor_noise_m * normal_(rng_);
 }
 
 double EmulatorCore::Position() const noexcept { return plant_.Output() + params_.initial_position_m; }
 
 int64_t EmulatorCore::Counts() const noexcept {
-  return static_cast<int64_t>(std::floor((Position() + noise_) / params_.encoder_resolution_m));
+  return FloorToInt64((Position() + noise_) * counts_per_m_);
 }
 
-void EmulatorCore::Step(double u) noexcept {
+void EmulatorCore::PushInput(double u) noexcept {
   const Disturbance& d = params_.disturbance;
+  const double j = static_cast<double>(plant_.inputs());
   double force = u + d.bias;
-  if (d.amplitude != 0.0) force += d.amplitude * std::sin(kTwoPi * d.frequency_hz * sample_time_s_ * static_cast<double>(k_));
-  plant_.Step(force);
+  if (d.amplitude != 0.0) force += d.amplitude * std::sin(kTwoPi * d.frequency_hz * sample_time_s_ * j);
+  plant_.PushInput(force);
+}
+
+void EmulatorCore::Advance() noexcept {
+  plant_.Advance();
   ++k_;
   if (params_.sensor_noise_m > 0.0) noise_ = params_.sensor_noise_m * normal_(rng_);
 }
 
 ActuatorCore::ActuatorCore(const ActuatorParams& params, double sample_rate_hz)
-    : params_(params), max_step_(params.slew_per_s / sample_rate_hz), last_(params.safe_value) {}
+    : params_(params), max_step_(params.slew_per_s / sample_rate_hz),
+      q_(params.dac_bits == 0 ? 0.0 : 2.0 * params.dac_range / std::ldexp(1.0, params.dac_bits)),
+      per_q_(q_ == 0.0 ? 0.0 : 1.0 / q_),
+      last_(params.safe_value) {}
 
 double ActuatorCore::Quantise(double v) const noexcept {
-  if (params_.dac_bits == 0) return v;
-  const double q = 2.0 * params_.dac_range / std::ldexp(1.0, params_.dac_bits);
-  return std::clamp(std::round(v / q) * q, -params_.dac_range, params_.dac_range);
+  if (q_ == 0.0) return v;
+  return std::clamp(RoundHalfAway(v * per_q_) * q_, -params_.dac_range, params_.dac_range);
 }
 
 double ActuatorCore::Command(double u, uint32_t* flags) noexcept {
@@ -75,10 +84,20 @@ double ActuatorCore::Safe() noexcept {
   return Quantise(params_.safe_value);
 }
 
+namespace {
+
+double SineOfLine(const messages::ExcitationPlan& plan, int line, int64_t m, int64_t period) {
+  return plan.amplitude_m * plan.amplitude_scale[line] *
+         std::sin(kTwoPi * static_cast<double>(m) / static_cast<double>(period) + plan.phase_rad[line]);
+}
+
+}  // namespace
+
 void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz) {
   plan_ = plan;
   lines_ = 0;
   end_k_ = plan.start_k;
+  table_.clear();
   if (plan.kind == 0) return;
   if (plan.kind != 1) {
     throw InvalidSpec("excitation plan kind " + std::to_string(plan.kind) +
@@ -98,6 +117,12 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
     measure_samples_[i] = static_cast<uint64_t>(plan.measure_cycles) * static_cast<uint64_t>(period_[i]);
     at += settle_samples_[i] + measure_samples_[i];
   }
+  for (int i = 0; i < lines_; ++i) {
+    table_offset_[i] = -1;
+    if (period_[i] > kMaxTablePeriod) continue;
+    table_offset_[i] = static_cast<int64_t>(table_.size());
+    for (int64_t m = 0; m < period_[i]; ++m) table_.push_back(SineOfLine(plan, i, m, period_[i]));
+  }
   end_k_ = at;
 }
 
@@ -106,10 +131,10 @@ double Excitation::At(uint64_t k) const noexcept {
   // The line holding k (lines are few; a linear scan is cheaper than anything clever).
   int i = lines_ - 1;
   while (i > 0 && k < start_[i]) --i;
-  // The phase index in whole samples keeps every period identical to the last bit.
+  // The phase index in whole samples keeps every period identical to the last bit. (The division
+  // is off the loop's critical path; a cursor advanced sample by sample measured slower.)
   const int64_t m = static_cast<int64_t>(k - start_[i]) % period_[i];
-  return plan_.amplitude_m * plan_.amplitude_scale[i] *
-         std::sin(kTwoPi * static_cast<double>(m) / static_cast<double>(period_[i]) + plan_.phase_rad[i]);
+  return table_offset_[i] >= 0 ? table_[static_cast<size_t>(table_offset_[i] + m)] : SineOfLine(plan_, i, m, period_[i]);
 }
 
 messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
@@ -146,11 +171,17 @@ ControllerCore::ControllerCore(const ControllerParams& params, double sample_rat
     : reference_(params.reference, sample_rate_hz),
       active_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
       next_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
-      current_data_(params.controller.controller) {}
+      current_data_(params.controller.controller) {
+  excitation_ = std::make_unique<Excitation>();
+  next_excitation_ = std::make_unique<Excitation>();
+}
 
-void ControllerCore::SetExcitation(const messages::ExcitationPlan& plan) {
-  excitation_.Set(plan, current_data_.sample_rate_hz);
-  has_excitation_ = plan.kind != 0;
+bool ControllerCore::SetExcitation(const messages::ExcitationPlan& plan) {
+  if (excitation_pending_.load(std::memory_order_acquire)) return false;
+  // next_excitation_ is idle while nothing is pending: prepare it here, off the real-time path.
+  next_excitation_->Set(plan, current_data_.sample_rate_hz);
+  excitation_pending_.store(true, std::memory_order_release);
+  return true;
 }
 
 LoopSample ControllerCore::Step(uint64_t k, double y) noexcept {
@@ -160,11 +191,15 @@ LoopSample ControllerCore::Step(uint64_t k, double y) noexcept {
     applied_k_ = k;
     slot_.store(kApplied, std::memory_order_release);
   }
+  if (excitation_pending_.load(std::memory_order_acquire)) {
+    excitation_.swap(next_excitation_);
+    excitation_pending_.store(false, std::memory_order_release);
+  }
   LoopSample s;
   s.k = k;
   s.r = reference_.At(k);
   s.y = y;
-  s.n = has_excitation_ ? excitation_.At(k) : 0.0;
+  s.n = excitation_->At(k);
   s.e = s.r - (s.y + s.n);
   s.u = active_->Step(s.e);
   s.reset = active_->reset_fired();

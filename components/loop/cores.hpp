@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <memory>
 #include <random>
+#include <vector>
 
 #include "crone/sim/discrete_controller.hpp"
 #include "crone/sim/discrete_plant.hpp"
@@ -34,12 +35,25 @@ class EmulatorCore {
  public:
   EmulatorCore(const EmulatorParams& params, double sample_rate_hz);
   uint64_t k() const { return k_; }
-  // The encoder counts at sample k: floor((y_k + noise_k) / resolution).
+  // The encoder counts at sample k: floor((y_k + noise_k) / resolution), saturated at +-2^62.
   int64_t Counts() const noexcept;
   // The true position y_k (no noise, no quantisation).
   double Position() const noexcept;
   // Applies the drive command u_k (plus the disturbance at k) over one sample; k advances.
-  void Step(double u) noexcept;
+  // Same as PushInput(u); Advance().
+  void Step(double u) noexcept {
+    PushInput(u);
+    Advance();
+  }
+  // The halves of Step for the lockstep emulator, which runs up to the plant's whole-sample delay
+  // ahead of the drive commands (see crone::DiscretePlant): the drive command u_j, j = inputs();
+  // and the step from k to k + 1, allowed while CanAdvance().
+  void PushInput(double u) noexcept;
+  bool CanAdvance() const noexcept { return plant_.CanAdvance(); }
+  void Advance() noexcept;
+  uint64_t inputs() const { return plant_.inputs(); }
+  int lookahead() const { return plant_.delay_samples(); }
+  const EmulatorParams& params() const { return params_; }
 
  private:
   EmulatorParams params_;
@@ -48,6 +62,7 @@ class EmulatorCore {
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_;
   double noise_ = 0.0;
+  double counts_per_m_;  // 1 / resolution: a multiplication on the loop's critical path, not a division
   uint64_t k_ = 0;
 };
 
@@ -78,6 +93,7 @@ class ActuatorCore {
   double Quantise(double v) const noexcept;
   ActuatorParams params_;
   double max_step_;
+  double q_ = 0.0, per_q_ = 0.0;  // DAC step and its inverse (0: no quantisation)
   double last_ = 0.0;
 };
 
@@ -98,9 +114,16 @@ class Excitation {
   uint64_t measure_samples(int line) const { return measure_samples_[line]; }
   int lines() const { return lines_; }
 
+  // Lines of up to this many samples per period are read from a table of one period (filled by
+  // Set with the very expression At would evaluate: the values are the same to the bit); longer
+  // ones call std::sin each sample.
+  static constexpr int64_t kMaxTablePeriod = 1 << 16;
+
  private:
   messages::ExcitationPlan plan_{};
   int lines_ = 0;
+  std::vector<double> table_;
+  std::array<int64_t, messages::kMaxPlanLines> table_offset_{};  // -1: no table
   std::array<int64_t, messages::kMaxPlanLines> period_{};
   std::array<uint64_t, messages::kMaxPlanLines> start_{}, settle_samples_{}, measure_samples_{};
   uint64_t end_k_ = 0;
@@ -129,7 +152,10 @@ class ControllerCore {
 
   LoopSample Step(uint64_t k, double y) noexcept;
 
-  void SetExcitation(const messages::ExcitationPlan& plan);  // before the run
+  // A new excitation plan, prepared off the real-time path and taken up by the next Step (the plan
+  // says from which sample it excites). Throws InvalidSpec for a plan that cannot be synthesised;
+  // returns false, changing nothing, while the previous plan has not been taken up yet.
+  bool SetExcitation(const messages::ExcitationPlan& plan);
 
   // Live update, prepared off the real-time path: the controller to switch to at sample apply_k
   // (or at the first sample after it is ready). It must have this one's structure, so that every
@@ -143,8 +169,8 @@ class ControllerCore {
  private:
   enum Slot : int { kEmpty, kPending, kApplied };
   Reference reference_;
-  Excitation excitation_;
-  bool has_excitation_ = false;
+  std::unique_ptr<Excitation> excitation_, next_excitation_;
+  std::atomic<bool> excitation_pending_{false};
   std::unique_ptr<crone::DiscreteResetController> active_, next_;
   crone::DiscreteController current_data_, next_data_;
   std::atomic<int> slot_{kEmpty};

@@ -1,5 +1,10 @@
 #include "plant_emulator/plant_emulator.hpp"
 
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+
 namespace crest::components {
 
 void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
@@ -11,6 +16,9 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   expected_writers_ = ctx.ExpectedWriters("drive_command");
   sample_time_ns_ = 1e9 / fs;
   samples_ = ctx.run().samples;
+  // At most this many samples in flight (beyond that the stamp ring would wrap; no plant here
+  // has a delay anywhere near 512 samples).
+  max_ahead_ = std::min<uint64_t>(static_cast<uint64_t>(core_->lookahead()), 512);
 }
 
 bool PlantEmulator::Ready() {
@@ -22,25 +30,48 @@ void PlantEmulator::PublishCounts() noexcept {
   m.k = core_->k();
   m.stamp_ns = static_cast<int64_t>(static_cast<double>(m.k) * sample_time_ns_);  // virtual time
   m.counts = core_->Counts();
-  m.flags = messages::kFlagValid;
+  // A diverged emulator (NaN or an overflowing position) sends saturated counts marked invalid.
+  const double y = core_->Position();
+  m.flags = std::abs(y / core_->params().encoder_resolution_m) < 4.6e18 ? messages::kFlagValid : 0u;
+  published_at_[m.k & kStampMask] = std::chrono::steady_clock::now();
   counts_.Write(m);
 }
 
-void PlantEmulator::Start() { PublishCounts(); }
+void PlantEmulator::PublishAhead() noexcept {
+  // Counts k + 1 need drive commands up to k - d only: publish as far as the delay allows.
+  while (core_->k() + 1 < samples_ && core_->CanAdvance() && core_->k() < core_->inputs() + max_ahead_) {
+    core_->Advance();
+    PublishCounts();
+  }
+}
+
+void PlantEmulator::Start() {
+  PublishCounts();
+  PublishAhead();
+}
 
 runtime::StepStatus PlantEmulator::Step() noexcept {
   messages::DriveCommand d;
   runtime::StepStatus status = runtime::StepStatus::kNoInput;
   while (drive_.Take(d) == transport::ReadStatus::kNew) {
-    if (d.k != core_->k()) {
-      ++out_of_order_;  // a command for another sample: lockstep is broken
+    // The actuator's safe value at shutdown comes after the last sample of a lockstep run:
+    // nothing is left to apply it to.
+    if (d.flags & messages::kFlagWatchdogSafe) continue;
+    if (d.k != core_->inputs() || d.k >= samples_) {
+      ++out_of_order_;  // a command for another sample (or past the run): lockstep is broken
       continue;
     }
-    core_->Step(d.command);
+    round_trip_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
+                                                                         published_at_[d.k & kStampMask]).count());
+    core_->PushInput(d.command);
+    PublishAhead();
     status = runtime::StepStatus::kOk;
-    if (core_->k() < samples_) PublishCounts();
   }
   return Finished() ? runtime::StepStatus::kDone : status;
+}
+
+void PlantEmulator::SafeStop() noexcept {
+  if (round_trip_.count() > 0) spdlog::info("plant_emulator: loop round trip {}", round_trip_.Summary());
 }
 
 runtime::Counters PlantEmulator::counters() const {
@@ -50,6 +81,7 @@ runtime::Counters PlantEmulator::counters() const {
   c.sequence_gaps = s.sequence_gaps + out_of_order_;
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
   c.missed_deadlines = s.deadline_missed;
+  c.failed_writes = counts_.failed_writes();
   return c;
 }
 

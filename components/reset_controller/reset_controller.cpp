@@ -135,13 +135,19 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
 }
 
 void ResetController::Poll() {
+  // A plan waits here while the previous one has not been taken up by Step yet (newest wins).
   messages::ExcitationPlan plan;
-  while (plan_.Take(plan) == transport::ReadStatus::kNew) {
+  while (plan_.Take(plan) == transport::ReadStatus::kNew) waiting_plan_ = plan;
+  if (waiting_plan_) {
     try {
-      core_->SetExcitation(plan);
-      plan_received_ = true;
-      spdlog::info("reset_controller: excitation plan {} with {} lines from sample {}", plan.plan_id, plan.lines, plan.start_k);
+      if (core_->SetExcitation(*waiting_plan_)) {
+        plan_received_ = true;
+        spdlog::info("reset_controller: excitation plan {} with {} lines from sample {}", waiting_plan_->plan_id,
+                     waiting_plan_->lines, waiting_plan_->start_k);
+        waiting_plan_.reset();
+      }
     } catch (const InvalidSpec& e) {
+      waiting_plan_.reset();
       std::lock_guard<std::mutex> lock(error_mutex_);
       last_error_ = e.what();
       spdlog::error("reset_controller: excitation plan refused: {}", e.what());
@@ -168,6 +174,7 @@ runtime::Counters ResetController::counters() const {
   c.sequence_gaps = s.sequence_gaps;
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped + plan_.stats().invalid_dropped + config_.stats().invalid_dropped;
   c.missed_deadlines = s.deadline_missed;
+  c.failed_writes = effort_.failed_writes() + signals_.failed_writes() + status_.failed_writes();
   return c;
 }
 

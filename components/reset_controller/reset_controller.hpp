@@ -42,6 +42,7 @@ class ResetController : public runtime::Component {
   runtime::RunSettings run_;
   int expected_effort_readers_ = 0, expected_signal_readers_ = 0, expected_position_writers_ = 0;
   bool plan_received_ = false, config_received_ = false;
+  std::optional<messages::ExcitationPlan> waiting_plan_;
   // The block being filled on the stepping thread, and finished blocks for Poll to publish.
   messages::LoopSignals block_{};
   std::unique_ptr<runtime::SpscQueue<messages::LoopSignals>> blocks_;

@@ -35,6 +35,7 @@ struct Counters {
   uint64_t missed_deadlines = 0;
   uint64_t sequence_gaps = 0;
   uint64_t invalid_dropped = 0;
+  uint64_t failed_writes = 0;  // samples this component's publishers could not send
 };
 
 // How this run goes (from the deploy file and the launcher's command line).
@@ -64,6 +65,7 @@ class RoutedPublisher {
   int matched_readers() const noexcept {
     return (local_ ? local_.matched_readers() : 0) + (external_ ? external_.matched_readers() : 0);
   }
+  uint64_t failed_writes() const noexcept { return local_.failed_writes() + external_.failed_writes(); }
 
  private:
   transport::Publisher<T> local_, external_;

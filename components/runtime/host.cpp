@@ -47,6 +47,7 @@ messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   s.missed_deadlines = c.missed_deadlines;
   s.sequence_gaps = c.sequence_gaps;
   s.invalid_dropped = c.invalid_dropped;
+  s.failed_writes = c.failed_writes;
   const uint64_t steps = h.stats->steps.load();
   s.rate_hz = period_s > 0.0 ? static_cast<double>(steps - h.last_steps) / period_s : 0.0;
   s.step_time_last_us = static_cast<double>(h.stats->last_ns.load()) / 1e3;
@@ -241,8 +242,18 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     if (h.state != ComponentState::kFinished) h.state = ComponentState::kFinished;
   }
   publish_status(true);
+  for (const Hosted& h : hosted) {
+    const Counters c = h.component->counters();
+    log->info("{}: {} samples, {} sequence gaps, {} invalid dropped, {} failed writes, {} missed deadlines, step time max {:.1f} us",
+              h.name, c.samples, c.sequence_gaps, c.invalid_dropped, c.failed_writes, c.missed_deadlines,
+              static_cast<double>(h.stats->max_ns.load()) / 1e3);
+  }
   log->info("stopped");
+  // Every endpoint before the buses that own them (a DDS writer deleted after its participant
+  // is a use after free).
   hosted.clear();
+  status_out = {};
+  status_in = {};
   local.reset();
   external.reset();
   return exit_code;

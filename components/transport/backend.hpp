@@ -39,8 +39,12 @@ class RawReader {
   // Takes the oldest waiting sample into *message (the plain struct of the reader's type).
   // Returns false when none is waiting.
   virtual bool TakeNext(void* message) noexcept = 0;
-  // Blocks until data may be waiting or the timeout passes; returns false on timeout.
-  virtual bool WaitForData(std::chrono::nanoseconds timeout) noexcept = 0;
+  // How many samples have arrived so far. Read it before draining with TakeNext; then
+  // WaitForData(seen, ..) returns as soon as anything arrived after that read, so a sample landing
+  // between the drain and the wait is never slept through.
+  virtual uint64_t arrivals() const noexcept = 0;
+  // Blocks until arrivals() != seen or the timeout passes; returns false on timeout.
+  virtual bool WaitForData(uint64_t seen, std::chrono::nanoseconds timeout) noexcept = 0;
   virtual ReaderEvents events() const noexcept = 0;
   // Called, on the middleware's own thread, whenever data arrives (after it can be taken). Set it
   // before data flows; an empty function removes it.

@@ -11,6 +11,7 @@
 // gaps in the sample index. Reads say whether data is new, stale or missing (never silently
 // reused). No vendor type appears here.
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -71,15 +72,26 @@ template <typename T>
 class Publisher {
  public:
   Publisher() = default;
-  // False when the backend refused the sample (never blocks longer than the QoS allows).
-  bool Write(const T& message) noexcept { return raw_ && raw_->Write(&message); }
+  // False when the backend refused the sample (never blocks longer than the QoS allows); each
+  // refusal is counted.
+  bool Write(const T& message) noexcept {
+    if (!raw_) return false;
+    if (raw_->Write(&message)) return true;
+    failed_->fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
   int matched_readers() const noexcept { return raw_ ? raw_->matched_readers() : 0; }
+  // Samples the backend refused (a full writer history under RELIABLE KEEP_ALL, for one): in
+  // lockstep each of them breaks the loop, so components report the count in their status.
+  uint64_t failed_writes() const noexcept { return failed_ ? failed_->load(std::memory_order_relaxed) : 0; }
   explicit operator bool() const { return static_cast<bool>(raw_); }
 
  private:
   friend class Bus;
-  explicit Publisher(std::unique_ptr<RawWriter> raw) : raw_(std::move(raw)) {}
+  explicit Publisher(std::unique_ptr<RawWriter> raw)
+      : raw_(std::move(raw)), failed_(std::make_unique<std::atomic<uint64_t>>(0)) {}
   std::unique_ptr<RawWriter> raw_;
+  std::unique_ptr<std::atomic<uint64_t>> failed_;  // read from the status thread
 };
 
 template <typename T>
@@ -204,13 +216,14 @@ template <typename T>
 ReadStatus Subscriber<T>::Wait(T& out, std::chrono::nanoseconds timeout) noexcept {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
+    const uint64_t seen = raw_->arrivals();
     const uint64_t stale = stats_.stale_reads;
     const ReadStatus s = Take(out);
     if (s == ReadStatus::kNew) return s;
     // Undo the stale count of this internal poll: only the final answer counts.
     stats_.stale_reads = stale;
     const auto now = std::chrono::steady_clock::now();
-    if (now >= deadline || !raw_->WaitForData(deadline - now)) return Take(out);
+    if (now >= deadline || !raw_->WaitForData(seen, deadline - now)) return Take(out);
   }
 }
 

@@ -55,7 +55,7 @@ inline constexpr int kReasonLength = 256;
 #define CREST_FIELDS_ComponentStatus(F, A, S)                                               \
   F(uint64_t, k) F(int64_t, stamp_ns) A(char, name, ::crest::messages::kNameLength) F(uint8_t, state)          \
   F(uint64_t, samples) F(uint64_t, late) F(uint64_t, missed_deadlines)                      \
-  F(uint64_t, sequence_gaps) F(uint64_t, invalid_dropped) F(double, rate_hz)                \
+  F(uint64_t, sequence_gaps) F(uint64_t, invalid_dropped) F(uint64_t, failed_writes) F(double, rate_hz)                \
   F(double, step_time_last_us) F(double, step_time_max_us) A(char, last_error, ::crest::messages::kReasonLength)
 
 // X(Name) for every message type, in one fixed order (MessageType follows it).

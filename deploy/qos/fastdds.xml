@@ -7,15 +7,19 @@
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <!-- samples and commands in lockstep: every sample delivered, in order (bounded KEEP_ALL); no wall-clock deadline in virtual time -->
+    <!-- max_samples_per_instance: Fast's default (400) would cap KEEP_ALL at 400 unacknowledged
+         samples. heartbeatPeriod: a Cyclone reader acknowledges only when a heartbeat asks, and
+         Fast's default period (3 s) lets the writer fill up and refuse samples mid-run. -->
     <data_writer profile_name="samples.lockstep">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos><resourceLimitsQos><max_samples>10000</max_samples><allocated_samples>100</allocated_samples></resourceLimitsQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos><resourceLimitsQos><max_samples>10000</max_samples><max_instances>1</max_instances><max_samples_per_instance>10000</max_samples_per_instance><allocated_samples>100</allocated_samples></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="samples.lockstep">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos><resourceLimitsQos><max_samples>10000</max_samples><allocated_samples>100</allocated_samples></resourceLimitsQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos><resourceLimitsQos><max_samples>10000</max_samples><max_instances>1</max_instances><max_samples_per_instance>10000</max_samples_per_instance><allocated_samples>100</allocated_samples></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -60,6 +64,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="telemetry">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos></topic>

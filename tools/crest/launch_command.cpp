@@ -154,6 +154,7 @@ int RunLaunch(const LaunchOptions& o) {
   }
 
   std::map<std::string, uint8_t> states;
+  std::map<std::string, messages::ComponentStatus> last_status_of;
   nlohmann::json config_answers = nlohmann::json::array();
   uint64_t next_k = 0, recorded = 0;
   int exit_code = kOk;
@@ -180,7 +181,10 @@ int RunLaunch(const LaunchOptions& o) {
       last_progress = Clock::now();
     }
     messages::ComponentStatus s;
-    while (statuses.Take(s) == transport::ReadStatus::kNew) states[messages::Text(s.name)] = s.state;
+    while (statuses.Take(s) == transport::ReadStatus::kNew) {
+      states[messages::Text(s.name)] = s.state;
+      last_status_of[messages::Text(s.name)] = s;
+    }
     messages::ConfigStatus a;
     while (answers.Take(a) == transport::ReadStatus::kNew) {
       config_answers.push_back({{"config_id", a.config_id}, {"accepted", a.state == 1}, {"applied_at_k", a.applied_at_k},
@@ -269,7 +273,15 @@ int RunLaunch(const LaunchOptions& o) {
               << wall << " s (" << static_cast<int>(static_cast<double>(recorded) / wall) << " samples/s)"
               << (o.record.empty() ? "" : ", record " + o.record) << "\n";
     for (const Child& c : children) std::cout << "  " << c.name << ": " << Describe(c.status) << "\n";
-    if (!failure.empty()) std::cout << "  FAILED: " << failure << "\n";
+    if (!failure.empty()) {
+      std::cout << "  FAILED: " << failure << "\n";
+      // Where each component got to: in lockstep the one that stopped first is where the loop broke.
+      for (const auto& [name, st] : last_status_of) {
+        if (name == "launcher") continue;
+        std::cout << "    " << name << ": " << st.samples << " samples, " << st.sequence_gaps << " sequence gaps, "
+                  << st.invalid_dropped << " dropped, " << st.failed_writes << " failed writes" << (messages::Text(st.last_error).empty() ? "" : ", last error: " + messages::Text(st.last_error)) << "\n";
+      }
+    }
   }
   return exit_code;
 }

@@ -61,11 +61,13 @@ int RunSimulate(const SimulateOptions& o) {
   double sum_e2 = 0.0, max_u = 0.0;
   uint64_t resets = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto outcome = loop::SimulateLoop(setup, samples, update, o.allow_uncertified, [&](const loop::LoopSample& s) {
-    if (record) record->Write(s);
-    sum_e2 += (s.r - s.y) * (s.r - s.y);
-    max_u = std::max(max_u, std::abs(s.u));
-    resets += s.reset ? 1 : 0;
+  const auto outcome = loop::SimulateLoop(setup, samples, update, o.allow_uncertified, [&](std::span<const loop::LoopSample> block) {
+    for (const loop::LoopSample& s : block) {
+      if (record) record->Write(s);
+      sum_e2 += (s.r - s.y) * (s.r - s.y);
+      max_u = std::max(max_u, std::abs(s.u));
+      resets += s.reset ? 1 : 0;
+    }
   });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (record) record->Flush();

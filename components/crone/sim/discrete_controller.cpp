@@ -115,69 +115,97 @@ bool DiscreteResetElement::UpdateMatrices(const DiscreteReset& reset) noexcept {
 }
 
 void DiscreteResetElement::ClearState() noexcept {
-  x_.fill(0.0);
+  x_[0].fill(0.0);
+  x_[1].fill(0.0);
+  cur_ = 0;
   e_prev_ = 0.0;
   reset_fired_ = false;
 }
 
 double DiscreteResetElement::Step(double e) noexcept {
-  if (n_ > 0) {
+  // The usual orders get loops the compiler unrolls; every order does the same arithmetic in the
+  // same order, so the result does not depend on which path ran.
+  switch (n_) {
+    case 1: return StepOrder<1>(e);
+    case 2: return StepOrder<2>(e);
+    case 3: return StepOrder<3>(e);
+    case 4: return StepOrder<4>(e);
+    default: return StepOrder<0>(e);
+  }
+}
+
+template <int N>
+double DiscreteResetElement::StepOrder(double e) noexcept {
+  const int n = N > 0 ? N : n_;
+  if (n > 0) {
     const double in = e_prev_ + e;
-    for (int i = 0; i < n_; ++i) {
+    const Vector& x = x_[cur_];
+    Vector& next = x_[cur_ ^ 1];
+    for (int i = 0; i < n; ++i) {
       double v = bd_[i] * in;
-      for (int j = 0; j < n_; ++j) v += ad_[static_cast<size_t>(i * n_ + j)] * x_[j];
-      next_[i] = v;
+      for (int j = 0; j < n; ++j) v += ad_[static_cast<size_t>(i * n + j)] * x[j];
+      next[i] = v;
+    }
+    // The jump x+ = A_rho x-, written over x_k (no longer needed), computed whether or not the
+    // reset fires: which one becomes x_(k+1) is then a select, not a branch (near zero error the
+    // reset fires at random and a branch would mispredict).
+    Vector& jumped = x_[cur_];
+    for (int i = 0; i < n; ++i) {
+      double v = 0.0;
+      for (int j = 0; j < n; ++j) v += reset_matrix_[static_cast<size_t>(i * n + j)] * next[j];
+      jumped[i] = v;
     }
     // A sign change between e_(k-1) and e_k, or e_k = 0 (compared, not multiplied: a product of
     // two tiny errors can underflow to zero).
-    reset_fired_ = e == 0.0 || (e > 0.0 && e_prev_ < 0.0) || (e < 0.0 && e_prev_ > 0.0);
-    if (reset_fired_) {
-      for (int i = 0; i < n_; ++i) {
-        double v = 0.0;
-        for (int j = 0; j < n_; ++j) v += reset_matrix_[static_cast<size_t>(i * n_ + j)] * next_[j];
-        x_[i] = v;
-      }
-    } else {
-      for (int i = 0; i < n_; ++i) x_[i] = next_[i];
-    }
+    reset_fired_ = (e == 0.0) | ((e > 0.0) & (e_prev_ < 0.0)) | ((e < 0.0) & (e_prev_ > 0.0));
+    cur_ ^= reset_fired_ ? 0 : 1;
   }
   e_prev_ = e;
+  const Vector& x = x_[cur_];
   double u = d_ * e;
-  for (int i = 0; i < n_; ++i) u += c_[i] * x_[i];
+  for (int i = 0; i < n; ++i) u += c_[i] * x[i];
   return u;
 }
 
 void DiscreteResetElement::CopyStateFrom(const DiscreteResetElement& other) noexcept {
   if (other.n_ != n_) return;
   x_ = other.x_;
+  cur_ = other.cur_;
   e_prev_ = other.e_prev_;
   reset_fired_ = other.reset_fired_;
 }
 
 void BiquadCascade::Configure(const DiscreteCascade& cascade) {
   cascade_ = cascade;
-  w1_.assign(cascade.sections.size(), 0.0);
-  w2_.assign(cascade.sections.size(), 0.0);
+  gain_ = cascade.gain;
+  stages_.clear();
+  for (const DiscreteSection& s : cascade.sections) {
+    stages_.push_back({s.b0, s.b1, s.b2, s.a1, s.a2, 0.0, 0.0, s.b2 != 0.0 || s.a2 != 0.0});
+  }
 }
 
 void BiquadCascade::CopyStateFrom(const BiquadCascade& other) noexcept {
   if (!SameStructure(other)) return;
-  std::copy(other.w1_.begin(), other.w1_.end(), w1_.begin());
-  std::copy(other.w2_.begin(), other.w2_.end(), w2_.begin());
+  for (size_t i = 0; i < stages_.size(); ++i) {
+    stages_[i].w1 = other.stages_[i].w1;
+    stages_[i].w2 = other.stages_[i].w2;
+  }
 }
 
 void BiquadCascade::ClearState() noexcept {
-  std::fill(w1_.begin(), w1_.end(), 0.0);
-  std::fill(w2_.begin(), w2_.end(), 0.0);
+  for (Stage& s : stages_) s.w1 = s.w2 = 0.0;
 }
 
 double BiquadCascade::Step(double x) noexcept {
-  double v = cascade_.gain * x;
-  for (size_t i = 0; i < cascade_.sections.size(); ++i) {
-    const DiscreteSection& s = cascade_.sections[i];
-    const double y = s.b0 * v + w1_[i];
-    w1_[i] = s.b1 * v - s.a1 * y + w2_[i];
-    w2_[i] = s.b2 * v - s.a2 * y;
+  double v = gain_ * x;
+  for (Stage& s : stages_) {
+    const double y = s.b0 * v + s.w1;
+    if (s.second_order) {
+      s.w1 = s.b1 * v - s.a1 * y + s.w2;
+      s.w2 = s.b2 * v - s.a2 * y;
+    } else {
+      s.w1 = s.b1 * v - s.a1 * y;  // b2 = a2 = 0, w2 = 0: the same arithmetic, less of it
+    }
     v = y;
   }
   return v;

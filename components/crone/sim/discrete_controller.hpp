@@ -76,15 +76,22 @@ class DiscreteResetElement {
 
   double Step(double e) noexcept;
   bool reset_fired() const { return reset_fired_; }
-  const Vector& state() const { return x_; }
+  const Vector& state() const { return x_[cur_]; }
   int order() const { return n_; }
   // Takes over another same-order element's state and last error (a bumpless switch).
   void CopyStateFrom(const DiscreteResetElement& other) noexcept;
 
  private:
+  template <int N>  // N = 0: any order
+  double StepOrder(double e) noexcept;
+
   int n_ = 0;
   std::array<double, kMaxResetStates * kMaxResetStates> ad_{}, reset_matrix_{};  // row-major
-  Vector bd_{}, c_{}, x_{}, next_{};
+  Vector bd_{}, c_{};
+  // Ping-pong state buffers: x_[cur_] is x_k; Step writes the other one and flips cur_ (copying a
+  // freshly written array back costs a store-forwarding stall per sample).
+  std::array<Vector, 2> x_{};
+  int cur_ = 0;
   double d_ = 0.0;
   double e_prev_ = 0.0;
   bool reset_fired_ = false;
@@ -100,14 +107,21 @@ class BiquadCascade {
   void ClearState() noexcept;
   double Step(double x) noexcept;
   // Same number of sections: the states of one can carry over to the other.
-  bool SameStructure(const BiquadCascade& other) const noexcept { return w1_.size() == other.w1_.size(); }
+  bool SameStructure(const BiquadCascade& other) const noexcept { return stages_.size() == other.stages_.size(); }
   void CopyStateFrom(const BiquadCascade& other) noexcept;
 
   const DiscreteCascade& cascade() const { return cascade_; }
 
  private:
+  // Coefficients and states side by side: one cache line per section on the real-time path.
+  struct Stage {
+    double b0, b1, b2, a1, a2;
+    double w1 = 0.0, w2 = 0.0;
+    bool second_order = true;
+  };
   DiscreteCascade cascade_;
-  std::vector<double> w1_, w2_;
+  double gain_ = 1.0;
+  std::vector<Stage> stages_;
 };
 
 // The whole controller. Configure allocates; Step does not.

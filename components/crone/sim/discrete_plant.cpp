@@ -51,34 +51,63 @@ DiscretePlant::DiscretePlant(const Zpk& plant, double sample_time_s) {
     gamma_b_[i] = int_rest(i);
     c_[i] = ss.C(0, i);
   }
-  history_.assign(static_cast<size_t>(delay_samples_) + 2, 0.0);
+  // A power-of-two ring: the index wraps with a mask, not a division. It must hold d + 2 inputs:
+  // u_(k-d-1) .. u_k while Step runs, and the zeros before the first input.
+  uint64_t size = 1;
+  while (size < static_cast<uint64_t>(delay_samples_) + 2) size *= 2;
+  history_.assign(size, 0.0);
+  mask_ = size - 1;
 }
 
 double DiscretePlant::Output() const noexcept {
   double y = 0.0;
-  for (int i = 0; i < n_; ++i) y += c_[i] * x_[i];
+  const auto& x = x_[cur_];
+  for (int i = 0; i < n_; ++i) y += c_[i] * x[i];
   return y;
 }
 
-void DiscretePlant::Step(double u) noexcept {
-  const size_t n = history_.size();
-  // u_(k-d) and u_(k-d-1): the input now is u_k, the history holds u_(k-1), u_(k-2), ...
-  const double u_d = delay_samples_ == 0 ? u : history_[(head_ + delay_samples_ - 1) % n];
-  const double u_d1 = history_[(head_ + delay_samples_) % n];
-  for (int i = 0; i < n_; ++i) {
-    double v = gamma_b_[i] * u_d + gamma_a_[i] * u_d1;
-    for (int j = 0; j < n_; ++j) v += phi_[static_cast<size_t>(i * n_ + j)] * x_[j];
-    next_[i] = v;
+void DiscretePlant::PushInput(double u) noexcept {
+  history_[inputs_ & mask_] = u;
+  ++inputs_;
+}
+
+void DiscretePlant::Advance() noexcept {
+  // The usual orders get loops the compiler unrolls (same arithmetic, same order, same bits).
+  switch (n_) {
+    case 1: AdvanceOrder<1>(); break;
+    case 2: AdvanceOrder<2>(); break;
+    case 3: AdvanceOrder<3>(); break;
+    case 4: AdvanceOrder<4>(); break;
+    default: AdvanceOrder<0>(); break;
   }
-  for (int i = 0; i < n_; ++i) x_[i] = next_[i];
-  head_ = (head_ + n - 1) % n;
-  history_[head_] = u;
+}
+
+template <int N>
+void DiscretePlant::AdvanceOrder() noexcept {
+  const int n = N > 0 ? N : n_;
+  // u_(k-d) and u_(k-d-1). Before the first inputs the indices wrap (unsigned) onto slots of the
+  // ring that are still zero: the ring holds at least d + 2 inputs and no more than d + 1 have
+  // been pushed by then.
+  const uint64_t j = k_ - static_cast<uint64_t>(delay_samples_);
+  const double u_d = history_[j & mask_];
+  const double u_d1 = history_[(j - 1) & mask_];
+  const auto& x = x_[cur_];
+  auto& next = x_[cur_ ^ 1];
+  for (int i = 0; i < n; ++i) {
+    double v = gamma_b_[i] * u_d + gamma_a_[i] * u_d1;
+    for (int jj = 0; jj < n; ++jj) v += phi_[static_cast<size_t>(i * n + jj)] * x[jj];
+    next[i] = v;
+  }
+  cur_ ^= 1;
+  ++k_;
 }
 
 void DiscretePlant::Reset() noexcept {
-  x_.fill(0.0);
+  x_ = {};
+  cur_ = 0;
   std::fill(history_.begin(), history_.end(), 0.0);
-  head_ = 0;
+  inputs_ = 0;
+  k_ = 0;
 }
 
 }  // namespace crest::crone

@@ -11,6 +11,7 @@
 // must be strictly proper. Step() is allocation-free.
 
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "crone/core/state_space.hpp"
@@ -27,9 +28,22 @@ class DiscretePlant {
 
   // The output at the current sample (before Step): y_k = C x_k.
   double Output() const noexcept;
-  // Applies the held input u_k over one sample: x_k -> x_(k+1).
-  void Step(double u) noexcept;
+  // Applies the held input u_k over one sample: x_k -> x_(k+1). Same as PushInput(u); Advance().
+  void Step(double u) noexcept {
+    PushInput(u);
+    Advance();
+  }
   void Reset() noexcept;
+
+  // The two halves of Step, for a caller that runs ahead of its inputs. The delay makes that
+  // possible: x_(k+1) needs inputs up to u_(k-d) only, so the state may advance up to d samples
+  // past the last input (the lockstep plant emulator publishes that far ahead, which pipelines a
+  // distributed loop d samples deep). Both are exactly the arithmetic of Step.
+  void PushInput(double u) noexcept;   // u_j, j = inputs(); inputs may not run ahead of k() + 1
+  bool CanAdvance() const noexcept { return inputs_ + static_cast<uint64_t>(delay_samples_) > k_; }
+  void Advance() noexcept;             // x_k -> x_(k+1); only when CanAdvance()
+  uint64_t k() const { return k_; }
+  uint64_t inputs() const { return inputs_; }
 
   int delay_samples() const { return delay_samples_; }
   double delay_fraction() const { return delay_fraction_; }
@@ -41,14 +55,22 @@ class DiscretePlant {
  private:
   // Plain arrays and loops over the actual order: for a handful of states this is several times
   // faster than a dynamic matrix-vector product (crest simulate runs it 10^7 times a second).
+  template <int N>  // N = 0: any order
+  void AdvanceOrder() noexcept;
+
   int n_ = 0;
   std::array<double, kMaxOrder * kMaxOrder> phi_{};  // row-major
-  std::array<double, kMaxOrder> gamma_a_{}, gamma_b_{}, c_{}, x_{}, next_{};
+  std::array<double, kMaxOrder> gamma_a_{}, gamma_b_{}, c_{};
+  // Ping-pong state buffers: x_[cur_] is x_k; Step writes the other one and flips cur_.
+  std::array<std::array<double, kMaxOrder>, 2> x_{};
+  int cur_ = 0;
   int delay_samples_ = 0;
   double delay_fraction_ = 0.0;
-  // Past inputs u_(k-1), u_(k-2), ...: history_[(head_ + i) % size] is u_(k-1-i).
+  // Inputs by absolute index: history_[j & mask_] is u_j.
   std::vector<double> history_;
-  size_t head_ = 0;
+  uint64_t mask_ = 0;
+  uint64_t inputs_ = 0;  // inputs pushed
+  uint64_t k_ = 0;       // the state is x_k
 };
 
 }  // namespace crest::crone

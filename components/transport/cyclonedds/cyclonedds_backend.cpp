@@ -6,6 +6,9 @@
 
 #include <condition_variable>
 #include <cstring>
+#include <unistd.h>
+
+#include <cstdlib>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -131,9 +134,12 @@ class CycloneReader : public RawReader {
     }
     return false;
   }
-  bool WaitForData(std::chrono::nanoseconds timeout) noexcept override {
+  uint64_t arrivals() const noexcept override {
+    std::lock_guard<std::mutex> lock(listener_->mutex);
+    return listener_->arrivals;
+  }
+  bool WaitForData(uint64_t seen, std::chrono::nanoseconds timeout) noexcept override {
     std::unique_lock<std::mutex> lock(listener_->mutex);
-    const uint64_t seen = listener_->arrivals;
     return listener_->cv.wait_for(lock, timeout, [&] { return listener_->arrivals != seen; });
   }
   ReaderEvents events() const noexcept override {
@@ -174,7 +180,24 @@ std::string DomainConfig(const BusOptions& o) {
     for (const std::string& p : o.network.peers) x << "<Peer address=\"" << p << "\"/>";
     x << "</Peers>";
   }
-  x << "</Discovery><Tracing><Verbosity>warning</Verbosity></Tracing></Domain></CycloneDDS>";
+  // A writer whose unacknowledged data passes the high watermark blocks in dds_write until acks
+  // bring it under the low one. crest writes from listener callbacks, which Cyclone runs on its
+  // receive thread, the very thread that would process those acks: the write then times out and
+  // the sample is lost. Fast DDS readers acknowledge only when a heartbeat asks, so with the
+  // default 30 kB initial watermark a Cyclone writer to a Fast reader stalled after ~280 samples.
+  // 10 MB is about 5 s of a 20 kHz sample stream.
+  x << "</Discovery><Internal><Watermarks><WhcHigh>10MB</WhcHigh><WhcHighInit>10MB</WhcHighInit>"
+    << "<WhcAdaptive>false</WhcAdaptive></Watermarks></Internal>"
+    << "<Tracing>";
+  // CREST_CYCLONEDDS_TRACE=FILE: Cyclone's full protocol trace into FILE (%p: the process id).
+  if (const char* trace = std::getenv("CREST_CYCLONEDDS_TRACE")) {
+    std::string file = trace;
+    if (const auto at = file.find("%p"); at != std::string::npos) file.replace(at, 2, std::to_string(getpid()));
+    x << "<Verbosity>finest</Verbosity><OutputFile>" << file << "</OutputFile>";
+  } else {
+    x << "<Verbosity>warning</Verbosity><OutputFile>stderr</OutputFile>";
+  }
+  x << "</Tracing></Domain></CycloneDDS>";
   return x.str();
 }
 

@@ -170,11 +170,14 @@ class FastReader : public RawReader {
     }
     return false;
   }
-  bool WaitForData(std::chrono::nanoseconds timeout) noexcept override {
-    // on_data_available fires only for new arrivals: the caller drains first, then waits.
+  uint64_t arrivals() const noexcept override {
+    std::lock_guard<std::mutex> lock(listener_->mutex);
+    return listener_->arrivals;
+  }
+  bool WaitForData(uint64_t seen, std::chrono::nanoseconds timeout) noexcept override {
+    // Only the listener's own state: Fast DDS calls the listener with the reader's mutex held, so
+    // asking the reader anything here (get_unread_count) under the listener's mutex deadlocks.
     std::unique_lock<std::mutex> lock(listener_->mutex);
-    const uint64_t seen = listener_->arrivals;
-    if (reader_->get_unread_count() > 0) return true;
     return listener_->cv.wait_for(lock, timeout, [&] { return listener_->arrivals != seen; });
   }
   ReaderEvents events() const noexcept override {

@@ -65,6 +65,7 @@ class MemoryReader : public RawReader {
     deadline_mark_ = now;
     has_arrival_ = true;
     ring_[(head_ + size_) % ring_.size()] = m;
+    ++arrivals_;
     if (size_ < ring_.size()) {
       ++size_;
     } else {
@@ -95,9 +96,13 @@ class MemoryReader : public RawReader {
     return true;
   }
 
-  bool WaitForData(std::chrono::nanoseconds timeout) noexcept override {
+  uint64_t arrivals() const noexcept override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return arrivals_;
+  }
+  bool WaitForData(uint64_t seen, std::chrono::nanoseconds timeout) noexcept override {
     std::unique_lock<std::mutex> lock(mutex_);
-    return cv_.wait_for(lock, timeout, [&] { return size_ > 0; });
+    return cv_.wait_for(lock, timeout, [&] { return arrivals_ != seen; });
   }
 
   ReaderEvents events() const noexcept override {
@@ -125,6 +130,7 @@ class MemoryReader : public RawReader {
   std::condition_variable cv_;
   std::vector<T> ring_;
   size_t head_ = 0, size_ = 0;
+  uint64_t arrivals_ = 0;
   Clock::time_point last_arrival_{};
   mutable Clock::time_point deadline_mark_{};
   bool has_arrival_ = false;

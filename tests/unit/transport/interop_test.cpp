@@ -63,3 +63,51 @@ INSTANTIATE_TEST_SUITE_P(Vendors, Interop,
 
 }  // namespace
 }  // namespace crest::transport
+
+namespace crest::transport {
+namespace {
+
+// The lockstep pattern: a burst of several samples in flight, then the answers; every sample must
+// arrive, in order, across vendors (the plant emulator keeps d + 1 samples in flight).
+class InteropBursts : public ::testing::TestWithParam<std::pair<std::string, std::string>> {};
+
+TEST_P(InteropBursts, ReliableLockstepSamplesArriveCompleteAndInOrder) {
+  const auto [writer_vendor, reader_vendor] = GetParam();
+  const int domain = 122 + (writer_vendor == "fastdds" ? 0 : 1) + (reader_vendor == "fastdds" ? 0 : 2);
+  auto writer_bus = Bus::Create(test::LoopbackOptions(writer_vendor, domain));
+  auto reader_bus = Bus::Create(test::LoopbackOptions(reader_vendor, domain));
+  auto sub = reader_bus->CreateSubscriber<messages::DriveCommand>();
+  auto pub = writer_bus->CreatePublisher<messages::DriveCommand>();
+  ASSERT_TRUE(test::WaitUntil([&] { return pub.matched_readers() > 0 && sub.matched_writers() > 0; }));
+  constexpr uint64_t kSamples = 6000, kBurst = 6;
+  uint64_t next = 0;
+  for (uint64_t k = 0; k < kSamples; k += kBurst) {
+    for (uint64_t i = k; i < k + kBurst; ++i) {
+      messages::DriveCommand d;
+      d.k = i;
+      d.command = static_cast<double>(i);
+      d.flags = messages::kFlagValid;
+      ASSERT_TRUE(pub.Write(d));
+    }
+    messages::DriveCommand got;
+    while (next < k + kBurst) {
+      ASSERT_EQ(sub.Wait(got, 5s), ReadStatus::kNew) << writer_vendor << " -> " << reader_vendor << ": sample " << next
+                                                      << " never arrived";
+      ASSERT_EQ(got.k, next) << writer_vendor << " -> " << reader_vendor;
+      ++next;
+    }
+  }
+  EXPECT_EQ(sub.stats().sequence_gaps, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, InteropBursts,
+                         ::testing::Values(std::make_pair(std::string("fastdds"), std::string("cyclonedds")),
+                                           std::make_pair(std::string("cyclonedds"), std::string("fastdds")),
+                                           std::make_pair(std::string("fastdds"), std::string("fastdds")),
+                                           std::make_pair(std::string("cyclonedds"), std::string("cyclonedds"))),
+                         [](const auto& param_info) {
+                           return param_info.param.first + "_to_" + param_info.param.second;
+                         });
+
+}  // namespace
+}  // namespace crest::transport
