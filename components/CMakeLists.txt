@@ -7,10 +7,12 @@ add_subdirectory(runtime)
 
 # The five components: a class each (one library) and a small main each (one executable).
 set(CREST_COMPONENTS plant_emulator encoder_acquisition reset_controller actuator_output frequency_identifier)
+set(device_header_encoder_acquisition encoder_acquisition/encoder_device.hpp)
+set(device_header_actuator_output actuator_output/actuator_device.hpp)
 foreach(component ${CREST_COMPONENTS})
   crest_add_library(NAME component_${component}
     SOURCES ${component}/${component}.cpp
-    HEADERS ${component}/${component}.hpp
+    HEADERS ${component}/${component}.hpp ${device_header_${component}}
     DEPS crest::runtime crest::loop)
 endforeach()
 crest_add_library(NAME components

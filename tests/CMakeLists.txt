@@ -20,6 +20,7 @@ target_compile_definitions(crest_test_support PRIVATE CREST_EXECUTABLE="$<TARGET
 target_link_libraries(crest_test_support PUBLIC crest::crone_core GTest::gtest)
 crest_set_warnings(crest_test_support)
 
+crest_add_test(common_test SOURCES unit/common/rounding_test.cpp LIBS crest::common)
 crest_add_test(crone_core_test
   SOURCES unit/crone/core/zpk_test.cpp unit/crone/core/sections_test.cpp
           unit/crone/core/state_space_test.cpp unit/crone/core/frequency_data_test.cpp
@@ -33,6 +34,7 @@ crest_add_test(crone_design_test
   LIBS crest::crone_design)
 crest_add_test(crone_sim_test
   SOURCES unit/crone/sim/discrete_controller_test.cpp unit/crone/sim/harmonics_test.cpp
+          unit/crone/sim/discrete_plant_test.cpp
   LIBS crest::crone_sim)
 crest_add_test(crone_stability_test
   SOURCES unit/crone/stability/sdp_test.cpp unit/crone/stability/closed_loop_test.cpp
@@ -42,6 +44,9 @@ crest_add_test(io_test
   SOURCES unit/io/design_config_test.cpp unit/io/controller_file_test.cpp
           unit/io/element_file_test.cpp
   LIBS crest::io)
+crest_add_test(loop_test SOURCES unit/loop/cores_test.cpp LIBS crest::loop)
+crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp LIBS crest::runtime)
+crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components)
 crest_add_test(consistency_test
   SOURCES consistency/df_vs_simulation_test.cpp
   LIBS crest::crone_sim)
@@ -52,6 +57,9 @@ crest_add_test(transport_test
 crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.cpp cli/bench_cli_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test crest)
+# Multi-process: crest launch of the five components against crest simulate.
+crest_add_test(system_test SOURCES system/lockstep_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(system_test crest)
 
 # Second opinions from an independent implementation (Debian's python3 with numpy and scipy).
 find_program(CREST_DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -1,8 +1,10 @@
 #pragma once
 // actuator_output: the controller's effort to the drive command: saturation, slew rate, DAC
-// quantisation, and a watchdog that drives the output to its safe value when commands stop.
-// Device sim sends drive_command to the plant emulator; a hardware driver replaces it.
+// quantisation, and the safe value when the process stops (and, in realtime, when commands stop).
+// Device sim sends drive_command to the plant emulator; a hardware driver replaces it (see
+// README.md for the interface).
 
+#include "actuator_output/actuator_device.hpp"
 #include "loop/cores.hpp"
 #include "runtime/component.hpp"
 
@@ -20,12 +22,12 @@ class ActuatorOutput : public runtime::Component {
 
  private:
   std::unique_ptr<loop::ActuatorCore> core_;
+  std::unique_ptr<ActuatorDevice> device_;
   transport::Subscriber<messages::ControlEffort> effort_;
-  runtime::RoutedPublisher<messages::DriveCommand> drive_;
-  int expected_readers_ = 0, expected_writers_ = 0;
+  int expected_writers_ = 0;
   uint64_t samples_ = 0, done_ = 0;
   int64_t last_stamp_ns_ = 0;
-  uint64_t saturated_ = 0;
+  uint64_t saturated_ = 0, refused_ = 0;
 };
 
 }  // namespace crest::components

@@ -1,24 +1,72 @@
 #include "encoder_acquisition/encoder_acquisition.hpp"
 
+#include "runtime/device_registry.hpp"
+
 namespace crest::components {
+namespace {
+
+// The plant emulator's counts over the bus.
+class SimEncoder : public EncoderDevice {
+ public:
+  void Open(runtime::ComponentContext& ctx, const loop::EncoderParams&) override {
+    counts_ = ctx.Subscribe<messages::EncoderCounts>("encoder_counts");
+    expected_writers_ = ctx.ExpectedWriters("encoder_counts");
+  }
+  bool Ready() override { return counts_.matched_writers() >= expected_writers_; }
+  void BindTrigger(std::function<void()> step) override { counts_.SetDataCallback(std::move(step)); }
+  bool Read(EncoderSample& out) noexcept override {
+    messages::EncoderCounts c;
+    if (counts_.Take(c) != transport::ReadStatus::kNew) return false;
+    out = {c.k, c.stamp_ns, c.counts, c.flags};
+    return true;
+  }
+  runtime::Counters counters() const override {
+    runtime::Counters c;
+    const auto& s = counts_.stats();
+    c.sequence_gaps = s.sequence_gaps;
+    c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
+    c.missed_deadlines = s.deadline_missed;
+    return c;
+  }
+
+ private:
+  transport::Subscriber<messages::EncoderCounts> counts_;
+  int expected_writers_ = 0;
+};
+
+runtime::DeviceRegistry<EncoderDevice>& Devices() {
+  static runtime::DeviceRegistry<EncoderDevice> r("encoder device", {{"sim", [] { return std::make_unique<SimEncoder>(); }}});
+  return r;
+}
+
+}  // namespace
+
+std::unique_ptr<EncoderDevice> CreateEncoderDevice(const std::string& name) { return Devices().Create(name); }
+void RegisterEncoderDevice(const std::string& name, EncoderDeviceFactory factory) {
+  Devices().Register(name, std::move(factory));
+}
+std::vector<std::string> EncoderDeviceNames() { return Devices().Names(); }
 
 void EncoderAcquisition::Configure(runtime::ComponentContext& ctx) {
-  core_ = std::make_unique<loop::EncoderCore>(loop::LoadEncoderParams(ctx.params_file()));
-  counts_ = ctx.Subscribe<messages::EncoderCounts>("encoder_counts");
+  const loop::EncoderParams params = loop::LoadEncoderParams(ctx.params_file());
+  core_ = std::make_unique<loop::EncoderCore>(params);
+  try {
+    device_ = CreateEncoderDevice(params.device);
+  } catch (const InvalidSpec& e) {
+    throw InvalidSpec(ctx.params_file().string() + ": device: " + e.what());
+  }
+  device_->Open(ctx, params);
   position_ = ctx.Publish<messages::Position>("position");
   expected_readers_ = ctx.ExpectedReaders("position");
-  expected_writers_ = ctx.ExpectedWriters("encoder_counts");
   samples_ = ctx.run().samples;
 }
 
-bool EncoderAcquisition::Ready() {
-  return position_.matched_readers() >= expected_readers_ && counts_.matched_writers() >= expected_writers_;
-}
+bool EncoderAcquisition::Ready() { return position_.matched_readers() >= expected_readers_ && device_->Ready(); }
 
 runtime::StepStatus EncoderAcquisition::Step() noexcept {
-  messages::EncoderCounts c;
+  EncoderSample c;
   runtime::StepStatus status = runtime::StepStatus::kNoInput;
-  while (counts_.Take(c) == transport::ReadStatus::kNew) {
+  while (device_->Read(c)) {
     messages::Position p;
     p.k = c.k;
     p.stamp_ns = c.stamp_ns;
@@ -32,13 +80,9 @@ runtime::StepStatus EncoderAcquisition::Step() noexcept {
 }
 
 runtime::Counters EncoderAcquisition::counters() const {
-  runtime::Counters c;
+  runtime::Counters c = device_ ? device_->counters() : runtime::Counters{};
   c.samples = done_;
-  const auto& s = counts_.stats();
-  c.sequence_gaps = s.sequence_gaps;
-  c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
-  c.missed_deadlines = s.deadline_missed;
-  c.failed_writes = position_.failed_writes();
+  c.failed_writes += position_.failed_writes();
   return c;
 }
 

@@ -3,6 +3,7 @@
 // offset, direction) with validity flags. Device sim reads the plant emulator's encoder_counts;
 // a hardware driver replaces it (see README.md for the interface). Publishes position.
 
+#include "encoder_acquisition/encoder_device.hpp"
 #include "loop/cores.hpp"
 #include "runtime/component.hpp"
 
@@ -12,16 +13,16 @@ class EncoderAcquisition : public runtime::Component {
  public:
   void Configure(runtime::ComponentContext& ctx) override;
   bool Ready() override;
-  void BindTrigger(std::function<void()> step) override { counts_.SetDataCallback(std::move(step)); }
+  void BindTrigger(std::function<void()> step) override { device_->BindTrigger(std::move(step)); }
   runtime::StepStatus Step() noexcept override;
   bool Finished() const override { return samples_ > 0 && done_ >= samples_; }
   runtime::Counters counters() const override;
 
  private:
   std::unique_ptr<loop::EncoderCore> core_;
-  transport::Subscriber<messages::EncoderCounts> counts_;
+  std::unique_ptr<EncoderDevice> device_;
   runtime::RoutedPublisher<messages::Position> position_;
-  int expected_readers_ = 0, expected_writers_ = 0;
+  int expected_readers_ = 0;
   uint64_t samples_ = 0, done_ = 0;
 };
 

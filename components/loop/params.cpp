@@ -80,7 +80,6 @@ EncoderParams LoadEncoderParams(const std::filesystem::path& file) {
   return WithParams(file, [&](StrictMap& m) {
     EncoderParams p;
     p.device = m.String("device", p.device);
-    Require(m, "device", p.device == "sim", "= " + p.device + " is not a known device (sim)");
     p.resolution_m = m.Number("resolution_m", p.resolution_m);
     Require(m, "resolution_m", p.resolution_m > 0.0, "must be positive");
     p.offset_m = m.Number("offset_m", p.offset_m);
@@ -151,7 +150,6 @@ ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
   return WithParams(file, [&](StrictMap& m) {
     ActuatorParams p;
     p.device = m.String("device", p.device);
-    Require(m, "device", p.device == "sim", "= " + p.device + " is not a known device (sim)");
     p.limit = m.Number("limit", p.limit);
     Require(m, "limit", p.limit > 0.0, "must be positive");
     p.slew_per_s = m.Number("slew_per_s", p.slew_per_s);

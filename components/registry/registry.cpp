@@ -22,11 +22,23 @@ std::unique_ptr<runtime::Component> CreateComponent(const std::string& kind) {
   throw InvalidSpec("unknown component kind '" + kind + "'");
 }
 
+namespace {
+
+void CheckDevice(const std::filesystem::path& file, const std::string& device, const std::vector<std::string>& known) {
+  if (std::find(known.begin(), known.end(), device) != known.end()) return;
+  std::string names;
+  for (const std::string& n : known) names += (names.empty() ? "" : ", ") + n;
+  throw InvalidSpec(file.string() + ": device: '" + device + "' is not built into this executable (known: " + names +
+                    "); see the component's README.md for adding a driver");
+}
+
+}  // namespace
+
 void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
   for (const auto& [kind, file] : spec.params) {
     if (kind == "plant_emulator") loop::LoadEmulatorParams(file);
-    else if (kind == "encoder_acquisition") loop::LoadEncoderParams(file);
-    else if (kind == "actuator_output") loop::LoadActuatorParams(file);
+    else if (kind == "encoder_acquisition") CheckDevice(file, loop::LoadEncoderParams(file).device, EncoderDeviceNames());
+    else if (kind == "actuator_output") CheckDevice(file, loop::LoadActuatorParams(file).device, ActuatorDeviceNames());
     else if (kind == "frequency_identifier") loop::LoadIdentifierParams(file);
     else if (kind == "reset_controller") {
       const loop::ControllerParams p = loop::LoadControllerParams(file, spec.sample_rate_hz);

@@ -35,6 +35,8 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
   expected_effort_readers_ = ctx.ExpectedReaders("control_effort");
   expected_signal_readers_ = ctx.ExpectedReaders("loop_signals");
   expected_position_writers_ = ctx.ExpectedWriters("position");
+  // The plan comes from the identifier: wait for it only when the deployment has one.
+  wait_for_plan_ = params_.excitation_from_identifier && ctx.ExpectedWriters("excitation_plan") > 0;
   blocks_ = std::make_unique<runtime::SpscQueue<messages::LoopSignals>>(1024);
   block_.count = 0;
 }
@@ -43,7 +45,7 @@ bool ResetController::Ready() {
   const bool peers = effort_.matched_readers() >= expected_effort_readers_ &&
                      signals_.matched_readers() >= expected_signal_readers_ &&
                      position_.matched_writers() >= expected_position_writers_;
-  return peers && (plan_received_ || !params_.excitation_from_identifier) &&
+  return peers && (plan_received_ || !wait_for_plan_) &&
          (config_received_ || !run_.expect_config);
 }
 

@@ -92,7 +92,7 @@ class ComponentContext {
   template <typename T>
   transport::Subscriber<T> Subscribe(const std::string& topic) {
     const bool writer_here = WriterInProcess(topic);
-    transport::Bus* bus = writer_here && local_ ? local_ : external_;
+    transport::Bus* bus = (writer_here && local_) || !external_ ? local_ : external_;
     return bus->CreateSubscriber<T>(topic);
   }
 

@@ -110,7 +110,8 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
   if (auto n = root.OptionalMap("network")) network = parse_network(*n, network);
 
   io::StrictMap hosts = root.Map("hosts");
-  std::set<std::string> seen_components, seen_processes;
+  std::set<std::string> seen_processes;
+  std::map<std::string, std::string> seen_components;  // component -> its process
   for (const std::string& host_name : hosts.Keys()) {
     io::StrictMap h = hosts.Map(host_name);
     HostSpec host;
@@ -136,8 +137,9 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
                                    " (known: plant_emulator, encoder_acquisition, reset_controller, "
                                    "actuator_output, frequency_identifier)");
         }
-        if (!seen_components.insert(c).second)
-          p.Fail("components", "component " + c + " appears in two processes; each runs once");
+        if (const auto [it, fresh] = seen_components.emplace(c, process.name); !fresh)
+          p.Fail("components", "component " + c + " appears in processes " + it->second + " and " + process.name +
+                                   "; each runs once");
       }
       p.Finish();
       host.processes.push_back(std::move(process));
@@ -160,8 +162,8 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
     }
     d.params[c] = params;
   }
-  for (const std::string& c : seen_components) {
-    if (!d.params.count(c)) components.Fail(c, "no parameter file for " + c + " (components." + c + ")");
+  for (const auto& [c, process_name] : seen_components) {
+    if (!d.params.count(c)) components.Fail(c, "no parameter file for " + c + " (components." + c + "), which process " + process_name + " runs");
   }
   components.Finish();
   root.Finish();

@@ -71,6 +71,9 @@ bool StopRequested() { return g_stop.load(); }
 int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
   auto log = spdlog::stderr_logger_mt("crest:" + o.process);
   log->set_pattern("[%H:%M:%S.%e] [%n] %l: %v");
+  // Components log through the default logger: to stderr as well, never into the stdout of a
+  // launcher printing JSON.
+  spdlog::set_default_logger(log);
   InstallStopHandlers();
 
   DeploySpec deploy;
@@ -113,7 +116,6 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
       m.backend = "memory";
       m.partition = "process:" + process->name;
       local = transport::Bus::Create(m);
-      if (!external) external = transport::Bus::Create(m);
     }
     for (const std::string& kind : process->components) {
       Hosted h;
@@ -140,8 +142,11 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
             std::string(transport::ToString(deploy.mode)));
 
   // Health of every component of this process, and of everyone else (for the start barrier).
-  auto status_out = external->CreatePublisher<messages::ComponentStatus>();
-  auto status_in = external->CreateSubscriber<messages::ComponentStatus>();
+  // A memory-bus process has no DDS bus: its components only see each other (and its status
+  // stays inside, where no launcher can read it).
+  transport::Bus& status_bus = external ? *external : *local;
+  auto status_out = status_bus.CreatePublisher<messages::ComponentStatus>();
+  auto status_in = status_bus.CreateSubscriber<messages::ComponentStatus>();
   std::map<std::string, uint8_t> seen;
   auto last_status = Clock::now();
   uint64_t status_k = 0;

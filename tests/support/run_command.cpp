@@ -6,21 +6,43 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 namespace crest::test {
 
-CommandResult RunCommand(const std::string& command) {
-  const std::string full = command + " 2>&1";
+namespace {
+
+CommandResult Run(const std::string& full) {
   FILE* pipe = popen(full.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;
   while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
   const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, ""};
+}
+
+}  // namespace
+
+CommandResult RunCommand(const std::string& command) { return Run(command + " 2>&1"); }
+
+CommandResult RunCommandSplit(const std::string& command) {
+  static int calls = 0;
+  const std::filesystem::path err_file =
+      std::filesystem::temp_directory_path() / ("crest-stderr-" + std::to_string(::getpid()) + "-" + std::to_string(++calls));
+  CommandResult r = Run(command + " 2>" + err_file.string());
+  std::ifstream in(err_file);
+  r.err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::filesystem::remove(err_file);
+  return r;
 }
 
 CommandResult Crest(const std::string& args) {
   return RunCommand(std::string(CREST_EXECUTABLE) + " " + args);
+}
+
+CommandResult CrestSplit(const std::string& args) {
+  return RunCommandSplit(std::string(CREST_EXECUTABLE) + " " + args);
 }
 
 std::string TempDir(const std::string& name) {

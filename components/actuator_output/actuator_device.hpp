@@ -1,0 +1,47 @@
+#pragma once
+// Where actuator_output sends its drive command: a device backend chosen by name in its parameter
+// file (device: sim). crest builds one in: sim, which publishes drive_command to the plant
+// emulator over the bus. A hardware driver implements ActuatorDevice and registers a name; README.md
+// says how.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "loop/params.hpp"
+#include "runtime/component.hpp"
+
+namespace crest::components {
+
+// One drive command, after limits, slew rate and DAC quantisation.
+struct DriveSample {
+  uint64_t k = 0;          // the sample it answers
+  int64_t stamp_ns = 0;    // the stamp of the position it was computed from
+  double command = 0.0;    // input units (the DAC's value)
+  uint32_t flags = 0;      // messages::kFlagValid, kFlagSaturated, kFlagSlewLimited, kFlagWatchdogSafe
+};
+
+class ActuatorDevice {
+ public:
+  virtual ~ActuatorDevice() = default;
+  // Off the real-time path: open the hardware (sim: create the drive_command publisher). Throws
+  // InvalidSpec naming the parameter that is wrong.
+  virtual void Open(runtime::ComponentContext& ctx, const loop::ActuatorParams& params) = 0;
+  // True once commands can be delivered (sim: the emulator's reader has matched).
+  virtual bool Ready() = 0;
+  // Sends one command. Real-time: noexcept, no allocation; false when the device refused it
+  // (counted as a failed write). The safe value at shutdown comes through here too, flagged
+  // kFlagWatchdogSafe: a driver must apply it even when nothing else follows.
+  virtual bool Write(const DriveSample& d) noexcept = 0;
+  virtual runtime::Counters counters() const { return {}; }
+};
+
+using ActuatorDeviceFactory = std::function<std::unique_ptr<ActuatorDevice>()>;
+
+std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const std::string& name);
+void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory factory);
+std::vector<std::string> ActuatorDeviceNames();
+
+}  // namespace crest::components

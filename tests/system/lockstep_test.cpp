@@ -1,0 +1,213 @@
+// The five components as separate processes in lockstep (crest launch deploy/local.yaml) against
+// the same loop in one process (crest simulate): the loop-signal records must be identical byte
+// for byte, on Fast DDS, on Cyclone DDS and with the processes split across the two; a live
+// update lands on the sample it names in both; an uncertified update is refused and the loop runs
+// on; bad deployments are refused before any process starts. Every test has its own DDS domain.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "support/run_command.hpp"
+
+namespace {
+
+using crest::test::Crest;
+using crest::test::CrestSplit;
+namespace fs = std::filesystem;
+
+const std::string kLocal = CREST_SOURCE_DIR "/deploy/local.yaml";
+constexpr double kDurationS = 0.5;  // 10000 samples: the tracking burst and the first identification lines
+const std::string kDuration = " --duration-s 0.5";
+
+std::string Read(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Lines of a CSV record (header first).
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+// crest simulate of local.yaml with optional extra arguments; the record's text.
+std::string Simulate(const std::string& name, const std::string& extra = "") {
+  const std::string record = crest::test::TempDir("sim_" + name) + "/loop.csv";
+  const auto r = Crest("simulate " + kLocal + kDuration + " --record " + record + extra);
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  return Read(record);
+}
+
+struct Launched {
+  int exit_code;
+  nlohmann::json summary;
+  std::string record;
+  std::string log;
+};
+
+Launched Launch(const std::string& name, int domain, const std::string& extra = "") {
+  const std::string dir = crest::test::TempDir("launch_" + name);
+  const auto r = CrestSplit("launch " + kLocal + kDuration + " --domain " + std::to_string(domain) + " --record " + dir +
+                            "/loop.csv --run-dir " + dir + " --json --timeout-s 30" + extra);
+  Launched l{r.exit_code, nlohmann::json::parse(r.out, nullptr, false), Read(dir + "/loop.csv"), r.err};
+  return l;
+}
+
+const std::string& Reference() {
+  static const std::string text = Simulate("reference");
+  return text;
+}
+
+void ExpectIdentical(const std::string& launched, const std::string& simulated) {
+  const auto a = Lines(launched), b = Lines(simulated);
+  ASSERT_EQ(b.size(), static_cast<size_t>(kDurationS * 20000) + 1);
+  ASSERT_EQ(a.size(), b.size()) << "records of different length";
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << "first difference at line " << i + 1;
+  EXPECT_EQ(launched, simulated);
+}
+
+class Determinism : public ::testing::TestWithParam<std::pair<std::string, int>> {};
+
+TEST_P(Determinism, FiveProcessesInLockstepRecordExactlyWhatOneProcessComputes) {
+  const auto [bus, domain] = GetParam();
+  const Launched l = Launch("det_" + std::to_string(domain), domain, " --bus " + bus);
+  ASSERT_EQ(l.exit_code, 0) << l.log;
+  ASSERT_TRUE(l.summary.is_object()) << l.log;
+  EXPECT_TRUE(l.summary["ok"].get<bool>());
+  EXPECT_EQ(l.summary["recorded"].get<uint64_t>(), 10000u);
+  for (const auto& p : l.summary["processes"]) EXPECT_TRUE(p["ok"].get<bool>()) << p.dump();
+  ExpectIdentical(l.record, Reference());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Buses, Determinism,
+    ::testing::Values(std::make_pair(std::string("cyclonedds"), 60), std::make_pair(std::string("fastdds"), 61),
+                      std::make_pair(std::string("emulator=fastdds,encoder=cyclonedds,controller=fastdds,"
+                                                 "actuator=cyclonedds,identifier=fastdds"),
+                                     62)),
+    [](const auto& param_info) {
+      return param_info.param.second == 60 ? std::string("cyclonedds")
+                                           : param_info.param.second == 61 ? std::string("fastdds") : std::string("mixed");
+    });
+
+TEST(LiveUpdate, ANewPIsAppliedAtTheSampleItNamesInBothRuns) {
+  const std::string update = " --update 5000:p=0.25";
+  const Launched l = Launch("update", 63, update);
+  ASSERT_EQ(l.exit_code, 0) << l.log;
+  ASSERT_EQ(l.summary["config_status"].size(), 1u) << l.summary.dump(2);
+  EXPECT_TRUE(l.summary["config_status"][0]["accepted"].get<bool>());
+  EXPECT_EQ(l.summary["config_status"][0]["applied_at_k"].get<uint64_t>(), 5000u);
+
+  const auto sim = Crest("simulate " + kLocal + kDuration + update + " --json");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  const auto j = nlohmann::json::parse(sim.out);
+  EXPECT_TRUE(j["update"]["accepted"].get<bool>());
+  EXPECT_EQ(j["update"]["applied_at_k"].get<uint64_t>(), 5000u);
+
+  const std::string simulated = Simulate("update", update);
+  ExpectIdentical(l.record, simulated);
+  // The update changed the loop from sample 5000 on and nothing before it.
+  const auto updated = Lines(simulated), base = Lines(Reference());
+  for (size_t i = 1; i <= 5000; ++i) ASSERT_EQ(updated[i], base[i]) << "line " << i + 1;
+  size_t differing = 0;
+  for (size_t i = 5001; i < base.size(); ++i) differing += updated[i] != base[i];
+  EXPECT_GT(differing, 4000u);
+}
+
+TEST(LiveUpdate, AnUncertifiedUpdateIsRefusedAndTheLoopRunsOn) {
+  const std::string update = " --update 5000:p=0";  // full reset: never certifiable (issue 3)
+  const Launched l = Launch("refused", 64, update);
+  ASSERT_EQ(l.exit_code, 0) << l.log;
+  ASSERT_EQ(l.summary["config_status"].size(), 1u) << l.summary.dump(2);
+  EXPECT_FALSE(l.summary["config_status"][0]["accepted"].get<bool>());
+  EXPECT_NE(l.summary["config_status"][0]["reason"].get<std::string>().find("not certified"), std::string::npos);
+  EXPECT_NE(l.log.find("refused"), std::string::npos) << "the controller says so in its log";
+  ExpectIdentical(l.record, Reference());
+
+  const auto sim = Crest("simulate " + kLocal + kDuration + update + " --json");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  EXPECT_FALSE(nlohmann::json::parse(sim.out)["update"]["accepted"].get<bool>());
+}
+
+// A copy of local.yaml in its own folder with one edit, and the parameter files it names.
+std::string BrokenDeploy(const std::string& name, const std::string& from, const std::string& to) {
+  const std::string dir = crest::test::TempDir("bad_" + name);
+  fs::copy(CREST_SOURCE_DIR "/deploy/params", dir + "/params");
+  fs::copy(CREST_SOURCE_DIR "/deploy/designs", dir + "/designs");
+  fs::copy(CREST_SOURCE_DIR "/deploy/qos", dir + "/qos");
+  std::string text = Read(kLocal);
+  if (!from.empty()) {
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
+  std::ofstream(dir + "/local.yaml") << text;
+  return dir;
+}
+
+void ExpectRefusedBeforeStarting(const std::string& dir, const std::string& what) {
+  const auto r = Crest("launch " + dir + "/local.yaml --domain 65 --run-dir " + dir + kDuration);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find(what), std::string::npos) << "the message should name " << what << ":\n" << r.out;
+  EXPECT_EQ(r.out.find("configured"), std::string::npos) << "a process started:\n" << r.out;
+}
+
+TEST(BadDeployment, IsRefusedWithAClearErrorBeforeAnyProcessStarts) {
+  ExpectRefusedBeforeStarting(BrokenDeploy("unknown", "components: [encoder_acquisition]", "components: [encoder_acquisiton]"),
+                              "encoder_acquisiton");
+  ExpectRefusedBeforeStarting(BrokenDeploy("missing", "params/actuator_output.yaml", "params/actuator.yaml"),
+                              "params/actuator.yaml");
+  ExpectRefusedBeforeStarting(BrokenDeploy("twice", "components: [frequency_identifier]", "components: [frequency_identifier, reset_controller]"),
+                              "reset_controller appears in processes");
+  ExpectRefusedBeforeStarting(BrokenDeploy("key", "sample_rate_hz: 20000", "sample_rate_hz: 20000\nsample_time_s: 5e-5"),
+                              "sample_time_s");
+  {
+    const std::string dir = BrokenDeploy("param_key", "", "");
+    std::ofstream(dir + "/params/actuator_output.yaml", std::ios::app) << "slew_rate: 3\n";
+    ExpectRefusedBeforeStarting(dir, "slew_rate");
+  }
+  {
+    // The paper's controller with full reset (p = 0): designed, but never certified.
+    const std::string dir = BrokenDeploy("uncertified", "", "");
+    std::string design = Read(dir + "/designs/paper_table1.yaml");
+    design.replace(design.find("p: 0.5"), 6, "p: 0");
+    std::ofstream(dir + "/designs/paper_table1.yaml") << design;
+    ExpectRefusedBeforeStarting(dir, "not certified");
+  }
+}
+
+TEST(Interrupt, SigintStopsEveryProcessCleanlyAndKeepsTheRecord) {
+  const std::string dir = crest::test::TempDir("interrupt");
+  const std::string record = dir + "/loop.csv";
+  auto shm_files = [] {
+    size_t n = 0;
+    if (fs::exists("/dev/shm"))
+      for (const auto& e : fs::directory_iterator("/dev/shm")) n += e.path().filename().string().rfind("fast", 0) == 0;
+    return n;
+  };
+  const size_t shm_before = shm_files();
+  // The launcher in the background, interrupted once the run is under way.
+  const std::string cmd = std::string(CREST_EXECUTABLE) + " launch " + kLocal + " --bus fastdds --domain 66 --duration-s 60 --record " +
+                          record + " --run-dir " + dir + " > " + dir + "/out.log 2>&1 & pid=$!; "
+                          "for i in $(seq 100); do sleep 0.1; [ -s " + record + " ] && [ $(wc -l < " + record + ") -gt 2000 ] && break; done; "
+                          "kill -INT $pid; wait $pid; echo exit=$?";
+  const auto r = crest::test::RunCommand(cmd);
+  const std::string log = Read(dir + "/out.log");
+  EXPECT_NE(r.out.find("exit=1"), std::string::npos) << r.out << log;
+  EXPECT_NE(log.find("interrupted"), std::string::npos) << log;
+  for (const char* p : {"emulator", "encoder", "controller", "actuator", "identifier"})
+    EXPECT_NE(log.find(std::string("  ") + p + ": exit status 0"), std::string::npos) << p << " did not stop cleanly:\n" << log;
+  const auto lines = Lines(Read(record));
+  EXPECT_GT(lines.size(), 2000u);
+  // The record up to the interrupt is whole: every line complete and k consecutive.
+  for (size_t i = 1; i < lines.size(); ++i) ASSERT_EQ(lines[i].substr(0, lines[i].find(',')), std::to_string(i - 1));
+  EXPECT_EQ(shm_files(), shm_before) << "Fast DDS shared-memory files left behind";
+}
+
+}  // namespace

@@ -1,0 +1,190 @@
+// The component classes themselves, composed in one process over the memory bus, stepped by hand:
+// every Step is allocation-free once configured, the loop they close is crest simulate's to the
+// bit, and a hardware driver plugs into encoder_acquisition and actuator_output by name.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <fstream>
+
+#include "actuator_output/actuator_device.hpp"
+#include "common/errors.hpp"
+#include "encoder_acquisition/encoder_device.hpp"
+#include "loop/closed_loop.hpp"
+#include "registry/registry.hpp"
+#include "runtime/deploy.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/run_command.hpp"
+
+namespace crest::components {
+namespace {
+
+const std::string kParams = CREST_SOURCE_DIR "/deploy/params/";
+
+// One process "all" on the memory bus with the given components.
+std::string ComposedDeploy(const std::string& name, const std::vector<std::string>& kinds,
+                           const std::map<std::string, std::string>& params_override = {}) {
+  const std::string dir = test::TempDir("components_" + name);
+  std::string list, params;
+  for (const std::string& k : kinds) {
+    list += (list.empty() ? "" : ", ") + k;
+    params += "  " + k + ": " + (params_override.count(k) ? params_override.at(k) : kParams + k + ".yaml") + "\n";
+  }
+  std::ofstream(dir + "/deploy.yaml") << "name: " << name << "\nmode: lockstep\nsample_rate_hz: 20000\nduration_s: 1\n"
+                                      << "qos_dir: " CREST_SOURCE_DIR "/deploy/qos\n"
+                                      << "hosts:\n  h:\n    processes:\n      all: { bus: memory, components: [" << list
+                                      << "] }\ncomponents:\n" << params;
+  return dir + "/deploy.yaml";
+}
+
+// The components of a composed deployment, configured as crest's runtime configures them.
+struct Composed {
+  runtime::DeploySpec deploy;
+  std::unique_ptr<transport::Bus> bus;
+  std::map<std::string, std::unique_ptr<runtime::Component>> parts;
+
+  explicit Composed(const std::string& file, uint64_t samples) : deploy(runtime::LoadDeploy(file)) {
+    transport::BusOptions o;
+    o.backend = "memory";
+    o.partition = "process:all";
+    o.mode = transport::Mode::kLockstep;
+    bus = transport::Bus::Create(o);
+    runtime::RunSettings run;
+    run.sample_rate_hz = deploy.sample_rate_hz;
+    run.samples = samples;
+    run.run_dir = file.substr(0, file.rfind('/'));
+    const runtime::ProcessSpec& process = deploy.hosts[0].processes[0];
+    for (const std::string& kind : process.components) {
+      auto c = CreateComponent(kind);
+      runtime::ComponentContext ctx(kind, deploy.params.at(kind), run, deploy, process, bus.get(), bus.get());
+      c->Configure(ctx);
+      parts[kind] = std::move(c);
+    }
+    for (int i = 0; i < 10; ++i)
+      for (auto& [k, c] : parts) c->Poll();
+    for (auto& [k, c] : parts) EXPECT_TRUE(c->Ready()) << k;
+  }
+  runtime::Component& operator[](const std::string& kind) { return *parts.at(kind); }
+};
+
+TEST(Components, EveryStepIsAllocationFreeAndTheLoopIsCrestSimulates) {
+  const std::string file = ComposedDeploy("alloc", runtime::ComponentKinds());
+  constexpr uint64_t kSamples = 8000;  // into the identification (from sample 6000)
+  Composed c(file, kSamples);
+  c["plant_emulator"].Start();
+  auto round = [&] {
+    for (const char* k : {"encoder_acquisition", "reset_controller", "actuator_output", "plant_emulator"}) c[k].Step();
+  };
+  for (int i = 0; i < 100; ++i) round();  // warm-up
+  const std::array<std::string, 4> order{"encoder_acquisition", "reset_controller", "actuator_output", "plant_emulator"};
+  std::array<runtime::Component*, 4> chain{};
+  for (size_t i = 0; i < order.size(); ++i) chain[i] = &c[order[i]];
+  std::array<size_t, 4> allocations{};
+  for (int i = 0; i < 7000; ++i) {
+    for (size_t j = 0; j < chain.size(); ++j) {
+      test::AllocationScope scope;
+      chain[j]->Step();
+      allocations[j] += scope.allocations();
+    }
+  }
+  for (size_t j = 0; j < chain.size(); ++j) EXPECT_EQ(allocations[j], 0u) << order[j] << " allocated in Step";
+  // Poll (off the real-time path) publishes the loop-signal blocks; the identifier records them.
+  for (int i = 0; i < 5; ++i) round();
+  c["reset_controller"].Poll();
+  c["frequency_identifier"].Poll();
+  for (auto& [k, p] : c.parts) EXPECT_EQ(p->counters().sequence_gaps, 0u) << k;
+  EXPECT_TRUE(c["plant_emulator"].Finished());
+  EXPECT_TRUE(c["reset_controller"].Finished());
+
+  // The identifier's raw record is crest simulate's, row for row.
+  const loop::LoopSetup setup = SetupFromDeploy(c.deploy);
+  std::vector<loop::LoopSample> want;
+  loop::SimulateLoop(setup, kSamples, std::nullopt, false,
+                     [&](std::span<const loop::LoopSample> b) { want.insert(want.end(), b.begin(), b.end()); });
+  std::ifstream raw(file.substr(0, file.rfind('/')) + "/identifier_raw.csv");
+  std::string line;
+  std::getline(raw, line);  // header
+  size_t rows = 0;
+  while (std::getline(raw, line)) {
+    const uint64_t k = std::stoull(line.substr(0, line.find(',')));
+    char expected[256];
+    const loop::LoopSample& s = want.at(k);
+    std::snprintf(expected, sizeof expected, "%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d", static_cast<unsigned long long>(k),
+                  static_cast<double>(k) / 20000.0, s.r, s.y, s.n, s.e, s.u, s.reset ? 1 : 0);
+    ASSERT_EQ(line, expected);
+    ++rows;
+  }
+  EXPECT_EQ(rows, kSamples - 6000);
+}
+
+// A stand-in for hardware: an encoder that counts a ramp, and a DAC that keeps what it is sent.
+struct Bench {
+  static inline std::array<DriveSample, 4096> sent{};
+  static inline size_t sent_count = 0;
+  static inline uint64_t next_k = 0;
+};
+
+class RampEncoder : public EncoderDevice {
+ public:
+  void Open(runtime::ComponentContext&, const loop::EncoderParams&) override { Bench::next_k = 0; }
+  bool Ready() override { return true; }
+  void BindTrigger(std::function<void()>) override {}
+  bool Read(EncoderSample& out) noexcept override {
+    if (Bench::next_k >= 1000) return false;
+    out = {Bench::next_k, 0, static_cast<int64_t>(3 * Bench::next_k), messages::kFlagValid};
+    ++Bench::next_k;
+    return true;
+  }
+};
+
+class CapturingDac : public ActuatorDevice {
+ public:
+  void Open(runtime::ComponentContext&, const loop::ActuatorParams&) override { Bench::sent_count = 0; }
+  bool Ready() override { return true; }
+  bool Write(const DriveSample& d) noexcept override {
+    if (Bench::sent_count == Bench::sent.size()) return false;
+    Bench::sent[Bench::sent_count++] = d;
+    return true;
+  }
+};
+
+TEST(Components, AHardwareDriverPlugsInByName) {
+  RegisterEncoderDevice("test_ramp", [] { return std::make_unique<RampEncoder>(); });
+  RegisterActuatorDevice("test_dac", [] { return std::make_unique<CapturingDac>(); });
+  const std::string dir = test::TempDir("components_device_params");
+  std::ofstream(dir + "/encoder.yaml") << "device: test_ramp\nresolution_m: 1.0e-8\n";
+  std::ofstream(dir + "/actuator.yaml") << "device: test_dac\nlimit: 10\ndac_bits: 0\n";
+  const std::string file = ComposedDeploy("devices", {"encoder_acquisition", "reset_controller", "actuator_output"},
+                                          {{"encoder_acquisition", dir + "/encoder.yaml"}, {"actuator_output", dir + "/actuator.yaml"}});
+  Composed c(file, 1000);
+  for (int i = 0; i < 1000; ++i)
+    for (const char* k : {"encoder_acquisition", "reset_controller", "actuator_output"}) c[k].Step();
+  c["actuator_output"].SafeStop();
+  ASSERT_EQ(Bench::sent_count, 1001u);
+  // The commands are the controller's answer to the ramp, computed here without any component.
+  loop::ControllerCore controller(loop::LoadControllerParams(kParams + "reset_controller.yaml", 20000.0), 20000.0);
+  loop::ActuatorCore dac(loop::LoadActuatorParams(dir + "/actuator.yaml"), 20000.0);
+  const loop::EncoderCore encoder(loop::LoadEncoderParams(dir + "/encoder.yaml"));
+  for (uint64_t k = 0; k < 1000; ++k) {
+    uint32_t flags = 0;
+    const double want = dac.Command(controller.Step(k, encoder.Position(static_cast<int64_t>(3 * k))).u, &flags);
+    ASSERT_EQ(Bench::sent[k].k, k);
+    ASSERT_EQ(Bench::sent[k].command, want) << "k = " << k;
+  }
+  EXPECT_TRUE(Bench::sent[1000].flags & messages::kFlagWatchdogSafe);
+  EXPECT_EQ(Bench::sent[1000].command, 0.0);
+
+  // An unknown device is refused before anything starts, naming the file and the known devices.
+  std::ofstream(dir + "/encoder.yaml") << "device: renishaw_spi\n";
+  try {
+    CheckDeployment(runtime::LoadDeploy(file), false);
+    FAIL() << "unknown device accepted";
+  } catch (const InvalidSpec& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("encoder.yaml"), std::string::npos) << m;
+    EXPECT_NE(m.find("renishaw_spi"), std::string::npos) << m;
+    EXPECT_NE(m.find("sim"), std::string::npos) << m;
+  }
+}
+
+}  // namespace
+}  // namespace crest::components

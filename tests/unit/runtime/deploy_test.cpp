@@ -1,0 +1,153 @@
+// Deploy files: what loads, what is refused (with the file, line and key in the message), bus
+// overrides, and how topics are routed between the in-process and the DDS bus.
+#include "runtime/deploy.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "common/errors.hpp"
+#include "runtime/latency_histogram.hpp"
+#include "support/run_command.hpp"
+
+namespace crest::runtime {
+namespace {
+
+const std::string kParams = CREST_SOURCE_DIR "/deploy/params/";
+
+std::string Header() {
+  return "name: t\nmode: lockstep\nsample_rate_hz: 20000\nduration_s: 0.5\ndomain_id: 3\nqos_dir: " CREST_SOURCE_DIR
+         "/deploy/qos\n";
+}
+std::string AllParams() {
+  std::string s = "components:\n";
+  for (const std::string& k : ComponentKinds()) s += "  " + k + ": " + kParams + k + ".yaml\n";
+  return s;
+}
+std::string Processes(const std::string& body) { return "hosts:\n  h:\n    processes:\n" + body; }
+const std::string kFive =
+    "      emulator: { bus: cyclonedds, components: [plant_emulator] }\n"
+    "      encoder: { bus: cyclonedds, components: [encoder_acquisition] }\n"
+    "      controller: { bus: fastdds, components: [reset_controller] }\n"
+    "      actuator: { bus: cyclonedds, components: [actuator_output] }\n"
+    "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n";
+
+std::string WriteDeploy(const std::string& name, const std::string& text) {
+  const std::string path = test::TempDir("deploy_" + name) + "/deploy.yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+// The InvalidSpec message of loading text, or "" when it loads.
+std::string LoadError(const std::string& name, const std::string& text) {
+  try {
+    LoadDeploy(WriteDeploy(name, text));
+  } catch (const InvalidSpec& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Deploy, TheLocalDeploymentLoads) {
+  const DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml");
+  EXPECT_EQ(d.mode, transport::Mode::kLockstep);
+  EXPECT_EQ(d.sample_rate_hz, 20000.0);
+  ASSERT_EQ(d.hosts.size(), 1u);
+  EXPECT_EQ(d.hosts[0].processes.size(), 5u);
+  EXPECT_EQ(d.Components().size(), 5u);
+  EXPECT_EQ(d.Samples(1.2), 24000u);
+  for (const std::string& k : ComponentKinds()) {
+    ASSERT_NE(d.ProcessOf(k), nullptr) << k;
+    EXPECT_TRUE(std::filesystem::exists(d.params.at(k))) << k;
+  }
+}
+
+TEST(Deploy, TheHardwareDeploymentHasNoEmulator) {
+  const DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/hardware.yaml");
+  EXPECT_EQ(d.ProcessOf("plant_emulator"), nullptr);
+  EXPECT_NE(d.ProcessOf("reset_controller"), nullptr);
+}
+
+TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
+  const std::string ok = Header() + Processes(kFive) + AllParams();
+  EXPECT_EQ(LoadError("ok", ok), "");
+
+  std::string e = LoadError("unknown_component", Header() + Processes(kFive + "      x: { bus: fastdds, components: [laser_tracker] }\n") + AllParams());
+  EXPECT_NE(e.find("laser_tracker"), std::string::npos) << e;
+
+  e = LoadError("twice", Header() + Processes(kFive + "      again: { bus: fastdds, components: [reset_controller] }\n") + AllParams());
+  EXPECT_NE(e.find("reset_controller"), std::string::npos) << e;
+  EXPECT_NE(e.find("again"), std::string::npos) << e;
+
+  std::string params = AllParams();
+  params.replace(params.find("actuator_output.yaml"), 20, "actuator_outptu.yaml");
+  e = LoadError("missing_params", Header() + Processes(kFive) + params);
+  EXPECT_NE(e.find("actuator_outptu.yaml"), std::string::npos) << e;
+
+  e = LoadError("unknown_key", Header() + "sample_rate: 20000\n" + Processes(kFive) + AllParams());
+  EXPECT_NE(e.find("sample_rate"), std::string::npos) << e;
+  EXPECT_NE(e.find("deploy.yaml:"), std::string::npos) << e;
+
+  e = LoadError("bad_bus", Header() + Processes(kFive + "      x: { bus: zeromq, components: [] }\n") + AllParams());
+  EXPECT_NE(e.find("zeromq"), std::string::npos) << e;
+
+  e = LoadError("bad_mode", "mode: warp\n" + Header().substr(Header().find("sample_rate_hz")) + Processes(kFive) + AllParams());
+  EXPECT_NE(e.find("warp"), std::string::npos) << e;
+
+  e = LoadError("no_params", Header() + Processes(kFive));
+  EXPECT_NE(e.find("components"), std::string::npos) << e;
+
+  // A memory bus cannot reach a peer in another process.
+  std::string split = kFive;
+  split.replace(split.find("controller: { bus: fastdds"), 27, "controller: { bus: memory ");
+  e = LoadError("memory_split", Header() + Processes(split) + AllParams());
+  EXPECT_NE(e.find("memory"), std::string::npos) << e;
+
+  EXPECT_NE(LoadError("not_yaml", "hosts: [unclosed\n"), "");
+  EXPECT_NE(LoadError("nan_rate", "sample_rate_hz: .nan\n" + Header().substr(Header().find("duration_s")) + Processes(kFive) + AllParams()), "");
+}
+
+TEST(Deploy, BusOverrides) {
+  DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml");
+  OverrideBuses(d, "fastdds");
+  for (const auto& p : d.hosts[0].processes) EXPECT_EQ(p.bus, "fastdds");
+  OverrideBuses(d, "controller=cyclonedds,actuator=cyclonedds");
+  EXPECT_EQ(d.ProcessOf("reset_controller")->bus, "cyclonedds");
+  EXPECT_EQ(d.ProcessOf("plant_emulator")->bus, "fastdds");
+  EXPECT_THROW(OverrideBuses(d, "nosuch=fastdds"), InvalidSpec);
+  EXPECT_THROW(OverrideBuses(d, "controller=zeromq"), InvalidSpec);
+}
+
+TEST(Deploy, TopicsStayInTheProcessWhenEveryPeerIsThere) {
+  const std::string composed =
+      "      stage: { bus: cyclonedds, components: [encoder_acquisition, reset_controller, actuator_output] }\n"
+      "      emulator: { bus: cyclonedds, components: [plant_emulator] }\n"
+      "      identifier: { bus: fastdds, components: [frequency_identifier] }\n";
+  const DeploySpec d = LoadDeploy(WriteDeploy("composed", Header() + Processes(composed) + AllParams()));
+  const ProcessSpec& stage = *d.ProcessOf("reset_controller");
+  const Route position = RouteOf(d, stage, "position");
+  EXPECT_TRUE(position.local);
+  EXPECT_FALSE(position.external);
+  EXPECT_TRUE(RouteOf(d, stage, "encoder_counts").external);  // from the emulator's process
+  EXPECT_TRUE(RouteOf(d, stage, "loop_signals").external);  // the identifier and the launcher
+  EXPECT_TRUE(RouteOf(d, *d.ProcessOf("plant_emulator"), "drive_command").external);
+}
+
+TEST(LatencyHistogram, QuantilesWithinOneBucket) {
+  LatencyHistogram h;
+  for (int i = 1; i <= 1000; ++i) h.Add(int64_t{i} * 1000);  // 1 .. 1000 us, uniform
+  EXPECT_EQ(h.count(), 1000u);
+  EXPECT_EQ(h.max_ns(), 1000000);
+  EXPECT_NEAR(h.mean_us(), 500.5, 1e-9);
+  for (double q : {0.5, 0.9, 0.99}) {
+    const double got = h.QuantileUs(q), want = 1000.0 * q;
+    EXPECT_GE(got, want) << q;
+    EXPECT_LE(got, want * 1.125 + 1e-9) << q;
+  }
+  EXPECT_EQ(h.QuantileUs(1.0), 1000.0);  // capped at the largest value seen
+  LatencyHistogram empty;
+  EXPECT_EQ(empty.QuantileUs(0.5), 0.0);
+}
+
+}  // namespace
+}  // namespace crest::runtime
