@@ -46,8 +46,10 @@ void PlantEmulator::PublishAhead() noexcept {
 }
 
 void PlantEmulator::Start() {
+  // Sample 0 only. Start runs on the host thread while Step runs on the middleware's, as soon as
+  // the first drive command is back: publishing further ahead here would race Step for the plant
+  // state (seen under load as counts out of order on the wire). The first Step fills the pipeline.
   PublishCounts();
-  PublishAhead();
 }
 
 runtime::StepStatus PlantEmulator::Step() noexcept {

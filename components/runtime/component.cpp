@@ -18,6 +18,14 @@ bool ComponentContext::WriterInProcess(const std::string& topic) const {
   return false;
 }
 
+int ComponentContext::ExternalReaders(const std::string& topic) const {
+  int n = 0;
+  for (const std::string& c : deploy_.Components())
+    if (Count(TopicsOf(c).subscribes, topic) && !Count(process_.components, c)) ++n;
+  if (run_.with_launcher && Count(TopicsOf("launcher").subscribes, topic)) ++n;
+  return n;
+}
+
 int ComponentContext::ExpectedReaders(const std::string& topic) const {
   if (topic == "component_status") return 0;  // best effort health: nobody has to listen
   int n = 0;

@@ -85,8 +85,14 @@ class ComponentContext {
   template <typename T>
   RoutedPublisher<T> Publish(const std::string& topic) {
     const Route r = RouteOf(deploy_, process_, topic);
+    auto external = r.external && external_ ? external_->CreatePublisher<T>(topic) : transport::Publisher<T>();
+    // Sample streams over DDS are proven before the run (see Publisher::LinkCheck); configuration
+    // is TRANSIENT_LOCAL (late joiners get it anyway) and a probe there would replace the value.
+    constexpr transport::TopicClass kClass = transport::MessageTraits<T>::kClass;
+    if (external && (kClass == transport::TopicClass::kSamples || kClass == transport::TopicClass::kTelemetry))
+      link_checks_.push_back(external.LinkCheck(ExternalReaders(topic)));
     return RoutedPublisher<T>(r.local && local_ ? local_->CreatePublisher<T>(topic) : transport::Publisher<T>(),
-                              r.external && external_ ? external_->CreatePublisher<T>(topic) : transport::Publisher<T>());
+                              std::move(external));
   }
   // From the bus where the topic's writers are (in-process when one is, else DDS).
   template <typename T>
@@ -101,8 +107,13 @@ class ComponentContext {
   int ExpectedReaders(const std::string& topic) const;
   int ExpectedWriters(const std::string& topic) const;
 
+  // The link checks of this component's DDS sample publications, for the host to run until each
+  // returns true before the component counts as ready.
+  std::vector<std::function<bool()>> TakeLinkChecks() { return std::move(link_checks_); }
+
  private:
   bool WriterInProcess(const std::string& topic) const;
+  int ExternalReaders(const std::string& topic) const;  // readers in other processes
 
   std::string name_;
   std::filesystem::path params_;
@@ -111,6 +122,7 @@ class ComponentContext {
   const ProcessSpec& process_;
   transport::Bus* local_;
   transport::Bus* external_;
+  std::vector<std::function<bool()>> link_checks_;
 };
 
 class Component {

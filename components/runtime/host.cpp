@@ -33,6 +33,11 @@ struct Hosted {
   std::unique_ptr<StepStats> stats = std::make_unique<StepStats>();
   ComponentState state = ComponentState::kConfigured;
   uint64_t last_steps = 0;
+  std::vector<std::function<bool()>> link_checks;  // run until true, before the component is ready
+  bool LinksProven() {
+    std::erase_if(link_checks, [](std::function<bool()>& check) { return check(); });
+    return link_checks.empty();
+  }
 };
 
 messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
@@ -123,6 +128,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
       h.component = factory(kind);
       ComponentContext ctx(kind, deploy.params.at(kind), run, deploy, *process, local.get(), external.get());
       h.component->Configure(ctx);
+      h.link_checks = ctx.TakeLinkChecks();
       hosted.push_back(std::move(h));
     }
   } catch (const InvalidSpec& e) {
@@ -172,7 +178,8 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     bool all = true;
     for (Hosted& h : hosted) {
       h.component->Poll();
-      if (h.state == ComponentState::kConfigured && h.component->Ready()) h.state = ComponentState::kReady;
+      if (h.state == ComponentState::kConfigured && h.component->Ready() && h.LinksProven())
+        h.state = ComponentState::kReady;
       all = all && h.state == ComponentState::kReady;
     }
     publish_status(false);

@@ -31,6 +31,9 @@ class RawWriter {
   // message points to the plain struct of the writer's type.
   virtual bool Write(const void* message) noexcept = 0;
   virtual int matched_readers() const noexcept = 0;
+  // Every matched reader has acknowledged everything written so far (always true when
+  // delivery is synchronous, as in the memory backend).
+  virtual bool Acknowledged() const noexcept = 0;
 };
 
 class RawReader {

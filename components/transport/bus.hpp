@@ -14,6 +14,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -68,6 +69,10 @@ struct SubscriberStats {
 
 class Bus;
 
+// The sample index of a link probe (Publisher::LinkCheck): subscribers drop such messages on
+// arrival, before validation; they never reach a component and count as nothing but received.
+inline constexpr uint64_t kProbeIndex = UINT64_MAX;
+
 template <typename T>
 class Publisher {
  public:
@@ -84,6 +89,27 @@ class Publisher {
   // Samples the backend refused (a full writer history under RELIABLE KEEP_ALL, for one): in
   // lockstep each of them breaks the loop, so components report the count in their status.
   uint64_t failed_writes() const noexcept { return failed_ ? failed_->load(std::memory_order_relaxed) : 0; }
+  // Proves the link to this publisher's readers before a run depends on it. A reliable DDS reader
+  // that has only just matched a writer can lose that writer's first samples (across vendors,
+  // DATA that arrives before the first HEARTBEAT is dropped, and the reader then starts after
+  // it). The returned function, called every few ms until it returns true, writes one probe
+  // message once `expected` readers have matched and returns true once every matched reader has
+  // acknowledged it: from then on each reader is in sync and gets every sample written after.
+  // The function stays valid while the writer lives, wherever the publisher is moved.
+  std::function<bool()> LinkCheck(int expected) const {
+    RawWriter* raw = raw_.get();
+    return [raw, expected, written = false]() mutable {
+      if (!raw) return true;
+      if (raw->matched_readers() < expected) return false;
+      if (!written) {
+        T probe{};
+        probe.k = kProbeIndex;
+        written = raw->Write(&probe);
+        return false;
+      }
+      return raw->Acknowledged();
+    };
+  }
   explicit operator bool() const { return static_cast<bool>(raw_); }
 
  private:
@@ -169,6 +195,7 @@ class Bus {
 
 template <typename T>
 bool Subscriber<T>::Accept(const T& m) noexcept {
+  if (m.k == kProbeIndex) return false;  // a link probe, not data
   if (const char* problem = Validate(m)) {
     ++stats_.invalid_dropped;
     stats_.last_invalid = problem;

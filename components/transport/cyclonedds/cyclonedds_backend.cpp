@@ -109,6 +109,7 @@ class CycloneWriter : public RawWriter {
     dds_get_publication_matched_status(writer_, &s);
     return static_cast<int>(s.current_count);
   }
+  bool Acknowledged() const noexcept override { return dds_wait_for_acks(writer_, 0) == DDS_RETCODE_OK; }
 
  private:
   dds_entity_t writer_;

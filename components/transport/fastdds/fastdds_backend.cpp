@@ -147,6 +147,9 @@ class FastWriter : public RawWriter {
     writer_->get_publication_matched_status(s);
     return s.current_count;
   }
+  bool Acknowledged() const noexcept override {
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 0)) == ReturnCode_t::RETCODE_OK;
+  }
 
  private:
   dds::Publisher* publisher_;

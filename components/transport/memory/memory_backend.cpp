@@ -174,6 +174,7 @@ class MemoryWriter : public RawWriter {
     std::lock_guard<std::mutex> lock(channel_->mutex);
     return static_cast<int>(channel_->readers.size());
   }
+  bool Acknowledged() const noexcept override { return true; }  // delivered inside Write
 
  private:
   std::shared_ptr<Channel<T>> channel_;

@@ -100,6 +100,32 @@ TEST_P(InteropBursts, ReliableLockstepSamplesArriveCompleteAndInOrder) {
   EXPECT_EQ(sub.stats().sequence_gaps, 0u);
 }
 
+// The start of a lockstep run: the writer proves the link (Publisher::LinkCheck) without waiting
+// for the reader's side of the match, then writes at once; the reader gets every sample from the
+// first on.
+TEST_P(InteropBursts, AProvenLinkDeliversEverySampleFromTheFirst) {
+  const auto [writer_vendor, reader_vendor] = GetParam();
+  const int domain = 126 + (writer_vendor == "fastdds" ? 0 : 1) + (reader_vendor == "fastdds" ? 0 : 2);
+  auto writer_bus = Bus::Create(test::LoopbackOptions(writer_vendor, domain));
+  auto reader_bus = Bus::Create(test::LoopbackOptions(reader_vendor, domain));
+  auto pub = writer_bus->CreatePublisher<messages::DriveCommand>();
+  auto sub = reader_bus->CreateSubscriber<messages::DriveCommand>();
+  auto proven = pub.LinkCheck(1);
+  ASSERT_TRUE(test::WaitUntil(proven)) << writer_vendor << " -> " << reader_vendor << ": link never proven";
+  for (uint64_t k = 0; k < 6; ++k) {
+    messages::DriveCommand d;
+    d.k = k;
+    d.flags = messages::kFlagValid;
+    ASSERT_TRUE(pub.Write(d));
+  }
+  messages::DriveCommand got;
+  for (uint64_t k = 0; k < 6; ++k) {
+    ASSERT_EQ(sub.Wait(got, 5s), ReadStatus::kNew) << writer_vendor << " -> " << reader_vendor << ": sample " << k;
+    ASSERT_EQ(got.k, k) << writer_vendor << " -> " << reader_vendor;
+  }
+  EXPECT_EQ(sub.stats().sequence_gaps, 0u);
+}
+
 INSTANTIATE_TEST_SUITE_P(Vendors, InteropBursts,
                          ::testing::Values(std::make_pair(std::string("fastdds"), std::string("cyclonedds")),
                                            std::make_pair(std::string("cyclonedds"), std::string("fastdds")),

@@ -225,6 +225,25 @@ TEST_P(PubSub, DataCallbackRunsOnArrivalAndCanBeRemovedWhileDataFlows) {
 INSTANTIATE_TEST_SUITE_P(Backends, PubSub, ::testing::ValuesIn(Bus::Backends()),
                          [](const auto& param_info) { return param_info.param; });
 
+TEST_P(PubSub, ALinkCheckProbesOnceReadersMatchAndTheProbeNeverReachesTheReader) {
+  auto bus = MakeBus(10);
+  auto pub = bus->CreatePublisher<messages::Position>();
+  auto check = pub.LinkCheck(1);
+  // No reader yet: nothing is written and the link is not proven.
+  for (int i = 0; i < 3; ++i) EXPECT_FALSE(check());
+  auto sub = bus->CreateSubscriber<messages::Position>();
+  ASSERT_TRUE(WaitUntil([&] { return check(); })) << "the probe was never acknowledged on " << GetParam();
+  ASSERT_TRUE(pub.Write(At(0, 1e-9)));
+  messages::Position p;
+  ASSERT_EQ(sub.Wait(p, 5s), ReadStatus::kNew);
+  EXPECT_EQ(p.k, 0u);  // the probe came first and was dropped
+  EXPECT_EQ(p.position_m, 1e-9);
+  EXPECT_EQ(sub.stats().received, 2u);
+  EXPECT_EQ(sub.stats().accepted, 1u);
+  EXPECT_EQ(sub.stats().invalid_dropped + sub.stats().regressions_dropped + sub.stats().sequence_gaps, 0u);
+  EXPECT_EQ(sub.Take(p), ReadStatus::kStale);
+}
+
 TEST(Bus, BadOptionsAreClearErrors) {
   BusOptions o;
   o.backend = "zeromq";
