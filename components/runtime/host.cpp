@@ -215,12 +215,18 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     std::set<std::string> expected;
     for (const std::string& c : deploy.Components()) expected.insert(c);
     if (o.with_launcher) expected.insert("launcher");
+    auto next_note = Clock::now() + 1s;
     for (;;) {
       collect_status();
       publish_status(false);
-      bool all = true;
-      for (const std::string& e : expected) all = all && seen.count(e) && seen[e] >= static_cast<uint8_t>(ComponentState::kReady);
-      if (all) break;
+      std::string missing;
+      for (const std::string& e : expected)
+        if (!seen.count(e) || seen[e] < static_cast<uint8_t>(ComponentState::kReady)) missing += (missing.empty() ? "" : ", ") + e;
+      if (missing.empty()) break;
+      if (Clock::now() > next_note) {
+        log->info("waiting for {} to report ready", missing);
+        next_note += 1s;
+      }
       if (g_stop) break;
       if (Clock::now() > ready_deadline) {
         for (const std::string& e : expected)

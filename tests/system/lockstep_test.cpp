@@ -49,13 +49,14 @@ struct Launched {
   nlohmann::json summary;
   std::string record;
   std::string log;
+  std::string dir;
 };
 
 Launched Launch(const std::string& name, int domain, const std::string& extra = "") {
   const std::string dir = crest::test::TempDir("launch_" + name);
   const auto r = CrestSplit("launch " + kLocal + kDuration + " --domain " + std::to_string(domain) + " --record " + dir +
                             "/loop.csv --run-dir " + dir + " --json --timeout-s 30" + extra);
-  Launched l{r.exit_code, nlohmann::json::parse(r.out, nullptr, false), Read(dir + "/loop.csv"), r.err};
+  Launched l{r.exit_code, nlohmann::json::parse(r.out, nullptr, false), Read(dir + "/loop.csv"), r.err, dir};
   return l;
 }
 
@@ -208,6 +209,42 @@ TEST(Interrupt, SigintStopsEveryProcessCleanlyAndKeepsTheRecord) {
   // The record up to the interrupt is whole: every line complete and k consecutive.
   for (size_t i = 1; i < lines.size(); ++i) ASSERT_EQ(lines[i].substr(0, lines[i].find(',')), std::to_string(i - 1));
   EXPECT_EQ(shm_files(), shm_before) << "Fast DDS shared-memory files left behind";
+}
+
+}  // namespace
+
+namespace {
+
+// The main job's run (deploy/local.yaml at its full 1.2 s) and its report: identical to crest
+// simulate, every line of the stepped sine measured, and on every line that moved the stage by
+// more than one encoder count, S and T within 1.5 dB of the describing-function prediction (the
+// DF neglects the harmonics the reset makes, which is what is left).
+TEST(Report, OfTheMainRunIsIdenticalAndMatchesTheDescribingFunction) {
+  const std::string dir = crest::test::TempDir("report_main");
+  const auto l = CrestSplit("launch " + kLocal + " --domain 67 --record " + dir + "/loop.csv --run-dir " + dir +
+                            " --json --timeout-s 60");
+  ASSERT_EQ(l.exit_code, 0) << l.err;
+  std::ofstream(dir + "/launch.json") << l.out;
+  const auto r = Crest("report " + kLocal + " --run-dir " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = nlohmann::json::parse(Read(dir + "/report.json"));
+  EXPECT_TRUE(j["identical_to_simulate"].get<bool>());
+  EXPECT_EQ(j["compared_samples"].get<uint64_t>(), 24000u);
+  EXPECT_LT(j["tracking"]["rms_error_nm"].get<double>(), 100.0);
+  ASSERT_EQ(j["identification"].size(), 6u) << j.dump(2);
+  int compared = 0;
+  for (const auto& p : j["identification"]) {
+    if (p["below_one_count"].get<bool>()) continue;
+    ++compared;
+    EXPECT_NEAR(p["s_db"].get<double>(), p["predicted_s_db"].get<double>(), 1.5) << p.dump();
+    EXPECT_NEAR(p["t_db"].get<double>(), p["predicted_t_db"].get<double>(), 1.5) << p.dump();
+  }
+  EXPECT_GE(compared, 5);
+  const std::string report = Read(dir + "/report.md");
+  EXPECT_NE(report.find("**Identical.**"), std::string::npos);
+  EXPECT_NE(report.find("every process exited cleanly"), std::string::npos) << report;
+  EXPECT_TRUE(fs::exists(dir + "/tracking.svg"));
+  EXPECT_TRUE(fs::exists(dir + "/identification.svg"));
 }
 
 }  // namespace

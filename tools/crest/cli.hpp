@@ -29,6 +29,7 @@ void AddBenchCommand(CLI::App& app, int* exit_code);
 void AddProcessCommand(CLI::App& app, int* exit_code);
 void AddLaunchCommand(CLI::App& app, int* exit_code);
 void AddSimulateCommand(CLI::App& app, int* exit_code);
+void AddReportCommand(CLI::App& app, int* exit_code);
 
 // Frequencies from "--eval-hz 1,10,100": positive and finite, or InvalidSpec naming the option.
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option);

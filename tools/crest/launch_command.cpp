@@ -156,7 +156,8 @@ int RunLaunch(const LaunchOptions& o) {
   std::map<std::string, uint8_t> states;
   std::map<std::string, messages::ComponentStatus> last_status_of;
   nlohmann::json config_answers = nlohmann::json::array();
-  uint64_t next_k = 0, recorded = 0;
+  uint64_t next_k = 0, recorded = 0, first_block = 0;
+  Clock::time_point first_block_at{}, last_block_at{};
   int exit_code = kOk;
   std::string failure;
   auto last_progress = Clock::now(), last_status = Clock::now() - 1s, last_print = Clock::now();
@@ -176,9 +177,10 @@ int RunLaunch(const LaunchOptions& o) {
         if (record) record->Write({block.k + i, block.r[i], block.y[i], block.n[i], block.e[i], block.u[i], block.reset[i] != 0});
       }
       if (record) record->Flush();
+      if (recorded == 0) first_block = block.count, first_block_at = Clock::now();
       recorded += block.count;
       next_k = block.k + block.count;
-      last_progress = Clock::now();
+      last_progress = last_block_at = Clock::now();
     }
     messages::ComponentStatus s;
     while (statuses.Take(s) == transport::ReadStatus::kNew) {
@@ -252,6 +254,9 @@ int RunLaunch(const LaunchOptions& o) {
     }
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  // The loop itself, from the first loop-signal block to the last (start-up and shutdown left out).
+  const double run_s = std::chrono::duration<double>(last_block_at - first_block_at).count();
+  const double run_rate = recorded > first_block && run_s > 0.0 ? static_cast<double>(recorded - first_block) / run_s : 0.0;
   nlohmann::json processes = nlohmann::json::array();
   for (const Child& c : children) {
     processes.push_back({{"name", c.name}, {"exit", Describe(c.status)}, {"ok", WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0}});
@@ -262,7 +267,8 @@ int RunLaunch(const LaunchOptions& o) {
   }
   const nlohmann::json summary = {{"deploy", o.deploy}, {"mode", std::string(transport::ToString(spec.mode))},
                                   {"samples", samples}, {"recorded", recorded}, {"wall_s", wall},
-                                  {"samples_per_s", static_cast<double>(recorded) / wall},
+                                  {"samples_per_s", static_cast<double>(recorded) / wall}, {"run_s", run_s},
+                                  {"run_samples_per_s", run_rate},
                                   {"record", o.record}, {"processes", processes}, {"config_status", config_answers},
                                   {"ok", exit_code == kOk}, {"failure", failure.empty() ? nlohmann::json() : nlohmann::json(failure)}};
   if (o.json) {
@@ -270,7 +276,8 @@ int RunLaunch(const LaunchOptions& o) {
   } else {
     std::cerr << "\n";
     std::cout << "crest launch " << o.deploy << ": " << recorded << " of " << samples << " samples in "
-              << wall << " s (" << static_cast<int>(static_cast<double>(recorded) / wall) << " samples/s)"
+              << wall << " s (" << static_cast<int>(static_cast<double>(recorded) / wall) << " samples/s with start-up, "
+              << static_cast<int>(run_rate) << " samples/s running)"
               << (o.record.empty() ? "" : ", record " + o.record) << "\n";
     for (const Child& c : children) std::cout << "  " << c.name << ": " << Describe(c.status) << "\n";
     if (!failure.empty()) {

@@ -218,6 +218,11 @@ class FastDdsBackend : public BusBackend {
           std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
     }
     auto& builtin = pqos.wire_protocol().builtin;
+    // Start-up on one host: the default 5 announcements 100 ms apart, then one every 3 s, left
+    // processes started a little later waiting seconds to discover each other.
+    builtin.discovery_config.initial_announcements.count = 20;
+    builtin.discovery_config.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 100000000);
+    builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
     for (const std::string& peer : o.network.peers) {
       Locator_t locator;
       if (!IPLocator::setIPv4(locator, peer)) throw InvalidSpec("bus.network.peers: '" + peer + "' is not an IPv4 address");
