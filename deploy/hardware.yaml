@@ -1,6 +1,8 @@
-# The stage itself: no plant emulator. encoder_acquisition and actuator_output select a hardware
-# device backend (see their READMEs for the driver interface); everything else is as in local.yaml.
-# crest ships only the sim device: replace "sim" below with your driver's name once it is built in.
+# Template for the stage itself: no plant emulator. encoder_acquisition and actuator_output name
+# hardware device backends in params/hardware/ (my_encoder, my_dac); crest ships only the sim
+# device, so as shipped this file is refused, naming the unknown device and the known ones. Build
+# your driver in (components/encoder_acquisition/README.md, components/actuator_output/README.md),
+# put its name in params/hardware/*.yaml, and this is the deployment. deploy/README.md has more.
 name: hardware
 mode: realtime
 sample_rate_hz: 20000
@@ -15,7 +17,7 @@ hosts:
       loop:       { bus: cyclonedds, components: [encoder_acquisition, reset_controller, actuator_output] }
       identifier: { bus: cyclonedds, components: [frequency_identifier] }
 components:
-  encoder_acquisition: params/encoder_acquisition.yaml
+  encoder_acquisition: params/hardware/encoder_acquisition.yaml
   reset_controller: params/reset_controller.yaml
-  actuator_output: params/actuator_output.yaml
+  actuator_output: params/hardware/actuator_output.yaml
   frequency_identifier: params/frequency_identifier.yaml

@@ -24,12 +24,13 @@ std::unique_ptr<runtime::Component> CreateComponent(const std::string& kind) {
 
 namespace {
 
-void CheckDevice(const std::filesystem::path& file, const std::string& device, const std::vector<std::string>& known) {
+void CheckDevice(const std::filesystem::path& file, const std::string& kind, const std::string& device,
+                 const std::vector<std::string>& known) {
   if (std::find(known.begin(), known.end(), device) != known.end()) return;
   std::string names;
   for (const std::string& n : known) names += (names.empty() ? "" : ", ") + n;
   throw InvalidSpec(file.string() + ": device: '" + device + "' is not built into this executable (known: " + names +
-                    "); see the component's README.md for adding a driver");
+                    "); components/" + kind + "/README.md says how to add a driver");
 }
 
 }  // namespace
@@ -37,8 +38,8 @@ void CheckDevice(const std::filesystem::path& file, const std::string& device, c
 void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
   for (const auto& [kind, file] : spec.params) {
     if (kind == "plant_emulator") loop::LoadEmulatorParams(file);
-    else if (kind == "encoder_acquisition") CheckDevice(file, loop::LoadEncoderParams(file).device, EncoderDeviceNames());
-    else if (kind == "actuator_output") CheckDevice(file, loop::LoadActuatorParams(file).device, ActuatorDeviceNames());
+    else if (kind == "encoder_acquisition") CheckDevice(file, kind, loop::LoadEncoderParams(file).device, EncoderDeviceNames());
+    else if (kind == "actuator_output") CheckDevice(file, kind, loop::LoadActuatorParams(file).device, ActuatorDeviceNames());
     else if (kind == "frequency_identifier") loop::LoadIdentifierParams(file);
     else if (kind == "reset_controller") {
       const loop::ControllerParams p = loop::LoadControllerParams(file, spec.sample_rate_hz);

@@ -83,10 +83,12 @@
       </datareader_qos>
     </qos_profile>
     <!-- component_status: best effort at 10 Hz; a missing component shows as a deadline miss and as lost liveliness -->
+    <!-- component_status: one keyless instance that every process writes; depth 64 so that
+         statuses arriving together are not overwritten before they are read -->
     <qos_profile name="health">
       <datawriter_qos>
         <reliability><kind>BEST_EFFORT_RELIABILITY_QOS</kind></reliability>
-        <history><kind>KEEP_LAST_HISTORY_QOS</kind><depth>1</depth></history>
+        <history><kind>KEEP_LAST_HISTORY_QOS</kind><depth>64</depth></history>
         <resource_limits><max_samples>LENGTH_UNLIMITED</max_samples></resource_limits>
         <durability><kind>VOLATILE_DURABILITY_QOS</kind></durability>
         <deadline><period><sec>1</sec><nanosec>0</nanosec></period></deadline>
@@ -94,7 +96,7 @@
       </datawriter_qos>
       <datareader_qos>
         <reliability><kind>BEST_EFFORT_RELIABILITY_QOS</kind></reliability>
-        <history><kind>KEEP_LAST_HISTORY_QOS</kind><depth>1</depth></history>
+        <history><kind>KEEP_LAST_HISTORY_QOS</kind><depth>64</depth></history>
         <resource_limits><max_samples>LENGTH_UNLIMITED</max_samples></resource_limits>
         <durability><kind>VOLATILE_DURABILITY_QOS</kind></durability>
         <deadline><period><sec>1</sec><nanosec>0</nanosec></period></deadline>

@@ -74,8 +74,11 @@
       </qos>
     </data_reader>
     <!-- component_status: best effort at 10 Hz; a missing component shows as a deadline miss and as lost liveliness -->
+    <!-- health: every process writes component_status to one (keyless) instance, so the reader
+         keeps 64 samples: with depth 1, statuses of processes publishing in the same 10 ms went
+         missing until their timers drifted apart (seconds of start-up). -->
     <data_writer profile_name="health">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -84,7 +87,7 @@
       </qos>
     </data_writer>
     <data_reader profile_name="health">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>

@@ -183,6 +183,16 @@ TEST(BadDeployment, IsRefusedWithAClearErrorBeforeAnyProcessStarts) {
   }
 }
 
+// deploy/hardware.yaml is a template naming drivers crest does not ship: refused, naming the
+// parameter file, the device, the devices there are and where to read how to add one.
+TEST(BadDeployment, TheHardwareTemplateNamesTheMissingDriver) {
+  const auto r = Crest("launch " CREST_SOURCE_DIR "/deploy/hardware.yaml --domain 65");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  for (const char* what : {"params/hardware/", "device: 'my_", "(known: sim)", "/README.md says how to add a driver"})
+    EXPECT_NE(r.out.find(what), std::string::npos) << "the message should name " << what << ":\n" << r.out;
+  EXPECT_EQ(r.out.find("configured"), std::string::npos) << "a process started:\n" << r.out;
+}
+
 TEST(Interrupt, SigintStopsEveryProcessCleanlyAndKeepsTheRecord) {
   const std::string dir = crest::test::TempDir("interrupt");
   const std::string record = dir + "/loop.csv";

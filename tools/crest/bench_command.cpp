@@ -382,6 +382,7 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
   echo->add_flag("--shm,!--no-shm", e->shared_memory);
   echo->add_option("--qos", e->qos);
   echo->callback([e, exit_code] { *exit_code = Guard("bench echo", [&] { return RunEcho(*e); }); });
+  AddBenchLockstepCommand(*bench, exit_code);
 }
 
 }  // namespace crest::cli

@@ -26,6 +26,7 @@ void AddDfCommand(CLI::App& app, int* exit_code);
 void AddBodeCommand(CLI::App& app, int* exit_code);
 void AddStabilityCommand(CLI::App& app, int* exit_code);
 void AddBenchCommand(CLI::App& app, int* exit_code);
+void AddBenchLockstepCommand(CLI::App& bench, int* exit_code);  // under crest bench
 void AddProcessCommand(CLI::App& app, int* exit_code);
 void AddLaunchCommand(CLI::App& app, int* exit_code);
 void AddSimulateCommand(CLI::App& app, int* exit_code);

@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <set>
 #include <thread>
 
 #include "common/errors.hpp"
@@ -242,6 +243,31 @@ TEST_P(PubSub, ALinkCheckProbesOnceReadersMatchAndTheProbeNeverReachesTheReader)
   EXPECT_EQ(sub.stats().accepted, 1u);
   EXPECT_EQ(sub.stats().invalid_dropped + sub.stats().regressions_dropped + sub.stats().sequence_gaps, 0u);
   EXPECT_EQ(sub.Take(p), ReadStatus::kStale);
+}
+
+// component_status is written by every process of a deployment at about the same moment: none of
+// a burst from several writers may be lost to another (the start barrier waits for each name).
+TEST_P(PubSub, StatusesOfSeveralWritersAtOnceAreAllRead) {
+  auto bus = MakeBus(11);
+  auto sub = bus->CreateSubscriber<messages::ComponentStatus>();
+  std::vector<Publisher<messages::ComponentStatus>> pubs;
+  for (int i = 0; i < 6; ++i) pubs.push_back(bus->CreatePublisher<messages::ComponentStatus>());
+  ASSERT_TRUE(WaitUntil([&] {
+    return sub.matched_writers() == 6 && std::all_of(pubs.begin(), pubs.end(), [](const auto& p) { return p.matched_readers() == 1; });
+  }));
+  std::set<std::string> names;
+  for (int round = 0; round < 3 && names.size() < 6; ++round) {  // best effort: a datagram may be lost
+    for (int i = 0; i < 6; ++i) {
+      messages::ComponentStatus s{};
+      s.k = static_cast<uint64_t>(round + 1);
+      messages::SetText(s.name, "component" + std::to_string(i));
+      ASSERT_TRUE(pubs[static_cast<size_t>(i)].Write(s));
+    }
+    std::this_thread::sleep_for(50ms);  // the reader polls after the burst, as the host does
+    messages::ComponentStatus got;
+    while (sub.Take(got) == ReadStatus::kNew) names.insert(messages::Text(got.name));
+  }
+  EXPECT_EQ(names.size(), 6u);
 }
 
 TEST(Bus, BadOptionsAreClearErrors) {

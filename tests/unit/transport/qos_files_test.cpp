@@ -48,6 +48,8 @@ TEST(QosFiles, TheClassesHaveTheDesignedSemantics) {
   EXPECT_FALSE(health.reliable);
   ASSERT_TRUE(health.liveliness_lease && health.deadline);
   EXPECT_GT(*health.liveliness_lease, *health.deadline);  // lease >> status period
+  // Every process writes component_status (one keyless instance): the reader must hold a burst.
+  EXPECT_GE(health.depth, 32);
 }
 
 std::filesystem::path WriteTemp(const std::string& name, const std::string& text) {

@@ -1,0 +1,143 @@
+// crest bench lockstep [--deploy deploy/local.yaml] [--runs N] [--buses ...] [--json]
+//
+// Lockstep throughput: simulated samples per wall-clock second of the deployment, distributed
+// (crest launch, once per bus choice) and in one process (the loop of crest simulate, no bus).
+// Distributed runs report two figures: "running", from the first loop-signal block to the last,
+// and "with start-up", the whole launch including DDS discovery. Medians over --runs.
+// Targets (issue 5): in-process at least 1000x real time at 20 kHz, distributed at least 5000/s.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "common/errors.hpp"
+#include "crest/cli.hpp"
+#include "loop/closed_loop.hpp"
+#include "registry/registry.hpp"
+#include "runtime/deploy.hpp"
+
+namespace crest::cli {
+namespace {
+
+struct LockstepBenchOptions {
+  std::string deploy = "deploy/local.yaml";
+  int runs = 3;
+  std::vector<std::string> buses{"cyclonedds", "fastdds", "mixed"};
+  int domain = 210;
+  bool json = false;
+};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// "mixed": the processes alternate between the vendors, every hop crossing them.
+std::string BusArgument(const std::string& bus, const runtime::DeploySpec& spec) {
+  if (bus != "mixed") return bus;
+  std::string s;
+  int i = 0;
+  for (const auto& h : spec.hosts)
+    for (const auto& p : h.processes) s += (s.empty() ? "" : ",") + p.name + "=" + (i++ % 2 ? "cyclonedds" : "fastdds");
+  return s;
+}
+
+std::string Self() {
+  char path[4096];
+  const ssize_t n = readlink("/proc/self/exe", path, sizeof(path) - 1);
+  if (n <= 0) throw std::runtime_error("cannot find the crest executable (/proc/self/exe)");
+  return std::string(path, static_cast<size_t>(n));
+}
+
+nlohmann::json LaunchOnce(const std::string& deploy, const std::string& bus, int domain) {
+  const std::string cmd = "'" + Self() + "' launch '" + deploy + "' --bus '" + bus + "' --domain " + std::to_string(domain) +
+                          " --run-dir \"$(mktemp -d)\" --json 2>/dev/null";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot run: " + cmd);
+  std::string out;
+  char buffer[4096];
+  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
+  const int status = pclose(pipe);
+  nlohmann::json j = nlohmann::json::parse(out, nullptr, false);
+  if (status != 0 || !j.is_object() || !j.value("ok", false)) {
+    throw std::runtime_error("crest launch " + deploy + " --bus " + bus + " failed" +
+                             (j.is_object() && j["failure"].is_string() ? ": " + j["failure"].get<std::string>() : ""));
+  }
+  return j;
+}
+
+int RunLockstepBench(const LockstepBenchOptions& o) {
+  const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
+  if (spec.mode != transport::Mode::kLockstep) throw InvalidSpec(o.deploy + ": mode is not lockstep");
+  if (o.runs < 1) throw InvalidSpec("--runs " + std::to_string(o.runs) + ": at least 1");
+  const double fs = spec.sample_rate_hz;
+  const uint64_t samples = spec.Samples(spec.duration_s);
+  nlohmann::json result = {{"deploy", o.deploy}, {"samples", samples}, {"sample_rate_hz", fs}, {"runs", o.runs}};
+
+  // In one process: the loop crest simulate runs, without recording.
+  const loop::LoopSetup setup = components::SetupFromDeploy(spec);
+  std::vector<double> sim_rates;
+  double checksum = 0.0;
+  for (int r = 0; r < o.runs; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    loop::SimulateLoop(setup, samples, std::nullopt, false, [&](std::span<const loop::LoopSample> block) {
+      checksum += block.back().y;  // keeps the loop from being optimised away
+    });
+    sim_rates.push_back(static_cast<double>(samples) / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  const double sim = Median(sim_rates);
+  result["simulate"] = {{"samples_per_s", sim}, {"realtime_factor", sim / fs}, {"target_realtime_factor", 1000.0},
+                        {"meets_target", sim / fs >= 1000.0}, {"checksum", checksum}};
+
+  nlohmann::json distributed = nlohmann::json::array();
+  int domain = o.domain;
+  for (const std::string& bus : o.buses) {
+    std::vector<double> running, whole;
+    for (int r = 0; r < o.runs; ++r) {
+      const nlohmann::json j = LaunchOnce(o.deploy, BusArgument(bus, spec), domain++);
+      running.push_back(j.value("run_samples_per_s", 0.0));
+      whole.push_back(j.value("samples_per_s", 0.0));
+    }
+    const double run_rate = Median(running);
+    distributed.push_back({{"bus", bus}, {"running_samples_per_s", run_rate}, {"with_startup_samples_per_s", Median(whole)},
+                           {"running_min", *std::min_element(running.begin(), running.end())},
+                           {"running_max", *std::max_element(running.begin(), running.end())},
+                           {"target_samples_per_s", 5000.0}, {"meets_target", run_rate >= 5000.0}});
+  }
+  result["distributed"] = distributed;
+
+  if (o.json) {
+    std::cout << result.dump(2) << "\n";
+    return kOk;
+  }
+  std::cout << "lockstep throughput of " << o.deploy << ", " << samples << " samples at " << fs << " Hz, median of "
+            << o.runs << " runs\n";
+  std::cout << std::fixed << std::setprecision(0);
+  std::cout << "  in one process (crest simulate)  " << std::setw(10) << sim << " samples/s  = " << sim / fs
+            << "x real time (target 1000x: " << (sim / fs >= 1000.0 ? "met" : "NOT met") << ")\n";
+  for (const auto& d : distributed) {
+    std::cout << "  distributed, " << std::left << std::setw(19) << d["bus"].get<std::string>() << std::right << std::setw(10)
+              << d["running_samples_per_s"].get<double>() << " samples/s running (" << d["running_min"].get<double>() << " - "
+              << d["running_max"].get<double>() << "), " << d["with_startup_samples_per_s"].get<double>()
+              << " with start-up (target 5000 running: " << (d["meets_target"].get<bool>() ? "met" : "NOT met") << ")\n";
+  }
+  return kOk;
+}
+
+}  // namespace
+
+void AddBenchLockstepCommand(CLI::App& bench, int* exit_code) {
+  auto o = std::make_shared<LockstepBenchOptions>();
+  CLI::App* cmd = bench.add_subcommand("lockstep", "Lockstep throughput: crest launch per bus, and crest simulate's loop");
+  cmd->add_option("--deploy", o->deploy, "a lockstep deploy file (default deploy/local.yaml)");
+  cmd->add_option("--runs", o->runs, "runs per figure (the median is printed)");
+  cmd->add_option("--buses", o->buses, "cyclonedds, fastdds, mixed (processes alternating vendors)")->delimiter(',');
+  cmd->add_option("--domain", o->domain, "first DDS domain id (one per run)");
+  cmd->add_flag("--json", o->json, "print JSON");
+  cmd->callback([o, exit_code] { *exit_code = Guard("bench lockstep", [&] { return RunLockstepBench(*o); }); });
+}
+
+}  // namespace crest::cli
