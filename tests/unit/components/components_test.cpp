@@ -10,6 +10,7 @@
 #include "common/errors.hpp"
 #include "encoder_acquisition/encoder_device.hpp"
 #include "loop/closed_loop.hpp"
+#include "loop/record.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
 #include "support/alloc_counter.hpp"
@@ -106,10 +107,8 @@ TEST(Components, EveryStepIsAllocationFreeAndTheLoopIsCrestSimulates) {
   size_t rows = 0;
   while (std::getline(raw, line)) {
     const uint64_t k = std::stoull(line.substr(0, line.find(',')));
-    char expected[256];
-    const loop::LoopSample& s = want.at(k);
-    std::snprintf(expected, sizeof expected, "%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d", static_cast<unsigned long long>(k),
-                  static_cast<double>(k) / 20000.0, s.r, s.y, s.n, s.e, s.u, s.reset ? 1 : 0);
+    std::string expected = loop::RecordRow(want.at(k), 20000.0);
+    if (!expected.empty() && expected.back() == '\n') expected.pop_back();
     ASSERT_EQ(line, expected);
     ++rows;
   }
