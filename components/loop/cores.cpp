@@ -155,6 +155,15 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sampl
   return plan;
 }
 
+Reference::Reference(const ReferenceParams& params, double sample_rate_hz) : p_(params), fs_(sample_rate_hz) {
+  if (p_.kind != ReferenceKind::kSine || !(p_.frequency_hz > 0.0)) return;
+  const double samples = fs_ / p_.frequency_hz;
+  const double period = std::round(samples);
+  if (period < 2.0 || period > 65536.0 || std::abs(samples - period) > 1e-9 * samples) return;
+  sine_.resize(static_cast<size_t>(period));
+  for (size_t m = 0; m < sine_.size(); ++m) sine_[m] = p_.amplitude_m * std::sin(kTwoPi * static_cast<double>(m) / period);
+}
+
 double Reference::At(uint64_t k) const noexcept {
   const double t = static_cast<double>(k) / fs_;
   if (p_.duration_s > 0.0 && p_.kind != ReferenceKind::kConstant && t >= p_.duration_s) return 0.0;
@@ -162,7 +171,9 @@ double Reference::At(uint64_t k) const noexcept {
     case ReferenceKind::kNone: return 0.0;
     case ReferenceKind::kConstant: return p_.position_m;
     case ReferenceKind::kStep: return t >= p_.at_s ? p_.amplitude_m : 0.0;
-    case ReferenceKind::kSine: return p_.amplitude_m * std::sin(kTwoPi * p_.frequency_hz * t);
+    case ReferenceKind::kSine:
+      if (!sine_.empty()) return sine_[static_cast<size_t>(k % sine_.size())];
+      return p_.amplitude_m * std::sin(kTwoPi * p_.frequency_hz * t);
   }
   return 0.0;
 }

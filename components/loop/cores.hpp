@@ -136,12 +136,15 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& params, double 
 // r_k from the controller's reference parameters.
 class Reference {
  public:
-  Reference(const ReferenceParams& params, double sample_rate_hz) : p_(params), fs_(sample_rate_hz) {}
+  Reference(const ReferenceParams& params, double sample_rate_hz);
   double At(uint64_t k) const noexcept;
 
  private:
   ReferenceParams p_;
   double fs_;
+  // A sine whose period is a whole number of samples (up to 65536) comes from one period
+  // tabulated at construction, amplitude * sin(2 pi m / period): libm's sin was 5 % of the loop.
+  std::vector<double> sine_;
 };
 
 // The controller's computation: reference, excitation, error and the CRONE reset controller, with

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <fstream>
 
 #include "common/errors.hpp"
@@ -145,6 +147,27 @@ TEST(Reference, EachKind) {
   r.kind = ReferenceKind::kConstant;
   r.position_m = 3e-6;
   EXPECT_EQ(Reference(r, kFs).At(1000000), 3e-6);
+}
+
+// A sine of a whole number of samples per period is tabulated, any other computed directly: both
+// are amplitude * sin(2 pi f k / fs) to rounding, in every period.
+TEST(Reference, SineTableAndDirectFormAgree) {
+  ReferenceParams r;
+  r.kind = ReferenceKind::kSine;
+  r.amplitude_m = 2e-6;
+  for (const double f : {10.0, 400.0, 7.3, 0.25}) {  // periods 2000, 50 samples; 7.3 Hz not whole; 0.25 Hz > 65536
+    r.frequency_hz = f;
+    const Reference ref(r, kFs);
+    double worst = 0.0;  // in units of the rounding the direct form itself carries
+    for (uint64_t k = 0; k < 300000; k += 7) {
+      const double arg = 2.0 * std::numbers::pi * f * static_cast<double>(k) / kFs;
+      // The direct form's argument is rounded to an ulp of arg (the table's is exact modulo the
+      // period), so the two may differ by about amplitude * arg * 2^-52.
+      const double tolerance = r.amplitude_m * 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + arg);
+      worst = std::max(worst, std::abs(ref.At(k) - r.amplitude_m * std::sin(arg)) / tolerance);
+    }
+    EXPECT_LT(worst, 1.0) << f << " Hz";
+  }
 }
 
 TEST(ControllerCore, ALiveUpdateTakesEffectAtItsSampleAndKeepsEveryState) {
