@@ -159,7 +159,7 @@ Reference::Reference(const ReferenceParams& params, double sample_rate_hz) : p_(
   if (p_.kind != ReferenceKind::kSine || !(p_.frequency_hz > 0.0)) return;
   const double samples = fs_ / p_.frequency_hz;
   const double period = std::round(samples);
-  if (period < 2.0 || period > 65536.0 || std::abs(samples - period) > 1e-9 * samples) return;
+  if (period < 2.0 || period > static_cast<double>(Excitation::kMaxTablePeriod) || std::abs(samples - period) > 1e-9 * samples) return;
   sine_.resize(static_cast<size_t>(period));
   for (size_t m = 0; m < sine_.size(); ++m) sine_[m] = p_.amplitude_m * std::sin(kTwoPi * static_cast<double>(m) / period);
 }

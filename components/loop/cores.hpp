@@ -142,7 +142,7 @@ class Reference {
  private:
   ReferenceParams p_;
   double fs_;
-  // A sine whose period is a whole number of samples (up to 65536) comes from one period
+  // A sine whose period is a whole number of samples (up to Excitation::kMaxTablePeriod) comes from one period
   // tabulated at construction, amplitude * sin(2 pi m / period): libm's sin was 5 % of the loop.
   std::vector<double> sine_;
 };
