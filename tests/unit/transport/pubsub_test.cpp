@@ -148,10 +148,12 @@ TEST_P(PubSub, LateJoiningReaderGetsTheCurrentConfiguration) {
 
 TEST_P(PubSub, DeadlineMissIsReported) {
   BusOptions o = LoopbackOptions(GetParam(), Domain(GetParam(), 7), Mode::kRealtime);
-  o.sample_rate_hz = 100.0;  // deadline 2 periods = 20 ms
+  // Deadline 2 periods = 100 ms: samples 5 ms apart keep it even when a loaded machine oversleeps
+  // (at 20 ms it once missed under 3 busy loops on 2 cores).
+  o.sample_rate_hz = 20.0;
   o.deadline_periods = 2;
   auto bus = Bus::Create(o);
-  EXPECT_EQ(bus->Qos(TopicClass::kSamples).deadline, std::chrono::nanoseconds(20ms));
+  EXPECT_EQ(bus->Qos(TopicClass::kSamples).deadline, std::chrono::nanoseconds(100ms));
   auto sub = bus->CreateSubscriber<messages::Position>();
   auto pub = bus->CreatePublisher<messages::Position>();
   WaitMatched(pub, sub);
@@ -162,9 +164,9 @@ TEST_P(PubSub, DeadlineMissIsReported) {
   }
   ASSERT_TRUE(WaitUntil([&] { sub.Take(p); return p.k == 4; }));
   EXPECT_EQ(sub.stats().deadline_missed, 0u);
-  // The writer falls silent for 10 deadlines.
-  std::this_thread::sleep_for(200ms);
-  EXPECT_TRUE(WaitUntil([&] { return sub.stats().deadline_missed >= 3; }, 2000ms))
+  // The writer falls silent: at least 3 deadlines pass.
+  std::this_thread::sleep_for(300ms);
+  EXPECT_TRUE(WaitUntil([&] { return sub.stats().deadline_missed >= 3; }, 3000ms))
       << "missed " << sub.stats().deadline_missed;
 }
 
