@@ -10,9 +10,7 @@ namespace crest::loop {
 
 using crone::kTwoPi;
 
-namespace {
-
-crone::Zpk WithResonances(const EmulatorParams& p) {
+crone::Zpk EmulatedPlant(const EmulatorParams& p) {
   crone::Zpk plant = p.plant;
   for (const Resonance& r : p.resonances) {
     const double w = crone::HzToRadS(r.frequency_hz), z = r.damping;
@@ -23,11 +21,9 @@ crone::Zpk WithResonances(const EmulatorParams& p) {
   return plant;
 }
 
-}  // namespace
-
 EmulatorCore::EmulatorCore(const EmulatorParams& params, double sample_rate_hz)
     : params_(params), sample_time_s_(1.0 / sample_rate_hz),
-      plant_(WithResonances(params), 1.0 / sample_rate_hz), rng_(params.seed), normal_(0.0, 1.0),
+      plant_(EmulatedPlant(params), 1.0 / sample_rate_hz), rng_(params.seed), normal_(0.0, 1.0),
       counts_per_m_(1.0 / params.encoder_resolution_m) {
   if (params_.sensor_noise_m > 0.0) noise_ = params_.sensor_noise_m * normal_(rng_);
 }
@@ -113,8 +109,10 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
                         " Hz is not a whole number of samples per period at " + FormatNumber(sample_rate_hz) + " Hz");
     }
     start_[i] = at;
-    settle_samples_[i] = static_cast<uint64_t>(plan.settle_cycles) * static_cast<uint64_t>(period_[i]);
-    measure_samples_[i] = static_cast<uint64_t>(plan.measure_cycles) * static_cast<uint64_t>(period_[i]);
+    const uint32_t settle = plan.line_settle_cycles[i] > 0 ? plan.line_settle_cycles[i] : plan.settle_cycles;
+    const uint32_t measure = plan.line_measure_cycles[i] > 0 ? plan.line_measure_cycles[i] : plan.measure_cycles;
+    settle_samples_[i] = static_cast<uint64_t>(settle) * static_cast<uint64_t>(period_[i]);
+    measure_samples_[i] = static_cast<uint64_t>(measure) * static_cast<uint64_t>(period_[i]);
     at += settle_samples_[i] + measure_samples_[i];
   }
   for (int i = 0; i < lines_; ++i) {
@@ -151,6 +149,11 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sampl
     plan.frequency_hz[i] = sample_rate_hz / period;  // snapped: a whole number of samples per period
     plan.amplitude_scale[i] = 1.0;
     plan.phase_rad[i] = 0.0;
+    // Whole cycles, and at least settle_s / measure_s of time: a fixed number of cycles would leave
+    // the high lines milliseconds for the loop's slow transients to die out.
+    const double f = plan.frequency_hz[i];
+    plan.line_settle_cycles[i] = static_cast<uint32_t>(std::max<double>(p.settle_cycles, std::ceil(p.settle_s * f - 1e-9)));
+    plan.line_measure_cycles[i] = static_cast<uint32_t>(std::max<double>(p.measure_cycles, std::ceil(p.measure_s * f - 1e-9)));
   }
   return plan;
 }

@@ -29,6 +29,9 @@ struct LoopSample {
   bool reset = false;
 };
 
+// The emulator's plant: the model with its delay and every extra resonance in series.
+crone::Zpk EmulatedPlant(const EmulatorParams& params);
+
 // The stage: the plant with delay (ZOH), extra resonances, a disturbance force at its input,
 // sensor noise and the encoder's quantisation.
 class EmulatorCore {

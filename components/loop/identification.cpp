@@ -1,13 +1,21 @@
 #include "loop/identification.hpp"
 
+#include <cmath>
 #include <fstream>
+#include <memory>
+#include <span>
 #include <nlohmann/json.hpp>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
+#include "crone/sim/discrete_controller.hpp"
+#include "crone/sim/discrete_plant.hpp"
 #include "crone/df/describing_function.hpp"
 #include "crone/sim/harmonics.hpp"
 
 namespace crest::loop {
+
+using crone::Complex;
 
 std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
   std::ifstream in(file);
@@ -72,6 +80,18 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
     p.T = -p.y / p.n;
     p.S = (p.y + p.n) / p.n;
     p.L = p.T / p.S;
+    // Coherence from the fundamentals of each measured period.
+    const size_t period = static_cast<size_t>(line.period_samples);
+    Complex cross(0.0);
+    double nn = 0.0, yy = 0.0;
+    for (int m = 0; m < cycles; ++m) {
+      const Complex nm = crone::SineAmplitude(std::span<const double>(n).subspan(static_cast<size_t>(m) * period, period), 1, 1);
+      const Complex ym = crone::SineAmplitude(std::span<const double>(y).subspan(static_cast<size_t>(m) * period, period), 1, 1);
+      cross += ym * std::conj(nm);
+      nn += std::norm(nm);
+      yy += std::norm(ym);
+    }
+    p.coherence = nn > 0.0 && yy > 0.0 ? std::norm(cross) / (nn * yy) : 0.0;
     for (int h = 0; h < 3; ++h) {
       const int harmonic = 3 + 2 * h;
       // A harmonic at or above Nyquist has no bin of its own.
@@ -91,6 +111,74 @@ std::function<crone::Complex(double)> PredictedLoop(const io::ControllerFile& fi
   return [nonreset, plant, reset](double w) {
     return nonreset.Evaluate(w) * crone::DescribingFunction(reset, w) * plant.Evaluate(w);
   };
+}
+
+std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points) {
+  if (!(f_min_hz > 0.0) || !std::isfinite(f_min_hz)) throw InvalidSpec("--f-min-hz " + FormatNumber(f_min_hz) + ": must be positive");
+  if (!(f_max_hz > f_min_hz) || !std::isfinite(f_max_hz)) {
+    throw InvalidSpec("--f-max-hz " + FormatNumber(f_max_hz) + ": must be above --f-min-hz " + FormatNumber(f_min_hz));
+  }
+  if (points < 2) throw InvalidSpec("--points " + std::to_string(points) + ": at least 2");
+  std::vector<double> f(static_cast<size_t>(points));
+  for (int i = 0; i < points; ++i) f[static_cast<size_t>(i)] = f_min_hz * std::pow(f_max_hz / f_min_hz, i / (points - 1.0));
+  return f;
+}
+
+std::function<Complex(double)> DiscreteLinearLoop(const LoopSetup& setup) {
+  const double t = 1.0 / setup.sample_rate_hz;
+  auto plant = std::make_shared<crone::DiscretePlant>(EmulatedPlant(setup.emulator), t);
+  const crone::DiscreteController controller = setup.controller.controller.controller;
+  const double sensor = setup.encoder.direction * setup.encoder.resolution_m / setup.emulator.encoder_resolution_m;
+  return [plant, controller, sensor](double w) { return crone::LinearResponse(controller, w) * plant->FrequencyResponse(w) * sensor; };
+}
+
+LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points) {
+  LoopMargins m;
+  double max_s = 0.0;
+  for (const auto& p : points) max_s = std::max(max_s, std::abs(p.S));
+  m.modulus_margin = max_s > 0.0 ? 1.0 / max_s : 0.0;
+  for (size_t i = 1; i < points.size(); ++i) {
+    const double a = std::abs(points[i - 1].L), b = std::abs(points[i].L);
+    if (!(a >= 1.0 && b < 1.0)) continue;
+    // Linear in log |L| against log f between the two points; the phase likewise.
+    const double s = std::log(a) / (std::log(a) - std::log(b));
+    const double f0 = points[i - 1].frequency_hz, f1 = points[i].frequency_hz;
+    m.crossover_hz = f0 * std::pow(f1 / f0, s);
+    double phase0 = std::arg(points[i - 1].L), phase1 = std::arg(points[i].L);
+    if (phase1 - phase0 > crone::kPi) phase1 -= 2.0 * crone::kPi;
+    if (phase0 - phase1 > crone::kPi) phase1 += 2.0 * crone::kPi;
+    double phase = phase0 + s * (phase1 - phase0);
+    while (phase > 0.0) phase -= 2.0 * crone::kPi;
+    while (phase <= -2.0 * crone::kPi) phase += 2.0 * crone::kPi;
+    m.phase_margin_deg = crone::RadToDeg(phase) + 180.0;
+    break;
+  }
+  return m;
+}
+
+Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params) {
+  Identification id;
+  const double fs = setup.sample_rate_hz;
+  for (double f : params.frequencies_hz) {
+    if (!(f < fs / 2.0)) {
+      throw InvalidSpec("identification: " + FormatNumber(f) + " Hz is at or above Nyquist (" + FormatNumber(fs / 2.0) + " Hz at " +
+                        FormatNumber(fs) + " Hz)");
+    }
+  }
+  setup.identifier = params;
+  id.plan = SteppedSinePlan(params, fs, 1);
+  Excitation excitation;
+  excitation.Set(id.plan, fs);
+  id.lines = PlanLines(excitation, id.plan);
+  id.samples = excitation.end_k();
+  id.excitation_s = static_cast<double>(excitation.end_k() - id.plan.start_k) / fs;
+  std::vector<LoopSample> record;
+  record.reserve(static_cast<size_t>(id.samples));
+  SimulateLoop(setup, id.samples, std::nullopt, false, [&](std::span<const LoopSample> block) {
+    record.insert(record.end(), block.begin(), block.end());
+  });
+  id.points = EstimateSteppedSine(record, id.lines);
+  return id;
 }
 
 }  // namespace crest::loop

@@ -16,6 +16,7 @@
 
 #include "crone/core/types.hpp"
 #include "io/controller_file.hpp"
+#include "loop/closed_loop.hpp"
 #include "loop/cores.hpp"
 
 namespace crest::loop {
@@ -37,12 +38,47 @@ struct SteppedSinePoint {
   crone::Complex n, y;                 // fundamentals (sine convention of crone::SineAmplitude)
   crone::Complex S, T, L;
   std::array<double, 3> y_harmonics{};  // |Y_h| / |Y_1| for h = 3, 5, 7
+  // Coherence of y with n over the measured periods, |sum Y_m N_m*|^2 / (sum |N_m|^2 sum |Y_m|^2)
+  // with Y_m, N_m the fundamentals of period m: 1 when every period says the same (steady state,
+  // no noise), lower with noise or a transient still dying out.
+  double coherence = 0.0;
 };
 
 // The lines whose whole measurement lies inside the record (samples in order of k, any start);
 // lines cut by the end of the run are left out.
 std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>& record,
                                                   const std::vector<PlanLine>& lines);
+
+// f_min .. f_max with `points` frequencies evenly spaced in log f. Throws InvalidSpec naming the
+// option for f_min <= 0, f_max <= f_min, or points < 2.
+std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points);
+
+// The loop of a setup as a linear discrete system, L(z) = C(z) P(z) at z = exp(j omega T): the
+// controller's crone::LinearResponse, the emulator's plant discretisation with its delay
+// (DiscretePlant::FrequencyResponse) and the encoder's scale and direction; the quantisation of
+// encoder and DAC, the actuator's limits and the resets are left out. For p = 1 with a fine encoder
+// and no DAC quantisation this is exactly the loop crest simulates (S = 1/(1+L), T = L/(1+L)).
+std::function<crone::Complex(double omega_rad_s)> DiscreteLinearLoop(const LoopSetup& setup);
+
+// Crossover (where |L| crosses 1, interpolated in log f), phase margin there and modulus margin
+// (min |1 + L| = 1 / max |S|) of measured points in order of frequency. No crossover: nullopt.
+struct LoopMargins {
+  std::optional<double> crossover_hz, phase_margin_deg;
+  double modulus_margin = 0.0;
+};
+LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points);
+
+// A stepped-sine identification run in this process: the loop of setup (as crest simulate runs
+// it) with the excitation of params, every line estimated.
+struct Identification {
+  messages::ExcitationPlan plan{};
+  std::vector<PlanLine> lines;
+  std::vector<SteppedSinePoint> points;
+  uint64_t samples = 0;       // the run, from sample 0 to the end of the last line
+  double excitation_s = 0.0;  // from the first line's start to the last line's end
+};
+// Throws InvalidSpec for a plan the controller cannot synthesise (a line at or above Nyquist).
+Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params);
 
 // The loop a controller file predicts, continuous, with the plant's delay: L(j w) = Sigma_nr(j w)
 // N_r(w) P(j w), N_r the describing function of its reset part. Throws InvalidSpec when the file

@@ -76,8 +76,10 @@ struct IdentifierParams {
   std::string method = "stepped";
   std::vector<double> frequencies_hz{10, 20, 50, 100, 200, 500, 1000};
   double amplitude_m = 1e-7;
-  int settle_cycles = 10;
-  int measure_cycles = 10;
+  int settle_cycles = 10;        // per line at least this many whole periods, discarded
+  int measure_cycles = 10;       // and measured
+  double settle_s = 0.0;         // and at least this long (s), in whole periods
+  double measure_s = 0.0;
   double start_s = 0.05;
   std::string output = "identifier_raw.csv";
 };

@@ -39,6 +39,8 @@ inline constexpr int kReasonLength = 256;
   F(uint64_t, start_k) F(double, amplitude_m) F(uint32_t, lines)                             \
   A(double, frequency_hz, ::crest::messages::kMaxPlanLines) A(double, amplitude_scale, ::crest::messages::kMaxPlanLines)           \
   A(double, phase_rad, ::crest::messages::kMaxPlanLines) F(uint32_t, settle_cycles) F(uint32_t, measure_cycles) \
+  A(uint32_t, line_settle_cycles, ::crest::messages::kMaxPlanLines)                          \
+  A(uint32_t, line_measure_cycles, ::crest::messages::kMaxPlanLines)                         \
   F(double, sweep_start_hz) F(double, sweep_end_hz) F(double, sweep_duration_s)              \
   F(uint8_t, sweep_law) F(uint32_t, periods) F(uint32_t, discard_periods)                    \
   F(uint64_t, period_samples)

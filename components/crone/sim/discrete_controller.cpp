@@ -223,4 +223,17 @@ void DiscreteResetController::ClearState() noexcept {
 
 double DiscreteResetController::Step(double e) noexcept { return nonreset_.Step(reset_.Step(e)); }
 
+Complex LinearResponse(const DiscreteController& controller, double omega_rad_s) {
+  const DiscreteReset& r = controller.reset;
+  const Complex zi = std::polar(1.0, -omega_rad_s * controller.sample_time_s());
+  const int n = r.order();
+  Complex reset = r.D.size() > 0 ? Complex(r.D(0, 0)) : Complex(1.0);
+  if (n > 0) {
+    const Eigen::MatrixXcd m = Eigen::MatrixXcd::Identity(n, n) - r.Ad.cast<Complex>() * zi;
+    const Eigen::VectorXcd x = m.partialPivLu().solve(r.Bd.col(0).cast<Complex>() * (1.0 + zi));
+    reset += (r.C.row(0).cast<Complex>() * x)(0);
+  }
+  return controller.nonreset.Evaluate(omega_rad_s) * reset;
+}
+
 }  // namespace crest::crone

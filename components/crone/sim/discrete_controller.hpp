@@ -53,6 +53,11 @@ struct DiscreteController {
 DiscreteController Discretize(const CroneResetDesign& design, double sample_rate_hz,
                               std::optional<double> prewarp_hz = std::nullopt);
 
+// The controller's response at z = exp(j omega T) as a linear system, the reset element without its
+// resets: Sigma_nr(z) (C (I - Ad z^-1)^-1 Bd (1 + z^-1) + D). Exactly the controller for p = 1 (or
+// strategy none); for a reset controller, the base its describing function departs from.
+Complex LinearResponse(const DiscreteController& controller, double omega_rad_s);
+
 // The same controller with a new reset fraction and linear share (a live update): only the reset
 // element's output and reset matrices change, so its states carry over unchanged.
 DiscreteController WithResetFractions(const DiscreteController& controller, double gamma, double p);

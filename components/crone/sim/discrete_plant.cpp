@@ -35,6 +35,7 @@ DiscretePlant::DiscretePlant(const Zpk& plant, double sample_time_s) {
   delay_fraction_ = samples - delay_samples_;
   if (delay_fraction_ < 1e-9) delay_fraction_ = 0.0;
   const double t = sample_time_s, f = delay_fraction_;
+  sample_time_s_ = sample_time_s;
   n_ = ss.order();
   if (n_ > kMaxOrder) {
     throw InvalidSpec("plant emulator: the plant has " + std::to_string(n_) + " states; at most " +
@@ -57,6 +58,21 @@ DiscretePlant::DiscretePlant(const Zpk& plant, double sample_time_s) {
   while (size < static_cast<uint64_t>(delay_samples_) + 2) size *= 2;
   history_.assign(size, 0.0);
   mask_ = size - 1;
+}
+
+Complex DiscretePlant::FrequencyResponse(double omega_rad_s) const {
+  const Complex z = std::polar(1.0, omega_rad_s * sample_time_s_);
+  Eigen::MatrixXcd m(n_, n_);
+  Eigen::VectorXcd g(n_);
+  const Complex zd = std::pow(z, -delay_samples_);
+  for (int i = 0; i < n_; ++i) {
+    for (int j = 0; j < n_; ++j) m(i, j) = (i == j ? z : Complex(0.0)) - phi_[static_cast<size_t>(i * n_ + j)];
+    g(i) = (gamma_a_[i] / z + gamma_b_[i]) * zd;
+  }
+  const Eigen::VectorXcd x = m.partialPivLu().solve(g);
+  Complex y(0.0);
+  for (int i = 0; i < n_; ++i) y += c_[i] * x(i);
+  return y;
 }
 
 double DiscretePlant::Output() const noexcept {

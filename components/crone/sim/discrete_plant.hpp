@@ -45,6 +45,12 @@ class DiscretePlant {
   uint64_t k() const { return k_; }
   uint64_t inputs() const { return inputs_; }
 
+  // The transfer function of this discretisation at z = exp(j omega T), delay included:
+  //   P(z) = C (zI - Phi)^-1 (Gamma_a z^-(d+1) + Gamma_b z^-d).
+  // What the loop's analytic S and T are computed with (off the real-time path: it allocates).
+  Complex FrequencyResponse(double omega_rad_s) const;
+  double sample_time_s() const { return sample_time_s_; }
+
   int delay_samples() const { return delay_samples_; }
   double delay_fraction() const { return delay_fraction_; }
   int order() const { return n_; }
@@ -66,6 +72,7 @@ class DiscretePlant {
   int cur_ = 0;
   int delay_samples_ = 0;
   double delay_fraction_ = 0.0;
+  double sample_time_s_ = 0.0;
   // Inputs by absolute index: history_[j & mask_] is u_j.
   std::vector<double> history_;
   uint64_t mask_ = 0;

@@ -1,0 +1,141 @@
+// Stepped-sine identification of the closed loop in one process (loop::IdentifyInProcess) against
+// the loop's analytic response: the discrete controller and the exactly discretised plant with its
+// delay. Each analytic piece is first checked against a time-domain run of the same object (a
+// second algorithm), then the linear loop (p = 1, fine encoder, no DAC quantisation) is identified
+// from 1 Hz to 2.5 kHz and must agree within 0.1 dB and 0.5 deg with coherence > 0.99.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "common/errors.hpp"
+#include "crone/sim/discrete_controller.hpp"
+#include "crone/sim/discrete_plant.hpp"
+#include "crone/sim/harmonics.hpp"
+#include "io/controller_file.hpp"
+#include "io/design_config.hpp"
+#include "loop/identification.hpp"
+
+namespace crest::loop {
+namespace {
+
+using crone::Complex;
+constexpr double kFs = 20000.0;
+
+// Steady-state fundamental ratio out / in of a system driven by sin(2 pi k / period), measured over
+// `cycles` periods after `skip` samples.
+template <typename StepFn>
+Complex MeasuredResponse(StepFn step, int period, int skip, int cycles) {
+  std::vector<double> in, out;
+  for (int k = 0; k < skip + period * cycles; ++k) {
+    const double u = std::sin(2.0 * std::numbers::pi * k / period);
+    const double y = step(u);
+    if (k >= skip) in.push_back(u), out.push_back(y);
+  }
+  return crone::SineAmplitude(out, cycles, 1) / crone::SineAmplitude(in, cycles, 1);
+}
+
+TEST(DiscretePlantResponse, EqualsTheSimulatedPlantAtWholeAndFractionalDelays) {
+  // A well-damped plant (its transient is gone within the skipped samples).
+  for (const double delay_samples : {0.0, 5.0, 2.3}) {
+    const crone::Zpk plant(9e4, {}, {Complex(-210.0, 214.2), Complex(-210.0, -214.2)}, delay_samples / kFs);
+    for (const int period : {400, 40, 7}) {
+      crone::DiscretePlant sim(plant, 1.0 / kFs);
+      const Complex measured = MeasuredResponse([&](double u) { const double y = sim.Output(); sim.Step(u); return y; },
+                                                period, 20000, 20);
+      const Complex analytic = crone::DiscretePlant(plant, 1.0 / kFs).FrequencyResponse(2.0 * std::numbers::pi * kFs / period);
+      EXPECT_LT(std::abs(measured / analytic - 1.0), 1e-9) << "delay " << delay_samples << " samples, period " << period;
+    }
+  }
+}
+
+io::DesignConfig PaperDesign(double p) {
+  io::DesignConfig config = io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
+  config.reset.p = p;
+  return config;
+}
+
+TEST(ControllerLinearResponse, EqualsTheSimulatedControllerForPOne) {
+  const io::DesignedController d = io::DesignController(PaperDesign(1.0));
+  for (const int period : {2000, 200, 20}) {
+    crone::DiscreteResetController c(d.file.controller);
+    const Complex measured = MeasuredResponse([&](double e) { return c.Step(e); }, period, 60000, 10);
+    const Complex analytic = crone::LinearResponse(d.file.controller, 2.0 * std::numbers::pi * kFs / period);
+    EXPECT_LT(std::abs(measured / analytic - 1.0), 1e-7) << "period " << period;
+  }
+}
+
+// The loop crest simulates, made linear and exact: p = 1, a 1 fm encoder, no DAC quantisation.
+LoopSetup LinearLoop() {
+  const io::DesignConfig config = PaperDesign(1.0);
+  LoopSetup s;
+  s.sample_rate_hz = kFs;
+  s.emulator.plant = *config.plant_model;
+  s.emulator.encoder_resolution_m = 1e-15;
+  s.encoder.resolution_m = 1e-15;
+  s.actuator.dac_bits = 0;
+  s.actuator.limit = 1e6;
+  s.actuator.slew_per_s = 1e12;
+  s.controller.controller = io::DesignController(config).file;
+  return s;
+}
+
+IdentifierParams Grid(double f_min, double f_max, int points) {
+  IdentifierParams p;
+  p.frequencies_hz = LogGrid(f_min, f_max, points);
+  p.amplitude_m = 1e-7;
+  p.settle_cycles = 4;
+  p.measure_cycles = 4;
+  p.settle_s = 0.3;  // the loop's slowest closed-loop modes die out in about 0.1 s
+  p.measure_s = 0.02;
+  p.start_s = 0.0;
+  return p;
+}
+
+double Db(Complex v) { return 20.0 * std::log10(std::abs(v)); }
+double Deg(Complex v) { return crone::RadToDeg(std::arg(v)); }
+
+TEST(IdentifyInProcess, TheLinearLoopMatchesItsAnalyticSAndTFrom1HzTo2500Hz) {
+  const LoopSetup setup = LinearLoop();
+  const Identification id = IdentifyInProcess(setup, Grid(1.0, 2500.0, 16));
+  ASSERT_EQ(id.points.size(), 16u);
+  const auto loop = DiscreteLinearLoop(setup);
+  double worst_db = 0.0, worst_deg = 0.0;
+  for (const auto& p : id.points) {
+    const Complex l = loop(2.0 * std::numbers::pi * p.frequency_hz);
+    const Complex s = 1.0 / (1.0 + l), t = l / (1.0 + l);
+    worst_db = std::max({worst_db, std::abs(Db(p.S) - Db(s)), std::abs(Db(p.T) - Db(t))});
+    worst_deg = std::max({worst_deg, std::abs(Deg(p.S / s)), std::abs(Deg(p.T / t))});
+    EXPECT_NEAR(Db(p.S), Db(s), 0.1) << p.frequency_hz << " Hz";
+    EXPECT_NEAR(Db(p.T), Db(t), 0.1) << p.frequency_hz << " Hz";
+    EXPECT_LT(std::abs(Deg(p.S / s)), 0.5) << p.frequency_hz << " Hz";
+    EXPECT_LT(std::abs(Deg(p.T / t)), 0.5) << p.frequency_hz << " Hz";
+    EXPECT_GT(p.coherence, 0.99) << p.frequency_hz << " Hz";
+    EXPECT_LT(p.y_harmonics[0], 1e-6) << p.frequency_hz << " Hz: a linear loop makes no harmonics";
+  }
+  std::cout << "linear loop, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << worst_db << " dB, phase " << worst_deg
+            << " deg; excitation " << id.excitation_s << " s\n";
+  // Margins from the measured points, against the analytic loop's.
+  const LoopMargins m = MarginsFromPoints(id.points);
+  ASSERT_TRUE(m.crossover_hz.has_value());
+  EXPECT_NEAR(*m.crossover_hz, 100.0, 15.0);  // designed for 100 Hz; 16 points interpolate
+  ASSERT_TRUE(m.phase_margin_deg.has_value());
+  EXPECT_GT(*m.phase_margin_deg, 30.0);
+  EXPECT_GT(m.modulus_margin, 0.3);
+}
+
+TEST(IdentifyInProcess, ALineAtOrAboveNyquistIsRefusedBeforeAnythingRuns) {
+  IdentifierParams p = Grid(100.0, 10000.0, 3);
+  try {
+    IdentifyInProcess(LinearLoop(), p);
+    FAIL() << "a 10 kHz line at 20 kHz was accepted";
+  } catch (const InvalidSpec& e) {
+    EXPECT_NE(std::string(e.what()).find("Nyquist"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(LogGrid(0.0, 10.0, 5), InvalidSpec);
+  EXPECT_THROW(LogGrid(10.0, 5.0, 5), InvalidSpec);
+  EXPECT_THROW(LogGrid(1.0, 10.0, 1), InvalidSpec);
+}
+
+}  // namespace
+}  // namespace crest::loop
