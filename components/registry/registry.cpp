@@ -9,6 +9,7 @@
 #include "plant_emulator/plant_emulator.hpp"
 #include "reset_controller/reset_controller.hpp"
 #include "io/controller_file.hpp"
+#include "io/design_config.hpp"
 #include "runtime/host.hpp"
 
 namespace crest::components {
@@ -69,6 +70,19 @@ loop::LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec) {
   if (spec.params.count("frequency_identifier") && s.controller.excitation_from_identifier) {
     s.identifier = loop::LoadIdentifierParams(spec.params.at("frequency_identifier"));
   }
+  return s;
+}
+
+loop::LoopSetup SetupFromDesign(const std::filesystem::path& file) {
+  const io::DesignConfig config = io::LoadDesignConfig(file);
+  if (!config.plant_model) throw InvalidSpec(file.string() + ": the loop needs a plant model (numerator, denominator)");
+  loop::LoopSetup s;
+  s.sample_rate_hz = config.sample_rate_hz;
+  s.emulator.plant = *config.plant_model;
+  crone::CertifyOptions certify;
+  certify.frequency_domain = false;
+  s.controller.controller = io::DesignController(config, certify).file;
+  s.controller.controller_source = file.string();
   return s;
 }
 

@@ -23,5 +23,8 @@ void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified);
 // The in-process loop of a deployment (crest simulate): the same parameter files, the same cores.
 // Throws InvalidSpec when the deployment has no plant emulator or lacks one of the loop's parts.
 loop::LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec);
+// The loop of a design config alone: its plant in the emulator, the designed and certified
+// controller, the default encoder (10 nm) and actuator (16-bit DAC); no reference, no excitation.
+loop::LoopSetup SetupFromDesign(const std::filesystem::path& file);
 
 }  // namespace crest::components

@@ -213,4 +213,19 @@ void OverrideBuses(DeploySpec& spec, const std::string& overrides) {
   }
 }
 
+void OverrideParams(DeploySpec& spec, const std::string& overrides) {
+  if (overrides.empty()) return;
+  std::stringstream list(overrides);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) throw InvalidSpec("--params '" + item + "' must be component=file");
+    const std::string kind = item.substr(0, eq);
+    const std::filesystem::path file = item.substr(eq + 1);
+    if (!spec.params.count(kind)) throw InvalidSpec("--params: " + spec.file.string() + " has no component " + kind);
+    if (!std::filesystem::exists(file)) throw InvalidSpec("--params " + kind + "=" + file.string() + ": no such file");
+    spec.params[kind] = file;
+  }
+}
+
 }  // namespace crest::runtime

@@ -79,6 +79,9 @@ DeploySpec LoadDeploy(const std::filesystem::path& file);
 // Applies "--bus B" (every process) or "--bus proc=B,proc2=B2" (some processes); throws
 // InvalidSpec for an unknown process or backend.
 void OverrideBuses(DeploySpec& spec, const std::string& overrides);
+// "kind=file,...": another parameter file for these components (crest identify writes the
+// identifier's). Throws InvalidSpec for an unknown component or a missing file.
+void OverrideParams(DeploySpec& spec, const std::string& overrides);
 
 // Topics every component kind publishes and subscribes (the launcher is an endpoint too).
 struct TopicUse {

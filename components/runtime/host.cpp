@@ -90,6 +90,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
   try {
     deploy = LoadDeploy(o.deploy);
     OverrideBuses(deploy, o.bus);
+    OverrideParams(deploy, o.params);
     if (o.domain >= 0) deploy.domain_id = o.domain;
     for (const HostSpec& h : deploy.hosts)
       for (const ProcessSpec& p : h.processes)

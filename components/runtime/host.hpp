@@ -18,6 +18,7 @@ struct ProcessOptions {
   std::string process;            // which process of the deploy file
   int domain = -1;                // override the deploy file's domain id
   std::string bus;                // --bus override (see OverrideBuses)
+  std::string params;             // --params override (see OverrideParams)
   double duration_s = 0.0;        // 0: the deploy file's
   bool allow_uncertified = false;
   bool expect_config = false;

@@ -6,6 +6,7 @@
 // and "with start-up", the whole launch including DDS discovery. Medians over --runs.
 // Targets (issue 5): in-process at least 1000x real time at 20 kHz, distributed at least 5000/s.
 #include <algorithm>
+#include <filesystem>
 #include <chrono>
 #include <cstdio>
 #include <iomanip>
@@ -45,22 +46,12 @@ std::string BusArgument(const std::string& bus, const runtime::DeploySpec& spec)
   return s;
 }
 
-std::string Self() {
-  char path[4096];
-  const ssize_t n = readlink("/proc/self/exe", path, sizeof(path) - 1);
-  if (n <= 0) throw std::runtime_error("cannot find the crest executable (/proc/self/exe)");
-  return std::string(path, static_cast<size_t>(n));
-}
-
 nlohmann::json LaunchOnce(const std::string& deploy, const std::string& bus, int domain) {
-  const std::string cmd = "'" + Self() + "' launch '" + deploy + "' --bus '" + bus + "' --domain " + std::to_string(domain) +
-                          " --run-dir \"$(mktemp -d)\" --json 2>/dev/null";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) throw std::runtime_error("cannot run: " + cmd);
+  char dir[] = "/tmp/crest-bench-XXXXXX";
+  if (!mkdtemp(dir)) throw std::runtime_error("cannot create a run folder in /tmp");
   std::string out;
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
-  const int status = pclose(pipe);
+  const int status = RunSelf({"launch", deploy, "--bus", bus, "--domain", std::to_string(domain), "--run-dir", dir, "--json"}, &out);
+  std::filesystem::remove_all(dir);
   nlohmann::json j = nlohmann::json::parse(out, nullptr, false);
   if (status != 0 || !j.is_object() || !j.value("ok", false)) {
     throw std::runtime_error("crest launch " + deploy + " --bus " + bus + " failed" +

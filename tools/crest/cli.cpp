@@ -1,7 +1,13 @@
 #include "crest/cli.hpp"
 
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <iostream>
+#include <stdexcept>
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
@@ -18,6 +24,56 @@ int Guard(const std::string& command, const std::function<int()>& body) {
     std::cerr << "crest " << command << ": error: " << e.what() << "\n";
     return kFailure;
   }
+}
+
+int RunSelf(const std::vector<std::string>& args, std::string* out, std::string* err) {
+  char path[4096];
+  const ssize_t n = readlink("/proc/self/exe", path, sizeof(path) - 1);
+  if (n <= 0) throw std::runtime_error("cannot find the crest executable (/proc/self/exe)");
+  const std::string self(path, static_cast<size_t>(n));
+  int out_pipe[2], err_pipe[2];
+  if (pipe(out_pipe) != 0 || pipe(err_pipe) != 0) throw std::runtime_error("pipe failed");
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    dup2(out_pipe[1], 1);
+    dup2(err_pipe[1], 2);
+    close(out_pipe[0]), close(out_pipe[1]), close(err_pipe[0]), close(err_pipe[1]);
+    std::vector<char*> argv{const_cast<char*>(self.c_str())};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(self.c_str(), argv.data());
+    _exit(127);
+  }
+  close(out_pipe[1]), close(err_pipe[1]);
+  // Both pipes drained together, so that neither side blocks on a full one.
+  std::string o, e;
+  pollfd fds[2] = {{out_pipe[0], POLLIN, 0}, {err_pipe[0], POLLIN, 0}};
+  int open_fds = 2;
+  char buffer[4096];
+  while (open_fds > 0) {
+    if (poll(fds, 2, -1) < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    for (pollfd& f : fds) {
+      if (f.fd < 0 || !(f.revents & (POLLIN | POLLHUP))) continue;
+      const ssize_t got = read(f.fd, buffer, sizeof buffer);
+      if (got <= 0) {
+        close(f.fd);
+        f.fd = -1;
+        --open_fds;
+      } else {
+        (&f == &fds[0] ? o : e).append(buffer, static_cast<size_t>(got));
+      }
+    }
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (out) *out = std::move(o);
+  if (err) *err = std::move(e);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option) {

@@ -31,6 +31,11 @@ void AddProcessCommand(CLI::App& app, int* exit_code);
 void AddLaunchCommand(CLI::App& app, int* exit_code);
 void AddSimulateCommand(CLI::App& app, int* exit_code);
 void AddReportCommand(CLI::App& app, int* exit_code);
+void AddIdentifyCommand(CLI::App& app, int* exit_code);
+
+// Runs this crest executable with args (no shell), stdout captured into *out, stderr into
+// *err when given (else discarded). Returns the exit status (or 128 + signal).
+int RunSelf(const std::vector<std::string>& args, std::string* out, std::string* err = nullptr);
 
 // Frequencies from "--eval-hz 1,10,100": positive and finite, or InvalidSpec naming the option.
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option);

@@ -32,6 +32,7 @@ struct LaunchOptions {
   std::string deploy;
   std::string host;
   std::string bus;
+  std::string params;
   double duration_s = 0.0;
   std::string record;
   int domain = -1;
@@ -75,6 +76,7 @@ pid_t Spawn(const std::vector<std::string>& args) {
 int RunLaunch(const LaunchOptions& o) {
   runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
   runtime::OverrideBuses(spec, o.bus);
+  runtime::OverrideParams(spec, o.params);
   if (o.domain >= 0) spec.domain_id = o.domain;
   components::CheckDeployment(spec, o.allow_uncertified);
   const runtime::HostSpec* host = nullptr;
@@ -147,6 +149,7 @@ int RunLaunch(const LaunchOptions& o) {
     std::vector<std::string> args{"process", o.deploy, "--process", p.name, "--domain", std::to_string(spec.domain_id),
                                   "--duration-s", std::to_string(duration), "--with-launcher", "--run-dir", o.run_dir};
     if (!o.bus.empty()) args.insert(args.end(), {"--bus", o.bus});
+    if (!o.params.empty()) args.insert(args.end(), {"--params", o.params});
     if (o.allow_uncertified) args.push_back("--allow-uncertified");
     if (update && std::find(p.components.begin(), p.components.end(), "reset_controller") != p.components.end())
       args.push_back("--expect-config");
@@ -301,6 +304,7 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("deploy", o->deploy, "deploy file")->required();
   cmd->add_option("--host", o->host, "which host of the deploy file this is");
   cmd->add_option("--bus", o->bus, "bus for every process (fastdds, cyclonedds) or per process: name=bus,...");
+  cmd->add_option("--params", o->params, "another parameter file per component: kind=file,...");
   cmd->add_option("--duration-s", o->duration_s, "run length (default: the deploy file's)");
   cmd->add_option("--record", o->record, "write the loop signals (k, r, y, n, e, u, reset) to this CSV");
   cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)");

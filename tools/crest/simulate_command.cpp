@@ -27,20 +27,6 @@ struct SimulateOptions {
   bool json = false;
 };
 
-// A design config alone: the paper's encoder and actuator defaults, no reference, no excitation.
-loop::LoopSetup SetupFromDesign(const std::string& file) {
-  const io::DesignConfig config = io::LoadDesignConfig(file);
-  if (!config.plant_model) throw InvalidSpec(file + ": crest simulate needs a plant model (numerator, denominator)");
-  loop::LoopSetup s;
-  s.sample_rate_hz = config.sample_rate_hz;
-  s.emulator.plant = *config.plant_model;
-  crone::CertifyOptions certify;
-  certify.frequency_domain = false;
-  s.controller.controller = io::DesignController(config, certify).file;
-  s.controller.controller_source = file;
-  return s;
-}
-
 int RunSimulate(const SimulateOptions& o) {
   const YAML::Node root = io::LoadYamlFile(o.file, io::Source{o.file});
   loop::LoopSetup setup;
@@ -50,7 +36,7 @@ int RunSimulate(const SimulateOptions& o) {
     setup = components::SetupFromDeploy(spec);
     duration = spec.duration_s;
   } else {
-    setup = SetupFromDesign(o.file);
+    setup = components::SetupFromDesign(o.file);
   }
   if (o.duration_s > 0.0) duration = o.duration_s;
   const uint64_t samples = static_cast<uint64_t>(std::llround(duration * setup.sample_rate_hz));

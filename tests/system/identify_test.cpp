@@ -1,0 +1,75 @@
+// crest identify: through the five processes of deploy/local.yaml in lockstep and in process, the
+// same numbers to the bit; a design config alone in process; bad excitations refused before
+// anything is injected. Domain 68.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "support/run_command.hpp"
+
+namespace {
+
+using crest::test::Crest;
+namespace fs = std::filesystem;
+
+const std::string kLocal = CREST_SOURCE_DIR "/deploy/local.yaml";
+const std::string kDesign = CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml";
+// Five lines from 20 Hz to 1 kHz, two periods (at least 20 ms) to settle and two to measure.
+const std::string kGrid = " --f-min-hz 20 --f-max-hz 1000 --points 5 --settle-s 0.02 --cycles 2";
+
+nlohmann::json Summary(const std::string& dir) {
+  std::ifstream in(dir + "/identification.json");
+  return nlohmann::json::parse(in);
+}
+
+TEST(Identify, DistributedAndInProcessGiveTheSameNumbersToTheBit) {
+  const std::string a = crest::test::TempDir("identify_distributed"), b = crest::test::TempDir("identify_in_process");
+  const auto d = Crest("identify " + kLocal + kGrid + " --domain 68 --out " + a);
+  ASSERT_EQ(d.exit_code, 0) << d.out;
+  const auto p = Crest("identify " + kLocal + kGrid + " --in-process --out " + b);
+  ASSERT_EQ(p.exit_code, 0) << p.out;
+  const auto ja = Summary(a), jb = Summary(b);
+  EXPECT_EQ(ja["run"], "distributed");
+  EXPECT_EQ(jb["run"], "in-process");
+  ASSERT_EQ(ja["points"].size(), 5u);
+  EXPECT_EQ(ja["points"], jb["points"]);  // every S, T, L, coherence and harmonic, exactly
+  EXPECT_EQ(ja["crossover_hz"], jb["crossover_hz"]);
+  for (const char* f : {"/identification.csv", "/identification.svg", "/identifier.yaml", "/loop.csv"})
+    EXPECT_TRUE(fs::exists(a + f)) << f;
+  // The reset loop against its describing function: within 1.5 dB where y moves more than a count.
+  for (const auto& pt : ja["points"]) {
+    if (pt["coherence"].get<double>() < 0.99) continue;
+    EXPECT_NEAR(pt["s_db"].get<double>(), pt["predicted_s_db"].get<double>(), 1.5) << pt.dump();
+  }
+  ASSERT_FALSE(ja["crossover_hz"].is_null());
+  EXPECT_NEAR(ja["crossover_hz"].get<double>(), 100.0, 10.0);
+}
+
+TEST(Identify, ADesignConfigRunsInProcess) {
+  const std::string dir = crest::test::TempDir("identify_design");
+  const auto r = Crest("identify " + kDesign + " --f-min-hz 5 --f-max-hz 500 --points 4 --settle-s 0.05 --json --out " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["run"], "in-process");
+  EXPECT_EQ(j["points"].size(), 4u);
+  EXPECT_GT(j["min_coherence"].get<double>(), 0.99);
+}
+
+TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
+  const std::string dir = crest::test::TempDir("identify_bad");
+  auto refused = [&](const std::string& args, const std::string& what) {
+    const auto r = Crest("identify " + args + " --out " + dir);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.out;
+    EXPECT_NE(r.out.find(what), std::string::npos) << args << ": the message should say " << what << ":\n" << r.out;
+    EXPECT_FALSE(fs::exists(dir + "/identification.json")) << args;
+  };
+  refused(kDesign + " --f-max-hz 12000", "Nyquist");
+  refused(kDesign + " --amplitude-m 1e-3", "limit");
+  refused(kDesign + " --method sweep", "not built yet");
+  refused(kDesign + " --points 1", "--points 1");
+  refused(kDesign + " --f-min-hz 0", "--f-min-hz 0");
+}
+
+}  // namespace
