@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/strict_yaml.hpp"
+#include "loop/identification.hpp"
 
 namespace crest::components {
 
@@ -12,7 +13,7 @@ void FrequencyIdentifier::Configure(runtime::ComponentContext& ctx) {
   sample_rate_hz_ = ctx.run().sample_rate_hz;
   samples_ = ctx.run().samples;
   params_ = loop::LoadIdentifierParams(ctx.params_file());
-  plan_ = loop::SteppedSinePlan(params_, sample_rate_hz_, 1);
+  plan_ = loop::ExcitationPlanFor(params_, sample_rate_hz_, 1);
   excitation_.Set(plan_, sample_rate_hz_);
   plan_out_ = ctx.Publish<messages::ExcitationPlan>("excitation_plan");
   signals_ = ctx.Subscribe<messages::LoopSignals>("loop_signals");
@@ -22,15 +23,14 @@ void FrequencyIdentifier::Configure(runtime::ComponentContext& ctx) {
   plan_out_.Write(plan_);
   raw_ = std::make_unique<loop::RecordWriter>(ctx.run().run_dir / params_.output, sample_rate_hz_);
   nlohmann::json lines = nlohmann::json::array();
-  for (int i = 0; i < excitation_.lines(); ++i) {
-    lines.push_back({{"frequency_hz", plan_.frequency_hz[i]},
-                     {"period_samples", excitation_.period_samples(i)},
-                     {"measure_start_k", excitation_.measure_start(i)},
-                     {"measure_samples", excitation_.measure_samples(i)}});
+  for (const loop::PlanLine& l : loop::PlanLines(excitation_, plan_)) {
+    lines.push_back({{"frequency_hz", l.frequency_hz}, {"period_samples", l.period_samples}, {"measure_start_k", l.measure_start_k},
+                     {"measure_samples", l.measure_samples}, {"cycles_per_segment", l.cycles_per_segment}});
   }
   const nlohmann::json plan = {{"method", params_.method}, {"plan_id", plan_.plan_id}, {"start_k", plan_.start_k},
                                {"end_k", excitation_.end_k()}, {"amplitude_m", plan_.amplitude_m},
                                {"settle_cycles", plan_.settle_cycles}, {"measure_cycles", plan_.measure_cycles},
+                               {"periods", plan_.periods}, {"discard_periods", plan_.discard_periods},
                                {"sample_rate_hz", sample_rate_hz_}, {"lines", lines}};
   io::WriteFileAtomically(ctx.run().run_dir / (std::filesystem::path(params_.output).stem().string() + "_plan.json"),
                           plan.dump(2) + "\n");

@@ -69,7 +69,7 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
   const EncoderCore encoder(setup.encoder);
   ControllerCore controller(setup.controller, fs);
   ActuatorCore actuator(setup.actuator, fs);
-  if (setup.identifier) controller.SetExcitation(SteppedSinePlan(*setup.identifier, fs, 1));
+  if (setup.identifier) controller.SetExcitation(ExcitationPlanFor(*setup.identifier, fs, 1));
 
   std::optional<UpdateOutcome> outcome;
   if (update) {

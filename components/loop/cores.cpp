@@ -1,5 +1,6 @@
 #include "loop/cores.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/errors.hpp"
@@ -92,12 +93,37 @@ double SineOfLine(const messages::ExcitationPlan& plan, int line, int64_t m, int
 void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz) {
   plan_ = plan;
   lines_ = 0;
+  multisine_ = false;
   end_k_ = plan.start_k;
   table_.clear();
   if (plan.kind == 0) return;
+  if (plan.kind == 3) {
+    const int64_t n = static_cast<int64_t>(plan.period_samples);
+    if (n < 2 || n > (int64_t{1} << 22) || plan.lines == 0 || plan.periods <= plan.discard_periods) {
+      throw InvalidSpec("excitation plan: a multisine needs 2 .. 2^22 samples per period, lines, and more periods than it discards");
+    }
+    multisine_ = true;
+    lines_ = static_cast<int>(plan.lines);
+    table_.assign(static_cast<size_t>(n), 0.0);
+    for (int i = 0; i < lines_; ++i) {
+      const double bins = plan.frequency_hz[i] * static_cast<double>(n) / sample_rate_hz;
+      bins_[i] = std::llround(bins);
+      if (bins_[i] < 1 || 2 * bins_[i] >= n || std::abs(bins - static_cast<double>(bins_[i])) > 1e-6) {
+        throw InvalidSpec("excitation plan line " + std::to_string(i) + ": " + FormatNumber(plan.frequency_hz[i]) +
+                          " Hz is not a bin of the multisine period below Nyquist");
+      }
+      // The phase index in integers (k_i m mod N) keeps every period identical to the last bit.
+      for (int64_t m = 0; m < n; ++m) {
+        table_[static_cast<size_t>(m)] += plan.amplitude_m * plan.amplitude_scale[i] *
+                                          std::sin(kTwoPi * static_cast<double>((bins_[i] * m) % n) / static_cast<double>(n) + plan.phase_rad[i]);
+      }
+    }
+    end_k_ = plan.start_k + static_cast<uint64_t>(plan.periods) * plan.period_samples;
+    return;
+  }
   if (plan.kind != 1) {
     throw InvalidSpec("excitation plan kind " + std::to_string(plan.kind) +
-                      " cannot be synthesised by this controller (stepped sine only)");
+                      " cannot be synthesised by this controller (stepped sine and multisine only)");
   }
   lines_ = static_cast<int>(plan.lines);
   uint64_t at = plan.start_k;
@@ -126,6 +152,7 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
 
 double Excitation::At(uint64_t k) const noexcept {
   if (lines_ == 0 || k < plan_.start_k || k >= end_k_) return 0.0;
+  if (multisine_) return table_[static_cast<size_t>((k - plan_.start_k) % plan_.period_samples)];
   // The line holding k (lines are few; a linear scan is cheaper than anything clever).
   int i = lines_ - 1;
   while (i > 0 && k < start_[i]) --i;
@@ -156,6 +183,38 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sampl
     plan.line_measure_cycles[i] = static_cast<uint32_t>(std::max<double>(p.measure_cycles, std::ceil(p.measure_s * f - 1e-9)));
   }
   return plan;
+}
+
+messages::ExcitationPlan MultisinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
+  messages::ExcitationPlan plan{};
+  plan.plan_id = plan_id;
+  plan.kind = 3;
+  plan.start_k = static_cast<uint64_t>(std::llround(p.start_s * sample_rate_hz));
+  plan.amplitude_m = p.amplitude_m;
+  const double f_min = *std::min_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
+  const int64_t n = std::llround(sample_rate_hz / f_min);
+  if (n > (int64_t{1} << 22)) {
+    throw InvalidSpec("multisine: " + FormatNumber(f_min) + " Hz needs a period of " + std::to_string(n) +
+                      " samples, more than 2^22; raise the lowest frequency");
+  }
+  std::vector<int64_t> bins;
+  for (double f : p.frequencies_hz) bins.push_back(std::max<int64_t>(1, std::llround(f * static_cast<double>(n) / sample_rate_hz)));
+  std::sort(bins.begin(), bins.end());
+  bins.erase(std::unique(bins.begin(), bins.end()), bins.end());
+  plan.lines = static_cast<uint32_t>(bins.size());
+  plan.period_samples = static_cast<uint64_t>(n);
+  plan.periods = static_cast<uint32_t>(p.periods);
+  plan.discard_periods = static_cast<uint32_t>(p.discard_periods);
+  for (size_t i = 0; i < bins.size(); ++i) {
+    plan.frequency_hz[i] = static_cast<double>(bins[i]) * sample_rate_hz / static_cast<double>(n);
+    plan.amplitude_scale[i] = 1.0;
+    plan.phase_rad[i] = -crone::kPi * static_cast<double>(i) * static_cast<double>(i + 1) / static_cast<double>(bins.size());
+  }
+  return plan;
+}
+
+messages::ExcitationPlan ExcitationPlanFor(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
+  return p.method == "multisine" ? MultisinePlan(p, sample_rate_hz, plan_id) : SteppedSinePlan(p, sample_rate_hz, plan_id);
 }
 
 Reference::Reference(const ReferenceParams& params, double sample_rate_hz) : p_(params), fs_(sample_rate_hz) {

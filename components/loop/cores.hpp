@@ -100,8 +100,11 @@ class ActuatorCore {
   double last_ = 0.0;
 };
 
-// n_k from an excitation plan (stepped sine: line i runs settle + measure whole periods, the
-// periods being whole numbers of samples).
+// n_k from an excitation plan. Stepped sine (kind 1): line i runs settle + measure whole periods,
+// the periods being whole numbers of samples. Multisine (kind 2 is the sweep, 3 the multisine):
+// every line at once, line i at bin k_i of a period of period_samples,
+//   n_k = amplitude sum_i scale_i sin(2 pi k_i m / N + phase_i),  m = (k - start) mod N,
+// for `periods` periods, the first discard_periods of them to settle.
 class Excitation {
  public:
   Excitation() = default;
@@ -111,11 +114,19 @@ class Excitation {
   double At(uint64_t k) const noexcept;
   // The first sample after the plan.
   uint64_t end_k() const { return end_k_; }
-  // Samples per period of line i, and the first sample of its measurement.
-  int64_t period_samples(int line) const { return period_[line]; }
-  uint64_t measure_start(int line) const { return start_[line] + settle_samples_[line]; }
-  uint64_t measure_samples(int line) const { return measure_samples_[line]; }
+  // The segment line i is estimated over (stepped: one period of the line; multisine: one period
+  // of the multisine), the line's cycles per segment (stepped 1, multisine k_i), the first sample
+  // of its measurement and its length (whole segments).
+  int64_t period_samples(int line) const { return multisine_ ? plan_.period_samples : period_[line]; }
+  int64_t cycles_per_segment(int line) const { return multisine_ ? bins_[line] : 1; }
+  uint64_t measure_start(int line) const {
+    return multisine_ ? plan_.start_k + plan_.discard_periods * plan_.period_samples : start_[line] + settle_samples_[line];
+  }
+  uint64_t measure_samples(int line) const {
+    return multisine_ ? (plan_.periods - plan_.discard_periods) * plan_.period_samples : measure_samples_[line];
+  }
   int lines() const { return lines_; }
+  bool multisine() const { return multisine_; }
 
   // Lines of up to this many samples per period are read from a table of one period (filled by
   // Set with the very expression At would evaluate: the values are the same to the bit); longer
@@ -125,6 +136,8 @@ class Excitation {
  private:
   messages::ExcitationPlan plan_{};
   int lines_ = 0;
+  bool multisine_ = false;
+  std::array<int64_t, messages::kMaxPlanLines> bins_{};  // multisine: k_i
   std::vector<double> table_;
   std::array<int64_t, messages::kMaxPlanLines> table_offset_{};  // -1: no table
   std::array<int64_t, messages::kMaxPlanLines> period_{};
@@ -135,6 +148,13 @@ class Excitation {
 // The stepped-sine plan of an identifier: frequencies snapped to whole-sample periods (f = fs/P),
 // back to back from start_s.
 messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& params, double sample_rate_hz, uint32_t plan_id);
+// The multisine plan: period N = round(fs / lowest frequency) samples, every frequency snapped to
+// its nearest bin k f0 (f0 = fs / N; duplicates merged), Schroeder phases -pi i (i + 1) / lines for
+// a low crest factor, `periods` periods of which the first discard_periods settle. Throws
+// InvalidSpec when the period would exceed 2^22 samples.
+messages::ExcitationPlan MultisinePlan(const IdentifierParams& params, double sample_rate_hz, uint32_t plan_id);
+// The plan of params.method.
+messages::ExcitationPlan ExcitationPlanFor(const IdentifierParams& params, double sample_rate_hz, uint32_t plan_id);
 
 // r_k from the controller's reference parameters.
 class Reference {

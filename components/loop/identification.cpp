@@ -41,7 +41,9 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
     p.period_samples = get("period_samples").get<int64_t>();
     p.measure_start_k = get("measure_start_k").get<uint64_t>();
     p.measure_samples = get("measure_samples").get<uint64_t>();
-    if (p.period_samples < 2 || p.measure_samples == 0 || p.measure_samples % static_cast<uint64_t>(p.period_samples) != 0) {
+    if (l.contains("cycles_per_segment")) p.cycles_per_segment = get("cycles_per_segment").get<int64_t>();
+    if (p.period_samples < 2 || p.measure_samples == 0 || p.measure_samples % static_cast<uint64_t>(p.period_samples) != 0 ||
+        p.cycles_per_segment < 1) {
       throw InvalidSpec(file.string() + ": lines[" + std::to_string(i) + "]: the measurement must be whole periods");
     }
     lines.push_back(p);
@@ -52,7 +54,8 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
 std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan) {
   std::vector<PlanLine> lines;
   for (int i = 0; i < excitation.lines(); ++i) {
-    lines.push_back({plan.frequency_hz[i], excitation.period_samples(i), excitation.measure_start(i), excitation.measure_samples(i)});
+    lines.push_back({plan.frequency_hz[i], excitation.period_samples(i), excitation.measure_start(i), excitation.measure_samples(i),
+                     excitation.cycles_per_segment(i)});
   }
   return lines;
 }
@@ -72,31 +75,32 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
       n[i] = s.n;
       y[i] = s.y;
     }
-    const int cycles = static_cast<int>(line.measure_samples / static_cast<uint64_t>(line.period_samples));
+    const int segments = static_cast<int>(line.measure_samples / static_cast<uint64_t>(line.period_samples));
+    const int per_segment = static_cast<int>(line.cycles_per_segment);
     SteppedSinePoint p;
     p.frequency_hz = line.frequency_hz;
-    p.n = crone::SineAmplitude(n, cycles, 1);
-    p.y = crone::SineAmplitude(y, cycles, 1);
+    p.n = crone::SineAmplitude(n, segments * per_segment, 1);
+    p.y = crone::SineAmplitude(y, segments * per_segment, 1);
     p.T = -p.y / p.n;
     p.S = (p.y + p.n) / p.n;
     p.L = p.T / p.S;
-    // Coherence from the fundamentals of each measured period.
-    const size_t period = static_cast<size_t>(line.period_samples);
+    // Coherence from the fundamentals of each measured segment.
+    const size_t segment = static_cast<size_t>(line.period_samples);
     Complex cross(0.0);
     double nn = 0.0, yy = 0.0;
-    for (int m = 0; m < cycles; ++m) {
-      const Complex nm = crone::SineAmplitude(std::span<const double>(n).subspan(static_cast<size_t>(m) * period, period), 1, 1);
-      const Complex ym = crone::SineAmplitude(std::span<const double>(y).subspan(static_cast<size_t>(m) * period, period), 1, 1);
+    for (int m = 0; m < segments; ++m) {
+      const Complex nm = crone::SineAmplitude(std::span<const double>(n).subspan(static_cast<size_t>(m) * segment, segment), per_segment, 1);
+      const Complex ym = crone::SineAmplitude(std::span<const double>(y).subspan(static_cast<size_t>(m) * segment, segment), per_segment, 1);
       cross += ym * std::conj(nm);
       nn += std::norm(nm);
       yy += std::norm(ym);
     }
     p.coherence = nn > 0.0 && yy > 0.0 ? std::norm(cross) / (nn * yy) : 0.0;
-    for (int h = 0; h < 3; ++h) {
+    for (int h = 0; h < 3 && per_segment == 1; ++h) {
       const int harmonic = 3 + 2 * h;
       // A harmonic at or above Nyquist has no bin of its own.
       p.y_harmonics[static_cast<size_t>(h)] =
-          harmonic * 2 < line.period_samples ? std::abs(crone::SineAmplitude(y, cycles, harmonic)) / std::abs(p.y) : 0.0;
+          harmonic * 2 < line.period_samples ? std::abs(crone::SineAmplitude(y, segments, harmonic)) / std::abs(p.y) : 0.0;
     }
     points.push_back(p);
   }
@@ -166,7 +170,7 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
     }
   }
   setup.identifier = params;
-  id.plan = SteppedSinePlan(params, fs, 1);
+  id.plan = ExcitationPlanFor(params, fs, 1);
   Excitation excitation;
   excitation.Set(id.plan, fs);
   id.lines = PlanLines(excitation, id.plan);

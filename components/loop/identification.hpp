@@ -21,12 +21,15 @@
 
 namespace crest::loop {
 
-// One line of a stepped-sine plan, as the identifier wrote it (identifier_raw_plan.json).
+// One line of an identification plan, as the identifier wrote it (identifier_raw_plan.json).
+// Each line is estimated over whole segments: stepped sine, one period of the line (one cycle per
+// segment); multisine, one period of the multisine (k_i cycles of line i per segment).
 struct PlanLine {
   double frequency_hz = 0.0;
-  int64_t period_samples = 0;
+  int64_t period_samples = 0;     // samples per segment
   uint64_t measure_start_k = 0;
-  uint64_t measure_samples = 0;  // whole periods
+  uint64_t measure_samples = 0;   // whole segments
+  int64_t cycles_per_segment = 1;
 };
 // Throws InvalidSpec naming the file and the key.
 std::vector<PlanLine> ReadPlan(const std::filesystem::path& file);
@@ -37,7 +40,7 @@ struct SteppedSinePoint {
   double frequency_hz = 0.0;
   crone::Complex n, y;                 // fundamentals (sine convention of crone::SineAmplitude)
   crone::Complex S, T, L;
-  std::array<double, 3> y_harmonics{};  // |Y_h| / |Y_1| for h = 3, 5, 7
+  std::array<double, 3> y_harmonics{};  // |Y_h| / |Y_1| for h = 3, 5, 7 (stepped sine only: a multisine's harmonics land on other lines)
   // Coherence of y with n over the measured periods, |sum Y_m N_m*|^2 / (sum |N_m|^2 sum |Y_m|^2)
   // with Y_m, N_m the fundamentals of period m: 1 when every period says the same (steady state,
   // no noise), lower with noise or a transient still dying out.

@@ -170,7 +170,8 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
   return WithParams(file, [&](StrictMap& m) {
     IdentifierParams p;
     p.method = m.String("method", p.method);
-    Require(m, "method", p.method == "stepped", "= " + p.method + " is not a supported method (stepped)");
+    Require(m, "method", p.method == "stepped" || p.method == "multisine",
+            "= " + p.method + " is not a supported method (stepped, multisine)");
     if (m.Has("frequencies_hz")) p.frequencies_hz = m.Numbers("frequencies_hz");
     Require(m, "frequencies_hz", !p.frequencies_hz.empty() && p.frequencies_hz.size() <= messages::kMaxPlanLines,
             "needs 1..256 frequencies");
@@ -184,6 +185,9 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     Require(m, "settle_s", p.settle_s >= 0.0, "must be >= 0");
     p.measure_s = m.Number("measure_s", p.measure_s);
     Require(m, "measure_s", p.measure_s >= 0.0, "must be >= 0");
+    p.periods = m.Integer("periods", p.periods);
+    p.discard_periods = m.Integer("discard_periods", p.discard_periods);
+    Require(m, "periods", p.discard_periods >= 0 && p.periods > p.discard_periods, "needs periods > discard_periods >= 0");
     p.start_s = m.Number("start_s", p.start_s);
     Require(m, "start_s", p.start_s >= 0.0, "must be >= 0");
     p.output = m.String("output", p.output);

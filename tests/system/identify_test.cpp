@@ -47,6 +47,21 @@ TEST(Identify, DistributedAndInProcessGiveTheSameNumbersToTheBit) {
   EXPECT_NEAR(ja["crossover_hz"].get<double>(), 100.0, 10.0);
 }
 
+TEST(Identify, AMultisineAlsoGivesTheSameNumbersDistributedAndInProcess) {
+  const std::string a = crest::test::TempDir("identify_ms_distributed"), b = crest::test::TempDir("identify_ms_in_process");
+  const std::string grid = " --method multisine --f-min-hz 20 --f-max-hz 1000 --points 5 --periods 4 --discard-periods 1";
+  const auto d = Crest("identify " + kLocal + grid + " --domain 69 --out " + a);
+  ASSERT_EQ(d.exit_code, 0) << d.out;
+  const auto p = Crest("identify " + kLocal + grid + " --in-process --out " + b);
+  ASSERT_EQ(p.exit_code, 0) << p.out;
+  const auto ja = Summary(a), jb = Summary(b);
+  ASSERT_EQ(ja["points"].size(), 5u);
+  EXPECT_EQ(ja["points"], jb["points"]);
+  // deploy/local.yaml's controller resets: the multisine says so.
+  ASSERT_EQ(ja["warnings"].size(), 1u);
+  EXPECT_NE(ja["warnings"][0].get<std::string>().find("resets"), std::string::npos);
+}
+
 TEST(Identify, ADesignConfigRunsInProcess) {
   const std::string dir = crest::test::TempDir("identify_design");
   const auto r = Crest("identify " + kDesign + " --f-min-hz 5 --f-max-hz 500 --points 4 --settle-s 0.05 --json --out " + dir);
@@ -68,6 +83,7 @@ TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
   refused(kDesign + " --f-max-hz 12000", "Nyquist");
   refused(kDesign + " --amplitude-m 1e-3", "limit");
   refused(kDesign + " --method sweep", "not built yet");
+  refused(kDesign + " --method multisine --periods 2 --discard-periods 2", "periods");
   refused(kDesign + " --points 1", "--points 1");
   refused(kDesign + " --f-min-hz 0", "--f-min-hz 0");
 }

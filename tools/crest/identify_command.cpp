@@ -41,6 +41,8 @@ struct IdentifyOptions {
   double amplitude_m = 1e-7;
   int cycles = 4;
   double settle_s = 0.3;
+  int periods = 6;
+  int discard_periods = 2;
   double start_s = -1.0;  // default: after the deployment's reference burst, else 0
   bool in_process = false;
   std::string bus;
@@ -62,11 +64,15 @@ void CheckExcitation(const loop::LoopSetup& setup, const loop::IdentifierParams&
                         FormatNumber(fs) + " Hz); nothing was injected");
     }
   }
+  // A multisine's lines add up (at worst in phase); a stepped sine has one line at a time.
   const auto loop = loop::DiscreteLinearLoop(setup);
+  double total = 0.0;
   for (double f : p.frequencies_hz) {
     const double w = crone::HzToRadS(f);
     const Complex l = loop(w);
-    const double effort = std::abs(crone::LinearResponse(setup.controller.controller.controller, w) / (1.0 + l)) * p.amplitude_m;
+    const double line = std::abs(crone::LinearResponse(setup.controller.controller.controller, w) / (1.0 + l)) * p.amplitude_m;
+    total += line;
+    const double effort = p.method == "multisine" ? total : line;
     if (effort > setup.actuator.limit) {
       throw InvalidSpec("--amplitude-m " + FormatNumber(p.amplitude_m) + ": at " + FormatNumber(f) + " Hz the controller would need " +
                         FormatNumber(effort) + " of the actuator's " + FormatNumber(setup.actuator.limit) +
@@ -77,7 +83,8 @@ void CheckExcitation(const loop::LoopSetup& setup, const loop::IdentifierParams&
 
 std::string IdentifierYaml(const loop::IdentifierParams& p) {
   std::ostringstream y;
-  y << std::setprecision(17) << "# written by crest identify\nmethod: stepped\nfrequencies_hz: [";
+  y << std::setprecision(17) << "# written by crest identify\nmethod: " << p.method << "\nperiods: " << p.periods
+    << "\ndiscard_periods: " << p.discard_periods << "\nfrequencies_hz: [";
   for (size_t i = 0; i < p.frequencies_hz.size(); ++i) y << (i ? ", " : "") << p.frequencies_hz[i];
   y << "]\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
     << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
@@ -157,10 +164,12 @@ void WriteOutputs(const fs::path& out, const std::vector<loop::SteppedSinePoint>
 }
 
 int RunIdentify(const IdentifyOptions& o) {
-  if (o.method == "sweep" || o.method == "multisine") {
-    throw InvalidSpec("--method " + o.method + ": not built yet (stepped is)");
+  if (o.method == "sweep") throw InvalidSpec("--method sweep: not built yet (stepped and multisine are)");
+  if (o.method != "stepped" && o.method != "multisine") throw InvalidSpec("--method " + o.method + ": stepped, sweep or multisine");
+  if (o.periods <= o.discard_periods || o.discard_periods < 0) {
+    throw InvalidSpec("--periods " + std::to_string(o.periods) + " --discard-periods " + std::to_string(o.discard_periods) +
+                      ": needs periods > discard periods >= 0");
   }
-  if (o.method != "stepped") throw InvalidSpec("--method " + o.method + ": stepped, sweep or multisine");
   if (!(o.amplitude_m > 0.0) || !std::isfinite(o.amplitude_m)) throw InvalidSpec("--amplitude-m " + FormatNumber(o.amplitude_m) + ": must be positive");
   if (o.cycles < 1) throw InvalidSpec("--cycles " + std::to_string(o.cycles) + ": at least 1");
   if (!(o.settle_s >= 0.0)) throw InvalidSpec("--settle-s " + FormatNumber(o.settle_s) + ": must be >= 0");
@@ -181,7 +190,9 @@ int RunIdentify(const IdentifyOptions& o) {
   }
 
   loop::IdentifierParams p = setup.identifier.value_or(loop::IdentifierParams{});
-  p.method = "stepped";
+  p.method = o.method;
+  p.periods = o.periods;
+  p.discard_periods = o.discard_periods;
   p.frequencies_hz = loop::LogGrid(o.f_min_hz, o.f_max_hz, o.points);
   p.amplitude_m = o.amplitude_m;
   p.settle_cycles = o.cycles;
@@ -195,11 +206,16 @@ int RunIdentify(const IdentifyOptions& o) {
 
   const fs::path out = o.out;
   fs::create_directories(out);
-  nlohmann::json j = {{"source", o.file}, {"method", "stepped"}};
+  nlohmann::json j = {{"source", o.file}, {"method", o.method}, {"warnings", nlohmann::json::array()}};
+  const crone::DiscreteController& dc = setup.controller.controller.controller;
+  if (o.method == "multisine" && dc.strategy != crone::ResetStrategy::kNone && dc.p < 1.0) {
+    j["warnings"].push_back("the loop resets (p = " + FormatNumber(dc.p) + "): a multisine's harmonics land on other lines, so "
+                            "its S and T are not the describing function; use --method stepped for a reset loop");
+  }
   std::vector<loop::SteppedSinePoint> points;
   const auto t0 = std::chrono::steady_clock::now();
   if (is_deploy && !o.in_process) {
-    const messages::ExcitationPlan plan = loop::SteppedSinePlan(p, setup.sample_rate_hz, 1);
+    const messages::ExcitationPlan plan = loop::ExcitationPlanFor(p, setup.sample_rate_hz, 1);
     loop::Excitation e;
     e.Set(plan, setup.sample_rate_hz);
     j["run"] = "distributed";
@@ -232,7 +248,8 @@ int RunIdentify(const IdentifyOptions& o) {
     std::cout << j.dump(2) << "\n";
     return kOk;
   }
-  std::cout << "crest identify " << o.file << " (" << j["run"].get<std::string>() << "): " << points.size() << " lines, "
+  for (const auto& w : j["warnings"]) std::cout << "warning: " << w.get<std::string>() << "\n";
+  std::cout << "crest identify " << o.file << " (" << j["run"].get<std::string>() << ", " << o.method << "): " << points.size() << " lines, "
             << FormatNumber(j["excitation_s"].get<double>()) << " s of excitation\n";
   std::cout << "       f (Hz)   |S| dB  arg S   |T| dB  arg T   |L| dB  arg L  coherence\n" << std::fixed;
   for (const auto& pt : points) {
@@ -262,7 +279,9 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<IdentifyOptions>();
   CLI::App* cmd = app.add_subcommand("identify", "Measure S, T and L of the loop with a stepped sine at the sensor");
   cmd->add_option("file", o->file, "deploy file (runs its components) or design config (runs in process)")->required();
-  cmd->add_option("--method", o->method, "stepped (sweep and multisine: not built yet)");
+  cmd->add_option("--method", o->method, "stepped (every loop) or multisine (linear loops; sweep: not built yet)");
+  cmd->add_option("--periods", o->periods, "multisine: periods in all (default 6)");
+  cmd->add_option("--discard-periods", o->discard_periods, "multisine: the first periods, to settle (default 2)");
   cmd->add_option("--f-min-hz", o->f_min_hz, "lowest line (default 1)");
   cmd->add_option("--f-max-hz", o->f_max_hz, "highest line (default 2500)");
   cmd->add_option("--points", o->points, "lines, log-spaced (default 20)");

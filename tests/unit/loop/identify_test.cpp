@@ -124,6 +124,65 @@ TEST(IdentifyInProcess, TheLinearLoopMatchesItsAnalyticSAndTFrom1HzTo2500Hz) {
   EXPECT_GT(m.modulus_margin, 0.3);
 }
 
+// The same accuracy from a periodic multisine: every line at once, 6 periods of 1 s (2 discarded).
+TEST(IdentifyInProcess, AMultisineMeasuresTheLinearLoopAsWellInAFractionOfTheTime) {
+  const LoopSetup setup = LinearLoop();
+  IdentifierParams p = Grid(1.0, 2500.0, 16);
+  p.method = "multisine";
+  p.periods = 6;
+  p.discard_periods = 2;
+  const Identification id = IdentifyInProcess(setup, p);
+  ASSERT_EQ(id.points.size(), 16u);
+  EXPECT_DOUBLE_EQ(id.excitation_s, 6.0);
+  const auto loop = DiscreteLinearLoop(setup);
+  double worst_db = 0.0, worst_deg = 0.0;
+  for (const auto& pt : id.points) {
+    const Complex l = loop(2.0 * std::numbers::pi * pt.frequency_hz);
+    const Complex s = 1.0 / (1.0 + l), t = l / (1.0 + l);
+    worst_db = std::max({worst_db, std::abs(Db(pt.S) - Db(s)), std::abs(Db(pt.T) - Db(t))});
+    worst_deg = std::max({worst_deg, std::abs(Deg(pt.S / s)), std::abs(Deg(pt.T / t))});
+    EXPECT_GT(pt.coherence, 0.99) << pt.frequency_hz << " Hz";
+  }
+  EXPECT_LT(worst_db, 0.1);
+  EXPECT_LT(worst_deg, 0.5);
+  std::cout << "multisine, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << worst_db << " dB, phase " << worst_deg
+            << " deg; excitation " << id.excitation_s << " s\n";
+}
+
+TEST(MultisinePlan, LinesOnDistinctBinsWithSchroederPhasesAndIdenticalPeriods) {
+  IdentifierParams p;
+  p.method = "multisine";
+  p.frequencies_hz = {10.0, 10.2, 31.0, 1000.0};  // bins of 10 Hz: 10.2 Hz merges with 10, 31 Hz snaps to 30
+  p.amplitude_m = 1e-7;
+  p.periods = 3;
+  p.discard_periods = 1;
+  p.start_s = 0.01;
+  const messages::ExcitationPlan plan = ExcitationPlanFor(p, kFs, 7);
+  EXPECT_EQ(plan.kind, 3);
+  EXPECT_EQ(plan.period_samples, 2000u);
+  ASSERT_EQ(plan.lines, 3u);
+  EXPECT_EQ(plan.frequency_hz[0], 10.0);
+  EXPECT_EQ(plan.frequency_hz[1], 30.0);
+  EXPECT_EQ(plan.frequency_hz[2], 1000.0);
+  EXPECT_DOUBLE_EQ(plan.phase_rad[2], -std::numbers::pi * 2.0 * 3.0 / 3.0);
+  const Excitation e(plan, kFs);
+  EXPECT_EQ(e.end_k(), 200u + 3u * 2000u);
+  EXPECT_EQ(e.At(199), 0.0);
+  EXPECT_EQ(e.At(6200), 0.0);
+  for (uint64_t m = 0; m < 2000; m += 13) {
+    EXPECT_EQ(e.At(200 + m), e.At(200 + 2000 + m));  // every period the same to the bit
+    double direct = 0.0;
+    for (int i = 0; i < 3; ++i) direct += 1e-7 * std::sin(2.0 * std::numbers::pi * plan.frequency_hz[i] * static_cast<double>(m) / kFs + plan.phase_rad[i]);
+    EXPECT_NEAR(e.At(200 + m), direct, 1e-20);  // 1e-13 of the amplitude: the direct form rounds its argument
+  }
+  const auto lines = PlanLines(e, plan);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[1].period_samples, 2000);
+  EXPECT_EQ(lines[1].cycles_per_segment, 3);
+  EXPECT_EQ(lines[1].measure_start_k, 2200u);
+  EXPECT_EQ(lines[1].measure_samples, 4000u);
+}
+
 TEST(IdentifyInProcess, ALineAtOrAboveNyquistIsRefusedBeforeAnythingRuns) {
   IdentifierParams p = Grid(100.0, 10000.0, 3);
   try {
