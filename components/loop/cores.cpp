@@ -94,9 +94,23 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
   plan_ = plan;
   lines_ = 0;
   multisine_ = false;
+  sweep_ = false;
   end_k_ = plan.start_k;
   table_.clear();
   if (plan.kind == 0) return;
+  if (plan.kind == 2) {
+    const double f0 = plan.sweep_start_hz, f1 = plan.sweep_end_hz, t = plan.sweep_duration_s;
+    if (!(f0 > 0.0) || !(f1 > f0) || !(f1 < sample_rate_hz / 2.0) || !(t > 0.0) || plan.periods <= plan.discard_periods) {
+      throw InvalidSpec("excitation plan: a sweep needs 0 < start < end < Nyquist, a positive duration and more sweeps than it discards");
+    }
+    sweep_ = true;
+    lines_ = 1;
+    fs_ = sample_rate_hz;
+    sweep_samples_ = static_cast<uint64_t>(std::llround(t * sample_rate_hz));
+    sweep_rate_ = plan.sweep_law == 1 ? std::log(f1 / f0) / t : (f1 - f0) / t;
+    end_k_ = plan.start_k + static_cast<uint64_t>(plan.periods) * sweep_samples_;
+    return;
+  }
   if (plan.kind == 3) {
     const int64_t n = static_cast<int64_t>(plan.period_samples);
     if (n < 2 || n > (int64_t{1} << 22) || plan.lines == 0 || plan.periods <= plan.discard_periods) {
@@ -153,6 +167,14 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
 double Excitation::At(uint64_t k) const noexcept {
   if (lines_ == 0 || k < plan_.start_k || k >= end_k_) return 0.0;
   if (multisine_) return table_[static_cast<size_t>((k - plan_.start_k) % plan_.period_samples)];
+  if (sweep_) {
+    // Each sweep starts again at phase 0; the phase is the integral of the instantaneous frequency.
+    const double t = static_cast<double>((k - plan_.start_k) % sweep_samples_) / fs_;
+    const double f0 = plan_.sweep_start_hz;
+    const double phase = plan_.sweep_law == 1 ? kTwoPi * f0 * std::expm1(sweep_rate_ * t) / sweep_rate_
+                                              : kTwoPi * (f0 * t + 0.5 * sweep_rate_ * t * t);
+    return plan_.amplitude_m * std::sin(phase);
+  }
   // The line holding k (lines are few; a linear scan is cheaper than anything clever).
   int i = lines_ - 1;
   while (i > 0 && k < start_[i]) --i;
@@ -213,8 +235,27 @@ messages::ExcitationPlan MultisinePlan(const IdentifierParams& p, double sample_
   return plan;
 }
 
+messages::ExcitationPlan SweepPlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
+  messages::ExcitationPlan plan{};
+  plan.plan_id = plan_id;
+  plan.kind = 2;
+  plan.start_k = static_cast<uint64_t>(std::llround(p.start_s * sample_rate_hz));
+  plan.amplitude_m = p.amplitude_m;
+  plan.lines = static_cast<uint32_t>(std::min<size_t>(p.frequencies_hz.size(), messages::kMaxPlanLines));
+  for (size_t i = 0; i < plan.lines; ++i) plan.frequency_hz[i] = p.frequencies_hz[i];  // where to estimate
+  plan.sweep_start_hz = *std::min_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
+  plan.sweep_end_hz = *std::max_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
+  plan.sweep_duration_s = p.sweep_s;
+  plan.sweep_law = p.sweep_log ? 1 : 0;
+  plan.periods = static_cast<uint32_t>(p.periods);
+  plan.discard_periods = static_cast<uint32_t>(p.discard_periods);
+  return plan;
+}
+
 messages::ExcitationPlan ExcitationPlanFor(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
-  return p.method == "multisine" ? MultisinePlan(p, sample_rate_hz, plan_id) : SteppedSinePlan(p, sample_rate_hz, plan_id);
+  if (p.method == "multisine") return MultisinePlan(p, sample_rate_hz, plan_id);
+  if (p.method == "sweep") return SweepPlan(p, sample_rate_hz, plan_id);
+  return SteppedSinePlan(p, sample_rate_hz, plan_id);
 }
 
 Reference::Reference(const ReferenceParams& params, double sample_rate_hz) : p_(params), fs_(sample_rate_hz) {

@@ -127,6 +127,10 @@ class Excitation {
   }
   int lines() const { return lines_; }
   bool multisine() const { return multisine_; }
+  bool sweep() const { return sweep_; }
+  // Sweep: samples per sweep and the first sample measured (after discard_periods sweeps).
+  uint64_t sweep_samples() const { return sweep_samples_; }
+  uint64_t sweep_measure_start() const { return plan_.start_k + plan_.discard_periods * sweep_samples_; }
 
   // Lines of up to this many samples per period are read from a table of one period (filled by
   // Set with the very expression At would evaluate: the values are the same to the bit); longer
@@ -137,6 +141,10 @@ class Excitation {
   messages::ExcitationPlan plan_{};
   int lines_ = 0;
   bool multisine_ = false;
+  bool sweep_ = false;
+  uint64_t sweep_samples_ = 0;
+  double fs_ = 0.0;
+  double sweep_rate_ = 0.0;  // log: ln(f1/f0) / T; linear: (f1 - f0) / T
   std::array<int64_t, messages::kMaxPlanLines> bins_{};  // multisine: k_i
   std::vector<double> table_;
   std::array<int64_t, messages::kMaxPlanLines> table_offset_{};  // -1: no table
@@ -153,6 +161,9 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& params, double 
 // a low crest factor, `periods` periods of which the first discard_periods settle. Throws
 // InvalidSpec when the period would exceed 2^22 samples.
 messages::ExcitationPlan MultisinePlan(const IdentifierParams& params, double sample_rate_hz, uint32_t plan_id);
+// The swept-sine plan: from the lowest to the highest frequency in sweep_s, logarithmic or linear,
+// `periods` sweeps back to back of which the first discard_periods settle.
+messages::ExcitationPlan SweepPlan(const IdentifierParams& params, double sample_rate_hz, uint32_t plan_id);
 // The plan of params.method.
 messages::ExcitationPlan ExcitationPlanFor(const IdentifierParams& params, double sample_rate_hz, uint32_t plan_id);
 

@@ -5,6 +5,7 @@
 #include <memory>
 #include <span>
 #include <nlohmann/json.hpp>
+#include <unsupported/Eigen/FFT>
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
@@ -53,6 +54,20 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
 
 std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan) {
   std::vector<PlanLine> lines;
+  if (excitation.sweep()) {
+    // Back-to-back identical sweeps are a periodic excitation of period T_sweep: after the
+    // discarded ones the response is periodic too, and the exact DFT over whole sweeps at the bins
+    // k / T_sweep has no leakage. Each requested frequency goes to its nearest bin.
+    const auto period = static_cast<int64_t>(excitation.sweep_samples());
+    const double fs = static_cast<double>(period) / plan.sweep_duration_s;
+    for (uint32_t i = 0; i < plan.lines; ++i) {
+      const int64_t bin = std::max<int64_t>(1, std::llround(plan.frequency_hz[i] * static_cast<double>(period) / fs));
+      if (!lines.empty() && lines.back().cycles_per_segment == bin) continue;
+      lines.push_back({static_cast<double>(bin) * fs / static_cast<double>(period), period, excitation.sweep_measure_start(),
+                       static_cast<uint64_t>(plan.periods - plan.discard_periods) * static_cast<uint64_t>(period), bin});
+    }
+    return lines;
+  }
   for (int i = 0; i < excitation.lines(); ++i) {
     lines.push_back({plan.frequency_hz[i], excitation.period_samples(i), excitation.measure_start(i), excitation.measure_samples(i),
                      excitation.cycles_per_segment(i)});
@@ -65,11 +80,16 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
   std::vector<SteppedSinePoint> points;
   if (record.empty()) return points;
   const uint64_t first = record.front().k;
+  std::vector<double> n, y;
+  uint64_t window_start = 0, window_samples = 0;  // what n and y hold: lines of a multisine share it
   for (const PlanLine& line : lines) {
     if (line.measure_start_k < first || line.measure_start_k + line.measure_samples > first + record.size()) continue;
     const size_t at = static_cast<size_t>(line.measure_start_k - first);
-    std::vector<double> n(line.measure_samples), y(line.measure_samples);
-    for (size_t i = 0; i < n.size(); ++i) {
+    const bool same_window = window_samples == line.measure_samples && window_start == line.measure_start_k && !n.empty();
+    window_start = line.measure_start_k;
+    window_samples = line.measure_samples;
+    if (!same_window) n.resize(line.measure_samples), y.resize(line.measure_samples);
+    for (size_t i = 0; i < n.size() && !same_window; ++i) {
       const LoopSample& s = record[at + i];
       if (s.k != line.measure_start_k + i) throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
       n[i] = s.n;
@@ -117,6 +137,69 @@ std::function<crone::Complex(double)> PredictedLoop(const io::ControllerFile& fi
   };
 }
 
+std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+                                            double sample_rate_hz, size_t segment_samples) {
+  const Excitation excitation(plan, sample_rate_hz);
+  const uint64_t begin = excitation.sweep_measure_start(), end = excitation.end_k();
+  std::vector<SteppedSinePoint> points;
+  if (record.empty() || begin < record.front().k || end > record.front().k + record.size()) return points;
+  const size_t at = static_cast<size_t>(begin - record.front().k), length = static_cast<size_t>(end - begin);
+  const size_t ns = std::min(segment_samples, length);
+  if (ns < 16) throw InvalidSpec("sweep estimation: a segment of " + std::to_string(ns) + " samples is too short");
+  std::vector<double> window(ns);
+  for (size_t i = 0; i < ns; ++i) window[i] = 0.5 - 0.5 * std::cos(2.0 * crone::kPi * static_cast<double>(i) / static_cast<double>(ns));
+  const size_t bins = ns / 2 + 1;
+  std::vector<double> snn(bins, 0.0), syy(bins, 0.0);
+  std::vector<Complex> syn(bins, Complex(0.0)), ssn(bins, Complex(0.0));
+  Eigen::FFT<double> fft;
+  std::vector<double> xn(ns), xy(ns), xs(ns);
+  std::vector<Complex> fn, fy, fsum;
+  for (size_t start = 0; start + ns <= length; start += ns / 2) {
+    for (size_t i = 0; i < ns; ++i) {
+      const LoopSample& s = record[at + start + i];
+      if (s.k != begin + start + i) throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
+      xn[i] = s.n * window[i];
+      xy[i] = s.y * window[i];
+      xs[i] = (s.y + s.n) * window[i];
+    }
+    fft.fwd(fn, xn);
+    fft.fwd(fy, xy);
+    fft.fwd(fsum, xs);
+    for (size_t b = 0; b < bins; ++b) {
+      snn[b] += std::norm(fn[b]);
+      syy[b] += std::norm(fy[b]);
+      syn[b] += fy[b] * std::conj(fn[b]);
+      ssn[b] += fsum[b] * std::conj(fn[b]);
+    }
+  }
+  for (uint32_t i = 0; i < plan.lines; ++i) {
+    const size_t b = static_cast<size_t>(std::llround(plan.frequency_hz[i] * static_cast<double>(ns) / sample_rate_hz));
+    if (b == 0 || b >= bins || !(snn[b] > 0.0)) continue;
+    SteppedSinePoint p;
+    p.frequency_hz = static_cast<double>(b) * sample_rate_hz / static_cast<double>(ns);
+    const Complex h = syn[b] / snn[b];
+    p.T = -h;
+    // S from y + n itself: where the loop rejects well, 1 + H would be the difference of two
+    // nearly equal numbers and keep only their leakage error.
+    p.S = ssn[b] / snn[b];
+    p.L = p.T / p.S;
+    p.n = Complex(std::sqrt(snn[b]), 0.0);
+    p.y = h * p.n;
+    p.coherence = syy[b] > 0.0 ? std::norm(syn[b]) / (snn[b] * syy[b]) : 0.0;
+    points.push_back(p);
+  }
+  return points;
+}
+
+std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+                                           double sample_rate_hz, bool welch) {
+  const Excitation excitation(plan, sample_rate_hz);
+  if (!excitation.sweep() || !welch) return EstimateSteppedSine(record, PlanLines(excitation, plan));
+  const size_t measured = static_cast<size_t>(excitation.end_k() - excitation.sweep_measure_start());
+  const size_t four_periods = static_cast<size_t>(std::llround(4.0 * sample_rate_hz / plan.sweep_start_hz));
+  return EstimateSweep(record, plan, sample_rate_hz, std::min(four_periods, std::max<size_t>(16, measured / 4)));
+}
+
 std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points) {
   if (!(f_min_hz > 0.0) || !std::isfinite(f_min_hz)) throw InvalidSpec("--f-min-hz " + FormatNumber(f_min_hz) + ": must be positive");
   if (!(f_max_hz > f_min_hz) || !std::isfinite(f_max_hz)) {
@@ -160,7 +243,7 @@ LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points) {
   return m;
 }
 
-Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params) {
+Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch) {
   Identification id;
   const double fs = setup.sample_rate_hz;
   for (double f : params.frequencies_hz) {
@@ -173,7 +256,7 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
   id.plan = ExcitationPlanFor(params, fs, 1);
   Excitation excitation;
   excitation.Set(id.plan, fs);
-  id.lines = PlanLines(excitation, id.plan);
+  id.lines = PlanLines(excitation, id.plan);  // empty for a sweep
   id.samples = excitation.end_k();
   id.excitation_s = static_cast<double>(excitation.end_k() - id.plan.start_k) / fs;
   std::vector<LoopSample> record;
@@ -181,7 +264,7 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
   SimulateLoop(setup, id.samples, std::nullopt, false, [&](std::span<const LoopSample> block) {
     record.insert(record.end(), block.begin(), block.end());
   });
-  id.points = EstimateSteppedSine(record, id.lines);
+  id.points = EstimatePlan(record, id.plan, fs, welch);
   return id;
 }
 

@@ -52,6 +52,19 @@ struct SteppedSinePoint {
 std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>& record,
                                                   const std::vector<PlanLine>& lines);
 
+// A swept sine, estimated the way the paper's analyser does: H1 = S_yn / S_nn from Welch-averaged
+// auto and cross spectra of n and y over the measured sweeps (Hann window, half-overlapping
+// segments of segment_samples), T = -H1, S = S_(y+n)n / S_nn, L = T/S, coherence |S_yn|^2 / (S_nn S_yy), at
+// the FFT bin nearest each of the plan's frequencies (reported at that bin's frequency).
+std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+                                            double sample_rate_hz, size_t segment_samples);
+// Every point of a plan from its record by exact DFT on whole segments: a stepped sine's periods,
+// a multisine's periods, or whole sweeps (back-to-back sweeps are periodic: bins k / T_sweep, no
+// leakage). With welch, a sweep is estimated by EstimateSweep instead (segments of 4 periods of
+// the lowest frequency, at most a quarter of the measurement), as a spectrum analyser would.
+std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+                                           double sample_rate_hz, bool welch = false);
+
 // f_min .. f_max with `points` frequencies evenly spaced in log f. Throws InvalidSpec naming the
 // option for f_min <= 0, f_max <= f_min, or points < 2.
 std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points);
@@ -81,7 +94,7 @@ struct Identification {
   double excitation_s = 0.0;  // from the first line's start to the last line's end
 };
 // Throws InvalidSpec for a plan the controller cannot synthesise (a line at or above Nyquist).
-Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params);
+Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch = false);
 
 // The loop a controller file predicts, continuous, with the plant's delay: L(j w) = Sigma_nr(j w)
 // N_r(w) P(j w), N_r the describing function of its reset part. Throws InvalidSpec when the file

@@ -170,8 +170,8 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
   return WithParams(file, [&](StrictMap& m) {
     IdentifierParams p;
     p.method = m.String("method", p.method);
-    Require(m, "method", p.method == "stepped" || p.method == "multisine",
-            "= " + p.method + " is not a supported method (stepped, multisine)");
+    Require(m, "method", p.method == "stepped" || p.method == "multisine" || p.method == "sweep",
+            "= " + p.method + " is not a supported method (stepped, multisine, sweep)");
     if (m.Has("frequencies_hz")) p.frequencies_hz = m.Numbers("frequencies_hz");
     Require(m, "frequencies_hz", !p.frequencies_hz.empty() && p.frequencies_hz.size() <= messages::kMaxPlanLines,
             "needs 1..256 frequencies");
@@ -188,6 +188,11 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     p.periods = m.Integer("periods", p.periods);
     p.discard_periods = m.Integer("discard_periods", p.discard_periods);
     Require(m, "periods", p.discard_periods >= 0 && p.periods > p.discard_periods, "needs periods > discard_periods >= 0");
+    p.sweep_s = m.Number("sweep_s", p.sweep_s);
+    Require(m, "sweep_s", p.sweep_s > 0.0, "must be positive");
+    const std::string law = m.String("sweep_law", p.sweep_log ? "log" : "linear");
+    Require(m, "sweep_law", law == "log" || law == "linear", "= " + law + " must be log or linear");
+    p.sweep_log = law == "log";
     p.start_s = m.Number("start_s", p.start_s);
     Require(m, "start_s", p.start_s >= 0.0, "must be >= 0");
     p.output = m.String("output", p.output);

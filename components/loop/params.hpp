@@ -80,8 +80,10 @@ struct IdentifierParams {
   int measure_cycles = 10;       // and measured
   double settle_s = 0.0;         // and at least this long (s), in whole periods
   double measure_s = 0.0;
-  int periods = 6;               // multisine: periods in all
-  int discard_periods = 2;       // multisine: the first ones, to settle
+  int periods = 6;               // multisine: periods in all; sweep: sweeps in all
+  int discard_periods = 2;       // multisine, sweep: the first ones, to settle
+  double sweep_s = 120.0;        // sweep: one sweep from the lowest to the highest frequency
+  bool sweep_log = true;         // sweep: logarithmic (else linear) in frequency
   double start_s = 0.05;
   std::string output = "identifier_raw.csv";
 };

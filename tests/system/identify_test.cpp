@@ -62,6 +62,22 @@ TEST(Identify, AMultisineAlsoGivesTheSameNumbersDistributedAndInProcess) {
   EXPECT_NE(ja["warnings"][0].get<std::string>().find("resets"), std::string::npos);
 }
 
+TEST(Identify, ASweepAlsoGivesTheSameNumbersDistributedAndInProcess) {
+  for (const std::string estimator : {"dft", "welch"}) {
+    const std::string a = crest::test::TempDir("identify_sweep_distributed_" + estimator),
+                      b = crest::test::TempDir("identify_sweep_in_process_" + estimator);
+    const std::string grid = " --method sweep --f-min-hz 20 --f-max-hz 1000 --points 5 --sweep-s 0.1 --periods 3 --discard-periods 1 --estimator " + estimator;
+    const auto d = Crest("identify " + kLocal + grid + " --domain " + (estimator == "dft" ? "70" : "71") + " --out " + a);
+    ASSERT_EQ(d.exit_code, 0) << d.out;
+    const auto p = Crest("identify " + kLocal + grid + " --in-process --out " + b);
+    ASSERT_EQ(p.exit_code, 0) << p.out;
+    const auto ja = Summary(a), jb = Summary(b);
+    ASSERT_EQ(ja["points"].size(), 5u) << estimator;
+    EXPECT_EQ(ja["points"], jb["points"]) << estimator;
+    EXPECT_DOUBLE_EQ(ja["excitation_s"].get<double>(), 0.3);
+  }
+}
+
 TEST(Identify, ADesignConfigRunsInProcess) {
   const std::string dir = crest::test::TempDir("identify_design");
   const auto r = Crest("identify " + kDesign + " --f-min-hz 5 --f-max-hz 500 --points 4 --settle-s 0.05 --json --out " + dir);
@@ -82,7 +98,9 @@ TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
   };
   refused(kDesign + " --f-max-hz 12000", "Nyquist");
   refused(kDesign + " --amplitude-m 1e-3", "limit");
-  refused(kDesign + " --method sweep", "not built yet");
+  refused(kDesign + " --method chirp", "stepped, sweep or multisine");
+  refused(kDesign + " --estimator welch", "for --method sweep only");
+  refused(kDesign + " --preset lab", "the one preset is paper");
   refused(kDesign + " --method multisine --periods 2 --discard-periods 2", "periods");
   refused(kDesign + " --points 1", "--points 1");
   refused(kDesign + " --f-min-hz 0", "--f-min-hz 0");

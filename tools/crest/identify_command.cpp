@@ -43,6 +43,9 @@ struct IdentifyOptions {
   double settle_s = 0.3;
   int periods = 6;
   int discard_periods = 2;
+  double sweep_s = 30.0;
+  std::string preset;
+  std::string estimator = "dft";
   double start_s = -1.0;  // default: after the deployment's reference burst, else 0
   bool in_process = false;
   std::string bus;
@@ -86,7 +89,7 @@ std::string IdentifierYaml(const loop::IdentifierParams& p) {
   y << std::setprecision(17) << "# written by crest identify\nmethod: " << p.method << "\nperiods: " << p.periods
     << "\ndiscard_periods: " << p.discard_periods << "\nfrequencies_hz: [";
   for (size_t i = 0; i < p.frequencies_hz.size(); ++i) y << (i ? ", " : "") << p.frequencies_hz[i];
-  y << "]\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
+  y << "]\nsweep_s: " << p.sweep_s << "\nsweep_law: " << (p.sweep_log ? "log" : "linear") << "\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
     << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
   return y.str();
 }
@@ -112,7 +115,9 @@ std::vector<loop::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& o
                              (summary.is_object() && summary["failure"].is_string() ? ": " + summary["failure"].get<std::string>() : "") +
                              " (log: " + (out / "launch.log").string() + ")");
   }
-  return loop::EstimateSteppedSine(loop::ReadRecord(out / "loop.csv"), loop::ReadPlan(out / "identifier_raw_plan.json"));
+  // The component made its plan from the parameter file written above, with the same function.
+  return loop::EstimatePlan(loop::ReadRecord(out / "loop.csv"), loop::ExcitationPlanFor(p, spec.sample_rate_hz, 1), spec.sample_rate_hz,
+                            o.estimator == "welch");
 }
 
 void WriteOutputs(const fs::path& out, const std::vector<loop::SteppedSinePoint>& points,
@@ -163,9 +168,19 @@ void WriteOutputs(const fs::path& out, const std::vector<loop::SteppedSinePoint>
   plot::Render(fig, out / "identification.svg");
 }
 
-int RunIdentify(const IdentifyOptions& o) {
-  if (o.method == "sweep") throw InvalidSpec("--method sweep: not built yet (stepped and multisine are)");
-  if (o.method != "stepped" && o.method != "multisine") throw InvalidSpec("--method " + o.method + ": stepped, sweep or multisine");
+int RunIdentify(IdentifyOptions o) {
+  if (o.preset == "paper") {
+    // The paper's identification: a sweep from 0.1 Hz to 2.5 kHz, target time 120 s, 480 s in all.
+    o.method = "sweep", o.f_min_hz = 0.1, o.f_max_hz = 2500.0, o.sweep_s = 120.0, o.periods = 4, o.discard_periods = 0;
+  } else if (!o.preset.empty()) {
+    throw InvalidSpec("--preset " + o.preset + ": the one preset is paper");
+  }
+  if (o.method != "stepped" && o.method != "multisine" && o.method != "sweep") {
+    throw InvalidSpec("--method " + o.method + ": stepped, sweep or multisine");
+  }
+  if (o.estimator != "dft" && o.estimator != "welch") throw InvalidSpec("--estimator " + o.estimator + ": dft or welch");
+  if (o.estimator == "welch" && o.method != "sweep") throw InvalidSpec("--estimator welch: for --method sweep only");
+  if (!(o.sweep_s > 0.0)) throw InvalidSpec("--sweep-s " + FormatNumber(o.sweep_s) + ": must be positive");
   if (o.periods <= o.discard_periods || o.discard_periods < 0) {
     throw InvalidSpec("--periods " + std::to_string(o.periods) + " --discard-periods " + std::to_string(o.discard_periods) +
                       ": needs periods > discard periods >= 0");
@@ -193,6 +208,8 @@ int RunIdentify(const IdentifyOptions& o) {
   p.method = o.method;
   p.periods = o.periods;
   p.discard_periods = o.discard_periods;
+  p.sweep_s = o.sweep_s;
+  p.sweep_log = true;
   p.frequencies_hz = loop::LogGrid(o.f_min_hz, o.f_max_hz, o.points);
   p.amplitude_m = o.amplitude_m;
   p.settle_cycles = o.cycles;
@@ -222,7 +239,7 @@ int RunIdentify(const IdentifyOptions& o) {
     j["excitation_s"] = static_cast<double>(e.end_k() - plan.start_k) / setup.sample_rate_hz;
     points = IdentifyDistributed(o, *spec, p, e.end_k(), out);
   } else {
-    const loop::Identification id = loop::IdentifyInProcess(setup, p);
+    const loop::Identification id = loop::IdentifyInProcess(setup, p, o.estimator == "welch");
     j["run"] = "in-process";
     j["excitation_s"] = id.excitation_s;
     points = id.points;
@@ -279,9 +296,12 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<IdentifyOptions>();
   CLI::App* cmd = app.add_subcommand("identify", "Measure S, T and L of the loop with a stepped sine at the sensor");
   cmd->add_option("file", o->file, "deploy file (runs its components) or design config (runs in process)")->required();
-  cmd->add_option("--method", o->method, "stepped (every loop) or multisine (linear loops; sweep: not built yet)");
-  cmd->add_option("--periods", o->periods, "multisine: periods in all (default 6)");
-  cmd->add_option("--discard-periods", o->discard_periods, "multisine: the first periods, to settle (default 2)");
+  cmd->add_option("--method", o->method, "stepped (every loop), multisine (linear loops) or sweep (logarithmic, Welch H1)");
+  cmd->add_option("--sweep-s", o->sweep_s, "sweep: seconds per sweep (default 30)");
+  cmd->add_option("--estimator", o->estimator, "sweep: dft (whole sweeps, exact; default) or welch (H1, Hann, half-overlapping segments)");
+  cmd->add_option("--preset", o->preset, "paper: the paper's sweep, 0.1 Hz - 2.5 kHz, 120 s a sweep, 4 sweeps (480 s)");
+  cmd->add_option("--periods", o->periods, "multisine: periods in all; sweep: sweeps in all (default 6)");
+  cmd->add_option("--discard-periods", o->discard_periods, "multisine, sweep: the first ones, to settle (default 2)");
   cmd->add_option("--f-min-hz", o->f_min_hz, "lowest line (default 1)");
   cmd->add_option("--f-max-hz", o->f_max_hz, "highest line (default 2500)");
   cmd->add_option("--points", o->points, "lines, log-spaced (default 20)");

@@ -149,6 +149,64 @@ TEST(IdentifyInProcess, AMultisineMeasuresTheLinearLoopAsWellInAFractionOfTheTim
             << " deg; excitation " << id.excitation_s << " s\n";
 }
 
+// The paper's excitation, shortened: logarithmic sweeps 1 Hz - 2.5 kHz back to back (20 s each,
+// the first discarded), estimated by exact DFT over the two measured sweeps.
+TEST(IdentifyInProcess, ASweepMeasuresTheLinearLoopOverWholeSweeps) {
+  const LoopSetup setup = LinearLoop();
+  IdentifierParams p = Grid(1.0, 2500.0, 16);
+  p.method = "sweep";
+  p.sweep_s = 20.0;
+  p.periods = 3;
+  p.discard_periods = 1;
+  const Identification id = IdentifyInProcess(setup, p);
+  ASSERT_EQ(id.points.size(), 16u);
+  EXPECT_DOUBLE_EQ(id.excitation_s, 60.0);
+  const auto loop = DiscreteLinearLoop(setup);
+  double worst_db = 0.0, worst_deg = 0.0, min_coherence = 1.0;
+  for (const auto& pt : id.points) {
+    const Complex l = loop(2.0 * std::numbers::pi * pt.frequency_hz);
+    const Complex s = 1.0 / (1.0 + l), t = l / (1.0 + l);
+    worst_db = std::max({worst_db, std::abs(Db(pt.S) - Db(s)), std::abs(Db(pt.T) - Db(t))});
+    worst_deg = std::max({worst_deg, std::abs(Deg(pt.S / s)), std::abs(Deg(pt.T / t))});
+    min_coherence = std::min(min_coherence, pt.coherence);
+  }
+  std::cout << "sweep, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << worst_db << " dB, phase " << worst_deg
+            << " deg, min coherence " << min_coherence << "; excitation " << id.excitation_s << " s\n";
+  EXPECT_LT(worst_db, 0.1);
+  EXPECT_LT(worst_deg, 0.5);
+  EXPECT_GT(min_coherence, 0.99);
+}
+
+// The same sweep through Welch's H1 (Hann, half-overlapping 4 s segments), the analyser's way: T is
+// right to a few hundredths of a dB everywhere, but S = 1 - T inherits T's relative error divided
+// by |S|, so where the loop rejects by 30 dB and more (below about 10 Hz) S is off by tenths of a
+// dB to dB: the reason the exact DFT over whole sweeps is crest's default.
+TEST(IdentifyInProcess, WelchH1OfASweepGetsTButNotTheDeepPartOfS) {
+  const LoopSetup setup = LinearLoop();
+  IdentifierParams p = Grid(1.0, 2500.0, 16);
+  p.method = "sweep";
+  p.sweep_s = 20.0;
+  p.periods = 3;
+  p.discard_periods = 1;
+  const Identification id = IdentifyInProcess(setup, p, true);
+  ASSERT_EQ(id.points.size(), 16u);
+  const auto loop = DiscreteLinearLoop(setup);
+  double worst_deep_s = 0.0;
+  for (const auto& pt : id.points) {
+    const Complex l = loop(2.0 * std::numbers::pi * pt.frequency_hz);
+    const Complex s = 1.0 / (1.0 + l), t = l / (1.0 + l);
+    EXPECT_NEAR(Db(pt.T), Db(t), 0.05) << pt.frequency_hz << " Hz";
+    EXPECT_LT(std::abs(Deg(pt.T / t)), 0.1) << pt.frequency_hz << " Hz";
+    EXPECT_GT(pt.coherence, 0.99) << pt.frequency_hz << " Hz";
+    if (Db(s) > -20.0) {
+      EXPECT_NEAR(Db(pt.S), Db(s), 0.1) << pt.frequency_hz << " Hz";
+    } else {
+      worst_deep_s = std::max(worst_deep_s, std::abs(Db(pt.S) - Db(s)));
+    }
+  }
+  std::cout << "Welch H1 of the sweep: S below -20 dB off by up to " << worst_deep_s << " dB\n";
+}
+
 TEST(MultisinePlan, LinesOnDistinctBinsWithSchroederPhasesAndIdenticalPeriods) {
   IdentifierParams p;
   p.method = "multisine";
