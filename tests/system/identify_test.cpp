@@ -103,6 +103,7 @@ TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
   refused(kDesign + " --preset lab", "the one preset is paper");
   refused(kDesign + " --method multisine --periods 2 --discard-periods 2", "periods");
   refused(kDesign + " --points 1", "--points 1");
+  refused(kDesign + " --f-min-hz 1 --f-max-hz 1000 --points 4", "at least 2 points per decade");
   refused(kDesign + " --f-min-hz 0", "--f-min-hz 0");
 }
 

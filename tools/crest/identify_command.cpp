@@ -204,6 +204,15 @@ int RunIdentify(IdentifyOptions o) {
     setup = components::SetupFromDesign(o.file);
   }
 
+  // A grid too sparse to see a resonance or read a margin off is refused (a multisine or sweep is
+  // estimated at these frequencies too).
+  if (o.f_min_hz > 0.0 && o.f_max_hz > o.f_min_hz && o.points >= 2) {
+    const double decades = std::log10(o.f_max_hz / o.f_min_hz);
+    if (static_cast<double>(o.points) < 2.0 * decades) {
+      throw InvalidSpec("--points " + std::to_string(o.points) + " over " + FormatNumber(decades) +
+                        " decades: at least 2 points per decade (" + std::to_string(static_cast<int>(std::ceil(2.0 * decades))) + " here)");
+    }
+  }
   loop::IdentifierParams p = setup.identifier.value_or(loop::IdentifierParams{});
   p.method = o.method;
   p.periods = o.periods;

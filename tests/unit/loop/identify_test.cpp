@@ -16,6 +16,8 @@
 #include "io/design_config.hpp"
 #include "loop/identification.hpp"
 
+#include <Eigen/Dense>
+
 namespace crest::loop {
 namespace {
 
@@ -239,6 +241,77 @@ TEST(MultisinePlan, LinesOnDistinctBinsWithSchroederPhasesAndIdenticalPeriods) {
   EXPECT_EQ(lines[1].cycles_per_segment, 3);
   EXPECT_EQ(lines[1].measure_start_k, 2200u);
   EXPECT_EQ(lines[1].measure_samples, 4000u);
+}
+
+// The reset loop of the paper (gamma = 0.5, p = 0.5 and p = 0, 10 nm encoder, 16-bit DAC): the
+// stepped-sine fundamental equals the first harmonic of the same closed-loop record extracted
+// independently, by a least-squares fit of a sin + b cos + c to each line's measured samples.
+TEST(IdentifyInProcess, TheResetLoopFundamentalIsTheFirstHarmonicOfTheClosedLoopRecord) {
+  for (const double p_reset : {0.5, 0.0}) {
+    const io::DesignConfig config = PaperDesign(p_reset);
+    LoopSetup setup;
+    setup.sample_rate_hz = kFs;
+    setup.emulator.plant = *config.plant_model;
+    io::DesignedController designed = io::DesignController(config);
+    setup.controller.controller = designed.file;
+    setup.controller.allow_uncertified = true;  // p = 0 is not certified; this is analysis, not a stage
+    IdentifierParams params = Grid(10.0, 1000.0, 5);
+    params.amplitude_m = 1e-6;
+    setup.identifier = params;
+    const messages::ExcitationPlan plan = ExcitationPlanFor(params, kFs, 1);
+    const Excitation excitation(plan, kFs);
+    std::vector<LoopSample> record;
+    SimulateLoop(setup, excitation.end_k(), std::nullopt, true,
+                 [&](std::span<const LoopSample> b) { record.insert(record.end(), b.begin(), b.end()); });
+    const auto lines = PlanLines(excitation, plan);
+    const auto points = EstimateSteppedSine(record, lines);
+    ASSERT_EQ(points.size(), lines.size());
+    for (size_t i = 0; i < lines.size(); ++i) {
+      // Normal equations of y ~ a sin(w k) + b cos(w k) + c over the line's measured samples.
+      Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d aty = Eigen::Vector3d::Zero(), atn = Eigen::Vector3d::Zero();
+      for (uint64_t j = 0; j < lines[i].measure_samples; ++j) {
+        const LoopSample& smp = record[lines[i].measure_start_k + j];
+        const double phase = 2.0 * std::numbers::pi * static_cast<double>(j) / static_cast<double>(lines[i].period_samples);
+        const Eigen::Vector3d row(std::sin(phase), std::cos(phase), 1.0);
+        ata += row * row.transpose();
+        aty += row * smp.y;
+        atn += row * smp.n;
+      }
+      const Eigen::Vector3d fy = ata.ldlt().solve(aty), fn = ata.ldlt().solve(atn);
+      // a sin + b cos = |H| sin(. + arg H) with H = a + j b.
+      const Complex y1(fy(0), fy(1)), n1(fn(0), fn(1));
+      const Complex t = -y1 / n1;
+      EXPECT_LT(std::abs(points[i].T / t - 1.0), 1e-9) << "p = " << p_reset << ", " << lines[i].frequency_hz << " Hz";
+    }
+  }
+}
+
+// With the 10 nm encoder and 5 nm of sensor noise, the linear loop's T errs, at every line, by no
+// more than the random error its coherence predicts for M measured periods (Bendat and Piersol:
+// the normalised error of the estimate is sqrt(1 - g^2) / (g sqrt(2 M))), taken at 4 sigma.
+TEST(IdentifyInProcess, WithQuantisationAndNoiseTheErrorStaysInsideTheCoherenceBound) {
+  LoopSetup setup = LinearLoop();
+  setup.emulator.encoder_resolution_m = 1e-8;
+  setup.encoder.resolution_m = 1e-8;
+  setup.emulator.sensor_noise_m = 5e-9;
+  IdentifierParams params = Grid(5.0, 1000.0, 6);
+  params.measure_cycles = 20;
+  const Identification id = IdentifyInProcess(setup, params);
+  ASSERT_EQ(id.points.size(), 6u);
+  const auto loop = DiscreteLinearLoop(setup);
+  int noisy = 0;
+  for (const auto& pt : id.points) {
+    const Complex l = loop(2.0 * std::numbers::pi * pt.frequency_hz);
+    const Complex t = l / (1.0 + l);
+    const double m = static_cast<double>(id.lines.at(&pt - id.points.data()).measure_samples /
+                                         static_cast<uint64_t>(id.lines.at(&pt - id.points.data()).period_samples));
+    const double g = std::sqrt(pt.coherence);
+    const double bound = 4.0 * std::sqrt(1.0 - pt.coherence) / (g * std::sqrt(2.0 * m));
+    noisy += pt.coherence < 0.9999;
+    EXPECT_LT(std::abs(pt.T / t - 1.0), bound + 1e-6) << pt.frequency_hz << " Hz, coherence " << pt.coherence;
+  }
+  EXPECT_GE(noisy, 2) << "the noise should show in the coherence of some lines";
 }
 
 TEST(IdentifyInProcess, ALineAtOrAboveNyquistIsRefusedBeforeAnythingRuns) {
