@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "io/strict_yaml.hpp"
@@ -16,6 +18,9 @@ void FrequencyIdentifier::Configure(runtime::ComponentContext& ctx) {
   plan_ = loop::ExcitationPlanFor(params_, sample_rate_hz_, 1);
   excitation_.Set(plan_, sample_rate_hz_);
   plan_out_ = ctx.Publish<messages::ExcitationPlan>("excitation_plan");
+  response_out_ = ctx.Publish<messages::FrequencyResponse>("frequency_response");
+  lines_ = loop::PlanLines(excitation_, plan_);
+  published_.assign(lines_.size(), false);
   signals_ = ctx.Subscribe<messages::LoopSignals>("loop_signals");
   expected_readers_ = ctx.ExpectedReaders("excitation_plan");
   expected_writers_ = ctx.ExpectedWriters("loop_signals");
@@ -50,14 +55,52 @@ void FrequencyIdentifier::Poll() {
     for (uint32_t i = 0; i < b.count; ++i) {
       const uint64_t k = b.k + i;
       if (k >= plan_.start_k && k < excitation_.end_k()) {
-        raw_->Write({k, b.r[i], b.y[i], b.n[i], b.e[i], b.u[i], b.reset[i] != 0});
+        const loop::LoopSample s{k, b.r[i], b.y[i], b.n[i], b.e[i], b.u[i], b.reset[i] != 0};
+        raw_->Write(s);
+        if (!lines_.empty()) window_.push_back(s);
       }
       last_k_ = k;
     }
     raw_->Flush();
+    PublishCompleteLines();
   }
   const uint64_t end = samples_ > 0 ? std::min<uint64_t>(samples_, excitation_.end_k()) : excitation_.end_k();
   if (!finished_ && last_k_ + 1 >= end) finished_ = true;
+}
+
+void FrequencyIdentifier::PublishCompleteLines() {
+  for (size_t i = 0; i < lines_.size(); ++i) {
+    const loop::PlanLine& line = lines_[i];
+    if (published_[i] || line.measure_start_k + line.measure_samples > last_k_ + 1) continue;
+    published_[i] = true;
+    std::vector<loop::SteppedSinePoint> points;
+    try {
+      points = loop::EstimateSteppedSine(window_, {line});
+    } catch (const std::exception& e) {
+      spdlog::warn("frequency_identifier: line {} ({} Hz) not estimated: {}", i, line.frequency_hz, e.what());
+    }
+    if (points.empty()) continue;  // not in the window (the run started late): nothing to say
+    const loop::SteppedSinePoint& p = points.front();
+    messages::FrequencyResponse m{};
+    m.k = line.measure_start_k + line.measure_samples - 1;
+    m.stamp_ns = static_cast<int64_t>(static_cast<double>(m.k) * 1e9 / sample_rate_hz_);
+    m.plan_id = plan_.plan_id;
+    m.index = static_cast<uint32_t>(i);
+    m.frequency_hz = p.frequency_hz;
+    m.s_re = p.S.real(), m.s_im = p.S.imag(), m.t_re = p.T.real(), m.t_im = p.T.imag();
+    m.l_re = p.L.real(), m.l_im = p.L.imag();
+    m.coherence = std::clamp(p.coherence, 0.0, 1.0);
+    for (size_t h = 0; h < 3; ++h) m.harmonic_db[h] = p.y_harmonics[h] > 1e-15 ? 20.0 * std::log10(p.y_harmonics[h]) : -300.0;
+    // A line whose y was all zero (below one count) has no finite T: say nothing rather than NaN.
+    if (std::isfinite(m.t_re) && std::isfinite(m.t_im) && std::isfinite(m.l_re) && std::isfinite(m.l_im)) response_out_.Write(m);
+  }
+  // Keep only what the lines still to come need.
+  uint64_t keep_from = UINT64_MAX;
+  for (size_t i = 0; i < lines_.size(); ++i)
+    if (!published_[i]) keep_from = std::min(keep_from, lines_[i].measure_start_k);
+  size_t drop = 0;
+  while (drop < window_.size() && window_[drop].k < keep_from) ++drop;
+  window_.erase(window_.begin(), window_.begin() + static_cast<std::ptrdiff_t>(drop));
 }
 
 runtime::Counters FrequencyIdentifier::counters() const {

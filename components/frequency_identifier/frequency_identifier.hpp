@@ -1,9 +1,11 @@
 #pragma once
-// frequency_identifier: publishes an excitation plan (here a stepped sine on whole-sample periods)
-// that the controller synthesises in the loop, collects the loop-signal blocks and writes the raw
-// data of the excitation window (crest loop-record CSV) and the plan (JSON) to the run folder.
+// frequency_identifier: publishes an excitation plan (stepped sine, multisine or sweep) that the
+// controller synthesises in the loop, collects the loop-signal blocks, writes the raw data of the
+// excitation window (crest loop-record CSV) and the plan (JSON) to the run folder, and publishes
+// each line's S, T, L and coherence on frequency_response as soon as its measurement is complete.
 
 #include "loop/cores.hpp"
+#include "loop/identification.hpp"
 #include "loop/record.hpp"
 #include "runtime/component.hpp"
 
@@ -24,6 +26,11 @@ class FrequencyIdentifier : public runtime::Component {
   messages::ExcitationPlan plan_{};
   loop::Excitation excitation_;
   runtime::RoutedPublisher<messages::ExcitationPlan> plan_out_;
+  runtime::RoutedPublisher<messages::FrequencyResponse> response_out_;
+  std::vector<loop::PlanLine> lines_;
+  std::vector<bool> published_;
+  std::vector<loop::LoopSample> window_;  // from the earliest measurement not yet published
+  void PublishCompleteLines();
   transport::Subscriber<messages::LoopSignals> signals_;
   std::unique_ptr<loop::RecordWriter> raw_;
   int expected_readers_ = 0, expected_writers_ = 0;

@@ -243,7 +243,8 @@ LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points) {
   return m;
 }
 
-Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch) {
+Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch,
+                                 const std::function<void(double)>& progress) {
   Identification id;
   const double fs = setup.sample_rate_hz;
   for (double f : params.frequencies_hz) {
@@ -263,6 +264,7 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
   record.reserve(static_cast<size_t>(id.samples));
   SimulateLoop(setup, id.samples, std::nullopt, false, [&](std::span<const LoopSample> block) {
     record.insert(record.end(), block.begin(), block.end());
+    if (progress && record.size() % (1u << 20) < block.size()) progress(static_cast<double>(record.size()) / static_cast<double>(id.samples));
   });
   id.points = EstimatePlan(record, id.plan, fs, welch);
   return id;

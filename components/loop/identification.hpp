@@ -94,7 +94,9 @@ struct Identification {
   double excitation_s = 0.0;  // from the first line's start to the last line's end
 };
 // Throws InvalidSpec for a plan the controller cannot synthesise (a line at or above Nyquist).
-Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch = false);
+// progress, when given, gets the fraction of the run simulated, now and then.
+Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch = false,
+                                 const std::function<void(double)>& progress = {});
 
 // The loop a controller file predicts, continuous, with the plant's delay: L(j w) = Sigma_nr(j w)
 // N_r(w) P(j w), N_r the describing function of its reset part. Throws InvalidSpec when the file

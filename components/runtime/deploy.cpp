@@ -17,8 +17,9 @@ const TopicUse& TopicsOf(const std::string& kind) {
        {{"control_effort", "loop_signals", "config_status", "component_status"},
         {"position", "excitation_plan", "controller_config", "component_status"}}},
       {"actuator_output", {{"drive_command", "component_status"}, {"control_effort", "component_status"}}},
-      {"frequency_identifier", {{"excitation_plan", "component_status"}, {"loop_signals", "component_status"}}},
-      {"launcher", {{"controller_config", "component_status"}, {"loop_signals", "config_status", "component_status"}}},
+      {"frequency_identifier", {{"excitation_plan", "frequency_response", "component_status"}, {"loop_signals", "component_status"}}},
+      {"launcher",
+       {{"controller_config", "component_status"}, {"loop_signals", "config_status", "frequency_response", "component_status"}}},
   };
   auto it = table.find(kind);
   if (it == table.end()) throw InvalidSpec("unknown component kind '" + kind + "'");
@@ -175,7 +176,8 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
       for (const std::string& c : p.components) {
         const TopicUse& t = TopicsOf(c);
         for (const auto& topic : t.publishes) {
-          if (RouteOf(d, p, topic).external && topic != "component_status" && topic != "loop_signals" && topic != "config_status") {
+          if (RouteOf(d, p, topic).external && topic != "component_status" && topic != "loop_signals" && topic != "config_status" &&
+              topic != "frequency_response") {
             throw InvalidSpec(d.source.Locate("hosts", "process " + p.name + " uses bus memory but topic " + topic +
                                                            " has peers in other processes; give it a DDS bus"));
           }

@@ -36,8 +36,16 @@ TEST(Identify, DistributedAndInProcessGiveTheSameNumbersToTheBit) {
   ASSERT_EQ(ja["points"].size(), 5u);
   EXPECT_EQ(ja["points"], jb["points"]);  // every S, T, L, coherence and harmonic, exactly
   EXPECT_EQ(ja["crossover_hz"], jb["crossover_hz"]);
-  for (const char* f : {"/identification.csv", "/identification.svg", "/identifier.yaml", "/loop.csv"})
+  for (const char* f : {"/identification.csv", "/identification.svg", "/identifier.yaml", "/loop.csv", "/launch.json"})
     EXPECT_TRUE(fs::exists(a + f)) << f;
+  // The identifier published every line on frequency_response as it completed, with the very T.
+  std::ifstream launch_in(a + "/launch.json");
+  const auto launch = nlohmann::json::parse(launch_in);
+  ASSERT_EQ(launch["frequency_response"].size(), 5u) << launch.dump(2);
+  for (size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(launch["frequency_response"][i]["index"].get<size_t>(), i);
+    EXPECT_EQ(launch["frequency_response"][i]["t"], ja["points"][i]["t"]) << i;
+  }
   // The reset loop against its describing function: within 1.5 dB where y moves more than a count.
   for (const auto& pt : ja["points"]) {
     if (pt["coherence"].get<double>() < 0.99) continue;

@@ -26,7 +26,8 @@ int Guard(const std::string& command, const std::function<int()>& body) {
   }
 }
 
-int RunSelf(const std::vector<std::string>& args, std::string* out, std::string* err) {
+int RunSelf(const std::vector<std::string>& args, std::string* out, std::string* err,
+            const std::function<void(const std::string&)>& on_stderr) {
   char path[4096];
   const ssize_t n = readlink("/proc/self/exe", path, sizeof(path) - 1);
   if (n <= 0) throw std::runtime_error("cannot find the crest executable (/proc/self/exe)");
@@ -65,6 +66,7 @@ int RunSelf(const std::vector<std::string>& args, std::string* out, std::string*
         --open_fds;
       } else {
         (&f == &fds[0] ? o : e).append(buffer, static_cast<size_t>(got));
+        if (&f == &fds[1] && on_stderr) on_stderr(std::string(buffer, static_cast<size_t>(got)));
       }
     }
   }

@@ -35,7 +35,9 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code);
 
 // Runs this crest executable with args (no shell), stdout captured into *out, stderr into
 // *err when given (else discarded). Returns the exit status (or 128 + signal).
-int RunSelf(const std::vector<std::string>& args, std::string* out, std::string* err = nullptr);
+// on_stderr, when given, sees stderr as it arrives (for passing progress through).
+int RunSelf(const std::vector<std::string>& args, std::string* out, std::string* err = nullptr,
+            const std::function<void(const std::string&)>& on_stderr = {});
 
 // Frequencies from "--eval-hz 1,10,100": positive and finite, or InvalidSpec naming the option.
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option);

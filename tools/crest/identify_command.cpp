@@ -8,6 +8,8 @@
 // crest simulate's loop. In lockstep both give the same numbers to the bit. Writes
 // identification.csv, identification.json and identification.svg (measured points against the
 // describing-function prediction of the controller file) to --out.
+#include <unistd.h>
+
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -106,9 +108,25 @@ std::vector<loop::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& o
                                 "--run-dir", out.string(), "--record", (out / "loop.csv").string(), "--json"};
   if (!o.bus.empty()) args.insert(args.end(), {"--bus", o.bus});
   if (o.domain >= 0) args.insert(args.end(), {"--domain", std::to_string(o.domain)});
+  // Progress and each line as it is identified, on a terminal: the launcher's own lines, passed on.
+  std::function<void(const std::string&)> progress;
+  std::string pending;
+  if (isatty(2) && !o.json) {
+    args.push_back("--progress");
+    progress = [&pending](const std::string& chunk) {
+      pending += chunk;
+      for (size_t end; (end = pending.find_first_of("\r\n")) != std::string::npos;) {
+        const std::string line = pending.substr(0, end + 1);
+        pending.erase(0, end + 1);
+        if (line.rfind("crest launch: ", 0) == 0) std::cerr << line << std::flush;
+      }
+    };
+  }
   std::string stdout_text, stderr_text;
-  const int status = RunSelf(args, &stdout_text, &stderr_text);
+  const int status = RunSelf(args, &stdout_text, &stderr_text, progress);
+  if (progress) std::cerr << "\n";
   io::WriteFileAtomically(out / "launch.log", stderr_text);
+  io::WriteFileAtomically(out / "launch.json", stdout_text);
   const nlohmann::json summary = nlohmann::json::parse(stdout_text, nullptr, false);
   if (status != 0 || !summary.is_object() || !summary.value("ok", false)) {
     throw std::runtime_error("the distributed run failed" +
@@ -248,7 +266,16 @@ int RunIdentify(IdentifyOptions o) {
     j["excitation_s"] = static_cast<double>(e.end_k() - plan.start_k) / setup.sample_rate_hz;
     points = IdentifyDistributed(o, *spec, p, e.end_k(), out);
   } else {
-    const loop::Identification id = loop::IdentifyInProcess(setup, p, o.estimator == "welch");
+    std::function<void(double)> progress;
+    if (isatty(2) && !o.json) {
+      progress = [t0](double fraction) {
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::cerr << "crest identify: " << static_cast<int>(100.0 * fraction) << " %, about "
+                  << static_cast<int>(std::ceil(elapsed * (1.0 - fraction) / std::max(fraction, 1e-9))) << " s left   \r" << std::flush;
+      };
+    }
+    const loop::Identification id = loop::IdentifyInProcess(setup, p, o.estimator == "welch", progress);
+    if (progress) std::cerr << "\n";
     j["run"] = "in-process";
     j["excitation_s"] = id.excitation_s;
     points = id.points;

@@ -33,6 +33,7 @@ struct LaunchOptions {
   std::string host;
   std::string bus;
   std::string params;
+  bool progress = false;
   double duration_s = 0.0;
   std::string record;
   int domain = -1;
@@ -122,6 +123,7 @@ int RunLaunch(const LaunchOptions& o) {
   auto signals = b->CreateSubscriber<messages::LoopSignals>();
   auto statuses = b->CreateSubscriber<messages::ComponentStatus>();
   auto answers = b->CreateSubscriber<messages::ConfigStatus>();
+  auto responses = b->CreateSubscriber<messages::FrequencyResponse>();
   auto status_out = b->CreatePublisher<messages::ComponentStatus>();
   auto config_out = b->CreatePublisher<messages::ControllerConfig>();
   if (update) {
@@ -159,6 +161,7 @@ int RunLaunch(const LaunchOptions& o) {
   std::map<std::string, uint8_t> states;
   std::map<std::string, messages::ComponentStatus> last_status_of;
   nlohmann::json config_answers = nlohmann::json::array();
+  nlohmann::json frequency_response = nlohmann::json::array();
   uint64_t next_k = 0, recorded = 0, first_block = 0;
   Clock::time_point first_block_at{}, last_block_at{};
   int exit_code = kOk;
@@ -189,6 +192,15 @@ int RunLaunch(const LaunchOptions& o) {
     while (statuses.Take(s) == transport::ReadStatus::kNew) {
       states[messages::Text(s.name)] = s.state;
       last_status_of[messages::Text(s.name)] = s;
+    }
+    messages::FrequencyResponse fr;
+    while (responses.Take(fr) == transport::ReadStatus::kNew) {
+      frequency_response.push_back({{"index", fr.index}, {"frequency_hz", fr.frequency_hz}, {"s", {fr.s_re, fr.s_im}},
+                                    {"t", {fr.t_re, fr.t_im}}, {"l", {fr.l_re, fr.l_im}}, {"coherence", fr.coherence}});
+      if (!o.json || o.progress) {
+        std::cerr << "crest launch: line " << fr.index << " at " << fr.frequency_hz << " Hz: |T| "
+                  << 20.0 * std::log10(std::hypot(fr.t_re, fr.t_im)) << " dB, coherence " << fr.coherence << "\n";
+      }
     }
     messages::ConfigStatus a;
     while (answers.Take(a) == transport::ReadStatus::kNew) {
@@ -232,13 +244,28 @@ int RunLaunch(const LaunchOptions& o) {
       exit_code = kFailure;
       break;
     }
-    if (!o.json && Clock::now() - last_print > 1s) {
-      std::cerr << "crest launch: " << next_k << " / " << samples << " samples\r" << std::flush;
+    if ((!o.json || o.progress) && Clock::now() - last_print > 1s) {
+      // Time left from the rate so far (lockstep runs as fast as the processes go).
+      const double elapsed = std::chrono::duration<double>(Clock::now() - first_block_at).count();
+      const double left = next_k > 0 ? elapsed * static_cast<double>(samples - std::min(next_k, samples)) / static_cast<double>(next_k) : 0.0;
+      std::cerr << "crest launch: " << next_k << " / " << samples << " samples, " << static_cast<int>(100.0 * static_cast<double>(next_k) / static_cast<double>(samples))
+                << " %" << (next_k > 0 ? ", about " + std::to_string(static_cast<int>(std::ceil(left))) + " s left" : std::string()) << "   \r"
+                << std::flush;
       last_print = Clock::now();
     }
     std::this_thread::sleep_for(2ms);
   }
   if (record) record->Flush();
+  // The identifier publishes its last lines just before it reports finished, on another topic:
+  // give them a moment to arrive.
+  for (const auto until = Clock::now() + 150ms; exit_code == kOk && Clock::now() < until;) {
+    messages::FrequencyResponse fr;
+    while (responses.Take(fr) == transport::ReadStatus::kNew) {
+      frequency_response.push_back({{"index", fr.index}, {"frequency_hz", fr.frequency_hz}, {"s", {fr.s_re, fr.s_im}},
+                                    {"t", {fr.t_re, fr.t_im}}, {"l", {fr.l_re, fr.l_im}}, {"coherence", fr.coherence}});
+    }
+    std::this_thread::sleep_for(5ms);
+  }
   // Stop every process still running and wait for it.
   for (Child& c : children)
     if (!c.exited) kill(c.pid, SIGTERM);
@@ -273,6 +300,7 @@ int RunLaunch(const LaunchOptions& o) {
                                   {"samples_per_s", static_cast<double>(recorded) / wall}, {"run_s", run_s},
                                   {"run_samples_per_s", run_rate},
                                   {"record", o.record}, {"processes", processes}, {"config_status", config_answers},
+                                  {"frequency_response", frequency_response},
                                   {"ok", exit_code == kOk}, {"failure", failure.empty() ? nlohmann::json() : nlohmann::json(failure)}};
   if (o.json) {
     std::cout << summary.dump(2) << "\n";
@@ -305,6 +333,7 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--host", o->host, "which host of the deploy file this is");
   cmd->add_option("--bus", o->bus, "bus for every process (fastdds, cyclonedds) or per process: name=bus,...");
   cmd->add_option("--params", o->params, "another parameter file per component: kind=file,...");
+  cmd->add_flag("--progress", o->progress, "progress and identified lines on stderr, also with --json");
   cmd->add_option("--duration-s", o->duration_s, "run length (default: the deploy file's)");
   cmd->add_option("--record", o->record, "write the loop signals (k, r, y, n, e, u, reset) to this CSV");
   cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)");
