@@ -30,7 +30,7 @@ void FrequencyIdentifier::Configure(runtime::ComponentContext& ctx) {
   nlohmann::json lines = nlohmann::json::array();
   for (const loop::PlanLine& l : loop::PlanLines(excitation_, plan_)) {
     lines.push_back({{"frequency_hz", l.frequency_hz}, {"period_samples", l.period_samples}, {"measure_start_k", l.measure_start_k},
-                     {"measure_samples", l.measure_samples}, {"cycles_per_segment", l.cycles_per_segment}});
+                     {"measure_samples", l.measure_samples}, {"cycles_per_segment", l.cycles_per_segment}, {"shared", l.shared}});
   }
   const nlohmann::json plan = {{"method", params_.method}, {"plan_id", plan_.plan_id}, {"start_k", plan_.start_k},
                                {"end_k", excitation_.end_k()}, {"amplitude_m", plan_.amplitude_m},

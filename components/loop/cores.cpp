@@ -83,9 +83,11 @@ double ActuatorCore::Safe() noexcept {
 
 namespace {
 
-double SineOfLine(const messages::ExcitationPlan& plan, int line, int64_t m, int64_t period) {
+// Line `line` at sample m of its segment of `period` samples holding `cycles` of its cycles; the
+// phase index is reduced in integers so that every segment is the same to the bit.
+double SineOfLine(const messages::ExcitationPlan& plan, int line, int64_t m, int64_t period, int64_t cycles) {
   return plan.amplitude_m * plan.amplitude_scale[line] *
-         std::sin(kTwoPi * static_cast<double>(m) / static_cast<double>(period) + plan.phase_rad[line]);
+         std::sin(kTwoPi * static_cast<double>((cycles * m) % period) / static_cast<double>(period) + plan.phase_rad[line]);
 }
 
 }  // namespace
@@ -142,11 +144,23 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
   lines_ = static_cast<int>(plan.lines);
   uint64_t at = plan.start_k;
   for (int i = 0; i < lines_; ++i) {
-    const double samples = sample_rate_hz / plan.frequency_hz[i];
-    period_[i] = std::llround(samples);
-    if (period_[i] < 2 || std::abs(samples - static_cast<double>(period_[i])) > 1e-9 * samples) {
-      throw InvalidSpec("excitation plan line " + std::to_string(i) + ": " + FormatNumber(plan.frequency_hz[i]) +
-                        " Hz is not a whole number of samples per period at " + FormatNumber(sample_rate_hz) + " Hz");
+    if (plan.period_samples > 0) {
+      // A linear grid: every line is a whole number of cycles in a segment of period_samples.
+      period_[i] = static_cast<int64_t>(plan.period_samples);
+      const double cycles = plan.frequency_hz[i] * static_cast<double>(period_[i]) / sample_rate_hz;
+      cycles_[i] = std::llround(cycles);
+      if (cycles_[i] < 1 || 2 * cycles_[i] >= period_[i] || std::abs(cycles - static_cast<double>(cycles_[i])) > 1e-6) {
+        throw InvalidSpec("excitation plan line " + std::to_string(i) + ": " + FormatNumber(plan.frequency_hz[i]) +
+                          " Hz is not a whole number of cycles in " + std::to_string(period_[i]) + " samples below Nyquist");
+      }
+    } else {
+      const double samples = sample_rate_hz / plan.frequency_hz[i];
+      period_[i] = std::llround(samples);
+      cycles_[i] = 1;
+      if (period_[i] < 2 || std::abs(samples - static_cast<double>(period_[i])) > 1e-9 * samples) {
+        throw InvalidSpec("excitation plan line " + std::to_string(i) + ": " + FormatNumber(plan.frequency_hz[i]) +
+                          " Hz is not a whole number of samples per period at " + FormatNumber(sample_rate_hz) + " Hz");
+      }
     }
     start_[i] = at;
     const uint32_t settle = plan.line_settle_cycles[i] > 0 ? plan.line_settle_cycles[i] : plan.settle_cycles;
@@ -159,7 +173,7 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
     table_offset_[i] = -1;
     if (period_[i] > kMaxTablePeriod) continue;
     table_offset_[i] = static_cast<int64_t>(table_.size());
-    for (int64_t m = 0; m < period_[i]; ++m) table_.push_back(SineOfLine(plan, i, m, period_[i]));
+    for (int64_t m = 0; m < period_[i]; ++m) table_.push_back(SineOfLine(plan, i, m, period_[i], cycles_[i]));
   }
   end_k_ = at;
 }
@@ -181,7 +195,7 @@ double Excitation::At(uint64_t k) const noexcept {
   // The phase index in whole samples keeps every period identical to the last bit. (The division
   // is off the loop's critical path; a cursor advanced sample by sample measured slower.)
   const int64_t m = static_cast<int64_t>(k - start_[i]) % period_[i];
-  return table_offset_[i] >= 0 ? table_[static_cast<size_t>(table_offset_[i] + m)] : SineOfLine(plan_, i, m, period_[i]);
+  return table_offset_[i] >= 0 ? table_[static_cast<size_t>(table_offset_[i] + m)] : SineOfLine(plan_, i, m, period_[i], cycles_[i]);
 }
 
 messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
@@ -193,14 +207,22 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sampl
   plan.lines = static_cast<uint32_t>(p.frequencies_hz.size());
   plan.settle_cycles = static_cast<uint32_t>(p.settle_cycles);
   plan.measure_cycles = static_cast<uint32_t>(p.measure_cycles);
+  // A linear grid (base_hz > 0): segments of one period of the base, line i a whole number of
+  // cycles in it, so that its harmonics are lines of the grid too.
+  const double base_period = p.base_hz > 0.0 ? std::max(2.0, std::round(sample_rate_hz / p.base_hz)) : 0.0;
+  plan.period_samples = static_cast<uint64_t>(base_period);
   for (size_t i = 0; i < p.frequencies_hz.size(); ++i) {
     const double period = std::max(2.0, std::round(sample_rate_hz / p.frequencies_hz[i]));
-    plan.frequency_hz[i] = sample_rate_hz / period;  // snapped: a whole number of samples per period
+    // Snapped: a whole number of samples per period, or of cycles per base period.
+    plan.frequency_hz[i] = base_period > 0.0 ? std::max(1.0, std::round(p.frequencies_hz[i] * base_period / sample_rate_hz)) *
+                                                   sample_rate_hz / base_period
+                                             : sample_rate_hz / period;
     plan.amplitude_scale[i] = 1.0;
     plan.phase_rad[i] = 0.0;
     // Whole cycles, and at least settle_s / measure_s of time: a fixed number of cycles would leave
     // the high lines milliseconds for the loop's slow transients to die out.
-    const double f = plan.frequency_hz[i];
+    // (On a linear grid the counts are of base periods.)
+    const double f = base_period > 0.0 ? sample_rate_hz / base_period : plan.frequency_hz[i];
     plan.line_settle_cycles[i] = static_cast<uint32_t>(std::max<double>(p.settle_cycles, std::ceil(p.settle_s * f - 1e-9)));
     plan.line_measure_cycles[i] = static_cast<uint32_t>(std::max<double>(p.measure_cycles, std::ceil(p.measure_s * f - 1e-9)));
   }

@@ -118,7 +118,7 @@ class Excitation {
   // of the multisine), the line's cycles per segment (stepped 1, multisine k_i), the first sample
   // of its measurement and its length (whole segments).
   int64_t period_samples(int line) const { return multisine_ ? plan_.period_samples : period_[line]; }
-  int64_t cycles_per_segment(int line) const { return multisine_ ? bins_[line] : 1; }
+  int64_t cycles_per_segment(int line) const { return multisine_ ? bins_[line] : cycles_[line]; }
   uint64_t measure_start(int line) const {
     return multisine_ ? plan_.start_k + plan_.discard_periods * plan_.period_samples : start_[line] + settle_samples_[line];
   }
@@ -148,7 +148,8 @@ class Excitation {
   std::array<int64_t, messages::kMaxPlanLines> bins_{};  // multisine: k_i
   std::vector<double> table_;
   std::array<int64_t, messages::kMaxPlanLines> table_offset_{};  // -1: no table
-  std::array<int64_t, messages::kMaxPlanLines> period_{};
+  std::array<int64_t, messages::kMaxPlanLines> period_{};  // stepped: samples per segment
+  std::array<int64_t, messages::kMaxPlanLines> cycles_{};  // stepped: cycles per segment (1 unless on a linear grid)
   std::array<uint64_t, messages::kMaxPlanLines> start_{}, settle_samples_{}, measure_samples_{};
   uint64_t end_k_ = 0;
 };

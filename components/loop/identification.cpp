@@ -43,6 +43,7 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
     p.measure_start_k = get("measure_start_k").get<uint64_t>();
     p.measure_samples = get("measure_samples").get<uint64_t>();
     if (l.contains("cycles_per_segment")) p.cycles_per_segment = get("cycles_per_segment").get<int64_t>();
+    if (l.contains("shared")) p.shared = l["shared"].is_boolean() && l["shared"].get<bool>();
     if (p.period_samples < 2 || p.measure_samples == 0 || p.measure_samples % static_cast<uint64_t>(p.period_samples) != 0 ||
         p.cycles_per_segment < 1) {
       throw InvalidSpec(file.string() + ": lines[" + std::to_string(i) + "]: the measurement must be whole periods");
@@ -64,13 +65,13 @@ std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::Ex
       const int64_t bin = std::max<int64_t>(1, std::llround(plan.frequency_hz[i] * static_cast<double>(period) / fs));
       if (!lines.empty() && lines.back().cycles_per_segment == bin) continue;
       lines.push_back({static_cast<double>(bin) * fs / static_cast<double>(period), period, excitation.sweep_measure_start(),
-                       static_cast<uint64_t>(plan.periods - plan.discard_periods) * static_cast<uint64_t>(period), bin});
+                       static_cast<uint64_t>(plan.periods - plan.discard_periods) * static_cast<uint64_t>(period), bin, true});
     }
     return lines;
   }
   for (int i = 0; i < excitation.lines(); ++i) {
     lines.push_back({plan.frequency_hz[i], excitation.period_samples(i), excitation.measure_start(i), excitation.measure_samples(i),
-                     excitation.cycles_per_segment(i)});
+                     excitation.cycles_per_segment(i), excitation.multisine()});
   }
   return lines;
 }
@@ -116,11 +117,13 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
       yy += std::norm(ym);
     }
     p.coherence = nn > 0.0 && yy > 0.0 ? std::norm(cross) / (nn * yy) : 0.0;
-    for (int h = 0; h < 3 && per_segment == 1; ++h) {
+    for (int h = 0; h < 3 && !line.shared; ++h) {
       const int harmonic = 3 + 2 * h;
       // A harmonic at or above Nyquist has no bin of its own.
       p.y_harmonics[static_cast<size_t>(h)] =
-          harmonic * 2 < line.period_samples ? std::abs(crone::SineAmplitude(y, segments, harmonic)) / std::abs(p.y) : 0.0;
+          harmonic * per_segment * 2 < line.period_samples
+              ? std::abs(crone::SineAmplitude(y, segments * per_segment, harmonic)) / std::abs(p.y)
+              : 0.0;
     }
     points.push_back(p);
   }

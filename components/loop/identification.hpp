@@ -30,6 +30,7 @@ struct PlanLine {
   uint64_t measure_start_k = 0;
   uint64_t measure_samples = 0;   // whole segments
   int64_t cycles_per_segment = 1;
+  bool shared = false;  // other lines play at the same time (multisine, sweep): no harmonics of its own
 };
 // Throws InvalidSpec naming the file and the key.
 std::vector<PlanLine> ReadPlan(const std::filesystem::path& file);

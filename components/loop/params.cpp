@@ -181,6 +181,8 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     p.settle_cycles = m.Integer("settle_cycles", p.settle_cycles);
     p.measure_cycles = m.Integer("measure_cycles", p.measure_cycles);
     Require(m, "measure_cycles", p.measure_cycles >= 1 && p.settle_cycles >= 0, "needs measure_cycles >= 1, settle_cycles >= 0");
+    p.base_hz = m.Number("base_hz", p.base_hz);
+    Require(m, "base_hz", p.base_hz >= 0.0, "must be >= 0 (0: no linear grid)");
     p.settle_s = m.Number("settle_s", p.settle_s);
     Require(m, "settle_s", p.settle_s >= 0.0, "must be >= 0");
     p.measure_s = m.Number("measure_s", p.measure_s);

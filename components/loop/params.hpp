@@ -78,6 +78,7 @@ struct IdentifierParams {
   double amplitude_m = 1e-7;
   int settle_cycles = 10;        // per line at least this many whole periods, discarded
   int measure_cycles = 10;       // and measured
+  double base_hz = 0.0;          // stepped: > 0 for a linear grid, lines whole multiples of it
   double settle_s = 0.0;         // and at least this long (s), in whole periods
   double measure_s = 0.0;
   int periods = 6;               // multisine: periods in all; sweep: sweeps in all

@@ -86,6 +86,17 @@ TEST(Identify, ASweepAlsoGivesTheSameNumbersDistributedAndInProcess) {
   }
 }
 
+// A linear grid f_k = k f_1: a line's odd harmonics are lines of the grid too.
+TEST(Identify, ALinearGridPutsTheHarmonicsOnLines) {
+  const std::string dir = crest::test::TempDir("identify_linear");
+  const auto r = Crest("identify " + kDesign + " --grid linear --f-min-hz 50 --points 7 --settle-s 0.05 --png --json --out " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["points"].size(), 7u);
+  for (size_t i = 0; i < 7; ++i) EXPECT_DOUBLE_EQ(j["points"][i]["frequency_hz"].get<double>(), 50.0 * static_cast<double>(i + 1));
+  EXPECT_TRUE(fs::exists(dir + "/identification.png"));
+}
+
 TEST(Identify, ADesignConfigRunsInProcess) {
   const std::string dir = crest::test::TempDir("identify_design");
   const auto r = Crest("identify " + kDesign + " --f-min-hz 5 --f-max-hz 500 --points 4 --settle-s 0.05 --json --out " + dir);
@@ -112,6 +123,7 @@ TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
   refused(kDesign + " --method multisine --periods 2 --discard-periods 2", "periods");
   refused(kDesign + " --points 1", "--points 1");
   refused(kDesign + " --f-min-hz 1 --f-max-hz 1000 --points 4", "at least 2 points per decade");
+  refused(kDesign + " --method multisine --f-min-hz 10 --f-max-hz 30 --points 8", "do not fit a period");
   refused(kDesign + " --f-min-hz 0", "--f-min-hz 0");
 }
 

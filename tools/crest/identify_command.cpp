@@ -48,6 +48,8 @@ struct IdentifyOptions {
   double sweep_s = 30.0;
   std::string preset;
   std::string estimator = "dft";
+  std::string grid = "log";
+  bool png = false;
   double start_s = -1.0;  // default: after the deployment's reference burst, else 0
   bool in_process = false;
   std::string bus;
@@ -92,7 +94,7 @@ std::string IdentifierYaml(const loop::IdentifierParams& p) {
     << "\ndiscard_periods: " << p.discard_periods << "\nfrequencies_hz: [";
   for (size_t i = 0; i < p.frequencies_hz.size(); ++i) y << (i ? ", " : "") << p.frequencies_hz[i];
   y << "]\nsweep_s: " << p.sweep_s << "\nsweep_law: " << (p.sweep_log ? "log" : "linear") << "\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
-    << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
+    << "\nbase_hz: " << p.base_hz << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
   return y.str();
 }
 
@@ -139,7 +141,7 @@ std::vector<loop::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& o
 }
 
 void WriteOutputs(const fs::path& out, const std::vector<loop::SteppedSinePoint>& points,
-                  const std::function<Complex(double)>& predicted, nlohmann::json& j) {
+                  const std::function<Complex(double)>& predicted, bool png, nlohmann::json& j) {
   std::ostringstream csv;
   csv << "f_hz,abs_s_db,arg_s_deg,abs_t_db,arg_t_deg,abs_l_db,arg_l_deg,coherence,h3_pct,h5_pct,h7_pct\n" << std::setprecision(10);
   for (const auto& p : points) {
@@ -184,6 +186,7 @@ void WriteOutputs(const fs::path& out, const std::vector<loop::SteppedSinePoint>
     fig.panels[1].series.insert(fig.panels[1].series.begin(), {sa, ta, la});
   }
   plot::Render(fig, out / "identification.svg");
+  if (png) plot::Render(fig, out / "identification.png");
 }
 
 int RunIdentify(IdentifyOptions o) {
@@ -222,9 +225,10 @@ int RunIdentify(IdentifyOptions o) {
     setup = components::SetupFromDesign(o.file);
   }
 
+  if (o.grid != "log" && o.grid != "linear") throw InvalidSpec("--grid " + o.grid + ": log or linear");
   // A grid too sparse to see a resonance or read a margin off is refused (a multisine or sweep is
   // estimated at these frequencies too).
-  if (o.f_min_hz > 0.0 && o.f_max_hz > o.f_min_hz && o.points >= 2) {
+  if (o.grid == "log" && o.f_min_hz > 0.0 && o.f_max_hz > o.f_min_hz && o.points >= 2) {
     const double decades = std::log10(o.f_max_hz / o.f_min_hz);
     if (static_cast<double>(o.points) < 2.0 * decades) {
       throw InvalidSpec("--points " + std::to_string(o.points) + " over " + FormatNumber(decades) +
@@ -237,7 +241,15 @@ int RunIdentify(IdentifyOptions o) {
   p.discard_periods = o.discard_periods;
   p.sweep_s = o.sweep_s;
   p.sweep_log = true;
-  p.frequencies_hz = loop::LogGrid(o.f_min_hz, o.f_max_hz, o.points);
+  if (o.grid == "linear") {
+    // f_k = k f_min: the harmonics 3, 5, 7 of a line fall on lines of the grid.
+    if (!(o.f_min_hz > 0.0) || o.points < 2) throw InvalidSpec("--grid linear needs --f-min-hz > 0 and --points >= 2");
+    p.frequencies_hz.clear();
+    for (int k = 1; k <= o.points; ++k) p.frequencies_hz.push_back(k * o.f_min_hz);
+    if (p.method == "stepped") p.base_hz = o.f_min_hz;
+  } else {
+    p.frequencies_hz = loop::LogGrid(o.f_min_hz, o.f_max_hz, o.points);
+  }
   p.amplitude_m = o.amplitude_m;
   p.settle_cycles = o.cycles;
   p.measure_cycles = o.cycles;
@@ -247,6 +259,17 @@ int RunIdentify(IdentifyOptions o) {
   else p.start_s = setup.controller.reference.duration_s > 0.0 ? setup.controller.reference.duration_s + 0.05 : 0.0;
   p.output = "identifier_raw.csv";
   CheckExcitation(setup, p);
+  if (p.method == "multisine") {
+    // Every line needs a bin of its own in the period 1 / f_min: two that share one cannot both be
+    // measured, and the plan would silently drop one.
+    const messages::ExcitationPlan plan = loop::MultisinePlan(p, setup.sample_rate_hz, 1);
+    if (plan.lines != p.frequencies_hz.size()) {
+      const double spacing = setup.sample_rate_hz / static_cast<double>(plan.period_samples);
+      throw InvalidSpec("--method multisine: " + std::to_string(p.frequencies_hz.size()) + " lines do not fit a period of 1 / " +
+                        FormatNumber(spacing) + " Hz: only " + std::to_string(plan.lines) + " distinct bins " + FormatNumber(spacing) +
+                        " Hz apart; use fewer --points or a lower --f-min-hz; nothing was injected");
+    }
+  }
 
   const fs::path out = o.out;
   fs::create_directories(out);
@@ -287,7 +310,7 @@ int RunIdentify(IdentifyOptions o) {
   } catch (const InvalidSpec&) {
   }
   j["points"] = nlohmann::json::array();
-  WriteOutputs(out, points, predicted, j);
+  WriteOutputs(out, points, predicted, o.png, j);
   const loop::LoopMargins m = loop::MarginsFromPoints(points);
   j["crossover_hz"] = m.crossover_hz ? nlohmann::json(*m.crossover_hz) : nlohmann::json();
   j["phase_margin_deg"] = m.phase_margin_deg ? nlohmann::json(*m.phase_margin_deg) : nlohmann::json();
@@ -340,7 +363,9 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--discard-periods", o->discard_periods, "multisine, sweep: the first ones, to settle (default 2)");
   cmd->add_option("--f-min-hz", o->f_min_hz, "lowest line (default 1)");
   cmd->add_option("--f-max-hz", o->f_max_hz, "highest line (default 2500)");
-  cmd->add_option("--points", o->points, "lines, log-spaced (default 20)");
+  cmd->add_option("--points", o->points, "lines (default 20)");
+  cmd->add_option("--grid", o->grid, "log (f_min .. f_max, default) or linear (f_k = k f_min: harmonics on lines)");
+  cmd->add_flag("--png", o->png, "also write identification.png");
   cmd->add_option("--amplitude-m", o->amplitude_m, "excitation amplitude at the sensor (default 1e-7)");
   cmd->add_option("--cycles", o->cycles, "settle and measure periods per line, at least (default 4)");
   cmd->add_option("--settle-s", o->settle_s, "settle time per line, at least (default 0.3 s)");
