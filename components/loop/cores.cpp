@@ -281,6 +281,11 @@ messages::ExcitationPlan ExcitationPlanFor(const IdentifierParams& p, double sam
 }
 
 Reference::Reference(const ReferenceParams& params, double sample_rate_hz) : p_(params), fs_(sample_rate_hz) {
+  if (p_.kind == ReferenceKind::kScan) {
+    scan_ = Trajectory::TriangularScan(p_.amplitude_m, p_.cycles,
+                                       {p_.velocity_m_s, p_.acceleration_m_s2, p_.jerk_m_s3, p_.snap_m_s4}, p_.dwell_s);
+    return;
+  }
   if (p_.kind != ReferenceKind::kSine || !(p_.frequency_hz > 0.0)) return;
   const double samples = fs_ / p_.frequency_hz;
   const double period = std::round(samples);
@@ -296,6 +301,7 @@ double Reference::At(uint64_t k) const noexcept {
     case ReferenceKind::kNone: return 0.0;
     case ReferenceKind::kConstant: return p_.position_m;
     case ReferenceKind::kStep: return t >= p_.at_s ? p_.amplitude_m : 0.0;
+    case ReferenceKind::kScan: return scan_.At(t).position;
     case ReferenceKind::kSine:
       if (!sine_.empty()) return sine_[static_cast<size_t>(k % sine_.size())];
       return p_.amplitude_m * std::sin(kTwoPi * p_.frequency_hz * t);
@@ -303,8 +309,11 @@ double Reference::At(uint64_t k) const noexcept {
   return 0.0;
 }
 
+MotionState Reference::ScanAt(double t) const noexcept { return p_.kind == ReferenceKind::kScan ? scan_.At(t) : MotionState{}; }
+
 ControllerCore::ControllerCore(const ControllerParams& params, double sample_rate_hz)
-    : reference_(params.reference, sample_rate_hz),
+    : reference_(params.reference, sample_rate_hz), feedforward_(params.feedforward), feedback_(params.feedback),
+      sample_time_s_(1.0 / sample_rate_hz),
       active_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
       next_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
       current_data_(params.controller.controller) {
@@ -337,8 +346,14 @@ LoopSample ControllerCore::Step(uint64_t k, double y) noexcept {
   s.y = y;
   s.n = excitation_->At(k);
   s.e = s.r - (s.y + s.n);
-  s.u = active_->Step(s.e);
-  s.reset = active_->reset_fired();
+  s.u = feedback_ ? active_->Step(s.e) : 0.0;
+  s.reset = feedback_ && active_->reset_fired();
+  if (feedforward_.enabled) {
+    // The held u_k acts over [kT, (k+1)T) after the delay: the scan at the middle of that interval.
+    const MotionState r = reference_.ScanAt(static_cast<double>(k) * sample_time_s_ + feedforward_.advance_s + 0.5 * sample_time_s_);
+    s.u += (feedforward_.mass * r.acceleration + feedforward_.damping * r.velocity + feedforward_.stiffness * r.position) /
+           feedforward_.gain;
+  }
   return s;
 }
 

@@ -11,6 +11,8 @@
 #include <random>
 #include <vector>
 
+#include "loop/trajectory.hpp"
+
 #include "crone/sim/discrete_controller.hpp"
 #include "crone/sim/discrete_plant.hpp"
 #include "loop/params.hpp"
@@ -173,10 +175,13 @@ class Reference {
  public:
   Reference(const ReferenceParams& params, double sample_rate_hz);
   double At(uint64_t k) const noexcept;
+  // The scan's state at time t (zero for the other kinds): for the feedforward.
+  MotionState ScanAt(double t_s) const noexcept;
 
  private:
   ReferenceParams p_;
   double fs_;
+  Trajectory scan_;  // kScan
   // A sine whose period is a whole number of samples (up to Excitation::kMaxTablePeriod) comes from one period
   // tabulated at construction, amplitude * sin(2 pi m / period): libm's sin was 5 % of the loop.
   std::vector<double> sine_;
@@ -207,6 +212,9 @@ class ControllerCore {
  private:
   enum Slot : int { kEmpty, kPending, kApplied };
   Reference reference_;
+  FeedforwardParams feedforward_;
+  bool feedback_ = true;
+  double sample_time_s_ = 0.0;
   std::unique_ptr<Excitation> excitation_, next_excitation_;
   std::atomic<bool> excitation_pending_{false};
   std::unique_ptr<crone::DiscreteResetController> active_, next_;

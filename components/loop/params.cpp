@@ -132,11 +132,59 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
         p.reference.duration_s = r->Number("duration_s", 0.0);
         Require(*r, "frequency_hz", p.reference.frequency_hz > 0.0 && p.reference.frequency_hz < sample_rate_hz / 2,
                 "must be in (0, Nyquist)");
+      } else if (kind == "scan") {
+        ReferenceParams& s = p.reference;
+        s.kind = ReferenceKind::kScan;
+        s.amplitude_m = r->Number("amplitude_m");
+        s.cycles = r->Integer("cycles", 1);
+        s.velocity_m_s = r->Number("velocity_m_s");
+        s.acceleration_m_s2 = r->Number("acceleration_m_s2");
+        s.jerk_m_s3 = r->Number("jerk_m_s3");
+        s.snap_m_s4 = r->Number("snap_m_s4");
+        s.dwell_s = r->Number("dwell_s", 0.0);
+        for (const char* key : {"amplitude_m", "velocity_m_s", "acceleration_m_s2", "jerk_m_s3", "snap_m_s4"}) {
+          Require(*r, key, r->Number(key) > 0.0, "must be positive");
+        }
+        Require(*r, "cycles", s.cycles >= 1, "must be at least 1");
+        Require(*r, "dwell_s", s.dwell_s >= 0.0, "must be >= 0");
       } else {
-        r->Fail("kind", "reference.kind = " + kind + " must be none, constant, step or sine");
+        r->Fail("kind", "reference.kind = " + kind + " must be none, constant, step, sine or scan");
       }
       r->Finish();
     }
+    if (auto f = m.OptionalMap("feedforward")) {
+      // from: plant takes mass, damping, stiffness and gain from the controller's design plant
+      // (gain / (m s^2 + c s + k)) and its delay; from: manual gives them here.
+      const std::string from = f->String("from", "plant");
+      FeedforwardParams& ff = p.feedforward;
+      ff.enabled = true;
+      if (from == "plant") {
+        if (!p.controller.basis) f->Fail("from", "from: plant needs a controller designed from a plant model");
+        const crone::Zpk& plant = p.controller.basis->plant;
+        if (plant.poles().size() != 2 || !plant.zeros().empty()) {
+          f->Fail("from", "from: plant needs a plant gain / (m s^2 + c s + k); give mass, damping, stiffness, gain");
+        }
+        // gain / ((s - p1)(s - p2)) = (gain) / (s^2 - (p1 + p2) s + p1 p2): mass 1 in these units.
+        const crone::Complex p1 = plant.poles()[0], p2 = plant.poles()[1];
+        ff.mass = 1.0;
+        ff.damping = -(p1 + p2).real();
+        ff.stiffness = (p1 * p2).real();
+        ff.gain = plant.gain();
+        ff.advance_s = f->Number("advance_s", plant.delay_s());
+      } else if (from == "manual") {
+        ff.mass = f->Number("mass");
+        ff.damping = f->Number("damping", 0.0);
+        ff.stiffness = f->Number("stiffness", 0.0);
+        ff.gain = f->Number("gain", 1.0);
+        ff.advance_s = f->Number("advance_s", 0.0);
+        Require(*f, "gain", ff.gain != 0.0, "must not be 0");
+      } else {
+        f->Fail("from", "feedforward.from = " + from + " must be plant or manual");
+      }
+      Require(*f, "advance_s", ff.advance_s >= 0.0, "must be >= 0");
+      f->Finish();
+    }
+    p.feedback = m.Boolean("feedback", p.feedback);
     p.excitation_from_identifier = m.Boolean("excitation_from_identifier", p.excitation_from_identifier);
     p.loop_signals_block = m.Integer("loop_signals_block", p.loop_signals_block);
     Require(m, "loop_signals_block", p.loop_signals_block >= 1 && p.loop_signals_block <= messages::kLoopBlockSamples,
