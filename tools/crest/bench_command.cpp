@@ -143,19 +143,7 @@ int RunEcho(const EchoOptions& o) {
 }
 
 // Starts `crest bench echo ...` and returns its pid.
-pid_t StartEcho(const std::vector<std::string>& args) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    static const std::string self = "/proc/self/exe";
-    argv.push_back(const_cast<char*>(self.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(self.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
+pid_t StartEcho(const std::vector<std::string>& args) { return SpawnSelf(args); }
 
 void StopEcho(pid_t pid) {
   kill(pid, SIGTERM);

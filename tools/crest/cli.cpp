@@ -26,6 +26,20 @@ int Guard(const std::string& command, const std::function<int()>& body) {
   }
 }
 
+pid_t SpawnSelf(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    static const std::string self = "/proc/self/exe";
+    argv.push_back(const_cast<char*>(self.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(self.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
 int RunSelf(const std::vector<std::string>& args, std::string* out, std::string* err,
             const std::function<void(const std::string&)>& on_stderr) {
   char path[4096];

@@ -1,6 +1,8 @@
 #pragma once
 // Shared pieces of the crest command line: exit codes and the error guard every command runs in.
 
+#include <sys/types.h>
+
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
@@ -32,6 +34,10 @@ void AddLaunchCommand(CLI::App& app, int* exit_code);
 void AddSimulateCommand(CLI::App& app, int* exit_code);
 void AddReportCommand(CLI::App& app, int* exit_code);
 void AddIdentifyCommand(CLI::App& app, int* exit_code);
+
+// Starts this crest executable with args (no shell, stdout and stderr inherited); returns its pid
+// without waiting (127 is its exit status when it could not be executed).
+pid_t SpawnSelf(const std::vector<std::string>& args);
 
 // Runs this crest executable with args (no shell), stdout captured into *out, stderr into
 // *err when given (else discarded). Returns the exit status (or 128 + signal).

@@ -60,19 +60,6 @@ std::string Describe(int status) {
   return "status " + std::to_string(status);
 }
 
-pid_t Spawn(const std::vector<std::string>& args) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    static const std::string self = "/proc/self/exe";
-    argv.push_back(const_cast<char*>(self.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(self.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
 
 int RunLaunch(const LaunchOptions& o) {
   runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
@@ -155,7 +142,7 @@ int RunLaunch(const LaunchOptions& o) {
     if (o.allow_uncertified) args.push_back("--allow-uncertified");
     if (update && std::find(p.components.begin(), p.components.end(), "reset_controller") != p.components.end())
       args.push_back("--expect-config");
-    children.push_back({p.name, Spawn(args)});
+    children.push_back({p.name, SpawnSelf(args)});
   }
 
   std::map<std::string, uint8_t> states;
