@@ -198,12 +198,22 @@ double Excitation::At(uint64_t k) const noexcept {
   return table_offset_[i] >= 0 ? table_[static_cast<size_t>(table_offset_[i] + m)] : SineOfLine(plan_, i, m, period_[i], cycles_[i]);
 }
 
-messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
+namespace {
+
+// What every plan kind shares: its id, kind, first sample and amplitude.
+messages::ExcitationPlan PlanBase(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id, uint8_t kind) {
   messages::ExcitationPlan plan{};
   plan.plan_id = plan_id;
-  plan.kind = 1;
+  plan.kind = kind;
   plan.start_k = static_cast<uint64_t>(std::llround(p.start_s * sample_rate_hz));
   plan.amplitude_m = p.amplitude_m;
+  return plan;
+}
+
+}  // namespace
+
+messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
+  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, 1);
   plan.lines = static_cast<uint32_t>(p.frequencies_hz.size());
   plan.settle_cycles = static_cast<uint32_t>(p.settle_cycles);
   plan.measure_cycles = static_cast<uint32_t>(p.measure_cycles);
@@ -230,11 +240,7 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sampl
 }
 
 messages::ExcitationPlan MultisinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
-  messages::ExcitationPlan plan{};
-  plan.plan_id = plan_id;
-  plan.kind = 3;
-  plan.start_k = static_cast<uint64_t>(std::llround(p.start_s * sample_rate_hz));
-  plan.amplitude_m = p.amplitude_m;
+  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, 3);
   const double f_min = *std::min_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
   const int64_t n = std::llround(sample_rate_hz / f_min);
   if (n > (int64_t{1} << 22)) {
@@ -258,11 +264,7 @@ messages::ExcitationPlan MultisinePlan(const IdentifierParams& p, double sample_
 }
 
 messages::ExcitationPlan SweepPlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
-  messages::ExcitationPlan plan{};
-  plan.plan_id = plan_id;
-  plan.kind = 2;
-  plan.start_k = static_cast<uint64_t>(std::llround(p.start_s * sample_rate_hz));
-  plan.amplitude_m = p.amplitude_m;
+  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, 2);
   plan.lines = static_cast<uint32_t>(std::min<size_t>(p.frequencies_hz.size(), messages::kMaxPlanLines));
   for (size_t i = 0; i < plan.lines; ++i) plan.frequency_hz[i] = p.frequencies_hz[i];  // where to estimate
   plan.sweep_start_hz = *std::min_element(p.frequencies_hz.begin(), p.frequencies_hz.end());

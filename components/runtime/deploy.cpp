@@ -188,6 +188,19 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
   return d;
 }
 
+transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host, const std::string& participant_name) {
+  transport::BusOptions bus;
+  bus.domain_id = spec.domain_id;
+  bus.partition = spec.partition;
+  bus.qos_dir = spec.qos_dir;
+  bus.mode = spec.mode;
+  bus.sample_rate_hz = spec.sample_rate_hz;
+  bus.deadline_periods = spec.deadline_periods;
+  bus.participant_name = participant_name;
+  bus.network = host.network;
+  return bus;
+}
+
 void OverrideBuses(DeploySpec& spec, const std::string& overrides) {
   if (overrides.empty()) return;
   auto check = [](const std::string& bus) {

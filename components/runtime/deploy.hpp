@@ -78,6 +78,10 @@ DeploySpec LoadDeploy(const std::filesystem::path& file);
 
 // Applies "--bus B" (every process) or "--bus proc=B,proc2=B2" (some processes); throws
 // InvalidSpec for an unknown process or backend.
+// The bus options of a participant on `host` of a deployment (domain, partition, QoS, mode, rate,
+// the host's network); the backend is left to the caller.
+transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host, const std::string& participant_name);
+
 void OverrideBuses(DeploySpec& spec, const std::string& overrides);
 // "kind=file,...": another parameter file for these components (crest identify writes the
 // identifier's). Throws InvalidSpec for an unknown component or a missing file.

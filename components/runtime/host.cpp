@@ -104,15 +104,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     run.with_launcher = o.with_launcher;
     run.run_dir = o.run_dir;
 
-    transport::BusOptions bus;
-    bus.domain_id = deploy.domain_id;
-    bus.partition = deploy.partition;
-    bus.qos_dir = deploy.qos_dir;
-    bus.mode = deploy.mode;
-    bus.sample_rate_hz = deploy.sample_rate_hz;
-    bus.deadline_periods = deploy.deadline_periods;
-    bus.participant_name = "crest:" + process->name;
-    bus.network = host->network;
+    transport::BusOptions bus = BusOptionsFor(deploy, *host, "crest:" + process->name);
     if (process->bus != "memory") {
       bus.backend = process->bus;
       external = transport::Bus::Create(bus);

@@ -96,16 +96,8 @@ int RunLaunch(const LaunchOptions& o) {
     for (const auto& p : h.processes)
       if (launcher_bus.empty() && p.bus != "memory") launcher_bus = p.bus;
   if (launcher_bus.empty()) throw InvalidSpec(o.deploy + ": crest launch needs a DDS bus to observe the run (every process uses memory)");
-  transport::BusOptions bus;
+  transport::BusOptions bus = runtime::BusOptionsFor(spec, *host, "crest:launcher");
   bus.backend = launcher_bus;
-  bus.domain_id = spec.domain_id;
-  bus.partition = spec.partition;
-  bus.qos_dir = spec.qos_dir;
-  bus.mode = spec.mode;
-  bus.sample_rate_hz = spec.sample_rate_hz;
-  bus.deadline_periods = spec.deadline_periods;
-  bus.participant_name = "crest:launcher";
-  bus.network = host->network;
   auto b = transport::Bus::Create(bus);
   auto signals = b->CreateSubscriber<messages::LoopSignals>();
   auto statuses = b->CreateSubscriber<messages::ComponentStatus>();

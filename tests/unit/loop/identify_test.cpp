@@ -97,6 +97,23 @@ IdentifierParams Grid(double f_min, double f_max, int points) {
 double Db(Complex v) { return 20.0 * std::log10(std::abs(v)); }
 double Deg(Complex v) { return crone::RadToDeg(std::arg(v)); }
 
+// The worst disagreement of measured points with the analytic loop, and the lowest coherence.
+struct Agreement {
+  double worst_db = 0.0, worst_deg = 0.0, min_coherence = 1.0;
+};
+Agreement AgainstAnalytic(const std::vector<SteppedSinePoint>& points, const LoopSetup& setup) {
+  const auto loop = DiscreteLinearLoop(setup);
+  Agreement a;
+  for (const auto& pt : points) {
+    const Complex l = loop(2.0 * std::numbers::pi * pt.frequency_hz);
+    const Complex s = 1.0 / (1.0 + l), t = l / (1.0 + l);
+    a.worst_db = std::max({a.worst_db, std::abs(Db(pt.S) - Db(s)), std::abs(Db(pt.T) - Db(t))});
+    a.worst_deg = std::max({a.worst_deg, std::abs(Deg(pt.S / s)), std::abs(Deg(pt.T / t))});
+    a.min_coherence = std::min(a.min_coherence, pt.coherence);
+  }
+  return a;
+}
+
 TEST(IdentifyInProcess, TheLinearLoopMatchesItsAnalyticSAndTFrom1HzTo2500Hz) {
   const LoopSetup setup = LinearLoop();
   const Identification id = IdentifyInProcess(setup, Grid(1.0, 2500.0, 16));
@@ -136,18 +153,11 @@ TEST(IdentifyInProcess, AMultisineMeasuresTheLinearLoopAsWellInAFractionOfTheTim
   const Identification id = IdentifyInProcess(setup, p);
   ASSERT_EQ(id.points.size(), 16u);
   EXPECT_DOUBLE_EQ(id.excitation_s, 6.0);
-  const auto loop = DiscreteLinearLoop(setup);
-  double worst_db = 0.0, worst_deg = 0.0;
-  for (const auto& pt : id.points) {
-    const Complex l = loop(2.0 * std::numbers::pi * pt.frequency_hz);
-    const Complex s = 1.0 / (1.0 + l), t = l / (1.0 + l);
-    worst_db = std::max({worst_db, std::abs(Db(pt.S) - Db(s)), std::abs(Db(pt.T) - Db(t))});
-    worst_deg = std::max({worst_deg, std::abs(Deg(pt.S / s)), std::abs(Deg(pt.T / t))});
-    EXPECT_GT(pt.coherence, 0.99) << pt.frequency_hz << " Hz";
-  }
-  EXPECT_LT(worst_db, 0.1);
-  EXPECT_LT(worst_deg, 0.5);
-  std::cout << "multisine, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << worst_db << " dB, phase " << worst_deg
+  for (const auto& pt : id.points) EXPECT_GT(pt.coherence, 0.99) << pt.frequency_hz << " Hz";
+  const Agreement a = AgainstAnalytic(id.points, setup);
+  EXPECT_LT(a.worst_db, 0.1);
+  EXPECT_LT(a.worst_deg, 0.5);
+  std::cout << "multisine, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << a.worst_db << " dB, phase " << a.worst_deg
             << " deg; excitation " << id.excitation_s << " s\n";
 }
 
@@ -163,20 +173,12 @@ TEST(IdentifyInProcess, ASweepMeasuresTheLinearLoopOverWholeSweeps) {
   const Identification id = IdentifyInProcess(setup, p);
   ASSERT_EQ(id.points.size(), 16u);
   EXPECT_DOUBLE_EQ(id.excitation_s, 60.0);
-  const auto loop = DiscreteLinearLoop(setup);
-  double worst_db = 0.0, worst_deg = 0.0, min_coherence = 1.0;
-  for (const auto& pt : id.points) {
-    const Complex l = loop(2.0 * std::numbers::pi * pt.frequency_hz);
-    const Complex s = 1.0 / (1.0 + l), t = l / (1.0 + l);
-    worst_db = std::max({worst_db, std::abs(Db(pt.S) - Db(s)), std::abs(Db(pt.T) - Db(t))});
-    worst_deg = std::max({worst_deg, std::abs(Deg(pt.S / s)), std::abs(Deg(pt.T / t))});
-    min_coherence = std::min(min_coherence, pt.coherence);
-  }
-  std::cout << "sweep, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << worst_db << " dB, phase " << worst_deg
-            << " deg, min coherence " << min_coherence << "; excitation " << id.excitation_s << " s\n";
-  EXPECT_LT(worst_db, 0.1);
-  EXPECT_LT(worst_deg, 0.5);
-  EXPECT_GT(min_coherence, 0.99);
+  const Agreement a = AgainstAnalytic(id.points, setup);
+  std::cout << "sweep, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << a.worst_db << " dB, phase " << a.worst_deg
+            << " deg, min coherence " << a.min_coherence << "; excitation " << id.excitation_s << " s\n";
+  EXPECT_LT(a.worst_db, 0.1);
+  EXPECT_LT(a.worst_deg, 0.5);
+  EXPECT_GT(a.min_coherence, 0.99);
 }
 
 // The same sweep through Welch's H1 (Hann, half-overlapping 4 s segments), the analyser's way: T is
