@@ -12,4 +12,11 @@ inline std::string FormatNumber(double value) {
   return buf;
 }
 
+// Fixed-point with `digits` decimals, for tables ("480.1").
+inline std::string FormatFixed(double value, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, value);
+  return buf;
+}
+
 }  // namespace crest

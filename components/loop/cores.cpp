@@ -13,6 +13,18 @@ using crone::kTwoPi;
 
 crone::Zpk EmulatedPlant(const EmulatorParams& p) {
   crone::Zpk plant = p.plant;
+  if (p.mass_scale != 1.0) {
+    // gain / (s^2 + c s + k) (monic: the model's mass is 1 in these units) -> gain / (m s^2 + c s + k)
+    // = (gain / m) / (s^2 + (c / m) s + k / m), m = mass_scale. The loader checked the form.
+    const crone::Complex p1 = plant.poles()[0], p2 = plant.poles()[1];
+    const double m = p.mass_scale, half_c = -(p1 + p2).real() / (2.0 * m), k = (p1 * p2).real() / m;
+    const double disc = half_c * half_c - k;
+    const std::vector<crone::Complex> poles =
+        disc >= 0.0 ? std::vector<crone::Complex>{-half_c + std::sqrt(disc), -half_c - std::sqrt(disc)}
+                    : std::vector<crone::Complex>{{-half_c, std::sqrt(-disc)}, {-half_c, -std::sqrt(-disc)}};
+    plant = crone::Zpk(plant.gain() / m, {}, poles, plant.delay_s());
+  }
+  if (p.gain_scale != 1.0) plant = crone::Zpk(plant.gain() * p.gain_scale, plant.zeros(), plant.poles(), plant.delay_s());
   for (const Resonance& r : p.resonances) {
     const double w = crone::HzToRadS(r.frequency_hz), z = r.damping;
     const double wd = w * std::sqrt(std::max(0.0, 1.0 - z * z));

@@ -1,5 +1,9 @@
 #include "loop/params.hpp"
 
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "io/strict_yaml.hpp"
@@ -71,6 +75,16 @@ EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
         p.resonances.push_back({row[0], row[1]});
       }
     }
+    if (auto mm = m.OptionalMap("model_mismatch")) {
+      p.gain_scale = mm->Number("gain_scale", 1.0);
+      Require(*mm, "gain_scale", std::isfinite(p.gain_scale) && p.gain_scale > 0.0, "= " + FormatNumber(p.gain_scale) + " must be positive");
+      p.mass_scale = mm->Number("mass_scale", 1.0);
+      Require(*mm, "mass_scale", std::isfinite(p.mass_scale) && p.mass_scale > 0.0, "= " + FormatNumber(p.mass_scale) + " must be positive");
+      if (p.mass_scale != 1.0 && (p.plant.poles().size() != 2 || !p.plant.zeros().empty())) {
+        mm->Fail("mass_scale", mm->PathOf("mass_scale") + " needs a plant gain / (m s^2 + c s + k) (two poles, no zeros)");
+      }
+      mm->Finish();
+    }
     p.seed = static_cast<uint64_t>(m.Integer("seed", 1));
     return p;
   });
@@ -89,6 +103,78 @@ EncoderParams LoadEncoderParams(const std::filesystem::path& file) {
   });
 }
 
+ReferenceParams ReadReference(StrictMap& r, double sample_rate_hz, const std::string& default_kind) {
+  ReferenceParams p;
+  const std::string kind = r.String("kind", default_kind);
+  if (kind == "none") {
+    p.kind = ReferenceKind::kNone;
+  } else if (kind == "constant") {
+    p.kind = ReferenceKind::kConstant;
+    p.position_m = r.Number("position_m");
+  } else if (kind == "step") {
+    p.kind = ReferenceKind::kStep;
+    p.amplitude_m = r.Number("amplitude_m");
+    p.at_s = r.Number("at_s", 0.0);
+    p.duration_s = r.Number("duration_s", 0.0);
+  } else if (kind == "sine") {
+    p.kind = ReferenceKind::kSine;
+    p.amplitude_m = r.Number("amplitude_m");
+    p.frequency_hz = r.Number("frequency_hz");
+    p.duration_s = r.Number("duration_s", 0.0);
+    Require(r, "frequency_hz", p.frequency_hz > 0.0 && p.frequency_hz < sample_rate_hz / 2, "must be in (0, Nyquist)");
+  } else if (kind == "scan") {
+    p.kind = ReferenceKind::kScan;
+    p.amplitude_m = r.Number("amplitude_m");
+    p.cycles = r.Integer("cycles", 1);
+    p.velocity_m_s = r.Number("velocity_m_s");
+    p.acceleration_m_s2 = r.Number("acceleration_m_s2");
+    p.jerk_m_s3 = r.Number("jerk_m_s3");
+    p.snap_m_s4 = r.Number("snap_m_s4");
+    p.dwell_s = r.Number("dwell_s", 0.0);
+    for (const char* key : {"amplitude_m", "velocity_m_s", "acceleration_m_s2", "jerk_m_s3", "snap_m_s4"}) {
+      Require(r, key, r.Number(key) > 0.0, "must be positive");
+    }
+    Require(r, "cycles", p.cycles >= 1, "must be at least 1");
+    Require(r, "dwell_s", p.dwell_s >= 0.0, "must be >= 0");
+  } else {
+    r.Fail("kind", "reference.kind = " + kind + " must be none, constant, step, sine or scan");
+  }
+  return p;
+}
+
+FeedforwardParams ReadFeedforward(StrictMap& f, const io::ControllerFile& controller) {
+  // from: plant takes mass, damping, stiffness and gain from the controller's design plant
+  // (gain / (m s^2 + c s + k)) and its delay; from: manual gives them here.
+  const std::string from = f.String("from", "plant");
+  FeedforwardParams ff;
+  ff.enabled = true;
+  if (from == "plant") {
+    if (!controller.basis) f.Fail("from", "from: plant needs a controller designed from a plant model");
+    const crone::Zpk& plant = controller.basis->plant;
+    if (plant.poles().size() != 2 || !plant.zeros().empty()) {
+      f.Fail("from", "from: plant needs a plant gain / (m s^2 + c s + k); give mass, damping, stiffness, gain");
+    }
+    // gain / ((s - p1)(s - p2)) = (gain) / (s^2 - (p1 + p2) s + p1 p2): mass 1 in these units.
+    const crone::Complex p1 = plant.poles()[0], p2 = plant.poles()[1];
+    ff.mass = 1.0;
+    ff.damping = -(p1 + p2).real();
+    ff.stiffness = (p1 * p2).real();
+    ff.gain = plant.gain();
+    ff.advance_s = f.Number("advance_s", plant.delay_s());
+  } else if (from == "manual") {
+    ff.mass = f.Number("mass");
+    ff.damping = f.Number("damping", 0.0);
+    ff.stiffness = f.Number("stiffness", 0.0);
+    ff.gain = f.Number("gain", 1.0);
+    ff.advance_s = f.Number("advance_s", 0.0);
+    Require(f, "gain", ff.gain != 0.0, "must not be 0");
+  } else {
+    f.Fail("from", "feedforward.from = " + from + " must be plant or manual");
+  }
+  Require(f, "advance_s", ff.advance_s >= 0.0, "must be >= 0");
+  return ff;
+}
+
 ControllerParams LoadControllerParams(const std::filesystem::path& file, double sample_rate_hz) {
   return WithParams(file, [&](StrictMap& m) {
     ControllerParams p;
@@ -101,11 +187,24 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       p.controller_source = path.string();
     } else {
       const std::filesystem::path path = Relative(file, c.String("design"));
+      io::DesignConfig config = io::LoadDesignConfig(path);
+      // gamma and p replace the design's reset fractions, and the design follows (nu* is redesigned
+      // for the phase margin, then certified): one design config, a family of reset controllers.
+      for (const char* key : {"gamma", "p"}) {
+        if (!c.Has(key)) continue;
+        const double v = c.Number(key);
+        Require(c, key, std::isfinite(v) && v >= 0.0 && v <= 1.0, "= " + FormatNumber(v) + " outside [0, 1]");
+        if (config.reset.strategy == crone::ResetStrategy::kNone) c.Fail(key, c.PathOf(key) + ": " + path.string() + " has no reset (strategy none)");
+        (std::string(key) == "p" ? config.reset.p : config.reset.gamma) = v;
+      }
       // The certificate only (the frequency-domain second opinion is for crest stability).
       crone::CertifyOptions certify;
       certify.frequency_domain = false;
-      p.controller = io::DesignController(io::LoadDesignConfig(path), certify).file;
+      p.controller = io::DesignController(config, certify).file;
       p.controller_source = path.string();
+    }
+    if (has_file && (c.Has("gamma") || c.Has("p"))) {
+      c.Fail(c.Has("p") ? "p" : "gamma", c.PathOf(c.Has("p") ? "p" : "gamma") + " applies to controller.design only (a controller file is already designed)");
     }
     c.Finish();
     if (p.controller.controller.sample_rate_hz != sample_rate_hz) {
@@ -114,74 +213,11 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
                                " Hz, the deployment runs at " + FormatNumber(sample_rate_hz) + " Hz");
     }
     if (auto r = m.OptionalMap("reference")) {
-      const std::string kind = r->String("kind", "none");
-      if (kind == "none") {
-        p.reference.kind = ReferenceKind::kNone;
-      } else if (kind == "constant") {
-        p.reference.kind = ReferenceKind::kConstant;
-        p.reference.position_m = r->Number("position_m");
-      } else if (kind == "step") {
-        p.reference.kind = ReferenceKind::kStep;
-        p.reference.amplitude_m = r->Number("amplitude_m");
-        p.reference.at_s = r->Number("at_s", 0.0);
-        p.reference.duration_s = r->Number("duration_s", 0.0);
-      } else if (kind == "sine") {
-        p.reference.kind = ReferenceKind::kSine;
-        p.reference.amplitude_m = r->Number("amplitude_m");
-        p.reference.frequency_hz = r->Number("frequency_hz");
-        p.reference.duration_s = r->Number("duration_s", 0.0);
-        Require(*r, "frequency_hz", p.reference.frequency_hz > 0.0 && p.reference.frequency_hz < sample_rate_hz / 2,
-                "must be in (0, Nyquist)");
-      } else if (kind == "scan") {
-        ReferenceParams& s = p.reference;
-        s.kind = ReferenceKind::kScan;
-        s.amplitude_m = r->Number("amplitude_m");
-        s.cycles = r->Integer("cycles", 1);
-        s.velocity_m_s = r->Number("velocity_m_s");
-        s.acceleration_m_s2 = r->Number("acceleration_m_s2");
-        s.jerk_m_s3 = r->Number("jerk_m_s3");
-        s.snap_m_s4 = r->Number("snap_m_s4");
-        s.dwell_s = r->Number("dwell_s", 0.0);
-        for (const char* key : {"amplitude_m", "velocity_m_s", "acceleration_m_s2", "jerk_m_s3", "snap_m_s4"}) {
-          Require(*r, key, r->Number(key) > 0.0, "must be positive");
-        }
-        Require(*r, "cycles", s.cycles >= 1, "must be at least 1");
-        Require(*r, "dwell_s", s.dwell_s >= 0.0, "must be >= 0");
-      } else {
-        r->Fail("kind", "reference.kind = " + kind + " must be none, constant, step, sine or scan");
-      }
+      p.reference = ReadReference(*r, sample_rate_hz);
       r->Finish();
     }
     if (auto f = m.OptionalMap("feedforward")) {
-      // from: plant takes mass, damping, stiffness and gain from the controller's design plant
-      // (gain / (m s^2 + c s + k)) and its delay; from: manual gives them here.
-      const std::string from = f->String("from", "plant");
-      FeedforwardParams& ff = p.feedforward;
-      ff.enabled = true;
-      if (from == "plant") {
-        if (!p.controller.basis) f->Fail("from", "from: plant needs a controller designed from a plant model");
-        const crone::Zpk& plant = p.controller.basis->plant;
-        if (plant.poles().size() != 2 || !plant.zeros().empty()) {
-          f->Fail("from", "from: plant needs a plant gain / (m s^2 + c s + k); give mass, damping, stiffness, gain");
-        }
-        // gain / ((s - p1)(s - p2)) = (gain) / (s^2 - (p1 + p2) s + p1 p2): mass 1 in these units.
-        const crone::Complex p1 = plant.poles()[0], p2 = plant.poles()[1];
-        ff.mass = 1.0;
-        ff.damping = -(p1 + p2).real();
-        ff.stiffness = (p1 * p2).real();
-        ff.gain = plant.gain();
-        ff.advance_s = f->Number("advance_s", plant.delay_s());
-      } else if (from == "manual") {
-        ff.mass = f->Number("mass");
-        ff.damping = f->Number("damping", 0.0);
-        ff.stiffness = f->Number("stiffness", 0.0);
-        ff.gain = f->Number("gain", 1.0);
-        ff.advance_s = f->Number("advance_s", 0.0);
-        Require(*f, "gain", ff.gain != 0.0, "must not be 0");
-      } else {
-        f->Fail("from", "feedforward.from = " + from + " must be plant or manual");
-      }
-      Require(*f, "advance_s", ff.advance_s >= 0.0, "must be >= 0");
+      p.feedforward = ReadFeedforward(*f, p.controller);
       f->Finish();
     }
     p.feedback = m.Boolean("feedback", p.feedback);
@@ -248,6 +284,16 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     p.output = m.String("output", p.output);
     return p;
   });
+}
+
+std::string IdentifierParamsYaml(const IdentifierParams& p) {
+  std::ostringstream y;
+  y << std::setprecision(17) << "# written by crest\nmethod: " << p.method << "\nperiods: " << p.periods
+    << "\ndiscard_periods: " << p.discard_periods << "\nfrequencies_hz: [";
+  for (size_t i = 0; i < p.frequencies_hz.size(); ++i) y << (i ? ", " : "") << p.frequencies_hz[i];
+  y << "]\nsweep_s: " << p.sweep_s << "\nsweep_law: " << (p.sweep_log ? "log" : "linear") << "\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
+    << "\nbase_hz: " << p.base_hz << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
+  return y.str();
 }
 
 }  // namespace crest::loop

@@ -33,6 +33,11 @@ struct EmulatorParams {
   double sensor_noise_m = 0.0;            // std of white noise on the position before quantisation
   Disturbance disturbance;
   std::vector<Resonance> resonances;      // extra lightly damped modes, w^2/(s^2 + 2 zeta w s + w^2) each
+  // The stage against the model the controller and its feedforward were made from: its gain times
+  // gain_scale and, for a plant gain / (m s^2 + c s + k), its mass m times mass_scale (a heavier
+  // payload). 1 and 1: the model is exact.
+  double gain_scale = 1.0;
+  double mass_scale = 1.0;
   uint64_t seed = 1;
 };
 
@@ -104,6 +109,11 @@ struct IdentifierParams {
   std::string output = "identifier_raw.csv";
 };
 
+// The reference and feedforward maps of a controller parameter file, read from an open map (the
+// study configs of crest experiment embed them). The caller finishes the map.
+ReferenceParams ReadReference(io::StrictMap& reference, double sample_rate_hz, const std::string& default_kind = "none");
+FeedforwardParams ReadFeedforward(io::StrictMap& feedforward, const io::ControllerFile& controller);
+
 // Each throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key. sample_rate_hz is
 // the deployment's.
 EmulatorParams LoadEmulatorParams(const std::filesystem::path& file);
@@ -111,5 +121,7 @@ EncoderParams LoadEncoderParams(const std::filesystem::path& file);
 ControllerParams LoadControllerParams(const std::filesystem::path& file, double sample_rate_hz);
 ActuatorParams LoadActuatorParams(const std::filesystem::path& file);
 IdentifierParams LoadIdentifierParams(const std::filesystem::path& file);
+// An identifier parameter file that LoadIdentifierParams reads back to the same values (17 digits).
+std::string IdentifierParamsYaml(const IdentifierParams& params);
 
 }  // namespace crest::loop

@@ -139,7 +139,16 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
 void ResetController::Poll() {
   // A plan waits here while the previous one has not been taken up by Step yet (newest wins).
   messages::ExcitationPlan plan;
-  while (plan_.Take(plan) == transport::ReadStatus::kNew) waiting_plan_ = plan;
+  // Without excitation_from_identifier plans are not ours to inject: taking one would make the run
+  // depend on when it arrived (and differ from crest simulate, which injects none).
+  while (plan_.Take(plan) == transport::ReadStatus::kNew) {
+    if (params_.excitation_from_identifier) {
+      waiting_plan_ = plan;
+    } else if (!plan_ignored_) {
+      spdlog::info("reset_controller: excitation plan {} ignored (excitation_from_identifier is false)", plan.plan_id);
+      plan_ignored_ = true;
+    }
+  }
   if (waiting_plan_) {
     try {
       if (core_->SetExcitation(*waiting_plan_)) {

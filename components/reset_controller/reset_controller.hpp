@@ -41,7 +41,7 @@ class ResetController : public runtime::Component {
   runtime::RoutedPublisher<messages::ConfigStatus> status_;
   runtime::RunSettings run_;
   int expected_effort_readers_ = 0, expected_signal_readers_ = 0, expected_position_writers_ = 0;
-  bool plan_received_ = false, config_received_ = false, wait_for_plan_ = false;
+  bool plan_received_ = false, config_received_ = false, wait_for_plan_ = false, plan_ignored_ = false;
   std::optional<messages::ExcitationPlan> waiting_plan_;
   // The block being filled on the stepping thread, and finished blocks for Poll to publish.
   messages::LoopSignals block_{};

@@ -6,11 +6,14 @@
 
 #include <cerrno>
 #include <cmath>
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "io/strict_yaml.hpp"
 
 namespace crest::cli {
 
@@ -98,6 +101,43 @@ void CheckFrequencies(const std::vector<double>& hz, const std::string& option) 
       throw InvalidSpec(option + " = " + FormatNumber(f) + " must be a positive frequency in Hz");
     }
   }
+}
+
+nlohmann::json LaunchAndWait(const LaunchRequest& r) {
+  std::ostringstream duration;
+  duration << std::setprecision(17) << r.duration_s;
+  std::vector<std::string> args{"launch", r.deploy, "--duration-s", duration.str(), "--run-dir", r.run_dir.string(),
+                                "--record", r.record.string(), "--json"};
+  if (!r.params.empty()) args.insert(args.end(), {"--params", r.params});
+  if (!r.bus.empty()) args.insert(args.end(), {"--bus", r.bus});
+  if (r.domain >= 0) args.insert(args.end(), {"--domain", std::to_string(r.domain)});
+  if (r.allow_uncertified) args.push_back("--allow-uncertified");
+  // Progress and each identified line as they come: the launcher's own lines, passed on.
+  std::function<void(const std::string&)> progress;
+  std::string pending;
+  if (r.progress) {
+    args.push_back("--progress");
+    progress = [&pending](const std::string& chunk) {
+      pending += chunk;
+      for (size_t end; (end = pending.find_first_of("\r\n")) != std::string::npos;) {
+        const std::string line = pending.substr(0, end + 1);
+        pending.erase(0, end + 1);
+        if (line.rfind("crest launch: ", 0) == 0) std::cerr << line << std::flush;
+      }
+    };
+  }
+  std::string stdout_text, stderr_text;
+  const int status = RunSelf(args, &stdout_text, &stderr_text, progress);
+  if (progress) std::cerr << "\n";
+  io::WriteFileAtomically(r.run_dir / "launch.log", stderr_text);
+  io::WriteFileAtomically(r.run_dir / "launch.json", stdout_text);
+  nlohmann::json summary = nlohmann::json::parse(stdout_text, nullptr, false);
+  if (status != 0 || !summary.is_object() || !summary.value("ok", false)) {
+    throw std::runtime_error("the distributed run of " + r.deploy + " failed" +
+                             (summary.is_object() && summary["failure"].is_string() ? ": " + summary["failure"].get<std::string>() : "") +
+                             " (log: " + (r.run_dir / "launch.log").string() + ")");
+  }
+  return summary;
 }
 
 }  // namespace crest::cli

@@ -88,53 +88,21 @@ void CheckExcitation(const loop::LoopSetup& setup, const loop::IdentifierParams&
   }
 }
 
-std::string IdentifierYaml(const loop::IdentifierParams& p) {
-  std::ostringstream y;
-  y << std::setprecision(17) << "# written by crest identify\nmethod: " << p.method << "\nperiods: " << p.periods
-    << "\ndiscard_periods: " << p.discard_periods << "\nfrequencies_hz: [";
-  for (size_t i = 0; i < p.frequencies_hz.size(); ++i) y << (i ? ", " : "") << p.frequencies_hz[i];
-  y << "]\nsweep_s: " << p.sweep_s << "\nsweep_law: " << (p.sweep_log ? "log" : "linear") << "\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
-    << "\nbase_hz: " << p.base_hz << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
-  return y.str();
-}
-
 // The identification through the deployment's processes: crest launch with this identifier.
 std::vector<loop::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& o, const runtime::DeploySpec& spec,
                                                         const loop::IdentifierParams& p, uint64_t samples, const fs::path& out) {
   const fs::path params = fs::absolute(out / "identifier.yaml");
-  io::WriteFileAtomically(params, IdentifierYaml(p));
-  std::ostringstream duration;
-  duration << std::setprecision(17) << static_cast<double>(samples) / spec.sample_rate_hz;
-  std::vector<std::string> args{"launch", o.file, "--params", "frequency_identifier=" + params.string(),
-                                "--duration-s", duration.str(),
-                                "--run-dir", out.string(), "--record", (out / "loop.csv").string(), "--json"};
-  if (!o.bus.empty()) args.insert(args.end(), {"--bus", o.bus});
-  if (o.domain >= 0) args.insert(args.end(), {"--domain", std::to_string(o.domain)});
-  // Progress and each line as it is identified, on a terminal: the launcher's own lines, passed on.
-  std::function<void(const std::string&)> progress;
-  std::string pending;
-  if (isatty(2) && !o.json) {
-    args.push_back("--progress");
-    progress = [&pending](const std::string& chunk) {
-      pending += chunk;
-      for (size_t end; (end = pending.find_first_of("\r\n")) != std::string::npos;) {
-        const std::string line = pending.substr(0, end + 1);
-        pending.erase(0, end + 1);
-        if (line.rfind("crest launch: ", 0) == 0) std::cerr << line << std::flush;
-      }
-    };
-  }
-  std::string stdout_text, stderr_text;
-  const int status = RunSelf(args, &stdout_text, &stderr_text, progress);
-  if (progress) std::cerr << "\n";
-  io::WriteFileAtomically(out / "launch.log", stderr_text);
-  io::WriteFileAtomically(out / "launch.json", stdout_text);
-  const nlohmann::json summary = nlohmann::json::parse(stdout_text, nullptr, false);
-  if (status != 0 || !summary.is_object() || !summary.value("ok", false)) {
-    throw std::runtime_error("the distributed run failed" +
-                             (summary.is_object() && summary["failure"].is_string() ? ": " + summary["failure"].get<std::string>() : "") +
-                             " (log: " + (out / "launch.log").string() + ")");
-  }
+  io::WriteFileAtomically(params, loop::IdentifierParamsYaml(p));
+  LaunchRequest run;
+  run.deploy = o.file;
+  run.params = "frequency_identifier=" + params.string();
+  run.duration_s = static_cast<double>(samples) / spec.sample_rate_hz;
+  run.run_dir = out;
+  run.record = out / "loop.csv";
+  run.bus = o.bus;
+  run.domain = o.domain;
+  run.progress = isatty(2) && !o.json;
+  LaunchAndWait(run);
   // The component made its plan from the parameter file written above, with the same function.
   return loop::EstimatePlan(loop::ReadRecord(out / "loop.csv"), loop::ExcitationPlanFor(p, spec.sample_rate_hz, 1), spec.sample_rate_hz,
                             o.estimator == "welch");

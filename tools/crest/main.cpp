@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   crest::cli::AddSimulateCommand(app, &exit_code);
   crest::cli::AddReportCommand(app, &exit_code);
   crest::cli::AddIdentifyCommand(app, &exit_code);
+  crest::cli::AddExperimentCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

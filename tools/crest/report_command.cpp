@@ -35,12 +35,6 @@ struct ReportOptions {
   std::string update;
 };
 
-std::string Fixed(double v, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
-
 double Db(Complex v) { return 20.0 * std::log10(std::abs(v)); }
 double Deg(Complex v) { return crone::RadToDeg(std::arg(v)); }
 
@@ -89,7 +83,7 @@ int RunReport(const ReportOptions& o) {
       md << "| " << p.name << " | " << h.name << " | " << p.bus << " | " << list << " |\n";
     }
   if (launch.is_object()) {
-    md << "\ncrest launch: " << launch.value("recorded", 0) << " samples recorded in " << Fixed(launch.value("wall_s", 0.0), 2)
+    md << "\ncrest launch: " << launch.value("recorded", 0) << " samples recorded in " << FormatFixed(launch.value("wall_s", 0.0), 2)
        << " s of wall time, " << static_cast<int>(launch.value("samples_per_s", 0.0))
        << " samples per second including start-up, " << static_cast<int>(launch.value("run_samples_per_s", 0.0))
        << " while running (" << FormatNumber(launch.value("run_samples_per_s", 0.0) / fs_hz) << "x real time); "
@@ -147,8 +141,8 @@ int RunReport(const ReportOptions& o) {
     j["tracking"] = {{"duration_s", burst_s}, {"rms_error_nm", std::sqrt(sum2 / static_cast<double>(n)) * 1e9},
                      {"max_error_nm", max_e * 1e9}, {"max_abs_u", max_u}, {"resets", resets}, {"samples", n}};
     md << "| rms error | max error | max abs u | resets |\n|---|---|---|---|\n";
-    md << "| " << Fixed(std::sqrt(sum2 / static_cast<double>(n)) * 1e9, 2) << " nm | " << Fixed(max_e * 1e9, 1) << " nm | "
-       << Fixed(max_u, 4) << " | " << resets << " of " << n << " samples |\n\n";
+    md << "| " << FormatFixed(std::sqrt(sum2 / static_cast<double>(n)) * 1e9, 2) << " nm | " << FormatFixed(max_e * 1e9, 1) << " nm | "
+       << FormatFixed(max_u, 4) << " | " << resets << " of " << n << " samples |\n\n";
     md << "![tracking](tracking.svg)\n\n";
     md << "The error includes the encoder's quantisation (the emulator's counts are floor(y / resolution)): "
           "with a 10 nm encoder it cannot fall much below a few nm rms. The reset flag fires at every sign "
@@ -188,11 +182,11 @@ int RunReport(const ReportOptions& o) {
     plot::Series sm{"|S| measured", {}, {}, true}, tm{"|T| measured", {}, {}, true}, sp{"arg S measured", {}, {}, true},
         tp{"arg T measured", {}, {}, true};
     for (const auto& p : points) {
-      md << "| " << FormatNumber(p.frequency_hz) << " | " << Fixed(Db(p.S), 2) << " | " << Fixed(Deg(p.S), 1) << " | "
-         << Fixed(Db(p.T), 2) << " | " << Fixed(Deg(p.T), 1) << " | " << Fixed(Db(p.L), 2) << " | " << Fixed(Deg(p.L), 1) << " | ";
+      md << "| " << FormatNumber(p.frequency_hz) << " | " << FormatFixed(Db(p.S), 2) << " | " << FormatFixed(Deg(p.S), 1) << " | "
+         << FormatFixed(Db(p.T), 2) << " | " << FormatFixed(Deg(p.T), 1) << " | " << FormatFixed(Db(p.L), 2) << " | " << FormatFixed(Deg(p.L), 1) << " | ";
       if (predicted) {
         const Complex l = predicted(crone::HzToRadS(p.frequency_hz));
-        md << Fixed(Db(1.0 / (1.0 + l)), 2) << " / " << Fixed(Db(l / (1.0 + l)), 2);
+        md << FormatFixed(Db(1.0 / (1.0 + l)), 2) << " / " << FormatFixed(Db(l / (1.0 + l)), 2);
       } else {
         md << "-";
       }
@@ -207,9 +201,9 @@ int RunReport(const ReportOptions& o) {
       }
       j["identification"].push_back(point);
       below_lsb += coarse;
-      md << " | " << Fixed(std::abs(p.y) * 1e9, 2) << (coarse ? " (below 1 count)" : "");
-      md << " | " << Fixed(100 * p.y_harmonics[0], 2) << " / " << Fixed(100 * p.y_harmonics[1], 2) << " / "
-         << Fixed(100 * p.y_harmonics[2], 2) << " |\n";
+      md << " | " << FormatFixed(std::abs(p.y) * 1e9, 2) << (coarse ? " (below 1 count)" : "");
+      md << " | " << FormatFixed(100 * p.y_harmonics[0], 2) << " / " << FormatFixed(100 * p.y_harmonics[1], 2) << " / "
+         << FormatFixed(100 * p.y_harmonics[2], 2) << " |\n";
       sm.x.push_back(p.frequency_hz), sm.y.push_back(Db(p.S));
       tm.x.push_back(p.frequency_hz), tm.y.push_back(Db(p.T));
       sp.x.push_back(p.frequency_hz), sp.y.push_back(Deg(p.S));
