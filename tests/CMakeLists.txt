@@ -44,7 +44,7 @@ crest_add_test(io_test
   SOURCES unit/io/design_config_test.cpp unit/io/controller_file_test.cpp
           unit/io/element_file_test.cpp
   LIBS crest::io)
-crest_add_test(loop_test SOURCES unit/loop/cores_test.cpp unit/loop/identification_test.cpp unit/loop/identify_test.cpp unit/loop/trajectory_test.cpp unit/loop/feedforward_test.cpp LIBS crest::loop)
+crest_add_test(loop_test SOURCES unit/loop/cores_test.cpp unit/loop/identification_test.cpp unit/loop/identify_test.cpp unit/loop/trajectory_test.cpp unit/loop/feedforward_test.cpp unit/loop/study_test.cpp LIBS crest::loop)
 crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp LIBS crest::runtime)
 crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components)
 crest_add_test(consistency_test
@@ -58,7 +58,7 @@ crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.c
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test crest)
 # Multi-process: crest launch of the five components against crest simulate.
-crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp LIBS nlohmann_json::nlohmann_json)
+crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp system/experiment_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(system_test crest)
 
 # Second opinions from an independent implementation (Debian's python3 with numpy and scipy).

@@ -181,6 +181,9 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
     StrictMap c = m.Map("controller");
     const bool has_file = c.Has("file"), has_design = c.Has("design");
     if (has_file == has_design) c.Fail("file", "controller needs exactly one of file and design");
+    if (has_file && (c.Has("gamma") || c.Has("p"))) {
+      c.Fail(c.Has("p") ? "p" : "gamma", c.PathOf(c.Has("p") ? "p" : "gamma") + " applies to controller.design only (a controller file is already designed)");
+    }
     if (has_file) {
       const std::filesystem::path path = Relative(file, c.String("file"));
       p.controller = io::LoadControllerFile(path);
@@ -202,9 +205,6 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       certify.frequency_domain = false;
       p.controller = io::DesignController(config, certify).file;
       p.controller_source = path.string();
-    }
-    if (has_file && (c.Has("gamma") || c.Has("p"))) {
-      c.Fail(c.Has("p") ? "p" : "gamma", c.PathOf(c.Has("p") ? "p" : "gamma") + " applies to controller.design only (a controller file is already designed)");
     }
     c.Finish();
     if (p.controller.controller.sample_rate_hz != sample_rate_hz) {

@@ -90,10 +90,16 @@ StudyConfig LoadStudyConfig(const fs::path& file) {
   if (auto n = m.OptionalMap("noise")) {
     fractions(*n, s.noise.p);
     if (n->Has("freq_hz")) s.noise.freq_hz = n->Numbers("freq_hz");
-    s.noise.amplitude_m = n->Number("amplitude_m", s.noise.amplitude_m);
-    s.noise.settle_s = n->Number("settle_s", s.noise.settle_s);
-    s.noise.duration_s = n->Number("duration_s", s.noise.duration_s);
-    s.noise.grid_hz = n->Number("grid_hz", s.noise.grid_hz);
+    auto positive = [&](const char* key, double& v, bool zero_ok) {
+      v = n->Number(key, v);
+      if (!(std::isfinite(v) && (v > 0.0 || (zero_ok && v == 0.0)))) {
+        n->Fail(key, n->PathOf(key) + " = " + FormatNumber(v) + (zero_ok ? " must be >= 0" : " must be positive"));
+      }
+    };
+    positive("amplitude_m", s.noise.amplitude_m, false);
+    positive("settle_s", s.noise.settle_s, true);
+    positive("duration_s", s.noise.duration_s, false);
+    positive("grid_hz", s.noise.grid_hz, false);
     try {
       CheckStudy(s, "");
     } catch (const InvalidSpec& e) {
