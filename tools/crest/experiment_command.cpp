@@ -274,6 +274,7 @@ int RunTracking(const ExperimentOptions& o) {
       j["runs"].push_back(run);
       continue;
     }
+    if (!c.certified) refused << "- p = " << FormatNumber(p) << " ran **without a stability certificate** (--allow-uncertified): " << c.why_not << "\n";
     const fs::path dir = out / Name("p", p);
     fs::create_directories(dir);
     io::WriteFileAtomically(dir / "reset_controller.yaml", loop::TrackingControllerYaml(study, p));
@@ -385,6 +386,7 @@ int RunNoise(const ExperimentOptions& o) {
       exit_code = kNotCertified;
       continue;
     }
+    if (!c.certified) refused << "- p = " << FormatNumber(p) << " ran **without a stability certificate** (--allow-uncertified): " << c.why_not << "\n";
     ps.push_back(p);
   }
   const double reference_p = ps.front();

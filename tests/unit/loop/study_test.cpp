@@ -60,6 +60,10 @@ TEST(Study, ThePaperStudyLoadsAsWritten) {
   ASSERT_TRUE(s.emulator);
   EXPECT_TRUE(fs::exists(*s.emulator));
   EXPECT_DOUBLE_EQ(s.sample_rate_hz, kFs);
+  const StudyConfig d = LoadStudyConfig(kDeploy + "/studies/paper_disturbed.yaml");
+  ASSERT_TRUE(d.emulator);
+  EXPECT_DOUBLE_EQ(LoadEmulatorParams(*d.emulator).disturbance.amplitude, 0.05);
+  EXPECT_DOUBLE_EQ(LoadEmulatorParams(*s.emulator).mass_scale, 1.05);
 }
 
 TEST(Study, BadStudiesAreRefusedNamingFileLineAndKey) {
