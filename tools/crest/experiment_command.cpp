@@ -51,6 +51,7 @@ struct ExperimentOptions {
   std::string out;
   bool json = false;
   bool allow_uncertified = false;
+  bool png = false;
   std::optional<int> cycles;      // tracking
   std::vector<double> freq_hz;    // noise
   std::optional<double> amplitude_m, duration_s, settle_s;
@@ -187,6 +188,12 @@ plot::Series Envelope(const std::string& title, const std::vector<double>& x, co
     }
   }
   return s;
+}
+
+// The figure as SVG, and as PNG beside it with --png.
+void Draw(const ExperimentOptions& o, const plot::Figure& figure, const fs::path& svg) {
+  plot::Render(figure, svg);
+  if (o.png) plot::Render(figure, fs::path(svg).replace_extension(".png"));
 }
 
 std::string Label(double p) { return p == 1.0 ? "p = 1 (linear)" : "p = " + FormatNumber(p); }
@@ -340,8 +347,8 @@ int RunTracking(const ExperimentOptions& o) {
        << (falls ? "does too" : "does **not** fall monotonically: see the figure and the phase margins above") << ".\n";
   }
   md << "\n![tracking](tracking.svg)\n\n![open loop](bode.svg)\n";
-  if (!rows.empty()) plot::Render(fig, out / "tracking.svg");
-  plot::Render(BodeOf(study, config, controllers), out / "bode.svg");
+  if (!rows.empty()) Draw(o, fig, out / "tracking.svg");
+  Draw(o, BodeOf(study, config, controllers), out / "bode.svg");
   io::WriteFileAtomically(out / "report.md", md.str());
   io::WriteFileAtomically(out / "tracking.json", j.dump(2) + "\n");
   if (o.json) {
@@ -509,9 +516,9 @@ int RunNoise(const ExperimentOptions& o) {
   md << "\n" << refused.str() << "\n![noise response](noise.svg)\n\n![noise reduction](noise_reduction.svg)\n\n![open loop](bode.svg)\n";
   for (auto& [p, s] : reduction_series) reduction_fig.panels[0].series.push_back(s);
   if (!paper_series.x.empty()) reduction_fig.panels[0].series.push_back(paper_series);
-  plot::Render(fig, out / "noise.svg");
-  if (!reduction_fig.panels[0].series.empty()) plot::Render(reduction_fig, out / "noise_reduction.svg");
-  plot::Render(BodeOf(study, config, controllers), out / "bode.svg");
+  Draw(o, fig, out / "noise.svg");
+  if (!reduction_fig.panels[0].series.empty()) Draw(o, reduction_fig, out / "noise_reduction.svg");
+  Draw(o, BodeOf(study, config, controllers), out / "bode.svg");
   io::WriteFileAtomically(out / "report.md", md.str());
   io::WriteFileAtomically(out / "noise.json", j.dump(2) + "\n");
   if (o.json) {
@@ -532,6 +539,7 @@ void AddCommon(CLI::App* cmd, ExperimentOptions& o) {
   cmd->add_option("--out", o.out, "output folder");
   cmd->add_flag("--allow-uncertified", o.allow_uncertified, "run controllers without a stability certificate");
   cmd->add_flag("--json", o.json, "print the JSON summary");
+  cmd->add_flag("--png", o.png, "PNG figures beside the SVG ones");
 }
 
 }  // namespace
