@@ -1,5 +1,10 @@
 #include "actuator_output/actuator_output.hpp"
 
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+
 #include "runtime/device_registry.hpp"
 
 namespace crest::components {
@@ -52,6 +57,42 @@ void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
   effort_ = ctx.Subscribe<messages::ControlEffort>("control_effort");
   expected_writers_ = ctx.ExpectedWriters("control_effort");
   samples_ = ctx.run().samples;
+  realtime_ = ctx.run().mode == transport::Mode::kRealtime;
+  watchdog_ns_ = std::llround(1e9 * params.watchdog_periods / ctx.run().sample_rate_hz);
+}
+
+namespace {
+int64_t SteadyNs() noexcept {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+void ActuatorOutput::WriteSafe() noexcept {
+  DriveSample d;
+  d.k = done_.load();
+  d.stamp_ns = last_stamp_ns_;
+  // The safe value as it is (no slew, no state touched): this may run beside Step.
+  d.command = core_->params().safe_value;
+  d.flags = messages::kFlagValid | messages::kFlagWatchdogSafe;
+  if (!device_->Write(d)) ++refused_;
+}
+
+void ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
+  const int64_t last = last_command_ns_.load(std::memory_order_acquire);
+  // Not before the first command, not after the last sample of the run, once per silence.
+  if (last == 0 || Finished() || tripped_.load(std::memory_order_relaxed) || SteadyNs() - last <= watchdog_ns_) return;
+  tripped_.store(true, std::memory_order_relaxed);
+  trips_.fetch_add(1, std::memory_order_relaxed);
+  WriteSafe();
+}
+
+void ActuatorOutput::Poll() {
+  const uint64_t trips = trips_.load();
+  if (trips != trips_logged_) {
+    spdlog::warn("actuator_output: watchdog: no command for {} ms, drive at the safe value {} (trip {})", static_cast<double>(watchdog_ns_) / 1e6,
+                 core_->params().safe_value, trips);
+    trips_logged_ = trips;
+  }
 }
 
 bool ActuatorOutput::Ready() { return device_->Ready() && effort_.matched_writers() >= expected_writers_; }
@@ -68,6 +109,10 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
     if (!device_->Write(d)) ++refused_;
     done_ = e.k + 1;
     last_stamp_ns_ = e.stamp_ns;
+    if (realtime_) {
+      last_command_ns_.store(SteadyNs(), std::memory_order_release);
+      tripped_.store(false, std::memory_order_relaxed);
+    }
     status = runtime::StepStatus::kOk;
   }
   return status;
@@ -75,21 +120,21 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
 
 void ActuatorOutput::SafeStop() noexcept {
   DriveSample d;
-  d.k = done_;
+  d.k = done_.load();
   d.stamp_ns = last_stamp_ns_;
   d.command = core_->Safe();
-  d.flags = messages::kFlagValid | messages::kFlagWatchdogSafe;
+  d.flags = messages::kFlagValid | messages::kFlagWatchdogSafe | messages::kFlagStopSafe;
   if (!device_->Write(d)) ++refused_;
 }
 
 runtime::Counters ActuatorOutput::counters() const {
   runtime::Counters c = device_ ? device_->counters() : runtime::Counters{};
-  c.samples = done_;
+  c.samples = done_.load();
   const auto& s = effort_.stats();
   c.sequence_gaps += s.sequence_gaps;
   c.invalid_dropped += s.invalid_dropped + s.regressions_dropped;
   c.missed_deadlines += s.deadline_missed;
-  c.failed_writes += refused_;
+  c.failed_writes += refused_.load();
   return c;
 }
 

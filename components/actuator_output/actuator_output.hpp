@@ -4,6 +4,8 @@
 // Device sim sends drive_command to the plant emulator; a hardware driver replaces it (see
 // README.md for the interface).
 
+#include <atomic>
+
 #include "actuator_output/actuator_device.hpp"
 #include "loop/cores.hpp"
 #include "runtime/component.hpp"
@@ -16,18 +18,33 @@ class ActuatorOutput : public runtime::Component {
   bool Ready() override;
   void BindTrigger(std::function<void()> step) override { effort_.SetDataCallback(std::move(step)); }
   runtime::StepStatus Step() noexcept override;
+  // Realtime watchdog: once commands have started, watchdog_periods periods without one drive the
+  // safe value (flagged kFlagWatchdogSafe); a command afterwards resumes the loop.
+  bool WantsTicks() const override { return realtime_; }
+  void Tick(uint64_t period, int64_t late_ns) noexcept override;
+  void Poll() override;
   void SafeStop() noexcept override;
-  bool Finished() const override { return samples_ > 0 && done_ >= samples_; }
+  bool Finished() const override { return samples_ > 0 && done_.load() >= samples_; }
   runtime::Counters counters() const override;
 
  private:
+  void WriteSafe() noexcept;
+
   std::unique_ptr<loop::ActuatorCore> core_;
+  bool realtime_ = false;
+  int64_t watchdog_ns_ = 0;
+  std::atomic<int64_t> last_command_ns_{0};  // steady clock; 0: no command yet
+  std::atomic<bool> tripped_{false};
+  std::atomic<uint64_t> trips_{0};
+  uint64_t trips_logged_ = 0;
   std::unique_ptr<ActuatorDevice> device_;
   transport::Subscriber<messages::ControlEffort> effort_;
   int expected_writers_ = 0;
-  uint64_t samples_ = 0, done_ = 0;
+  uint64_t samples_ = 0;
+  std::atomic<uint64_t> done_{0};
   int64_t last_stamp_ns_ = 0;
-  uint64_t saturated_ = 0, refused_ = 0;
+  uint64_t saturated_ = 0;
+  std::atomic<uint64_t> refused_{0};
 };
 
 }  // namespace crest::components

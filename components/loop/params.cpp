@@ -200,6 +200,9 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
         if (config.reset.strategy == crone::ResetStrategy::kNone) c.Fail(key, c.PathOf(key) + ": " + path.string() + " has no reset (strategy none)");
         (std::string(key) == "p" ? config.reset.p : config.reset.gamma) = v;
       }
+      // at_deployment_rate: discretised at the deployment's rate instead of the config's (a
+      // realtime deployment at a rate its host holds uses the same design).
+      if (c.Boolean("at_deployment_rate", false)) config.sample_rate_hz = sample_rate_hz;
       // The certificate only (the frequency-domain second opinion is for crest stability).
       crone::CertifyOptions certify;
       certify.frequency_domain = false;

@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "common/errors.hpp"
 
 namespace crest::components {
 
@@ -19,6 +22,22 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   // At most this many samples in flight (beyond that the stamp ring would wrap; no plant here
   // has a delay anywhere near 512 samples).
   max_ahead_ = std::min<uint64_t>(static_cast<uint64_t>(core_->lookahead()), 512);
+  realtime_ = ctx.run().mode == transport::Mode::kRealtime;
+  if (realtime_) {
+    // A second of periods between two polls (10 ms apart) is plenty.
+    periods_ = std::make_unique<runtime::SpscQueue<Period>>(static_cast<size_t>(fs) + 1024);
+    std::error_code ec;
+    std::filesystem::create_directories(ctx.run().run_dir, ec);
+    const std::filesystem::path path = ctx.run().run_dir / "emulator_record.csv";
+    record_ = std::fopen(path.c_str(), "w");
+    if (!record_) throw InvalidSpec(path.string() + ": cannot be created");
+    // safe: 1 the actuator's watchdog value, 2 its value at shutdown, 0 a controller command.
+    std::fputs("k,late_us,command,command_k,safe\n", record_);
+  }
+}
+
+PlantEmulator::~PlantEmulator() {
+  if (record_) std::fclose(record_);
 }
 
 bool PlantEmulator::Ready() {
@@ -72,13 +91,55 @@ runtime::StepStatus PlantEmulator::Step() noexcept {
   return Finished() ? runtime::StepStatus::kDone : status;
 }
 
+void PlantEmulator::Tick(uint64_t, int64_t late_ns) noexcept {
+  if (Finished()) return;
+  messages::DriveCommand d;
+  while (drive_.Take(d) == transport::ReadStatus::kNew) {
+    held_ = d;
+    have_command_ = true;
+  }
+  const uint64_t k = core_->k();
+  // Over k -> k + 1 the command computed from counts k belongs; an older one held is late.
+  if (!have_command_ || held_.k < k) late_.fetch_add(1, std::memory_order_relaxed);
+  const double u = have_command_ ? held_.command : 0.0;
+  core_->Step(u);
+  Period p;
+  p.k = k;
+  p.late_ns = late_ns;
+  p.command = u;
+  p.command_k = have_command_ ? static_cast<int64_t>(held_.k) : -1;
+  p.flags = have_command_ ? held_.flags : 0u;
+  if (!periods_->Push(p)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
+  ticks_.fetch_add(1, std::memory_order_relaxed);
+  PublishCounts();
+}
+
+void PlantEmulator::WriteRecord() noexcept {
+  if (!periods_) return;
+  Period p;
+  while (periods_->Pop(p)) {
+    std::fprintf(record_, "%llu,%.3f,%.17g,%lld,%d\n", static_cast<unsigned long long>(p.k), static_cast<double>(p.late_ns) / 1e3, p.command,
+                 static_cast<long long>(p.command_k),
+                 (p.flags & messages::kFlagStopSafe) ? 2 : (p.flags & messages::kFlagWatchdogSafe) ? 1 : 0);
+  }
+  std::fflush(record_);
+}
+
+void PlantEmulator::Poll() { WriteRecord(); }
+
 void PlantEmulator::SafeStop() noexcept {
+  WriteRecord();
+  if (realtime_) {
+    spdlog::info("plant_emulator: {} periods, {} with their drive command late (the latest one held){}", ticks_.load(), late_.load(),
+                 record_dropped_.load() ? ", " + std::to_string(record_dropped_.load()) + " record rows dropped" : std::string());
+  }
   if (round_trip_.count() > 0) spdlog::info("plant_emulator: loop round trip {}", round_trip_.Summary());
 }
 
 runtime::Counters PlantEmulator::counters() const {
   runtime::Counters c;
   c.samples = core_ ? core_->k() : 0;
+  c.late = late_.load(std::memory_order_relaxed);
   const auto& s = drive_.stats();
   c.sequence_gaps = s.sequence_gaps + out_of_order_;
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;

@@ -4,14 +4,19 @@
 // publishes the counts of sample k + 1 only once the drive commands that sample depends on have
 // arrived, which with the plant's delay of d whole samples is command k - d (so up to d + 1
 // samples are in flight around the loop, and every value is still exactly crest simulate's).
-// See README.md.
+// In realtime the host's rate loop ticks it once per period: it applies the latest drive command
+// that has arrived (as a DAC holds its last value; a period whose command is not there yet counts
+// as late), advances the stage one sample and publishes the counts; every period is recorded to
+// emulator_record.csv in the run folder. See README.md.
 
 #include <array>
 #include <chrono>
+#include <cstdio>
 
 #include "loop/cores.hpp"
 #include "runtime/component.hpp"
 #include "runtime/latency_histogram.hpp"
+#include "runtime/spsc_queue.hpp"
 
 namespace crest::components {
 
@@ -19,19 +24,46 @@ class PlantEmulator : public runtime::Component {
  public:
   void Configure(runtime::ComponentContext& ctx) override;
   bool Ready() override;
-  void BindTrigger(std::function<void()> step) override { drive_.SetDataCallback(std::move(step)); }
+  ~PlantEmulator() override;
+  // Lockstep: stepped by drive commands. Realtime: by the rate loop only.
+  void BindTrigger(std::function<void()> step) override {
+    if (!realtime_) drive_.SetDataCallback(std::move(step));
+  }
   bool IsClockOwner() const override { return true; }
   void Start() override;
   runtime::StepStatus Step() noexcept override;
-  bool Finished() const override { return core_->inputs() >= samples_; }
+  bool WantsTicks() const override { return realtime_; }
+  void Tick(uint64_t period, int64_t late_ns) noexcept override;
+  void Poll() override;
+  bool Finished() const override {
+    return realtime_ ? core_->k() + 1 >= samples_ : core_->inputs() >= samples_;
+  }
   runtime::Counters counters() const override;
   void SafeStop() noexcept override;
+
+  // One realtime period as the stage saw it.
+  struct Period {
+    uint64_t k = 0;            // the sample the command was applied over (k -> k + 1)
+    int64_t late_ns = 0;       // how late the rate loop served this period
+    double command = 0.0;      // the drive command applied (the latest arrived)
+    int64_t command_k = -1;    // its sample index (-1: none had arrived)
+    uint32_t flags = 0;        // its flags (kFlagWatchdogSafe: the actuator's safe value)
+  };
 
  private:
   void PublishCounts() noexcept;
   void PublishAhead() noexcept;
 
+  void WriteRecord() noexcept;
+
   std::unique_ptr<loop::EmulatorCore> core_;
+  bool realtime_ = false;
+  // Realtime: the command the DAC holds, periods whose own command had not arrived, the record.
+  messages::DriveCommand held_{};
+  bool have_command_ = false;
+  std::atomic<uint64_t> late_{0}, ticks_{0}, record_dropped_{0};
+  std::unique_ptr<runtime::SpscQueue<Period>> periods_;
+  FILE* record_ = nullptr;
   runtime::RoutedPublisher<messages::EncoderCounts> counts_;
   transport::Subscriber<messages::DriveCommand> drive_;
   int expected_readers_ = 0, expected_writers_ = 0;

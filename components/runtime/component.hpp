@@ -3,7 +3,8 @@
 //
 // Lifecycle: Configure (reads parameters, creates endpoints, allocates; may throw) -> Ready (peers
 // connected, expected configuration received) -> Start (the clock owner publishes sample 0) and
-// Step, called by the runtime whenever the component's trigger input has data -> SafeStop ->
+// Step, called by the runtime whenever the component's trigger input has data (and in realtime
+// Tick, once per period from the host's rate loop) -> SafeStop ->
 // destruction (endpoints and DDS entities deleted). Step is noexcept and allocation-free; Poll runs
 // off the real-time path (configuration handling, statuses, telemetry).
 
@@ -139,6 +140,13 @@ class Component {
   virtual bool IsClockOwner() const { return false; }
   virtual void Start() {}
   virtual StepStatus Step() noexcept = 0;
+  // Realtime: components that act on the wall clock (the clock owner advancing the stage, the
+  // actuator's watchdog) are ticked by the host's rate loop once per period, at the absolute
+  // deadlines start + period T (period 1, 2, ...); late_ns is how late this call is. A period the
+  // loop woke too late for is still ticked (in a burst), so period indices never skip. Never
+  // called in lockstep; noexcept and allocation-free like Step.
+  virtual bool WantsTicks() const { return false; }
+  virtual void Tick(uint64_t /*period*/, int64_t /*late_ns*/) noexcept {}
   // Off the real-time path, every 10 ms: configuration answers, telemetry, bookkeeping.
   virtual void Poll() {}
   // Outputs to their safe values (the actuator) before the process stops.

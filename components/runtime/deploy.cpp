@@ -91,6 +91,12 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
   if (!(d.duration_s > 0.0)) root.Fail("duration_s", "duration_s must be positive");
   d.deadline_periods = root.Integer("deadline_periods", d.deadline_periods);
   if (d.deadline_periods < 1) root.Fail("deadline_periods", "deadline_periods must be >= 1");
+  if (auto rt = root.OptionalMap("realtime")) {
+    d.realtime.priority = rt->Integer("priority", 0);
+    if (d.realtime.priority < 0 || d.realtime.priority > 99) rt->Fail("priority", rt->PathOf("priority") + " must be in 0..99 (0: no SCHED_FIFO)");
+    d.realtime.lock_memory = rt->Boolean("lock_memory", false);
+    rt->Finish();
+  }
   d.domain_id = root.Integer("domain_id", 0);
   if (d.domain_id < 0 || d.domain_id > 232) root.Fail("domain_id", "domain_id must be in 0..232");
   d.partition = root.String("partition", d.partition);

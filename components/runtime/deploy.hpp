@@ -9,6 +9,8 @@
 //   partition: crest
 //   qos_dir: qos                   # relative to this file: fastdds.xml and cyclonedds.xml
 //   network: { interface: 127.0.0.1, peers: [127.0.0.1], multicast: false, shared_memory: true }
+//   realtime: { priority: 0, lock_memory: false }   # realtime mode: SCHED_FIFO priority of the rate
+//                                  # loop (0: none) and mlockall, each applied when permitted, else a warning
 //   hosts:
 //     local:
 //       processes:
@@ -51,6 +53,12 @@ struct HostSpec {
   std::vector<ProcessSpec> processes;
 };
 
+// How the processes of a realtime deployment run their rate loop.
+struct RealtimeSpec {
+  int priority = 0;          // SCHED_FIFO 1..99 for the rate-loop thread; 0: the normal scheduler
+  bool lock_memory = false;  // mlockall(MCL_CURRENT | MCL_FUTURE) once the DDS entities exist
+};
+
 struct DeploySpec {
   io::Source source;
   std::filesystem::path file;
@@ -59,6 +67,7 @@ struct DeploySpec {
   double sample_rate_hz = 20000.0;
   double duration_s = 1.0;
   int deadline_periods = 4;
+  RealtimeSpec realtime;
   int domain_id = 0;
   std::string partition = "crest";
   std::filesystem::path qos_dir;

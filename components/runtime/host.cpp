@@ -1,16 +1,24 @@
 #include "runtime/host.hpp"
 
+#include <pthread.h>
 #include <signal.h>
+#include <sys/prctl.h>
+#include <sys/mman.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
 #include <map>
 #include <set>
 #include <thread>
 
 #include "common/errors.hpp"
 #include "runtime/component.hpp"
+#include "runtime/latency_histogram.hpp"
 
 namespace crest::runtime {
 namespace {
@@ -25,6 +33,92 @@ void OnStop(int) { g_stop = true; }
 struct StepStats {
   std::atomic<int64_t> last_ns{0}, max_ns{0};
   std::atomic<uint64_t> steps{0};
+  std::atomic<uint64_t> missed_periods{0};  // realtime: ticks served more than one period late
+  void Record(int64_t ns) noexcept {
+    last_ns.store(ns, std::memory_order_relaxed);
+    if (ns > max_ns.load(std::memory_order_relaxed)) max_ns.store(ns, std::memory_order_relaxed);
+    steps.fetch_add(1, std::memory_order_relaxed);
+  }
+};
+
+int64_t MonotonicNs() noexcept {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
+}
+
+// The rate loop of a realtime process: one thread that sleeps to absolute deadlines start + k T
+// (clock_nanosleep on CLOCK_MONOTONIC, so lateness never accumulates) and ticks the components that
+// act on the wall clock. A period served more than one period late is a missed deadline; periods
+// are never skipped (a late wake-up ticks every period due, oldest first).
+class RateLoop {
+ public:
+  struct Ticked {
+    Component* component;
+    StepStats* stats;
+  };
+  RateLoop(std::vector<Ticked> ticked, double rate_hz, int priority, spdlog::logger& log)
+      : ticked_(std::move(ticked)), rate_hz_(rate_hz), priority_(priority), log_(log) {
+    thread_ = std::thread([this] { Run(); });
+  }
+  ~RateLoop() { Stop(); }
+  void Stop() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+  // After Stop.
+  const LatencyHistogram& lateness() const { return lateness_; }
+  uint64_t missed() const { return missed_; }
+
+ private:
+  void Run() {
+    // Linux lets a normal thread's timers fire up to 50 us late (timer slack) to batch wake-ups:
+    // a whole period at 20 kHz. 1 ns asks for none (SCHED_FIFO threads have none anyway).
+    prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+    if (priority_ > 0) {
+      sched_param sp{};
+      sp.sched_priority = priority_;
+      // Raised here, after every DDS entity of the process exists (their threads keep theirs).
+      if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0) {
+        log_.warn("rate loop: SCHED_FIFO priority {} not permitted ({}): running at normal priority", priority_, std::strerror(rc));
+      } else {
+        log_.info("rate loop: SCHED_FIFO priority {}", priority_);
+      }
+    }
+    const int64_t start = MonotonicNs();
+    const double period_ns = 1e9 / rate_hz_;
+    const int64_t one_period = std::llround(period_ns);
+    uint64_t period = 1;
+    auto deadline_of = [&](uint64_t k) { return start + std::llround(static_cast<double>(k) * period_ns); };
+    while (!stop_.load(std::memory_order_relaxed)) {
+      const int64_t deadline = deadline_of(period);
+      timespec ts{static_cast<time_t>(deadline / 1000000000), static_cast<long>(deadline % 1000000000)};
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      }
+      const int64_t now = MonotonicNs();
+      for (; deadline_of(period) <= now && !stop_.load(std::memory_order_relaxed); ++period) {
+        const int64_t late = now - deadline_of(period);
+        lateness_.Add(late);
+        const bool missed = late > one_period;
+        missed_ += missed ? 1 : 0;
+        for (const Ticked& t : ticked_) {
+          const int64_t t0 = MonotonicNs();
+          t.component->Tick(period, late);
+          t.stats->Record(MonotonicNs() - t0);
+          if (missed) t.stats->missed_periods.fetch_add(1, std::memory_order_relaxed);
+        }
+      }
+    }
+  }
+
+  std::vector<Ticked> ticked_;
+  double rate_hz_;
+  int priority_;
+  spdlog::logger& log_;
+  std::atomic<bool> stop_{false};
+  LatencyHistogram lateness_;
+  uint64_t missed_ = 0;
+  std::thread thread_;
 };
 
 struct Hosted {
@@ -49,7 +143,7 @@ messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   const Counters c = h.component->counters();
   s.samples = c.samples;
   s.late = c.late;
-  s.missed_deadlines = c.missed_deadlines;
+  s.missed_deadlines = c.missed_deadlines + h.stats->missed_periods.load();
   s.sequence_gaps = c.sequence_gaps;
   s.invalid_dropped = c.invalid_dropped;
   s.failed_writes = c.failed_writes;
@@ -186,17 +280,22 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     std::this_thread::sleep_for(10ms);
   }
   log->info("ready");
+  // Realtime: memory locked now that every DDS entity exists (it takes tens of ms: before the clock).
+  if (deploy.mode == transport::Mode::kRealtime && deploy.realtime.lock_memory) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+      log->warn("mlockall not permitted ({}): memory is not locked, page faults may delay the loop", std::strerror(errno));
+    } else {
+      log->info("memory locked (mlockall)");
+    }
+  }
 
   for (Hosted& h : hosted) {
     Component* c = h.component.get();
     StepStats* stats = h.stats.get();
     h.component->BindTrigger([c, stats] {
-      const auto t0 = Clock::now();
+      const int64_t t0 = MonotonicNs();
       c->Step();
-      const int64_t ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
-      stats->last_ns.store(ns, std::memory_order_relaxed);
-      if (ns > stats->max_ns.load(std::memory_order_relaxed)) stats->max_ns.store(ns, std::memory_order_relaxed);
-      stats->steps.fetch_add(1, std::memory_order_relaxed);
+      stats->Record(MonotonicNs() - t0);
     });
     h.state = ComponentState::kRunning;
   }
@@ -234,6 +333,15 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     }
   }
 
+  // Realtime: the rate loop starts right after the clock (a gap here is a gap in the stage's time).
+  std::unique_ptr<RateLoop> rate_loop;
+  if (deploy.mode == transport::Mode::kRealtime) {
+    std::vector<RateLoop::Ticked> ticked;
+    for (Hosted& h : hosted)
+      if (h.component->WantsTicks()) ticked.push_back({h.component.get(), h.stats.get()});
+    if (!ticked.empty() && !g_stop) rate_loop = std::make_unique<RateLoop>(std::move(ticked), run.sample_rate_hz, deploy.realtime.priority, *log);
+  }
+
   int exit_code = 0;
   while (!g_stop) {
     bool all_finished = true;
@@ -245,6 +353,11 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     publish_status(false);
     if (all_finished && o.exit_when_finished) break;
     std::this_thread::sleep_for(10ms);
+  }
+  if (rate_loop) {
+    rate_loop->Stop();
+    log->info("rate loop at {} Hz: {} periods late by more than a period; lateness of the wake-ups {}", run.sample_rate_hz,
+              rate_loop->missed(), rate_loop->lateness().Summary());
   }
   for (Hosted& h : hosted) {
     h.component->BindTrigger({});

@@ -88,7 +88,8 @@ inline constexpr uint32_t kFlagResetFired = 1u << 1;    // ControlEffort
 inline constexpr uint32_t kFlagSaturated = 1u << 1;     // EncoderCounts, DriveCommand
 inline constexpr uint32_t kFlagDeviceError = 1u << 2;   // EncoderCounts
 inline constexpr uint32_t kFlagSlewLimited = 1u << 2;   // DriveCommand
-inline constexpr uint32_t kFlagWatchdogSafe = 1u << 3;  // DriveCommand
+inline constexpr uint32_t kFlagWatchdogSafe = 1u << 3;  // DriveCommand: the actuator's safe value
+inline constexpr uint32_t kFlagStopSafe = 1u << 4;      // DriveCommand: ... written at shutdown (with kFlagWatchdogSafe)
 
 // Copies a C string into a fixed char array, truncating and always NUL-terminating.
 template <size_t N>

@@ -137,6 +137,13 @@ int RunLaunch(const LaunchOptions& o) {
     children.push_back({p.name, SpawnSelf(args)});
   }
 
+  // Realtime: how long the watchdogs get after a process dies before the launcher stops the rest.
+  std::chrono::duration<double> grace{0.0};
+  if (spec.mode == transport::Mode::kRealtime && spec.params.count("actuator_output")) {
+    const loop::ActuatorParams actuator = loop::LoadActuatorParams(spec.params.at("actuator_output"));
+    grace = std::chrono::duration<double>(2.0 * actuator.watchdog_periods / spec.sample_rate_hz + 0.1);
+  }
+  Clock::time_point failed_at{};
   std::map<std::string, uint8_t> states;
   std::map<std::string, messages::ComponentStatus> last_status_of;
   nlohmann::json config_answers = nlohmann::json::array();
@@ -196,12 +203,18 @@ int RunLaunch(const LaunchOptions& o) {
       if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
         c.exited = true;
         c.status = status;
-        if (failure.empty()) failure = "process " + c.name + " died before the run finished (" + Describe(status) + ")";
+        if (failure.empty()) {
+          failure = "process " + c.name + " died before the run finished (" + Describe(status) + ")";
+          failed_at = Clock::now();
+          if (!o.json) std::cerr << "\ncrest launch: " << failure << "\n";
+        }
       }
     }
+    // In realtime the others are left to react for a moment, as they would with no launcher (on
+    // another host): the actuator's watchdog drives the safe value, the emulator records it.
     if (!failure.empty()) {
       exit_code = kFailure;
-      break;
+      if (spec.mode != transport::Mode::kRealtime || Clock::now() - failed_at > grace) break;
     }
     bool all_finished = !spec.Components().empty();
     for (const std::string& c : spec.Components()) {
@@ -274,7 +287,16 @@ int RunLaunch(const LaunchOptions& o) {
       failure = "process " + c.name + " ended with " + Describe(c.status);
     }
   }
-  const nlohmann::json summary = {{"deploy", o.deploy}, {"mode", std::string(transport::ToString(spec.mode))},
+  // Each component's last status: samples, late and missed periods, gaps, step time, last error.
+  nlohmann::json component_status = nlohmann::json::object();
+  for (const auto& [name, st] : last_status_of) {
+    if (name == "launcher") continue;
+    component_status[name] = {{"samples", st.samples}, {"late", st.late}, {"missed_deadlines", st.missed_deadlines},
+                              {"sequence_gaps", st.sequence_gaps}, {"invalid_dropped", st.invalid_dropped},
+                              {"failed_writes", st.failed_writes}, {"step_time_max_us", st.step_time_max_us},
+                              {"last_error", messages::Text(st.last_error)}};
+  }
+  const nlohmann::json summary = {{"deploy", o.deploy}, {"components", component_status}, {"mode", std::string(transport::ToString(spec.mode))},
                                   {"samples", samples}, {"recorded", recorded}, {"wall_s", wall},
                                   {"samples_per_s", static_cast<double>(recorded) / wall}, {"run_s", run_s},
                                   {"run_samples_per_s", run_rate},

@@ -1,0 +1,28 @@
+# All five components as separate processes on this host, in wall-clock time (realtime mode) at a
+# rate this host holds: 2 kHz. Each sample crosses four DDS hops (counts, position, effort, drive);
+# on this 2-core VM their round trip has a median near 0.2 ms and a p99 near 0.6 ms, so 20 kHz
+# (0.05 ms) cannot close the loop in a period across processes: see deploy/README.md, "Realtime".
+name: local-realtime
+mode: realtime
+sample_rate_hz: 4000
+duration_s: 2
+deadline_periods: 20
+domain_id: 12
+partition: crest
+qos_dir: qos
+network: { interface: 127.0.0.1, peers: [127.0.0.1], multicast: false, shared_memory: true }
+realtime: { priority: 0, lock_memory: false }   # a shared development host: no SCHED_FIFO
+hosts:
+  local:
+    processes:
+      emulator:   { bus: cyclonedds, components: [plant_emulator] }
+      encoder:    { bus: cyclonedds, components: [encoder_acquisition] }
+      controller: { bus: cyclonedds, components: [reset_controller] }
+      actuator:   { bus: cyclonedds, components: [actuator_output] }
+      identifier: { bus: cyclonedds, components: [frequency_identifier] }
+components:
+  plant_emulator: params/plant_emulator.yaml
+  encoder_acquisition: params/encoder_acquisition.yaml
+  reset_controller: params/realtime/reset_controller.yaml
+  actuator_output: params/realtime/actuator_output.yaml
+  frequency_identifier: params/realtime/frequency_identifier.yaml

@@ -1,0 +1,163 @@
+// The component set in wall-clock time (deploy/local-realtime.yaml, five processes at 4 kHz) and
+// composed (deploy/composed.yaml): a normal run's counters, kill -9 of the controller mid-run (the
+// actuator's watchdog drives the safe value, measured from the emulator's record; the launcher names
+// the dead process and exits non-zero; the record up to the kill is intact), and a composed process
+// in lockstep recording exactly what separate processes record. Domains 76 to 79.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "support/run_command.hpp"
+
+namespace {
+
+using crest::test::Crest;
+using crest::test::RunCommand;
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+const std::string kDeploy = CREST_SOURCE_DIR "/deploy";
+
+std::vector<std::vector<std::string>> Csv(const std::string& file) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream s(line);
+    for (std::string f; std::getline(s, f, ',');) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+size_t Lines(const std::string& file) {
+  std::ifstream in(file);
+  return static_cast<size_t>(std::count(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>(), '\n'));
+}
+
+std::string Text(const std::string& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A copy of a deploy file with its relative paths made absolute and some lines replaced.
+std::string Variant(const std::string& deploy, const std::string& out, const std::vector<std::pair<std::string, std::string>>& replace) {
+  std::string text = Text(kDeploy + "/" + deploy);
+  for (const auto& [from, to] : replace) {
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  for (const std::string key : {"qos_dir: qos", ": params/"}) {
+    for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+      const std::string absolute = key == std::string("qos_dir: qos") ? "qos_dir: " + kDeploy + "/qos" : ": " + kDeploy + "/params/";
+      text.replace(at, key.size(), absolute);
+      at += absolute.size() - 1;
+    }
+  }
+  std::ofstream(out) << text;
+  return out;
+}
+
+TEST(Realtime, FiveProcessesRunInWallClockTimeAndCountWhatWasLate) {
+  const std::string dir = crest::test::TempDir("realtime_normal");
+  const auto r = crest::test::CrestSplit("launch " + kDeploy + "/local-realtime.yaml --domain 76 --duration-s 0.5 --json --record " + dir +
+                                         "/loop.csv --run-dir " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["mode"], "realtime");
+  EXPECT_EQ(j["recorded"].get<uint64_t>(), 2000u);
+  // 2000 periods at 4 kHz took about half a second of wall time (lockstep would take a fraction).
+  EXPECT_GT(j["run_s"].get<double>(), 0.4) << j.dump(2);
+  const auto& emulator = j["components"]["plant_emulator"];
+  ASSERT_TRUE(emulator.is_object()) << j.dump(2);
+  EXPECT_LE(emulator["late"].get<uint64_t>(), emulator["samples"].get<uint64_t>());
+  // The emulator's record: one row per period, each applying the newest command that had arrived.
+  const auto periods = Csv(dir + "/emulator_record.csv");
+  ASSERT_GE(periods.size(), 1999u);
+  for (size_t i = 0; i < periods.size(); ++i) {
+    ASSERT_EQ(periods[i].size(), 5u) << i;
+    EXPECT_EQ(std::stoull(periods[i][0]), i);
+    if (i > 0) {
+      EXPECT_GE(std::stoll(periods[i][3]), std::stoll(periods[i - 1][3])) << i;  // never an older command
+    }
+    EXPECT_EQ(periods[i][4], "0") << i;  // no watchdog trip in a healthy run
+  }
+}
+
+TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
+  const std::string dir = crest::test::TempDir("realtime_kill");
+  // 30 s at most; the controller is killed after about a second.
+  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain 77 --duration-s 30 --record " + dir +
+             "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (Lines(dir + "/loop.csv") < 4000 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(20ms);
+  ASSERT_GE(Lines(dir + "/loop.csv"), 4000u) << Text(dir + "/out");
+  const auto pid = RunCommand("pgrep -f -- '--process controller --domain 77 '");
+  ASSERT_EQ(pid.exit_code, 0) << pid.out;
+  ASSERT_EQ(kill(static_cast<pid_t>(std::stol(pid.out)), SIGKILL), 0);
+  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until + 20s) std::this_thread::sleep_for(20ms);
+  ASSERT_TRUE(fs::exists(dir + "/rc"));
+  std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(Text(dir + "/rc"), "1\n");
+  const std::string out = Text(dir + "/out");
+  EXPECT_NE(out.find("process controller died before the run finished (killed by signal 9"), std::string::npos) << out;
+
+  // The loop record up to the kill: whole rows, every sample from 0 in order.
+  const auto record = Csv(dir + "/loop.csv");
+  ASSERT_GE(record.size(), 4000u);
+  for (size_t i = 0; i < record.size(); ++i) {
+    ASSERT_EQ(record[i].size(), 8u) << i;
+    ASSERT_EQ(std::stoull(record[i][0]), i);
+  }
+  // The emulator's record: the last controller command, then the watchdog's safe value within
+  // watchdog_periods (200, params/realtime/actuator_output.yaml) plus a hop; 0 from then on.
+  const auto periods = Csv(dir + "/emulator_record.csv");
+  int64_t last_command_k = -1;
+  size_t last_command_at = 0, safe_at = 0;
+  for (size_t i = 0; i < periods.size(); ++i) {
+    const std::string& safe = periods[i][4];
+    if (safe == "0" && std::stoll(periods[i][3]) > last_command_k) last_command_k = std::stoll(periods[i][3]), last_command_at = i;
+    if (safe != "0") {
+      EXPECT_EQ(safe, "1") << "the first safe value came from the shutdown, not the watchdog, at period " << i;
+      safe_at = i;
+      break;
+    }
+  }
+  ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
+  const size_t silence = safe_at - last_command_at;
+  std::cout << "watchdog: safe value " << silence << " periods after the last command (configured 200)\n";
+  EXPECT_GE(silence, 150u);       // not early: a healthy loop never trips it (previous test)
+  EXPECT_LE(silence, 200u + 80u);  // 200 periods plus 20 ms for the hop and the rate loops
+  for (size_t i = safe_at; i < periods.size(); ++i) ASSERT_EQ(std::stod(periods[i][2]), 0.0) << i;
+}
+
+TEST(Realtime, AComposedProcessInLockstepRecordsExactlyWhatSeparateProcessesRecord) {
+  const std::string dir = crest::test::TempDir("realtime_composed");
+  const std::string composed = Variant("composed.yaml", dir + "/composed.yaml", {{"mode: realtime", "mode: lockstep"}});
+  const std::string separate = Variant("composed.yaml", dir + "/separate.yaml", {{"mode: realtime", "mode: lockstep"},
+      {"      loop:       { bus: cyclonedds, components: [encoder_acquisition, reset_controller, actuator_output] }",
+       "      encoder:    { bus: cyclonedds, components: [encoder_acquisition] }\n"
+       "      controller: { bus: fastdds, components: [reset_controller] }\n"
+       "      actuator:   { bus: cyclonedds, components: [actuator_output] }"}});
+  ASSERT_NE(composed, separate);
+  const auto a = Crest("launch " + composed + " --domain 78 --duration-s 0.3 --record " + dir + "/composed.csv --run-dir " + dir);
+  ASSERT_EQ(a.exit_code, 0) << a.out;
+  const auto b = Crest("launch " + separate + " --domain 79 --duration-s 0.3 --record " + dir + "/separate.csv --run-dir " + dir);
+  ASSERT_EQ(b.exit_code, 0) << b.out;
+  EXPECT_EQ(Lines(dir + "/composed.csv"), 6001u);
+  EXPECT_EQ(Text(dir + "/composed.csv"), Text(dir + "/separate.csv"));
+}
+
+}  // namespace
