@@ -58,7 +58,7 @@ crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.c
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test crest)
 # Multi-process: crest launch of the five components against crest simulate.
-crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp system/experiment_test.cpp system/realtime_test.cpp LIBS nlohmann_json::nlohmann_json)
+crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp system/experiment_test.cpp system/deployments_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(system_test crest)
 
 # Second opinions from an independent implementation (Debian's python3 with numpy and scipy).

@@ -1,11 +1,15 @@
-// The component set in wall-clock time (deploy/local-realtime.yaml, five processes at 4 kHz) and
-// composed (deploy/composed.yaml): a normal run's counters, kill -9 of the controller mid-run (the
-// actuator's watchdog drives the safe value, measured from the emulator's record; the launcher names
-// the dead process and exits non-zero; the record up to the kill is intact), and a composed process
-// in lockstep recording exactly what separate processes record. Domains 76 to 79.
+// The deployments besides deploy/local.yaml: in wall-clock time (local-realtime.yaml, five processes
+// at 4 kHz), composed (composed.yaml) and on two hosts (lab-two-hosts.yaml). A normal realtime run's
+// counters; kill -9 of the controller mid-run (the actuator's watchdog drives the safe value,
+// measured from the emulator's record; the launcher names the dead process and exits non-zero; the
+// record up to the kill is intact); a composed process in lockstep recording exactly what separate
+// processes record; the lab file across two network namespaces this test makes, recording exactly
+// what one host records. Domains 76 to 80.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
+
+#include <algorithm>
 
 #include <chrono>
 #include <filesystem>
@@ -158,6 +162,63 @@ TEST(Realtime, AComposedProcessInLockstepRecordsExactlyWhatSeparateProcessesReco
   ASSERT_EQ(b.exit_code, 0) << b.out;
   EXPECT_EQ(Lines(dir + "/composed.csv"), 6001u);
   EXPECT_EQ(Text(dir + "/composed.csv"), Text(dir + "/separate.csv"));
+}
+
+// Two network namespaces joined by a veth pair, with addresses only this test uses; removed (with
+// the pair) when it goes out of scope.
+class TwoHosts {
+ public:
+  TwoHosts() {
+    const std::string id = std::to_string(getpid() % 100000);
+    a_ = "crest-stage-" + id, b_ = "crest-analysis-" + id;
+    const std::string va = "cst" + id, vb = "can" + id;
+    ok_ = RunCommand("ip netns add " + a_ + " && ip netns add " + b_ + " && ip link add " + va + " type veth peer name " + vb +
+                     " && ip link set " + va + " netns " + a_ + " && ip link set " + vb + " netns " + b_ +
+                     " && ip -n " + a_ + " addr add " + kStage + "/24 dev " + va + " && ip -n " + b_ + " addr add " + kAnalysis +
+                     "/24 dev " + vb + " && ip -n " + a_ + " link set " + va + " up && ip -n " + b_ + " link set " + vb +
+                     " up && ip -n " + a_ + " link set lo up && ip -n " + b_ + " link set lo up")
+              .exit_code == 0;
+  }
+  ~TwoHosts() { RunCommand("ip netns del " + a_ + " 2>/dev/null; ip netns del " + b_ + " 2>/dev/null"); }
+  bool ok() const { return ok_; }
+  std::string InStage(const std::string& command) const { return "ip netns exec " + a_ + " " + command; }
+  std::string InAnalysis(const std::string& command) const { return "ip netns exec " + b_ + " " + command; }
+  static constexpr const char* kStage = "10.213.77.1";
+  static constexpr const char* kAnalysis = "10.213.77.2";
+
+ private:
+  std::string a_, b_;
+  bool ok_ = false;
+};
+
+TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
+  const TwoHosts hosts;
+  if (!hosts.ok()) GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the two-host test did not run";
+  const std::string dir = crest::test::TempDir("two_hosts");
+  std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", {});
+  {
+    std::string text = Text(lab);
+    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"192.168.10.10", TwoHosts::kStage},
+                                                                                     {"192.168.10.20", TwoHosts::kAnalysis}})
+      for (size_t at; (at = text.find(from)) != std::string::npos;) text.replace(at, from.size(), to);
+    std::ofstream(lab) << text;
+  }
+  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 80 --duration-s 0.3 --run-dir " + dir;
+  const auto r = RunCommand(hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir +
+                            "/stage.out 2>&1 & " + hosts.InAnalysis(launch + "/analysis --host analysis --json") + " > " + dir +
+                            "/analysis.json 2> " + dir + "/analysis.out; a=$?; wait $!; s=$?; echo $s $a");
+  EXPECT_EQ(r.out, "0 0\n") << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
+  // The analysis host's launcher and identifier got every sample over the link; the stage's record
+  // is crest simulate's (one host, one process) to the bit.
+  const auto analysis = nlohmann::json::parse(Text(dir + "/analysis.json"), nullptr, false);
+  ASSERT_TRUE(analysis.is_object()) << Text(dir + "/analysis.out");
+  EXPECT_EQ(analysis["recorded"].get<uint64_t>(), 6000u);
+  EXPECT_GE(analysis["components"]["frequency_identifier"]["samples"].get<uint64_t>(), 5999u) << analysis.dump(2);
+  EXPECT_EQ(analysis["components"]["frequency_identifier"]["sequence_gaps"].get<uint64_t>(), 0u);
+  const auto sim = Crest("simulate " + lab + " --duration-s 0.3 --record " + dir + "/simulate.csv");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  EXPECT_EQ(Lines(dir + "/stage.csv"), 6001u);
+  EXPECT_EQ(Text(dir + "/stage.csv"), Text(dir + "/simulate.csv"));
 }
 
 }  // namespace
