@@ -171,7 +171,9 @@ class TwoHosts {
   TwoHosts() {
     const std::string id = std::to_string(getpid() % 100000);
     a_ = "crest-stage-" + id, b_ = "crest-analysis-" + id;
-    const std::string va = "cst" + id, vb = "can" + id;
+    va_ = "cst" + id;
+    const std::string& va = va_;
+    const std::string vb = "can" + id;
     ok_ = RunCommand("ip netns add " + a_ + " && ip netns add " + b_ + " && ip link add " + va + " type veth peer name " + vb +
                      " && ip link set " + va + " netns " + a_ + " && ip link set " + vb + " netns " + b_ +
                      " && ip -n " + a_ + " addr add " + kStage + "/24 dev " + va + " && ip -n " + b_ + " addr add " + kAnalysis +
@@ -181,13 +183,15 @@ class TwoHosts {
   }
   ~TwoHosts() { RunCommand("ip netns del " + a_ + " 2>/dev/null; ip netns del " + b_ + " 2>/dev/null"); }
   bool ok() const { return ok_; }
+  // Takes the stage's end of the link down: nothing passes between the hosts any more.
+  bool Cut() const { return RunCommand("ip -n " + a_ + " link set " + va_ + " down").exit_code == 0; }
   std::string InStage(const std::string& command) const { return "ip netns exec " + a_ + " " + command; }
   std::string InAnalysis(const std::string& command) const { return "ip netns exec " + b_ + " " + command; }
   static constexpr const char* kStage = "10.213.77.1";
   static constexpr const char* kAnalysis = "10.213.77.2";
 
  private:
-  std::string a_, b_;
+  std::string a_, b_, va_;
   bool ok_ = false;
 };
 
@@ -219,6 +223,61 @@ TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
   EXPECT_EQ(Lines(dir + "/stage.csv"), 6001u);
   EXPECT_EQ(Text(dir + "/stage.csv"), Text(dir + "/simulate.csv"));
+}
+
+TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesSafe) {
+  const TwoHosts hosts;
+  if (!hosts.ok()) GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the link test did not run";
+  const std::string dir = crest::test::TempDir("two_hosts_cut");
+  // The lab file in realtime at 4 kHz with the controller on the analysis host: the loop crosses the link.
+  std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
+                            {{"mode: lockstep", "mode: realtime"},
+                             {"sample_rate_hz: 20000", "sample_rate_hz: 4000\ndeadline_periods: 20"},
+                             {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
+                             {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
+                              "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
+                              "      controller: { bus: cyclonedds, components: [reset_controller] }"},
+                             {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
+                             {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
+                             {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"}});
+  {
+    std::string text = Text(lab);
+    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"192.168.10.10", TwoHosts::kStage},
+                                                                                     {"192.168.10.20", TwoHosts::kAnalysis}})
+      for (size_t at; (at = text.find(from)) != std::string::npos;) text.replace(at, from.size(), to);
+    std::ofstream(lab) << text;
+  }
+  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 81 --duration-s 30 --timeout-s 2 --json --run-dir " + dir;
+  RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir + "/stage.json 2> " + dir +
+             "/stage.out; echo $? > " + dir + "/stage.rc) > /dev/null 2>&1 & (" + hosts.InAnalysis(launch + "/analysis --host analysis") +
+             " > /dev/null 2> " + dir + "/analysis.out; echo $? > " + dir + "/analysis.rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (Lines(dir + "/stage.csv") < 4000 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(20ms);
+  ASSERT_GE(Lines(dir + "/stage.csv"), 4000u) << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
+  ASSERT_TRUE(hosts.Cut());
+  while (!(fs::exists(dir + "/stage.rc") && fs::exists(dir + "/analysis.rc")) && std::chrono::steady_clock::now() < until + 20s)
+    std::this_thread::sleep_for(20ms);
+  std::this_thread::sleep_for(50ms);
+  // The stage's launcher gives up (no loop signals any more), names why and exits non-zero; the
+  // actuator's reader saw its deadline pass (the cut was detected on the stage host).
+  EXPECT_EQ(Text(dir + "/stage.rc"), "1\n") << Text(dir + "/stage.out");
+  const auto stage = nlohmann::json::parse(Text(dir + "/stage.json"), nullptr, false);
+  ASSERT_TRUE(stage.is_object()) << Text(dir + "/stage.out");
+  EXPECT_NE(stage["failure"].get<std::string>().find("no progress"), std::string::npos) << stage.dump(2);
+  EXPECT_GT(stage["components"]["actuator_output"]["missed_deadlines"].get<uint64_t>(), 0u) << stage.dump(2);
+  // The emulator's record: the watchdog's safe value within 200 periods (plus the rate loops) of
+  // the last command that crossed the link.
+  const auto periods = Csv(dir + "/stage/emulator_record.csv");
+  int64_t last_command_k = -1;
+  size_t last_command_at = 0, safe_at = 0;
+  for (size_t i = 0; i < periods.size() && safe_at == 0; ++i) {
+    if (periods[i][4] == "0" && std::stoll(periods[i][3]) > last_command_k) last_command_k = std::stoll(periods[i][3]), last_command_at = i;
+    if (periods[i][4] != "0") safe_at = i;
+  }
+  ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
+  EXPECT_EQ(periods[safe_at][4], "1");  // the watchdog's, not the shutdown's
+  EXPECT_LE(safe_at - last_command_at, 200u + 80u);
+  EXPECT_GE(safe_at - last_command_at, 150u);
 }
 
 }  // namespace
