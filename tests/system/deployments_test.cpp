@@ -280,4 +280,30 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
   EXPECT_GE(safe_at - last_command_at, 150u);
 }
 
+TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
+  // deploy/systemd/crest@.service's ExecStart, with the environment file's variables and %i filled
+  // in, for each process of deploy/local.yaml: the five start, find each other and finish.
+  const std::string unit = Text(kDeploy + "/systemd/crest@.service");
+  const size_t at = unit.find("\nExecStart=");
+  ASSERT_NE(at, std::string::npos);
+  const std::string exec = unit.substr(at + 11, unit.find('\n', at + 1) - at - 11);
+  const std::string dir = crest::test::TempDir("systemd");
+  std::string script = "pids=''; ";
+  for (const std::string process : {"emulator", "encoder", "controller", "actuator", "identifier"}) {
+    std::string command = exec;
+    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"/usr/local/bin/crest", CREST_EXECUTABLE},
+                                                                                     {"${CREST_DEPLOY}", kDeploy + "/local.yaml"},
+                                                                                     {"${CREST_DOMAIN}", "82"},
+                                                                                     {"${CREST_RUN_DIR}", dir},
+                                                                                     {"%i", process}})
+      for (size_t i; (i = command.find(from)) != std::string::npos;) command.replace(i, from.size(), to);
+    script += command + " > " + dir + "/" + process + ".log 2>&1 & pids=\"$pids $!\"; ";
+  }
+  script += "rc=0; for p in $pids; do wait $p || rc=1; done; echo $rc";
+  const auto r = RunCommand(script);
+  EXPECT_EQ(r.out, "0\n") << Text(dir + "/controller.log") << Text(dir + "/emulator.log");
+  EXPECT_NE(Text(dir + "/controller.log").find("reset_controller: 24000 samples, 0 sequence gaps"), std::string::npos) << Text(dir + "/controller.log");
+  EXPECT_TRUE(fs::exists(dir + "/identifier/identifier_raw.csv"));
+}
+
 }  // namespace
