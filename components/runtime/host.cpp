@@ -32,12 +32,10 @@ void OnStop(int) { g_stop = true; }
 // Step time and sample counts of one component, written on the stepping thread.
 struct StepStats {
   std::atomic<int64_t> last_ns{0}, max_ns{0};
-  std::atomic<uint64_t> steps{0};
   std::atomic<uint64_t> missed_periods{0};  // realtime: ticks served more than one period late
   void Record(int64_t ns) noexcept {
     last_ns.store(ns, std::memory_order_relaxed);
     if (ns > max_ns.load(std::memory_order_relaxed)) max_ns.store(ns, std::memory_order_relaxed);
-    steps.fetch_add(1, std::memory_order_relaxed);
   }
 };
 
@@ -126,7 +124,7 @@ struct Hosted {
   std::unique_ptr<Component> component;
   std::unique_ptr<StepStats> stats = std::make_unique<StepStats>();
   ComponentState state = ComponentState::kConfigured;
-  uint64_t last_steps = 0;
+  uint64_t last_samples = 0;  // at the previous status: the rate is samples per second
   std::vector<std::function<bool()>> link_checks;  // run until true, before the component is ready
   bool LinksProven() {
     std::erase_if(link_checks, [](std::function<bool()>& check) { return check(); });
@@ -147,8 +145,7 @@ messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   s.sequence_gaps = c.sequence_gaps;
   s.invalid_dropped = c.invalid_dropped;
   s.failed_writes = c.failed_writes;
-  const uint64_t steps = h.stats->steps.load();
-  s.rate_hz = period_s > 0.0 ? static_cast<double>(steps - h.last_steps) / period_s : 0.0;
+  s.rate_hz = period_s > 0.0 && c.samples >= h.last_samples ? static_cast<double>(c.samples - h.last_samples) / period_s : 0.0;
   s.step_time_last_us = static_cast<double>(h.stats->last_ns.load()) / 1e3;
   s.step_time_max_us = static_cast<double>(h.stats->max_ns.load()) / 1e3;
   messages::SetText(s.last_error, h.component->last_error());
@@ -249,7 +246,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     if (!force && period < 0.1) return;
     for (Hosted& h : hosted) {
       status_out.Write(Status(h, period, ++status_k));
-      h.last_steps = h.stats->steps.load();
+      h.last_samples = h.component->counters().samples;
     }
     last_status = now;
   };

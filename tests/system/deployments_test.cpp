@@ -306,4 +306,28 @@ TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
   EXPECT_TRUE(fs::exists(dir + "/identifier/identifier_raw.csv"));
 }
 
+TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
+  const std::string dir = crest::test::TempDir("monitor");
+  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain 83 --duration-s 3 --run-dir " + dir + " > " + dir +
+             "/launch.out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
+  const auto m = crest::test::CrestSplit("monitor " + kDeploy + "/local-realtime.yaml --domain 83 --duration-s 2 --json");
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  const auto j = nlohmann::json::parse(m.out, nullptr, false);
+  ASSERT_TRUE(j.is_object()) << m.out;
+  for (const char* c : {"plant_emulator", "encoder_acquisition", "reset_controller", "actuator_output", "frequency_identifier"}) {
+    ASSERT_TRUE(j.contains(c)) << c << ": " << j.dump(2);
+    EXPECT_GT(j[c]["samples"].get<uint64_t>(), 0u) << c;
+    EXPECT_EQ(j[c]["state"], "running") << c;
+  }
+  EXPECT_GT(j["plant_emulator"]["rate_hz"].get<double>(), 2000.0);  // 4 kHz, give or take a status period
+  // The table, as a terminal would show it.
+  const auto t = Crest("monitor " + kDeploy + "/local-realtime.yaml --domain 83 --duration-s 0.6 --interval-s 0.5");
+  EXPECT_NE(t.out.find("reset_controller"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("step us"), std::string::npos) << t.out;
+  const auto until = std::chrono::steady_clock::now() + 20s;
+  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(20ms);
+  std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(Text(dir + "/rc"), "0\n") << Text(dir + "/launch.out");  // the monitor did not disturb the run
+}
+
 }  // namespace

@@ -37,6 +37,7 @@ void AddSimulateCommand(CLI::App& app, int* exit_code);
 void AddReportCommand(CLI::App& app, int* exit_code);
 void AddIdentifyCommand(CLI::App& app, int* exit_code);
 void AddExperimentCommand(CLI::App& app, int* exit_code);
+void AddMonitorCommand(CLI::App& app, int* exit_code);
 
 // Starts this crest executable with args (no shell, stdout and stderr inherited); returns its pid
 // without waiting (127 is its exit status when it could not be executed).
