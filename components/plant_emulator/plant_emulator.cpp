@@ -26,6 +26,7 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   if (realtime_) {
     // A second of periods between two polls (10 ms apart) is plenty.
     periods_ = std::make_unique<runtime::SpscQueue<Period>>(static_cast<size_t>(fs) + 1024);
+    arrived_ = std::make_unique<runtime::SpscQueue<messages::DriveCommand>>(4096);
     std::error_code ec;
     std::filesystem::create_directories(ctx.run().run_dir, ec);
     const std::filesystem::path path = ctx.run().run_dir / "emulator_record.csv";
@@ -47,7 +48,10 @@ bool PlantEmulator::Ready() {
 void PlantEmulator::PublishCounts() noexcept {
   messages::EncoderCounts m;
   m.k = core_->k();
-  m.stamp_ns = static_cast<int64_t>(static_cast<double>(m.k) * sample_time_ns_);  // virtual time
+  // Lockstep: virtual time. Realtime: the steady clock, which every process of a host shares (the
+  // stamp travels with the sample to the drive command: the loop's latency).
+  m.stamp_ns = realtime_ ? std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count()
+                         : static_cast<int64_t>(static_cast<double>(m.k) * sample_time_ns_);
   m.counts = core_->Counts();
   // A diverged emulator (NaN or an overflowing position) sends saturated counts marked invalid.
   const double y = core_->Position();
@@ -91,10 +95,19 @@ runtime::StepStatus PlantEmulator::Step() noexcept {
   return Finished() ? runtime::StepStatus::kDone : status;
 }
 
+void PlantEmulator::OnDrive() noexcept {
+  messages::DriveCommand d;
+  while (drive_.Take(d) == transport::ReadStatus::kNew) {
+    const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    if (!(d.flags & messages::kFlagWatchdogSafe)) encoder_to_drive_.Add(now - d.stamp_ns);
+    if (!arrived_->Push(d)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
 void PlantEmulator::Tick(uint64_t, int64_t late_ns) noexcept {
   if (Finished()) return;
   messages::DriveCommand d;
-  while (drive_.Take(d) == transport::ReadStatus::kNew) {
+  while (arrived_->Pop(d)) {
     held_ = d;
     have_command_ = true;
   }
@@ -132,6 +145,7 @@ void PlantEmulator::SafeStop() noexcept {
   if (realtime_) {
     spdlog::info("plant_emulator: {} periods, {} with their drive command late (the latest one held){}", ticks_.load(), late_.load(),
                  record_dropped_.load() ? ", " + std::to_string(record_dropped_.load()) + " record rows dropped" : std::string());
+    spdlog::info("plant_emulator: encoder-to-drive latency (counts published -> drive command here) {}", encoder_to_drive_.Summary());
   }
   if (round_trip_.count() > 0) spdlog::info("plant_emulator: loop round trip {}", round_trip_.Summary());
 }

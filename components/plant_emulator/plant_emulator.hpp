@@ -25,9 +25,11 @@ class PlantEmulator : public runtime::Component {
   void Configure(runtime::ComponentContext& ctx) override;
   bool Ready() override;
   ~PlantEmulator() override;
-  // Lockstep: stepped by drive commands. Realtime: by the rate loop only.
+  // Lockstep: stepped by drive commands. Realtime: by the rate loop; drive commands are taken as
+  // they arrive (timestamped: the encoder-to-drive latency) and handed to the rate loop.
   void BindTrigger(std::function<void()> step) override {
     if (!realtime_) drive_.SetDataCallback(std::move(step));
+    else drive_.SetDataCallback(step ? std::function<void()>([this] { OnDrive(); }) : std::function<void()>());
   }
   bool IsClockOwner() const override { return true; }
   void Start() override;
@@ -55,6 +57,7 @@ class PlantEmulator : public runtime::Component {
   void PublishAhead() noexcept;
 
   void WriteRecord() noexcept;
+  void OnDrive() noexcept;
 
   std::unique_ptr<loop::EmulatorCore> core_;
   bool realtime_ = false;
@@ -63,6 +66,8 @@ class PlantEmulator : public runtime::Component {
   bool have_command_ = false;
   std::atomic<uint64_t> late_{0}, ticks_{0}, record_dropped_{0};
   std::unique_ptr<runtime::SpscQueue<Period>> periods_;
+  std::unique_ptr<runtime::SpscQueue<messages::DriveCommand>> arrived_;  // middleware thread -> rate loop
+  runtime::LatencyHistogram encoder_to_drive_;  // realtime: counts published -> drive command arrived
   FILE* record_ = nullptr;
   runtime::RoutedPublisher<messages::EncoderCounts> counts_;
   transport::Subscriber<messages::DriveCommand> drive_;

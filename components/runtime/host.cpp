@@ -33,7 +33,9 @@ void OnStop(int) { g_stop = true; }
 struct StepStats {
   std::atomic<int64_t> last_ns{0}, max_ns{0};
   std::atomic<uint64_t> missed_periods{0};  // realtime: ticks served more than one period late
+  LatencyHistogram histogram;  // one writer: the thread that steps (or ticks) the component
   void Record(int64_t ns) noexcept {
+    histogram.Add(ns);
     last_ns.store(ns, std::memory_order_relaxed);
     if (ns > max_ns.load(std::memory_order_relaxed)) max_ns.store(ns, std::memory_order_relaxed);
   }
@@ -368,6 +370,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     log->info("{}: {} samples, {} sequence gaps, {} invalid dropped, {} failed writes, {} missed deadlines, step time max {:.1f} us",
               h.name, c.samples, c.sequence_gaps, c.invalid_dropped, c.failed_writes, c.missed_deadlines,
               static_cast<double>(h.stats->max_ns.load()) / 1e3);
+    if (h.stats->histogram.count() > 0) log->info("{}: step time {}", h.name, h.stats->histogram.Summary());
   }
   log->info("stopped");
   // Every endpoint before the buses that own them (a DDS writer deleted after its participant

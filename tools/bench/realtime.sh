@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Realtime figures (a benchmark, not a test): deploy/composed.yaml at 20 kHz, and
+# deploy/local-realtime.yaml (five processes) at several rates on each DDS backend.
+#   tools/bench/realtime.sh [composed_seconds=60] [rates="3000 4000 5000 8000 10000"] [seconds=10]
+# Per run: periods whose drive command was late (the loop did not close within the period) and
+# rate-loop wake-ups more than a period late, both per million periods; the rate loop's wake-up
+# lateness (period jitter); the encoder-to-drive latency; the controller's step time.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+crest=build/tools/crest
+deploy=$PWD/deploy
+composed_s=${1:-60}
+rates=${2:-"3000 4000 5000 8000 10000"}
+seconds=${3:-10}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+# A copy of a deploy file at another rate and bus, its relative paths made absolute.
+variant() {  # file rate bus -> path
+  sed -e "s#^sample_rate_hz: .*#sample_rate_hz: $2#" -e "s#bus: cyclonedds#bus: $3#g" \
+      -e "s#: params/#: $deploy/params/#" -e "s#^qos_dir: qos#qos_dir: $deploy/qos#" "$deploy/$1" > "$tmp/$1.$2.$3.yaml"
+  echo "$tmp/$1.$2.$3.yaml"
+}
+
+run() {  # file rate bus seconds
+  local file log
+  file=$(variant "$1" "$2" "$3")
+  log=$tmp/log
+  "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" > /dev/null 2> "$log" || echo "  (the run failed: see below)"
+  local periods late wake latency step
+  periods=$(grep -o 'plant_emulator: [0-9]* periods, [0-9]* with' "$log" | awk '{print $2}')
+  late=$(grep -o 'periods, [0-9]* with their drive command late' "$log" | awk '{print $2}')
+  wake=$(grep 'crest:emulator.*rate loop at' "$log" | sed 's/.*: \([0-9]*\) periods late by more than a period; lateness of the wake-ups \(.*\)/\1 missed; lateness \2/')
+  latency=$(grep -o 'encoder-to-drive latency.*' "$log" | sed 's/.*here) //')
+  step=$(grep -o 'reset_controller: step time .*' "$log" | sed 's/reset_controller: step time //')
+  printf '%s at %s Hz on %s, %s s: %s periods, late commands %s (%.0f per million); rate loop %s\n' "$1" "$2" "$3" "$4" \
+    "${periods:-?}" "${late:-?}" "$(awk -v l="${late:-0}" -v p="${periods:-1}" 'BEGIN{print 1e6*l/p}')" "${wake:-?}"
+  printf '    encoder-to-drive %s\n    controller step %s\n' "${latency:-?}" "${step:-?}"
+  [ -n "$periods" ] || tail -5 "$log"
+}
+
+echo "== composed.yaml (encoder, controller, actuator in one process; emulator and identifier apart)"
+run composed.yaml 20000 cyclonedds "$composed_s"
+echo "== local-realtime.yaml (five processes)"
+for bus in cyclonedds fastdds; do
+  for rate in $rates; do run local-realtime.yaml "$rate" "$bus" "$seconds"; done
+done
+echo "== the raw UDP floor (one hop) for comparison"
+"$crest" bench transport --backends udp --samples 5000 | grep -i udp || true
