@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Realtime figures (a benchmark, not a test): deploy/composed.yaml at 20 kHz, and
 # deploy/local-realtime.yaml (five processes) at several rates on each DDS backend.
-#   tools/bench/realtime.sh [composed_seconds=60] [rates="3000 4000 5000 8000 10000"] [seconds=10]
+#   tools/bench/realtime.sh [composed_seconds=60] [rates="3000 4000 5000 8000 10000"] [seconds=10] [composed_rates="20000"]
 # Per run: periods whose drive command was late (the loop did not close within the period) and
 # rate-loop wake-ups more than a period late, both per million periods; the rate loop's wake-up
 # lateness (period jitter); the encoder-to-drive latency; the controller's step time.
@@ -12,6 +12,7 @@ deploy=$PWD/deploy
 composed_s=${1:-60}
 rates=${2:-"3000 4000 5000 8000 10000"}
 seconds=${3:-10}
+composed_rates=${4:-20000}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -26,7 +27,7 @@ run() {  # file rate bus seconds
   local file log
   file=$(variant "$1" "$2" "$3")
   log=$tmp/log
-  "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" > /dev/null 2> "$log" || echo "  (the run failed: see below)"
+  "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" > "$tmp/out" 2> "$log" || { echo "  (the run failed:)"; grep -E "FAILED|warning" "$tmp/out" "$log" | head -3; }
   local periods late wake latency step
   periods=$(grep -o 'plant_emulator: [0-9]* periods, [0-9]* with' "$log" | awk '{print $2}')
   late=$(grep -o 'periods, [0-9]* with their drive command late' "$log" | awk '{print $2}')
@@ -40,7 +41,7 @@ run() {  # file rate bus seconds
 }
 
 echo "== composed.yaml (encoder, controller, actuator in one process; emulator and identifier apart)"
-run composed.yaml 20000 cyclonedds "$composed_s"
+for rate in $composed_rates; do run composed.yaml "$rate" cyclonedds "$composed_s"; done
 echo "== local-realtime.yaml (five processes)"
 for bus in cyclonedds fastdds; do
   for rate in $rates; do run local-realtime.yaml "$rate" "$bus" "$seconds"; done

@@ -224,7 +224,9 @@ int RunLaunch(const LaunchOptions& o) {
         continue;  // on another host: not ours to wait for
       all_finished = all_finished && states.count(c) && states[c] == static_cast<uint8_t>(runtime::ComponentState::kFinished);
     }
-    if (all_finished && recorded >= samples) break;
+    // Lockstep loses nothing, so every sample is waited for; in realtime the telemetry of an
+    // overloaded host may drop blocks (the real-time path never waits for it): finished is the end.
+    if (all_finished && (recorded >= samples || spec.mode == transport::Mode::kRealtime)) break;
     if (g_interrupted) {
       failure = "interrupted";
       exit_code = kFailure;
@@ -307,6 +309,9 @@ int RunLaunch(const LaunchOptions& o) {
     std::cout << summary.dump(2) << "\n";
   } else {
     std::cerr << "\n";
+    if (recorded < samples && exit_code == kOk) {
+      std::cout << "crest launch: warning: " << samples - recorded << " samples' loop signals did not reach the launcher (realtime telemetry is best effort under overload)\n";
+    }
     std::cout << "crest launch " << o.deploy << ": " << recorded << " of " << samples << " samples in "
               << wall << " s (" << static_cast<int>(static_cast<double>(recorded) / wall) << " samples/s with start-up, "
               << static_cast<int>(run_rate) << " samples/s running)"
