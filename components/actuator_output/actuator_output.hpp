@@ -4,6 +4,7 @@
 // Device sim sends drive_command to the plant emulator; a hardware driver replaces it (see
 // README.md for the interface).
 
+#include <algorithm>
 #include <atomic>
 
 #include "actuator_output/actuator_device.hpp"
@@ -22,6 +23,8 @@ class ActuatorOutput : public runtime::Component {
   // safe value (flagged kFlagWatchdogSafe); a command afterwards resumes the loop.
   bool WantsTicks() const override { return realtime_; }
   void Tick(uint64_t period, int64_t late_ns) noexcept override;
+  // The watchdog's resolution: 1 ms (or the sample period, if longer).
+  double TickRateHz(double sample_rate_hz) const override { return std::min(sample_rate_hz, 1000.0); }
   void Poll() override;
   void SafeStop() noexcept override;
   bool Finished() const override { return samples_ > 0 && done_.load() >= samples_; }

@@ -147,6 +147,9 @@ class Component {
   // called in lockstep; noexcept and allocation-free like Step.
   virtual bool WantsTicks() const { return false; }
   virtual void Tick(uint64_t /*period*/, int64_t /*late_ns*/) noexcept {}
+  // How often it needs ticking: every period (the clock owner) or less (a watchdog). The host ticks
+  // it every round(sample rate / this) periods.
+  virtual double TickRateHz(double sample_rate_hz) const { return sample_rate_hz; }
   // Off the real-time path, every 10 ms: configuration answers, telemetry, bookkeeping.
   virtual void Poll() {}
   // Outputs to their safe values (the actuator) before the process stops.

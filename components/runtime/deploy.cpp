@@ -148,6 +148,14 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
           p.Fail("components", "component " + c + " appears in processes " + it->second + " and " + process.name +
                                    "; each runs once");
       }
+      // In lockstep the emulator steps inside the callback of the drive command it receives; with
+      // the actuator in the same process the command arrives over the memory bus inside that very
+      // step, which would re-enter it. Realtime steps the emulator on the rate loop instead.
+      const auto has = [&](const char* c) { return std::find(process.components.begin(), process.components.end(), c) != process.components.end(); };
+      if (d.mode == transport::Mode::kLockstep && has("plant_emulator") && has("actuator_output")) {
+        p.Fail("components", p.PathOf("components") + ": in lockstep plant_emulator and actuator_output cannot share a process "
+                             "(the drive command would re-enter the emulator's own step); use mode: realtime, or give the emulator its own process");
+      }
       p.Finish();
       host.processes.push_back(std::move(process));
     }

@@ -56,6 +56,7 @@ class RateLoop {
   struct Ticked {
     Component* component;
     StepStats* stats;
+    uint64_t every = 1;  // ticked every this many periods of the loop
   };
   RateLoop(std::vector<Ticked> ticked, double rate_hz, int priority, spdlog::logger& log)
       : ticked_(std::move(ticked)), rate_hz_(rate_hz), priority_(priority), log_(log) {
@@ -69,6 +70,7 @@ class RateLoop {
   // After Stop.
   const LatencyHistogram& lateness() const { return lateness_; }
   uint64_t missed() const { return missed_; }
+  double rate_hz() const { return rate_hz_; }
 
  private:
   void Run() {
@@ -102,6 +104,7 @@ class RateLoop {
         const bool missed = late > one_period;
         missed_ += missed ? 1 : 0;
         for (const Ticked& t : ticked_) {
+          if (period % t.every != 0) continue;
           const int64_t t0 = MonotonicNs();
           t.component->Tick(period, late);
           t.stats->Record(MonotonicNs() - t0);
@@ -335,10 +338,18 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
   // Realtime: the rate loop starts right after the clock (a gap here is a gap in the stage's time).
   std::unique_ptr<RateLoop> rate_loop;
   if (deploy.mode == transport::Mode::kRealtime) {
+    // The loop runs at the fastest rate any of them needs, each ticked at its own (a watchdog
+    // needs no 20 kHz wake-ups: each one is a context switch on the cores the loop needs).
     std::vector<RateLoop::Ticked> ticked;
+    double loop_rate = 0.0;
     for (Hosted& h : hosted)
-      if (h.component->WantsTicks()) ticked.push_back({h.component.get(), h.stats.get()});
-    if (!ticked.empty() && !g_stop) rate_loop = std::make_unique<RateLoop>(std::move(ticked), run.sample_rate_hz, deploy.realtime.priority, *log);
+      if (h.component->WantsTicks()) loop_rate = std::max(loop_rate, std::min(run.sample_rate_hz, h.component->TickRateHz(run.sample_rate_hz)));
+    for (Hosted& h : hosted) {
+      if (!h.component->WantsTicks()) continue;
+      const double rate = std::min(loop_rate, h.component->TickRateHz(run.sample_rate_hz));
+      ticked.push_back({h.component.get(), h.stats.get(), static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
+    }
+    if (!ticked.empty() && !g_stop) rate_loop = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy.realtime.priority, *log);
   }
 
   int exit_code = 0;
@@ -355,7 +366,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
   }
   if (rate_loop) {
     rate_loop->Stop();
-    log->info("rate loop at {} Hz: {} periods late by more than a period; lateness of the wake-ups {}", run.sample_rate_hz,
+    log->info("rate loop at {} Hz: {} periods late by more than a period; lateness of the wake-ups {}", rate_loop->rate_hz(),
               rate_loop->missed(), rate_loop->lateness().Summary());
   }
   for (Hosted& h : hosted) {

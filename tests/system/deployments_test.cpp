@@ -330,4 +330,20 @@ TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   EXPECT_EQ(Text(dir + "/rc"), "0\n") << Text(dir + "/launch.out");  // the monitor did not disturb the run
 }
 
+TEST(Realtime, TheWholeLoopInOneProcessClosesWithinEveryPeriodAt20kHz) {
+  // deploy/composed-all.yaml: each period the rate loop advances the stage and the chain runs to the
+  // drive command on the same thread, over the memory bus, so every period's command is there by
+  // the next period (none late), however loaded the host.
+  const std::string dir = crest::test::TempDir("realtime_composed_all");
+  const auto r = crest::test::CrestSplit("launch " + kDeploy + "/composed-all.yaml --domain 85 --duration-s 0.5 --json --record " + dir +
+                                         "/loop.csv --run-dir " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["recorded"].get<uint64_t>(), 10000u);
+  EXPECT_EQ(j["components"]["plant_emulator"]["late"].get<uint64_t>(), 0u) << j.dump(2);
+  const auto periods = Csv(dir + "/emulator_record.csv");
+  ASSERT_EQ(periods.size(), 9999u);
+  for (size_t i = 1; i < periods.size(); ++i) ASSERT_EQ(std::stoll(periods[i][3]), static_cast<long long>(i)) << i;  // command k applied over k
+}
+
 }  // namespace

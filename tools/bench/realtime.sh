@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Realtime figures (a benchmark, not a test): deploy/composed.yaml at 20 kHz, and
+# Realtime figures (a benchmark, not a test): deploy/composed-all.yaml and composed.yaml at 20 kHz, and
 # deploy/local-realtime.yaml (five processes) at several rates on each DDS backend.
 #   tools/bench/realtime.sh [composed_seconds=60] [rates="3000 4000 5000 8000 10000"] [seconds=10] [composed_rates="20000"]
 # Per run: periods whose drive command was late (the loop did not close within the period) and
@@ -40,6 +40,8 @@ run() {  # file rate bus seconds
   [ -n "$periods" ] || tail -5 "$log"
 }
 
+echo "== composed-all.yaml (the whole loop, emulator included, in one process; identifier apart)"
+for rate in $composed_rates; do run composed-all.yaml "$rate" cyclonedds "$composed_s"; done
 echo "== composed.yaml (encoder, controller, actuator in one process; emulator and identifier apart)"
 for rate in $composed_rates; do run composed.yaml "$rate" cyclonedds "$composed_s"; done
 echo "== local-realtime.yaml (five processes)"

@@ -103,6 +103,23 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
   e = LoadError("memory_split", Header() + Processes(split) + AllParams());
   EXPECT_NE(e.find("memory"), std::string::npos) << e;
 
+  // In lockstep the emulator cannot share a process with the actuator (the drive command would
+  // re-enter its step); in realtime it can (deploy/composed-all.yaml).
+  const std::string together =
+      "      loop: { bus: cyclonedds, components: [plant_emulator, encoder_acquisition, reset_controller, actuator_output] }\n"
+      "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n";
+  e = LoadError("lockstep_together", Header() + Processes(together) + AllParams());
+  EXPECT_NE(e.find("plant_emulator and actuator_output cannot share a process"), std::string::npos) << e;
+  std::string realtime = Header();
+  realtime.replace(realtime.find("lockstep"), 8, "realtime");
+  EXPECT_EQ(LoadError("realtime_together", realtime + Processes(together) + AllParams()), "");
+  // The realtime options.
+  e = LoadError("bad_priority", realtime + "realtime: { priority: 120 }\n" + Processes(kFive) + AllParams());
+  EXPECT_NE(e.find("realtime.priority"), std::string::npos) << e;
+  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed.yaml").realtime.priority, 80);
+  EXPECT_TRUE(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed-all.yaml").realtime.lock_memory);
+  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/local-realtime.yaml").realtime.priority, 0);
+
   EXPECT_NE(LoadError("not_yaml", "hosts: [unclosed\n"), "");
   EXPECT_NE(LoadError("nan_rate", "sample_rate_hz: .nan\n" + Header().substr(Header().find("duration_s")) + Processes(kFive) + AllParams()), "");
 }
