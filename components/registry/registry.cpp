@@ -37,6 +37,7 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
 }  // namespace
 
 void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
+  runtime::CheckRunnable(spec);
   for (const auto& [kind, file] : spec.params) {
     if (kind == "plant_emulator") loop::LoadEmulatorParams(file);
     else if (kind == "encoder_acquisition") CheckDevice(file, kind, loop::LoadEncoderParams(file).device, EncoderDeviceNames());

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 
 namespace crest::runtime {
 
@@ -95,6 +96,9 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
     d.realtime.priority = rt->Integer("priority", 0);
     if (d.realtime.priority < 0 || d.realtime.priority > 99) rt->Fail("priority", rt->PathOf("priority") + " must be in 0..99 (0: no SCHED_FIFO)");
     d.realtime.lock_memory = rt->Boolean("lock_memory", false);
+    d.realtime.spin_us = rt->Number("spin_us", 0.0);
+    if (!(d.realtime.spin_us >= 0.0 && d.realtime.spin_us < 1e6 / d.sample_rate_hz))
+      rt->Fail("spin_us", rt->PathOf("spin_us") + " = " + FormatNumber(d.realtime.spin_us) + " must be in [0, one period)");
     rt->Finish();
   }
   d.domain_id = root.Integer("domain_id", 0);
@@ -148,14 +152,6 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
           p.Fail("components", "component " + c + " appears in processes " + it->second + " and " + process.name +
                                    "; each runs once");
       }
-      // In lockstep the emulator steps inside the callback of the drive command it receives; with
-      // the actuator in the same process the command arrives over the memory bus inside that very
-      // step, which would re-enter it. Realtime steps the emulator on the rate loop instead.
-      const auto has = [&](const char* c) { return std::find(process.components.begin(), process.components.end(), c) != process.components.end(); };
-      if (d.mode == transport::Mode::kLockstep && has("plant_emulator") && has("actuator_output")) {
-        p.Fail("components", p.PathOf("components") + ": in lockstep plant_emulator and actuator_output cannot share a process "
-                             "(the drive command would re-enter the emulator's own step); use mode: realtime, or give the emulator its own process");
-      }
       p.Finish();
       host.processes.push_back(std::move(process));
     }
@@ -200,6 +196,23 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
     }
   }
   return d;
+}
+
+void CheckRunnable(const DeploySpec& d) {
+  // In lockstep the emulator steps inside the callback of the drive command it receives; with the
+  // actuator in the same process the command arrives over the memory bus inside that very step,
+  // which would re-enter it. Realtime steps the emulator on the rate loop instead.
+  if (d.mode != transport::Mode::kLockstep) return;
+  for (const HostSpec& h : d.hosts) {
+    for (const ProcessSpec& p : h.processes) {
+      const auto has = [&](const char* c) { return std::find(p.components.begin(), p.components.end(), c) != p.components.end(); };
+      if (has("plant_emulator") && has("actuator_output")) {
+        throw InvalidSpec(d.source.Locate("hosts", "process " + p.name + ": in lockstep plant_emulator and actuator_output cannot share a "
+                                                   "process (the drive command would re-enter the emulator's own step); use mode: "
+                                                   "realtime, or give the emulator its own process"));
+      }
+    }
+  }
 }
 
 transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host, const std::string& participant_name) {

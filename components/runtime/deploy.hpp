@@ -9,8 +9,9 @@
 //   partition: crest
 //   qos_dir: qos                   # relative to this file: fastdds.xml and cyclonedds.xml
 //   network: { interface: 127.0.0.1, peers: [127.0.0.1], multicast: false, shared_memory: true }
-//   realtime: { priority: 0, lock_memory: false }   # realtime mode: SCHED_FIFO priority of the rate
-//                                  # loop (0: none) and mlockall, each applied when permitted, else a warning
+//   realtime: { priority: 0, lock_memory: false, spin_us: 0 }   # realtime mode: SCHED_FIFO priority of
+//                                  # the rate loop (0: none) and mlockall, each applied when permitted, else
+//                                  # a warning; spin_us: wake that early and spin to the deadline
 //   hosts:
 //     local:
 //       processes:
@@ -57,6 +58,7 @@ struct HostSpec {
 struct RealtimeSpec {
   int priority = 0;          // SCHED_FIFO 1..99 for the rate-loop thread; 0: the normal scheduler
   bool lock_memory = false;  // mlockall(MCL_CURRENT | MCL_FUTURE) once the DDS entities exist
+  double spin_us = 0.0;      // wake this long before each deadline and spin to it (0: sleep only)
 };
 
 struct DeploySpec {
@@ -89,6 +91,10 @@ DeploySpec LoadDeploy(const std::filesystem::path& file);
 // InvalidSpec for an unknown process or backend.
 // The bus options of a participant on `host` of a deployment (domain, partition, QoS, mode, rate,
 // the host's network); the backend is left to the caller.
+// What a loadable deploy file may still not run as processes: in lockstep, the plant emulator and
+// the actuator in one process. crest launch and every process check it; throws InvalidSpec.
+void CheckRunnable(const DeploySpec& spec);
+
 transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host, const std::string& participant_name);
 
 void OverrideBuses(DeploySpec& spec, const std::string& overrides);

@@ -58,8 +58,8 @@ class RateLoop {
     StepStats* stats;
     uint64_t every = 1;  // ticked every this many periods of the loop
   };
-  RateLoop(std::vector<Ticked> ticked, double rate_hz, int priority, spdlog::logger& log)
-      : ticked_(std::move(ticked)), rate_hz_(rate_hz), priority_(priority), log_(log) {
+  RateLoop(std::vector<Ticked> ticked, double rate_hz, int priority, double spin_us, spdlog::logger& log)
+      : ticked_(std::move(ticked)), rate_hz_(rate_hz), priority_(priority), spin_ns_(std::llround(spin_us * 1e3)), log_(log) {
     thread_ = std::thread([this] { Run(); });
   }
   ~RateLoop() { Stop(); }
@@ -94,8 +94,11 @@ class RateLoop {
     auto deadline_of = [&](uint64_t k) { return start + std::llround(static_cast<double>(k) * period_ns); };
     while (!stop_.load(std::memory_order_relaxed)) {
       const int64_t deadline = deadline_of(period);
-      timespec ts{static_cast<time_t>(deadline / 1000000000), static_cast<long>(deadline % 1000000000)};
+      const int64_t wake = deadline - spin_ns_;
+      timespec ts{static_cast<time_t>(wake / 1000000000), static_cast<long>(wake % 1000000000)};
       while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      }
+      while (spin_ns_ > 0 && MonotonicNs() < deadline) {
       }
       const int64_t now = MonotonicNs();
       for (; deadline_of(period) <= now && !stop_.load(std::memory_order_relaxed); ++period) {
@@ -117,6 +120,7 @@ class RateLoop {
   std::vector<Ticked> ticked_;
   double rate_hz_;
   int priority_;
+  int64_t spin_ns_;
   spdlog::logger& log_;
   std::atomic<bool> stop_{false};
   LatencyHistogram lateness_;
@@ -188,6 +192,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     OverrideBuses(deploy, o.bus);
     OverrideParams(deploy, o.params);
     if (o.domain >= 0) deploy.domain_id = o.domain;
+    CheckRunnable(deploy);
     for (const HostSpec& h : deploy.hosts)
       for (const ProcessSpec& p : h.processes)
         if (p.name == o.process) process = &p, host = &h;
@@ -349,7 +354,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
       const double rate = std::min(loop_rate, h.component->TickRateHz(run.sample_rate_hz));
       ticked.push_back({h.component.get(), h.stats.get(), static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
     }
-    if (!ticked.empty() && !g_stop) rate_loop = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy.realtime.priority, *log);
+    if (!ticked.empty() && !g_stop) rate_loop = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy.realtime.priority, deploy.realtime.spin_us, *log);
   }
 
   int exit_code = 0;

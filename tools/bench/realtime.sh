@@ -29,11 +29,12 @@ run() {  # file rate bus seconds
   log=$tmp/log
   "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" > "$tmp/out" 2> "$log" || { echo "  (the run failed:)"; grep -E "FAILED|warning" "$tmp/out" "$log" | head -3; }
   local periods late wake latency step
-  periods=$(grep -o 'plant_emulator: [0-9]* periods, [0-9]* with' "$log" | awk '{print $2}')
-  late=$(grep -o 'periods, [0-9]* with their drive command late' "$log" | awk '{print $2}')
-  wake=$(grep 'crest:emulator.*rate loop at' "$log" | sed 's/.*: \([0-9]*\) periods late by more than a period; lateness of the wake-ups \(.*\)/\1 missed; lateness \2/')
-  latency=$(grep -o 'encoder-to-drive latency.*' "$log" | sed 's/.*here) //')
-  step=$(grep -o 'reset_controller: step time .*' "$log" | sed 's/reset_controller: step time //')
+  # (the emulator's rate loop is the one at the sample rate: the actuator's watchdog ticks at 1 kHz)
+  periods=$(grep -o 'plant_emulator: [0-9]* periods, [0-9]* with' "$log" | awk '{print $2}' || true)
+  late=$(grep -o 'periods, [0-9]* with their drive command late' "$log" | awk '{print $2}' || true)
+  wake=$(grep "rate loop at $2 Hz" "$log" | head -1 | sed 's/.*: \([0-9]*\) periods late by more than a period; lateness of the wake-ups \(.*\)/\1 missed; lateness \2/' || true)
+  latency=$(grep -o 'encoder-to-drive latency.*' "$log" | sed 's/.*here) //' || true)
+  step=$(grep -o 'reset_controller: step time .*' "$log" | sed 's/reset_controller: step time //' || true)
   printf '%s at %s Hz on %s, %s s: %s periods, late commands %s (%.0f per million); rate loop %s\n' "$1" "$2" "$3" "$4" \
     "${periods:-?}" "${late:-?}" "$(awk -v l="${late:-0}" -v p="${periods:-1}" 'BEGIN{print 1e6*l/p}')" "${wake:-?}"
   printf '    encoder-to-drive %s\n    controller step %s\n' "${latency:-?}" "${step:-?}"

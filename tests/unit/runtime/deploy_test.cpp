@@ -108,11 +108,16 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
   const std::string together =
       "      loop: { bus: cyclonedds, components: [plant_emulator, encoder_acquisition, reset_controller, actuator_output] }\n"
       "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n";
-  e = LoadError("lockstep_together", Header() + Processes(together) + AllParams());
-  EXPECT_NE(e.find("plant_emulator and actuator_output cannot share a process"), std::string::npos) << e;
+  const DeploySpec lockstep_together = LoadDeploy(WriteDeploy("lockstep_together", Header() + Processes(together) + AllParams()));
+  try {
+    CheckRunnable(lockstep_together);
+    ADD_FAILURE() << "ran";
+  } catch (const InvalidSpec& x) {
+    EXPECT_NE(std::string(x.what()).find("plant_emulator and actuator_output cannot share a process"), std::string::npos) << x.what();
+  }
   std::string realtime = Header();
   realtime.replace(realtime.find("lockstep"), 8, "realtime");
-  EXPECT_EQ(LoadError("realtime_together", realtime + Processes(together) + AllParams()), "");
+  EXPECT_NO_THROW(CheckRunnable(LoadDeploy(WriteDeploy("realtime_together", realtime + Processes(together) + AllParams()))));
   // The realtime options.
   e = LoadError("bad_priority", realtime + "realtime: { priority: 120 }\n" + Processes(kFive) + AllParams());
   EXPECT_NE(e.find("realtime.priority"), std::string::npos) << e;
