@@ -11,7 +11,8 @@ function(crest_add_test name)
     CREST_BINARY_DIR="${PROJECT_BINARY_DIR}"
     CREST_EXECUTABLE="$<TARGET_FILE:crest>")
   crest_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
+  # A test that skips itself (GTEST_SKIP: e.g. no network namespaces here) shows as skipped, not passed.
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 
 add_library(crest_test_support support/alloc_counter.cpp support/paper.cpp support/run_command.cpp)
