@@ -4,7 +4,7 @@
 // measured from the emulator's record; the launcher names the dead process and exits non-zero; the
 // record up to the kill is intact); a composed process in lockstep recording exactly what separate
 // processes record; the lab file across two network namespaces this test makes, recording exactly
-// what one host records. Domains 76 to 80.
+// what one host records. Domains 76 to 79 and 100 to 105.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -207,7 +207,7 @@ TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
       for (size_t at; (at = text.find(from)) != std::string::npos;) text.replace(at, from.size(), to);
     std::ofstream(lab) << text;
   }
-  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 80 --duration-s 0.3 --run-dir " + dir;
+  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 100 --duration-s 0.3 --run-dir " + dir;
   const auto r = RunCommand(hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir +
                             "/stage.out 2>&1 & " + hosts.InAnalysis(launch + "/analysis --host analysis --json") + " > " + dir +
                             "/analysis.json 2> " + dir + "/analysis.out; a=$?; wait $!; s=$?; echo $s $a");
@@ -247,7 +247,7 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
       for (size_t at; (at = text.find(from)) != std::string::npos;) text.replace(at, from.size(), to);
     std::ofstream(lab) << text;
   }
-  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 81 --duration-s 30 --timeout-s 2 --json --run-dir " + dir;
+  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 101 --duration-s 30 --timeout-s 2 --json --run-dir " + dir;
   RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir + "/stage.json 2> " + dir +
              "/stage.out; echo $? > " + dir + "/stage.rc) > /dev/null 2>&1 & (" + hosts.InAnalysis(launch + "/analysis --host analysis") +
              " > /dev/null 2> " + dir + "/analysis.out; echo $? > " + dir + "/analysis.rc) > /dev/null 2>&1 &");
@@ -293,7 +293,7 @@ TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
     std::string command = exec;
     for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"/usr/local/bin/crest", CREST_EXECUTABLE},
                                                                                      {"${CREST_DEPLOY}", kDeploy + "/local.yaml"},
-                                                                                     {"${CREST_DOMAIN}", "82"},
+                                                                                     {"${CREST_DOMAIN}", "102"},
                                                                                      {"${CREST_RUN_DIR}", dir},
                                                                                      {"%i", process}})
       for (size_t i; (i = command.find(from)) != std::string::npos;) command.replace(i, from.size(), to);
@@ -308,9 +308,9 @@ TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
 
 TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   const std::string dir = crest::test::TempDir("monitor");
-  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain 83 --duration-s 3 --run-dir " + dir + " > " + dir +
+  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain 103 --duration-s 3 --run-dir " + dir + " > " + dir +
              "/launch.out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
-  const auto m = crest::test::CrestSplit("monitor " + kDeploy + "/local-realtime.yaml --domain 83 --duration-s 2 --json");
+  const auto m = crest::test::CrestSplit("monitor " + kDeploy + "/local-realtime.yaml --domain 103 --duration-s 2 --json");
   ASSERT_EQ(m.exit_code, 0) << m.err;
   const auto j = nlohmann::json::parse(m.out, nullptr, false);
   ASSERT_TRUE(j.is_object()) << m.out;
@@ -321,7 +321,7 @@ TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   }
   EXPECT_GT(j["plant_emulator"]["rate_hz"].get<double>(), 2000.0);  // 4 kHz, give or take a status period
   // The table, as a terminal would show it.
-  const auto t = Crest("monitor " + kDeploy + "/local-realtime.yaml --domain 83 --duration-s 0.6 --interval-s 0.5");
+  const auto t = Crest("monitor " + kDeploy + "/local-realtime.yaml --domain 103 --duration-s 0.6 --interval-s 0.5");
   EXPECT_NE(t.out.find("reset_controller"), std::string::npos) << t.out;
   EXPECT_NE(t.out.find("step us"), std::string::npos) << t.out;
   const auto until = std::chrono::steady_clock::now() + 20s;
@@ -335,7 +335,7 @@ TEST(Realtime, TheWholeLoopInOneProcessClosesWithinEveryPeriodAt20kHz) {
   // drive command on the same thread, over the memory bus, so every period's command is there by
   // the next period (none late), however loaded the host.
   const std::string dir = crest::test::TempDir("realtime_composed_all");
-  const auto r = crest::test::CrestSplit("launch " + kDeploy + "/composed-all.yaml --domain 85 --duration-s 0.5 --json --record " + dir +
+  const auto r = crest::test::CrestSplit("launch " + kDeploy + "/composed-all.yaml --domain 105 --duration-s 0.5 --json --record " + dir +
                                          "/loop.csv --run-dir " + dir);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const auto j = nlohmann::json::parse(r.out);
