@@ -70,7 +70,7 @@ int64_t SteadyNs() noexcept {
 void ActuatorOutput::WriteSafe() noexcept {
   DriveSample d;
   d.k = done_.load();
-  d.stamp_ns = last_stamp_ns_;
+  d.stamp_ns = last_stamp_ns_.load(std::memory_order_relaxed);
   // The safe value as it is (no slew, no state touched): this may run beside Step.
   d.command = core_->params().safe_value;
   d.flags = messages::kFlagValid | messages::kFlagWatchdogSafe;
@@ -108,7 +108,7 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
     if (d.flags & messages::kFlagSaturated) ++saturated_;
     if (!device_->Write(d)) ++refused_;
     done_ = e.k + 1;
-    last_stamp_ns_ = e.stamp_ns;
+    last_stamp_ns_.store(e.stamp_ns, std::memory_order_relaxed);
     if (realtime_) {
       last_command_ns_.store(SteadyNs(), std::memory_order_release);
       tripped_.store(false, std::memory_order_relaxed);
@@ -121,7 +121,7 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
 void ActuatorOutput::SafeStop() noexcept {
   DriveSample d;
   d.k = done_.load();
-  d.stamp_ns = last_stamp_ns_;
+  d.stamp_ns = last_stamp_ns_.load(std::memory_order_relaxed);
   d.command = core_->Safe();
   d.flags = messages::kFlagValid | messages::kFlagWatchdogSafe | messages::kFlagStopSafe;
   if (!device_->Write(d)) ++refused_;

@@ -45,7 +45,7 @@ class ActuatorOutput : public runtime::Component {
   int expected_writers_ = 0;
   uint64_t samples_ = 0;
   std::atomic<uint64_t> done_{0};
-  int64_t last_stamp_ns_ = 0;
+  std::atomic<int64_t> last_stamp_ns_{0};  // read by the watchdog's tick as well
   uint64_t saturated_ = 0;
   std::atomic<uint64_t> refused_{0};
 };

@@ -24,16 +24,16 @@ auto WithParams(const std::filesystem::path& file, F&& f) {
   return params;
 }
 
-std::filesystem::path Relative(const std::filesystem::path& file, const std::string& path) {
-  std::filesystem::path p(path);
-  return p.is_relative() ? file.parent_path() / p : p;
-}
-
 void Require(StrictMap& m, const std::string& key, bool ok, const std::string& message) {
   if (!ok) m.Fail(key, m.PathOf(key) + " " + message);
 }
 
 }  // namespace
+
+std::filesystem::path PathRelativeTo(const std::filesystem::path& file, const std::string& path) {
+  std::filesystem::path p(path);
+  return p.is_relative() ? file.parent_path() / p : p;
+}
 
 EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
   return WithParams(file, [&](StrictMap& m) {
@@ -41,7 +41,7 @@ EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
     const bool inline_plant = m.Has("plant"), from_design = m.Has("plant_from_design");
     if (inline_plant == from_design) m.Fail("plant", "give exactly one of plant and plant_from_design");
     if (from_design) {
-      const std::filesystem::path design = Relative(file, m.String("plant_from_design"));
+      const std::filesystem::path design = PathRelativeTo(file, m.String("plant_from_design"));
       const io::DesignConfig config = io::LoadDesignConfig(design);
       if (!config.plant_model) m.Fail("plant_from_design", design.string() + " has no plant model (numerator, denominator)");
       p.plant = *config.plant_model;
@@ -185,11 +185,11 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       c.Fail(c.Has("p") ? "p" : "gamma", c.PathOf(c.Has("p") ? "p" : "gamma") + " applies to controller.design only (a controller file is already designed)");
     }
     if (has_file) {
-      const std::filesystem::path path = Relative(file, c.String("file"));
+      const std::filesystem::path path = PathRelativeTo(file, c.String("file"));
       p.controller = io::LoadControllerFile(path);
       p.controller_source = path.string();
     } else {
-      const std::filesystem::path path = Relative(file, c.String("design"));
+      const std::filesystem::path path = PathRelativeTo(file, c.String("design"));
       io::DesignConfig config = io::LoadDesignConfig(path);
       // gamma and p replace the design's reset fractions, and the design follows (nu* is redesigned
       // for the phase margin, then certified): one design config, a family of reset controllers.

@@ -114,6 +114,9 @@ struct IdentifierParams {
 ReferenceParams ReadReference(io::StrictMap& reference, double sample_rate_hz, const std::string& default_kind = "none");
 FeedforwardParams ReadFeedforward(io::StrictMap& feedforward, const io::ControllerFile& controller);
 
+// A path written in a parameter file: relative ones are relative to that file's folder.
+std::filesystem::path PathRelativeTo(const std::filesystem::path& file, const std::string& path);
+
 // Each throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key. sample_rate_hz is
 // the deployment's.
 EmulatorParams LoadEmulatorParams(const std::filesystem::path& file);

@@ -13,10 +13,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path Relative(const fs::path& file, const std::string& path) {
-  const fs::path p(path);
-  return fs::absolute(p.is_relative() ? file.parent_path() / p : p).lexically_normal();
-}
+// Absolute: the run files written elsewhere name them.
+fs::path Relative(const fs::path& file, const std::string& path) { return fs::absolute(PathRelativeTo(file, path)).lexically_normal(); }
 
 // 17 significant digits: a written file reads back to the same doubles.
 std::string N(double v) {

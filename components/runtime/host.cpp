@@ -32,7 +32,7 @@ void OnStop(int) { g_stop = true; }
 // Step time and sample counts of one component, written on the stepping thread.
 struct StepStats {
   std::atomic<int64_t> last_ns{0}, max_ns{0};
-  std::atomic<uint64_t> missed_periods{0};  // realtime: ticks served more than one period late
+  std::atomic<uint64_t> missed_periods{0};  // ticks served more than one period late (tick stats only)
   LatencyHistogram histogram;  // one writer: the thread that steps (or ticks) the component
   void Record(int64_t ns) noexcept {
     histogram.Add(ns);
@@ -131,7 +131,12 @@ class RateLoop {
 struct Hosted {
   std::string name;
   std::unique_ptr<Component> component;
-  std::unique_ptr<StepStats> stats = std::make_unique<StepStats>();
+  std::unique_ptr<StepStats> stats = std::make_unique<StepStats>();       // Step, on its trigger's thread
+  std::unique_ptr<StepStats> tick_stats = std::make_unique<StepStats>();  // Tick, on the rate loop's
+  // What status reports as the step: the rate loop's ticks for a component that is only ticked
+  // (the realtime emulator), else its triggered steps.
+  // (The atomics only: the histograms belong to their writers until the run has stopped.)
+  const StepStats& reported() const { return stats->max_ns.load() == 0 && tick_stats->max_ns.load() > 0 ? *tick_stats : *stats; }
   ComponentState state = ComponentState::kConfigured;
   uint64_t last_samples = 0;  // at the previous status: the rate is samples per second
   std::vector<std::function<bool()>> link_checks;  // run until true, before the component is ready
@@ -150,13 +155,13 @@ messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   const Counters c = h.component->counters();
   s.samples = c.samples;
   s.late = c.late;
-  s.missed_deadlines = c.missed_deadlines + h.stats->missed_periods.load();
+  s.missed_deadlines = c.missed_deadlines + h.tick_stats->missed_periods.load();
   s.sequence_gaps = c.sequence_gaps;
   s.invalid_dropped = c.invalid_dropped;
   s.failed_writes = c.failed_writes;
   s.rate_hz = period_s > 0.0 && c.samples >= h.last_samples ? static_cast<double>(c.samples - h.last_samples) / period_s : 0.0;
-  s.step_time_last_us = static_cast<double>(h.stats->last_ns.load()) / 1e3;
-  s.step_time_max_us = static_cast<double>(h.stats->max_ns.load()) / 1e3;
+  s.step_time_last_us = static_cast<double>(h.reported().last_ns.load()) / 1e3;
+  s.step_time_max_us = static_cast<double>(h.reported().max_ns.load()) / 1e3;
   messages::SetText(s.last_error, h.component->last_error());
   return s;
 }
@@ -352,7 +357,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     for (Hosted& h : hosted) {
       if (!h.component->WantsTicks()) continue;
       const double rate = std::min(loop_rate, h.component->TickRateHz(run.sample_rate_hz));
-      ticked.push_back({h.component.get(), h.stats.get(), static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
+      ticked.push_back({h.component.get(), h.tick_stats.get(), static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
     }
     if (!ticked.empty() && !g_stop) rate_loop = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy.realtime.priority, deploy.realtime.spin_us, *log);
   }
@@ -385,8 +390,9 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     const Counters c = h.component->counters();
     log->info("{}: {} samples, {} sequence gaps, {} invalid dropped, {} failed writes, {} missed deadlines, step time max {:.1f} us",
               h.name, c.samples, c.sequence_gaps, c.invalid_dropped, c.failed_writes, c.missed_deadlines,
-              static_cast<double>(h.stats->max_ns.load()) / 1e3);
+              static_cast<double>(h.reported().max_ns.load()) / 1e3);
     if (h.stats->histogram.count() > 0) log->info("{}: step time {}", h.name, h.stats->histogram.Summary());
+    if (h.tick_stats->histogram.count() > 0) log->info("{}: tick time {}", h.name, h.tick_stats->histogram.Summary());
   }
   log->info("stopped");
   // Every endpoint before the buses that own them (a DDS writer deleted after its participant

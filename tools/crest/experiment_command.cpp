@@ -354,8 +354,9 @@ int RunTracking(const ExperimentOptions& o) {
   if (o.json) {
     std::cout << j.dump(2) << "\n";
   } else {
-    std::cout << md.str().substr(md.str().find("| p |"), md.str().find("\n\n", md.str().find("| p |")) - md.str().find("| p |")) << "\n"
-              << "wrote " << (out / "report.md").string() << "\n";
+    const std::string text = md.str();
+    const size_t table = text.find("| p |");
+    std::cout << text.substr(table, text.find("\n\n", table) - table) << "\nwrote " << (out / "report.md").string() << "\n";
   }
   return exit_code;
 }
@@ -462,7 +463,9 @@ int RunNoise(const ExperimentOptions& o) {
       entry["runs"][i]["reduction_db"] = db;
       entry["runs"][i]["reduction_at_f_db"] = db_f;
       // The describing function's prediction of the same: 20 log10 |T_ref / T_p| at f.
-      const auto controller_of = [&](double p) { return *std::find_if(controllers.begin(), controllers.end(), [&](const Controller& c) { return c.p == p; }); };
+      const auto controller_of = [&](double p) -> const Controller& {
+        return *std::find_if(controllers.begin(), controllers.end(), [&](const Controller& c) { return c.p == p; });
+      };
       const double db_df = 20.0 * std::log10(controller_of(ps[0]).PredictedT(plan.frequency_hz[0]) / controller_of(ps[i]).PredictedT(plan.frequency_hz[0]));
       entry["runs"][i]["predicted_reduction_at_f_db"] = db_df;
       table << " " << FormatFixed(db, 2) << " | " << FormatFixed(db_f, 2) << " | " << FormatFixed(db_df, 2) << " |";
