@@ -55,13 +55,13 @@ std::string Text(const std::string& file) {
   return s.str();
 }
 
-// A copy of a deploy file with its relative paths made absolute and some lines replaced.
+// A copy of a deploy file with its relative paths made absolute and some text replaced (every
+// occurrence; each must occur).
 std::string Variant(const std::string& deploy, const std::string& out, const std::vector<std::pair<std::string, std::string>>& replace) {
   std::string text = Text(kDeploy + "/" + deploy);
   for (const auto& [from, to] : replace) {
-    const size_t at = text.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    if (at != std::string::npos) text.replace(at, from.size(), to);
+    EXPECT_NE(text.find(from), std::string::npos) << from;
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) text.replace(at, from.size(), to);
   }
   for (const std::string key : {"qos_dir: qos", ": params/"}) {
     for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
@@ -189,6 +189,8 @@ class TwoHosts {
   std::string InAnalysis(const std::string& command) const { return "ip netns exec " + b_ + " " + command; }
   static constexpr const char* kStage = "10.213.77.1";
   static constexpr const char* kAnalysis = "10.213.77.2";
+  // lab-two-hosts.yaml's example addresses to these.
+  static std::vector<std::pair<std::string, std::string>> Addresses() { return {{"192.168.10.10", kStage}, {"192.168.10.20", kAnalysis}}; }
 
  private:
   std::string a_, b_, va_;
@@ -199,14 +201,7 @@ TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
   const TwoHosts hosts;
   if (!hosts.ok()) GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the two-host test did not run";
   const std::string dir = crest::test::TempDir("two_hosts");
-  std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", {});
-  {
-    std::string text = Text(lab);
-    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"192.168.10.10", TwoHosts::kStage},
-                                                                                     {"192.168.10.20", TwoHosts::kAnalysis}})
-      for (size_t at; (at = text.find(from)) != std::string::npos;) text.replace(at, from.size(), to);
-    std::ofstream(lab) << text;
-  }
+  const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
   const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 100 --duration-s 0.3 --run-dir " + dir;
   const auto r = RunCommand(hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir +
                             "/stage.out 2>&1 & " + hosts.InAnalysis(launch + "/analysis --host analysis --json") + " > " + dir +
@@ -230,7 +225,7 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
   if (!hosts.ok()) GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the link test did not run";
   const std::string dir = crest::test::TempDir("two_hosts_cut");
   // The lab file in realtime at 4 kHz with the controller on the analysis host: the loop crosses the link.
-  std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
+  const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
                             {{"mode: lockstep", "mode: realtime"},
                              {"sample_rate_hz: 20000", "sample_rate_hz: 4000\ndeadline_periods: 20"},
                              {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
@@ -239,14 +234,8 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
                               "      controller: { bus: cyclonedds, components: [reset_controller] }"},
                              {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
                              {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
-                             {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"}});
-  {
-    std::string text = Text(lab);
-    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"192.168.10.10", TwoHosts::kStage},
-                                                                                     {"192.168.10.20", TwoHosts::kAnalysis}})
-      for (size_t at; (at = text.find(from)) != std::string::npos;) text.replace(at, from.size(), to);
-    std::ofstream(lab) << text;
-  }
+                             {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"},
+                             TwoHosts::Addresses()[0], TwoHosts::Addresses()[1]});
   const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 101 --duration-s 30 --timeout-s 2 --json --run-dir " + dir;
   RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir + "/stage.json 2> " + dir +
              "/stage.out; echo $? > " + dir + "/stage.rc) > /dev/null 2>&1 & (" + hosts.InAnalysis(launch + "/analysis --host analysis") +
