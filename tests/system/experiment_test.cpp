@@ -50,13 +50,18 @@ nlohmann::json Figures(nlohmann::json j) {
   return j;
 }
 
+// One study through the five processes of local.yaml (into a) and in this process (into b).
+void RunBoth(const std::string& kind, const std::string& study, int domain, const std::string& a, const std::string& b) {
+  const auto d = Crest("experiment " + kind + " " + study + " --deploy " + kDeploy + "/local.yaml --domain " + std::to_string(domain) + " --out " + a);
+  ASSERT_EQ(d.exit_code, 0) << d.out;
+  const auto p = Crest("experiment " + kind + " " + study + " --out " + b);
+  ASSERT_EQ(p.exit_code, 0) << p.out;
+}
+
 TEST(Experiment, TrackingDistributedAndInProcessGiveTheSameRecordsToTheBit) {
   const std::string study = ShortStudy();
   const std::string a = crest::test::TempDir("experiment_t_distributed"), b = crest::test::TempDir("experiment_t_in_process");
-  const auto d = Crest("experiment tracking " + study + " --deploy " + kDeploy + "/local.yaml --domain 72 --out " + a);
-  ASSERT_EQ(d.exit_code, 0) << d.out;
-  const auto p = Crest("experiment tracking " + study + " --out " + b);
-  ASSERT_EQ(p.exit_code, 0) << p.out;
+  ASSERT_NO_FATAL_FAILURE(RunBoth("tracking", study, 72, a, b));
   const auto ja = Load(a + "/tracking.json"), jb = Load(b + "/tracking.json");
   EXPECT_TRUE(ja["distributed"].get<bool>());
   EXPECT_FALSE(jb["distributed"].get<bool>());
@@ -87,10 +92,7 @@ TEST(Experiment, TrackingDistributedAndInProcessGiveTheSameRecordsToTheBit) {
 TEST(Experiment, NoiseDistributedAndInProcessAgreeAndFollowTheDescribingFunction) {
   const std::string study = ShortStudy();
   const std::string a = crest::test::TempDir("experiment_n_distributed"), b = crest::test::TempDir("experiment_n_in_process");
-  const auto d = Crest("experiment noise " + study + " --deploy " + kDeploy + "/local.yaml --domain 73 --out " + a);
-  ASSERT_EQ(d.exit_code, 0) << d.out;
-  const auto p = Crest("experiment noise " + study + " --out " + b);
-  ASSERT_EQ(p.exit_code, 0) << p.out;
+  ASSERT_NO_FATAL_FAILURE(RunBoth("noise", study, 73, a, b));
   const auto ja = Load(a + "/noise.json"), jb = Load(b + "/noise.json");
   EXPECT_EQ(Figures(ja), Figures(jb));
   for (const char* run : {"/f=500/p=1/loop.csv", "/f=500/p=0.5/loop.csv"}) EXPECT_EQ(Bytes(a + run), Bytes(b + run)) << run;

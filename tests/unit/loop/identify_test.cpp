@@ -161,15 +161,21 @@ TEST(IdentifyInProcess, AMultisineMeasuresTheLinearLoopAsWellInAFractionOfTheTim
             << " deg; excitation " << id.excitation_s << " s\n";
 }
 
-// The paper's excitation, shortened: logarithmic sweeps 1 Hz - 2.5 kHz back to back (20 s each,
-// the first discarded), estimated by exact DFT over the two measured sweeps.
-TEST(IdentifyInProcess, ASweepMeasuresTheLinearLoopOverWholeSweeps) {
-  const LoopSetup setup = LinearLoop();
+// Logarithmic sweeps 1 Hz - 2.5 kHz over the 16-line grid: three of 20 s, the first discarded.
+IdentifierParams ThreeSweeps() {
   IdentifierParams p = Grid(1.0, 2500.0, 16);
   p.method = "sweep";
   p.sweep_s = 20.0;
   p.periods = 3;
   p.discard_periods = 1;
+  return p;
+}
+
+// The paper's excitation, shortened: logarithmic sweeps 1 Hz - 2.5 kHz back to back (20 s each,
+// the first discarded), estimated by exact DFT over the two measured sweeps.
+TEST(IdentifyInProcess, ASweepMeasuresTheLinearLoopOverWholeSweeps) {
+  const LoopSetup setup = LinearLoop();
+  const IdentifierParams p = ThreeSweeps();
   const Identification id = IdentifyInProcess(setup, p);
   ASSERT_EQ(id.points.size(), 16u);
   EXPECT_DOUBLE_EQ(id.excitation_s, 60.0);
@@ -187,11 +193,7 @@ TEST(IdentifyInProcess, ASweepMeasuresTheLinearLoopOverWholeSweeps) {
 // dB to dB: the reason the exact DFT over whole sweeps is crest's default.
 TEST(IdentifyInProcess, WelchH1OfASweepGetsTButNotTheDeepPartOfS) {
   const LoopSetup setup = LinearLoop();
-  IdentifierParams p = Grid(1.0, 2500.0, 16);
-  p.method = "sweep";
-  p.sweep_s = 20.0;
-  p.periods = 3;
-  p.discard_periods = 1;
+  const IdentifierParams p = ThreeSweeps();
   const Identification id = IdentifyInProcess(setup, p, true);
   ASSERT_EQ(id.points.size(), 16u);
   const auto loop = DiscreteLinearLoop(setup);
