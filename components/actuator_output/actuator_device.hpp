@@ -20,7 +20,7 @@ struct DriveSample {
   uint64_t k = 0;          // the sample it answers
   int64_t stamp_ns = 0;    // the stamp of the position it was computed from
   double command = 0.0;    // input units (the DAC's value)
-  uint32_t flags = 0;      // messages::kFlagValid, kFlagSaturated, kFlagSlewLimited, kFlagWatchdogSafe
+  messages::Flags<messages::DriveFlag> flags;  // kValid, kSaturated, kSlewLimited, kWatchdogSafe, kStopSafe
 };
 
 class ActuatorDevice {
@@ -33,7 +33,7 @@ class ActuatorDevice {
   virtual bool Ready() = 0;
   // Sends one command. Real-time: noexcept, no allocation; false when the device refused it
   // (counted as a failed write). The safe value at shutdown comes through here too, flagged
-  // kFlagWatchdogSafe: a driver must apply it even when nothing else follows.
+  // DriveFlag::kWatchdogSafe: a driver must apply it even when nothing else follows.
   virtual bool Write(const DriveSample& d) noexcept = 0;
   virtual runtime::Counters counters() const { return {}; }
 };

@@ -73,7 +73,7 @@ void ActuatorOutput::WriteSafe() noexcept {
   d.stamp_ns = last_stamp_ns_.load(std::memory_order_relaxed);
   // The safe value as it is (no slew, no state touched): this may run beside Step.
   d.command = core_->params().safe_value;
-  d.flags = messages::kFlagValid | messages::kFlagWatchdogSafe;
+  d.flags = messages::DriveFlag::kValid | messages::DriveFlag::kWatchdogSafe;
   if (!device_->Write(d)) ++refused_;
 }
 
@@ -105,7 +105,7 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
     d.k = e.k;
     d.stamp_ns = e.stamp_ns;
     d.command = core_->Command(e.effort, &d.flags);
-    if (d.flags & messages::kFlagSaturated) ++saturated_;
+    if (d.flags.has(messages::DriveFlag::kSaturated)) ++saturated_;
     if (!device_->Write(d)) ++refused_;
     done_ = e.k + 1;
     last_stamp_ns_.store(e.stamp_ns, std::memory_order_relaxed);
@@ -123,7 +123,7 @@ void ActuatorOutput::SafeStop() noexcept {
   d.k = done_.load();
   d.stamp_ns = last_stamp_ns_.load(std::memory_order_relaxed);
   d.command = core_->Safe();
-  d.flags = messages::kFlagValid | messages::kFlagWatchdogSafe | messages::kFlagStopSafe;
+  d.flags = messages::DriveFlag::kValid | messages::DriveFlag::kWatchdogSafe | messages::DriveFlag::kStopSafe;
   if (!device_->Write(d)) ++refused_;
 }
 

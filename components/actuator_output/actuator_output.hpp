@@ -20,7 +20,7 @@ class ActuatorOutput : public runtime::Component {
   void BindTrigger(std::function<void()> step) override { effort_.SetDataCallback(std::move(step)); }
   runtime::StepStatus Step() noexcept override;
   // Realtime watchdog: once commands have started, watchdog_periods periods without one drive the
-  // safe value (flagged kFlagWatchdogSafe); a command afterwards resumes the loop.
+  // safe value (flagged DriveFlag::kWatchdogSafe); a command afterwards resumes the loop.
   bool WantsTicks() const override { return realtime_; }
   void Tick(uint64_t period, int64_t late_ns) noexcept override;
   // The watchdog's resolution: 1 ms (or the sample period, if longer).

@@ -71,7 +71,7 @@ runtime::StepStatus EncoderAcquisition::Step() noexcept {
     p.k = c.k;
     p.stamp_ns = c.stamp_ns;
     p.position_m = core_->Position(c.counts);
-    p.flags = c.flags & messages::kFlagValid;
+    if (c.flags.has(messages::EncoderFlag::kValid)) p.flags = messages::PositionFlag::kValid;
     position_.Write(p);
     done_ = c.k + 1;
     status = runtime::StepStatus::kOk;

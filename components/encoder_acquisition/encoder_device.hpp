@@ -19,7 +19,7 @@ struct EncoderSample {
   uint64_t k = 0;          // sample index (lockstep: the emulator's; realtime: the device's own count)
   int64_t stamp_ns = 0;    // when it was latched (CLOCK_MONOTONIC for hardware; virtual time for sim)
   int64_t counts = 0;      // raw counts, before resolution, offset and direction
-  uint32_t flags = 0;      // messages::kFlagValid when the reading can be trusted
+  messages::Flags<messages::EncoderFlag> flags;  // kValid when the reading can be trusted
 };
 
 class EncoderDevice {

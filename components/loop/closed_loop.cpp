@@ -83,7 +83,7 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
   for (uint64_t k = 0; k < samples; ++k) {
     const double y = encoder.Position(emulator.Counts());
     const LoopSample s = controller.Step(k, y);
-    uint32_t flags = 0;
+    messages::Flags<messages::DriveFlag> flags;
     emulator.Step(actuator.Command(s.u, &flags));
     block[filled++] = s;
     if (filled == block.size() || k + 1 == samples) {

@@ -72,16 +72,16 @@ double ActuatorCore::Quantise(double v) const noexcept {
   return std::clamp(RoundHalfAway(v * per_q_) * q_, -params_.dac_range, params_.dac_range);
 }
 
-double ActuatorCore::Command(double u, uint32_t* flags) noexcept {
-  uint32_t f = messages::kFlagValid;
+double ActuatorCore::Command(double u, messages::Flags<messages::DriveFlag>* flags) noexcept {
+  messages::Flags<messages::DriveFlag> f = messages::DriveFlag::kValid;
   double v = u;
   if (v > params_.limit || v < -params_.limit) {
     v = std::clamp(v, -params_.limit, params_.limit);
-    f |= messages::kFlagSaturated;
+    f |= messages::DriveFlag::kSaturated;
   }
   if (std::abs(v - last_) > max_step_) {
     v = last_ + std::copysign(max_step_, v - last_);
-    f |= messages::kFlagSlewLimited;
+    f |= messages::DriveFlag::kSlewLimited;
   }
   last_ = v;
   if (flags) *flags = f;
@@ -111,8 +111,8 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
   sweep_ = false;
   end_k_ = plan.start_k;
   table_.clear();
-  if (plan.kind == 0) return;
-  if (plan.kind == 2) {
+  if (plan.kind == messages::PlanKind::kNone) return;
+  if (plan.kind == messages::PlanKind::kSweptSine) {
     const double f0 = plan.sweep_start_hz, f1 = plan.sweep_end_hz, t = plan.sweep_duration_s;
     if (!(f0 > 0.0) || !(f1 > f0) || !(f1 < sample_rate_hz / 2.0) || !(t > 0.0) || plan.periods <= plan.discard_periods) {
       throw InvalidSpec("excitation plan: a sweep needs 0 < start < end < Nyquist, a positive duration and more sweeps than it discards");
@@ -121,11 +121,11 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
     lines_ = 1;
     fs_ = sample_rate_hz;
     sweep_samples_ = static_cast<uint64_t>(std::llround(t * sample_rate_hz));
-    sweep_rate_ = plan.sweep_law == 1 ? std::log(f1 / f0) / t : (f1 - f0) / t;
+    sweep_rate_ = plan.sweep_law == messages::SweepLaw::kLogarithmic ? std::log(f1 / f0) / t : (f1 - f0) / t;
     end_k_ = plan.start_k + static_cast<uint64_t>(plan.periods) * sweep_samples_;
     return;
   }
-  if (plan.kind == 3) {
+  if (plan.kind == messages::PlanKind::kMultisine) {
     const int64_t n = static_cast<int64_t>(plan.period_samples);
     if (n < 2 || n > (int64_t{1} << 22) || plan.lines == 0 || plan.periods <= plan.discard_periods) {
       throw InvalidSpec("excitation plan: a multisine needs 2 .. 2^22 samples per period, lines, and more periods than it discards");
@@ -149,8 +149,8 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
     end_k_ = plan.start_k + static_cast<uint64_t>(plan.periods) * plan.period_samples;
     return;
   }
-  if (plan.kind != 1) {
-    throw InvalidSpec("excitation plan kind " + std::to_string(plan.kind) +
+  if (plan.kind != messages::PlanKind::kSteppedSine) {
+    throw InvalidSpec("excitation plan kind " + std::to_string(static_cast<int>(plan.kind)) +
                       " cannot be synthesised by this controller (stepped sine and multisine only)");
   }
   lines_ = static_cast<int>(plan.lines);
@@ -197,7 +197,7 @@ double Excitation::At(uint64_t k) const noexcept {
     // Each sweep starts again at phase 0; the phase is the integral of the instantaneous frequency.
     const double t = static_cast<double>((k - plan_.start_k) % sweep_samples_) / fs_;
     const double f0 = plan_.sweep_start_hz;
-    const double phase = plan_.sweep_law == 1 ? kTwoPi * f0 * std::expm1(sweep_rate_ * t) / sweep_rate_
+    const double phase = plan_.sweep_law == messages::SweepLaw::kLogarithmic ? kTwoPi * f0 * std::expm1(sweep_rate_ * t) / sweep_rate_
                                               : kTwoPi * (f0 * t + 0.5 * sweep_rate_ * t * t);
     return plan_.amplitude_m * std::sin(phase);
   }
@@ -213,7 +213,7 @@ double Excitation::At(uint64_t k) const noexcept {
 namespace {
 
 // What every plan kind shares: its id, kind, first sample and amplitude.
-messages::ExcitationPlan PlanBase(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id, uint8_t kind) {
+messages::ExcitationPlan PlanBase(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id, messages::PlanKind kind) {
   messages::ExcitationPlan plan{};
   plan.plan_id = plan_id;
   plan.kind = kind;
@@ -225,7 +225,7 @@ messages::ExcitationPlan PlanBase(const IdentifierParams& p, double sample_rate_
 }  // namespace
 
 messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
-  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, 1);
+  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, messages::PlanKind::kSteppedSine);
   plan.lines = static_cast<uint32_t>(p.frequencies_hz.size());
   plan.settle_cycles = static_cast<uint32_t>(p.settle_cycles);
   plan.measure_cycles = static_cast<uint32_t>(p.measure_cycles);
@@ -252,7 +252,7 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sampl
 }
 
 messages::ExcitationPlan MultisinePlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
-  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, 3);
+  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, messages::PlanKind::kMultisine);
   const double f_min = *std::min_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
   const int64_t n = std::llround(sample_rate_hz / f_min);
   if (n > (int64_t{1} << 22)) {
@@ -276,13 +276,13 @@ messages::ExcitationPlan MultisinePlan(const IdentifierParams& p, double sample_
 }
 
 messages::ExcitationPlan SweepPlan(const IdentifierParams& p, double sample_rate_hz, uint32_t plan_id) {
-  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, 2);
+  messages::ExcitationPlan plan = PlanBase(p, sample_rate_hz, plan_id, messages::PlanKind::kSweptSine);
   plan.lines = static_cast<uint32_t>(std::min<size_t>(p.frequencies_hz.size(), messages::kMaxPlanLines));
   for (size_t i = 0; i < plan.lines; ++i) plan.frequency_hz[i] = p.frequencies_hz[i];  // where to estimate
   plan.sweep_start_hz = *std::min_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
   plan.sweep_end_hz = *std::max_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
   plan.sweep_duration_s = p.sweep_s;
-  plan.sweep_law = p.sweep_log ? 1 : 0;
+  plan.sweep_law = p.sweep_log ? messages::SweepLaw::kLogarithmic : messages::SweepLaw::kLinear;
   plan.periods = static_cast<uint32_t>(p.periods);
   plan.discard_periods = static_cast<uint32_t>(p.discard_periods);
   return plan;

@@ -87,8 +87,8 @@ class EncoderCore {
 class ActuatorCore {
  public:
   ActuatorCore(const ActuatorParams& params, double sample_rate_hz);
-  // The drive command for u_k; *flags gets kFlagSaturated and kFlagSlewLimited as they apply.
-  double Command(double u, uint32_t* flags) noexcept;
+  // The drive command for u_k; *flags gets kValid, and kSaturated and kSlewLimited as they apply.
+  double Command(double u, messages::Flags<messages::DriveFlag>* flags) noexcept;
   // The output when the watchdog has gone off (slew-limited towards the safe value is not used:
   // a stage under a lost controller is driven to the safe value at once).
   double Safe() noexcept;

@@ -55,7 +55,8 @@ void PlantEmulator::PublishCounts() noexcept {
   m.counts = core_->Counts();
   // A diverged emulator (NaN or an overflowing position) sends saturated counts marked invalid.
   const double y = core_->Position();
-  m.flags = std::abs(y / core_->params().encoder_resolution_m) < 4.6e18 ? messages::kFlagValid : 0u;
+  m.flags = std::abs(y / core_->params().encoder_resolution_m) < 4.6e18 ? messages::Flags<messages::EncoderFlag>(messages::EncoderFlag::kValid)
+                                                                       : messages::Flags<messages::EncoderFlag>();
   published_at_[m.k & kStampMask] = std::chrono::steady_clock::now();
   counts_.Write(m);
 }
@@ -81,7 +82,7 @@ runtime::StepStatus PlantEmulator::Step() noexcept {
   while (drive_.Take(d) == transport::ReadStatus::kNew) {
     // The actuator's safe value at shutdown comes after the last sample of a lockstep run:
     // nothing is left to apply it to.
-    if (d.flags & messages::kFlagWatchdogSafe) continue;
+    if (d.flags.has(messages::DriveFlag::kWatchdogSafe)) continue;
     if (d.k != core_->inputs() || d.k >= samples_) {
       ++out_of_order_;  // a command for another sample (or past the run): lockstep is broken
       continue;
@@ -99,7 +100,7 @@ void PlantEmulator::OnDrive() noexcept {
   messages::DriveCommand d;
   while (drive_.Take(d) == transport::ReadStatus::kNew) {
     const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
-    if (!(d.flags & messages::kFlagWatchdogSafe)) encoder_to_drive_.Add(now - d.stamp_ns);
+    if (!d.flags.has(messages::DriveFlag::kWatchdogSafe)) encoder_to_drive_.Add(now - d.stamp_ns);
     if (!arrived_->Push(d)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
   }
 }
@@ -121,7 +122,7 @@ void PlantEmulator::Tick(uint64_t, int64_t late_ns) noexcept {
   p.late_ns = late_ns;
   p.command = u;
   p.command_k = have_command_ ? static_cast<int64_t>(held_.k) : -1;
-  p.flags = have_command_ ? held_.flags : 0u;
+  p.flags = have_command_ ? held_.flags : messages::Flags<messages::DriveFlag>();
   if (!periods_->Push(p)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
   ticks_.fetch_add(1, std::memory_order_relaxed);
   PublishCounts();
@@ -133,7 +134,7 @@ void PlantEmulator::WriteRecord() noexcept {
   while (periods_->Pop(p)) {
     std::fprintf(record_, "%llu,%.3f,%.17g,%lld,%d\n", static_cast<unsigned long long>(p.k), static_cast<double>(p.late_ns) / 1e3, p.command,
                  static_cast<long long>(p.command_k),
-                 (p.flags & messages::kFlagStopSafe) ? 2 : (p.flags & messages::kFlagWatchdogSafe) ? 1 : 0);
+                 p.flags.has(messages::DriveFlag::kStopSafe) ? 2 : p.flags.has(messages::DriveFlag::kWatchdogSafe) ? 1 : 0);
   }
   std::fflush(record_);
 }

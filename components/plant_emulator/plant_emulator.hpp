@@ -49,7 +49,7 @@ class PlantEmulator : public runtime::Component {
     int64_t late_ns = 0;       // how late the rate loop served this period
     double command = 0.0;      // the drive command applied (the latest arrived)
     int64_t command_k = -1;    // its sample index (-1: none had arrived)
-    uint32_t flags = 0;        // its flags (kFlagWatchdogSafe: the actuator's safe value)
+    messages::Flags<messages::DriveFlag> flags;  // its flags (kWatchdogSafe: the actuator's safe value)
   };
 
  private:

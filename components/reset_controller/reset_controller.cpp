@@ -68,7 +68,7 @@ runtime::StepStatus ResetController::Step() noexcept {
     e.k = p.k;
     e.stamp_ns = p.stamp_ns;
     e.effort = s.u;
-    e.flags = messages::kFlagValid | (s.reset ? messages::kFlagResetFired : 0u);
+    e.flags = s.reset ? messages::EffortFlag::kValid | messages::EffortFlag::kResetFired : messages::EffortFlag::kValid;
     effort_.Write(e);
     if (block_.count == 0) {
       block_.k = s.k;
@@ -93,7 +93,7 @@ void ResetController::Answer(uint32_t config_id, bool accepted, uint64_t applied
   messages::ConfigStatus s;
   s.k = config_id;  // one answer per configuration, in order
   s.config_id = config_id;
-  s.state = accepted ? 1 : 2;
+  s.state = accepted ? messages::ConfigState::kAccepted : messages::ConfigState::kRejected;
   s.applied_at_k = applied_at_k;
   messages::SetText(s.reason, reason);
   status_.Write(s);
@@ -110,7 +110,7 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
   const bool allow = run_.allow_uncertified || params_.allow_uncertified;
   try {
     crone::DiscreteController next;
-    if (c.kind == 1) {
+    if (c.kind == messages::ConfigKind::kFractions) {
       const loop::UpdateDecision d = loop::DecideFractionsUpdate(params_.controller, core_->current(), c.gamma, c.p, allow);
       if (!d.accepted) {
         Answer(c.config_id, false, 0, d.reason);

@@ -19,14 +19,8 @@
 
 namespace crest::runtime {
 
-enum class ComponentState : uint8_t {
-  kConfigured = 0,
-  kReady = 1,
-  kRunning = 2,
-  kStopping = 3,
-  kFinished = 4,
-  kFailed = 5,
-};
+// A component's lifecycle state, as its status reports it.
+using ComponentState = messages::ComponentState;
 
 enum class StepStatus { kOk, kNoInput, kDone, kFailed };
 

@@ -151,7 +151,7 @@ messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   s.k = k;
   s.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
   messages::SetText(s.name, h.name);
-  s.state = static_cast<uint8_t>(h.state);
+  s.state = h.state;
   const Counters c = h.component->counters();
   s.samples = c.samples;
   s.late = c.late;
@@ -252,7 +252,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
   transport::Bus& status_bus = external ? *external : *local;
   auto status_out = status_bus.CreatePublisher<messages::ComponentStatus>();
   auto status_in = status_bus.CreateSubscriber<messages::ComponentStatus>();
-  std::map<std::string, uint8_t> seen;
+  std::map<std::string, ComponentState> seen;
   auto last_status = Clock::now();
   uint64_t status_k = 0;
   auto publish_status = [&](bool force) {
@@ -268,7 +268,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
   auto collect_status = [&] {
     messages::ComponentStatus s;
     while (status_in.Take(s) == transport::ReadStatus::kNew) seen[messages::Text(s.name)] = s.state;
-    for (const Hosted& h : hosted) seen[h.name] = static_cast<uint8_t>(h.state);
+    for (const Hosted& h : hosted) seen[h.name] = h.state;
   };
 
   // Wait until every component here has its peers.
@@ -325,7 +325,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
       publish_status(false);
       std::string missing;
       for (const std::string& e : expected)
-        if (!seen.count(e) || seen[e] < static_cast<uint8_t>(ComponentState::kReady)) missing += (missing.empty() ? "" : ", ") + e;
+        if (!seen.count(e) || seen[e] < ComponentState::kReady) missing += (missing.empty() ? "" : ", ") + e;
       if (missing.empty()) break;
       if (Clock::now() > next_note) {
         log->info("waiting for {} to report ready", missing);
@@ -334,7 +334,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
       if (g_stop) break;
       if (Clock::now() > ready_deadline) {
         for (const std::string& e : expected)
-          if (!seen.count(e) || seen[e] < static_cast<uint8_t>(ComponentState::kReady)) log->error("{} never reported ready", e);
+          if (!seen.count(e) || seen[e] < ComponentState::kReady) log->error("{} never reported ready", e);
         return 1;
       }
       std::this_thread::sleep_for(10ms);

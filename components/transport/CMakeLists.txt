@@ -6,10 +6,14 @@ find_package(tinyxml2 REQUIRED)
 
 set(CREST_IDL ${PROJECT_SOURCE_DIR}/idl/crest.idl)
 
+# The plain message structs and topic names, header-only: what an I/O-free core or a driver needs
+# of the wire, without linking any DDS.
+crest_add_library(NAME messages HEADERS messages.hpp topics.hpp)
+
 crest_add_library(NAME transport
   SOURCES bus.cpp qos.cpp qos_xml.cpp validation.cpp memory/memory_backend.cpp
-  HEADERS bus.hpp backend.hpp qos.hpp qos_xml.hpp messages.hpp validation.hpp
-  DEPS crest::common
+  HEADERS bus.hpp backend.hpp qos.hpp qos_xml.hpp validation.hpp wire_fields.hpp
+  DEPS crest::common crest::messages
   PRIVATE_DEPS tinyxml2::tinyxml2)
 target_compile_definitions(crest_transport PRIVATE
   CREST_SOURCE_QOS_DIR="${PROJECT_SOURCE_DIR}/deploy/qos"

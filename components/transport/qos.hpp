@@ -16,6 +16,7 @@
 #include <string_view>
 
 #include "transport/messages.hpp"
+#include "transport/topics.hpp"
 
 namespace crest::transport {
 
@@ -50,29 +51,108 @@ enum class SequenceRule {
   kNone,        // several writers: no ordering check
 };
 
+// Each message type: its type tag and name, its default topic, its QoS class and how receivers
+// check its sample indices.
 template <typename T>
 struct MessageTraits;
 
-#define CREST_TRAITS(Name, topic_name, topic_class, rule)                  \
-  template <>                                                              \
-  struct MessageTraits<messages::Name> {                                   \
-    static constexpr messages::MessageType kType = messages::MessageType::k##Name; \
-    static constexpr const char* kTypeName = #Name;                        \
-    static constexpr const char* kTopic = topic_name;                      \
-    static constexpr TopicClass kClass = topic_class;                      \
-    static constexpr SequenceRule kSequence = rule;                        \
-  };
-CREST_TRAITS(EncoderCounts, "encoder_counts", TopicClass::kSamples, SequenceRule::kPerSample)
-CREST_TRAITS(Position, "position", TopicClass::kSamples, SequenceRule::kPerSample)
-CREST_TRAITS(ControlEffort, "control_effort", TopicClass::kSamples, SequenceRule::kPerSample)
-CREST_TRAITS(DriveCommand, "drive_command", TopicClass::kSamples, SequenceRule::kPerSample)
-CREST_TRAITS(Setpoint, "setpoint", TopicClass::kSamples, SequenceRule::kPerSample)
-CREST_TRAITS(LoopSignals, "loop_signals", TopicClass::kTelemetry, SequenceRule::kBlock)
-CREST_TRAITS(ExcitationPlan, "excitation_plan", TopicClass::kConfiguration, SequenceRule::kIncreasing)
-CREST_TRAITS(FrequencyResponse, "frequency_response", TopicClass::kTelemetry, SequenceRule::kIncreasing)
-CREST_TRAITS(ControllerConfig, "controller_config", TopicClass::kConfiguration, SequenceRule::kIncreasing)
-CREST_TRAITS(ConfigStatus, "config_status", TopicClass::kConfiguration, SequenceRule::kIncreasing)
-CREST_TRAITS(ComponentStatus, "component_status", TopicClass::kHealth, SequenceRule::kNone)
-#undef CREST_TRAITS
+template <>
+struct MessageTraits<messages::EncoderCounts> {
+  static constexpr messages::MessageType kType = messages::MessageType::kEncoderCounts;
+  static constexpr const char* kTypeName = "EncoderCounts";
+  static constexpr const char* kTopic = topics::kEncoderCounts;
+  static constexpr TopicClass kClass = TopicClass::kSamples;
+  static constexpr SequenceRule kSequence = SequenceRule::kPerSample;
+};
+
+template <>
+struct MessageTraits<messages::Position> {
+  static constexpr messages::MessageType kType = messages::MessageType::kPosition;
+  static constexpr const char* kTypeName = "Position";
+  static constexpr const char* kTopic = topics::kPosition;
+  static constexpr TopicClass kClass = TopicClass::kSamples;
+  static constexpr SequenceRule kSequence = SequenceRule::kPerSample;
+};
+
+template <>
+struct MessageTraits<messages::ControlEffort> {
+  static constexpr messages::MessageType kType = messages::MessageType::kControlEffort;
+  static constexpr const char* kTypeName = "ControlEffort";
+  static constexpr const char* kTopic = topics::kControlEffort;
+  static constexpr TopicClass kClass = TopicClass::kSamples;
+  static constexpr SequenceRule kSequence = SequenceRule::kPerSample;
+};
+
+template <>
+struct MessageTraits<messages::DriveCommand> {
+  static constexpr messages::MessageType kType = messages::MessageType::kDriveCommand;
+  static constexpr const char* kTypeName = "DriveCommand";
+  static constexpr const char* kTopic = topics::kDriveCommand;
+  static constexpr TopicClass kClass = TopicClass::kSamples;
+  static constexpr SequenceRule kSequence = SequenceRule::kPerSample;
+};
+
+template <>
+struct MessageTraits<messages::Setpoint> {
+  static constexpr messages::MessageType kType = messages::MessageType::kSetpoint;
+  static constexpr const char* kTypeName = "Setpoint";
+  static constexpr const char* kTopic = topics::kSetpoint;
+  static constexpr TopicClass kClass = TopicClass::kSamples;
+  static constexpr SequenceRule kSequence = SequenceRule::kPerSample;
+};
+
+template <>
+struct MessageTraits<messages::LoopSignals> {
+  static constexpr messages::MessageType kType = messages::MessageType::kLoopSignals;
+  static constexpr const char* kTypeName = "LoopSignals";
+  static constexpr const char* kTopic = topics::kLoopSignals;
+  static constexpr TopicClass kClass = TopicClass::kTelemetry;
+  static constexpr SequenceRule kSequence = SequenceRule::kBlock;
+};
+
+template <>
+struct MessageTraits<messages::ExcitationPlan> {
+  static constexpr messages::MessageType kType = messages::MessageType::kExcitationPlan;
+  static constexpr const char* kTypeName = "ExcitationPlan";
+  static constexpr const char* kTopic = topics::kExcitationPlan;
+  static constexpr TopicClass kClass = TopicClass::kConfiguration;
+  static constexpr SequenceRule kSequence = SequenceRule::kIncreasing;
+};
+
+template <>
+struct MessageTraits<messages::FrequencyResponse> {
+  static constexpr messages::MessageType kType = messages::MessageType::kFrequencyResponse;
+  static constexpr const char* kTypeName = "FrequencyResponse";
+  static constexpr const char* kTopic = topics::kFrequencyResponse;
+  static constexpr TopicClass kClass = TopicClass::kTelemetry;
+  static constexpr SequenceRule kSequence = SequenceRule::kIncreasing;
+};
+
+template <>
+struct MessageTraits<messages::ControllerConfig> {
+  static constexpr messages::MessageType kType = messages::MessageType::kControllerConfig;
+  static constexpr const char* kTypeName = "ControllerConfig";
+  static constexpr const char* kTopic = topics::kControllerConfig;
+  static constexpr TopicClass kClass = TopicClass::kConfiguration;
+  static constexpr SequenceRule kSequence = SequenceRule::kIncreasing;
+};
+
+template <>
+struct MessageTraits<messages::ConfigStatus> {
+  static constexpr messages::MessageType kType = messages::MessageType::kConfigStatus;
+  static constexpr const char* kTypeName = "ConfigStatus";
+  static constexpr const char* kTopic = topics::kConfigStatus;
+  static constexpr TopicClass kClass = TopicClass::kConfiguration;
+  static constexpr SequenceRule kSequence = SequenceRule::kIncreasing;
+};
+
+template <>
+struct MessageTraits<messages::ComponentStatus> {
+  static constexpr messages::MessageType kType = messages::MessageType::kComponentStatus;
+  static constexpr const char* kTypeName = "ComponentStatus";
+  static constexpr const char* kTopic = topics::kComponentStatus;
+  static constexpr TopicClass kClass = TopicClass::kHealth;
+  static constexpr SequenceRule kSequence = SequenceRule::kNone;
+};
 
 }  // namespace crest::transport

@@ -1,5 +1,7 @@
 #include "transport/validation.hpp"
 
+#include "transport/wire_fields.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
@@ -7,28 +9,47 @@
 namespace crest::transport {
 namespace {
 
-// Checks every field generically: floating-point values finite, char arrays terminated.
-#define CREST_CHECK_SCALAR(type, name)                            \
-  if constexpr (std::is_floating_point_v<type>) {                 \
-    if (!std::isfinite(m.name)) return #name " is not finite";    \
+enum class FieldProblem { kNone, kNotFinite, kNonFiniteEntry, kUnterminated, kTooLong };
+
+// Every field checked by its type: floating-point values finite, char arrays terminated, strings
+// within kMaxControllerJsonBytes.
+template <typename T>
+FieldProblem ProblemOf(const T& v) noexcept {
+  if constexpr (std::is_floating_point_v<T>) {
+    return std::isfinite(v) ? FieldProblem::kNone : FieldProblem::kNotFinite;
+  } else {
+    return FieldProblem::kNone;
   }
-#define CREST_CHECK_ARRAY(type, name, size)                                                 \
-  if constexpr (std::is_floating_point_v<type>) {                                           \
-    for (const type v : m.name)                                                             \
-      if (!std::isfinite(v)) return #name " has a non-finite entry";                        \
-  } else if constexpr (std::is_same_v<type, char>) {                                        \
-    if (std::find(m.name.begin(), m.name.end(), '\0') == m.name.end())                      \
-      return #name " is not NUL-terminated";                                                \
+}
+template <typename T, size_t N>
+FieldProblem ProblemOf(const std::array<T, N>& a) noexcept {
+  if constexpr (std::is_floating_point_v<T>) {
+    for (const T v : a)
+      if (!std::isfinite(v)) return FieldProblem::kNonFiniteEntry;
+  } else if constexpr (std::is_same_v<T, char>) {
+    if (std::find(a.begin(), a.end(), '\0') == a.end()) return FieldProblem::kUnterminated;
   }
-#define CREST_CHECK_STRING(name) \
-  if (m.name.size() > kMaxControllerJsonBytes) return #name " exceeds 1 MiB";
-#define CREST_DEFINE_FIELD_CHECK(Name)                                           \
-  const char* CheckFields(const messages::Name& m) noexcept {                    \
-    CREST_FIELDS_##Name(CREST_CHECK_SCALAR, CREST_CHECK_ARRAY, CREST_CHECK_STRING) \
-    return nullptr;                                                              \
+  return FieldProblem::kNone;
+}
+FieldProblem ProblemOf(const std::string& s) noexcept {
+  return s.size() > kMaxControllerJsonBytes ? FieldProblem::kTooLong : FieldProblem::kNone;
+}
+
+#define CREST_CHECK_FIELD(name)                                   \
+  switch (ProblemOf(m.name)) {                                    \
+    case FieldProblem::kNone: break;                              \
+    case FieldProblem::kNotFinite: return #name " is not finite"; \
+    case FieldProblem::kNonFiniteEntry: return #name " has a non-finite entry"; \
+    case FieldProblem::kUnterminated: return #name " is not NUL-terminated";   \
+    case FieldProblem::kTooLong: return #name " exceeds 1 MiB";   \
   }
-CREST_MESSAGES(CREST_DEFINE_FIELD_CHECK)
+#define CREST_DEFINE_FIELD_CHECK(Name)                        \
+  const char* CheckFields(const messages::Name& m) noexcept { \
+    CREST_WIRE_FIELDS_##Name(CREST_CHECK_FIELD) return nullptr; \
+  }
+CREST_WIRE_MESSAGES(CREST_DEFINE_FIELD_CHECK)
 #undef CREST_DEFINE_FIELD_CHECK
+#undef CREST_CHECK_FIELD
 
 }  // namespace
 
@@ -46,9 +67,10 @@ const char* Validate(const messages::LoopSignals& m) noexcept {
 }
 
 const char* Validate(const messages::ExcitationPlan& m) noexcept {
-  if (m.kind > 3) return "kind outside 0..3";
+  if (static_cast<uint8_t>(m.kind) > static_cast<uint8_t>(messages::PlanKind::kMultisine)) return "kind outside 0..3";
   if (m.lines > messages::kMaxPlanLines) return "lines exceeds 256";
-  if (m.sweep_law > 1) return "sweep_law is not 0 or 1";
+  if (m.sweep_law != messages::SweepLaw::kLinear && m.sweep_law != messages::SweepLaw::kLogarithmic)
+    return "sweep_law is not 0 (linear) or 1 (logarithmic)";
   if (const char* e = CheckFields(m)) return e;
   for (uint32_t i = 0; i < m.lines; ++i)
     if (!(m.frequency_hz[i] > 0.0)) return "frequency_hz of a line is not positive";
@@ -64,21 +86,23 @@ const char* Validate(const messages::FrequencyResponse& m) noexcept {
 }
 
 const char* Validate(const messages::ControllerConfig& m) noexcept {
-  if (m.kind != 1 && m.kind != 2) return "kind is not 1 (fractions) or 2 (controller file)";
+  using messages::ConfigKind;
+  if (m.kind != ConfigKind::kFractions && m.kind != ConfigKind::kControllerFile)
+    return "kind is not 1 (fractions) or 2 (controller file)";
   if (const char* e = CheckFields(m)) return e;
-  if (m.kind == 1 && (m.gamma < 0.0 || m.gamma > 1.0 || m.p < 0.0 || m.p > 1.0))
+  if (m.kind == ConfigKind::kFractions && (m.gamma < 0.0 || m.gamma > 1.0 || m.p < 0.0 || m.p > 1.0))
     return "gamma or p outside [0, 1]";
-  if (m.kind == 2 && m.controller_json.empty()) return "controller_json is empty";
+  if (m.kind == ConfigKind::kControllerFile && m.controller_json.empty()) return "controller_json is empty";
   return nullptr;
 }
 
 const char* Validate(const messages::ConfigStatus& m) noexcept {
-  if (m.state != 1 && m.state != 2) return "state is not 1 (accepted) or 2 (rejected)";
+  if (m.state != messages::ConfigState::kAccepted && m.state != messages::ConfigState::kRejected) return "state is not 1 (accepted) or 2 (rejected)";
   return CheckFields(m);
 }
 
 const char* Validate(const messages::ComponentStatus& m) noexcept {
-  if (m.state > 5) return "state outside 0..5";
+  if (static_cast<uint8_t>(m.state) > static_cast<uint8_t>(messages::ComponentState::kFailed)) return "state outside 0..5";
   return CheckFields(m);
 }
 

@@ -11,8 +11,16 @@ namespace crest::transport {
 // The largest controller file accepted in a ControllerConfig, in bytes.
 inline constexpr size_t kMaxControllerJsonBytes = 1 << 20;
 
-#define CREST_DECLARE_VALIDATE(Name) const char* Validate(const messages::Name& m) noexcept;
-CREST_MESSAGES(CREST_DECLARE_VALIDATE)
-#undef CREST_DECLARE_VALIDATE
+const char* Validate(const messages::EncoderCounts& m) noexcept;
+const char* Validate(const messages::Position& m) noexcept;
+const char* Validate(const messages::ControlEffort& m) noexcept;
+const char* Validate(const messages::DriveCommand& m) noexcept;
+const char* Validate(const messages::Setpoint& m) noexcept;
+const char* Validate(const messages::LoopSignals& m) noexcept;
+const char* Validate(const messages::ExcitationPlan& m) noexcept;
+const char* Validate(const messages::FrequencyResponse& m) noexcept;
+const char* Validate(const messages::ControllerConfig& m) noexcept;
+const char* Validate(const messages::ConfigStatus& m) noexcept;
+const char* Validate(const messages::ComponentStatus& m) noexcept;
 
 }  // namespace crest::transport

@@ -1,6 +1,8 @@
 #pragma once
 #include <type_traits>
 
+#include "transport/wire_fields.hpp"
+
 namespace crest::test {
 namespace detail {
 
@@ -15,25 +17,35 @@ V FieldValue(uint64_t seed, int field, int index) {
   }
 }
 
+template <typename V>
+void Fill(V& v, uint64_t seed, int field) {
+  if constexpr (std::is_enum_v<V>) {
+    v = static_cast<V>(FieldValue<std::underlying_type_t<V>>(seed, field, 0));
+  } else if constexpr (messages::kIsFlags<V>) {
+    v.bits = FieldValue<uint32_t>(seed, field, 0);
+  } else {
+    v = FieldValue<V>(seed, field, 0);
+  }
+}
+template <typename V, size_t N>
+void Fill(std::array<V, N>& a, uint64_t seed, int field) {
+  for (size_t i = 0; i < N; ++i) a[i] = FieldValue<V>(seed, field, static_cast<int>(i));
+}
+inline void Fill(std::string& s, uint64_t seed, int /*field*/) { s = "{\"json\": " + std::to_string(seed) + "}"; }
+
 }  // namespace detail
 
-#define CREST_FILL_S(type, name) m.name = detail::FieldValue<type>(seed, field++, 0);
-#define CREST_FILL_A(type, name, size)                                                   \
-  for (int i = 0; i < (size); ++i) m.name[i] = detail::FieldValue<type>(seed, field, i); \
-  ++field;
-#define CREST_FILL_STR(name) m.name = "{\"json\": " + std::to_string(seed) + "}";
-#define CREST_FILL_MESSAGE(Name)                                              \
-  template <>                                                                 \
-  inline messages::Name FilledMessage<messages::Name>(uint64_t seed) {        \
-    messages::Name m;                                                         \
-    int field = 0;                                                            \
-    CREST_FIELDS_##Name(CREST_FILL_S, CREST_FILL_A, CREST_FILL_STR)          \
-    return m;                                                                 \
+// Every field from transport/wire_fields.hpp's list, which the build checks is complete.
+#define CREST_FILL_FIELD(name) detail::Fill(m.name, seed, field++);
+#define CREST_FILL_MESSAGE(Name)                                       \
+  template <>                                                          \
+  inline messages::Name FilledMessage<messages::Name>(uint64_t seed) { \
+    messages::Name m;                                                  \
+    int field = 0;                                                     \
+    CREST_WIRE_FIELDS_##Name(CREST_FILL_FIELD) return m;               \
   }
-CREST_MESSAGES(CREST_FILL_MESSAGE)
+CREST_WIRE_MESSAGES(CREST_FILL_MESSAGE)
 #undef CREST_FILL_MESSAGE
-#undef CREST_FILL_S
-#undef CREST_FILL_A
-#undef CREST_FILL_STR
+#undef CREST_FILL_FIELD
 
 }  // namespace crest::test

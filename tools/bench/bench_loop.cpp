@@ -60,7 +60,7 @@ BENCHMARK(BM_EmulatorStep);
 
 void BM_ActuatorCommand(benchmark::State& state) {
   loop::ActuatorCore a(Local().actuator, Local().sample_rate_hz);
-  uint32_t flags = 0;
+  messages::Flags<messages::DriveFlag> flags;
   double u = 0.0;
   for (auto _ : state) {
     u += 1e-3;

@@ -111,7 +111,7 @@ int RunLaunch(const LaunchOptions& o) {
     messages::ControllerConfig c;
     c.k = update->apply_k;
     c.config_id = 1;
-    c.kind = 1;
+    c.kind = messages::ConfigKind::kFractions;
     c.gamma = update->gamma;
     c.p = update->p;
     config_out.Write(c);
@@ -144,7 +144,7 @@ int RunLaunch(const LaunchOptions& o) {
     grace = std::chrono::duration<double>(2.0 * actuator.watchdog_periods / spec.sample_rate_hz + 0.1);
   }
   Clock::time_point failed_at{};
-  std::map<std::string, uint8_t> states;
+  std::map<std::string, messages::ComponentState> states;
   std::map<std::string, messages::ComponentStatus> last_status_of;
   nlohmann::json config_answers = nlohmann::json::array();
   nlohmann::json frequency_response = nlohmann::json::array();
@@ -159,7 +159,7 @@ int RunLaunch(const LaunchOptions& o) {
       messages::ComponentStatus s{};
       s.k = ++status_k;
       messages::SetText(s.name, "launcher");
-      s.state = static_cast<uint8_t>(runtime::ComponentState::kReady);
+      s.state = messages::ComponentState::kReady;
       status_out.Write(s);
       last_status = Clock::now();
     }
@@ -190,10 +190,10 @@ int RunLaunch(const LaunchOptions& o) {
     }
     messages::ConfigStatus a;
     while (answers.Take(a) == transport::ReadStatus::kNew) {
-      config_answers.push_back({{"config_id", a.config_id}, {"accepted", a.state == 1}, {"applied_at_k", a.applied_at_k},
+      config_answers.push_back({{"config_id", a.config_id}, {"accepted", a.state == messages::ConfigState::kAccepted}, {"applied_at_k", a.applied_at_k},
                                 {"reason", messages::Text(a.reason)}});
       if (!o.json) {
-        std::cerr << "crest launch: configuration " << a.config_id << (a.state == 1 ? " applied at sample " + std::to_string(a.applied_at_k)
+        std::cerr << "crest launch: configuration " << a.config_id << (a.state == messages::ConfigState::kAccepted ? " applied at sample " + std::to_string(a.applied_at_k)
                                                                                    : " refused: " + messages::Text(a.reason)) << "\n";
       }
     }
@@ -222,7 +222,7 @@ int RunLaunch(const LaunchOptions& o) {
             return std::find(p.components.begin(), p.components.end(), c) != p.components.end();
           }))
         continue;  // on another host: not ours to wait for
-      all_finished = all_finished && states.count(c) && states[c] == static_cast<uint8_t>(runtime::ComponentState::kFinished);
+      all_finished = all_finished && states.count(c) && states[c] == messages::ComponentState::kFinished;
     }
     // Lockstep loses nothing, so every sample is waited for; in realtime the telemetry of an
     // overloaded host may drop blocks (the real-time path never waits for it): finished is the end.

@@ -40,14 +40,14 @@ struct MonitorOptions {
 volatile std::sig_atomic_t g_stop = 0;
 void OnStop(int) { g_stop = 1; }
 
-const char* StateName(uint8_t s) {
-  switch (static_cast<runtime::ComponentState>(s)) {
-    case runtime::ComponentState::kConfigured: return "configured";
-    case runtime::ComponentState::kReady: return "ready";
-    case runtime::ComponentState::kRunning: return "running";
-    case runtime::ComponentState::kStopping: return "stopping";
-    case runtime::ComponentState::kFinished: return "finished";
-    case runtime::ComponentState::kFailed: return "FAILED";
+const char* StateName(messages::ComponentState s) {
+  switch (s) {
+    case messages::ComponentState::kConfigured: return "configured";
+    case messages::ComponentState::kReady: return "ready";
+    case messages::ComponentState::kRunning: return "running";
+    case messages::ComponentState::kStopping: return "stopping";
+    case messages::ComponentState::kFinished: return "finished";
+    case messages::ComponentState::kFailed: return "FAILED";
   }
   return "?";
 }

@@ -17,32 +17,51 @@
 #include "common/errors.hpp"
 #include "crest.h"
 #include "transport/bus.hpp"
+#include "transport/wire_fields.hpp"
 
 namespace crest::transport {
 namespace {
 
 // Field-by-field conversion between the plain structs and idlc's C structs, with compile-time
 // checks that the IDL and messages.hpp agree on every field's type and array size.
-#define CREST_CYC_OUT_S(type, name)                                   \
-  static_assert(std::is_same_v<decltype(out.name), type>, #name);     \
-  out.name = in.name;
-#define CREST_CYC_OUT_A(type, name, size)                                              \
-  static_assert(sizeof(out.name) == sizeof(type) * size &&                             \
-                std::is_same_v<std::remove_extent_t<decltype(out.name)>, type>, #name); \
-  std::memcpy(out.name, in.name.data(), sizeof(out.name));
-#define CREST_CYC_OUT_STR(name) out.name = const_cast<char*>(in.name.c_str());
-#define CREST_CYC_IN_S(type, name) out.name = in.name;
-#define CREST_CYC_IN_A(type, name, size) std::memcpy(out.name.data(), in.name, sizeof(in.name));
-#define CREST_CYC_IN_STR(name) out.name = in.name ? in.name : "";
-#define CREST_CYC_CONVERSION(Name)                                                          \
-  [[maybe_unused]] void ToWire(const messages::Name& in, crest_msg_##Name& out) {           \
-    CREST_FIELDS_##Name(CREST_CYC_OUT_S, CREST_CYC_OUT_A, CREST_CYC_OUT_STR)                \
-  }                                                                                         \
-  [[maybe_unused]] void FromWire(const crest_msg_##Name& in, messages::Name& out) {         \
-    CREST_FIELDS_##Name(CREST_CYC_IN_S, CREST_CYC_IN_A, CREST_CYC_IN_STR)                   \
+template <typename T, typename W>
+  requires(!std::is_array_v<W>)
+void CycOut(const T& in, W& out) {
+  static_assert(std::is_same_v<W, wire::WireType<T>>, "a field's type differs from the IDL's");
+  out = wire::WireValue(in);
+}
+template <typename T, size_t N, typename W, size_t M>
+void CycOut(const std::array<T, N>& in, W (&out)[M]) {
+  static_assert(N == M && std::is_same_v<W, T>, "an array field's type or size differs from the IDL's");
+  std::memcpy(out, in.data(), sizeof(out));
+}
+// The wire string borrows the message's buffer for the duration of the write.
+void CycOut(const std::string& in, char*& out) { out = const_cast<char*>(in.c_str()); }
+
+template <typename W, typename T>
+  requires(!std::is_array_v<W>)
+void CycIn(const W& in, T& out) {
+  wire::FromWireValue(in, out);
+}
+template <typename W, size_t M, typename T, size_t N>
+void CycIn(const W (&in)[M], std::array<T, N>& out) {
+  std::memcpy(out.data(), in, sizeof(in));
+}
+void CycIn(char* in, std::string& out) { out = in ? in : ""; }
+
+#define CREST_CYC_OUT(name) CycOut(in.name, out.name);
+#define CREST_CYC_IN(name) CycIn(in.name, out.name);
+#define CREST_CYC_CONVERSION(Name)                                                  \
+  [[maybe_unused]] void ToWire(const messages::Name& in, crest_msg_##Name& out) {   \
+    CREST_WIRE_FIELDS_##Name(CREST_CYC_OUT)                                         \
+  }                                                                                 \
+  [[maybe_unused]] void FromWire(const crest_msg_##Name& in, messages::Name& out) { \
+    CREST_WIRE_FIELDS_##Name(CREST_CYC_IN)                                          \
   }
-CREST_MESSAGES(CREST_CYC_CONVERSION)
+CREST_WIRE_MESSAGES(CREST_CYC_CONVERSION)
 #undef CREST_CYC_CONVERSION
+#undef CREST_CYC_OUT
+#undef CREST_CYC_IN
 
 dds_duration_t ToCyclone(const std::optional<std::chrono::nanoseconds>& d) {
   return d ? static_cast<dds_duration_t>(d->count()) : DDS_INFINITY;
@@ -255,7 +274,7 @@ class CycloneDdsBackend : public BusBackend {
     if (w < 0) throw InvalidSpec("bus: Cyclone DDS could not create a writer for " + spec.topic + ": " + dds_strretcode(w)); \
     return std::make_unique<CycloneWriter<messages::Name, crest_msg_##Name>>(w);                     \
   }
-      CREST_MESSAGES(CREST_CYC_WRITER)
+      CREST_WIRE_MESSAGES(CREST_CYC_WRITER)
 #undef CREST_CYC_WRITER
     }
     return nullptr;
@@ -278,7 +297,7 @@ class CycloneDdsBackend : public BusBackend {
     if (r < 0) throw InvalidSpec("bus: Cyclone DDS could not create a reader for " + spec.topic + ": " + dds_strretcode(r)); \
     return std::make_unique<CycloneReader<messages::Name, crest_msg_##Name>>(r, std::move(listener), &crest_msg_##Name##_desc); \
   }
-      CREST_MESSAGES(CREST_CYC_READER)
+      CREST_WIRE_MESSAGES(CREST_CYC_READER)
 #undef CREST_CYC_READER
     }
     return nullptr;

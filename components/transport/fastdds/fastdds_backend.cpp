@@ -27,6 +27,7 @@
 #include "common/errors.hpp"
 #include "crestPubSubTypes.h"
 #include "transport/bus.hpp"
+#include "transport/wire_fields.hpp"
 
 namespace crest::transport {
 namespace {
@@ -37,25 +38,22 @@ using eprosima::fastrtps::rtps::Locator_t;
 
 // Field-by-field conversion between the plain structs and fastddsgen's classes, with compile-time
 // checks that the IDL and messages.hpp agree on every field's type and array size.
-#define CREST_FAST_OUT_S(type, name)                                                 \
-  static_assert(std::is_same_v<std::decay_t<decltype(out.name())>, type>, #name);   \
-  out.name(in.name);
-#define CREST_FAST_OUT_A(type, name, size)                                                        \
-  static_assert(std::is_same_v<std::decay_t<decltype(out.name())>, std::array<type, size>>, #name); \
-  out.name(in.name);
-#define CREST_FAST_OUT_STR(name) out.name(in.name);
-#define CREST_FAST_IN_S(type, name) out.name = in.name();
-#define CREST_FAST_IN_A(type, name, size) out.name = in.name();
-#define CREST_FAST_IN_STR(name) out.name = in.name();
-#define CREST_FAST_CONVERSION(Name)                                                            \
-  [[maybe_unused]] void ToWire(const messages::Name& in, crest::msg::Name& out) {              \
-    CREST_FIELDS_##Name(CREST_FAST_OUT_S, CREST_FAST_OUT_A, CREST_FAST_OUT_STR)                \
-  }                                                                                            \
-  [[maybe_unused]] void FromWire(const crest::msg::Name& in, messages::Name& out) {            \
-    CREST_FIELDS_##Name(CREST_FAST_IN_S, CREST_FAST_IN_A, CREST_FAST_IN_STR)                   \
+#define CREST_FAST_OUT(name)                                                                    \
+  static_assert(std::is_same_v<std::decay_t<decltype(out.name())>, wire::WireType<decltype(in.name)>>, \
+                #name);                                                                         \
+  out.name(wire::WireValue(in.name));
+#define CREST_FAST_IN(name) wire::FromWireValue(in.name(), out.name);
+#define CREST_FAST_CONVERSION(Name)                                                 \
+  [[maybe_unused]] void ToWire(const messages::Name& in, crest::msg::Name& out) {   \
+    CREST_WIRE_FIELDS_##Name(CREST_FAST_OUT)                                        \
+  }                                                                                 \
+  [[maybe_unused]] void FromWire(const crest::msg::Name& in, messages::Name& out) { \
+    CREST_WIRE_FIELDS_##Name(CREST_FAST_IN)                                         \
   }
-CREST_MESSAGES(CREST_FAST_CONVERSION)
+CREST_WIRE_MESSAGES(CREST_FAST_CONVERSION)
 #undef CREST_FAST_CONVERSION
+#undef CREST_FAST_OUT
+#undef CREST_FAST_IN
 
 std::optional<std::chrono::nanoseconds> ToDuration(const eprosima::fastrtps::Duration_t& d) {
   if (d == eprosima::fastrtps::c_TimeInfinite) return std::nullopt;
@@ -290,7 +288,7 @@ class FastDdsBackend : public BusBackend {
     if (!w) throw InvalidSpec("bus: Fast DDS could not create a writer for " + spec.topic);          \
     return std::make_unique<FastWriter<messages::Name, crest::msg::Name>>(publisher_, w);                          \
   }
-      CREST_MESSAGES(CREST_FAST_WRITER)
+      CREST_WIRE_MESSAGES(CREST_FAST_WRITER)
 #undef CREST_FAST_WRITER
     }
     return nullptr;
@@ -307,7 +305,7 @@ class FastDdsBackend : public BusBackend {
     if (!r) throw InvalidSpec("bus: Fast DDS could not create a reader for " + spec.topic);          \
     return std::make_unique<FastReader<messages::Name, crest::msg::Name>>(subscriber_, r, std::move(listener));     \
   }
-      CREST_MESSAGES(CREST_FAST_READER)
+      CREST_WIRE_MESSAGES(CREST_FAST_READER)
 #undef CREST_FAST_READER
     }
     return nullptr;

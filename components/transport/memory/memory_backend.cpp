@@ -8,6 +8,7 @@
 
 #include "common/errors.hpp"
 #include "transport/bus.hpp"
+#include "transport/wire_fields.hpp"
 
 namespace crest::transport {
 namespace {
@@ -199,7 +200,7 @@ class MemoryBackend : public BusBackend {
     switch (spec.type) {
 #define CREST_MEMORY_WRITER(Name) \
   case messages::MessageType::k##Name: return std::make_unique<MemoryWriter<messages::Name>>(Get<messages::Name>(spec));
-      CREST_MESSAGES(CREST_MEMORY_WRITER)
+      CREST_WIRE_MESSAGES(CREST_MEMORY_WRITER)
 #undef CREST_MEMORY_WRITER
     }
     return nullptr;
@@ -209,7 +210,7 @@ class MemoryBackend : public BusBackend {
     switch (spec.type) {
 #define CREST_MEMORY_READER(Name) \
   case messages::MessageType::k##Name: return std::make_unique<MemoryReader<messages::Name>>(Get<messages::Name>(spec), spec.qos);
-      CREST_MESSAGES(CREST_MEMORY_READER)
+      CREST_WIRE_MESSAGES(CREST_MEMORY_READER)
 #undef CREST_MEMORY_READER
     }
     return nullptr;

@@ -129,7 +129,7 @@ class RampEncoder : public EncoderDevice {
   void BindTrigger(std::function<void()>) override {}
   bool Read(EncoderSample& out) noexcept override {
     if (Bench::next_k >= 1000) return false;
-    out = {Bench::next_k, 0, static_cast<int64_t>(3 * Bench::next_k), messages::kFlagValid};
+    out = {Bench::next_k, 0, static_cast<int64_t>(3 * Bench::next_k), messages::EncoderFlag::kValid};
     ++Bench::next_k;
     return true;
   }
@@ -164,12 +164,12 @@ TEST(Components, AHardwareDriverPlugsInByName) {
   loop::ActuatorCore dac(loop::LoadActuatorParams(dir + "/actuator.yaml"), 20000.0);
   const loop::EncoderCore encoder(loop::LoadEncoderParams(dir + "/encoder.yaml"));
   for (uint64_t k = 0; k < 1000; ++k) {
-    uint32_t flags = 0;
+    messages::Flags<messages::DriveFlag> flags;
     const double want = dac.Command(controller.Step(k, encoder.Position(static_cast<int64_t>(3 * k))).u, &flags);
     ASSERT_EQ(Bench::sent[k].k, k);
     ASSERT_EQ(Bench::sent[k].command, want) << "k = " << k;
   }
-  EXPECT_TRUE(Bench::sent[1000].flags & messages::kFlagWatchdogSafe);
+  EXPECT_TRUE(Bench::sent[1000].flags.has(messages::DriveFlag::kWatchdogSafe));
   EXPECT_EQ(Bench::sent[1000].command, 0.0);
 
   // An unknown device is refused before anything starts, naming the file and the known devices.

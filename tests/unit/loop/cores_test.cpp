@@ -75,14 +75,14 @@ TEST(ActuatorCore, SaturatesSlewsAndQuantises) {
   p.dac_bits = 8;
   p.dac_range = 1.28;     // step 0.01
   ActuatorCore a(p, kFs);
-  uint32_t flags = 0;
+  messages::Flags<messages::DriveFlag> flags;
   EXPECT_DOUBLE_EQ(a.Command(0.05, &flags), 0.05);
-  EXPECT_EQ(flags, messages::kFlagValid);
+  EXPECT_EQ(flags, messages::DriveFlag::kValid);
   EXPECT_DOUBLE_EQ(a.Command(5.0, &flags), 0.15);  // slew from 0.05 by 0.1
-  EXPECT_EQ(flags, messages::kFlagValid | messages::kFlagSaturated | messages::kFlagSlewLimited);
+  EXPECT_EQ(flags, messages::DriveFlag::kValid | messages::DriveFlag::kSaturated | messages::DriveFlag::kSlewLimited);
   for (int i = 0; i < 20; ++i) a.Command(5.0, &flags);
   EXPECT_DOUBLE_EQ(a.Command(5.0, &flags), 1.0);  // at the limit
-  EXPECT_EQ(flags, messages::kFlagValid | messages::kFlagSaturated);
+  EXPECT_EQ(flags, messages::DriveFlag::kValid | messages::DriveFlag::kSaturated);
   ActuatorCore q(ActuatorParams{.limit = 10.0, .slew_per_s = 1e12, .dac_bits = 8, .dac_range = 1.28}, kFs);
   EXPECT_DOUBLE_EQ(q.Command(0.123, &flags), 0.12);
   EXPECT_DOUBLE_EQ(q.Command(-0.125, &flags), -0.13);  // halves away from zero
@@ -92,7 +92,7 @@ TEST(ActuatorCore, SaturatesSlewsAndQuantises) {
 
 TEST(Excitation, TablesHoldExactlyTheValuesOfTheFormula) {
   messages::ExcitationPlan plan{};
-  plan.kind = 1;
+  plan.kind = messages::PlanKind::kSteppedSine;
   plan.start_k = 7;
   plan.amplitude_m = 1e-7;
   plan.lines = 3;
@@ -217,7 +217,7 @@ TEST(Cores, EveryStepIsAllocationFree) {
   test::AllocationScope scope;
   for (uint64_t k = 0; k < 5000; ++k) {
     const LoopSample s = controller.Step(k, encoder.Position(emulator.Counts()));
-    uint32_t flags = 0;
+    messages::Flags<messages::DriveFlag> flags;
     emulator.Step(actuator.Command(s.u, &flags));
   }
   EXPECT_EQ(scope.allocations(), 0u) << "the excitation swap, the controller swap and every step";

@@ -222,7 +222,7 @@ TEST(MultisinePlan, LinesOnDistinctBinsWithSchroederPhasesAndIdenticalPeriods) {
   p.discard_periods = 1;
   p.start_s = 0.01;
   const messages::ExcitationPlan plan = ExcitationPlanFor(p, kFs, 7);
-  EXPECT_EQ(plan.kind, 3);
+  EXPECT_EQ(plan.kind, messages::PlanKind::kMultisine);
   EXPECT_EQ(plan.period_samples, 2000u);
   ASSERT_EQ(plan.lines, 3u);
   EXPECT_EQ(plan.frequency_hz[0], 10.0);

@@ -16,10 +16,10 @@ template <typename T>
 T Valid(uint64_t seed) {
   T m = test::FilledMessage<T>(seed);
   if constexpr (std::is_same_v<T, messages::LoopSignals>) m.count = 100, m.reset.fill(1);
-  if constexpr (std::is_same_v<T, messages::ExcitationPlan>) m.kind = 3, m.lines = 256, m.sweep_law = 1;
-  if constexpr (std::is_same_v<T, messages::ControllerConfig>) m.kind = 2, m.controller_json = std::string(20000, 'c');
-  if constexpr (std::is_same_v<T, messages::ConfigStatus>) m.state = 2, m.reason.back() = '\0';
-  if constexpr (std::is_same_v<T, messages::ComponentStatus>) m.state = 5, m.name.back() = '\0', m.last_error.back() = '\0';
+  if constexpr (std::is_same_v<T, messages::ExcitationPlan>) m.kind = messages::PlanKind::kMultisine, m.lines = 256, m.sweep_law = messages::SweepLaw::kLogarithmic;
+  if constexpr (std::is_same_v<T, messages::ControllerConfig>) m.kind = messages::ConfigKind::kControllerFile, m.controller_json = std::string(20000, 'c');
+  if constexpr (std::is_same_v<T, messages::ConfigStatus>) m.state = messages::ConfigState::kRejected, m.reason.back() = '\0';
+  if constexpr (std::is_same_v<T, messages::ComponentStatus>) m.state = messages::ComponentState::kFailed, m.name.back() = '\0', m.last_error.back() = '\0';
   if constexpr (std::is_same_v<T, messages::FrequencyResponse>) m.coherence = 0.5;
   return m;
 }
@@ -48,9 +48,7 @@ TEST_P(Interop, EveryTypeCrossesWithIdenticalFields) {
     EXPECT_EQ(sub.stats().invalid_dropped, 0u);
     ++checked;
   };
-#define CREST_INTEROP_TYPE(Name) check(messages::Name{});
-  CREST_MESSAGES(CREST_INTEROP_TYPE)
-#undef CREST_INTEROP_TYPE
+  std::apply([&](auto... m) { (check(m), ...); }, messages::AllMessageTypes{});
   EXPECT_EQ(checked, 11);
 }
 
@@ -86,7 +84,7 @@ TEST_P(InteropBursts, ReliableLockstepSamplesArriveCompleteAndInOrder) {
       messages::DriveCommand d;
       d.k = i;
       d.command = static_cast<double>(i);
-      d.flags = messages::kFlagValid;
+      d.flags = messages::DriveFlag::kValid;
       ASSERT_TRUE(pub.Write(d));
     }
     messages::DriveCommand got;
@@ -115,7 +113,7 @@ TEST_P(InteropBursts, AProvenLinkDeliversEverySampleFromTheFirst) {
   for (uint64_t k = 0; k < 6; ++k) {
     messages::DriveCommand d;
     d.k = k;
-    d.flags = messages::kFlagValid;
+    d.flags = messages::DriveFlag::kValid;
     ASSERT_TRUE(pub.Write(d));
   }
   messages::DriveCommand got;

@@ -42,7 +42,7 @@ messages::Position At(uint64_t k, double x = 0.0) {
   p.k = k;
   p.stamp_ns = static_cast<int64_t>(k) * 50000;
   p.position_m = x;
-  p.flags = messages::kFlagValid;
+  p.flags = messages::PositionFlag::kValid;
   return p;
 }
 
@@ -128,7 +128,7 @@ TEST_P(PubSub, LateJoiningReaderGetsTheCurrentConfiguration) {
   auto bus = MakeBus(6);
   auto pub = bus->CreatePublisher<messages::ControllerConfig>();
   messages::ControllerConfig c;
-  c.kind = 1;
+  c.kind = messages::ConfigKind::kFractions;
   c.gamma = 0.5;
   for (uint64_t k = 1; k <= 3; ++k) {
     c.k = k;
@@ -179,10 +179,10 @@ TEST_P(PubSub, EveryMessageTypeArrivesFieldForField) {
     WaitMatched(pub, sub);
     T sent = test::FilledMessage<T>(11);
     if constexpr (std::is_same_v<T, messages::LoopSignals>) sent.count = 100, sent.reset.fill(1);
-    if constexpr (std::is_same_v<T, messages::ExcitationPlan>) sent.kind = 1, sent.lines = 256, sent.sweep_law = 1;
-    if constexpr (std::is_same_v<T, messages::ControllerConfig>) sent.kind = 2;
-    if constexpr (std::is_same_v<T, messages::ConfigStatus>) sent.state = 1, sent.reason.back() = '\0';
-    if constexpr (std::is_same_v<T, messages::ComponentStatus>) sent.state = 2, sent.name.back() = '\0', sent.last_error.back() = '\0';
+    if constexpr (std::is_same_v<T, messages::ExcitationPlan>) sent.kind = messages::PlanKind::kSteppedSine, sent.lines = 256, sent.sweep_law = messages::SweepLaw::kLogarithmic;
+    if constexpr (std::is_same_v<T, messages::ControllerConfig>) sent.kind = messages::ConfigKind::kControllerFile;
+    if constexpr (std::is_same_v<T, messages::ConfigStatus>) sent.state = messages::ConfigState::kAccepted, sent.reason.back() = '\0';
+    if constexpr (std::is_same_v<T, messages::ComponentStatus>) sent.state = messages::ComponentState::kRunning, sent.name.back() = '\0', sent.last_error.back() = '\0';
     if constexpr (std::is_same_v<T, messages::FrequencyResponse>) sent.coherence = 0.97;
     ASSERT_EQ(Validate(sent), nullptr) << MessageTraits<T>::kTypeName;
     ASSERT_TRUE(pub.Write(sent));
@@ -190,9 +190,7 @@ TEST_P(PubSub, EveryMessageTypeArrivesFieldForField) {
     ASSERT_EQ(sub.Wait(got, 10s), ReadStatus::kNew) << MessageTraits<T>::kTypeName;
     EXPECT_TRUE(got == sent) << MessageTraits<T>::kTypeName;
   };
-#define CREST_CHECK_TYPE(Name) check(messages::Name{});
-  CREST_MESSAGES(CREST_CHECK_TYPE)
-#undef CREST_CHECK_TYPE
+  std::apply([&](auto... m) { (check(m), ...); }, messages::AllMessageTypes{});
 }
 
 TEST_P(PubSub, DataCallbackRunsOnArrivalAndCanBeRemovedWhileDataFlows) {

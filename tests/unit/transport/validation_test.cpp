@@ -37,10 +37,10 @@ TEST(Validate, SizesAndEnumerations) {
   plan.frequency_hz[0] = 10.0;
   EXPECT_STREQ(Validate(plan), "frequency_hz of a line is not positive");
   messages::ControllerConfig config;
-  config.kind = 1;
+  config.kind = messages::ConfigKind::kFractions;
   config.gamma = 1.5;
   EXPECT_STREQ(Validate(config), "gamma or p outside [0, 1]");
-  config.kind = 9;
+  config.kind = static_cast<messages::ConfigKind>(9);
   EXPECT_NE(Validate(config), nullptr);
 }
 
