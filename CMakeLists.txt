@@ -14,6 +14,15 @@ endif()
 option(CREST_BUILD_TESTS "Build the test suite" ON)
 option(CREST_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(CREST_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" ON)
+# thread: a ThreadSanitizer build (tools/test.sh builds the runtime, transport and component tests
+# this way in build-tsan/ and runs them).
+set(CREST_SANITIZE "" CACHE STRING "Sanitizer for every crest target: empty or thread")
+if(CREST_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -g)
+  add_link_options(-fsanitize=thread)
+elseif(NOT CREST_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "CREST_SANITIZE=${CREST_SANITIZE}: only thread (or empty) is supported")
+endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)

@@ -73,7 +73,7 @@ runtime::StepStatus EncoderAcquisition::Step() noexcept {
     p.position_m = core_->Position(c.counts);
     if (c.flags.has(messages::EncoderFlag::kValid)) p.flags = messages::PositionFlag::kValid;
     position_.Write(p);
-    done_ = c.k + 1;
+    done_.store(c.k + 1, std::memory_order_release);
     status = runtime::StepStatus::kOk;
   }
   return status;
@@ -81,7 +81,7 @@ runtime::StepStatus EncoderAcquisition::Step() noexcept {
 
 runtime::Counters EncoderAcquisition::counters() const {
   runtime::Counters c = device_ ? device_->counters() : runtime::Counters{};
-  c.samples = done_;
+  c.samples = done_.load(std::memory_order_acquire);
   c.failed_writes += position_.failed_writes();
   return c;
 }

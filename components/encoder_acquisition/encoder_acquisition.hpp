@@ -15,7 +15,7 @@ class EncoderAcquisition : public runtime::Component {
   bool Ready() override;
   void BindTrigger(std::function<void()> step) override { device_->BindTrigger(std::move(step)); }
   runtime::StepStatus Step() noexcept override;
-  bool Finished() const override { return samples_ > 0 && done_ >= samples_; }
+  bool Finished() const override { return samples_ > 0 && done_.load(std::memory_order_acquire) >= samples_; }
   runtime::Counters counters() const override;
 
  private:
@@ -23,7 +23,8 @@ class EncoderAcquisition : public runtime::Component {
   std::unique_ptr<EncoderDevice> device_;
   runtime::RoutedPublisher<messages::Position> position_;
   int expected_readers_ = 0;
-  uint64_t samples_ = 0, done_ = 0;
+  uint64_t samples_ = 0;
+  std::atomic<uint64_t> done_{0};  // written by Step, read by the host thread
 };
 
 }  // namespace crest::components

@@ -84,7 +84,7 @@ runtime::StepStatus PlantEmulator::Step() noexcept {
     // nothing is left to apply it to.
     if (d.flags.has(messages::DriveFlag::kWatchdogSafe)) continue;
     if (d.k != core_->inputs() || d.k >= samples_) {
-      ++out_of_order_;  // a command for another sample (or past the run): lockstep is broken
+      out_of_order_.fetch_add(1, std::memory_order_relaxed);  // a command for another sample (or past the run): lockstep is broken
       continue;
     }
     round_trip_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
@@ -156,7 +156,7 @@ runtime::Counters PlantEmulator::counters() const {
   c.samples = core_ ? core_->k() : 0;
   c.late = late_.load(std::memory_order_relaxed);
   const auto& s = drive_.stats();
-  c.sequence_gaps = s.sequence_gaps + out_of_order_;
+  c.sequence_gaps = s.sequence_gaps + out_of_order_.load(std::memory_order_relaxed);
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
   c.missed_deadlines = s.deadline_missed;
   c.failed_writes = counts_.failed_writes();

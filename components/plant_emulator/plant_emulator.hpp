@@ -75,7 +75,7 @@ class PlantEmulator : public runtime::Component {
   double sample_time_ns_ = 0.0;
   uint64_t samples_ = 0;
   uint64_t max_ahead_ = 0;
-  uint64_t out_of_order_ = 0;
+  std::atomic<uint64_t> out_of_order_{0};  // written by the drive command's thread, read by counters()
   // Lockstep: the wall time from publishing counts k to receiving drive command k (one trip
   // around the loop: encoder, controller, actuator).
   runtime::LatencyHistogram round_trip_;

@@ -3,10 +3,26 @@
 //
 // Lifecycle: Configure (reads parameters, creates endpoints, allocates; may throw) -> Ready (peers
 // connected, expected configuration received) -> Start (the clock owner publishes sample 0) and
-// Step, called by the runtime whenever the component's trigger input has data (and in realtime
-// Tick, once per period from the host's rate loop) -> SafeStop ->
-// destruction (endpoints and DDS entities deleted). Step is noexcept and allocation-free; Poll runs
-// off the real-time path (configuration handling, statuses, telemetry).
+// Step, called whenever the component's trigger input has data (and in realtime Tick, once per
+// period from the host's rate loop) -> SafeStop -> destruction (endpoints and DDS entities
+// deleted). Step and Tick are noexcept and allocation-free; Poll runs off the real-time path
+// (configuration handling, statuses, telemetry).
+//
+// Threads (the contract every component is written and tested against):
+// - The host thread (the process's main thread) calls Configure, Ready, BindTrigger, IsClockOwner,
+//   Start, WantsTicks, TickRateHz, Poll, SafeStop, Finished, counters and last_error, one at a time.
+// - The trigger thread calls Step: the middleware's receive thread for a DDS input, the writer's
+//   thread for an input on the in-process memory bus (another component's Step or Tick, or the host
+//   thread inside Start). Step never runs concurrently with itself, and not at all once
+//   BindTrigger({}) has returned.
+// - The rate-loop thread (realtime only) calls Tick. Tick never runs concurrently with itself.
+// Step and Tick may run at the same time as each other and as any host-thread call: whatever they
+// share with Poll, Finished, counters or last_error is an atomic, a lock-free queue
+// (runtime/spsc_queue.hpp) or guarded by a mutex that Step and Tick never wait on for long.
+//
+// Failure: Configure throws (InvalidSpec for bad parameters: the process exits 2 before anything
+// runs). A Step that cannot go on returns StepStatus::kFailed, and says why in last_error: the host
+// marks the component kFailed, stops the process (every component's SafeStop runs) and exits 1.
 
 #include <atomic>
 #include <filesystem>
@@ -22,7 +38,12 @@ namespace crest::runtime {
 // A component's lifecycle state, as its status reports it.
 using ComponentState = messages::ComponentState;
 
-enum class StepStatus { kOk, kNoInput, kDone, kFailed };
+enum class StepStatus {
+  kOk,       // input consumed, output written
+  kNoInput,  // called with nothing new to take
+  kDone,     // the run's last sample is behind it
+  kFailed,   // it cannot go on: the process stops and exits 1 (see the contract above)
+};
 
 struct Counters {
   uint64_t samples = 0;
@@ -124,17 +145,20 @@ class Component {
  public:
   virtual ~Component() = default;
 
+  // Host thread. Reads parameters, creates endpoints, allocates. Throws InvalidSpec naming the bad
+  // value and its file.
   virtual void Configure(ComponentContext& ctx) = 0;
-  // Every peer connected and any configuration it waits for received.
+  // Host thread. Every peer connected and any configuration it waits for received.
   virtual bool Ready() = 0;
-  // The runtime's step function, to be called (on the middleware's thread) whenever the trigger
-  // input has data; empty to unbind. A component without a trigger ignores it.
+  // Host thread. The runtime's step function, to be called (on the trigger thread) whenever the
+  // trigger input has data; empty to unbind. A component without a trigger ignores it.
   virtual void BindTrigger(std::function<void()> step) = 0;
-  // The clock owner starts the run (publishes sample 0); others do nothing.
+  // Host thread. The clock owner starts the run (publishes sample 0); others do nothing.
   virtual bool IsClockOwner() const { return false; }
   virtual void Start() {}
+  // Trigger thread. Takes every new input and writes the outputs; never allocates, never blocks.
   virtual StepStatus Step() noexcept = 0;
-  // Realtime: components that act on the wall clock (the clock owner advancing the stage, the
+  // Rate-loop thread (realtime). Components that act on the wall clock (the clock owner advancing the stage, the
   // actuator's watchdog) are ticked by the host's rate loop once per period, at the absolute
   // deadlines start + period T (period 1, 2, ...); late_ns is how late this call is. A period the
   // loop woke too late for is still ticked (in a burst), so period indices never skip. Never
@@ -144,10 +168,14 @@ class Component {
   // How often it needs ticking: every period (the clock owner) or less (a watchdog). The host ticks
   // it every round(sample rate / this) periods.
   virtual double TickRateHz(double sample_rate_hz) const { return sample_rate_hz; }
-  // Off the real-time path, every 10 ms: configuration answers, telemetry, bookkeeping.
+  // Host thread, every 10 ms, off the real-time path: configuration answers, telemetry,
+  // bookkeeping.
   virtual void Poll() {}
-  // Outputs to their safe values (the actuator) before the process stops.
+  // Host thread, after every trigger is unbound and the rate loop has stopped: outputs to their
+  // safe values (the actuator) before the process stops.
   virtual void SafeStop() noexcept {}
+  // Host thread, while Step and Tick may run: the run's last sample is done; the counters so far;
+  // the last problem worth reporting (empty: none).
   virtual bool Finished() const = 0;
   virtual Counters counters() const = 0;
   virtual std::string last_error() const { return {}; }

@@ -33,6 +33,7 @@ void OnStop(int) { g_stop = true; }
 struct StepStats {
   std::atomic<int64_t> last_ns{0}, max_ns{0};
   std::atomic<uint64_t> missed_periods{0};  // ticks served more than one period late (tick stats only)
+  std::atomic<bool> failed{false};          // a Step returned StepStatus::kFailed
   LatencyHistogram histogram;  // one writer: the thread that steps (or ticks) the component
   void Record(int64_t ns) noexcept {
     histogram.Add(ns);
@@ -179,6 +180,7 @@ void InstallStopHandlers() {
 bool StopRequested() { return g_stop.load(); }
 
 int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
+  spdlog::drop("crest:" + o.process);  // a process hosted twice (tests) gets a fresh logger
   auto log = spdlog::stderr_logger_mt("crest:" + o.process);
   log->set_pattern("[%H:%M:%S.%e] [%n] %l: %v");
   // Components log through the default logger: to stderr as well, never into the stdout of a
@@ -306,8 +308,10 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     StepStats* stats = h.stats.get();
     h.component->BindTrigger([c, stats] {
       const int64_t t0 = MonotonicNs();
-      c->Step();
+      const StepStatus status = c->Step();
       stats->Record(MonotonicNs() - t0);
+      // Acted on by the host thread (below): the component is failed and the process exits 1.
+      if (status == StepStatus::kFailed) stats->failed.store(true, std::memory_order_release);
     });
     h.state = ComponentState::kRunning;
   }
@@ -367,10 +371,17 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     bool all_finished = true;
     for (Hosted& h : hosted) {
       h.component->Poll();
+      if (h.state == ComponentState::kRunning && h.stats->failed.load(std::memory_order_acquire)) {
+        h.state = ComponentState::kFailed;
+        log->error("{} failed: {}; stopping the process", h.name,
+                   h.component->last_error().empty() ? std::string("its step returned a failure") : h.component->last_error());
+        exit_code = 1;
+      }
       if (h.state == ComponentState::kRunning && h.component->Finished()) h.state = ComponentState::kFinished;
       all_finished = all_finished && h.state == ComponentState::kFinished;
     }
     publish_status(false);
+    if (exit_code != 0) break;
     if (all_finished && o.exit_when_finished) break;
     std::this_thread::sleep_for(10ms);
   }
@@ -383,7 +394,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
     h.component->BindTrigger({});
     h.component->SafeStop();
     h.component->Poll();
-    if (h.state != ComponentState::kFinished) h.state = ComponentState::kFinished;
+    if (h.state != ComponentState::kFailed) h.state = ComponentState::kFinished;
   }
   publish_status(true);
   for (const Hosted& h : hosted) {

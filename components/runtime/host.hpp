@@ -3,8 +3,11 @@
 // cleanly on SIGINT/SIGTERM (actuator to its safe value, DDS entities deleted so no shared-memory
 // files are left), and publishes every component's status at 10 Hz.
 //
-// Exit codes: 0 finished or stopped on request, 1 a component failed or its peers never came,
-// 2 bad configuration (nothing was started).
+// Exit codes: 0 finished or stopped on request, 1 a component failed (its Step returned
+// StepStatus::kFailed, or Configure threw something other than InvalidSpec) or its peers never
+// came, 2 bad configuration (nothing was started). A failed component stops the whole process:
+// every trigger is unbound, every component's SafeStop runs (the actuator drives its safe value),
+// the last status says kFailed with the component's last_error, and the process exits 1.
 
 #include <filesystem>
 #include <string>

@@ -54,7 +54,7 @@ struct BusOptions {
   NetworkOptions network;
 };
 
-// Counters of one subscriber.
+// Counters of one subscriber: a snapshot (Subscriber::stats()), safe to take on any thread.
 struct SubscriberStats {
   uint64_t received = 0;          // messages taken from the backend
   uint64_t accepted = 0;          // handed to the caller as kNew
@@ -130,7 +130,9 @@ class Subscriber {
   // As Take, waiting up to timeout for a new sample first.
   ReadStatus Wait(T& out, std::chrono::nanoseconds timeout) noexcept;
 
-  const SubscriberStats& stats() const noexcept;
+  // The counters so far. Take and Wait (the one reading thread) count; stats() may be called on any
+  // other thread at the same time (a status thread): each counter is an atomic with one writer.
+  SubscriberStats stats() const noexcept;
   // Writers this reader has matched. A writer may see a reader before the reader sees the writer,
   // and a VOLATILE reader gets nothing written before it matched: wait for both sides.
   int matched_writers() const noexcept { return raw_ ? raw_->events().matched_writers : 0; }
@@ -153,7 +155,17 @@ class Subscriber {
   T last_{};
   bool has_last_ = false;
   uint64_t next_k_ = 0;  // first index expected next (kPerSample, kBlock)
-  mutable SubscriberStats stats_;  // the backend's event counts are folded in when read
+  // Written by the reading thread only (a plain load and store, no locked instruction), read by
+  // stats() anywhere. In a unique_ptr so that the subscriber stays movable.
+  struct Counters {
+    std::atomic<uint64_t> received{0}, accepted{0}, invalid_dropped{0}, regressions_dropped{0}, sequence_gaps{0},
+        stale_reads{0};
+    std::atomic<const char*> last_invalid{nullptr};
+  };
+  static void Add(std::atomic<uint64_t>& counter, uint64_t n) noexcept {
+    counter.store(counter.load(std::memory_order_relaxed) + n, std::memory_order_relaxed);
+  }
+  std::unique_ptr<Counters> counts_ = std::make_unique<Counters>();
 };
 
 class Bus {
@@ -197,8 +209,8 @@ template <typename T>
 bool Subscriber<T>::Accept(const T& m) noexcept {
   if (m.k == kProbeIndex) return false;  // a link probe, not data
   if (const char* problem = Validate(m)) {
-    ++stats_.invalid_dropped;
-    stats_.last_invalid = problem;
+    Add(counts_->invalid_dropped, 1);
+    counts_->last_invalid.store(problem, std::memory_order_relaxed);
     return false;
   }
   constexpr SequenceRule rule = MessageTraits<T>::kSequence;
@@ -206,11 +218,11 @@ bool Subscriber<T>::Accept(const T& m) noexcept {
     return true;
   } else {
     if (has_last_ && m.k < next_k_) {
-      ++stats_.regressions_dropped;
+      Add(counts_->regressions_dropped, 1);
       return false;
     }
     if constexpr (rule != SequenceRule::kIncreasing) {
-      if (has_last_ && m.k > next_k_) stats_.sequence_gaps += m.k - next_k_;
+      if (has_last_ && m.k > next_k_) Add(counts_->sequence_gaps, m.k - next_k_);
     }
     if constexpr (rule == SequenceRule::kBlock) {
       next_k_ = m.k + m.count;
@@ -225,16 +237,16 @@ template <typename T>
 ReadStatus Subscriber<T>::Take(T& out) noexcept {
   if (!raw_) return ReadStatus::kNone;
   while (raw_->TakeNext(&scratch_)) {
-    ++stats_.received;
+    Add(counts_->received, 1);
     if (!Accept(scratch_)) continue;
-    ++stats_.accepted;
+    Add(counts_->accepted, 1);
     last_ = scratch_;
     has_last_ = true;
     out = last_;
     return ReadStatus::kNew;
   }
   if (!has_last_) return ReadStatus::kNone;
-  ++stats_.stale_reads;
+  Add(counts_->stale_reads, 1);
   out = last_;
   return ReadStatus::kStale;
 }
@@ -244,24 +256,34 @@ ReadStatus Subscriber<T>::Wait(T& out, std::chrono::nanoseconds timeout) noexcep
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
     const uint64_t seen = raw_->arrivals();
-    const uint64_t stale = stats_.stale_reads;
+    const uint64_t stale = counts_->stale_reads.load(std::memory_order_relaxed);
     const ReadStatus s = Take(out);
     if (s == ReadStatus::kNew) return s;
     // Undo the stale count of this internal poll: only the final answer counts.
-    stats_.stale_reads = stale;
+    counts_->stale_reads.store(stale, std::memory_order_relaxed);
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline || !raw_->WaitForData(seen, deadline - now)) return Take(out);
   }
 }
 
 template <typename T>
-const SubscriberStats& Subscriber<T>::stats() const noexcept {
+SubscriberStats Subscriber<T>::stats() const noexcept {
+  SubscriberStats s;
+  if (!counts_) return s;  // moved from
+  const Counters& c = *counts_;
+  s.received = c.received.load(std::memory_order_relaxed);
+  s.accepted = c.accepted.load(std::memory_order_relaxed);
+  s.invalid_dropped = c.invalid_dropped.load(std::memory_order_relaxed);
+  s.regressions_dropped = c.regressions_dropped.load(std::memory_order_relaxed);
+  s.sequence_gaps = c.sequence_gaps.load(std::memory_order_relaxed);
+  s.stale_reads = c.stale_reads.load(std::memory_order_relaxed);
+  s.last_invalid = c.last_invalid.load(std::memory_order_relaxed);
   if (raw_) {
     const ReaderEvents e = raw_->events();
-    stats_.deadline_missed = e.deadline_missed;
-    stats_.liveliness_lost = e.liveliness_lost;
+    s.deadline_missed = e.deadline_missed;
+    s.liveliness_lost = e.liveliness_lost;
   }
-  return stats_;
+  return s;
 }
 
 }  // namespace crest::transport

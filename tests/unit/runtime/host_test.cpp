@@ -1,0 +1,118 @@
+// The process host's failure contract (runtime/host.hpp): a Step that returns kFailed marks its
+// component failed, stops the process with every SafeStop run, and the process exits 1; a run that
+// finishes exits 0. Fake components on the memory bus, one process, no DDS.
+#include "runtime/host.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "transport/bus.hpp"
+
+namespace crest::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The clock owner of a one-component run: Start steps it samples times (on the host thread, as a
+// memory-bus writer would); the step at fail_at (if any) fails.
+class FakeStage : public Component {
+ public:
+  FakeStage(uint64_t samples, int64_t fail_at, std::atomic<int>* safe_stops)
+      : samples_(samples), fail_at_(fail_at), safe_stops_(safe_stops) {}
+  void Configure(ComponentContext&) override {}
+  bool Ready() override { return true; }
+  void BindTrigger(std::function<void()> step) override { step_ = std::move(step); }
+  bool IsClockOwner() const override { return true; }
+  void Start() override {
+    for (uint64_t k = 0; k < samples_ && step_; ++k) step_();
+  }
+  StepStatus Step() noexcept override {
+    if (static_cast<int64_t>(done_.load()) == fail_at_) {
+      failed_ = true;
+      return StepStatus::kFailed;
+    }
+    done_.fetch_add(1);
+    return StepStatus::kOk;
+  }
+  void SafeStop() noexcept override { safe_stops_->fetch_add(1); }
+  bool Finished() const override { return done_.load() >= samples_; }
+  Counters counters() const override {
+    Counters c;
+    c.samples = done_.load();
+    return c;
+  }
+  std::string last_error() const override { return failed_.load() ? "stage position is not finite at sample 3" : ""; }
+
+ private:
+  uint64_t samples_;
+  int64_t fail_at_;
+  std::atomic<int>* safe_stops_;
+  std::function<void()> step_;
+  std::atomic<uint64_t> done_{0};
+  std::atomic<bool> failed_{false};
+};
+
+class Host : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("crest_host_test_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    std::ofstream(dir_ / "stage.yaml") << "{}\n";
+    std::ofstream(dir_ / "deploy.yaml") << "name: host_test\nmode: lockstep\nsample_rate_hz: 1000\nduration_s: 0.01\n"
+                                        << "domain_id: 3\nqos_dir: " << CREST_SOURCE_DIR << "/deploy/qos\n"
+                                        << "hosts:\n  local:\n    processes:\n      stage: { bus: memory, components: [plant_emulator] }\n"
+                                        << "components:\n  plant_emulator: stage.yaml\n";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Runs the process with a FakeStage; returns the exit code and every state its status reported.
+  int Run(int64_t fail_at, std::vector<ComponentState>* states) {
+    transport::BusOptions m;
+    m.backend = "memory";
+    m.domain_id = 3;
+    m.partition = "process:stage";
+    auto bus = transport::Bus::Create(m);
+    auto status = bus->CreateSubscriber<messages::ComponentStatus>();
+    ProcessOptions o;
+    o.deploy = dir_ / "deploy.yaml";
+    o.process = "stage";
+    o.exit_when_finished = true;
+    o.ready_timeout_s = 5.0;
+    const int code = RunProcess(o, [&](const std::string&) { return std::make_unique<FakeStage>(10, fail_at, &safe_stops_); });
+    messages::ComponentStatus s;
+    while (status.Take(s) == transport::ReadStatus::kNew) {
+      states->push_back(s.state);
+      last_error_ = messages::Text(s.last_error);
+    }
+    return code;
+  }
+
+  fs::path dir_;
+  std::atomic<int> safe_stops_{0};
+  std::string last_error_;
+};
+
+TEST_F(Host, AFinishedRunExitsZero) {
+  std::vector<ComponentState> states;
+  EXPECT_EQ(Run(-1, &states), 0);
+  ASSERT_FALSE(states.empty());
+  EXPECT_EQ(states.back(), ComponentState::kFinished);
+  EXPECT_EQ(safe_stops_.load(), 1);
+}
+
+TEST_F(Host, AFailedStepFailsTheComponentAndTheProcessExitsOne) {
+  std::vector<ComponentState> states;
+  EXPECT_EQ(Run(3, &states), 1);
+  ASSERT_FALSE(states.empty());
+  // The last status says failed, with the component's reason, and the outputs went safe.
+  EXPECT_EQ(states.back(), ComponentState::kFailed);
+  EXPECT_EQ(last_error_, "stage position is not finite at sample 3");
+  EXPECT_EQ(safe_stops_.load(), 1);
+}
+
+}  // namespace
+}  // namespace crest::runtime
