@@ -15,15 +15,23 @@ foreach(component ${CREST_COMPONENTS})
     HEADERS ${component}/${component}.hpp ${device_header_${component}}
     DEPS crest::runtime crest::loop)
 endforeach()
+# The declarations of every kind (no component code): what each executable routes by.
+set(ports_headers)
+foreach(component ${CREST_COMPONENTS})
+  list(APPEND ports_headers ${component}/${component}_ports.hpp)
+endforeach()
+crest_add_library(NAME catalog SOURCES catalog/catalog.cpp HEADERS catalog/catalog.hpp ${ports_headers}
+  DEPS crest::runtime)
 crest_add_library(NAME components
   SOURCES registry/registry.cpp
   HEADERS registry/registry.hpp
   DEPS crest::component_plant_emulator crest::component_encoder_acquisition crest::component_reset_controller
-       crest::component_actuator_output crest::component_frequency_identifier CLI11::CLI11)
+       crest::component_actuator_output crest::component_frequency_identifier crest::catalog)
+# crest-<component>: one component's process, linked with that component alone.
 foreach(component ${CREST_COMPONENTS})
   string(REPLACE "_" "-" exe ${component})
   add_executable(crest-${exe} ${component}/main.cpp)
-  target_link_libraries(crest-${exe} PRIVATE crest::components)
+  target_link_libraries(crest-${exe} PRIVATE crest::component_${component} crest::catalog)
   crest_set_warnings(crest-${exe})
   install(TARGETS crest-${exe} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()

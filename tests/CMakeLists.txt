@@ -46,7 +46,7 @@ crest_add_test(io_test
           unit/io/element_file_test.cpp
   LIBS crest::io)
 crest_add_test(loop_test SOURCES unit/loop/cores_test.cpp unit/loop/identification_test.cpp unit/loop/identify_test.cpp unit/loop/trajectory_test.cpp unit/loop/feedforward_test.cpp unit/loop/study_test.cpp LIBS crest::loop)
-crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp LIBS crest::runtime)
+crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp LIBS crest::runtime crest::catalog)
 crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components)
 crest_add_test(consistency_test
   SOURCES consistency/df_vs_simulation_test.cpp

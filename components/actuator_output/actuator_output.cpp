@@ -14,8 +14,8 @@ namespace {
 class SimActuator : public ActuatorDevice {
  public:
   void Open(runtime::ComponentContext& ctx, const loop::ActuatorParams&) override {
-    drive_ = ctx.Publish<messages::DriveCommand>("drive_command");
-    expected_readers_ = ctx.ExpectedReaders("drive_command");
+    drive_ = ctx.Publish<messages::DriveCommand>(topics::kDriveCommand);
+    expected_readers_ = ctx.ExpectedReaders(topics::kDriveCommand);
   }
   bool Ready() override { return drive_.matched_readers() >= expected_readers_; }
   bool Write(const DriveSample& d) noexcept override {
@@ -54,8 +54,8 @@ void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
     throw InvalidSpec(ctx.params_file().string() + ": device: " + e.what());
   }
   device_->Open(ctx, params);
-  effort_ = ctx.Subscribe<messages::ControlEffort>("control_effort");
-  expected_writers_ = ctx.ExpectedWriters("control_effort");
+  effort_ = ctx.Subscribe<messages::ControlEffort>(topics::kControlEffort);
+  expected_writers_ = ctx.ExpectedWriters(topics::kControlEffort);
   samples_ = ctx.run().samples;
   realtime_ = ctx.run().mode == transport::Mode::kRealtime;
   watchdog_ns_ = std::llround(1e9 * params.watchdog_periods / ctx.run().sample_rate_hz);

@@ -1,4 +1,11 @@
-// crest-actuator-output: the actuator_output component as a process of its own. See README.md.
-#include "registry/registry.hpp"
+// crest-actuator-output: the actuator_output component as a process of its own, linked with this component alone. See
+// README.md.
+#include "catalog/catalog.hpp"
+#include "actuator_output/actuator_output.hpp"
+#include "runtime/component_main.hpp"
 
-int main(int argc, char** argv) { return crest::components::ComponentMain("actuator_output", argc, argv); }
+int main(int argc, char** argv) {
+  using crest::components::ActuatorOutput;
+  return crest::runtime::ComponentMain(crest::components::CrestCatalog(), "actuator_output", [] { return std::make_unique<ActuatorOutput>(); },
+                                       argc, argv);
+}

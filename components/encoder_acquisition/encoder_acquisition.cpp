@@ -9,8 +9,8 @@ namespace {
 class SimEncoder : public EncoderDevice {
  public:
   void Open(runtime::ComponentContext& ctx, const loop::EncoderParams&) override {
-    counts_ = ctx.Subscribe<messages::EncoderCounts>("encoder_counts");
-    expected_writers_ = ctx.ExpectedWriters("encoder_counts");
+    counts_ = ctx.Subscribe<messages::EncoderCounts>(topics::kEncoderCounts);
+    expected_writers_ = ctx.ExpectedWriters(topics::kEncoderCounts);
   }
   bool Ready() override { return counts_.matched_writers() >= expected_writers_; }
   void BindTrigger(std::function<void()> step) override { counts_.SetDataCallback(std::move(step)); }
@@ -56,8 +56,8 @@ void EncoderAcquisition::Configure(runtime::ComponentContext& ctx) {
     throw InvalidSpec(ctx.params_file().string() + ": device: " + e.what());
   }
   device_->Open(ctx, params);
-  position_ = ctx.Publish<messages::Position>("position");
-  expected_readers_ = ctx.ExpectedReaders("position");
+  position_ = ctx.Publish<messages::Position>(topics::kPosition);
+  expected_readers_ = ctx.ExpectedReaders(topics::kPosition);
   samples_ = ctx.run().samples;
 }
 

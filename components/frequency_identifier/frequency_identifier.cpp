@@ -17,13 +17,13 @@ void FrequencyIdentifier::Configure(runtime::ComponentContext& ctx) {
   params_ = loop::LoadIdentifierParams(ctx.params_file());
   plan_ = loop::ExcitationPlanFor(params_, sample_rate_hz_, 1);
   excitation_.Set(plan_, sample_rate_hz_);
-  plan_out_ = ctx.Publish<messages::ExcitationPlan>("excitation_plan");
-  response_out_ = ctx.Publish<messages::FrequencyResponse>("frequency_response");
+  plan_out_ = ctx.Publish<messages::ExcitationPlan>(topics::kExcitationPlan);
+  response_out_ = ctx.Publish<messages::FrequencyResponse>(topics::kFrequencyResponse);
   lines_ = loop::PlanLines(excitation_, plan_);
   published_.assign(lines_.size(), false);
-  signals_ = ctx.Subscribe<messages::LoopSignals>("loop_signals");
-  expected_readers_ = ctx.ExpectedReaders("excitation_plan");
-  expected_writers_ = ctx.ExpectedWriters("loop_signals");
+  signals_ = ctx.Subscribe<messages::LoopSignals>(topics::kLoopSignals);
+  expected_readers_ = ctx.ExpectedReaders(topics::kExcitationPlan);
+  expected_writers_ = ctx.ExpectedWriters(topics::kLoopSignals);
   // Transient local: the controller gets the plan whenever it joins.
   plan_out_.Write(plan_);
   raw_ = std::make_unique<loop::RecordWriter>(ctx.run().run_dir / params_.output, sample_rate_hz_);

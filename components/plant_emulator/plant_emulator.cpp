@@ -13,10 +13,10 @@ namespace crest::components {
 void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   const double fs = ctx.run().sample_rate_hz;
   core_ = std::make_unique<loop::EmulatorCore>(loop::LoadEmulatorParams(ctx.params_file()), fs);
-  counts_ = ctx.Publish<messages::EncoderCounts>("encoder_counts");
-  drive_ = ctx.Subscribe<messages::DriveCommand>("drive_command");
-  expected_readers_ = ctx.ExpectedReaders("encoder_counts");
-  expected_writers_ = ctx.ExpectedWriters("drive_command");
+  counts_ = ctx.Publish<messages::EncoderCounts>(topics::kEncoderCounts);
+  drive_ = ctx.Subscribe<messages::DriveCommand>(topics::kDriveCommand);
+  expected_readers_ = ctx.ExpectedReaders(topics::kEncoderCounts);
+  expected_writers_ = ctx.ExpectedWriters(topics::kDriveCommand);
   sample_time_ns_ = 1e9 / fs;
   samples_ = ctx.run().samples;
   // At most this many samples in flight (beyond that the stamp ring would wrap; no plant here

@@ -1,7 +1,5 @@
 #include "registry/registry.hpp"
 
-#include <CLI/CLI.hpp>
-
 #include "actuator_output/actuator_output.hpp"
 #include "common/errors.hpp"
 #include "encoder_acquisition/encoder_acquisition.hpp"
@@ -85,35 +83,6 @@ loop::LoopSetup SetupFromDesign(const std::filesystem::path& file) {
   s.controller.controller = io::DesignController(config, certify).file;
   s.controller.controller_source = file.string();
   return s;
-}
-
-int ComponentMain(const std::string& kind, int argc, char** argv) {
-  CLI::App app{"crest component " + kind};
-  runtime::ProcessOptions o;
-  std::string deploy;
-  app.add_option("deploy", deploy, "deploy file naming the process that hosts " + kind)->required();
-  app.add_option("--domain", o.domain, "DDS domain id (overrides the deploy file)");
-  app.add_option("--bus", o.bus, "bus backend (overrides the deploy file)");
-  app.add_option("--duration-s", o.duration_s, "run length in seconds (overrides the deploy file)");
-  app.add_option("--run-dir", o.run_dir, "folder for the files components write");
-  app.add_flag("--allow-uncertified", o.allow_uncertified, "run an uncertified controller (logged)");
-  app.add_flag("--exit-when-finished", o.exit_when_finished, "exit after the last sample instead of waiting for SIGTERM");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  o.deploy = deploy;
-  try {
-    const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
-    const runtime::ProcessSpec* p = spec.ProcessOf(kind);
-    if (!p) throw InvalidSpec(deploy + ": no process runs " + kind);
-    o.process = p->name;
-  } catch (const InvalidSpec& e) {
-    std::fprintf(stderr, "crest-%s: %s\n", kind.c_str(), e.what());
-    return 2;
-  }
-  return runtime::RunProcess(o, CreateComponent);
 }
 
 }  // namespace crest::components

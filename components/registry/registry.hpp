@@ -11,10 +11,6 @@ namespace crest::components {
 
 std::unique_ptr<runtime::Component> CreateComponent(const std::string& kind);
 
-// crest-<kind> DEPLOY.yaml [--domain D] [--bus B] [--duration-s T] [--run-dir DIR]
-//   [--allow-uncertified] [--exit-when-finished]: runs the process of DEPLOY that hosts <kind>.
-int ComponentMain(const std::string& kind, int argc, char** argv);
-
 // Loads every component's parameter file of a deployment with that component's loader and checks
 // the controller's certificate (unless uncertified controllers are allowed): everything a process
 // would refuse at start-up, refused before any process starts. Throws InvalidSpec.

@@ -26,17 +26,17 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
                  params_.controller_source, reason);
   }
   core_ = std::make_unique<loop::ControllerCore>(params_, run_.sample_rate_hz);
-  position_ = ctx.Subscribe<messages::Position>("position");
-  plan_ = ctx.Subscribe<messages::ExcitationPlan>("excitation_plan");
-  config_ = ctx.Subscribe<messages::ControllerConfig>("controller_config");
-  effort_ = ctx.Publish<messages::ControlEffort>("control_effort");
-  signals_ = ctx.Publish<messages::LoopSignals>("loop_signals");
-  status_ = ctx.Publish<messages::ConfigStatus>("config_status");
-  expected_effort_readers_ = ctx.ExpectedReaders("control_effort");
-  expected_signal_readers_ = ctx.ExpectedReaders("loop_signals");
-  expected_position_writers_ = ctx.ExpectedWriters("position");
+  position_ = ctx.Subscribe<messages::Position>(topics::kPosition);
+  plan_ = ctx.Subscribe<messages::ExcitationPlan>(topics::kExcitationPlan);
+  config_ = ctx.Subscribe<messages::ControllerConfig>(topics::kControllerConfig);
+  effort_ = ctx.Publish<messages::ControlEffort>(topics::kControlEffort);
+  signals_ = ctx.Publish<messages::LoopSignals>(topics::kLoopSignals);
+  status_ = ctx.Publish<messages::ConfigStatus>(topics::kConfigStatus);
+  expected_effort_readers_ = ctx.ExpectedReaders(topics::kControlEffort);
+  expected_signal_readers_ = ctx.ExpectedReaders(topics::kLoopSignals);
+  expected_position_writers_ = ctx.ExpectedWriters(topics::kPosition);
   // The plan comes from the identifier: wait for it only when the deployment has one.
-  wait_for_plan_ = params_.excitation_from_identifier && ctx.ExpectedWriters("excitation_plan") > 0;
+  wait_for_plan_ = params_.excitation_from_identifier && ctx.ExpectedWriters(topics::kExcitationPlan) > 0;
   blocks_ = std::make_unique<runtime::SpscQueue<messages::LoopSignals>>(1024);
   block_.count = 0;
 }

@@ -1,6 +1,8 @@
 # The component runtime: deploy files, the component interface, the process host.
 find_package(spdlog REQUIRED)
 crest_add_library(NAME runtime
-  SOURCES deploy.cpp component.cpp host.cpp
-  HEADERS deploy.hpp component.hpp host.hpp latency_histogram.hpp device_registry.hpp
-  DEPS crest::transport crest::io spdlog::spdlog)
+  SOURCES ports.cpp deploy.cpp component.cpp host.cpp component_main.cpp
+  HEADERS ports.hpp deploy.hpp component.hpp host.hpp component_main.hpp latency_histogram.hpp device_registry.hpp
+          spsc_queue.hpp
+  DEPS crest::transport crest::io spdlog::spdlog
+  PRIVATE_DEPS CLI11::CLI11)

@@ -1,46 +1,49 @@
 #include "runtime/component.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace crest::runtime {
 
-namespace {
+// component_status is nobody's declared port (the host publishes it, best effort): no component
+// waits for a reader or a writer of it.
 
-int Count(const std::vector<std::string>& list, const std::string& topic) {
-  return static_cast<int>(std::count(list.begin(), list.end(), topic));
+const ComponentDeclaration& ComponentContext::declaration() const { return deploy_.catalog.Get(name_); }
+
+void ComponentContext::RequireDeclared(const std::string& topic, bool publish) const {
+  const ComponentDeclaration& d = declaration();
+  if (publish ? d.Publishes(topic) : d.Subscribes(topic)) return;
+  throw std::logic_error(name_ + (publish ? " publishes " : " subscribes to ") + topic +
+                         ", which its declaration (" + name_ + "_ports.hpp) does not list");
 }
-
-}  // namespace
 
 bool ComponentContext::WriterInProcess(const std::string& topic) const {
   for (const std::string& c : process_.components)
-    if (c != name_ && Count(TopicsOf(c).publishes, topic)) return true;
+    if (c != name_ && deploy_.catalog.Get(c).Publishes(topic)) return true;
   return false;
 }
 
 int ComponentContext::ExternalReaders(const std::string& topic) const {
   int n = 0;
   for (const std::string& c : deploy_.Components())
-    if (Count(TopicsOf(c).subscribes, topic) && !Count(process_.components, c)) ++n;
-  if (run_.with_launcher && Count(TopicsOf("launcher").subscribes, topic)) ++n;
+    if (deploy_.catalog.Get(c).Subscribes(topic) && std::find(process_.components.begin(), process_.components.end(), c) == process_.components.end()) ++n;
+  if (run_.with_launcher && LauncherDeclaration().Subscribes(topic)) ++n;
   return n;
 }
 
 int ComponentContext::ExpectedReaders(const std::string& topic) const {
-  if (topic == "component_status") return 0;  // best effort health: nobody has to listen
   int n = 0;
   for (const std::string& c : deploy_.Components())
-    if (c != name_ && Count(TopicsOf(c).subscribes, topic)) ++n;
-  if (run_.with_launcher && Count(TopicsOf("launcher").subscribes, topic)) ++n;
+    if (c != name_ && deploy_.catalog.Get(c).Subscribes(topic)) ++n;
+  if (run_.with_launcher && LauncherDeclaration().Subscribes(topic)) ++n;
   return n;
 }
 
 int ComponentContext::ExpectedWriters(const std::string& topic) const {
-  if (topic == "component_status") return 0;
   int n = 0;
   for (const std::string& c : deploy_.Components())
-    if (c != name_ && Count(TopicsOf(c).publishes, topic)) ++n;
-  if (topic == "controller_config" && run_.expect_config) ++n;
+    if (c != name_ && deploy_.catalog.Get(c).Publishes(topic)) ++n;
+  if (run_.expect_config && LauncherDeclaration().Publishes(topic)) ++n;
   return n;
 }
 

@@ -98,8 +98,12 @@ class ComponentContext {
   const std::filesystem::path& params_file() const { return params_; }
   const RunSettings& run() const { return run_; }
 
+  // An endpoint of this component: the topic must be among its declared ports (runtime/ports.hpp;
+  // otherwise std::logic_error, a programming error). The memory bus carries it to peers in this
+  // process, DDS to peers elsewhere.
   template <typename T>
   RoutedPublisher<T> Publish(const std::string& topic) {
+    RequireDeclared(topic, true);
     const Route r = RouteOf(deploy_, process_, topic);
     auto external = r.external && external_ ? external_->CreatePublisher<T>(topic) : transport::Publisher<T>();
     // Sample streams over DDS are proven before the run (see Publisher::LinkCheck); configuration
@@ -113,6 +117,7 @@ class ComponentContext {
   // From the bus where the topic's writers are (in-process when one is, else DDS).
   template <typename T>
   transport::Subscriber<T> Subscribe(const std::string& topic) {
+    RequireDeclared(topic, false);
     const bool writer_here = WriterInProcess(topic);
     transport::Bus* bus = (writer_here && local_) || !external_ ? local_ : external_;
     return bus->CreateSubscriber<T>(topic);
@@ -127,7 +132,11 @@ class ComponentContext {
   // returns true before the component counts as ready.
   std::vector<std::function<bool()>> TakeLinkChecks() { return std::move(link_checks_); }
 
+  // This component's declaration (from the deployment's catalog).
+  const ComponentDeclaration& declaration() const;
+
  private:
+  void RequireDeclared(const std::string& topic, bool publish) const;
   bool WriterInProcess(const std::string& topic) const;
   int ExternalReaders(const std::string& topic) const;  // readers in other processes
 

@@ -10,39 +10,18 @@
 
 namespace crest::runtime {
 
-const TopicUse& TopicsOf(const std::string& kind) {
-  static const std::map<std::string, TopicUse> table{
-      {"plant_emulator", {{"encoder_counts", "component_status"}, {"drive_command", "component_status"}}},
-      {"encoder_acquisition", {{"position", "component_status"}, {"encoder_counts", "component_status"}}},
-      {"reset_controller",
-       {{"control_effort", "loop_signals", "config_status", "component_status"},
-        {"position", "excitation_plan", "controller_config", "component_status"}}},
-      {"actuator_output", {{"drive_command", "component_status"}, {"control_effort", "component_status"}}},
-      {"frequency_identifier", {{"excitation_plan", "frequency_response", "component_status"}, {"loop_signals", "component_status"}}},
-      {"launcher",
-       {{"controller_config", "component_status"}, {"loop_signals", "config_status", "frequency_response", "component_status"}}},
-  };
-  auto it = table.find(kind);
-  if (it == table.end()) throw InvalidSpec("unknown component kind '" + kind + "'");
-  return it->second;
-}
-
 Route RouteOf(const DeploySpec& spec, const ProcessSpec& process, const std::string& topic) {
   Route r;
-  auto uses = [&](const std::string& kind) {
-    const TopicUse& t = TopicsOf(kind);
-    return std::count(t.publishes.begin(), t.publishes.end(), topic) + std::count(t.subscribes.begin(), t.subscribes.end(), topic) > 0;
-  };
   for (const HostSpec& h : spec.hosts) {
     for (const ProcessSpec& p : h.processes) {
       const bool same = &p == &process;
       for (const std::string& c : p.components) {
-        if (!uses(c)) continue;
+        if (!spec.catalog.Get(c).Uses(topic)) continue;
         (same ? r.local : r.external) = true;
       }
     }
   }
-  if (uses("launcher")) r.external = true;
+  if (LauncherDeclaration().Uses(topic)) r.external = true;
   return r;
 }
 
@@ -75,9 +54,10 @@ uint64_t DeploySpec::Samples(double seconds) const {
   return static_cast<uint64_t>(std::llround(seconds * sample_rate_hz));
 }
 
-DeploySpec LoadDeploy(const std::filesystem::path& file) {
+DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog) {
   DeploySpec d;
   d.file = file;
+  d.catalog = catalog;
   d.source = io::Source{file.string()};
   io::StrictMap root(io::LoadYamlFile(file, d.source), "", d.source);
   const std::filesystem::path dir = file.parent_path();
@@ -142,11 +122,9 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
       process.components = p.Strings("components");
       if (process.components.empty()) p.Fail("components", p.PathOf("components") + " is empty");
       for (const std::string& c : process.components) {
-        const auto& kinds = ComponentKinds();
-        if (std::find(kinds.begin(), kinds.end(), c) == kinds.end()) {
-          p.Fail("components", "unknown component '" + c + "' in " + p.PathOf("components") +
-                                   " (known: plant_emulator, encoder_acquisition, reset_controller, "
-                                   "actuator_output, frequency_identifier)");
+        if (!catalog.Find(c)) {
+          p.Fail("components", "unknown component '" + c + "' in " + p.PathOf("components") + " (known: " +
+                                   catalog.KindsText() + ")");
         }
         if (const auto [it, fresh] = seen_components.emplace(c, process.name); !fresh)
           p.Fail("components", "component " + c + " appears in processes " + it->second + " and " + process.name +
@@ -179,15 +157,15 @@ DeploySpec LoadDeploy(const std::filesystem::path& file) {
   components.Finish();
   root.Finish();
 
-  // A memory-bus process must hold every peer of its topics.
+  // A memory-bus process must hold every peer of its topics. What the launcher reads (telemetry,
+  // answers) may stay inside: it only does not reach a launcher.
   for (const HostSpec& h : d.hosts) {
     for (const ProcessSpec& p : h.processes) {
       if (p.bus != "memory") continue;
       for (const std::string& c : p.components) {
-        const TopicUse& t = TopicsOf(c);
-        for (const auto& topic : t.publishes) {
-          if (RouteOf(d, p, topic).external && topic != "component_status" && topic != "loop_signals" && topic != "config_status" &&
-              topic != "frequency_response") {
+        for (const Port& port : catalog.Get(c).publishes) {
+          const std::string topic(port.topic);
+          if (RouteOf(d, p, topic).external && !LauncherDeclaration().Subscribes(topic)) {
             throw InvalidSpec(d.source.Locate("hosts", "process " + p.name + " uses bus memory but topic " + topic +
                                                            " has peers in other processes; give it a DDS bus"));
           }

@@ -31,16 +31,10 @@
 #include <vector>
 
 #include "io/strict_yaml.hpp"
+#include "runtime/ports.hpp"
 #include "transport/bus.hpp"
 
 namespace crest::runtime {
-
-// The component kinds crest knows.
-inline const std::vector<std::string>& ComponentKinds() {
-  static const std::vector<std::string> kinds{"plant_emulator", "encoder_acquisition", "reset_controller",
-                                              "actuator_output", "frequency_identifier"};
-  return kinds;
-}
 
 struct ProcessSpec {
   std::string name;
@@ -75,6 +69,7 @@ struct DeploySpec {
   std::filesystem::path qos_dir;
   std::vector<HostSpec> hosts;
   std::map<std::string, std::filesystem::path> params;  // component -> parameter file
+  Catalog catalog;  // the kinds it was checked against: their declarations route its topics
 
   // The process hosting a component, and its host.
   const ProcessSpec* ProcessOf(const std::string& component, const HostSpec** host = nullptr) const;
@@ -84,29 +79,23 @@ struct DeploySpec {
 };
 
 // Parses and checks the file: keys, modes, hosts and processes, every component named once and
-// known, every parameter file present. Throws InvalidSpec "file:line: ...".
-DeploySpec LoadDeploy(const std::filesystem::path& file);
+// declared in the catalog, every parameter file present. Throws InvalidSpec "file:line: ...".
+DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog);
 
-// Applies "--bus B" (every process) or "--bus proc=B,proc2=B2" (some processes); throws
-// InvalidSpec for an unknown process or backend.
-// The bus options of a participant on `host` of a deployment (domain, partition, QoS, mode, rate,
-// the host's network); the backend is left to the caller.
 // What a loadable deploy file may still not run as processes: in lockstep, the plant emulator and
 // the actuator in one process. crest launch and every process check it; throws InvalidSpec.
 void CheckRunnable(const DeploySpec& spec);
 
+// The bus options of a participant on `host` of a deployment (domain, partition, QoS, mode, rate,
+// the host's network); the backend is left to the caller.
 transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host, const std::string& participant_name);
 
+// Applies "--bus B" (every process) or "--bus proc=B,proc2=B2" (some processes); throws
+// InvalidSpec for an unknown process or backend.
 void OverrideBuses(DeploySpec& spec, const std::string& overrides);
 // "kind=file,...": another parameter file for these components (crest identify writes the
 // identifier's). Throws InvalidSpec for an unknown component or a missing file.
 void OverrideParams(DeploySpec& spec, const std::string& overrides);
-
-// Topics every component kind publishes and subscribes (the launcher is an endpoint too).
-struct TopicUse {
-  std::vector<std::string> publishes, subscribes;
-};
-const TopicUse& TopicsOf(const std::string& kind);
 
 // Where a process reads and writes a topic: the in-process memory bus for peers in the same
 // process, the process's DDS bus for peers elsewhere (and the launcher, always elsewhere).

@@ -179,7 +179,7 @@ void InstallStopHandlers() {
 
 bool StopRequested() { return g_stop.load(); }
 
-int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
+int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentFactory& factory) {
   spdlog::drop("crest:" + o.process);  // a process hosted twice (tests) gets a fresh logger
   auto log = spdlog::stderr_logger_mt("crest:" + o.process);
   log->set_pattern("[%H:%M:%S.%e] [%n] %l: %v");
@@ -195,7 +195,7 @@ int RunProcess(const ProcessOptions& o, const ComponentFactory& factory) {
   std::unique_ptr<transport::Bus> external, local;
   std::vector<Hosted> hosted;
   try {
-    deploy = LoadDeploy(o.deploy);
+    deploy = LoadDeploy(o.deploy, catalog);
     OverrideBuses(deploy, o.bus);
     OverrideParams(deploy, o.params);
     if (o.domain >= 0) deploy.domain_id = o.domain;

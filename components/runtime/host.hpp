@@ -31,7 +31,8 @@ struct ProcessOptions {
   double ready_timeout_s = 60.0;
 };
 
-int RunProcess(const ProcessOptions& options, const ComponentFactory& factory);
+// catalog: the kinds the deploy file may name; factory: makes each component of this process.
+int RunProcess(const ProcessOptions& options, const Catalog& catalog, const ComponentFactory& factory);
 
 // Installs SIGINT and SIGTERM handlers that request a clean stop.
 void InstallStopHandlers();

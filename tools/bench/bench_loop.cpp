@@ -5,6 +5,7 @@
 // The distributed lockstep figures come from `crest bench lockstep deploy/local.yaml`.
 #include <benchmark/benchmark.h>
 
+#include "catalog/catalog.hpp"
 #include "loop/closed_loop.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
@@ -15,7 +16,7 @@ using namespace crest;
 
 const loop::LoopSetup& Local() {
   static const loop::LoopSetup s =
-      components::SetupFromDeploy(runtime::LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml"));
+      components::SetupFromDeploy(runtime::LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog()));
   return s;
 }
 

@@ -13,6 +13,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
 #include "loop/closed_loop.hpp"
@@ -61,7 +62,7 @@ nlohmann::json LaunchOnce(const std::string& deploy, const std::string& bus, int
 }
 
 int RunLockstepBench(const LockstepBenchOptions& o) {
-  const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
+  const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   if (spec.mode != transport::Mode::kLockstep) throw InvalidSpec(o.deploy + ": mode is not lockstep");
   if (o.runs < 1) throw InvalidSpec("--runs " + std::to_string(o.runs) + ": at least 1");
   const double fs = spec.sample_rate_hz;

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "crest/bode.hpp"
@@ -115,7 +116,7 @@ class Runner {
  public:
   Runner(const ExperimentOptions& o, const loop::StudyConfig& study) : o_(o), study_(study) {
     const std::string file = o.deploy.empty() ? study.stage.string() : o.deploy;
-    spec_ = runtime::LoadDeploy(file);
+    spec_ = runtime::LoadDeploy(file, components::CrestCatalog());
     if (spec_.sample_rate_hz != study.sample_rate_hz) {
       throw InvalidSpec(file + " runs at " + FormatNumber(spec_.sample_rate_hz) + " Hz, the study's design " + study.design.string() +
                         " at " + FormatNumber(study.sample_rate_hz) + " Hz");

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "crest/cli.hpp"
@@ -182,7 +183,7 @@ int RunIdentify(IdentifyOptions o) {
   std::optional<runtime::DeploySpec> spec;
   loop::LoopSetup setup;
   if (is_deploy) {
-    spec = runtime::LoadDeploy(o.file);
+    spec = runtime::LoadDeploy(o.file, components::CrestCatalog());
     if (spec->mode != transport::Mode::kLockstep) throw InvalidSpec(o.file + ": crest identify runs lockstep deployments (mode is realtime)");
     setup = components::SetupFromDeploy(*spec);
     if (!spec->params.count("frequency_identifier")) throw InvalidSpec(o.file + ": the deployment has no frequency_identifier");

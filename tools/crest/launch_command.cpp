@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
 #include "loop/record.hpp"
@@ -62,7 +63,7 @@ std::string Describe(int status) {
 
 
 int RunLaunch(const LaunchOptions& o) {
-  runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
+  runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   runtime::OverrideBuses(spec, o.bus);
   runtime::OverrideParams(spec, o.params);
   if (o.domain >= 0) spec.domain_id = o.domain;

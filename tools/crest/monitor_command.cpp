@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "crest/cli.hpp"
@@ -85,7 +86,7 @@ std::string Table(const std::map<std::string, Seen>& seen, const runtime::Deploy
 
 int RunMonitor(const MonitorOptions& o) {
   if (!(o.interval_s > 0.0)) throw InvalidSpec("--interval-s " + FormatNumber(o.interval_s) + ": must be positive");
-  runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
+  runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   runtime::OverrideBuses(spec, o.bus);
   if (o.domain >= 0) spec.domain_id = o.domain;
   const runtime::HostSpec* host = o.host.empty() ? &spec.hosts.front() : spec.FindHost(o.host);

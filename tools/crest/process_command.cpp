@@ -1,5 +1,6 @@
 // crest process DEPLOY --process NAME ...: one process of a deployment (what crest launch starts).
 #include "crest/cli.hpp"
+#include "catalog/catalog.hpp"
 #include "registry/registry.hpp"
 #include "runtime/host.hpp"
 
@@ -23,7 +24,7 @@ void AddProcessCommand(CLI::App& app, int* exit_code) {
   cmd->add_flag("--exit-when-finished", o->exit_when_finished);
   cmd->callback([o, deploy, exit_code] {
     o->deploy = *deploy;
-    *exit_code = runtime::RunProcess(*o, components::CreateComponent);
+    *exit_code = runtime::RunProcess(*o, components::CrestCatalog(), components::CreateComponent);
   });
 }
 

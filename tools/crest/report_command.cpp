@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "crest/cli.hpp"
@@ -59,7 +60,7 @@ std::string CompareWithSimulate(const runtime::DeploySpec& spec, const std::vect
 }
 
 int RunReport(const ReportOptions& o) {
-  const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy);
+  const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   const fs::path run = o.run_dir, out = o.out.empty() ? o.run_dir : o.out;
   fs::create_directories(out);
   const std::vector<loop::LoopSample> record = loop::ReadRecord(run / "loop.csv");

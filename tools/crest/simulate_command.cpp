@@ -8,6 +8,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
 #include "io/strict_yaml.hpp"
@@ -32,7 +33,7 @@ int RunSimulate(const SimulateOptions& o) {
   loop::LoopSetup setup;
   double duration = 1.0;
   if (root["hosts"]) {
-    const runtime::DeploySpec spec = runtime::LoadDeploy(o.file);
+    const runtime::DeploySpec spec = runtime::LoadDeploy(o.file, components::CrestCatalog());
     setup = components::SetupFromDeploy(spec);
     duration = spec.duration_s;
   } else {

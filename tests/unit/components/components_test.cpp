@@ -11,6 +11,7 @@
 #include "encoder_acquisition/encoder_device.hpp"
 #include "loop/closed_loop.hpp"
 #include "loop/record.hpp"
+#include "catalog/catalog.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
 #include "support/alloc_counter.hpp"
@@ -43,7 +44,7 @@ struct Composed {
   std::unique_ptr<transport::Bus> bus;
   std::map<std::string, std::unique_ptr<runtime::Component>> parts;
 
-  explicit Composed(const std::string& file, uint64_t samples) : deploy(runtime::LoadDeploy(file)) {
+  explicit Composed(const std::string& file, uint64_t samples) : deploy(runtime::LoadDeploy(file, components::CrestCatalog())) {
     transport::BusOptions o;
     o.backend = "memory";
     o.partition = "process:all";
@@ -68,7 +69,7 @@ struct Composed {
 };
 
 TEST(Components, EveryStepIsAllocationFreeAndTheLoopIsCrestSimulates) {
-  const std::string file = ComposedDeploy("alloc", runtime::ComponentKinds());
+  const std::string file = ComposedDeploy("alloc", components::CrestCatalog().Kinds());
   constexpr uint64_t kSamples = 8000;  // into the identification (from sample 6000)
   Composed c(file, kSamples);
   c["plant_emulator"].Start();
@@ -175,7 +176,7 @@ TEST(Components, AHardwareDriverPlugsInByName) {
   // An unknown device is refused before anything starts, naming the file and the known devices.
   std::ofstream(dir + "/encoder.yaml") << "device: renishaw_spi\n";
   try {
-    CheckDeployment(runtime::LoadDeploy(file), false);
+    CheckDeployment(runtime::LoadDeploy(file, components::CrestCatalog()), false);
     FAIL() << "unknown device accepted";
   } catch (const InvalidSpec& e) {
     const std::string m = e.what();

@@ -6,6 +6,7 @@
 
 #include <fstream>
 
+#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "runtime/latency_histogram.hpp"
 #include "support/run_command.hpp"
@@ -21,7 +22,7 @@ std::string Header() {
 }
 std::string AllParams() {
   std::string s = "components:\n";
-  for (const std::string& k : ComponentKinds()) s += "  " + k + ": " + kParams + k + ".yaml\n";
+  for (const std::string& k : components::CrestCatalog().Kinds()) s += "  " + k + ": " + kParams + k + ".yaml\n";
   return s;
 }
 std::string Processes(const std::string& body) { return "hosts:\n  h:\n    processes:\n" + body; }
@@ -41,7 +42,7 @@ std::string WriteDeploy(const std::string& name, const std::string& text) {
 // The InvalidSpec message of loading text, or "" when it loads.
 std::string LoadError(const std::string& name, const std::string& text) {
   try {
-    LoadDeploy(WriteDeploy(name, text));
+    LoadDeploy(WriteDeploy(name, text), components::CrestCatalog());
   } catch (const InvalidSpec& e) {
     return e.what();
   }
@@ -49,21 +50,21 @@ std::string LoadError(const std::string& name, const std::string& text) {
 }
 
 TEST(Deploy, TheLocalDeploymentLoads) {
-  const DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml");
+  const DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog());
   EXPECT_EQ(d.mode, transport::Mode::kLockstep);
   EXPECT_EQ(d.sample_rate_hz, 20000.0);
   ASSERT_EQ(d.hosts.size(), 1u);
   EXPECT_EQ(d.hosts[0].processes.size(), 5u);
   EXPECT_EQ(d.Components().size(), 5u);
   EXPECT_EQ(d.Samples(1.2), 24000u);
-  for (const std::string& k : ComponentKinds()) {
+  for (const std::string& k : components::CrestCatalog().Kinds()) {
     ASSERT_NE(d.ProcessOf(k), nullptr) << k;
     EXPECT_TRUE(std::filesystem::exists(d.params.at(k))) << k;
   }
 }
 
 TEST(Deploy, TheHardwareDeploymentHasNoEmulator) {
-  const DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/hardware.yaml");
+  const DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/hardware.yaml", components::CrestCatalog());
   EXPECT_EQ(d.ProcessOf("plant_emulator"), nullptr);
   EXPECT_NE(d.ProcessOf("reset_controller"), nullptr);
 }
@@ -108,7 +109,7 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
   const std::string together =
       "      loop: { bus: cyclonedds, components: [plant_emulator, encoder_acquisition, reset_controller, actuator_output] }\n"
       "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n";
-  const DeploySpec lockstep_together = LoadDeploy(WriteDeploy("lockstep_together", Header() + Processes(together) + AllParams()));
+  const DeploySpec lockstep_together = LoadDeploy(WriteDeploy("lockstep_together", Header() + Processes(together) + AllParams()), components::CrestCatalog());
   try {
     CheckRunnable(lockstep_together);
     ADD_FAILURE() << "ran";
@@ -117,20 +118,20 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
   }
   std::string realtime = Header();
   realtime.replace(realtime.find("lockstep"), 8, "realtime");
-  EXPECT_NO_THROW(CheckRunnable(LoadDeploy(WriteDeploy("realtime_together", realtime + Processes(together) + AllParams()))));
+  EXPECT_NO_THROW(CheckRunnable(LoadDeploy(WriteDeploy("realtime_together", realtime + Processes(together) + AllParams()), components::CrestCatalog())));
   // The realtime options.
   e = LoadError("bad_priority", realtime + "realtime: { priority: 120 }\n" + Processes(kFive) + AllParams());
   EXPECT_NE(e.find("realtime.priority"), std::string::npos) << e;
-  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed.yaml").realtime.priority, 80);
-  EXPECT_TRUE(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed-all.yaml").realtime.lock_memory);
-  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/local-realtime.yaml").realtime.priority, 0);
+  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed.yaml", components::CrestCatalog()).realtime.priority, 80);
+  EXPECT_TRUE(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed-all.yaml", components::CrestCatalog()).realtime.lock_memory);
+  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/local-realtime.yaml", components::CrestCatalog()).realtime.priority, 0);
 
   EXPECT_NE(LoadError("not_yaml", "hosts: [unclosed\n"), "");
   EXPECT_NE(LoadError("nan_rate", "sample_rate_hz: .nan\n" + Header().substr(Header().find("duration_s")) + Processes(kFive) + AllParams()), "");
 }
 
 TEST(Deploy, BusOverrides) {
-  DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml");
+  DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog());
   OverrideBuses(d, "fastdds");
   for (const auto& p : d.hosts[0].processes) EXPECT_EQ(p.bus, "fastdds");
   OverrideBuses(d, "controller=cyclonedds,actuator=cyclonedds");
@@ -145,7 +146,7 @@ TEST(Deploy, TopicsStayInTheProcessWhenEveryPeerIsThere) {
       "      stage: { bus: cyclonedds, components: [encoder_acquisition, reset_controller, actuator_output] }\n"
       "      emulator: { bus: cyclonedds, components: [plant_emulator] }\n"
       "      identifier: { bus: fastdds, components: [frequency_identifier] }\n";
-  const DeploySpec d = LoadDeploy(WriteDeploy("composed", Header() + Processes(composed) + AllParams()));
+  const DeploySpec d = LoadDeploy(WriteDeploy("composed", Header() + Processes(composed) + AllParams()), components::CrestCatalog());
   const ProcessSpec& stage = *d.ProcessOf("reset_controller");
   const Route position = RouteOf(d, stage, "position");
   EXPECT_TRUE(position.local);

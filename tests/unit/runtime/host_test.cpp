@@ -64,8 +64,8 @@ class Host : public ::testing::Test {
     std::ofstream(dir_ / "stage.yaml") << "{}\n";
     std::ofstream(dir_ / "deploy.yaml") << "name: host_test\nmode: lockstep\nsample_rate_hz: 1000\nduration_s: 0.01\n"
                                         << "domain_id: 3\nqos_dir: " << CREST_SOURCE_DIR << "/deploy/qos\n"
-                                        << "hosts:\n  local:\n    processes:\n      stage: { bus: memory, components: [plant_emulator] }\n"
-                                        << "components:\n  plant_emulator: stage.yaml\n";
+                                        << "hosts:\n  local:\n    processes:\n      stage: { bus: memory, components: [fake_stage] }\n"
+                                        << "components:\n  fake_stage: stage.yaml\n";
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -82,7 +82,9 @@ class Host : public ::testing::Test {
     o.process = "stage";
     o.exit_when_finished = true;
     o.ready_timeout_s = 5.0;
-    const int code = RunProcess(o, [&](const std::string&) { return std::make_unique<FakeStage>(10, fail_at, &safe_stops_); });
+    // A kind crest does not ship: the catalog is all a process needs to know of its components.
+    static const ComponentDeclaration fake{"fake_stage", "a stage that fails on request", {}, {}};
+    const int code = RunProcess(o, Catalog({&fake}), [&](const std::string&) { return std::make_unique<FakeStage>(10, fail_at, &safe_stops_); });
     messages::ComponentStatus s;
     while (status.Take(s) == transport::ReadStatus::kNew) {
       states->push_back(s.state);
