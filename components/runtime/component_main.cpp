@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "common/errors.hpp"
@@ -11,7 +12,9 @@ namespace crest::runtime {
 
 int ComponentMain(const Catalog& catalog, const std::string& kind, const std::function<std::unique_ptr<Component>()>& make,
                   int argc, char** argv) {
-  CLI::App app{"crest component " + kind};
+  std::string exe = "crest-" + kind;
+  std::replace(exe.begin(), exe.end(), '_', '-');
+  CLI::App app{exe + ": the " + kind + " component as a process of its own", exe};
   ProcessOptions o;
   std::string deploy;
   app.add_option("deploy", deploy, "deploy file naming the process that hosts " + kind)->required();
@@ -33,13 +36,12 @@ int ComponentMain(const Catalog& catalog, const std::string& kind, const std::fu
     if (!p) throw InvalidSpec(deploy + ": no process runs " + kind);
     for (const std::string& other : p->components) {
       if (other != kind) {
-        throw InvalidSpec(deploy + ": process " + p->name + " hosts " + other + " besides " + kind + "; crest-" + kind +
-                          " runs " + kind + " alone (use crest process for a composed process)");
+        throw InvalidSpec(deploy + ": process " + p->name + " hosts " + other + " besides " + kind + "; " + exe + " runs " + kind + " alone (use crest process for a composed process)");
       }
     }
     o.process = p->name;
   } catch (const InvalidSpec& e) {
-    std::fprintf(stderr, "crest-%s: %s\n", kind.c_str(), e.what());
+    std::fprintf(stderr, "%s: %s\n", exe.c_str(), e.what());
     return 2;
   }
   return RunProcess(o, catalog, [&](const std::string&) { return make(); });

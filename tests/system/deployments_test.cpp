@@ -14,6 +14,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -293,6 +294,47 @@ TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
   EXPECT_EQ(r.out, "0\n") << Text(dir + "/controller.log") << Text(dir + "/emulator.log");
   EXPECT_NE(Text(dir + "/controller.log").find("reset_controller: 24000 samples, 0 sequence gaps"), std::string::npos) << Text(dir + "/controller.log");
   EXPECT_TRUE(fs::exists(dir + "/identifier/identifier_raw.csv"));
+}
+
+TEST(ComponentExecutables, EachRunsItsProcessOfADeploymentLinkedWithItsOwnComponentOnly) {
+  // The five crest-<component> executables, one per process of deploy/local.yaml, no launcher: they
+  // find each other, run the 1.2 s and exit 0 (as the systemd units of a lab would run them).
+  const std::string dir = crest::test::TempDir("component_executables");
+  const std::vector<std::string> kinds{"plant_emulator", "encoder_acquisition", "reset_controller", "actuator_output",
+                                       "frequency_identifier"};
+  auto exe = [](std::string kind) {
+    std::replace(kind.begin(), kind.end(), '_', '-');
+    return std::string(CREST_BINARY_DIR) + "/components/crest-" + kind;
+  };
+  std::string script = "pids=''; ";
+  for (const std::string& kind : kinds)
+    script += exe(kind) + " " + kDeploy + "/local.yaml --domain 106 --exit-when-finished --run-dir " + dir + " > " + dir + "/" +
+              kind + ".log 2>&1 & pids=\"$pids $!\"; ";
+  script += "rc=0; for p in $pids; do wait $p || rc=1; done; echo $rc";
+  const auto r = RunCommand(script);
+  EXPECT_EQ(r.out, "0\n") << Text(dir + "/reset_controller.log") << Text(dir + "/plant_emulator.log");
+  EXPECT_NE(Text(dir + "/reset_controller.log").find("reset_controller: 24000 samples, 0 sequence gaps"), std::string::npos)
+      << Text(dir + "/reset_controller.log");
+  // Each executable holds its own component's class and none of the other four.
+  const std::map<std::string, std::string> classes{{"plant_emulator", "PlantEmulator"},
+                                                   {"encoder_acquisition", "EncoderAcquisition"},
+                                                   {"reset_controller", "ResetController"},
+                                                   {"actuator_output", "ActuatorOutput"},
+                                                   {"frequency_identifier", "FrequencyIdentifier"}};
+  for (const std::string& kind : kinds) {
+    for (const auto& [other, name] : classes) {
+      const auto n = RunCommand("nm -C " + exe(kind) + " | grep -c 'crest::components::" + name + "::' || true");
+      if (other == kind) {
+        EXPECT_NE(n.out, "0\n") << exe(kind) << " lacks " << name;
+      } else {
+        EXPECT_EQ(n.out, "0\n") << exe(kind) << " links " << name;
+      }
+    }
+  }
+  // A process that hosts more than the executable's own component is refused, naming both.
+  const auto composed = RunCommand(exe("reset_controller") + " " + kDeploy + "/composed.yaml 2>&1; echo rc=$?");
+  EXPECT_NE(composed.out.find("rc=2"), std::string::npos) << composed.out;
+  EXPECT_NE(composed.out.find("besides reset_controller"), std::string::npos) << composed.out;
 }
 
 TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
