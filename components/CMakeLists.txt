@@ -1,19 +1,45 @@
 add_subdirectory(common)
+add_subdirectory(transport)
 add_subdirectory(crone)
 add_subdirectory(io)
-add_subdirectory(transport)
-add_subdirectory(loop)
+add_subdirectory(design)
 add_subdirectory(runtime)
 
-# The five components: a class each (one library) and a small main each (one executable).
+# The five components. Each has an I/O-free core with its parameters (core_<component>: no DDS,
+# shared with crest simulate), the component class (component_<component>) and a small main
+# (crest-<component>).
 set(CREST_COMPONENTS plant_emulator encoder_acquisition reset_controller actuator_output frequency_identifier)
+crest_add_library(NAME core_plant_emulator
+  SOURCES plant_emulator/emulator_core.cpp plant_emulator/emulator_params.cpp
+  HEADERS plant_emulator/emulator_core.hpp plant_emulator/emulator_params.hpp
+  DEPS crest::crone_sim crest::messages
+  PRIVATE_DEPS crest::io)
+crest_add_library(NAME core_encoder_acquisition
+  SOURCES encoder_acquisition/encoder_params.cpp
+  HEADERS encoder_acquisition/encoder_core.hpp encoder_acquisition/encoder_params.hpp
+  DEPS crest::common
+  PRIVATE_DEPS crest::io)
+crest_add_library(NAME core_actuator_output
+  SOURCES actuator_output/actuator_core.cpp actuator_output/actuator_params.cpp
+  HEADERS actuator_output/actuator_core.hpp actuator_output/actuator_params.hpp
+  DEPS crest::common crest::messages
+  PRIVATE_DEPS crest::io)
+crest_add_library(NAME core_frequency_identifier
+  SOURCES frequency_identifier/identifier_core.cpp frequency_identifier/identifier_params.cpp
+  HEADERS frequency_identifier/identifier_core.hpp frequency_identifier/identifier_params.hpp
+  DEPS crest::crone_identification crest::messages
+  PRIVATE_DEPS crest::io)
+crest_add_library(NAME core_reset_controller
+  SOURCES reset_controller/controller_core.cpp reset_controller/controller_params.cpp
+  HEADERS reset_controller/controller_core.hpp reset_controller/controller_params.hpp
+  DEPS crest::crone_identification crest::crone_motion crest::design)
 set(device_header_encoder_acquisition encoder_acquisition/encoder_device.hpp)
 set(device_header_actuator_output actuator_output/actuator_device.hpp)
 foreach(component ${CREST_COMPONENTS})
   crest_add_library(NAME component_${component}
     SOURCES ${component}/${component}.cpp
     HEADERS ${component}/${component}.hpp ${device_header_${component}}
-    DEPS crest::runtime crest::loop)
+    DEPS crest::runtime crest::core_${component})
 endforeach()
 # The declarations of every kind (no component code): what each executable routes by.
 set(ports_headers)
@@ -35,3 +61,5 @@ foreach(component ${CREST_COMPONENTS})
   crest_set_warnings(crest-${exe})
   install(TARGETS crest-${exe} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()
+
+add_subdirectory(studies)

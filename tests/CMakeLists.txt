@@ -45,9 +45,16 @@ crest_add_test(io_test
   SOURCES unit/io/design_config_test.cpp unit/io/controller_file_test.cpp
           unit/io/element_file_test.cpp
   LIBS crest::io)
-crest_add_test(loop_test SOURCES unit/loop/cores_test.cpp unit/loop/identification_test.cpp unit/loop/identify_test.cpp unit/loop/trajectory_test.cpp unit/loop/feedforward_test.cpp unit/loop/study_test.cpp LIBS crest::loop)
+crest_add_test(crone_motion_test SOURCES unit/crone/motion/trajectory_test.cpp LIBS crest::crone_motion)
+crest_add_test(cores_test SOURCES unit/components/cores_test.cpp
+  LIBS crest::core_plant_emulator crest::core_encoder_acquisition crest::core_actuator_output
+       crest::core_reset_controller crest::core_frequency_identifier)
+crest_add_test(studies_test
+  SOURCES unit/studies/identification_test.cpp unit/studies/identify_test.cpp unit/studies/study_test.cpp
+          unit/studies/feedforward_test.cpp
+  LIBS crest::studies)
 crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp LIBS crest::runtime crest::catalog)
-crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components)
+crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components crest::studies)
 crest_add_test(consistency_test
   SOURCES consistency/df_vs_simulation_test.cpp
   LIBS crest::crone_sim)

@@ -10,7 +10,7 @@ add_executable(crest crest/main.cpp crest/cli.cpp crest/bode.cpp crest/design_co
                      crest/bench_lockstep_command.cpp crest/identify_command.cpp
                      crest/experiment_command.cpp crest/monitor_command.cpp)
 target_include_directories(crest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(crest PRIVATE crest::io crest::transport crest::components crest_plot CLI11::CLI11)
+target_link_libraries(crest PRIVATE crest::io crest::transport crest::components crest::studies crest_plot CLI11::CLI11)
 crest_set_warnings(crest)
 install(TARGETS crest RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

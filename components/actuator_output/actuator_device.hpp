@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "loop/params.hpp"
+#include "actuator_output/actuator_params.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::components {
@@ -28,7 +28,7 @@ class ActuatorDevice {
   virtual ~ActuatorDevice() = default;
   // Off the real-time path: open the hardware (sim: create the drive_command publisher). Throws
   // InvalidSpec naming the parameter that is wrong.
-  virtual void Open(runtime::ComponentContext& ctx, const loop::ActuatorParams& params) = 0;
+  virtual void Open(runtime::ComponentContext& ctx, const components::ActuatorParams& params) = 0;
   // True once commands can be delivered (sim: the emulator's reader has matched).
   virtual bool Ready() = 0;
   // Sends one command. Real-time: noexcept, no allocation; false when the device refused it

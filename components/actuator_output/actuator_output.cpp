@@ -13,7 +13,7 @@ namespace {
 // drive_command to the plant emulator over the bus.
 class SimActuator : public ActuatorDevice {
  public:
-  void Open(runtime::ComponentContext& ctx, const loop::ActuatorParams&) override {
+  void Open(runtime::ComponentContext& ctx, const components::ActuatorParams&) override {
     drive_ = ctx.Publish<messages::DriveCommand>(topics::kDriveCommand);
     expected_readers_ = ctx.ExpectedReaders(topics::kDriveCommand);
   }
@@ -46,8 +46,8 @@ void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory facto
 std::vector<std::string> ActuatorDeviceNames() { return Devices().Names(); }
 
 void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
-  const loop::ActuatorParams params = loop::LoadActuatorParams(ctx.params_file());
-  core_ = std::make_unique<loop::ActuatorCore>(params, ctx.run().sample_rate_hz);
+  const components::ActuatorParams params = components::LoadActuatorParams(ctx.params_file());
+  core_ = std::make_unique<components::ActuatorCore>(params, ctx.run().sample_rate_hz);
   try {
     device_ = CreateActuatorDevice(params.device);
   } catch (const InvalidSpec& e) {

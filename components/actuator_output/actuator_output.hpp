@@ -8,7 +8,7 @@
 #include <atomic>
 
 #include "actuator_output/actuator_device.hpp"
-#include "loop/cores.hpp"
+#include "actuator_output/actuator_core.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::components {
@@ -33,7 +33,7 @@ class ActuatorOutput : public runtime::Component {
  private:
   void WriteSafe() noexcept;
 
-  std::unique_ptr<loop::ActuatorCore> core_;
+  std::unique_ptr<components::ActuatorCore> core_;
   bool realtime_ = false;
   int64_t watchdog_ns_ = 0;
   std::atomic<int64_t> last_command_ns_{0};  // steady clock; 0: no command yet

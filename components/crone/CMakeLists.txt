@@ -17,8 +17,21 @@ crest_add_library(NAME crone_design
 
 crest_add_library(NAME crone_sim
   SOURCES sim/discrete_controller.cpp sim/harmonics.cpp sim/discrete_plant.cpp
-  HEADERS sim/discrete_controller.hpp sim/harmonics.hpp sim/discrete_plant.hpp
+  HEADERS sim/discrete_controller.hpp sim/harmonics.hpp sim/discrete_plant.hpp sim/loop_sample.hpp
   DEPS crest::crone_design)
+
+# Fourth-order trajectories (Lambrechts et al. 2005) for the tracking experiment.
+crest_add_library(NAME crone_motion
+  SOURCES motion/trajectory.cpp
+  HEADERS motion/trajectory.hpp
+  DEPS crest::common)
+
+# Identification of a loop from its record: the excitation a plan describes (messages::ExcitationPlan,
+# a plain struct) and the estimators of S, T and L.
+crest_add_library(NAME crone_identification
+  SOURCES identification/excitation.cpp identification/estimators.cpp
+  HEADERS identification/excitation.hpp identification/estimators.hpp
+  DEPS crest::crone_sim crest::messages)
 
 # CSDP from Debian's libsdp-dev: no CMake or pkg-config file.
 find_path(CSDP_INCLUDE_DIR csdp/declarations.h REQUIRED)

@@ -8,7 +8,7 @@ namespace {
 // The plant emulator's counts over the bus.
 class SimEncoder : public EncoderDevice {
  public:
-  void Open(runtime::ComponentContext& ctx, const loop::EncoderParams&) override {
+  void Open(runtime::ComponentContext& ctx, const components::EncoderParams&) override {
     counts_ = ctx.Subscribe<messages::EncoderCounts>(topics::kEncoderCounts);
     expected_writers_ = ctx.ExpectedWriters(topics::kEncoderCounts);
   }
@@ -48,8 +48,8 @@ void RegisterEncoderDevice(const std::string& name, EncoderDeviceFactory factory
 std::vector<std::string> EncoderDeviceNames() { return Devices().Names(); }
 
 void EncoderAcquisition::Configure(runtime::ComponentContext& ctx) {
-  const loop::EncoderParams params = loop::LoadEncoderParams(ctx.params_file());
-  core_ = std::make_unique<loop::EncoderCore>(params);
+  const components::EncoderParams params = components::LoadEncoderParams(ctx.params_file());
+  core_ = std::make_unique<components::EncoderCore>(params);
   try {
     device_ = CreateEncoderDevice(params.device);
   } catch (const InvalidSpec& e) {

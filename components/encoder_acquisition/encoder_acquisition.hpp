@@ -4,7 +4,7 @@
 // a hardware driver replaces it (see README.md for the interface). Publishes position.
 
 #include "encoder_acquisition/encoder_device.hpp"
-#include "loop/cores.hpp"
+#include "encoder_acquisition/encoder_core.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::components {
@@ -19,7 +19,7 @@ class EncoderAcquisition : public runtime::Component {
   runtime::Counters counters() const override;
 
  private:
-  std::unique_ptr<loop::EncoderCore> core_;
+  std::unique_ptr<components::EncoderCore> core_;
   std::unique_ptr<EncoderDevice> device_;
   runtime::RoutedPublisher<messages::Position> position_;
   int expected_readers_ = 0;

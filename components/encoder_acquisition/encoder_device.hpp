@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "loop/params.hpp"
+#include "encoder_acquisition/encoder_params.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::components {
@@ -27,7 +27,7 @@ class EncoderDevice {
   virtual ~EncoderDevice() = default;
   // Off the real-time path: open the hardware (sim: subscribe to encoder_counts). Throws
   // InvalidSpec naming the parameter that is wrong.
-  virtual void Open(runtime::ComponentContext& ctx, const loop::EncoderParams& params) = 0;
+  virtual void Open(runtime::ComponentContext& ctx, const components::EncoderParams& params) = 0;
   // True once readings can flow (sim: the emulator's writer has matched).
   virtual bool Ready() = 0;
   // Calls step whenever a new reading is waiting (sim: the bus's data callback; a driver: its

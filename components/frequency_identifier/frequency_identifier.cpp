@@ -7,28 +7,27 @@
 #include <nlohmann/json.hpp>
 
 #include "io/strict_yaml.hpp"
-#include "loop/identification.hpp"
 
 namespace crest::components {
 
 void FrequencyIdentifier::Configure(runtime::ComponentContext& ctx) {
   sample_rate_hz_ = ctx.run().sample_rate_hz;
   samples_ = ctx.run().samples;
-  params_ = loop::LoadIdentifierParams(ctx.params_file());
-  plan_ = loop::ExcitationPlanFor(params_, sample_rate_hz_, 1);
+  params_ = components::LoadIdentifierParams(ctx.params_file());
+  plan_ = components::ExcitationPlanFor(params_, sample_rate_hz_, 1);
   excitation_.Set(plan_, sample_rate_hz_);
   plan_out_ = ctx.Publish<messages::ExcitationPlan>(topics::kExcitationPlan);
   response_out_ = ctx.Publish<messages::FrequencyResponse>(topics::kFrequencyResponse);
-  lines_ = loop::PlanLines(excitation_, plan_);
+  lines_ = crone::PlanLines(excitation_, plan_);
   published_.assign(lines_.size(), false);
   signals_ = ctx.Subscribe<messages::LoopSignals>(topics::kLoopSignals);
   expected_readers_ = ctx.ExpectedReaders(topics::kExcitationPlan);
   expected_writers_ = ctx.ExpectedWriters(topics::kLoopSignals);
   // Transient local: the controller gets the plan whenever it joins.
   plan_out_.Write(plan_);
-  raw_ = std::make_unique<loop::RecordWriter>(ctx.run().run_dir / params_.output, sample_rate_hz_);
+  raw_ = std::make_unique<io::RecordWriter>(ctx.run().run_dir / params_.output, sample_rate_hz_);
   nlohmann::json lines = nlohmann::json::array();
-  for (const loop::PlanLine& l : loop::PlanLines(excitation_, plan_)) {
+  for (const crone::PlanLine& l : crone::PlanLines(excitation_, plan_)) {
     lines.push_back({{"frequency_hz", l.frequency_hz}, {"period_samples", l.period_samples}, {"measure_start_k", l.measure_start_k},
                      {"measure_samples", l.measure_samples}, {"cycles_per_segment", l.cycles_per_segment}, {"shared", l.shared}});
   }
@@ -55,7 +54,7 @@ void FrequencyIdentifier::Poll() {
     for (uint32_t i = 0; i < b.count; ++i) {
       const uint64_t k = b.k + i;
       if (k >= plan_.start_k && k < excitation_.end_k()) {
-        const loop::LoopSample s{k, b.r[i], b.y[i], b.n[i], b.e[i], b.u[i], b.reset[i] != 0};
+        const crone::LoopSample s{k, b.r[i], b.y[i], b.n[i], b.e[i], b.u[i], b.reset[i] != 0};
         raw_->Write(s);
         if (!lines_.empty()) window_.push_back(s);
       }
@@ -70,17 +69,17 @@ void FrequencyIdentifier::Poll() {
 
 void FrequencyIdentifier::PublishCompleteLines() {
   for (size_t i = 0; i < lines_.size(); ++i) {
-    const loop::PlanLine& line = lines_[i];
+    const crone::PlanLine& line = lines_[i];
     if (published_[i] || line.measure_start_k + line.measure_samples > last_k_ + 1) continue;
     published_[i] = true;
-    std::vector<loop::SteppedSinePoint> points;
+    std::vector<crone::SteppedSinePoint> points;
     try {
-      points = loop::EstimateSteppedSine(window_, {line});
+      points = crone::EstimateSteppedSine(window_, {line});
     } catch (const std::exception& e) {
       spdlog::warn("frequency_identifier: line {} ({} Hz) not estimated: {}", i, line.frequency_hz, e.what());
     }
     if (points.empty()) continue;  // not in the window (the run started late): nothing to say
-    const loop::SteppedSinePoint& p = points.front();
+    const crone::SteppedSinePoint& p = points.front();
     messages::FrequencyResponse m{};
     m.k = line.measure_start_k + line.measure_samples - 1;
     m.stamp_ns = static_cast<int64_t>(static_cast<double>(m.k) * 1e9 / sample_rate_hz_);

@@ -4,9 +4,9 @@
 // excitation window (crest loop-record CSV) and the plan (JSON) to the run folder, and publishes
 // each line's S, T, L and coherence on frequency_response as soon as its measurement is complete.
 
-#include "loop/cores.hpp"
-#include "loop/identification.hpp"
-#include "loop/record.hpp"
+#include "crone/identification/estimators.hpp"
+#include "frequency_identifier/identifier_core.hpp"
+#include "io/record.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::components {
@@ -22,17 +22,17 @@ class FrequencyIdentifier : public runtime::Component {
   runtime::Counters counters() const override;
 
  private:
-  loop::IdentifierParams params_;
+  components::IdentifierParams params_;
   messages::ExcitationPlan plan_{};
-  loop::Excitation excitation_;
+  crone::Excitation excitation_;
   runtime::RoutedPublisher<messages::ExcitationPlan> plan_out_;
   runtime::RoutedPublisher<messages::FrequencyResponse> response_out_;
-  std::vector<loop::PlanLine> lines_;
+  std::vector<crone::PlanLine> lines_;
   std::vector<bool> published_;
-  std::vector<loop::LoopSample> window_;  // from the earliest measurement not yet published
+  std::vector<crone::LoopSample> window_;  // from the earliest measurement not yet published
   void PublishCompleteLines();
   transport::Subscriber<messages::LoopSignals> signals_;
-  std::unique_ptr<loop::RecordWriter> raw_;
+  std::unique_ptr<io::RecordWriter> raw_;
   int expected_readers_ = 0, expected_writers_ = 0;
   double sample_rate_hz_ = 0.0;
   uint64_t last_k_ = 0, samples_ = 0;

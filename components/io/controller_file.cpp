@@ -2,7 +2,6 @@
 
 #include "common/errors.hpp"
 #include "io/certificate_json.hpp"
-#include "io/design_config.hpp"
 #include "io/json_util.hpp"
 #include "io/strict_yaml.hpp"
 
@@ -153,46 +152,8 @@ ControllerFile LoadControllerFile(const std::filesystem::path& path) {
   return ControllerFromJson(j, path.string());
 }
 
-DesignedController DesignController(const DesignConfig& config, const crone::CertifyOptions& options) {
-  DesignedController d;
-  WithSource(config.source, [&] {
-    d.design = crone::DesignCroneReset(config.plant, config.design, config.reset);
-    d.file.controller = crone::Discretize(d.design, config.sample_rate_hz, config.prewarp_hz);
-  });
-  try {
-    d.certificate = crone::CertifyDesign(d.design, config.plant_model, config.stability_delay, options);
-    d.file.certificate = CertificateSummaryJson(*d.certificate);
-  } catch (const InvalidSpec& e) {
-    d.certificate_error = e.what();
-    d.file.certificate = {{"certified", false}, {"status", "not_computed"}, {"reason", e.what()}};
-  }
-  if (config.plant_model) {
-    d.file.basis = CertificationBasis{d.design.nonreset, *config.plant_model, config.stability_delay};
-  }
-  d.file.design = {{"source", config.source.name},
-                   {"strategy", std::string(crone::ToString(config.reset.strategy))},
-                   {"gamma", config.reset.gamma},
-                   {"p", config.reset.p},
-                   {"nu", d.design.nu},
-                   {"c0", d.design.c0}};
-  return d;
-}
-
 bool IsCertified(const ControllerFile& file) {
   return file.certificate.is_object() && file.certificate.value("certified", false);
-}
-
-crone::StabilityCertificate CertifyWithFractions(const ControllerFile& file, double gamma, double p) {
-  if (!file.basis) {
-    throw InvalidSpec("controller file has no certification_basis: new gamma and p cannot be certified");
-  }
-  crone::ValidateResetFractions(gamma, p, "");
-  const crone::DiscreteController& c = file.controller;
-  crone::ResetClosedLoop loop = crone::BuildClosedLoop(
-      crone::ReducedResetPart(c.reset_base, c.strategy, gamma, p),
-      crone::NonresetAndPlant(file.basis->nonreset, file.basis->plant, file.basis->delay));
-  loop.delay = file.basis->delay.ToString();
-  return crone::CertifyStability(loop);
 }
 
 }  // namespace crest::io

@@ -36,24 +36,9 @@ struct ControllerFile {
   std::optional<CertificationBasis> basis;
 };
 
-// A design config turned into a controller: the design, its discretisation, its certificate (when
-// the plant model allows one) and the certification basis, ready to save.
-struct DesignedController {
-  crone::CroneResetDesign design;
-  ControllerFile file;
-  std::optional<crone::StabilityCertificate> certificate;  // empty when it could not be computed
-  std::string certificate_error;                           // why, then
-};
-// Throws InvalidSpec located in the config file for a design that cannot be made.
-struct DesignConfig;
-DesignedController DesignController(const DesignConfig& config, const crone::CertifyOptions& options = {});
-
 // Whether the file carries a certificate that says certified.
 bool IsCertified(const ControllerFile& file);
 
-// The certificate of the same loop with new reset fractions (a live update). Throws InvalidSpec
-// when the file has no certification basis or the fractions are out of range.
-crone::StabilityCertificate CertifyWithFractions(const ControllerFile& file, double gamma, double p);
 
 nlohmann::json ControllerToJson(const ControllerFile& file);
 // Validates every field; throws InvalidSpec "<source>: <key> ..." on anything malformed.

@@ -91,6 +91,27 @@ class StrictMap {
 template <typename F>
 auto WithSource(const Source& source, F&& fn) -> decltype(fn());
 
+// Opens a parameter file as a strict root map and returns read(root): unknown keys are errors.
+template <typename F>
+auto LoadParamsFile(const std::filesystem::path& file, F&& read) {
+  Source source{file.string()};
+  StrictMap root(LoadYamlFile(file, source), "", source);
+  auto params = read(root);
+  root.Finish();
+  return params;
+}
+
+// Fails key of m with "<path of key> <message>" unless ok.
+inline void Require(StrictMap& m, const std::string& key, bool ok, const std::string& message) {
+  if (!ok) m.Fail(key, m.PathOf(key) + " " + message);
+}
+
+// A path written in a parameter file: relative ones are relative to that file's folder.
+inline std::filesystem::path PathRelativeTo(const std::filesystem::path& file, const std::string& path) {
+  std::filesystem::path p(path);
+  return p.is_relative() ? file.parent_path() / p : p;
+}
+
 // Writes content to path through a temporary file in the same folder and a rename, so that a
 // failure never leaves a partial file. Creates the parent folder. Throws InvalidSpec naming the
 // path on failure.

@@ -12,7 +12,7 @@ namespace crest::components {
 
 void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   const double fs = ctx.run().sample_rate_hz;
-  core_ = std::make_unique<loop::EmulatorCore>(loop::LoadEmulatorParams(ctx.params_file()), fs);
+  core_ = std::make_unique<components::EmulatorCore>(components::LoadEmulatorParams(ctx.params_file()), fs);
   counts_ = ctx.Publish<messages::EncoderCounts>(topics::kEncoderCounts);
   drive_ = ctx.Subscribe<messages::DriveCommand>(topics::kDriveCommand);
   expected_readers_ = ctx.ExpectedReaders(topics::kEncoderCounts);

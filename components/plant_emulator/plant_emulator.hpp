@@ -13,7 +13,7 @@
 #include <chrono>
 #include <cstdio>
 
-#include "loop/cores.hpp"
+#include "plant_emulator/emulator_core.hpp"
 #include "runtime/component.hpp"
 #include "runtime/latency_histogram.hpp"
 #include "runtime/spsc_queue.hpp"
@@ -59,7 +59,7 @@ class PlantEmulator : public runtime::Component {
   void WriteRecord() noexcept;
   void OnDrive() noexcept;
 
-  std::unique_ptr<loop::EmulatorCore> core_;
+  std::unique_ptr<components::EmulatorCore> core_;
   bool realtime_ = false;
   // Realtime: the command the DAC holds, periods whose own command had not arrived, the record.
   messages::DriveCommand held_{};

@@ -4,13 +4,12 @@
 
 #include "common/errors.hpp"
 #include "io/controller_file.hpp"
-#include "loop/closed_loop.hpp"
 
 namespace crest::components {
 
 void ResetController::Configure(runtime::ComponentContext& ctx) {
   run_ = ctx.run();
-  params_ = loop::LoadControllerParams(ctx.params_file(), run_.sample_rate_hz);
+  params_ = components::LoadControllerParams(ctx.params_file(), run_.sample_rate_hz);
   const bool allow = run_.allow_uncertified || params_.allow_uncertified;
   if (!io::IsCertified(params_.controller)) {
     const auto& c = params_.controller.certificate;
@@ -25,7 +24,7 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
                  "controllers were allowed",
                  params_.controller_source, reason);
   }
-  core_ = std::make_unique<loop::ControllerCore>(params_, run_.sample_rate_hz);
+  core_ = std::make_unique<components::ControllerCore>(params_, run_.sample_rate_hz);
   position_ = ctx.Subscribe<messages::Position>(topics::kPosition);
   plan_ = ctx.Subscribe<messages::ExcitationPlan>(topics::kExcitationPlan);
   config_ = ctx.Subscribe<messages::ControllerConfig>(topics::kControllerConfig);
@@ -63,7 +62,7 @@ runtime::StepStatus ResetController::Step() noexcept {
   messages::Position p;
   runtime::StepStatus status = runtime::StepStatus::kNoInput;
   while (position_.Take(p) == transport::ReadStatus::kNew) {
-    const loop::LoopSample s = core_->Step(p.k, p.position_m);
+    const crone::LoopSample s = core_->Step(p.k, p.position_m);
     messages::ControlEffort e;
     e.k = p.k;
     e.stamp_ns = p.stamp_ns;
@@ -111,7 +110,7 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
   try {
     crone::DiscreteController next;
     if (c.kind == messages::ConfigKind::kFractions) {
-      const loop::UpdateDecision d = loop::DecideFractionsUpdate(params_.controller, core_->current(), c.gamma, c.p, allow);
+      const components::UpdateDecision d = components::DecideFractionsUpdate(params_.controller, core_->current(), c.gamma, c.p, allow);
       if (!d.accepted) {
         Answer(c.config_id, false, 0, d.reason);
         return;

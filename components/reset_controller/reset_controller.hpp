@@ -9,7 +9,7 @@
 
 #include <mutex>
 
-#include "loop/cores.hpp"
+#include "reset_controller/controller_core.hpp"
 #include "runtime/component.hpp"
 #include "runtime/spsc_queue.hpp"
 
@@ -31,8 +31,8 @@ class ResetController : public runtime::Component {
   void Answer(uint32_t config_id, bool accepted, uint64_t applied_at_k, const std::string& reason);
   void FlushBlock() noexcept;
 
-  loop::ControllerParams params_;
-  std::unique_ptr<loop::ControllerCore> core_;
+  components::ControllerParams params_;
+  std::unique_ptr<components::ControllerCore> core_;
   transport::Subscriber<messages::Position> position_;
   transport::Subscriber<messages::ExcitationPlan> plan_;
   transport::Subscriber<messages::ControllerConfig> config_;

@@ -15,5 +15,5 @@ crest_set_warnings(bench_stability)
 # The closed loop in one process and its cores (target: crest simulate at 1000x real time at 20 kHz).
 add_executable(bench_loop bench_loop.cpp)
 target_compile_definitions(bench_loop PRIVATE CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(bench_loop PRIVATE crest::components benchmark::benchmark benchmark::benchmark_main)
+target_link_libraries(bench_loop PRIVATE crest::components crest::studies benchmark::benchmark benchmark::benchmark_main)
 crest_set_warnings(bench_loop)

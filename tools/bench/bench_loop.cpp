@@ -6,7 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include "catalog/catalog.hpp"
-#include "loop/closed_loop.hpp"
+#include "studies/in_process_loop.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
 
@@ -14,9 +14,9 @@ namespace {
 
 using namespace crest;
 
-const loop::LoopSetup& Local() {
-  static const loop::LoopSetup s =
-      components::SetupFromDeploy(runtime::LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog()));
+const studies::LoopSetup& Local() {
+  static const studies::LoopSetup s =
+      studies::SetupFromDeploy(runtime::LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog()));
   return s;
 }
 
@@ -24,11 +24,11 @@ constexpr uint64_t kSamples = 20000;  // one second at 20 kHz
 
 // deploy/local.yaml in-process: tracking burst, then the stepped-sine identification.
 void BM_SimulateLocal(benchmark::State& state) {
-  const loop::LoopSetup& s = Local();
+  const studies::LoopSetup& s = Local();
   double sum = 0.0;
   for (auto _ : state) {
-    loop::SimulateLoop(s, kSamples, std::nullopt, false, [&](std::span<const loop::LoopSample> block) {
-      for (const loop::LoopSample& x : block) sum += x.u;
+    studies::SimulateLoop(s, kSamples, std::nullopt, false, [&](std::span<const crone::LoopSample> block) {
+      for (const crone::LoopSample& x : block) sum += x.u;
     });
   }
   benchmark::DoNotOptimize(sum);
@@ -39,7 +39,7 @@ void BM_SimulateLocal(benchmark::State& state) {
 BENCHMARK(BM_SimulateLocal)->Unit(benchmark::kMillisecond);
 
 void BM_ControllerStep(benchmark::State& state) {
-  loop::ControllerCore c(Local().controller, Local().sample_rate_hz);
+  components::ControllerCore c(Local().controller, Local().sample_rate_hz);
   uint64_t k = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(c.Step(k, 1e-8 * static_cast<double>(k % 7)));
@@ -50,7 +50,7 @@ void BM_ControllerStep(benchmark::State& state) {
 BENCHMARK(BM_ControllerStep);
 
 void BM_EmulatorStep(benchmark::State& state) {
-  loop::EmulatorCore e(Local().emulator, Local().sample_rate_hz);
+  components::EmulatorCore e(Local().emulator, Local().sample_rate_hz);
   for (auto _ : state) {
     benchmark::DoNotOptimize(e.Counts());
     e.Step(0.01);
@@ -60,7 +60,7 @@ void BM_EmulatorStep(benchmark::State& state) {
 BENCHMARK(BM_EmulatorStep);
 
 void BM_ActuatorCommand(benchmark::State& state) {
-  loop::ActuatorCore a(Local().actuator, Local().sample_rate_hz);
+  components::ActuatorCore a(Local().actuator, Local().sample_rate_hz);
   messages::Flags<messages::DriveFlag> flags;
   double u = 0.0;
   for (auto _ : state) {

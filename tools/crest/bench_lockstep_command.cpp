@@ -16,7 +16,7 @@
 #include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
-#include "loop/closed_loop.hpp"
+#include "studies/in_process_loop.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
 
@@ -70,12 +70,12 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
   nlohmann::json result = {{"deploy", o.deploy}, {"samples", samples}, {"sample_rate_hz", fs}, {"runs", o.runs}};
 
   // In one process: the loop crest simulate runs, without recording.
-  const loop::LoopSetup setup = components::SetupFromDeploy(spec);
+  const studies::LoopSetup setup = studies::SetupFromDeploy(spec);
   std::vector<double> sim_rates;
   double checksum = 0.0;
   for (int r = 0; r < o.runs; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
-    loop::SimulateLoop(setup, samples, std::nullopt, false, [&](std::span<const loop::LoopSample> block) {
+    studies::SimulateLoop(setup, samples, std::nullopt, false, [&](std::span<const crone::LoopSample> block) {
       checksum += block.back().y;  // keeps the loop from being optimised away
     });
     sim_rates.push_back(static_cast<double>(samples) / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -8,6 +8,7 @@
 #include "crest/cli.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "io/certificate_json.hpp"
+#include "design/controller_design.hpp"
 #include "io/controller_file.hpp"
 #include "io/design_report.hpp"
 
@@ -96,7 +97,7 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file) {
 int RunDesign(const DesignOptions& o) {
   CheckFrequencies(o.eval_hz, "--eval-hz");
   const io::DesignConfig config = io::LoadDesignConfig(o.config);
-  io::DesignedController designed = io::DesignController(config);
+  design::DesignedController designed = design::DesignController(config);
   const CroneResetDesign& design = designed.design;
   io::ControllerFile& controller = designed.file;
   const DesignAnalysis analysis = AnalyzeDesign(design, config.plant);

@@ -26,13 +26,14 @@
 #include "crest/bode.hpp"
 #include "crest/cli.hpp"
 #include "crone/design/analysis.hpp"
+#include "design/controller_design.hpp"
 #include "io/controller_file.hpp"
 #include "io/design_config.hpp"
 #include "io/strict_yaml.hpp"
-#include "loop/closed_loop.hpp"
-#include "loop/identification.hpp"
-#include "loop/record.hpp"
-#include "loop/study.hpp"
+#include "studies/in_process_loop.hpp"
+#include "studies/identification.hpp"
+#include "io/record.hpp"
+#include "studies/study.hpp"
 #include "plot/plot.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
@@ -94,7 +95,7 @@ Controller DesignFor(const io::DesignConfig& config, double gamma, double p) {
   c.reset.p = p;
   crone::CertifyOptions certify;
   certify.frequency_domain = false;  // the controller component checks the same certificate
-  const io::DesignedController d = io::DesignController(c, certify);
+  const design::DesignedController d = design::DesignController(c, certify);
   Controller k;
   k.p = p;
   k.design = d.design;
@@ -104,7 +105,7 @@ Controller DesignFor(const io::DesignConfig& config, double gamma, double p) {
   k.pm_no_delay_deg = Deg(crone::ComputeMargins(crone::OpenLoop(d.design, c.plant, false), w0, w1).phase_margin_rad);
   k.certified = d.certificate && d.certificate->certified();
   k.why_not = d.certificate ? d.certificate->reason : d.certificate_error;
-  k.loop = loop::PredictedLoop(d.file);
+  k.loop = studies::PredictedLoop(d.file);
   return k;
 }
 
@@ -114,7 +115,7 @@ std::string Name(const std::string& what, double v) { return what + "=" + Format
 // record (also written to dir/loop.csv, in both cases the same bytes).
 class Runner {
  public:
-  Runner(const ExperimentOptions& o, const loop::StudyConfig& study) : o_(o), study_(study) {
+  Runner(const ExperimentOptions& o, const studies::StudyConfig& study) : o_(o), study_(study) {
     const std::string file = o.deploy.empty() ? study.stage.string() : o.deploy;
     spec_ = runtime::LoadDeploy(file, components::CrestCatalog());
     if (spec_.sample_rate_hz != study.sample_rate_hz) {
@@ -132,7 +133,7 @@ class Runner {
   }
   const runtime::DeploySpec& spec() const { return spec_; }
 
-  std::vector<loop::LoopSample> Run(const fs::path& dir, std::map<std::string, fs::path> params, uint64_t samples) const {
+  std::vector<crone::LoopSample> Run(const fs::path& dir, std::map<std::string, fs::path> params, uint64_t samples) const {
     if (study_.emulator && spec_.params.count("plant_emulator")) params["plant_emulator"] = *study_.emulator;
     std::string overrides;
     for (const auto& [kind, file] : params) overrides += (overrides.empty() ? "" : ",") + kind + "=" + fs::absolute(file).string();
@@ -149,16 +150,16 @@ class Runner {
       r.allow_uncertified = o_.allow_uncertified;
       r.progress = isatty(2) && !o_.json;
       LaunchAndWait(r);
-      return loop::ReadRecord(record);
+      return io::ReadRecord(record);
     }
     runtime::DeploySpec spec = spec_;
     runtime::OverrideParams(spec, overrides);
-    const loop::LoopSetup setup = components::SetupFromDeploy(spec);
-    std::vector<loop::LoopSample> out;
+    const studies::LoopSetup setup = studies::SetupFromDeploy(spec);
+    std::vector<crone::LoopSample> out;
     out.reserve(samples);
-    loop::RecordWriter writer(record, spec.sample_rate_hz);
-    loop::SimulateLoop(setup, samples, std::nullopt, o_.allow_uncertified, [&](std::span<const loop::LoopSample> block) {
-      for (const loop::LoopSample& s : block) writer.Write(s), out.push_back(s);
+    io::RecordWriter writer(record, spec.sample_rate_hz);
+    studies::SimulateLoop(setup, samples, std::nullopt, o_.allow_uncertified, [&](std::span<const crone::LoopSample> block) {
+      for (const crone::LoopSample& s : block) writer.Write(s), out.push_back(s);
     });
     writer.Flush();
     return out;
@@ -166,7 +167,7 @@ class Runner {
 
  private:
   const ExperimentOptions& o_;
-  const loop::StudyConfig& study_;
+  const studies::StudyConfig& study_;
   runtime::DeploySpec spec_;
 };
 
@@ -199,7 +200,7 @@ void Draw(const ExperimentOptions& o, const plot::Figure& figure, const fs::path
 
 std::string Label(double p) { return p == 1.0 ? "p = 1 (linear)" : "p = " + FormatNumber(p); }
 
-plot::Figure BodeOf(const loop::StudyConfig& study, const io::DesignConfig& config, const std::vector<Controller>& controllers) {
+plot::Figure BodeOf(const studies::StudyConfig& study, const io::DesignConfig& config, const std::vector<Controller>& controllers) {
   std::vector<LabelledDesign> designs;
   for (const Controller& c : controllers) designs.push_back({Label(c.p) + ", nu = " + FormatFixed(c.design.nu, 3), &c.design});
   return OpenLoopBode("open loop of each controller (DF, plant with delay), gamma = " + FormatNumber(study.gamma), config.plant, designs,
@@ -211,8 +212,8 @@ std::vector<double> Fractions(const ExperimentOptions& o, const std::vector<doub
 }
 
 // The study, with the command line's values over the file's.
-loop::StudyConfig LoadStudy(const ExperimentOptions& o, const std::string& command) {
-  loop::StudyConfig s = loop::LoadStudyConfig(o.study);
+studies::StudyConfig LoadStudy(const ExperimentOptions& o, const std::string& command) {
+  studies::StudyConfig s = studies::LoadStudyConfig(o.study);
   if (o.gamma) s.gamma = *o.gamma;
   s.tracking.p = Fractions(o, s.tracking.p);
   s.noise.p = Fractions(o, s.noise.p);
@@ -224,7 +225,7 @@ loop::StudyConfig LoadStudy(const ExperimentOptions& o, const std::string& comma
   if (o.amplitude_m) s.noise.amplitude_m = *o.amplitude_m;
   if (o.duration_s) s.noise.duration_s = *o.duration_s;
   if (o.settle_s) s.noise.settle_s = *o.settle_s;
-  loop::CheckStudy(s, "crest experiment " + command + " (" + o.study + " and the command line)");
+  studies::CheckStudy(s, "crest experiment " + command + " (" + o.study + " and the command line)");
   return s;
 }
 
@@ -235,7 +236,7 @@ void Announce(const ExperimentOptions& o, const std::string& line) {
 std::string Optional(const std::optional<double>& v, int digits) { return v ? FormatFixed(*v, digits) : "-"; }
 nlohmann::json Json(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
-std::string Header(const ExperimentOptions& o, const loop::StudyConfig& s, const Runner& runner) {
+std::string Header(const ExperimentOptions& o, const studies::StudyConfig& s, const Runner& runner) {
   std::ostringstream md;
   md << "Study `" << o.study << "`: design `" << s.design.string() << "` with gamma = " << FormatNumber(s.gamma)
      << ", every p redesigned (nu* for the design's phase margin) and certified (H_beta) before it runs; run "
@@ -247,13 +248,13 @@ std::string Header(const ExperimentOptions& o, const loop::StudyConfig& s, const
 // tracking
 
 int RunTracking(const ExperimentOptions& o) {
-  const loop::StudyConfig study = LoadStudy(o, "tracking");
+  const studies::StudyConfig study = LoadStudy(o, "tracking");
   const Runner runner(o, study);
   const io::DesignConfig config = io::LoadDesignConfig(study.design);
   const fs::path out = o.out.empty() ? fs::path("experiment-tracking") : fs::path(o.out);
   fs::create_directories(out);
   const double fs_hz = study.sample_rate_hz;
-  const uint64_t samples = loop::TrackingSamples(study);
+  const uint64_t samples = studies::TrackingSamples(study);
 
   std::vector<Controller> controllers;
   controllers.reserve(study.tracking.p.size());
@@ -263,7 +264,7 @@ int RunTracking(const ExperimentOptions& o) {
   fig.panels = {{"reference (mm)", {}}, {"error r - y (nm)", {}}, {"control input u", {}}};
   struct Row {
     double p;
-    loop::TrackingFigures f;
+    studies::TrackingFigures f;
   };
   std::vector<Row> rows;
   int exit_code = kOk;
@@ -285,10 +286,10 @@ int RunTracking(const ExperimentOptions& o) {
     if (!c.certified) refused << "- p = " << FormatNumber(p) << " ran **without a stability certificate** (--allow-uncertified): " << c.why_not << "\n";
     const fs::path dir = out / Name("p", p);
     fs::create_directories(dir);
-    io::WriteFileAtomically(dir / "reset_controller.yaml", loop::TrackingControllerYaml(study, p));
-    const std::vector<loop::LoopSample> record = runner.Run(dir, {{"reset_controller", dir / "reset_controller.yaml"}}, samples);
+    io::WriteFileAtomically(dir / "reset_controller.yaml", studies::TrackingControllerYaml(study, p));
+    const std::vector<crone::LoopSample> record = runner.Run(dir, {{"reset_controller", dir / "reset_controller.yaml"}}, samples);
     if (record.size() != samples) throw std::runtime_error((dir / "loop.csv").string() + ": " + std::to_string(record.size()) + " of " + std::to_string(samples) + " samples");
-    const loop::TrackingFigures f = loop::TrackingFiguresOf(record);
+    const studies::TrackingFigures f = studies::TrackingFiguresOf(record);
     rows.push_back({p, f});
     run.update({{"rms_error_nm", f.rms_error_m * 1e9}, {"max_error_nm", f.max_error_m * 1e9}, {"max_abs_u", f.max_abs_u},
                 {"resets", f.resets}, {"record", (dir / "loop.csv").string()}});
@@ -297,7 +298,7 @@ int RunTracking(const ExperimentOptions& o) {
                     " nm, max " + FormatFixed(f.max_error_m * 1e9, 1) + " nm, max |u| " + FormatFixed(f.max_abs_u, 3) + ", " +
                     std::to_string(f.resets) + " resets");
     std::vector<double> t, r, e, u;
-    for (const loop::LoopSample& s : record) {
+    for (const crone::LoopSample& s : record) {
       t.push_back(static_cast<double>(s.k) / fs_hz), r.push_back(s.r * 1e3), e.push_back((s.r - s.y) * 1e9), u.push_back(s.u);
     }
     if (fig.panels[0].series.empty()) fig.panels[0].series.push_back(Envelope("r", t, r));
@@ -306,7 +307,7 @@ int RunTracking(const ExperimentOptions& o) {
   }
 
   // The report.
-  const loop::ReferenceParams& scan = study.tracking.scan;
+  const components::ReferenceParams& scan = study.tracking.scan;
   std::ostringstream md;
   md << "# Tracking study: the paper's Table II\n\n" << Header(o, study, runner)
      << "Reference: fourth-order triangular scan 0 -> " << FormatNumber(scan.amplitude_m * 1e3) << " mm -> 0, " << scan.cycles
@@ -366,7 +367,7 @@ int RunTracking(const ExperimentOptions& o) {
 // noise
 
 int RunNoise(const ExperimentOptions& o) {
-  const loop::StudyConfig study = LoadStudy(o, "noise");
+  const studies::StudyConfig study = LoadStudy(o, "noise");
   const Runner runner(o, study);
   if (!runner.spec().params.count("frequency_identifier")) {
     throw InvalidSpec(runner.spec().file.string() + ": the noise study needs a frequency_identifier in the deployment (it plays the sine)");
@@ -424,9 +425,9 @@ int RunNoise(const ExperimentOptions& o) {
   std::ostringstream sentences;
   std::vector<double> rest_min(ps.size(), 1e300), rest_max(ps.size(), 0.0);
   for (double f : study.noise.freq_hz) {
-    const loop::IdentifierParams ident = loop::NoiseIdentifier(study, f);
-    const messages::ExcitationPlan plan = loop::ExcitationPlanFor(ident, fs_hz, 1);
-    const loop::Excitation excitation(plan, fs_hz);
+    const components::IdentifierParams ident = studies::NoiseIdentifier(study, f);
+    const messages::ExcitationPlan plan = components::ExcitationPlanFor(ident, fs_hz, 1);
+    const crone::Excitation excitation(plan, fs_hz);
     const uint64_t samples = excitation.end_k(), first = excitation.measure_start(0), count = excitation.measure_samples(0);
     nlohmann::json entry = {{"frequency_hz", plan.frequency_hz[0]}, {"runs", nlohmann::json::array()}};
     std::vector<double> power, at_f;
@@ -435,12 +436,12 @@ int RunNoise(const ExperimentOptions& o) {
       const double p = ps[i];
       const fs::path dir = out / Name("f", f) / Name("p", p);
       fs::create_directories(dir);
-      io::WriteFileAtomically(dir / "reset_controller.yaml", loop::NoiseControllerYaml(study, p));
-      io::WriteFileAtomically(dir / "frequency_identifier.yaml", loop::IdentifierParamsYaml(ident));
-      const std::vector<loop::LoopSample> record =
+      io::WriteFileAtomically(dir / "reset_controller.yaml", studies::NoiseControllerYaml(study, p));
+      io::WriteFileAtomically(dir / "frequency_identifier.yaml", components::IdentifierParamsYaml(ident));
+      const std::vector<crone::LoopSample> record =
           runner.Run(dir, {{"reset_controller", dir / "reset_controller.yaml"}, {"frequency_identifier", dir / "frequency_identifier.yaml"}}, samples);
-      power.push_back(loop::OutputPower(record, first, count));
-      const loop::SteppedSinePoint point = loop::EstimatePlan(record, plan, fs_hz).front();
+      power.push_back(studies::OutputPower(record, first, count));
+      const crone::SteppedSinePoint point = crone::EstimatePlan(record, plan, fs_hz).front();
       at_f.push_back(std::norm(point.y) / 2.0);
       const double rest_nm = std::sqrt(std::max(0.0, power.back() - at_f.back())) * 1e9;
       rest_min[i] = std::min(rest_min[i], rest_nm), rest_max[i] = std::max(rest_max[i], rest_nm);
@@ -454,13 +455,13 @@ int RunNoise(const ExperimentOptions& o) {
       if (f == study.noise.freq_hz.back()) {
         std::vector<double> t, y;
         const uint64_t from = first + count - std::min<uint64_t>(count, static_cast<uint64_t>(0.01 * fs_hz));
-        for (const loop::LoopSample& x : record)
+        for (const crone::LoopSample& x : record)
           if (x.k >= from && x.k < first + count) t.push_back(static_cast<double>(x.k) / fs_hz), y.push_back(x.y * 1e9);
         fig.panels[0].series.push_back(plot::Series{Label(p), t, y});
       }
     }
     for (size_t i = 1; i < power.size(); ++i) {
-      const double db = loop::PowerReductionDb(power[0], power[i]), db_f = loop::PowerReductionDb(at_f[0], at_f[i]);
+      const double db = studies::PowerReductionDb(power[0], power[i]), db_f = studies::PowerReductionDb(at_f[0], at_f[i]);
       entry["runs"][i]["reduction_db"] = db;
       entry["runs"][i]["reduction_at_f_db"] = db_f;
       // The describing function's prediction of the same: 20 log10 |T_ref / T_p| at f.
@@ -484,7 +485,7 @@ int RunNoise(const ExperimentOptions& o) {
     const auto zero = std::find(ps.begin(), ps.end(), 0.0);
     if (paper && zero != ps.end() && zero != ps.begin()) {
       const size_t z = static_cast<size_t>(zero - ps.begin());
-      const double total = loop::PowerReductionDb(power[0], power[z]), fundamental = loop::PowerReductionDb(at_f[0], at_f[z]);
+      const double total = studies::PowerReductionDb(power[0], power[z]), fundamental = studies::PowerReductionDb(at_f[0], at_f[z]);
       sentences << "- " << FormatNumber(f) << " Hz: at the sine's frequency " << FormatFixed(fundamental, 2) << " dB here against "
                 << FormatFixed(*paper, 2) << " dB in the paper (" << FormatFixed(fundamental - *paper, 2) << " dB apart); the total power "
                 << (total >= 0.0 ? "falls by " + FormatFixed(total, 2) + " dB" : "**rises** by " + FormatFixed(-total, 2) + " dB") << ".\n";

@@ -23,10 +23,11 @@
 #include "crest/cli.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "io/strict_yaml.hpp"
-#include "loop/identification.hpp"
-#include "loop/record.hpp"
+#include "studies/identification.hpp"
+#include "io/record.hpp"
 #include "plot/plot.hpp"
 #include "registry/registry.hpp"
+#include "studies/in_process_loop.hpp"
 #include "runtime/deploy.hpp"
 
 namespace crest::cli {
@@ -64,7 +65,7 @@ double Deg(Complex v) { return crone::RadToDeg(std::arg(v)); }
 
 // Refuses, before anything is injected, an excitation the loop cannot take: a line at or above
 // Nyquist, or one whose control effort |C S| A would pass the actuator's limit.
-void CheckExcitation(const loop::LoopSetup& setup, const loop::IdentifierParams& p) {
+void CheckExcitation(const studies::LoopSetup& setup, const components::IdentifierParams& p) {
   const double fs = setup.sample_rate_hz;
   for (double f : p.frequencies_hz) {
     if (!(f < fs / 2.0)) {
@@ -73,7 +74,7 @@ void CheckExcitation(const loop::LoopSetup& setup, const loop::IdentifierParams&
     }
   }
   // A multisine's lines add up (at worst in phase); a stepped sine has one line at a time.
-  const auto loop = loop::DiscreteLinearLoop(setup);
+  const auto loop = studies::DiscreteLinearLoop(setup);
   double total = 0.0;
   for (double f : p.frequencies_hz) {
     const double w = crone::HzToRadS(f);
@@ -90,10 +91,10 @@ void CheckExcitation(const loop::LoopSetup& setup, const loop::IdentifierParams&
 }
 
 // The identification through the deployment's processes: crest launch with this identifier.
-std::vector<loop::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& o, const runtime::DeploySpec& spec,
-                                                        const loop::IdentifierParams& p, uint64_t samples, const fs::path& out) {
+std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& o, const runtime::DeploySpec& spec,
+                                                        const components::IdentifierParams& p, uint64_t samples, const fs::path& out) {
   const fs::path params = fs::absolute(out / "identifier.yaml");
-  io::WriteFileAtomically(params, loop::IdentifierParamsYaml(p));
+  io::WriteFileAtomically(params, components::IdentifierParamsYaml(p));
   LaunchRequest run;
   run.deploy = o.file;
   run.params = "frequency_identifier=" + params.string();
@@ -105,11 +106,11 @@ std::vector<loop::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& o
   run.progress = isatty(2) && !o.json;
   LaunchAndWait(run);
   // The component made its plan from the parameter file written above, with the same function.
-  return loop::EstimatePlan(loop::ReadRecord(out / "loop.csv"), loop::ExcitationPlanFor(p, spec.sample_rate_hz, 1), spec.sample_rate_hz,
+  return crone::EstimatePlan(io::ReadRecord(out / "loop.csv"), components::ExcitationPlanFor(p, spec.sample_rate_hz, 1), spec.sample_rate_hz,
                             o.estimator == "welch");
 }
 
-void WriteOutputs(const fs::path& out, const std::vector<loop::SteppedSinePoint>& points,
+void WriteOutputs(const fs::path& out, const std::vector<crone::SteppedSinePoint>& points,
                   const std::function<Complex(double)>& predicted, bool png, nlohmann::json& j) {
   std::ostringstream csv;
   csv << "f_hz,abs_s_db,arg_s_deg,abs_t_db,arg_t_deg,abs_l_db,arg_l_deg,coherence,h3_pct,h5_pct,h7_pct\n" << std::setprecision(10);
@@ -181,17 +182,17 @@ int RunIdentify(IdentifyOptions o) {
 
   const bool is_deploy = io::LoadYamlFile(o.file, io::Source{o.file})["hosts"].IsDefined();
   std::optional<runtime::DeploySpec> spec;
-  loop::LoopSetup setup;
+  studies::LoopSetup setup;
   if (is_deploy) {
     spec = runtime::LoadDeploy(o.file, components::CrestCatalog());
     if (spec->mode != transport::Mode::kLockstep) throw InvalidSpec(o.file + ": crest identify runs lockstep deployments (mode is realtime)");
-    setup = components::SetupFromDeploy(*spec);
+    setup = studies::SetupFromDeploy(*spec);
     if (!spec->params.count("frequency_identifier")) throw InvalidSpec(o.file + ": the deployment has no frequency_identifier");
     if (!setup.controller.excitation_from_identifier) {
       throw InvalidSpec(spec->params.at("reset_controller").string() + ": excitation_from_identifier is false: the controller would not inject the excitation");
     }
   } else {
-    setup = components::SetupFromDesign(o.file);
+    setup = studies::SetupFromDesign(o.file);
   }
 
   if (o.grid != "log" && o.grid != "linear") throw InvalidSpec("--grid " + o.grid + ": log or linear");
@@ -204,7 +205,7 @@ int RunIdentify(IdentifyOptions o) {
                         " decades: at least 2 points per decade (" + std::to_string(static_cast<int>(std::ceil(2.0 * decades))) + " here)");
     }
   }
-  loop::IdentifierParams p = setup.identifier.value_or(loop::IdentifierParams{});
+  components::IdentifierParams p = setup.identifier.value_or(components::IdentifierParams{});
   p.method = o.method;
   p.periods = o.periods;
   p.discard_periods = o.discard_periods;
@@ -217,7 +218,7 @@ int RunIdentify(IdentifyOptions o) {
     for (int k = 1; k <= o.points; ++k) p.frequencies_hz.push_back(k * o.f_min_hz);
     if (p.method == "stepped") p.base_hz = o.f_min_hz;
   } else {
-    p.frequencies_hz = loop::LogGrid(o.f_min_hz, o.f_max_hz, o.points);
+    p.frequencies_hz = crone::LogGrid(o.f_min_hz, o.f_max_hz, o.points);
   }
   p.amplitude_m = o.amplitude_m;
   p.settle_cycles = o.cycles;
@@ -231,7 +232,7 @@ int RunIdentify(IdentifyOptions o) {
   if (p.method == "multisine") {
     // Every line needs a bin of its own in the period 1 / f_min: two that share one cannot both be
     // measured, and the plan would silently drop one.
-    const messages::ExcitationPlan plan = loop::MultisinePlan(p, setup.sample_rate_hz, 1);
+    const messages::ExcitationPlan plan = components::MultisinePlan(p, setup.sample_rate_hz, 1);
     if (plan.lines != p.frequencies_hz.size()) {
       const double spacing = setup.sample_rate_hz / static_cast<double>(plan.period_samples);
       throw InvalidSpec("--method multisine: " + std::to_string(p.frequencies_hz.size()) + " lines do not fit a period of 1 / " +
@@ -248,11 +249,11 @@ int RunIdentify(IdentifyOptions o) {
     j["warnings"].push_back("the loop resets (p = " + FormatNumber(dc.p) + "): a multisine's harmonics land on other lines, so "
                             "its S and T are not the describing function; use --method stepped for a reset loop");
   }
-  std::vector<loop::SteppedSinePoint> points;
+  std::vector<crone::SteppedSinePoint> points;
   const auto t0 = std::chrono::steady_clock::now();
   if (is_deploy && !o.in_process) {
-    const messages::ExcitationPlan plan = loop::ExcitationPlanFor(p, setup.sample_rate_hz, 1);
-    loop::Excitation e;
+    const messages::ExcitationPlan plan = components::ExcitationPlanFor(p, setup.sample_rate_hz, 1);
+    crone::Excitation e;
     e.Set(plan, setup.sample_rate_hz);
     j["run"] = "distributed";
     j["excitation_s"] = static_cast<double>(e.end_k() - plan.start_k) / setup.sample_rate_hz;
@@ -266,7 +267,7 @@ int RunIdentify(IdentifyOptions o) {
                   << static_cast<int>(std::ceil(elapsed * (1.0 - fraction) / std::max(fraction, 1e-9))) << " s left   \r" << std::flush;
       };
     }
-    const loop::Identification id = loop::IdentifyInProcess(setup, p, o.estimator == "welch", progress);
+    const studies::Identification id = studies::IdentifyInProcess(setup, p, o.estimator == "welch", progress);
     if (progress) std::cerr << "\n";
     j["run"] = "in-process";
     j["excitation_s"] = id.excitation_s;
@@ -275,12 +276,12 @@ int RunIdentify(IdentifyOptions o) {
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::function<Complex(double)> predicted;
   try {
-    predicted = loop::PredictedLoop(setup.controller.controller);
+    predicted = studies::PredictedLoop(setup.controller.controller);
   } catch (const InvalidSpec&) {
   }
   j["points"] = nlohmann::json::array();
   WriteOutputs(out, points, predicted, o.png, j);
-  const loop::LoopMargins m = loop::MarginsFromPoints(points);
+  const crone::LoopMargins m = crone::MarginsFromPoints(points);
   j["crossover_hz"] = m.crossover_hz ? nlohmann::json(*m.crossover_hz) : nlohmann::json();
   j["phase_margin_deg"] = m.phase_margin_deg ? nlohmann::json(*m.phase_margin_deg) : nlohmann::json();
   j["modulus_margin"] = m.modulus_margin;

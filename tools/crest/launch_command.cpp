@@ -19,8 +19,9 @@
 #include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
-#include "loop/record.hpp"
+#include "io/record.hpp"
 #include "registry/registry.hpp"
+#include "studies/in_process_loop.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::cli {
@@ -81,11 +82,11 @@ int RunLaunch(const LaunchOptions& o) {
   }
   const double duration = o.duration_s > 0.0 ? o.duration_s : spec.duration_s;
   const uint64_t samples = spec.Samples(duration);
-  std::optional<loop::FractionsUpdate> update;
+  std::optional<studies::FractionsUpdate> update;
   if (!o.update.empty()) {
     if (!spec.params.count("reset_controller")) throw InvalidSpec("--update: the deployment has no reset_controller");
-    const loop::ControllerParams cp = loop::LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz);
-    update = loop::ParseFractionsUpdate(o.update, cp.controller.controller);
+    const components::ControllerParams cp = components::LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz);
+    update = studies::ParseFractionsUpdate(o.update, cp.controller.controller);
     if (update->apply_k >= samples) throw InvalidSpec("--update: sample " + std::to_string(update->apply_k) + " is past the run's " + std::to_string(samples));
   }
 
@@ -117,8 +118,8 @@ int RunLaunch(const LaunchOptions& o) {
     c.p = update->p;
     config_out.Write(c);
   }
-  std::unique_ptr<loop::RecordWriter> record;
-  if (!o.record.empty()) record = std::make_unique<loop::RecordWriter>(o.record, spec.sample_rate_hz);
+  std::unique_ptr<io::RecordWriter> record;
+  if (!o.record.empty()) record = std::make_unique<io::RecordWriter>(o.record, spec.sample_rate_hz);
 
   struct sigaction sa {};
   sa.sa_handler = OnInterrupt;
@@ -141,7 +142,7 @@ int RunLaunch(const LaunchOptions& o) {
   // Realtime: how long the watchdogs get after a process dies before the launcher stops the rest.
   std::chrono::duration<double> grace{0.0};
   if (spec.mode == transport::Mode::kRealtime && spec.params.count("actuator_output")) {
-    const loop::ActuatorParams actuator = loop::LoadActuatorParams(spec.params.at("actuator_output"));
+    const components::ActuatorParams actuator = components::LoadActuatorParams(spec.params.at("actuator_output"));
     grace = std::chrono::duration<double>(2.0 * actuator.watchdog_periods / spec.sample_rate_hz + 0.1);
   }
   Clock::time_point failed_at{};

@@ -2,6 +2,7 @@
 #include "crest/cli.hpp"
 #include "catalog/catalog.hpp"
 #include "registry/registry.hpp"
+#include "studies/in_process_loop.hpp"
 #include "runtime/host.hpp"
 
 namespace crest::cli {

@@ -17,9 +17,9 @@
 #include "common/format.hpp"
 #include "crest/cli.hpp"
 #include "io/strict_yaml.hpp"
-#include "loop/closed_loop.hpp"
-#include "loop/identification.hpp"
-#include "loop/record.hpp"
+#include "studies/in_process_loop.hpp"
+#include "studies/identification.hpp"
+#include "io/record.hpp"
 #include "plot/plot.hpp"
 #include "registry/registry.hpp"
 
@@ -40,16 +40,16 @@ double Db(Complex v) { return 20.0 * std::log10(std::abs(v)); }
 double Deg(Complex v) { return crone::RadToDeg(std::arg(v)); }
 
 // The record against crest simulate of the same deployment: "" when identical, else where not.
-std::string CompareWithSimulate(const runtime::DeploySpec& spec, const std::vector<loop::LoopSample>& record,
+std::string CompareWithSimulate(const runtime::DeploySpec& spec, const std::vector<crone::LoopSample>& record,
                                 const std::string& update, uint64_t* compared) {
-  const loop::LoopSetup setup = components::SetupFromDeploy(spec);
-  std::optional<loop::FractionsUpdate> u;
-  if (!update.empty()) u = loop::ParseFractionsUpdate(update, setup.controller.controller.controller);
+  const studies::LoopSetup setup = studies::SetupFromDeploy(spec);
+  std::optional<studies::FractionsUpdate> u;
+  if (!update.empty()) u = studies::ParseFractionsUpdate(update, setup.controller.controller.controller);
   std::string difference;
   size_t i = 0;
-  loop::SimulateLoop(setup, record.size(), u, false, [&](std::span<const loop::LoopSample> block) {
-    for (const loop::LoopSample& s : block) {
-      if (difference.empty() && loop::RecordRow(s, spec.sample_rate_hz) != loop::RecordRow(record[i], spec.sample_rate_hz)) {
+  studies::SimulateLoop(setup, record.size(), u, false, [&](std::span<const crone::LoopSample> block) {
+    for (const crone::LoopSample& s : block) {
+      if (difference.empty() && io::RecordRow(s, spec.sample_rate_hz) != io::RecordRow(record[i], spec.sample_rate_hz)) {
         difference = "first difference at sample " + std::to_string(s.k);
       }
       ++i;
@@ -63,7 +63,7 @@ int RunReport(const ReportOptions& o) {
   const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   const fs::path run = o.run_dir, out = o.out.empty() ? o.run_dir : o.out;
   fs::create_directories(out);
-  const std::vector<loop::LoopSample> record = loop::ReadRecord(run / "loop.csv");
+  const std::vector<crone::LoopSample> record = io::ReadRecord(run / "loop.csv");
   if (record.empty()) throw InvalidSpec((run / "loop.csv").string() + ": the record is empty");
   nlohmann::json launch;
   if (std::ifstream in(run / "launch.json"); in) launch = nlohmann::json::parse(in, nullptr, false);
@@ -109,8 +109,8 @@ int RunReport(const ReportOptions& o) {
   }
 
   // 2. Tracking.
-  const loop::ControllerParams cp = loop::LoadControllerParams(spec.params.at("reset_controller"), fs_hz);
-  const double burst_s = cp.reference.kind == loop::ReferenceKind::kNone ? 0.0
+  const components::ControllerParams cp = components::LoadControllerParams(spec.params.at("reset_controller"), fs_hz);
+  const double burst_s = cp.reference.kind == components::ReferenceKind::kNone ? 0.0
                          : cp.reference.duration_s > 0.0 ? cp.reference.duration_s
                                                          : static_cast<double>(record.size()) / fs_hz;
   md << "\n## 2. Tracking\n\n";
@@ -119,7 +119,7 @@ int RunReport(const ReportOptions& o) {
     uint64_t n = 0, resets = 0;
     plot::Figure fig{"Tracking: reference, position, error and control input", "time (s)", false, {}, 900, 250};
     fig.panels = {{"position (um)", {{"r", {}, {}}, {"y", {}, {}}}}, {"r - y (nm)", {{"error", {}, {}}}}, {"u", {{"u", {}, {}}}}};
-    for (const loop::LoopSample& s : record) {
+    for (const crone::LoopSample& s : record) {
       const double t = static_cast<double>(s.k) / fs_hz;
       if (t > burst_s + 0.05) break;
       if (t <= burst_s) {
@@ -135,8 +135,8 @@ int RunReport(const ReportOptions& o) {
       fig.panels[2].series[0].x.push_back(t), fig.panels[2].series[0].y.push_back(s.u);
     }
     plot::Render(fig, out / "tracking.svg");
-    md << "Reference: " << (cp.reference.kind == loop::ReferenceKind::kSine ? "sine of " + FormatNumber(cp.reference.amplitude_m * 1e6) + " um at " + FormatNumber(cp.reference.frequency_hz) + " Hz"
-                           : cp.reference.kind == loop::ReferenceKind::kStep ? "step of " + FormatNumber(cp.reference.amplitude_m * 1e6) + " um"
+    md << "Reference: " << (cp.reference.kind == components::ReferenceKind::kSine ? "sine of " + FormatNumber(cp.reference.amplitude_m * 1e6) + " um at " + FormatNumber(cp.reference.frequency_hz) + " Hz"
+                           : cp.reference.kind == components::ReferenceKind::kStep ? "step of " + FormatNumber(cp.reference.amplitude_m * 1e6) + " um"
                                                                              : "constant")
        << " for " << FormatNumber(burst_s) << " s.\n\n";
     j["tracking"] = {{"duration_s", burst_s}, {"rms_error_nm", std::sqrt(sum2 / static_cast<double>(n)) * 1e9},
@@ -156,14 +156,14 @@ int RunReport(const ReportOptions& o) {
   md << "\n## 3. Stepped-sine identification\n\n";
   const fs::path plan_file = [&] {
     if (!spec.params.count("frequency_identifier")) return fs::path();
-    const loop::IdentifierParams ip = loop::LoadIdentifierParams(spec.params.at("frequency_identifier"));
+    const components::IdentifierParams ip = components::LoadIdentifierParams(spec.params.at("frequency_identifier"));
     return run / (fs::path(ip.output).stem().string() + "_plan.json");
   }();
   if (!plan_file.empty() && fs::exists(plan_file)) {
-    const auto points = loop::EstimateSteppedSine(record, loop::ReadPlan(plan_file));
+    const auto points = crone::EstimateSteppedSine(record, studies::ReadPlan(plan_file));
     std::function<Complex(double)> predicted;
     try {
-      predicted = loop::PredictedLoop(cp.controller);
+      predicted = studies::PredictedLoop(cp.controller);
     } catch (const InvalidSpec&) {
     }
     md << "The excitation n is added at the sensor; on each line's fundamental T = -Y/N, S = (Y+N)/N and "
@@ -173,7 +173,7 @@ int RunReport(const ReportOptions& o) {
     // T comes from y, which the encoder quantises: below one count its fundamental is mostly
     // quantisation error and the T (and L) of that line mean little.
     const double lsb = spec.params.count("plant_emulator")
-                           ? loop::LoadEmulatorParams(spec.params.at("plant_emulator")).encoder_resolution_m
+                           ? components::LoadEmulatorParams(spec.params.at("plant_emulator")).encoder_resolution_m
                            : 0.0;
     md << "| f (Hz) | abs S (dB) | arg S (deg) | abs T (dB) | arg T (deg) | abs L (dB) | arg L (deg) | predicted abs S / abs T (dB) | y amplitude (nm) | y harmonics 3/5/7 (% of fundamental) |\n";
     md << "|---|---|---|---|---|---|---|---|---|---|\n";

@@ -12,8 +12,9 @@
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
 #include "io/strict_yaml.hpp"
-#include "loop/record.hpp"
+#include "io/record.hpp"
 #include "registry/registry.hpp"
+#include "studies/in_process_loop.hpp"
 #include "runtime/deploy.hpp"
 
 namespace crest::cli {
@@ -30,26 +31,26 @@ struct SimulateOptions {
 
 int RunSimulate(const SimulateOptions& o) {
   const YAML::Node root = io::LoadYamlFile(o.file, io::Source{o.file});
-  loop::LoopSetup setup;
+  studies::LoopSetup setup;
   double duration = 1.0;
   if (root["hosts"]) {
     const runtime::DeploySpec spec = runtime::LoadDeploy(o.file, components::CrestCatalog());
-    setup = components::SetupFromDeploy(spec);
+    setup = studies::SetupFromDeploy(spec);
     duration = spec.duration_s;
   } else {
-    setup = components::SetupFromDesign(o.file);
+    setup = studies::SetupFromDesign(o.file);
   }
   if (o.duration_s > 0.0) duration = o.duration_s;
   const uint64_t samples = static_cast<uint64_t>(std::llround(duration * setup.sample_rate_hz));
-  std::optional<loop::FractionsUpdate> update;
-  if (!o.update.empty()) update = loop::ParseFractionsUpdate(o.update, setup.controller.controller.controller);
-  std::unique_ptr<loop::RecordWriter> record;
-  if (!o.record.empty()) record = std::make_unique<loop::RecordWriter>(o.record, setup.sample_rate_hz);
+  std::optional<studies::FractionsUpdate> update;
+  if (!o.update.empty()) update = studies::ParseFractionsUpdate(o.update, setup.controller.controller.controller);
+  std::unique_ptr<io::RecordWriter> record;
+  if (!o.record.empty()) record = std::make_unique<io::RecordWriter>(o.record, setup.sample_rate_hz);
   double sum_e2 = 0.0, max_u = 0.0;
   uint64_t resets = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto outcome = loop::SimulateLoop(setup, samples, update, o.allow_uncertified, [&](std::span<const loop::LoopSample> block) {
-    for (const loop::LoopSample& s : block) {
+  const auto outcome = studies::SimulateLoop(setup, samples, update, o.allow_uncertified, [&](std::span<const crone::LoopSample> block) {
+    for (const crone::LoopSample& s : block) {
       if (record) record->Write(s);
       sum_e2 += (s.r - s.y) * (s.r - s.y);
       max_u = std::max(max_u, std::abs(s.u));

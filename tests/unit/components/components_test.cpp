@@ -9,8 +9,8 @@
 #include "actuator_output/actuator_device.hpp"
 #include "common/errors.hpp"
 #include "encoder_acquisition/encoder_device.hpp"
-#include "loop/closed_loop.hpp"
-#include "loop/record.hpp"
+#include "studies/in_process_loop.hpp"
+#include "io/record.hpp"
 #include "catalog/catalog.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
@@ -98,17 +98,17 @@ TEST(Components, EveryStepIsAllocationFreeAndTheLoopIsCrestSimulates) {
   EXPECT_TRUE(c["reset_controller"].Finished());
 
   // The identifier's raw record is crest simulate's, row for row.
-  const loop::LoopSetup setup = SetupFromDeploy(c.deploy);
-  std::vector<loop::LoopSample> want;
-  loop::SimulateLoop(setup, kSamples, std::nullopt, false,
-                     [&](std::span<const loop::LoopSample> b) { want.insert(want.end(), b.begin(), b.end()); });
+  const studies::LoopSetup setup = studies::SetupFromDeploy(c.deploy);
+  std::vector<crone::LoopSample> want;
+  studies::SimulateLoop(setup, kSamples, std::nullopt, false,
+                     [&](std::span<const crone::LoopSample> b) { want.insert(want.end(), b.begin(), b.end()); });
   std::ifstream raw(file.substr(0, file.rfind('/')) + "/identifier_raw.csv");
   std::string line;
   std::getline(raw, line);  // header
   size_t rows = 0;
   while (std::getline(raw, line)) {
     const uint64_t k = std::stoull(line.substr(0, line.find(',')));
-    std::string expected = loop::RecordRow(want.at(k), 20000.0);
+    std::string expected = io::RecordRow(want.at(k), 20000.0);
     if (!expected.empty() && expected.back() == '\n') expected.pop_back();
     ASSERT_EQ(line, expected);
     ++rows;
@@ -125,7 +125,7 @@ struct Bench {
 
 class RampEncoder : public EncoderDevice {
  public:
-  void Open(runtime::ComponentContext&, const loop::EncoderParams&) override { Bench::next_k = 0; }
+  void Open(runtime::ComponentContext&, const components::EncoderParams&) override { Bench::next_k = 0; }
   bool Ready() override { return true; }
   void BindTrigger(std::function<void()>) override {}
   bool Read(EncoderSample& out) noexcept override {
@@ -138,7 +138,7 @@ class RampEncoder : public EncoderDevice {
 
 class CapturingDac : public ActuatorDevice {
  public:
-  void Open(runtime::ComponentContext&, const loop::ActuatorParams&) override { Bench::sent_count = 0; }
+  void Open(runtime::ComponentContext&, const components::ActuatorParams&) override { Bench::sent_count = 0; }
   bool Ready() override { return true; }
   bool Write(const DriveSample& d) noexcept override {
     if (Bench::sent_count == Bench::sent.size()) return false;
@@ -161,9 +161,9 @@ TEST(Components, AHardwareDriverPlugsInByName) {
   c["actuator_output"].SafeStop();
   ASSERT_EQ(Bench::sent_count, 1001u);
   // The commands are the controller's answer to the ramp, computed here without any component.
-  loop::ControllerCore controller(loop::LoadControllerParams(kParams + "reset_controller.yaml", 20000.0), 20000.0);
-  loop::ActuatorCore dac(loop::LoadActuatorParams(dir + "/actuator.yaml"), 20000.0);
-  const loop::EncoderCore encoder(loop::LoadEncoderParams(dir + "/encoder.yaml"));
+  components::ControllerCore controller(components::LoadControllerParams(kParams + "reset_controller.yaml", 20000.0), 20000.0);
+  components::ActuatorCore dac(components::LoadActuatorParams(dir + "/actuator.yaml"), 20000.0);
+  const components::EncoderCore encoder(components::LoadEncoderParams(dir + "/encoder.yaml"));
   for (uint64_t k = 0; k < 1000; ++k) {
     messages::Flags<messages::DriveFlag> flags;
     const double want = dac.Command(controller.Step(k, encoder.Position(static_cast<int64_t>(3 * k))).u, &flags);

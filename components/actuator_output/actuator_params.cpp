@@ -1,0 +1,35 @@
+#include "actuator_output/actuator_params.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+#include "common/errors.hpp"
+#include "common/format.hpp"
+#include "io/strict_yaml.hpp"
+
+namespace crest::components {
+
+using io::StrictMap;
+
+ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
+  return io::LoadParamsFile(file, [&](StrictMap& m) {
+    ActuatorParams p;
+    p.device = m.String("device", p.device);
+    p.limit = m.Number("limit", p.limit);
+    io::Require(m, "limit", p.limit > 0.0, "must be positive");
+    p.slew_per_s = m.Number("slew_per_s", p.slew_per_s);
+    io::Require(m, "slew_per_s", p.slew_per_s > 0.0, "must be positive");
+    p.dac_bits = m.Integer("dac_bits", p.dac_bits);
+    io::Require(m, "dac_bits", p.dac_bits >= 0 && p.dac_bits <= 32, "must be in 0..32 (0: no quantisation)");
+    p.dac_range = m.Number("dac_range", p.dac_range);
+    io::Require(m, "dac_range", p.dac_range > 0.0, "must be positive");
+    p.safe_value = m.Number("safe_value", p.safe_value);
+    io::Require(m, "safe_value", std::abs(p.safe_value) <= p.limit, "must be within the limit");
+    p.watchdog_periods = m.Integer("watchdog_periods", p.watchdog_periods);
+    io::Require(m, "watchdog_periods", p.watchdog_periods >= 1, "must be >= 1");
+    return p;
+  });
+}
+
+}  // namespace crest::components

@@ -1,0 +1,23 @@
+#pragma once
+// The actuator output's parameters (components/actuator_output/README.md documents each key),
+// loaded strictly from YAML.
+
+#include <filesystem>
+#include <string>
+
+namespace crest::components {
+
+struct ActuatorParams {
+  std::string device = "sim";   // sim: drive command to the plant emulator over the bus
+  double limit = 10.0;          // |command| <= limit, input units
+  double slew_per_s = 1e9;      // rate limit, input units per second
+  int dac_bits = 16;            // quantisation step 2 dac_range / 2^dac_bits; 0: none
+  double dac_range = 10.0;
+  double safe_value = 0.0;
+  int watchdog_periods = 10;    // realtime: safe value after this many periods without a command
+};
+
+// Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key.
+ActuatorParams LoadActuatorParams(const std::filesystem::path& file);
+
+}  // namespace crest::components

@@ -1,0 +1,190 @@
+#include "crone/identification/estimators.hpp"
+
+#include <cmath>
+#include <memory>
+#include <span>
+#include <unsupported/Eigen/FFT>
+
+#include "common/errors.hpp"
+#include "common/format.hpp"
+#include "crone/sim/harmonics.hpp"
+
+namespace crest::crone {
+
+std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan) {
+  std::vector<PlanLine> lines;
+  if (excitation.sweep()) {
+    // Back-to-back identical sweeps are a periodic excitation of period T_sweep: after the
+    // discarded ones the response is periodic too, and the exact DFT over whole sweeps at the bins
+    // k / T_sweep has no leakage. Each requested frequency goes to its nearest bin.
+    const auto period = static_cast<int64_t>(excitation.sweep_samples());
+    const double fs = static_cast<double>(period) / plan.sweep_duration_s;
+    for (uint32_t i = 0; i < plan.lines; ++i) {
+      const int64_t bin = std::max<int64_t>(1, std::llround(plan.frequency_hz[i] * static_cast<double>(period) / fs));
+      if (!lines.empty() && lines.back().cycles_per_segment == bin) continue;
+      lines.push_back({static_cast<double>(bin) * fs / static_cast<double>(period), period, excitation.sweep_measure_start(),
+                       static_cast<uint64_t>(plan.periods - plan.discard_periods) * static_cast<uint64_t>(period), bin, true});
+    }
+    return lines;
+  }
+  for (int i = 0; i < excitation.lines(); ++i) {
+    lines.push_back({plan.frequency_hz[i], excitation.period_samples(i), excitation.measure_start(i), excitation.measure_samples(i),
+                     excitation.cycles_per_segment(i), excitation.multisine()});
+  }
+  return lines;
+}
+
+std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>& record,
+                                                  const std::vector<PlanLine>& lines) {
+  std::vector<SteppedSinePoint> points;
+  if (record.empty()) return points;
+  const uint64_t first = record.front().k;
+  std::vector<double> n, y;
+  uint64_t window_start = 0, window_samples = 0;  // what n and y hold: lines of a multisine share it
+  for (const PlanLine& line : lines) {
+    if (line.measure_start_k < first || line.measure_start_k + line.measure_samples > first + record.size()) continue;
+    const size_t at = static_cast<size_t>(line.measure_start_k - first);
+    const bool same_window = window_samples == line.measure_samples && window_start == line.measure_start_k && !n.empty();
+    window_start = line.measure_start_k;
+    window_samples = line.measure_samples;
+    if (!same_window) n.resize(line.measure_samples), y.resize(line.measure_samples);
+    for (size_t i = 0; i < n.size() && !same_window; ++i) {
+      const LoopSample& s = record[at + i];
+      if (s.k != line.measure_start_k + i) throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
+      n[i] = s.n;
+      y[i] = s.y;
+    }
+    const int segments = static_cast<int>(line.measure_samples / static_cast<uint64_t>(line.period_samples));
+    const int per_segment = static_cast<int>(line.cycles_per_segment);
+    SteppedSinePoint p;
+    p.frequency_hz = line.frequency_hz;
+    p.n = crone::SineAmplitude(n, segments * per_segment, 1);
+    p.y = crone::SineAmplitude(y, segments * per_segment, 1);
+    p.T = -p.y / p.n;
+    p.S = (p.y + p.n) / p.n;
+    p.L = p.T / p.S;
+    // Coherence from the fundamentals of each measured segment.
+    const size_t segment = static_cast<size_t>(line.period_samples);
+    Complex cross(0.0);
+    double nn = 0.0, yy = 0.0;
+    for (int m = 0; m < segments; ++m) {
+      const Complex nm = crone::SineAmplitude(std::span<const double>(n).subspan(static_cast<size_t>(m) * segment, segment), per_segment, 1);
+      const Complex ym = crone::SineAmplitude(std::span<const double>(y).subspan(static_cast<size_t>(m) * segment, segment), per_segment, 1);
+      cross += ym * std::conj(nm);
+      nn += std::norm(nm);
+      yy += std::norm(ym);
+    }
+    p.coherence = nn > 0.0 && yy > 0.0 ? std::norm(cross) / (nn * yy) : 0.0;
+    for (int h = 0; h < 3 && !line.shared; ++h) {
+      const int harmonic = 3 + 2 * h;
+      // A harmonic at or above Nyquist has no bin of its own.
+      p.y_harmonics[static_cast<size_t>(h)] =
+          harmonic * per_segment * 2 < line.period_samples
+              ? std::abs(crone::SineAmplitude(y, segments * per_segment, harmonic)) / std::abs(p.y)
+              : 0.0;
+    }
+    points.push_back(p);
+  }
+  return points;
+}
+
+std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+                                            double sample_rate_hz, size_t segment_samples) {
+  const Excitation excitation(plan, sample_rate_hz);
+  const uint64_t begin = excitation.sweep_measure_start(), end = excitation.end_k();
+  std::vector<SteppedSinePoint> points;
+  if (record.empty() || begin < record.front().k || end > record.front().k + record.size()) return points;
+  const size_t at = static_cast<size_t>(begin - record.front().k), length = static_cast<size_t>(end - begin);
+  const size_t ns = std::min(segment_samples, length);
+  if (ns < 16) throw InvalidSpec("sweep estimation: a segment of " + std::to_string(ns) + " samples is too short");
+  std::vector<double> window(ns);
+  for (size_t i = 0; i < ns; ++i) window[i] = 0.5 - 0.5 * std::cos(2.0 * crone::kPi * static_cast<double>(i) / static_cast<double>(ns));
+  const size_t bins = ns / 2 + 1;
+  std::vector<double> snn(bins, 0.0), syy(bins, 0.0);
+  std::vector<Complex> syn(bins, Complex(0.0)), ssn(bins, Complex(0.0));
+  Eigen::FFT<double> fft;
+  std::vector<double> xn(ns), xy(ns), xs(ns);
+  std::vector<Complex> fn, fy, fsum;
+  for (size_t start = 0; start + ns <= length; start += ns / 2) {
+    for (size_t i = 0; i < ns; ++i) {
+      const LoopSample& s = record[at + start + i];
+      if (s.k != begin + start + i) throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
+      xn[i] = s.n * window[i];
+      xy[i] = s.y * window[i];
+      xs[i] = (s.y + s.n) * window[i];
+    }
+    fft.fwd(fn, xn);
+    fft.fwd(fy, xy);
+    fft.fwd(fsum, xs);
+    for (size_t b = 0; b < bins; ++b) {
+      snn[b] += std::norm(fn[b]);
+      syy[b] += std::norm(fy[b]);
+      syn[b] += fy[b] * std::conj(fn[b]);
+      ssn[b] += fsum[b] * std::conj(fn[b]);
+    }
+  }
+  for (uint32_t i = 0; i < plan.lines; ++i) {
+    const size_t b = static_cast<size_t>(std::llround(plan.frequency_hz[i] * static_cast<double>(ns) / sample_rate_hz));
+    if (b == 0 || b >= bins || !(snn[b] > 0.0)) continue;
+    SteppedSinePoint p;
+    p.frequency_hz = static_cast<double>(b) * sample_rate_hz / static_cast<double>(ns);
+    const Complex h = syn[b] / snn[b];
+    p.T = -h;
+    // S from y + n itself: where the loop rejects well, 1 + H would be the difference of two
+    // nearly equal numbers and keep only their leakage error.
+    p.S = ssn[b] / snn[b];
+    p.L = p.T / p.S;
+    p.n = Complex(std::sqrt(snn[b]), 0.0);
+    p.y = h * p.n;
+    p.coherence = syy[b] > 0.0 ? std::norm(syn[b]) / (snn[b] * syy[b]) : 0.0;
+    points.push_back(p);
+  }
+  return points;
+}
+
+std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+                                           double sample_rate_hz, bool welch) {
+  const Excitation excitation(plan, sample_rate_hz);
+  if (!excitation.sweep() || !welch) return EstimateSteppedSine(record, PlanLines(excitation, plan));
+  const size_t measured = static_cast<size_t>(excitation.end_k() - excitation.sweep_measure_start());
+  const size_t four_periods = static_cast<size_t>(std::llround(4.0 * sample_rate_hz / plan.sweep_start_hz));
+  return EstimateSweep(record, plan, sample_rate_hz, std::min(four_periods, std::max<size_t>(16, measured / 4)));
+}
+
+std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points) {
+  if (!(f_min_hz > 0.0) || !std::isfinite(f_min_hz)) throw InvalidSpec("--f-min-hz " + FormatNumber(f_min_hz) + ": must be positive");
+  if (!(f_max_hz > f_min_hz) || !std::isfinite(f_max_hz)) {
+    throw InvalidSpec("--f-max-hz " + FormatNumber(f_max_hz) + ": must be above --f-min-hz " + FormatNumber(f_min_hz));
+  }
+  if (points < 2) throw InvalidSpec("--points " + std::to_string(points) + ": at least 2");
+  std::vector<double> f(static_cast<size_t>(points));
+  for (int i = 0; i < points; ++i) f[static_cast<size_t>(i)] = f_min_hz * std::pow(f_max_hz / f_min_hz, i / (points - 1.0));
+  return f;
+}
+
+LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points) {
+  LoopMargins m;
+  double max_s = 0.0;
+  for (const auto& p : points) max_s = std::max(max_s, std::abs(p.S));
+  m.modulus_margin = max_s > 0.0 ? 1.0 / max_s : 0.0;
+  for (size_t i = 1; i < points.size(); ++i) {
+    const double a = std::abs(points[i - 1].L), b = std::abs(points[i].L);
+    if (!(a >= 1.0 && b < 1.0)) continue;
+    // Linear in log |L| against log f between the two points; the phase likewise.
+    const double s = std::log(a) / (std::log(a) - std::log(b));
+    const double f0 = points[i - 1].frequency_hz, f1 = points[i].frequency_hz;
+    m.crossover_hz = f0 * std::pow(f1 / f0, s);
+    double phase0 = std::arg(points[i - 1].L), phase1 = std::arg(points[i].L);
+    if (phase1 - phase0 > crone::kPi) phase1 -= 2.0 * crone::kPi;
+    if (phase0 - phase1 > crone::kPi) phase1 += 2.0 * crone::kPi;
+    double phase = phase0 + s * (phase1 - phase0);
+    while (phase > 0.0) phase -= 2.0 * crone::kPi;
+    while (phase <= -2.0 * crone::kPi) phase += 2.0 * crone::kPi;
+    m.phase_margin_deg = crone::RadToDeg(phase) + 180.0;
+    break;
+  }
+  return m;
+}
+
+
+}  // namespace crest::crone

@@ -1,0 +1,81 @@
+#pragma once
+// Stepped-sine identification of the loop from its recorded signals, as the paper measures it
+// (its identification diagram): the excitation n is added at the sensor, so on each line's
+// fundamental
+//   T = -Y / N      (from -n to y)
+//   S = (Y + N) / N (from n to y + n)
+//   L = T / S
+// with N and Y the exact DFT bins of n and y over the line's whole measurement periods. For a reset
+// loop this is its describing function, and the odd harmonics of y (relative to its fundamental)
+// say how far from linear it is.
+//
+// The estimators read a record (crone::LoopSample, in order of k) and the plan that excited it; no
+// I/O.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "crone/core/types.hpp"
+#include "crone/identification/excitation.hpp"
+#include "crone/sim/loop_sample.hpp"
+
+namespace crest::crone {
+
+// One line of an identification plan, as the identifier wrote it (identifier_raw_plan.json).
+// Each line is estimated over whole segments: stepped sine, one period of the line (one cycle per
+// segment); multisine, one period of the multisine (k_i cycles of line i per segment).
+struct PlanLine {
+  double frequency_hz = 0.0;
+  int64_t period_samples = 0;     // samples per segment
+  uint64_t measure_start_k = 0;
+  uint64_t measure_samples = 0;   // whole segments
+  int64_t cycles_per_segment = 1;
+  bool shared = false;  // other lines play at the same time (multisine, sweep): no harmonics of its own
+};
+// The same lines from the plan itself.
+std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan);
+
+struct SteppedSinePoint {
+  double frequency_hz = 0.0;
+  crone::Complex n, y;                 // fundamentals (sine convention of crone::SineAmplitude)
+  crone::Complex S, T, L;
+  std::array<double, 3> y_harmonics{};  // |Y_h| / |Y_1| for h = 3, 5, 7 (stepped sine only: a multisine's harmonics land on other lines)
+  // Coherence of y with n over the measured periods, |sum Y_m N_m*|^2 / (sum |N_m|^2 sum |Y_m|^2)
+  // with Y_m, N_m the fundamentals of period m: 1 when every period says the same (steady state,
+  // no noise), lower with noise or a transient still dying out.
+  double coherence = 0.0;
+};
+
+// The lines whose whole measurement lies inside the record (samples in order of k, any start);
+// lines cut by the end of the run are left out.
+std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>& record,
+                                                  const std::vector<PlanLine>& lines);
+
+// A swept sine, estimated the way the paper's analyser does: H1 = S_yn / S_nn from Welch-averaged
+// auto and cross spectra of n and y over the measured sweeps (Hann window, half-overlapping
+// segments of segment_samples), T = -H1, S = S_(y+n)n / S_nn, L = T/S, coherence |S_yn|^2 / (S_nn S_yy), at
+// the FFT bin nearest each of the plan's frequencies (reported at that bin's frequency).
+std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+                                            double sample_rate_hz, size_t segment_samples);
+// Every point of a plan from its record by exact DFT on whole segments: a stepped sine's periods,
+// a multisine's periods, or whole sweeps (back-to-back sweeps are periodic: bins k / T_sweep, no
+// leakage). With welch, a sweep is estimated by EstimateSweep instead (segments of 4 periods of
+// the lowest frequency, at most a quarter of the measurement), as a spectrum analyser would.
+std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+                                           double sample_rate_hz, bool welch = false);
+
+// f_min .. f_max with `points` frequencies evenly spaced in log f. Throws InvalidSpec naming the
+// option for f_min <= 0, f_max <= f_min, or points < 2.
+std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points);
+
+// Crossover (where |L| crosses 1, interpolated in log f), phase margin there and modulus margin
+// (min |1 + L| = 1 / max |S|) of measured points in order of frequency. No crossover: nullopt.
+struct LoopMargins {
+  std::optional<double> crossover_hz, phase_margin_deg;
+  double modulus_margin = 0.0;
+};
+LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points);
+
+}  // namespace crest::crone

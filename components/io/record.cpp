@@ -1,0 +1,59 @@
+#include "io/record.hpp"
+
+#include <cinttypes>
+#include <fstream>
+#include <sstream>
+
+#include "common/errors.hpp"
+
+namespace crest::io {
+
+std::string RecordHeader() { return "k,t_s,r_m,y_m,n_m,e_m,u,reset\n"; }
+
+std::string RecordRow(const LoopSample& s, double sample_rate_hz) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d\n", s.k,
+                static_cast<double>(s.k) / sample_rate_hz, s.r, s.y, s.n, s.e, s.u, s.reset ? 1 : 0);
+  return buf;
+}
+
+RecordWriter::RecordWriter(const std::filesystem::path& path, double sample_rate_hz)
+    : sample_rate_hz_(sample_rate_hz) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  file_ = std::fopen(path.c_str(), "w");
+  if (!file_) throw InvalidSpec(path.string() + ": cannot create the record file");
+  std::fputs(RecordHeader().c_str(), file_);
+}
+
+RecordWriter::~RecordWriter() {
+  if (file_) std::fclose(file_);
+}
+
+void RecordWriter::Write(const LoopSample& s) {
+  std::fputs(RecordRow(s, sample_rate_hz_).c_str(), file_);
+  ++rows_;
+}
+
+void RecordWriter::Flush() { std::fflush(file_); }
+
+std::vector<LoopSample> ReadRecord(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InvalidSpec(path.string() + ": cannot be read");
+  std::string line;
+  std::getline(in, line);
+  if (line + "\n" != RecordHeader()) throw InvalidSpec(path.string() + ": not a crest loop record (header '" + line + "')");
+  std::vector<LoopSample> out;
+  while (std::getline(in, line)) {
+    LoopSample s;
+    double t = 0.0;
+    int reset = 0;
+    if (std::sscanf(line.c_str(), "%" SCNu64 ",%lf,%lf,%lf,%lf,%lf,%lf,%d", &s.k, &t, &s.r, &s.y, &s.n, &s.e, &s.u, &reset) != 8) {
+      throw InvalidSpec(path.string() + ": malformed row '" + line + "'");
+    }
+    s.reset = reset != 0;
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace crest::io

@@ -1,0 +1,47 @@
+#pragma once
+// Identification of a whole loop in this process, and the loops it is compared against: the
+// discrete linear loop of a setup and the describing-function prediction of a controller file.
+
+#include <filesystem>
+#include <functional>
+#include <vector>
+
+#include "crone/identification/estimators.hpp"
+#include "io/controller_file.hpp"
+#include "studies/in_process_loop.hpp"
+
+namespace crest::studies {
+
+using crone::PlanLine;
+using crone::SteppedSinePoint;
+
+// Throws InvalidSpec naming the file and the key.
+std::vector<PlanLine> ReadPlan(const std::filesystem::path& file);
+
+// The loop of a setup as a linear discrete system, L(z) = C(z) P(z) at z = exp(j omega T): the
+// controller's crone::LinearResponse, the emulator's plant discretisation with its delay
+// (DiscretePlant::FrequencyResponse) and the encoder's scale and direction; the quantisation of
+// encoder and DAC, the actuator's limits and the resets are left out. For p = 1 with a fine encoder
+// and no DAC quantisation this is exactly the loop crest simulates (S = 1/(1+L), T = L/(1+L)).
+std::function<crone::Complex(double omega_rad_s)> DiscreteLinearLoop(const LoopSetup& setup);
+
+// A stepped-sine identification run in this process: the loop of setup (as crest simulate runs
+// it) with the excitation of params, every line estimated.
+struct Identification {
+  messages::ExcitationPlan plan{};
+  std::vector<PlanLine> lines;
+  std::vector<SteppedSinePoint> points;
+  uint64_t samples = 0;       // the run, from sample 0 to the end of the last line
+  double excitation_s = 0.0;  // from the first line's start to the last line's end
+};
+// Throws InvalidSpec for a plan the controller cannot synthesise (a line at or above Nyquist).
+// progress, when given, gets the fraction of the run simulated, now and then.
+Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch = false,
+                                 const std::function<void(double)>& progress = {});
+
+// The loop a controller file predicts, continuous, with the plant's delay: L(j w) = Sigma_nr(j w)
+// N_r(w) P(j w), N_r the describing function of its reset part. Throws InvalidSpec when the file
+// carries no certification basis (no plant to predict with).
+std::function<crone::Complex(double omega_rad_s)> PredictedLoop(const io::ControllerFile& file);
+
+}  // namespace crest::studies

@@ -1,0 +1,252 @@
+// The I/O-free cores of the five components: each against a hand calculation, the live update
+// against the controller element updated directly, and every Step free of allocation.
+#include "studies/in_process_loop.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <fstream>
+
+#include "common/errors.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/run_command.hpp"
+
+namespace crest::components {
+
+using crone::Excitation;
+using crone::LoopSample;
+
+namespace {
+
+constexpr double kFs = 20000.0;
+
+const ControllerParams& TableIController() {
+  static const ControllerParams p = LoadControllerParams(CREST_SOURCE_DIR "/deploy/params/reset_controller.yaml", kFs);
+  return p;
+}
+
+TEST(EncoderCore, CountsToMetresWithResolutionOffsetAndDirection) {
+  EncoderParams p;
+  p.resolution_m = 1e-8;
+  EXPECT_EQ(EncoderCore(p).Position(123), 123 * 1e-8);
+  p.offset_m = 5e-7;
+  p.direction = -1;
+  EXPECT_DOUBLE_EQ(EncoderCore(p).Position(123), -123e-8 - 5e-7);
+}
+
+TEST(EmulatorCore, CountsAreTheFloorOfPositionOverResolution) {
+  EmulatorParams p;
+  p.plant = crone::Zpk(1.0, {}, {crone::Complex(0.0, 0.0)});  // an integrator: y = sum of u T
+  p.encoder_resolution_m = 1e-8;
+  EmulatorCore e(p, kFs);
+  EXPECT_EQ(e.Counts(), 0);
+  // u = 2.5e-4 per sample: y_k = k * 2.5e-4 / 20000 = k * 1.25e-8 m.
+  for (int k = 1; k <= 8; ++k) {
+    e.Step(2.5e-4);
+    EXPECT_EQ(e.Counts(), static_cast<int64_t>(std::floor(k * 1.25 + 1e-12))) << "k = " << k;
+  }
+  // Negative positions round down too (floor, not truncation).
+  EmulatorCore n(p, kFs);
+  n.Step(-2.5e-4);
+  EXPECT_EQ(n.Counts(), -2);
+}
+
+TEST(EmulatorCore, DisturbanceAndNoiseFollowTheirParameters) {
+  EmulatorParams p;
+  p.plant = crone::Zpk(1.0, {}, {crone::Complex(0.0, 0.0)});
+  p.disturbance.bias = 1.0;  // a constant force: the integrator ramps at 1 m/s
+  EmulatorCore e(p, kFs);
+  for (int k = 0; k < 20000; ++k) e.Step(0.0);
+  EXPECT_NEAR(e.Position(), 1.0, 1e-12);
+  p.disturbance.bias = 0.0;
+  p.sensor_noise_m = 1e-7;
+  EmulatorCore noisy(p, kFs);
+  double sum2 = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    sum2 += std::pow(static_cast<double>(noisy.Counts()) * 1e-8, 2);
+    noisy.Step(0.0);
+  }
+  EXPECT_NEAR(std::sqrt(sum2 / 20000), 1e-7, 0.05e-7);  // quantised white noise of 100 nm rms
+}
+
+TEST(ActuatorCore, SaturatesSlewsAndQuantises) {
+  ActuatorParams p;
+  p.limit = 1.0;
+  p.slew_per_s = 2000.0;  // 0.1 per sample at 20 kHz
+  p.dac_bits = 8;
+  p.dac_range = 1.28;     // step 0.01
+  ActuatorCore a(p, kFs);
+  messages::Flags<messages::DriveFlag> flags;
+  EXPECT_DOUBLE_EQ(a.Command(0.05, &flags), 0.05);
+  EXPECT_EQ(flags, messages::DriveFlag::kValid);
+  EXPECT_DOUBLE_EQ(a.Command(5.0, &flags), 0.15);  // slew from 0.05 by 0.1
+  EXPECT_EQ(flags, messages::DriveFlag::kValid | messages::DriveFlag::kSaturated | messages::DriveFlag::kSlewLimited);
+  for (int i = 0; i < 20; ++i) a.Command(5.0, &flags);
+  EXPECT_DOUBLE_EQ(a.Command(5.0, &flags), 1.0);  // at the limit
+  EXPECT_EQ(flags, messages::DriveFlag::kValid | messages::DriveFlag::kSaturated);
+  ActuatorCore q(ActuatorParams{.limit = 10.0, .slew_per_s = 1e12, .dac_bits = 8, .dac_range = 1.28}, kFs);
+  EXPECT_DOUBLE_EQ(q.Command(0.123, &flags), 0.12);
+  EXPECT_DOUBLE_EQ(q.Command(-0.125, &flags), -0.13);  // halves away from zero
+  EXPECT_DOUBLE_EQ(q.Command(7.0, &flags), 1.28);      // the DAC's own range
+  EXPECT_DOUBLE_EQ(q.Safe(), 0.0);
+}
+
+TEST(Excitation, TablesHoldExactlyTheValuesOfTheFormula) {
+  messages::ExcitationPlan plan{};
+  plan.kind = messages::PlanKind::kSteppedSine;
+  plan.start_k = 7;
+  plan.amplitude_m = 1e-7;
+  plan.lines = 3;
+  plan.settle_cycles = 1;
+  plan.measure_cycles = 2;
+  const double periods[] = {40.0, 1000.0, 80000.0};  // the last is longer than a table holds
+  for (int i = 0; i < 3; ++i) {
+    plan.frequency_hz[i] = kFs / periods[i];
+    plan.amplitude_scale[i] = 1.0 + i;
+    plan.phase_rad[i] = 0.1 * i;
+  }
+  const Excitation x(plan, kFs);
+  ASSERT_EQ(x.lines(), 3);
+  EXPECT_EQ(x.end_k(), 7u + 3 * (40 + 1000 + 80000));
+  EXPECT_EQ(x.At(6), 0.0);
+  EXPECT_EQ(x.At(x.end_k()), 0.0);
+  for (uint64_t k = 7; k < x.end_k(); k += 13) {
+    int i = 0;
+    uint64_t start = 7;
+    while (i < 2 && k >= start + 3 * static_cast<uint64_t>(periods[i])) start += 3 * static_cast<uint64_t>(periods[i++]);
+    const int64_t m = static_cast<int64_t>(k - start) % static_cast<int64_t>(periods[i]);
+    const double want = plan.amplitude_m * plan.amplitude_scale[i] *
+                        std::sin(crone::kTwoPi * static_cast<double>(m) / periods[i] + plan.phase_rad[i]);
+    ASSERT_EQ(x.At(k), want) << "k = " << k;
+  }
+  plan.frequency_hz[0] = 333.0;  // 60.06 samples per period
+  EXPECT_THROW(Excitation(plan, kFs), InvalidSpec);
+}
+
+TEST(Excitation, SteppedSinePlanSnapsToWholeSamplePeriods) {
+  IdentifierParams p;
+  p.frequencies_hz = {333.0, 1000.0};
+  const messages::ExcitationPlan plan = SteppedSinePlan(p, kFs, 4);
+  EXPECT_EQ(plan.lines, 2u);
+  EXPECT_DOUBLE_EQ(plan.frequency_hz[0], kFs / 60.0);
+  EXPECT_DOUBLE_EQ(plan.frequency_hz[1], 1000.0);
+  EXPECT_EQ(plan.start_k, static_cast<uint64_t>(std::llround(p.start_s * kFs)));
+}
+
+TEST(Reference, EachKind) {
+  ReferenceParams r;
+  r.kind = ReferenceKind::kStep;
+  r.amplitude_m = 1e-6;
+  r.at_s = 0.001;
+  EXPECT_EQ(Reference(r, kFs).At(19), 0.0);
+  EXPECT_EQ(Reference(r, kFs).At(20), 1e-6);
+  r.kind = ReferenceKind::kSine;
+  r.frequency_hz = 10.0;
+  r.duration_s = 0.2;
+  EXPECT_DOUBLE_EQ(Reference(r, kFs).At(500), 1e-6);  // a quarter period
+  EXPECT_EQ(Reference(r, kFs).At(4000), 0.0);         // after duration_s
+  r.kind = ReferenceKind::kConstant;
+  r.position_m = 3e-6;
+  EXPECT_EQ(Reference(r, kFs).At(1000000), 3e-6);
+}
+
+// A sine of a whole number of samples per period is tabulated, any other computed directly: both
+// are amplitude * sin(2 pi f k / fs) to rounding, in every period.
+TEST(Reference, SineTableAndDirectFormAgree) {
+  ReferenceParams r;
+  r.kind = ReferenceKind::kSine;
+  r.amplitude_m = 2e-6;
+  for (const double f : {10.0, 400.0, 7.3, 0.25}) {  // periods 2000, 50 samples; 7.3 Hz not whole; 0.25 Hz > 65536
+    r.frequency_hz = f;
+    const Reference ref(r, kFs);
+    double worst = 0.0;  // in units of the rounding the direct form itself carries
+    for (uint64_t k = 0; k < 300000; k += 7) {
+      const double arg = 2.0 * std::numbers::pi * f * static_cast<double>(k) / kFs;
+      // The direct form's argument is rounded to an ulp of arg (the table's is exact modulo the
+      // period), so the two may differ by about amplitude * arg * 2^-52.
+      const double tolerance = r.amplitude_m * 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + arg);
+      worst = std::max(worst, std::abs(ref.At(k) - r.amplitude_m * std::sin(arg)) / tolerance);
+    }
+    EXPECT_LT(worst, 1.0) << f << " Hz";
+  }
+}
+
+TEST(ControllerCore, ALiveUpdateTakesEffectAtItsSampleAndKeepsEveryState) {
+  const ControllerParams& p = TableIController();
+  ControllerCore core(p, kFs);
+  crone::DiscreteResetController direct(p.controller.controller);
+  const crone::DiscreteController next = crone::WithResetFractions(p.controller.controller, 0.5, 0.25);
+  ASSERT_TRUE(core.Schedule(next, 300));
+  EXPECT_FALSE(core.Schedule(next, 400)) << "a second update while one is pending";
+  for (uint64_t k = 0; k < 1000; ++k) {
+    const double y = 1e-8 * std::floor(20.0 * std::sin(0.01 * static_cast<double>(k)));
+    if (k == 300) {
+      ASSERT_TRUE(direct.UpdateReset(next.reset));
+    }
+    const LoopSample s = core.Step(k, y);
+    ASSERT_EQ(s.u, direct.Step(s.e)) << "k = " << k;
+    ASSERT_EQ(s.reset, direct.reset_fired());
+  }
+  EXPECT_EQ(core.TakeApplied(), std::optional<uint64_t>(300));
+  EXPECT_EQ(core.TakeApplied(), std::nullopt);
+  EXPECT_EQ(core.current().p, 0.25);
+}
+
+TEST(ControllerCore, AnUpdateOfAnotherStructureIsRefused) {
+  const ControllerParams& p = TableIController();
+  ControllerCore core(p, kFs);
+  crone::DiscreteController other = p.controller.controller;
+  other.nonreset.sections.pop_back();
+  EXPECT_THROW(core.Schedule(other, 10), InvalidSpec);
+  EXPECT_TRUE(core.Schedule(p.controller.controller, 10)) << "the refused one left nothing pending";
+}
+
+TEST(Cores, EveryStepIsAllocationFree) {
+  const ControllerParams& p = TableIController();
+  ControllerCore controller(p, kFs);
+  IdentifierParams ip;
+  ip.start_s = 0.0;
+  ASSERT_TRUE(controller.SetExcitation(SteppedSinePlan(ip, kFs, 1)));
+  ASSERT_TRUE(controller.Schedule(crone::WithResetFractions(p.controller.controller, 0.5, 0.75), 50));
+  EmulatorParams ep = LoadEmulatorParams(CREST_SOURCE_DIR "/deploy/params/plant_emulator.yaml");
+  ep.sensor_noise_m = 1e-9;
+  ep.disturbance.amplitude = 0.01;
+  ep.disturbance.frequency_hz = 3.0;
+  EmulatorCore emulator(ep, kFs);
+  const EncoderCore encoder(LoadEncoderParams(CREST_SOURCE_DIR "/deploy/params/encoder_acquisition.yaml"));
+  ActuatorCore actuator(LoadActuatorParams(CREST_SOURCE_DIR "/deploy/params/actuator_output.yaml"), kFs);
+  test::AllocationScope scope;
+  for (uint64_t k = 0; k < 5000; ++k) {
+    const LoopSample s = controller.Step(k, encoder.Position(emulator.Counts()));
+    messages::Flags<messages::DriveFlag> flags;
+    emulator.Step(actuator.Command(s.u, &flags));
+  }
+  EXPECT_EQ(scope.allocations(), 0u) << "the excitation swap, the controller swap and every step";
+  EXPECT_TRUE(controller.TakeApplied().has_value());
+}
+
+void Write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+TEST(Params, UnknownKeysAndBadValuesNameTheFileAndKey) {
+  const std::string dir = test::TempDir("loop_params");
+  Write(dir + "/actuator.yaml", "device: sim\nlimit: 10\nslew: 5\n");
+  try {
+    LoadActuatorParams(dir + "/actuator.yaml");
+    FAIL() << "unknown key accepted";
+  } catch (const InvalidSpec& e) {
+    EXPECT_NE(std::string(e.what()).find("actuator.yaml"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("slew"), std::string::npos) << e.what();
+  }
+  Write(dir + "/encoder.yaml", "resolution_m: -1e-8\n");
+  EXPECT_THROW(LoadEncoderParams(dir + "/encoder.yaml"), InvalidSpec);
+  Write(dir + "/encoder.yaml", "direction: 2\n");
+  EXPECT_THROW(LoadEncoderParams(dir + "/encoder.yaml"), InvalidSpec);
+  Write(dir + "/identifier.yaml", "frequencies_hz: [10, .nan]\n");
+  EXPECT_THROW(LoadIdentifierParams(dir + "/identifier.yaml"), InvalidSpec);
+  EXPECT_THROW(LoadEmulatorParams(dir + "/missing.yaml"), InvalidSpec);
+}
+
+}  // namespace
+}  // namespace crest::components
