@@ -49,10 +49,10 @@ endforeach()
 crest_add_library(NAME catalog SOURCES catalog/catalog.cpp HEADERS catalog/catalog.hpp ${ports_headers}
   DEPS crest::runtime)
 crest_add_library(NAME components
-  SOURCES registry/registry.cpp
-  HEADERS registry/registry.hpp
+  SOURCES registry/registry.cpp registry/launch.cpp
+  HEADERS registry/registry.hpp registry/launch.hpp
   DEPS crest::component_plant_emulator crest::component_encoder_acquisition crest::component_reset_controller
-       crest::component_actuator_output crest::component_frequency_identifier crest::catalog)
+       crest::component_actuator_output crest::component_frequency_identifier crest::catalog crest::studies)
 # crest-<component>: one component's process, linked with that component alone.
 foreach(component ${CREST_COMPONENTS})
   string(REPLACE "_" "-" exe ${component})

@@ -53,7 +53,7 @@ crest_add_test(studies_test
   SOURCES unit/studies/identification_test.cpp unit/studies/identify_test.cpp unit/studies/study_test.cpp
           unit/studies/feedforward_test.cpp
   LIBS crest::studies)
-crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp LIBS crest::runtime crest::catalog)
+crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp unit/runtime/supervisor_test.cpp LIBS crest::runtime crest::catalog)
 crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components crest::studies)
 crest_add_test(consistency_test
   SOURCES consistency/df_vs_simulation_test.cpp

@@ -1,7 +1,30 @@
 #!/usr/bin/env bash
-# The whole test suite: installs what is missing, builds, runs every test with ctest.
+# The whole test suite: installs what is missing, builds, and runs
+#   1. the runtime, transport and component tests under ThreadSanitizer (build-tsan/), then
+#   2. every test with ctest (build/).
+# CREST_SKIP_TSAN=1 skips step 1 (a quicker local run); CI runs both.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
+
+if [[ ${CREST_SKIP_TSAN:-0} != 1 ]]; then
+  tsan_dir=${CREST_TSAN_BUILD_DIR:-build-tsan}
+  tsan_tests=(runtime_test transport_test components_test)
+  if [[ ! -f $tsan_dir/build.ninja ]]; then
+    cmake -S . -B "$tsan_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCREST_SANITIZE=thread \
+      -DCREST_BUILD_BENCHMARKS=OFF > /dev/null
+  fi
+  cmake --build "$tsan_dir" -j "$(nproc)" --target "${tsan_tests[@]}"
+  # The DDS vendors' Debian libraries are not instrumented: ignore_noninstrumented_modules keeps
+  # TSan from reporting their internal memory traffic (it still sees their locks), so every report
+  # left is about crest's own code. Any report fails the run (exit code 66).
+  export TSAN_OPTIONS="halt_on_error=1 exitcode=66 second_deadlock_stack=1 ignore_noninstrumented_modules=1"
+  for t in "${tsan_tests[@]}"; do
+    echo "crest: ThreadSanitizer: $t"
+    "$tsan_dir/tests/$t" --gtest_brief=1
+  done
+  unset TSAN_OPTIONS
+fi
+
 cd "${CREST_BUILD_DIR:-build}"
 ctest -j "$(nproc)" --output-on-failure "$@"

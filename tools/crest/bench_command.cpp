@@ -25,6 +25,7 @@
 
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
+#include "runtime/supervisor.hpp"
 #include "transport/bus.hpp"
 
 namespace crest::cli {
@@ -143,13 +144,19 @@ int RunEcho(const EchoOptions& o) {
 }
 
 // Starts `crest bench echo ...` and returns its pid.
-pid_t StartEcho(const std::vector<std::string>& args) { return SpawnSelf(args); }
+// `crest bench echo ...` as a child of its own; the echo stops (SIGTERM) when this goes out of scope.
+class Echo {
+ public:
+  explicit Echo(const std::vector<std::string>& args) {
+    std::vector<std::string> argv{runtime::SelfExecutable().string()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    child_.Start("echo", argv);
+  }
+  ~Echo() { child_.StopAll(std::chrono::seconds(5)); }
 
-void StopEcho(pid_t pid) {
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
-}
+ private:
+  runtime::ProcessSupervisor child_;
+};
 
 int FreeUdpPort() {
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
@@ -166,7 +173,7 @@ int FreeUdpPort() {
 template <typename T>
 Stats PingUdp(const BenchOptions& o) {
   const int port = FreeUdpPort();
-  const pid_t echo = StartEcho({"bench", "echo", "--backend", "udp", "--udp-port", std::to_string(port)});
+  const Echo echo({"bench", "echo", "--backend", "udp", "--udp-port", std::to_string(port)});
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in to{};
   to.sin_family = AF_INET;
@@ -195,13 +202,12 @@ Stats PingUdp(const BenchOptions& o) {
     if (i >= o.warmup) hops.push_back(us / 2.0);
   }
   close(fd);
-  StopEcho(echo);
   return Summarize(hops, lost);
 }
 
 template <typename T>
 Stats PingBus(const BenchOptions& o, const std::string& local, const std::string& remote, int domain) {
-  const pid_t echo = StartEcho({"bench", "echo", "--backend", remote, "--payload", o.payload, "--domain",
+  const Echo echo({"bench", "echo", "--backend", remote, "--payload", o.payload, "--domain",
                                 std::to_string(domain), o.shared_memory ? "--shm" : "--no-shm", "--qos", o.qos});
   auto bus = tr::Bus::Create(BenchBus(local, domain, o.shared_memory, o.qos));
   auto ping = bus->CreatePublisher<T>("bench_ping");
@@ -210,8 +216,7 @@ Stats PingBus(const BenchOptions& o, const std::string& local, const std::string
   while (Clock::now() < until && (ping.matched_readers() == 0 || pong.matched_writers() == 0))
     std::this_thread::sleep_for(10ms);
   if (ping.matched_readers() == 0 || pong.matched_writers() == 0) {
-    StopEcho(echo);
-    throw std::runtime_error("bench: the " + remote + " echo never matched the " + local + " side");
+      throw std::runtime_error("bench: the " + remote + " echo never matched the " + local + " side");
   }
   std::this_thread::sleep_for(200ms);  // let discovery settle on both ends
   // The pong is timestamped on arrival in the receive thread; the main thread only paces.
@@ -248,8 +253,7 @@ Stats PingBus(const BenchOptions& o, const std::string& local, const std::string
       if (++lost_in_a_row == 20) {
         lock.unlock();
         pong.SetDataCallback({});
-        StopEcho(echo);
-        throw std::runtime_error("bench: " + local + " -> " + remote + " lost 20 round trips in a row after " +
+              throw std::runtime_error("bench: " + local + " -> " + remote + " lost 20 round trips in a row after " +
                                  std::to_string(i) + "; the echo stopped answering");
       }
       continue;
@@ -259,7 +263,6 @@ Stats PingBus(const BenchOptions& o, const std::string& local, const std::string
     if (i >= o.warmup) hops.push_back(us / 2.0);
   }
   pong.SetDataCallback({});
-  StopEcho(echo);
   return Summarize(hops, lost);
 }
 

@@ -19,6 +19,7 @@
 #include "studies/in_process_loop.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
+#include "runtime/supervisor.hpp"
 
 namespace crest::cli {
 namespace {
@@ -51,7 +52,7 @@ nlohmann::json LaunchOnce(const std::string& deploy, const std::string& bus, int
   char dir[] = "/tmp/crest-bench-XXXXXX";
   if (!mkdtemp(dir)) throw std::runtime_error("cannot create a run folder in /tmp");
   std::string out;
-  const int status = RunSelf({"launch", deploy, "--bus", bus, "--domain", std::to_string(domain), "--run-dir", dir, "--json"}, &out);
+  const int status = runtime::RunCapture({runtime::SelfExecutable().string(), "launch", deploy, "--bus", bus, "--domain", std::to_string(domain), "--run-dir", dir, "--json"}, &out);
   std::filesystem::remove_all(dir);
   nlohmann::json j = nlohmann::json::parse(out, nullptr, false);
   if (status != 0 || !j.is_object() || !j.value("ok", false)) {

@@ -35,6 +35,7 @@
 #include "io/record.hpp"
 #include "studies/study.hpp"
 #include "plot/plot.hpp"
+#include "registry/launch.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
 
@@ -139,7 +140,7 @@ class Runner {
     for (const auto& [kind, file] : params) overrides += (overrides.empty() ? "" : ",") + kind + "=" + fs::absolute(file).string();
     const fs::path record = dir / "loop.csv";
     if (distributed()) {
-      LaunchRequest r;
+      components::LaunchArgs r;
       r.deploy = o_.deploy;
       r.params = overrides;
       r.duration_s = static_cast<double>(samples) / spec_.sample_rate_hz;
@@ -148,8 +149,7 @@ class Runner {
       r.bus = o_.bus;
       r.domain = o_.domain;
       r.allow_uncertified = o_.allow_uncertified;
-      r.progress = isatty(2) && !o_.json;
-      LaunchAndWait(r);
+      components::LaunchAndWait(r, isatty(2) && !o_.json);
       return io::ReadRecord(record);
     }
     runtime::DeploySpec spec = spec_;

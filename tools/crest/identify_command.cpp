@@ -26,6 +26,7 @@
 #include "studies/identification.hpp"
 #include "io/record.hpp"
 #include "plot/plot.hpp"
+#include "registry/launch.hpp"
 #include "registry/registry.hpp"
 #include "studies/in_process_loop.hpp"
 #include "runtime/deploy.hpp"
@@ -95,7 +96,7 @@ std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& 
                                                         const components::IdentifierParams& p, uint64_t samples, const fs::path& out) {
   const fs::path params = fs::absolute(out / "identifier.yaml");
   io::WriteFileAtomically(params, components::IdentifierParamsYaml(p));
-  LaunchRequest run;
+  components::LaunchArgs run;
   run.deploy = o.file;
   run.params = "frequency_identifier=" + params.string();
   run.duration_s = static_cast<double>(samples) / spec.sample_rate_hz;
@@ -103,8 +104,7 @@ std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyOptions& 
   run.record = out / "loop.csv";
   run.bus = o.bus;
   run.domain = o.domain;
-  run.progress = isatty(2) && !o.json;
-  LaunchAndWait(run);
+  components::LaunchAndWait(run, isatty(2) && !o.json);
   // The component made its plan from the parameter file written above, with the same function.
   return crone::EstimatePlan(io::ReadRecord(out / "loop.csv"), components::ExcitationPlanFor(p, spec.sample_rate_hz, 1), spec.sample_rate_hz,
                             o.estimator == "welch");

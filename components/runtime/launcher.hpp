@@ -1,0 +1,134 @@
+#pragma once
+// The launcher of one host of a deployment (crest launch): starts the host's processes, joins the
+// deployment as a peer (it answers in the start barrier, sends a live controller update, records
+// the loop signals, collects answers, frequency responses and every component's status), supervises
+// the processes and stops them, and sums the run up.
+//
+//   Launcher launcher(spec, options, events);
+//   launcher.Start();
+//   while (launcher.Poll()) sleep 2 ms;     // or RunLaunch(spec, options, events)
+//   const LaunchSummary s = launcher.Stop();
+//
+// A process that dies ends the run as failed (in realtime after options.failure_grace, so that the
+// stage-side watchdogs act as they would with nobody watching); the others are stopped (SIGTERM,
+// then SIGKILL after 15 s: the actuator's SafeStop drives its safe value), and what was recorded up
+// to then is kept. All calls on one thread; events are called on it too.
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "runtime/deploy.hpp"
+#include "runtime/supervisor.hpp"
+#include "transport/bus.hpp"
+
+namespace crest::io {
+class RecordWriter;
+}
+
+namespace crest::runtime {
+
+struct LaunchOptions {
+  std::filesystem::path deploy;  // as the processes are to load it
+  std::string host;              // which host of the deploy file (empty: its only one)
+  std::string bus;               // --bus, passed to every process (see OverrideBuses)
+  std::string params;            // --params, passed to every process (see OverrideParams)
+  double duration_s = 0.0;       // 0: the deploy file's
+  std::filesystem::path record;  // the loop signals as CSV (io/record.hpp); empty: none
+  bool allow_uncertified = false;
+  std::filesystem::path run_dir = ".";
+  double timeout_s = 60.0;       // give up after this long without a loop-signal block
+  // A live controller update, sent before the start (transient local: the controller has it
+  // before its first sample and applies it at config.k). Its process is started --expect-config.
+  std::optional<messages::ControllerConfig> config;
+  // Realtime: how long the other processes keep running after one died, before they are stopped.
+  std::chrono::duration<double> failure_grace{0.0};
+  // The crest executable whose `process` command runs each process (default: this one).
+  std::filesystem::path executable;
+  // Where the processes' stderr goes (appended); empty: inherited.
+  std::filesystem::path process_log;
+};
+
+// What the front end hears as the run goes (all optional, called from Poll).
+struct LaunchEvents {
+  std::function<void(const messages::FrequencyResponse&)> response;
+  std::function<void(const messages::ConfigStatus&)> answer;
+  std::function<void(const std::string& failure)> failure;
+  // About once a second: samples recorded so far, of samples, and the seconds left at this rate.
+  std::function<void(uint64_t next_k, uint64_t samples, double seconds_left)> progress;
+};
+
+struct LaunchSummary {
+  std::string deploy;
+  transport::Mode mode = transport::Mode::kLockstep;
+  uint64_t samples = 0, recorded = 0;
+  double wall_s = 0.0;             // the whole launch, start-up included
+  double run_s = 0.0;              // first loop-signal block to the last
+  double run_samples_per_s = 0.0;  // over run_s (the first block left out)
+  std::filesystem::path record;
+  std::vector<ProcessSupervisor::Child> processes;
+  std::map<std::string, messages::ComponentStatus> components;  // each one's last status
+  std::vector<messages::ConfigStatus> config_status;
+  std::vector<messages::FrequencyResponse> frequency_response;
+  std::string failure;  // empty: ok
+  bool ok() const { return failure.empty(); }
+};
+
+// The summary as crest launch --json prints it (and run_dir/launch.json holds it).
+nlohmann::json ToJson(const LaunchSummary& summary);
+
+class Launcher {
+ public:
+  // spec: loaded, overridden and checked (the launcher does not read parameter files). Throws
+  // InvalidSpec for an unknown or ambiguous host, or a deployment with no DDS bus to observe.
+  Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events = {});
+  ~Launcher();
+
+  // Creates the launcher's endpoints and the record, sends the update, starts the processes.
+  void Start();
+  // One round of supervision; false once the run is over (finished, failed, interrupted, stalled).
+  bool Poll();
+  // Ends the run as failed ("interrupted") at the next Poll.
+  void Interrupt() { interrupted_ = true; }
+  // Collects the identifier's last lines, stops every process still running and sums up.
+  LaunchSummary Stop();
+
+  uint64_t samples() const { return samples_; }
+
+ private:
+  void TakeTelemetry();
+  bool AllFinished() const;
+
+  DeploySpec spec_;
+  LaunchOptions o_;
+  LaunchEvents events_;
+  const HostSpec* host_ = nullptr;
+  uint64_t samples_ = 0;
+  std::unique_ptr<transport::Bus> bus_;
+  transport::Subscriber<messages::LoopSignals> signals_;
+  transport::Subscriber<messages::ComponentStatus> statuses_;
+  transport::Subscriber<messages::ConfigStatus> answers_;
+  transport::Subscriber<messages::FrequencyResponse> responses_;
+  transport::Publisher<messages::ComponentStatus> status_out_;
+  transport::Publisher<messages::ControllerConfig> config_out_;
+  std::unique_ptr<io::RecordWriter> record_;
+  ProcessSupervisor processes_;
+  LaunchSummary summary_;
+  bool interrupted_ = false;
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point start_{}, failed_at_{}, last_progress_{}, last_status_{}, last_print_{};
+  Clock::time_point first_block_at_{}, last_block_at_{};
+  uint64_t next_k_ = 0, first_block_ = 0, status_k_ = 0;
+};
+
+// Start, Poll until over (2 ms apart), Stop; SIGINT and SIGTERM interrupt the run meanwhile.
+LaunchSummary RunLaunch(DeploySpec spec, LaunchOptions options, LaunchEvents events = {});
+
+}  // namespace crest::runtime

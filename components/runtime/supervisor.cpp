@@ -1,0 +1,167 @@
+#include "runtime/supervisor.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+#include <thread>
+
+namespace crest::runtime {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::vector<char*> Argv(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  return argv;
+}
+
+}  // namespace
+
+std::filesystem::path SelfExecutable() {
+  char path[4096];
+  const ssize_t n = readlink("/proc/self/exe", path, sizeof(path) - 1);
+  if (n <= 0) throw std::runtime_error("cannot find the running executable (/proc/self/exe)");
+  return std::string(path, static_cast<size_t>(n));
+}
+
+std::string DescribeExit(int status) {
+  if (WIFEXITED(status)) return "exit status " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) {
+    return "killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+  }
+  return "status " + std::to_string(status);
+}
+
+bool ExitedCleanly(int status) { return WIFEXITED(status) && WEXITSTATUS(status) == 0; }
+
+ProcessSupervisor::~ProcessSupervisor() { StopAll(std::chrono::milliseconds(2000)); }
+
+void ProcessSupervisor::Start(const std::string& name, const std::vector<std::string>& args,
+                              const std::optional<std::filesystem::path>& stderr_file) {
+  if (args.empty()) throw std::runtime_error("process " + name + ": no command");
+  std::vector<char*> argv = Argv(args);  // built before fork: no allocation in the child
+  const int log_fd = stderr_file ? open(stderr_file->c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644) : -1;
+  if (stderr_file && log_fd < 0) {
+    throw std::runtime_error("process " + name + ": cannot open " + stderr_file->string() + ": " + std::strerror(errno));
+  }
+  const pid_t pid = fork();
+  if (pid < 0) {
+    if (log_fd >= 0) close(log_fd);
+    throw std::runtime_error("process " + name + ": fork failed: " + std::strerror(errno));
+  }
+  if (pid == 0) {
+    if (log_fd >= 0) dup2(log_fd, 2);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  if (log_fd >= 0) close(log_fd);
+  children_.push_back({name, pid, false, 0});
+}
+
+std::vector<size_t> ProcessSupervisor::Poll() {
+  std::vector<size_t> ended;
+  for (size_t i = 0; i < children_.size(); ++i) {
+    Child& c = children_[i];
+    if (c.exited) continue;
+    int status = 0;
+    if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
+      c.exited = true;
+      c.status = status;
+      ended.push_back(i);
+    }
+  }
+  return ended;
+}
+
+std::vector<std::string> ProcessSupervisor::StopAll(std::chrono::milliseconds grace) {
+  for (const Child& c : children_)
+    if (!c.exited) kill(c.pid, SIGTERM);
+  const auto deadline = Clock::now() + grace;
+  while (!AllExited() && Clock::now() < deadline) {
+    Poll();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::vector<std::string> killed;
+  for (Child& c : children_) {
+    if (c.exited) continue;
+    kill(c.pid, SIGKILL);
+    killed.push_back(c.name);
+    int status = 0;
+    while (waitpid(c.pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    c.exited = true;
+    c.status = status;
+  }
+  return killed;
+}
+
+void ProcessSupervisor::Signal(size_t index, int signal) {
+  if (index < children_.size() && !children_[index].exited) kill(children_[index].pid, signal);
+}
+
+bool ProcessSupervisor::AllExited() const {
+  for (const Child& c : children_)
+    if (!c.exited) return false;
+  return true;
+}
+
+int RunCapture(const std::vector<std::string>& args, std::string* out, std::string* err,
+               const std::function<void(const std::string&)>& on_stderr) {
+  if (args.empty()) throw std::runtime_error("RunCapture: no command");
+  std::vector<char*> argv = Argv(args);
+  int out_pipe[2], err_pipe[2];
+  if (pipe(out_pipe) != 0) throw std::runtime_error("pipe failed");
+  if (pipe(err_pipe) != 0) {
+    close(out_pipe[0]), close(out_pipe[1]);
+    throw std::runtime_error("pipe failed");
+  }
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    dup2(out_pipe[1], 1);
+    dup2(err_pipe[1], 2);
+    close(out_pipe[0]), close(out_pipe[1]), close(err_pipe[0]), close(err_pipe[1]);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  close(out_pipe[1]), close(err_pipe[1]);
+  // Both pipes drained together, so that neither side blocks on a full one.
+  std::string o, e;
+  pollfd fds[2] = {{out_pipe[0], POLLIN, 0}, {err_pipe[0], POLLIN, 0}};
+  int open_fds = 2;
+  char buffer[4096];
+  while (open_fds > 0) {
+    if (poll(fds, 2, -1) < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    for (pollfd& f : fds) {
+      if (f.fd < 0 || !(f.revents & (POLLIN | POLLHUP))) continue;
+      const ssize_t got = read(f.fd, buffer, sizeof buffer);
+      if (got <= 0) {
+        close(f.fd);
+        f.fd = -1;
+        --open_fds;
+      } else {
+        (&f == &fds[0] ? o : e).append(buffer, static_cast<size_t>(got));
+        if (&f == &fds[1] && on_stderr) on_stderr(std::string(buffer, static_cast<size_t>(got)));
+      }
+    }
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (out) *out = std::move(o);
+  if (err) *err = std::move(e);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace crest::runtime

@@ -1,0 +1,69 @@
+#pragma once
+// Child processes of a launcher: start (fork and exec, no shell), poll without blocking, stop
+// (SIGTERM, then SIGKILL after a grace period) and describe how each ended. Used by
+// runtime::Launcher for a deployment's processes and by the commands that run a child crest.
+//
+// Every call is made on one thread (the launcher's); nothing here installs signal handlers.
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace crest::runtime {
+
+// The path of the running executable (/proc/self/exe): a launcher starts its processes from the
+// executable it runs in, so an installed crest runs installed processes.
+std::filesystem::path SelfExecutable();
+
+// "exit status 1", "killed by signal 9 (Killed)".
+std::string DescribeExit(int wait_status);
+
+// True for a wait status of a normal exit with code 0.
+bool ExitedCleanly(int wait_status);
+
+class ProcessSupervisor {
+ public:
+  struct Child {
+    std::string name;
+    pid_t pid = -1;
+    bool exited = false;
+    int status = 0;  // the wait status, once exited
+  };
+
+  ProcessSupervisor() = default;
+  ProcessSupervisor(const ProcessSupervisor&) = delete;
+  ProcessSupervisor& operator=(const ProcessSupervisor&) = delete;
+  // Stops (and reaps) every child still running.
+  ~ProcessSupervisor();
+
+  // Starts argv[0] with argv (stdout and stderr inherited, or stderr appended to stderr_file).
+  // Throws std::runtime_error when fork fails; an executable that cannot be run exits 127.
+  void Start(const std::string& name, const std::vector<std::string>& argv,
+             const std::optional<std::filesystem::path>& stderr_file = std::nullopt);
+  // Reaps every child that has ended since the last call, without blocking; returns their indices.
+  std::vector<size_t> Poll();
+  // SIGTERM to every child still running, then waits up to grace for them to end, then SIGKILL to
+  // the rest (and waits for those). Returns the names of the children that had to be killed.
+  std::vector<std::string> StopAll(std::chrono::milliseconds grace);
+  // Sends signal to one child still running (tests, and kill on request).
+  void Signal(size_t index, int signal);
+
+  const std::vector<Child>& children() const { return children_; }
+  bool AllExited() const;
+
+ private:
+  std::vector<Child> children_;
+};
+
+// Runs argv (no shell) to the end, stdout captured into *out, stderr into *err when given (else
+// discarded); on_stderr, when given, sees stderr as it arrives. Returns the exit code, or 128 +
+// signal. Throws std::runtime_error when the process cannot be started.
+int RunCapture(const std::vector<std::string>& argv, std::string* out, std::string* err = nullptr,
+               const std::function<void(const std::string&)>& on_stderr = {});
+
+}  // namespace crest::runtime
