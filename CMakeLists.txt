@@ -49,6 +49,6 @@ configure_package_config_file(cmake/crestConfig.cmake.in "${CMAKE_CURRENT_BINARY
                               INSTALL_DESTINATION "${CREST_INSTALL_CMAKEDIR}")
 write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/crestConfigVersion.cmake"
                                  COMPATIBILITY SameMinorVersion)
-install(FILES "${CMAKE_CURRENT_BINARY_DIR}/crestConfig.cmake"
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/crestConfig.cmake" cmake/FindCSDP.cmake
               "${CMAKE_CURRENT_BINARY_DIR}/crestConfigVersion.cmake"
         DESTINATION "${CREST_INSTALL_CMAKEDIR}")

@@ -33,14 +33,22 @@ crest_add_library(NAME core_reset_controller
   SOURCES reset_controller/controller_core.cpp reset_controller/controller_params.cpp
   HEADERS reset_controller/controller_core.hpp reset_controller/controller_params.hpp
   DEPS crest::crone_identification crest::crone_motion crest::design)
-set(device_header_encoder_acquisition encoder_acquisition/encoder_device.hpp)
-set(device_header_actuator_output actuator_output/actuator_device.hpp)
 foreach(component ${CREST_COMPONENTS})
   crest_add_library(NAME component_${component}
     SOURCES ${component}/${component}.cpp
-    HEADERS ${component}/${component}.hpp ${device_header_${component}}
+    HEADERS ${component}/${component}.hpp
     DEPS crest::runtime crest::core_${component})
 endforeach()
+# The encoder's and the actuator's device interfaces, their sim devices and the loader of driver
+# libraries (devices/driver_plugin.hpp): what a lab's driver builds against.
+crest_add_library(NAME devices
+  SOURCES devices/devices.cpp
+  HEADERS devices/encoder_device.hpp devices/actuator_device.hpp devices/driver_plugin.hpp
+  DEPS crest::runtime crest::core_encoder_acquisition crest::core_actuator_output
+  PRIVATE_DEPS ${CMAKE_DL_LIBS})
+target_link_libraries(crest_component_encoder_acquisition PUBLIC crest::devices)
+target_link_libraries(crest_component_actuator_output PUBLIC crest::devices)
+
 # The declarations of every kind (no component code): what each executable routes by.
 set(ports_headers)
 foreach(component ${CREST_COMPONENTS})

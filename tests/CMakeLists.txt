@@ -55,6 +55,23 @@ crest_add_test(studies_test
   LIBS crest::studies)
 crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp unit/runtime/supervisor_test.cpp LIBS crest::runtime crest::catalog)
 crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components crest::studies)
+# Driver libraries (devices/driver_plugin.hpp): a good one, one for another ABI version, and a
+# shared library that is no driver at all.
+add_library(crest_test_driver MODULE plugins/test_driver.cpp)
+target_link_libraries(crest_test_driver PRIVATE crest::devices)
+add_library(crest_test_wrong_abi_driver MODULE plugins/test_driver.cpp)
+target_compile_definitions(crest_test_wrong_abi_driver PRIVATE CREST_TEST_WRONG_ABI)
+target_link_libraries(crest_test_wrong_abi_driver PRIVATE crest::devices)
+add_library(crest_test_not_a_driver MODULE support/paper.cpp)
+target_include_directories(crest_test_not_a_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(crest_test_not_a_driver PRIVATE crest::crone_core GTest::gtest)
+crest_add_test(devices_test SOURCES unit/devices/driver_plugin_test.cpp LIBS crest::devices)
+target_compile_definitions(devices_test PRIVATE
+  CREST_TEST_DRIVER="$<TARGET_FILE:crest_test_driver>"
+  CREST_TEST_WRONG_ABI_DRIVER="$<TARGET_FILE:crest_test_wrong_abi_driver>"
+  CREST_TEST_NOT_A_DRIVER="$<TARGET_FILE:crest_test_not_a_driver>")
+add_dependencies(devices_test crest_test_driver crest_test_wrong_abi_driver crest_test_not_a_driver)
+
 crest_add_test(consistency_test
   SOURCES consistency/df_vs_simulation_test.cpp
   LIBS crest::crone_sim)
@@ -80,10 +97,13 @@ if(CREST_DEBIAN_PYTHON)
                    $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR}/deploy/designs/paper_table1.yaml)
 endif()
 
-# find_package(crest) from a separate project, against an installed copy.
+# find_package(crest) from separate projects against an installed copy: every target, and a driver
+# library that the installed crest launch loads (package/run_package_test.cmake).
 add_test(NAME package.find_package
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
                  -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package/consumer
+                 -DDRIVER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package/driver
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package-test
                  -DGENERATOR=${CMAKE_GENERATOR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_package_test.cmake)

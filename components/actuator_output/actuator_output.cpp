@@ -5,54 +5,12 @@
 #include <chrono>
 #include <cmath>
 
-#include "runtime/device_registry.hpp"
 
 namespace crest::components {
-namespace {
-
-// drive_command to the plant emulator over the bus.
-class SimActuator : public ActuatorDevice {
- public:
-  void Open(runtime::ComponentContext& ctx, const components::ActuatorParams&) override {
-    drive_ = ctx.Publish<messages::DriveCommand>(topics::kDriveCommand);
-    expected_readers_ = ctx.ExpectedReaders(topics::kDriveCommand);
-  }
-  bool Ready() override { return drive_.matched_readers() >= expected_readers_; }
-  bool Write(const DriveSample& d) noexcept override {
-    messages::DriveCommand m;
-    m.k = d.k;
-    m.stamp_ns = d.stamp_ns;
-    m.command = d.command;
-    m.flags = d.flags;
-    return drive_.Write(m);
-  }
-
- private:
-  runtime::RoutedPublisher<messages::DriveCommand> drive_;
-  int expected_readers_ = 0;
-};
-
-runtime::DeviceRegistry<ActuatorDevice>& Devices() {
-  static runtime::DeviceRegistry<ActuatorDevice> r("actuator device", {{"sim", [] { return std::make_unique<SimActuator>(); }}});
-  return r;
-}
-
-}  // namespace
-
-std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const std::string& name) { return Devices().Create(name); }
-void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory factory) {
-  Devices().Register(name, std::move(factory));
-}
-std::vector<std::string> ActuatorDeviceNames() { return Devices().Names(); }
-
 void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
   const components::ActuatorParams params = components::LoadActuatorParams(ctx.params_file());
   core_ = std::make_unique<components::ActuatorCore>(params, ctx.run().sample_rate_hz);
-  try {
-    device_ = CreateActuatorDevice(params.device);
-  } catch (const InvalidSpec& e) {
-    throw InvalidSpec(ctx.params_file().string() + ": device: " + e.what());
-  }
+  device_ = CreateActuatorDevice(params, ctx.params_file());
   device_->Open(ctx, params);
   effort_ = ctx.Subscribe<messages::ControlEffort>(topics::kControlEffort);
   expected_writers_ = ctx.ExpectedWriters(topics::kControlEffort);

@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <atomic>
 
-#include "actuator_output/actuator_device.hpp"
+#include "devices/actuator_device.hpp"
 #include "actuator_output/actuator_core.hpp"
 #include "runtime/component.hpp"
 

@@ -33,13 +33,10 @@ crest_add_library(NAME crone_identification
   HEADERS identification/excitation.hpp identification/estimators.hpp
   DEPS crest::crone_sim crest::messages)
 
-# CSDP from Debian's libsdp-dev: no CMake or pkg-config file.
-find_path(CSDP_INCLUDE_DIR csdp/declarations.h REQUIRED)
-find_library(CSDP_LIBRARY sdp REQUIRED)
-find_package(LAPACK REQUIRED)
+# CSDP from Debian's libsdp-dev: no CMake or pkg-config file (cmake/FindCSDP.cmake).
+find_package(CSDP REQUIRED)
 crest_add_library(NAME crone_stability
   SOURCES stability/sdp.cpp stability/closed_loop.cpp stability/certificate.cpp
   HEADERS stability/sdp.hpp stability/closed_loop.hpp stability/certificate.hpp
   DEPS crest::crone_design
-  PRIVATE_DEPS ${CSDP_LIBRARY} ${LAPACK_LIBRARIES} m)
-target_include_directories(crest_crone_stability SYSTEM PRIVATE ${CSDP_INCLUDE_DIR})
+  PRIVATE_DEPS CSDP::CSDP)

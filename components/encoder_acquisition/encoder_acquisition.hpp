@@ -3,7 +3,7 @@
 // offset, direction) with validity flags. Device sim reads the plant emulator's encoder_counts;
 // a hardware driver replaces it (see README.md for the interface). Publishes position.
 
-#include "encoder_acquisition/encoder_device.hpp"
+#include "devices/encoder_device.hpp"
 #include "encoder_acquisition/encoder_core.hpp"
 #include "runtime/component.hpp"
 
@@ -14,6 +14,9 @@ class EncoderAcquisition : public runtime::Component {
   void Configure(runtime::ComponentContext& ctx) override;
   bool Ready() override;
   void BindTrigger(std::function<void()> step) override { device_->BindTrigger(std::move(step)); }
+  // A device with its own sample clock (the stage's encoder) makes this the deployment's clock owner.
+  bool IsClockOwner() const override { return device_->OwnsClock(); }
+  void Start() override { device_->Start(); }
   runtime::StepStatus Step() noexcept override;
   bool Finished() const override { return samples_ > 0 && done_.load(std::memory_order_acquire) >= samples_; }
   runtime::Counters counters() const override;

@@ -73,6 +73,7 @@ class StrictMap {
   // Full path of a key of this map ("design.crossover_hz").
   std::string PathOf(const std::string& key) const;
   const Source& source() const { return source_; }
+  const YAML::Node& node() const { return node_; }
   // "file:line: message" for a key of this map.
   [[noreturn]] void Fail(const std::string& key, const std::string& message) const;
 

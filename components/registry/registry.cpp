@@ -2,6 +2,7 @@
 
 #include "actuator_output/actuator_output.hpp"
 #include "common/errors.hpp"
+#include "devices/driver_plugin.hpp"
 #include "encoder_acquisition/encoder_acquisition.hpp"
 #include "frequency_identifier/frequency_identifier.hpp"
 #include "plant_emulator/plant_emulator.hpp"
@@ -23,12 +24,24 @@ std::unique_ptr<runtime::Component> CreateComponent(const std::string& kind) {
 
 namespace {
 
-void CheckDevice(const std::filesystem::path& file, const std::string& kind, const std::string& device,
-                 const std::vector<std::string>& known) {
-  if (std::find(known.begin(), known.end(), device) != known.end()) return;
-  std::string names;
-  for (const std::string& n : known) names += (names.empty() ? "" : ", ") + n;
-  throw InvalidSpec(file.string() + ": device: '" + device + "' is not built into this executable (known: " + names +
+// The device a parameter file names exists: built in, or registered by its driver library (which
+// is loaded here, so a library built for another ABI version is refused before anything starts).
+template <typename Params>
+void CheckDevice(const std::filesystem::path& file, const std::string& kind, const Params& params,
+                 std::vector<std::string> (*known)()) {
+  if (params.driver) {
+    try {
+      LoadDriverLibrary(params.driver->library);
+    } catch (const InvalidSpec& e) {
+      throw InvalidSpec(file.string() + ": driver: " + e.what());
+    }
+  }
+  const std::vector<std::string> names = known();
+  if (std::find(names.begin(), names.end(), params.device) != names.end()) return;
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw InvalidSpec(file.string() + (params.driver ? ": driver: " + params.driver->library.string() + " registers no device '" : ": device: '") +
+                    params.device + "'" + (params.driver ? "" : " is not built into this executable") + " (known: " + list +
                     "); components/" + kind + "/README.md says how to add a driver");
 }
 
@@ -38,8 +51,8 @@ void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
   runtime::CheckRunnable(spec);
   for (const auto& [kind, file] : spec.params) {
     if (kind == "plant_emulator") components::LoadEmulatorParams(file);
-    else if (kind == "encoder_acquisition") CheckDevice(file, kind, components::LoadEncoderParams(file).device, EncoderDeviceNames());
-    else if (kind == "actuator_output") CheckDevice(file, kind, components::LoadActuatorParams(file).device, ActuatorDeviceNames());
+    else if (kind == "encoder_acquisition") CheckDevice(file, kind, components::LoadEncoderParams(file), &EncoderDeviceNames);
+    else if (kind == "actuator_output") CheckDevice(file, kind, components::LoadActuatorParams(file), &ActuatorDeviceNames);
     else if (kind == "frequency_identifier") components::LoadIdentifierParams(file);
     else if (kind == "reset_controller") {
       const components::ControllerParams p = components::LoadControllerParams(file, spec.sample_rate_hz);

@@ -11,13 +11,14 @@
 #include <vector>
 
 #include "common/errors.hpp"
+#include "io/strict_yaml.hpp"
 
 namespace crest::runtime {
 
 template <typename Device>
 class DeviceRegistry {
  public:
-  using Factory = std::function<std::unique_ptr<Device>()>;
+  using Factory = std::function<std::unique_ptr<Device>(io::StrictMap& options)>;
 
   // what: "encoder device", for messages; built_in: the devices crest ships.
   DeviceRegistry(std::string what, std::map<std::string, Factory> built_in)
@@ -28,7 +29,7 @@ class DeviceRegistry {
     factories_[name] = std::move(factory);
   }
   // Throws InvalidSpec naming the device and the known ones.
-  std::unique_ptr<Device> Create(const std::string& name) const {
+  std::unique_ptr<Device> Create(const std::string& name, io::StrictMap& options) const {
     Factory f;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -36,7 +37,7 @@ class DeviceRegistry {
       if (it != factories_.end()) f = it->second;
     }
     if (!f) throw InvalidSpec(what_ + " '" + name + "' is not built in (known: " + Joined() + ")");
-    return f();
+    return f(options);
   }
   std::vector<std::string> Names() const {
     std::lock_guard<std::mutex> lock(mutex_);

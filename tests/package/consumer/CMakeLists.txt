@@ -1,7 +1,15 @@
-# A user project that finds an installed crest and designs the paper's controller with it.
+# A user project that finds an installed crest, links every target it exports (each one's
+# dependencies must be found by crest's package config alone), and designs the paper's controller.
 cmake_minimum_required(VERSION 3.22)
 project(crest_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 find_package(crest REQUIRED)
+get_directory_property(imported IMPORTED_TARGETS)
+list(FILTER imported INCLUDE REGEX "^crest::")
+list(LENGTH imported count)
+if(count LESS 20)
+  message(FATAL_ERROR "find_package(crest) gave only ${count} targets: ${imported}")
+endif()
+message(STATUS "crest targets: ${imported}")
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE crest::crone_design)
+target_link_libraries(consumer PRIVATE ${imported})

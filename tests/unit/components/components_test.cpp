@@ -6,9 +6,9 @@
 #include <array>
 #include <fstream>
 
-#include "actuator_output/actuator_device.hpp"
+#include "devices/actuator_device.hpp"
 #include "common/errors.hpp"
-#include "encoder_acquisition/encoder_device.hpp"
+#include "devices/encoder_device.hpp"
 #include "studies/in_process_loop.hpp"
 #include "io/record.hpp"
 #include "catalog/catalog.hpp"
@@ -148,8 +148,8 @@ class CapturingDac : public ActuatorDevice {
 };
 
 TEST(Components, AHardwareDriverPlugsInByName) {
-  RegisterEncoderDevice("test_ramp", [] { return std::make_unique<RampEncoder>(); });
-  RegisterActuatorDevice("test_dac", [] { return std::make_unique<CapturingDac>(); });
+  RegisterEncoderDevice("test_ramp", [](io::StrictMap&) { return std::make_unique<RampEncoder>(); });
+  RegisterActuatorDevice("test_dac", [](io::StrictMap&) { return std::make_unique<CapturingDac>(); });
   const std::string dir = test::TempDir("components_device_params");
   std::ofstream(dir + "/encoder.yaml") << "device: test_ramp\nresolution_m: 1.0e-8\n";
   std::ofstream(dir + "/actuator.yaml") << "device: test_dac\nlimit: 10\ndac_bits: 0\n";

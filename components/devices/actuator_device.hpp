@@ -1,8 +1,14 @@
 #pragma once
-// Where actuator_output sends its drive command: a device backend chosen by name in its parameter
-// file (device: sim). crest builds one in: sim, which publishes drive_command to the plant
-// emulator over the bus. A hardware driver implements ActuatorDevice and registers a name; README.md
-// says how.
+// Where actuator_output sends its drive command: a device backend chosen in its parameter file,
+// either by name (device: sim, or a device a linked-in driver registered) or from a driver library
+// (driver: { library, name, options }, see devices/driver_plugin.hpp). crest builds one in: sim,
+// which publishes drive_command to the plant emulator over the bus.
+//
+// Threads (runtime/component.hpp): Open, Ready and counters on the host thread. Write is called
+// from the component's Step (the trigger thread) and, in realtime, from its watchdog Tick (the
+// rate-loop thread) and from SafeStop (the host thread, after the others have stopped): two of
+// those may call it at the same time, so a driver's Write must be safe for concurrent callers
+// (the sim device's is: a DDS or memory-bus write).
 
 #include <cstdint>
 #include <functional>
@@ -11,6 +17,7 @@
 #include <vector>
 
 #include "actuator_output/actuator_params.hpp"
+#include "io/strict_yaml.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::components {
@@ -28,7 +35,7 @@ class ActuatorDevice {
   virtual ~ActuatorDevice() = default;
   // Off the real-time path: open the hardware (sim: create the drive_command publisher). Throws
   // InvalidSpec naming the parameter that is wrong.
-  virtual void Open(runtime::ComponentContext& ctx, const components::ActuatorParams& params) = 0;
+  virtual void Open(runtime::ComponentContext& ctx, const ActuatorParams& params) = 0;
   // True once commands can be delivered (sim: the emulator's reader has matched).
   virtual bool Ready() = 0;
   // Sends one command. Real-time: noexcept, no allocation; false when the device refused it
@@ -38,9 +45,10 @@ class ActuatorDevice {
   virtual runtime::Counters counters() const { return {}; }
 };
 
-using ActuatorDeviceFactory = std::function<std::unique_ptr<ActuatorDevice>()>;
+using ActuatorDeviceFactory = std::function<std::unique_ptr<ActuatorDevice>(io::StrictMap& options)>;
 
-std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const std::string& name);
+// As CreateEncoderDevice.
+std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const ActuatorParams& params, const std::filesystem::path& file);
 void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory factory);
 std::vector<std::string> ActuatorDeviceNames();
 

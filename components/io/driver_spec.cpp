@@ -1,0 +1,23 @@
+#include "io/driver_spec.hpp"
+
+namespace crest::io {
+
+std::optional<DriverSpec> ReadDriverSpec(StrictMap& m, const std::filesystem::path& file) {
+  std::optional<StrictMap> d = m.OptionalMap("driver");
+  if (!d) return std::nullopt;
+  DriverSpec s;
+  s.library = PathRelativeTo(file, d->String("library"));
+  s.name = d->String("name");
+  if (s.name.empty()) d->Fail("name", d->PathOf("name") + " is empty");
+  s.source = d->source();
+  s.options_path = d->PathOf("options");
+  s.options = YAML::Node(YAML::NodeType::Map);
+  if (std::optional<StrictMap> options = d->OptionalMap("options")) {
+    // Read by the driver later (DriverSpec::Options): its keys are checked when the driver reads them.
+    s.options = options->node();
+  }
+  d->Finish();
+  return s;
+}
+
+}  // namespace crest::io
