@@ -1,8 +1,13 @@
-# Template for the stage itself: no plant emulator. encoder_acquisition and actuator_output name
-# hardware device backends in params/hardware/ (my_encoder, my_dac); crest ships only the sim
-# device, so as shipped this file is refused, naming the unknown device and the known ones. Build
-# your driver in (components/encoder_acquisition/README.md, components/actuator_output/README.md),
-# put its name in params/hardware/*.yaml, and this is the deployment. deploy/README.md has more.
+# Template for the stage itself: no plant emulator. encoder_acquisition and actuator_output take
+# their devices from a driver library named in params/hardware/*.yaml. Step by step:
+#   1. install crest (cmake --install build --prefix /opt/crest);
+#   2. write the encoder and DAC devices and register them (components/encoder_acquisition/README.md
+#      and components/actuator_output/README.md; tests/package/driver/ is a complete example);
+#   3. build the library against the installed crest (find_package(crest), crest::devices);
+#   4. put its path and device names in params/hardware/*.yaml;
+#   5. crest launch deploy/hardware.yaml: the encoder's sample clock drives the loop.
+# As shipped, /opt/lab/lib/libstage_io.so does not exist and this file is refused before anything
+# starts, naming it. deploy/README.md has more.
 name: hardware
 mode: realtime
 sample_rate_hz: 20000

@@ -9,7 +9,8 @@ function(crest_add_test name)
   target_compile_definitions(${name} PRIVATE
     CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CREST_BINARY_DIR="${PROJECT_BINARY_DIR}"
-    CREST_EXECUTABLE="$<TARGET_FILE:crest>")
+    CREST_EXECUTABLE="$<TARGET_FILE:crest>"
+    CREST_VERSION="${PROJECT_VERSION}")
   crest_set_warnings(${name})
   # A test that skips itself (GTEST_SKIP: e.g. no network namespaces here) shows as skipped, not passed.
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -10,7 +10,7 @@ packages=(
   libsdp-dev liblapack-dev libblas-dev
   libfastrtps-dev libfastcdr-dev fastddsgen cyclonedds-dev cyclonedds-tools
   libtinyxml2-dev iproute2 procps
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev clang-format
   gnuplot-nox python3 python3-numpy python3-scipy
 )
 

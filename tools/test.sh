@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # The whole test suite: installs what is missing, builds, and runs
+#   0. the format check (tools/check_format.sh: clang-format 14 and .clang-format),
 #   1. the runtime, transport and component tests under ThreadSanitizer (build-tsan/), then
 #   2. every test with ctest (build/).
 # CREST_SKIP_TSAN=1 skips step 1 (a quicker local run); CI runs both.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
+tools/check_format.sh
 
 if [[ ${CREST_SKIP_TSAN:-0} != 1 ]]; then
   tsan_dir=${CREST_TSAN_BUILD_DIR:-build-tsan}

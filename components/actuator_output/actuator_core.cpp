@@ -9,7 +9,8 @@
 namespace crest::components {
 
 ActuatorCore::ActuatorCore(const ActuatorParams& params, double sample_rate_hz)
-    : params_(params), max_step_(params.slew_per_s / sample_rate_hz),
+    : params_(params),
+      max_step_(params.slew_per_s / sample_rate_hz),
       q_(params.dac_bits == 0 ? 0.0 : 2.0 * params.dac_range / std::ldexp(1.0, params.dac_bits)),
       per_q_(q_ == 0.0 ? 0.0 : 1.0 / q_),
       last_(params.safe_value) {}
@@ -39,6 +40,5 @@ double ActuatorCore::Safe() noexcept {
   last_ = params_.safe_value;
   return Quantise(params_.safe_value);
 }
-
 
 }  // namespace crest::components

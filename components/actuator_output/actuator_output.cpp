@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 
-
 namespace crest::components {
 void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
   const components::ActuatorParams params = components::LoadActuatorParams(ctx.params_file());
@@ -21,7 +20,9 @@ void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
 
 namespace {
 int64_t SteadyNs() noexcept {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 }  // namespace
 
@@ -38,7 +39,9 @@ void ActuatorOutput::WriteSafe() noexcept {
 void ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
   const int64_t last = last_command_ns_.load(std::memory_order_acquire);
   // Not before the first command, not after the last sample of the run, once per silence.
-  if (last == 0 || Finished() || tripped_.load(std::memory_order_relaxed) || SteadyNs() - last <= watchdog_ns_) return;
+  if (last == 0 || Finished() || tripped_.load(std::memory_order_relaxed) ||
+      SteadyNs() - last <= watchdog_ns_)
+    return;
   tripped_.store(true, std::memory_order_relaxed);
   trips_.fetch_add(1, std::memory_order_relaxed);
   WriteSafe();
@@ -47,13 +50,16 @@ void ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
 void ActuatorOutput::Poll() {
   const uint64_t trips = trips_.load();
   if (trips != trips_logged_) {
-    spdlog::warn("actuator_output: watchdog: no command for {} ms, drive at the safe value {} (trip {})", static_cast<double>(watchdog_ns_) / 1e6,
-                 core_->params().safe_value, trips);
+    spdlog::warn(
+        "actuator_output: watchdog: no command for {} ms, drive at the safe value {} (trip {})",
+        static_cast<double>(watchdog_ns_) / 1e6, core_->params().safe_value, trips);
     trips_logged_ = trips;
   }
 }
 
-bool ActuatorOutput::Ready() { return device_->Ready() && effort_.matched_writers() >= expected_writers_; }
+bool ActuatorOutput::Ready() {
+  return device_->Ready() && effort_.matched_writers() >= expected_writers_;
+}
 
 runtime::StepStatus ActuatorOutput::Step() noexcept {
   messages::ControlEffort e;
@@ -81,7 +87,8 @@ void ActuatorOutput::SafeStop() noexcept {
   d.k = done_.load();
   d.stamp_ns = last_stamp_ns_.load(std::memory_order_relaxed);
   d.command = core_->Safe();
-  d.flags = messages::DriveFlag::kValid | messages::DriveFlag::kWatchdogSafe | messages::DriveFlag::kStopSafe;
+  d.flags = messages::DriveFlag::kValid | messages::DriveFlag::kWatchdogSafe |
+            messages::DriveFlag::kStopSafe;
   if (!device_->Write(d)) ++refused_;
 }
 

@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <atomic>
 
-#include "devices/actuator_device.hpp"
 #include "actuator_output/actuator_core.hpp"
+#include "devices/actuator_device.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::components {
@@ -17,14 +17,18 @@ class ActuatorOutput : public runtime::Component {
  public:
   void Configure(runtime::ComponentContext& ctx) override;
   bool Ready() override;
-  void BindTrigger(std::function<void()> step) override { effort_.SetDataCallback(std::move(step)); }
+  void BindTrigger(std::function<void()> step) override {
+    effort_.SetDataCallback(std::move(step));
+  }
   runtime::StepStatus Step() noexcept override;
   // Realtime watchdog: once commands have started, watchdog_periods periods without one drive the
   // safe value (flagged DriveFlag::kWatchdogSafe); a command afterwards resumes the loop.
   bool WantsTicks() const override { return realtime_; }
   void Tick(uint64_t period, int64_t late_ns) noexcept override;
   // The watchdog's resolution: 1 ms (or the sample period, if longer).
-  double TickRateHz(double sample_rate_hz) const override { return std::min(sample_rate_hz, 1000.0); }
+  double TickRateHz(double sample_rate_hz) const override {
+    return std::min(sample_rate_hz, 1000.0);
+  }
   void Poll() override;
   void SafeStop() noexcept override;
   bool Finished() const override { return samples_ > 0 && done_.load() >= samples_; }

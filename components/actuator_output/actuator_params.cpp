@@ -24,7 +24,8 @@ ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
     p.slew_per_s = m.Number("slew_per_s", p.slew_per_s);
     io::Require(m, "slew_per_s", p.slew_per_s > 0.0, "must be positive");
     p.dac_bits = m.Integer("dac_bits", p.dac_bits);
-    io::Require(m, "dac_bits", p.dac_bits >= 0 && p.dac_bits <= 32, "must be in 0..32 (0: no quantisation)");
+    io::Require(m, "dac_bits", p.dac_bits >= 0 && p.dac_bits <= 32,
+                "must be in 0..32 (0: no quantisation)");
     p.dac_range = m.Number("dac_range", p.dac_range);
     io::Require(m, "dac_range", p.dac_range > 0.0, "must be positive");
     p.safe_value = m.Number("safe_value", p.safe_value);

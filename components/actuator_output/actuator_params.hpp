@@ -11,14 +11,15 @@
 namespace crest::components {
 
 struct ActuatorParams {
-  std::string device = "sim";   // sim: drive command to the plant emulator over the bus
-  std::optional<io::DriverSpec> driver{};  // or a driver library\'s device (devices/driver_plugin.hpp)
-  double limit = 10.0;          // |command| <= limit, input units
-  double slew_per_s = 1e9;      // rate limit, input units per second
-  int dac_bits = 16;            // quantisation step 2 dac_range / 2^dac_bits; 0: none
+  std::string device = "sim";  // sim: drive command to the plant emulator over the bus
+  std::optional<io::DriverSpec>
+      driver{};             // or a driver library\'s device (devices/driver_plugin.hpp)
+  double limit = 10.0;      // |command| <= limit, input units
+  double slew_per_s = 1e9;  // rate limit, input units per second
+  int dac_bits = 16;        // quantisation step 2 dac_range / 2^dac_bits; 0: none
   double dac_range = 10.0;
   double safe_value = 0.0;
-  int watchdog_periods = 10;    // realtime: safe value after this many periods without a command
+  int watchdog_periods = 10;  // realtime: safe value after this many periods without a command
 };
 
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key.

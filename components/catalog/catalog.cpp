@@ -9,8 +9,9 @@
 namespace crest::components {
 
 const runtime::Catalog& CrestCatalog() {
-  static const runtime::Catalog catalog({&PlantEmulatorPorts(), &EncoderAcquisitionPorts(), &ResetControllerPorts(),
-                                         &ActuatorOutputPorts(), &FrequencyIdentifierPorts()});
+  static const runtime::Catalog catalog({&PlantEmulatorPorts(), &EncoderAcquisitionPorts(),
+                                         &ResetControllerPorts(), &ActuatorOutputPorts(),
+                                         &FrequencyIdentifierPorts()});
   return catalog;
 }
 

@@ -2,8 +2,8 @@
 // Error types shared by every crest module.
 //
 // Bad input is reported by throwing InvalidSpec whose message names the value, the key and where it
-// came from (file, line, or the API argument). Numerical outcomes (an infeasible LMI, a crossover that
-// does not exist) are results, not exceptions.
+// came from (file, line, or the API argument). Numerical outcomes (an infeasible LMI, a crossover
+// that does not exist) are results, not exceptions.
 
 #include <stdexcept>
 #include <string>

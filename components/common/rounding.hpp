@@ -23,7 +23,7 @@ inline double RoundHalfAway(double v) noexcept {
   constexpr double kExact = 4503599627370496.0;  // 2^52: from here on every double is an integer
   if (!(std::abs(v) < kExact)) return v;
   const double t = static_cast<double>(static_cast<int64_t>(v));  // trunc
-  const double frac = v - t;                                       // exact
+  const double frac = v - t;                                      // exact
   const double r = t + static_cast<double>(frac >= 0.5) - static_cast<double>(frac <= -0.5);
   return std::copysign(r, v);  // keeps the sign of zero, like std::round
 }

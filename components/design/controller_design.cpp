@@ -9,21 +9,24 @@ namespace crest::design {
 
 using io::CertificationBasis;
 
-DesignedController DesignController(const io::DesignConfig& config, const crone::CertifyOptions& options) {
+DesignedController DesignController(const io::DesignConfig& config,
+                                    const crone::CertifyOptions& options) {
   DesignedController d;
   io::WithSource(config.source, [&] {
     d.design = crone::DesignCroneReset(config.plant, config.design, config.reset);
     d.file.controller = crone::Discretize(d.design, config.sample_rate_hz, config.prewarp_hz);
   });
   try {
-    d.certificate = crone::CertifyDesign(d.design, config.plant_model, config.stability_delay, options);
+    d.certificate =
+        crone::CertifyDesign(d.design, config.plant_model, config.stability_delay, options);
     d.file.certificate = io::CertificateSummaryJson(*d.certificate);
   } catch (const InvalidSpec& e) {
     d.certificate_error = e.what();
     d.file.certificate = {{"certified", false}, {"status", "not_computed"}, {"reason", e.what()}};
   }
   if (config.plant_model) {
-    d.file.basis = CertificationBasis{d.design.nonreset, *config.plant_model, config.stability_delay};
+    d.file.basis =
+        CertificationBasis{d.design.nonreset, *config.plant_model, config.stability_delay};
   }
   d.file.design = {{"source", config.source.name},
                    {"strategy", std::string(crone::ToString(config.reset.strategy))},
@@ -34,9 +37,11 @@ DesignedController DesignController(const io::DesignConfig& config, const crone:
   return d;
 }
 
-crone::StabilityCertificate CertifyWithFractions(const io::ControllerFile& file, double gamma, double p) {
+crone::StabilityCertificate CertifyWithFractions(const io::ControllerFile& file, double gamma,
+                                                 double p) {
   if (!file.basis) {
-    throw InvalidSpec("controller file has no certification_basis: new gamma and p cannot be certified");
+    throw InvalidSpec(
+        "controller file has no certification_basis: new gamma and p cannot be certified");
   }
   crone::ValidateResetFractions(gamma, p, "");
   const crone::DiscreteController& c = file.controller;

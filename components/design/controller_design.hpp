@@ -22,10 +22,12 @@ struct DesignedController {
   std::string certificate_error;                           // why, then
 };
 // Throws InvalidSpec located in the config file for a design that cannot be made.
-DesignedController DesignController(const io::DesignConfig& config, const crone::CertifyOptions& options = {});
+DesignedController DesignController(const io::DesignConfig& config,
+                                    const crone::CertifyOptions& options = {});
 
 // The certificate of the same loop with new reset fractions (a live update). Throws InvalidSpec
 // when the file has no certification basis or the fractions are out of range.
-crone::StabilityCertificate CertifyWithFractions(const io::ControllerFile& file, double gamma, double p);
+crone::StabilityCertificate CertifyWithFractions(const io::ControllerFile& file, double gamma,
+                                                 double p);
 
 }  // namespace crest::design

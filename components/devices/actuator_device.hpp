@@ -24,10 +24,11 @@ namespace crest::components {
 
 // One drive command, after limits, slew rate and DAC quantisation.
 struct DriveSample {
-  uint64_t k = 0;          // the sample it answers
-  int64_t stamp_ns = 0;    // the stamp of the position it was computed from
-  double command = 0.0;    // input units (the DAC's value)
-  messages::Flags<messages::DriveFlag> flags;  // kValid, kSaturated, kSlewLimited, kWatchdogSafe, kStopSafe
+  uint64_t k = 0;        // the sample it answers
+  int64_t stamp_ns = 0;  // the stamp of the position it was computed from
+  double command = 0.0;  // input units (the DAC's value)
+  messages::Flags<messages::DriveFlag>
+      flags;  // kValid, kSaturated, kSlewLimited, kWatchdogSafe, kStopSafe
 };
 
 class ActuatorDevice {
@@ -45,10 +46,12 @@ class ActuatorDevice {
   virtual runtime::Counters counters() const { return {}; }
 };
 
-using ActuatorDeviceFactory = std::function<std::unique_ptr<ActuatorDevice>(io::StrictMap& options)>;
+using ActuatorDeviceFactory =
+    std::function<std::unique_ptr<ActuatorDevice>(io::StrictMap& options)>;
 
 // As CreateEncoderDevice.
-std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const ActuatorParams& params, const std::filesystem::path& file);
+std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const ActuatorParams& params,
+                                                     const std::filesystem::path& file);
 void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory factory);
 std::vector<std::string> ActuatorDeviceNames();
 

@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "common/errors.hpp"
+#include "common/version.hpp"
 #include "devices/driver_plugin.hpp"
 #include "runtime/device_registry.hpp"
 
@@ -20,7 +21,9 @@ class SimEncoder : public EncoderDevice {
     expected_writers_ = ctx.ExpectedWriters(topics::kEncoderCounts);
   }
   bool Ready() override { return counts_.matched_writers() >= expected_writers_; }
-  void BindTrigger(std::function<void()> step) override { counts_.SetDataCallback(std::move(step)); }
+  void BindTrigger(std::function<void()> step) override {
+    counts_.SetDataCallback(std::move(step));
+  }
   bool Read(EncoderSample& out) noexcept override {
     messages::EncoderCounts c;
     if (counts_.Take(c) != transport::ReadStatus::kNew) return false;
@@ -108,7 +111,8 @@ std::unique_ptr<Device> Create(runtime::DeviceRegistry<Device>& registry, const 
 
 }  // namespace
 
-std::unique_ptr<EncoderDevice> CreateEncoderDevice(const EncoderParams& params, const std::filesystem::path& file) {
+std::unique_ptr<EncoderDevice> CreateEncoderDevice(const EncoderParams& params,
+                                                   const std::filesystem::path& file) {
   return Create(Encoders(), params, file);
 }
 void RegisterEncoderDevice(const std::string& name, EncoderDeviceFactory factory) {
@@ -116,7 +120,8 @@ void RegisterEncoderDevice(const std::string& name, EncoderDeviceFactory factory
 }
 std::vector<std::string> EncoderDeviceNames() { return Encoders().Names(); }
 
-std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const ActuatorParams& params, const std::filesystem::path& file) {
+std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const ActuatorParams& params,
+                                                     const std::filesystem::path& file) {
   return Create(Actuators(), params, file);
 }
 void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory factory) {
@@ -140,13 +145,15 @@ std::vector<std::string> LoadDriverLibrary(const std::filesystem::path& library)
   const auto add = reinterpret_cast<RegisterFunction>(dlsym(handle, "crest_register_drivers"));
   if (!abi || !add) {
     dlclose(handle);
-    throw InvalidSpec(where + " is not a crest driver library (it exports no crest_driver_abi_version and "
+    throw InvalidSpec(where +
+                      " is not a crest driver library (it exports no crest_driver_abi_version and "
                       "crest_register_drivers; see devices/driver_plugin.hpp)");
   }
   if (const uint32_t version = abi(); version != kDriverAbiVersion) {
     dlclose(handle);
     throw InvalidSpec(where + " was built for crest driver ABI version " + std::to_string(version) +
-                      "; this crest has driver ABI version " + std::to_string(kDriverAbiVersion) +
+                      "; this crest (" + kVersion + ") has driver ABI version " +
+                      std::to_string(kDriverAbiVersion) +
                       ": rebuild the driver against this crest");
   }
   Registrar registrar;

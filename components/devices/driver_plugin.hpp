@@ -49,11 +49,11 @@ std::vector<std::string> LoadDriverLibrary(const std::filesystem::path& library)
 
 }  // namespace crest::components
 
-#define CREST_DRIVER_PLUGIN(register_function)                                                          \
-  extern "C" __attribute__((visibility("default"))) uint32_t crest_driver_abi_version() {                \
-    return ::crest::components::kDriverAbiVersion;                                                        \
-  }                                                                                                       \
-  extern "C" __attribute__((visibility("default"))) void crest_register_drivers(                         \
-      ::crest::components::DriverRegistrar& registrar) {                                                  \
-    register_function(registrar);                                                                         \
+#define CREST_DRIVER_PLUGIN(register_function)                                            \
+  extern "C" __attribute__((visibility("default"))) uint32_t crest_driver_abi_version() { \
+    return ::crest::components::kDriverAbiVersion;                                        \
+  }                                                                                       \
+  extern "C" __attribute__((visibility("default"))) void crest_register_drivers(          \
+      ::crest::components::DriverRegistrar& registrar) {                                  \
+    register_function(registrar);                                                         \
   }

@@ -22,9 +22,9 @@ namespace crest::components {
 
 // One reading of the encoder.
 struct EncoderSample {
-  uint64_t k = 0;          // sample index (lockstep: the emulator's; realtime: the device's own count)
-  int64_t stamp_ns = 0;    // when it was latched (CLOCK_MONOTONIC for hardware; virtual time for sim)
-  int64_t counts = 0;      // raw counts, before resolution, offset and direction
+  uint64_t k = 0;  // sample index (lockstep: the emulator's; realtime: the device's own count)
+  int64_t stamp_ns = 0;  // when it was latched (CLOCK_MONOTONIC for hardware; virtual time for sim)
+  int64_t counts = 0;    // raw counts, before resolution, offset and direction
   messages::Flags<messages::EncoderFlag> flags;  // kValid when the reading can be trusted
 };
 
@@ -47,7 +47,8 @@ class EncoderDevice {
   virtual void Start() {}
   // The next reading in order, if one is waiting. Real-time: noexcept, no allocation, no blocking.
   virtual bool Read(EncoderSample& out) noexcept = 0;
-  // The device's own counts of trouble (gaps, invalid readings), merged into the component's status.
+  // The device's own counts of trouble (gaps, invalid readings), merged into the component's
+  // status.
   virtual runtime::Counters counters() const { return {}; }
 };
 
@@ -57,7 +58,8 @@ using EncoderDeviceFactory = std::function<std::unique_ptr<EncoderDevice>(io::St
 
 // The device the parameters name (loading params.driver's library first, once per process); throws
 // InvalidSpec naming the file, the device and the known ones.
-std::unique_ptr<EncoderDevice> CreateEncoderDevice(const EncoderParams& params, const std::filesystem::path& file);
+std::unique_ptr<EncoderDevice> CreateEncoderDevice(const EncoderParams& params,
+                                                   const std::filesystem::path& file);
 // Adds (or replaces) a device name: call it before the component is configured (a driver library
 // does it from its registration function, an executable that links a driver from its main).
 void RegisterEncoderDevice(const std::string& name, EncoderDeviceFactory factory);

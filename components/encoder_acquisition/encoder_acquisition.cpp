@@ -1,6 +1,5 @@
 #include "encoder_acquisition/encoder_acquisition.hpp"
 
-
 namespace crest::components {
 void EncoderAcquisition::Configure(runtime::ComponentContext& ctx) {
   const components::EncoderParams params = components::LoadEncoderParams(ctx.params_file());
@@ -12,7 +11,9 @@ void EncoderAcquisition::Configure(runtime::ComponentContext& ctx) {
   samples_ = ctx.run().samples;
 }
 
-bool EncoderAcquisition::Ready() { return position_.matched_readers() >= expected_readers_ && device_->Ready(); }
+bool EncoderAcquisition::Ready() {
+  return position_.matched_readers() >= expected_readers_ && device_->Ready();
+}
 
 runtime::StepStatus EncoderAcquisition::Step() noexcept {
   EncoderSample c;

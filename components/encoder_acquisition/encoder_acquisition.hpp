@@ -14,11 +14,14 @@ class EncoderAcquisition : public runtime::Component {
   void Configure(runtime::ComponentContext& ctx) override;
   bool Ready() override;
   void BindTrigger(std::function<void()> step) override { device_->BindTrigger(std::move(step)); }
-  // A device with its own sample clock (the stage's encoder) makes this the deployment's clock owner.
+  // A device with its own sample clock (the stage's encoder) makes this the deployment's clock
+  // owner.
   bool IsClockOwner() const override { return device_->OwnsClock(); }
   void Start() override { device_->Start(); }
   runtime::StepStatus Step() noexcept override;
-  bool Finished() const override { return samples_ > 0 && done_.load(std::memory_order_acquire) >= samples_; }
+  bool Finished() const override {
+    return samples_ > 0 && done_.load(std::memory_order_acquire) >= samples_;
+  }
   runtime::Counters counters() const override;
 
  private:

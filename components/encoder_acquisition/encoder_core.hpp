@@ -12,7 +12,8 @@ class EncoderCore {
  public:
   explicit EncoderCore(const EncoderParams& params) : params_(params) {}
   double Position(int64_t counts) const noexcept {
-    return params_.direction * (static_cast<double>(counts) * params_.resolution_m) - params_.offset_m;
+    return params_.direction * (static_cast<double>(counts) * params_.resolution_m) -
+           params_.offset_m;
   }
 
  private:

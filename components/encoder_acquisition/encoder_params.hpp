@@ -12,10 +12,11 @@ namespace crest::components {
 
 struct EncoderParams {
   std::string device = "sim";  // sim: counts from the plant emulator over the bus
-  std::optional<io::DriverSpec> driver{};  // or a driver library's device (devices/driver_plugin.hpp)
+  std::optional<io::DriverSpec>
+      driver{};  // or a driver library's device (devices/driver_plugin.hpp)
   double resolution_m = 1e-8;
   double offset_m = 0.0;
-  int direction = 1;           // +1 or -1
+  int direction = 1;  // +1 or -1
 };
 
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key.

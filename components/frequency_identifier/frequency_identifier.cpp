@@ -28,24 +28,38 @@ void FrequencyIdentifier::Configure(runtime::ComponentContext& ctx) {
   raw_ = std::make_unique<io::RecordWriter>(ctx.run().run_dir / params_.output, sample_rate_hz_);
   nlohmann::json lines = nlohmann::json::array();
   for (const crone::PlanLine& l : crone::PlanLines(excitation_, plan_)) {
-    lines.push_back({{"frequency_hz", l.frequency_hz}, {"period_samples", l.period_samples}, {"measure_start_k", l.measure_start_k},
-                     {"measure_samples", l.measure_samples}, {"cycles_per_segment", l.cycles_per_segment}, {"shared", l.shared}});
+    lines.push_back({{"frequency_hz", l.frequency_hz},
+                     {"period_samples", l.period_samples},
+                     {"measure_start_k", l.measure_start_k},
+                     {"measure_samples", l.measure_samples},
+                     {"cycles_per_segment", l.cycles_per_segment},
+                     {"shared", l.shared}});
   }
-  const nlohmann::json plan = {{"method", params_.method}, {"plan_id", plan_.plan_id}, {"start_k", plan_.start_k},
-                               {"end_k", excitation_.end_k()}, {"amplitude_m", plan_.amplitude_m},
-                               {"settle_cycles", plan_.settle_cycles}, {"measure_cycles", plan_.measure_cycles},
-                               {"periods", plan_.periods}, {"discard_periods", plan_.discard_periods},
-                               {"sample_rate_hz", sample_rate_hz_}, {"lines", lines}};
-  io::WriteFileAtomically(ctx.run().run_dir / (std::filesystem::path(params_.output).stem().string() + "_plan.json"),
-                          plan.dump(2) + "\n");
+  const nlohmann::json plan = {{"method", params_.method},
+                               {"plan_id", plan_.plan_id},
+                               {"start_k", plan_.start_k},
+                               {"end_k", excitation_.end_k()},
+                               {"amplitude_m", plan_.amplitude_m},
+                               {"settle_cycles", plan_.settle_cycles},
+                               {"measure_cycles", plan_.measure_cycles},
+                               {"periods", plan_.periods},
+                               {"discard_periods", plan_.discard_periods},
+                               {"sample_rate_hz", sample_rate_hz_},
+                               {"lines", lines}};
+  io::WriteFileAtomically(
+      ctx.run().run_dir / (std::filesystem::path(params_.output).stem().string() + "_plan.json"),
+      plan.dump(2) + "\n");
   if (samples_ > 0 && excitation_.end_k() > samples_) {
-    spdlog::warn("frequency_identifier: the plan needs {} samples, the run has {}: the last lines will be cut",
-                 excitation_.end_k(), samples_);
+    spdlog::warn(
+        "frequency_identifier: the plan needs {} samples, the run has {}: the last lines will be "
+        "cut",
+        excitation_.end_k(), samples_);
   }
 }
 
 bool FrequencyIdentifier::Ready() {
-  return plan_out_.matched_readers() >= expected_readers_ && signals_.matched_writers() >= expected_writers_;
+  return plan_out_.matched_readers() >= expected_readers_ &&
+         signals_.matched_writers() >= expected_writers_;
 }
 
 void FrequencyIdentifier::Poll() {
@@ -63,7 +77,8 @@ void FrequencyIdentifier::Poll() {
     raw_->Flush();
     PublishCompleteLines();
   }
-  const uint64_t end = samples_ > 0 ? std::min<uint64_t>(samples_, excitation_.end_k()) : excitation_.end_k();
+  const uint64_t end =
+      samples_ > 0 ? std::min<uint64_t>(samples_, excitation_.end_k()) : excitation_.end_k();
   if (!finished_ && last_k_ + 1 >= end) finished_ = true;
 }
 
@@ -76,7 +91,8 @@ void FrequencyIdentifier::PublishCompleteLines() {
     try {
       points = crone::EstimateSteppedSine(window_, {line});
     } catch (const std::exception& e) {
-      spdlog::warn("frequency_identifier: line {} ({} Hz) not estimated: {}", i, line.frequency_hz, e.what());
+      spdlog::warn("frequency_identifier: line {} ({} Hz) not estimated: {}", i, line.frequency_hz,
+                   e.what());
     }
     if (points.empty()) continue;  // not in the window (the run started late): nothing to say
     const crone::SteppedSinePoint& p = points.front();
@@ -89,9 +105,12 @@ void FrequencyIdentifier::PublishCompleteLines() {
     m.s_re = p.S.real(), m.s_im = p.S.imag(), m.t_re = p.T.real(), m.t_im = p.T.imag();
     m.l_re = p.L.real(), m.l_im = p.L.imag();
     m.coherence = std::clamp(p.coherence, 0.0, 1.0);
-    for (size_t h = 0; h < 3; ++h) m.harmonic_db[h] = p.y_harmonics[h] > 1e-15 ? 20.0 * std::log10(p.y_harmonics[h]) : -300.0;
+    for (size_t h = 0; h < 3; ++h)
+      m.harmonic_db[h] = p.y_harmonics[h] > 1e-15 ? 20.0 * std::log10(p.y_harmonics[h]) : -300.0;
     // A line whose y was all zero (below one count) has no finite T: say nothing rather than NaN.
-    if (std::isfinite(m.t_re) && std::isfinite(m.t_im) && std::isfinite(m.l_re) && std::isfinite(m.l_im)) response_out_.Write(m);
+    if (std::isfinite(m.t_re) && std::isfinite(m.t_im) && std::isfinite(m.l_re) &&
+        std::isfinite(m.l_im))
+      response_out_.Write(m);
   }
   // Keep only what the lines still to come need.
   uint64_t keep_from = UINT64_MAX;

@@ -1,6 +1,7 @@
 #pragma once
-// The topics frequency_identifier publishes and subscribes: its declaration, read by the deploy loader, the
-// routing and the launcher (runtime/ports.hpp). README.md beside this file says what each carries.
+// The topics frequency_identifier publishes and subscribes: its declaration, read by the deploy
+// loader, the routing and the launcher (runtime/ports.hpp). README.md beside this file says what
+// each carries.
 
 #include "runtime/ports.hpp"
 

@@ -17,17 +17,21 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
   return io::LoadParamsFile(file, [&](StrictMap& m) {
     IdentifierParams p;
     p.method = m.String("method", p.method);
-    io::Require(m, "method", p.method == "stepped" || p.method == "multisine" || p.method == "sweep",
-            "= " + p.method + " is not a supported method (stepped, multisine, sweep)");
+    io::Require(m, "method",
+                p.method == "stepped" || p.method == "multisine" || p.method == "sweep",
+                "= " + p.method + " is not a supported method (stepped, multisine, sweep)");
     if (m.Has("frequencies_hz")) p.frequencies_hz = m.Numbers("frequencies_hz");
-    io::Require(m, "frequencies_hz", !p.frequencies_hz.empty() && p.frequencies_hz.size() <= messages::kMaxPlanLines,
-            "needs 1..256 frequencies");
-    for (double f : p.frequencies_hz) io::Require(m, "frequencies_hz", f > 0.0, "entries must be positive");
+    io::Require(m, "frequencies_hz",
+                !p.frequencies_hz.empty() && p.frequencies_hz.size() <= messages::kMaxPlanLines,
+                "needs 1..256 frequencies");
+    for (double f : p.frequencies_hz)
+      io::Require(m, "frequencies_hz", f > 0.0, "entries must be positive");
     p.amplitude_m = m.Number("amplitude_m", p.amplitude_m);
     io::Require(m, "amplitude_m", p.amplitude_m > 0.0, "must be positive");
     p.settle_cycles = m.Integer("settle_cycles", p.settle_cycles);
     p.measure_cycles = m.Integer("measure_cycles", p.measure_cycles);
-    io::Require(m, "measure_cycles", p.measure_cycles >= 1 && p.settle_cycles >= 0, "needs measure_cycles >= 1, settle_cycles >= 0");
+    io::Require(m, "measure_cycles", p.measure_cycles >= 1 && p.settle_cycles >= 0,
+                "needs measure_cycles >= 1, settle_cycles >= 0");
     p.base_hz = m.Number("base_hz", p.base_hz);
     io::Require(m, "base_hz", p.base_hz >= 0.0, "must be >= 0 (0: no linear grid)");
     p.settle_s = m.Number("settle_s", p.settle_s);
@@ -36,11 +40,13 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     io::Require(m, "measure_s", p.measure_s >= 0.0, "must be >= 0");
     p.periods = m.Integer("periods", p.periods);
     p.discard_periods = m.Integer("discard_periods", p.discard_periods);
-    io::Require(m, "periods", p.discard_periods >= 0 && p.periods > p.discard_periods, "needs periods > discard_periods >= 0");
+    io::Require(m, "periods", p.discard_periods >= 0 && p.periods > p.discard_periods,
+                "needs periods > discard_periods >= 0");
     p.sweep_s = m.Number("sweep_s", p.sweep_s);
     io::Require(m, "sweep_s", p.sweep_s > 0.0, "must be positive");
     const std::string law = m.String("sweep_law", p.sweep_log ? "log" : "linear");
-    io::Require(m, "sweep_law", law == "log" || law == "linear", "= " + law + " must be log or linear");
+    io::Require(m, "sweep_law", law == "log" || law == "linear",
+                "= " + law + " must be log or linear");
     p.sweep_log = law == "log";
     p.start_s = m.Number("start_s", p.start_s);
     io::Require(m, "start_s", p.start_s >= 0.0, "must be >= 0");
@@ -51,13 +57,16 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
 
 std::string IdentifierParamsYaml(const IdentifierParams& p) {
   std::ostringstream y;
-  y << std::setprecision(17) << "# written by crest\nmethod: " << p.method << "\nperiods: " << p.periods
-    << "\ndiscard_periods: " << p.discard_periods << "\nfrequencies_hz: [";
+  y << std::setprecision(17) << "# written by crest\nmethod: " << p.method
+    << "\nperiods: " << p.periods << "\ndiscard_periods: " << p.discard_periods
+    << "\nfrequencies_hz: [";
   for (size_t i = 0; i < p.frequencies_hz.size(); ++i) y << (i ? ", " : "") << p.frequencies_hz[i];
-  y << "]\nsweep_s: " << p.sweep_s << "\nsweep_law: " << (p.sweep_log ? "log" : "linear") << "\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
-    << "\nbase_hz: " << p.base_hz << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
+  y << "]\nsweep_s: " << p.sweep_s << "\nsweep_law: " << (p.sweep_log ? "log" : "linear")
+    << "\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles
+    << "\nmeasure_cycles: " << p.measure_cycles << "\nbase_hz: " << p.base_hz
+    << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s
+    << "\noutput: " << p.output << "\n";
   return y.str();
 }
-
 
 }  // namespace crest::components

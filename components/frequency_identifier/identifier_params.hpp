@@ -12,15 +12,15 @@ struct IdentifierParams {
   std::string method = "stepped";
   std::vector<double> frequencies_hz{10, 20, 50, 100, 200, 500, 1000};
   double amplitude_m = 1e-7;
-  int settle_cycles = 10;        // per line at least this many whole periods, discarded
-  int measure_cycles = 10;       // and measured
-  double base_hz = 0.0;          // stepped: > 0 for a linear grid, lines whole multiples of it
-  double settle_s = 0.0;         // and at least this long (s), in whole periods
+  int settle_cycles = 10;   // per line at least this many whole periods, discarded
+  int measure_cycles = 10;  // and measured
+  double base_hz = 0.0;     // stepped: > 0 for a linear grid, lines whole multiples of it
+  double settle_s = 0.0;    // and at least this long (s), in whole periods
   double measure_s = 0.0;
-  int periods = 6;               // multisine: periods in all; sweep: sweeps in all
-  int discard_periods = 2;       // multisine, sweep: the first ones, to settle
-  double sweep_s = 120.0;        // sweep: one sweep from the lowest to the highest frequency
-  bool sweep_log = true;         // sweep: logarithmic (else linear) in frequency
+  int periods = 6;          // multisine: periods in all; sweep: sweeps in all
+  int discard_periods = 2;  // multisine, sweep: the first ones, to settle
+  double sweep_s = 120.0;   // sweep: one sweep from the lowest to the highest frequency
+  bool sweep_log = true;    // sweep: logarithmic (else linear) in frequency
   double start_s = 0.05;
   std::string output = "identifier_raw.csv";
 };

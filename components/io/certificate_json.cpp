@@ -14,7 +14,9 @@ nlohmann::json VectorJson(const Eigen::VectorXd& v) {
 
 nlohmann::json IntervalJson(const std::optional<std::pair<double, double>>& interval) {
   if (!interval) return nullptr;
-  auto end = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(x > 0 ? "inf" : "-inf"); };
+  auto end = [](double x) {
+    return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(x > 0 ? "inf" : "-inf");
+  };
   return {end(interval->first), end(interval->second)};
 }
 
@@ -61,7 +63,8 @@ nlohmann::json CertificateToJson(const crone::StabilityCertificate& c) {
     j["frequency_domain"] = nullptr;
   }
   j["lmi_beta_interval"] = IntervalJson(c.lmi_beta_interval);
-  j["lmi_range_coverage"] = c.lmi_range_coverage ? nlohmann::json(*c.lmi_range_coverage) : nlohmann::json();
+  j["lmi_range_coverage"] =
+      c.lmi_range_coverage ? nlohmann::json(*c.lmi_range_coverage) : nlohmann::json();
   j["methods_agree"] = c.methods_agree ? nlohmann::json(*c.methods_agree) : nlohmann::json();
   if (c.beta.size() == 1 && c.p_rho.size() == 1) j["beta_over_p_rho"] = c.beta(0) / c.p_rho(0, 0);
   return j;

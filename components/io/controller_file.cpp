@@ -17,8 +17,9 @@ nlohmann::json ControllerToJson(const ControllerFile& file) {
   j["format"] = "crest-controller";
   j["version"] = 1;
   j["sample_rate_hz"] = c.sample_rate_hz;
-  j["discretization"] = {{"method", "tustin"},
-                         {"prewarp_hz", c.prewarp_hz ? nlohmann::json(*c.prewarp_hz) : nlohmann::json()}};
+  j["discretization"] = {
+      {"method", "tustin"},
+      {"prewarp_hz", c.prewarp_hz ? nlohmann::json(*c.prewarp_hz) : nlohmann::json()}};
   j["nonreset"] = {{"gain", c.nonreset.gain}, {"sections", sections}};
   j["reset"] = {{"strategy", std::string(crone::ToString(c.strategy))},
                 {"gamma", c.gamma},
@@ -52,7 +53,9 @@ ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& so
   if (!j.is_object() || j.value("format", "") != "crest-controller") {
     fail("not a crest controller file (format must be \"crest-controller\")");
   }
-  if (j.value("version", 0) != 1) fail("version " + j.value("version", nlohmann::json()).dump() + " is not supported (expected 1)");
+  if (j.value("version", 0) != 1)
+    fail("version " + j.value("version", nlohmann::json()).dump() +
+         " is not supported (expected 1)");
   ControllerFile file;
   crone::DiscreteController& c = file.controller;
   c.sample_rate_hz = JsonNumber(j, "sample_rate_hz", source);
@@ -65,12 +68,15 @@ ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& so
   if (!j.contains("nonreset")) fail("missing key nonreset");
   const auto& nr = j["nonreset"];
   c.nonreset.gain = JsonNumber(nr, "gain", source + ": nonreset");
-  if (!nr.contains("sections") || !nr["sections"].is_array()) fail("nonreset.sections must be a list");
+  if (!nr.contains("sections") || !nr["sections"].is_array())
+    fail("nonreset.sections must be a list");
   for (size_t i = 0; i < nr["sections"].size(); ++i) {
     const auto& s = nr["sections"][i];
     const std::string where = "nonreset.sections[" + std::to_string(i) + "]";
-    const Eigen::MatrixXd b = MatrixFromJson(nlohmann::json::array({s.value("b", nlohmann::json())}), source + ": " + where + ".b");
-    const Eigen::MatrixXd a = MatrixFromJson(nlohmann::json::array({s.value("a", nlohmann::json())}), source + ": " + where + ".a");
+    const Eigen::MatrixXd b = MatrixFromJson(
+        nlohmann::json::array({s.value("b", nlohmann::json())}), source + ": " + where + ".b");
+    const Eigen::MatrixXd a = MatrixFromJson(
+        nlohmann::json::array({s.value("a", nlohmann::json())}), source + ": " + where + ".a");
     if (b.cols() != 3 || a.cols() != 3 || a(0, 0) != 1.0) {
       fail(where + " must have b = [b0, b1, b2] and a = [1, a1, a2]");
     }
@@ -79,7 +85,9 @@ ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& so
   if (!j.contains("reset")) fail("missing key reset");
   const auto& r = j["reset"];
   const auto strategy = crone::ParseResetStrategy(r.value("strategy", ""));
-  if (!strategy) fail("reset.strategy " + r.value("strategy", nlohmann::json()).dump() + " is not integrator, fof, lag or none");
+  if (!strategy)
+    fail("reset.strategy " + r.value("strategy", nlohmann::json()).dump() +
+         " is not integrator, fof, lag or none");
   c.strategy = *strategy;
   c.gamma = JsonNumber(r, "gamma", source + ": reset");
   c.p = JsonNumber(r, "p", source + ": reset");
@@ -112,7 +120,8 @@ ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& so
     c.reset_base.Validate("reset.base");
     crone::StateSpace discrete{c.reset.Ad, c.reset.Bd, c.reset.C, c.reset.D};
     discrete.Validate("reset (Ad, Bd, C, D)");
-    if (c.reset.reset_matrix.rows() != c.reset.order() || c.reset.reset_matrix.cols() != c.reset.order()) {
+    if (c.reset.reset_matrix.rows() != c.reset.order() ||
+        c.reset.reset_matrix.cols() != c.reset.order()) {
       throw InvalidSpec("reset.reset_matrix must be " + std::to_string(c.reset.order()) + "x" +
                         std::to_string(c.reset.order()));
     }
@@ -128,9 +137,10 @@ ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& so
   if (j.contains("certification_basis") && !j["certification_basis"].is_null()) {
     const auto& b = j["certification_basis"];
     try {
-      file.basis = CertificationBasis{ZpkFromJson(b.value("nonreset", nlohmann::json()), "certification_basis.nonreset"),
-                                      ZpkFromJson(b.value("plant", nlohmann::json()), "certification_basis.plant"),
-                                      crone::DelayTreatment::Parse(b.value("delay", "ignore"))};
+      file.basis = CertificationBasis{
+          ZpkFromJson(b.value("nonreset", nlohmann::json()), "certification_basis.nonreset"),
+          ZpkFromJson(b.value("plant", nlohmann::json()), "certification_basis.plant"),
+          crone::DelayTreatment::Parse(b.value("delay", "ignore"))};
     } catch (const InvalidSpec& e) {
       fail(e.what());
     }

@@ -39,7 +39,6 @@ struct ControllerFile {
 // Whether the file carries a certificate that says certified.
 bool IsCertified(const ControllerFile& file);
 
-
 nlohmann::json ControllerToJson(const ControllerFile& file);
 // Validates every field; throws InvalidSpec "<source>: <key> ..." on anything malformed.
 ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& source);

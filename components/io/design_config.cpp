@@ -63,7 +63,8 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
 
   StrictMap plant = root.Map("plant");
   const double delay_s = plant.Number("delay_s", 0.0);
-  if (delay_s < 0.0) plant.Fail("delay_s", "plant.delay_s = " + FormatNumber(delay_s) + " must be >= 0");
+  if (delay_s < 0.0)
+    plant.Fail("delay_s", "plant.delay_s = " + FormatNumber(delay_s) + " must be >= 0");
   const bool has_model = plant.Has("numerator") || plant.Has("denominator");
   const bool has_data = plant.Has("frequency_data");
   if (!has_model && !has_data) {
@@ -78,7 +79,8 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
       plant.Fail("numerator", std::string("plant: ") + e.what());
     }
     if (c.plant_model->relative_degree() < 0) {
-      plant.Fail("numerator", "plant: the numerator degree exceeds the denominator degree (improper plant)");
+      plant.Fail("numerator",
+                 "plant: the numerator degree exceeds the denominator degree (improper plant)");
     }
     c.plant = crone::Plant::FromModel(*c.plant_model);
   }
@@ -105,7 +107,8 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
   if (design.Has("c0_gain")) {
     const std::string gain = design.String("c0_gain");
     const auto parsed = crone::ParseC0Gain(gain);
-    if (!parsed) design.Fail("c0_gain", "design.c0_gain = " + gain + " must be describing_function or linear");
+    if (!parsed)
+      design.Fail("c0_gain", "design.c0_gain = " + gain + " must be describing_function or linear");
     d.c0_gain = *parsed;
   }
   design.Finish();
@@ -114,7 +117,8 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
   const std::string strategy = reset.String("strategy");
   const auto parsed = crone::ParseResetStrategy(strategy);
   if (!parsed) {
-    reset.Fail("strategy", "reset.strategy = " + strategy + " must be integrator, fof, lag or none");
+    reset.Fail("strategy",
+               "reset.strategy = " + strategy + " must be integrator, fof, lag or none");
   }
   c.reset.strategy = *parsed;
   if (c.reset.strategy == crone::ResetStrategy::kNone) {
@@ -129,7 +133,8 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
   c.sample_rate_hz = root.Number("sample_rate_hz");
   if (auto disc = root.OptionalMap("discretization")) {
     const std::string method = disc->String("method", "tustin");
-    if (method != "tustin") disc->Fail("method", "discretization.method = " + method + " must be tustin");
+    if (method != "tustin")
+      disc->Fail("method", "discretization.method = " + method + " must be tustin");
     c.prewarp_hz = disc->OptionalNumber("prewarp_hz");
     disc->Finish();
   }
@@ -148,8 +153,8 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
     d.Validate();
     c.reset.Validate();
     if (c.sample_rate_hz <= 0.0) {
-      throw InvalidSpec("sample_rate_hz", "sample_rate_hz = " + FormatNumber(c.sample_rate_hz) +
-                                              " must be positive");
+      throw InvalidSpec("sample_rate_hz",
+                        "sample_rate_hz = " + FormatNumber(c.sample_rate_hz) + " must be positive");
     }
   });
   return c;

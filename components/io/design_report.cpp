@@ -59,9 +59,8 @@ nlohmann::json DesignToJson(const DesignConfig& config, const CroneResetDesign& 
                           {"reset_matrix", MatrixToJson(design.reset.reset_matrix)}};
   j["reset"] = reset;
   j["open_loop"] = MarginsToJson(analysis.margins);
-  j["linear_reference"] = {{"nu", linear.nu},
-                           {"c0", linear.c0},
-                           {"open_loop", MarginsToJson(analysis.linear_margins)}};
+  j["linear_reference"] = {
+      {"nu", linear.nu}, {"c0", linear.c0}, {"open_loop", MarginsToJson(analysis.linear_margins)}};
   nlohmann::json advantage = nlohmann::json::array();
   for (double hz : {design.spec.crossover_hz / 10.0, design.spec.crossover_hz * 10.0}) {
     advantage.push_back({{"hz", hz}, {"db", GainAdvantageDb(loop, reference, HzToRadS(hz), wcg)}});

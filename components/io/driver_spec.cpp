@@ -13,7 +13,8 @@ std::optional<DriverSpec> ReadDriverSpec(StrictMap& m, const std::filesystem::pa
   s.options_path = d->PathOf("options");
   s.options = YAML::Node(YAML::NodeType::Map);
   if (std::optional<StrictMap> options = d->OptionalMap("options")) {
-    // Read by the driver later (DriverSpec::Options): its keys are checked when the driver reads them.
+    // Read by the driver later (DriverSpec::Options): its keys are checked when the driver reads
+    // them.
     s.options = options->node();
   }
   d->Finish();

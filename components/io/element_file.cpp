@@ -30,14 +30,16 @@ crone::ResetSystem ParseResetElement(const std::string& text, const std::string&
   Eigen::MatrixXd reset_matrix;
   if (has_gamma) {
     const double gamma = root.Number("gamma");
-    if (gamma < 0.0 || gamma > 1.0) root.Fail("gamma", "gamma = " + FormatNumber(gamma) + " outside [0, 1]");
+    if (gamma < 0.0 || gamma > 1.0)
+      root.Fail("gamma", "gamma = " + FormatNumber(gamma) + " outside [0, 1]");
     reset_matrix = gamma * Eigen::MatrixXd::Identity(base.order(), base.order());
   } else {
     reset_matrix = matrix("reset_matrix");
     if (reset_matrix.rows() != base.order() || reset_matrix.cols() != base.order()) {
       root.Fail("reset_matrix", "reset_matrix is " + std::to_string(reset_matrix.rows()) + "x" +
                                     std::to_string(reset_matrix.cols()) + ", expected " +
-                                    std::to_string(base.order()) + "x" + std::to_string(base.order()));
+                                    std::to_string(base.order()) + "x" +
+                                    std::to_string(base.order()));
     }
   }
   crone::ResetSystem system{base, reset_matrix};

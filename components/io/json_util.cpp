@@ -16,7 +16,8 @@ nlohmann::json MatrixToJson(const Eigen::MatrixXd& m) {
   return rows;
 }
 
-Eigen::MatrixXd MatrixFromRows(const std::vector<std::vector<double>>& rows, const std::string& where) {
+Eigen::MatrixXd MatrixFromRows(const std::vector<std::vector<double>>& rows,
+                               const std::string& where) {
   const size_t cols = rows.empty() ? 0 : rows.front().size();
   Eigen::MatrixXd m(rows.size(), cols);
   for (size_t i = 0; i < rows.size(); ++i) {

@@ -12,7 +12,8 @@ namespace crest::io {
 nlohmann::json MatrixToJson(const Eigen::MatrixXd& m);
 // Rows of numbers; throws InvalidSpec "<where>: ..." when ragged, not numbers or not finite.
 Eigen::MatrixXd MatrixFromJson(const nlohmann::json& j, const std::string& where);
-Eigen::MatrixXd MatrixFromRows(const std::vector<std::vector<double>>& rows, const std::string& where);
+Eigen::MatrixXd MatrixFromRows(const std::vector<std::vector<double>>& rows,
+                               const std::string& where);
 
 // {"gain": k, "zeros_rad_s": [[re, im], ...], "poles_rad_s": [[re, im], ...]}
 nlohmann::json ZpkToJson(const crone::Zpk& zpk);

@@ -13,7 +13,8 @@ std::string RecordHeader() { return "k,t_s,r_m,y_m,n_m,e_m,u,reset\n"; }
 std::string RecordRow(const LoopSample& s, double sample_rate_hz) {
   char buf[256];
   std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d\n", s.k,
-                static_cast<double>(s.k) / sample_rate_hz, s.r, s.y, s.n, s.e, s.u, s.reset ? 1 : 0);
+                static_cast<double>(s.k) / sample_rate_hz, s.r, s.y, s.n, s.e, s.u,
+                s.reset ? 1 : 0);
   return buf;
 }
 
@@ -41,13 +42,15 @@ std::vector<LoopSample> ReadRecord(const std::filesystem::path& path) {
   if (!in) throw InvalidSpec(path.string() + ": cannot be read");
   std::string line;
   std::getline(in, line);
-  if (line + "\n" != RecordHeader()) throw InvalidSpec(path.string() + ": not a crest loop record (header '" + line + "')");
+  if (line + "\n" != RecordHeader())
+    throw InvalidSpec(path.string() + ": not a crest loop record (header '" + line + "')");
   std::vector<LoopSample> out;
   while (std::getline(in, line)) {
     LoopSample s;
     double t = 0.0;
     int reset = 0;
-    if (std::sscanf(line.c_str(), "%" SCNu64 ",%lf,%lf,%lf,%lf,%lf,%lf,%d", &s.k, &t, &s.r, &s.y, &s.n, &s.e, &s.u, &reset) != 8) {
+    if (std::sscanf(line.c_str(), "%" SCNu64 ",%lf,%lf,%lf,%lf,%lf,%lf,%d", &s.k, &t, &s.r, &s.y,
+                    &s.n, &s.e, &s.u, &reset) != 8) {
       throw InvalidSpec(path.string() + ": malformed row '" + line + "'");
     }
     s.reset = reset != 0;

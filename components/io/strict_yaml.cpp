@@ -103,7 +103,8 @@ double StrictMap::ToNumber(const YAML::Node& node, const std::string& key) const
     }
   }
   if (!ok) Fail(key, PathOf(key) + " = '" + YAML::Dump(node) + "' is not a number");
-  if (!std::isfinite(value)) Fail(key, PathOf(key) + " = " + node.Scalar() + " is not a finite number");
+  if (!std::isfinite(value))
+    Fail(key, PathOf(key) + " = " + node.Scalar() + " is not a finite number");
   return value;
 }
 
@@ -166,7 +167,8 @@ std::vector<std::string> StrictMap::Strings(const std::string& key) {
   if (!node.IsSequence()) Fail(key, PathOf(key) + " must be a list of strings");
   std::vector<std::string> out;
   for (size_t i = 0; i < node.size(); ++i) {
-    if (!node[i].IsScalar()) Fail(key, PathOf(key) + "[" + std::to_string(i) + "] must be a string");
+    if (!node[i].IsScalar())
+      Fail(key, PathOf(key) + "[" + std::to_string(i) + "] must be a string");
     out.push_back(node[i].Scalar());
   }
   return out;
@@ -193,7 +195,9 @@ std::vector<std::vector<double>> StrictMap::Rows(const std::string& key) {
   return rows;
 }
 
-StrictMap StrictMap::Map(const std::string& key) { return StrictMap(Get(key), PathOf(key), source_); }
+StrictMap StrictMap::Map(const std::string& key) {
+  return StrictMap(Get(key), PathOf(key), source_);
+}
 
 std::optional<StrictMap> StrictMap::OptionalMap(const std::string& key) {
   if (!Has(key)) return std::nullopt;
@@ -213,7 +217,8 @@ void WriteFileAtomically(const std::filesystem::path& path, const std::string& c
   namespace fs = std::filesystem;
   std::error_code ec;
   if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
-  if (ec) throw InvalidSpec(path.parent_path().string() + ": cannot create folder: " + ec.message());
+  if (ec)
+    throw InvalidSpec(path.parent_path().string() + ": cannot create folder: " + ec.message());
   const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

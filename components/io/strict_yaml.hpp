@@ -108,7 +108,8 @@ inline void Require(StrictMap& m, const std::string& key, bool ok, const std::st
 }
 
 // A path written in a parameter file: relative ones are relative to that file's folder.
-inline std::filesystem::path PathRelativeTo(const std::filesystem::path& file, const std::string& path) {
+inline std::filesystem::path PathRelativeTo(const std::filesystem::path& file,
+                                            const std::string& path) {
   std::filesystem::path p(path);
   return p.is_relative() ? file.parent_path() / p : p;
 }

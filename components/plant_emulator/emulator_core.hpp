@@ -1,6 +1,6 @@
 #pragma once
-// The plant emulator's I/O-free core: the stage the component (and crest simulate) advances. Step is
-// noexcept and allocation-free after construction.
+// The plant emulator's I/O-free core: the stage the component (and crest simulate) advances. Step
+// is noexcept and allocation-free after construction.
 
 #include <cstdint>
 #include <random>
@@ -46,7 +46,8 @@ class EmulatorCore {
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_;
   double noise_ = 0.0;
-  double counts_per_m_;  // 1 / resolution: a multiplication on the loop's critical path, not a division
+  double counts_per_m_;  // 1 / resolution: a multiplication on the loop's critical path, not a
+                         // division
   uint64_t k_ = 0;
 };
 

@@ -17,17 +17,20 @@ EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
   return io::LoadParamsFile(file, [&](StrictMap& m) {
     EmulatorParams p;
     const bool inline_plant = m.Has("plant"), from_design = m.Has("plant_from_design");
-    if (inline_plant == from_design) m.Fail("plant", "give exactly one of plant and plant_from_design");
+    if (inline_plant == from_design)
+      m.Fail("plant", "give exactly one of plant and plant_from_design");
     if (from_design) {
       const std::filesystem::path design = io::PathRelativeTo(file, m.String("plant_from_design"));
       const io::DesignConfig config = io::LoadDesignConfig(design);
-      if (!config.plant_model) m.Fail("plant_from_design", design.string() + " has no plant model (numerator, denominator)");
+      if (!config.plant_model)
+        m.Fail("plant_from_design",
+               design.string() + " has no plant model (numerator, denominator)");
       p.plant = *config.plant_model;
     } else {
       StrictMap plant = m.Map("plant");
       try {
-        p.plant = crone::Zpk::FromPolynomials(plant.Numbers("numerator"), plant.Numbers("denominator"),
-                                              plant.Number("delay_s", 0.0));
+        p.plant = crone::Zpk::FromPolynomials(
+            plant.Numbers("numerator"), plant.Numbers("denominator"), plant.Number("delay_s", 0.0));
       } catch (const InvalidSpec& e) {
         if (std::string(e.what()).rfind(file.string(), 0) == 0) throw;
         plant.Fail("numerator", e.what());
@@ -55,11 +58,14 @@ EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
     }
     if (auto mm = m.OptionalMap("model_mismatch")) {
       p.gain_scale = mm->Number("gain_scale", 1.0);
-      io::Require(*mm, "gain_scale", std::isfinite(p.gain_scale) && p.gain_scale > 0.0, "= " + FormatNumber(p.gain_scale) + " must be positive");
+      io::Require(*mm, "gain_scale", std::isfinite(p.gain_scale) && p.gain_scale > 0.0,
+                  "= " + FormatNumber(p.gain_scale) + " must be positive");
       p.mass_scale = mm->Number("mass_scale", 1.0);
-      io::Require(*mm, "mass_scale", std::isfinite(p.mass_scale) && p.mass_scale > 0.0, "= " + FormatNumber(p.mass_scale) + " must be positive");
+      io::Require(*mm, "mass_scale", std::isfinite(p.mass_scale) && p.mass_scale > 0.0,
+                  "= " + FormatNumber(p.mass_scale) + " must be positive");
       if (p.mass_scale != 1.0 && (p.plant.poles().size() != 2 || !p.plant.zeros().empty())) {
-        mm->Fail("mass_scale", mm->PathOf("mass_scale") + " needs a plant gain / (m s^2 + c s + k) (two poles, no zeros)");
+        mm->Fail("mass_scale", mm->PathOf("mass_scale") +
+                                   " needs a plant gain / (m s^2 + c s + k) (two poles, no zeros)");
       }
       mm->Finish();
     }

@@ -1,6 +1,7 @@
 #pragma once
 // The plant emulator's parameters (components/plant_emulator/README.md documents each key), a plain
-// struct with defaults loaded strictly from YAML: unknown keys are errors naming file, line and key.
+// struct with defaults loaded strictly from YAML: unknown keys are errors naming file, line and
+// key.
 
 #include <cstdint>
 #include <filesystem>
@@ -16,18 +17,19 @@ struct Resonance {
 };
 
 struct Disturbance {
-  double bias = 0.0;          // constant force at the plant input, input units
-  double amplitude = 0.0;     // sinusoidal part, input units
+  double bias = 0.0;       // constant force at the plant input, input units
+  double amplitude = 0.0;  // sinusoidal part, input units
   double frequency_hz = 0.0;
 };
 
 struct EmulatorParams {
-  crone::Zpk plant;                       // with its delay
-  double encoder_resolution_m = 1e-8;     // the paper's Renishaw RLE10: 10 nm
+  crone::Zpk plant;                    // with its delay
+  double encoder_resolution_m = 1e-8;  // the paper's Renishaw RLE10: 10 nm
   double initial_position_m = 0.0;
-  double sensor_noise_m = 0.0;            // std of white noise on the position before quantisation
+  double sensor_noise_m = 0.0;  // std of white noise on the position before quantisation
   Disturbance disturbance;
-  std::vector<Resonance> resonances;      // extra lightly damped modes, w^2/(s^2 + 2 zeta w s + w^2) each
+  std::vector<Resonance>
+      resonances;  // extra lightly damped modes, w^2/(s^2 + 2 zeta w s + w^2) each
   // The stage against the model the controller and its feedforward were made from: its gain times
   // gain_scale and, for a plant gain / (m s^2 + c s + k), its mass m times mass_scale (a heavier
   // payload). 1 and 1: the model is exact.

@@ -12,7 +12,8 @@ namespace crest::components {
 
 void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   const double fs = ctx.run().sample_rate_hz;
-  core_ = std::make_unique<components::EmulatorCore>(components::LoadEmulatorParams(ctx.params_file()), fs);
+  core_ = std::make_unique<components::EmulatorCore>(
+      components::LoadEmulatorParams(ctx.params_file()), fs);
   counts_ = ctx.Publish<messages::EncoderCounts>(topics::kEncoderCounts);
   drive_ = ctx.Subscribe<messages::DriveCommand>(topics::kDriveCommand);
   expected_readers_ = ctx.ExpectedReaders(topics::kEncoderCounts);
@@ -42,7 +43,8 @@ PlantEmulator::~PlantEmulator() {
 }
 
 bool PlantEmulator::Ready() {
-  return counts_.matched_readers() >= expected_readers_ && drive_.matched_writers() >= expected_writers_;
+  return counts_.matched_readers() >= expected_readers_ &&
+         drive_.matched_writers() >= expected_writers_;
 }
 
 void PlantEmulator::PublishCounts() noexcept {
@@ -50,20 +52,24 @@ void PlantEmulator::PublishCounts() noexcept {
   m.k = core_->k();
   // Lockstep: virtual time. Realtime: the steady clock, which every process of a host shares (the
   // stamp travels with the sample to the drive command: the loop's latency).
-  m.stamp_ns = realtime_ ? std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count()
+  m.stamp_ns = realtime_ ? std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::steady_clock::now().time_since_epoch())
+                               .count()
                          : static_cast<int64_t>(static_cast<double>(m.k) * sample_time_ns_);
   m.counts = core_->Counts();
   // A diverged emulator (NaN or an overflowing position) sends saturated counts marked invalid.
   const double y = core_->Position();
-  m.flags = std::abs(y / core_->params().encoder_resolution_m) < 4.6e18 ? messages::Flags<messages::EncoderFlag>(messages::EncoderFlag::kValid)
-                                                                       : messages::Flags<messages::EncoderFlag>();
+  m.flags = std::abs(y / core_->params().encoder_resolution_m) < 4.6e18
+                ? messages::Flags<messages::EncoderFlag>(messages::EncoderFlag::kValid)
+                : messages::Flags<messages::EncoderFlag>();
   published_at_[m.k & kStampMask] = std::chrono::steady_clock::now();
   counts_.Write(m);
 }
 
 void PlantEmulator::PublishAhead() noexcept {
   // Counts k + 1 need drive commands up to k - d only: publish as far as the delay allows.
-  while (core_->k() + 1 < samples_ && core_->CanAdvance() && core_->k() < core_->inputs() + max_ahead_) {
+  while (core_->k() + 1 < samples_ && core_->CanAdvance() &&
+         core_->k() < core_->inputs() + max_ahead_) {
     core_->Advance();
     PublishCounts();
   }
@@ -84,11 +90,13 @@ runtime::StepStatus PlantEmulator::Step() noexcept {
     // nothing is left to apply it to.
     if (d.flags.has(messages::DriveFlag::kWatchdogSafe)) continue;
     if (d.k != core_->inputs() || d.k >= samples_) {
-      out_of_order_.fetch_add(1, std::memory_order_relaxed);  // a command for another sample (or past the run): lockstep is broken
+      out_of_order_.fetch_add(1, std::memory_order_relaxed);  // a command for another sample (or
+                                                              // past the run): lockstep is broken
       continue;
     }
-    round_trip_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
-                                                                         published_at_[d.k & kStampMask]).count());
+    round_trip_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                        std::chrono::steady_clock::now() - published_at_[d.k & kStampMask])
+                        .count());
     core_->PushInput(d.command);
     PublishAhead();
     status = runtime::StepStatus::kOk;
@@ -99,7 +107,9 @@ runtime::StepStatus PlantEmulator::Step() noexcept {
 void PlantEmulator::OnDrive() noexcept {
   messages::DriveCommand d;
   while (drive_.Take(d) == transport::ReadStatus::kNew) {
-    const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                            std::chrono::steady_clock::now().time_since_epoch())
+                            .count();
     if (!d.flags.has(messages::DriveFlag::kWatchdogSafe)) encoder_to_drive_.Add(now - d.stamp_ns);
     if (!arrived_->Push(d)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
   }
@@ -132,9 +142,12 @@ void PlantEmulator::WriteRecord() noexcept {
   if (!periods_) return;
   Period p;
   while (periods_->Pop(p)) {
-    std::fprintf(record_, "%llu,%.3f,%.17g,%lld,%d\n", static_cast<unsigned long long>(p.k), static_cast<double>(p.late_ns) / 1e3, p.command,
+    std::fprintf(record_, "%llu,%.3f,%.17g,%lld,%d\n", static_cast<unsigned long long>(p.k),
+                 static_cast<double>(p.late_ns) / 1e3, p.command,
                  static_cast<long long>(p.command_k),
-                 p.flags.has(messages::DriveFlag::kStopSafe) ? 2 : p.flags.has(messages::DriveFlag::kWatchdogSafe) ? 1 : 0);
+                 p.flags.has(messages::DriveFlag::kStopSafe)       ? 2
+                 : p.flags.has(messages::DriveFlag::kWatchdogSafe) ? 1
+                                                                   : 0);
   }
   std::fflush(record_);
 }
@@ -144,11 +157,18 @@ void PlantEmulator::Poll() { WriteRecord(); }
 void PlantEmulator::SafeStop() noexcept {
   WriteRecord();
   if (realtime_) {
-    spdlog::info("plant_emulator: {} periods, {} with their drive command late (the latest one held){}", ticks_.load(), late_.load(),
-                 record_dropped_.load() ? ", " + std::to_string(record_dropped_.load()) + " record rows dropped" : std::string());
-    spdlog::info("plant_emulator: encoder-to-drive latency (counts published -> drive command here) {}", encoder_to_drive_.Summary());
+    spdlog::info(
+        "plant_emulator: {} periods, {} with their drive command late (the latest one held){}",
+        ticks_.load(), late_.load(),
+        record_dropped_.load()
+            ? ", " + std::to_string(record_dropped_.load()) + " record rows dropped"
+            : std::string());
+    spdlog::info(
+        "plant_emulator: encoder-to-drive latency (counts published -> drive command here) {}",
+        encoder_to_drive_.Summary());
   }
-  if (round_trip_.count() > 0) spdlog::info("plant_emulator: loop round trip {}", round_trip_.Summary());
+  if (round_trip_.count() > 0)
+    spdlog::info("plant_emulator: loop round trip {}", round_trip_.Summary());
 }
 
 runtime::Counters PlantEmulator::counters() const {

@@ -33,9 +33,12 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   o.run_dir = a.run_dir;
   o.timeout_s = a.timeout_s;
   if (!a.update.empty()) {
-    if (!spec.params.count("reset_controller")) throw InvalidSpec("--update: the deployment has no reset_controller");
-    const ControllerParams cp = LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz);
-    const studies::FractionsUpdate u = studies::ParseFractionsUpdate(a.update, cp.controller.controller);
+    if (!spec.params.count("reset_controller"))
+      throw InvalidSpec("--update: the deployment has no reset_controller");
+    const ControllerParams cp =
+        LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz);
+    const studies::FractionsUpdate u =
+        studies::ParseFractionsUpdate(a.update, cp.controller.controller);
     messages::ControllerConfig c;
     c.k = u.apply_k;
     c.config_id = 1;
@@ -46,7 +49,8 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   }
   if (spec.mode == transport::Mode::kRealtime && spec.params.count("actuator_output")) {
     const ActuatorParams actuator = LoadActuatorParams(spec.params.at("actuator_output"));
-    o.failure_grace = std::chrono::duration<double>(2.0 * actuator.watchdog_periods / spec.sample_rate_hz + 0.1);
+    o.failure_grace =
+        std::chrono::duration<double>(2.0 * actuator.watchdog_periods / spec.sample_rate_hz + 0.1);
   }
   return p;
 }
@@ -56,23 +60,31 @@ runtime::LaunchEvents TerminalEvents(bool lines, bool progress) {
   if (lines || progress) {
     e.response = [](const messages::FrequencyResponse& fr) {
       std::cerr << "crest launch: line " << fr.index << " at " << fr.frequency_hz << " Hz: |T| "
-                << 20.0 * std::log10(std::hypot(fr.t_re, fr.t_im)) << " dB, coherence " << fr.coherence << "\n";
+                << 20.0 * std::log10(std::hypot(fr.t_re, fr.t_im)) << " dB, coherence "
+                << fr.coherence << "\n";
     };
     e.progress = [](uint64_t next_k, uint64_t samples, double left) {
       std::cerr << "crest launch: " << next_k << " / " << samples << " samples, "
-                << static_cast<int>(100.0 * static_cast<double>(next_k) / static_cast<double>(samples)) << " %"
-                << (next_k > 0 ? ", about " + std::to_string(static_cast<int>(std::ceil(left))) + " s left" : std::string())
+                << static_cast<int>(100.0 * static_cast<double>(next_k) /
+                                    static_cast<double>(samples))
+                << " %"
+                << (next_k > 0
+                        ? ", about " + std::to_string(static_cast<int>(std::ceil(left))) + " s left"
+                        : std::string())
                 << "   \r" << std::flush;
     };
   }
   if (lines) {
     e.answer = [](const messages::ConfigStatus& a) {
       std::cerr << "crest launch: configuration " << a.config_id
-                << (a.state == messages::ConfigState::kAccepted ? " applied at sample " + std::to_string(a.applied_at_k)
-                                                                 : " refused: " + messages::Text(a.reason))
+                << (a.state == messages::ConfigState::kAccepted
+                        ? " applied at sample " + std::to_string(a.applied_at_k)
+                        : " refused: " + messages::Text(a.reason))
                 << "\n";
     };
-    e.failure = [](const std::string& failure) { std::cerr << "\ncrest launch: " << failure << "\n"; };
+    e.failure = [](const std::string& failure) {
+      std::cerr << "\ncrest launch: " << failure << "\n";
+    };
   }
   return e;
 }
@@ -82,12 +94,14 @@ nlohmann::json LaunchAndWait(const LaunchArgs& args, bool progress) {
   const std::filesystem::path log = args.run_dir / "launch.log";
   io::WriteFileAtomically(log, "");
   p.options.process_log = log;
-  const runtime::LaunchSummary s = runtime::RunLaunch(std::move(p.spec), std::move(p.options), TerminalEvents(false, progress));
+  const runtime::LaunchSummary s =
+      runtime::RunLaunch(std::move(p.spec), std::move(p.options), TerminalEvents(false, progress));
   if (progress) std::cerr << "\n";
   const nlohmann::json summary = runtime::ToJson(s);
   io::WriteFileAtomically(args.run_dir / "launch.json", summary.dump(2) + "\n");
   if (!s.ok()) {
-    throw std::runtime_error("the distributed run of " + args.deploy.string() + " failed: " + s.failure + " (log: " + log.string() + ")");
+    throw std::runtime_error("the distributed run of " + args.deploy.string() +
+                             " failed: " + s.failure + " (log: " + log.string() + ")");
   }
   return summary;
 }

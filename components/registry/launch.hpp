@@ -5,9 +5,8 @@
 // run studies on a deployment (crest identify, crest experiment).
 
 #include <filesystem>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "runtime/launcher.hpp"
 
@@ -17,12 +16,12 @@ namespace crest::components {
 struct LaunchArgs {
   std::filesystem::path deploy;
   std::string host;
-  std::string bus;       // --bus B or proc=B,...
-  std::string params;    // --params kind=file,...
+  std::string bus;     // --bus B or proc=B,...
+  std::string params;  // --params kind=file,...
   double duration_s = 0.0;
   std::filesystem::path record;
   int domain = -1;
-  std::string update;    // --update K:p=..,gamma=..
+  std::string update;  // --update K:p=..,gamma=..
   bool allow_uncertified = false;
   std::filesystem::path run_dir = ".";
   double timeout_s = 60.0;

@@ -5,10 +5,10 @@
 #include "devices/driver_plugin.hpp"
 #include "encoder_acquisition/encoder_acquisition.hpp"
 #include "frequency_identifier/frequency_identifier.hpp"
-#include "plant_emulator/plant_emulator.hpp"
-#include "reset_controller/reset_controller.hpp"
 #include "io/controller_file.hpp"
 #include "io/design_config.hpp"
+#include "plant_emulator/plant_emulator.hpp"
+#include "reset_controller/reset_controller.hpp"
 #include "runtime/host.hpp"
 
 namespace crest::components {
@@ -40,9 +40,12 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
   if (std::find(names.begin(), names.end(), params.device) != names.end()) return;
   std::string list;
   for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
-  throw InvalidSpec(file.string() + (params.driver ? ": driver: " + params.driver->library.string() + " registers no device '" : ": device: '") +
-                    params.device + "'" + (params.driver ? "" : " is not built into this executable") + " (known: " + list +
-                    "); components/" + kind + "/README.md says how to add a driver");
+  throw InvalidSpec(
+      file.string() +
+      (params.driver ? ": driver: " + params.driver->library.string() + " registers no device '"
+                     : ": device: '") +
+      params.device + "'" + (params.driver ? "" : " is not built into this executable") +
+      " (known: " + list + "); components/" + kind + "/README.md says how to add a driver");
 }
 
 }  // namespace
@@ -50,17 +53,24 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
 void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
   runtime::CheckRunnable(spec);
   for (const auto& [kind, file] : spec.params) {
-    if (kind == "plant_emulator") components::LoadEmulatorParams(file);
-    else if (kind == "encoder_acquisition") CheckDevice(file, kind, components::LoadEncoderParams(file), &EncoderDeviceNames);
-    else if (kind == "actuator_output") CheckDevice(file, kind, components::LoadActuatorParams(file), &ActuatorDeviceNames);
-    else if (kind == "frequency_identifier") components::LoadIdentifierParams(file);
+    if (kind == "plant_emulator")
+      components::LoadEmulatorParams(file);
+    else if (kind == "encoder_acquisition")
+      CheckDevice(file, kind, components::LoadEncoderParams(file), &EncoderDeviceNames);
+    else if (kind == "actuator_output")
+      CheckDevice(file, kind, components::LoadActuatorParams(file), &ActuatorDeviceNames);
+    else if (kind == "frequency_identifier")
+      components::LoadIdentifierParams(file);
     else if (kind == "reset_controller") {
-      const components::ControllerParams p = components::LoadControllerParams(file, spec.sample_rate_hz);
+      const components::ControllerParams p =
+          components::LoadControllerParams(file, spec.sample_rate_hz);
       if (!io::IsCertified(p.controller) && !(allow_uncertified || p.allow_uncertified)) {
         const auto& c = p.controller.certificate;
-        throw InvalidSpec(file.string() + ": controller " + p.controller_source + " is not certified (" +
-                          (c.is_object() && c.contains("reason") && c["reason"].is_string() ? c["reason"].get<std::string>()
-                                                                                              : std::string("no certificate")) +
+        throw InvalidSpec(file.string() + ": controller " + p.controller_source +
+                          " is not certified (" +
+                          (c.is_object() && c.contains("reason") && c["reason"].is_string()
+                               ? c["reason"].get<std::string>()
+                               : std::string("no certificate")) +
                           "); nothing was started. Use --allow-uncertified to run it anyway.");
       }
     }

@@ -4,8 +4,8 @@
 #include <memory>
 #include <string>
 
-#include "runtime/deploy.hpp"
 #include "runtime/component.hpp"
+#include "runtime/deploy.hpp"
 
 namespace crest::components {
 

@@ -11,28 +11,37 @@ namespace crest::components {
 
 using crone::kTwoPi;
 
-Reference::Reference(const ReferenceParams& params, double sample_rate_hz) : p_(params), fs_(sample_rate_hz) {
+Reference::Reference(const ReferenceParams& params, double sample_rate_hz)
+    : p_(params), fs_(sample_rate_hz) {
   if (p_.kind == ReferenceKind::kScan) {
-    scan_ = Trajectory::TriangularScan(p_.amplitude_m, p_.cycles,
-                                       {p_.velocity_m_s, p_.acceleration_m_s2, p_.jerk_m_s3, p_.snap_m_s4}, p_.dwell_s);
+    scan_ = Trajectory::TriangularScan(
+        p_.amplitude_m, p_.cycles,
+        {p_.velocity_m_s, p_.acceleration_m_s2, p_.jerk_m_s3, p_.snap_m_s4}, p_.dwell_s);
     return;
   }
   if (p_.kind != ReferenceKind::kSine || !(p_.frequency_hz > 0.0)) return;
   const double samples = fs_ / p_.frequency_hz;
   const double period = std::round(samples);
-  if (period < 2.0 || period > static_cast<double>(Excitation::kMaxTablePeriod) || std::abs(samples - period) > 1e-9 * samples) return;
+  if (period < 2.0 || period > static_cast<double>(Excitation::kMaxTablePeriod) ||
+      std::abs(samples - period) > 1e-9 * samples)
+    return;
   sine_.resize(static_cast<size_t>(period));
-  for (size_t m = 0; m < sine_.size(); ++m) sine_[m] = p_.amplitude_m * std::sin(kTwoPi * static_cast<double>(m) / period);
+  for (size_t m = 0; m < sine_.size(); ++m)
+    sine_[m] = p_.amplitude_m * std::sin(kTwoPi * static_cast<double>(m) / period);
 }
 
 double Reference::At(uint64_t k) const noexcept {
   const double t = static_cast<double>(k) / fs_;
   if (p_.duration_s > 0.0 && p_.kind != ReferenceKind::kConstant && t >= p_.duration_s) return 0.0;
   switch (p_.kind) {
-    case ReferenceKind::kNone: return 0.0;
-    case ReferenceKind::kConstant: return p_.position_m;
-    case ReferenceKind::kStep: return t >= p_.at_s ? p_.amplitude_m : 0.0;
-    case ReferenceKind::kScan: return scan_.At(t).position;
+    case ReferenceKind::kNone:
+      return 0.0;
+    case ReferenceKind::kConstant:
+      return p_.position_m;
+    case ReferenceKind::kStep:
+      return t >= p_.at_s ? p_.amplitude_m : 0.0;
+    case ReferenceKind::kScan:
+      return scan_.At(t).position;
     case ReferenceKind::kSine:
       if (!sine_.empty()) return sine_[static_cast<size_t>(k % sine_.size())];
       return p_.amplitude_m * std::sin(kTwoPi * p_.frequency_hz * t);
@@ -40,10 +49,14 @@ double Reference::At(uint64_t k) const noexcept {
   return 0.0;
 }
 
-MotionState Reference::ScanAt(double t) const noexcept { return p_.kind == ReferenceKind::kScan ? scan_.At(t) : MotionState{}; }
+MotionState Reference::ScanAt(double t) const noexcept {
+  return p_.kind == ReferenceKind::kScan ? scan_.At(t) : MotionState{};
+}
 
 ControllerCore::ControllerCore(const ControllerParams& params, double sample_rate_hz)
-    : reference_(params.reference, sample_rate_hz), feedforward_(params.feedforward), feedback_(params.feedback),
+    : reference_(params.reference, sample_rate_hz),
+      feedforward_(params.feedforward),
+      feedback_(params.feedback),
       sample_time_s_(1.0 / sample_rate_hz),
       active_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
       next_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
@@ -81,8 +94,10 @@ LoopSample ControllerCore::Step(uint64_t k, double y) noexcept {
   s.reset = feedback_ && active_->reset_fired();
   if (feedforward_.enabled) {
     // The held u_k acts over [kT, (k+1)T) after the delay: the scan at the middle of that interval.
-    const MotionState r = reference_.ScanAt(static_cast<double>(k) * sample_time_s_ + feedforward_.advance_s + 0.5 * sample_time_s_);
-    s.u += (feedforward_.mass * r.acceleration + feedforward_.damping * r.velocity + feedforward_.stiffness * r.position) /
+    const MotionState r = reference_.ScanAt(static_cast<double>(k) * sample_time_s_ +
+                                            feedforward_.advance_s + 0.5 * sample_time_s_);
+    s.u += (feedforward_.mass * r.acceleration + feedforward_.damping * r.velocity +
+            feedforward_.stiffness * r.position) /
            feedforward_.gain;
   }
   return s;
@@ -94,8 +109,9 @@ bool ControllerCore::Schedule(const crone::DiscreteController& next, uint64_t ap
   next_->Configure(next);
   if (!next_->SameStructure(*active_)) {
     next_->Configure(current_data_);
-    throw InvalidSpec("the new controller has a different structure (sections or reset states) "
-                      "than the running one; it cannot take over its states");
+    throw InvalidSpec(
+        "the new controller has a different structure (sections or reset states) "
+        "than the running one; it cannot take over its states");
   }
   next_data_ = next;
   apply_k_ = apply_k;
@@ -111,14 +127,15 @@ std::optional<uint64_t> ControllerCore::TakeApplied() noexcept {
   return k;
 }
 
-
-UpdateDecision DecideFractionsUpdate(const io::ControllerFile& file, const crone::DiscreteController& current,
-                                     double gamma, double p, bool allow_uncertified) {
+UpdateDecision DecideFractionsUpdate(const io::ControllerFile& file,
+                                     const crone::DiscreteController& current, double gamma,
+                                     double p, bool allow_uncertified) {
   UpdateDecision d;
   const crone::StabilityCertificate cert = design::CertifyWithFractions(file, gamma, p);
   if (!cert.certified()) {
     if (!allow_uncertified) {
-      d.reason = "gamma = " + FormatNumber(gamma) + ", p = " + FormatNumber(p) + " is not certified: " + cert.reason;
+      d.reason = "gamma = " + FormatNumber(gamma) + ", p = " + FormatNumber(p) +
+                 " is not certified: " + cert.reason;
       return d;
     }
     d.uncertified = true;

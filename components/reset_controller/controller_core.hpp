@@ -1,7 +1,7 @@
 #pragma once
-// The reset controller's I/O-free core: reference, excitation, error and the CRONE reset controller,
-// with live updates decided and applied at a sample boundary. Step is noexcept and allocation-free
-// after construction.
+// The reset controller's I/O-free core: reference, excitation, error and the CRONE reset
+// controller, with live updates decided and applied at a sample boundary. Step is noexcept and
+// allocation-free after construction.
 
 #include <atomic>
 #include <cstdint>
@@ -35,8 +35,9 @@ class Reference {
   ReferenceParams p_;
   double fs_;
   Trajectory scan_;  // kScan
-  // A sine whose period is a whole number of samples (up to Excitation::kMaxTablePeriod) comes from one period
-  // tabulated at construction, amplitude * sin(2 pi m / period): libm's sin was 5 % of the loop.
+  // A sine whose period is a whole number of samples (up to Excitation::kMaxTablePeriod) comes from
+  // one period tabulated at construction, amplitude * sin(2 pi m / period): libm's sin was 5 % of
+  // the loop.
   std::vector<double> sine_;
 };
 
@@ -79,11 +80,12 @@ class ControllerCore {
 // The controller's answer to an update: the same decision in the component and in crest simulate.
 struct UpdateDecision {
   bool accepted = false;
-  std::string reason;                  // why refused
-  crone::DiscreteController next;      // the controller to switch to, when accepted
-  bool uncertified = false;            // accepted only because uncertified controllers are allowed
+  std::string reason;              // why refused
+  crone::DiscreteController next;  // the controller to switch to, when accepted
+  bool uncertified = false;        // accepted only because uncertified controllers are allowed
 };
-UpdateDecision DecideFractionsUpdate(const io::ControllerFile& file, const crone::DiscreteController& current,
-                                     double gamma, double p, bool allow_uncertified);
+UpdateDecision DecideFractionsUpdate(const io::ControllerFile& file,
+                                     const crone::DiscreteController& current, double gamma,
+                                     double p, bool allow_uncertified);
 
 }  // namespace crest::components

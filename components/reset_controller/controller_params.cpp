@@ -1,5 +1,4 @@
 #include "reset_controller/controller_params.hpp"
-#include "design/controller_design.hpp"
 
 #include <cmath>
 #include <iomanip>
@@ -7,6 +6,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "design/controller_design.hpp"
 #include "io/design_config.hpp"
 #include "io/strict_yaml.hpp"
 #include "transport/messages.hpp"
@@ -15,7 +15,8 @@ namespace crest::components {
 
 using io::StrictMap;
 
-ReferenceParams ReadReference(StrictMap& r, double sample_rate_hz, const std::string& default_kind) {
+ReferenceParams ReadReference(StrictMap& r, double sample_rate_hz,
+                              const std::string& default_kind) {
   ReferenceParams p;
   const std::string kind = r.String("kind", default_kind);
   if (kind == "none") {
@@ -33,7 +34,8 @@ ReferenceParams ReadReference(StrictMap& r, double sample_rate_hz, const std::st
     p.amplitude_m = r.Number("amplitude_m");
     p.frequency_hz = r.Number("frequency_hz");
     p.duration_s = r.Number("duration_s", 0.0);
-    io::Require(r, "frequency_hz", p.frequency_hz > 0.0 && p.frequency_hz < sample_rate_hz / 2, "must be in (0, Nyquist)");
+    io::Require(r, "frequency_hz", p.frequency_hz > 0.0 && p.frequency_hz < sample_rate_hz / 2,
+                "must be in (0, Nyquist)");
   } else if (kind == "scan") {
     p.kind = ReferenceKind::kScan;
     p.amplitude_m = r.Number("amplitude_m");
@@ -43,7 +45,8 @@ ReferenceParams ReadReference(StrictMap& r, double sample_rate_hz, const std::st
     p.jerk_m_s3 = r.Number("jerk_m_s3");
     p.snap_m_s4 = r.Number("snap_m_s4");
     p.dwell_s = r.Number("dwell_s", 0.0);
-    for (const char* key : {"amplitude_m", "velocity_m_s", "acceleration_m_s2", "jerk_m_s3", "snap_m_s4"}) {
+    for (const char* key :
+         {"amplitude_m", "velocity_m_s", "acceleration_m_s2", "jerk_m_s3", "snap_m_s4"}) {
       io::Require(r, key, r.Number(key) > 0.0, "must be positive");
     }
     io::Require(r, "cycles", p.cycles >= 1, "must be at least 1");
@@ -61,10 +64,13 @@ FeedforwardParams ReadFeedforward(StrictMap& f, const io::ControllerFile& contro
   FeedforwardParams ff;
   ff.enabled = true;
   if (from == "plant") {
-    if (!controller.basis) f.Fail("from", "from: plant needs a controller designed from a plant model");
+    if (!controller.basis)
+      f.Fail("from", "from: plant needs a controller designed from a plant model");
     const crone::Zpk& plant = controller.basis->plant;
     if (plant.poles().size() != 2 || !plant.zeros().empty()) {
-      f.Fail("from", "from: plant needs a plant gain / (m s^2 + c s + k); give mass, damping, stiffness, gain");
+      f.Fail("from",
+             "from: plant needs a plant gain / (m s^2 + c s + k); give mass, damping, stiffness, "
+             "gain");
     }
     // gain / ((s - p1)(s - p2)) = (gain) / (s^2 - (p1 + p2) s + p1 p2): mass 1 in these units.
     const crone::Complex p1 = plant.poles()[0], p2 = plant.poles()[1];
@@ -94,7 +100,9 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
     const bool has_file = c.Has("file"), has_design = c.Has("design");
     if (has_file == has_design) c.Fail("file", "controller needs exactly one of file and design");
     if (has_file && (c.Has("gamma") || c.Has("p"))) {
-      c.Fail(c.Has("p") ? "p" : "gamma", c.PathOf(c.Has("p") ? "p" : "gamma") + " applies to controller.design only (a controller file is already designed)");
+      c.Fail(c.Has("p") ? "p" : "gamma",
+             c.PathOf(c.Has("p") ? "p" : "gamma") +
+                 " applies to controller.design only (a controller file is already designed)");
     }
     if (has_file) {
       const std::filesystem::path path = io::PathRelativeTo(file, c.String("file"));
@@ -108,8 +116,10 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       for (const char* key : {"gamma", "p"}) {
         if (!c.Has(key)) continue;
         const double v = c.Number(key);
-        io::Require(c, key, std::isfinite(v) && v >= 0.0 && v <= 1.0, "= " + FormatNumber(v) + " outside [0, 1]");
-        if (config.reset.strategy == crone::ResetStrategy::kNone) c.Fail(key, c.PathOf(key) + ": " + path.string() + " has no reset (strategy none)");
+        io::Require(c, key, std::isfinite(v) && v >= 0.0 && v <= 1.0,
+                    "= " + FormatNumber(v) + " outside [0, 1]");
+        if (config.reset.strategy == crone::ResetStrategy::kNone)
+          c.Fail(key, c.PathOf(key) + ": " + path.string() + " has no reset (strategy none)");
         (std::string(key) == "p" ? config.reset.p : config.reset.gamma) = v;
       }
       // at_deployment_rate: discretised at the deployment's rate instead of the config's (a
@@ -125,7 +135,8 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
     if (p.controller.controller.sample_rate_hz != sample_rate_hz) {
       m.Fail("controller", p.controller_source + " was discretised at " +
                                FormatNumber(p.controller.controller.sample_rate_hz) +
-                               " Hz, the deployment runs at " + FormatNumber(sample_rate_hz) + " Hz");
+                               " Hz, the deployment runs at " + FormatNumber(sample_rate_hz) +
+                               " Hz");
     }
     if (auto r = m.OptionalMap("reference")) {
       p.reference = ReadReference(*r, sample_rate_hz);
@@ -136,10 +147,12 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       f->Finish();
     }
     p.feedback = m.Boolean("feedback", p.feedback);
-    p.excitation_from_identifier = m.Boolean("excitation_from_identifier", p.excitation_from_identifier);
+    p.excitation_from_identifier =
+        m.Boolean("excitation_from_identifier", p.excitation_from_identifier);
     p.loop_signals_block = m.Integer("loop_signals_block", p.loop_signals_block);
-    io::Require(m, "loop_signals_block", p.loop_signals_block >= 1 && p.loop_signals_block <= messages::kLoopBlockSamples,
-            "must be in 1..100");
+    io::Require(m, "loop_signals_block",
+                p.loop_signals_block >= 1 && p.loop_signals_block <= messages::kLoopBlockSamples,
+                "must be in 1..100");
     p.allow_uncertified = m.Boolean("allow_uncertified", p.allow_uncertified);
     return p;
   });

@@ -14,12 +14,13 @@ namespace crest::components {
 enum class ReferenceKind { kNone, kConstant, kStep, kSine, kScan };
 struct ReferenceParams {
   ReferenceKind kind = ReferenceKind::kNone;
-  double position_m = 0.0;     // constant
-  double amplitude_m = 0.0;    // step, sine
-  double at_s = 0.0;           // step time
-  double frequency_hz = 0.0;   // sine
-  double duration_s = 0.0;     // step, sine: the reference returns to 0 after this long (0: never)
-  // scan: a fourth-order triangular scan 0 -> amplitude_m -> 0, `cycles` times (loop/trajectory.hpp)
+  double position_m = 0.0;    // constant
+  double amplitude_m = 0.0;   // step, sine
+  double at_s = 0.0;          // step time
+  double frequency_hz = 0.0;  // sine
+  double duration_s = 0.0;    // step, sine: the reference returns to 0 after this long (0: never)
+  // scan: a fourth-order triangular scan 0 -> amplitude_m -> 0, `cycles` times
+  // (loop/trajectory.hpp)
   int cycles = 1;
   double velocity_m_s = 0.0, acceleration_m_s2 = 0.0, jerk_m_s3 = 0.0, snap_m_s4 = 0.0;
   double dwell_s = 0.0;
@@ -27,7 +28,8 @@ struct ReferenceParams {
 
 // Second-order feedforward of the reference (Lambrechts et al. 2005): for a plant
 // gain / (mass s^2 + damping s + stiffness) with an input delay, u_ff = (mass a + damping v +
-// stiffness x) / gain of the scan at t + advance_s + T/2 (the delay, and half a sample for the hold).
+// stiffness x) / gain of the scan at t + advance_s + T/2 (the delay, and half a sample for the
+// hold).
 struct FeedforwardParams {
   bool enabled = false;
   double mass = 0.0, damping = 0.0, stiffness = 0.0, gain = 1.0;
@@ -35,19 +37,20 @@ struct FeedforwardParams {
 };
 
 struct ControllerParams {
-  io::ControllerFile controller;           // from controller.file, or designed from controller.design
-  std::string controller_source;           // the file it came from, for messages
+  io::ControllerFile controller;  // from controller.file, or designed from controller.design
+  std::string controller_source;  // the file it came from, for messages
   ReferenceParams reference;
   FeedforwardParams feedforward;
-  bool feedback = true;                    // false: u is the feedforward alone (commissioning, tests)
-  bool excitation_from_identifier = false; // wait for an excitation plan before the run starts
+  bool feedback = true;  // false: u is the feedforward alone (commissioning, tests)
+  bool excitation_from_identifier = false;  // wait for an excitation plan before the run starts
   int loop_signals_block = 100;
   bool allow_uncertified = false;
 };
 
 // The reference and feedforward maps of a controller parameter file, read from an open map (the
 // study configs of crest experiment embed them). The caller finishes the map.
-ReferenceParams ReadReference(io::StrictMap& reference, double sample_rate_hz, const std::string& default_kind = "none");
+ReferenceParams ReadReference(io::StrictMap& reference, double sample_rate_hz,
+                              const std::string& default_kind = "none");
 FeedforwardParams ReadFeedforward(io::StrictMap& feedforward, const io::ControllerFile& controller);
 
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key. sample_rate_hz is the

@@ -20,9 +20,10 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
       throw InvalidSpec(params_.controller_source + ": the controller is not certified (" + reason +
                         "); refusing to run it. Start with --allow-uncertified to run it anyway.");
     }
-    spdlog::warn("reset_controller: running the UNCERTIFIED controller {} ({}) because uncertified "
-                 "controllers were allowed",
-                 params_.controller_source, reason);
+    spdlog::warn(
+        "reset_controller: running the UNCERTIFIED controller {} ({}) because uncertified "
+        "controllers were allowed",
+        params_.controller_source, reason);
   }
   core_ = std::make_unique<components::ControllerCore>(params_, run_.sample_rate_hz);
   position_ = ctx.Subscribe<messages::Position>(topics::kPosition);
@@ -35,7 +36,8 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
   expected_signal_readers_ = ctx.ExpectedReaders(topics::kLoopSignals);
   expected_position_writers_ = ctx.ExpectedWriters(topics::kPosition);
   // The plan comes from the identifier: wait for it only when the deployment has one.
-  wait_for_plan_ = params_.excitation_from_identifier && ctx.ExpectedWriters(topics::kExcitationPlan) > 0;
+  wait_for_plan_ =
+      params_.excitation_from_identifier && ctx.ExpectedWriters(topics::kExcitationPlan) > 0;
   blocks_ = std::make_unique<runtime::SpscQueue<messages::LoopSignals>>(1024);
   block_.count = 0;
 }
@@ -44,8 +46,7 @@ bool ResetController::Ready() {
   const bool peers = effort_.matched_readers() >= expected_effort_readers_ &&
                      signals_.matched_readers() >= expected_signal_readers_ &&
                      position_.matched_writers() >= expected_position_writers_;
-  return peers && (plan_received_ || !wait_for_plan_) &&
-         (config_received_ || !run_.expect_config);
+  return peers && (plan_received_ || !wait_for_plan_) && (config_received_ || !run_.expect_config);
 }
 
 void ResetController::FlushBlock() noexcept {
@@ -67,7 +68,8 @@ runtime::StepStatus ResetController::Step() noexcept {
     e.k = p.k;
     e.stamp_ns = p.stamp_ns;
     e.effort = s.u;
-    e.flags = s.reset ? messages::EffortFlag::kValid | messages::EffortFlag::kResetFired : messages::EffortFlag::kValid;
+    e.flags = s.reset ? messages::EffortFlag::kValid | messages::EffortFlag::kResetFired
+                      : messages::EffortFlag::kValid;
     effort_.Write(e);
     if (block_.count == 0) {
       block_.k = s.k;
@@ -80,7 +82,8 @@ runtime::StepStatus ResetController::Step() noexcept {
     block_.e[i] = s.e;
     block_.u[i] = s.u;
     block_.reset[i] = s.reset ? 1 : 0;
-    if (block_.count == static_cast<uint32_t>(params_.loop_signals_block) || (run_.samples > 0 && s.k + 1 >= run_.samples))
+    if (block_.count == static_cast<uint32_t>(params_.loop_signals_block) ||
+        (run_.samples > 0 && s.k + 1 >= run_.samples))
       FlushBlock();
     done_.store(s.k + 1, std::memory_order_release);
     status = runtime::StepStatus::kOk;
@@ -88,7 +91,8 @@ runtime::StepStatus ResetController::Step() noexcept {
   return status;
 }
 
-void ResetController::Answer(uint32_t config_id, bool accepted, uint64_t applied_at_k, const std::string& reason) {
+void ResetController::Answer(uint32_t config_id, bool accepted, uint64_t applied_at_k,
+                             const std::string& reason) {
   messages::ConfigStatus s;
   s.k = config_id;  // one answer per configuration, in order
   s.config_id = config_id;
@@ -101,7 +105,8 @@ void ResetController::Answer(uint32_t config_id, bool accepted, uint64_t applied
     std::lock_guard<std::mutex> lock(error_mutex_);
     last_error_ = "configuration " + std::to_string(config_id) + " refused: " + reason;
   } else {
-    spdlog::info("reset_controller: configuration {} applied at sample {}", config_id, applied_at_k);
+    spdlog::info("reset_controller: configuration {} applied at sample {}", config_id,
+                 applied_at_k);
   }
 }
 
@@ -110,15 +115,18 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
   try {
     crone::DiscreteController next;
     if (c.kind == messages::ConfigKind::kFractions) {
-      const components::UpdateDecision d = components::DecideFractionsUpdate(params_.controller, core_->current(), c.gamma, c.p, allow);
+      const components::UpdateDecision d = components::DecideFractionsUpdate(
+          params_.controller, core_->current(), c.gamma, c.p, allow);
       if (!d.accepted) {
         Answer(c.config_id, false, 0, d.reason);
         return;
       }
-      if (d.uncertified) spdlog::warn("reset_controller: applying UNCERTIFIED gamma {} p {}", c.gamma, c.p);
+      if (d.uncertified)
+        spdlog::warn("reset_controller: applying UNCERTIFIED gamma {} p {}", c.gamma, c.p);
       next = d.next;
     } else {
-      const io::ControllerFile file = io::ControllerFromJson(nlohmann::json::parse(c.controller_json), "controller_config");
+      const io::ControllerFile file =
+          io::ControllerFromJson(nlohmann::json::parse(c.controller_json), "controller_config");
       if (!io::IsCertified(file) && !allow) {
         Answer(c.config_id, false, 0, "the new controller file is not certified");
         return;
@@ -144,7 +152,9 @@ void ResetController::Poll() {
     if (params_.excitation_from_identifier) {
       waiting_plan_ = plan;
     } else if (!plan_ignored_) {
-      spdlog::info("reset_controller: excitation plan {} ignored (excitation_from_identifier is false)", plan.plan_id);
+      spdlog::info(
+          "reset_controller: excitation plan {} ignored (excitation_from_identifier is false)",
+          plan.plan_id);
       plan_ignored_ = true;
     }
   }
@@ -152,8 +162,8 @@ void ResetController::Poll() {
     try {
       if (core_->SetExcitation(*waiting_plan_)) {
         plan_received_ = true;
-        spdlog::info("reset_controller: excitation plan {} with {} lines from sample {}", waiting_plan_->plan_id,
-                     waiting_plan_->lines, waiting_plan_->start_k);
+        spdlog::info("reset_controller: excitation plan {} with {} lines from sample {}",
+                     waiting_plan_->plan_id, waiting_plan_->lines, waiting_plan_->start_k);
         waiting_plan_.reset();
       }
     } catch (const InvalidSpec& e) {
@@ -174,7 +184,8 @@ void ResetController::Poll() {
 }
 
 bool ResetController::Finished() const {
-  return run_.samples > 0 && done_.load(std::memory_order_acquire) >= run_.samples && blocks_->Empty();
+  return run_.samples > 0 && done_.load(std::memory_order_acquire) >= run_.samples &&
+         blocks_->Empty();
 }
 
 runtime::Counters ResetController::counters() const {
@@ -182,7 +193,8 @@ runtime::Counters ResetController::counters() const {
   c.samples = done_.load();
   const auto& s = position_.stats();
   c.sequence_gaps = s.sequence_gaps;
-  c.invalid_dropped = s.invalid_dropped + s.regressions_dropped + plan_.stats().invalid_dropped + config_.stats().invalid_dropped;
+  c.invalid_dropped = s.invalid_dropped + s.regressions_dropped + plan_.stats().invalid_dropped +
+                      config_.stats().invalid_dropped;
   c.missed_deadlines = s.deadline_missed;
   c.failed_writes = effort_.failed_writes() + signals_.failed_writes() + status_.failed_writes();
   return c;

@@ -19,7 +19,9 @@ class ResetController : public runtime::Component {
  public:
   void Configure(runtime::ComponentContext& ctx) override;
   bool Ready() override;
-  void BindTrigger(std::function<void()> step) override { position_.SetDataCallback(std::move(step)); }
+  void BindTrigger(std::function<void()> step) override {
+    position_.SetDataCallback(std::move(step));
+  }
   runtime::StepStatus Step() noexcept override;
   void Poll() override;
   bool Finished() const override;
@@ -41,7 +43,8 @@ class ResetController : public runtime::Component {
   runtime::RoutedPublisher<messages::ConfigStatus> status_;
   runtime::RunSettings run_;
   int expected_effort_readers_ = 0, expected_signal_readers_ = 0, expected_position_writers_ = 0;
-  bool plan_received_ = false, config_received_ = false, wait_for_plan_ = false, plan_ignored_ = false;
+  bool plan_received_ = false, config_received_ = false, wait_for_plan_ = false,
+       plan_ignored_ = false;
   std::optional<messages::ExcitationPlan> waiting_plan_;
   // The block being filled on the stepping thread, and finished blocks for Poll to publish.
   messages::LoopSignals block_{};

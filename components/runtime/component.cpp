@@ -8,7 +8,9 @@ namespace crest::runtime {
 // component_status is nobody's declared port (the host publishes it, best effort): no component
 // waits for a reader or a writer of it.
 
-const ComponentDeclaration& ComponentContext::declaration() const { return deploy_.catalog.Get(name_); }
+const ComponentDeclaration& ComponentContext::declaration() const {
+  return deploy_.catalog.Get(name_);
+}
 
 void ComponentContext::RequireDeclared(const std::string& topic, bool publish) const {
   const ComponentDeclaration& d = declaration();
@@ -26,7 +28,10 @@ bool ComponentContext::WriterInProcess(const std::string& topic) const {
 int ComponentContext::ExternalReaders(const std::string& topic) const {
   int n = 0;
   for (const std::string& c : deploy_.Components())
-    if (deploy_.catalog.Get(c).Subscribes(topic) && std::find(process_.components.begin(), process_.components.end(), c) == process_.components.end()) ++n;
+    if (deploy_.catalog.Get(c).Subscribes(topic) &&
+        std::find(process_.components.begin(), process_.components.end(), c) ==
+            process_.components.end())
+      ++n;
   if (run_.with_launcher && LauncherDeclaration().Subscribes(topic)) ++n;
   return n;
 }

@@ -10,7 +10,8 @@
 //
 // Threads (the contract every component is written and tested against):
 // - The host thread (the process's main thread) calls Configure, Ready, BindTrigger, IsClockOwner,
-//   Start, WantsTicks, TickRateHz, Poll, SafeStop, Finished, counters and last_error, one at a time.
+//   Start, WantsTicks, TickRateHz, Poll, SafeStop, Finished, counters and last_error, one at a
+//   time.
 // - The trigger thread calls Step: the middleware's receive thread for a DDS input, the writer's
 //   thread for an input on the in-process memory bus (another component's Step or Tick, or the host
 //   thread inside Start). Step never runs concurrently with itself, and not at all once
@@ -58,10 +59,10 @@ struct Counters {
 struct RunSettings {
   transport::Mode mode = transport::Mode::kLockstep;
   double sample_rate_hz = 20000.0;
-  uint64_t samples = 0;                // run length; 0: until stopped
-  bool allow_uncertified = false;      // the controller accepts uncertified controllers (logged)
-  bool expect_config = false;          // the launcher sends controller configuration before the start
-  bool with_launcher = false;          // crest launch records loop signals: wait for it
+  uint64_t samples = 0;            // run length; 0: until stopped
+  bool allow_uncertified = false;  // the controller accepts uncertified controllers (logged)
+  bool expect_config = false;      // the launcher sends controller configuration before the start
+  bool with_launcher = false;      // crest launch records loop signals: wait for it
   std::filesystem::path run_dir = ".";  // where components write their files
 };
 
@@ -81,7 +82,9 @@ class RoutedPublisher {
   int matched_readers() const noexcept {
     return (local_ ? local_.matched_readers() : 0) + (external_ ? external_.matched_readers() : 0);
   }
-  uint64_t failed_writes() const noexcept { return local_.failed_writes() + external_.failed_writes(); }
+  uint64_t failed_writes() const noexcept {
+    return local_.failed_writes() + external_.failed_writes();
+  }
 
  private:
   transport::Publisher<T> local_, external_;
@@ -89,10 +92,16 @@ class RoutedPublisher {
 
 class ComponentContext {
  public:
-  ComponentContext(std::string name, std::filesystem::path params, RunSettings run, const DeploySpec& deploy,
-                   const ProcessSpec& process, transport::Bus* local, transport::Bus* external)
-      : name_(std::move(name)), params_(std::move(params)), run_(std::move(run)), deploy_(deploy),
-        process_(process), local_(local), external_(external) {}
+  ComponentContext(std::string name, std::filesystem::path params, RunSettings run,
+                   const DeploySpec& deploy, const ProcessSpec& process, transport::Bus* local,
+                   transport::Bus* external)
+      : name_(std::move(name)),
+        params_(std::move(params)),
+        run_(std::move(run)),
+        deploy_(deploy),
+        process_(process),
+        local_(local),
+        external_(external) {}
 
   const std::string& name() const { return name_; }
   const std::filesystem::path& params_file() const { return params_; }
@@ -105,14 +114,17 @@ class ComponentContext {
   RoutedPublisher<T> Publish(const std::string& topic) {
     RequireDeclared(topic, true);
     const Route r = RouteOf(deploy_, process_, topic);
-    auto external = r.external && external_ ? external_->CreatePublisher<T>(topic) : transport::Publisher<T>();
+    auto external =
+        r.external && external_ ? external_->CreatePublisher<T>(topic) : transport::Publisher<T>();
     // Sample streams over DDS are proven before the run (see Publisher::LinkCheck); configuration
     // is TRANSIENT_LOCAL (late joiners get it anyway) and a probe there would replace the value.
     constexpr transport::TopicClass kClass = transport::MessageTraits<T>::kClass;
-    if (external && (kClass == transport::TopicClass::kSamples || kClass == transport::TopicClass::kTelemetry))
+    if (external &&
+        (kClass == transport::TopicClass::kSamples || kClass == transport::TopicClass::kTelemetry))
       link_checks_.push_back(external.LinkCheck(ExternalReaders(topic)));
-    return RoutedPublisher<T>(r.local && local_ ? local_->CreatePublisher<T>(topic) : transport::Publisher<T>(),
-                              std::move(external));
+    return RoutedPublisher<T>(
+        r.local && local_ ? local_->CreatePublisher<T>(topic) : transport::Publisher<T>(),
+        std::move(external));
   }
   // From the bus where the topic's writers are (in-process when one is, else DDS).
   template <typename T>
@@ -167,11 +179,11 @@ class Component {
   virtual void Start() {}
   // Trigger thread. Takes every new input and writes the outputs; never allocates, never blocks.
   virtual StepStatus Step() noexcept = 0;
-  // Rate-loop thread (realtime). Components that act on the wall clock (the clock owner advancing the stage, the
-  // actuator's watchdog) are ticked by the host's rate loop once per period, at the absolute
-  // deadlines start + period T (period 1, 2, ...); late_ns is how late this call is. A period the
-  // loop woke too late for is still ticked (in a burst), so period indices never skip. Never
-  // called in lockstep; noexcept and allocation-free like Step.
+  // Rate-loop thread (realtime). Components that act on the wall clock (the clock owner advancing
+  // the stage, the actuator's watchdog) are ticked by the host's rate loop once per period, at the
+  // absolute deadlines start + period T (period 1, 2, ...); late_ns is how late this call is. A
+  // period the loop woke too late for is still ticked (in a burst), so period indices never skip.
+  // Never called in lockstep; noexcept and allocation-free like Step.
   virtual bool WantsTicks() const { return false; }
   virtual void Tick(uint64_t /*period*/, int64_t /*late_ns*/) noexcept {}
   // How often it needs ticking: every period (the clock owner) or less (a watchdog). The host ticks

@@ -19,7 +19,7 @@ namespace crest::runtime {
 
 // catalog: every kind the deploy file may name (for routing); make: this executable's component.
 // A process that hosts other kinds besides `kind` is refused (run it with crest process instead).
-int ComponentMain(const Catalog& catalog, const std::string& kind, const std::function<std::unique_ptr<Component>()>& make,
-                  int argc, char** argv);
+int ComponentMain(const Catalog& catalog, const std::string& kind,
+                  const std::function<std::unique_ptr<Component>()>& make, int argc, char** argv);
 
 }  // namespace crest::runtime

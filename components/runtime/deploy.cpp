@@ -31,7 +31,8 @@ const HostSpec* DeploySpec::FindHost(const std::string& host_name) const {
   return nullptr;
 }
 
-const ProcessSpec* DeploySpec::ProcessOf(const std::string& component, const HostSpec** host) const {
+const ProcessSpec* DeploySpec::ProcessOf(const std::string& component,
+                                         const HostSpec** host) const {
   for (const HostSpec& h : hosts) {
     for (const ProcessSpec& p : h.processes) {
       if (std::find(p.components.begin(), p.components.end(), component) != p.components.end()) {
@@ -46,7 +47,8 @@ const ProcessSpec* DeploySpec::ProcessOf(const std::string& component, const Hos
 std::vector<std::string> DeploySpec::Components() const {
   std::vector<std::string> out;
   for (const HostSpec& h : hosts)
-    for (const ProcessSpec& p : h.processes) out.insert(out.end(), p.components.begin(), p.components.end());
+    for (const ProcessSpec& p : h.processes)
+      out.insert(out.end(), p.components.begin(), p.components.end());
   return out;
 }
 
@@ -63,9 +65,12 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
   const std::filesystem::path dir = file.parent_path();
   d.name = root.String("name", file.stem().string());
   const std::string mode = root.String("mode");
-  if (mode == "lockstep") d.mode = transport::Mode::kLockstep;
-  else if (mode == "realtime") d.mode = transport::Mode::kRealtime;
-  else root.Fail("mode", "mode = " + mode + " must be lockstep or realtime");
+  if (mode == "lockstep")
+    d.mode = transport::Mode::kLockstep;
+  else if (mode == "realtime")
+    d.mode = transport::Mode::kRealtime;
+  else
+    root.Fail("mode", "mode = " + mode + " must be lockstep or realtime");
   d.sample_rate_hz = root.Number("sample_rate_hz");
   if (!(d.sample_rate_hz > 0.0)) root.Fail("sample_rate_hz", "sample_rate_hz must be positive");
   d.duration_s = root.Number("duration_s", d.duration_s);
@@ -74,19 +79,23 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
   if (d.deadline_periods < 1) root.Fail("deadline_periods", "deadline_periods must be >= 1");
   if (auto rt = root.OptionalMap("realtime")) {
     d.realtime.priority = rt->Integer("priority", 0);
-    if (d.realtime.priority < 0 || d.realtime.priority > 99) rt->Fail("priority", rt->PathOf("priority") + " must be in 0..99 (0: no SCHED_FIFO)");
+    if (d.realtime.priority < 0 || d.realtime.priority > 99)
+      rt->Fail("priority", rt->PathOf("priority") + " must be in 0..99 (0: no SCHED_FIFO)");
     d.realtime.lock_memory = rt->Boolean("lock_memory", false);
     d.realtime.spin_us = rt->Number("spin_us", 0.0);
     if (!(d.realtime.spin_us >= 0.0 && d.realtime.spin_us < 1e6 / d.sample_rate_hz))
-      rt->Fail("spin_us", rt->PathOf("spin_us") + " = " + FormatNumber(d.realtime.spin_us) + " must be in [0, one period)");
+      rt->Fail("spin_us", rt->PathOf("spin_us") + " = " + FormatNumber(d.realtime.spin_us) +
+                              " must be in [0, one period)");
     rt->Finish();
   }
   d.domain_id = root.Integer("domain_id", 0);
   if (d.domain_id < 0 || d.domain_id > 232) root.Fail("domain_id", "domain_id must be in 0..232");
   d.partition = root.String("partition", d.partition);
   d.qos_dir = dir / root.String("qos_dir", "qos");
-  if (!std::filesystem::exists(d.qos_dir / "fastdds.xml") || !std::filesystem::exists(d.qos_dir / "cyclonedds.xml")) {
-    root.Fail("qos_dir", "qos_dir " + d.qos_dir.string() + " must hold fastdds.xml and cyclonedds.xml");
+  if (!std::filesystem::exists(d.qos_dir / "fastdds.xml") ||
+      !std::filesystem::exists(d.qos_dir / "cyclonedds.xml")) {
+    root.Fail("qos_dir",
+              "qos_dir " + d.qos_dir.string() + " must hold fastdds.xml and cyclonedds.xml");
   }
 
   transport::NetworkOptions network;
@@ -115,20 +124,22 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
       ProcessSpec process;
       process.name = process_name;
       if (!seen_processes.insert(process_name).second)
-        processes.Fail(process_name, "process name " + process_name + " is used twice (names are unique across hosts)");
+        processes.Fail(process_name, "process name " + process_name +
+                                         " is used twice (names are unique across hosts)");
       process.bus = p.String("bus");
       if (process.bus != "memory" && process.bus != "fastdds" && process.bus != "cyclonedds")
-        p.Fail("bus", p.PathOf("bus") + " = " + process.bus + " must be memory, fastdds or cyclonedds");
+        p.Fail("bus",
+               p.PathOf("bus") + " = " + process.bus + " must be memory, fastdds or cyclonedds");
       process.components = p.Strings("components");
       if (process.components.empty()) p.Fail("components", p.PathOf("components") + " is empty");
       for (const std::string& c : process.components) {
         if (!catalog.Find(c)) {
-          p.Fail("components", "unknown component '" + c + "' in " + p.PathOf("components") + " (known: " +
-                                   catalog.KindsText() + ")");
+          p.Fail("components", "unknown component '" + c + "' in " + p.PathOf("components") +
+                                   " (known: " + catalog.KindsText() + ")");
         }
         if (const auto [it, fresh] = seen_components.emplace(c, process.name); !fresh)
-          p.Fail("components", "component " + c + " appears in processes " + it->second + " and " + process.name +
-                                   "; each runs once");
+          p.Fail("components", "component " + c + " appears in processes " + it->second + " and " +
+                                   process.name + "; each runs once");
       }
       p.Finish();
       host.processes.push_back(std::move(process));
@@ -152,7 +163,9 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
     d.params[c] = params;
   }
   for (const auto& [c, process_name] : seen_components) {
-    if (!d.params.count(c)) components.Fail(c, "no parameter file for " + c + " (components." + c + "), which process " + process_name + " runs");
+    if (!d.params.count(c))
+      components.Fail(c, "no parameter file for " + c + " (components." + c + "), which process " +
+                             process_name + " runs");
   }
   components.Finish();
   root.Finish();
@@ -166,8 +179,9 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
         for (const Port& port : catalog.Get(c).publishes) {
           const std::string topic(port.topic);
           if (RouteOf(d, p, topic).external && !LauncherDeclaration().Subscribes(topic)) {
-            throw InvalidSpec(d.source.Locate("hosts", "process " + p.name + " uses bus memory but topic " + topic +
-                                                           " has peers in other processes; give it a DDS bus"));
+            throw InvalidSpec(d.source.Locate(
+                "hosts", "process " + p.name + " uses bus memory but topic " + topic +
+                             " has peers in other processes; give it a DDS bus"));
           }
         }
       }
@@ -183,17 +197,23 @@ void CheckRunnable(const DeploySpec& d) {
   if (d.mode != transport::Mode::kLockstep) return;
   for (const HostSpec& h : d.hosts) {
     for (const ProcessSpec& p : h.processes) {
-      const auto has = [&](const char* c) { return std::find(p.components.begin(), p.components.end(), c) != p.components.end(); };
+      const auto has = [&](const char* c) {
+        return std::find(p.components.begin(), p.components.end(), c) != p.components.end();
+      };
       if (has("plant_emulator") && has("actuator_output")) {
-        throw InvalidSpec(d.source.Locate("hosts", "process " + p.name + ": in lockstep plant_emulator and actuator_output cannot share a "
-                                                   "process (the drive command would re-enter the emulator's own step); use mode: "
-                                                   "realtime, or give the emulator its own process"));
+        throw InvalidSpec(d.source.Locate(
+            "hosts",
+            "process " + p.name +
+                ": in lockstep plant_emulator and actuator_output cannot share a "
+                "process (the drive command would re-enter the emulator's own step); use mode: "
+                "realtime, or give the emulator its own process"));
       }
     }
   }
 }
 
-transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host, const std::string& participant_name) {
+transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host,
+                                    const std::string& participant_name) {
   transport::BusOptions bus;
   bus.domain_id = spec.domain_id;
   bus.partition = spec.partition;
@@ -229,7 +249,8 @@ void OverrideBuses(DeploySpec& spec, const std::string& overrides) {
     for (HostSpec& h : spec.hosts)
       for (ProcessSpec& p : h.processes)
         if (p.name == name) p.bus = bus, found = true;
-    if (!found) throw InvalidSpec("--bus: no process named '" + name + "' in " + spec.file.string());
+    if (!found)
+      throw InvalidSpec("--bus: no process named '" + name + "' in " + spec.file.string());
   }
 }
 
@@ -239,11 +260,14 @@ void OverrideParams(DeploySpec& spec, const std::string& overrides) {
   std::string item;
   while (std::getline(list, item, ',')) {
     const auto eq = item.find('=');
-    if (eq == std::string::npos) throw InvalidSpec("--params '" + item + "' must be component=file");
+    if (eq == std::string::npos)
+      throw InvalidSpec("--params '" + item + "' must be component=file");
     const std::string kind = item.substr(0, eq);
     const std::filesystem::path file = item.substr(eq + 1);
-    if (!spec.params.count(kind)) throw InvalidSpec("--params: " + spec.file.string() + " has no component " + kind);
-    if (!std::filesystem::exists(file)) throw InvalidSpec("--params " + kind + "=" + file.string() + ": no such file");
+    if (!spec.params.count(kind))
+      throw InvalidSpec("--params: " + spec.file.string() + " has no component " + kind);
+    if (!std::filesystem::exists(file))
+      throw InvalidSpec("--params " + kind + "=" + file.string() + ": no such file");
     spec.params[kind] = file;
   }
 }

@@ -9,9 +9,11 @@
 //   partition: crest
 //   qos_dir: qos                   # relative to this file: fastdds.xml and cyclonedds.xml
 //   network: { interface: 127.0.0.1, peers: [127.0.0.1], multicast: false, shared_memory: true }
-//   realtime: { priority: 0, lock_memory: false, spin_us: 0 }   # realtime mode: SCHED_FIFO priority of
-//                                  # the rate loop (0: none) and mlockall, each applied when permitted, else
-//                                  # a warning; spin_us: wake that early and spin to the deadline
+//   realtime: { priority: 0, lock_memory: false, spin_us: 0 }   # realtime mode: SCHED_FIFO
+//   priority of
+//                                  # the rate loop (0: none) and mlockall, each applied when
+//                                  permitted, else # a warning; spin_us: wake that early and spin
+//                                  to the deadline
 //   hosts:
 //     local:
 //       processes:
@@ -38,7 +40,8 @@ namespace crest::runtime {
 
 struct ProcessSpec {
   std::string name;
-  std::string bus;  // memory | fastdds | cyclonedds (memory: every component must be in this process)
+  std::string
+      bus;  // memory | fastdds | cyclonedds (memory: every component must be in this process)
   std::vector<std::string> components;
 };
 
@@ -88,7 +91,8 @@ void CheckRunnable(const DeploySpec& spec);
 
 // The bus options of a participant on `host` of a deployment (domain, partition, QoS, mode, rate,
 // the host's network); the backend is left to the caller.
-transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host, const std::string& participant_name);
+transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host,
+                                    const std::string& participant_name);
 
 // Applies "--bus B" (every process) or "--bus proc=B,proc2=B2" (some processes); throws
 // InvalidSpec for an unknown process or backend.

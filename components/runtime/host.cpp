@@ -2,10 +2,10 @@
 
 #include <pthread.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/mman.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
 
 #include <cerrno>
 #include <chrono>
@@ -32,9 +32,10 @@ void OnStop(int) { g_stop = true; }
 // Step time and sample counts of one component, written on the stepping thread.
 struct StepStats {
   std::atomic<int64_t> last_ns{0}, max_ns{0};
-  std::atomic<uint64_t> missed_periods{0};  // ticks served more than one period late (tick stats only)
-  std::atomic<bool> failed{false};          // a Step returned StepStatus::kFailed
-  LatencyHistogram histogram;  // one writer: the thread that steps (or ticks) the component
+  std::atomic<uint64_t> missed_periods{
+      0};                           // ticks served more than one period late (tick stats only)
+  std::atomic<bool> failed{false};  // a Step returned StepStatus::kFailed
+  LatencyHistogram histogram;       // one writer: the thread that steps (or ticks) the component
   void Record(int64_t ns) noexcept {
     histogram.Add(ns);
     last_ns.store(ns, std::memory_order_relaxed);
@@ -59,8 +60,13 @@ class RateLoop {
     StepStats* stats;
     uint64_t every = 1;  // ticked every this many periods of the loop
   };
-  RateLoop(std::vector<Ticked> ticked, double rate_hz, int priority, double spin_us, spdlog::logger& log)
-      : ticked_(std::move(ticked)), rate_hz_(rate_hz), priority_(priority), spin_ns_(std::llround(spin_us * 1e3)), log_(log) {
+  RateLoop(std::vector<Ticked> ticked, double rate_hz, int priority, double spin_us,
+           spdlog::logger& log)
+      : ticked_(std::move(ticked)),
+        rate_hz_(rate_hz),
+        priority_(priority),
+        spin_ns_(std::llround(spin_us * 1e3)),
+        log_(log) {
     thread_ = std::thread([this] { Run(); });
   }
   ~RateLoop() { Stop(); }
@@ -83,7 +89,9 @@ class RateLoop {
       sp.sched_priority = priority_;
       // Raised here, after every DDS entity of the process exists (their threads keep theirs).
       if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0) {
-        log_.warn("rate loop: SCHED_FIFO priority {} not permitted ({}): running at normal priority", priority_, std::strerror(rc));
+        log_.warn(
+            "rate loop: SCHED_FIFO priority {} not permitted ({}): running at normal priority",
+            priority_, std::strerror(rc));
       } else {
         log_.info("rate loop: SCHED_FIFO priority {}", priority_);
       }
@@ -92,7 +100,9 @@ class RateLoop {
     const double period_ns = 1e9 / rate_hz_;
     const int64_t one_period = std::llround(period_ns);
     uint64_t period = 1;
-    auto deadline_of = [&](uint64_t k) { return start + std::llround(static_cast<double>(k) * period_ns); };
+    auto deadline_of = [&](uint64_t k) {
+      return start + std::llround(static_cast<double>(k) * period_ns);
+    };
     while (!stop_.load(std::memory_order_relaxed)) {
       const int64_t deadline = deadline_of(period);
       const int64_t wake = deadline - spin_ns_;
@@ -132,12 +142,16 @@ class RateLoop {
 struct Hosted {
   std::string name;
   std::unique_ptr<Component> component;
-  std::unique_ptr<StepStats> stats = std::make_unique<StepStats>();       // Step, on its trigger's thread
-  std::unique_ptr<StepStats> tick_stats = std::make_unique<StepStats>();  // Tick, on the rate loop's
+  std::unique_ptr<StepStats> stats =
+      std::make_unique<StepStats>();  // Step, on its trigger's thread
+  std::unique_ptr<StepStats> tick_stats =
+      std::make_unique<StepStats>();  // Tick, on the rate loop's
   // What status reports as the step: the rate loop's ticks for a component that is only ticked
   // (the realtime emulator), else its triggered steps.
   // (The atomics only: the histograms belong to their writers until the run has stopped.)
-  const StepStats& reported() const { return stats->max_ns.load() == 0 && tick_stats->max_ns.load() > 0 ? *tick_stats : *stats; }
+  const StepStats& reported() const {
+    return stats->max_ns.load() == 0 && tick_stats->max_ns.load() > 0 ? *tick_stats : *stats;
+  }
   ComponentState state = ComponentState::kConfigured;
   uint64_t last_samples = 0;  // at the previous status: the rate is samples per second
   std::vector<std::function<bool()>> link_checks;  // run until true, before the component is ready
@@ -150,7 +164,8 @@ struct Hosted {
 messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   messages::ComponentStatus s{};
   s.k = k;
-  s.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+  s.stamp_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
   messages::SetText(s.name, h.name);
   s.state = h.state;
   const Counters c = h.component->counters();
@@ -160,7 +175,9 @@ messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   s.sequence_gaps = c.sequence_gaps;
   s.invalid_dropped = c.invalid_dropped;
   s.failed_writes = c.failed_writes;
-  s.rate_hz = period_s > 0.0 && c.samples >= h.last_samples ? static_cast<double>(c.samples - h.last_samples) / period_s : 0.0;
+  s.rate_hz = period_s > 0.0 && c.samples >= h.last_samples
+                  ? static_cast<double>(c.samples - h.last_samples) / period_s
+                  : 0.0;
   s.step_time_last_us = static_cast<double>(h.reported().last_ns.load()) / 1e3;
   s.step_time_max_us = static_cast<double>(h.reported().max_ns.load()) / 1e3;
   messages::SetText(s.last_error, h.component->last_error());
@@ -227,7 +244,8 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
       Hosted h;
       h.name = kind;
       h.component = factory(kind);
-      ComponentContext ctx(kind, deploy.params.at(kind), run, deploy, *process, local.get(), external.get());
+      ComponentContext ctx(kind, deploy.params.at(kind), run, deploy, *process, local.get(),
+                           external.get());
       h.component->Configure(ctx);
       h.link_checks = ctx.TakeLinkChecks();
       hosted.push_back(std::move(h));
@@ -239,14 +257,15 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
     log->error("{}", e.what());
     return 1;
   }
-  log->info("configured {} ({}), {} bus, domain {}, {} samples at {} Hz, {}", process->name,
-            [&] {
-              std::string s;
-              for (const auto& h : hosted) s += (s.empty() ? "" : ", ") + h.name;
-              return s;
-            }(),
-            process->bus, deploy.domain_id, run.samples, run.sample_rate_hz,
-            std::string(transport::ToString(deploy.mode)));
+  log->info(
+      "configured {} ({}), {} bus, domain {}, {} samples at {} Hz, {}", process->name,
+      [&] {
+        std::string s;
+        for (const auto& h : hosted) s += (s.empty() ? "" : ", ") + h.name;
+        return s;
+      }(),
+      process->bus, deploy.domain_id, run.samples, run.sample_rate_hz,
+      std::string(transport::ToString(deploy.mode)));
 
   // Health of every component of this process, and of everyone else (for the start barrier).
   // A memory-bus process has no DDS bus: its components only see each other (and its status
@@ -288,16 +307,20 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
     if (g_stop) return 0;
     if (Clock::now() > ready_deadline) {
       for (const Hosted& h : hosted)
-        if (h.state != ComponentState::kReady) log->error("{} never became ready (its peers did not connect): {}", h.name, h.component->last_error());
+        if (h.state != ComponentState::kReady)
+          log->error("{} never became ready (its peers did not connect): {}", h.name,
+                     h.component->last_error());
       return 1;
     }
     std::this_thread::sleep_for(10ms);
   }
   log->info("ready");
-  // Realtime: memory locked now that every DDS entity exists (it takes tens of ms: before the clock).
+  // Realtime: memory locked now that every DDS entity exists (it takes tens of ms: before the
+  // clock).
   if (deploy.mode == transport::Mode::kRealtime && deploy.realtime.lock_memory) {
     if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-      log->warn("mlockall not permitted ({}): memory is not locked, page faults may delay the loop", std::strerror(errno));
+      log->warn("mlockall not permitted ({}): memory is not locked, page faults may delay the loop",
+                std::strerror(errno));
     } else {
       log->info("memory locked (mlockall)");
     }
@@ -329,7 +352,8 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
       publish_status(false);
       std::string missing;
       for (const std::string& e : expected)
-        if (!seen.count(e) || seen[e] < ComponentState::kReady) missing += (missing.empty() ? "" : ", ") + e;
+        if (!seen.count(e) || seen[e] < ComponentState::kReady)
+          missing += (missing.empty() ? "" : ", ") + e;
       if (missing.empty()) break;
       if (Clock::now() > next_note) {
         log->info("waiting for {} to report ready", missing);
@@ -338,7 +362,8 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
       if (g_stop) break;
       if (Clock::now() > ready_deadline) {
         for (const std::string& e : expected)
-          if (!seen.count(e) || seen[e] < ComponentState::kReady) log->error("{} never reported ready", e);
+          if (!seen.count(e) || seen[e] < ComponentState::kReady)
+            log->error("{} never reported ready", e);
         return 1;
       }
       std::this_thread::sleep_for(10ms);
@@ -357,13 +382,18 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
     std::vector<RateLoop::Ticked> ticked;
     double loop_rate = 0.0;
     for (Hosted& h : hosted)
-      if (h.component->WantsTicks()) loop_rate = std::max(loop_rate, std::min(run.sample_rate_hz, h.component->TickRateHz(run.sample_rate_hz)));
+      if (h.component->WantsTicks())
+        loop_rate = std::max(
+            loop_rate, std::min(run.sample_rate_hz, h.component->TickRateHz(run.sample_rate_hz)));
     for (Hosted& h : hosted) {
       if (!h.component->WantsTicks()) continue;
       const double rate = std::min(loop_rate, h.component->TickRateHz(run.sample_rate_hz));
-      ticked.push_back({h.component.get(), h.tick_stats.get(), static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
+      ticked.push_back({h.component.get(), h.tick_stats.get(),
+                        static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
     }
-    if (!ticked.empty() && !g_stop) rate_loop = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy.realtime.priority, deploy.realtime.spin_us, *log);
+    if (!ticked.empty() && !g_stop)
+      rate_loop = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy.realtime.priority,
+                                             deploy.realtime.spin_us, *log);
   }
 
   int exit_code = 0;
@@ -374,10 +404,12 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
       if (h.state == ComponentState::kRunning && h.stats->failed.load(std::memory_order_acquire)) {
         h.state = ComponentState::kFailed;
         log->error("{} failed: {}; stopping the process", h.name,
-                   h.component->last_error().empty() ? std::string("its step returned a failure") : h.component->last_error());
+                   h.component->last_error().empty() ? std::string("its step returned a failure")
+                                                     : h.component->last_error());
         exit_code = 1;
       }
-      if (h.state == ComponentState::kRunning && h.component->Finished()) h.state = ComponentState::kFinished;
+      if (h.state == ComponentState::kRunning && h.component->Finished())
+        h.state = ComponentState::kFinished;
       all_finished = all_finished && h.state == ComponentState::kFinished;
     }
     publish_status(false);
@@ -387,8 +419,9 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
   }
   if (rate_loop) {
     rate_loop->Stop();
-    log->info("rate loop at {} Hz: {} periods late by more than a period; lateness of the wake-ups {}", rate_loop->rate_hz(),
-              rate_loop->missed(), rate_loop->lateness().Summary());
+    log->info(
+        "rate loop at {} Hz: {} periods late by more than a period; lateness of the wake-ups {}",
+        rate_loop->rate_hz(), rate_loop->missed(), rate_loop->lateness().Summary());
   }
   for (Hosted& h : hosted) {
     h.component->BindTrigger({});
@@ -399,11 +432,15 @@ int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentF
   publish_status(true);
   for (const Hosted& h : hosted) {
     const Counters c = h.component->counters();
-    log->info("{}: {} samples, {} sequence gaps, {} invalid dropped, {} failed writes, {} missed deadlines, step time max {:.1f} us",
-              h.name, c.samples, c.sequence_gaps, c.invalid_dropped, c.failed_writes, c.missed_deadlines,
-              static_cast<double>(h.reported().max_ns.load()) / 1e3);
-    if (h.stats->histogram.count() > 0) log->info("{}: step time {}", h.name, h.stats->histogram.Summary());
-    if (h.tick_stats->histogram.count() > 0) log->info("{}: tick time {}", h.name, h.tick_stats->histogram.Summary());
+    log->info(
+        "{}: {} samples, {} sequence gaps, {} invalid dropped, {} failed writes, {} missed "
+        "deadlines, step time max {:.1f} us",
+        h.name, c.samples, c.sequence_gaps, c.invalid_dropped, c.failed_writes, c.missed_deadlines,
+        static_cast<double>(h.reported().max_ns.load()) / 1e3);
+    if (h.stats->histogram.count() > 0)
+      log->info("{}: step time {}", h.name, h.stats->histogram.Summary());
+    if (h.tick_stats->histogram.count() > 0)
+      log->info("{}: tick time {}", h.name, h.tick_stats->histogram.Summary());
   }
   log->info("stopped");
   // Every endpoint before the buses that own them (a DDS writer deleted after its participant

@@ -18,11 +18,11 @@ namespace crest::runtime {
 
 struct ProcessOptions {
   std::filesystem::path deploy;
-  std::string process;            // which process of the deploy file
-  int domain = -1;                // override the deploy file's domain id
-  std::string bus;                // --bus override (see OverrideBuses)
-  std::string params;             // --params override (see OverrideParams)
-  double duration_s = 0.0;        // 0: the deploy file's
+  std::string process;      // which process of the deploy file
+  int domain = -1;          // override the deploy file's domain id
+  std::string bus;          // --bus override (see OverrideBuses)
+  std::string params;       // --params override (see OverrideParams)
+  double duration_s = 0.0;  // 0: the deploy file's
   bool allow_uncertified = false;
   bool expect_config = false;
   bool with_launcher = false;
@@ -32,7 +32,8 @@ struct ProcessOptions {
 };
 
 // catalog: the kinds the deploy file may name; factory: makes each component of this process.
-int RunProcess(const ProcessOptions& options, const Catalog& catalog, const ComponentFactory& factory);
+int RunProcess(const ProcessOptions& options, const Catalog& catalog,
+               const ComponentFactory& factory);
 
 // Installs SIGINT and SIGTERM handlers that request a clean stop.
 void InstallStopHandlers();

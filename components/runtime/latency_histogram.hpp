@@ -13,8 +13,8 @@ namespace crest::runtime {
 
 class LatencyHistogram {
  public:
-  static constexpr int kSubBuckets = 8;   // per octave
-  static constexpr int kOctaves = 20;     // 1 us .. 2^20 us
+  static constexpr int kSubBuckets = 8;                        // per octave
+  static constexpr int kOctaves = 20;                          // 1 us .. 2^20 us
   static constexpr int kBuckets = kSubBuckets * kOctaves + 2;  // + below 1 us, + above
 
   void Add(int64_t ns) noexcept {
@@ -44,9 +44,10 @@ class LatencyHistogram {
   // "n 24000, median 41.5 us, p99 88 us, p99.9 181 us, max 2103 us"
   std::string Summary() const {
     char text[160];
-    std::snprintf(text, sizeof text, "n %llu, median %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us",
-                  static_cast<unsigned long long>(count_), QuantileUs(0.5), QuantileUs(0.99), QuantileUs(0.999),
-                  static_cast<double>(max_ns_) / 1e3);
+    std::snprintf(text, sizeof text,
+                  "n %llu, median %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us",
+                  static_cast<unsigned long long>(count_), QuantileUs(0.5), QuantileUs(0.99),
+                  QuantileUs(0.999), static_cast<double>(max_ns_) / 1e3);
     return text;
   }
 
@@ -56,7 +57,8 @@ class LatencyHistogram {
     if (ns < (int64_t{1} << kFirstOctave)) return 0;
     const auto v = static_cast<uint64_t>(ns);
     const int msb = static_cast<int>(std::bit_width(v)) - 1;
-    const int sub = static_cast<int>((v >> (msb - 3)) & 7u);  // the three bits after the leading one
+    const int sub =
+        static_cast<int>((v >> (msb - 3)) & 7u);  // the three bits after the leading one
     const int b = 1 + (msb - kFirstOctave) * kSubBuckets + sub;
     return b < kBuckets - 1 ? b : kBuckets - 1;
   }

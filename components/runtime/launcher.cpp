@@ -30,7 +30,8 @@ std::string Number(double v) {
 
 // The launcher joins the controller's DDS bus (any DDS bus when the controller's is memory).
 std::string LauncherBus(const DeploySpec& spec) {
-  if (const ProcessSpec* p = spec.ProcessOf("reset_controller"); p && p->bus != "memory") return p->bus;
+  if (const ProcessSpec* p = spec.ProcessOf("reset_controller"); p && p->bus != "memory")
+    return p->bus;
   for (const HostSpec& h : spec.hosts)
     for (const ProcessSpec& p : h.processes)
       if (p.bus != "memory") return p.bus;
@@ -38,8 +39,9 @@ std::string LauncherBus(const DeploySpec& spec) {
 }
 
 nlohmann::json ResponseJson(const messages::FrequencyResponse& fr) {
-  return {{"index", fr.index}, {"frequency_hz", fr.frequency_hz}, {"s", {fr.s_re, fr.s_im}},
-          {"t", {fr.t_re, fr.t_im}}, {"l", {fr.l_re, fr.l_im}}, {"coherence", fr.coherence}};
+  return {{"index", fr.index},       {"frequency_hz", fr.frequency_hz},
+          {"s", {fr.s_re, fr.s_im}}, {"t", {fr.t_re, fr.t_im}},
+          {"l", {fr.l_re, fr.l_im}}, {"coherence", fr.coherence}};
 }
 
 }  // namespace
@@ -47,26 +49,43 @@ nlohmann::json ResponseJson(const messages::FrequencyResponse& fr) {
 nlohmann::json ToJson(const LaunchSummary& s) {
   nlohmann::json processes = nlohmann::json::array();
   for (const ProcessSupervisor::Child& c : s.processes)
-    processes.push_back({{"name", c.name}, {"exit", DescribeExit(c.status)}, {"ok", ExitedCleanly(c.status)}});
+    processes.push_back(
+        {{"name", c.name}, {"exit", DescribeExit(c.status)}, {"ok", ExitedCleanly(c.status)}});
   nlohmann::json components = nlohmann::json::object();
   for (const auto& [name, st] : s.components) {
-    components[name] = {{"samples", st.samples}, {"late", st.late}, {"missed_deadlines", st.missed_deadlines},
-                        {"sequence_gaps", st.sequence_gaps}, {"invalid_dropped", st.invalid_dropped},
-                        {"failed_writes", st.failed_writes}, {"step_time_max_us", st.step_time_max_us},
+    components[name] = {{"samples", st.samples},
+                        {"late", st.late},
+                        {"missed_deadlines", st.missed_deadlines},
+                        {"sequence_gaps", st.sequence_gaps},
+                        {"invalid_dropped", st.invalid_dropped},
+                        {"failed_writes", st.failed_writes},
+                        {"step_time_max_us", st.step_time_max_us},
                         {"last_error", messages::Text(st.last_error)}};
   }
   nlohmann::json answers = nlohmann::json::array();
   for (const messages::ConfigStatus& a : s.config_status) {
-    answers.push_back({{"config_id", a.config_id}, {"accepted", a.state == messages::ConfigState::kAccepted},
-                       {"applied_at_k", a.applied_at_k}, {"reason", messages::Text(a.reason)}});
+    answers.push_back({{"config_id", a.config_id},
+                       {"accepted", a.state == messages::ConfigState::kAccepted},
+                       {"applied_at_k", a.applied_at_k},
+                       {"reason", messages::Text(a.reason)}});
   }
   nlohmann::json responses = nlohmann::json::array();
-  for (const messages::FrequencyResponse& fr : s.frequency_response) responses.push_back(ResponseJson(fr));
-  return {{"deploy", s.deploy}, {"components", components}, {"mode", std::string(transport::ToString(s.mode))},
-          {"samples", s.samples}, {"recorded", s.recorded}, {"wall_s", s.wall_s},
-          {"samples_per_s", static_cast<double>(s.recorded) / s.wall_s}, {"run_s", s.run_s},
-          {"run_samples_per_s", s.run_samples_per_s}, {"record", s.record.string()}, {"processes", processes},
-          {"config_status", answers}, {"frequency_response", responses}, {"ok", s.ok()},
+  for (const messages::FrequencyResponse& fr : s.frequency_response)
+    responses.push_back(ResponseJson(fr));
+  return {{"deploy", s.deploy},
+          {"components", components},
+          {"mode", std::string(transport::ToString(s.mode))},
+          {"samples", s.samples},
+          {"recorded", s.recorded},
+          {"wall_s", s.wall_s},
+          {"samples_per_s", static_cast<double>(s.recorded) / s.wall_s},
+          {"run_s", s.run_s},
+          {"run_samples_per_s", s.run_samples_per_s},
+          {"record", s.record.string()},
+          {"processes", processes},
+          {"config_status", answers},
+          {"frequency_response", responses},
+          {"ok", s.ok()},
           {"failure", s.failure.empty() ? nlohmann::json() : nlohmann::json(s.failure)}};
 }
 
@@ -80,15 +99,19 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
   } else {
     std::string names;
     for (const HostSpec& h : spec_.hosts) names += (names.empty() ? "" : ", ") + h.name;
-    throw InvalidSpec(o_.deploy.string() + " has several hosts (" + names + "): say which with --host");
+    throw InvalidSpec(o_.deploy.string() + " has several hosts (" + names +
+                      "): say which with --host");
   }
   if (LauncherBus(spec_).empty()) {
-    throw InvalidSpec(o_.deploy.string() + ": crest launch needs a DDS bus to observe the run (every process uses memory)");
+    throw InvalidSpec(
+        o_.deploy.string() +
+        ": crest launch needs a DDS bus to observe the run (every process uses memory)");
   }
   if (o_.duration_s <= 0.0) o_.duration_s = spec_.duration_s;
   samples_ = spec_.Samples(o_.duration_s);
   if (o_.config && o_.config->k >= samples_) {
-    throw InvalidSpec("--update: sample " + std::to_string(o_.config->k) + " is past the run's " + std::to_string(samples_));
+    throw InvalidSpec("--update: sample " + std::to_string(o_.config->k) + " is past the run's " +
+                      std::to_string(samples_));
   }
   if (o_.executable.empty()) o_.executable = SelfExecutable();
   summary_.deploy = o_.deploy.string();
@@ -113,20 +136,32 @@ void Launcher::Start() {
   status_out_ = bus_->CreatePublisher<messages::ComponentStatus>();
   config_out_ = bus_->CreatePublisher<messages::ControllerConfig>();
   if (o_.config) config_out_.Write(*o_.config);
-  if (!o_.record.empty()) record_ = std::make_unique<io::RecordWriter>(o_.record, spec_.sample_rate_hz);
+  if (!o_.record.empty())
+    record_ = std::make_unique<io::RecordWriter>(o_.record, spec_.sample_rate_hz);
 
   start_ = last_progress_ = last_print_ = Clock::now();
   last_status_ = start_ - 1s;
   for (const ProcessSpec& p : host_->processes) {
-    std::vector<std::string> args{o_.executable.string(), "process", o_.deploy.string(), "--process", p.name,
-                                  "--domain", std::to_string(spec_.domain_id), "--duration-s", Number(o_.duration_s),
-                                  "--with-launcher", "--run-dir", o_.run_dir.string()};
+    std::vector<std::string> args{o_.executable.string(),
+                                  "process",
+                                  o_.deploy.string(),
+                                  "--process",
+                                  p.name,
+                                  "--domain",
+                                  std::to_string(spec_.domain_id),
+                                  "--duration-s",
+                                  Number(o_.duration_s),
+                                  "--with-launcher",
+                                  "--run-dir",
+                                  o_.run_dir.string()};
     if (!o_.bus.empty()) args.insert(args.end(), {"--bus", o_.bus});
     if (!o_.params.empty()) args.insert(args.end(), {"--params", o_.params});
     if (o_.allow_uncertified) args.push_back("--allow-uncertified");
-    if (o_.config && std::find(p.components.begin(), p.components.end(), "reset_controller") != p.components.end())
+    if (o_.config && std::find(p.components.begin(), p.components.end(), "reset_controller") !=
+                         p.components.end())
       args.push_back("--expect-config");
-    processes_.Start(p.name, args, o_.process_log.empty() ? std::nullopt : std::optional(o_.process_log));
+    processes_.Start(p.name, args,
+                     o_.process_log.empty() ? std::nullopt : std::optional(o_.process_log));
   }
 }
 
@@ -135,7 +170,8 @@ void Launcher::TakeTelemetry() {
   while (signals_.Take(block) == transport::ReadStatus::kNew) {
     if (record_) {
       for (uint32_t i = 0; i < block.count; ++i)
-        record_->Write({block.k + i, block.r[i], block.y[i], block.n[i], block.e[i], block.u[i], block.reset[i] != 0});
+        record_->Write({block.k + i, block.r[i], block.y[i], block.n[i], block.e[i], block.u[i],
+                        block.reset[i] != 0});
       record_->Flush();
     }
     if (summary_.recorded == 0) first_block_ = block.count, first_block_at_ = Clock::now();
@@ -164,7 +200,8 @@ bool Launcher::AllFinished() const {
   for (const ProcessSpec& p : host_->processes) {
     for (const std::string& c : p.components) {  // on other hosts: not ours to wait for
       const auto it = summary_.components.find(c);
-      all = all && it != summary_.components.end() && it->second.state == messages::ComponentState::kFinished;
+      all = all && it != summary_.components.end() &&
+            it->second.state == messages::ComponentState::kFinished;
     }
   }
   return all;
@@ -183,29 +220,37 @@ bool Launcher::Poll() {
   for (const size_t i : processes_.Poll()) {
     if (!summary_.failure.empty()) continue;
     const ProcessSupervisor::Child& c = processes_.children()[i];
-    summary_.failure = "process " + c.name + " died before the run finished (" + DescribeExit(c.status) + ")";
+    summary_.failure =
+        "process " + c.name + " died before the run finished (" + DescribeExit(c.status) + ")";
     failed_at_ = Clock::now();
     if (events_.failure) events_.failure(summary_.failure);
   }
   // In realtime the others are left to react for a moment, as they would with no launcher (on
   // another host): the actuator's watchdog drives the safe value, the emulator records it.
-  if (!summary_.failure.empty()) return spec_.mode == transport::Mode::kRealtime && Clock::now() - failed_at_ <= o_.failure_grace;
+  if (!summary_.failure.empty())
+    return spec_.mode == transport::Mode::kRealtime &&
+           Clock::now() - failed_at_ <= o_.failure_grace;
   // Lockstep loses nothing, so every sample is waited for; in realtime the telemetry of an
   // overloaded host may drop blocks (the real-time path never waits for it): finished is the end.
-  if (AllFinished() && (summary_.recorded >= samples_ || spec_.mode == transport::Mode::kRealtime)) return false;
+  if (AllFinished() && (summary_.recorded >= samples_ || spec_.mode == transport::Mode::kRealtime))
+    return false;
   if (interrupted_) {
     summary_.failure = "interrupted";
     return false;
   }
   if (Clock::now() - last_progress_ > std::chrono::duration<double>(o_.timeout_s)) {
-    summary_.failure = "no progress for " + std::to_string(o_.timeout_s) + " s (recorded " + std::to_string(summary_.recorded) +
-                       " of " + std::to_string(samples_) + " samples)";
+    summary_.failure = "no progress for " + std::to_string(o_.timeout_s) + " s (recorded " +
+                       std::to_string(summary_.recorded) + " of " + std::to_string(samples_) +
+                       " samples)";
     return false;
   }
   if (events_.progress && Clock::now() - last_print_ > 1s) {
     // Time left from the rate so far (lockstep runs as fast as the processes go).
     const double elapsed = std::chrono::duration<double>(Clock::now() - first_block_at_).count();
-    const double left = next_k_ > 0 ? elapsed * static_cast<double>(samples_ - std::min(next_k_, samples_)) / static_cast<double>(next_k_) : 0.0;
+    const double left =
+        next_k_ > 0 ? elapsed * static_cast<double>(samples_ - std::min(next_k_, samples_)) /
+                          static_cast<double>(next_k_)
+                    : 0.0;
     events_.progress(next_k_, samples_, left);
     last_print_ = Clock::now();
   }
@@ -218,25 +263,29 @@ LaunchSummary Launcher::Stop() {
   // give them a moment to arrive.
   for (const auto until = Clock::now() + 150ms; summary_.ok() && bus_ && Clock::now() < until;) {
     messages::FrequencyResponse fr;
-    while (responses_.Take(fr) == transport::ReadStatus::kNew) summary_.frequency_response.push_back(fr);
+    while (responses_.Take(fr) == transport::ReadStatus::kNew)
+      summary_.frequency_response.push_back(fr);
     std::this_thread::sleep_for(5ms);
   }
   processes_.StopAll(15s);
   summary_.wall_s = std::chrono::duration<double>(Clock::now() - start_).count();
   summary_.run_s = std::chrono::duration<double>(last_block_at_ - first_block_at_).count();
-  summary_.run_samples_per_s = summary_.recorded > first_block_ && summary_.run_s > 0.0
-                                   ? static_cast<double>(summary_.recorded - first_block_) / summary_.run_s
-                                   : 0.0;
+  summary_.run_samples_per_s =
+      summary_.recorded > first_block_ && summary_.run_s > 0.0
+          ? static_cast<double>(summary_.recorded - first_block_) / summary_.run_s
+          : 0.0;
   summary_.processes = processes_.children();
   for (const ProcessSupervisor::Child& c : summary_.processes) {
-    if (summary_.ok() && !ExitedCleanly(c.status)) summary_.failure = "process " + c.name + " ended with " + DescribeExit(c.status);
+    if (summary_.ok() && !ExitedCleanly(c.status))
+      summary_.failure = "process " + c.name + " ended with " + DescribeExit(c.status);
   }
   return summary_;
 }
 
 LaunchSummary RunLaunch(DeploySpec spec, LaunchOptions options, LaunchEvents events) {
   Launcher launcher(std::move(spec), std::move(options), std::move(events));
-  struct sigaction sa {}, old_int {}, old_term {};
+  struct sigaction sa {
+  }, old_int{}, old_term{};
   sa.sa_handler = OnInterrupt;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, &old_int);

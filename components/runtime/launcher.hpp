@@ -19,11 +19,10 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "runtime/deploy.hpp"
 #include "runtime/supervisor.hpp"
@@ -44,7 +43,7 @@ struct LaunchOptions {
   std::filesystem::path record;  // the loop signals as CSV (io/record.hpp); empty: none
   bool allow_uncertified = false;
   std::filesystem::path run_dir = ".";
-  double timeout_s = 60.0;       // give up after this long without a loop-signal block
+  double timeout_s = 60.0;  // give up after this long without a loop-signal block
   // A live controller update, sent before the start (transient local: the controller has it
   // before its first sample and applies it at config.k). Its process is started --expect-config.
   std::optional<messages::ControllerConfig> config;

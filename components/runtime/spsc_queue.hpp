@@ -11,7 +11,8 @@ namespace crest::runtime {
 template <typename T>
 class SpscQueue {
  public:
-  explicit SpscQueue(size_t capacity) : slots_(std::make_unique<T[]>(capacity + 1)), size_(capacity + 1) {}
+  explicit SpscQueue(size_t capacity)
+      : slots_(std::make_unique<T[]>(capacity + 1)), size_(capacity + 1) {}
 
   // False when full (nothing written).
   bool Push(const T& v) noexcept {

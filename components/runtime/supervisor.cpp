@@ -35,7 +35,8 @@ std::filesystem::path SelfExecutable() {
 std::string DescribeExit(int status) {
   if (WIFEXITED(status)) return "exit status " + std::to_string(WEXITSTATUS(status));
   if (WIFSIGNALED(status)) {
-    return "killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+    return "killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
+           strsignal(WTERMSIG(status)) + ")";
   }
   return "status " + std::to_string(status);
 }
@@ -48,9 +49,12 @@ void ProcessSupervisor::Start(const std::string& name, const std::vector<std::st
                               const std::optional<std::filesystem::path>& stderr_file) {
   if (args.empty()) throw std::runtime_error("process " + name + ": no command");
   std::vector<char*> argv = Argv(args);  // built before fork: no allocation in the child
-  const int log_fd = stderr_file ? open(stderr_file->c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644) : -1;
+  const int log_fd =
+      stderr_file ? open(stderr_file->c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644)
+                  : -1;
   if (stderr_file && log_fd < 0) {
-    throw std::runtime_error("process " + name + ": cannot open " + stderr_file->string() + ": " + std::strerror(errno));
+    throw std::runtime_error("process " + name + ": cannot open " + stderr_file->string() + ": " +
+                             std::strerror(errno));
   }
   const pid_t pid = fork();
   if (pid < 0) {

@@ -16,7 +16,6 @@ using crone::Complex;
 using namespace components;
 using namespace crone;
 
-
 std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw InvalidSpec(file.string() + ": cannot be read");
@@ -27,12 +26,14 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
     throw InvalidSpec(file.string() + ": not JSON (" + e.what() + ")");
   }
   std::vector<PlanLine> lines;
-  if (!j.contains("lines") || !j["lines"].is_array()) throw InvalidSpec(file.string() + ": lines: missing");
+  if (!j.contains("lines") || !j["lines"].is_array())
+    throw InvalidSpec(file.string() + ": lines: missing");
   for (size_t i = 0; i < j["lines"].size(); ++i) {
     const auto& l = j["lines"][i];
     auto get = [&](const char* key) {
       if (!l.contains(key) || !l[key].is_number()) {
-        throw InvalidSpec(file.string() + ": lines[" + std::to_string(i) + "]." + key + ": missing or not a number");
+        throw InvalidSpec(file.string() + ": lines[" + std::to_string(i) + "]." + key +
+                          ": missing or not a number");
       }
       return l[key];
     };
@@ -41,11 +42,14 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
     p.period_samples = get("period_samples").get<int64_t>();
     p.measure_start_k = get("measure_start_k").get<uint64_t>();
     p.measure_samples = get("measure_samples").get<uint64_t>();
-    if (l.contains("cycles_per_segment")) p.cycles_per_segment = get("cycles_per_segment").get<int64_t>();
+    if (l.contains("cycles_per_segment"))
+      p.cycles_per_segment = get("cycles_per_segment").get<int64_t>();
     if (l.contains("shared")) p.shared = l["shared"].is_boolean() && l["shared"].get<bool>();
-    if (p.period_samples < 2 || p.measure_samples == 0 || p.measure_samples % static_cast<uint64_t>(p.period_samples) != 0 ||
+    if (p.period_samples < 2 || p.measure_samples == 0 ||
+        p.measure_samples % static_cast<uint64_t>(p.period_samples) != 0 ||
         p.cycles_per_segment < 1) {
-      throw InvalidSpec(file.string() + ": lines[" + std::to_string(i) + "]: the measurement must be whole periods");
+      throw InvalidSpec(file.string() + ": lines[" + std::to_string(i) +
+                        "]: the measurement must be whole periods");
     }
     lines.push_back(p);
   }
@@ -53,7 +57,9 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
 }
 
 std::function<crone::Complex(double)> PredictedLoop(const io::ControllerFile& file) {
-  if (!file.basis) throw InvalidSpec("the controller file has no certification basis: no plant to predict the loop with");
+  if (!file.basis)
+    throw InvalidSpec(
+        "the controller file has no certification basis: no plant to predict the loop with");
   const crone::Zpk nonreset = file.basis->nonreset, plant = file.basis->plant;
   const crone::DiscreteController& c = file.controller;
   const crone::ResetSystem reset = crone::ConvexReset(c.reset_base, c.gamma, c.p);
@@ -66,8 +72,11 @@ std::function<Complex(double)> DiscreteLinearLoop(const LoopSetup& setup) {
   const double t = 1.0 / setup.sample_rate_hz;
   auto plant = std::make_shared<crone::DiscretePlant>(EmulatedPlant(setup.emulator), t);
   const crone::DiscreteController controller = setup.controller.controller.controller;
-  const double sensor = setup.encoder.direction * setup.encoder.resolution_m / setup.emulator.encoder_resolution_m;
-  return [plant, controller, sensor](double w) { return crone::LinearResponse(controller, w) * plant->FrequencyResponse(w) * sensor; };
+  const double sensor =
+      setup.encoder.direction * setup.encoder.resolution_m / setup.emulator.encoder_resolution_m;
+  return [plant, controller, sensor](double w) {
+    return crone::LinearResponse(controller, w) * plant->FrequencyResponse(w) * sensor;
+  };
 }
 
 Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch,
@@ -76,8 +85,8 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
   const double fs = setup.sample_rate_hz;
   for (double f : params.frequencies_hz) {
     if (!(f < fs / 2.0)) {
-      throw InvalidSpec("identification: " + FormatNumber(f) + " Hz is at or above Nyquist (" + FormatNumber(fs / 2.0) + " Hz at " +
-                        FormatNumber(fs) + " Hz)");
+      throw InvalidSpec("identification: " + FormatNumber(f) + " Hz is at or above Nyquist (" +
+                        FormatNumber(fs / 2.0) + " Hz at " + FormatNumber(fs) + " Hz)");
     }
   }
   setup.identifier = params;
@@ -91,12 +100,11 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
   record.reserve(static_cast<size_t>(id.samples));
   SimulateLoop(setup, id.samples, std::nullopt, false, [&](std::span<const LoopSample> block) {
     record.insert(record.end(), block.begin(), block.end());
-    if (progress && record.size() % (1u << 20) < block.size()) progress(static_cast<double>(record.size()) / static_cast<double>(id.samples));
+    if (progress && record.size() % (1u << 20) < block.size())
+      progress(static_cast<double>(record.size()) / static_cast<double>(id.samples));
   });
   id.points = EstimatePlan(record, id.plan, fs, welch);
   return id;
 }
-
-
 
 }  // namespace crest::studies

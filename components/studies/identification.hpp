@@ -36,7 +36,8 @@ struct Identification {
 };
 // Throws InvalidSpec for a plan the controller cannot synthesise (a line at or above Nyquist).
 // progress, when given, gets the fraction of the run simulated, now and then.
-Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params, bool welch = false,
+Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params,
+                                 bool welch = false,
                                  const std::function<void(double)>& progress = {});
 
 // The loop a controller file predicts, continuous, with the plant's delay: L(j w) = Sigma_nr(j w)

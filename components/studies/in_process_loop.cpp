@@ -11,12 +11,15 @@ namespace crest::studies {
 
 using namespace components;
 
-FractionsUpdate ParseFractionsUpdate(const std::string& text, const crone::DiscreteController& current) {
+FractionsUpdate ParseFractionsUpdate(const std::string& text,
+                                     const crone::DiscreteController& current) {
   FractionsUpdate u;
   u.gamma = current.gamma;
   u.p = current.p;
   const auto colon = text.find(':');
-  auto bad = [&] { throw InvalidSpec("--update '" + text + "' must look like K:p=0.25,gamma=0.5"); };
+  auto bad = [&] {
+    throw InvalidSpec("--update '" + text + "' must look like K:p=0.25,gamma=0.5");
+  };
   if (colon == std::string::npos) bad();
   try {
     size_t used = 0;
@@ -37,19 +40,24 @@ FractionsUpdate ParseFractionsUpdate(const std::string& text, const crone::Discr
     } catch (const std::exception&) {
       bad();
     }
-    if (key == "p") u.p = value;
-    else if (key == "gamma") u.gamma = value;
-    else bad();
+    if (key == "p")
+      u.p = value;
+    else if (key == "gamma")
+      u.gamma = value;
+    else
+      bad();
   }
   crone::ValidateResetFractions(u.gamma, u.p, "--update ");
   return u;
 }
 
 std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
-                                          const std::optional<FractionsUpdate>& update, bool allow_uncertified,
-                                          const SampleSink& sink) {
-  if (!io::IsCertified(setup.controller.controller) && !(allow_uncertified || setup.controller.allow_uncertified)) {
-    throw InvalidSpec(setup.controller.controller_source + ": the controller is not certified; refusing to run it "
+                                          const std::optional<FractionsUpdate>& update,
+                                          bool allow_uncertified, const SampleSink& sink) {
+  if (!io::IsCertified(setup.controller.controller) &&
+      !(allow_uncertified || setup.controller.allow_uncertified)) {
+    throw InvalidSpec(setup.controller.controller_source +
+                      ": the controller is not certified; refusing to run it "
                       "(allow uncertified controllers to run it anyway)");
   }
   const double fs = setup.sample_rate_hz;
@@ -61,8 +69,9 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
 
   std::optional<UpdateOutcome> outcome;
   if (update) {
-    const UpdateDecision d = DecideFractionsUpdate(setup.controller.controller, controller.current(), update->gamma,
-                                                   update->p, allow_uncertified || setup.controller.allow_uncertified);
+    const UpdateDecision d =
+        DecideFractionsUpdate(setup.controller.controller, controller.current(), update->gamma,
+                              update->p, allow_uncertified || setup.controller.allow_uncertified);
     outcome = UpdateOutcome{d.accepted, 0, d.reason};
     if (d.accepted) controller.Schedule(d.next, update->apply_k);
   }
@@ -86,9 +95,11 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
 }
 
 LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec) {
-  for (const char* kind : {"plant_emulator", "encoder_acquisition", "reset_controller", "actuator_output"}) {
+  for (const char* kind :
+       {"plant_emulator", "encoder_acquisition", "reset_controller", "actuator_output"}) {
     if (!spec.params.count(kind)) {
-      throw InvalidSpec(spec.file.string() + ": crest simulate needs a " + kind + " in the deployment");
+      throw InvalidSpec(spec.file.string() + ": crest simulate needs a " + kind +
+                        " in the deployment");
     }
   }
   LoopSetup s;
@@ -105,7 +116,8 @@ LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec) {
 
 LoopSetup SetupFromDesign(const std::filesystem::path& file) {
   const io::DesignConfig config = io::LoadDesignConfig(file);
-  if (!config.plant_model) throw InvalidSpec(file.string() + ": the loop needs a plant model (numerator, denominator)");
+  if (!config.plant_model)
+    throw InvalidSpec(file.string() + ": the loop needs a plant model (numerator, denominator)");
   LoopSetup s;
   s.sample_rate_hz = config.sample_rate_hz;
   s.emulator.plant = *config.plant_model;

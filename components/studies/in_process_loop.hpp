@@ -4,8 +4,8 @@
 // emulator). This is crest simulate, the reference every distributed run is compared against.
 
 #include <functional>
-#include <span>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "actuator_output/actuator_core.hpp"
@@ -40,9 +40,9 @@ struct FractionsUpdate {
   double p = 1.0;
 };
 
-
 // Parses "K:p=0.25,gamma=0.5" (gamma and p default to the controller's).
-FractionsUpdate ParseFractionsUpdate(const std::string& text, const crone::DiscreteController& current);
+FractionsUpdate ParseFractionsUpdate(const std::string& text,
+                                     const crone::DiscreteController& current);
 
 struct UpdateOutcome {
   bool accepted = false;
@@ -56,8 +56,8 @@ struct UpdateOutcome {
 inline constexpr size_t kSimulateBlock = 128;
 using SampleSink = std::function<void(std::span<const LoopSample>)>;
 std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
-                                          const std::optional<FractionsUpdate>& update, bool allow_uncertified,
-                                          const SampleSink& sink);
+                                          const std::optional<FractionsUpdate>& update,
+                                          bool allow_uncertified, const SampleSink& sink);
 
 // The in-process loop of a deployment (crest simulate): the same parameter files, the same cores.
 // Throws InvalidSpec when the deployment has no plant emulator or lacks one of the loop's parts.

@@ -19,7 +19,9 @@ namespace {
 namespace fs = std::filesystem;
 
 // Absolute: the run files written elsewhere name them.
-fs::path Relative(const fs::path& file, const std::string& path) { return fs::absolute(PathRelativeTo(file, path)).lexically_normal(); }
+fs::path Relative(const fs::path& file, const std::string& path) {
+  return fs::absolute(PathRelativeTo(file, path)).lexically_normal();
+}
 
 // 17 significant digits: a written file reads back to the same doubles.
 std::string N(double v) {
@@ -31,11 +33,13 @@ std::string N(double v) {
 std::string Quoted(const fs::path& p) { return "\"" + p.string() + "\""; }
 
 std::string ControllerLine(const StudyConfig& study, double p) {
-  return "controller: { design: " + Quoted(study.design) + ", gamma: " + N(study.gamma) + ", p: " + N(p) + " }\n";
+  return "controller: { design: " + Quoted(study.design) + ", gamma: " + N(study.gamma) +
+         ", p: " + N(p) + " }\n";
 }
 
 void CheckFraction(double v, const std::string& what) {
-  if (!(std::isfinite(v) && v >= 0.0 && v <= 1.0)) throw InvalidSpec(what + " = " + FormatNumber(v) + " outside [0, 1]");
+  if (!(std::isfinite(v) && v >= 0.0 && v <= 1.0))
+    throw InvalidSpec(what + " = " + FormatNumber(v) + " outside [0, 1]");
 }
 
 }  // namespace
@@ -49,27 +53,34 @@ StudyConfig LoadStudyConfig(const fs::path& file) {
   if (!fs::exists(s.stage)) m.Fail("stage", "stage = " + s.stage.string() + ": no such file");
   s.design = Relative(file, m.String("design"));
   const io::DesignConfig design = io::LoadDesignConfig(s.design);
-  if (design.reset.strategy == crone::ResetStrategy::kNone) m.Fail("design", s.design.string() + " has no reset (strategy none): nothing to study");
-  if (!design.plant_model) m.Fail("design", s.design.string() + " has no plant model: the studies need one to certify and emulate");
+  if (design.reset.strategy == crone::ResetStrategy::kNone)
+    m.Fail("design", s.design.string() + " has no reset (strategy none): nothing to study");
+  if (!design.plant_model)
+    m.Fail("design",
+           s.design.string() + " has no plant model: the studies need one to certify and emulate");
   s.sample_rate_hz = design.sample_rate_hz;
   if (m.Has("emulator")) {
     s.emulator = Relative(file, m.String("emulator"));
-    if (!fs::exists(*s.emulator)) m.Fail("emulator", "emulator = " + s.emulator->string() + ": no such file");
+    if (!fs::exists(*s.emulator))
+      m.Fail("emulator", "emulator = " + s.emulator->string() + ": no such file");
   }
   s.gamma = m.Number("gamma", design.reset.gamma);
-  if (!(s.gamma >= 0.0 && s.gamma <= 1.0)) m.Fail("gamma", "gamma = " + FormatNumber(s.gamma) + " outside [0, 1]");
+  if (!(s.gamma >= 0.0 && s.gamma <= 1.0))
+    m.Fail("gamma", "gamma = " + FormatNumber(s.gamma) + " outside [0, 1]");
   auto fractions = [](io::StrictMap& map, std::vector<double>& out) {
     if (!map.Has("p")) return;
     out = map.Numbers("p");
     if (out.empty()) map.Fail("p", map.PathOf("p") + " needs at least one value");
     for (double v : out)
-      if (!(v >= 0.0 && v <= 1.0)) map.Fail("p", map.PathOf("p") + " entry " + FormatNumber(v) + " outside [0, 1]");
+      if (!(v >= 0.0 && v <= 1.0))
+        map.Fail("p", map.PathOf("p") + " entry " + FormatNumber(v) + " outside [0, 1]");
   };
   if (auto t = m.OptionalMap("tracking")) {
     fractions(*t, s.tracking.p);
     io::StrictMap scan = t->Map("scan");
     s.tracking.scan = ReadReference(scan, s.sample_rate_hz, "scan");
-    if (s.tracking.scan.kind != ReferenceKind::kScan) scan.Fail("kind", scan.PathOf("kind") + " must be scan (or left out)");
+    if (s.tracking.scan.kind != ReferenceKind::kScan)
+      scan.Fail("kind", scan.PathOf("kind") + " must be scan (or left out)");
     scan.Finish();
     if (auto f = t->OptionalMap("feedforward")) {
       const std::string from = f->String("from", "plant");
@@ -96,7 +107,8 @@ StudyConfig LoadStudyConfig(const fs::path& file) {
     auto positive = [&](const char* key, double& v, bool zero_ok) {
       v = n->Number(key, v);
       if (!(std::isfinite(v) && (v > 0.0 || (zero_ok && v == 0.0)))) {
-        n->Fail(key, n->PathOf(key) + " = " + FormatNumber(v) + (zero_ok ? " must be >= 0" : " must be positive"));
+        n->Fail(key, n->PathOf(key) + " = " + FormatNumber(v) +
+                         (zero_ok ? " must be >= 0" : " must be positive"));
       }
     };
     positive("amplitude_m", s.noise.amplitude_m, false);
@@ -119,28 +131,36 @@ void CheckStudy(const StudyConfig& s, const std::string& origin) {
   CheckFraction(s.gamma, o + "gamma");
   for (double p : s.tracking.p) CheckFraction(p, o + "tracking p");
   for (double p : s.noise.p) CheckFraction(p, o + "noise p");
-  if (s.tracking.p.empty() || s.noise.p.empty()) throw InvalidSpec(o + "p needs at least one value");
+  if (s.tracking.p.empty() || s.noise.p.empty())
+    throw InvalidSpec(o + "p needs at least one value");
   const NoiseStudy& n = s.noise;
-  if (!(n.grid_hz > 0.0) || !std::isfinite(n.grid_hz)) throw InvalidSpec(o + "grid_hz = " + FormatNumber(n.grid_hz) + " must be positive");
+  if (!(n.grid_hz > 0.0) || !std::isfinite(n.grid_hz))
+    throw InvalidSpec(o + "grid_hz = " + FormatNumber(n.grid_hz) + " must be positive");
   if (n.freq_hz.empty()) throw InvalidSpec(o + "freq_hz needs at least one frequency");
   for (double f : n.freq_hz) {
     if (!(f > 0.0 && f < s.sample_rate_hz / 2.0)) {
-      throw InvalidSpec(o + "frequency " + FormatNumber(f) + " Hz is outside (0, Nyquist = " + FormatNumber(s.sample_rate_hz / 2.0) + " Hz)");
+      throw InvalidSpec(o + "frequency " + FormatNumber(f) + " Hz is outside (0, Nyquist = " +
+                        FormatNumber(s.sample_rate_hz / 2.0) + " Hz)");
     }
     const double cycles = f / n.grid_hz;
     if (std::abs(cycles - std::round(cycles)) > 1e-9 * cycles) {
-      throw InvalidSpec(o + "frequency " + FormatNumber(f) + " Hz is not a multiple of grid_hz = " + FormatNumber(n.grid_hz) +
+      throw InvalidSpec(o + "frequency " + FormatNumber(f) +
+                        " Hz is not a multiple of grid_hz = " + FormatNumber(n.grid_hz) +
                         " Hz (the sine would be snapped to another frequency)");
     }
   }
   const double segment = s.sample_rate_hz / n.grid_hz;
   if (std::abs(segment - std::round(segment)) > 1e-9 * segment) {
-    throw InvalidSpec(o + "grid_hz = " + FormatNumber(n.grid_hz) + " Hz: " + FormatNumber(s.sample_rate_hz) +
+    throw InvalidSpec(o + "grid_hz = " + FormatNumber(n.grid_hz) +
+                      " Hz: " + FormatNumber(s.sample_rate_hz) +
                       " Hz / grid_hz must be a whole number of samples");
   }
-  if (!(n.amplitude_m > 0.0) || !std::isfinite(n.amplitude_m)) throw InvalidSpec(o + "amplitude_m = " + FormatNumber(n.amplitude_m) + " must be positive");
-  if (!(n.duration_s > 0.0) || !std::isfinite(n.duration_s)) throw InvalidSpec(o + "duration_s = " + FormatNumber(n.duration_s) + " must be positive");
-  if (!(n.settle_s >= 0.0) || !std::isfinite(n.settle_s)) throw InvalidSpec(o + "settle_s = " + FormatNumber(n.settle_s) + " must be >= 0");
+  if (!(n.amplitude_m > 0.0) || !std::isfinite(n.amplitude_m))
+    throw InvalidSpec(o + "amplitude_m = " + FormatNumber(n.amplitude_m) + " must be positive");
+  if (!(n.duration_s > 0.0) || !std::isfinite(n.duration_s))
+    throw InvalidSpec(o + "duration_s = " + FormatNumber(n.duration_s) + " must be positive");
+  if (!(n.settle_s >= 0.0) || !std::isfinite(n.settle_s))
+    throw InvalidSpec(o + "settle_s = " + FormatNumber(n.settle_s) + " must be >= 0");
 }
 
 std::string TrackingControllerYaml(const StudyConfig& study, double p) {
@@ -148,16 +168,18 @@ std::string TrackingControllerYaml(const StudyConfig& study, double p) {
   const TrackingStudy& t = study.tracking;
   std::ostringstream y;
   y << "# written by crest experiment tracking: " << study.file.string() << ", p = " << N(p) << "\n"
-    << ControllerLine(study, p)
-    << "reference: { kind: scan, amplitude_m: " << N(r.amplitude_m) << ", cycles: " << r.cycles << ", velocity_m_s: "
-    << N(r.velocity_m_s) << ", acceleration_m_s2: " << N(r.acceleration_m_s2) << ", jerk_m_s3: " << N(r.jerk_m_s3)
+    << ControllerLine(study, p) << "reference: { kind: scan, amplitude_m: " << N(r.amplitude_m)
+    << ", cycles: " << r.cycles << ", velocity_m_s: " << N(r.velocity_m_s)
+    << ", acceleration_m_s2: " << N(r.acceleration_m_s2) << ", jerk_m_s3: " << N(r.jerk_m_s3)
     << ", snap_m_s4: " << N(r.snap_m_s4) << ", dwell_s: " << N(r.dwell_s) << " }\n";
   if (t.feedforward && t.feedforward_from_plant) {
-    y << "feedforward: { from: plant" << (t.feedforward_advance_s ? ", advance_s: " + N(*t.feedforward_advance_s) : "") << " }\n";
+    y << "feedforward: { from: plant"
+      << (t.feedforward_advance_s ? ", advance_s: " + N(*t.feedforward_advance_s) : "") << " }\n";
   } else if (t.feedforward) {
     const FeedforwardParams& f = t.feedforward_manual;
-    y << "feedforward: { from: manual, mass: " << N(f.mass) << ", damping: " << N(f.damping) << ", stiffness: " << N(f.stiffness)
-      << ", gain: " << N(f.gain) << ", advance_s: " << N(f.advance_s) << " }\n";
+    y << "feedforward: { from: manual, mass: " << N(f.mass) << ", damping: " << N(f.damping)
+      << ", stiffness: " << N(f.stiffness) << ", gain: " << N(f.gain)
+      << ", advance_s: " << N(f.advance_s) << " }\n";
   }
   y << "excitation_from_identifier: false\nloop_signals_block: 100\n";
   return y.str();
@@ -166,7 +188,8 @@ std::string TrackingControllerYaml(const StudyConfig& study, double p) {
 std::string NoiseControllerYaml(const StudyConfig& study, double p) {
   std::ostringstream y;
   y << "# written by crest experiment noise: " << study.file.string() << ", p = " << N(p) << "\n"
-    << ControllerLine(study, p) << "reference: { kind: none }\nexcitation_from_identifier: true\nloop_signals_block: 100\n";
+    << ControllerLine(study, p)
+    << "reference: { kind: none }\nexcitation_from_identifier: true\nloop_signals_block: 100\n";
   return y.str();
 }
 
@@ -186,9 +209,11 @@ IdentifierParams NoiseIdentifier(const StudyConfig& study, double f_hz) {
 
 uint64_t TrackingSamples(const StudyConfig& study) {
   const ReferenceParams& r = study.tracking.scan;
-  const Trajectory scan = Trajectory::TriangularScan(r.amplitude_m, r.cycles, {r.velocity_m_s, r.acceleration_m_s2, r.jerk_m_s3, r.snap_m_s4},
-                                                     r.dwell_s);
-  return static_cast<uint64_t>(std::ceil((scan.duration() + study.tracking.tail_s) * study.sample_rate_hz));
+  const Trajectory scan = Trajectory::TriangularScan(
+      r.amplitude_m, r.cycles, {r.velocity_m_s, r.acceleration_m_s2, r.jerk_m_s3, r.snap_m_s4},
+      r.dwell_s);
+  return static_cast<uint64_t>(
+      std::ceil((scan.duration() + study.tracking.tail_s) * study.sample_rate_hz));
 }
 
 TrackingFigures TrackingFiguresOf(std::span<const LoopSample> record) {
@@ -215,12 +240,14 @@ double OutputPower(std::span<const LoopSample> record, uint64_t first_k, uint64_
     ++n;
   }
   if (n != count) {
-    throw InvalidSpec("the record has " + std::to_string(n) + " of the " + std::to_string(count) + " samples from " +
-                      std::to_string(first_k) + " the power is measured over");
+    throw InvalidSpec("the record has " + std::to_string(n) + " of the " + std::to_string(count) +
+                      " samples from " + std::to_string(first_k) + " the power is measured over");
   }
   return sum2 / static_cast<double>(n);
 }
 
-double PowerReductionDb(double reference_power, double other_power) { return 10.0 * std::log10(reference_power / other_power); }
+double PowerReductionDb(double reference_power, double other_power) {
+  return 10.0 * std::log10(reference_power / other_power);
+}
 
 }  // namespace crest::studies

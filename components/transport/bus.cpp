@@ -29,10 +29,12 @@ std::unique_ptr<Bus> Bus::Create(const BusOptions& input) {
   BusOptions options = input;
   if (options.qos_dir.empty()) options.qos_dir = DefaultQosDir();
   if (options.domain_id < 0 || options.domain_id > 232) {
-    throw InvalidSpec("bus.domain_id", "domain id " + std::to_string(options.domain_id) + " outside 0..232");
+    throw InvalidSpec("bus.domain_id",
+                      "domain id " + std::to_string(options.domain_id) + " outside 0..232");
   }
   if (!(options.sample_rate_hz > 0.0) || options.deadline_periods < 1) {
-    throw InvalidSpec("bus.deadline_periods", "the samples deadline needs a positive rate and deadline_periods >= 1");
+    throw InvalidSpec("bus.deadline_periods",
+                      "the samples deadline needs a positive rate and deadline_periods >= 1");
   }
   // Every backend applies the same topic-class semantics; the realtime samples deadline follows the
   // rate: deadline_periods sample periods.
@@ -45,7 +47,8 @@ std::unique_ptr<Bus> Bus::Create(const BusOptions& input) {
   };
   std::unique_ptr<BusBackend> backend;
   if (options.backend == "memory") {
-    backend = CreateMemoryBackend(options, with_rate(LoadDdsXmlQos(options.qos_dir / "cyclonedds.xml", options.mode)));
+    backend = CreateMemoryBackend(
+        options, with_rate(LoadDdsXmlQos(options.qos_dir / "cyclonedds.xml", options.mode)));
   } else if (options.backend == "fastdds") {
 #ifdef CREST_HAVE_FASTDDS
     backend = CreateFastDdsBackend(options);
@@ -54,12 +57,14 @@ std::unique_ptr<Bus> Bus::Create(const BusOptions& input) {
 #endif
   } else if (options.backend == "cyclonedds") {
 #ifdef CREST_HAVE_CYCLONEDDS
-    backend = CreateCycloneDdsBackend(options, with_rate(LoadDdsXmlQos(options.qos_dir / "cyclonedds.xml", options.mode)));
+    backend = CreateCycloneDdsBackend(
+        options, with_rate(LoadDdsXmlQos(options.qos_dir / "cyclonedds.xml", options.mode)));
 #else
     throw InvalidSpec("bus.backend", "bus backend cyclonedds is not built into this crest");
 #endif
   } else {
-    throw InvalidSpec("bus.backend", "bus backend '" + options.backend + "' is not memory, fastdds or cyclonedds");
+    throw InvalidSpec("bus.backend",
+                      "bus backend '" + options.backend + "' is not memory, fastdds or cyclonedds");
   }
   return std::unique_ptr<Bus>(new Bus(std::move(options), std::move(backend)));
 }

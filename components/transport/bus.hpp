@@ -56,13 +56,13 @@ struct BusOptions {
 
 // Counters of one subscriber: a snapshot (Subscriber::stats()), safe to take on any thread.
 struct SubscriberStats {
-  uint64_t received = 0;          // messages taken from the backend
-  uint64_t accepted = 0;          // handed to the caller as kNew
-  uint64_t invalid_dropped = 0;   // failed Validate
+  uint64_t received = 0;             // messages taken from the backend
+  uint64_t accepted = 0;             // handed to the caller as kNew
+  uint64_t invalid_dropped = 0;      // failed Validate
   uint64_t regressions_dropped = 0;  // sample index not beyond the last accepted
-  uint64_t sequence_gaps = 0;     // samples missing between accepted messages
-  uint64_t stale_reads = 0;       // reads that returned kStale
-  uint64_t deadline_missed = 0;   // from the backend's deadline watchdog
+  uint64_t sequence_gaps = 0;        // samples missing between accepted messages
+  uint64_t stale_reads = 0;          // reads that returned kStale
+  uint64_t deadline_missed = 0;      // from the backend's deadline watchdog
   uint64_t liveliness_lost = 0;
   const char* last_invalid = nullptr;  // why the last invalid message was dropped
 };
@@ -88,7 +88,9 @@ class Publisher {
   int matched_readers() const noexcept { return raw_ ? raw_->matched_readers() : 0; }
   // Samples the backend refused (a full writer history under RELIABLE KEEP_ALL, for one): in
   // lockstep each of them breaks the loop, so components report the count in their status.
-  uint64_t failed_writes() const noexcept { return failed_ ? failed_->load(std::memory_order_relaxed) : 0; }
+  uint64_t failed_writes() const noexcept {
+    return failed_ ? failed_->load(std::memory_order_relaxed) : 0;
+  }
   // Proves the link to this publisher's readers before a run depends on it. A reliable DDS reader
   // that has only just matched a writer can lose that writer's first samples (across vendors,
   // DATA that arrives before the first HEARTBEAT is dropped, and the reader then starts after
@@ -158,8 +160,8 @@ class Subscriber {
   // Written by the reading thread only (a plain load and store, no locked instruction), read by
   // stats() anywhere. In a unique_ptr so that the subscriber stays movable.
   struct Counters {
-    std::atomic<uint64_t> received{0}, accepted{0}, invalid_dropped{0}, regressions_dropped{0}, sequence_gaps{0},
-        stale_reads{0};
+    std::atomic<uint64_t> received{0}, accepted{0}, invalid_dropped{0}, regressions_dropped{0},
+        sequence_gaps{0}, stale_reads{0};
     std::atomic<const char*> last_invalid{nullptr};
   };
   static void Add(std::atomic<uint64_t>& counter, uint64_t n) noexcept {
@@ -196,7 +198,8 @@ class Bus {
       : options_(std::move(options)), backend_(std::move(backend)) {}
   template <typename T>
   TopicSpec Spec(const std::string& topic) const {
-    return {topic, MessageTraits<T>::kType, MessageTraits<T>::kClass, backend_->Qos(MessageTraits<T>::kClass)};
+    return {topic, MessageTraits<T>::kType, MessageTraits<T>::kClass,
+            backend_->Qos(MessageTraits<T>::kClass)};
   }
 
   BusOptions options_;

@@ -50,10 +50,8 @@ inline constexpr bool kIsFlags<Flags<Flag>> = true;
 template <typename T>
 inline constexpr bool kIsFlag = false;
 template <typename Flag>
-  requires kIsFlag<Flag>
-constexpr Flags<Flag> operator|(Flag a, Flag b) {
-  return Flags<Flag>(a) | Flags<Flag>(b);
-}
+requires kIsFlag<Flag>
+constexpr Flags<Flag> operator|(Flag a, Flag b) { return Flags<Flag>(a) | Flags<Flag>(b); }
 
 // ---- samples: one message per sample, the loop's critical path ----
 
@@ -141,12 +139,12 @@ struct Setpoint {
 struct LoopSignals {
   uint64_t k = 0;  // first sample of the block
   int64_t stamp_ns = 0;
-  uint32_t count = 0;  // samples in use, 1..kLoopBlockSamples
-  std::array<double, kLoopBlockSamples> r{};  // reference, m
-  std::array<double, kLoopBlockSamples> y{};  // measured position, m
-  std::array<double, kLoopBlockSamples> n{};  // excitation added at the sensor, m
-  std::array<double, kLoopBlockSamples> e{};  // error r - (y + n), m
-  std::array<double, kLoopBlockSamples> u{};  // control effort, plant input units
+  uint32_t count = 0;                              // samples in use, 1..kLoopBlockSamples
+  std::array<double, kLoopBlockSamples> r{};       // reference, m
+  std::array<double, kLoopBlockSamples> y{};       // measured position, m
+  std::array<double, kLoopBlockSamples> n{};       // excitation added at the sensor, m
+  std::array<double, kLoopBlockSamples> e{};       // error r - (y + n), m
+  std::array<double, kLoopBlockSamples> u{};       // control effort, plant input units
   std::array<uint8_t, kLoopBlockSamples> reset{};  // 1: the reset fired at that sample
   bool operator==(const LoopSignals&) const = default;
 };
@@ -158,10 +156,10 @@ struct FrequencyResponse {
   uint32_t plan_id = 0;
   uint32_t index = 0;  // line of the plan
   double frequency_hz = 0.0;
-  double s_re = 0.0, s_im = 0.0;  // sensitivity S(j w)
-  double t_re = 0.0, t_im = 0.0;  // complementary sensitivity T(j w)
-  double l_re = 0.0, l_im = 0.0;  // open loop L = T / S
-  double coherence = 0.0;         // of the T estimate, 0..1
+  double s_re = 0.0, s_im = 0.0;        // sensitivity S(j w)
+  double t_re = 0.0, t_im = 0.0;        // complementary sensitivity T(j w)
+  double l_re = 0.0, l_im = 0.0;        // open loop L = T / S
+  double coherence = 0.0;               // of the T estimate, 0..1
   std::array<double, 3> harmonic_db{};  // harmonics 3, 5, 7 relative to the fundamental, dB
   bool operator==(const FrequencyResponse&) const = default;
 };
@@ -193,8 +191,10 @@ struct ExcitationPlan {
   std::array<double, kMaxPlanLines> phase_rad{};
   uint32_t settle_cycles = 0;   // stepped sine: at least this many whole periods per line
   uint32_t measure_cycles = 0;  // stepped sine: at least this many per line
-  std::array<uint32_t, kMaxPlanLines> line_settle_cycles{};   // stepped sine, line i (0: settle_cycles)
-  std::array<uint32_t, kMaxPlanLines> line_measure_cycles{};  // stepped sine, line i (0: measure_cycles)
+  std::array<uint32_t, kMaxPlanLines>
+      line_settle_cycles{};  // stepped sine, line i (0: settle_cycles)
+  std::array<uint32_t, kMaxPlanLines>
+      line_measure_cycles{};  // stepped sine, line i (0: measure_cycles)
   double sweep_start_hz = 0.0;
   double sweep_end_hz = 0.0;
   double sweep_duration_s = 0.0;  // one sweep
@@ -216,8 +216,8 @@ struct ControllerConfig {
   int64_t stamp_ns = 0;
   uint32_t config_id = 0;
   ConfigKind kind = ConfigKind::kFractions;
-  double gamma = 0.0;  // kFractions: partial reset, 0..1
-  double p = 0.0;      // kFractions: reset percentage, 0..1
+  double gamma = 0.0;           // kFractions: partial reset, 0..1
+  double p = 0.0;               // kFractions: reset percentage, 0..1
   std::string controller_json;  // kControllerFile; off the real-time path
   bool operator==(const ControllerConfig&) const = default;
 };
@@ -285,9 +285,9 @@ enum class MessageType : uint8_t {
 
 // One value of every message type, in that order (for code that handles each type alike, such as
 // the transport's round-trip tests).
-using AllMessageTypes = std::tuple<EncoderCounts, Position, ControlEffort, DriveCommand, Setpoint, LoopSignals,
-                                   ExcitationPlan, FrequencyResponse, ControllerConfig, ConfigStatus,
-                                   ComponentStatus>;
+using AllMessageTypes =
+    std::tuple<EncoderCounts, Position, ControlEffort, DriveCommand, Setpoint, LoopSignals,
+               ExcitationPlan, FrequencyResponse, ControllerConfig, ConfigStatus, ComponentStatus>;
 
 // Copies a string into a fixed char array, truncating and always NUL-terminating.
 template <size_t N>

@@ -6,10 +6,14 @@ namespace crest::transport {
 
 std::string_view ToString(TopicClass c) {
   switch (c) {
-    case TopicClass::kSamples: return "samples";
-    case TopicClass::kConfiguration: return "configuration";
-    case TopicClass::kTelemetry: return "telemetry";
-    case TopicClass::kHealth: return "health";
+    case TopicClass::kSamples:
+      return "samples";
+    case TopicClass::kConfiguration:
+      return "configuration";
+    case TopicClass::kTelemetry:
+      return "telemetry";
+    case TopicClass::kHealth:
+      return "health";
   }
   return "samples";
 }

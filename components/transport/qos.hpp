@@ -3,10 +3,11 @@
 // express them (deploy/qos/fastdds.xml, deploy/qos/cyclonedds.xml).
 //
 // | class         | reliability              | history                       | durability      |
-// | samples       | BEST_EFFORT rt, RELIABLE lockstep | KEEP_LAST 1 rt, bounded KEEP_ALL lockstep | VOLATILE |
-// | configuration | RELIABLE                 | KEEP_LAST 1                   | TRANSIENT_LOCAL |
-// | telemetry     | RELIABLE                 | KEEP_LAST N                   | VOLATILE        |
-// | health        | BEST_EFFORT              | KEEP_LAST 1                   | VOLATILE, liveliness lease >> period |
+// | samples       | BEST_EFFORT rt, RELIABLE lockstep | KEEP_LAST 1 rt, bounded KEEP_ALL lockstep |
+// VOLATILE | | configuration | RELIABLE                 | KEEP_LAST 1                   |
+// TRANSIENT_LOCAL | | telemetry     | RELIABLE                 | KEEP_LAST N                   |
+// VOLATILE        | | health        | BEST_EFFORT              | KEEP_LAST 1                   |
+// VOLATILE, liveliness lease >> period |
 //
 // The samples deadline is a watchdog of a few periods, set from the deploy file's rate.
 
@@ -29,8 +30,8 @@ std::string_view ToString(Mode m);
 struct QosPolicy {
   bool reliable = false;
   bool keep_all = false;
-  int depth = 1;            // KEEP_LAST depth
-  int max_samples = -1;     // resource limit (-1: unlimited); bounds KEEP_ALL
+  int depth = 1;         // KEEP_LAST depth
+  int max_samples = -1;  // resource limit (-1: unlimited); bounds KEEP_ALL
   bool transient_local = false;
   std::optional<std::chrono::nanoseconds> deadline;          // none: infinite
   std::optional<std::chrono::nanoseconds> liveliness_lease;  // automatic liveliness; none: infinite

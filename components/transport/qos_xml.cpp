@@ -12,14 +12,18 @@ namespace {
 
 using tinyxml2::XMLElement;
 
-[[noreturn]] void Fail(const std::filesystem::path& file, const std::string& where, const std::string& what) {
+[[noreturn]] void Fail(const std::filesystem::path& file, const std::string& where,
+                       const std::string& what) {
   throw InvalidSpec(file.string() + ": " + where + ": " + what);
 }
 
-std::string Text(const XMLElement* e) { return e && e->GetText() ? std::string(e->GetText()) : std::string(); }
+std::string Text(const XMLElement* e) {
+  return e && e->GetText() ? std::string(e->GetText()) : std::string();
+}
 
 // <sec>..</sec><nanosec>..</nanosec>; DURATION_INFINITE_SEC makes it infinite (nullopt).
-std::optional<std::chrono::nanoseconds> Duration(const XMLElement* e, const std::filesystem::path& file,
+std::optional<std::chrono::nanoseconds> Duration(const XMLElement* e,
+                                                 const std::filesystem::path& file,
                                                  const std::string& where) {
   const std::string sec = Text(e->FirstChildElement("sec"));
   const std::string nsec = Text(e->FirstChildElement("nanosec"));
@@ -28,25 +32,30 @@ std::optional<std::chrono::nanoseconds> Duration(const XMLElement* e, const std:
     size_t a = 0, b = 0;
     const long long s = sec.empty() ? 0 : std::stoll(sec, &a);
     const long long n = nsec.empty() ? 0 : std::stoll(nsec, &b);
-    if (a != sec.size() || b != nsec.size() || s < 0 || n < 0 || n >= 1000000000) throw std::invalid_argument("");
+    if (a != sec.size() || b != nsec.size() || s < 0 || n < 0 || n >= 1000000000)
+      throw std::invalid_argument("");
     return std::chrono::seconds(s) + std::chrono::nanoseconds(n);
   } catch (const std::exception&) {
     Fail(file, where, "duration sec = '" + sec + "', nanosec = '" + nsec + "' is not valid");
   }
 }
 
-QosPolicy ParseEntityQos(const XMLElement* q, const std::filesystem::path& file, const std::string& where) {
-  static const std::set<std::string> known{"reliability", "history", "durability", "resource_limits",
-                                           "deadline", "liveliness"};
+QosPolicy ParseEntityQos(const XMLElement* q, const std::filesystem::path& file,
+                         const std::string& where) {
+  static const std::set<std::string> known{"reliability",     "history",  "durability",
+                                           "resource_limits", "deadline", "liveliness"};
   QosPolicy p;
   for (const XMLElement* e = q->FirstChildElement(); e; e = e->NextSiblingElement()) {
     const std::string name = e->Name();
     if (!known.count(name)) Fail(file, where, "unknown QoS element <" + name + ">");
     const std::string kind = Text(e->FirstChildElement("kind"));
     if (name == "reliability") {
-      if (kind == "RELIABLE_RELIABILITY_QOS") p.reliable = true;
-      else if (kind == "BEST_EFFORT_RELIABILITY_QOS") p.reliable = false;
-      else Fail(file, where, "reliability kind '" + kind + "'");
+      if (kind == "RELIABLE_RELIABILITY_QOS")
+        p.reliable = true;
+      else if (kind == "BEST_EFFORT_RELIABILITY_QOS")
+        p.reliable = false;
+      else
+        Fail(file, where, "reliability kind '" + kind + "'");
     } else if (name == "history") {
       if (kind == "KEEP_ALL_HISTORY_QOS") {
         p.keep_all = true;
@@ -59,13 +68,18 @@ QosPolicy ParseEntityQos(const XMLElement* q, const std::filesystem::path& file,
         Fail(file, where, "history kind '" + kind + "'");
       }
     } else if (name == "durability") {
-      if (kind == "TRANSIENT_LOCAL_DURABILITY_QOS") p.transient_local = true;
-      else if (kind == "VOLATILE_DURABILITY_QOS") p.transient_local = false;
-      else Fail(file, where, "durability kind '" + kind + "' (crest uses VOLATILE or TRANSIENT_LOCAL)");
+      if (kind == "TRANSIENT_LOCAL_DURABILITY_QOS")
+        p.transient_local = true;
+      else if (kind == "VOLATILE_DURABILITY_QOS")
+        p.transient_local = false;
+      else
+        Fail(file, where,
+             "durability kind '" + kind + "' (crest uses VOLATILE or TRANSIENT_LOCAL)");
     } else if (name == "resource_limits") {
       const std::string max = Text(e->FirstChildElement("max_samples"));
       p.max_samples = max == "LENGTH_UNLIMITED" || max.empty() ? -1 : std::atoi(max.c_str());
-      if (p.max_samples == 0) Fail(file, where, "resource_limits max_samples 0 (use LENGTH_UNLIMITED)");
+      if (p.max_samples == 0)
+        Fail(file, where, "resource_limits max_samples 0 (use LENGTH_UNLIMITED)");
     } else if (name == "deadline") {
       const XMLElement* period = e->FirstChildElement("period");
       if (!period) Fail(file, where, "deadline needs <period>");
@@ -92,9 +106,11 @@ QosTable LoadDdsXmlQos(const std::filesystem::path& file, Mode mode) {
     throw InvalidSpec(file.string() + ": cannot be read as XML: " + std::string(doc.ErrorStr()));
   }
   const XMLElement* root = doc.RootElement();
-  if (!root || std::string(root->Name()) != "dds") Fail(file, "root", "the root element must be <dds>");
+  if (!root || std::string(root->Name()) != "dds")
+    Fail(file, "root", "the root element must be <dds>");
   const XMLElement* library = nullptr;
-  for (const XMLElement* l = root->FirstChildElement("qos_library"); l; l = l->NextSiblingElement("qos_library"))
+  for (const XMLElement* l = root->FirstChildElement("qos_library"); l;
+       l = l->NextSiblingElement("qos_library"))
     if (l->Attribute("name") && std::string(l->Attribute("name")) == "crest") library = l;
   if (!library) Fail(file, "root", "no <qos_library name=\"crest\">");
   // Every profile is read and checked, whichever mode runs, so a typo in the other mode's profile
@@ -102,7 +118,8 @@ QosTable LoadDdsXmlQos(const std::filesystem::path& file, Mode mode) {
   QosTable table;
   auto read = [&](const std::string& name) {
     const XMLElement* profile = nullptr;
-    for (const XMLElement* p = library->FirstChildElement("qos_profile"); p; p = p->NextSiblingElement("qos_profile"))
+    for (const XMLElement* p = library->FirstChildElement("qos_profile"); p;
+         p = p->NextSiblingElement("qos_profile"))
       if (p->Attribute("name") && name == p->Attribute("name")) profile = p;
     if (!profile) Fail(file, "library crest", "missing <qos_profile name=\"" + name + "\">");
     const XMLElement* w = profile->FirstChildElement("datawriter_qos");
@@ -111,8 +128,9 @@ QosTable LoadDdsXmlQos(const std::filesystem::path& file, Mode mode) {
     const QosPolicy writer = ParseEntityQos(w, file, "profile " + name + " datawriter_qos");
     const QosPolicy reader = ParseEntityQos(r, file, "profile " + name + " datareader_qos");
     if (!(writer == reader)) {
-      Fail(file, "profile " + name, "datawriter_qos (" + writer.Describe() + ") and datareader_qos (" +
-                                        reader.Describe() + ") differ; crest uses one QoS per class");
+      Fail(file, "profile " + name,
+           "datawriter_qos (" + writer.Describe() + ") and datareader_qos (" + reader.Describe() +
+               ") differ; crest uses one QoS per class");
     }
     return writer;
   };

@@ -1,10 +1,10 @@
 #include "transport/validation.hpp"
 
-#include "transport/wire_fields.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
+
+#include "transport/wire_fields.hpp"
 
 namespace crest::transport {
 namespace {
@@ -35,16 +35,21 @@ FieldProblem ProblemOf(const std::string& s) noexcept {
   return s.size() > kMaxControllerJsonBytes ? FieldProblem::kTooLong : FieldProblem::kNone;
 }
 
-#define CREST_CHECK_FIELD(name)                                   \
-  switch (ProblemOf(m.name)) {                                    \
-    case FieldProblem::kNone: break;                              \
-    case FieldProblem::kNotFinite: return #name " is not finite"; \
-    case FieldProblem::kNonFiniteEntry: return #name " has a non-finite entry"; \
-    case FieldProblem::kUnterminated: return #name " is not NUL-terminated";   \
-    case FieldProblem::kTooLong: return #name " exceeds 1 MiB";   \
+#define CREST_CHECK_FIELD(name)               \
+  switch (ProblemOf(m.name)) {                \
+    case FieldProblem::kNone:                 \
+      break;                                  \
+    case FieldProblem::kNotFinite:            \
+      return #name " is not finite";          \
+    case FieldProblem::kNonFiniteEntry:       \
+      return #name " has a non-finite entry"; \
+    case FieldProblem::kUnterminated:         \
+      return #name " is not NUL-terminated";  \
+    case FieldProblem::kTooLong:              \
+      return #name " exceeds 1 MiB";          \
   }
-#define CREST_DEFINE_FIELD_CHECK(Name)                        \
-  const char* CheckFields(const messages::Name& m) noexcept { \
+#define CREST_DEFINE_FIELD_CHECK(Name)                          \
+  const char* CheckFields(const messages::Name& m) noexcept {   \
     CREST_WIRE_FIELDS_##Name(CREST_CHECK_FIELD) return nullptr; \
   }
 CREST_WIRE_MESSAGES(CREST_DEFINE_FIELD_CHECK)
@@ -67,7 +72,8 @@ const char* Validate(const messages::LoopSignals& m) noexcept {
 }
 
 const char* Validate(const messages::ExcitationPlan& m) noexcept {
-  if (static_cast<uint8_t>(m.kind) > static_cast<uint8_t>(messages::PlanKind::kMultisine)) return "kind outside 0..3";
+  if (static_cast<uint8_t>(m.kind) > static_cast<uint8_t>(messages::PlanKind::kMultisine))
+    return "kind outside 0..3";
   if (m.lines > messages::kMaxPlanLines) return "lines exceeds 256";
   if (m.sweep_law != messages::SweepLaw::kLinear && m.sweep_law != messages::SweepLaw::kLogarithmic)
     return "sweep_law is not 0 (linear) or 1 (logarithmic)";
@@ -90,19 +96,23 @@ const char* Validate(const messages::ControllerConfig& m) noexcept {
   if (m.kind != ConfigKind::kFractions && m.kind != ConfigKind::kControllerFile)
     return "kind is not 1 (fractions) or 2 (controller file)";
   if (const char* e = CheckFields(m)) return e;
-  if (m.kind == ConfigKind::kFractions && (m.gamma < 0.0 || m.gamma > 1.0 || m.p < 0.0 || m.p > 1.0))
+  if (m.kind == ConfigKind::kFractions &&
+      (m.gamma < 0.0 || m.gamma > 1.0 || m.p < 0.0 || m.p > 1.0))
     return "gamma or p outside [0, 1]";
-  if (m.kind == ConfigKind::kControllerFile && m.controller_json.empty()) return "controller_json is empty";
+  if (m.kind == ConfigKind::kControllerFile && m.controller_json.empty())
+    return "controller_json is empty";
   return nullptr;
 }
 
 const char* Validate(const messages::ConfigStatus& m) noexcept {
-  if (m.state != messages::ConfigState::kAccepted && m.state != messages::ConfigState::kRejected) return "state is not 1 (accepted) or 2 (rejected)";
+  if (m.state != messages::ConfigState::kAccepted && m.state != messages::ConfigState::kRejected)
+    return "state is not 1 (accepted) or 2 (rejected)";
   return CheckFields(m);
 }
 
 const char* Validate(const messages::ComponentStatus& m) noexcept {
-  if (static_cast<uint8_t>(m.state) > static_cast<uint8_t>(messages::ComponentState::kFailed)) return "state outside 0..5";
+  if (static_cast<uint8_t>(m.state) > static_cast<uint8_t>(messages::ComponentState::kFailed))
+    return "state outside 0..5";
   return CheckFields(m);
 }
 

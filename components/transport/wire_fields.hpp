@@ -14,34 +14,39 @@
 
 #include "transport/messages.hpp"
 
+// The lists are laid out by hand: clang-format 14 does not reach a fixed point on them.
+// clang-format off
 #define CREST_WIRE_FIELDS_EncoderCounts(X) X(k) X(stamp_ns) X(counts) X(flags)
 #define CREST_WIRE_FIELDS_Position(X) X(k) X(stamp_ns) X(position_m) X(flags)
 #define CREST_WIRE_FIELDS_ControlEffort(X) X(k) X(stamp_ns) X(effort) X(flags)
 #define CREST_WIRE_FIELDS_DriveCommand(X) X(k) X(stamp_ns) X(command) X(flags)
 #define CREST_WIRE_FIELDS_Setpoint(X) \
   X(k) X(stamp_ns) X(position_m) X(velocity_m_s) X(acceleration_m_s2)
-#define CREST_WIRE_FIELDS_LoopSignals(X) X(k) X(stamp_ns) X(count) X(r) X(y) X(n) X(e) X(u) X(reset)
-#define CREST_WIRE_FIELDS_ExcitationPlan(X)                                                        \
-  X(k) X(stamp_ns) X(plan_id) X(kind) X(start_k) X(amplitude_m) X(lines) X(frequency_hz)           \
-  X(amplitude_scale) X(phase_rad) X(settle_cycles) X(measure_cycles) X(line_settle_cycles)        \
-  X(line_measure_cycles) X(sweep_start_hz) X(sweep_end_hz) X(sweep_duration_s) X(sweep_law)       \
+#define CREST_WIRE_FIELDS_LoopSignals(X) \
+  X(k) X(stamp_ns) X(count) X(r) X(y) X(n) X(e) X(u) X(reset)
+#define CREST_WIRE_FIELDS_ExcitationPlan(X) \
+  X(k) X(stamp_ns) X(plan_id) X(kind) X(start_k) X(amplitude_m) X(lines) \
+  X(frequency_hz) X(amplitude_scale) X(phase_rad) \
+  X(settle_cycles) X(measure_cycles) X(line_settle_cycles) X(line_measure_cycles) \
+  X(sweep_start_hz) X(sweep_end_hz) X(sweep_duration_s) X(sweep_law) \
   X(periods) X(discard_periods) X(period_samples)
-#define CREST_WIRE_FIELDS_FrequencyResponse(X)                                                    \
-  X(k) X(stamp_ns) X(plan_id) X(index) X(frequency_hz) X(s_re) X(s_im) X(t_re) X(t_im) X(l_re) \
-  X(l_im) X(coherence) X(harmonic_db)
+#define CREST_WIRE_FIELDS_FrequencyResponse(X) \
+  X(k) X(stamp_ns) X(plan_id) X(index) X(frequency_hz) \
+  X(s_re) X(s_im) X(t_re) X(t_im) X(l_re) X(l_im) X(coherence) X(harmonic_db)
 #define CREST_WIRE_FIELDS_ControllerConfig(X) \
   X(k) X(stamp_ns) X(config_id) X(kind) X(gamma) X(p) X(controller_json)
 #define CREST_WIRE_FIELDS_ConfigStatus(X) \
   X(k) X(stamp_ns) X(config_id) X(state) X(applied_at_k) X(reason)
-#define CREST_WIRE_FIELDS_ComponentStatus(X)                                                    \
-  X(k) X(stamp_ns) X(name) X(state) X(samples) X(late) X(missed_deadlines) X(sequence_gaps)   \
-  X(invalid_dropped) X(failed_writes) X(rate_hz) X(step_time_last_us) X(step_time_max_us)    \
+#define CREST_WIRE_FIELDS_ComponentStatus(X) \
+  X(k) X(stamp_ns) X(name) X(state) X(samples) X(late) X(missed_deadlines) X(sequence_gaps) \
+  X(invalid_dropped) X(failed_writes) X(rate_hz) X(step_time_last_us) X(step_time_max_us) \
   X(last_error)
 
 // Every message type, in the order of messages::MessageType.
-#define CREST_WIRE_MESSAGES(X)                                                                    \
-  X(EncoderCounts) X(Position) X(ControlEffort) X(DriveCommand) X(Setpoint) X(LoopSignals)       \
+#define CREST_WIRE_MESSAGES(X) \
+  X(EncoderCounts) X(Position) X(ControlEffort) X(DriveCommand) X(Setpoint) X(LoopSignals) \
   X(ExcitationPlan) X(FrequencyResponse) X(ControllerConfig) X(ConfigStatus) X(ComponentStatus)
+// clang-format on
 
 namespace crest::transport::wire {
 
@@ -89,9 +94,10 @@ constexpr size_t AggregateArity() {
 }
 
 #define CREST_WIRE_COUNT_FIELD(name) +1
-#define CREST_WIRE_CHECK_COMPLETE(Name)                                                  \
-  static_assert(AggregateArity<messages::Name>() == 0 CREST_WIRE_FIELDS_##Name(CREST_WIRE_COUNT_FIELD), \
-                "transport/wire_fields.hpp must list every field of messages::" #Name);
+#define CREST_WIRE_CHECK_COMPLETE(Name)                                                       \
+  static_assert(                                                                              \
+      AggregateArity<messages::Name>() == 0 CREST_WIRE_FIELDS_##Name(CREST_WIRE_COUNT_FIELD), \
+      "transport/wire_fields.hpp must list every field of messages::" #Name);
 CREST_WIRE_MESSAGES(CREST_WIRE_CHECK_COMPLETE)
 #undef CREST_WIRE_CHECK_COMPLETE
 #undef CREST_WIRE_COUNT_FIELD

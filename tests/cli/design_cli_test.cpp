@@ -18,6 +18,12 @@ fs::path TempDir(const std::string& name) { return crest::test::TempDir("cli-" +
 
 const std::string kPaper = std::string(CREST_SOURCE_DIR) + "/deploy/designs/paper_table1.yaml";
 
+TEST(Crest, VersionNamesTheReleaseAndTheDriverAbi) {
+  const CommandResult r = Crest("--version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.out, std::string("crest ") + CREST_VERSION + " (driver ABI version 1)\n");
+}
+
 TEST(CrestDesign, JsonHasTheIssueFields) {
   const CommandResult r = Crest("design " + kPaper + " --json --eval-hz 10,100,1000");
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -25,12 +31,14 @@ TEST(CrestDesign, JsonHasTheIssueFields) {
   for (const char* key : {"nu", "c0", "phase_lead_deg", "nonreset", "reset", "open_loop"})
     EXPECT_TRUE(j.contains(key)) << key;
   for (const char* part : {"nonreset", "reset"})
-    for (const char* key : {"gain", "zeros_rad_s", "poles_rad_s"}) EXPECT_TRUE(j[part].contains(key)) << part << key;
+    for (const char* key : {"gain", "zeros_rad_s", "poles_rad_s"})
+      EXPECT_TRUE(j[part].contains(key)) << part << key;
   for (const char* key : {"crossover_hz", "phase_margin_deg", "gain_margin_db"})
     EXPECT_TRUE(j["open_loop"][key].is_number()) << key;
   ASSERT_EQ(j["eval"].size(), 3u);
   for (const auto& e : j["eval"])
-    for (const char* key : {"hz", "nonreset", "reset_df", "open_loop"}) EXPECT_TRUE(e.contains(key)) << key;
+    for (const char* key : {"hz", "nonreset", "reset_df", "open_loop"})
+      EXPECT_TRUE(e.contains(key)) << key;
   // The certificate status travels with the design.
   EXPECT_TRUE(j["certificate"]["certified"].get<bool>());
   EXPECT_NEAR(j["nu"].get<double>(), 0.71087, 1e-5);
@@ -80,7 +88,8 @@ TEST(CrestDesign, BadInputExitsTwoAndLeavesNothing) {
 TEST(CrestDf, CleggElementJson) {
   const fs::path dir = TempDir("df");
   std::ofstream(dir / "clegg.yaml") << "A: [[0]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\ngamma: 0\n";
-  const CommandResult r = Crest("df " + (dir / "clegg.yaml").string() + " --eval-hz 1,10 --harmonics 5 --json");
+  const CommandResult r =
+      Crest("df " + (dir / "clegg.yaml").string() + " --eval-hz 1,10 --harmonics 5 --json");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["points"].size(), 2u);
@@ -88,7 +97,8 @@ TEST(CrestDf, CleggElementJson) {
   EXPECT_NEAR(p["phase_lead_deg"].get<double>(), 51.854, 1e-3);
   ASSERT_EQ(p["harmonics"].size(), 3u);
   EXPECT_EQ(p["harmonics"][2]["n"], 5);
-  for (const char* key : {"hz", "df", "linear", "phase_lead_deg", "harmonics"}) EXPECT_TRUE(p.contains(key));
+  for (const char* key : {"hz", "df", "linear", "phase_lead_deg", "harmonics"})
+    EXPECT_TRUE(p.contains(key));
   std::ofstream(dir / "bad.yaml") << "A: [[0]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\ngamma: 0\nlabel: x\n";
   const CommandResult bad = Crest("df " + (dir / "bad.yaml").string() + " --eval-hz 1");
   EXPECT_EQ(bad.exit_code, 2);
@@ -98,7 +108,8 @@ TEST(CrestDf, CleggElementJson) {
 
 TEST(CrestBode, WritesSvgAndPng) {
   const fs::path dir = TempDir("bode");
-  ASSERT_EQ(Crest("bode " + kPaper + " --out " + (dir / "b.svg").string() + " --p 1,0.5,0").exit_code, 0);
+  ASSERT_EQ(
+      Crest("bode " + kPaper + " --out " + (dir / "b.svg").string() + " --p 1,0.5,0").exit_code, 0);
   ASSERT_EQ(Crest("bode " + kPaper + " --out " + (dir / "b.png").string()).exit_code, 0);
   EXPECT_GT(fs::file_size(dir / "b.svg"), 1000u);
   EXPECT_GT(fs::file_size(dir / "b.png"), 1000u);

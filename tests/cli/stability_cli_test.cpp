@@ -30,8 +30,9 @@ TEST(CrestStability, TableIJsonHasEveryField) {
   const auto r = Crest("stability " + kPaper + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
-  for (const char* key : {"certified", "method", "beta", "p_rho", "p_eigenvalues", "margin",
-                          "base_linear_stable", "verification", "frequency_domain", "reason", "delay"})
+  for (const char* key :
+       {"certified", "method", "beta", "p_rho", "p_eigenvalues", "margin", "base_linear_stable",
+        "verification", "frequency_domain", "reason", "delay"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_TRUE(j["certified"].get<bool>());
   EXPECT_EQ(j["method"], "H_beta LMI (CSDP)");
@@ -39,7 +40,8 @@ TEST(CrestStability, TableIJsonHasEveryField) {
   EXPECT_TRUE(j["reason"].is_null());
   EXPECT_EQ(j["p_eigenvalues"].size(), 10u);
   for (const auto& e : j["p_eigenvalues"]) EXPECT_GT(e.get<double>(), 0.0);
-  for (const char* key : {"min_p_eigenvalue", "max_lyapunov_eigenvalue", "equality_residual", "resets"})
+  for (const char* key :
+       {"min_p_eigenvalue", "max_lyapunov_eigenvalue", "equality_residual", "resets"})
     EXPECT_TRUE(j["verification"].contains(key)) << key;
   EXPECT_TRUE(j["verification"]["passed"].get<bool>());
   ASSERT_EQ(j["frequency_domain"]["beta_interval"].size(), 2u);
@@ -48,8 +50,10 @@ TEST(CrestStability, TableIJsonHasEveryField) {
 
 TEST(CrestStability, NotCertifiedExitsThreeWithAReason) {
   const std::string dir = crest::test::TempDir("stability");
-  const auto gain = Crest("stability " + Variant(dir, "gain.yaml", "c0_gain: describing_function",
-                                                  "c0_gain: describing_function\n  gain_factor: 30") + " --json");
+  const auto gain = Crest("stability " +
+                          Variant(dir, "gain.yaml", "c0_gain: describing_function",
+                                  "c0_gain: describing_function\n  gain_factor: 30") +
+                          " --json");
   EXPECT_EQ(gain.exit_code, 3) << gain.out;
   const auto j = nlohmann::json::parse(gain.out);
   EXPECT_FALSE(j["certified"].get<bool>());
@@ -71,15 +75,19 @@ TEST(CrestStability, DelayChoiceIsReported) {
 
 TEST(CrestStability, MalformedPlantsAreClearErrors) {
   const std::string dir = crest::test::TempDir("stability-bad");
-  const auto no_states = Crest("stability " + Variant(dir, "static.yaml", "denominator: [0.5718, 0.95, 146.3]",
-                                                       "denominator: [2]"));
+  const auto no_states =
+      Crest("stability " +
+            Variant(dir, "static.yaml", "denominator: [0.5718, 0.95, 146.3]", "denominator: [2]"));
   EXPECT_EQ(no_states.exit_code, 2) << no_states.out;
-  EXPECT_NE(no_states.out.find("static.yaml:4: plant has no states"), std::string::npos) << no_states.out;
-  const auto nan = Crest("stability " + Variant(dir, "nan.yaml", "numerator: [0.5474]", "numerator: [.nan]"));
+  EXPECT_NE(no_states.out.find("static.yaml:4: plant has no states"), std::string::npos)
+      << no_states.out;
+  const auto nan =
+      Crest("stability " + Variant(dir, "nan.yaml", "numerator: [0.5474]", "numerator: [.nan]"));
   EXPECT_EQ(nan.exit_code, 2);
   EXPECT_NE(nan.out.find("not a finite number"), std::string::npos) << nan.out;
-  const auto key = Crest("stability " + Variant(dir, "key.yaml", "sample_rate_hz: 20000",
-                                                 "sample_rate_hz: 20000\nstability: { delay: pade:x }"));
+  const auto key =
+      Crest("stability " + Variant(dir, "key.yaml", "sample_rate_hz: 20000",
+                                   "sample_rate_hz: 20000\nstability: { delay: pade:x }"));
   EXPECT_EQ(key.exit_code, 2);
   EXPECT_NE(key.out.find("stability.delay = pade:x"), std::string::npos) << key.out;
   fs::remove_all(dir);

@@ -44,10 +44,11 @@ Measured Simulate(const ResetSystem& system, double w, double decay_rad_s) {
   double e_prev = 0.0;
   for (long k = 0; k < static_cast<long>(kPerPeriod) * (settle + kMeasure); ++k) {
     const long phase = k % kPerPeriod;
-    const double e = (phase % (kPerPeriod / 2) == 0) ? 0.0 : std::sin(kTwoPi * static_cast<double>(phase) / kPerPeriod);
+    const double e = (phase % (kPerPeriod / 2) == 0)
+                         ? 0.0
+                         : std::sin(kTwoPi * static_cast<double>(phase) / kPerPeriod);
     // The output the element would give without resetting at this sample.
-    const Eigen::VectorXd x =
-        Eigen::Map<const Eigen::VectorXd>(element.state().data(), d.order());
+    const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(element.state().data(), d.order());
     const Eigen::VectorXd x_before = d.Ad * x + d.Bd * (e_prev + e);
     const double u_before = (d.C * x_before)(0, 0) + d.D(0, 0) * e;
     double u = element.Step(e);
@@ -55,7 +56,8 @@ Measured Simulate(const ResetSystem& system, double w, double decay_rad_s) {
     e_prev = e;
     if (k >= static_cast<long>(kPerPeriod) * settle) y.push_back(u);
   }
-  return {SineAmplitude(y, kMeasure, 1), SineAmplitude(y, kMeasure, 3), SineAmplitude(y, kMeasure, 5)};
+  return {SineAmplitude(y, kMeasure, 1), SineAmplitude(y, kMeasure, 3),
+          SineAmplitude(y, kMeasure, 5)};
 }
 
 TEST(DfVsSimulation, FundamentalAndHarmonicsAgree) {

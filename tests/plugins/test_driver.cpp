@@ -34,7 +34,8 @@ void Register(DriverRegistrar& r) {
   r.AddEncoder("test_plugin_encoder", [](crest::io::StrictMap& options) {
     return std::make_unique<ConstantEncoder>(options.Integer("counts", 7));
   });
-  r.AddActuator("test_plugin_dac", [](crest::io::StrictMap&) { return std::make_unique<CountingDac>(); });
+  r.AddActuator("test_plugin_dac",
+                [](crest::io::StrictMap&) { return std::make_unique<CountingDac>(); });
 }
 
 }  // namespace
@@ -43,5 +44,7 @@ void Register(DriverRegistrar& r) {
 CREST_DRIVER_PLUGIN(Register)
 #else
 extern "C" __attribute__((visibility("default"))) uint32_t crest_driver_abi_version() { return 99; }
-extern "C" __attribute__((visibility("default"))) void crest_register_drivers(DriverRegistrar& r) { Register(r); }
+extern "C" __attribute__((visibility("default"))) void crest_register_drivers(DriverRegistrar& r) {
+  Register(r);
+}
 #endif

@@ -13,7 +13,8 @@ V FieldValue(uint64_t seed, int field, int index) {
   } else if constexpr (std::is_same_v<V, char>) {
     return static_cast<char>('a' + (seed + static_cast<uint64_t>(field + index)) % 26);
   } else {
-    return static_cast<V>(seed * 7 + static_cast<uint64_t>(field) * 3 + static_cast<uint64_t>(index));
+    return static_cast<V>(seed * 7 + static_cast<uint64_t>(field) * 3 +
+                          static_cast<uint64_t>(index));
   }
 }
 
@@ -31,7 +32,9 @@ template <typename V, size_t N>
 void Fill(std::array<V, N>& a, uint64_t seed, int field) {
   for (size_t i = 0; i < N; ++i) a[i] = FieldValue<V>(seed, field, static_cast<int>(i));
 }
-inline void Fill(std::string& s, uint64_t seed, int /*field*/) { s = "{\"json\": " + std::to_string(seed) + "}"; }
+inline void Fill(std::string& s, uint64_t seed, int /*field*/) {
+  s = "{\"json\": " + std::to_string(seed) + "}";
+}
 
 }  // namespace detail
 

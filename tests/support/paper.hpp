@@ -19,8 +19,10 @@ double PlantPhaseRad(double omega_rad_s);
 // eq. (cronereset1) and eq. (cronereset2) as printed, highest power first.
 inline const std::vector<double> kCrNumerator{78.54, 3.948e5};
 inline const std::vector<double> kCrDenominator{5027, 3.948e5};
-inline const std::vector<double> kCnrNumerator{2.387e10, 4.589e13, 2.351e16, 4.084e18, 2.618e20, 5.553e21};
-inline const std::vector<double> kCnrDenominator{0.0285, 530.6, 3.267e6, 7.426e9, 5.722e12, 1.175e15, 0.0};
+inline const std::vector<double> kCnrNumerator{2.387e10, 4.589e13, 2.351e16,
+                                               4.084e18, 2.618e20, 5.553e21};
+inline const std::vector<double> kCnrDenominator{0.0285,   530.6,    3.267e6, 7.426e9,
+                                                 5.722e12, 1.175e15, 0.0};
 
 // A printed polynomial evaluated at s = j omega by Horner's rule. Only tests do this: it is the
 // reference as the paper printed it.

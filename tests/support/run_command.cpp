@@ -29,7 +29,8 @@ CommandResult RunCommand(const std::string& command) { return Run(command + " 2>
 CommandResult RunCommandSplit(const std::string& command) {
   static int calls = 0;
   const std::filesystem::path err_file =
-      std::filesystem::temp_directory_path() / ("crest-stderr-" + std::to_string(::getpid()) + "-" + std::to_string(++calls));
+      std::filesystem::temp_directory_path() /
+      ("crest-stderr-" + std::to_string(::getpid()) + "-" + std::to_string(++calls));
   CommandResult r = Run(command + " 2>" + err_file.string());
   std::ifstream in(err_file);
   r.err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -47,7 +48,8 @@ CommandResult CrestSplit(const std::string& args) {
 
 std::string TempDir(const std::string& name) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("crest-" + name + "-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("crest-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir.string();

@@ -1,16 +1,15 @@
-// The deployments besides deploy/local.yaml: in wall-clock time (local-realtime.yaml, five processes
-// at 4 kHz), composed (composed.yaml) and on two hosts (lab-two-hosts.yaml). A normal realtime run's
-// counters; kill -9 of the controller mid-run (the actuator's watchdog drives the safe value,
-// measured from the emulator's record; the launcher names the dead process and exits non-zero; the
-// record up to the kill is intact); a composed process in lockstep recording exactly what separate
-// processes record; the lab file across two network namespaces this test makes, recording exactly
-// what one host records. Domains 76 to 79 and 100 to 105.
+// The deployments besides deploy/local.yaml: in wall-clock time (local-realtime.yaml, five
+// processes at 4 kHz), composed (composed.yaml) and on two hosts (lab-two-hosts.yaml). A normal
+// realtime run's counters; kill -9 of the controller mid-run (the actuator's watchdog drives the
+// safe value, measured from the emulator's record; the launcher names the dead process and exits
+// non-zero; the record up to the kill is intact); a composed process in lockstep recording exactly
+// what separate processes record; the lab file across two network namespaces this test makes,
+// recording exactly what one host records. Domains 76 to 79 and 100 to 105.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
-
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -46,7 +45,8 @@ std::vector<std::vector<std::string>> Csv(const std::string& file) {
 
 size_t Lines(const std::string& file) {
   std::ifstream in(file);
-  return static_cast<size_t>(std::count(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>(), '\n'));
+  return static_cast<size_t>(
+      std::count(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>(), '\n'));
 }
 
 std::string Text(const std::string& file) {
@@ -58,15 +58,19 @@ std::string Text(const std::string& file) {
 
 // A copy of a deploy file with its relative paths made absolute and some text replaced (every
 // occurrence; each must occur).
-std::string Variant(const std::string& deploy, const std::string& out, const std::vector<std::pair<std::string, std::string>>& replace) {
+std::string Variant(const std::string& deploy, const std::string& out,
+                    const std::vector<std::pair<std::string, std::string>>& replace) {
   std::string text = Text(kDeploy + "/" + deploy);
   for (const auto& [from, to] : replace) {
     EXPECT_NE(text.find(from), std::string::npos) << from;
-    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) text.replace(at, from.size(), to);
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+      text.replace(at, from.size(), to);
   }
   for (const std::string key : {"qos_dir: qos", ": params/"}) {
     for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
-      const std::string absolute = key == std::string("qos_dir: qos") ? "qos_dir: " + kDeploy + "/qos" : ": " + kDeploy + "/params/";
+      const std::string absolute = key == std::string("qos_dir: qos")
+                                       ? "qos_dir: " + kDeploy + "/qos"
+                                       : ": " + kDeploy + "/params/";
       text.replace(at, key.size(), absolute);
       at += absolute.size() - 1;
     }
@@ -77,8 +81,9 @@ std::string Variant(const std::string& deploy, const std::string& out, const std
 
 TEST(Realtime, FiveProcessesRunInWallClockTimeAndCountWhatWasLate) {
   const std::string dir = crest::test::TempDir("realtime_normal");
-  const auto r = crest::test::CrestSplit("launch " + kDeploy + "/local-realtime.yaml --domain 76 --duration-s 0.5 --json --record " + dir +
-                                         "/loop.csv --run-dir " + dir);
+  const auto r = crest::test::CrestSplit(
+      "launch " + kDeploy + "/local-realtime.yaml --domain 76 --duration-s 0.5 --json --record " +
+      dir + "/loop.csv --run-dir " + dir);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["mode"], "realtime");
@@ -95,7 +100,8 @@ TEST(Realtime, FiveProcessesRunInWallClockTimeAndCountWhatWasLate) {
     ASSERT_EQ(periods[i].size(), 5u) << i;
     EXPECT_EQ(std::stoull(periods[i][0]), i);
     if (i > 0) {
-      EXPECT_GE(std::stoll(periods[i][3]), std::stoll(periods[i - 1][3])) << i;  // never an older command
+      EXPECT_GE(std::stoll(periods[i][3]), std::stoll(periods[i - 1][3]))
+          << i;  // never an older command
     }
     EXPECT_EQ(periods[i][4], "0") << i;  // no watchdog trip in a healthy run
   }
@@ -104,20 +110,26 @@ TEST(Realtime, FiveProcessesRunInWallClockTimeAndCountWhatWasLate) {
 TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
   const std::string dir = crest::test::TempDir("realtime_kill");
   // 30 s at most; the controller is killed after about a second.
-  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain 77 --duration-s 30 --record " + dir +
-             "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
+  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy +
+             "/local-realtime.yaml --domain 77 --duration-s 30 --record " + dir +
+             "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir +
+             "/rc) > /dev/null 2>&1 &");
   const auto until = std::chrono::steady_clock::now() + 30s;
-  while (Lines(dir + "/loop.csv") < 4000 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(20ms);
+  while (Lines(dir + "/loop.csv") < 4000 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
   ASSERT_GE(Lines(dir + "/loop.csv"), 4000u) << Text(dir + "/out");
   const auto pid = RunCommand("pgrep -f -- '--process controller --domain 77 '");
   ASSERT_EQ(pid.exit_code, 0) << pid.out;
   ASSERT_EQ(kill(static_cast<pid_t>(std::stol(pid.out)), SIGKILL), 0);
-  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until + 20s) std::this_thread::sleep_for(20ms);
+  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until + 20s)
+    std::this_thread::sleep_for(20ms);
   ASSERT_TRUE(fs::exists(dir + "/rc"));
   std::this_thread::sleep_for(50ms);
   EXPECT_EQ(Text(dir + "/rc"), "1\n");
   const std::string out = Text(dir + "/out");
-  EXPECT_NE(out.find("process controller died before the run finished (killed by signal 9"), std::string::npos) << out;
+  EXPECT_NE(out.find("process controller died before the run finished (killed by signal 9"),
+            std::string::npos)
+      << out;
 
   // The loop record up to the kill: whole rows, every sample from 0 in order.
   const auto record = Csv(dir + "/loop.csv");
@@ -133,33 +145,42 @@ TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
   size_t last_command_at = 0, safe_at = 0;
   for (size_t i = 0; i < periods.size(); ++i) {
     const std::string& safe = periods[i][4];
-    if (safe == "0" && std::stoll(periods[i][3]) > last_command_k) last_command_k = std::stoll(periods[i][3]), last_command_at = i;
+    if (safe == "0" && std::stoll(periods[i][3]) > last_command_k)
+      last_command_k = std::stoll(periods[i][3]), last_command_at = i;
     if (safe != "0") {
-      EXPECT_EQ(safe, "1") << "the first safe value came from the shutdown, not the watchdog, at period " << i;
+      EXPECT_EQ(safe, "1")
+          << "the first safe value came from the shutdown, not the watchdog, at period " << i;
       safe_at = i;
       break;
     }
   }
   ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
   const size_t silence = safe_at - last_command_at;
-  std::cout << "watchdog: safe value " << silence << " periods after the last command (configured 200)\n";
-  EXPECT_GE(silence, 150u);       // not early: a healthy loop never trips it (previous test)
+  std::cout << "watchdog: safe value " << silence
+            << " periods after the last command (configured 200)\n";
+  EXPECT_GE(silence, 150u);        // not early: a healthy loop never trips it (previous test)
   EXPECT_LE(silence, 200u + 80u);  // 200 periods plus 20 ms for the hop and the rate loops
   for (size_t i = safe_at; i < periods.size(); ++i) ASSERT_EQ(std::stod(periods[i][2]), 0.0) << i;
 }
 
 TEST(Realtime, AComposedProcessInLockstepRecordsExactlyWhatSeparateProcessesRecord) {
   const std::string dir = crest::test::TempDir("realtime_composed");
-  const std::string composed = Variant("composed.yaml", dir + "/composed.yaml", {{"mode: realtime", "mode: lockstep"}});
-  const std::string separate = Variant("composed.yaml", dir + "/separate.yaml", {{"mode: realtime", "mode: lockstep"},
-      {"      loop:       { bus: cyclonedds, components: [encoder_acquisition, reset_controller, actuator_output] }",
-       "      encoder:    { bus: cyclonedds, components: [encoder_acquisition] }\n"
-       "      controller: { bus: fastdds, components: [reset_controller] }\n"
-       "      actuator:   { bus: cyclonedds, components: [actuator_output] }"}});
+  const std::string composed =
+      Variant("composed.yaml", dir + "/composed.yaml", {{"mode: realtime", "mode: lockstep"}});
+  const std::string separate =
+      Variant("composed.yaml", dir + "/separate.yaml",
+              {{"mode: realtime", "mode: lockstep"},
+               {"      loop:       { bus: cyclonedds, components: [encoder_acquisition, "
+                "reset_controller, actuator_output] }",
+                "      encoder:    { bus: cyclonedds, components: [encoder_acquisition] }\n"
+                "      controller: { bus: fastdds, components: [reset_controller] }\n"
+                "      actuator:   { bus: cyclonedds, components: [actuator_output] }"}});
   ASSERT_NE(composed, separate);
-  const auto a = Crest("launch " + composed + " --domain 78 --duration-s 0.3 --record " + dir + "/composed.csv --run-dir " + dir);
+  const auto a = Crest("launch " + composed + " --domain 78 --duration-s 0.3 --record " + dir +
+                       "/composed.csv --run-dir " + dir);
   ASSERT_EQ(a.exit_code, 0) << a.out;
-  const auto b = Crest("launch " + separate + " --domain 79 --duration-s 0.3 --record " + dir + "/separate.csv --run-dir " + dir);
+  const auto b = Crest("launch " + separate + " --domain 79 --duration-s 0.3 --record " + dir +
+                       "/separate.csv --run-dir " + dir);
   ASSERT_EQ(b.exit_code, 0) << b.out;
   EXPECT_EQ(Lines(dir + "/composed.csv"), 6001u);
   EXPECT_EQ(Text(dir + "/composed.csv"), Text(dir + "/separate.csv"));
@@ -175,23 +196,35 @@ class TwoHosts {
     va_ = "cst" + id;
     const std::string& va = va_;
     const std::string vb = "can" + id;
-    ok_ = RunCommand("ip netns add " + a_ + " && ip netns add " + b_ + " && ip link add " + va + " type veth peer name " + vb +
-                     " && ip link set " + va + " netns " + a_ + " && ip link set " + vb + " netns " + b_ +
-                     " && ip -n " + a_ + " addr add " + kStage + "/24 dev " + va + " && ip -n " + b_ + " addr add " + kAnalysis +
-                     "/24 dev " + vb + " && ip -n " + a_ + " link set " + va + " up && ip -n " + b_ + " link set " + vb +
-                     " up && ip -n " + a_ + " link set lo up && ip -n " + b_ + " link set lo up")
+    ok_ = RunCommand("ip netns add " + a_ + " && ip netns add " + b_ + " && ip link add " + va +
+                     " type veth peer name " + vb + " && ip link set " + va + " netns " + a_ +
+                     " && ip link set " + vb + " netns " + b_ + " && ip -n " + a_ + " addr add " +
+                     kStage + "/24 dev " + va + " && ip -n " + b_ + " addr add " + kAnalysis +
+                     "/24 dev " + vb + " && ip -n " + a_ + " link set " + va + " up && ip -n " +
+                     b_ + " link set " + vb + " up && ip -n " + a_ + " link set lo up && ip -n " +
+                     b_ + " link set lo up")
               .exit_code == 0;
   }
-  ~TwoHosts() { RunCommand("ip netns del " + a_ + " 2>/dev/null; ip netns del " + b_ + " 2>/dev/null"); }
+  ~TwoHosts() {
+    RunCommand("ip netns del " + a_ + " 2>/dev/null; ip netns del " + b_ + " 2>/dev/null");
+  }
   bool ok() const { return ok_; }
   // Takes the stage's end of the link down: nothing passes between the hosts any more.
-  bool Cut() const { return RunCommand("ip -n " + a_ + " link set " + va_ + " down").exit_code == 0; }
-  std::string InStage(const std::string& command) const { return "ip netns exec " + a_ + " " + command; }
-  std::string InAnalysis(const std::string& command) const { return "ip netns exec " + b_ + " " + command; }
+  bool Cut() const {
+    return RunCommand("ip -n " + a_ + " link set " + va_ + " down").exit_code == 0;
+  }
+  std::string InStage(const std::string& command) const {
+    return "ip netns exec " + a_ + " " + command;
+  }
+  std::string InAnalysis(const std::string& command) const {
+    return "ip netns exec " + b_ + " " + command;
+  }
   static constexpr const char* kStage = "10.213.77.1";
   static constexpr const char* kAnalysis = "10.213.77.2";
   // lab-two-hosts.yaml's example addresses to these.
-  static std::vector<std::pair<std::string, std::string>> Addresses() { return {{"192.168.10.10", kStage}, {"192.168.10.20", kAnalysis}}; }
+  static std::vector<std::pair<std::string, std::string>> Addresses() {
+    return {{"192.168.10.10", kStage}, {"192.168.10.20", kAnalysis}};
+  }
 
  private:
   std::string a_, b_, va_;
@@ -200,20 +233,25 @@ class TwoHosts {
 
 TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
   const TwoHosts hosts;
-  if (!hosts.ok()) GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the two-host test did not run";
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the two-host "
+                    "test did not run";
   const std::string dir = crest::test::TempDir("two_hosts");
   const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
-  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 100 --duration-s 0.3 --run-dir " + dir;
-  const auto r = RunCommand(hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir +
-                            "/stage.out 2>&1 & " + hosts.InAnalysis(launch + "/analysis --host analysis --json") + " > " + dir +
-                            "/analysis.json 2> " + dir + "/analysis.out; a=$?; wait $!; s=$?; echo $s $a");
+  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab +
+                             " --domain 100 --duration-s 0.3 --run-dir " + dir;
+  const auto r = RunCommand(
+      hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir +
+      "/stage.out 2>&1 & " + hosts.InAnalysis(launch + "/analysis --host analysis --json") + " > " +
+      dir + "/analysis.json 2> " + dir + "/analysis.out; a=$?; wait $!; s=$?; echo $s $a");
   EXPECT_EQ(r.out, "0 0\n") << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
   // The analysis host's launcher and identifier got every sample over the link; the stage's record
   // is crest simulate's (one host, one process) to the bit.
   const auto analysis = nlohmann::json::parse(Text(dir + "/analysis.json"), nullptr, false);
   ASSERT_TRUE(analysis.is_object()) << Text(dir + "/analysis.out");
   EXPECT_EQ(analysis["recorded"].get<uint64_t>(), 6000u);
-  EXPECT_GE(analysis["components"]["frequency_identifier"]["samples"].get<uint64_t>(), 5999u) << analysis.dump(2);
+  EXPECT_GE(analysis["components"]["frequency_identifier"]["samples"].get<uint64_t>(), 5999u)
+      << analysis.dump(2);
   EXPECT_EQ(analysis["components"]["frequency_identifier"]["sequence_gaps"].get<uint64_t>(), 0u);
   const auto sim = Crest("simulate " + lab + " --duration-s 0.3 --record " + dir + "/simulate.csv");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
@@ -223,29 +261,40 @@ TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
 
 TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesSafe) {
   const TwoHosts hosts;
-  if (!hosts.ok()) GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the link test did not run";
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the link "
+                    "test did not run";
   const std::string dir = crest::test::TempDir("two_hosts_cut");
-  // The lab file in realtime at 4 kHz with the controller on the analysis host: the loop crosses the link.
-  const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
-                            {{"mode: lockstep", "mode: realtime"},
-                             {"sample_rate_hz: 20000", "sample_rate_hz: 4000\ndeadline_periods: 20"},
-                             {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
-                             {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
-                              "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
-                              "      controller: { bus: cyclonedds, components: [reset_controller] }"},
-                             {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
-                             {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
-                             {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"},
-                             TwoHosts::Addresses()[0], TwoHosts::Addresses()[1]});
-  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 101 --duration-s 30 --timeout-s 2 --json --run-dir " + dir;
-  RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") + " > " + dir + "/stage.json 2> " + dir +
-             "/stage.out; echo $? > " + dir + "/stage.rc) > /dev/null 2>&1 & (" + hosts.InAnalysis(launch + "/analysis --host analysis") +
-             " > /dev/null 2> " + dir + "/analysis.out; echo $? > " + dir + "/analysis.rc) > /dev/null 2>&1 &");
+  // The lab file in realtime at 4 kHz with the controller on the analysis host: the loop crosses
+  // the link.
+  const std::string lab =
+      Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
+              {{"mode: lockstep", "mode: realtime"},
+               {"sample_rate_hz: 20000", "sample_rate_hz: 4000\ndeadline_periods: 20"},
+               {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
+               {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
+                "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
+                "      controller: { bus: cyclonedds, components: [reset_controller] }"},
+               {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
+               {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
+               {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"},
+               TwoHosts::Addresses()[0],
+               TwoHosts::Addresses()[1]});
+  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab +
+                             " --domain 101 --duration-s 30 --timeout-s 2 --json --run-dir " + dir;
+  RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") +
+             " > " + dir + "/stage.json 2> " + dir + "/stage.out; echo $? > " + dir +
+             "/stage.rc) > /dev/null 2>&1 & (" +
+             hosts.InAnalysis(launch + "/analysis --host analysis") + " > /dev/null 2> " + dir +
+             "/analysis.out; echo $? > " + dir + "/analysis.rc) > /dev/null 2>&1 &");
   const auto until = std::chrono::steady_clock::now() + 30s;
-  while (Lines(dir + "/stage.csv") < 4000 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(20ms);
-  ASSERT_GE(Lines(dir + "/stage.csv"), 4000u) << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
+  while (Lines(dir + "/stage.csv") < 4000 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  ASSERT_GE(Lines(dir + "/stage.csv"), 4000u)
+      << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
   ASSERT_TRUE(hosts.Cut());
-  while (!(fs::exists(dir + "/stage.rc") && fs::exists(dir + "/analysis.rc")) && std::chrono::steady_clock::now() < until + 20s)
+  while (!(fs::exists(dir + "/stage.rc") && fs::exists(dir + "/analysis.rc")) &&
+         std::chrono::steady_clock::now() < until + 20s)
     std::this_thread::sleep_for(20ms);
   std::this_thread::sleep_for(50ms);
   // The stage's launcher gives up (no loop signals any more), names why and exits non-zero; the
@@ -253,15 +302,18 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
   EXPECT_EQ(Text(dir + "/stage.rc"), "1\n") << Text(dir + "/stage.out");
   const auto stage = nlohmann::json::parse(Text(dir + "/stage.json"), nullptr, false);
   ASSERT_TRUE(stage.is_object()) << Text(dir + "/stage.out");
-  EXPECT_NE(stage["failure"].get<std::string>().find("no progress"), std::string::npos) << stage.dump(2);
-  EXPECT_GT(stage["components"]["actuator_output"]["missed_deadlines"].get<uint64_t>(), 0u) << stage.dump(2);
+  EXPECT_NE(stage["failure"].get<std::string>().find("no progress"), std::string::npos)
+      << stage.dump(2);
+  EXPECT_GT(stage["components"]["actuator_output"]["missed_deadlines"].get<uint64_t>(), 0u)
+      << stage.dump(2);
   // The emulator's record: the watchdog's safe value within 200 periods (plus the rate loops) of
   // the last command that crossed the link.
   const auto periods = Csv(dir + "/stage/emulator_record.csv");
   int64_t last_command_k = -1;
   size_t last_command_at = 0, safe_at = 0;
   for (size_t i = 0; i < periods.size() && safe_at == 0; ++i) {
-    if (periods[i][4] == "0" && std::stoll(periods[i][3]) > last_command_k) last_command_k = std::stoll(periods[i][3]), last_command_at = i;
+    if (periods[i][4] == "0" && std::stoll(periods[i][3]) > last_command_k)
+      last_command_k = std::stoll(periods[i][3]), last_command_at = i;
     if (periods[i][4] != "0") safe_at = i;
   }
   ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
@@ -279,20 +331,25 @@ TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
   const std::string exec = unit.substr(at + 11, unit.find('\n', at + 1) - at - 11);
   const std::string dir = crest::test::TempDir("systemd");
   std::string script = "pids=''; ";
-  for (const std::string process : {"emulator", "encoder", "controller", "actuator", "identifier"}) {
+  for (const std::string process :
+       {"emulator", "encoder", "controller", "actuator", "identifier"}) {
     std::string command = exec;
-    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"/usr/local/bin/crest", CREST_EXECUTABLE},
-                                                                                     {"${CREST_DEPLOY}", kDeploy + "/local.yaml"},
-                                                                                     {"${CREST_DOMAIN}", "102"},
-                                                                                     {"${CREST_RUN_DIR}", dir},
-                                                                                     {"%i", process}})
-      for (size_t i; (i = command.find(from)) != std::string::npos;) command.replace(i, from.size(), to);
+    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+             {"/usr/local/bin/crest", CREST_EXECUTABLE},
+             {"${CREST_DEPLOY}", kDeploy + "/local.yaml"},
+             {"${CREST_DOMAIN}", "102"},
+             {"${CREST_RUN_DIR}", dir},
+             {"%i", process}})
+      for (size_t i; (i = command.find(from)) != std::string::npos;)
+        command.replace(i, from.size(), to);
     script += command + " > " + dir + "/" + process + ".log 2>&1 & pids=\"$pids $!\"; ";
   }
   script += "rc=0; for p in $pids; do wait $p || rc=1; done; echo $rc";
   const auto r = RunCommand(script);
   EXPECT_EQ(r.out, "0\n") << Text(dir + "/controller.log") << Text(dir + "/emulator.log");
-  EXPECT_NE(Text(dir + "/controller.log").find("reset_controller: 24000 samples, 0 sequence gaps"), std::string::npos) << Text(dir + "/controller.log");
+  EXPECT_NE(Text(dir + "/controller.log").find("reset_controller: 24000 samples, 0 sequence gaps"),
+            std::string::npos)
+      << Text(dir + "/controller.log");
   EXPECT_TRUE(fs::exists(dir + "/identifier/identifier_raw.csv"));
 }
 
@@ -300,20 +357,24 @@ TEST(ComponentExecutables, EachRunsItsProcessOfADeploymentLinkedWithItsOwnCompon
   // The five crest-<component> executables, one per process of deploy/local.yaml, no launcher: they
   // find each other, run the 1.2 s and exit 0 (as the systemd units of a lab would run them).
   const std::string dir = crest::test::TempDir("component_executables");
-  const std::vector<std::string> kinds{"plant_emulator", "encoder_acquisition", "reset_controller", "actuator_output",
-                                       "frequency_identifier"};
+  const std::vector<std::string> kinds{"plant_emulator", "encoder_acquisition", "reset_controller",
+                                       "actuator_output", "frequency_identifier"};
   auto exe = [](std::string kind) {
     std::replace(kind.begin(), kind.end(), '_', '-');
     return std::string(CREST_BINARY_DIR) + "/components/crest-" + kind;
   };
   std::string script = "pids=''; ";
   for (const std::string& kind : kinds)
-    script += exe(kind) + " " + kDeploy + "/local.yaml --domain 106 --exit-when-finished --run-dir " + dir + " > " + dir + "/" +
+    script += exe(kind) + " " + kDeploy +
+              "/local.yaml --domain 106 --exit-when-finished --run-dir " + dir + " > " + dir + "/" +
               kind + ".log 2>&1 & pids=\"$pids $!\"; ";
   script += "rc=0; for p in $pids; do wait $p || rc=1; done; echo $rc";
   const auto r = RunCommand(script);
-  EXPECT_EQ(r.out, "0\n") << Text(dir + "/reset_controller.log") << Text(dir + "/plant_emulator.log");
-  EXPECT_NE(Text(dir + "/reset_controller.log").find("reset_controller: 24000 samples, 0 sequence gaps"), std::string::npos)
+  EXPECT_EQ(r.out, "0\n") << Text(dir + "/reset_controller.log")
+                          << Text(dir + "/plant_emulator.log");
+  EXPECT_NE(
+      Text(dir + "/reset_controller.log").find("reset_controller: 24000 samples, 0 sequence gaps"),
+      std::string::npos)
       << Text(dir + "/reset_controller.log");
   // Each executable holds its own component's class and none of the other four.
   const std::map<std::string, std::string> classes{{"plant_emulator", "PlantEmulator"},
@@ -323,7 +384,8 @@ TEST(ComponentExecutables, EachRunsItsProcessOfADeploymentLinkedWithItsOwnCompon
                                                    {"frequency_identifier", "FrequencyIdentifier"}};
   for (const std::string& kind : kinds) {
     for (const auto& [other, name] : classes) {
-      const auto n = RunCommand("nm -C " + exe(kind) + " | grep -c 'crest::components::" + name + "::' || true");
+      const auto n = RunCommand("nm -C " + exe(kind) + " | grep -c 'crest::components::" + name +
+                                "::' || true");
       if (other == kind) {
         EXPECT_NE(n.out, "0\n") << exe(kind) << " lacks " << name;
       } else {
@@ -332,49 +394,60 @@ TEST(ComponentExecutables, EachRunsItsProcessOfADeploymentLinkedWithItsOwnCompon
     }
   }
   // A process that hosts more than the executable's own component is refused, naming both.
-  const auto composed = RunCommand(exe("reset_controller") + " " + kDeploy + "/composed.yaml 2>&1; echo rc=$?");
+  const auto composed =
+      RunCommand(exe("reset_controller") + " " + kDeploy + "/composed.yaml 2>&1; echo rc=$?");
   EXPECT_NE(composed.out.find("rc=2"), std::string::npos) << composed.out;
   EXPECT_NE(composed.out.find("besides reset_controller"), std::string::npos) << composed.out;
 }
 
 TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   const std::string dir = crest::test::TempDir("monitor");
-  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain 103 --duration-s 3 --run-dir " + dir + " > " + dir +
+  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy +
+             "/local-realtime.yaml --domain 103 --duration-s 3 --run-dir " + dir + " > " + dir +
              "/launch.out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
-  const auto m = crest::test::CrestSplit("monitor " + kDeploy + "/local-realtime.yaml --domain 103 --duration-s 2 --json");
+  const auto m = crest::test::CrestSplit("monitor " + kDeploy +
+                                         "/local-realtime.yaml --domain 103 --duration-s 2 --json");
   ASSERT_EQ(m.exit_code, 0) << m.err;
   const auto j = nlohmann::json::parse(m.out, nullptr, false);
   ASSERT_TRUE(j.is_object()) << m.out;
-  for (const char* c : {"plant_emulator", "encoder_acquisition", "reset_controller", "actuator_output", "frequency_identifier"}) {
+  for (const char* c : {"plant_emulator", "encoder_acquisition", "reset_controller",
+                        "actuator_output", "frequency_identifier"}) {
     ASSERT_TRUE(j.contains(c)) << c << ": " << j.dump(2);
     EXPECT_GT(j[c]["samples"].get<uint64_t>(), 0u) << c;
     EXPECT_EQ(j[c]["state"], "running") << c;
   }
-  EXPECT_GT(j["plant_emulator"]["rate_hz"].get<double>(), 2000.0);  // 4 kHz, give or take a status period
+  EXPECT_GT(j["plant_emulator"]["rate_hz"].get<double>(),
+            2000.0);  // 4 kHz, give or take a status period
   // The table, as a terminal would show it.
-  const auto t = Crest("monitor " + kDeploy + "/local-realtime.yaml --domain 103 --duration-s 0.6 --interval-s 0.5");
+  const auto t = Crest("monitor " + kDeploy +
+                       "/local-realtime.yaml --domain 103 --duration-s 0.6 --interval-s 0.5");
   EXPECT_NE(t.out.find("reset_controller"), std::string::npos) << t.out;
   EXPECT_NE(t.out.find("step us"), std::string::npos) << t.out;
   const auto until = std::chrono::steady_clock::now() + 20s;
-  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(20ms);
+  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
   std::this_thread::sleep_for(50ms);
-  EXPECT_EQ(Text(dir + "/rc"), "0\n") << Text(dir + "/launch.out");  // the monitor did not disturb the run
+  EXPECT_EQ(Text(dir + "/rc"), "0\n")
+      << Text(dir + "/launch.out");  // the monitor did not disturb the run
 }
 
 TEST(Realtime, TheWholeLoopInOneProcessClosesWithinEveryPeriodAt20kHz) {
-  // deploy/composed-all.yaml: each period the rate loop advances the stage and the chain runs to the
-  // drive command on the same thread, over the memory bus, so every period's command is there by
-  // the next period (none late), however loaded the host.
+  // deploy/composed-all.yaml: each period the rate loop advances the stage and the chain runs to
+  // the drive command on the same thread, over the memory bus, so every period's command is there
+  // by the next period (none late), however loaded the host.
   const std::string dir = crest::test::TempDir("realtime_composed_all");
-  const auto r = crest::test::CrestSplit("launch " + kDeploy + "/composed-all.yaml --domain 105 --duration-s 0.5 --json --record " + dir +
-                                         "/loop.csv --run-dir " + dir);
+  const auto r = crest::test::CrestSplit(
+      "launch " + kDeploy + "/composed-all.yaml --domain 105 --duration-s 0.5 --json --record " +
+      dir + "/loop.csv --run-dir " + dir);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["recorded"].get<uint64_t>(), 10000u);
   EXPECT_EQ(j["components"]["plant_emulator"]["late"].get<uint64_t>(), 0u) << j.dump(2);
   const auto periods = Csv(dir + "/emulator_record.csv");
   ASSERT_EQ(periods.size(), 9999u);
-  for (size_t i = 1; i < periods.size(); ++i) ASSERT_EQ(std::stoll(periods[i][3]), static_cast<long long>(i)) << i;  // command k applied over k
+  for (size_t i = 1; i < periods.size(); ++i)
+    ASSERT_EQ(std::stoll(periods[i][3]), static_cast<long long>(i))
+        << i;  // command k applied over k
 }
 
 }  // namespace

@@ -21,11 +21,16 @@ const std::string kDeploy = CREST_SOURCE_DIR "/deploy";
 // The paper's study, short: one 100 um scan; one 500 Hz sine, 0.1 s settled and 0.1 s measured.
 std::string ShortStudy() {
   const std::string dir = crest::test::TempDir("experiment_study");
-  std::ofstream(dir + "/short.yaml") << "stage: " << kDeploy << "/local.yaml\ndesign: " << kDeploy << "/designs/paper_table1.yaml\n"
-                                     << "emulator: " << kDeploy << "/params/studies/plant_emulator.yaml\ngamma: 0.5\n"
-                                     << "tracking:\n  p: [1, 0.5]\n  scan: { amplitude_m: 1.0e-4, velocity_m_s: 0.01, acceleration_m_s2: 1, "
-                                        "jerk_m_s3: 200, snap_m_s4: 1.0e5, cycles: 1 }\n  feedforward: { from: plant }\n  tail_s: 0.02\n"
-                                     << "noise:\n  p: [1, 0.5]\n  freq_hz: [500]\n  amplitude_m: 2.0e-6\n  settle_s: 0.05\n  duration_s: 0.1\n";
+  std::ofstream(dir + "/short.yaml")
+      << "stage: " << kDeploy << "/local.yaml\ndesign: " << kDeploy
+      << "/designs/paper_table1.yaml\n"
+      << "emulator: " << kDeploy << "/params/studies/plant_emulator.yaml\ngamma: 0.5\n"
+      << "tracking:\n  p: [1, 0.5]\n  scan: { amplitude_m: 1.0e-4, velocity_m_s: 0.01, "
+         "acceleration_m_s2: 1, "
+         "jerk_m_s3: 200, snap_m_s4: 1.0e5, cycles: 1 }\n  feedforward: { from: plant }\n  tail_s: "
+         "0.02\n"
+      << "noise:\n  p: [1, 0.5]\n  freq_hz: [500]\n  amplitude_m: 2.0e-6\n  settle_s: 0.05\n  "
+         "duration_s: 0.1\n";
   return dir + "/short.yaml";
 }
 
@@ -51,8 +56,10 @@ nlohmann::json Figures(nlohmann::json j) {
 }
 
 // One study through the five processes of local.yaml (into a) and in this process (into b).
-void RunBoth(const std::string& kind, const std::string& study, int domain, const std::string& a, const std::string& b) {
-  const auto d = Crest("experiment " + kind + " " + study + " --deploy " + kDeploy + "/local.yaml --domain " + std::to_string(domain) + " --out " + a);
+void RunBoth(const std::string& kind, const std::string& study, int domain, const std::string& a,
+             const std::string& b) {
+  const auto d = Crest("experiment " + kind + " " + study + " --deploy " + kDeploy +
+                       "/local.yaml --domain " + std::to_string(domain) + " --out " + a);
   ASSERT_EQ(d.exit_code, 0) << d.out;
   const auto p = Crest("experiment " + kind + " " + study + " --out " + b);
   ASSERT_EQ(p.exit_code, 0) << p.out;
@@ -60,7 +67,8 @@ void RunBoth(const std::string& kind, const std::string& study, int domain, cons
 
 TEST(Experiment, TrackingDistributedAndInProcessGiveTheSameRecordsToTheBit) {
   const std::string study = ShortStudy();
-  const std::string a = crest::test::TempDir("experiment_t_distributed"), b = crest::test::TempDir("experiment_t_in_process");
+  const std::string a = crest::test::TempDir("experiment_t_distributed"),
+                    b = crest::test::TempDir("experiment_t_in_process");
   ASSERT_NO_FATAL_FAILURE(RunBoth("tracking", study, 72, a, b));
   const auto ja = Load(a + "/tracking.json"), jb = Load(b + "/tracking.json");
   EXPECT_TRUE(ja["distributed"].get<bool>());
@@ -75,35 +83,47 @@ TEST(Experiment, TrackingDistributedAndInProcessGiveTheSameRecordsToTheBit) {
   for (const auto& run : ja["runs"]) {
     EXPECT_TRUE(run["certified"].get<bool>());
     EXPECT_GT(run["rms_error_nm"].get<double>(), 0.0);
-    EXPECT_LT(run["rms_error_nm"].get<double>(), 1000.0) << run.dump();  // the scan is tracked, not lost
+    EXPECT_LT(run["rms_error_nm"].get<double>(), 1000.0)
+        << run.dump();  // the scan is tracked, not lost
     // The delay costs w_c tau = 360 deg * 100 Hz * 250 us = 9 deg at the 100 Hz crossover.
-    EXPECT_NEAR(run["phase_margin_no_delay_deg"].get<double>() - run["phase_margin_deg"].get<double>(), 9.0, 0.05) << run.dump();
+    EXPECT_NEAR(
+        run["phase_margin_no_delay_deg"].get<double>() - run["phase_margin_deg"].get<double>(), 9.0,
+        0.05)
+        << run.dump();
   }
-  EXPECT_NEAR(ja["runs"][0]["nu"].get<double>(), 0.84982, 5e-6);  // Table I: nu, and nu* for p = 0.5
+  EXPECT_NEAR(ja["runs"][0]["nu"].get<double>(), 0.84982,
+              5e-6);  // Table I: nu, and nu* for p = 0.5
   EXPECT_NEAR(ja["runs"][1]["nu"].get<double>(), 0.71087, 5e-6);
   EXPECT_GT(ja["runs"][1]["resets"].get<uint64_t>(), 0u);
   const std::string report = Bytes(a + "/report.md");
   EXPECT_NE(report.find("480.1"), std::string::npos);  // the paper's Table II beside ours
   EXPECT_NE(report.find("385.6"), std::string::npos);
-  for (const char* f : {"/tracking.svg", "/bode.svg", "/p=0.5/reset_controller.yaml", "/p=0.5/launch.json"})
+  for (const char* f :
+       {"/tracking.svg", "/bode.svg", "/p=0.5/reset_controller.yaml", "/p=0.5/launch.json"})
     EXPECT_TRUE(fs::exists(a + f)) << f;
 }
 
 TEST(Experiment, NoiseDistributedAndInProcessAgreeAndFollowTheDescribingFunction) {
   const std::string study = ShortStudy();
-  const std::string a = crest::test::TempDir("experiment_n_distributed"), b = crest::test::TempDir("experiment_n_in_process");
+  const std::string a = crest::test::TempDir("experiment_n_distributed"),
+                    b = crest::test::TempDir("experiment_n_in_process");
   ASSERT_NO_FATAL_FAILURE(RunBoth("noise", study, 73, a, b));
   const auto ja = Load(a + "/noise.json"), jb = Load(b + "/noise.json");
   EXPECT_EQ(Figures(ja), Figures(jb));
-  for (const char* run : {"/f=500/p=1/loop.csv", "/f=500/p=0.5/loop.csv"}) EXPECT_EQ(Bytes(a + run), Bytes(b + run)) << run;
+  for (const char* run : {"/f=500/p=1/loop.csv", "/f=500/p=0.5/loop.csv"})
+    EXPECT_EQ(Bytes(a + run), Bytes(b + run)) << run;
   ASSERT_EQ(ja["frequencies"].size(), 1u);
   const auto& f = ja["frequencies"][0];
   EXPECT_DOUBLE_EQ(f["frequency_hz"].get<double>(), 500.0);
   const auto& reset = f["runs"][1];
   // The sine's own transmission against the describing function's |T(p=1)| / |T(p=0.5)|.
-  EXPECT_NEAR(reset["reduction_at_f_db"].get<double>(), reset["predicted_reduction_at_f_db"].get<double>(), 0.3) << f.dump(2);
-  EXPECT_GT(reset["predicted_reduction_at_f_db"].get<double>(), 0.3);  // reset attenuates: the check can fail
-  for (const char* file : {"/report.md", "/noise.svg", "/noise_reduction.svg", "/bode.svg"}) EXPECT_TRUE(fs::exists(a + file)) << file;
+  EXPECT_NEAR(reset["reduction_at_f_db"].get<double>(),
+              reset["predicted_reduction_at_f_db"].get<double>(), 0.3)
+      << f.dump(2);
+  EXPECT_GT(reset["predicted_reduction_at_f_db"].get<double>(),
+            0.3);  // reset attenuates: the check can fail
+  for (const char* file : {"/report.md", "/noise.svg", "/noise_reduction.svg", "/bode.svg"})
+    EXPECT_TRUE(fs::exists(a + file)) << file;
 }
 
 TEST(Experiment, UncertifiedControllersAreNotRun) {

@@ -25,7 +25,8 @@ nlohmann::json Summary(const std::string& dir) {
 }
 
 TEST(Identify, DistributedAndInProcessGiveTheSameNumbersToTheBit) {
-  const std::string a = crest::test::TempDir("identify_distributed"), b = crest::test::TempDir("identify_in_process");
+  const std::string a = crest::test::TempDir("identify_distributed"),
+                    b = crest::test::TempDir("identify_in_process");
   const auto d = Crest("identify " + kLocal + kGrid + " --domain 68 --out " + a);
   ASSERT_EQ(d.exit_code, 0) << d.out;
   const auto p = Crest("identify " + kLocal + kGrid + " --in-process --out " + b);
@@ -36,7 +37,8 @@ TEST(Identify, DistributedAndInProcessGiveTheSameNumbersToTheBit) {
   ASSERT_EQ(ja["points"].size(), 5u);
   EXPECT_EQ(ja["points"], jb["points"]);  // every S, T, L, coherence and harmonic, exactly
   EXPECT_EQ(ja["crossover_hz"], jb["crossover_hz"]);
-  for (const char* f : {"/identification.csv", "/identification.svg", "/identifier.yaml", "/loop.csv", "/launch.json"})
+  for (const char* f : {"/identification.csv", "/identification.svg", "/identifier.yaml",
+                        "/loop.csv", "/launch.json"})
     EXPECT_TRUE(fs::exists(a + f)) << f;
   // The identifier published every line on frequency_response as it completed, with the very T.
   std::ifstream launch_in(a + "/launch.json");
@@ -56,8 +58,11 @@ TEST(Identify, DistributedAndInProcessGiveTheSameNumbersToTheBit) {
 }
 
 TEST(Identify, AMultisineAlsoGivesTheSameNumbersDistributedAndInProcess) {
-  const std::string a = crest::test::TempDir("identify_ms_distributed"), b = crest::test::TempDir("identify_ms_in_process");
-  const std::string grid = " --method multisine --f-min-hz 20 --f-max-hz 1000 --points 5 --periods 4 --discard-periods 1";
+  const std::string a = crest::test::TempDir("identify_ms_distributed"),
+                    b = crest::test::TempDir("identify_ms_in_process");
+  const std::string grid =
+      " --method multisine --f-min-hz 20 --f-max-hz 1000 --points 5 --periods 4 --discard-periods "
+      "1";
   const auto d = Crest("identify " + kLocal + grid + " --domain 69 --out " + a);
   ASSERT_EQ(d.exit_code, 0) << d.out;
   const auto p = Crest("identify " + kLocal + grid + " --in-process --out " + b);
@@ -74,8 +79,12 @@ TEST(Identify, ASweepAlsoGivesTheSameNumbersDistributedAndInProcess) {
   for (const std::string estimator : {"dft", "welch"}) {
     const std::string a = crest::test::TempDir("identify_sweep_distributed_" + estimator),
                       b = crest::test::TempDir("identify_sweep_in_process_" + estimator);
-    const std::string grid = " --method sweep --f-min-hz 20 --f-max-hz 1000 --points 5 --sweep-s 0.1 --periods 3 --discard-periods 1 --estimator " + estimator;
-    const auto d = Crest("identify " + kLocal + grid + " --domain " + (estimator == "dft" ? "70" : "71") + " --out " + a);
+    const std::string grid =
+        " --method sweep --f-min-hz 20 --f-max-hz 1000 --points 5 --sweep-s 0.1 --periods 3 "
+        "--discard-periods 1 --estimator " +
+        estimator;
+    const auto d = Crest("identify " + kLocal + grid + " --domain " +
+                         (estimator == "dft" ? "70" : "71") + " --out " + a);
     ASSERT_EQ(d.exit_code, 0) << d.out;
     const auto p = Crest("identify " + kLocal + grid + " --in-process --out " + b);
     ASSERT_EQ(p.exit_code, 0) << p.out;
@@ -89,17 +98,23 @@ TEST(Identify, ASweepAlsoGivesTheSameNumbersDistributedAndInProcess) {
 // A linear grid f_k = k f_1: a line's odd harmonics are lines of the grid too.
 TEST(Identify, ALinearGridPutsTheHarmonicsOnLines) {
   const std::string dir = crest::test::TempDir("identify_linear");
-  const auto r = Crest("identify " + kDesign + " --grid linear --f-min-hz 50 --points 7 --settle-s 0.05 --png --json --out " + dir);
+  const auto r =
+      Crest("identify " + kDesign +
+            " --grid linear --f-min-hz 50 --points 7 --settle-s 0.05 --png --json --out " + dir);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["points"].size(), 7u);
-  for (size_t i = 0; i < 7; ++i) EXPECT_DOUBLE_EQ(j["points"][i]["frequency_hz"].get<double>(), 50.0 * static_cast<double>(i + 1));
+  for (size_t i = 0; i < 7; ++i)
+    EXPECT_DOUBLE_EQ(j["points"][i]["frequency_hz"].get<double>(),
+                     50.0 * static_cast<double>(i + 1));
   EXPECT_TRUE(fs::exists(dir + "/identification.png"));
 }
 
 TEST(Identify, ADesignConfigRunsInProcess) {
   const std::string dir = crest::test::TempDir("identify_design");
-  const auto r = Crest("identify " + kDesign + " --f-min-hz 5 --f-max-hz 500 --points 4 --settle-s 0.05 --json --out " + dir);
+  const auto r =
+      Crest("identify " + kDesign +
+            " --f-min-hz 5 --f-max-hz 500 --points 4 --settle-s 0.05 --json --out " + dir);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["run"], "in-process");
@@ -112,7 +127,9 @@ TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
   auto refused = [&](const std::string& args, const std::string& what) {
     const auto r = Crest("identify " + args + " --out " + dir);
     EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.out;
-    EXPECT_NE(r.out.find(what), std::string::npos) << args << ": the message should say " << what << ":\n" << r.out;
+    EXPECT_NE(r.out.find(what), std::string::npos)
+        << args << ": the message should say " << what << ":\n"
+        << r.out;
     EXPECT_FALSE(fs::exists(dir + "/identification.json")) << args;
   };
   refused(kDesign + " --f-max-hz 12000", "Nyquist");
@@ -123,7 +140,8 @@ TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
   refused(kDesign + " --method multisine --periods 2 --discard-periods 2", "periods");
   refused(kDesign + " --points 1", "--points 1");
   refused(kDesign + " --f-min-hz 1 --f-max-hz 1000 --points 4", "at least 2 points per decade");
-  refused(kDesign + " --method multisine --f-min-hz 10 --f-max-hz 30 --points 8", "do not fit a period");
+  refused(kDesign + " --method multisine --f-min-hz 10 --f-max-hz 30 --points 8",
+          "do not fit a period");
   refused(kDesign + " --f-min-hz 0", "--f-min-hz 0");
 }
 

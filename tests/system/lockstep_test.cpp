@@ -20,7 +20,8 @@ using crest::test::CrestSplit;
 namespace fs = std::filesystem;
 
 const std::string kLocal = CREST_SOURCE_DIR "/deploy/local.yaml";
-constexpr double kDurationS = 0.5;  // 10000 samples: the tracking burst and the first identification lines
+constexpr double kDurationS =
+    0.5;  // 10000 samples: the tracking burst and the first identification lines
 const std::string kDuration = " --duration-s 0.5";
 
 std::string Read(const std::string& path) {
@@ -54,9 +55,11 @@ struct Launched {
 
 Launched Launch(const std::string& name, int domain, const std::string& extra = "") {
   const std::string dir = crest::test::TempDir("launch_" + name);
-  const auto r = CrestSplit("launch " + kLocal + kDuration + " --domain " + std::to_string(domain) + " --record " + dir +
-                            "/loop.csv --run-dir " + dir + " --json --timeout-s 30" + extra);
-  Launched l{r.exit_code, nlohmann::json::parse(r.out, nullptr, false), Read(dir + "/loop.csv"), r.err, dir};
+  const auto r = CrestSplit("launch " + kLocal + kDuration + " --domain " + std::to_string(domain) +
+                            " --record " + dir + "/loop.csv --run-dir " + dir +
+                            " --json --timeout-s 30" + extra);
+  Launched l{r.exit_code, nlohmann::json::parse(r.out, nullptr, false), Read(dir + "/loop.csv"),
+             r.err, dir};
   return l;
 }
 
@@ -69,7 +72,8 @@ void ExpectIdentical(const std::string& launched, const std::string& simulated) 
   const auto a = Lines(launched), b = Lines(simulated);
   ASSERT_EQ(b.size(), static_cast<size_t>(kDurationS * 20000) + 1);
   ASSERT_EQ(a.size(), b.size()) << "records of different length";
-  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << "first difference at line " << i + 1;
+  for (size_t i = 0; i < a.size(); ++i)
+    ASSERT_EQ(a[i], b[i]) << "first difference at line " << i + 1;
   EXPECT_EQ(launched, simulated);
 }
 
@@ -88,13 +92,15 @@ TEST_P(Determinism, FiveProcessesInLockstepRecordExactlyWhatOneProcessComputes) 
 
 INSTANTIATE_TEST_SUITE_P(
     Buses, Determinism,
-    ::testing::Values(std::make_pair(std::string("cyclonedds"), 60), std::make_pair(std::string("fastdds"), 61),
-                      std::make_pair(std::string("emulator=fastdds,encoder=cyclonedds,controller=fastdds,"
-                                                 "actuator=cyclonedds,identifier=fastdds"),
-                                     62)),
+    ::testing::Values(
+        std::make_pair(std::string("cyclonedds"), 60), std::make_pair(std::string("fastdds"), 61),
+        std::make_pair(std::string("emulator=fastdds,encoder=cyclonedds,controller=fastdds,"
+                                   "actuator=cyclonedds,identifier=fastdds"),
+                       62)),
     [](const auto& param_info) {
-      return param_info.param.second == 60 ? std::string("cyclonedds")
-                                           : param_info.param.second == 61 ? std::string("fastdds") : std::string("mixed");
+      return param_info.param.second == 60   ? std::string("cyclonedds")
+             : param_info.param.second == 61 ? std::string("fastdds")
+                                             : std::string("mixed");
     });
 
 TEST(LiveUpdate, ANewPIsAppliedAtTheSampleItNamesInBothRuns) {
@@ -127,7 +133,8 @@ TEST(LiveUpdate, AnUncertifiedUpdateIsRefusedAndTheLoopRunsOn) {
   ASSERT_EQ(l.exit_code, 0) << l.log;
   ASSERT_EQ(l.summary["config_status"].size(), 1u) << l.summary.dump(2);
   EXPECT_FALSE(l.summary["config_status"][0]["accepted"].get<bool>());
-  EXPECT_NE(l.summary["config_status"][0]["reason"].get<std::string>().find("not certified"), std::string::npos);
+  EXPECT_NE(l.summary["config_status"][0]["reason"].get<std::string>().find("not certified"),
+            std::string::npos);
   EXPECT_NE(l.log.find("refused"), std::string::npos) << "the controller says so in its log";
   ExpectIdentical(l.record, Reference());
 
@@ -155,19 +162,24 @@ std::string BrokenDeploy(const std::string& name, const std::string& from, const
 void ExpectRefusedBeforeStarting(const std::string& dir, const std::string& what) {
   const auto r = Crest("launch " + dir + "/local.yaml --domain 65 --run-dir " + dir + kDuration);
   EXPECT_EQ(r.exit_code, 2) << r.out;
-  EXPECT_NE(r.out.find(what), std::string::npos) << "the message should name " << what << ":\n" << r.out;
+  EXPECT_NE(r.out.find(what), std::string::npos) << "the message should name " << what << ":\n"
+                                                 << r.out;
   EXPECT_EQ(r.out.find("configured"), std::string::npos) << "a process started:\n" << r.out;
 }
 
 TEST(BadDeployment, IsRefusedWithAClearErrorBeforeAnyProcessStarts) {
-  ExpectRefusedBeforeStarting(BrokenDeploy("unknown", "components: [encoder_acquisition]", "components: [encoder_acquisiton]"),
+  ExpectRefusedBeforeStarting(BrokenDeploy("unknown", "components: [encoder_acquisition]",
+                                           "components: [encoder_acquisiton]"),
                               "encoder_acquisiton");
-  ExpectRefusedBeforeStarting(BrokenDeploy("missing", "params/actuator_output.yaml", "params/actuator.yaml"),
-                              "params/actuator.yaml");
-  ExpectRefusedBeforeStarting(BrokenDeploy("twice", "components: [frequency_identifier]", "components: [frequency_identifier, reset_controller]"),
+  ExpectRefusedBeforeStarting(
+      BrokenDeploy("missing", "params/actuator_output.yaml", "params/actuator.yaml"),
+      "params/actuator.yaml");
+  ExpectRefusedBeforeStarting(BrokenDeploy("twice", "components: [frequency_identifier]",
+                                           "components: [frequency_identifier, reset_controller]"),
                               "reset_controller appears in processes");
-  ExpectRefusedBeforeStarting(BrokenDeploy("key", "sample_rate_hz: 20000", "sample_rate_hz: 20000\nsample_time_s: 5e-5"),
-                              "sample_time_s");
+  ExpectRefusedBeforeStarting(
+      BrokenDeploy("key", "sample_rate_hz: 20000", "sample_rate_hz: 20000\nsample_time_s: 5e-5"),
+      "sample_time_s");
   {
     const std::string dir = BrokenDeploy("param_key", "", "");
     std::ofstream(dir + "/params/actuator_output.yaml", std::ios::app) << "slew_rate: 3\n";
@@ -188,8 +200,10 @@ TEST(BadDeployment, IsRefusedWithAClearErrorBeforeAnyProcessStarts) {
 TEST(BadDeployment, TheHardwareTemplateNamesTheMissingDriver) {
   const auto r = Crest("launch " CREST_SOURCE_DIR "/deploy/hardware.yaml --domain 65");
   EXPECT_EQ(r.exit_code, 2) << r.out;
-  for (const char* what : {"params/hardware/", "device: 'my_", "(known: sim)", "/README.md says how to add a driver"})
-    EXPECT_NE(r.out.find(what), std::string::npos) << "the message should name " << what << ":\n" << r.out;
+  for (const char* what :
+       {"params/hardware/", "driver: driver library /opt/lab/lib/libstage_io.so does not exist"})
+    EXPECT_NE(r.out.find(what), std::string::npos) << "the message should name " << what << ":\n"
+                                                   << r.out;
   EXPECT_EQ(r.out.find("configured"), std::string::npos) << "a process started:\n" << r.out;
 }
 
@@ -199,25 +213,33 @@ TEST(Interrupt, SigintStopsEveryProcessCleanlyAndKeepsTheRecord) {
   auto shm_files = [] {
     size_t n = 0;
     if (fs::exists("/dev/shm"))
-      for (const auto& e : fs::directory_iterator("/dev/shm")) n += e.path().filename().string().rfind("fast", 0) == 0;
+      for (const auto& e : fs::directory_iterator("/dev/shm"))
+        n += e.path().filename().string().rfind("fast", 0) == 0;
     return n;
   };
   const size_t shm_before = shm_files();
   // The launcher in the background, interrupted once the run is under way.
-  const std::string cmd = std::string(CREST_EXECUTABLE) + " launch " + kLocal + " --bus fastdds --domain 66 --duration-s 60 --record " +
-                          record + " --run-dir " + dir + " > " + dir + "/out.log 2>&1 & pid=$!; "
-                          "for i in $(seq 100); do sleep 0.1; [ -s " + record + " ] && [ $(wc -l < " + record + ") -gt 2000 ] && break; done; "
+  const std::string cmd = std::string(CREST_EXECUTABLE) + " launch " + kLocal +
+                          " --bus fastdds --domain 66 --duration-s 60 --record " + record +
+                          " --run-dir " + dir + " > " + dir +
+                          "/out.log 2>&1 & pid=$!; "
+                          "for i in $(seq 100); do sleep 0.1; [ -s " +
+                          record + " ] && [ $(wc -l < " + record +
+                          ") -gt 2000 ] && break; done; "
                           "kill -INT $pid; wait $pid; echo exit=$?";
   const auto r = crest::test::RunCommand(cmd);
   const std::string log = Read(dir + "/out.log");
   EXPECT_NE(r.out.find("exit=1"), std::string::npos) << r.out << log;
   EXPECT_NE(log.find("interrupted"), std::string::npos) << log;
   for (const char* p : {"emulator", "encoder", "controller", "actuator", "identifier"})
-    EXPECT_NE(log.find(std::string("  ") + p + ": exit status 0"), std::string::npos) << p << " did not stop cleanly:\n" << log;
+    EXPECT_NE(log.find(std::string("  ") + p + ": exit status 0"), std::string::npos)
+        << p << " did not stop cleanly:\n"
+        << log;
   const auto lines = Lines(Read(record));
   EXPECT_GT(lines.size(), 2000u);
   // The record up to the interrupt is whole: every line complete and k consecutive.
-  for (size_t i = 1; i < lines.size(); ++i) ASSERT_EQ(lines[i].substr(0, lines[i].find(',')), std::to_string(i - 1));
+  for (size_t i = 1; i < lines.size(); ++i)
+    ASSERT_EQ(lines[i].substr(0, lines[i].find(',')), std::to_string(i - 1));
   EXPECT_EQ(shm_files(), shm_before) << "Fast DDS shared-memory files left behind";
 }
 
@@ -231,8 +253,8 @@ namespace {
 // DF neglects the harmonics the reset makes, which is what is left).
 TEST(Report, OfTheMainRunIsIdenticalAndMatchesTheDescribingFunction) {
   const std::string dir = crest::test::TempDir("report_main");
-  const auto l = CrestSplit("launch " + kLocal + " --domain 67 --record " + dir + "/loop.csv --run-dir " + dir +
-                            " --json --timeout-s 60");
+  const auto l = CrestSplit("launch " + kLocal + " --domain 67 --record " + dir +
+                            "/loop.csv --run-dir " + dir + " --json --timeout-s 60");
   ASSERT_EQ(l.exit_code, 0) << l.err;
   std::ofstream(dir + "/launch.json") << l.out;
   const auto r = Crest("report " + kLocal + " --run-dir " + dir);

@@ -14,7 +14,8 @@ namespace {
 using namespace crest;
 
 const io::DesignConfig& Config() {
-  static const io::DesignConfig config = io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
+  static const io::DesignConfig config =
+      io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
   return config;
 }
 
@@ -35,7 +36,8 @@ BENCHMARK(BM_CrestDesignTableI)->Unit(benchmark::kMillisecond);
 
 void BM_DesignOnly(benchmark::State& state) {
   const io::DesignConfig& c = Config();
-  for (auto _ : state) benchmark::DoNotOptimize(crone::DesignCroneReset(c.plant, c.design, c.reset).c0);
+  for (auto _ : state)
+    benchmark::DoNotOptimize(crone::DesignCroneReset(c.plant, c.design, c.reset).c0);
 }
 BENCHMARK(BM_DesignOnly)->Unit(benchmark::kMicrosecond);
 

@@ -6,17 +6,17 @@
 #include <benchmark/benchmark.h>
 
 #include "catalog/catalog.hpp"
-#include "studies/in_process_loop.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
+#include "studies/in_process_loop.hpp"
 
 namespace {
 
 using namespace crest;
 
 const studies::LoopSetup& Local() {
-  static const studies::LoopSetup s =
-      studies::SetupFromDeploy(runtime::LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog()));
+  static const studies::LoopSetup s = studies::SetupFromDeploy(
+      runtime::LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog()));
   return s;
 }
 
@@ -27,14 +27,16 @@ void BM_SimulateLocal(benchmark::State& state) {
   const studies::LoopSetup& s = Local();
   double sum = 0.0;
   for (auto _ : state) {
-    studies::SimulateLoop(s, kSamples, std::nullopt, false, [&](std::span<const crone::LoopSample> block) {
-      for (const crone::LoopSample& x : block) sum += x.u;
-    });
+    studies::SimulateLoop(s, kSamples, std::nullopt, false,
+                          [&](std::span<const crone::LoopSample> block) {
+                            for (const crone::LoopSample& x : block) sum += x.u;
+                          });
   }
   benchmark::DoNotOptimize(sum);
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * kSamples));
-  state.counters["x_real_time"] = benchmark::Counter(static_cast<double>(state.iterations() * kSamples) / s.sample_rate_hz,
-                                                     benchmark::Counter::kIsRate);
+  state.counters["x_real_time"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * kSamples) / s.sample_rate_hz,
+                         benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SimulateLocal)->Unit(benchmark::kMillisecond);
 

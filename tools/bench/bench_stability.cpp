@@ -11,8 +11,10 @@ namespace {
 using namespace crest;
 
 struct TableI {
-  io::DesignConfig config = io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
-  crone::CroneResetDesign design = crone::DesignCroneReset(config.plant, config.design, config.reset);
+  io::DesignConfig config =
+      io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
+  crone::CroneResetDesign design =
+      crone::DesignCroneReset(config.plant, config.design, config.reset);
 };
 
 const TableI& Get() {
@@ -27,7 +29,8 @@ void BM_SolveTableI(benchmark::State& state) {
   o.trajectories = 0;
   o.frequency_domain = false;
   for (auto _ : state) {
-    const auto c = crone::CertifyDesign(t.design, t.config.plant_model, t.config.stability_delay, o);
+    const auto c =
+        crone::CertifyDesign(t.design, t.config.plant_model, t.config.stability_delay, o);
     if (!c.certified()) state.SkipWithError("not certified");
     benchmark::DoNotOptimize(c.margin);
   }
@@ -41,7 +44,8 @@ void BM_CertifyVerifiedTableI(benchmark::State& state) {
   crone::CertifyOptions o;
   o.frequency_domain = false;
   for (auto _ : state)
-    benchmark::DoNotOptimize(crone::CertifyDesign(t.design, t.config.plant_model, t.config.stability_delay, o).margin);
+    benchmark::DoNotOptimize(
+        crone::CertifyDesign(t.design, t.config.plant_model, t.config.stability_delay, o).margin);
   state.SetLabel("+ simulation check of V at resets");
 }
 BENCHMARK(BM_CertifyVerifiedTableI)->Unit(benchmark::kMillisecond);
@@ -50,7 +54,8 @@ BENCHMARK(BM_CertifyVerifiedTableI)->Unit(benchmark::kMillisecond);
 void BM_CrestStabilityTableI(benchmark::State& state) {
   const TableI& t = Get();
   for (auto _ : state)
-    benchmark::DoNotOptimize(crone::CertifyDesign(t.design, t.config.plant_model, t.config.stability_delay).margin);
+    benchmark::DoNotOptimize(
+        crone::CertifyDesign(t.design, t.config.plant_model, t.config.stability_delay).margin);
   state.SetLabel("+ frequency-domain interval + LMI beta range (bisection)");
 }
 BENCHMARK(BM_CrestStabilityTableI)->Unit(benchmark::kMillisecond);

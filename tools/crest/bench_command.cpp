@@ -15,11 +15,11 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <condition_variable>
-#include <mutex>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <iostream>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -61,7 +61,8 @@ void OnSignal(int) { g_stop = 1; }
 
 // qos: "realtime" (the realtime samples class: best effort, keep last 1, deadline watchdog) or
 // "lockstep" (reliable, bounded keep all, no deadline).
-tr::BusOptions BenchBus(const std::string& backend, int domain, bool shared_memory, const std::string& qos) {
+tr::BusOptions BenchBus(const std::string& backend, int domain, bool shared_memory,
+                        const std::string& qos) {
   tr::BusOptions o;
   o.backend = backend;
   o.domain_id = domain;
@@ -82,7 +83,10 @@ struct Stats {
 
 Stats Summarize(std::vector<double> one_hop_us, int lost) {
   std::sort(one_hop_us.begin(), one_hop_us.end());
-  auto q = [&](double f) { return one_hop_us[std::min(one_hop_us.size() - 1, static_cast<size_t>(f * static_cast<double>(one_hop_us.size())))]; };
+  auto q = [&](double f) {
+    return one_hop_us[std::min(one_hop_us.size() - 1,
+                               static_cast<size_t>(f * static_cast<double>(one_hop_us.size())))];
+  };
   return {q(0.5), q(0.99), q(0.999), one_hop_us.back(), lost};
 }
 
@@ -129,8 +133,10 @@ int EchoUdp(const EchoOptions& o) {
   while (!g_stop) {
     sockaddr_in from{};
     socklen_t len = sizeof from;
-    const ssize_t n = recvfrom(fd, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &len);
-    if (n > 0) sendto(fd, buf.data(), static_cast<size_t>(n), 0, reinterpret_cast<sockaddr*>(&from), len);
+    const ssize_t n =
+        recvfrom(fd, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &len);
+    if (n > 0)
+      sendto(fd, buf.data(), static_cast<size_t>(n), 0, reinterpret_cast<sockaddr*>(&from), len);
   }
   close(fd);
   return kOk;
@@ -144,7 +150,8 @@ int RunEcho(const EchoOptions& o) {
 }
 
 // Starts `crest bench echo ...` and returns its pid.
-// `crest bench echo ...` as a child of its own; the echo stops (SIGTERM) when this goes out of scope.
+// `crest bench echo ...` as a child of its own; the echo stops (SIGTERM) when this goes out of
+// scope.
 class Echo {
  public:
   explicit Echo(const std::vector<std::string>& args) {
@@ -195,10 +202,16 @@ Stats PingUdp(const BenchOptions& o) {
     sendto(fd, &out, sizeof out, 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
     bool ok = false;
     while (recv(fd, &in, sizeof in, 0) > 0) {
-      if (in.k == out.k) { ok = true; break; }
+      if (in.k == out.k) {
+        ok = true;
+        break;
+      }
     }
     const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-    if (!ok) { ++lost; continue; }
+    if (!ok) {
+      ++lost;
+      continue;
+    }
     if (i >= o.warmup) hops.push_back(us / 2.0);
   }
   close(fd);
@@ -206,9 +219,10 @@ Stats PingUdp(const BenchOptions& o) {
 }
 
 template <typename T>
-Stats PingBus(const BenchOptions& o, const std::string& local, const std::string& remote, int domain) {
+Stats PingBus(const BenchOptions& o, const std::string& local, const std::string& remote,
+              int domain) {
   const Echo echo({"bench", "echo", "--backend", remote, "--payload", o.payload, "--domain",
-                                std::to_string(domain), o.shared_memory ? "--shm" : "--no-shm", "--qos", o.qos});
+                   std::to_string(domain), o.shared_memory ? "--shm" : "--no-shm", "--qos", o.qos});
   auto bus = tr::Bus::Create(BenchBus(local, domain, o.shared_memory, o.qos));
   auto ping = bus->CreatePublisher<T>("bench_ping");
   auto pong = bus->CreateSubscriber<T>("bench_pong");
@@ -216,7 +230,7 @@ Stats PingBus(const BenchOptions& o, const std::string& local, const std::string
   while (Clock::now() < until && (ping.matched_readers() == 0 || pong.matched_writers() == 0))
     std::this_thread::sleep_for(10ms);
   if (ping.matched_readers() == 0 || pong.matched_writers() == 0) {
-      throw std::runtime_error("bench: the " + remote + " echo never matched the " + local + " side");
+    throw std::runtime_error("bench: the " + remote + " echo never matched the " + local + " side");
   }
   std::this_thread::sleep_for(200ms);  // let discovery settle on both ends
   // The pong is timestamped on arrival in the receive thread; the main thread only paces.
@@ -253,8 +267,9 @@ Stats PingBus(const BenchOptions& o, const std::string& local, const std::string
       if (++lost_in_a_row == 20) {
         lock.unlock();
         pong.SetDataCallback({});
-              throw std::runtime_error("bench: " + local + " -> " + remote + " lost 20 round trips in a row after " +
-                                 std::to_string(i) + "; the echo stopped answering");
+        throw std::runtime_error("bench: " + local + " -> " + remote +
+                                 " lost 20 round trips in a row after " + std::to_string(i) +
+                                 "; the echo stopped answering");
       }
       continue;
     }
@@ -302,11 +317,14 @@ int RunBench(const BenchOptions& o) {
   if (o.payload != "position" && o.payload != "loop_signals")
     throw InvalidSpec("--payload = " + o.payload + " must be position or loop_signals");
   if (o.samples < 100) throw InvalidSpec("--samples must be >= 100");
-  if (o.qos != "realtime" && o.qos != "lockstep") throw InvalidSpec("--qos = " + o.qos + " must be realtime or lockstep");
+  if (o.qos != "realtime" && o.qos != "lockstep")
+    throw InvalidSpec("--qos = " + o.qos + " must be realtime or lockstep");
   for (const auto& b : o.backends) {
-    if (b != "udp" && b != "memory" && b != "fastdds" && b != "cyclonedds" && b != "fastdds-cyclonedds" &&
-        b != "cyclonedds-fastdds")
-      throw InvalidSpec("--backends: '" + b + "' is not udp, memory, fastdds, cyclonedds, fastdds-cyclonedds or cyclonedds-fastdds");
+    if (b != "udp" && b != "memory" && b != "fastdds" && b != "cyclonedds" &&
+        b != "fastdds-cyclonedds" && b != "cyclonedds-fastdds")
+      throw InvalidSpec(
+          "--backends: '" + b +
+          "' is not udp, memory, fastdds, cyclonedds, fastdds-cyclonedds or cyclonedds-fastdds");
   }
   std::vector<std::pair<std::string, Stats>> results;
   int domain = o.domain;
@@ -319,16 +337,20 @@ int RunBench(const BenchOptions& o) {
   const Stats* floor = nullptr;
   for (const auto& [name, s] : results)
     if (name == "udp") floor = &s;
-  nlohmann::json j = {{"payload", o.payload}, {"samples", o.samples}, {"unit", "us one-hop (half round trip)"},
+  nlohmann::json j = {{"payload", o.payload},
+                      {"samples", o.samples},
+                      {"unit", "us one-hop (half round trip)"},
                       {"results", nlohmann::json::array()}};
   if (!o.json) {
-    std::printf("one-hop latency (half round trip), %s payload, %d samples, %s\n", o.payload.c_str(), o.samples,
+    std::printf("one-hop latency (half round trip), %s payload, %d samples, %s\n",
+                o.payload.c_str(), o.samples,
                 o.shared_memory ? "Fast DDS shared memory on" : "UDP only");
-    std::printf("%-20s %10s %10s %10s %10s %6s   %s\n", "path", "median us", "p99 us", "p99.9 us", "max us", "lost", "ratio to UDP (median, p99)");
+    std::printf("%-20s %10s %10s %10s %10s %6s   %s\n", "path", "median us", "p99 us", "p99.9 us",
+                "max us", "lost", "ratio to UDP (median, p99)");
   }
   for (const auto& [name, s] : results) {
-    nlohmann::json r = {{"path", name}, {"median_us", s.median}, {"p99_us", s.p99}, {"p999_us", s.p999},
-                        {"max_us", s.max}, {"lost", s.lost}};
+    nlohmann::json r = {{"path", name},      {"median_us", s.median}, {"p99_us", s.p99},
+                        {"p999_us", s.p999}, {"max_us", s.max},       {"lost", s.lost}};
     if (floor) {
       r["ratio_median"] = s.median / floor->median;
       r["ratio_p99"] = s.p99 / floor->p99;
@@ -337,7 +359,8 @@ int RunBench(const BenchOptions& o) {
     }
     j["results"].push_back(r);
     if (!o.json) {
-      std::printf("%-20s %10.2f %10.2f %10.2f %10.1f %6d", name.c_str(), s.median, s.p99, s.p999, s.max, s.lost);
+      std::printf("%-20s %10.2f %10.2f %10.2f %10.1f %6d", name.c_str(), s.median, s.p99, s.p999,
+                  s.max, s.lost);
       if (floor) std::printf("   %.2fx, %.2fx", s.median / floor->median, s.p99 / floor->p99);
       std::printf("\n");
     }
@@ -352,8 +375,12 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks");
   bench->require_subcommand(1);
   auto o = std::make_shared<BenchOptions>();
-  CLI::App* transport = bench->add_subcommand("transport", "Ping-pong latency per bus backend against raw UDP");
-  transport->add_option("--backends", o->backends, "paths: udp, memory, fastdds, cyclonedds, fastdds-cyclonedds")->delimiter(',');
+  CLI::App* transport =
+      bench->add_subcommand("transport", "Ping-pong latency per bus backend against raw UDP");
+  transport
+      ->add_option("--backends", o->backends,
+                   "paths: udp, memory, fastdds, cyclonedds, fastdds-cyclonedds")
+      ->delimiter(',');
   transport->add_option("--samples", o->samples, "round trips measured (after warm-up)");
   transport->add_option("--warmup", o->warmup, "round trips discarded first");
   transport->add_option("--payload", o->payload, "position (small) or loop_signals (4 kB)");
@@ -361,7 +388,8 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
   transport->add_flag("!--no-shm", o->shared_memory, "Fast DDS over UDP only (no shared memory)");
   transport->add_option("--qos", o->qos, "samples QoS class: realtime (default) or lockstep");
   transport->add_flag("--json", o->json, "print JSON");
-  transport->callback([o, exit_code] { *exit_code = Guard("bench transport", [&] { return RunBench(*o); }); });
+  transport->callback(
+      [o, exit_code] { *exit_code = Guard("bench transport", [&] { return RunBench(*o); }); });
 
   auto e = std::make_shared<EchoOptions>();
   CLI::App* echo = bench->add_subcommand("echo", "(internal) echo side of crest bench transport");

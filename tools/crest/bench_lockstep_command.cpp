@@ -6,9 +6,9 @@
 // and "with start-up", the whole launch including DDS discovery. Medians over --runs.
 // Targets (issue 5): in-process at least 1000x real time at 20 kHz, distributed at least 5000/s.
 #include <algorithm>
-#include <filesystem>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -16,10 +16,10 @@
 #include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
-#include "studies/in_process_loop.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
 #include "runtime/supervisor.hpp"
+#include "studies/in_process_loop.hpp"
 
 namespace crest::cli {
 namespace {
@@ -44,7 +44,8 @@ std::string BusArgument(const std::string& bus, const runtime::DeploySpec& spec)
   std::string s;
   int i = 0;
   for (const auto& h : spec.hosts)
-    for (const auto& p : h.processes) s += (s.empty() ? "" : ",") + p.name + "=" + (i++ % 2 ? "cyclonedds" : "fastdds");
+    for (const auto& p : h.processes)
+      s += (s.empty() ? "" : ",") + p.name + "=" + (i++ % 2 ? "cyclonedds" : "fastdds");
   return s;
 }
 
@@ -52,23 +53,29 @@ nlohmann::json LaunchOnce(const std::string& deploy, const std::string& bus, int
   char dir[] = "/tmp/crest-bench-XXXXXX";
   if (!mkdtemp(dir)) throw std::runtime_error("cannot create a run folder in /tmp");
   std::string out;
-  const int status = runtime::RunCapture({runtime::SelfExecutable().string(), "launch", deploy, "--bus", bus, "--domain", std::to_string(domain), "--run-dir", dir, "--json"}, &out);
+  const int status =
+      runtime::RunCapture({runtime::SelfExecutable().string(), "launch", deploy, "--bus", bus,
+                           "--domain", std::to_string(domain), "--run-dir", dir, "--json"},
+                          &out);
   std::filesystem::remove_all(dir);
   nlohmann::json j = nlohmann::json::parse(out, nullptr, false);
   if (status != 0 || !j.is_object() || !j.value("ok", false)) {
-    throw std::runtime_error("crest launch " + deploy + " --bus " + bus + " failed" +
-                             (j.is_object() && j["failure"].is_string() ? ": " + j["failure"].get<std::string>() : ""));
+    throw std::runtime_error(
+        "crest launch " + deploy + " --bus " + bus + " failed" +
+        (j.is_object() && j["failure"].is_string() ? ": " + j["failure"].get<std::string>() : ""));
   }
   return j;
 }
 
 int RunLockstepBench(const LockstepBenchOptions& o) {
   const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
-  if (spec.mode != transport::Mode::kLockstep) throw InvalidSpec(o.deploy + ": mode is not lockstep");
+  if (spec.mode != transport::Mode::kLockstep)
+    throw InvalidSpec(o.deploy + ": mode is not lockstep");
   if (o.runs < 1) throw InvalidSpec("--runs " + std::to_string(o.runs) + ": at least 1");
   const double fs = spec.sample_rate_hz;
   const uint64_t samples = spec.Samples(spec.duration_s);
-  nlohmann::json result = {{"deploy", o.deploy}, {"samples", samples}, {"sample_rate_hz", fs}, {"runs", o.runs}};
+  nlohmann::json result = {
+      {"deploy", o.deploy}, {"samples", samples}, {"sample_rate_hz", fs}, {"runs", o.runs}};
 
   // In one process: the loop crest simulate runs, without recording.
   const studies::LoopSetup setup = studies::SetupFromDeploy(spec);
@@ -76,14 +83,20 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
   double checksum = 0.0;
   for (int r = 0; r < o.runs; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
-    studies::SimulateLoop(setup, samples, std::nullopt, false, [&](std::span<const crone::LoopSample> block) {
-      checksum += block.back().y;  // keeps the loop from being optimised away
-    });
-    sim_rates.push_back(static_cast<double>(samples) / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    studies::SimulateLoop(setup, samples, std::nullopt, false,
+                          [&](std::span<const crone::LoopSample> block) {
+                            checksum += block.back().y;  // keeps the loop from being optimised away
+                          });
+    sim_rates.push_back(
+        static_cast<double>(samples) /
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   const double sim = Median(sim_rates);
-  result["simulate"] = {{"samples_per_s", sim}, {"realtime_factor", sim / fs}, {"target_realtime_factor", 1000.0},
-                        {"meets_target", sim / fs >= 1000.0}, {"checksum", checksum}};
+  result["simulate"] = {{"samples_per_s", sim},
+                        {"realtime_factor", sim / fs},
+                        {"target_realtime_factor", 1000.0},
+                        {"meets_target", sim / fs >= 1000.0},
+                        {"checksum", checksum}};
 
   nlohmann::json distributed = nlohmann::json::array();
   int domain = o.domain;
@@ -95,10 +108,13 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
       whole.push_back(j.value("samples_per_s", 0.0));
     }
     const double run_rate = Median(running);
-    distributed.push_back({{"bus", bus}, {"running_samples_per_s", run_rate}, {"with_startup_samples_per_s", Median(whole)},
+    distributed.push_back({{"bus", bus},
+                           {"running_samples_per_s", run_rate},
+                           {"with_startup_samples_per_s", Median(whole)},
                            {"running_min", *std::min_element(running.begin(), running.end())},
                            {"running_max", *std::max_element(running.begin(), running.end())},
-                           {"target_samples_per_s", 5000.0}, {"meets_target", run_rate >= 5000.0}});
+                           {"target_samples_per_s", 5000.0},
+                           {"meets_target", run_rate >= 5000.0}});
   }
   result["distributed"] = distributed;
 
@@ -106,16 +122,20 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
     std::cout << result.dump(2) << "\n";
     return kOk;
   }
-  std::cout << "lockstep throughput of " << o.deploy << ", " << samples << " samples at " << fs << " Hz, median of "
-            << o.runs << " runs\n";
+  std::cout << "lockstep throughput of " << o.deploy << ", " << samples << " samples at " << fs
+            << " Hz, median of " << o.runs << " runs\n";
   std::cout << std::fixed << std::setprecision(0);
-  std::cout << "  in one process (crest simulate)  " << std::setw(10) << sim << " samples/s  = " << sim / fs
+  std::cout << "  in one process (crest simulate)  " << std::setw(10) << sim
+            << " samples/s  = " << sim / fs
             << "x real time (target 1000x: " << (sim / fs >= 1000.0 ? "met" : "NOT met") << ")\n";
   for (const auto& d : distributed) {
-    std::cout << "  distributed, " << std::left << std::setw(19) << d["bus"].get<std::string>() << std::right << std::setw(10)
-              << d["running_samples_per_s"].get<double>() << " samples/s running (" << d["running_min"].get<double>() << " - "
-              << d["running_max"].get<double>() << "), " << d["with_startup_samples_per_s"].get<double>()
-              << " with start-up (target 5000 running: " << (d["meets_target"].get<bool>() ? "met" : "NOT met") << ")\n";
+    std::cout << "  distributed, " << std::left << std::setw(19) << d["bus"].get<std::string>()
+              << std::right << std::setw(10) << d["running_samples_per_s"].get<double>()
+              << " samples/s running (" << d["running_min"].get<double>() << " - "
+              << d["running_max"].get<double>() << "), "
+              << d["with_startup_samples_per_s"].get<double>()
+              << " with start-up (target 5000 running: "
+              << (d["meets_target"].get<bool>() ? "met" : "NOT met") << ")\n";
   }
   return kOk;
 }
@@ -124,13 +144,17 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
 
 void AddBenchLockstepCommand(CLI::App& bench, int* exit_code) {
   auto o = std::make_shared<LockstepBenchOptions>();
-  CLI::App* cmd = bench.add_subcommand("lockstep", "Lockstep throughput: crest launch per bus, and crest simulate's loop");
+  CLI::App* cmd = bench.add_subcommand(
+      "lockstep", "Lockstep throughput: crest launch per bus, and crest simulate's loop");
   cmd->add_option("--deploy", o->deploy, "a lockstep deploy file (default deploy/local.yaml)");
   cmd->add_option("--runs", o->runs, "runs per figure (the median is printed)");
-  cmd->add_option("--buses", o->buses, "cyclonedds, fastdds, mixed (processes alternating vendors)")->delimiter(',');
+  cmd->add_option("--buses", o->buses, "cyclonedds, fastdds, mixed (processes alternating vendors)")
+      ->delimiter(',');
   cmd->add_option("--domain", o->domain, "first DDS domain id (one per run)");
   cmd->add_flag("--json", o->json, "print JSON");
-  cmd->callback([o, exit_code] { *exit_code = Guard("bench lockstep", [&] { return RunLockstepBench(*o); }); });
+  cmd->callback([o, exit_code] {
+    *exit_code = Guard("bench lockstep", [&] { return RunLockstepBench(*o); });
+  });
 }
 
 }  // namespace crest::cli

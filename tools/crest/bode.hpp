@@ -1,5 +1,6 @@
 #pragma once
-// Open-loop Bode figures of designs: linear reference against reset (DF), like the paper's Fig. bode.
+// Open-loop Bode figures of designs: linear reference against reset (DF), like the paper's Fig.
+// bode.
 
 #include <string>
 #include <vector>

@@ -2,9 +2,9 @@
 #include <iostream>
 #include <sstream>
 
-#include "crest/bode.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "crest/bode.hpp"
 #include "crest/cli.hpp"
 #include "io/design_config.hpp"
 
@@ -29,7 +29,8 @@ int RunBode(const BodeOptions& o) {
   designs.reserve(ps.size());
   io::WithSource(config.source, [&] {
     for (double p : ps) {
-      if (!(p >= 0.0 && p <= 1.0)) throw InvalidSpec("--p = " + FormatNumber(p) + " outside [0, 1]");
+      if (!(p >= 0.0 && p <= 1.0))
+        throw InvalidSpec("--p = " + FormatNumber(p) + " outside [0, 1]");
       ResetSpec r = config.reset;
       r.p = p;
       designs.push_back(DesignCroneReset(config.plant, config.design, r));
@@ -44,12 +45,15 @@ int RunBode(const BodeOptions& o) {
     label << ", nu = " << designs[i].nu;
     labelled.push_back({label.str(), &designs[i]});
   }
-  const double f_min = o.f_min_hz > 0 ? o.f_min_hz : std::max(0.1, config.design.crossover_hz / 1000.0);
+  const double f_min =
+      o.f_min_hz > 0 ? o.f_min_hz : std::max(0.1, config.design.crossover_hz / 1000.0);
   const double f_max = o.f_max_hz > 0 ? o.f_max_hz : config.sample_rate_hz / 2.0;
   std::ostringstream title;
-  title << "open loop: CRONE-1 " << ToString(config.reset.strategy) << " reset, gamma = "
-        << config.reset.gamma << " (DF, plant " << (o.without_delay ? "without" : "with") << " delay)";
-  plot::Render(OpenLoopBode(title.str(), config.plant, labelled, f_min, f_max, !o.without_delay), o.out);
+  title << "open loop: CRONE-1 " << ToString(config.reset.strategy)
+        << " reset, gamma = " << config.reset.gamma << " (DF, plant "
+        << (o.without_delay ? "without" : "with") << " delay)";
+  plot::Render(OpenLoopBode(title.str(), config.plant, labelled, f_min, f_max, !o.without_delay),
+               o.out);
   std::cout << "wrote " << o.out << "\n";
   return kOk;
 }
@@ -61,10 +65,12 @@ void AddBodeCommand(CLI::App& app, int* exit_code) {
   CLI::App* cmd = app.add_subcommand("bode", "Open-loop Bode plot: linear against reset (DF)");
   cmd->add_option("config", o->config, "design config (YAML)")->required();
   cmd->add_option("--out", o->out, "output figure (.svg or .png)")->required();
-  cmd->add_option("--p", o->p, "values of p to draw (default: 1 and the config's p)")->delimiter(',');
+  cmd->add_option("--p", o->p, "values of p to draw (default: 1 and the config's p)")
+      ->delimiter(',');
   cmd->add_option("--f-min-hz", o->f_min_hz, "lowest frequency (default crossover/1000)");
   cmd->add_option("--f-max-hz", o->f_max_hz, "highest frequency (default Nyquist)");
-  cmd->add_flag("--without-delay", o->without_delay, "draw the loop on the plant without its delay (the paper's Fig. bode)");
+  cmd->add_flag("--without-delay", o->without_delay,
+                "draw the loop on the plant without its delay (the paper's Fig. bode)");
   cmd->callback([o, exit_code] { *exit_code = Guard("bode", [&] { return RunBode(*o); }); });
 }
 

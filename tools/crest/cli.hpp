@@ -13,9 +13,9 @@ namespace crest::cli {
 // Exit codes of every crest command.
 enum ExitCode : int {
   kOk = 0,
-  kFailure = 1,     // a run or computation failed (numerical failure, a component died, ...)
-  kBadInput = 2,    // a file, key or argument cannot be used; nothing was started or written
-  kNotCertified = 3 // the controller has no stability certificate
+  kFailure = 1,      // a run or computation failed (numerical failure, a component died, ...)
+  kBadInput = 2,     // a file, key or argument cannot be used; nothing was started or written
+  kNotCertified = 3  // the controller has no stability certificate
 };
 
 // Runs a command body; maps InvalidSpec to kBadInput and other exceptions to kFailure, printing

@@ -7,8 +7,8 @@
 #include "crest/bode.hpp"
 #include "crest/cli.hpp"
 #include "crone/sim/discrete_controller.hpp"
-#include "io/certificate_json.hpp"
 #include "design/controller_design.hpp"
+#include "io/certificate_json.hpp"
 #include "io/controller_file.hpp"
 #include "io/design_report.hpp"
 
@@ -36,9 +36,10 @@ std::string Summary(const nlohmann::json& j) {
   const auto& ol = j["open_loop"];
   const auto& lin = j["linear_reference"]["open_loop"];
   out << "crest design " << j["source"].get<std::string>() << "\n"
-      << "  reset strategy      " << j["strategy"].get<std::string>() << ", gamma = "
-      << j["gamma"].get<double>() << ", p = " << j["p"].get<double>() << "\n"
-      << "  nu (eq. alpha)      " << Fixed(j["nu_linear"], 4) << "   order of the linear CRONE-1 design\n"
+      << "  reset strategy      " << j["strategy"].get<std::string>()
+      << ", gamma = " << j["gamma"].get<double>() << ", p = " << j["p"].get<double>() << "\n"
+      << "  nu (eq. alpha)      " << Fixed(j["nu_linear"], 4)
+      << "   order of the linear CRONE-1 design\n"
       << "  Phi_r(w_cg)         " << Fixed(j["phase_lead_deg"], 3, " deg")
       << "   describing-function phase lead of Sigma*_r\n"
       << "  nu* (eq. nu*)       " << Fixed(j["nu"], 4) << "   order used\n"
@@ -47,13 +48,13 @@ std::string Summary(const nlohmann::json& j) {
       << "  Oustaloup           exponent " << Fixed(j["oustaloup"]["exponent"], 4) << ", "
       << j["oustaloup"]["cells"].get<int>() << " cells, phase ripple "
       << Fixed(j["oustaloup"]["phase_ripple_deg"], 3, " deg") << "\n"
-      << "  open loop, DF, plant with its " << j["design_basis"]["plant_delay_s"].get<double>() * 1e6
-      << " us delay:\n"
-      << "    reset design      crossover " << Fixed(ol["crossover_hz"], 2, " Hz") << ", phase margin "
-      << Fixed(ol["phase_margin_deg"], 2, " deg") << ", gain margin " << Fixed(ol["gain_margin_db"], 2, " dB")
-      << "\n"
-      << "    linear (p = 1)    crossover " << Fixed(lin["crossover_hz"], 2, " Hz") << ", phase margin "
-      << Fixed(lin["phase_margin_deg"], 2, " deg") << ", gain margin "
+      << "  open loop, DF, plant with its "
+      << j["design_basis"]["plant_delay_s"].get<double>() * 1e6 << " us delay:\n"
+      << "    reset design      crossover " << Fixed(ol["crossover_hz"], 2, " Hz")
+      << ", phase margin " << Fixed(ol["phase_margin_deg"], 2, " deg") << ", gain margin "
+      << Fixed(ol["gain_margin_db"], 2, " dB") << "\n"
+      << "    linear (p = 1)    crossover " << Fixed(lin["crossover_hz"], 2, " Hz")
+      << ", phase margin " << Fixed(lin["phase_margin_deg"], 2, " deg") << ", gain margin "
       << Fixed(lin["gain_margin_db"], 2, " dB") << "\n";
   for (const auto& a : j["gain_advantage_db"]) {
     out << "  gain advantage      " << Fixed(a["db"], 2, " dB") << " at " << a["hz"].get<double>()
@@ -61,8 +62,10 @@ std::string Summary(const nlohmann::json& j) {
   }
   if (j.contains("certificate")) {
     const auto& c = j["certificate"];
-    out << "  stability           " << (c.value("certified", false) ? "certified" : "NOT certified");
-    if (c.contains("reason") && !c["reason"].is_null()) out << ": " << c["reason"].get<std::string>();
+    out << "  stability           "
+        << (c.value("certified", false) ? "certified" : "NOT certified");
+    if (c.contains("reason") && !c["reason"].is_null())
+      out << ": " << c["reason"].get<std::string>();
     out << "\n";
   }
   return out.str();
@@ -72,14 +75,19 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file) {
   std::ostringstream md;
   const auto& ol = j["open_loop"];
   md << "# CRONE reset design: " << j["source"].get<std::string>() << "\n\n"
-     << "Strategy **" << j["strategy"].get<std::string>() << "** reset, gamma = " << j["gamma"].get<double>()
-     << ", p = " << j["p"].get<double>() << ".\n\n"
+     << "Strategy **" << j["strategy"].get<std::string>()
+     << "** reset, gamma = " << j["gamma"].get<double>() << ", p = " << j["p"].get<double>()
+     << ".\n\n"
      << "| quantity | value | meaning |\n|---|---|---|\n"
-     << "| nu | " << Fixed(j["nu_linear"], 4) << " | order of the linear CRONE-1 design, eq. (alpha) |\n"
-     << "| Phi_r(w_cg) | " << Fixed(j["phase_lead_deg"], 3, " deg") << " | DF phase lead of Sigma*_r at the crossover |\n"
+     << "| nu | " << Fixed(j["nu_linear"], 4)
+     << " | order of the linear CRONE-1 design, eq. (alpha) |\n"
+     << "| Phi_r(w_cg) | " << Fixed(j["phase_lead_deg"], 3, " deg")
+     << " | DF phase lead of Sigma*_r at the crossover |\n"
      << "| nu* | " << Fixed(j["nu"], 4) << " | renewed order, eq. (nu*) |\n"
-     << "| C0 | " << j["c0"].get<double>() << " | unit loop gain at w_cg (" << j["design_basis"]["c0_gain"].get<std::string>() << " gain) |\n"
-     << "| crossover | " << Fixed(ol["crossover_hz"], 2, " Hz") << " | DF open loop, plant with delay |\n"
+     << "| C0 | " << j["c0"].get<double>() << " | unit loop gain at w_cg ("
+     << j["design_basis"]["c0_gain"].get<std::string>() << " gain) |\n"
+     << "| crossover | " << Fixed(ol["crossover_hz"], 2, " Hz")
+     << " | DF open loop, plant with delay |\n"
      << "| phase margin | " << Fixed(ol["phase_margin_deg"], 2, " deg") << " | same |\n"
      << "| gain margin | " << Fixed(ol["gain_margin_db"], 2, " dB") << " | same |\n";
   for (const auto& a : j["gain_advantage_db"]) {
@@ -102,8 +110,8 @@ int RunDesign(const DesignOptions& o) {
   io::ControllerFile& controller = designed.file;
   const DesignAnalysis analysis = AnalyzeDesign(design, config.plant);
   nlohmann::json report = io::DesignToJson(config, design, analysis, o.eval_hz);
-  report["certificate"] = designed.certificate ? io::CertificateToJson(*designed.certificate)
-                                               : controller.certificate;
+  report["certificate"] =
+      designed.certificate ? io::CertificateToJson(*designed.certificate) : controller.certificate;
   // The controller file keeps the design's summary (not its frequency evaluations).
   controller.design = report;
   controller.design.erase("eval");
@@ -125,7 +133,9 @@ int RunDesign(const DesignOptions& o) {
     std::cout << report.dump(2) << "\n";
   } else {
     std::cout << Summary(report);
-    if (!o.out.empty()) std::cout << "  wrote               " << o.out << "/{design.json, controller.json, report.md, bode.svg}\n";
+    if (!o.out.empty())
+      std::cout << "  wrote               " << o.out
+                << "/{design.json, controller.json, report.md, bode.svg}\n";
   }
   return kOk;
 }
@@ -134,7 +144,8 @@ int RunDesign(const DesignOptions& o) {
 
 void AddDesignCommand(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<DesignOptions>();
-  CLI::App* cmd = app.add_subcommand("design", "Design a CRONE reset controller from a config file");
+  CLI::App* cmd =
+      app.add_subcommand("design", "Design a CRONE reset controller from a config file");
   cmd->add_option("config", o->config, "design config (YAML)")->required();
   cmd->add_flag("--json", o->json, "print the design as one JSON object");
   cmd->add_option("--eval-hz", o->eval_hz, "frequencies (Hz) at which to evaluate the parts")

@@ -24,27 +24,33 @@ void PrintSummary(const runtime::LaunchSummary& s) {
   std::cerr << "\n";
   if (s.recorded < s.samples && s.ok()) {
     std::cout << "crest launch: warning: " << s.samples - s.recorded
-              << " samples' loop signals did not reach the launcher (realtime telemetry is best effort under overload)\n";
+              << " samples' loop signals did not reach the launcher (realtime telemetry is best "
+                 "effort under overload)\n";
   }
-  std::cout << "crest launch " << s.deploy << ": " << s.recorded << " of " << s.samples << " samples in " << s.wall_s << " s ("
-            << static_cast<int>(static_cast<double>(s.recorded) / s.wall_s) << " samples/s with start-up, "
-            << static_cast<int>(s.run_samples_per_s) << " samples/s running)"
-            << (s.record.empty() ? "" : ", record " + s.record.string()) << "\n";
-  for (const auto& c : s.processes) std::cout << "  " << c.name << ": " << runtime::DescribeExit(c.status) << "\n";
+  std::cout << "crest launch " << s.deploy << ": " << s.recorded << " of " << s.samples
+            << " samples in " << s.wall_s << " s ("
+            << static_cast<int>(static_cast<double>(s.recorded) / s.wall_s)
+            << " samples/s with start-up, " << static_cast<int>(s.run_samples_per_s)
+            << " samples/s running)" << (s.record.empty() ? "" : ", record " + s.record.string())
+            << "\n";
+  for (const auto& c : s.processes)
+    std::cout << "  " << c.name << ": " << runtime::DescribeExit(c.status) << "\n";
   if (s.ok()) return;
   std::cout << "  FAILED: " << s.failure << "\n";
   // Where each component got to: in lockstep the one that stopped first is where the loop broke.
   for (const auto& [name, st] : s.components) {
     const std::string error = messages::Text(st.last_error);
-    std::cout << "    " << name << ": " << st.samples << " samples, " << st.sequence_gaps << " sequence gaps, " << st.invalid_dropped
-              << " dropped, " << st.failed_writes << " failed writes" << (error.empty() ? "" : ", last error: " + error) << "\n";
+    std::cout << "    " << name << ": " << st.samples << " samples, " << st.sequence_gaps
+              << " sequence gaps, " << st.invalid_dropped << " dropped, " << st.failed_writes
+              << " failed writes" << (error.empty() ? "" : ", last error: " + error) << "\n";
   }
 }
 
 int RunLaunchCommand(const LaunchCommandOptions& o) {
   components::PreparedLaunch p = components::PrepareLaunch(o.args);
   const runtime::LaunchSummary s =
-      runtime::RunLaunch(std::move(p.spec), std::move(p.options), components::TerminalEvents(!o.json, !o.json || o.progress));
+      runtime::RunLaunch(std::move(p.spec), std::move(p.options),
+                         components::TerminalEvents(!o.json, !o.json || o.progress));
   if (o.json) {
     std::cout << runtime::ToJson(s).dump(2) << "\n";
   } else {
@@ -58,21 +64,28 @@ int RunLaunchCommand(const LaunchCommandOptions& o) {
 void AddLaunchCommand(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<LaunchCommandOptions>();
   components::LaunchArgs& a = o->args;
-  CLI::App* cmd = app.add_subcommand("launch", "Start and supervise this host's processes of a deployment");
+  CLI::App* cmd =
+      app.add_subcommand("launch", "Start and supervise this host's processes of a deployment");
   cmd->add_option("deploy", a.deploy, "deploy file")->required();
   cmd->add_option("--host", a.host, "which host of the deploy file this is");
-  cmd->add_option("--bus", a.bus, "bus for every process (fastdds, cyclonedds) or per process: name=bus,...");
+  cmd->add_option("--bus", a.bus,
+                  "bus for every process (fastdds, cyclonedds) or per process: name=bus,...");
   cmd->add_option("--params", a.params, "another parameter file per component: kind=file,...");
-  cmd->add_flag("--progress", o->progress, "progress and identified lines on stderr, also with --json");
+  cmd->add_flag("--progress", o->progress,
+                "progress and identified lines on stderr, also with --json");
   cmd->add_option("--duration-s", a.duration_s, "run length (default: the deploy file's)");
-  cmd->add_option("--record", a.record, "write the loop signals (k, r, y, n, e, u, reset) to this CSV");
+  cmd->add_option("--record", a.record,
+                  "write the loop signals (k, r, y, n, e, u, reset) to this CSV");
   cmd->add_option("--domain", a.domain, "DDS domain id (overrides the deploy file)");
-  cmd->add_option("--update", a.update, "a live controller update K:p=..,gamma=.. applied at sample K");
-  cmd->add_flag("--allow-uncertified", a.allow_uncertified, "run uncertified controllers and updates (logged)");
+  cmd->add_option("--update", a.update,
+                  "a live controller update K:p=..,gamma=.. applied at sample K");
+  cmd->add_flag("--allow-uncertified", a.allow_uncertified,
+                "run uncertified controllers and updates (logged)");
   cmd->add_option("--run-dir", a.run_dir, "folder for files the components write");
   cmd->add_option("--timeout-s", a.timeout_s, "give up after this long without progress");
   cmd->add_flag("--json", o->json, "print a JSON summary");
-  cmd->callback([o, exit_code] { *exit_code = Guard("launch", [&] { return RunLaunchCommand(*o); }); });
+  cmd->callback(
+      [o, exit_code] { *exit_code = Guard("launch", [&] { return RunLaunchCommand(*o); }); });
 }
 
 }  // namespace crest::cli

@@ -1,10 +1,15 @@
 // crest: CRONE reset control design, analysis and the distributed real-time runtime.
 #include <CLI/CLI.hpp>
 
+#include "common/version.hpp"
 #include "crest/cli.hpp"
+#include "devices/driver_plugin.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"crest: CRONE reset control design, analysis and distributed runtime"};
+  app.set_version_flag("--version", std::string("crest ") + crest::kVersion +
+                                        " (driver ABI version " +
+                                        std::to_string(crest::components::kDriverAbiVersion) + ")");
   app.require_subcommand(1);
   int exit_code = crest::cli::kOk;
   crest::cli::AddDesignCommand(app, &exit_code);

@@ -1,10 +1,11 @@
-// crest monitor DEPLOY.yaml [--host NAME] [--bus B] [--domain D] [--interval-s 0.5] [--duration-s T] [--json]
+// crest monitor DEPLOY.yaml [--host NAME] [--bus B] [--domain D] [--interval-s 0.5] [--duration-s
+// T] [--json]
 //
 // A live view of a running deployment: every component's status (state, samples, rate, late
 // samples, missed deadlines, sequence gaps, dropped input, step time, last error) as its processes
-// publish it on component_status (10 Hz), redrawn in the terminal. It only listens: the run does not
-// wait for it and cannot tell it is there. --duration-s stops after that long; --json prints the
-// last status of each component instead of the table (for scripts).
+// publish it on component_status (10 Hz), redrawn in the terminal. It only listens: the run does
+// not wait for it and cannot tell it is there. --duration-s stops after that long; --json prints
+// the last status of each component instead of the table (for scripts).
 #include <unistd.h>
 
 #include <chrono>
@@ -43,12 +44,18 @@ void OnStop(int) { g_stop = 1; }
 
 const char* StateName(messages::ComponentState s) {
   switch (s) {
-    case messages::ComponentState::kConfigured: return "configured";
-    case messages::ComponentState::kReady: return "ready";
-    case messages::ComponentState::kRunning: return "running";
-    case messages::ComponentState::kStopping: return "stopping";
-    case messages::ComponentState::kFinished: return "finished";
-    case messages::ComponentState::kFailed: return "FAILED";
+    case messages::ComponentState::kConfigured:
+      return "configured";
+    case messages::ComponentState::kReady:
+      return "ready";
+    case messages::ComponentState::kRunning:
+      return "running";
+    case messages::ComponentState::kStopping:
+      return "stopping";
+    case messages::ComponentState::kFinished:
+      return "finished";
+    case messages::ComponentState::kFailed:
+      return "FAILED";
   }
   return "?";
 }
@@ -60,11 +67,13 @@ struct Seen {
 
 std::string Table(const std::map<std::string, Seen>& seen, const runtime::DeploySpec& spec) {
   std::ostringstream t;
-  t << "crest monitor " << spec.file.string() << " (" << transport::ToString(spec.mode) << ", " << FormatNumber(spec.sample_rate_hz)
-    << " Hz, domain " << spec.domain_id << ")\n\n"
-    << std::left << std::setw(22) << "component" << std::setw(11) << "state" << std::right << std::setw(10) << "samples" << std::setw(10)
-    << "rate Hz" << std::setw(8) << "late" << std::setw(9) << "missed" << std::setw(7) << "gaps" << std::setw(9) << "dropped"
-    << std::setw(11) << "step us" << std::setw(11) << "max us" << "  last error\n";
+  t << "crest monitor " << spec.file.string() << " (" << transport::ToString(spec.mode) << ", "
+    << FormatNumber(spec.sample_rate_hz) << " Hz, domain " << spec.domain_id << ")\n\n"
+    << std::left << std::setw(22) << "component" << std::setw(11) << "state" << std::right
+    << std::setw(10) << "samples" << std::setw(10) << "rate Hz" << std::setw(8) << "late"
+    << std::setw(9) << "missed" << std::setw(7) << "gaps" << std::setw(9) << "dropped"
+    << std::setw(11) << "step us" << std::setw(11) << "max us"
+    << "  last error\n";
   const auto now = Clock::now();
   for (const std::string& name : spec.Components()) {
     t << std::left << std::setw(22) << name;
@@ -75,17 +84,20 @@ std::string Table(const std::map<std::string, Seen>& seen, const runtime::Deploy
     }
     const messages::ComponentStatus& s = it->second.status;
     const double age = std::chrono::duration<double>(now - it->second.at).count();
-    t << std::setw(11) << (age > 1.0 ? "silent" : StateName(s.state)) << std::right << std::setw(10) << s.samples << std::setw(10)
-      << static_cast<int64_t>(s.rate_hz) << std::setw(8) << s.late << std::setw(9) << s.missed_deadlines << std::setw(7) << s.sequence_gaps
-      << std::setw(9) << s.invalid_dropped << std::setw(11) << std::fixed << std::setprecision(1) << s.step_time_last_us << std::setw(11)
-      << s.step_time_max_us << std::defaultfloat << "  " << messages::Text(s.last_error)
+    t << std::setw(11) << (age > 1.0 ? "silent" : StateName(s.state)) << std::right << std::setw(10)
+      << s.samples << std::setw(10) << static_cast<int64_t>(s.rate_hz) << std::setw(8) << s.late
+      << std::setw(9) << s.missed_deadlines << std::setw(7) << s.sequence_gaps << std::setw(9)
+      << s.invalid_dropped << std::setw(11) << std::fixed << std::setprecision(1)
+      << s.step_time_last_us << std::setw(11) << s.step_time_max_us << std::defaultfloat << "  "
+      << messages::Text(s.last_error)
       << (age > 1.0 ? "  (last status " + FormatFixed(age, 1) + " s ago)" : "") << "\n";
   }
   return t.str();
 }
 
 int RunMonitor(const MonitorOptions& o) {
-  if (!(o.interval_s > 0.0)) throw InvalidSpec("--interval-s " + FormatNumber(o.interval_s) + ": must be positive");
+  if (!(o.interval_s > 0.0))
+    throw InvalidSpec("--interval-s " + FormatNumber(o.interval_s) + ": must be positive");
   runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   runtime::OverrideBuses(spec, o.bus);
   if (o.domain >= 0) spec.domain_id = o.domain;
@@ -95,7 +107,9 @@ int RunMonitor(const MonitorOptions& o) {
   for (const auto& h : spec.hosts)
     for (const auto& p : h.processes)
       if (bus_name.empty() && p.bus != "memory") bus_name = p.bus;
-  if (bus_name.empty()) throw InvalidSpec(o.deploy + ": every process uses the memory bus; there is nothing to listen to");
+  if (bus_name.empty())
+    throw InvalidSpec(o.deploy +
+                      ": every process uses the memory bus; there is nothing to listen to");
   transport::BusOptions options = runtime::BusOptionsFor(spec, *host, "crest:monitor");
   options.backend = bus_name;
   auto bus = transport::Bus::Create(options);
@@ -116,8 +130,10 @@ int RunMonitor(const MonitorOptions& o) {
     const auto now = Clock::now();
     if (o.duration_s > 0.0 && now - start > std::chrono::duration<double>(o.duration_s)) break;
     if (!o.json && now >= next_draw) {
-      std::cout << (terminal ? "\033[H\033[2J" : "") << Table(seen, spec) << (terminal ? "" : "\n") << std::flush;
-      next_draw = now + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.interval_s));
+      std::cout << (terminal ? "\033[H\033[2J" : "") << Table(seen, spec) << (terminal ? "" : "\n")
+                << std::flush;
+      next_draw = now + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(o.interval_s));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -125,9 +141,16 @@ int RunMonitor(const MonitorOptions& o) {
     nlohmann::json j = nlohmann::json::object();
     for (const auto& [name, v] : seen) {
       const messages::ComponentStatus& s = v.status;
-      j[name] = {{"state", StateName(s.state)}, {"samples", s.samples}, {"rate_hz", s.rate_hz}, {"late", s.late},
-                 {"missed_deadlines", s.missed_deadlines}, {"sequence_gaps", s.sequence_gaps}, {"invalid_dropped", s.invalid_dropped},
-                 {"failed_writes", s.failed_writes}, {"step_time_last_us", s.step_time_last_us}, {"step_time_max_us", s.step_time_max_us},
+      j[name] = {{"state", StateName(s.state)},
+                 {"samples", s.samples},
+                 {"rate_hz", s.rate_hz},
+                 {"late", s.late},
+                 {"missed_deadlines", s.missed_deadlines},
+                 {"sequence_gaps", s.sequence_gaps},
+                 {"invalid_dropped", s.invalid_dropped},
+                 {"failed_writes", s.failed_writes},
+                 {"step_time_last_us", s.step_time_last_us},
+                 {"step_time_max_us", s.step_time_max_us},
                  {"last_error", messages::Text(s.last_error)}};
     }
     std::cout << j.dump(2) << "\n";
@@ -139,14 +162,17 @@ int RunMonitor(const MonitorOptions& o) {
 
 void AddMonitorCommand(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<MonitorOptions>();
-  CLI::App* cmd = app.add_subcommand("monitor", "Live status of every component of a running deployment");
+  CLI::App* cmd =
+      app.add_subcommand("monitor", "Live status of every component of a running deployment");
   cmd->add_option("deploy", o->deploy, "deploy file of the running deployment")->required();
-  cmd->add_option("--host", o->host, "which host of the deploy file this is (its network settings)");
+  cmd->add_option("--host", o->host,
+                  "which host of the deploy file this is (its network settings)");
   cmd->add_option("--bus", o->bus, "bus to listen on (default: the deployment's first DDS bus)");
   cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)");
   cmd->add_option("--interval-s", o->interval_s, "redraw period");
   cmd->add_option("--duration-s", o->duration_s, "stop after this long (default: until Ctrl-C)");
-  cmd->add_flag("--json", o->json, "print each component's last status as JSON at the end instead of the table");
+  cmd->add_flag("--json", o->json,
+                "print each component's last status as JSON at the end instead of the table");
   cmd->callback([o, exit_code] { *exit_code = Guard("monitor", [&] { return RunMonitor(*o); }); });
 }
 

@@ -1,9 +1,9 @@
 // crest process DEPLOY --process NAME ...: one process of a deployment (what crest launch starts).
-#include "crest/cli.hpp"
 #include "catalog/catalog.hpp"
+#include "crest/cli.hpp"
 #include "registry/registry.hpp"
-#include "studies/in_process_loop.hpp"
 #include "runtime/host.hpp"
+#include "studies/in_process_loop.hpp"
 
 namespace crest::cli {
 

@@ -1,4 +1,5 @@
-// crest simulate CONFIG.yaml|DEPLOY.yaml [--duration-s T] [--record FILE.csv] [--update K:p=..] [--json]
+// crest simulate CONFIG.yaml|DEPLOY.yaml [--duration-s T] [--record FILE.csv] [--update K:p=..]
+// [--json]
 //
 // The closed loop in one process without any bus: the same controller, plant, encoder, actuator
 // and excitation cores as the components, as fast as the CPU allows. The reference every
@@ -11,11 +12,11 @@
 #include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
-#include "io/strict_yaml.hpp"
 #include "io/record.hpp"
+#include "io/strict_yaml.hpp"
 #include "registry/registry.hpp"
-#include "studies/in_process_loop.hpp"
 #include "runtime/deploy.hpp"
+#include "studies/in_process_loop.hpp"
 
 namespace crest::cli {
 namespace {
@@ -43,36 +44,51 @@ int RunSimulate(const SimulateOptions& o) {
   if (o.duration_s > 0.0) duration = o.duration_s;
   const uint64_t samples = static_cast<uint64_t>(std::llround(duration * setup.sample_rate_hz));
   std::optional<studies::FractionsUpdate> update;
-  if (!o.update.empty()) update = studies::ParseFractionsUpdate(o.update, setup.controller.controller.controller);
+  if (!o.update.empty())
+    update = studies::ParseFractionsUpdate(o.update, setup.controller.controller.controller);
   std::unique_ptr<io::RecordWriter> record;
-  if (!o.record.empty()) record = std::make_unique<io::RecordWriter>(o.record, setup.sample_rate_hz);
+  if (!o.record.empty())
+    record = std::make_unique<io::RecordWriter>(o.record, setup.sample_rate_hz);
   double sum_e2 = 0.0, max_u = 0.0;
   uint64_t resets = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto outcome = studies::SimulateLoop(setup, samples, update, o.allow_uncertified, [&](std::span<const crone::LoopSample> block) {
-    for (const crone::LoopSample& s : block) {
-      if (record) record->Write(s);
-      sum_e2 += (s.r - s.y) * (s.r - s.y);
-      max_u = std::max(max_u, std::abs(s.u));
-      resets += s.reset ? 1 : 0;
-    }
-  });
+  const auto outcome = studies::SimulateLoop(setup, samples, update, o.allow_uncertified,
+                                             [&](std::span<const crone::LoopSample> block) {
+                                               for (const crone::LoopSample& s : block) {
+                                                 if (record) record->Write(s);
+                                                 sum_e2 += (s.r - s.y) * (s.r - s.y);
+                                                 max_u = std::max(max_u, std::abs(s.u));
+                                                 resets += s.reset ? 1 : 0;
+                                               }
+                                             });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (record) record->Flush();
-  nlohmann::json j = {{"source", o.file}, {"samples", samples}, {"wall_s", wall},
-                      {"samples_per_s", static_cast<double>(samples) / wall},
-                      {"realtime_factor", static_cast<double>(samples) / setup.sample_rate_hz / wall},
-                      {"rms_tracking_error_m", std::sqrt(sum_e2 / static_cast<double>(samples))},
-                      {"max_abs_u", max_u}, {"resets", resets}, {"record", o.record}};
-  if (outcome) j["update"] = {{"accepted", outcome->accepted}, {"applied_at_k", outcome->applied_at_k}, {"reason", outcome->reason}};
+  nlohmann::json j = {
+      {"source", o.file},
+      {"samples", samples},
+      {"wall_s", wall},
+      {"samples_per_s", static_cast<double>(samples) / wall},
+      {"realtime_factor", static_cast<double>(samples) / setup.sample_rate_hz / wall},
+      {"rms_tracking_error_m", std::sqrt(sum_e2 / static_cast<double>(samples))},
+      {"max_abs_u", max_u},
+      {"resets", resets},
+      {"record", o.record}};
+  if (outcome)
+    j["update"] = {{"accepted", outcome->accepted},
+                   {"applied_at_k", outcome->applied_at_k},
+                   {"reason", outcome->reason}};
   if (o.json) {
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << "crest simulate " << o.file << ": " << samples << " samples in " << wall << " s ("
-              << j["realtime_factor"].get<double>() << "x real time), rms r - y " << j["rms_tracking_error_m"].get<double>() * 1e9
-              << " nm, max |u| " << max_u << ", " << resets << " resets\n";
+              << j["realtime_factor"].get<double>() << "x real time), rms r - y "
+              << j["rms_tracking_error_m"].get<double>() * 1e9 << " nm, max |u| " << max_u << ", "
+              << resets << " resets\n";
     if (outcome) {
-      std::cout << "  update: " << (outcome->accepted ? "applied at sample " + std::to_string(outcome->applied_at_k) : "refused: " + outcome->reason) << "\n";
+      std::cout << "  update: "
+                << (outcome->accepted ? "applied at sample " + std::to_string(outcome->applied_at_k)
+                                      : "refused: " + outcome->reason)
+                << "\n";
     }
   }
   return kOk;
@@ -82,14 +98,18 @@ int RunSimulate(const SimulateOptions& o) {
 
 void AddSimulateCommand(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<SimulateOptions>();
-  CLI::App* cmd = app.add_subcommand("simulate", "The closed loop in one process, no bus (the reference for distributed runs)");
+  CLI::App* cmd = app.add_subcommand(
+      "simulate", "The closed loop in one process, no bus (the reference for distributed runs)");
   cmd->add_option("file", o->file, "design config or deploy file")->required();
   cmd->add_option("--duration-s", o->duration_s, "run length (default: the deploy file's, or 1 s)");
   cmd->add_option("--record", o->record, "write the loop signals to this CSV");
-  cmd->add_option("--update", o->update, "a live controller update K:p=..,gamma=.. applied at sample K");
-  cmd->add_flag("--allow-uncertified", o->allow_uncertified, "run uncertified controllers and updates");
+  cmd->add_option("--update", o->update,
+                  "a live controller update K:p=..,gamma=.. applied at sample K");
+  cmd->add_flag("--allow-uncertified", o->allow_uncertified,
+                "run uncertified controllers and updates");
   cmd->add_flag("--json", o->json, "print a JSON summary");
-  cmd->callback([o, exit_code] { *exit_code = Guard("simulate", [&] { return RunSimulate(*o); }); });
+  cmd->callback(
+      [o, exit_code] { *exit_code = Guard("simulate", [&] { return RunSimulate(*o); }); });
 }
 
 }  // namespace crest::cli

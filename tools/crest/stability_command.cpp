@@ -21,7 +21,9 @@ struct StabilityOptions {
 
 std::string Interval(const nlohmann::json& j) {
   if (j.is_null()) return "empty (no beta works)";
-  auto end = [](const nlohmann::json& x) { return x.is_number() ? std::to_string(x.get<double>()) : x.get<std::string>(); };
+  auto end = [](const nlohmann::json& x) {
+    return x.is_number() ? std::to_string(x.get<double>()) : x.get<std::string>();
+  };
   return "(" + end(j[0]) + ", " + end(j[1]) + ")";
 }
 
@@ -47,9 +49,11 @@ int RunStability(const StabilityOptions& o) {
               << "  certified           " << (j["certified"].get<bool>() ? "yes" : "NO") << " ("
               << j["status"].get<std::string>() << ", " << j["method"].get<std::string>()
               << ", delay: " << j["delay"].get<std::string>() << ")\n";
-    if (!j["reason"].is_null()) std::cout << "  reason              " << j["reason"].get<std::string>() << "\n";
+    if (!j["reason"].is_null())
+      std::cout << "  reason              " << j["reason"].get<std::string>() << "\n";
     std::cout << "  states              " << j["states"] << " (" << j["reset_states"] << " reset)\n"
-              << "  base linear loop    " << (j["base_linear_stable"].get<bool>() ? "stable" : "NOT stable") << "\n";
+              << "  base linear loop    "
+              << (j["base_linear_stable"].get<bool>() ? "stable" : "NOT stable") << "\n";
     if (j["reset_states"].get<int>() > 0 && j["base_linear_stable"].get<bool>()) {
       std::cout << "  margin t*           " << j["margin"] << "\n"
                 << "  beta, P_rho         " << j["beta"].dump() << ", " << j["p_rho"].dump() << "\n"
@@ -61,10 +65,12 @@ int RunStability(const StabilityOptions& o) {
                 << v["worst_reset_increase"] << "\n";
       if (!j["frequency_domain"].is_null()) {
         std::cout << "  beta/P_rho          " << j.value("beta_over_p_rho", 0.0) << "\n"
-                  << "  frequency domain    beta in " << Interval(j["frequency_domain"]["beta_interval"])
+                  << "  frequency domain    beta in "
+                  << Interval(j["frequency_domain"]["beta_interval"]) << " for P_rho = 1\n"
+                  << "  LMI                 beta in " << Interval(j["lmi_beta_interval"])
                   << " for P_rho = 1\n"
-                  << "  LMI                 beta in " << Interval(j["lmi_beta_interval"]) << " for P_rho = 1\n"
-                  << "  methods agree       " << (j["methods_agree"].get<bool>() ? "yes" : "NO") << "\n";
+                  << "  methods agree       " << (j["methods_agree"].get<bool>() ? "yes" : "NO")
+                  << "\n";
       }
     }
   }
@@ -75,11 +81,14 @@ int RunStability(const StabilityOptions& o) {
 
 void AddStabilityCommand(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<StabilityOptions>();
-  CLI::App* cmd = app.add_subcommand("stability", "H_beta stability certificate of a design (Theorem 2)");
+  CLI::App* cmd =
+      app.add_subcommand("stability", "H_beta stability certificate of a design (Theorem 2)");
   cmd->add_option("config", o->config, "design config (YAML)")->required();
   cmd->add_flag("--json", o->json, "print the certificate as JSON");
-  cmd->add_option("--delay", o->delay, "plant delay in the LMI: ignore (paper) or pade:N (overrides the config)");
-  cmd->callback([o, exit_code] { *exit_code = Guard("stability", [&] { return RunStability(*o); }); });
+  cmd->add_option("--delay", o->delay,
+                  "plant delay in the LMI: ignore (paper) or pade:N (overrides the config)");
+  cmd->callback(
+      [o, exit_code] { *exit_code = Guard("stability", [&] { return RunStability(*o); }); });
   cmd->footer("Exit code 0 when certified, 3 when not, 2 for bad input.");
 }
 

@@ -28,8 +28,8 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
     throw InvalidSpec(out.string() + ": plot output must end in .svg or .png");
   }
   if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) {
-    throw std::runtime_error("gnuplot is not installed (apt-get install gnuplot-nox); cannot write " +
-                             out.string());
+    throw std::runtime_error(
+        "gnuplot is not installed (apt-get install gnuplot-nox); cannot write " + out.string());
   }
   std::error_code ec;
   if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
@@ -49,7 +49,8 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
   }
   gp << "set output " << Quote(tmp_out.string()) << "\n";
   gp << "set datafile separator ','\nset grid\nset key outside right top\n";
-  gp << "set multiplot layout " << figure.panels.size() << ",1 title " << Quote(figure.title) << "\n";
+  gp << "set multiplot layout " << figure.panels.size() << ",1 title " << Quote(figure.title)
+     << "\n";
   if (figure.log_x) gp << "set logscale x\nset format x '10^{%T}'\n";
   int file_index = 0;
   for (size_t p = 0; p < figure.panels.size(); ++p) {

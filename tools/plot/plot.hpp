@@ -18,7 +18,8 @@ struct Panel {
   std::string ylabel;
   std::vector<Series> series;
   bool log_y = false;
-  std::optional<double> y_min = std::nullopt, y_max = std::nullopt;  // fixed range; automatic when unset
+  std::optional<double> y_min = std::nullopt,
+                        y_max = std::nullopt;  // fixed range; automatic when unset
 };
 
 struct Figure {

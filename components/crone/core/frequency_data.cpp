@@ -40,13 +40,13 @@ FrequencyData::FrequencyData(std::vector<double> omega_rad_s, std::vector<Comple
 std::pair<size_t, double> FrequencyData::Locate(double omega_rad_s) const {
   if (!(omega_rad_s >= omega_.front() && omega_rad_s <= omega_.back())) {
     std::ostringstream msg;
-    msg << "frequency " << omega_rad_s << " rad/s is outside the measured range ["
-        << omega_.front() << ", " << omega_.back() << "] rad/s";
+    msg << "frequency " << omega_rad_s << " rad/s is outside the measured range [" << omega_.front()
+        << ", " << omega_.back() << "] rad/s";
     throw InvalidSpec(msg.str());
   }
   auto upper = std::upper_bound(omega_.begin(), omega_.end(), omega_rad_s);
-  size_t i = upper == omega_.end() ? omega_.size() - 2
-                                   : static_cast<size_t>(upper - omega_.begin()) - 1;
+  size_t i =
+      upper == omega_.end() ? omega_.size() - 2 : static_cast<size_t>(upper - omega_.begin()) - 1;
   const double t = std::log(omega_rad_s / omega_[i]) / std::log(omega_[i + 1] / omega_[i]);
   return {i, t};
 }

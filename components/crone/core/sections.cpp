@@ -118,7 +118,8 @@ Cascade ToCascade(const Zpk& zpk) {
         return std::abs(slots[a].LogModulus() - z.LogModulus()) <
                std::abs(slots[b].LogModulus() - z.LogModulus());
       });
-      if (free_real.size() < 2) throw InvalidSpec("transfer function cannot be split into proper sections");
+      if (free_real.size() < 2)
+        throw InvalidSpec("transfer function cannot be split into proper sections");
       const int keep = std::min(free_real[0], free_real[1]);
       const int drop = std::max(free_real[0], free_real[1]);
       slots[keep].poles.push_back(slots[drop].poles.front());

@@ -1,9 +1,9 @@
 #pragma once
 // Cascades of first- and second-order sections, continuous and discrete.
 //
-// A Zpk is implemented as gain · prod(section_i). Every section is a real factor of order one or two
-// whose coefficients stay near unity: a root r != 0 enters as (1 - s/r), a conjugate pair as
-// (1 - 2 Re(r)/|r|^2 s + s^2/|r|^2), a root at the origin as s. High-order polynomials are never
+// A Zpk is implemented as gain · prod(section_i). Every section is a real factor of order one or
+// two whose coefficients stay near unity: a root r != 0 enters as (1 - s/r), a conjugate pair as (1
+// - 2 Re(r)/|r|^2 s + s^2/|r|^2), a root at the origin as s. High-order polynomials are never
 // formed.
 
 #include <array>

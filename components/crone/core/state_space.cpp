@@ -41,8 +41,8 @@ StateSpace RealizeSection(const Section& s) {
 Complex StateSpace::Evaluate(double omega_rad_s) const {
   const int n = order();
   if (n == 0) return Complex(D(0, 0), 0.0);
-  Eigen::MatrixXcd m = Complex(0.0, omega_rad_s) * Eigen::MatrixXcd::Identity(n, n) -
-                       A.cast<Complex>();
+  Eigen::MatrixXcd m =
+      Complex(0.0, omega_rad_s) * Eigen::MatrixXcd::Identity(n, n) - A.cast<Complex>();
   Eigen::VectorXcd x = m.partialPivLu().solve(B.cast<Complex>());
   return (C.cast<Complex>() * x)(0, 0) + D(0, 0);
 }

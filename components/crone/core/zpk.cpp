@@ -50,8 +50,8 @@ std::vector<Complex> PolynomialRoots(std::vector<double> coefficients, const cha
       throw InvalidSpec(msg.str());
     }
   }
-  auto first = std::find_if(coefficients.begin(), coefficients.end(),
-                            [](double c) { return c != 0.0; });
+  auto first =
+      std::find_if(coefficients.begin(), coefficients.end(), [](double c) { return c != 0.0; });
   coefficients.erase(coefficients.begin(), first);
   if (coefficients.empty()) throw InvalidSpec(std::string(what) + " is zero");
   const int degree = static_cast<int>(coefficients.size()) - 1;
@@ -61,8 +61,7 @@ std::vector<Complex> PolynomialRoots(std::vector<double> coefficients, const cha
   for (int i = 0; i < degree; ++i) companion(0, i) = -coefficients[i + 1] / coefficients[0];
   for (int i = 1; i < degree; ++i) companion(i, i - 1) = 1.0;
   Eigen::EigenSolver<Eigen::MatrixXd> solver(companion, false);
-  std::vector<Complex> roots(solver.eigenvalues().data(),
-                             solver.eigenvalues().data() + degree);
+  std::vector<Complex> roots(solver.eigenvalues().data(), solver.eigenvalues().data() + degree);
   return roots;
 }
 

@@ -19,8 +19,8 @@ class Zpk {
   Zpk() = default;
 
   // Throws InvalidSpec when a root or the gain is not finite, when complex roots do not come in
-  // conjugate pairs, or when delay_s is negative. Roots whose imaginary part is below 1e-12 of their
-  // modulus are made real, so that roots found numerically pair up exactly.
+  // conjugate pairs, or when delay_s is negative. Roots whose imaginary part is below 1e-12 of
+  // their modulus are made real, so that roots found numerically pair up exactly.
   Zpk(double gain, std::vector<Complex> zeros, std::vector<Complex> poles, double delay_s = 0.0);
 
   // From polynomial coefficients, highest power first (e.g. {0.5718, 0.95, 146.3} is
@@ -46,9 +46,9 @@ class Zpk {
   Complex Evaluate(double omega_rad_s) const;
   double Magnitude(double omega_rad_s) const;
 
-  // Continuous phase of H(j omega) for omega > 0, delay included. It is the sum of the phases of the
-  // factors, each continuous in omega: pi/2 per root at the origin, arg(1 - j omega / r) per other
-  // root r, -omega * delay_s for the delay, and the phase of the low-frequency gain
+  // Continuous phase of H(j omega) for omega > 0, delay included. It is the sum of the phases of
+  // the factors, each continuous in omega: pi/2 per root at the origin, arg(1 - j omega / r) per
+  // other root r, -omega * delay_s for the delay, and the phase of the low-frequency gain
   // k·prod(-z)/prod(-p) over the non-origin roots (0 when positive, -pi when negative).
   double PhaseRad(double omega_rad_s) const;
 

@@ -55,8 +55,8 @@ Margins ComputeMargins(const LoopFunction& loop, double omega_min_rad_s, double 
   // and changes sign there, so its sign changes are the phase crossovers.
   auto phase_indicator = [&](double w) { return std::sin((loop(w).phase_rad + kPi) / 2.0); };
 
-  const int n = static_cast<int>(std::ceil(std::log10(omega_max_rad_s / omega_min_rad_s) *
-                                           points_per_decade));
+  const int n = static_cast<int>(
+      std::ceil(std::log10(omega_max_rad_s / omega_min_rad_s) * points_per_decade));
   Margins m;
   std::vector<double> phase_crossings;
   double w_prev = omega_min_rad_s, g_prev = 0.0, p_prev = 0.0;
@@ -65,8 +65,10 @@ Margins ComputeMargins(const LoopFunction& loop, double omega_min_rad_s, double 
     const LoopPoint point = loop(w);  // one evaluation per grid point for both indicators
     const double g = std::log(std::abs(point.value));
     const double p = std::sin((point.phase_rad + kPi) / 2.0);
-    if (i > 0 && (g < 0.0) != (g_prev < 0.0)) m.crossovers_rad_s.push_back(Bisect(log_gain, w_prev, w));
-    if (i > 0 && (p < 0.0) != (p_prev < 0.0)) phase_crossings.push_back(Bisect(phase_indicator, w_prev, w));
+    if (i > 0 && (g < 0.0) != (g_prev < 0.0))
+      m.crossovers_rad_s.push_back(Bisect(log_gain, w_prev, w));
+    if (i > 0 && (p < 0.0) != (p_prev < 0.0))
+      phase_crossings.push_back(Bisect(phase_indicator, w_prev, w));
     w_prev = w;
     g_prev = g;
     p_prev = p;
@@ -92,8 +94,8 @@ Margins ComputeMargins(const LoopFunction& loop, double omega_min_rad_s, double 
   return m;
 }
 
-double GainAdvantageDb(const LoopFunction& loop, const LoopFunction& reference,
-                       double omega_rad_s, double crossover_rad_s) {
+double GainAdvantageDb(const LoopFunction& loop, const LoopFunction& reference, double omega_rad_s,
+                       double crossover_rad_s) {
   const double difference = MagnitudeToDb(std::abs(loop(omega_rad_s).value)) -
                             MagnitudeToDb(std::abs(reference(omega_rad_s).value));
   return omega_rad_s > crossover_rad_s ? -difference : difference;

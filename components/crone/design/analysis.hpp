@@ -48,8 +48,8 @@ std::pair<double, double> AnalysisBand(const Crone1Spec& spec);
 // Gain advantage of a reset loop over a reference (linear) loop at omega, in dB, signed so that
 // positive is better: above the design crossover lower gain is better (noise attenuation), below
 // it higher gain is better (tracking, disturbance rejection).
-double GainAdvantageDb(const LoopFunction& loop, const LoopFunction& reference,
-                       double omega_rad_s, double crossover_rad_s);
+double GainAdvantageDb(const LoopFunction& loop, const LoopFunction& reference, double omega_rad_s,
+                       double crossover_rad_s);
 
 // A design with the figures a control engineer reads off it: its margins on the plant with delay,
 // and the same for the linear CRONE reference (same spec and strategy, p = 1).

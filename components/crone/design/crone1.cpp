@@ -37,10 +37,14 @@ Zpk Power(const Zpk& factor, int n) {
 
 std::string_view ToString(ResetStrategy strategy) {
   switch (strategy) {
-    case ResetStrategy::kNone: return "none";
-    case ResetStrategy::kIntegrator: return "integrator";
-    case ResetStrategy::kFirstOrderFilter: return "fof";
-    case ResetStrategy::kLag: return "lag";
+    case ResetStrategy::kNone:
+      return "none";
+    case ResetStrategy::kIntegrator:
+      return "integrator";
+    case ResetStrategy::kFirstOrderFilter:
+      return "fof";
+    case ResetStrategy::kLag:
+      return "lag";
   }
   return "none";
 }
@@ -110,10 +114,14 @@ StateSpace ResetBase(ResetStrategy strategy, const Crone1Spec& spec) {
                       Eigen::MatrixXd::Constant(1, 1, c), Eigen::MatrixXd::Constant(1, 1, d)};
   };
   switch (strategy) {
-    case ResetStrategy::kIntegrator: return one(0.0, wi, 1.0, 0.0);
-    case ResetStrategy::kFirstOrderFilter: return one(-wb, wb, 1.0, 0.0);
-    case ResetStrategy::kLag: return one(-wb, wb, 1.0 - wb / wh, wb / wh);
-    case ResetStrategy::kNone: break;
+    case ResetStrategy::kIntegrator:
+      return one(0.0, wi, 1.0, 0.0);
+    case ResetStrategy::kFirstOrderFilter:
+      return one(-wb, wb, 1.0, 0.0);
+    case ResetStrategy::kLag:
+      return one(-wb, wb, 1.0 - wb / wh, wb / wh);
+    case ResetStrategy::kNone:
+      break;
   }
   return StaticGain(1.0);
 }
@@ -122,10 +130,14 @@ Zpk ResetBaseTransferFunction(ResetStrategy strategy, const Crone1Spec& spec) {
   const double wb = HzToRadS(spec.lead_corner_hz), wh = HzToRadS(spec.lag_corner_hz);
   const double wi = HzToRadS(spec.integrator_corner_hz);
   switch (strategy) {
-    case ResetStrategy::kIntegrator: return Zpk(wi, {}, {Complex(0.0, 0.0)});
-    case ResetStrategy::kFirstOrderFilter: return Zpk::LagFactor(wb);
-    case ResetStrategy::kLag: return Zpk::LeadFactor(wh) * Zpk::LagFactor(wb);
-    case ResetStrategy::kNone: break;
+    case ResetStrategy::kIntegrator:
+      return Zpk(wi, {}, {Complex(0.0, 0.0)});
+    case ResetStrategy::kFirstOrderFilter:
+      return Zpk::LagFactor(wb);
+    case ResetStrategy::kLag:
+      return Zpk::LeadFactor(wh) * Zpk::LagFactor(wb);
+    case ResetStrategy::kNone:
+      break;
   }
   return Zpk();
 }
@@ -139,8 +151,7 @@ double OustaloupExponent(ResetStrategy strategy, double nu) {
 Zpk NonresetPart(ResetStrategy strategy, const Crone1Spec& spec, double nu) {
   const double wb = HzToRadS(spec.lead_corner_hz), wh = HzToRadS(spec.lag_corner_hz);
   const double wi = HzToRadS(spec.integrator_corner_hz), wf = HzToRadS(spec.lowpass_corner_hz);
-  const Zpk fractional =
-      Oustaloup(OustaloupExponent(strategy, nu), wb, wh, spec.oustaloup_cells);
+  const Zpk fractional = Oustaloup(OustaloupExponent(strategy, nu), wb, wh, spec.oustaloup_cells);
   const Zpk lowpass = Power(Zpk::LagFactor(wf), spec.lowpass_order);
   switch (strategy) {
     case ResetStrategy::kNone:
@@ -158,8 +169,7 @@ Zpk NonresetPart(ResetStrategy strategy, const Crone1Spec& spec, double nu) {
       if (spec.lowpass_order < 1)
         Fail("design.lowpass_order", spec.lowpass_order,
              "must be >= 1 for reset.strategy = fof (Sigma_nr would be improper)");
-      return fractional * Zpk::LeadFactor(wh) * IntegralFactor(wi, spec.integrator_order) *
-             lowpass;
+      return fractional * Zpk::LeadFactor(wh) * IntegralFactor(wi, spec.integrator_order) * lowpass;
     }
     case ResetStrategy::kLag:
       return fractional * IntegralFactor(wi, spec.integrator_order) * lowpass;
@@ -182,7 +192,8 @@ std::pair<Complex, double> CroneResetDesign::ControllerResponseAndPhase(double o
   if (reset.order() > 0) {
     reset_phase += WrapPi(std::arg(reset_value) - std::arg(reset_base_tf.Evaluate(omega_rad_s)));
   }
-  return {nonreset.Evaluate(omega_rad_s) * reset_value, nonreset.PhaseRad(omega_rad_s) + reset_phase};
+  return {nonreset.Evaluate(omega_rad_s) * reset_value,
+          nonreset.PhaseRad(omega_rad_s) + reset_phase};
 }
 
 CroneResetDesign DesignCroneReset(const Plant& plant, const Crone1Spec& spec,
@@ -207,9 +218,10 @@ CroneResetDesign DesignCroneReset(const Plant& plant, const Crone1Spec& spec,
     std::ostringstream why;
     why << "is out of reach: a phase margin of " << spec.phase_margin_deg << " deg there needs "
         << (reset.strategy == ResetStrategy::kNone ? "nu = " : "nu* = ") << d.nu
-        << ", outside the [0, 1] of CRONE-1 (eq. " << (reset.strategy == ResetStrategy::kNone ? "alpha" : "nu*")
-        << "; plant phase " << RadToDeg(plant_phase) << " deg, reset phase lead "
-        << RadToDeg(d.phase_lead_rad) << " deg); move the crossover, widen [lead_corner_hz, "
+        << ", outside the [0, 1] of CRONE-1 (eq. "
+        << (reset.strategy == ResetStrategy::kNone ? "alpha" : "nu*") << "; plant phase "
+        << RadToDeg(plant_phase) << " deg, reset phase lead " << RadToDeg(d.phase_lead_rad)
+        << " deg); move the crossover, widen [lead_corner_hz, "
         << "lag_corner_hz] or change the phase margin";
     Fail("design.crossover_hz", spec.crossover_hz, why.str());
   }

@@ -16,7 +16,8 @@
 // Sigma_r is used through the convex p/gamma structure Sigma*_r (ConvexReset). The fractional
 // factor is approximated with Oustaloup's N cells. The order follows from the phase-margin spec:
 //   nu = (-pi + M_phi - arg G(j w_cg) + n_F atan(w_cg/w_F) + n_I (pi/2 - atan(w_cg/w_I)) - Phi_r)
-//        / (atan(w_cg/w_b) - atan(w_cg/w_h))                                      eqs. (alpha), (nu*)
+//        / (atan(w_cg/w_b) - atan(w_cg/w_h))                                      eqs. (alpha),
+//        (nu*)
 // with Phi_r = 0 for the linear design (eq. alpha) and the describing-function phase lead of
 // Sigma*_r at w_cg for the reset design (eq. nu*). C0 makes the loop gain one at w_cg.
 
@@ -40,15 +41,15 @@ std::optional<C0Gain> ParseC0Gain(std::string_view name);
 
 // The loop-shaping spec. Defaults are the paper's Table I. Frequencies in Hz, as in a lab notebook.
 struct Crone1Spec {
-  double phase_margin_deg = 55.0;     // M_phi
-  double crossover_hz = 100.0;        // w_cg
-  double lead_corner_hz = 12.5;       // w_b
-  double lag_corner_hz = 800.0;       // w_h
-  double integrator_corner_hz = 8.33; // w_I
-  double lowpass_corner_hz = 1200.0;  // w_F
-  int integrator_order = 1;           // n_I
-  int lowpass_order = 1;              // n_F
-  int oustaloup_cells = 4;            // N
+  double phase_margin_deg = 55.0;      // M_phi
+  double crossover_hz = 100.0;         // w_cg
+  double lead_corner_hz = 12.5;        // w_b
+  double lag_corner_hz = 800.0;        // w_h
+  double integrator_corner_hz = 8.33;  // w_I
+  double lowpass_corner_hz = 1200.0;   // w_F
+  int integrator_order = 1;            // n_I
+  int lowpass_order = 1;               // n_F
+  int oustaloup_cells = 4;             // N
   // Use the plant phase with its delay in eq. (alpha). The paper designs without it (false), which
   // is what reproduces its eq. (cronereset2); the analysis always uses the delay.
   bool include_delay_in_design = false;
@@ -71,8 +72,8 @@ struct ResetSpec {
   void Validate() const;
 };
 
-// eq. (alpha) (phase_lead_rad = 0) and eq. (nu*): the fractional order for a plant phase (continuous,
-// rad) at w_cg and a reset phase lead Phi_r(w_cg).
+// eq. (alpha) (phase_lead_rad = 0) and eq. (nu*): the fractional order for a plant phase
+// (continuous, rad) at w_cg and a reset phase lead Phi_r(w_cg).
 double FractionalOrder(const Crone1Spec& spec, double plant_phase_rad, double phase_lead_rad);
 
 // The linear base of Sigma_r for a strategy, as a one-state system and as a transfer function
@@ -97,9 +98,9 @@ struct CroneResetDesign {
   double c0 = 0.0;
   double oustaloup_exponent = 0.0;
   double oustaloup_phase_ripple_rad = 0.0;
-  Zpk nonreset;           // Sigma_nr, C0 included
-  Zpk reset_base_tf;      // the linear base of Sigma_r
-  ResetSystem reset;      // Sigma*_r
+  Zpk nonreset;       // Sigma_nr, C0 included
+  Zpk reset_base_tf;  // the linear base of Sigma_r
+  ResetSystem reset;  // Sigma*_r
 
   // The describing function of Sigma*_r (its linear response for kNone). Assumes the design came
   // from DesignCroneReset, which validated the reset part.

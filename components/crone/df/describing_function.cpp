@@ -31,10 +31,11 @@ void CheckStableBase(const ResetSystem& system) {
 }
 
 // (j omega I - A)^-1 v
-Eigen::VectorXcd Resolvent(const Eigen::MatrixXd& A, double omega_rad_s, const Eigen::VectorXcd& v) {
+Eigen::VectorXcd Resolvent(const Eigen::MatrixXd& A, double omega_rad_s,
+                           const Eigen::VectorXcd& v) {
   const int n = static_cast<int>(A.rows());
-  Eigen::MatrixXcd m = Complex(0.0, omega_rad_s) * Eigen::MatrixXcd::Identity(n, n) -
-                       A.cast<Complex>();
+  Eigen::MatrixXcd m =
+      Complex(0.0, omega_rad_s) * Eigen::MatrixXcd::Identity(n, n) - A.cast<Complex>();
   return m.partialPivLu().solve(v);
 }
 
@@ -50,8 +51,8 @@ Eigen::MatrixXd ThetaDUnchecked(const ResetSystem& system, double omega_rad_s, b
   const Eigen::MatrixXd lambda = omega_rad_s * omega_rad_s * I + A * A;
   const Eigen::PartialPivLU<Eigen::MatrixXd> lu_delta_d(delta_d), lu_lambda(lambda);
   if (singular) *singular = lu_delta_d.rcond() < 1e-13 || lu_lambda.rcond() < 1e-13;
-  return (2.0 * omega_rad_s * omega_rad_s / kPi) * delta * lu_delta_d.solve(I - system.reset_matrix) *
-         lu_lambda.inverse();
+  return (2.0 * omega_rad_s * omega_rad_s / kPi) * delta *
+         lu_delta_d.solve(I - system.reset_matrix) * lu_lambda.inverse();
 }
 
 // H_1, H_3, ... without checks.
@@ -66,7 +67,8 @@ std::vector<Harmonic> HarmonicsUnchecked(const ResetSystem& system, double omega
   const Eigen::MatrixXd theta = ThetaDUnchecked(system, omega_rad_s, singular);
   const Eigen::VectorXcd b = system.base.B.col(0).cast<Complex>();
   const Eigen::RowVectorXcd c = system.base.C.row(0).cast<Complex>();
-  const Eigen::VectorXcd jtheta_b = Complex(0.0, 1.0) * (theta * system.base.B.col(0)).cast<Complex>();
+  const Eigen::VectorXcd jtheta_b =
+      Complex(0.0, 1.0) * (theta * system.base.B.col(0)).cast<Complex>();
   for (int n = 1; n <= max_harmonic; n += 2) {
     const double w = n * omega_rad_s;
     Complex h = c * Resolvent(system.base.A, w, n == 1 ? Eigen::VectorXcd(b + jtheta_b) : jtheta_b);

@@ -4,7 +4,8 @@
 //
 // For the input e(t) = sin(omega t) the reset system resets at every zero crossing of e and reaches
 // a periodic steady state whose output contains the odd harmonics of omega only. With
-//   Lambda = omega^2 I + A^2,  Delta = I + exp(pi A / omega),  Delta_D = I + A_rho exp(pi A / omega)
+//   Lambda = omega^2 I + A^2,  Delta = I + exp(pi A / omega),  Delta_D = I + A_rho exp(pi A /
+//   omega)
 // the paper's eq. (thetad), Theta_D = -(2 omega^2/pi) Delta (Gamma_D - Lambda^-1) with Guo's
 // Gamma_D = Delta_D^-1 A_rho Delta Lambda^-1, simplifies to
 //   Theta_D = (2 omega^2 / pi) Delta Delta_D^-1 (I - A_rho) Lambda^-1,
@@ -55,7 +56,8 @@ namespace closed_form {
 double IntegratorPhaseLeadRad(double p, double gamma);
 
 // Theta_D of eq. (thetad) for the one-state base A = -omega_b (omega_b = 0 is the integrator):
-// (2 omega^2 / (pi (omega^2 + omega_b^2))) (1 + E)(1 - gamma)/(1 + gamma E), E = exp(-pi omega_b/omega).
+// (2 omega^2 / (pi (omega^2 + omega_b^2))) (1 + E)(1 - gamma)/(1 + gamma E), E = exp(-pi
+// omega_b/omega).
 double ThetaDFirstOrder(double gamma, double omega_rad_s, double omega_b_rad_s);
 
 // eq. (philag): arctan((1 - p) Theta_D); exact for the first-order reset element 1/(1 + s/omega_b).

@@ -11,7 +11,8 @@
 
 namespace crest::crone {
 
-std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan) {
+std::vector<PlanLine> PlanLines(const Excitation& excitation,
+                                const messages::ExcitationPlan& plan) {
   std::vector<PlanLine> lines;
   if (excitation.sweep()) {
     // Back-to-back identical sweeps are a periodic excitation of period T_sweep: after the
@@ -20,15 +21,20 @@ std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::Ex
     const auto period = static_cast<int64_t>(excitation.sweep_samples());
     const double fs = static_cast<double>(period) / plan.sweep_duration_s;
     for (uint32_t i = 0; i < plan.lines; ++i) {
-      const int64_t bin = std::max<int64_t>(1, std::llround(plan.frequency_hz[i] * static_cast<double>(period) / fs));
+      const int64_t bin = std::max<int64_t>(
+          1, std::llround(plan.frequency_hz[i] * static_cast<double>(period) / fs));
       if (!lines.empty() && lines.back().cycles_per_segment == bin) continue;
-      lines.push_back({static_cast<double>(bin) * fs / static_cast<double>(period), period, excitation.sweep_measure_start(),
-                       static_cast<uint64_t>(plan.periods - plan.discard_periods) * static_cast<uint64_t>(period), bin, true});
+      lines.push_back({static_cast<double>(bin) * fs / static_cast<double>(period), period,
+                       excitation.sweep_measure_start(),
+                       static_cast<uint64_t>(plan.periods - plan.discard_periods) *
+                           static_cast<uint64_t>(period),
+                       bin, true});
     }
     return lines;
   }
   for (int i = 0; i < excitation.lines(); ++i) {
-    lines.push_back({plan.frequency_hz[i], excitation.period_samples(i), excitation.measure_start(i), excitation.measure_samples(i),
+    lines.push_back({plan.frequency_hz[i], excitation.period_samples(i),
+                     excitation.measure_start(i), excitation.measure_samples(i),
                      excitation.cycles_per_segment(i), excitation.multisine()});
   }
   return lines;
@@ -40,21 +46,27 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
   if (record.empty()) return points;
   const uint64_t first = record.front().k;
   std::vector<double> n, y;
-  uint64_t window_start = 0, window_samples = 0;  // what n and y hold: lines of a multisine share it
+  uint64_t window_start = 0,
+           window_samples = 0;  // what n and y hold: lines of a multisine share it
   for (const PlanLine& line : lines) {
-    if (line.measure_start_k < first || line.measure_start_k + line.measure_samples > first + record.size()) continue;
+    if (line.measure_start_k < first ||
+        line.measure_start_k + line.measure_samples > first + record.size())
+      continue;
     const size_t at = static_cast<size_t>(line.measure_start_k - first);
-    const bool same_window = window_samples == line.measure_samples && window_start == line.measure_start_k && !n.empty();
+    const bool same_window = window_samples == line.measure_samples &&
+                             window_start == line.measure_start_k && !n.empty();
     window_start = line.measure_start_k;
     window_samples = line.measure_samples;
     if (!same_window) n.resize(line.measure_samples), y.resize(line.measure_samples);
     for (size_t i = 0; i < n.size() && !same_window; ++i) {
       const LoopSample& s = record[at + i];
-      if (s.k != line.measure_start_k + i) throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
+      if (s.k != line.measure_start_k + i)
+        throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
       n[i] = s.n;
       y[i] = s.y;
     }
-    const int segments = static_cast<int>(line.measure_samples / static_cast<uint64_t>(line.period_samples));
+    const int segments =
+        static_cast<int>(line.measure_samples / static_cast<uint64_t>(line.period_samples));
     const int per_segment = static_cast<int>(line.cycles_per_segment);
     SteppedSinePoint p;
     p.frequency_hz = line.frequency_hz;
@@ -68,8 +80,12 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
     Complex cross(0.0);
     double nn = 0.0, yy = 0.0;
     for (int m = 0; m < segments; ++m) {
-      const Complex nm = crone::SineAmplitude(std::span<const double>(n).subspan(static_cast<size_t>(m) * segment, segment), per_segment, 1);
-      const Complex ym = crone::SineAmplitude(std::span<const double>(y).subspan(static_cast<size_t>(m) * segment, segment), per_segment, 1);
+      const Complex nm = crone::SineAmplitude(
+          std::span<const double>(n).subspan(static_cast<size_t>(m) * segment, segment),
+          per_segment, 1);
+      const Complex ym = crone::SineAmplitude(
+          std::span<const double>(y).subspan(static_cast<size_t>(m) * segment, segment),
+          per_segment, 1);
       cross += ym * std::conj(nm);
       nn += std::norm(nm);
       yy += std::norm(ym);
@@ -88,17 +104,24 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
   return points;
 }
 
-std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record,
+                                            const messages::ExcitationPlan& plan,
                                             double sample_rate_hz, size_t segment_samples) {
   const Excitation excitation(plan, sample_rate_hz);
   const uint64_t begin = excitation.sweep_measure_start(), end = excitation.end_k();
   std::vector<SteppedSinePoint> points;
-  if (record.empty() || begin < record.front().k || end > record.front().k + record.size()) return points;
-  const size_t at = static_cast<size_t>(begin - record.front().k), length = static_cast<size_t>(end - begin);
+  if (record.empty() || begin < record.front().k || end > record.front().k + record.size())
+    return points;
+  const size_t at = static_cast<size_t>(begin - record.front().k),
+               length = static_cast<size_t>(end - begin);
   const size_t ns = std::min(segment_samples, length);
-  if (ns < 16) throw InvalidSpec("sweep estimation: a segment of " + std::to_string(ns) + " samples is too short");
+  if (ns < 16)
+    throw InvalidSpec("sweep estimation: a segment of " + std::to_string(ns) +
+                      " samples is too short");
   std::vector<double> window(ns);
-  for (size_t i = 0; i < ns; ++i) window[i] = 0.5 - 0.5 * std::cos(2.0 * crone::kPi * static_cast<double>(i) / static_cast<double>(ns));
+  for (size_t i = 0; i < ns; ++i)
+    window[i] =
+        0.5 - 0.5 * std::cos(2.0 * crone::kPi * static_cast<double>(i) / static_cast<double>(ns));
   const size_t bins = ns / 2 + 1;
   std::vector<double> snn(bins, 0.0), syy(bins, 0.0);
   std::vector<Complex> syn(bins, Complex(0.0)), ssn(bins, Complex(0.0));
@@ -108,7 +131,8 @@ std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& recor
   for (size_t start = 0; start + ns <= length; start += ns / 2) {
     for (size_t i = 0; i < ns; ++i) {
       const LoopSample& s = record[at + start + i];
-      if (s.k != begin + start + i) throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
+      if (s.k != begin + start + i)
+        throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
       xn[i] = s.n * window[i];
       xy[i] = s.y * window[i];
       xs[i] = (s.y + s.n) * window[i];
@@ -124,7 +148,8 @@ std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& recor
     }
   }
   for (uint32_t i = 0; i < plan.lines; ++i) {
-    const size_t b = static_cast<size_t>(std::llround(plan.frequency_hz[i] * static_cast<double>(ns) / sample_rate_hz));
+    const size_t b = static_cast<size_t>(
+        std::llround(plan.frequency_hz[i] * static_cast<double>(ns) / sample_rate_hz));
     if (b == 0 || b >= bins || !(snn[b] > 0.0)) continue;
     SteppedSinePoint p;
     p.frequency_hz = static_cast<double>(b) * sample_rate_hz / static_cast<double>(ns);
@@ -142,23 +167,31 @@ std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& recor
   return points;
 }
 
-std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record,
+                                           const messages::ExcitationPlan& plan,
                                            double sample_rate_hz, bool welch) {
   const Excitation excitation(plan, sample_rate_hz);
-  if (!excitation.sweep() || !welch) return EstimateSteppedSine(record, PlanLines(excitation, plan));
-  const size_t measured = static_cast<size_t>(excitation.end_k() - excitation.sweep_measure_start());
-  const size_t four_periods = static_cast<size_t>(std::llround(4.0 * sample_rate_hz / plan.sweep_start_hz));
-  return EstimateSweep(record, plan, sample_rate_hz, std::min(four_periods, std::max<size_t>(16, measured / 4)));
+  if (!excitation.sweep() || !welch)
+    return EstimateSteppedSine(record, PlanLines(excitation, plan));
+  const size_t measured =
+      static_cast<size_t>(excitation.end_k() - excitation.sweep_measure_start());
+  const size_t four_periods =
+      static_cast<size_t>(std::llround(4.0 * sample_rate_hz / plan.sweep_start_hz));
+  return EstimateSweep(record, plan, sample_rate_hz,
+                       std::min(four_periods, std::max<size_t>(16, measured / 4)));
 }
 
 std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points) {
-  if (!(f_min_hz > 0.0) || !std::isfinite(f_min_hz)) throw InvalidSpec("--f-min-hz " + FormatNumber(f_min_hz) + ": must be positive");
+  if (!(f_min_hz > 0.0) || !std::isfinite(f_min_hz))
+    throw InvalidSpec("--f-min-hz " + FormatNumber(f_min_hz) + ": must be positive");
   if (!(f_max_hz > f_min_hz) || !std::isfinite(f_max_hz)) {
-    throw InvalidSpec("--f-max-hz " + FormatNumber(f_max_hz) + ": must be above --f-min-hz " + FormatNumber(f_min_hz));
+    throw InvalidSpec("--f-max-hz " + FormatNumber(f_max_hz) + ": must be above --f-min-hz " +
+                      FormatNumber(f_min_hz));
   }
   if (points < 2) throw InvalidSpec("--points " + std::to_string(points) + ": at least 2");
   std::vector<double> f(static_cast<size_t>(points));
-  for (int i = 0; i < points; ++i) f[static_cast<size_t>(i)] = f_min_hz * std::pow(f_max_hz / f_min_hz, i / (points - 1.0));
+  for (int i = 0; i < points; ++i)
+    f[static_cast<size_t>(i)] = f_min_hz * std::pow(f_max_hz / f_min_hz, i / (points - 1.0));
   return f;
 }
 
@@ -185,6 +218,5 @@ LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points) {
   }
   return m;
 }
-
 
 }  // namespace crest::crone

@@ -28,20 +28,22 @@ namespace crest::crone {
 // segment); multisine, one period of the multisine (k_i cycles of line i per segment).
 struct PlanLine {
   double frequency_hz = 0.0;
-  int64_t period_samples = 0;     // samples per segment
+  int64_t period_samples = 0;  // samples per segment
   uint64_t measure_start_k = 0;
-  uint64_t measure_samples = 0;   // whole segments
+  uint64_t measure_samples = 0;  // whole segments
   int64_t cycles_per_segment = 1;
-  bool shared = false;  // other lines play at the same time (multisine, sweep): no harmonics of its own
+  bool shared =
+      false;  // other lines play at the same time (multisine, sweep): no harmonics of its own
 };
 // The same lines from the plan itself.
 std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan);
 
 struct SteppedSinePoint {
   double frequency_hz = 0.0;
-  crone::Complex n, y;                 // fundamentals (sine convention of crone::SineAmplitude)
+  crone::Complex n, y;  // fundamentals (sine convention of crone::SineAmplitude)
   crone::Complex S, T, L;
-  std::array<double, 3> y_harmonics{};  // |Y_h| / |Y_1| for h = 3, 5, 7 (stepped sine only: a multisine's harmonics land on other lines)
+  std::array<double, 3> y_harmonics{};  // |Y_h| / |Y_1| for h = 3, 5, 7 (stepped sine only: a
+                                        // multisine's harmonics land on other lines)
   // Coherence of y with n over the measured periods, |sum Y_m N_m*|^2 / (sum |N_m|^2 sum |Y_m|^2)
   // with Y_m, N_m the fundamentals of period m: 1 when every period says the same (steady state,
   // no noise), lower with noise or a transient still dying out.
@@ -55,15 +57,17 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
 
 // A swept sine, estimated the way the paper's analyser does: H1 = S_yn / S_nn from Welch-averaged
 // auto and cross spectra of n and y over the measured sweeps (Hann window, half-overlapping
-// segments of segment_samples), T = -H1, S = S_(y+n)n / S_nn, L = T/S, coherence |S_yn|^2 / (S_nn S_yy), at
-// the FFT bin nearest each of the plan's frequencies (reported at that bin's frequency).
-std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+// segments of segment_samples), T = -H1, S = S_(y+n)n / S_nn, L = T/S, coherence |S_yn|^2 / (S_nn
+// S_yy), at the FFT bin nearest each of the plan's frequencies (reported at that bin's frequency).
+std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record,
+                                            const messages::ExcitationPlan& plan,
                                             double sample_rate_hz, size_t segment_samples);
 // Every point of a plan from its record by exact DFT on whole segments: a stepped sine's periods,
 // a multisine's periods, or whole sweeps (back-to-back sweeps are periodic: bins k / T_sweep, no
 // leakage). With welch, a sweep is estimated by EstimateSweep instead (segments of 4 periods of
 // the lowest frequency, at most a quarter of the measurement), as a spectrum analyser would.
-std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record, const messages::ExcitationPlan& plan,
+std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record,
+                                           const messages::ExcitationPlan& plan,
                                            double sample_rate_hz, bool welch = false);
 
 // f_min .. f_max with `points` frequencies evenly spaced in log f. Throws InvalidSpec naming the

@@ -19,7 +19,9 @@ namespace crest::crone {
 class Excitation {
  public:
   Excitation() = default;
-  explicit Excitation(const messages::ExcitationPlan& plan, double sample_rate_hz) { Set(plan, sample_rate_hz); }
+  explicit Excitation(const messages::ExcitationPlan& plan, double sample_rate_hz) {
+    Set(plan, sample_rate_hz);
+  }
   // Throws InvalidSpec for a plan this generator cannot synthesise.
   void Set(const messages::ExcitationPlan& plan, double sample_rate_hz);
   double At(uint64_t k) const noexcept;
@@ -28,20 +30,26 @@ class Excitation {
   // The segment line i is estimated over (stepped: one period of the line; multisine: one period
   // of the multisine), the line's cycles per segment (stepped 1, multisine k_i), the first sample
   // of its measurement and its length (whole segments).
-  int64_t period_samples(int line) const { return multisine_ ? plan_.period_samples : period_[line]; }
+  int64_t period_samples(int line) const {
+    return multisine_ ? plan_.period_samples : period_[line];
+  }
   int64_t cycles_per_segment(int line) const { return multisine_ ? bins_[line] : cycles_[line]; }
   uint64_t measure_start(int line) const {
-    return multisine_ ? plan_.start_k + plan_.discard_periods * plan_.period_samples : start_[line] + settle_samples_[line];
+    return multisine_ ? plan_.start_k + plan_.discard_periods * plan_.period_samples
+                      : start_[line] + settle_samples_[line];
   }
   uint64_t measure_samples(int line) const {
-    return multisine_ ? (plan_.periods - plan_.discard_periods) * plan_.period_samples : measure_samples_[line];
+    return multisine_ ? (plan_.periods - plan_.discard_periods) * plan_.period_samples
+                      : measure_samples_[line];
   }
   int lines() const { return lines_; }
   bool multisine() const { return multisine_; }
   bool sweep() const { return sweep_; }
   // Sweep: samples per sweep and the first sample measured (after discard_periods sweeps).
   uint64_t sweep_samples() const { return sweep_samples_; }
-  uint64_t sweep_measure_start() const { return plan_.start_k + plan_.discard_periods * sweep_samples_; }
+  uint64_t sweep_measure_start() const {
+    return plan_.start_k + plan_.discard_periods * sweep_samples_;
+  }
 
   // Lines of up to this many samples per period are read from a table of one period (filled by
   // Set with the very expression At would evaluate: the values are the same to the bit); longer
@@ -59,8 +67,9 @@ class Excitation {
   std::array<int64_t, messages::kMaxPlanLines> bins_{};  // multisine: k_i
   std::vector<double> table_;
   std::array<int64_t, messages::kMaxPlanLines> table_offset_{};  // -1: no table
-  std::array<int64_t, messages::kMaxPlanLines> period_{};  // stepped: samples per segment
-  std::array<int64_t, messages::kMaxPlanLines> cycles_{};  // stepped: cycles per segment (1 unless on a linear grid)
+  std::array<int64_t, messages::kMaxPlanLines> period_{};        // stepped: samples per segment
+  std::array<int64_t, messages::kMaxPlanLines>
+      cycles_{};  // stepped: cycles per segment (1 unless on a linear grid)
   std::array<uint64_t, messages::kMaxPlanLines> start_{}, settle_samples_{}, measure_samples_{};
   uint64_t end_k_ = 0;
 };

@@ -42,13 +42,16 @@ class Trajectory {
   Trajectory() = default;
   // A triangular scan: from 0 to +amplitude and back to 0, `cycles` times, each move planned with
   // limits (a dwell of dwell_s between moves).
-  static Trajectory TriangularScan(double amplitude_m, int cycles, const MotionLimits& limits, double dwell_s = 0.0);
+  static Trajectory TriangularScan(double amplitude_m, int cycles, const MotionLimits& limits,
+                                   double dwell_s = 0.0);
   // One more move of distance_m (its sign gives the direction) from where the last one ended,
   // then at rest for dwell_after_s.
   void AddMove(double distance_m, const MotionLimits& limits, double dwell_after_s = 0.0);
 
   MotionState At(double t_s) const;
-  double duration() const { return segments_.empty() ? 0.0 : segments_.back().t0 + segments_.back().dt; }
+  double duration() const {
+    return segments_.empty() ? 0.0 : segments_.back().t0 + segments_.back().dt;
+  }
   const std::vector<MoveTimes>& moves() const { return moves_; }
 
  private:

@@ -76,13 +76,15 @@ DiscreteController Discretize(const CroneResetDesign& design, double sample_rate
 DiscreteController WithResetFractions(const DiscreteController& controller, double gamma,
                                       double p) {
   if (controller.strategy == ResetStrategy::kNone) {
-    throw InvalidSpec("reset.strategy", "a controller without reset (strategy none) has no gamma or p to change");
+    throw InvalidSpec("reset.strategy",
+                      "a controller without reset (strategy none) has no gamma or p to change");
   }
   DiscreteController c = controller;
   const std::optional<double> prewarp_rad_s =
-      controller.prewarp_hz ? std::optional<double>(HzToRadS(*controller.prewarp_hz)) : std::nullopt;
-  c.reset = DiscretizeReset(ConvexReset(controller.reset_base, gamma, p), controller.sample_time_s(),
-                            prewarp_rad_s);
+      controller.prewarp_hz ? std::optional<double>(HzToRadS(*controller.prewarp_hz))
+                            : std::nullopt;
+  c.reset = DiscretizeReset(ConvexReset(controller.reset_base, gamma, p),
+                            controller.sample_time_s(), prewarp_rad_s);
   c.gamma = gamma;
   c.p = p;
   return c;
@@ -126,11 +128,16 @@ double DiscreteResetElement::Step(double e) noexcept {
   // The usual orders get loops the compiler unrolls; every order does the same arithmetic in the
   // same order, so the result does not depend on which path ran.
   switch (n_) {
-    case 1: return StepOrder<1>(e);
-    case 2: return StepOrder<2>(e);
-    case 3: return StepOrder<3>(e);
-    case 4: return StepOrder<4>(e);
-    default: return StepOrder<0>(e);
+    case 1:
+      return StepOrder<1>(e);
+    case 2:
+      return StepOrder<2>(e);
+    case 3:
+      return StepOrder<3>(e);
+    case 4:
+      return StepOrder<4>(e);
+    default:
+      return StepOrder<0>(e);
   }
 }
 

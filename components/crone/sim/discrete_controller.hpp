@@ -4,8 +4,8 @@
 //
 //   e_k -> Sigma*_r (discrete reset element) -> u_r,k -> Sigma_nr (biquad cascade) -> u_k
 //
-// Sigma_nr is discretised with Tustin per section (optional prewarp). Sigma*_r is integrated with the
-// trapezoidal rule on its own state,
+// Sigma_nr is discretised with Tustin per section (optional prewarp). Sigma*_r is integrated with
+// the trapezoidal rule on its own state,
 //   x_k = Ad x_(k-1) + Bd (e_(k-1) + e_k),  Ad = (I - A/c)^-1 (I + A/c),  Bd = (I - A/c)^-1 B / c
 // (c the Tustin constant), whose transfer function is exactly the Tustin one while x_k stays the
 // continuous state, so that the reset map A_rho acts on the state it is defined for. The element
@@ -48,8 +48,8 @@ struct DiscreteController {
   double sample_time_s() const { return 1.0 / sample_rate_hz; }
 };
 
-// Throws InvalidSpec when the sample rate is not positive, a corner frequency of the design is at or
-// above Nyquist, or the prewarp frequency is not below Nyquist.
+// Throws InvalidSpec when the sample rate is not positive, a corner frequency of the design is at
+// or above Nyquist, or the prewarp frequency is not below Nyquist.
 DiscreteController Discretize(const CroneResetDesign& design, double sample_rate_hz,
                               std::optional<double> prewarp_hz = std::nullopt);
 
@@ -72,7 +72,8 @@ class DiscreteResetElement {
   DiscreteResetElement() = default;
   explicit DiscreteResetElement(const DiscreteReset& reset) { Configure(reset); }
 
-  // Sets the matrices and clears the state. Throws InvalidSpec for more than kMaxResetStates states.
+  // Sets the matrices and clears the state. Throws InvalidSpec for more than kMaxResetStates
+  // states.
   void Configure(const DiscreteReset& reset);
   // Replaces the matrices of a same-order element, keeping the state (a bumpless update).
   // Returns false, changing nothing, when the order differs.
@@ -112,7 +113,9 @@ class BiquadCascade {
   void ClearState() noexcept;
   double Step(double x) noexcept;
   // Same number of sections: the states of one can carry over to the other.
-  bool SameStructure(const BiquadCascade& other) const noexcept { return stages_.size() == other.stages_.size(); }
+  bool SameStructure(const BiquadCascade& other) const noexcept {
+    return stages_.size() == other.stages_.size();
+  }
   void CopyStateFrom(const BiquadCascade& other) noexcept;
 
   const DiscreteCascade& cascade() const { return cascade_; }

@@ -10,7 +10,8 @@ namespace crest::crone {
 namespace {
 
 // (exp(A h), int_0^h exp(A s) ds B) from one exponential of the augmented matrix.
-std::pair<Eigen::MatrixXd, Eigen::VectorXd> Hold(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, double h) {
+std::pair<Eigen::MatrixXd, Eigen::VectorXd> Hold(const Eigen::MatrixXd& a, const Eigen::VectorXd& b,
+                                                 double h) {
   const int n = static_cast<int>(a.rows());
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n + 1, n + 1);
   m.topLeftCorner(n, n) = a * h;
@@ -25,9 +26,12 @@ DiscretePlant::DiscretePlant(const Zpk& plant, double sample_time_s) {
   if (!(sample_time_s > 0.0) || !std::isfinite(sample_time_s)) {
     throw InvalidSpec("plant emulator: sample time must be positive");
   }
-  if (plant.poles().empty()) throw InvalidSpec("plant has no states: the emulator needs a dynamic plant");
+  if (plant.poles().empty())
+    throw InvalidSpec("plant has no states: the emulator needs a dynamic plant");
   if (plant.relative_degree() < 1) {
-    throw InvalidSpec("plant must be strictly proper (its output cannot depend on the input of the same instant)");
+    throw InvalidSpec(
+        "plant must be strictly proper (its output cannot depend on the input of the same "
+        "instant)");
   }
   const StateSpace ss = Realize(ToCascade(plant.WithoutDelay()));
   const double samples = plant.delay_s() / sample_time_s;
@@ -66,7 +70,8 @@ Complex DiscretePlant::FrequencyResponse(double omega_rad_s) const {
   Eigen::VectorXcd g(n_);
   const Complex zd = std::pow(z, -delay_samples_);
   for (int i = 0; i < n_; ++i) {
-    for (int j = 0; j < n_; ++j) m(i, j) = (i == j ? z : Complex(0.0)) - phi_[static_cast<size_t>(i * n_ + j)];
+    for (int j = 0; j < n_; ++j)
+      m(i, j) = (i == j ? z : Complex(0.0)) - phi_[static_cast<size_t>(i * n_ + j)];
     g(i) = (gamma_a_[i] / z + gamma_b_[i]) * zd;
   }
   const Eigen::VectorXcd x = m.partialPivLu().solve(g);
@@ -90,11 +95,21 @@ void DiscretePlant::PushInput(double u) noexcept {
 void DiscretePlant::Advance() noexcept {
   // The usual orders get loops the compiler unrolls (same arithmetic, same order, same bits).
   switch (n_) {
-    case 1: AdvanceOrder<1>(); break;
-    case 2: AdvanceOrder<2>(); break;
-    case 3: AdvanceOrder<3>(); break;
-    case 4: AdvanceOrder<4>(); break;
-    default: AdvanceOrder<0>(); break;
+    case 1:
+      AdvanceOrder<1>();
+      break;
+    case 2:
+      AdvanceOrder<2>();
+      break;
+    case 3:
+      AdvanceOrder<3>();
+      break;
+    case 4:
+      AdvanceOrder<4>();
+      break;
+    default:
+      AdvanceOrder<0>();
+      break;
   }
 }
 

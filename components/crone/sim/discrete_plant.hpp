@@ -5,7 +5,8 @@
 // With sample time T and delay tau = (d + f) T (d whole samples, 0 <= f < 1), the held input
 // u_k acts on the plant over [(k + d + f) T, (k + d + f + 1) T), so over one sample
 //   x_(k+1) = Phi x_k + Gamma_a u_(k-d-1) + Gamma_b u_(k-d)
-//   Phi = exp(A T),  Gamma_b = int_0^((1-f) T) exp(A s) ds B,  Gamma_a = exp(A (1-f) T) int_0^(f T) exp(A s) ds B
+//   Phi = exp(A T),  Gamma_b = int_0^((1-f) T) exp(A s) ds B,  Gamma_a = exp(A (1-f) T) int_0^(f T)
+//   exp(A s) ds B
 // (the modified z-transform; Gamma_a = 0 when the delay is whole samples, as the paper's 250 us
 // is at 20 kHz). The integrals come from exponentials of [[A, B], [0, 0]]. y_k = C x_k: the plant
 // must be strictly proper. Step() is allocation-free.
@@ -39,9 +40,9 @@ class DiscretePlant {
   // possible: x_(k+1) needs inputs up to u_(k-d) only, so the state may advance up to d samples
   // past the last input (the lockstep plant emulator publishes that far ahead, which pipelines a
   // distributed loop d samples deep). Both are exactly the arithmetic of Step.
-  void PushInput(double u) noexcept;   // u_j, j = inputs(); inputs may not run ahead of k() + 1
+  void PushInput(double u) noexcept;  // u_j, j = inputs(); inputs may not run ahead of k() + 1
   bool CanAdvance() const noexcept { return inputs_ + static_cast<uint64_t>(delay_samples_) > k_; }
-  void Advance() noexcept;             // x_k -> x_(k+1); only when CanAdvance()
+  void Advance() noexcept;  // x_k -> x_(k+1); only when CanAdvance()
   uint64_t k() const { return k_; }
   uint64_t inputs() const { return inputs_; }
 

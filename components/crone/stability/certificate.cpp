@@ -17,7 +17,8 @@ Eigen::MatrixXd SolveLyapunov(const Eigen::MatrixXd& a, const Eigen::MatrixXd& q
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   Eigen::MatrixXd k = Eigen::kroneckerProduct(I, a.transpose()).eval() +
                       Eigen::kroneckerProduct(a.transpose(), I).eval();
-  const Eigen::VectorXd x = k.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(q.data(), n * n));
+  const Eigen::VectorXd x =
+      k.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(q.data(), n * n));
   Eigen::MatrixXd xm = Eigen::Map<const Eigen::MatrixXd>(x.data(), n, n);
   return 0.5 * (xm + xm.transpose());
 }
@@ -25,8 +26,8 @@ Eigen::MatrixXd SolveLyapunov(const Eigen::MatrixXd& a, const Eigen::MatrixXd& q
 // The loop in conditioned coordinates x = T x_hat, A_hat = T^-1 A T / rho, with T block diagonal
 // over (x_nrp, x_rnr, x_r) so that the H_beta structure of P maps onto itself:
 // P_hat = T'PT keeps reset rows [beta_hat c_hat, 0, P_rho_hat] with beta_hat = T_r' beta,
-// c_hat = c_nrp T_nrp, P_rho_hat = T_r' P_rho T_r. T is the balancing D times, per block, the inverse
-// square root of that block of the linear loop's Lyapunov solution (A'X + XA = -I): the
+// c_hat = c_nrp T_nrp, P_rho_hat = T_r' P_rho T_r. T is the balancing D times, per block, the
+// inverse square root of that block of the linear loop's Lyapunov solution (A'X + XA = -I): the
 // controller's states span 23 orders of magnitude, and in raw coordinates every admissible P has a
 // condition number near 1e11 (the paper's P has eigenvalues from 2.6e-11 to 2), which leaves the
 // margin-maximising SDP no room.
@@ -52,7 +53,8 @@ Scaled Scale(const ResetClosedLoop& loop) {
     for (int size : sizes) {
       if (size > 0) {
         Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(x.block(at, at, size, size));
-        if (es.eigenvalues().minCoeff() > 0.0) t_lyap.block(at, at, size, size) = es.operatorInverseSqrt();
+        if (es.eigenvalues().minCoeff() > 0.0)
+          t_lyap.block(at, at, size, size) = es.operatorInverseSqrt();
       }
       at += size;
     }
@@ -67,16 +69,22 @@ Scaled Scale(const ResetClosedLoop& loop) {
 }
 
 // P is linear in the unknowns; Basis(k) is dP/dy_k. The reset rows follow B_0'P = C_0 by
-// construction. kFree: the upper triangle of the non-reset block, beta, the upper triangle of P_rho.
-// kTiedRatio (one reset state): the non-reset block and P_rho, with beta = k P_rho, which makes
-// "is this ratio beta/P_rho feasible?" a linear problem.
+// construction. kFree: the upper triangle of the non-reset block, beta, the upper triangle of
+// P_rho. kTiedRatio (one reset state): the non-reset block and P_rho, with beta = k P_rho, which
+// makes "is this ratio beta/P_rho feasible?" a linear problem.
 class PStructure {
  public:
   enum Mode { kFree, kTiedRatio };
 
-  PStructure(const ResetClosedLoop& loop, const Eigen::RowVectorXd& c, Mode mode = kFree, double k = 0.0)
-      : n_(loop.n()), nn_(loop.n_nrp + loop.n_rnr), nr_(loop.n_r), n_nrp_(loop.n_nrp), c_(c),
-        mode_(mode), k_(k) {}
+  PStructure(const ResetClosedLoop& loop, const Eigen::RowVectorXd& c, Mode mode = kFree,
+             double k = 0.0)
+      : n_(loop.n()),
+        nn_(loop.n_nrp + loop.n_rnr),
+        nr_(loop.n_r),
+        n_nrp_(loop.n_nrp),
+        c_(c),
+        mode_(mode),
+        k_(k) {}
 
   int count() const { return Block() + (mode_ == kFree ? nr_ + nr_ * (nr_ + 1) / 2 : 1); }
   int beta_index(int k) const { return Block() + k; }  // kFree only
@@ -133,7 +141,8 @@ Eigen::MatrixXd Lyapunov(const Eigen::MatrixXd& a, const Eigen::MatrixXd& p) {
 }
 
 double MinEigenvalue(const Eigen::MatrixXd& m) {
-  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (m + m.transpose()), Eigen::EigenvaluesOnly)
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (m + m.transpose()),
+                                                        Eigen::EigenvaluesOnly)
       .eigenvalues()
       .minCoeff();
 }
@@ -180,19 +189,24 @@ void SimulateResets(const Eigen::MatrixXd& a, const Eigen::MatrixXd& p, const Ei
         double lo = 0.0, hi = h;
         for (int i = 0; i < 60; ++i) {
           const double mid = 0.5 * (lo + hi);
-          if (error(flow(x, mid)) * sign > 0.0) lo = mid; else hi = mid;
+          if (error(flow(x, mid)) * sign > 0.0)
+            lo = mid;
+          else
+            hi = mid;
         }
         Eigen::VectorXd at = flow(x, hi);
         const double v_at = energy(at);
         // A zero-length flow (e touched zero again right after a reset) has no flow to judge.
-        if (hi > 1e-12 * h) v.worst_flow_increase = std::max(v.worst_flow_increase, (v_at - energy(x)) / energy(x));
+        if (hi > 1e-12 * h)
+          v.worst_flow_increase = std::max(v.worst_flow_increase, (v_at - energy(x)) / energy(x));
         const Eigen::VectorXd after = r * at;
         v.worst_reset_increase = std::max(v.worst_reset_increase, (energy(after) - v_at) / v_at);
         ++v.resets;
         next = flow(after, h - hi);
         sign = -sign;
       } else {
-        v.worst_flow_increase = std::max(v.worst_flow_increase, (energy(next) - energy(x)) / energy(x));
+        v.worst_flow_increase =
+            std::max(v.worst_flow_increase, (energy(next) - energy(x)) / energy(x));
       }
       x = next;
       const double norm = std::sqrt(energy(x));
@@ -296,7 +310,8 @@ FrequencyDomainCheck FrequencyDomain(const Scaled& s, const ResetClosedLoop& loo
   // binding points.
   const Eigen::VectorXcd eig = s.A.eigenvalues();
   double slowest = 1.0;
-  for (const Complex& l : eig) if (std::abs(l) > 1e-12) slowest = std::min(slowest, std::abs(l));
+  for (const Complex& l : eig)
+    if (std::abs(l) > 1e-12) slowest = std::min(slowest, std::abs(l));
   const double w_min = slowest * 1e-5, w_max = 1e3;
   const int points = static_cast<int>(std::ceil(std::log10(w_max / w_min) * 300));
   auto bound_at = [&](double w) { return HBetaAt(s, loop, w); };
@@ -325,7 +340,8 @@ FrequencyDomainCheck FrequencyDomain(const Scaled& s, const ResetClosedLoop& loo
       }
     }
     if (best < 0) return;
-    double a = std::log(grid[std::max(best - 1, 0)]), b = std::log(grid[std::min(best + 1, points)]);
+    double a = std::log(grid[std::max(best - 1, 0)]),
+           b = std::log(grid[std::min(best + 1, points)]);
     auto bound = [&](double lw) -> double {
       const HBetaParts h = bound_at(std::exp(lw));
       if (lower ? h.g1 <= 0.0 : h.g1 >= 0.0) return lower ? -INFINITY : INFINITY;
@@ -337,9 +353,17 @@ FrequencyDomainCheck FrequencyDomain(const Scaled& s, const ResetClosedLoop& loo
     for (int i = 0; i < 60; ++i) {
       const bool keep_left = lower ? f1 > f2 : f1 < f2;
       if (keep_left) {
-        b = x2; x2 = x1; f2 = f1; x1 = b - phi * (b - a); f1 = bound(x1);
+        b = x2;
+        x2 = x1;
+        f2 = f1;
+        x1 = b - phi * (b - a);
+        f1 = bound(x1);
       } else {
-        a = x1; x1 = x2; f1 = f2; x2 = a + phi * (b - a); f2 = bound(x2);
+        a = x1;
+        x1 = x2;
+        f1 = f2;
+        x2 = a + phi * (b - a);
+        f2 = bound(x2);
       }
     }
     const HBetaParts h = bound_at(std::exp(0.5 * (a + b)));
@@ -356,11 +380,16 @@ FrequencyDomainCheck FrequencyDomain(const Scaled& s, const ResetClosedLoop& loo
 
 std::string_view ToString(CertificateStatus status) {
   switch (status) {
-    case CertificateStatus::kCertified: return "certified";
-    case CertificateStatus::kBaseUnstable: return "base_unstable";
-    case CertificateStatus::kInfeasible: return "infeasible";
-    case CertificateStatus::kNumericalFailure: return "numerical_failure";
-    case CertificateStatus::kVerificationFailed: return "verification_failed";
+    case CertificateStatus::kCertified:
+      return "certified";
+    case CertificateStatus::kBaseUnstable:
+      return "base_unstable";
+    case CertificateStatus::kInfeasible:
+      return "infeasible";
+    case CertificateStatus::kNumericalFailure:
+      return "numerical_failure";
+    case CertificateStatus::kVerificationFailed:
+      return "verification_failed";
   }
   return "numerical_failure";
 }
@@ -404,14 +433,19 @@ Eigen::VectorXd BalancingScales(const Eigen::MatrixXd& input) {
   return d;
 }
 
-CertificateVerification VerifyLyapunovFunction(const ResetClosedLoop& loop, const Eigen::MatrixXd& p,
-                                               const Eigen::VectorXd& beta, const Eigen::MatrixXd& p_rho,
+CertificateVerification VerifyLyapunovFunction(const ResetClosedLoop& loop,
+                                               const Eigen::MatrixXd& p,
+                                               const Eigen::VectorXd& beta,
+                                               const Eigen::MatrixXd& p_rho,
                                                const CertifyOptions& options) {
   const int n = loop.n(), nr = loop.n_r;
-  if (p.rows() != n || p.cols() != n || beta.size() != nr || p_rho.rows() != nr || p_rho.cols() != nr) {
-    throw InvalidSpec("certificate verification: P must be n x n, beta n_r x 1 and P_rho n_r x n_r");
+  if (p.rows() != n || p.cols() != n || beta.size() != nr || p_rho.rows() != nr ||
+      p_rho.cols() != nr) {
+    throw InvalidSpec(
+        "certificate verification: P must be n x n, beta n_r x 1 and P_rho n_r x n_r");
   }
-  // Judge in the conditioned coordinates, where P is well scaled: P_hat = T'PT, A_hat = T^-1 A T/rho.
+  // Judge in the conditioned coordinates, where P is well scaled: P_hat = T'PT, A_hat = T^-1 A
+  // T/rho.
   const Scaled s = Scale(loop);
   const Eigen::MatrixXd p_hat = s.T.transpose() * p * s.T;
   CertificateVerification v;
@@ -425,8 +459,8 @@ CertificateVerification VerifyLyapunovFunction(const ResetClosedLoop& loop, cons
       MaxEigenvalue(loop.reset_matrix.transpose() * p_rho * loop.reset_matrix - p_rho);
   const double scale = p_rho.cwiseAbs().maxCoeff();
   if (v.min_p_eigenvalue > 0.0) {
-    SimulateResets(s.A, p_hat, s.T.inverse() * loop.FullResetMatrix() * s.T, s.c, options.trajectories,
-                   options.seed, v);
+    SimulateResets(s.A, p_hat, s.T.inverse() * loop.FullResetMatrix() * s.T, s.c,
+                   options.trajectories, options.seed, v);
   }
   v.passed = v.min_p_eigenvalue > kVerifiedMargin * p_hat.norm() &&
              v.max_lyapunov_eigenvalue < -kVerifiedMargin * p_hat.norm() &&
@@ -439,7 +473,8 @@ namespace {
 
 // Fills the frequency-domain interval, the beta range the LMI admits (bisection on beta/P_rho, each
 // step a margin problem with beta tied to P_rho) and whether the two methods agree.
-void CompareWithFrequencyDomain(const Scaled& s, const ResetClosedLoop& loop, StabilityCertificate& cert) {
+void CompareWithFrequencyDomain(const Scaled& s, const ResetClosedLoop& loop,
+                                StabilityCertificate& cert) {
   cert.frequency_domain = FrequencyDomain(s, loop);
   const double tr = s.T(loop.n() - 1, loop.n() - 1);
   auto feasible = [&](double ratio) {
@@ -451,8 +486,9 @@ void CompareWithFrequencyDomain(const Scaled& s, const ResetClosedLoop& loop, St
   if (cert.certified()) {
     inside = cert.beta(0) / cert.p_rho(0, 0);
   } else if (fd) {
-    const double mid = width > 0.0 ? 0.5 * (fd->first + fd->second)
-                                   : (std::isfinite(fd->first) ? fd->first + 1.0 : fd->second - 1.0);
+    const double mid = width > 0.0
+                           ? 0.5 * (fd->first + fd->second)
+                           : (std::isfinite(fd->first) ? fd->first + 1.0 : fd->second - 1.0);
     if (feasible(mid)) inside = mid;
   }
   if (inside) {
@@ -471,8 +507,8 @@ void CompareWithFrequencyDomain(const Scaled& s, const ResetClosedLoop& loop, St
       }
       return in;
     };
-    cert.lmi_beta_interval = std::make_pair(find_end(-1.0, fd ? fd->first : NAN),
-                                            find_end(1.0, fd ? fd->second : NAN));
+    cert.lmi_beta_interval =
+        std::make_pair(find_end(-1.0, fd ? fd->first : NAN), find_end(1.0, fd ? fd->second : NAN));
   }
   // Agreement: the same verdict, and where feasible the LMI's beta/P_rho and its whole verified
   // range inside the exact interval. The verified range is an inner approximation: near an end of
@@ -481,7 +517,9 @@ void CompareWithFrequencyDomain(const Scaled& s, const ResetClosedLoop& loop, St
   bool agree = lmi_feasible == fd.has_value();
   if (agree && lmi_feasible) {
     const double w = width > 0.0 ? width : 1.0;
-    auto inside_fd = [&](double x) { return x > fd->first - 1e-6 * w && x < fd->second + 1e-6 * w; };
+    auto inside_fd = [&](double x) {
+      return x > fd->first - 1e-6 * w && x < fd->second + 1e-6 * w;
+    };
     agree = inside_fd(cert.beta(0) / cert.p_rho(0, 0));
     if (cert.lmi_beta_interval) {
       agree = agree && (inside_fd(cert.lmi_beta_interval->first) || std::isinf(fd->first)) &&
@@ -501,7 +539,8 @@ StabilityCertificate CertifyStability(const ResetClosedLoop& loop, const Certify
   const int n = loop.n();
   if (loop.A.rows() != n || loop.A.cols() != n || loop.c_nrp.size() != loop.n_nrp ||
       loop.reset_matrix.rows() != loop.n_r || loop.reset_matrix.cols() != loop.n_r) {
-    throw InvalidSpec("closed loop: A_cl, c_nrp and the reset matrix do not fit the state partition");
+    throw InvalidSpec(
+        "closed loop: A_cl, c_nrp and the reset matrix do not fit the state partition");
   }
   if (!loop.A.allFinite() || !loop.c_nrp.allFinite() || !loop.reset_matrix.allFinite()) {
     throw InvalidSpec("closed loop: a matrix entry is not finite (NaN or inf)");
@@ -521,7 +560,8 @@ StabilityCertificate CertifyStability(const ResetClosedLoop& loop, const Certify
     cert.status = CertificateStatus::kBaseUnstable;
     std::ostringstream why;
     if (std::abs(cert.base_max_real_eigenvalue) <= 1e-9 * s.rho) {
-      why << "the base linear loop is not asymptotically stable: it has a neutral mode (closed-loop "
+      why << "the base linear loop is not asymptotically stable: it has a neutral mode "
+             "(closed-loop "
              "eigenvalue on the imaginary axis), so no strict quadratic Lyapunov function exists; "
              "with integrator reset and 0 < p < 1 the difference of the reset and linear "
              "integrator copies is such a mode";
@@ -560,7 +600,8 @@ StabilityCertificate CertifyStability(const ResetClosedLoop& loop, const Certify
     cert.margin = main.margin;
     cert.p_scaled = main.p;
     cert.p_eigenvalues =
-        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(cert.p_scaled, Eigen::EigenvaluesOnly).eigenvalues();
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(cert.p_scaled, Eigen::EigenvaluesOnly)
+            .eigenvalues();
     // beta and P_rho in the original coordinates (x = T x_hat, P = T^-T P_hat T^-1):
     // beta = T_r^-T beta_hat, P_rho = T_r^-T P_rho_hat T_r^-1.
     const Eigen::MatrixXd tr_inv = s.T.bottomRightCorner(nr, nr).inverse();
@@ -569,8 +610,8 @@ StabilityCertificate CertifyStability(const ResetClosedLoop& loop, const Certify
     cert.beta = tr_inv.transpose() * beta_hat;
     cert.p_rho = tr_inv.transpose() * cert.p_scaled.bottomRightCorner(nr, nr) * tr_inv;
     const Eigen::MatrixXd t_inv = s.T.inverse();
-    cert.verification =
-        VerifyLyapunovFunction(loop, t_inv.transpose() * cert.p_scaled * t_inv, cert.beta, cert.p_rho, options);
+    cert.verification = VerifyLyapunovFunction(loop, t_inv.transpose() * cert.p_scaled * t_inv,
+                                               cert.beta, cert.p_rho, options);
     const CertificateVerification& v = cert.verification;
     if (!v.passed) {
       cert.status = CertificateStatus::kVerificationFailed;
@@ -588,11 +629,13 @@ StabilityCertificate CertifyStability(const ResetClosedLoop& loop, const Certify
   return cert;
 }
 
-StabilityCertificate CertifyDesign(const CroneResetDesign& design, const std::optional<Zpk>& plant_model,
-                                   DelayTreatment delay, const CertifyOptions& options) {
+StabilityCertificate CertifyDesign(const CroneResetDesign& design,
+                                   const std::optional<Zpk>& plant_model, DelayTreatment delay,
+                                   const CertifyOptions& options) {
   if (!plant_model) {
-    throw InvalidSpec("plant", "the stability certificate needs a plant model (plant.numerator and "
-                               "plant.denominator); frequency data alone cannot enter the LMI");
+    throw InvalidSpec("plant",
+                      "the stability certificate needs a plant model (plant.numerator and "
+                      "plant.denominator); frequency data alone cannot enter the LMI");
   }
   return CertifyStability(BuildClosedLoop(design, *plant_model, delay), options);
 }

@@ -17,10 +17,11 @@
 // A solution counts when its margins, recomputed in double precision, exceed 1e-12 (rounding in
 // forming A'P + PA is about 1e-15 here), and the loop is certified when the independent
 // verification passes too:
-// eigenvalues of P and of A'P + PA, the equality residual, the reset-map condition, and a simulation
-// of the reset closed loop from random initial states in which V may never grow at a reset. For one
-// reset state the frequency-domain H_beta condition gives the exact interval of feasible beta
-// (P_rho = 1) as a second opinion, and two more SDPs give the interval the LMI admits.
+// eigenvalues of P and of A'P + PA, the equality residual, the reset-map condition, and a
+// simulation of the reset closed loop from random initial states in which V may never grow at a
+// reset. For one reset state the frequency-domain H_beta condition gives the exact interval of
+// feasible beta (P_rho = 1) as a second opinion, and two more SDPs give the interval the LMI
+// admits.
 
 #include <optional>
 #include <string>
@@ -30,14 +31,14 @@
 namespace crest::crone {
 
 struct CertificateVerification {
-  double min_p_eigenvalue = 0.0;          // of P, conditioned coordinates (> 0)
-  double max_lyapunov_eigenvalue = 0.0;   // of A'P + PA, conditioned and normalised (< 0)
-  double equality_residual = 0.0;         // max |B_0'P - C_0| relative to max |P|, original coordinates
+  double min_p_eigenvalue = 0.0;         // of P, conditioned coordinates (> 0)
+  double max_lyapunov_eigenvalue = 0.0;  // of A'P + PA, conditioned and normalised (< 0)
+  double equality_residual = 0.0;  // max |B_0'P - C_0| relative to max |P|, original coordinates
   double reset_map_max_eigenvalue = 0.0;  // of A_rho,r' P_rho A_rho,r - P_rho (<= 0)
   int trajectories = 0;
   int resets = 0;
-  double worst_reset_increase = 0.0;      // max (V+ - V)/V over the simulated resets (<= 0)
-  double worst_flow_increase = 0.0;       // max (V(t + h) - V(t))/V(t) along the flows (< 0)
+  double worst_reset_increase = 0.0;  // max (V+ - V)/V over the simulated resets (<= 0)
+  double worst_flow_increase = 0.0;   // max (V(t + h) - V(t))/V(t) along the flows (< 0)
   bool passed = false;
 };
 
@@ -68,13 +69,13 @@ struct StabilityCertificate {
   double base_max_real_eigenvalue = 0.0;  // rad/s, of A_cl
 
   // The solution (reset-state problems only).
-  double margin = 0.0;                 // t*, recomputed, in the conditioned, normalised coordinates
-  Eigen::MatrixXd p_scaled;            // P in the conditioned coordinates (x = T x_hat)
-  Eigen::VectorXd p_eigenvalues;       // of p_scaled, ascending
-  Eigen::VectorXd beta;                // original coordinates
-  Eigen::MatrixXd p_rho;               // original coordinates
-  Eigen::MatrixXd transform;           // T, block diagonal over (x_nrp, x_rnr, x_r)
-  double spectral_radius = 0.0;        // of A_cl, rad/s
+  double margin = 0.0;            // t*, recomputed, in the conditioned, normalised coordinates
+  Eigen::MatrixXd p_scaled;       // P in the conditioned coordinates (x = T x_hat)
+  Eigen::VectorXd p_eigenvalues;  // of p_scaled, ascending
+  Eigen::VectorXd beta;           // original coordinates
+  Eigen::MatrixXd p_rho;          // original coordinates
+  Eigen::MatrixXd transform;      // T, block diagonal over (x_nrp, x_rnr, x_r)
+  double spectral_radius = 0.0;   // of A_cl, rad/s
   int csdp_code = -1;
   std::string csdp_status;
 
@@ -93,25 +94,29 @@ struct StabilityCertificate {
 };
 
 struct CertifyOptions {
-  int trajectories = 16;           // random initial states of the simulation check
+  int trajectories = 16;  // random initial states of the simulation check
   unsigned seed = 1;
-  bool frequency_domain = true;    // run the second method (one reset state)
+  bool frequency_domain = true;  // run the second method (one reset state)
 };
 
-StabilityCertificate CertifyStability(const ResetClosedLoop& loop, const CertifyOptions& options = {});
+StabilityCertificate CertifyStability(const ResetClosedLoop& loop,
+                                      const CertifyOptions& options = {});
 
 // The independent checks of a candidate V = x'Px (original coordinates) with its beta and P_rho:
 // eigenvalues of P and of A'P + PA, the equality residual of B_0'P = C_0, the reset-map condition,
 // and the reset simulation (skipped when P is not positive definite). Used on every certificate
 // CertifyStability returns; callable on any P.
-CertificateVerification VerifyLyapunovFunction(const ResetClosedLoop& loop, const Eigen::MatrixXd& p,
-                                               const Eigen::VectorXd& beta, const Eigen::MatrixXd& p_rho,
+CertificateVerification VerifyLyapunovFunction(const ResetClosedLoop& loop,
+                                               const Eigen::MatrixXd& p,
+                                               const Eigen::VectorXd& beta,
+                                               const Eigen::MatrixXd& p_rho,
                                                const CertifyOptions& options = {});
 
 // Builds the closed loop of a design with its plant model and certifies it. Throws InvalidSpec when
 // the plant model is missing (frequency data alone cannot enter a finite LMI) or unusable.
-StabilityCertificate CertifyDesign(const CroneResetDesign& design, const std::optional<Zpk>& plant_model,
-                                   DelayTreatment delay, const CertifyOptions& options = {});
+StabilityCertificate CertifyDesign(const CroneResetDesign& design,
+                                   const std::optional<Zpk>& plant_model, DelayTreatment delay,
+                                   const CertifyOptions& options = {});
 
 // Balances A by a diagonal similarity with powers of two (Parlett and Reinsch): returns d with
 // D^-1 A D having rows and columns of similar norm, D = diag(d).

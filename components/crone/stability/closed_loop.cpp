@@ -16,8 +16,8 @@ DelayTreatment DelayTreatment::Parse(const std::string& text) {
     } catch (const std::exception&) {
     }
   }
-  throw InvalidSpec("stability.delay", "stability.delay = " + text +
-                                           " must be ignore or pade:N with N in 1..10");
+  throw InvalidSpec("stability.delay",
+                    "stability.delay = " + text + " must be ignore or pade:N with N in 1..10");
 }
 
 std::string DelayTreatment::ToString() const {
@@ -25,8 +25,10 @@ std::string DelayTreatment::ToString() const {
 }
 
 Zpk PadeDelay(double delay_s, int order) {
-  if (!(delay_s > 0.0) || order < 1) throw InvalidSpec("Pade approximation needs a positive delay and order >= 1");
-  // Q(x) = sum_k c_k x^k, c_k = (2N - k)! N! / ((2N)! k! (N - k)!); exp(-s tau) ~ Q(-s tau)/Q(s tau).
+  if (!(delay_s > 0.0) || order < 1)
+    throw InvalidSpec("Pade approximation needs a positive delay and order >= 1");
+  // Q(x) = sum_k c_k x^k, c_k = (2N - k)! N! / ((2N)! k! (N - k)!); exp(-s tau) ~ Q(-s tau)/Q(s
+  // tau).
   std::vector<double> q(order + 1);  // highest power first
   double c = 1.0;                    // c_0
   for (int k = 0; k <= order; ++k) {
@@ -36,8 +38,8 @@ Zpk PadeDelay(double delay_s, int order) {
   const Zpk roots = Zpk::FromPolynomials(q, {1.0});  // zeros = roots of Q in x = s tau
   std::vector<Complex> zeros, poles;
   for (const Complex& r : roots.zeros()) {
-    poles.push_back(r / delay_s);    // Q(s tau) = 0
-    zeros.push_back(-r / delay_s);   // Q(-s tau) = 0
+    poles.push_back(r / delay_s);   // Q(s tau) = 0
+    zeros.push_back(-r / delay_s);  // Q(-s tau) = 0
   }
   return Zpk(order % 2 == 0 ? 1.0 : -1.0, std::move(zeros), std::move(poles));
 }
@@ -52,7 +54,9 @@ ResetClosedLoop BuildClosedLoop(const ResetSystem& reset_part, const StateSpace&
   reset_part.Validate("reset part");
   nrp.Validate("Sigma_nr and plant");
   if (nrp.order() == 0) {
-    throw InvalidSpec("the plant and Sigma_nr have no states: the closed loop needs a dynamic, strictly proper plant model");
+    throw InvalidSpec(
+        "the plant and Sigma_nr have no states: the closed loop needs a dynamic, strictly proper "
+        "plant model");
   }
   if (nrp.D(0, 0) != 0.0) {
     std::ostringstream msg;
@@ -100,7 +104,8 @@ ResetClosedLoop BuildClosedLoop(const ResetSystem& reset_part, const StateSpace&
   return loop;
 }
 
-ResetSystem ReducedResetPart(const StateSpace& base, ResetStrategy strategy, double gamma, double p) {
+ResetSystem ReducedResetPart(const StateSpace& base, ResetStrategy strategy, double gamma,
+                             double p) {
   if (strategy == ResetStrategy::kNone || p == 1.0 || gamma == 1.0) return PartialReset(base, 1.0);
   if (p == 0.0) return PartialReset(base, gamma);
   return ConvexReset(base, gamma, p);

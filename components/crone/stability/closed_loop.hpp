@@ -58,7 +58,8 @@ ResetClosedLoop BuildClosedLoop(const ResetSystem& reset_part, const StateSpace&
 // Sigma*_r of a one-strategy base reduced to what the loop can see: the reset copy alone when
 // p = 0 (the linear copy is unobservable), no reset states at all when the reset part is linear
 // (strategy none, p = 1 or gamma = 1).
-ResetSystem ReducedResetPart(const StateSpace& base, ResetStrategy strategy, double gamma, double p);
+ResetSystem ReducedResetPart(const StateSpace& base, ResetStrategy strategy, double gamma,
+                             double p);
 
 // Sigma_nr and the plant in series, the plant's delay ignored or replaced by a Pade approximant.
 // Throws InvalidSpec when the plant is not strictly proper.

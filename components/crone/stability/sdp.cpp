@@ -21,17 +21,28 @@ std::mutex g_csdp_mutex;
 
 const char* CsdpStatus(int code) {
   switch (code) {
-    case 0: return "solved";
-    case 1: return "primal infeasible";
-    case 2: return "dual infeasible";
-    case 3: return "partial success (reduced accuracy)";
-    case 4: return "maximum iterations reached";
-    case 5: return "stuck at edge of primal feasibility";
-    case 6: return "stuck at edge of dual infeasibility";
-    case 7: return "lack of progress";
-    case 8: return "X, Z or O singular";
-    case 9: return "NaN or inf detected";
-    default: return "failure";
+    case 0:
+      return "solved";
+    case 1:
+      return "primal infeasible";
+    case 2:
+      return "dual infeasible";
+    case 3:
+      return "partial success (reduced accuracy)";
+    case 4:
+      return "maximum iterations reached";
+    case 5:
+      return "stuck at edge of primal feasibility";
+    case 6:
+      return "stuck at edge of dual infeasibility";
+    case 7:
+      return "lack of progress";
+    case 8:
+      return "X, Z or O singular";
+    case 9:
+      return "NaN or inf detected";
+    default:
+      return "failure";
   }
 }
 
@@ -75,18 +86,20 @@ SdpSolution SolveLmi(const std::vector<LmiBlock>& blocks, const Eigen::VectorXd&
   for (size_t b = 0; b < blocks.size(); ++b) {
     const auto& block = blocks[b];
     const Eigen::Index size = block.constant.rows();
-    if (block.constant.cols() != size || (block.coefficients.size() != 0 &&
-                                          static_cast<int>(block.coefficients.size()) != k)) {
+    if (block.constant.cols() != size ||
+        (block.coefficients.size() != 0 && static_cast<int>(block.coefficients.size()) != k)) {
       std::ostringstream msg;
       msg << "LMI block " << b << ": constant is " << block.constant.rows() << "x"
-          << block.constant.cols() << " with " << block.coefficients.size()
-          << " coefficients for " << k << " variables";
+          << block.constant.cols() << " with " << block.coefficients.size() << " coefficients for "
+          << k << " variables";
       throw InvalidSpec(msg.str());
     }
     for (const auto& f : block.coefficients) {
-      if (f.size() != 0 && (f.rows() != size || f.cols() != size || !f.isApprox(f.transpose(), 1e-12))) {
+      if (f.size() != 0 &&
+          (f.rows() != size || f.cols() != size || !f.isApprox(f.transpose(), 1e-12))) {
         std::ostringstream msg;
-        msg << "LMI block " << b << ": a coefficient is not a symmetric " << size << "x" << size << " matrix";
+        msg << "LMI block " << b << ": a coefficient is not a symmetric " << size << "x" << size
+            << " matrix";
         throw InvalidSpec(msg.str());
       }
     }

@@ -14,8 +14,9 @@
 namespace crest::crone {
 
 struct LmiBlock {
-  Eigen::MatrixXd constant;                   // F_b0, symmetric
-  std::vector<Eigen::MatrixXd> coefficients;  // F_bi, symmetric, one per variable (may be empty = 0)
+  Eigen::MatrixXd constant;  // F_b0, symmetric
+  std::vector<Eigen::MatrixXd>
+      coefficients;  // F_bi, symmetric, one per variable (may be empty = 0)
 };
 
 struct SdpSolution {

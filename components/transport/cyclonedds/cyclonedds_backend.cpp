@@ -1,14 +1,12 @@
 #include "transport/cyclonedds/cyclonedds_backend.hpp"
 
-#include <dds/dds.h>
-
 #include <arpa/inet.h>
-
-#include <condition_variable>
-#include <cstring>
+#include <dds/dds.h>
 #include <unistd.h>
 
+#include <condition_variable>
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -25,24 +23,21 @@ namespace {
 // Field-by-field conversion between the plain structs and idlc's C structs, with compile-time
 // checks that the IDL and messages.hpp agree on every field's type and array size.
 template <typename T, typename W>
-  requires(!std::is_array_v<W>)
-void CycOut(const T& in, W& out) {
+requires(!std::is_array_v<W>) void CycOut(const T& in, W& out) {
   static_assert(std::is_same_v<W, wire::WireType<T>>, "a field's type differs from the IDL's");
   out = wire::WireValue(in);
 }
 template <typename T, size_t N, typename W, size_t M>
 void CycOut(const std::array<T, N>& in, W (&out)[M]) {
-  static_assert(N == M && std::is_same_v<W, T>, "an array field's type or size differs from the IDL's");
+  static_assert(N == M && std::is_same_v<W, T>,
+                "an array field's type or size differs from the IDL's");
   std::memcpy(out, in.data(), sizeof(out));
 }
 // The wire string borrows the message's buffer for the duration of the write.
 void CycOut(const std::string& in, char*& out) { out = const_cast<char*>(in.c_str()); }
 
 template <typename W, typename T>
-  requires(!std::is_array_v<W>)
-void CycIn(const W& in, T& out) {
-  wire::FromWireValue(in, out);
-}
+requires(!std::is_array_v<W>) void CycIn(const W& in, T& out) { wire::FromWireValue(in, out); }
 template <typename W, size_t M, typename T, size_t N>
 void CycIn(const W (&in)[M], std::array<T, N>& out) {
   std::memcpy(out.data(), in, sizeof(in));
@@ -69,10 +64,13 @@ dds_duration_t ToCyclone(const std::optional<std::chrono::nanoseconds>& d) {
 
 dds_qos_t* ToCyclone(const QosPolicy& p) {
   dds_qos_t* q = dds_create_qos();
-  dds_qset_reliability(q, p.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT, DDS_SECS(1));
+  dds_qset_reliability(q, p.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                       DDS_SECS(1));
   dds_qset_history(q, p.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, p.depth);
-  if (p.keep_all && p.max_samples > 0) dds_qset_resource_limits(q, p.max_samples, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
-  dds_qset_durability(q, p.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  if (p.keep_all && p.max_samples > 0)
+    dds_qset_resource_limits(q, p.max_samples, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  dds_qset_durability(q,
+                      p.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
   dds_qset_deadline(q, ToCyclone(p.deadline));
   dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, ToCyclone(p.liveliness_lease));
   const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
@@ -107,7 +105,8 @@ void OnDeadlineMissed(dds_entity_t, const dds_requested_deadline_missed_status_t
   static_cast<Listener*>(arg)->deadline_missed = s.total_count;
 }
 void OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t s, void* arg) {
-  if (s.not_alive_count_change > 0) static_cast<Listener*>(arg)->liveliness_lost += static_cast<uint64_t>(s.not_alive_count_change);
+  if (s.not_alive_count_change > 0)
+    static_cast<Listener*>(arg)->liveliness_lost += static_cast<uint64_t>(s.not_alive_count_change);
 }
 void OnMatched(dds_entity_t, const dds_subscription_matched_status_t s, void* arg) {
   static_cast<Listener*>(arg)->matched = static_cast<int>(s.current_count);
@@ -128,7 +127,9 @@ class CycloneWriter : public RawWriter {
     dds_get_publication_matched_status(writer_, &s);
     return static_cast<int>(s.current_count);
   }
-  bool Acknowledged() const noexcept override { return dds_wait_for_acks(writer_, 0) == DDS_RETCODE_OK; }
+  bool Acknowledged() const noexcept override {
+    return dds_wait_for_acks(writer_, 0) == DDS_RETCODE_OK;
+  }
 
  private:
   dds_entity_t writer_;
@@ -137,7 +138,8 @@ class CycloneWriter : public RawWriter {
 template <typename Plain, typename Wire>
 class CycloneReader : public RawReader {
  public:
-  CycloneReader(dds_entity_t reader, std::unique_ptr<Listener> listener, const dds_topic_descriptor_t* desc)
+  CycloneReader(dds_entity_t reader, std::unique_ptr<Listener> listener,
+                const dds_topic_descriptor_t* desc)
       : reader_(reader), listener_(std::move(listener)), desc_(desc) {}
   ~CycloneReader() override {
     dds_delete(reader_);
@@ -163,7 +165,8 @@ class CycloneReader : public RawReader {
     return listener_->cv.wait_for(lock, timeout, [&] { return listener_->arrivals != seen; });
   }
   ReaderEvents events() const noexcept override {
-    return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(), listener_->matched.load()};
+    return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(),
+            listener_->matched.load()};
   }
   void SetDataCallback(std::function<void()> callback) override {
     std::lock_guard<std::mutex> lock(listener_->callback_mutex);
@@ -193,8 +196,10 @@ std::string DomainConfig(const BusOptions& o) {
   std::ostringstream x;
   x << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface "
     << (is_address ? "address" : "name") << "=\"" << o.network.interface << "\"/></Interfaces>"
-    << "<AllowMulticast>" << (o.network.multicast ? "true" : "false") << "</AllowMulticast></General>"
-    << "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>";
+    << "<AllowMulticast>" << (o.network.multicast ? "true" : "false")
+    << "</AllowMulticast></General>"
+    << "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</"
+       "MaxAutoParticipantIndex>";
   if (!o.network.peers.empty()) {
     x << "<Peers>";
     for (const std::string& p : o.network.peers) x << "<Peer address=\"" << p << "\"/>";
@@ -212,7 +217,8 @@ std::string DomainConfig(const BusOptions& o) {
   // CREST_CYCLONEDDS_TRACE=FILE: Cyclone's full protocol trace into FILE (%p: the process id).
   if (const char* trace = std::getenv("CREST_CYCLONEDDS_TRACE")) {
     std::string file = trace;
-    if (const auto at = file.find("%p"); at != std::string::npos) file.replace(at, 2, std::to_string(getpid()));
+    if (const auto at = file.find("%p"); at != std::string::npos)
+      file.replace(at, 2, std::to_string(getpid()));
     x << "<Verbosity>finest</Verbosity><OutputFile>" << file << "</OutputFile>";
   } else {
     x << "<Verbosity>warning</Verbosity><OutputFile>stderr</OutputFile>";
@@ -223,7 +229,8 @@ std::string DomainConfig(const BusOptions& o) {
 
 class CycloneDdsBackend : public BusBackend {
  public:
-  CycloneDdsBackend(const BusOptions& o, QosTable qos) : domain_id_(o.domain_id), qos_(std::move(qos)) {
+  CycloneDdsBackend(const BusOptions& o, QosTable qos)
+      : domain_id_(o.domain_id), qos_(std::move(qos)) {
     {
       Domains& d = GetDomains();
       std::lock_guard<std::mutex> lock(d.mutex);
@@ -233,8 +240,8 @@ class CycloneDdsBackend : public BusBackend {
         slot.first = dds_create_domain(static_cast<dds_domainid_t>(domain_id_), config.c_str());
         if (slot.first < 0) {
           d.domains.erase(domain_id_);
-          throw InvalidSpec("bus: Cyclone DDS could not create domain " + std::to_string(domain_id_) + ": " +
-                            dds_strretcode(slot.first));
+          throw InvalidSpec("bus: Cyclone DDS could not create domain " +
+                            std::to_string(domain_id_) + ": " + dds_strretcode(slot.first));
         }
       }
       ++slot.second;
@@ -243,7 +250,9 @@ class CycloneDdsBackend : public BusBackend {
     dds_qset_entity_name(pq, o.participant_name.c_str());
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id_), pq, nullptr);
     dds_delete_qos(pq);
-    if (participant_ < 0) throw InvalidSpec(std::string("bus: Cyclone DDS could not create a participant: ") + dds_strretcode(participant_));
+    if (participant_ < 0)
+      throw InvalidSpec(std::string("bus: Cyclone DDS could not create a participant: ") +
+                        dds_strretcode(participant_));
     dds_qos_t* part = dds_create_qos();
     dds_qset_partition1(part, o.partition.c_str());
     publisher_ = dds_create_publisher(participant_, part, nullptr);
@@ -266,13 +275,16 @@ class CycloneDdsBackend : public BusBackend {
 
   std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) override {
     switch (spec.type) {
-#define CREST_CYC_WRITER(Name)                                                                       \
-  case messages::MessageType::k##Name: {                                                             \
-    dds_qos_t* q = ToCyclone(spec.qos);                                                              \
-    const dds_entity_t w = dds_create_writer(publisher_, Topic(&crest_msg_##Name##_desc, spec.topic), q, nullptr); \
-    dds_delete_qos(q);                                                                               \
-    if (w < 0) throw InvalidSpec("bus: Cyclone DDS could not create a writer for " + spec.topic + ": " + dds_strretcode(w)); \
-    return std::make_unique<CycloneWriter<messages::Name, crest_msg_##Name>>(w);                     \
+#define CREST_CYC_WRITER(Name)                                                                  \
+  case messages::MessageType::k##Name: {                                                        \
+    dds_qos_t* q = ToCyclone(spec.qos);                                                         \
+    const dds_entity_t w =                                                                      \
+        dds_create_writer(publisher_, Topic(&crest_msg_##Name##_desc, spec.topic), q, nullptr); \
+    dds_delete_qos(q);                                                                          \
+    if (w < 0)                                                                                  \
+      throw InvalidSpec("bus: Cyclone DDS could not create a writer for " + spec.topic + ": " + \
+                        dds_strretcode(w));                                                     \
+    return std::make_unique<CycloneWriter<messages::Name, crest_msg_##Name>>(w);                \
   }
       CREST_WIRE_MESSAGES(CREST_CYC_WRITER)
 #undef CREST_CYC_WRITER
@@ -282,20 +294,24 @@ class CycloneDdsBackend : public BusBackend {
 
   std::unique_ptr<RawReader> CreateReader(const TopicSpec& spec) override {
     switch (spec.type) {
-#define CREST_CYC_READER(Name)                                                                       \
-  case messages::MessageType::k##Name: {                                                             \
-    auto listener = std::make_unique<Listener>();                                                    \
-    dds_listener_t* l = dds_create_listener(listener.get());                                         \
-    dds_lset_data_available(l, OnDataAvailable);                                                     \
-    dds_lset_requested_deadline_missed(l, OnDeadlineMissed);                                         \
-    dds_lset_liveliness_changed(l, OnLiveliness);                                                    \
-    dds_lset_subscription_matched(l, OnMatched);                                                     \
-    dds_qos_t* q = ToCyclone(spec.qos);                                                              \
-    const dds_entity_t r = dds_create_reader(subscriber_, Topic(&crest_msg_##Name##_desc, spec.topic), q, l); \
-    dds_delete_qos(q);                                                                               \
-    dds_delete_listener(l);                                                                          \
-    if (r < 0) throw InvalidSpec("bus: Cyclone DDS could not create a reader for " + spec.topic + ": " + dds_strretcode(r)); \
-    return std::make_unique<CycloneReader<messages::Name, crest_msg_##Name>>(r, std::move(listener), &crest_msg_##Name##_desc); \
+#define CREST_CYC_READER(Name)                                                                  \
+  case messages::MessageType::k##Name: {                                                        \
+    auto listener = std::make_unique<Listener>();                                               \
+    dds_listener_t* l = dds_create_listener(listener.get());                                    \
+    dds_lset_data_available(l, OnDataAvailable);                                                \
+    dds_lset_requested_deadline_missed(l, OnDeadlineMissed);                                    \
+    dds_lset_liveliness_changed(l, OnLiveliness);                                               \
+    dds_lset_subscription_matched(l, OnMatched);                                                \
+    dds_qos_t* q = ToCyclone(spec.qos);                                                         \
+    const dds_entity_t r =                                                                      \
+        dds_create_reader(subscriber_, Topic(&crest_msg_##Name##_desc, spec.topic), q, l);      \
+    dds_delete_qos(q);                                                                          \
+    dds_delete_listener(l);                                                                     \
+    if (r < 0)                                                                                  \
+      throw InvalidSpec("bus: Cyclone DDS could not create a reader for " + spec.topic + ": " + \
+                        dds_strretcode(r));                                                     \
+    return std::make_unique<CycloneReader<messages::Name, crest_msg_##Name>>(                   \
+        r, std::move(listener), &crest_msg_##Name##_desc);                                      \
   }
       CREST_WIRE_MESSAGES(CREST_CYC_READER)
 #undef CREST_CYC_READER
@@ -309,7 +325,9 @@ class CycloneDdsBackend : public BusBackend {
     auto it = topics_.find(name);
     if (it != topics_.end()) return it->second;
     const dds_entity_t t = dds_create_topic(participant_, desc, name.c_str(), nullptr, nullptr);
-    if (t < 0) throw InvalidSpec("bus: Cyclone DDS could not create topic " + name + ": " + dds_strretcode(t));
+    if (t < 0)
+      throw InvalidSpec("bus: Cyclone DDS could not create topic " + name + ": " +
+                        dds_strretcode(t));
     topics_[name] = t;
     return t;
   }

@@ -1,6 +1,9 @@
 #include "transport/fastdds/fastdds_backend.hpp"
 
 #include <arpa/inet.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <ifaddrs.h>
 #include <net/if.h>
 
@@ -16,9 +19,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
 #include <map>
 #include <mutex>
 #include <set>
@@ -38,9 +38,10 @@ using eprosima::fastrtps::rtps::Locator_t;
 
 // Field-by-field conversion between the plain structs and fastddsgen's classes, with compile-time
 // checks that the IDL and messages.hpp agree on every field's type and array size.
-#define CREST_FAST_OUT(name)                                                                    \
-  static_assert(std::is_same_v<std::decay_t<decltype(out.name())>, wire::WireType<decltype(in.name)>>, \
-                #name);                                                                         \
+#define CREST_FAST_OUT(name)                                                                 \
+  static_assert(                                                                             \
+      std::is_same_v<std::decay_t<decltype(out.name())>, wire::WireType<decltype(in.name)>>, \
+      #name);                                                                                \
   out.name(wire::WireValue(in.name));
 #define CREST_FAST_IN(name) wire::FromWireValue(in.name(), out.name);
 #define CREST_FAST_CONVERSION(Name)                                                 \
@@ -83,7 +84,8 @@ std::string InterfaceAddress(const std::string& interface) {
   in_addr probe{};
   if (inet_pton(AF_INET, interface.c_str(), &probe) == 1) return interface;
   ifaddrs* list = nullptr;
-  if (getifaddrs(&list) != 0) throw InvalidSpec("bus.network.interface: cannot list network interfaces");
+  if (getifaddrs(&list) != 0)
+    throw InvalidSpec("bus.network.interface: cannot list network interfaces");
   std::string found;
   for (ifaddrs* i = list; i; i = i->ifa_next) {
     if (i->ifa_addr && i->ifa_addr->sa_family == AF_INET && interface == i->ifa_name) {
@@ -94,7 +96,8 @@ std::string InterfaceAddress(const std::string& interface) {
     }
   }
   freeifaddrs(list);
-  if (found.empty()) throw InvalidSpec("bus.network.interface: no IPv4 interface named '" + interface + "'");
+  if (found.empty())
+    throw InvalidSpec("bus.network.interface: no IPv4 interface named '" + interface + "'");
   return found;
 }
 
@@ -111,11 +114,13 @@ class Listener : public dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(callback_mutex);
     if (callback) callback();
   }
-  void on_requested_deadline_missed(dds::DataReader*, const dds::RequestedDeadlineMissedStatus& s) override {
+  void on_requested_deadline_missed(dds::DataReader*,
+                                    const dds::RequestedDeadlineMissedStatus& s) override {
     deadline_missed = static_cast<uint64_t>(s.total_count);
   }
   void on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) override {
-    if (s.not_alive_count_change > 0) liveliness_lost += static_cast<uint64_t>(s.not_alive_count_change);
+    if (s.not_alive_count_change > 0)
+      liveliness_lost += static_cast<uint64_t>(s.not_alive_count_change);
   }
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
     matched = s.current_count;
@@ -134,7 +139,8 @@ class Listener : public dds::DataReaderListener {
 template <typename Plain, typename Wire>
 class FastWriter : public RawWriter {
  public:
-  FastWriter(dds::Publisher* publisher, dds::DataWriter* writer) : publisher_(publisher), writer_(writer) {}
+  FastWriter(dds::Publisher* publisher, dds::DataWriter* writer)
+      : publisher_(publisher), writer_(writer) {}
   ~FastWriter() override { publisher_->delete_datawriter(writer_); }
   bool Write(const void* message) noexcept override {
     ToWire(*static_cast<const Plain*>(message), wire_);
@@ -146,7 +152,8 @@ class FastWriter : public RawWriter {
     return s.current_count;
   }
   bool Acknowledged() const noexcept override {
-    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 0)) == ReturnCode_t::RETCODE_OK;
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 0)) ==
+           ReturnCode_t::RETCODE_OK;
   }
 
  private:
@@ -158,7 +165,8 @@ class FastWriter : public RawWriter {
 template <typename Plain, typename Wire>
 class FastReader : public RawReader {
  public:
-  FastReader(dds::Subscriber* subscriber, dds::DataReader* reader, std::unique_ptr<Listener> listener)
+  FastReader(dds::Subscriber* subscriber, dds::DataReader* reader,
+             std::unique_ptr<Listener> listener)
       : subscriber_(subscriber), reader_(reader), listener_(std::move(listener)) {}
   // The reader goes first: its listener must outlive it.
   ~FastReader() override { subscriber_->delete_datareader(reader_); }
@@ -182,7 +190,8 @@ class FastReader : public RawReader {
     return listener_->cv.wait_for(lock, timeout, [&] { return listener_->arrivals != seen; });
   }
   ReaderEvents events() const noexcept override {
-    return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(), listener_->matched.load()};
+    return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(),
+            listener_->matched.load()};
   }
   void SetDataCallback(std::function<void()> callback) override {
     std::lock_guard<std::mutex> lock(listener_->callback_mutex);
@@ -219,11 +228,14 @@ class FastDdsBackend : public BusBackend {
     // Start-up on one host: the default 5 announcements 100 ms apart, then one every 3 s, left
     // processes started a little later waiting seconds to discover each other.
     builtin.discovery_config.initial_announcements.count = 20;
-    builtin.discovery_config.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 100000000);
-    builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
+    builtin.discovery_config.initial_announcements.period =
+        eprosima::fastrtps::Duration_t(0, 100000000);
+    builtin.discovery_config.leaseDuration_announcementperiod =
+        eprosima::fastrtps::Duration_t(1, 0);
     for (const std::string& peer : o.network.peers) {
       Locator_t locator;
-      if (!IPLocator::setIPv4(locator, peer)) throw InvalidSpec("bus.network.peers: '" + peer + "' is not an IPv4 address");
+      if (!IPLocator::setIPv4(locator, peer))
+        throw InvalidSpec("bus.network.peers: '" + peer + "' is not an IPv4 address");
       locator.port = 0;  // well-known ports of every participant id up to maxInitialPeersRange
       builtin.initialPeersList.push_back(locator);
     }
@@ -236,7 +248,9 @@ class FastDdsBackend : public BusBackend {
       pqos.wire_protocol().default_unicast_locator_list.push_back(meta);
     }
     participant_ = factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pqos);
-    if (!participant_) throw InvalidSpec("bus: Fast DDS could not create a participant on domain " + std::to_string(o.domain_id));
+    if (!participant_)
+      throw InvalidSpec("bus: Fast DDS could not create a participant on domain " +
+                        std::to_string(o.domain_id));
 
     dds::PublisherQos pub = dds::PUBLISHER_QOS_DEFAULT;
     pub.partition().push_back(o.partition.c_str());
@@ -244,26 +258,31 @@ class FastDdsBackend : public BusBackend {
     dds::SubscriberQos sub = dds::SUBSCRIBER_QOS_DEFAULT;
     sub.partition().push_back(o.partition.c_str());
     subscriber_ = participant_->create_subscriber(sub);
-    if (!publisher_ || !subscriber_) throw InvalidSpec("bus: Fast DDS could not create a publisher or subscriber");
+    if (!publisher_ || !subscriber_)
+      throw InvalidSpec("bus: Fast DDS could not create a publisher or subscriber");
 
-    for (TopicClass c : {TopicClass::kSamples, TopicClass::kConfiguration, TopicClass::kTelemetry, TopicClass::kHealth}) {
+    for (TopicClass c : {TopicClass::kSamples, TopicClass::kConfiguration, TopicClass::kTelemetry,
+                         TopicClass::kHealth}) {
       const std::string profile = ProfileName(c, o.mode);
       dds::DataWriterQos w;
       dds::DataReaderQos r;
       if (publisher_->get_datawriter_qos_from_profile(profile, w) != ReturnCode_t::RETCODE_OK ||
           subscriber_->get_datareader_qos_from_profile(profile, r) != ReturnCode_t::RETCODE_OK) {
-        throw InvalidSpec(qos_file.string() + ": missing data_writer or data_reader profile '" + profile + "'");
+        throw InvalidSpec(qos_file.string() + ": missing data_writer or data_reader profile '" +
+                          profile + "'");
       }
       if (c == TopicClass::kSamples && o.mode == Mode::kRealtime) {
-        const auto deadline = std::chrono::nanoseconds(static_cast<long long>(1e9 * o.deadline_periods / o.sample_rate_hz));
+        const auto deadline = std::chrono::nanoseconds(
+            static_cast<long long>(1e9 * o.deadline_periods / o.sample_rate_hz));
         w.deadline().period = FromDuration(deadline);
         r.deadline().period = FromDuration(deadline);
       }
       w.data_sharing().off();
       r.data_sharing().off();
       if (!(ToPolicy(w) == ToPolicy(r))) {
-        throw InvalidSpec(qos_file.string() + ": profile " + profile + ": data_writer (" + ToPolicy(w).Describe() +
-                          ") and data_reader (" + ToPolicy(r).Describe() + ") differ; crest uses one QoS per class");
+        throw InvalidSpec(qos_file.string() + ": profile " + profile + ": data_writer (" +
+                          ToPolicy(w).Describe() + ") and data_reader (" + ToPolicy(r).Describe() +
+                          ") differ; crest uses one QoS per class");
       }
       writer_qos_[c] = w;
       reader_qos_[c] = r;
@@ -281,12 +300,12 @@ class FastDdsBackend : public BusBackend {
 
   std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) override {
     switch (spec.type) {
-#define CREST_FAST_WRITER(Name)                                                                       \
-  case messages::MessageType::k##Name: {                                                              \
-    dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                             \
-    dds::DataWriter* w = publisher_->create_datawriter(topic, writer_qos_.at(spec.topic_class));        \
-    if (!w) throw InvalidSpec("bus: Fast DDS could not create a writer for " + spec.topic);          \
-    return std::make_unique<FastWriter<messages::Name, crest::msg::Name>>(publisher_, w);                          \
+#define CREST_FAST_WRITER(Name)                                                                  \
+  case messages::MessageType::k##Name: {                                                         \
+    dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                      \
+    dds::DataWriter* w = publisher_->create_datawriter(topic, writer_qos_.at(spec.topic_class)); \
+    if (!w) throw InvalidSpec("bus: Fast DDS could not create a writer for " + spec.topic);      \
+    return std::make_unique<FastWriter<messages::Name, crest::msg::Name>>(publisher_, w);        \
   }
       CREST_WIRE_MESSAGES(CREST_FAST_WRITER)
 #undef CREST_FAST_WRITER
@@ -296,14 +315,15 @@ class FastDdsBackend : public BusBackend {
 
   std::unique_ptr<RawReader> CreateReader(const TopicSpec& spec) override {
     switch (spec.type) {
-#define CREST_FAST_READER(Name)                                                                       \
-  case messages::MessageType::k##Name: {                                                              \
-    dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                             \
-    auto listener = std::make_unique<Listener>();                                                      \
-    dds::DataReader* r = subscriber_->create_datareader(topic, reader_qos_.at(spec.topic_class),       \
-                                                        listener.get(), dds::StatusMask::all());      \
-    if (!r) throw InvalidSpec("bus: Fast DDS could not create a reader for " + spec.topic);          \
-    return std::make_unique<FastReader<messages::Name, crest::msg::Name>>(subscriber_, r, std::move(listener));     \
+#define CREST_FAST_READER(Name)                                                                  \
+  case messages::MessageType::k##Name: {                                                         \
+    dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                      \
+    auto listener = std::make_unique<Listener>();                                                \
+    dds::DataReader* r = subscriber_->create_datareader(topic, reader_qos_.at(spec.topic_class), \
+                                                        listener.get(), dds::StatusMask::all()); \
+    if (!r) throw InvalidSpec("bus: Fast DDS could not create a reader for " + spec.topic);      \
+    return std::make_unique<FastReader<messages::Name, crest::msg::Name>>(subscriber_, r,        \
+                                                                          std::move(listener));  \
   }
       CREST_WIRE_MESSAGES(CREST_FAST_READER)
 #undef CREST_FAST_READER
@@ -318,7 +338,8 @@ class FastDdsBackend : public BusBackend {
     std::lock_guard<std::mutex> lock(mutex);
     if (loaded.count(file.string())) return;
     if (!std::filesystem::exists(file)) throw InvalidSpec(file.string() + ": QoS file not found");
-    if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file.string()) != ReturnCode_t::RETCODE_OK) {
+    if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file.string()) !=
+        ReturnCode_t::RETCODE_OK) {
       throw InvalidSpec(file.string() + ": Fast DDS rejected the profile file (see its log above)");
     }
     loaded.insert(file.string());
@@ -331,8 +352,11 @@ class FastDdsBackend : public BusBackend {
     if (it != topics_.end()) return it->second;
     dds::TypeSupport type(new PubSubType());
     type.register_type(participant_);
-    dds::Topic* topic = participant_->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-    if (!topic) throw InvalidSpec("bus: Fast DDS could not create topic " + name + " of type " + type.get_type_name());
+    dds::Topic* topic =
+        participant_->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (!topic)
+      throw InvalidSpec("bus: Fast DDS could not create topic " + name + " of type " +
+                        type.get_type_name());
     topics_[name] = topic;
     return topic;
   }

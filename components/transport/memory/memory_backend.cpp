@@ -44,8 +44,9 @@ class MemoryReader : public RawReader {
  public:
   MemoryReader(std::shared_ptr<Channel<T>> channel, const QosPolicy& qos)
       : channel_(std::move(channel)), qos_(qos) {
-    const size_t capacity = qos.keep_all ? static_cast<size_t>(qos.max_samples > 0 ? qos.max_samples : 10000)
-                                         : static_cast<size_t>(qos.depth);
+    const size_t capacity = qos.keep_all
+                                ? static_cast<size_t>(qos.max_samples > 0 ? qos.max_samples : 10000)
+                                : static_cast<size_t>(qos.depth);
     ring_.resize(capacity);
     std::lock_guard<std::mutex> lock(channel_->mutex);
     for (const T& m : channel_->history) PushLocked(m);
@@ -159,7 +160,8 @@ class MemoryWriter : public RawWriter {
       std::lock_guard<std::mutex> lock(channel_->mutex);
       for (MemoryReader<T>* r : channel_->readers) r->PushLocked(m);
       if (channel_->history_depth > 0) {
-        if (channel_->history.size() == channel_->history_depth) channel_->history.erase(channel_->history.begin());
+        if (channel_->history.size() == channel_->history_depth)
+          channel_->history.erase(channel_->history.begin());
         channel_->history.push_back(m);
       }
       any_callback = channel_->callbacks > 0;
@@ -198,8 +200,9 @@ class MemoryBackend : public BusBackend {
 
   std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) override {
     switch (spec.type) {
-#define CREST_MEMORY_WRITER(Name) \
-  case messages::MessageType::k##Name: return std::make_unique<MemoryWriter<messages::Name>>(Get<messages::Name>(spec));
+#define CREST_MEMORY_WRITER(Name)      \
+  case messages::MessageType::k##Name: \
+    return std::make_unique<MemoryWriter<messages::Name>>(Get<messages::Name>(spec));
       CREST_WIRE_MESSAGES(CREST_MEMORY_WRITER)
 #undef CREST_MEMORY_WRITER
     }
@@ -208,8 +211,9 @@ class MemoryBackend : public BusBackend {
 
   std::unique_ptr<RawReader> CreateReader(const TopicSpec& spec) override {
     switch (spec.type) {
-#define CREST_MEMORY_READER(Name) \
-  case messages::MessageType::k##Name: return std::make_unique<MemoryReader<messages::Name>>(Get<messages::Name>(spec), spec.qos);
+#define CREST_MEMORY_READER(Name)      \
+  case messages::MessageType::k##Name: \
+    return std::make_unique<MemoryReader<messages::Name>>(Get<messages::Name>(spec), spec.qos);
       CREST_WIRE_MESSAGES(CREST_MEMORY_READER)
 #undef CREST_MEMORY_READER
     }

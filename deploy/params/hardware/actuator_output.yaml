@@ -1,6 +1,8 @@
-# Template: the stage's amplifier input. "my_dac" is the name your driver registers with
-# RegisterActuatorDevice (components/actuator_output/README.md).
-device: my_dac
+# Template: the stage's amplifier input, from your driver library (components/actuator_output/README.md).
+driver:
+  library: /opt/lab/lib/libstage_io.so
+  name: stage_dac
+  options: {}
 limit: 10.0             # |command| <= limit, input units (the amplifier's rated input)
 slew_per_s: 1.0e6       # input units per second
 dac_bits: 16            # quantisation 2 dac_range / 2^dac_bits

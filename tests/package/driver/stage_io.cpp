@@ -47,7 +47,8 @@ class StageEncoder : public EncoderDevice {
   void Open(crest::runtime::ComponentContext& ctx, const EncoderParams&) override {
     Stage& s = TheStage();
     std::lock_guard<std::mutex> lock(s.mutex);
-    s.core = std::make_unique<EmulatorCore>(LoadEmulatorParams(stage_params_), ctx.run().sample_rate_hz);
+    s.core =
+        std::make_unique<EmulatorCore>(LoadEmulatorParams(stage_params_), ctx.run().sample_rate_hz);
     samples_ = ctx.run().samples;
     sample_rate_hz_ = ctx.run().sample_rate_hz;
   }
@@ -71,13 +72,15 @@ class StageEncoder : public EncoderDevice {
       {
         std::lock_guard<std::mutex> lock(s.mutex);
         // Lockstep time: k sample periods, in ns.
-        reading_ = {k, static_cast<int64_t>(static_cast<double>(k) * 1e9 / sample_rate_hz_), s.core->Counts(),
-                    crest::messages::EncoderFlag::kValid};
+        reading_ = {k, static_cast<int64_t>(static_cast<double>(k) * 1e9 / sample_rate_hz_),
+                    s.core->Counts(), crest::messages::EncoderFlag::kValid};
         pending_ = true;
       }
       if (step_) step_();
       std::unique_lock<std::mutex> lock(s.mutex);
-      if (!s.command_arrived.wait_for(lock, std::chrono::seconds(10), [&] { return stop_ || s.command_k >= static_cast<int64_t>(k); }))
+      if (!s.command_arrived.wait_for(lock, std::chrono::seconds(10), [&] {
+            return stop_ || s.command_k >= static_cast<int64_t>(k);
+          }))
         return;  // no command for 10 s: the loop is gone
       if (stop_) return;
       s.core->Step(s.command);
@@ -99,7 +102,8 @@ class StageDac : public ActuatorDevice {
   void Open(crest::runtime::ComponentContext&, const ActuatorParams&) override {}
   bool Ready() override { return true; }
   bool Write(const DriveSample& d) noexcept override {
-    if (d.flags.has(DriveFlag::kWatchdogSafe)) return true;  // the safe value at the end: nothing to advance
+    if (d.flags.has(DriveFlag::kWatchdogSafe))
+      return true;  // the safe value at the end: nothing to advance
     Stage& s = TheStage();
     {
       std::lock_guard<std::mutex> lock(s.mutex);
@@ -113,7 +117,8 @@ class StageDac : public ActuatorDevice {
 
 void Register(DriverRegistrar& r) {
   r.AddEncoder("stage_encoder", [](crest::io::StrictMap& options) {
-    return std::make_unique<StageEncoder>(crest::io::PathRelativeTo(options.source().name, options.String("stage")).string());
+    return std::make_unique<StageEncoder>(
+        crest::io::PathRelativeTo(options.source().name, options.String("stage")).string());
   });
   r.AddActuator("stage_dac", [](crest::io::StrictMap&) { return std::make_unique<StageDac>(); });
 }

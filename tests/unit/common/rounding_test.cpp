@@ -14,9 +14,28 @@ namespace crest {
 namespace {
 
 std::vector<double> Values() {
-  std::vector<double> v{0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.49999999999999994, -0.49999999999999994,
-                        1.0, -1.0, 1e-300, -1e-300, 4503599627370495.5, -4503599627370495.5, 4503599627370496.0,
-                        9007199254740993.0, 1e18, -1e18, 4.6e18, -4.6e18};
+  std::vector<double> v{0.0,
+                        -0.0,
+                        0.5,
+                        -0.5,
+                        1.5,
+                        -1.5,
+                        2.5,
+                        -2.5,
+                        0.49999999999999994,
+                        -0.49999999999999994,
+                        1.0,
+                        -1.0,
+                        1e-300,
+                        -1e-300,
+                        4503599627370495.5,
+                        -4503599627370495.5,
+                        4503599627370496.0,
+                        9007199254740993.0,
+                        1e18,
+                        -1e18,
+                        4.6e18,
+                        -4.6e18};
   for (double x = -20.0; x <= 20.0; x += 0.25) {
     v.push_back(x);
     v.push_back(std::nextafter(x, 1e9));
@@ -35,7 +54,8 @@ TEST(Rounding, RoundHalfAwayIsStdRoundToTheBit) {
     ASSERT_EQ(std::signbit(got), std::signbit(want)) << "x = " << x;
   }
   EXPECT_TRUE(std::isnan(RoundHalfAway(std::nan(""))));
-  EXPECT_EQ(RoundHalfAway(std::numeric_limits<double>::infinity()), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(RoundHalfAway(std::numeric_limits<double>::infinity()),
+            std::numeric_limits<double>::infinity());
 }
 
 TEST(Rounding, FloorToInt64IsStdFloorWhereItFitsAndSaturatesElsewhere) {

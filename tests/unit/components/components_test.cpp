@@ -6,14 +6,14 @@
 #include <array>
 #include <fstream>
 
-#include "devices/actuator_device.hpp"
-#include "common/errors.hpp"
-#include "devices/encoder_device.hpp"
-#include "studies/in_process_loop.hpp"
-#include "io/record.hpp"
 #include "catalog/catalog.hpp"
+#include "common/errors.hpp"
+#include "devices/actuator_device.hpp"
+#include "devices/encoder_device.hpp"
+#include "io/record.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
+#include "studies/in_process_loop.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/run_command.hpp"
 
@@ -29,12 +29,15 @@ std::string ComposedDeploy(const std::string& name, const std::vector<std::strin
   std::string list, params;
   for (const std::string& k : kinds) {
     list += (list.empty() ? "" : ", ") + k;
-    params += "  " + k + ": " + (params_override.count(k) ? params_override.at(k) : kParams + k + ".yaml") + "\n";
+    params += "  " + k + ": " +
+              (params_override.count(k) ? params_override.at(k) : kParams + k + ".yaml") + "\n";
   }
-  std::ofstream(dir + "/deploy.yaml") << "name: " << name << "\nmode: lockstep\nsample_rate_hz: 20000\nduration_s: 1\n"
-                                      << "qos_dir: " CREST_SOURCE_DIR "/deploy/qos\n"
-                                      << "hosts:\n  h:\n    processes:\n      all: { bus: memory, components: [" << list
-                                      << "] }\ncomponents:\n" << params;
+  std::ofstream(dir + "/deploy.yaml")
+      << "name: " << name << "\nmode: lockstep\nsample_rate_hz: 20000\nduration_s: 1\n"
+      << "qos_dir: " CREST_SOURCE_DIR "/deploy/qos\n"
+      << "hosts:\n  h:\n    processes:\n      all: { bus: memory, components: [" << list
+      << "] }\ncomponents:\n"
+      << params;
   return dir + "/deploy.yaml";
 }
 
@@ -44,7 +47,8 @@ struct Composed {
   std::unique_ptr<transport::Bus> bus;
   std::map<std::string, std::unique_ptr<runtime::Component>> parts;
 
-  explicit Composed(const std::string& file, uint64_t samples) : deploy(runtime::LoadDeploy(file, components::CrestCatalog())) {
+  explicit Composed(const std::string& file, uint64_t samples)
+      : deploy(runtime::LoadDeploy(file, components::CrestCatalog())) {
     transport::BusOptions o;
     o.backend = "memory";
     o.partition = "process:all";
@@ -57,7 +61,8 @@ struct Composed {
     const runtime::ProcessSpec& process = deploy.hosts[0].processes[0];
     for (const std::string& kind : process.components) {
       auto c = CreateComponent(kind);
-      runtime::ComponentContext ctx(kind, deploy.params.at(kind), run, deploy, process, bus.get(), bus.get());
+      runtime::ComponentContext ctx(kind, deploy.params.at(kind), run, deploy, process, bus.get(),
+                                    bus.get());
       c->Configure(ctx);
       parts[kind] = std::move(c);
     }
@@ -74,10 +79,13 @@ TEST(Components, EveryStepIsAllocationFreeAndTheLoopIsCrestSimulates) {
   Composed c(file, kSamples);
   c["plant_emulator"].Start();
   auto round = [&] {
-    for (const char* k : {"encoder_acquisition", "reset_controller", "actuator_output", "plant_emulator"}) c[k].Step();
+    for (const char* k :
+         {"encoder_acquisition", "reset_controller", "actuator_output", "plant_emulator"})
+      c[k].Step();
   };
   for (int i = 0; i < 100; ++i) round();  // warm-up
-  const std::array<std::string, 4> order{"encoder_acquisition", "reset_controller", "actuator_output", "plant_emulator"};
+  const std::array<std::string, 4> order{"encoder_acquisition", "reset_controller",
+                                         "actuator_output", "plant_emulator"};
   std::array<runtime::Component*, 4> chain{};
   for (size_t i = 0; i < order.size(); ++i) chain[i] = &c[order[i]];
   std::array<size_t, 4> allocations{};
@@ -88,7 +96,8 @@ TEST(Components, EveryStepIsAllocationFreeAndTheLoopIsCrestSimulates) {
       allocations[j] += scope.allocations();
     }
   }
-  for (size_t j = 0; j < chain.size(); ++j) EXPECT_EQ(allocations[j], 0u) << order[j] << " allocated in Step";
+  for (size_t j = 0; j < chain.size(); ++j)
+    EXPECT_EQ(allocations[j], 0u) << order[j] << " allocated in Step";
   // Poll (off the real-time path) publishes the loop-signal blocks; the identifier records them.
   for (int i = 0; i < 5; ++i) round();
   c["reset_controller"].Poll();
@@ -100,8 +109,9 @@ TEST(Components, EveryStepIsAllocationFreeAndTheLoopIsCrestSimulates) {
   // The identifier's raw record is crest simulate's, row for row.
   const studies::LoopSetup setup = studies::SetupFromDeploy(c.deploy);
   std::vector<crone::LoopSample> want;
-  studies::SimulateLoop(setup, kSamples, std::nullopt, false,
-                     [&](std::span<const crone::LoopSample> b) { want.insert(want.end(), b.begin(), b.end()); });
+  studies::SimulateLoop(
+      setup, kSamples, std::nullopt, false,
+      [&](std::span<const crone::LoopSample> b) { want.insert(want.end(), b.begin(), b.end()); });
   std::ifstream raw(file.substr(0, file.rfind('/')) + "/identifier_raw.csv");
   std::string line;
   std::getline(raw, line);  // header
@@ -125,12 +135,15 @@ struct Bench {
 
 class RampEncoder : public EncoderDevice {
  public:
-  void Open(runtime::ComponentContext&, const components::EncoderParams&) override { Bench::next_k = 0; }
+  void Open(runtime::ComponentContext&, const components::EncoderParams&) override {
+    Bench::next_k = 0;
+  }
   bool Ready() override { return true; }
   void BindTrigger(std::function<void()>) override {}
   bool Read(EncoderSample& out) noexcept override {
     if (Bench::next_k >= 1000) return false;
-    out = {Bench::next_k, 0, static_cast<int64_t>(3 * Bench::next_k), messages::EncoderFlag::kValid};
+    out = {Bench::next_k, 0, static_cast<int64_t>(3 * Bench::next_k),
+           messages::EncoderFlag::kValid};
     ++Bench::next_k;
     return true;
   }
@@ -138,7 +151,9 @@ class RampEncoder : public EncoderDevice {
 
 class CapturingDac : public ActuatorDevice {
  public:
-  void Open(runtime::ComponentContext&, const components::ActuatorParams&) override { Bench::sent_count = 0; }
+  void Open(runtime::ComponentContext&, const components::ActuatorParams&) override {
+    Bench::sent_count = 0;
+  }
   bool Ready() override { return true; }
   bool Write(const DriveSample& d) noexcept override {
     if (Bench::sent_count == Bench::sent.size()) return false;
@@ -148,25 +163,32 @@ class CapturingDac : public ActuatorDevice {
 };
 
 TEST(Components, AHardwareDriverPlugsInByName) {
-  RegisterEncoderDevice("test_ramp", [](io::StrictMap&) { return std::make_unique<RampEncoder>(); });
-  RegisterActuatorDevice("test_dac", [](io::StrictMap&) { return std::make_unique<CapturingDac>(); });
+  RegisterEncoderDevice("test_ramp",
+                        [](io::StrictMap&) { return std::make_unique<RampEncoder>(); });
+  RegisterActuatorDevice("test_dac",
+                         [](io::StrictMap&) { return std::make_unique<CapturingDac>(); });
   const std::string dir = test::TempDir("components_device_params");
   std::ofstream(dir + "/encoder.yaml") << "device: test_ramp\nresolution_m: 1.0e-8\n";
   std::ofstream(dir + "/actuator.yaml") << "device: test_dac\nlimit: 10\ndac_bits: 0\n";
-  const std::string file = ComposedDeploy("devices", {"encoder_acquisition", "reset_controller", "actuator_output"},
-                                          {{"encoder_acquisition", dir + "/encoder.yaml"}, {"actuator_output", dir + "/actuator.yaml"}});
+  const std::string file =
+      ComposedDeploy("devices", {"encoder_acquisition", "reset_controller", "actuator_output"},
+                     {{"encoder_acquisition", dir + "/encoder.yaml"},
+                      {"actuator_output", dir + "/actuator.yaml"}});
   Composed c(file, 1000);
   for (int i = 0; i < 1000; ++i)
-    for (const char* k : {"encoder_acquisition", "reset_controller", "actuator_output"}) c[k].Step();
+    for (const char* k : {"encoder_acquisition", "reset_controller", "actuator_output"})
+      c[k].Step();
   c["actuator_output"].SafeStop();
   ASSERT_EQ(Bench::sent_count, 1001u);
   // The commands are the controller's answer to the ramp, computed here without any component.
-  components::ControllerCore controller(components::LoadControllerParams(kParams + "reset_controller.yaml", 20000.0), 20000.0);
+  components::ControllerCore controller(
+      components::LoadControllerParams(kParams + "reset_controller.yaml", 20000.0), 20000.0);
   components::ActuatorCore dac(components::LoadActuatorParams(dir + "/actuator.yaml"), 20000.0);
   const components::EncoderCore encoder(components::LoadEncoderParams(dir + "/encoder.yaml"));
   for (uint64_t k = 0; k < 1000; ++k) {
     messages::Flags<messages::DriveFlag> flags;
-    const double want = dac.Command(controller.Step(k, encoder.Position(static_cast<int64_t>(3 * k))).u, &flags);
+    const double want =
+        dac.Command(controller.Step(k, encoder.Position(static_cast<int64_t>(3 * k))).u, &flags);
     ASSERT_EQ(Bench::sent[k].k, k);
     ASSERT_EQ(Bench::sent[k].command, want) << "k = " << k;
   }

@@ -1,15 +1,14 @@
 // The I/O-free cores of the five components: each against a hand calculation, the live update
 // against the controller element updated directly, and every Step free of allocation.
-#include "studies/in_process_loop.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <numbers>
-#include <fstream>
 
 #include "common/errors.hpp"
+#include "studies/in_process_loop.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/run_command.hpp"
 
@@ -23,7 +22,8 @@ namespace {
 constexpr double kFs = 20000.0;
 
 const ControllerParams& TableIController() {
-  static const ControllerParams p = LoadControllerParams(CREST_SOURCE_DIR "/deploy/params/reset_controller.yaml", kFs);
+  static const ControllerParams p =
+      LoadControllerParams(CREST_SOURCE_DIR "/deploy/params/reset_controller.yaml", kFs);
   return p;
 }
 
@@ -76,17 +76,19 @@ TEST(ActuatorCore, SaturatesSlewsAndQuantises) {
   p.limit = 1.0;
   p.slew_per_s = 2000.0;  // 0.1 per sample at 20 kHz
   p.dac_bits = 8;
-  p.dac_range = 1.28;     // step 0.01
+  p.dac_range = 1.28;  // step 0.01
   ActuatorCore a(p, kFs);
   messages::Flags<messages::DriveFlag> flags;
   EXPECT_DOUBLE_EQ(a.Command(0.05, &flags), 0.05);
   EXPECT_EQ(flags, messages::DriveFlag::kValid);
   EXPECT_DOUBLE_EQ(a.Command(5.0, &flags), 0.15);  // slew from 0.05 by 0.1
-  EXPECT_EQ(flags, messages::DriveFlag::kValid | messages::DriveFlag::kSaturated | messages::DriveFlag::kSlewLimited);
+  EXPECT_EQ(flags, messages::DriveFlag::kValid | messages::DriveFlag::kSaturated |
+                       messages::DriveFlag::kSlewLimited);
   for (int i = 0; i < 20; ++i) a.Command(5.0, &flags);
   EXPECT_DOUBLE_EQ(a.Command(5.0, &flags), 1.0);  // at the limit
   EXPECT_EQ(flags, messages::DriveFlag::kValid | messages::DriveFlag::kSaturated);
-  ActuatorCore q(ActuatorParams{.limit = 10.0, .slew_per_s = 1e12, .dac_bits = 8, .dac_range = 1.28}, kFs);
+  ActuatorCore q(
+      ActuatorParams{.limit = 10.0, .slew_per_s = 1e12, .dac_bits = 8, .dac_range = 1.28}, kFs);
   EXPECT_DOUBLE_EQ(q.Command(0.123, &flags), 0.12);
   EXPECT_DOUBLE_EQ(q.Command(-0.125, &flags), -0.13);  // halves away from zero
   EXPECT_DOUBLE_EQ(q.Command(7.0, &flags), 1.28);      // the DAC's own range
@@ -115,10 +117,12 @@ TEST(Excitation, TablesHoldExactlyTheValuesOfTheFormula) {
   for (uint64_t k = 7; k < x.end_k(); k += 13) {
     int i = 0;
     uint64_t start = 7;
-    while (i < 2 && k >= start + 3 * static_cast<uint64_t>(periods[i])) start += 3 * static_cast<uint64_t>(periods[i++]);
+    while (i < 2 && k >= start + 3 * static_cast<uint64_t>(periods[i]))
+      start += 3 * static_cast<uint64_t>(periods[i++]);
     const int64_t m = static_cast<int64_t>(k - start) % static_cast<int64_t>(periods[i]);
-    const double want = plan.amplitude_m * plan.amplitude_scale[i] *
-                        std::sin(crone::kTwoPi * static_cast<double>(m) / periods[i] + plan.phase_rad[i]);
+    const double want =
+        plan.amplitude_m * plan.amplitude_scale[i] *
+        std::sin(crone::kTwoPi * static_cast<double>(m) / periods[i] + plan.phase_rad[i]);
     ASSERT_EQ(x.At(k), want) << "k = " << k;
   }
   plan.frequency_hz[0] = 333.0;  // 60.06 samples per period
@@ -158,7 +162,8 @@ TEST(Reference, SineTableAndDirectFormAgree) {
   ReferenceParams r;
   r.kind = ReferenceKind::kSine;
   r.amplitude_m = 2e-6;
-  for (const double f : {10.0, 400.0, 7.3, 0.25}) {  // periods 2000, 50 samples; 7.3 Hz not whole; 0.25 Hz > 65536
+  for (const double f :
+       {10.0, 400.0, 7.3, 0.25}) {  // periods 2000, 50 samples; 7.3 Hz not whole; 0.25 Hz > 65536
     r.frequency_hz = f;
     const Reference ref(r, kFs);
     double worst = 0.0;  // in units of the rounding the direct form itself carries
@@ -166,7 +171,8 @@ TEST(Reference, SineTableAndDirectFormAgree) {
       const double arg = 2.0 * std::numbers::pi * f * static_cast<double>(k) / kFs;
       // The direct form's argument is rounded to an ulp of arg (the table's is exact modulo the
       // period), so the two may differ by about amplitude * arg * 2^-52.
-      const double tolerance = r.amplitude_m * 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + arg);
+      const double tolerance =
+          r.amplitude_m * 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + arg);
       worst = std::max(worst, std::abs(ref.At(k) - r.amplitude_m * std::sin(arg)) / tolerance);
     }
     EXPECT_LT(worst, 1.0) << f << " Hz";
@@ -177,7 +183,8 @@ TEST(ControllerCore, ALiveUpdateTakesEffectAtItsSampleAndKeepsEveryState) {
   const ControllerParams& p = TableIController();
   ControllerCore core(p, kFs);
   crone::DiscreteResetController direct(p.controller.controller);
-  const crone::DiscreteController next = crone::WithResetFractions(p.controller.controller, 0.5, 0.25);
+  const crone::DiscreteController next =
+      crone::WithResetFractions(p.controller.controller, 0.5, 0.25);
   ASSERT_TRUE(core.Schedule(next, 300));
   EXPECT_FALSE(core.Schedule(next, 400)) << "a second update while one is pending";
   for (uint64_t k = 0; k < 1000; ++k) {
@@ -209,14 +216,17 @@ TEST(Cores, EveryStepIsAllocationFree) {
   IdentifierParams ip;
   ip.start_s = 0.0;
   ASSERT_TRUE(controller.SetExcitation(SteppedSinePlan(ip, kFs, 1)));
-  ASSERT_TRUE(controller.Schedule(crone::WithResetFractions(p.controller.controller, 0.5, 0.75), 50));
+  ASSERT_TRUE(
+      controller.Schedule(crone::WithResetFractions(p.controller.controller, 0.5, 0.75), 50));
   EmulatorParams ep = LoadEmulatorParams(CREST_SOURCE_DIR "/deploy/params/plant_emulator.yaml");
   ep.sensor_noise_m = 1e-9;
   ep.disturbance.amplitude = 0.01;
   ep.disturbance.frequency_hz = 3.0;
   EmulatorCore emulator(ep, kFs);
-  const EncoderCore encoder(LoadEncoderParams(CREST_SOURCE_DIR "/deploy/params/encoder_acquisition.yaml"));
-  ActuatorCore actuator(LoadActuatorParams(CREST_SOURCE_DIR "/deploy/params/actuator_output.yaml"), kFs);
+  const EncoderCore encoder(
+      LoadEncoderParams(CREST_SOURCE_DIR "/deploy/params/encoder_acquisition.yaml"));
+  ActuatorCore actuator(LoadActuatorParams(CREST_SOURCE_DIR "/deploy/params/actuator_output.yaml"),
+                        kFs);
   test::AllocationScope scope;
   for (uint64_t k = 0; k < 5000; ++k) {
     const LoopSample s = controller.Step(k, encoder.Position(emulator.Counts()));

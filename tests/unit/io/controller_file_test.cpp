@@ -10,8 +10,8 @@ namespace crest::io {
 namespace {
 
 ControllerFile TableIController(crone::ResetStrategy strategy = crone::ResetStrategy::kLag) {
-  const crone::Plant plant = crone::Plant::FromModel(
-      crone::Zpk::FromPolynomials({0.5474}, {0.5718, 0.95, 146.3}, 2.5e-4));
+  const crone::Plant plant =
+      crone::Plant::FromModel(crone::Zpk::FromPolynomials({0.5474}, {0.5718, 0.95, 146.3}, 2.5e-4));
   const auto d = crone::DesignCroneReset(plant, crone::Crone1Spec{}, {strategy, 0.5, 0.5});
   return {crone::Discretize(d, 20000.0), {{"nu", d.nu}}, nullptr, std::nullopt};
 }
@@ -21,7 +21,8 @@ TEST(ControllerFile, RoundTripIsBitIdentical) {
                         crone::ResetStrategy::kIntegrator}) {
     const ControllerFile original = TableIController(strategy);
     const std::filesystem::path path =
-        std::filesystem::temp_directory_path() / ("crest-controller-test-" + std::to_string(::getpid()) + ".json");
+        std::filesystem::temp_directory_path() /
+        ("crest-controller-test-" + std::to_string(::getpid()) + ".json");
     SaveControllerFile(path, original);
     const ControllerFile loaded = LoadControllerFile(path);
     std::filesystem::remove(path);
@@ -64,7 +65,8 @@ TEST(ControllerFile, MalformedFilesAreRefusedWithTheirKey) {
   EXPECT_EQ(error(bad), "c.json: reset.gamma = 2 outside [0, 1]");
   bad = j;
   bad["reset"]["Ad"] = {{1.0, 0.0}};
-  EXPECT_NE(error(bad).find("reset (Ad, Bd, C, D): A is 1x2, not square"), std::string::npos) << error(bad);
+  EXPECT_NE(error(bad).find("reset (Ad, Bd, C, D): A is 1x2, not square"), std::string::npos)
+      << error(bad);
   bad = j;
   bad["sample_rate_hz"] = "fast";
   EXPECT_EQ(error(bad), "c.json: sample_rate_hz = \"fast\" is not a finite number");

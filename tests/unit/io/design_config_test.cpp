@@ -8,7 +8,8 @@
 namespace crest::io {
 namespace {
 
-const char* kTableI = R"(plant: { numerator: [0.5474], denominator: [0.5718, 0.95, 146.3], delay_s: 2.5e-4 }
+const char* kTableI =
+    R"(plant: { numerator: [0.5474], denominator: [0.5718, 0.95, 146.3], delay_s: 2.5e-4 }
 design:
   phase_margin_deg: 55
   crossover_hz: 100
@@ -114,9 +115,9 @@ TEST(DesignConfig, ImproperPlant) {
 }
 
 TEST(DesignConfig, StrategyNoneNeedsNoFractions) {
-  const DesignConfig c = ParseDesignConfig(Replace(kTableI, "{ strategy: lag, gamma: 0.5, p: 0.5 }",
-                                                   "{ strategy: none }"),
-                                           "paper.yaml");
+  const DesignConfig c = ParseDesignConfig(
+      Replace(kTableI, "{ strategy: lag, gamma: 0.5, p: 0.5 }", "{ strategy: none }"),
+      "paper.yaml");
   EXPECT_EQ(c.reset.strategy, crone::ResetStrategy::kNone);
   EXPECT_EQ(ErrorOf(Replace(kTableI, "{ strategy: lag, gamma: 0.5, p: 0.5 }", "{ strategy: lag }")),
             "paper.yaml:14: missing key reset.gamma");

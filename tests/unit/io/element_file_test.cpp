@@ -21,7 +21,8 @@ TEST(ElementFile, CleggWithGammaAndP) {
   const crone::ResetSystem r =
       ParseResetElement("A: [[0]]\nB: [[1]]\nC: [[1]]\nD: [[0]]\ngamma: 0\np: 0.5\n", "e.yaml");
   EXPECT_EQ(r.order(), 2);
-  EXPECT_NEAR(crone::PhaseLeadRad(r, 3.0), crone::closed_form::IntegratorPhaseLeadRad(0.5, 0.0), 1e-12);
+  EXPECT_NEAR(crone::PhaseLeadRad(r, 3.0), crone::closed_form::IntegratorPhaseLeadRad(0.5, 0.0),
+              1e-12);
 }
 
 TEST(ElementFile, BadInput) {

@@ -17,12 +17,13 @@ namespace {
 const std::string kParams = CREST_SOURCE_DIR "/deploy/params/";
 
 std::string Header() {
-  return "name: t\nmode: lockstep\nsample_rate_hz: 20000\nduration_s: 0.5\ndomain_id: 3\nqos_dir: " CREST_SOURCE_DIR
-         "/deploy/qos\n";
+  return "name: t\nmode: lockstep\nsample_rate_hz: 20000\nduration_s: 0.5\ndomain_id: "
+         "3\nqos_dir: " CREST_SOURCE_DIR "/deploy/qos\n";
 }
 std::string AllParams() {
   std::string s = "components:\n";
-  for (const std::string& k : components::CrestCatalog().Kinds()) s += "  " + k + ": " + kParams + k + ".yaml\n";
+  for (const std::string& k : components::CrestCatalog().Kinds())
+    s += "  " + k + ": " + kParams + k + ".yaml\n";
   return s;
 }
 std::string Processes(const std::string& body) { return "hosts:\n  h:\n    processes:\n" + body; }
@@ -50,7 +51,8 @@ std::string LoadError(const std::string& name, const std::string& text) {
 }
 
 TEST(Deploy, TheLocalDeploymentLoads) {
-  const DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog());
+  const DeploySpec d =
+      LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog());
   EXPECT_EQ(d.mode, transport::Mode::kLockstep);
   EXPECT_EQ(d.sample_rate_hz, 20000.0);
   ASSERT_EQ(d.hosts.size(), 1u);
@@ -64,7 +66,8 @@ TEST(Deploy, TheLocalDeploymentLoads) {
 }
 
 TEST(Deploy, TheHardwareDeploymentHasNoEmulator) {
-  const DeploySpec d = LoadDeploy(CREST_SOURCE_DIR "/deploy/hardware.yaml", components::CrestCatalog());
+  const DeploySpec d =
+      LoadDeploy(CREST_SOURCE_DIR "/deploy/hardware.yaml", components::CrestCatalog());
   EXPECT_EQ(d.ProcessOf("plant_emulator"), nullptr);
   EXPECT_NE(d.ProcessOf("reset_controller"), nullptr);
 }
@@ -73,10 +76,17 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
   const std::string ok = Header() + Processes(kFive) + AllParams();
   EXPECT_EQ(LoadError("ok", ok), "");
 
-  std::string e = LoadError("unknown_component", Header() + Processes(kFive + "      x: { bus: fastdds, components: [laser_tracker] }\n") + AllParams());
+  std::string e = LoadError(
+      "unknown_component",
+      Header() + Processes(kFive + "      x: { bus: fastdds, components: [laser_tracker] }\n") +
+          AllParams());
   EXPECT_NE(e.find("laser_tracker"), std::string::npos) << e;
 
-  e = LoadError("twice", Header() + Processes(kFive + "      again: { bus: fastdds, components: [reset_controller] }\n") + AllParams());
+  e = LoadError(
+      "twice",
+      Header() +
+          Processes(kFive + "      again: { bus: fastdds, components: [reset_controller] }\n") +
+          AllParams());
   EXPECT_NE(e.find("reset_controller"), std::string::npos) << e;
   EXPECT_NE(e.find("again"), std::string::npos) << e;
 
@@ -89,10 +99,13 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
   EXPECT_NE(e.find("sample_rate"), std::string::npos) << e;
   EXPECT_NE(e.find("deploy.yaml:"), std::string::npos) << e;
 
-  e = LoadError("bad_bus", Header() + Processes(kFive + "      x: { bus: zeromq, components: [] }\n") + AllParams());
+  e = LoadError(
+      "bad_bus",
+      Header() + Processes(kFive + "      x: { bus: zeromq, components: [] }\n") + AllParams());
   EXPECT_NE(e.find("zeromq"), std::string::npos) << e;
 
-  e = LoadError("bad_mode", "mode: warp\n" + Header().substr(Header().find("sample_rate_hz")) + Processes(kFive) + AllParams());
+  e = LoadError("bad_mode", "mode: warp\n" + Header().substr(Header().find("sample_rate_hz")) +
+                                Processes(kFive) + AllParams());
   EXPECT_NE(e.find("warp"), std::string::npos) << e;
 
   e = LoadError("no_params", Header() + Processes(kFive));
@@ -107,27 +120,44 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
   // In lockstep the emulator cannot share a process with the actuator (the drive command would
   // re-enter its step); in realtime it can (deploy/composed-all.yaml).
   const std::string together =
-      "      loop: { bus: cyclonedds, components: [plant_emulator, encoder_acquisition, reset_controller, actuator_output] }\n"
+      "      loop: { bus: cyclonedds, components: [plant_emulator, encoder_acquisition, "
+      "reset_controller, actuator_output] }\n"
       "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n";
-  const DeploySpec lockstep_together = LoadDeploy(WriteDeploy("lockstep_together", Header() + Processes(together) + AllParams()), components::CrestCatalog());
+  const DeploySpec lockstep_together =
+      LoadDeploy(WriteDeploy("lockstep_together", Header() + Processes(together) + AllParams()),
+                 components::CrestCatalog());
   try {
     CheckRunnable(lockstep_together);
     ADD_FAILURE() << "ran";
   } catch (const InvalidSpec& x) {
-    EXPECT_NE(std::string(x.what()).find("plant_emulator and actuator_output cannot share a process"), std::string::npos) << x.what();
+    EXPECT_NE(
+        std::string(x.what()).find("plant_emulator and actuator_output cannot share a process"),
+        std::string::npos)
+        << x.what();
   }
   std::string realtime = Header();
   realtime.replace(realtime.find("lockstep"), 8, "realtime");
-  EXPECT_NO_THROW(CheckRunnable(LoadDeploy(WriteDeploy("realtime_together", realtime + Processes(together) + AllParams()), components::CrestCatalog())));
+  EXPECT_NO_THROW(CheckRunnable(
+      LoadDeploy(WriteDeploy("realtime_together", realtime + Processes(together) + AllParams()),
+                 components::CrestCatalog())));
   // The realtime options.
-  e = LoadError("bad_priority", realtime + "realtime: { priority: 120 }\n" + Processes(kFive) + AllParams());
+  e = LoadError("bad_priority",
+                realtime + "realtime: { priority: 120 }\n" + Processes(kFive) + AllParams());
   EXPECT_NE(e.find("realtime.priority"), std::string::npos) << e;
-  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed.yaml", components::CrestCatalog()).realtime.priority, 80);
-  EXPECT_TRUE(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed-all.yaml", components::CrestCatalog()).realtime.lock_memory);
-  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/local-realtime.yaml", components::CrestCatalog()).realtime.priority, 0);
+  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed.yaml", components::CrestCatalog())
+                .realtime.priority,
+            80);
+  EXPECT_TRUE(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed-all.yaml", components::CrestCatalog())
+                  .realtime.lock_memory);
+  EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/local-realtime.yaml", components::CrestCatalog())
+                .realtime.priority,
+            0);
 
   EXPECT_NE(LoadError("not_yaml", "hosts: [unclosed\n"), "");
-  EXPECT_NE(LoadError("nan_rate", "sample_rate_hz: .nan\n" + Header().substr(Header().find("duration_s")) + Processes(kFive) + AllParams()), "");
+  EXPECT_NE(LoadError("nan_rate", "sample_rate_hz: .nan\n" +
+                                      Header().substr(Header().find("duration_s")) +
+                                      Processes(kFive) + AllParams()),
+            "");
 }
 
 TEST(Deploy, BusOverrides) {
@@ -143,16 +173,19 @@ TEST(Deploy, BusOverrides) {
 
 TEST(Deploy, TopicsStayInTheProcessWhenEveryPeerIsThere) {
   const std::string composed =
-      "      stage: { bus: cyclonedds, components: [encoder_acquisition, reset_controller, actuator_output] }\n"
+      "      stage: { bus: cyclonedds, components: [encoder_acquisition, reset_controller, "
+      "actuator_output] }\n"
       "      emulator: { bus: cyclonedds, components: [plant_emulator] }\n"
       "      identifier: { bus: fastdds, components: [frequency_identifier] }\n";
-  const DeploySpec d = LoadDeploy(WriteDeploy("composed", Header() + Processes(composed) + AllParams()), components::CrestCatalog());
+  const DeploySpec d =
+      LoadDeploy(WriteDeploy("composed", Header() + Processes(composed) + AllParams()),
+                 components::CrestCatalog());
   const ProcessSpec& stage = *d.ProcessOf("reset_controller");
   const Route position = RouteOf(d, stage, "position");
   EXPECT_TRUE(position.local);
   EXPECT_FALSE(position.external);
   EXPECT_TRUE(RouteOf(d, stage, "encoder_counts").external);  // from the emulator's process
-  EXPECT_TRUE(RouteOf(d, stage, "loop_signals").external);  // the identifier and the launcher
+  EXPECT_TRUE(RouteOf(d, stage, "loop_signals").external);    // the identifier and the launcher
   EXPECT_TRUE(RouteOf(d, *d.ProcessOf("plant_emulator"), "drive_command").external);
 }
 

@@ -45,7 +45,9 @@ class FakeStage : public Component {
     c.samples = done_.load();
     return c;
   }
-  std::string last_error() const override { return failed_.load() ? "stage position is not finite at sample 3" : ""; }
+  std::string last_error() const override {
+    return failed_.load() ? "stage position is not finite at sample 3" : "";
+  }
 
  private:
   uint64_t samples_;
@@ -62,10 +64,12 @@ class Host : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("crest_host_test_" + std::to_string(::getpid()));
     fs::create_directories(dir_);
     std::ofstream(dir_ / "stage.yaml") << "{}\n";
-    std::ofstream(dir_ / "deploy.yaml") << "name: host_test\nmode: lockstep\nsample_rate_hz: 1000\nduration_s: 0.01\n"
-                                        << "domain_id: 3\nqos_dir: " << CREST_SOURCE_DIR << "/deploy/qos\n"
-                                        << "hosts:\n  local:\n    processes:\n      stage: { bus: memory, components: [fake_stage] }\n"
-                                        << "components:\n  fake_stage: stage.yaml\n";
+    std::ofstream(dir_ / "deploy.yaml")
+        << "name: host_test\nmode: lockstep\nsample_rate_hz: 1000\nduration_s: 0.01\n"
+        << "domain_id: 3\nqos_dir: " << CREST_SOURCE_DIR << "/deploy/qos\n"
+        << "hosts:\n  local:\n    processes:\n      stage: { bus: memory, components: [fake_stage] "
+           "}\n"
+        << "components:\n  fake_stage: stage.yaml\n";
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -84,7 +88,9 @@ class Host : public ::testing::Test {
     o.ready_timeout_s = 5.0;
     // A kind crest does not ship: the catalog is all a process needs to know of its components.
     static const ComponentDeclaration fake{"fake_stage", "a stage that fails on request", {}, {}};
-    const int code = RunProcess(o, Catalog({&fake}), [&](const std::string&) { return std::make_unique<FakeStage>(10, fail_at, &safe_stops_); });
+    const int code = RunProcess(o, Catalog({&fake}), [&](const std::string&) {
+      return std::make_unique<FakeStage>(10, fail_at, &safe_stops_);
+    });
     messages::ComponentStatus s;
     while (status.Take(s) == transport::ReadStatus::kNew) {
       states->push_back(s.state);

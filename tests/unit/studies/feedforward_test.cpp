@@ -1,7 +1,7 @@
-// The second-order feedforward of a fourth-order scan (components::ControllerCore with feedforward): with a
-// perfect model of the plant, no delay, no disturbance and an ideal actuator, the feedforward alone
-// (feedback off) makes the stage follow the scan to the encoder's resolution; and a controller
-// parameter file derives the feedforward from the design plant, delay included.
+// The second-order feedforward of a fourth-order scan (components::ControllerCore with
+// feedforward): with a perfect model of the plant, no delay, no disturbance and an ideal actuator,
+// the feedforward alone (feedback off) makes the stage follow the scan to the encoder's resolution;
+// and a controller parameter file derives the feedforward from the design plant, delay included.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -24,7 +24,8 @@ namespace {
 constexpr double kFs = 20000.0;
 
 TEST(Feedforward, AloneWithAPerfectModelTracksTheScanToTheEncoderResolution) {
-  const io::DesignConfig config = io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
+  const io::DesignConfig config =
+      io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
   LoopSetup s;
   s.sample_rate_hz = kFs;
   s.emulator.plant = config.plant_model->WithoutDelay();  // 0.5474 / (0.5718 s^2 + 0.95 s + 146.3)
@@ -53,8 +54,9 @@ TEST(Feedforward, AloneWithAPerfectModelTracksTheScanToTheEncoderResolution) {
     }
   });
   const double rms = std::sqrt(sum2 / static_cast<double>(n));
-  std::cout << "feedforward alone, 2 scans of 100 um: rms error " << rms * 1e9 << " nm, max " << worst * 1e9 << " nm\n";
-  EXPECT_LT(rms, 1e-8);    // the 10 nm encoder: counts = floor(y / 10 nm)
+  std::cout << "feedforward alone, 2 scans of 100 um: rms error " << rms * 1e9 << " nm, max "
+            << worst * 1e9 << " nm\n";
+  EXPECT_LT(rms, 1e-8);  // the 10 nm encoder: counts = floor(y / 10 nm)
   EXPECT_LT(worst, 2e-8);
   // Without the feedforward the same scan is not tracked at all (the check can fail).
   s.controller.feedforward.enabled = false;
@@ -67,10 +69,11 @@ TEST(Feedforward, AloneWithAPerfectModelTracksTheScanToTheEncoderResolution) {
 
 TEST(Feedforward, FromThePlantTakesItsCoefficientsAndDelay) {
   const std::string dir = test::TempDir("feedforward_params");
-  std::ofstream(dir + "/c.yaml") << "controller: { design: " CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml }\n"
-                                 << "reference: { kind: scan, amplitude_m: 1.0e-4, velocity_m_s: 0.01, acceleration_m_s2: 1, "
-                                    "jerk_m_s3: 200, snap_m_s4: 1.0e5 }\n"
-                                 << "feedforward: { from: plant }\n";
+  std::ofstream(dir + "/c.yaml")
+      << "controller: { design: " CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml }\n"
+      << "reference: { kind: scan, amplitude_m: 1.0e-4, velocity_m_s: 0.01, acceleration_m_s2: 1, "
+         "jerk_m_s3: 200, snap_m_s4: 1.0e5 }\n"
+      << "feedforward: { from: plant }\n";
   const ControllerParams p = LoadControllerParams(dir + "/c.yaml", kFs);
   ASSERT_TRUE(p.feedforward.enabled);
   // gain / (m s^2 + c s + k) normalised to m = 1: the paper's plant divided by 0.5718.
@@ -80,8 +83,9 @@ TEST(Feedforward, FromThePlantTakesItsCoefficientsAndDelay) {
   EXPECT_DOUBLE_EQ(p.feedforward.advance_s, 2.5e-4);
   EXPECT_EQ(p.reference.kind, ReferenceKind::kScan);
 
-  std::ofstream(dir + "/bad.yaml") << "controller: { design: " CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml }\n"
-                                   << "feedforward: { from: guess }\n";
+  std::ofstream(dir + "/bad.yaml")
+      << "controller: { design: " CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml }\n"
+      << "feedforward: { from: guess }\n";
   try {
     LoadControllerParams(dir + "/bad.yaml", kFs);
     FAIL() << "feedforward.from: guess was accepted";

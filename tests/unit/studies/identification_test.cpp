@@ -1,6 +1,8 @@
 // Stepped-sine estimation (loop/identification) on records whose answer is known in closed form:
 // y = -T n on the fundamental plus a chosen third harmonic, so T, S = 1 - T, L = T / S and the
 // harmonic ratio are exact; and the plan file's errors name the file and the key.
+#include "studies/identification.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include <numbers>
 
 #include "common/errors.hpp"
-#include "studies/identification.hpp"
 #include "support/run_command.hpp"
 
 namespace crest::studies {
@@ -21,15 +22,19 @@ namespace {
 using crone::Complex;
 constexpr double kPi = std::numbers::pi;
 
-// n = a sin(theta), y = |T| a sin(theta + arg T + pi) + h3 |T| a sin(3 theta + 0.3), theta = 2 pi k / period.
-std::vector<LoopSample> Record(uint64_t first, size_t samples, int64_t period, double a, Complex t, double h3) {
+// n = a sin(theta), y = |T| a sin(theta + arg T + pi) + h3 |T| a sin(3 theta + 0.3), theta = 2 pi k
+// / period.
+std::vector<LoopSample> Record(uint64_t first, size_t samples, int64_t period, double a, Complex t,
+                               double h3) {
   std::vector<LoopSample> r(samples);
   for (size_t i = 0; i < samples; ++i) {
     const uint64_t k = first + i;
-    const double theta = 2.0 * kPi * static_cast<double>(k % static_cast<uint64_t>(period)) / static_cast<double>(period);
+    const double theta = 2.0 * kPi * static_cast<double>(k % static_cast<uint64_t>(period)) /
+                         static_cast<double>(period);
     r[i].k = k;
     r[i].n = a * std::sin(theta);
-    r[i].y = std::abs(t) * a * std::sin(theta + std::arg(t) + kPi) + h3 * std::abs(t) * a * std::sin(3.0 * theta + 0.3);
+    r[i].y = std::abs(t) * a * std::sin(theta + std::arg(t) + kPi) +
+             h3 * std::abs(t) * a * std::sin(3.0 * theta + 0.3);
   }
   return r;
 }
@@ -45,7 +50,7 @@ TEST(SteppedSine, RecoversTSLAndTheHarmonicExactly) {
     EXPECT_NEAR(std::abs(p.T - t), 0.0, 1e-12);
     EXPECT_NEAR(std::abs(p.S - (1.0 - t)), 0.0, 1e-12);
     EXPECT_NEAR(std::abs(p.L - t / (1.0 - t)), 0.0, 1e-12);
-    EXPECT_NEAR(std::abs(p.n) , 1e-7, 1e-19);
+    EXPECT_NEAR(std::abs(p.n), 1e-7, 1e-19);
     EXPECT_NEAR(p.y_harmonics[0], 0.1, 1e-12);
     EXPECT_NEAR(p.y_harmonics[1], 0.0, 1e-12);
     EXPECT_NEAR(p.y_harmonics[2], 0.0, 1e-12);
@@ -82,7 +87,8 @@ TEST(ReadPlan, ReadsTheLinesAndNamesFileAndKeyOnErrors) {
     std::ofstream(dir + "/" + name) << text;
     return dir + "/" + name;
   };
-  const auto good = ReadPlan(write("good.json", R"({"lines": [{"frequency_hz": 100, "period_samples": 200,
+  const auto good =
+      ReadPlan(write("good.json", R"({"lines": [{"frequency_hz": 100, "period_samples": 200,
       "measure_start_k": 800, "measure_samples": 1200}]})"));
   ASSERT_EQ(good.size(), 1u);
   EXPECT_EQ(good[0].frequency_hz, 100.0);
@@ -103,8 +109,10 @@ TEST(ReadPlan, ReadsTheLinesAndNamesFileAndKeyOnErrors) {
   expect_error(dir + "/missing.json", "cannot be read");
   expect_error(write("broken.json", "{\"lines\": ["), "not JSON");
   expect_error(write("nolines.json", "{}"), "lines: missing");
-  expect_error(write("nokey.json", R"({"lines": [{"frequency_hz": 100, "measure_start_k": 0, "measure_samples": 10}]})"),
-               "lines[0].period_samples");
+  expect_error(
+      write("nokey.json",
+            R"({"lines": [{"frequency_hz": 100, "measure_start_k": 0, "measure_samples": 10}]})"),
+      "lines[0].period_samples");
   expect_error(write("partial.json", R"({"lines": [{"frequency_hz": 100, "period_samples": 200,
       "measure_start_k": 0, "measure_samples": 300}]})"),
                "whole periods");

@@ -1,10 +1,11 @@
-// Stepped-sine identification of the closed loop in one process (studies::IdentifyInProcess) against
-// the loop's analytic response: the discrete controller and the exactly discretised plant with its
-// delay. Each analytic piece is first checked against a time-domain run of the same object (a
-// second algorithm), then the linear loop (p = 1, fine encoder, no DAC quantisation) is identified
-// from 1 Hz to 2.5 kHz and must agree within 0.1 dB and 0.5 deg with coherence > 0.99.
+// Stepped-sine identification of the closed loop in one process (studies::IdentifyInProcess)
+// against the loop's analytic response: the discrete controller and the exactly discretised plant
+// with its delay. Each analytic piece is first checked against a time-domain run of the same object
+// (a second algorithm), then the linear loop (p = 1, fine encoder, no DAC quantisation) is
+// identified from 1 Hz to 2.5 kHz and must agree within 0.1 dB and 0.5 deg with coherence > 0.99.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <numbers>
 
@@ -16,8 +17,6 @@
 #include "io/controller_file.hpp"
 #include "io/design_config.hpp"
 #include "studies/identification.hpp"
-
-#include <Eigen/Dense>
 
 namespace crest::studies {
 
@@ -45,19 +44,28 @@ Complex MeasuredResponse(StepFn step, int period, int skip, int cycles) {
 TEST(DiscretePlantResponse, EqualsTheSimulatedPlantAtWholeAndFractionalDelays) {
   // A well-damped plant (its transient is gone within the skipped samples).
   for (const double delay_samples : {0.0, 5.0, 2.3}) {
-    const crone::Zpk plant(9e4, {}, {Complex(-210.0, 214.2), Complex(-210.0, -214.2)}, delay_samples / kFs);
+    const crone::Zpk plant(9e4, {}, {Complex(-210.0, 214.2), Complex(-210.0, -214.2)},
+                           delay_samples / kFs);
     for (const int period : {400, 40, 7}) {
       crone::DiscretePlant sim(plant, 1.0 / kFs);
-      const Complex measured = MeasuredResponse([&](double u) { const double y = sim.Output(); sim.Step(u); return y; },
-                                                period, 20000, 20);
-      const Complex analytic = crone::DiscretePlant(plant, 1.0 / kFs).FrequencyResponse(2.0 * std::numbers::pi * kFs / period);
-      EXPECT_LT(std::abs(measured / analytic - 1.0), 1e-9) << "delay " << delay_samples << " samples, period " << period;
+      const Complex measured = MeasuredResponse(
+          [&](double u) {
+            const double y = sim.Output();
+            sim.Step(u);
+            return y;
+          },
+          period, 20000, 20);
+      const Complex analytic = crone::DiscretePlant(plant, 1.0 / kFs)
+                                   .FrequencyResponse(2.0 * std::numbers::pi * kFs / period);
+      EXPECT_LT(std::abs(measured / analytic - 1.0), 1e-9)
+          << "delay " << delay_samples << " samples, period " << period;
     }
   }
 }
 
 io::DesignConfig PaperDesign(double p) {
-  io::DesignConfig config = io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
+  io::DesignConfig config =
+      io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
   config.reset.p = p;
   return config;
 }
@@ -66,8 +74,10 @@ TEST(ControllerLinearResponse, EqualsTheSimulatedControllerForPOne) {
   const design::DesignedController d = design::DesignController(PaperDesign(1.0));
   for (const int period : {2000, 200, 20}) {
     crone::DiscreteResetController c(d.file.controller);
-    const Complex measured = MeasuredResponse([&](double e) { return c.Step(e); }, period, 60000, 10);
-    const Complex analytic = crone::LinearResponse(d.file.controller, 2.0 * std::numbers::pi * kFs / period);
+    const Complex measured =
+        MeasuredResponse([&](double e) { return c.Step(e); }, period, 60000, 10);
+    const Complex analytic =
+        crone::LinearResponse(d.file.controller, 2.0 * std::numbers::pi * kFs / period);
     EXPECT_LT(std::abs(measured / analytic - 1.0), 1e-7) << "period " << period;
   }
 }
@@ -137,8 +147,8 @@ TEST(IdentifyInProcess, TheLinearLoopMatchesItsAnalyticSAndTFrom1HzTo2500Hz) {
     EXPECT_GT(p.coherence, 0.99) << p.frequency_hz << " Hz";
     EXPECT_LT(p.y_harmonics[0], 1e-6) << p.frequency_hz << " Hz: a linear loop makes no harmonics";
   }
-  std::cout << "linear loop, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << worst_db << " dB, phase " << worst_deg
-            << " deg; excitation " << id.excitation_s << " s\n";
+  std::cout << "linear loop, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << worst_db
+            << " dB, phase " << worst_deg << " deg; excitation " << id.excitation_s << " s\n";
   // Margins from the measured points, against the analytic loop's.
   const LoopMargins m = MarginsFromPoints(id.points);
   ASSERT_TRUE(m.crossover_hz.has_value());
@@ -162,8 +172,8 @@ TEST(IdentifyInProcess, AMultisineMeasuresTheLinearLoopAsWellInAFractionOfTheTim
   const Agreement a = AgainstAnalytic(id.points, setup);
   EXPECT_LT(a.worst_db, 0.1);
   EXPECT_LT(a.worst_deg, 0.5);
-  std::cout << "multisine, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << a.worst_db << " dB, phase " << a.worst_deg
-            << " deg; excitation " << id.excitation_s << " s\n";
+  std::cout << "multisine, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << a.worst_db
+            << " dB, phase " << a.worst_deg << " deg; excitation " << id.excitation_s << " s\n";
 }
 
 // Logarithmic sweeps 1 Hz - 2.5 kHz over the 16-line grid: three of 20 s, the first discarded.
@@ -185,8 +195,9 @@ TEST(IdentifyInProcess, ASweepMeasuresTheLinearLoopOverWholeSweeps) {
   ASSERT_EQ(id.points.size(), 16u);
   EXPECT_DOUBLE_EQ(id.excitation_s, 60.0);
   const Agreement a = AgainstAnalytic(id.points, setup);
-  std::cout << "sweep, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << a.worst_db << " dB, phase " << a.worst_deg
-            << " deg, min coherence " << a.min_coherence << "; excitation " << id.excitation_s << " s\n";
+  std::cout << "sweep, 16 lines 1 Hz - 2.5 kHz: worst |S|, |T| error " << a.worst_db
+            << " dB, phase " << a.worst_deg << " deg, min coherence " << a.min_coherence
+            << "; excitation " << id.excitation_s << " s\n";
   EXPECT_LT(a.worst_db, 0.1);
   EXPECT_LT(a.worst_deg, 0.5);
   EXPECT_GT(a.min_coherence, 0.99);
@@ -221,7 +232,8 @@ TEST(IdentifyInProcess, WelchH1OfASweepGetsTButNotTheDeepPartOfS) {
 TEST(MultisinePlan, LinesOnDistinctBinsWithSchroederPhasesAndIdenticalPeriods) {
   IdentifierParams p;
   p.method = "multisine";
-  p.frequencies_hz = {10.0, 10.2, 31.0, 1000.0};  // bins of 10 Hz: 10.2 Hz merges with 10, 31 Hz snaps to 30
+  p.frequencies_hz = {10.0, 10.2, 31.0,
+                      1000.0};  // bins of 10 Hz: 10.2 Hz merges with 10, 31 Hz snaps to 30
   p.amplitude_m = 1e-7;
   p.periods = 3;
   p.discard_periods = 1;
@@ -241,8 +253,12 @@ TEST(MultisinePlan, LinesOnDistinctBinsWithSchroederPhasesAndIdenticalPeriods) {
   for (uint64_t m = 0; m < 2000; m += 13) {
     EXPECT_EQ(e.At(200 + m), e.At(200 + 2000 + m));  // every period the same to the bit
     double direct = 0.0;
-    for (int i = 0; i < 3; ++i) direct += 1e-7 * std::sin(2.0 * std::numbers::pi * plan.frequency_hz[i] * static_cast<double>(m) / kFs + plan.phase_rad[i]);
-    EXPECT_NEAR(e.At(200 + m), direct, 1e-20);  // 1e-13 of the amplitude: the direct form rounds its argument
+    for (int i = 0; i < 3; ++i)
+      direct += 1e-7 * std::sin(2.0 * std::numbers::pi * plan.frequency_hz[i] *
+                                    static_cast<double>(m) / kFs +
+                                plan.phase_rad[i]);
+    EXPECT_NEAR(e.At(200 + m), direct,
+                1e-20);  // 1e-13 of the amplitude: the direct form rounds its argument
   }
   const auto lines = PlanLines(e, plan);
   ASSERT_EQ(lines.size(), 3u);
@@ -263,15 +279,17 @@ TEST(IdentifyInProcess, TheResetLoopFundamentalIsTheFirstHarmonicOfTheClosedLoop
     setup.emulator.plant = *config.plant_model;
     design::DesignedController designed = design::DesignController(config);
     setup.controller.controller = designed.file;
-    setup.controller.allow_uncertified = true;  // p = 0 is not certified; this is analysis, not a stage
+    setup.controller.allow_uncertified =
+        true;  // p = 0 is not certified; this is analysis, not a stage
     IdentifierParams params = Grid(10.0, 1000.0, 5);
     params.amplitude_m = 1e-6;
     setup.identifier = params;
     const messages::ExcitationPlan plan = ExcitationPlanFor(params, kFs, 1);
     const Excitation excitation(plan, kFs);
     std::vector<LoopSample> record;
-    SimulateLoop(setup, excitation.end_k(), std::nullopt, true,
-                 [&](std::span<const LoopSample> b) { record.insert(record.end(), b.begin(), b.end()); });
+    SimulateLoop(setup, excitation.end_k(), std::nullopt, true, [&](std::span<const LoopSample> b) {
+      record.insert(record.end(), b.begin(), b.end());
+    });
     const auto lines = PlanLines(excitation, plan);
     const auto points = EstimateSteppedSine(record, lines);
     ASSERT_EQ(points.size(), lines.size());
@@ -281,7 +299,8 @@ TEST(IdentifyInProcess, TheResetLoopFundamentalIsTheFirstHarmonicOfTheClosedLoop
       Eigen::Vector3d aty = Eigen::Vector3d::Zero(), atn = Eigen::Vector3d::Zero();
       for (uint64_t j = 0; j < lines[i].measure_samples; ++j) {
         const LoopSample& smp = record[lines[i].measure_start_k + j];
-        const double phase = 2.0 * std::numbers::pi * static_cast<double>(j) / static_cast<double>(lines[i].period_samples);
+        const double phase = 2.0 * std::numbers::pi * static_cast<double>(j) /
+                             static_cast<double>(lines[i].period_samples);
         const Eigen::Vector3d row(std::sin(phase), std::cos(phase), 1.0);
         ata += row * row.transpose();
         aty += row * smp.y;
@@ -291,7 +310,8 @@ TEST(IdentifyInProcess, TheResetLoopFundamentalIsTheFirstHarmonicOfTheClosedLoop
       // a sin + b cos = |H| sin(. + arg H) with H = a + j b.
       const Complex y1(fy(0), fy(1)), n1(fn(0), fn(1));
       const Complex t = -y1 / n1;
-      EXPECT_LT(std::abs(points[i].T / t - 1.0), 1e-9) << "p = " << p_reset << ", " << lines[i].frequency_hz << " Hz";
+      EXPECT_LT(std::abs(points[i].T / t - 1.0), 1e-9)
+          << "p = " << p_reset << ", " << lines[i].frequency_hz << " Hz";
     }
   }
 }
@@ -313,12 +333,14 @@ TEST(IdentifyInProcess, WithQuantisationAndNoiseTheErrorStaysInsideTheCoherenceB
   for (const auto& pt : id.points) {
     const Complex l = loop(2.0 * std::numbers::pi * pt.frequency_hz);
     const Complex t = l / (1.0 + l);
-    const double m = static_cast<double>(id.lines.at(&pt - id.points.data()).measure_samples /
-                                         static_cast<uint64_t>(id.lines.at(&pt - id.points.data()).period_samples));
+    const double m = static_cast<double>(
+        id.lines.at(&pt - id.points.data()).measure_samples /
+        static_cast<uint64_t>(id.lines.at(&pt - id.points.data()).period_samples));
     const double g = std::sqrt(pt.coherence);
     const double bound = 4.0 * std::sqrt(1.0 - pt.coherence) / (g * std::sqrt(2.0 * m));
     noisy += pt.coherence < 0.9999;
-    EXPECT_LT(std::abs(pt.T / t - 1.0), bound + 1e-6) << pt.frequency_hz << " Hz, coherence " << pt.coherence;
+    EXPECT_LT(std::abs(pt.T / t - 1.0), bound + 1e-6)
+        << pt.frequency_hz << " Hz, coherence " << pt.coherence;
   }
   EXPECT_GE(noisy, 2) << "the noise should show in the coherence of some lines";
 }

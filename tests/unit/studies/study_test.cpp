@@ -2,6 +2,8 @@
 // run files it writes read back by the controller's own loader (the design redone per p, nu* as
 // the paper's Table I), the emulator's model mismatch against the closed form, and the figures of
 // merit on records whose answer is known.
+#include "studies/study.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,7 +13,6 @@
 #include "crone/core/types.hpp"
 #include "io/design_config.hpp"
 #include "studies/in_process_loop.hpp"
-#include "studies/study.hpp"
 #include "support/run_command.hpp"
 
 namespace crest::studies {
@@ -30,10 +31,14 @@ std::string Write(const std::string& dir, const std::string& name, const std::st
   return dir + "/" + name;
 }
 
-std::string Study(const std::string& extra_tracking = "", const std::string& extra_noise = "", const std::string& extra = "") {
-  return "stage: " + kDeploy + "/local.yaml\ndesign: " + kDeploy + "/designs/paper_table1.yaml\n" + extra +
-         "gamma: 0.5\ntracking:\n  p: [1, 0.5]\n  scan: { amplitude_m: 1.0e-4, velocity_m_s: 0.01, acceleration_m_s2: 1, jerk_m_s3: 200, "
-         "snap_m_s4: 1.0e5 }\n" + extra_tracking + "noise:\n  p: [1, 0.25]\n  freq_hz: [300, 1000]\n" + extra_noise;
+std::string Study(const std::string& extra_tracking = "", const std::string& extra_noise = "",
+                  const std::string& extra = "") {
+  return "stage: " + kDeploy + "/local.yaml\ndesign: " + kDeploy + "/designs/paper_table1.yaml\n" +
+         extra +
+         "gamma: 0.5\ntracking:\n  p: [1, 0.5]\n  scan: { amplitude_m: 1.0e-4, velocity_m_s: 0.01, "
+         "acceleration_m_s2: 1, jerk_m_s3: 200, "
+         "snap_m_s4: 1.0e5 }\n" +
+         extra_tracking + "noise:\n  p: [1, 0.25]\n  freq_hz: [300, 1000]\n" + extra_noise;
 }
 
 // "file:line: ..." naming the key, for a study that must be refused.
@@ -75,29 +80,41 @@ TEST(Study, BadStudiesAreRefusedNamingFileLineAndKey) {
   ExpectRefused(Study("  p_typo: 1\n"), "p_typo", 7);
   ExpectRefused("stage: nowhere.yaml\n", "stage", 1);
   // p outside [0, 1], a frequency off the 10 Hz grid, a scan limit that is not positive.
-  ExpectRefused("stage: " + kDeploy + "/local.yaml\ndesign: " + kDeploy + "/designs/paper_table1.yaml\ntracking:\n  p: [1, 1.5]\n  scan: "
-                "{ amplitude_m: 1.0e-4, velocity_m_s: 0.01, acceleration_m_s2: 1, jerk_m_s3: 200, snap_m_s4: 1.0e5 }\n",
+  ExpectRefused("stage: " + kDeploy + "/local.yaml\ndesign: " + kDeploy +
+                    "/designs/paper_table1.yaml\ntracking:\n  p: [1, 1.5]\n  scan: "
+                    "{ amplitude_m: 1.0e-4, velocity_m_s: 0.01, acceleration_m_s2: 1, jerk_m_s3: "
+                    "200, snap_m_s4: 1.0e5 }\n",
                 "1.5", 4);
-  ExpectRefused(Study("", "  grid_hz: 10\n").replace(Study("", "  grid_hz: 10\n").find("[300, 1000]"), 11, "[305, 1000]"), "305", 9);
-  ExpectRefused(Study().replace(Study().find("jerk_m_s3: 200"), 14, "jerk_m_s3: -2"), "jerk_m_s3", 6);
+  ExpectRefused(Study("", "  grid_hz: 10\n")
+                    .replace(Study("", "  grid_hz: 10\n").find("[300, 1000]"), 11, "[305, 1000]"),
+                "305", 9);
+  ExpectRefused(Study().replace(Study().find("jerk_m_s3: 200"), 14, "jerk_m_s3: -2"), "jerk_m_s3",
+                6);
   ExpectRefused(Study("", "  amplitude_m: -1\n"), "amplitude_m", 10);
 }
 
 TEST(Study, EachRunsControllerFileIsTheDesignRedoneForItsP) {
   const std::string dir = test::TempDir("study_runs");
   StudyConfig s = LoadStudyConfig(Write(dir, "s.yaml", Study()));
-  // p = 1 is the linear CRONE design (Table I's nu = 0.84982); p = 0.5 is Table I itself (nu* = 0.71087).
-  const ControllerParams linear = LoadControllerParams(Write(dir, "c1.yaml", TrackingControllerYaml(s, 1.0)), kFs);
-  const ControllerParams half = LoadControllerParams(Write(dir, "c05.yaml", TrackingControllerYaml(s, 0.5)), kFs);
+  // p = 1 is the linear CRONE design (Table I's nu = 0.84982); p = 0.5 is Table I itself (nu* =
+  // 0.71087).
+  const ControllerParams linear =
+      LoadControllerParams(Write(dir, "c1.yaml", TrackingControllerYaml(s, 1.0)), kFs);
+  const ControllerParams half =
+      LoadControllerParams(Write(dir, "c05.yaml", TrackingControllerYaml(s, 0.5)), kFs);
   EXPECT_NEAR(linear.controller.design["nu"].get<double>(), 0.84982, 5e-6);
   EXPECT_NEAR(half.controller.design["nu"].get<double>(), 0.71087, 5e-6);
   EXPECT_DOUBLE_EQ(half.controller.controller.p, 0.5);
   EXPECT_DOUBLE_EQ(half.controller.controller.gamma, 0.5);
   // The same controller, to the bit, as the design file that says p = 0.5 itself.
   const ControllerParams direct = LoadControllerParams(
-      Write(dir, "direct.yaml", "controller: { design: " + kDeploy + "/designs/paper_table1.yaml }\n"), kFs);
-  EXPECT_EQ(io::ControllerToJson(half.controller)["nonreset"], io::ControllerToJson(direct.controller)["nonreset"]);
-  EXPECT_EQ(io::ControllerToJson(half.controller)["reset"], io::ControllerToJson(direct.controller)["reset"]);
+      Write(dir, "direct.yaml",
+            "controller: { design: " + kDeploy + "/designs/paper_table1.yaml }\n"),
+      kFs);
+  EXPECT_EQ(io::ControllerToJson(half.controller)["nonreset"],
+            io::ControllerToJson(direct.controller)["nonreset"]);
+  EXPECT_EQ(io::ControllerToJson(half.controller)["reset"],
+            io::ControllerToJson(direct.controller)["reset"]);
   // The scan and the feedforward as the study says; no excitation for tracking.
   EXPECT_EQ(half.reference.kind, ReferenceKind::kScan);
   EXPECT_DOUBLE_EQ(half.reference.amplitude_m, 1e-4);
@@ -106,11 +123,13 @@ TEST(Study, EachRunsControllerFileIsTheDesignRedoneForItsP) {
   EXPECT_DOUBLE_EQ(half.feedforward.advance_s, 2.5e-4);
   EXPECT_FALSE(half.excitation_from_identifier);
   // Noise: no reference, the identifier's sine, which sits exactly on its frequency.
-  const ControllerParams noise = LoadControllerParams(Write(dir, "n.yaml", NoiseControllerYaml(s, 0.25)), kFs);
+  const ControllerParams noise =
+      LoadControllerParams(Write(dir, "n.yaml", NoiseControllerYaml(s, 0.25)), kFs);
   EXPECT_EQ(noise.reference.kind, ReferenceKind::kNone);
   EXPECT_TRUE(noise.excitation_from_identifier);
   EXPECT_DOUBLE_EQ(noise.controller.controller.p, 0.25);
-  const IdentifierParams ident = LoadIdentifierParams(Write(dir, "i.yaml", IdentifierParamsYaml(NoiseIdentifier(s, 300.0))));
+  const IdentifierParams ident =
+      LoadIdentifierParams(Write(dir, "i.yaml", IdentifierParamsYaml(NoiseIdentifier(s, 300.0))));
   const messages::ExcitationPlan plan = ExcitationPlanFor(ident, kFs, 1);
   EXPECT_DOUBLE_EQ(plan.frequency_hz[0], 300.0);  // 20000 / 67 would be 298.5 Hz without the grid
   const Excitation e(plan, kFs);
@@ -121,8 +140,10 @@ TEST(Study, EachRunsControllerFileIsTheDesignRedoneForItsP) {
 TEST(Study, GammaAndPOverridesAreCheckedWhereTheyAreWritten) {
   const std::string dir = test::TempDir("study_overrides");
   for (const auto& [text, key] : std::vector<std::pair<std::string, std::string>>{
-           {"controller: { design: " + kDeploy + "/designs/paper_table1.yaml, p: 1.5 }\n", "controller.p"},
-           {"controller: { design: " + kDeploy + "/designs/paper_table1.yaml, gamma: -0.1 }\n", "controller.gamma"},
+           {"controller: { design: " + kDeploy + "/designs/paper_table1.yaml, p: 1.5 }\n",
+            "controller.p"},
+           {"controller: { design: " + kDeploy + "/designs/paper_table1.yaml, gamma: -0.1 }\n",
+            "controller.gamma"},
            {"controller: { file: x.json, p: 0.5 }\n", "controller"}}) {
     const std::string file = Write(dir, "c.yaml", text);
     try {
@@ -146,7 +167,8 @@ TEST(Study, TheEmulatorsMassMismatchIsTheHeavierStageInClosedForm) {
   const double a = 1.05 * 0.5718, b = 0.95, c = 146.3;
   const crone::Complex root = (-b + std::sqrt(crone::Complex(b * b - 4 * a * c))) / (2 * a);
   ASSERT_EQ(emulated.poles().size(), 2u);
-  const double miss = std::min(std::abs(emulated.poles()[0] - root), std::abs(emulated.poles()[1] - root));
+  const double miss =
+      std::min(std::abs(emulated.poles()[0] - root), std::abs(emulated.poles()[1] - root));
   EXPECT_LT(miss, 1e-12 * std::abs(root));
   for (double w : {0.0, 10.0, 628.3, 6.3e4}) {
     const crone::Complex s(0.0, w);
@@ -156,20 +178,25 @@ TEST(Study, TheEmulatorsMassMismatchIsTheHeavierStageInClosedForm) {
   EXPECT_DOUBLE_EQ(emulated.delay_s(), 2.5e-4);
   // A mass needs the plant gain / (m s^2 + c s + k): another form is refused naming the key.
   const std::string dir = test::TempDir("study_mismatch");
-  const std::string file = Write(dir, "e.yaml", "plant: { numerator: [1, 1], denominator: [1, 2, 3] }\nmodel_mismatch: { mass_scale: 1.1 }\n");
+  const std::string file = Write(dir, "e.yaml",
+                                 "plant: { numerator: [1, 1], denominator: [1, 2, 3] "
+                                 "}\nmodel_mismatch: { mass_scale: 1.1 }\n");
   try {
     LoadEmulatorParams(file);
     ADD_FAILURE();
   } catch (const InvalidSpec& e) {
-    EXPECT_NE(std::string(e.what()).find("model_mismatch.mass_scale"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("model_mismatch.mass_scale"), std::string::npos)
+        << e.what();
   }
-  Write(dir, "g.yaml", "plant: { numerator: [1], denominator: [1, 2, 3] }\nmodel_mismatch: { gain_scale: 0 }\n");
+  Write(dir, "g.yaml",
+        "plant: { numerator: [1], denominator: [1, 2, 3] }\nmodel_mismatch: { gain_scale: 0 }\n");
   EXPECT_THROW(LoadEmulatorParams(dir + "/g.yaml"), InvalidSpec);
 }
 
 TEST(Study, FiguresOfMeritOnRecordsWithAKnownAnswer) {
   std::vector<LoopSample> record;
-  // e = r - y alternating +3 nm, -4 nm: rms sqrt((9 + 16) / 2) nm, max 4 nm; u up to -2.5; 2 resets.
+  // e = r - y alternating +3 nm, -4 nm: rms sqrt((9 + 16) / 2) nm, max 4 nm; u up to -2.5; 2
+  // resets.
   for (uint64_t k = 0; k < 10; ++k) {
     LoopSample s;
     s.k = k;

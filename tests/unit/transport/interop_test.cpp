@@ -16,10 +16,15 @@ template <typename T>
 T Valid(uint64_t seed) {
   T m = test::FilledMessage<T>(seed);
   if constexpr (std::is_same_v<T, messages::LoopSignals>) m.count = 100, m.reset.fill(1);
-  if constexpr (std::is_same_v<T, messages::ExcitationPlan>) m.kind = messages::PlanKind::kMultisine, m.lines = 256, m.sweep_law = messages::SweepLaw::kLogarithmic;
-  if constexpr (std::is_same_v<T, messages::ControllerConfig>) m.kind = messages::ConfigKind::kControllerFile, m.controller_json = std::string(20000, 'c');
-  if constexpr (std::is_same_v<T, messages::ConfigStatus>) m.state = messages::ConfigState::kRejected, m.reason.back() = '\0';
-  if constexpr (std::is_same_v<T, messages::ComponentStatus>) m.state = messages::ComponentState::kFailed, m.name.back() = '\0', m.last_error.back() = '\0';
+  if constexpr (std::is_same_v<T, messages::ExcitationPlan>)
+    m.kind = messages::PlanKind::kMultisine, m.lines = 256,
+    m.sweep_law = messages::SweepLaw::kLogarithmic;
+  if constexpr (std::is_same_v<T, messages::ControllerConfig>)
+    m.kind = messages::ConfigKind::kControllerFile, m.controller_json = std::string(20000, 'c');
+  if constexpr (std::is_same_v<T, messages::ConfigStatus>)
+    m.state = messages::ConfigState::kRejected, m.reason.back() = '\0';
+  if constexpr (std::is_same_v<T, messages::ComponentStatus>)
+    m.state = messages::ComponentState::kFailed, m.name.back() = '\0', m.last_error.back() = '\0';
   if constexpr (std::is_same_v<T, messages::FrequencyResponse>) m.coherence = 0.5;
   return m;
 }
@@ -37,14 +42,17 @@ TEST_P(Interop, EveryTypeCrossesWithIdenticalFields) {
     const std::string topic = "interop_" + std::string(MessageTraits<T>::kTypeName);
     auto sub = reader_bus->CreateSubscriber<T>(topic);
     auto pub = writer_bus->CreatePublisher<T>(topic);
-    ASSERT_TRUE(test::WaitUntil([&] { return pub.matched_readers() > 0 && sub.matched_writers() > 0; }))
-        << MessageTraits<T>::kTypeName << ": " << writer_vendor << " writer never matched a " << reader_vendor << " reader";
+    ASSERT_TRUE(test::WaitUntil([&] {
+      return pub.matched_readers() > 0 && sub.matched_writers() > 0;
+    })) << MessageTraits<T>::kTypeName
+        << ": " << writer_vendor << " writer never matched a " << reader_vendor << " reader";
     const T sent = Valid<T>(static_cast<uint64_t>(checked) + 3);
     ASSERT_EQ(Validate(sent), nullptr);
     ASSERT_TRUE(pub.Write(sent));
     T got{};
     ASSERT_EQ(sub.Wait(got, 10s), ReadStatus::kNew) << MessageTraits<T>::kTypeName;
-    EXPECT_TRUE(got == sent) << MessageTraits<T>::kTypeName << " differs after " << writer_vendor << " -> " << reader_vendor;
+    EXPECT_TRUE(got == sent) << MessageTraits<T>::kTypeName << " differs after " << writer_vendor
+                             << " -> " << reader_vendor;
     EXPECT_EQ(sub.stats().invalid_dropped, 0u);
     ++checked;
   };
@@ -52,12 +60,13 @@ TEST_P(Interop, EveryTypeCrossesWithIdenticalFields) {
   EXPECT_EQ(checked, 11);
 }
 
-INSTANTIATE_TEST_SUITE_P(Vendors, Interop,
-                         ::testing::Values(std::make_pair(std::string("fastdds"), std::string("cyclonedds")),
-                                           std::make_pair(std::string("cyclonedds"), std::string("fastdds"))),
-                         [](const auto& param_info) {
-                           return param_info.param.first + "_to_" + param_info.param.second;
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Vendors, Interop,
+    ::testing::Values(std::make_pair(std::string("fastdds"), std::string("cyclonedds")),
+                      std::make_pair(std::string("cyclonedds"), std::string("fastdds"))),
+    [](const auto& param_info) {
+      return param_info.param.first + "_to_" + param_info.param.second;
+    });
 
 }  // namespace
 }  // namespace crest::transport
@@ -71,12 +80,14 @@ class InteropBursts : public ::testing::TestWithParam<std::pair<std::string, std
 
 TEST_P(InteropBursts, ReliableLockstepSamplesArriveCompleteAndInOrder) {
   const auto [writer_vendor, reader_vendor] = GetParam();
-  const int domain = 122 + (writer_vendor == "fastdds" ? 0 : 1) + (reader_vendor == "fastdds" ? 0 : 2);
+  const int domain =
+      122 + (writer_vendor == "fastdds" ? 0 : 1) + (reader_vendor == "fastdds" ? 0 : 2);
   auto writer_bus = Bus::Create(test::LoopbackOptions(writer_vendor, domain));
   auto reader_bus = Bus::Create(test::LoopbackOptions(reader_vendor, domain));
   auto sub = reader_bus->CreateSubscriber<messages::DriveCommand>();
   auto pub = writer_bus->CreatePublisher<messages::DriveCommand>();
-  ASSERT_TRUE(test::WaitUntil([&] { return pub.matched_readers() > 0 && sub.matched_writers() > 0; }));
+  ASSERT_TRUE(
+      test::WaitUntil([&] { return pub.matched_readers() > 0 && sub.matched_writers() > 0; }));
   constexpr uint64_t kSamples = 6000, kBurst = 6;
   uint64_t next = 0;
   for (uint64_t k = 0; k < kSamples; k += kBurst) {
@@ -89,8 +100,8 @@ TEST_P(InteropBursts, ReliableLockstepSamplesArriveCompleteAndInOrder) {
     }
     messages::DriveCommand got;
     while (next < k + kBurst) {
-      ASSERT_EQ(sub.Wait(got, 5s), ReadStatus::kNew) << writer_vendor << " -> " << reader_vendor << ": sample " << next
-                                                      << " never arrived";
+      ASSERT_EQ(sub.Wait(got, 5s), ReadStatus::kNew)
+          << writer_vendor << " -> " << reader_vendor << ": sample " << next << " never arrived";
       ASSERT_EQ(got.k, next) << writer_vendor << " -> " << reader_vendor;
       ++next;
     }
@@ -103,13 +114,15 @@ TEST_P(InteropBursts, ReliableLockstepSamplesArriveCompleteAndInOrder) {
 // first on.
 TEST_P(InteropBursts, AProvenLinkDeliversEverySampleFromTheFirst) {
   const auto [writer_vendor, reader_vendor] = GetParam();
-  const int domain = 126 + (writer_vendor == "fastdds" ? 0 : 1) + (reader_vendor == "fastdds" ? 0 : 2);
+  const int domain =
+      126 + (writer_vendor == "fastdds" ? 0 : 1) + (reader_vendor == "fastdds" ? 0 : 2);
   auto writer_bus = Bus::Create(test::LoopbackOptions(writer_vendor, domain));
   auto reader_bus = Bus::Create(test::LoopbackOptions(reader_vendor, domain));
   auto pub = writer_bus->CreatePublisher<messages::DriveCommand>();
   auto sub = reader_bus->CreateSubscriber<messages::DriveCommand>();
   auto proven = pub.LinkCheck(1);
-  ASSERT_TRUE(test::WaitUntil(proven)) << writer_vendor << " -> " << reader_vendor << ": link never proven";
+  ASSERT_TRUE(test::WaitUntil(proven))
+      << writer_vendor << " -> " << reader_vendor << ": link never proven";
   for (uint64_t k = 0; k < 6; ++k) {
     messages::DriveCommand d;
     d.k = k;
@@ -118,20 +131,22 @@ TEST_P(InteropBursts, AProvenLinkDeliversEverySampleFromTheFirst) {
   }
   messages::DriveCommand got;
   for (uint64_t k = 0; k < 6; ++k) {
-    ASSERT_EQ(sub.Wait(got, 5s), ReadStatus::kNew) << writer_vendor << " -> " << reader_vendor << ": sample " << k;
+    ASSERT_EQ(sub.Wait(got, 5s), ReadStatus::kNew)
+        << writer_vendor << " -> " << reader_vendor << ": sample " << k;
     ASSERT_EQ(got.k, k) << writer_vendor << " -> " << reader_vendor;
   }
   EXPECT_EQ(sub.stats().sequence_gaps, 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Vendors, InteropBursts,
-                         ::testing::Values(std::make_pair(std::string("fastdds"), std::string("cyclonedds")),
-                                           std::make_pair(std::string("cyclonedds"), std::string("fastdds")),
-                                           std::make_pair(std::string("fastdds"), std::string("fastdds")),
-                                           std::make_pair(std::string("cyclonedds"), std::string("cyclonedds"))),
-                         [](const auto& param_info) {
-                           return param_info.param.first + "_to_" + param_info.param.second;
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Vendors, InteropBursts,
+    ::testing::Values(std::make_pair(std::string("fastdds"), std::string("cyclonedds")),
+                      std::make_pair(std::string("cyclonedds"), std::string("fastdds")),
+                      std::make_pair(std::string("fastdds"), std::string("fastdds")),
+                      std::make_pair(std::string("cyclonedds"), std::string("cyclonedds"))),
+    [](const auto& param_info) {
+      return param_info.param.first + "_to_" + param_info.param.second;
+    });
 
 }  // namespace
 }  // namespace crest::transport

@@ -25,7 +25,8 @@ int Domain(const std::string& backend, int test) {
 
 class PubSub : public ::testing::TestWithParam<std::string> {
  protected:
-  std::unique_ptr<Bus> MakeBus(int test, Mode mode = Mode::kLockstep, const std::string& partition = "crest") {
+  std::unique_ptr<Bus> MakeBus(int test, Mode mode = Mode::kLockstep,
+                               const std::string& partition = "crest") {
     BusOptions o = LoopbackOptions(GetParam(), Domain(GetParam(), test), mode);
     o.partition = partition;
     return Bus::Create(o);
@@ -162,7 +163,10 @@ TEST_P(PubSub, DeadlineMissIsReported) {
     pub.Write(At(k));
     std::this_thread::sleep_for(5ms);
   }
-  ASSERT_TRUE(WaitUntil([&] { sub.Take(p); return p.k == 4; }));
+  ASSERT_TRUE(WaitUntil([&] {
+    sub.Take(p);
+    return p.k == 4;
+  }));
   EXPECT_EQ(sub.stats().deadline_missed, 0u);
   // The writer falls silent: at least 3 deadlines pass.
   std::this_thread::sleep_for(300ms);
@@ -179,10 +183,16 @@ TEST_P(PubSub, EveryMessageTypeArrivesFieldForField) {
     WaitMatched(pub, sub);
     T sent = test::FilledMessage<T>(11);
     if constexpr (std::is_same_v<T, messages::LoopSignals>) sent.count = 100, sent.reset.fill(1);
-    if constexpr (std::is_same_v<T, messages::ExcitationPlan>) sent.kind = messages::PlanKind::kSteppedSine, sent.lines = 256, sent.sweep_law = messages::SweepLaw::kLogarithmic;
-    if constexpr (std::is_same_v<T, messages::ControllerConfig>) sent.kind = messages::ConfigKind::kControllerFile;
-    if constexpr (std::is_same_v<T, messages::ConfigStatus>) sent.state = messages::ConfigState::kAccepted, sent.reason.back() = '\0';
-    if constexpr (std::is_same_v<T, messages::ComponentStatus>) sent.state = messages::ComponentState::kRunning, sent.name.back() = '\0', sent.last_error.back() = '\0';
+    if constexpr (std::is_same_v<T, messages::ExcitationPlan>)
+      sent.kind = messages::PlanKind::kSteppedSine, sent.lines = 256,
+      sent.sweep_law = messages::SweepLaw::kLogarithmic;
+    if constexpr (std::is_same_v<T, messages::ControllerConfig>)
+      sent.kind = messages::ConfigKind::kControllerFile;
+    if constexpr (std::is_same_v<T, messages::ConfigStatus>)
+      sent.state = messages::ConfigState::kAccepted, sent.reason.back() = '\0';
+    if constexpr (std::is_same_v<T, messages::ComponentStatus>)
+      sent.state = messages::ComponentState::kRunning, sent.name.back() = '\0',
+      sent.last_error.back() = '\0';
     if constexpr (std::is_same_v<T, messages::FrequencyResponse>) sent.coherence = 0.97;
     ASSERT_EQ(Validate(sent), nullptr) << MessageTraits<T>::kTypeName;
     ASSERT_TRUE(pub.Write(sent));
@@ -233,7 +243,8 @@ TEST_P(PubSub, ALinkCheckProbesOnceReadersMatchAndTheProbeNeverReachesTheReader)
   // No reader yet: nothing is written and the link is not proven.
   for (int i = 0; i < 3; ++i) EXPECT_FALSE(check());
   auto sub = bus->CreateSubscriber<messages::Position>();
-  ASSERT_TRUE(WaitUntil([&] { return check(); })) << "the probe was never acknowledged on " << GetParam();
+  ASSERT_TRUE(WaitUntil([&] { return check(); }))
+      << "the probe was never acknowledged on " << GetParam();
   ASSERT_TRUE(pub.Write(At(0, 1e-9)));
   messages::Position p;
   ASSERT_EQ(sub.Wait(p, 5s), ReadStatus::kNew);
@@ -241,7 +252,9 @@ TEST_P(PubSub, ALinkCheckProbesOnceReadersMatchAndTheProbeNeverReachesTheReader)
   EXPECT_EQ(p.position_m, 1e-9);
   EXPECT_EQ(sub.stats().received, 2u);
   EXPECT_EQ(sub.stats().accepted, 1u);
-  EXPECT_EQ(sub.stats().invalid_dropped + sub.stats().regressions_dropped + sub.stats().sequence_gaps, 0u);
+  EXPECT_EQ(
+      sub.stats().invalid_dropped + sub.stats().regressions_dropped + sub.stats().sequence_gaps,
+      0u);
   EXPECT_EQ(sub.Take(p), ReadStatus::kStale);
 }
 
@@ -253,10 +266,13 @@ TEST_P(PubSub, StatusesOfSeveralWritersAtOnceAreAllRead) {
   std::vector<Publisher<messages::ComponentStatus>> pubs;
   for (int i = 0; i < 6; ++i) pubs.push_back(bus->CreatePublisher<messages::ComponentStatus>());
   ASSERT_TRUE(WaitUntil([&] {
-    return sub.matched_writers() == 6 && std::all_of(pubs.begin(), pubs.end(), [](const auto& p) { return p.matched_readers() == 1; });
+    return sub.matched_writers() == 6 && std::all_of(pubs.begin(), pubs.end(), [](const auto& p) {
+             return p.matched_readers() == 1;
+           });
   }));
   std::set<std::string> names;
-  for (int round = 0; round < 3 && names.size() < 6; ++round) {  // best effort: a datagram may be lost
+  for (int round = 0; round < 3 && names.size() < 6;
+       ++round) {  // best effort: a datagram may be lost
     for (int i = 0; i < 6; ++i) {
       messages::ComponentStatus s{};
       s.k = static_cast<uint64_t>(round + 1);
@@ -283,7 +299,8 @@ TEST(Bus, BadOptionsAreClearErrors) {
     Bus::Create(o);
     FAIL();
   } catch (const InvalidSpec& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/cyclonedds.xml"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/cyclonedds.xml"), std::string::npos)
+        << e.what();
   }
 }
 

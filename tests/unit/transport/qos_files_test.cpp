@@ -23,9 +23,11 @@ TEST(QosFiles, BothVendorsLoadTheSameSemanticsPerClass) {
     auto cyclone = Bus::Create(test::LoopbackOptions("cyclonedds", domain + 1, mode));
     auto memory = Bus::Create(test::LoopbackOptions("memory", domain, mode));
     domain += 2;
-    for (TopicClass c : {TopicClass::kSamples, TopicClass::kConfiguration, TopicClass::kTelemetry, TopicClass::kHealth}) {
+    for (TopicClass c : {TopicClass::kSamples, TopicClass::kConfiguration, TopicClass::kTelemetry,
+                         TopicClass::kHealth}) {
       SCOPED_TRACE(ProfileName(c, mode));
-      EXPECT_EQ(fast->Qos(c), cyclone->Qos(c)) << fast->Qos(c).Describe() << " vs " << cyclone->Qos(c).Describe();
+      EXPECT_EQ(fast->Qos(c), cyclone->Qos(c))
+          << fast->Qos(c).Describe() << " vs " << cyclone->Qos(c).Describe();
       EXPECT_EQ(memory->Qos(c), cyclone->Qos(c));
     }
   }
@@ -53,7 +55,8 @@ TEST(QosFiles, TheClassesHaveTheDesignedSemantics) {
 }
 
 std::filesystem::path WriteTemp(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() / (name + std::to_string(::getpid()) + ".xml");
+  const auto path =
+      std::filesystem::temp_directory_path() / (name + std::to_string(::getpid()) + ".xml");
   std::ofstream(path) << text;
   return path;
 }
@@ -71,17 +74,20 @@ std::string ErrorOf(const std::string& xml) {
 }
 
 TEST(QosFiles, MalformedFilesNameTheProblem) {
-  EXPECT_NE(ErrorOf("<dds><qos_library name=\"crest\"></qos_library></dds>").find("missing <qos_profile name=\"samples.lockstep\">"),
+  EXPECT_NE(ErrorOf("<dds><qos_library name=\"crest\"></qos_library></dds>")
+                .find("missing <qos_profile name=\"samples.lockstep\">"),
             std::string::npos);
   EXPECT_NE(ErrorOf("<dds>").find("cannot be read as XML"), std::string::npos);
   std::ifstream in(DefaultQosDir() / "cyclonedds.xml");
   std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::string unknown = good;
   unknown.replace(unknown.find("<deadline>"), 10, "<lifespan/><deadline>");
-  EXPECT_NE(ErrorOf(unknown).find("unknown QoS element <lifespan>"), std::string::npos) << ErrorOf(unknown);
+  EXPECT_NE(ErrorOf(unknown).find("unknown QoS element <lifespan>"), std::string::npos)
+      << ErrorOf(unknown);
   std::string differ = good;
   const auto reader = differ.find("<datareader_qos>");
-  differ.replace(differ.find("RELIABLE_RELIABILITY_QOS", reader), 24, "BEST_EFFORT_RELIABILITY_QOS");
+  differ.replace(differ.find("RELIABLE_RELIABILITY_QOS", reader), 24,
+                 "BEST_EFFORT_RELIABILITY_QOS");
   EXPECT_NE(ErrorOf(differ).find("differ"), std::string::npos) << ErrorOf(differ);
 }
 

@@ -10,10 +10,10 @@ namespace {
 // A transfer function with every kind of root: origin, real, complex pairs, more zeros than one
 // section can take near a pole pair.
 Zpk Mixed() {
-  return Zpk(3.7,
-             {Complex(-5.0, 0.0), Complex(-200.0, 300.0), Complex(-200.0, -300.0), Complex(0.0, 0.0)},
-             {Complex(0.0, 0.0), Complex(-1.0, 0.0), Complex(-40.0, 0.0), Complex(-50.0, 80.0),
-              Complex(-50.0, -80.0), Complex(-7000.0, 0.0)});
+  return Zpk(
+      3.7, {Complex(-5.0, 0.0), Complex(-200.0, 300.0), Complex(-200.0, -300.0), Complex(0.0, 0.0)},
+      {Complex(0.0, 0.0), Complex(-1.0, 0.0), Complex(-40.0, 0.0), Complex(-50.0, 80.0),
+       Complex(-50.0, -80.0), Complex(-7000.0, 0.0)});
 }
 
 TEST(Cascade, EvaluatesLikeTheZpkItCameFrom) {
@@ -35,7 +35,8 @@ TEST(Cascade, ComplexZerosWithOnlyRealPolesMergeTwoPoleSlots) {
               {Complex(-1.0, 0.0), Complex(-100.0, 0.0)});
   const Cascade c = ToCascade(h);
   ASSERT_EQ(c.sections.size(), 1u);
-  for (double w : {0.5, 14.0, 300.0}) EXPECT_NEAR(std::abs(c.Evaluate(w) / h.Evaluate(w) - 1.0), 0.0, 1e-12);
+  for (double w : {0.5, 14.0, 300.0})
+    EXPECT_NEAR(std::abs(c.Evaluate(w) / h.Evaluate(w) - 1.0), 0.0, 1e-12);
 }
 
 TEST(Cascade, ImproperIsRejected) {

@@ -29,17 +29,19 @@ TEST(StateSpace, SeriesMultipliesResponses) {
   const StateSpace a = Realize(ToCascade(Zpk(3.0, {Complex(-2.0, 0.0)}, {Complex(-7.0, 0.0)})));
   const StateSpace b = Realize(ToCascade(Zpk(11.0, {}, {Complex(-1.0, 2.0), Complex(-1.0, -2.0)})));
   const StateSpace ab = Series(a, b);
-  for (double w : {0.2, 2.0, 20.0}) EXPECT_NEAR(std::abs(ab.Evaluate(w) - a.Evaluate(w) * b.Evaluate(w)), 0.0, 1e-12);
+  for (double w : {0.2, 2.0, 20.0})
+    EXPECT_NEAR(std::abs(ab.Evaluate(w) - a.Evaluate(w) * b.Evaluate(w)), 0.0, 1e-12);
 }
 
 TEST(StateSpace, ValidateNamesTheBadMatrix) {
-  StateSpace bad{Eigen::MatrixXd::Zero(2, 2), Eigen::MatrixXd::Zero(3, 1), Eigen::MatrixXd::Zero(1, 2),
-                 Eigen::MatrixXd::Zero(1, 1)};
+  StateSpace bad{Eigen::MatrixXd::Zero(2, 2), Eigen::MatrixXd::Zero(3, 1),
+                 Eigen::MatrixXd::Zero(1, 2), Eigen::MatrixXd::Zero(1, 1)};
   try {
     bad.Validate("plant");
     FAIL() << "no error";
   } catch (const InvalidSpec& e) {
-    EXPECT_NE(std::string(e.what()).find("plant: B is 3x1, expected 2x1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("plant: B is 3x1, expected 2x1"), std::string::npos)
+        << e.what();
   }
   bad.B = Eigen::MatrixXd::Zero(2, 1);
   bad.A(0, 1) = NAN;

@@ -11,13 +11,13 @@ namespace {
 using test::paper::Horner;
 
 TEST(Zpk, FromPolynomialsMatchesThePolynomialItCameFrom) {
-  const Zpk plant = Zpk::FromPolynomials(test::paper::kPlantNumerator,
-                                         test::paper::kPlantDenominator);
+  const Zpk plant =
+      Zpk::FromPolynomials(test::paper::kPlantNumerator, test::paper::kPlantDenominator);
   ASSERT_EQ(plant.poles().size(), 2u);
   EXPECT_TRUE(plant.zeros().empty());
   for (double w : {0.1, 1.0, 16.0, 100.0, 628.3, 1e4}) {
-    const Complex expected = Horner(test::paper::kPlantNumerator, w) /
-                             Horner(test::paper::kPlantDenominator, w);
+    const Complex expected =
+        Horner(test::paper::kPlantNumerator, w) / Horner(test::paper::kPlantDenominator, w);
     EXPECT_NEAR(std::abs(plant.Evaluate(w) / expected - 1.0), 0.0, 1e-12) << "w = " << w;
   }
 }

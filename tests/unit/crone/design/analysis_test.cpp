@@ -35,7 +35,8 @@ TEST(Margins, TableIDesignOnThePlantWithDelay) {
   const LoopFunction loop = OpenLoop(d, plant, true);
   // At the reported crossover |L| = 1 and the margin is 180 deg + arg L.
   EXPECT_NEAR(std::abs(loop(*a.margins.crossover_rad_s).value), 1.0, 1e-10);
-  EXPECT_NEAR(*a.margins.phase_margin_rad, WrapPi(loop(*a.margins.crossover_rad_s).phase_rad + kPi), 1e-12);
+  EXPECT_NEAR(*a.margins.phase_margin_rad, WrapPi(loop(*a.margins.crossover_rad_s).phase_rad + kPi),
+              1e-12);
   EXPECT_NEAR(WrapPi(loop(*a.margins.phase_crossover_rad_s).phase_rad + kPi), 0.0, 1e-9);
   // C0 puts the crossover at w_cg exactly; the 250 us delay costs 9 deg there and the Oustaloup
   // ripple about 2 deg of the 55 deg spec.

@@ -10,9 +10,8 @@ namespace crest::crone {
 namespace {
 
 Plant PaperPlant() {
-  return Plant::FromModel(Zpk::FromPolynomials(test::paper::kPlantNumerator,
-                                               test::paper::kPlantDenominator,
-                                               test::paper::kPlantDelayS));
+  return Plant::FromModel(Zpk::FromPolynomials(
+      test::paper::kPlantNumerator, test::paper::kPlantDenominator, test::paper::kPlantDelayS));
 }
 
 ResetSpec TableIReset() { return {ResetStrategy::kLag, 0.5, 0.5}; }
@@ -23,7 +22,8 @@ double IndependentNu(const Crone1Spec& s, double phase_lead_rad) {
   const double num = -kPi + DegToRad(s.phase_margin_deg) - test::paper::PlantPhaseRad(wcg) +
                      std::atan(wcg / HzToRadS(s.lowpass_corner_hz)) +
                      (kPi / 2 - std::atan(wcg / HzToRadS(s.integrator_corner_hz))) - phase_lead_rad;
-  return num / (std::atan(wcg / HzToRadS(s.lead_corner_hz)) - std::atan(wcg / HzToRadS(s.lag_corner_hz)));
+  return num /
+         (std::atan(wcg / HzToRadS(s.lead_corner_hz)) - std::atan(wcg / HzToRadS(s.lag_corner_hz)));
 }
 
 TEST(Crone1, TableIOrdersAndPhaseLead) {
@@ -118,8 +118,9 @@ TEST(Crone1, StrategiesMultiplyToTheSameLinearController) {
     const CroneResetDesign d = DesignCroneReset(plant, Crone1Spec{}, {s, 0.0, 1.0});
     EXPECT_NEAR(d.nu, d.nu_linear, 1e-12) << ToString(s);
     EXPECT_NEAR(d.phase_lead_rad, 0.0, 1e-12) << ToString(s);
-    EXPECT_NEAR(std::abs(d.ControllerResponse(HzToRadS(100.0)) * plant.Evaluate(HzToRadS(100.0), true)),
-                1.0, 1e-12);
+    EXPECT_NEAR(
+        std::abs(d.ControllerResponse(HzToRadS(100.0)) * plant.Evaluate(HzToRadS(100.0), true)),
+        1.0, 1e-12);
   }
 }
 
@@ -163,7 +164,8 @@ TEST(Crone1, UnreachableCrossoverMessageExplains) {
     DesignCroneReset(PaperPlant(), s, TableIReset());
     FAIL();
   } catch (const InvalidSpec& e) {
-    EXPECT_NE(std::string(e.what()).find("design.crossover_hz = 2000 is out of reach"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("design.crossover_hz = 2000 is out of reach"),
+              std::string::npos)
         << e.what();
   }
 }

@@ -35,9 +35,9 @@ TEST(DescribingFunction, CleggIntegrator) {
   const ResetSystem clegg = PartialReset(kIntegrator, 0.0);
   for (double w : {0.1, 1.0, 50.0, 1e4}) {
     const Complex n = DescribingFunction(clegg, w);
-    EXPECT_NEAR(RadToDeg(PhaseLeadRad(clegg, w)), 51.854, 5e-4);          // atan(4/pi)
+    EXPECT_NEAR(RadToDeg(PhaseLeadRad(clegg, w)), 51.854, 5e-4);  // atan(4/pi)
     EXPECT_NEAR(RadToDeg(std::atan(4.0 / kPi)), 51.854, 5e-4);
-    EXPECT_NEAR(std::abs(n) * w, 1.61899, 5e-6);                          // sqrt(1 + 16/pi^2)
+    EXPECT_NEAR(std::abs(n) * w, 1.61899, 5e-6);  // sqrt(1 + 16/pi^2)
     EXPECT_NEAR(std::abs(n) * w, std::sqrt(1.0 + 16.0 / (kPi * kPi)), 1e-12);
   }
 }
@@ -68,7 +68,8 @@ TEST(DescribingFunction, FirstOrderElementMatchesEqPhilagForEveryPAndGamma) {
       const ResetSystem r = ConvexReset(One(-wb, wb, 1.0, 0.0), gamma, p);
       for (double hz : {1.0, 12.5, 100.0, 2000.0}) {
         const double w = 2.0 * kPi * hz;
-        EXPECT_NEAR(PhaseLeadRad(r, w), closed_form::FirstOrderPhaseLeadRad(w, p, gamma, wb), 1e-12);
+        EXPECT_NEAR(PhaseLeadRad(r, w), closed_form::FirstOrderPhaseLeadRad(w, p, gamma, wb),
+                    1e-12);
         // The scalar Theta_D of the closed form is the 1x1 matrix of the general formula.
         EXPECT_NEAR(ThetaD(PartialReset(One(-wb, wb, 1.0, 0.0), gamma), w)(0, 0),
                     closed_form::ThetaDFirstOrder(gamma, w, wb), 1e-12);

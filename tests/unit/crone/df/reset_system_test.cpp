@@ -17,7 +17,8 @@ TEST(ConvexReset, BuildsSigmaStarR) {
   EXPECT_EQ(r.base.D, (Eigen::MatrixXd{{0.1}}));
   EXPECT_EQ(r.reset_matrix, (Eigen::MatrixXd{{0.25, 0.0}, {0.0, 1.0}}));
   // Its linear response is the base's: the two copies sum to one base.
-  for (double w : {0.5, 5.0}) EXPECT_NEAR(std::abs(r.base.Evaluate(w) - base.Evaluate(w)), 0.0, 1e-14);
+  for (double w : {0.5, 5.0})
+    EXPECT_NEAR(std::abs(r.base.Evaluate(w) - base.Evaluate(w)), 0.0, 1e-14);
 }
 
 TEST(ConvexReset, RejectsFractionsOutsideTheUnitInterval) {

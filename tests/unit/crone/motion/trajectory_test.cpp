@@ -1,12 +1,13 @@
 // Fourth-order trajectories (loop/trajectory): switching times against hand calculations for the
-// four cases (snap-, jerk-, acceleration- and velocity-limited), every bound held to 1e-9 relative on
-// a dense sampling of a scan, continuity up to jerk, exact end points, clear errors.
+// four cases (snap-, jerk-, acceleration- and velocity-limited), every bound held to 1e-9 relative
+// on a dense sampling of a scan, continuity up to jerk, exact end points, clear errors.
+#include "crone/motion/trajectory.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "common/errors.hpp"
-#include "crone/motion/trajectory.hpp"
 
 namespace crest::crone {
 
@@ -34,7 +35,8 @@ TEST(PlanMove, SwitchingTimesMatchHandCalculations) {
   EXPECT_NEAR(t.t_j, 1.0, 1e-12);
   EXPECT_NEAR(t.t_a, 2.0, 1e-12);
   EXPECT_NEAR(t.t_v, 0.0, 1e-12);
-  // Velocity-limited: the same with v = 8: t_a = v/a_p - b = 1, v_p = 8, t_v = h/v_p - (2b + t_a) = 3.
+  // Velocity-limited: the same with v = 8: t_a = v/a_p - b = 1, v_p = 8, t_v = h/v_p - (2b + t_a)
+  // = 3.
   t = PlanMove(80.0, {8.0, 2.0, 1.0, 1.0});
   EXPECT_NEAR(t.t_a, 1.0, 1e-12);
   EXPECT_NEAR(t.t_v, 3.0, 1e-12);

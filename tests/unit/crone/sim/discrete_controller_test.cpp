@@ -43,9 +43,9 @@ TEST(DiscreteController, LinearControllerFollowsItsTustinTransferFunction) {
 TEST(DiscreteController, ResetFiresOnSignChangeOrZeroOnly) {
   const CroneResetDesign d = TableI();
   DiscreteResetController runtime(Discretize(d, 20000.0));
-  const std::pair<double, bool> steps[] = {{1.0, false}, {0.5, false}, {-0.1, true}, {-0.2, false},
-                                           {0.0, true},  {0.3, false}, {0.0, true},  {0.0, true},
-                                           {-1e-300, false}, {1e-300, true}};
+  const std::pair<double, bool> steps[] = {
+      {1.0, false}, {0.5, false}, {-0.1, true}, {-0.2, false},    {0.0, true},
+      {0.3, false}, {0.0, true},  {0.0, true},  {-1e-300, false}, {1e-300, true}};
   for (auto [e, fires] : steps) {
     runtime.Step(e);
     EXPECT_EQ(runtime.reset_fired(), fires) << "e = " << e;

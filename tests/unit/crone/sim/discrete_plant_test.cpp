@@ -15,7 +15,8 @@ namespace crest::crone {
 namespace {
 
 Zpk PaperPlant(double delay_s = test::paper::kPlantDelayS) {
-  return Zpk::FromPolynomials(test::paper::kPlantNumerator, test::paper::kPlantDenominator, delay_s);
+  return Zpk::FromPolynomials(test::paper::kPlantNumerator, test::paper::kPlantDenominator,
+                              delay_s);
 }
 
 // The continuous step response of eq. (plant) without delay, from its own closed form:
@@ -23,8 +24,11 @@ Zpk PaperPlant(double delay_s = test::paper::kPlantDelayS) {
 double PaperStep(double t) {
   if (t <= 0.0) return 0.0;
   const double m = 0.5718, c = 0.95, k = 146.3, b = 0.5474;
-  const double wn = std::sqrt(k / m), zeta = c / (2.0 * std::sqrt(k * m)), wd = wn * std::sqrt(1.0 - zeta * zeta);
-  return b / k * (1.0 - std::exp(-zeta * wn * t) * (std::cos(wd * t) + zeta / std::sqrt(1.0 - zeta * zeta) * std::sin(wd * t)));
+  const double wn = std::sqrt(k / m), zeta = c / (2.0 * std::sqrt(k * m)),
+               wd = wn * std::sqrt(1.0 - zeta * zeta);
+  return b / k *
+         (1.0 - std::exp(-zeta * wn * t) *
+                    (std::cos(wd * t) + zeta / std::sqrt(1.0 - zeta * zeta) * std::sin(wd * t)));
 }
 
 struct Case {
@@ -87,8 +91,11 @@ TEST_P(DiscretePlantDelay, RunningAheadOfTheInputsGivesStepsOwnBits) {
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperDelay, DiscretePlantDelay,
-                         ::testing::Values(Case{20000.0, 5, 0.0}, Case{7000.0, 1, 0.75}, Case{3000.0, 0, 0.75}),
-                         [](const auto& param_info) { return "fs" + std::to_string(static_cast<int>(param_info.param.fs)); });
+                         ::testing::Values(Case{20000.0, 5, 0.0}, Case{7000.0, 1, 0.75},
+                                           Case{3000.0, 0, 0.75}),
+                         [](const auto& param_info) {
+                           return "fs" + std::to_string(static_cast<int>(param_info.param.fs));
+                         });
 
 TEST(DiscretePlant, StepDoesNotAllocate) {
   DiscretePlant plant(PaperPlant(), 1.0 / 20000.0);
@@ -98,8 +105,9 @@ TEST(DiscretePlant, StepDoesNotAllocate) {
 }
 
 TEST(DiscretePlant, BadPlantsAreRefused) {
-  EXPECT_THROW(DiscretePlant(Zpk(1.0, {Complex(-1.0, 0.0)}, {Complex(-2.0, 0.0)}), 1e-4), InvalidSpec);  // biproper
-  EXPECT_THROW(DiscretePlant(Zpk(1.0, {}, {}), 1e-4), InvalidSpec);                                     // static
+  EXPECT_THROW(DiscretePlant(Zpk(1.0, {Complex(-1.0, 0.0)}, {Complex(-2.0, 0.0)}), 1e-4),
+               InvalidSpec);                                         // biproper
+  EXPECT_THROW(DiscretePlant(Zpk(1.0, {}, {}), 1e-4), InvalidSpec);  // static
   EXPECT_THROW(DiscretePlant(PaperPlant(), 0.0), InvalidSpec);
   EXPECT_THROW(DiscretePlant(PaperPlant(), std::nan("")), InvalidSpec);
 }

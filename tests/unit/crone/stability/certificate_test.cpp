@@ -13,11 +13,12 @@ Zpk PaperPlant() {
                               test::paper::kPlantDelayS);
 }
 
-StabilityCertificate Certify(ResetStrategy strategy, double gamma, double p, double gain_factor = 1.0,
-                             DelayTreatment delay = {}) {
+StabilityCertificate Certify(ResetStrategy strategy, double gamma, double p,
+                             double gain_factor = 1.0, DelayTreatment delay = {}) {
   Crone1Spec spec;
   spec.gain_factor = gain_factor;
-  const CroneResetDesign d = DesignCroneReset(Plant::FromModel(PaperPlant()), spec, {strategy, gamma, p});
+  const CroneResetDesign d =
+      DesignCroneReset(Plant::FromModel(PaperPlant()), spec, {strategy, gamma, p});
   return CertifyDesign(d, PaperPlant(), delay);
 }
 
@@ -72,7 +73,8 @@ TEST(Certificate, LmiAndFrequencyDomainAgreeAcrossStrategiesGammaAndP) {
                         {ResetStrategy::kIntegrator, 0.5, 0.0, false}};
   for (const Case& k : cases) {
     const StabilityCertificate c = Certify(k.strategy, k.gamma, k.p);
-    SCOPED_TRACE(std::string(ToString(k.strategy)) + " gamma " + std::to_string(k.gamma) + " p " + std::to_string(k.p));
+    SCOPED_TRACE(std::string(ToString(k.strategy)) + " gamma " + std::to_string(k.gamma) + " p " +
+                 std::to_string(k.p));
     EXPECT_EQ(c.certified(), k.certified) << c.reason;
     ASSERT_TRUE(c.methods_agree.has_value());
     EXPECT_TRUE(*c.methods_agree);
@@ -128,8 +130,9 @@ TEST(Certificate, AWrongLyapunovFunctionFailsVerification) {
   const Eigen::MatrixXd p = t_inv.transpose() * good.p_scaled * t_inv;
   EXPECT_TRUE(VerifyLyapunovFunction(loop, p, good.beta, good.p_rho).passed);
   // The identity has no H_beta structure and does not decrease along this loop's flow.
-  const CertificateVerification bad = VerifyLyapunovFunction(
-      loop, Eigen::MatrixXd::Identity(10, 10), Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1));
+  const CertificateVerification bad =
+      VerifyLyapunovFunction(loop, Eigen::MatrixXd::Identity(10, 10), Eigen::VectorXd::Zero(1),
+                             Eigen::MatrixXd::Identity(1, 1));
   EXPECT_FALSE(bad.passed);
   EXPECT_GT(bad.max_lyapunov_eigenvalue, 0.0);
   // A reset map that expands the reset state breaks the jump condition.
@@ -158,7 +161,8 @@ TEST(Certificate, BalancingIsAnExactSimilarity) {
   auto spread = [](const Eigen::MatrixXd& m) {
     double worst = 1.0;
     for (int i = 0; i < m.rows(); ++i) {
-      const double r = m.row(i).lpNorm<1>() - std::abs(m(i, i)), c = m.col(i).lpNorm<1>() - std::abs(m(i, i));
+      const double r = m.row(i).lpNorm<1>() - std::abs(m(i, i)),
+                   c = m.col(i).lpNorm<1>() - std::abs(m(i, i));
       if (r > 0 && c > 0) worst = std::max(worst, std::max(r / c, c / r));
     }
     return worst;

@@ -30,21 +30,24 @@ TEST(ClosedLoop, PoleSetEqualsTheUnityFeedbackOfTheSeriesConnectionIncludingDr) 
   EXPECT_EQ(loop.n_nrp, 8);
   EXPECT_EQ(loop.n_rnr, 1);
   EXPECT_EQ(loop.n_r, 1);
-  const StateSpace nrp = Series(Realize(ToCascade(d.nonreset)), Realize(ToCascade(PaperPlant().WithoutDelay())));
+  const StateSpace nrp =
+      Series(Realize(ToCascade(d.nonreset)), Realize(ToCascade(PaperPlant().WithoutDelay())));
   const StateSpace open = Series(d.reset.base, nrp);
   ASSERT_EQ(open.D(0, 0), 0.0);
   const Eigen::MatrixXd closed = open.A - open.B * open.C;
   const auto a = SortedEigenvalues(loop.A), b = SortedEigenvalues(closed);
   ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) EXPECT_LT(std::abs(a[i] - b[i]), 1e-6 * std::abs(b[i])) << i;
+  for (size_t i = 0; i < a.size(); ++i)
+    EXPECT_LT(std::abs(a[i] - b[i]), 1e-6 * std::abs(b[i])) << i;
   // The lag element's D_r = w_b/w_h is not zero, so leaving it out would move the poles.
   EXPECT_GT(d.reset.base.D(0, 0), 0.0);
 }
 
 TEST(ClosedLoop, ResetStatesAreSelectedFromTheResetMatrixAndPlacedLast) {
   // A three-state reset part where only the middle state resets.
-  const StateSpace base{Eigen::MatrixXd{{-1, 0, 0}, {0, -2, 0}, {0, 0, -3}}, Eigen::MatrixXd{{1}, {2}, {3}},
-                        Eigen::MatrixXd{{1, 1, 1}}, Eigen::MatrixXd{{0.0}}};
+  const StateSpace base{Eigen::MatrixXd{{-1, 0, 0}, {0, -2, 0}, {0, 0, -3}},
+                        Eigen::MatrixXd{{1}, {2}, {3}}, Eigen::MatrixXd{{1, 1, 1}},
+                        Eigen::MatrixXd{{0.0}}};
   const ResetSystem r{base, Eigen::MatrixXd{{1, 0, 0}, {0, 0.3, 0}, {0, 0, 1}}};
   const StateSpace plant = Realize(ToCascade(Zpk(1.0, {}, {Complex(-1, 0), Complex(-4, 0)})));
   const ResetClosedLoop loop = BuildClosedLoop(r, plant);
@@ -63,14 +66,16 @@ TEST(ClosedLoop, PadeApproximantIsAllPassAndMatchesTheDelayAtLowFrequency) {
     const Zpk pade = PadeDelay(tau, n);
     for (double w : {10.0, 628.0, 3000.0}) {
       EXPECT_NEAR(pade.Magnitude(w), 1.0, 1e-12);
-      EXPECT_NEAR(WrapPi(pade.PhaseRad(w) + w * tau), 0.0, 1e-4 + std::pow(w * tau, 2 * n + 1)) << n << " " << w;
+      EXPECT_NEAR(WrapPi(pade.PhaseRad(w) + w * tau), 0.0, 1e-4 + std::pow(w * tau, 2 * n + 1))
+          << n << " " << w;
     }
   }
 }
 
 TEST(ClosedLoop, MalformedInput) {
   const StateSpace plant = Realize(ToCascade(Zpk(1.0, {}, {Complex(-1, 0), Complex(-4, 0)})));
-  const StateSpace base{Eigen::MatrixXd{{-1.0}}, Eigen::MatrixXd{{1.0}}, Eigen::MatrixXd{{1.0}}, Eigen::MatrixXd{{0.0}}};
+  const StateSpace base{Eigen::MatrixXd{{-1.0}}, Eigen::MatrixXd{{1.0}}, Eigen::MatrixXd{{1.0}},
+                        Eigen::MatrixXd{{0.0}}};
   // Non-square A, mismatched reset matrix, NaN.
   StateSpace bad = base;
   bad.A = Eigen::MatrixXd::Zero(1, 2);
@@ -88,7 +93,8 @@ TEST(ClosedLoop, MalformedInput) {
   }
   StateSpace feedthrough = plant;
   feedthrough.D(0, 0) = 0.5;
-  EXPECT_THROW(BuildClosedLoop(ResetSystem{base, Eigen::MatrixXd{{0.0}}}, feedthrough), InvalidSpec);
+  EXPECT_THROW(BuildClosedLoop(ResetSystem{base, Eigen::MatrixXd{{0.0}}}, feedthrough),
+               InvalidSpec);
   const CroneResetDesign d = DesignCroneReset(Plant::FromModel(PaperPlant()), Crone1Spec{},
                                               {ResetStrategy::kLag, 0.5, 0.5});
   EXPECT_THROW(BuildClosedLoop(d, Zpk(2.0, {}, {}), {}), InvalidSpec);
