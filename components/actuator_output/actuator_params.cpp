@@ -16,9 +16,7 @@ using io::StrictMap;
 ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
   return io::LoadParamsFile(file, [&](StrictMap& m) {
     ActuatorParams p;
-    p.driver = io::ReadDriverSpec(m, file);
-    if (p.driver && m.Has("device")) m.Fail("device", "give device or driver, not both");
-    p.device = p.driver ? p.driver->name : m.String("device", p.device);
+    p.driver = io::ReadDevice(m, file, &p.device);
     p.limit = m.Number("limit", p.limit);
     io::Require(m, "limit", p.limit > 0.0, "must be positive");
     p.slew_per_s = m.Number("slew_per_s", p.slew_per_s);

@@ -16,9 +16,7 @@ using io::StrictMap;
 EncoderParams LoadEncoderParams(const std::filesystem::path& file) {
   return io::LoadParamsFile(file, [&](StrictMap& m) {
     EncoderParams p;
-    p.driver = io::ReadDriverSpec(m, file);
-    if (p.driver && m.Has("device")) m.Fail("device", "give device or driver, not both");
-    p.device = p.driver ? p.driver->name : m.String("device", p.device);
+    p.driver = io::ReadDevice(m, file, &p.device);
     p.resolution_m = m.Number("resolution_m", p.resolution_m);
     io::Require(m, "resolution_m", p.resolution_m > 0.0, "must be positive");
     p.offset_m = m.Number("offset_m", p.offset_m);

@@ -21,4 +21,12 @@ std::optional<DriverSpec> ReadDriverSpec(StrictMap& m, const std::filesystem::pa
   return s;
 }
 
+std::optional<DriverSpec> ReadDevice(StrictMap& m, const std::filesystem::path& file,
+                                     std::string* device) {
+  std::optional<DriverSpec> driver = ReadDriverSpec(m, file);
+  if (driver && m.Has("device")) m.Fail("device", "give device or driver, not both");
+  *device = driver ? driver->name : m.String("device", *device);
+  return driver;
+}
+
 }  // namespace crest::io

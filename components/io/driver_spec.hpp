@@ -33,4 +33,9 @@ struct DriverSpec {
 // Throws InvalidSpec "file:line: driver.x ..." for a missing or malformed key.
 std::optional<DriverSpec> ReadDriverSpec(StrictMap& m, const std::filesystem::path& file);
 
+// A component's device: `device: NAME` (*device keeps its default when neither is given) or
+// `driver: {...}` (then *device is the driver's name and the spec is returned), not both.
+std::optional<DriverSpec> ReadDevice(StrictMap& m, const std::filesystem::path& file,
+                                     std::string* device);
+
 }  // namespace crest::io

@@ -129,8 +129,7 @@ void Excitation::Set(const messages::ExcitationPlan& plan, double sample_rate_hz
   end_k_ = at;
 }
 
-double Excitation::At(uint64_t k) const noexcept {
-  if (lines_ == 0 || k < plan_.start_k || k >= end_k_) return 0.0;
+double Excitation::Active(uint64_t k) const noexcept {
   if (multisine_) return table_[static_cast<size_t>((k - plan_.start_k) % plan_.period_samples)];
   if (sweep_) {
     // Each sweep starts again at phase 0; the phase is the integral of the instantaneous frequency.

@@ -24,7 +24,12 @@ class Excitation {
   }
   // Throws InvalidSpec for a plan this generator cannot synthesise.
   void Set(const messages::ExcitationPlan& plan, double sample_rate_hz);
-  double At(uint64_t k) const noexcept;
+  // Inline for the common case (no excitation at k: outside the plan, or no plan), which is on the
+  // controller's every step; the rest is out of line.
+  double At(uint64_t k) const noexcept {
+    if (lines_ == 0 || k < plan_.start_k || k >= end_k_) return 0.0;
+    return Active(k);
+  }
   // The first sample after the plan.
   uint64_t end_k() const { return end_k_; }
   // The segment line i is estimated over (stepped: one period of the line; multisine: one period
@@ -57,6 +62,8 @@ class Excitation {
   static constexpr int64_t kMaxTablePeriod = 1 << 16;
 
  private:
+  double Active(uint64_t k) const noexcept;  // At, for k inside the plan
+
   messages::ExcitationPlan plan_{};
   int lines_ = 0;
   bool multisine_ = false;
