@@ -20,7 +20,7 @@ struct ReferenceParams {
   double frequency_hz = 0.0;  // sine
   double duration_s = 0.0;    // step, sine: the reference returns to 0 after this long (0: never)
   // scan: a fourth-order triangular scan 0 -> amplitude_m -> 0, `cycles` times
-  // (loop/trajectory.hpp)
+  // (crone/motion/trajectory.hpp)
   int cycles = 1;
   double velocity_m_s = 0.0, acceleration_m_s2 = 0.0, jerk_m_s3 = 0.0, snap_m_s4 = 0.0;
   double dwell_s = 0.0;

@@ -1,6 +1,6 @@
-// Stepped-sine estimation (loop/identification) on records whose answer is known in closed form:
-// y = -T n on the fundamental plus a chosen third harmonic, so T, S = 1 - T, L = T / S and the
-// harmonic ratio are exact; and the plan file's errors name the file and the key.
+// Stepped-sine estimation (crone/identification/estimators) on records whose answer is known in
+// closed form: y = -T n on the fundamental plus a chosen third harmonic, so T, S = 1 - T, L = T / S
+// and the harmonic ratio are exact; and the plan file's errors name the file and the key.
 #include "studies/identification.hpp"
 
 #include <gtest/gtest.h>

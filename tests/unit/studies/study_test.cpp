@@ -1,4 +1,4 @@
-// The studies of crest experiment as data (loop/study.hpp): the study config and its errors, the
+// The studies of crest experiment as data (studies/study.hpp): the study config and its errors, the
 // run files it writes read back by the controller's own loader (the design redone per p, nu* as
 // the paper's Table I), the emulator's model mismatch against the closed form, and the figures of
 // merit on records whose answer is known.

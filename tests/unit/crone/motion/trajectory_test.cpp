@@ -1,6 +1,6 @@
-// Fourth-order trajectories (loop/trajectory): switching times against hand calculations for the
-// four cases (snap-, jerk-, acceleration- and velocity-limited), every bound held to 1e-9 relative
-// on a dense sampling of a scan, continuity up to jerk, exact end points, clear errors.
+// Fourth-order trajectories (crone/motion/trajectory): switching times against hand calculations
+// for the four cases (snap-, jerk-, acceleration- and velocity-limited), every bound held to 1e-9
+// relative on a dense sampling of a scan, continuity up to jerk, exact end points, clear errors.
 #include "crone/motion/trajectory.hpp"
 
 #include <gtest/gtest.h>
