@@ -49,8 +49,16 @@ TEST_P(Interop, EveryTypeCrossesWithIdenticalFields) {
     const T sent = Valid<T>(static_cast<uint64_t>(checked) + 3);
     ASSERT_EQ(Validate(sent), nullptr);
     ASSERT_TRUE(pub.Write(sent));
+    // Across vendors a reliable reader that has only just matched may drop the first DATA (it came
+    // before the writer's first HEARTBEAT; see Publisher::LinkCheck): the same sample again until
+    // one arrives, for up to 10 s. What arrives must still be the sample, field for field.
     T got{};
-    ASSERT_EQ(sub.Wait(got, 10s), ReadStatus::kNew) << MessageTraits<T>::kTypeName;
+    ReadStatus status = ReadStatus::kNone;
+    for (int attempt = 0; attempt < 50 && status != ReadStatus::kNew; ++attempt) {
+      status = sub.Wait(got, 200ms);
+      if (status != ReadStatus::kNew) pub.Write(sent);
+    }
+    ASSERT_EQ(status, ReadStatus::kNew) << MessageTraits<T>::kTypeName;
     EXPECT_TRUE(got == sent) << MessageTraits<T>::kTypeName << " differs after " << writer_vendor
                              << " -> " << reader_vendor;
     EXPECT_EQ(sub.stats().invalid_dropped, 0u);
