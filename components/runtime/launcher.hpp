@@ -99,8 +99,6 @@ class Launcher {
   // Collects the identifier's last lines, stops every process still running and sums up.
   LaunchSummary Stop();
 
-  uint64_t samples() const { return samples_; }
-
  private:
   void TakeTelemetry();
   bool AllFinished() const;

@@ -21,16 +21,13 @@ struct Port {
   std::string_view topic;
   messages::MessageType type;
   transport::TopicClass topic_class;
-  std::string_view type_name;
-
-  bool operator==(const Port& other) const { return topic == other.topic && type == other.type; }
 };
 
 // The port of message type T on its default topic (MessageTraits<T>::kTopic).
 template <typename T>
 constexpr Port PortOf() {
   using Traits = transport::MessageTraits<T>;
-  return Port{Traits::kTopic, Traits::kType, Traits::kClass, Traits::kTypeName};
+  return Port{Traits::kTopic, Traits::kType, Traits::kClass};
 }
 
 struct ComponentDeclaration {
@@ -61,7 +58,6 @@ class Catalog {
   const ComponentDeclaration& Get(std::string_view kind) const;
   std::vector<std::string> Kinds() const;
   std::string KindsText() const;  // "a, b, c"
-  bool empty() const { return declarations_.empty(); }
 
  private:
   std::vector<const ComponentDeclaration*> declarations_;
