@@ -71,3 +71,16 @@ foreach(component ${CREST_COMPONENTS})
 endforeach()
 
 add_subdirectory(studies)
+
+# Figures for reports (gnuplot to SVG / PNG).
+crest_add_library(NAME plot SOURCES plot/plot.cpp HEADERS plot/plot.hpp DEPS crest::common)
+# The work behind crest's run commands: the paper's experiments (tracking, noise), identification
+# runs, the report of a launched run, the transport ping-pong, and their figures. The command line
+# only parses options, calls these and prints.
+crest_add_library(NAME experiments
+  SOURCES experiments/figures.cpp experiments/experiment.cpp experiments/tracking.cpp
+          experiments/noise.cpp experiments/identify.cpp experiments/run_report.cpp
+          experiments/pingpong.cpp
+  HEADERS experiments/figures.hpp experiments/experiment.hpp experiments/identify.hpp
+          experiments/run_report.hpp experiments/pingpong.hpp
+  DEPS crest::components crest::studies crest::plot)

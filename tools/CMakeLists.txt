@@ -1,16 +1,12 @@
-add_library(crest_plot plot/plot.cpp)
-target_include_directories(crest_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(crest_plot PUBLIC crest::common)
-crest_set_warnings(crest_plot)
-
-add_executable(crest crest/main.cpp crest/cli.cpp crest/bode.cpp crest/design_command.cpp
+add_executable(crest crest/main.cpp crest/cli.cpp crest/design_command.cpp
                      crest/df_command.cpp crest/bode_command.cpp crest/stability_command.cpp
                      crest/bench_command.cpp crest/process_command.cpp crest/launch_command.cpp
                      crest/simulate_command.cpp crest/report_command.cpp
                      crest/bench_lockstep_command.cpp crest/identify_command.cpp
                      crest/experiment_command.cpp crest/monitor_command.cpp)
 target_include_directories(crest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(crest PRIVATE crest::io crest::transport crest::components crest::studies crest_plot CLI11::CLI11)
+target_link_libraries(crest PRIVATE crest::io crest::transport crest::components crest::studies
+                                    crest::experiments CLI11::CLI11)
 crest_set_warnings(crest)
 install(TARGETS crest RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

@@ -30,4 +30,11 @@ class NumericalError : public std::runtime_error {
   explicit NumericalError(const std::string& what) : std::runtime_error(what) {}
 };
 
+// A controller without a stability certificate was asked to run (and the caller did not allow it):
+// nothing ran.
+class NotCertified : public std::runtime_error {
+ public:
+  explicit NotCertified(const std::string& what) : std::runtime_error(what) {}
+};
+
 }  // namespace crest

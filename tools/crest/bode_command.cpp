@@ -4,8 +4,8 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
-#include "crest/bode.hpp"
 #include "crest/cli.hpp"
+#include "experiments/figures.hpp"
 #include "io/design_config.hpp"
 
 namespace crest::cli {
@@ -36,7 +36,7 @@ int RunBode(const BodeOptions& o) {
       designs.push_back(DesignCroneReset(config.plant, config.design, r));
     }
   });
-  std::vector<LabelledDesign> labelled;
+  std::vector<experiments::LabelledDesign> labelled;
   for (size_t i = 0; i < designs.size(); ++i) {
     std::ostringstream label;
     label.precision(3);
@@ -52,7 +52,8 @@ int RunBode(const BodeOptions& o) {
   title << "open loop: CRONE-1 " << ToString(config.reset.strategy)
         << " reset, gamma = " << config.reset.gamma << " (DF, plant "
         << (o.without_delay ? "without" : "with") << " delay)";
-  plot::Render(OpenLoopBode(title.str(), config.plant, labelled, f_min, f_max, !o.without_delay),
+  plot::Render(experiments::OpenLoopBode(title.str(), config.plant, labelled, f_min, f_max,
+                                         !o.without_delay),
                o.out);
   std::cout << "wrote " << o.out << "\n";
   return kOk;

@@ -18,8 +18,8 @@ enum ExitCode : int {
   kNotCertified = 3  // the controller has no stability certificate
 };
 
-// Runs a command body; maps InvalidSpec to kBadInput and other exceptions to kFailure, printing
-// "crest <command>: <message>" to stderr.
+// Runs a command body; maps InvalidSpec to kBadInput, NotCertified to kNotCertified and other
+// exceptions to kFailure, printing "crest <command>: <message>" to stderr.
 int Guard(const std::string& command, const std::function<int()>& body);
 
 // Each command adds its subcommand to app and stores its exit code in *exit_code when it runs.

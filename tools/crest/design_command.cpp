@@ -4,10 +4,10 @@
 #include <sstream>
 
 #include "common/errors.hpp"
-#include "crest/bode.hpp"
 #include "crest/cli.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "design/controller_design.hpp"
+#include "experiments/figures.hpp"
 #include "io/certificate_json.hpp"
 #include "io/controller_file.hpp"
 #include "io/design_report.hpp"
@@ -120,7 +120,7 @@ int RunDesign(const DesignOptions& o) {
   if (!o.out.empty()) {
     // Everything is computed before the first file is written; each file is written atomically.
     const std::filesystem::path dir(o.out);
-    plot::Figure fig = OpenLoopBode(
+    plot::Figure fig = experiments::OpenLoopBode(
         "open loop (DF), plant with delay", config.plant,
         {{"linear CRONE (p = 1)", &analysis.linear_reference}, {"reset (DF)", &design}},
         std::max(0.1, config.design.crossover_hz / 1000.0), config.sample_rate_hz / 2.0);

@@ -1,0 +1,120 @@
+#include "experiments/figures.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace crest::experiments {
+
+using crone::Complex;
+
+double Db(Complex v) { return 20.0 * std::log10(std::abs(v)); }
+double Deg(Complex v) { return crone::RadToDeg(std::arg(v)); }
+
+plot::Figure OpenLoopBode(const std::string& title, const crone::Plant& plant,
+                          const std::vector<LabelledDesign>& designs, double f_min_hz,
+                          double f_max_hz, bool with_delay) {
+  plot::Figure fig;
+  fig.title = title;
+  fig.xlabel = "frequency (Hz)";
+  fig.log_x = true;
+  fig.panels = {{"|L| (dB)", {}, false, {}, {}}, {"arg L (deg)", {}, false, -360.0, 0.0}};
+  constexpr int kPoints = 600;
+  for (const LabelledDesign& d : designs) {
+    const crone::LoopFunction loop = crone::OpenLoop(*d.design, plant, with_delay);
+    plot::Series mag{d.label, {}, {}}, phase{d.label, {}, {}};
+    for (int i = 0; i <= kPoints; ++i) {
+      const double hz = f_min_hz * std::pow(f_max_hz / f_min_hz, double(i) / kPoints);
+      const crone::LoopPoint point = loop(crone::HzToRadS(hz));
+      mag.x.push_back(hz);
+      mag.y.push_back(crone::MagnitudeToDb(std::abs(point.value)));
+      phase.x.push_back(hz);
+      phase.y.push_back(crone::RadToDeg(point.phase_rad));
+    }
+    fig.panels[0].series.push_back(std::move(mag));
+    fig.panels[1].series.push_back(std::move(phase));
+  }
+  return fig;
+}
+
+namespace {
+
+// One transfer function of the loop (S, T or L) as a magnitude and a phase series.
+struct Response {
+  std::string name;  // "S", "T", "L"
+  Complex (*of_l)(Complex l);
+  Complex (*of_point)(const crone::SteppedSinePoint& p);
+};
+
+const Response kResponses[] = {
+    {"S", [](Complex l) { return 1.0 / (1.0 + l); },
+     [](const crone::SteppedSinePoint& p) { return p.S; }},
+    {"T", [](Complex l) { return l / (1.0 + l); },
+     [](const crone::SteppedSinePoint& p) { return p.T; }},
+    {"L", [](Complex l) { return l; }, [](const crone::SteppedSinePoint& p) { return p.L; }},
+};
+
+}  // namespace
+
+plot::Figure FrequencyResponseFigure(const std::string& title,
+                                     const std::vector<crone::SteppedSinePoint>& points,
+                                     const PredictedLoopFn& predicted, bool with_l, double f_min_hz,
+                                     double f_max_hz, const std::string& measured_suffix,
+                                     const std::string& predicted_suffix) {
+  plot::Figure fig{title, "frequency (Hz)", true, {}, 900, 300};
+  fig.panels = {{"magnitude (dB)", {}}, {"phase (deg)", {}}};
+  const size_t count = with_l ? 3 : 2;
+  std::vector<plot::Series> magnitude, phase;  // predicted lines first, then measured points
+  if (predicted) {
+    constexpr int kLines = 300;
+    for (size_t r = 0; r < count; ++r) {
+      plot::Series m{"|" + kResponses[r].name + "|" + predicted_suffix, {}, {}},
+          a{"arg " + kResponses[r].name + predicted_suffix, {}, {}};
+      for (int i = 0; i <= kLines; ++i) {
+        const double f = f_min_hz * std::pow(f_max_hz / f_min_hz, i / double(kLines));
+        const Complex v = kResponses[r].of_l(predicted(crone::HzToRadS(f)));
+        m.x.push_back(f), m.y.push_back(Db(v)), a.x.push_back(f), a.y.push_back(Deg(v));
+      }
+      magnitude.push_back(std::move(m)), phase.push_back(std::move(a));
+    }
+  }
+  for (size_t r = 0; r < count; ++r) {
+    plot::Series m{"|" + kResponses[r].name + "|" + measured_suffix, {}, {}, true},
+        a{"arg " + kResponses[r].name + measured_suffix, {}, {}, true};
+    for (const crone::SteppedSinePoint& p : points) {
+      const Complex v = kResponses[r].of_point(p);
+      m.x.push_back(p.frequency_hz), m.y.push_back(Db(v));
+      a.x.push_back(p.frequency_hz), a.y.push_back(Deg(v));
+    }
+    magnitude.push_back(std::move(m)), phase.push_back(std::move(a));
+  }
+  fig.panels[0].series = std::move(magnitude);
+  fig.panels[1].series = std::move(phase);
+  return fig;
+}
+
+plot::Series Envelope(const std::string& title, const std::vector<double>& x,
+                      const std::vector<double>& y, size_t max_points) {
+  plot::Series s{title, {}, {}};
+  const size_t bucket = std::max<size_t>(1, 2 * x.size() / max_points);
+  for (size_t i = 0; i < x.size(); i += bucket) {
+    const size_t end = std::min(x.size(), i + bucket);
+    size_t lo = i, hi = i;
+    for (size_t j = i; j < end; ++j) {
+      if (y[j] < y[lo]) lo = j;
+      if (y[j] > y[hi]) hi = j;
+    }
+    for (size_t j : {std::min(lo, hi), std::max(lo, hi)}) {
+      if (!s.x.empty() && s.x.back() == x[j]) continue;
+      s.x.push_back(x[j]);
+      s.y.push_back(y[j]);
+    }
+  }
+  return s;
+}
+
+void Draw(const plot::Figure& figure, const std::filesystem::path& svg, bool png) {
+  plot::Render(figure, svg);
+  if (png) plot::Render(figure, std::filesystem::path(svg).replace_extension(".png"));
+}
+
+}  // namespace crest::experiments

@@ -1,0 +1,279 @@
+#include "experiments/identify.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <optional>
+#include <sstream>
+
+#include "catalog/catalog.hpp"
+#include "common/errors.hpp"
+#include "common/format.hpp"
+#include "crone/sim/discrete_controller.hpp"
+#include "experiments/figures.hpp"
+#include "io/record.hpp"
+#include "io/strict_yaml.hpp"
+#include "registry/launch.hpp"
+#include "runtime/deploy.hpp"
+#include "studies/identification.hpp"
+#include "studies/in_process_loop.hpp"
+
+namespace crest::experiments {
+
+namespace fs = std::filesystem;
+using crone::Complex;
+
+namespace {
+
+// The preset, then every option on its own.
+void CheckRequest(IdentifyRequest& o) {
+  if (o.preset == "paper") {
+    // The paper's identification: a sweep from 0.1 Hz to 2.5 kHz, target time 120 s, 480 s in all.
+    o.method = "sweep", o.f_min_hz = 0.1, o.f_max_hz = 2500.0, o.sweep_s = 120.0, o.periods = 4,
+    o.discard_periods = 0;
+  } else if (!o.preset.empty()) {
+    throw InvalidSpec("--preset " + o.preset + ": the one preset is paper");
+  }
+  if (o.method != "stepped" && o.method != "multisine" && o.method != "sweep")
+    throw InvalidSpec("--method " + o.method + ": stepped, sweep or multisine");
+  if (o.estimator != "dft" && o.estimator != "welch")
+    throw InvalidSpec("--estimator " + o.estimator + ": dft or welch");
+  if (o.estimator == "welch" && o.method != "sweep")
+    throw InvalidSpec("--estimator welch: for --method sweep only");
+  if (!(o.sweep_s > 0.0))
+    throw InvalidSpec("--sweep-s " + FormatNumber(o.sweep_s) + ": must be positive");
+  if (o.periods <= o.discard_periods || o.discard_periods < 0) {
+    throw InvalidSpec("--periods " + std::to_string(o.periods) + " --discard-periods " +
+                      std::to_string(o.discard_periods) + ": needs periods > discard periods >= 0");
+  }
+  if (!(o.amplitude_m > 0.0) || !std::isfinite(o.amplitude_m))
+    throw InvalidSpec("--amplitude-m " + FormatNumber(o.amplitude_m) + ": must be positive");
+  if (o.cycles < 1) throw InvalidSpec("--cycles " + std::to_string(o.cycles) + ": at least 1");
+  if (!(o.settle_s >= 0.0))
+    throw InvalidSpec("--settle-s " + FormatNumber(o.settle_s) + ": must be >= 0");
+  if (o.grid != "log" && o.grid != "linear")
+    throw InvalidSpec("--grid " + o.grid + ": log or linear");
+  // A grid too sparse to see a resonance or read a margin off is refused (a multisine or sweep is
+  // estimated at these frequencies too).
+  if (o.grid == "log" && o.f_min_hz > 0.0 && o.f_max_hz > o.f_min_hz && o.points >= 2) {
+    const double decades = std::log10(o.f_max_hz / o.f_min_hz);
+    if (static_cast<double>(o.points) < 2.0 * decades) {
+      throw InvalidSpec("--points " + std::to_string(o.points) + " over " + FormatNumber(decades) +
+                        " decades: at least 2 points per decade (" +
+                        std::to_string(static_cast<int>(std::ceil(2.0 * decades))) + " here)");
+    }
+  }
+}
+
+// The loop to identify: a lockstep deployment with an identifier that the controller listens to,
+// or a design config's loop.
+struct Loop {
+  std::optional<runtime::DeploySpec> spec;
+  studies::LoopSetup setup;
+};
+
+Loop LoadLoop(const std::string& file) {
+  Loop loop;
+  if (!io::LoadYamlFile(file, io::Source{file})["hosts"].IsDefined()) {
+    loop.setup = studies::SetupFromDesign(file);
+    return loop;
+  }
+  loop.spec = runtime::LoadDeploy(file, components::CrestCatalog());
+  if (loop.spec->mode != transport::Mode::kLockstep)
+    throw InvalidSpec(file + ": crest identify runs lockstep deployments (mode is realtime)");
+  loop.setup = studies::SetupFromDeploy(*loop.spec);
+  if (!loop.spec->params.count("frequency_identifier"))
+    throw InvalidSpec(file + ": the deployment has no frequency_identifier");
+  if (!loop.setup.controller.excitation_from_identifier) {
+    throw InvalidSpec(
+        loop.spec->params.at("reset_controller").string() +
+        ": excitation_from_identifier is false: the controller would not inject the excitation");
+  }
+  return loop;
+}
+
+// The identifier's parameters: the deployment's (or the defaults) with the request's excitation.
+components::IdentifierParams IdentifierFor(const IdentifyRequest& o,
+                                           const studies::LoopSetup& setup) {
+  components::IdentifierParams p = setup.identifier.value_or(components::IdentifierParams{});
+  p.method = o.method;
+  p.periods = o.periods;
+  p.discard_periods = o.discard_periods;
+  p.sweep_s = o.sweep_s;
+  p.sweep_log = true;
+  if (o.grid == "linear") {
+    // f_k = k f_min: the harmonics 3, 5, 7 of a line fall on lines of the grid.
+    if (!(o.f_min_hz > 0.0) || o.points < 2)
+      throw InvalidSpec("--grid linear needs --f-min-hz > 0 and --points >= 2");
+    p.frequencies_hz.clear();
+    for (int k = 1; k <= o.points; ++k) p.frequencies_hz.push_back(k * o.f_min_hz);
+    if (p.method == "stepped") p.base_hz = o.f_min_hz;
+  } else {
+    p.frequencies_hz = crone::LogGrid(o.f_min_hz, o.f_max_hz, o.points);
+  }
+  p.amplitude_m = o.amplitude_m;
+  p.settle_cycles = o.cycles;
+  p.measure_cycles = o.cycles;
+  p.settle_s = o.settle_s;
+  p.measure_s = 0.0;
+  p.start_s = o.start_s >= 0.0 ? o.start_s
+              : setup.controller.reference.duration_s > 0.0
+                  ? setup.controller.reference.duration_s + 0.05
+                  : 0.0;
+  p.output = "identifier_raw.csv";
+  return p;
+}
+
+// Refuses, before anything is injected, an excitation the loop cannot take: a line at or above
+// Nyquist, one whose control effort |C S| A would pass the actuator's limit, multisine lines that
+// share a bin.
+void CheckExcitation(const studies::LoopSetup& setup, const components::IdentifierParams& p) {
+  const double fs = setup.sample_rate_hz;
+  for (double f : p.frequencies_hz) {
+    if (!(f < fs / 2.0)) {
+      throw InvalidSpec("--f-max-hz: " + FormatNumber(f) + " Hz is at or above Nyquist (" +
+                        FormatNumber(fs / 2.0) + " Hz at " + FormatNumber(fs) +
+                        " Hz); nothing was injected");
+    }
+  }
+  // A multisine's lines add up (at worst in phase); a stepped sine has one line at a time.
+  const auto loop = studies::DiscreteLinearLoop(setup);
+  double total = 0.0;
+  for (double f : p.frequencies_hz) {
+    const double w = crone::HzToRadS(f);
+    const double line = std::abs(crone::LinearResponse(setup.controller.controller.controller, w) /
+                                 (1.0 + loop(w))) *
+                        p.amplitude_m;
+    total += line;
+    const double effort = p.method == "multisine" ? total : line;
+    if (effort > setup.actuator.limit) {
+      throw InvalidSpec("--amplitude-m " + FormatNumber(p.amplitude_m) + ": at " + FormatNumber(f) +
+                        " Hz the controller would need " + FormatNumber(effort) +
+                        " of the actuator's " + FormatNumber(setup.actuator.limit) +
+                        " (its limit); lower the amplitude or --f-max-hz; nothing was injected");
+    }
+  }
+  if (p.method != "multisine") return;
+  // Every line needs a bin of its own in the period 1 / f_min: two that share one cannot both be
+  // measured, and the plan would silently drop one.
+  const messages::ExcitationPlan plan = components::MultisinePlan(p, fs, 1);
+  if (plan.lines != p.frequencies_hz.size()) {
+    const double spacing = fs / static_cast<double>(plan.period_samples);
+    throw InvalidSpec("--method multisine: " + std::to_string(p.frequencies_hz.size()) +
+                      " lines do not fit a period of 1 / " + FormatNumber(spacing) + " Hz: only " +
+                      std::to_string(plan.lines) + " distinct bins " + FormatNumber(spacing) +
+                      " Hz apart; use fewer --points or a lower --f-min-hz; nothing was injected");
+  }
+}
+
+// The identification through the deployment's processes: crest launch with this identifier.
+std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyRequest& o,
+                                                         const runtime::DeploySpec& spec,
+                                                         const components::IdentifierParams& p,
+                                                         nlohmann::json& j) {
+  // The component makes its plan from the parameter file written here, with the same function.
+  const double fs = spec.sample_rate_hz;
+  const messages::ExcitationPlan plan = components::ExcitationPlanFor(p, fs, 1);
+  const crone::Excitation e(plan, fs);
+  j["run"] = "distributed";
+  j["excitation_s"] = static_cast<double>(e.end_k() - plan.start_k) / fs;
+  const fs::path params = fs::absolute(o.out / "identifier.yaml");
+  io::WriteFileAtomically(params, components::IdentifierParamsYaml(p));
+  components::LaunchArgs run;
+  run.deploy = o.file;
+  run.params = "frequency_identifier=" + params.string();
+  run.duration_s = static_cast<double>(e.end_k()) / fs;
+  run.run_dir = o.out;
+  run.record = o.out / "loop.csv";
+  run.bus = o.bus;
+  run.domain = o.domain;
+  components::LaunchAndWait(run, o.launch_progress);
+  return crone::EstimatePlan(io::ReadRecord(o.out / "loop.csv"), plan, fs, o.estimator == "welch");
+}
+
+// identification.csv, the points of identification.json and the figure.
+void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSinePoint>& points,
+                  const PredictedLoopFn& predicted, nlohmann::json& j) {
+  std::ostringstream csv;
+  csv << "f_hz,abs_s_db,arg_s_deg,abs_t_db,arg_t_deg,abs_l_db,arg_l_deg,coherence,h3_pct,h5_pct,"
+         "h7_pct\n"
+      << std::setprecision(10);
+  j["points"] = nlohmann::json::array();
+  for (const auto& p : points) {
+    csv << p.frequency_hz << "," << Db(p.S) << "," << Deg(p.S) << "," << Db(p.T) << "," << Deg(p.T)
+        << "," << Db(p.L) << "," << Deg(p.L) << "," << p.coherence << "," << 100 * p.y_harmonics[0]
+        << "," << 100 * p.y_harmonics[1] << "," << 100 * p.y_harmonics[2] << "\n";
+    nlohmann::json point = {{"frequency_hz", p.frequency_hz},
+                            {"s", {p.S.real(), p.S.imag()}},
+                            {"t", {p.T.real(), p.T.imag()}},
+                            {"l", {p.L.real(), p.L.imag()}},
+                            {"s_db", Db(p.S)},
+                            {"t_db", Db(p.T)},
+                            {"l_db", Db(p.L)},
+                            {"l_deg", Deg(p.L)},
+                            {"coherence", p.coherence},
+                            {"y_harmonics_3_5_7", p.y_harmonics}};
+    if (predicted) {
+      const Complex l = predicted(crone::HzToRadS(p.frequency_hz));
+      point["predicted_s_db"] = Db(1.0 / (1.0 + l));
+      point["predicted_t_db"] = Db(l / (1.0 + l));
+    }
+    j["points"].push_back(point);
+  }
+  io::WriteFileAtomically(o.out / "identification.csv", csv.str());
+  if (points.size() < 2) return;
+  Draw(FrequencyResponseFigure(
+           "Stepped-sine S, T and L (points) against the describing-function prediction (lines)",
+           points, predicted, true, points.front().frequency_hz, points.back().frequency_hz, "",
+           " DF"),
+       o.out / "identification.svg", o.png);
+}
+
+}  // namespace
+
+IdentifyOutcome Identify(IdentifyRequest o) {
+  CheckRequest(o);
+  const Loop loop = LoadLoop(o.file);
+  const components::IdentifierParams p = IdentifierFor(o, loop.setup);
+  CheckExcitation(loop.setup, p);
+  fs::create_directories(o.out);
+  IdentifyOutcome outcome;
+  nlohmann::json& j = outcome.summary;
+  j = {{"source", o.file}, {"method", o.method}, {"warnings", nlohmann::json::array()}};
+  const crone::DiscreteController& dc = loop.setup.controller.controller.controller;
+  if (o.method == "multisine" && dc.strategy != crone::ResetStrategy::kNone && dc.p < 1.0) {
+    j["warnings"].push_back(
+        "the loop resets (p = " + FormatNumber(dc.p) +
+        "): a multisine's harmonics land on other lines, so "
+        "its S and T are not the describing function; use --method stepped for a reset loop");
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  if (loop.spec && !o.in_process) {
+    outcome.points = IdentifyDistributed(o, *loop.spec, p, j);
+  } else {
+    const studies::Identification id =
+        studies::IdentifyInProcess(loop.setup, p, o.estimator == "welch", o.progress);
+    j["run"] = "in-process";
+    j["excitation_s"] = id.excitation_s;
+    outcome.points = id.points;
+  }
+  j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  PredictedLoopFn predicted;
+  try {
+    predicted = studies::PredictedLoop(loop.setup.controller.controller);
+  } catch (const InvalidSpec&) {  // no prediction for this controller: measured points only
+  }
+  WriteOutputs(o, outcome.points, predicted, j);
+  const crone::LoopMargins& m = outcome.margins = crone::MarginsFromPoints(outcome.points);
+  j["crossover_hz"] = m.crossover_hz ? nlohmann::json(*m.crossover_hz) : nlohmann::json();
+  j["phase_margin_deg"] =
+      m.phase_margin_deg ? nlohmann::json(*m.phase_margin_deg) : nlohmann::json();
+  j["modulus_margin"] = m.modulus_margin;
+  double min_coherence = 1.0;
+  for (const auto& pt : outcome.points) min_coherence = std::min(min_coherence, pt.coherence);
+  j["min_coherence"] = min_coherence;
+  io::WriteFileAtomically(o.out / "identification.json", j.dump(2) + "\n");
+  return outcome;
+}
+
+}  // namespace crest::experiments

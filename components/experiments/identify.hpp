@@ -1,0 +1,56 @@
+#pragma once
+// crest identify as a library: measures S, T and L = T/S of the loop with an excitation added at
+// the sensor, as the paper's identification diagram, through a deploy file's components (crest
+// launch with an identifier parameter file written to the output folder) or, for a design config
+// or with in_process, in this process on crest simulate's loop. In lockstep both give the same
+// numbers to the bit. Writes identification.csv, identification.json and identification.svg
+// (measured points against the describing-function prediction of the controller file).
+
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "crone/identification/estimators.hpp"
+
+namespace crest::experiments {
+
+// Option names are crest identify's (--f-min-hz ...): errors name them.
+struct IdentifyRequest {
+  std::string file;                // deploy file or design config
+  std::string method = "stepped";  // stepped, multisine or sweep
+  double f_min_hz = 1.0;
+  double f_max_hz = 2500.0;
+  int points = 20;
+  double amplitude_m = 1e-7;
+  int cycles = 4;
+  double settle_s = 0.3;
+  int periods = 6;
+  int discard_periods = 2;
+  double sweep_s = 30.0;
+  std::string preset;  // "paper" or empty
+  std::string estimator = "dft";
+  std::string grid = "log";
+  bool png = false;
+  double start_s = -1.0;  // default: after the deployment's reference burst, else 0
+  bool in_process = false;
+  std::string bus;
+  int domain = -1;
+  std::filesystem::path out = "identification";
+  bool launch_progress = false;                   // crest launch's progress line (distributed runs)
+  std::function<void(double fraction)> progress;  // in-process runs, when set
+};
+
+struct IdentifyOutcome {
+  nlohmann::json summary;  // identification.json
+  std::vector<crone::SteppedSinePoint> points;
+  crone::LoopMargins margins;
+};
+
+// Throws InvalidSpec, naming the option, for an excitation the loop cannot take (a line at or
+// above Nyquist, a control effort past the actuator's limit, lines that share a bin, a grid too
+// sparse to read a margin off) before anything is injected.
+IdentifyOutcome Identify(IdentifyRequest request);
+
+}  // namespace crest::experiments

@@ -1,0 +1,321 @@
+#include "experiments/pingpong.hpp"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "common/errors.hpp"
+#include "runtime/supervisor.hpp"
+#include "transport/bus.hpp"
+
+namespace crest::experiments {
+
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+namespace tr = crest::transport;
+namespace msg = crest::messages;
+
+volatile sig_atomic_t g_stop = 0;
+void OnSignal(int) { g_stop = 1; }
+
+// qos: "realtime" (the realtime samples class: best effort, keep last 1, deadline watchdog) or
+// "lockstep" (reliable, bounded keep all, no deadline). Loopback only.
+tr::BusOptions BenchBus(const std::string& backend, int domain, bool shared_memory,
+                        const std::string& qos) {
+  tr::BusOptions o;
+  o.backend = backend;
+  o.domain_id = domain;
+  o.mode = qos == "lockstep" ? tr::Mode::kLockstep : tr::Mode::kRealtime;
+  o.sample_rate_hz = 1.0;  // the deadline watchdog of 4 periods out of the way (4 s)
+  o.participant_name = "crest-bench";
+  o.network.interface = "127.0.0.1";
+  o.network.peers = {"127.0.0.1"};
+  o.network.multicast = false;
+  o.network.shared_memory = shared_memory;
+  return o;
+}
+
+LatencyStats Summarize(std::vector<double> one_hop_us, int lost) {
+  std::sort(one_hop_us.begin(), one_hop_us.end());
+  auto q = [&](double f) {
+    return one_hop_us[std::min(one_hop_us.size() - 1,
+                               static_cast<size_t>(f * static_cast<double>(one_hop_us.size())))];
+  };
+  return {q(0.5), q(0.99), q(0.999), one_hop_us.back(), lost};
+}
+
+// The i-th payload; blocks of loop signals advance by their sample count, as the receiving side's
+// sequence check expects.
+template <typename T>
+T Payload(uint64_t i) {
+  T m{};
+  m.k = i;
+  if constexpr (std::is_same_v<T, msg::LoopSignals>) {
+    m.k = i * msg::kLoopBlockSamples;
+    m.count = msg::kLoopBlockSamples;
+    for (int s = 0; s < msg::kLoopBlockSamples; ++s) m.y[s] = 1e-9 * s;
+  }
+  return m;
+}
+
+template <typename T>
+int EchoBus(const EchoOptions& o) {
+  auto bus = tr::Bus::Create(BenchBus(o.backend, o.domain, o.shared_memory, o.qos));
+  auto ping = bus->CreateSubscriber<T>("bench_ping");
+  auto pong = bus->CreatePublisher<T>("bench_pong");
+  T m{};
+  // Answer from the middleware's receive thread.
+  ping.SetDataCallback([&] {
+    while (ping.Take(m) == tr::ReadStatus::kNew) pong.Write(m);
+  });
+  while (!g_stop) std::this_thread::sleep_for(50ms);
+  ping.SetDataCallback({});
+  return 0;
+}
+
+sockaddr_in Loopback(int port) {
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  return addr;
+}
+
+int EchoUdp(const EchoOptions& o) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in addr = Loopback(o.udp_port);
+  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) return 1;
+  timeval tv{0, 100000};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  std::vector<char> buf(65536);
+  while (!g_stop) {
+    sockaddr_in from{};
+    socklen_t len = sizeof from;
+    const ssize_t n =
+        recvfrom(fd, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &len);
+    if (n > 0)
+      sendto(fd, buf.data(), static_cast<size_t>(n), 0, reinterpret_cast<sockaddr*>(&from), len);
+  }
+  close(fd);
+  return 0;
+}
+
+// The echo as a child process; it stops (SIGTERM) when this goes out of scope.
+class Echo {
+ public:
+  Echo(const PingPongOptions& o, const EchoOptions& echo) {
+    if (o.echo_command.empty()) throw std::logic_error("ping-pong: no echo command");
+    std::vector<std::string> argv = o.echo_command;
+    for (std::string& a : EchoArguments(echo)) argv.push_back(std::move(a));
+    child_.Start("echo", argv);
+  }
+  ~Echo() { child_.StopAll(std::chrono::seconds(5)); }
+
+ private:
+  runtime::ProcessSupervisor child_;
+};
+
+int FreeUdpPort() {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in addr = Loopback(0);
+  bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+  socklen_t len = sizeof addr;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  close(fd);
+  return ntohs(addr.sin_port);
+}
+
+template <typename T>
+LatencyStats PingUdp(const PingPongOptions& o) {
+  EchoOptions e;
+  e.backend = "udp", e.udp_port = FreeUdpPort();
+  const Echo echo(o, e);
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  const sockaddr_in to = Loopback(e.udp_port);
+  timeval tv{0, 200000};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  T out = Payload<T>(0), in{};
+  // Wait for the echo to bind (raw UDP: no sequence check, the index only pairs ping and pong).
+  for (int i = 0; i < 100; ++i) {
+    sendto(fd, &out, sizeof out, 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+    if (recv(fd, &in, sizeof in, 0) > 0) break;
+  }
+  std::vector<double> hops;
+  int lost = 0;
+  for (int i = 0; i < o.warmup + o.samples; ++i) {
+    out.k = static_cast<uint64_t>(i) + 1;
+    const auto t0 = Clock::now();
+    sendto(fd, &out, sizeof out, 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+    bool ok = false;
+    while (!ok && recv(fd, &in, sizeof in, 0) > 0) ok = in.k == out.k;
+    const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+    if (!ok) {
+      ++lost;
+      continue;
+    }
+    if (i >= o.warmup) hops.push_back(us / 2.0);
+  }
+  close(fd);
+  return Summarize(hops, lost);
+}
+
+// The pong is timestamped on arrival in the receive thread; the measuring thread only paces.
+template <typename T>
+class PongWaiter {
+ public:
+  explicit PongWaiter(tr::Subscriber<T>& pong) : pong_(pong) {
+    pong_.SetDataCallback([this] {
+      while (pong_.Take(in_) == tr::ReadStatus::kNew) {
+        const auto now = Clock::now();
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (in_.k == expected_) {
+          arrival_ = now, got_ = true;
+          arrived_.notify_one();
+        }
+      }
+    });
+  }
+  ~PongWaiter() { pong_.SetDataCallback({}); }
+  // Writes out and returns the one-hop time in us, or a negative value when no pong came in 200 ms.
+  double RoundTrip(tr::Publisher<T>& ping, const T& out) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    expected_ = out.k, got_ = false;
+    const auto t0 = Clock::now();
+    lock.unlock();
+    ping.Write(out);
+    lock.lock();
+    if (!arrived_.wait_for(lock, 200ms, [&] { return got_; })) return -1.0;
+    return std::chrono::duration<double, std::micro>(arrival_ - t0).count() / 2.0;
+  }
+
+ private:
+  tr::Subscriber<T>& pong_;
+  std::mutex mutex_;
+  std::condition_variable arrived_;
+  uint64_t expected_ = 0;
+  Clock::time_point arrival_{};
+  bool got_ = false;
+  T in_{};
+};
+
+template <typename T>
+LatencyStats PingBus(const PingPongOptions& o, const std::string& local, const std::string& remote,
+                     int domain) {
+  const Echo echo(o, {remote, o.payload, domain, 0, o.shared_memory, o.qos});
+  auto bus = tr::Bus::Create(BenchBus(local, domain, o.shared_memory, o.qos));
+  auto ping = bus->CreatePublisher<T>("bench_ping");
+  auto pong = bus->CreateSubscriber<T>("bench_pong");
+  const auto until = Clock::now() + 20s;
+  while (Clock::now() < until && (ping.matched_readers() == 0 || pong.matched_writers() == 0))
+    std::this_thread::sleep_for(10ms);
+  if (ping.matched_readers() == 0 || pong.matched_writers() == 0)
+    throw std::runtime_error("bench: the " + remote + " echo never matched the " + local + " side");
+  std::this_thread::sleep_for(200ms);  // let discovery settle on both ends
+  PongWaiter<T> waiter(pong);
+  std::vector<double> hops;
+  int lost = 0, lost_in_a_row = 0;
+  for (int i = 0; i < o.warmup + o.samples; ++i) {
+    const double us = waiter.RoundTrip(ping, Payload<T>(static_cast<uint64_t>(i) + 1));
+    if (us < 0.0) {
+      ++lost;
+      if (++lost_in_a_row == 20) {
+        throw std::runtime_error("bench: " + local + " -> " + remote +
+                                 " lost 20 round trips in a row after " + std::to_string(i) +
+                                 "; the echo stopped answering");
+      }
+      continue;
+    }
+    lost_in_a_row = 0;
+    if (i >= o.warmup) hops.push_back(us);
+  }
+  return Summarize(hops, lost);
+}
+
+// Composed components: the ping and the echo step in one thread over the memory bus.
+template <typename T>
+LatencyStats PingMemory(const PingPongOptions& o, int domain) {
+  auto bus = tr::Bus::Create(BenchBus("memory", domain, false, o.qos));
+  auto ping = bus->CreatePublisher<T>("bench_ping");
+  auto ping_in = bus->CreateSubscriber<T>("bench_ping");
+  auto pong = bus->CreatePublisher<T>("bench_pong");
+  auto pong_in = bus->CreateSubscriber<T>("bench_pong");
+  std::vector<double> hops;
+  T mid{}, in{};
+  for (int i = 0; i < o.warmup + o.samples; ++i) {
+    const T out = Payload<T>(static_cast<uint64_t>(i) + 1);
+    const auto t0 = Clock::now();
+    ping.Write(out);
+    ping_in.Take(mid);
+    pong.Write(mid);
+    pong_in.Take(in);
+    const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+    if (i >= o.warmup) hops.push_back(us / 2.0);
+  }
+  return Summarize(hops, 0);
+}
+
+template <typename T>
+LatencyStats Measure(const PingPongOptions& o, const std::string& path, int domain) {
+  if (path == "udp") return PingUdp<T>(o);
+  if (path == "memory") return PingMemory<T>(o, domain);
+  const auto dash = path.find('-');
+  if (dash == std::string::npos) return PingBus<T>(o, path, path, domain);
+  return PingBus<T>(o, path.substr(0, dash), path.substr(dash + 1), domain);
+}
+
+}  // namespace
+
+const std::vector<std::string>& PingPongPaths() {
+  static const std::vector<std::string> paths{
+      "udp", "memory", "fastdds", "cyclonedds", "fastdds-cyclonedds", "cyclonedds-fastdds"};
+  return paths;
+}
+
+void CheckPingPong(const PingPongOptions& o, const std::vector<std::string>& paths) {
+  if (o.payload != "position" && o.payload != "loop_signals")
+    throw InvalidSpec("--payload = " + o.payload + " must be position or loop_signals");
+  if (o.samples < 100) throw InvalidSpec("--samples must be >= 100");
+  if (o.qos != "realtime" && o.qos != "lockstep")
+    throw InvalidSpec("--qos = " + o.qos + " must be realtime or lockstep");
+  const auto& known = PingPongPaths();
+  for (const auto& b : paths) {
+    if (std::find(known.begin(), known.end(), b) == known.end()) {
+      throw InvalidSpec(
+          "--backends: '" + b +
+          "' is not udp, memory, fastdds, cyclonedds, fastdds-cyclonedds or cyclonedds-fastdds");
+    }
+  }
+}
+
+LatencyStats MeasurePath(const PingPongOptions& o, const std::string& path, int domain) {
+  return o.payload == "loop_signals" ? Measure<msg::LoopSignals>(o, path, domain)
+                                     : Measure<msg::Position>(o, path, domain);
+}
+
+std::vector<std::string> EchoArguments(const EchoOptions& o) {
+  std::vector<std::string> args{"--backend", o.backend,  "--payload",
+                                o.payload,   "--domain", std::to_string(o.domain),
+                                "--qos",     o.qos,      o.shared_memory ? "--shm" : "--no-shm"};
+  if (o.backend == "udp") args.insert(args.end(), {"--udp-port", std::to_string(o.udp_port)});
+  return args;
+}
+
+int RunEcho(const EchoOptions& o) {
+  signal(SIGTERM, OnSignal);
+  signal(SIGINT, OnSignal);
+  if (o.backend == "udp") return EchoUdp(o);
+  return o.payload == "loop_signals" ? EchoBus<msg::LoopSignals>(o) : EchoBus<msg::Position>(o);
+}
+
+}  // namespace crest::experiments

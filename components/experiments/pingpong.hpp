@@ -1,0 +1,52 @@
+#pragma once
+// Ping-pong latency over a bus backend or a raw UDP socket (the floor), same payloads (crest bench
+// transport). One-hop latency is half the round trip, from Write to the data arriving in the
+// reader's listener (the echo answers from its listener, as ddsperf does; a thread hop to a
+// waiting application thread would add a scheduler wake-up per hop). The echo side of every
+// network path runs in a separate process (echo_command, e.g. `crest bench echo`, with the echo's
+// options appended); the memory backend is measured the way crest composes components: writer and
+// reader stepping in one thread. Lost round trips are counted.
+
+#include <string>
+#include <vector>
+
+namespace crest::experiments {
+
+struct PingPongOptions {
+  int samples = 5000;
+  int warmup = 500;
+  std::string payload = "position";       // position (small) or loop_signals (4 kB)
+  std::string qos = "realtime";           // the samples QoS class: realtime or lockstep
+  bool shared_memory = true;              // Fast DDS's shared-memory transport
+  std::vector<std::string> echo_command;  // argv of the echo process, without its options
+};
+
+struct LatencyStats {
+  double median_us = 0, p99_us = 0, p999_us = 0, max_us = 0;  // one hop
+  int lost = 0;
+};
+
+// The paths crest bench transport knows: udp, memory, fastdds, cyclonedds and the mixed ones
+// (writer vendor - echo vendor).
+const std::vector<std::string>& PingPongPaths();
+
+// Throws InvalidSpec naming the option (--payload, --samples, --qos, --backends).
+void CheckPingPong(const PingPongOptions& o, const std::vector<std::string>& paths);
+
+// Measures one path on DDS domain `domain` (ignored by udp and memory).
+LatencyStats MeasurePath(const PingPongOptions& o, const std::string& path, int domain);
+
+// The echo process: returns every ping as a pong until SIGTERM or SIGINT.
+struct EchoOptions {
+  std::string backend;  // udp or a bus backend
+  std::string payload = "position";
+  int domain = 200;
+  int udp_port = 0;
+  bool shared_memory = true;
+  std::string qos = "realtime";
+};
+// The echo's options as echo_command appends them.
+std::vector<std::string> EchoArguments(const EchoOptions& o);
+int RunEcho(const EchoOptions& o);
+
+}  // namespace crest::experiments
