@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -56,14 +57,11 @@ uint64_t DeploySpec::Samples(double seconds) const {
   return static_cast<uint64_t>(std::llround(seconds * sample_rate_hz));
 }
 
-DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog) {
-  DeploySpec d;
-  d.file = file;
-  d.catalog = catalog;
-  d.source = io::Source{file.string()};
-  io::StrictMap root(io::LoadYamlFile(file, d.source), "", d.source);
-  const std::filesystem::path dir = file.parent_path();
-  d.name = root.String("name", file.stem().string());
+namespace {
+
+using ComponentProcesses = std::map<std::string, std::string>;  // component -> its process
+
+void ReadTiming(io::StrictMap& root, DeploySpec& d) {
   const std::string mode = root.String("mode");
   if (mode == "lockstep")
     d.mode = transport::Mode::kLockstep;
@@ -77,17 +75,20 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
   if (!(d.duration_s > 0.0)) root.Fail("duration_s", "duration_s must be positive");
   d.deadline_periods = root.Integer("deadline_periods", d.deadline_periods);
   if (d.deadline_periods < 1) root.Fail("deadline_periods", "deadline_periods must be >= 1");
-  if (auto rt = root.OptionalMap("realtime")) {
-    d.realtime.priority = rt->Integer("priority", 0);
-    if (d.realtime.priority < 0 || d.realtime.priority > 99)
-      rt->Fail("priority", rt->PathOf("priority") + " must be in 0..99 (0: no SCHED_FIFO)");
-    d.realtime.lock_memory = rt->Boolean("lock_memory", false);
-    d.realtime.spin_us = rt->Number("spin_us", 0.0);
-    if (!(d.realtime.spin_us >= 0.0 && d.realtime.spin_us < 1e6 / d.sample_rate_hz))
-      rt->Fail("spin_us", rt->PathOf("spin_us") + " = " + FormatNumber(d.realtime.spin_us) +
-                              " must be in [0, one period)");
-    rt->Finish();
-  }
+  auto rt = root.OptionalMap("realtime");
+  if (!rt) return;
+  d.realtime.priority = rt->Integer("priority", 0);
+  if (d.realtime.priority < 0 || d.realtime.priority > 99)
+    rt->Fail("priority", rt->PathOf("priority") + " must be in 0..99 (0: no SCHED_FIFO)");
+  d.realtime.lock_memory = rt->Boolean("lock_memory", false);
+  d.realtime.spin_us = rt->Number("spin_us", 0.0);
+  if (!(d.realtime.spin_us >= 0.0 && d.realtime.spin_us < 1e6 / d.sample_rate_hz))
+    rt->Fail("spin_us", rt->PathOf("spin_us") + " = " + FormatNumber(d.realtime.spin_us) +
+                            " must be in [0, one period)");
+  rt->Finish();
+}
+
+void ReadMiddleware(io::StrictMap& root, DeploySpec& d, const std::filesystem::path& dir) {
   d.domain_id = root.Integer("domain_id", 0);
   if (d.domain_id < 0 || d.domain_id > 232) root.Fail("domain_id", "domain_id must be in 0..232");
   d.partition = root.String("partition", d.partition);
@@ -97,52 +98,57 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
     root.Fail("qos_dir",
               "qos_dir " + d.qos_dir.string() + " must hold fastdds.xml and cyclonedds.xml");
   }
+}
 
-  transport::NetworkOptions network;
-  auto parse_network = [&](io::StrictMap& m, transport::NetworkOptions n) {
-    n.interface = m.String("interface", n.interface);
-    if (m.Has("peers")) n.peers = m.Strings("peers");
-    n.multicast = m.Boolean("multicast", n.multicast);
-    n.shared_memory = m.Boolean("shared_memory", n.shared_memory);
-    m.Finish();
-    return n;
-  };
-  if (auto n = root.OptionalMap("network")) network = parse_network(*n, network);
+// network: { interface, peers, multicast, shared_memory } over n.
+transport::NetworkOptions ReadNetwork(io::StrictMap& m, transport::NetworkOptions n) {
+  n.interface = m.String("interface", n.interface);
+  if (m.Has("peers")) n.peers = m.Strings("peers");
+  n.multicast = m.Boolean("multicast", n.multicast);
+  n.shared_memory = m.Boolean("shared_memory", n.shared_memory);
+  m.Finish();
+  return n;
+}
 
+ProcessSpec ReadProcess(io::StrictMap& p, const std::string& name, const Catalog& catalog,
+                        ComponentProcesses& seen_components) {
+  ProcessSpec process;
+  process.name = name;
+  process.bus = p.String("bus");
+  if (process.bus != "memory" && process.bus != "fastdds" && process.bus != "cyclonedds")
+    p.Fail("bus", p.PathOf("bus") + " = " + process.bus + " must be memory, fastdds or cyclonedds");
+  process.components = p.Strings("components");
+  if (process.components.empty()) p.Fail("components", p.PathOf("components") + " is empty");
+  for (const std::string& c : process.components) {
+    if (!catalog.Find(c)) {
+      p.Fail("components", "unknown component '" + c + "' in " + p.PathOf("components") +
+                               " (known: " + catalog.KindsText() + ")");
+    }
+    if (const auto [it, fresh] = seen_components.emplace(c, process.name); !fresh)
+      p.Fail("components", "component " + c + " appears in processes " + it->second + " and " +
+                               process.name + "; each runs once");
+  }
+  p.Finish();
+  return process;
+}
+
+void ReadHosts(io::StrictMap& root, DeploySpec& d, const transport::NetworkOptions& network,
+               ComponentProcesses& seen_components) {
   io::StrictMap hosts = root.Map("hosts");
   std::set<std::string> seen_processes;
-  std::map<std::string, std::string> seen_components;  // component -> its process
   for (const std::string& host_name : hosts.Keys()) {
     io::StrictMap h = hosts.Map(host_name);
     HostSpec host;
     host.name = host_name;
     host.network = network;
-    if (auto n = h.OptionalMap("network")) host.network = parse_network(*n, network);
+    if (auto n = h.OptionalMap("network")) host.network = ReadNetwork(*n, network);
     io::StrictMap processes = h.Map("processes");
     for (const std::string& process_name : processes.Keys()) {
-      io::StrictMap p = processes.Map(process_name);
-      ProcessSpec process;
-      process.name = process_name;
       if (!seen_processes.insert(process_name).second)
         processes.Fail(process_name, "process name " + process_name +
                                          " is used twice (names are unique across hosts)");
-      process.bus = p.String("bus");
-      if (process.bus != "memory" && process.bus != "fastdds" && process.bus != "cyclonedds")
-        p.Fail("bus",
-               p.PathOf("bus") + " = " + process.bus + " must be memory, fastdds or cyclonedds");
-      process.components = p.Strings("components");
-      if (process.components.empty()) p.Fail("components", p.PathOf("components") + " is empty");
-      for (const std::string& c : process.components) {
-        if (!catalog.Find(c)) {
-          p.Fail("components", "unknown component '" + c + "' in " + p.PathOf("components") +
-                                   " (known: " + catalog.KindsText() + ")");
-        }
-        if (const auto [it, fresh] = seen_components.emplace(c, process.name); !fresh)
-          p.Fail("components", "component " + c + " appears in processes " + it->second + " and " +
-                                   process.name + "; each runs once");
-      }
-      p.Finish();
-      host.processes.push_back(std::move(process));
+      io::StrictMap p = processes.Map(process_name);
+      host.processes.push_back(ReadProcess(p, process_name, d.catalog, seen_components));
     }
     processes.Finish();
     h.Finish();
@@ -150,16 +156,18 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
   }
   hosts.Finish();
   if (d.hosts.empty()) root.Fail("hosts", "hosts is empty");
+}
 
+// components: { kind: parameter file }: one for each component a process runs, and no other.
+void ReadParams(io::StrictMap& root, DeploySpec& d, const std::filesystem::path& dir,
+                const ComponentProcesses& seen_components) {
   io::StrictMap components = root.Map("components");
   for (const std::string& c : components.Keys()) {
-    if (!seen_components.count(c)) {
+    if (!seen_components.count(c))
       components.Fail(c, "parameters for " + c + ", which no process runs");
-    }
     const std::filesystem::path params = dir / components.String(c);
-    if (!std::filesystem::exists(params)) {
+    if (!std::filesystem::exists(params))
       components.Fail(c, "parameter file " + params.string() + " of " + c + " does not exist");
-    }
     d.params[c] = params;
   }
   for (const auto& [c, process_name] : seen_components) {
@@ -168,15 +176,16 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
                              process_name + " runs");
   }
   components.Finish();
-  root.Finish();
+}
 
-  // A memory-bus process must hold every peer of its topics. What the launcher reads (telemetry,
-  // answers) may stay inside: it only does not reach a launcher.
+// A memory-bus process must hold every peer of its topics. What the launcher reads (telemetry,
+// answers) may stay inside: it only does not reach a launcher.
+void CheckMemoryProcesses(const DeploySpec& d) {
   for (const HostSpec& h : d.hosts) {
     for (const ProcessSpec& p : h.processes) {
       if (p.bus != "memory") continue;
       for (const std::string& c : p.components) {
-        for (const Port& port : catalog.Get(c).publishes) {
+        for (const Port& port : d.catalog.Get(c).publishes) {
           const std::string topic(port.topic);
           if (RouteOf(d, p, topic).external && !LauncherDeclaration().Subscribes(topic)) {
             throw InvalidSpec(d.source.Locate(
@@ -187,6 +196,27 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
       }
     }
   }
+}
+
+}  // namespace
+
+DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog) {
+  DeploySpec d;
+  d.file = file;
+  d.catalog = catalog;
+  d.source = io::Source{file.string()};
+  io::StrictMap root(io::LoadYamlFile(file, d.source), "", d.source);
+  const std::filesystem::path dir = file.parent_path();
+  d.name = root.String("name", file.stem().string());
+  ReadTiming(root, d);
+  ReadMiddleware(root, d, dir);
+  transport::NetworkOptions network;
+  if (auto n = root.OptionalMap("network")) network = ReadNetwork(*n, network);
+  ComponentProcesses seen_components;
+  ReadHosts(root, d, network, seen_components);
+  ReadParams(root, d, dir, seen_components);
+  root.Finish();
+  CheckMemoryProcesses(d);
   return d;
 }
 

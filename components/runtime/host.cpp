@@ -19,6 +19,7 @@
 #include "common/errors.hpp"
 #include "runtime/component.hpp"
 #include "runtime/latency_histogram.hpp"
+#include "runtime/rate_loop.hpp"
 
 namespace crest::runtime {
 namespace {
@@ -28,116 +29,6 @@ using namespace std::chrono_literals;
 
 std::atomic<bool> g_stop{false};
 void OnStop(int) { g_stop = true; }
-
-// Step time and sample counts of one component, written on the stepping thread.
-struct StepStats {
-  std::atomic<int64_t> last_ns{0}, max_ns{0};
-  std::atomic<uint64_t> missed_periods{
-      0};                           // ticks served more than one period late (tick stats only)
-  std::atomic<bool> failed{false};  // a Step returned StepStatus::kFailed
-  LatencyHistogram histogram;       // one writer: the thread that steps (or ticks) the component
-  void Record(int64_t ns) noexcept {
-    histogram.Add(ns);
-    last_ns.store(ns, std::memory_order_relaxed);
-    if (ns > max_ns.load(std::memory_order_relaxed)) max_ns.store(ns, std::memory_order_relaxed);
-  }
-};
-
-int64_t MonotonicNs() noexcept {
-  timespec t{};
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
-}
-
-// The rate loop of a realtime process: one thread that sleeps to absolute deadlines start + k T
-// (clock_nanosleep on CLOCK_MONOTONIC, so lateness never accumulates) and ticks the components that
-// act on the wall clock. A period served more than one period late is a missed deadline; periods
-// are never skipped (a late wake-up ticks every period due, oldest first).
-class RateLoop {
- public:
-  struct Ticked {
-    Component* component;
-    StepStats* stats;
-    uint64_t every = 1;  // ticked every this many periods of the loop
-  };
-  RateLoop(std::vector<Ticked> ticked, double rate_hz, int priority, double spin_us,
-           spdlog::logger& log)
-      : ticked_(std::move(ticked)),
-        rate_hz_(rate_hz),
-        priority_(priority),
-        spin_ns_(std::llround(spin_us * 1e3)),
-        log_(log) {
-    thread_ = std::thread([this] { Run(); });
-  }
-  ~RateLoop() { Stop(); }
-  void Stop() {
-    stop_.store(true);
-    if (thread_.joinable()) thread_.join();
-  }
-  // After Stop.
-  const LatencyHistogram& lateness() const { return lateness_; }
-  uint64_t missed() const { return missed_; }
-  double rate_hz() const { return rate_hz_; }
-
- private:
-  void Run() {
-    // Linux lets a normal thread's timers fire up to 50 us late (timer slack) to batch wake-ups:
-    // a whole period at 20 kHz. 1 ns asks for none (SCHED_FIFO threads have none anyway).
-    prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-    if (priority_ > 0) {
-      sched_param sp{};
-      sp.sched_priority = priority_;
-      // Raised here, after every DDS entity of the process exists (their threads keep theirs).
-      if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0) {
-        log_.warn(
-            "rate loop: SCHED_FIFO priority {} not permitted ({}): running at normal priority",
-            priority_, std::strerror(rc));
-      } else {
-        log_.info("rate loop: SCHED_FIFO priority {}", priority_);
-      }
-    }
-    const int64_t start = MonotonicNs();
-    const double period_ns = 1e9 / rate_hz_;
-    const int64_t one_period = std::llround(period_ns);
-    uint64_t period = 1;
-    auto deadline_of = [&](uint64_t k) {
-      return start + std::llround(static_cast<double>(k) * period_ns);
-    };
-    while (!stop_.load(std::memory_order_relaxed)) {
-      const int64_t deadline = deadline_of(period);
-      const int64_t wake = deadline - spin_ns_;
-      timespec ts{static_cast<time_t>(wake / 1000000000), static_cast<long>(wake % 1000000000)};
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-      }
-      while (spin_ns_ > 0 && MonotonicNs() < deadline) {
-      }
-      const int64_t now = MonotonicNs();
-      for (; deadline_of(period) <= now && !stop_.load(std::memory_order_relaxed); ++period) {
-        const int64_t late = now - deadline_of(period);
-        lateness_.Add(late);
-        const bool missed = late > one_period;
-        missed_ += missed ? 1 : 0;
-        for (const Ticked& t : ticked_) {
-          if (period % t.every != 0) continue;
-          const int64_t t0 = MonotonicNs();
-          t.component->Tick(period, late);
-          t.stats->Record(MonotonicNs() - t0);
-          if (missed) t.stats->missed_periods.fetch_add(1, std::memory_order_relaxed);
-        }
-      }
-    }
-  }
-
-  std::vector<Ticked> ticked_;
-  double rate_hz_;
-  int priority_;
-  int64_t spin_ns_;
-  spdlog::logger& log_;
-  std::atomic<bool> stop_{false};
-  LatencyHistogram lateness_;
-  uint64_t missed_ = 0;
-  std::thread thread_;
-};
 
 struct Hosted {
   std::string name;
@@ -184,6 +75,330 @@ messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   return s;
 }
 
+// One process of a deployment from its configuration to its stop, phase by phase (Run).
+class ProcessHost {
+ public:
+  ProcessHost(const ProcessOptions& o, const Catalog& catalog, const ComponentFactory& factory)
+      : o_(o), catalog_(catalog), factory_(factory) {}
+  ~ProcessHost() { Release(); }
+
+  int Run() {
+    if (const int rc = Configure(); rc != 0) return rc;
+    if (!AwaitOwnComponents()) return g_stop ? 0 : 1;
+    log_->info("ready");
+    LockMemory();
+    BindTriggers();
+    if (!StartClock()) {
+      Stop();
+      return 1;
+    }
+    StartRateLoop();
+    const int exit_code = RunUntilDone();
+    Stop();
+    return exit_code;
+  }
+
+ private:
+  // The deploy file, the buses and the components. 2 for bad configuration, 1 for another failure.
+  int Configure() {
+    spdlog::drop("crest:" + o_.process);  // a process hosted twice (tests) gets a fresh logger
+    log_ = spdlog::stderr_logger_mt("crest:" + o_.process);
+    log_->set_pattern("[%H:%M:%S.%e] [%n] %l: %v");
+    // Components log through the default logger: to stderr as well, never into the stdout of a
+    // launcher printing JSON.
+    spdlog::set_default_logger(log_);
+    InstallStopHandlers();
+    try {
+      LoadSettings();
+      CreateBuses();
+      for (const std::string& kind : process_->components) {
+        Hosted h;
+        h.name = kind;
+        h.component = factory_(kind);
+        ComponentContext ctx(kind, deploy_.params.at(kind), run_, deploy_, *process_, local_.get(),
+                             external_.get());
+        h.component->Configure(ctx);
+        h.link_checks = ctx.TakeLinkChecks();
+        hosted_.push_back(std::move(h));
+      }
+    } catch (const InvalidSpec& e) {
+      log_->error("{}", e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      log_->error("{}", e.what());
+      return 1;
+    }
+    std::string kinds;
+    for (const auto& h : hosted_) kinds += (kinds.empty() ? "" : ", ") + h.name;
+    log_->info("configured {} ({}), {} bus, domain {}, {} samples at {} Hz, {}", process_->name,
+               kinds, process_->bus, deploy_.domain_id, run_.samples, run_.sample_rate_hz,
+               std::string(transport::ToString(deploy_.mode)));
+    // Health of every component of this process, and of everyone else (for the start barrier).
+    // A memory-bus process has no DDS bus: its components only see each other (and its status
+    // stays inside, where no launcher can read it).
+    transport::Bus& status_bus = external_ ? *external_ : *local_;
+    status_out_ = status_bus.CreatePublisher<messages::ComponentStatus>();
+    status_in_ = status_bus.CreateSubscriber<messages::ComponentStatus>();
+    ready_deadline_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                         std::chrono::duration<double>(o_.ready_timeout_s));
+    return 0;
+  }
+
+  void LoadSettings() {
+    deploy_ = LoadDeploy(o_.deploy, catalog_);
+    OverrideBuses(deploy_, o_.bus);
+    OverrideParams(deploy_, o_.params);
+    if (o_.domain >= 0) deploy_.domain_id = o_.domain;
+    CheckRunnable(deploy_);
+    for (const HostSpec& h : deploy_.hosts)
+      for (const ProcessSpec& p : h.processes)
+        if (p.name == o_.process) process_ = &p, host_ = &h;
+    if (!process_)
+      throw InvalidSpec(o_.deploy.string() + ": no process named '" + o_.process + "'");
+    run_.mode = deploy_.mode;
+    run_.sample_rate_hz = deploy_.sample_rate_hz;
+    run_.samples = deploy_.Samples(o_.duration_s > 0.0 ? o_.duration_s : deploy_.duration_s);
+    run_.allow_uncertified = o_.allow_uncertified;
+    run_.expect_config = o_.expect_config;
+    run_.with_launcher = o_.with_launcher;
+    run_.run_dir = o_.run_dir;
+  }
+
+  void CreateBuses() {
+    transport::BusOptions bus = BusOptionsFor(deploy_, *host_, "crest:" + process_->name);
+    if (process_->bus != "memory") {
+      bus.backend = process_->bus;
+      external_ = transport::Bus::Create(bus);
+    }
+    if (process_->components.size() > 1 || process_->bus == "memory") {
+      transport::BusOptions m = bus;
+      m.backend = "memory";
+      m.partition = "process:" + process_->name;
+      local_ = transport::Bus::Create(m);
+    }
+  }
+
+  void PublishStatus(bool force) {
+    const auto now = Clock::now();
+    const double period = std::chrono::duration<double>(now - last_status_).count();
+    if (!force && period < 0.1) return;
+    for (Hosted& h : hosted_) {
+      status_out_.Write(Status(h, period, ++status_k_));
+      h.last_samples = h.component->counters().samples;
+    }
+    last_status_ = now;
+  }
+
+  void CollectStatus() {
+    messages::ComponentStatus s;
+    while (status_in_.Take(s) == transport::ReadStatus::kNew)
+      seen_[messages::Text(s.name)] = s.state;
+    for (const Hosted& h : hosted_) seen_[h.name] = h.state;
+  }
+
+  // Until every component here has its peers (false: stopped, or the peers never came).
+  bool AwaitOwnComponents() {
+    for (;;) {
+      bool all = true;
+      for (Hosted& h : hosted_) {
+        h.component->Poll();
+        if (h.state == ComponentState::kConfigured && h.component->Ready() && h.LinksProven())
+          h.state = ComponentState::kReady;
+        all = all && h.state == ComponentState::kReady;
+      }
+      PublishStatus(false);
+      if (all) return true;
+      if (g_stop) return false;
+      if (Clock::now() > ready_deadline_) {
+        for (const Hosted& h : hosted_)
+          if (h.state != ComponentState::kReady)
+            log_->error("{} never became ready (its peers did not connect): {}", h.name,
+                        h.component->last_error());
+        return false;
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+  }
+
+  // Realtime: memory locked now that every DDS entity exists (it takes tens of ms: before the
+  // clock).
+  void LockMemory() {
+    if (deploy_.mode != transport::Mode::kRealtime || !deploy_.realtime.lock_memory) return;
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+      log_->warn(
+          "mlockall not permitted ({}): memory is not locked, page faults may delay the loop",
+          std::strerror(errno));
+    } else {
+      log_->info("memory locked (mlockall)");
+    }
+  }
+
+  void BindTriggers() {
+    for (Hosted& h : hosted_) {
+      Component* c = h.component.get();
+      StepStats* stats = h.stats.get();
+      h.component->BindTrigger([c, stats] {
+        const int64_t t0 = MonotonicNs();
+        const StepStatus status = c->Step();
+        stats->Record(MonotonicNs() - t0);
+        // Acted on by the host thread (RunUntilDone): the component fails, the process exits 1.
+        if (status == StepStatus::kFailed) stats->failed.store(true, std::memory_order_release);
+      });
+      h.state = ComponentState::kRunning;
+    }
+  }
+
+  // The deployment's components (and the launcher) that have not reported ready, "" when none.
+  std::string NotYetReady() {
+    std::set<std::string> expected;
+    for (const std::string& c : deploy_.Components()) expected.insert(c);
+    if (o_.with_launcher) expected.insert("launcher");
+    std::string missing;
+    for (const std::string& e : expected)
+      if (!seen_.count(e) || seen_[e] < ComponentState::kReady)
+        missing += (missing.empty() ? "" : ", ") + e;
+    return missing;
+  }
+
+  // The clock owner starts the run once every component of the deployment (and the launcher) is
+  // ready: no sample is written before every reader exists. False when they never came.
+  bool StartClock() {
+    for (Hosted& h : hosted_) {
+      if (!h.component->IsClockOwner()) continue;
+      auto next_note = Clock::now() + 1s;
+      for (;;) {
+        CollectStatus();
+        PublishStatus(false);
+        const std::string missing = NotYetReady();
+        if (missing.empty() || g_stop) break;
+        if (Clock::now() > next_note) {
+          log_->info("waiting for {} to report ready", missing);
+          next_note += 1s;
+        }
+        if (Clock::now() > ready_deadline_) {
+          log_->error("{} never reported ready", missing);
+          return false;
+        }
+        std::this_thread::sleep_for(10ms);
+      }
+      if (!g_stop) {
+        log_->info("all components ready: starting the clock");
+        h.component->Start();
+      }
+    }
+    return true;
+  }
+
+  // Realtime: the rate loop starts right after the clock (a gap here is a gap in the stage's time).
+  // It runs at the fastest rate any component needs, each ticked at its own (a watchdog needs no
+  // 20 kHz wake-ups: each one is a context switch on the cores the loop needs).
+  void StartRateLoop() {
+    if (deploy_.mode != transport::Mode::kRealtime) return;
+    const double fs = run_.sample_rate_hz;
+    double loop_rate = 0.0;
+    for (Hosted& h : hosted_)
+      if (h.component->WantsTicks())
+        loop_rate = std::max(loop_rate, std::min(fs, h.component->TickRateHz(fs)));
+    std::vector<RateLoop::Ticked> ticked;
+    for (Hosted& h : hosted_) {
+      if (!h.component->WantsTicks()) continue;
+      const double rate = std::min(loop_rate, h.component->TickRateHz(fs));
+      ticked.push_back({h.component.get(), h.tick_stats.get(),
+                        static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
+    }
+    if (!ticked.empty() && !g_stop)
+      rate_loop_ = std::make_unique<RateLoop>(
+          std::move(ticked), loop_rate, deploy_.realtime.priority, deploy_.realtime.spin_us, *log_);
+  }
+
+  // Polls until stopped, every component finished (with exit_when_finished) or one failed (1).
+  int RunUntilDone() {
+    int exit_code = 0;
+    while (!g_stop) {
+      bool all_finished = true;
+      for (Hosted& h : hosted_) {
+        h.component->Poll();
+        if (h.state == ComponentState::kRunning &&
+            h.stats->failed.load(std::memory_order_acquire)) {
+          h.state = ComponentState::kFailed;
+          log_->error("{} failed: {}; stopping the process", h.name,
+                      h.component->last_error().empty() ? std::string("its step returned a failure")
+                                                        : h.component->last_error());
+          exit_code = 1;
+        }
+        if (h.state == ComponentState::kRunning && h.component->Finished())
+          h.state = ComponentState::kFinished;
+        all_finished = all_finished && h.state == ComponentState::kFinished;
+      }
+      PublishStatus(false);
+      if (exit_code != 0) break;
+      if (all_finished && o_.exit_when_finished) break;
+      std::this_thread::sleep_for(10ms);
+    }
+    return exit_code;
+  }
+
+  // Rate loop and triggers off, every component to its safe stop, the last status, the summary.
+  void Stop() {
+    if (rate_loop_) {
+      rate_loop_->Stop();
+      log_->info(
+          "rate loop at {} Hz: {} periods late by more than a period; lateness of the wake-ups {}",
+          rate_loop_->rate_hz(), rate_loop_->missed(), rate_loop_->lateness().Summary());
+    }
+    for (Hosted& h : hosted_) {
+      h.component->BindTrigger({});
+      h.component->SafeStop();
+      h.component->Poll();
+      if (h.state != ComponentState::kFailed) h.state = ComponentState::kFinished;
+    }
+    PublishStatus(true);
+    for (const Hosted& h : hosted_) {
+      const Counters c = h.component->counters();
+      log_->info(
+          "{}: {} samples, {} sequence gaps, {} invalid dropped, {} failed writes, {} missed "
+          "deadlines, step time max {:.1f} us",
+          h.name, c.samples, c.sequence_gaps, c.invalid_dropped, c.failed_writes,
+          c.missed_deadlines, static_cast<double>(h.reported().max_ns.load()) / 1e3);
+      if (h.stats->histogram.count() > 0)
+        log_->info("{}: step time {}", h.name, h.stats->histogram.Summary());
+      if (h.tick_stats->histogram.count() > 0)
+        log_->info("{}: tick time {}", h.name, h.tick_stats->histogram.Summary());
+    }
+    log_->info("stopped");
+  }
+
+  // Every endpoint before the buses that own them (a DDS writer deleted after its participant
+  // is a use after free).
+  void Release() {
+    rate_loop_.reset();
+    for (Hosted& h : hosted_) h.component->BindTrigger({});
+    hosted_.clear();
+    status_out_ = {};
+    status_in_ = {};
+    local_.reset();
+    external_.reset();
+  }
+
+  const ProcessOptions& o_;
+  const Catalog& catalog_;
+  const ComponentFactory& factory_;
+  std::shared_ptr<spdlog::logger> log_;
+  DeploySpec deploy_;
+  const ProcessSpec* process_ = nullptr;
+  const HostSpec* host_ = nullptr;
+  RunSettings run_;
+  std::unique_ptr<transport::Bus> external_, local_;
+  std::vector<Hosted> hosted_;
+  transport::Publisher<messages::ComponentStatus> status_out_;
+  transport::Subscriber<messages::ComponentStatus> status_in_;
+  std::map<std::string, ComponentState> seen_;
+  Clock::time_point last_status_ = Clock::now();
+  Clock::time_point ready_deadline_;
+  uint64_t status_k_ = 0;
+  std::unique_ptr<RateLoop> rate_loop_;
+};
+
 }  // namespace
 
 void InstallStopHandlers() {
@@ -197,260 +412,7 @@ void InstallStopHandlers() {
 bool StopRequested() { return g_stop.load(); }
 
 int RunProcess(const ProcessOptions& o, const Catalog& catalog, const ComponentFactory& factory) {
-  spdlog::drop("crest:" + o.process);  // a process hosted twice (tests) gets a fresh logger
-  auto log = spdlog::stderr_logger_mt("crest:" + o.process);
-  log->set_pattern("[%H:%M:%S.%e] [%n] %l: %v");
-  // Components log through the default logger: to stderr as well, never into the stdout of a
-  // launcher printing JSON.
-  spdlog::set_default_logger(log);
-  InstallStopHandlers();
-
-  DeploySpec deploy;
-  const ProcessSpec* process = nullptr;
-  const HostSpec* host = nullptr;
-  RunSettings run;
-  std::unique_ptr<transport::Bus> external, local;
-  std::vector<Hosted> hosted;
-  try {
-    deploy = LoadDeploy(o.deploy, catalog);
-    OverrideBuses(deploy, o.bus);
-    OverrideParams(deploy, o.params);
-    if (o.domain >= 0) deploy.domain_id = o.domain;
-    CheckRunnable(deploy);
-    for (const HostSpec& h : deploy.hosts)
-      for (const ProcessSpec& p : h.processes)
-        if (p.name == o.process) process = &p, host = &h;
-    if (!process) throw InvalidSpec(o.deploy.string() + ": no process named '" + o.process + "'");
-    run.mode = deploy.mode;
-    run.sample_rate_hz = deploy.sample_rate_hz;
-    run.samples = deploy.Samples(o.duration_s > 0.0 ? o.duration_s : deploy.duration_s);
-    run.allow_uncertified = o.allow_uncertified;
-    run.expect_config = o.expect_config;
-    run.with_launcher = o.with_launcher;
-    run.run_dir = o.run_dir;
-
-    transport::BusOptions bus = BusOptionsFor(deploy, *host, "crest:" + process->name);
-    if (process->bus != "memory") {
-      bus.backend = process->bus;
-      external = transport::Bus::Create(bus);
-    }
-    if (process->components.size() > 1 || process->bus == "memory") {
-      transport::BusOptions m = bus;
-      m.backend = "memory";
-      m.partition = "process:" + process->name;
-      local = transport::Bus::Create(m);
-    }
-    for (const std::string& kind : process->components) {
-      Hosted h;
-      h.name = kind;
-      h.component = factory(kind);
-      ComponentContext ctx(kind, deploy.params.at(kind), run, deploy, *process, local.get(),
-                           external.get());
-      h.component->Configure(ctx);
-      h.link_checks = ctx.TakeLinkChecks();
-      hosted.push_back(std::move(h));
-    }
-  } catch (const InvalidSpec& e) {
-    log->error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    log->error("{}", e.what());
-    return 1;
-  }
-  log->info(
-      "configured {} ({}), {} bus, domain {}, {} samples at {} Hz, {}", process->name,
-      [&] {
-        std::string s;
-        for (const auto& h : hosted) s += (s.empty() ? "" : ", ") + h.name;
-        return s;
-      }(),
-      process->bus, deploy.domain_id, run.samples, run.sample_rate_hz,
-      std::string(transport::ToString(deploy.mode)));
-
-  // Health of every component of this process, and of everyone else (for the start barrier).
-  // A memory-bus process has no DDS bus: its components only see each other (and its status
-  // stays inside, where no launcher can read it).
-  transport::Bus& status_bus = external ? *external : *local;
-  auto status_out = status_bus.CreatePublisher<messages::ComponentStatus>();
-  auto status_in = status_bus.CreateSubscriber<messages::ComponentStatus>();
-  std::map<std::string, ComponentState> seen;
-  auto last_status = Clock::now();
-  uint64_t status_k = 0;
-  auto publish_status = [&](bool force) {
-    const auto now = Clock::now();
-    const double period = std::chrono::duration<double>(now - last_status).count();
-    if (!force && period < 0.1) return;
-    for (Hosted& h : hosted) {
-      status_out.Write(Status(h, period, ++status_k));
-      h.last_samples = h.component->counters().samples;
-    }
-    last_status = now;
-  };
-  auto collect_status = [&] {
-    messages::ComponentStatus s;
-    while (status_in.Take(s) == transport::ReadStatus::kNew) seen[messages::Text(s.name)] = s.state;
-    for (const Hosted& h : hosted) seen[h.name] = h.state;
-  };
-
-  // Wait until every component here has its peers.
-  const auto ready_deadline = Clock::now() + std::chrono::duration<double>(o.ready_timeout_s);
-  for (;;) {
-    bool all = true;
-    for (Hosted& h : hosted) {
-      h.component->Poll();
-      if (h.state == ComponentState::kConfigured && h.component->Ready() && h.LinksProven())
-        h.state = ComponentState::kReady;
-      all = all && h.state == ComponentState::kReady;
-    }
-    publish_status(false);
-    if (all) break;
-    if (g_stop) return 0;
-    if (Clock::now() > ready_deadline) {
-      for (const Hosted& h : hosted)
-        if (h.state != ComponentState::kReady)
-          log->error("{} never became ready (its peers did not connect): {}", h.name,
-                     h.component->last_error());
-      return 1;
-    }
-    std::this_thread::sleep_for(10ms);
-  }
-  log->info("ready");
-  // Realtime: memory locked now that every DDS entity exists (it takes tens of ms: before the
-  // clock).
-  if (deploy.mode == transport::Mode::kRealtime && deploy.realtime.lock_memory) {
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-      log->warn("mlockall not permitted ({}): memory is not locked, page faults may delay the loop",
-                std::strerror(errno));
-    } else {
-      log->info("memory locked (mlockall)");
-    }
-  }
-
-  for (Hosted& h : hosted) {
-    Component* c = h.component.get();
-    StepStats* stats = h.stats.get();
-    h.component->BindTrigger([c, stats] {
-      const int64_t t0 = MonotonicNs();
-      const StepStatus status = c->Step();
-      stats->Record(MonotonicNs() - t0);
-      // Acted on by the host thread (below): the component is failed and the process exits 1.
-      if (status == StepStatus::kFailed) stats->failed.store(true, std::memory_order_release);
-    });
-    h.state = ComponentState::kRunning;
-  }
-
-  // The clock owner starts the run once every component of the deployment (and the launcher) is
-  // ready: no sample is written before every reader exists.
-  for (Hosted& h : hosted) {
-    if (!h.component->IsClockOwner()) continue;
-    std::set<std::string> expected;
-    for (const std::string& c : deploy.Components()) expected.insert(c);
-    if (o.with_launcher) expected.insert("launcher");
-    auto next_note = Clock::now() + 1s;
-    for (;;) {
-      collect_status();
-      publish_status(false);
-      std::string missing;
-      for (const std::string& e : expected)
-        if (!seen.count(e) || seen[e] < ComponentState::kReady)
-          missing += (missing.empty() ? "" : ", ") + e;
-      if (missing.empty()) break;
-      if (Clock::now() > next_note) {
-        log->info("waiting for {} to report ready", missing);
-        next_note += 1s;
-      }
-      if (g_stop) break;
-      if (Clock::now() > ready_deadline) {
-        for (const std::string& e : expected)
-          if (!seen.count(e) || seen[e] < ComponentState::kReady)
-            log->error("{} never reported ready", e);
-        return 1;
-      }
-      std::this_thread::sleep_for(10ms);
-    }
-    if (!g_stop) {
-      log->info("all components ready: starting the clock");
-      h.component->Start();
-    }
-  }
-
-  // Realtime: the rate loop starts right after the clock (a gap here is a gap in the stage's time).
-  std::unique_ptr<RateLoop> rate_loop;
-  if (deploy.mode == transport::Mode::kRealtime) {
-    // The loop runs at the fastest rate any of them needs, each ticked at its own (a watchdog
-    // needs no 20 kHz wake-ups: each one is a context switch on the cores the loop needs).
-    std::vector<RateLoop::Ticked> ticked;
-    double loop_rate = 0.0;
-    for (Hosted& h : hosted)
-      if (h.component->WantsTicks())
-        loop_rate = std::max(
-            loop_rate, std::min(run.sample_rate_hz, h.component->TickRateHz(run.sample_rate_hz)));
-    for (Hosted& h : hosted) {
-      if (!h.component->WantsTicks()) continue;
-      const double rate = std::min(loop_rate, h.component->TickRateHz(run.sample_rate_hz));
-      ticked.push_back({h.component.get(), h.tick_stats.get(),
-                        static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
-    }
-    if (!ticked.empty() && !g_stop)
-      rate_loop = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy.realtime.priority,
-                                             deploy.realtime.spin_us, *log);
-  }
-
-  int exit_code = 0;
-  while (!g_stop) {
-    bool all_finished = true;
-    for (Hosted& h : hosted) {
-      h.component->Poll();
-      if (h.state == ComponentState::kRunning && h.stats->failed.load(std::memory_order_acquire)) {
-        h.state = ComponentState::kFailed;
-        log->error("{} failed: {}; stopping the process", h.name,
-                   h.component->last_error().empty() ? std::string("its step returned a failure")
-                                                     : h.component->last_error());
-        exit_code = 1;
-      }
-      if (h.state == ComponentState::kRunning && h.component->Finished())
-        h.state = ComponentState::kFinished;
-      all_finished = all_finished && h.state == ComponentState::kFinished;
-    }
-    publish_status(false);
-    if (exit_code != 0) break;
-    if (all_finished && o.exit_when_finished) break;
-    std::this_thread::sleep_for(10ms);
-  }
-  if (rate_loop) {
-    rate_loop->Stop();
-    log->info(
-        "rate loop at {} Hz: {} periods late by more than a period; lateness of the wake-ups {}",
-        rate_loop->rate_hz(), rate_loop->missed(), rate_loop->lateness().Summary());
-  }
-  for (Hosted& h : hosted) {
-    h.component->BindTrigger({});
-    h.component->SafeStop();
-    h.component->Poll();
-    if (h.state != ComponentState::kFailed) h.state = ComponentState::kFinished;
-  }
-  publish_status(true);
-  for (const Hosted& h : hosted) {
-    const Counters c = h.component->counters();
-    log->info(
-        "{}: {} samples, {} sequence gaps, {} invalid dropped, {} failed writes, {} missed "
-        "deadlines, step time max {:.1f} us",
-        h.name, c.samples, c.sequence_gaps, c.invalid_dropped, c.failed_writes, c.missed_deadlines,
-        static_cast<double>(h.reported().max_ns.load()) / 1e3);
-    if (h.stats->histogram.count() > 0)
-      log->info("{}: step time {}", h.name, h.stats->histogram.Summary());
-    if (h.tick_stats->histogram.count() > 0)
-      log->info("{}: tick time {}", h.name, h.tick_stats->histogram.Summary());
-  }
-  log->info("stopped");
-  // Every endpoint before the buses that own them (a DDS writer deleted after its participant
-  // is a use after free).
-  hosted.clear();
-  status_out = {};
-  status_in = {};
-  local.reset();
-  external.reset();
-  return exit_code;
+  return ProcessHost(o, catalog, factory).Run();
 }
 
 }  // namespace crest::runtime

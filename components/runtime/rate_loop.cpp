@@ -1,0 +1,66 @@
+#include "runtime/rate_loop.hpp"
+
+#include <pthread.h>
+#include <sys/prctl.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+
+namespace crest::runtime {
+
+int64_t MonotonicNs() noexcept {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
+}
+
+void RateLoop::Run() {
+  // Linux lets a normal thread's timers fire up to 50 us late (timer slack) to batch wake-ups:
+  // a whole period at 20 kHz. 1 ns asks for none (SCHED_FIFO threads have none anyway).
+  prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  if (priority_ > 0) {
+    sched_param sp{};
+    sp.sched_priority = priority_;
+    // Raised here, after every DDS entity of the process exists (their threads keep theirs).
+    if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0) {
+      log_.warn("rate loop: SCHED_FIFO priority {} not permitted ({}): running at normal priority",
+                priority_, std::strerror(rc));
+    } else {
+      log_.info("rate loop: SCHED_FIFO priority {}", priority_);
+    }
+  }
+  const int64_t start = MonotonicNs();
+  const double period_ns = 1e9 / rate_hz_;
+  const int64_t one_period = std::llround(period_ns);
+  uint64_t period = 1;
+  auto deadline_of = [&](uint64_t k) {
+    return start + std::llround(static_cast<double>(k) * period_ns);
+  };
+  while (!stop_.load(std::memory_order_relaxed)) {
+    const int64_t deadline = deadline_of(period);
+    const int64_t wake = deadline - spin_ns_;
+    timespec ts{static_cast<time_t>(wake / 1000000000), static_cast<long>(wake % 1000000000)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    while (spin_ns_ > 0 && MonotonicNs() < deadline) {
+    }
+    const int64_t now = MonotonicNs();
+    for (; deadline_of(period) <= now && !stop_.load(std::memory_order_relaxed); ++period) {
+      const int64_t late = now - deadline_of(period);
+      lateness_.Add(late);
+      const bool missed = late > one_period;
+      missed_ += missed ? 1 : 0;
+      for (const Ticked& t : ticked_) {
+        if (period % t.every != 0) continue;
+        const int64_t t0 = MonotonicNs();
+        t.component->Tick(period, late);
+        t.stats->Record(MonotonicNs() - t0);
+        if (missed) t.stats->missed_periods.fetch_add(1, std::memory_order_relaxed);
+      }
+    }
+  }
+}
+
+}  // namespace crest::runtime
