@@ -9,8 +9,8 @@
 //   reset: { strategy: lag, gamma: 0.5, p: 0.5 }
 //   sample_rate_hz: 20000
 //   discretization: { prewarp_hz: 100 }        # optional; Tustin without prewarp by default
-//   stability: { delay: ignore }                 # optional; or pade:N (the certificate's delay
-//   model)
+//   stability: { delay: ignore }               # optional; or pade:N (the certificate's
+//                                              # delay model)
 //
 // plant may instead (or also) give `frequency_data: FILE.csv` (columns hz, magnitude, phase_deg,
 // with a header line; the delay is in the data and delay_s says how large it is); the design then

@@ -9,11 +9,10 @@
 //   partition: crest
 //   qos_dir: qos                   # relative to this file: fastdds.xml and cyclonedds.xml
 //   network: { interface: 127.0.0.1, peers: [127.0.0.1], multicast: false, shared_memory: true }
-//   realtime: { priority: 0, lock_memory: false, spin_us: 0 }   # realtime mode: SCHED_FIFO
-//   priority of
-//                                  # the rate loop (0: none) and mlockall, each applied when
-//                                  permitted, else # a warning; spin_us: wake that early and spin
-//                                  to the deadline
+//   realtime: { priority: 0, lock_memory: false, spin_us: 0 }
+//                                  # realtime mode: SCHED_FIFO priority of the rate loop (0: none)
+//                                  # and mlockall, each applied when permitted, else a warning;
+//                                  # spin_us: wake that early and spin to the deadline
 //   hosts:
 //     local:
 //       processes:

@@ -2,20 +2,23 @@
 // The paper's section VI studies as data (crest experiment): the study config, the parameter files
 // of each run, and the figures of merit computed from a run's record.
 //
-//   stage: ../local.yaml                      # deploy file: the encoder, actuator and emulator
-//   parameters design: ../designs/paper_table1.yaml      # the controller design; gamma and p are
-//   set per run emulator: ../params/studies/plant_emulator.yaml   # optional: replaces the stage's
-//   emulator parameters gamma: 0.5 tracking:
+//   stage: ../local.yaml              # deploy file: the encoder, actuator and emulator parameters
+//   design: ../designs/paper_table1.yaml         # the controller design; gamma, p set per run
+//   emulator: ../params/studies/plant_emulator.yaml   # optional: replaces the stage's emulator
+//   gamma: 0.5
+//   tracking:
 //     p: [1, 0.75, 0.5, 0.25, 0]
-//     scan: { amplitude_m: .., velocity_m_s: .., acceleration_m_s2: .., jerk_m_s3: .., snap_m_s4:
-//     .., cycles: 2, dwell_s: 0.05 } feedforward: { from: plant }            # as in the
-//     controller's parameter file tail_s: 0.05                            # recorded after the scan
-//     ends
+//     scan: { amplitude_m: .., velocity_m_s: .., acceleration_m_s2: .., jerk_m_s3: ..,
+//             snap_m_s4: .., cycles: 2, dwell_s: 0.05 }
+//     feedforward: { from: plant }    # as in the controller's parameter file
+//     tail_s: 0.05                    # recorded after the scan ends
 //   noise:
-//     p: [1, 0]                               # the first is the reference the others are compared
-//     with freq_hz: [300, 400, 500, 600, 700, 800, 900, 1000] amplitude_m: 2.0e-6 settle_s: 0.5 #
-//     discarded before each measurement duration_s: 5                           # measured grid_hz:
-//     10                             # the sines sit on multiples of this (exact frequencies)
+//     p: [1, 0]                       # the first is the reference the others are compared with
+//     freq_hz: [300, 400, 500, 600, 700, 800, 900, 1000]
+//     amplitude_m: 2.0e-6
+//     settle_s: 0.5                   # discarded before each measurement
+//     duration_s: 5                   # measured
+//     grid_hz: 10                     # the sines sit on multiples of this (exact frequencies)
 //
 // Paths are relative to the study file. Every key is checked when the file is loaded; an error
 // names the file, the line and the key.
