@@ -12,8 +12,8 @@ namespace crest::components {
 
 struct ActuatorParams {
   std::string device = "sim";  // sim: drive command to the plant emulator over the bus
-  std::optional<io::DriverSpec>
-      driver{};             // or a driver library\'s device (devices/driver_plugin.hpp)
+  // Or a driver library\'s device (devices/driver_plugin.hpp)
+  std::optional<io::DriverSpec> driver{};
   double limit = 10.0;      // |command| <= limit, input units
   double slew_per_s = 1e9;  // rate limit, input units per second
   int dac_bits = 16;        // quantisation step 2 dac_range / 2^dac_bits; 0: none

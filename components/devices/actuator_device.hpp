@@ -27,8 +27,8 @@ struct DriveSample {
   uint64_t k = 0;        // the sample it answers
   int64_t stamp_ns = 0;  // the stamp of the position it was computed from
   double command = 0.0;  // input units (the DAC's value)
-  messages::Flags<messages::DriveFlag>
-      flags;  // kValid, kSaturated, kSlewLimited, kWatchdogSafe, kStopSafe
+  // kValid, kSaturated, kSlewLimited, kWatchdogSafe, kStopSafe.
+  messages::Flags<messages::DriveFlag> flags;
 };
 
 class ActuatorDevice {

@@ -12,8 +12,8 @@ namespace crest::components {
 
 struct EncoderParams {
   std::string device = "sim";  // sim: counts from the plant emulator over the bus
-  std::optional<io::DriverSpec>
-      driver{};  // or a driver library's device (devices/driver_plugin.hpp)
+  // Or a driver library's device (devices/driver_plugin.hpp)
+  std::optional<io::DriverSpec> driver{};
   double resolution_m = 1e-8;
   double offset_m = 0.0;
   int direction = 1;  // +1 or -1

@@ -96,8 +96,8 @@ void StartFiguresAndTable(Noise& n) {
     n.table << " reduction, p = " << FormatNumber(n.ps[i])
             << " (dB) | at f, p = " << FormatNumber(n.ps[i]) << " (dB) | DF predicts (dB) |";
   n.table << " paper (dB) |\n|";
-  for (size_t i = 0; i < 5 * n.ps.size() - 1; ++i)
-    n.table << "---|";  // f, 2 per p, 3 per compared p, paper
+  // Columns: f, 2 per p, 3 per compared p, paper.
+  for (size_t i = 0; i < 5 * n.ps.size() - 1; ++i) n.table << "---|";
   n.table << "\n";
 }
 

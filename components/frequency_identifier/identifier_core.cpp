@@ -94,8 +94,8 @@ messages::ExcitationPlan SweepPlan(const IdentifierParams& p, double sample_rate
       PlanBase(p, sample_rate_hz, plan_id, messages::PlanKind::kSweptSine);
   plan.lines =
       static_cast<uint32_t>(std::min<size_t>(p.frequencies_hz.size(), messages::kMaxPlanLines));
-  for (size_t i = 0; i < plan.lines; ++i)
-    plan.frequency_hz[i] = p.frequencies_hz[i];  // where to estimate
+  // Where to estimate.
+  for (size_t i = 0; i < plan.lines; ++i) plan.frequency_hz[i] = p.frequencies_hz[i];
   plan.sweep_start_hz = *std::min_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
   plan.sweep_end_hz = *std::max_element(p.frequencies_hz.begin(), p.frequencies_hz.end());
   plan.sweep_duration_s = p.sweep_s;

@@ -28,8 +28,8 @@ struct EmulatorParams {
   double initial_position_m = 0.0;
   double sensor_noise_m = 0.0;  // std of white noise on the position before quantisation
   Disturbance disturbance;
-  std::vector<Resonance>
-      resonances;  // extra lightly damped modes, w^2/(s^2 + 2 zeta w s + w^2) each
+  // Extra lightly damped modes, w^2/(s^2 + 2 zeta w s + w^2) each.
+  std::vector<Resonance> resonances;
   // The stage against the model the controller and its feedforward were made from: its gain times
   // gain_scale and, for a plant gain / (m s^2 + c s + k), its mass m times mass_scale (a heavier
   // payload). 1 and 1: the model is exact.

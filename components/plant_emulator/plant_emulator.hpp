@@ -52,8 +52,8 @@ class PlantEmulator : public runtime::Component {
     int64_t late_ns = 0;     // how late the rate loop served this period
     double command = 0.0;    // the drive command applied (the latest arrived)
     int64_t command_k = -1;  // its sample index (-1: none had arrived)
-    messages::Flags<messages::DriveFlag>
-        flags;  // its flags (kWatchdogSafe: the actuator's safe value)
+    // Its flags (kWatchdogSafe: the actuator's safe value)
+    messages::Flags<messages::DriveFlag> flags;
   };
 
  private:
@@ -70,10 +70,10 @@ class PlantEmulator : public runtime::Component {
   bool have_command_ = false;
   std::atomic<uint64_t> late_{0}, ticks_{0}, record_dropped_{0};
   std::unique_ptr<runtime::SpscQueue<Period>> periods_;
-  std::unique_ptr<runtime::SpscQueue<messages::DriveCommand>>
-      arrived_;  // middleware thread -> rate loop
-  runtime::LatencyHistogram
-      encoder_to_drive_;  // realtime: counts published -> drive command arrived
+  // Middleware thread -> rate loop.
+  std::unique_ptr<runtime::SpscQueue<messages::DriveCommand>> arrived_;
+  // Realtime: counts published -> drive command arrived.
+  runtime::LatencyHistogram encoder_to_drive_;
   FILE* record_ = nullptr;
   runtime::RoutedPublisher<messages::EncoderCounts> counts_;
   transport::Subscriber<messages::DriveCommand> drive_;
@@ -81,13 +81,13 @@ class PlantEmulator : public runtime::Component {
   double sample_time_ns_ = 0.0;
   uint64_t samples_ = 0;
   uint64_t max_ahead_ = 0;
-  std::atomic<uint64_t> out_of_order_{
-      0};  // written by the drive command's thread, read by counters()
+  // Written by the drive command's thread, read by counters().
+  std::atomic<uint64_t> out_of_order_{0};
   // Lockstep: the wall time from publishing counts k to receiving drive command k (one trip
   // around the loop: encoder, controller, actuator).
   runtime::LatencyHistogram round_trip_;
-  static constexpr uint64_t kStampMask =
-      1023;  // more than any delay in samples (checked at configure)
+  // More than any delay in samples (checked at configure)
+  static constexpr uint64_t kStampMask = 1023;
   std::array<std::chrono::steady_clock::time_point, kStampMask + 1> published_at_{};
 };
 

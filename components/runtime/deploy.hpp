@@ -39,8 +39,8 @@ namespace crest::runtime {
 
 struct ProcessSpec {
   std::string name;
-  std::string
-      bus;  // memory | fastdds | cyclonedds (memory: every component must be in this process)
+  // memory | fastdds | cyclonedds (memory: every component must be in this process)
+  std::string bus;
   std::vector<std::string> components;
 };
 

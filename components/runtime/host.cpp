@@ -33,10 +33,9 @@ void OnStop(int) { g_stop = true; }
 struct Hosted {
   std::string name;
   std::unique_ptr<Component> component;
-  std::unique_ptr<StepStats> stats =
-      std::make_unique<StepStats>();  // Step, on its trigger's thread
-  std::unique_ptr<StepStats> tick_stats =
-      std::make_unique<StepStats>();  // Tick, on the rate loop's
+  // Step, on its trigger's thread; Tick, on the rate loop's.
+  std::unique_ptr<StepStats> stats = std::make_unique<StepStats>();
+  std::unique_ptr<StepStats> tick_stats = std::make_unique<StepStats>();
   // What status reports as the step: the rate loop's ticks for a component that is only ticked
   // (the realtime emulator), else its triggered steps.
   // (The atomics only: the histograms belong to their writers until the run has stopped.)

@@ -57,8 +57,8 @@ class LatencyHistogram {
     if (ns < (int64_t{1} << kFirstOctave)) return 0;
     const auto v = static_cast<uint64_t>(ns);
     const int msb = static_cast<int>(std::bit_width(v)) - 1;
-    const int sub =
-        static_cast<int>((v >> (msb - 3)) & 7u);  // the three bits after the leading one
+    // The three bits after the leading one.
+    const int sub = static_cast<int>((v >> (msb - 3)) & 7u);
     const int b = 1 + (msb - kFirstOctave) * kSubBuckets + sub;
     return b < kBuckets - 1 ? b : kBuckets - 1;
   }

@@ -17,8 +17,8 @@ namespace crest::runtime {
 // Step time and sample counts of one component, written on the stepping thread.
 struct StepStats {
   std::atomic<int64_t> last_ns{0}, max_ns{0};
-  std::atomic<uint64_t> missed_periods{
-      0};                           // ticks served more than one period late (tick stats only)
+  // Ticks served more than one period late (tick stats only).
+  std::atomic<uint64_t> missed_periods{0};
   std::atomic<bool> failed{false};  // a Step returned StepStatus::kFailed
   LatencyHistogram histogram;       // one writer: the thread that steps (or ticks) the component
   void Record(int64_t ns) noexcept {

@@ -191,10 +191,10 @@ struct ExcitationPlan {
   std::array<double, kMaxPlanLines> phase_rad{};
   uint32_t settle_cycles = 0;   // stepped sine: at least this many whole periods per line
   uint32_t measure_cycles = 0;  // stepped sine: at least this many per line
-  std::array<uint32_t, kMaxPlanLines>
-      line_settle_cycles{};  // stepped sine, line i (0: settle_cycles)
-  std::array<uint32_t, kMaxPlanLines>
-      line_measure_cycles{};  // stepped sine, line i (0: measure_cycles)
+  // Stepped sine, line i (0: settle_cycles)
+  std::array<uint32_t, kMaxPlanLines> line_settle_cycles{};
+  // Stepped sine, line i (0: measure_cycles)
+  std::array<uint32_t, kMaxPlanLines> line_measure_cycles{};
   double sweep_start_hz = 0.0;
   double sweep_end_hz = 0.0;
   double sweep_duration_s = 0.0;  // one sweep

@@ -100,8 +100,8 @@ TEST(Realtime, FiveProcessesRunInWallClockTimeAndCountWhatWasLate) {
     ASSERT_EQ(periods[i].size(), 5u) << i;
     EXPECT_EQ(std::stoull(periods[i][0]), i);
     if (i > 0) {
-      EXPECT_GE(std::stoll(periods[i][3]), std::stoll(periods[i - 1][3]))
-          << i;  // never an older command
+      // Never an older command.
+      EXPECT_GE(std::stoll(periods[i][3]), std::stoll(periods[i - 1][3])) << i;
     }
     EXPECT_EQ(periods[i][4], "0") << i;  // no watchdog trip in a healthy run
   }
@@ -427,8 +427,8 @@ TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(20ms);
   std::this_thread::sleep_for(50ms);
-  EXPECT_EQ(Text(dir + "/rc"), "0\n")
-      << Text(dir + "/launch.out");  // the monitor did not disturb the run
+  // The monitor did not disturb the run.
+  EXPECT_EQ(Text(dir + "/rc"), "0\n") << Text(dir + "/launch.out");
 }
 
 TEST(Realtime, TheWholeLoopInOneProcessClosesWithinEveryPeriodAt20kHz) {
@@ -446,8 +446,8 @@ TEST(Realtime, TheWholeLoopInOneProcessClosesWithinEveryPeriodAt20kHz) {
   const auto periods = Csv(dir + "/emulator_record.csv");
   ASSERT_EQ(periods.size(), 9999u);
   for (size_t i = 1; i < periods.size(); ++i)
-    ASSERT_EQ(std::stoll(periods[i][3]), static_cast<long long>(i))
-        << i;  // command k applied over k
+    // Command k applied over k.
+    ASSERT_EQ(std::stoll(periods[i][3]), static_cast<long long>(i)) << i;
 }
 
 }  // namespace

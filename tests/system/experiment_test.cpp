@@ -83,8 +83,8 @@ TEST(Experiment, TrackingDistributedAndInProcessGiveTheSameRecordsToTheBit) {
   for (const auto& run : ja["runs"]) {
     EXPECT_TRUE(run["certified"].get<bool>());
     EXPECT_GT(run["rms_error_nm"].get<double>(), 0.0);
-    EXPECT_LT(run["rms_error_nm"].get<double>(), 1000.0)
-        << run.dump();  // the scan is tracked, not lost
+    // The scan is tracked, not lost.
+    EXPECT_LT(run["rms_error_nm"].get<double>(), 1000.0) << run.dump();
     // The delay costs w_c tau = 360 deg * 100 Hz * 250 us = 9 deg at the 100 Hz crossover.
     EXPECT_NEAR(
         run["phase_margin_no_delay_deg"].get<double>() - run["phase_margin_deg"].get<double>(), 9.0,

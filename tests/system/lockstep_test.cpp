@@ -20,8 +20,8 @@ using crest::test::CrestSplit;
 namespace fs = std::filesystem;
 
 const std::string kLocal = CREST_SOURCE_DIR "/deploy/local.yaml";
-constexpr double kDurationS =
-    0.5;  // 10000 samples: the tracking burst and the first identification lines
+// 10000 samples: the tracking burst and the first identification lines.
+constexpr double kDurationS = 0.5;
 const std::string kDuration = " --duration-s 0.5";
 
 std::string Read(const std::string& path) {

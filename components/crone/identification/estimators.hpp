@@ -32,8 +32,8 @@ struct PlanLine {
   uint64_t measure_start_k = 0;
   uint64_t measure_samples = 0;  // whole segments
   int64_t cycles_per_segment = 1;
-  bool shared =
-      false;  // other lines play at the same time (multisine, sweep): no harmonics of its own
+  // Other lines play at the same time (multisine, sweep): no harmonics of its own.
+  bool shared = false;
 };
 // The same lines from the plan itself.
 std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan);

@@ -75,8 +75,8 @@ class Excitation {
   std::vector<double> table_;
   std::array<int64_t, messages::kMaxPlanLines> table_offset_{};  // -1: no table
   std::array<int64_t, messages::kMaxPlanLines> period_{};        // stepped: samples per segment
-  std::array<int64_t, messages::kMaxPlanLines>
-      cycles_{};  // stepped: cycles per segment (1 unless on a linear grid)
+  // Stepped: cycles per segment (1 unless on a linear grid)
+  std::array<int64_t, messages::kMaxPlanLines> cycles_{};
   std::array<uint64_t, messages::kMaxPlanLines> start_{}, settle_samples_{}, measure_samples_{};
   uint64_t end_k_ = 0;
 };

@@ -15,8 +15,8 @@ namespace crest::crone {
 
 struct LmiBlock {
   Eigen::MatrixXd constant;  // F_b0, symmetric
-  std::vector<Eigen::MatrixXd>
-      coefficients;  // F_bi, symmetric, one per variable (may be empty = 0)
+  // F_bi, symmetric, one per variable (may be empty = 0)
+  std::vector<Eigen::MatrixXd> coefficients;
 };
 
 struct SdpSolution {

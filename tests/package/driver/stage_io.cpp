@@ -102,8 +102,8 @@ class StageDac : public ActuatorDevice {
   void Open(crest::runtime::ComponentContext&, const ActuatorParams&) override {}
   bool Ready() override { return true; }
   bool Write(const DriveSample& d) noexcept override {
-    if (d.flags.has(DriveFlag::kWatchdogSafe))
-      return true;  // the safe value at the end: nothing to advance
+    // The safe value at the end: nothing to advance.
+    if (d.flags.has(DriveFlag::kWatchdogSafe)) return true;
     Stage& s = TheStage();
     {
       std::lock_guard<std::mutex> lock(s.mutex);

@@ -279,8 +279,8 @@ TEST(IdentifyInProcess, TheResetLoopFundamentalIsTheFirstHarmonicOfTheClosedLoop
     setup.emulator.plant = *config.plant_model;
     design::DesignedController designed = design::DesignController(config);
     setup.controller.controller = designed.file;
-    setup.controller.allow_uncertified =
-        true;  // p = 0 is not certified; this is analysis, not a stage
+    // p = 0 is not certified; this is analysis, not a stage.
+    setup.controller.allow_uncertified = true;
     IdentifierParams params = Grid(10.0, 1000.0, 5);
     params.amplitude_m = 1e-6;
     setup.identifier = params;
