@@ -54,6 +54,7 @@ crest_add_test(studies_test
   SOURCES unit/studies/identification_test.cpp unit/studies/identify_test.cpp unit/studies/study_test.cpp
           unit/studies/feedforward_test.cpp
   LIBS crest::studies)
+crest_add_test(experiments_test SOURCES unit/experiments/experiments_test.cpp LIBS crest::experiments)
 crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp unit/runtime/supervisor_test.cpp LIBS crest::runtime crest::catalog)
 crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components crest::studies)
 # Driver libraries (devices/driver_plugin.hpp): a good one, one for another ABI version, and a

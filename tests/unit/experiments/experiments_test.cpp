@@ -1,0 +1,122 @@
+// The pieces of crest::experiments the command-line tests do not pin down on their own: the
+// figures' thinning, the frequency-response figure's series against the points, the paper's tables
+// and the certificate lines of a study report.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/errors.hpp"
+#include "experiments/experiment.hpp"
+#include "experiments/figures.hpp"
+#include "experiments/pingpong.hpp"
+
+namespace {
+
+using namespace crest::experiments;
+using crest::crone::Complex;
+
+TEST(Figures, EnvelopeThinsALongSeriesAndKeepsEveryPeak) {
+  std::vector<double> x, y;
+  for (int i = 0; i < 100000; ++i) {
+    x.push_back(i * 1e-4);
+    y.push_back(std::sin(i * 1e-3));
+  }
+  y[12345] = 7.0, y[67890] = -9.0;  // one-sample spikes
+  const crest::plot::Series s = Envelope("y", x, y, 3000);
+  EXPECT_LE(s.x.size(), 3100u);
+  EXPECT_GE(s.x.size(), 2900u);
+  EXPECT_EQ(*std::max_element(s.y.begin(), s.y.end()), 7.0);
+  EXPECT_EQ(*std::min_element(s.y.begin(), s.y.end()), -9.0);
+  EXPECT_TRUE(std::is_sorted(s.x.begin(), s.x.end()));  // still in time order
+  // A short series passes unchanged.
+  const crest::plot::Series short_series = Envelope("y", {0, 1, 2}, {3, -1, 4}, 3000);
+  EXPECT_EQ(short_series.y, (std::vector<double>{3, -1, 4}));
+}
+
+TEST(Figures, FrequencyResponseShowsThePointsAndThePredictionOfSAndT) {
+  crest::crone::SteppedSinePoint a{}, b{};
+  a.frequency_hz = 10.0, a.S = Complex(0.5, 0.0), a.T = Complex(0.0, 1.0), a.L = Complex(2.0, 0.0);
+  b.frequency_hz = 100.0, b.S = Complex(0.0, -0.1), b.T = Complex(1.0, 0.0), b.L = Complex(1, 1);
+  const PredictedLoopFn l = [](double w) { return Complex(0.0, -100.0 / w); };  // an integrator
+  const auto fig = FrequencyResponseFigure("t", {a, b}, l, false, 5.0, 200.0, " m", " p");
+  ASSERT_EQ(fig.panels.size(), 2u);
+  ASSERT_EQ(fig.panels[0].series.size(), 4u);  // |S| p, |T| p, |S| m, |T| m
+  EXPECT_EQ(fig.panels[0].series[0].title, "|S| p");
+  EXPECT_EQ(fig.panels[0].series[3].title, "|T| m");
+  EXPECT_EQ(fig.panels[1].series[2].title, "arg S m");
+  EXPECT_NEAR(fig.panels[0].series[2].y[0], 20 * std::log10(0.5), 1e-12);
+  EXPECT_NEAR(fig.panels[1].series[2].y[1], -90.0, 1e-12);  // arg S at 100 Hz
+  EXPECT_NEAR(fig.panels[1].series[3].y[0], 90.0, 1e-12);   // arg T at 10 Hz
+  // The prediction at its first frequency: S = 1 / (1 + L) of the integrator at 5 Hz.
+  const Complex l5 = l(2 * M_PI * 5.0);
+  EXPECT_NEAR(fig.panels[0].series[0].x.front(), 5.0, 1e-12);
+  EXPECT_NEAR(fig.panels[0].series[0].x.back(), 200.0, 1e-9);
+  EXPECT_NEAR(fig.panels[0].series[0].y.front(), Db(1.0 / (1.0 + l5)), 1e-12);
+  // With L and without a prediction: the three measured responses only.
+  const auto measured = FrequencyResponseFigure("t", {a, b}, {}, true, 5.0, 200.0, "", "");
+  ASSERT_EQ(measured.panels[0].series.size(), 3u);
+  EXPECT_EQ(measured.panels[0].series[2].title, "|L|");
+  EXPECT_NEAR(measured.panels[0].series[2].y[1], 20 * std::log10(std::sqrt(2.0)), 1e-12);
+}
+
+TEST(Experiments, ThePapersTablesAtGammaOneHalfOnly) {
+  EXPECT_EQ(PaperTrackingRmsNm(1.0, 0.5), 480.1);
+  EXPECT_EQ(PaperTrackingRmsNm(0.0, 0.5), 331.5);
+  EXPECT_EQ(PaperTrackingRmsNm(0.3, 0.5), std::nullopt);
+  EXPECT_EQ(PaperTrackingRmsNm(1.0, 0.6), std::nullopt);
+  EXPECT_EQ(PaperNoiseReductionDb(1000.0, 0.5), 3.44);
+  EXPECT_EQ(PaperNoiseReductionDb(700.0, 0.5), 0.86);
+  EXPECT_EQ(PaperNoiseReductionDb(650.0, 0.5), std::nullopt);
+}
+
+TEST(Experiments, CertificateLinesSayWhatRanWithoutACertificate) {
+  StudyController c;
+  c.p = 0.25, c.certified = true;
+  EXPECT_EQ(CertificateLine(c, false), "");
+  c.certified = false, c.why_not = "the LMI is infeasible";
+  EXPECT_EQ(CertificateLine(c, false),
+            "- p = 0.25 was not run: not certified (the LMI is infeasible); --allow-uncertified "
+            "runs it\n");
+  EXPECT_NE(CertificateLine(c, true).find("ran **without a stability certificate**"),
+            std::string::npos);
+  EXPECT_THROW(ControllerFor({c}, 0.5), std::logic_error);
+  EXPECT_EQ(ControllerFor({c}, 0.25).p, 0.25);
+}
+
+TEST(PingPong, BadOptionsAreRefusedNamingTheOption) {
+  PingPongOptions o;
+  EXPECT_NO_THROW(CheckPingPong(o, PingPongPaths()));
+  try {
+    CheckPingPong(o, {"udp", "carrier-pigeon"});
+    FAIL();
+  } catch (const crest::InvalidSpec& e) {
+    EXPECT_NE(std::string(e.what()).find("--backends: 'carrier-pigeon'"), std::string::npos);
+  }
+  o.samples = 99;
+  EXPECT_THROW(CheckPingPong(o, {"udp"}), crest::InvalidSpec);
+  o.samples = 100, o.payload = "huge";
+  EXPECT_THROW(CheckPingPong(o, {"udp"}), crest::InvalidSpec);
+  o.payload = "loop_signals", o.qos = "fast";
+  EXPECT_THROW(CheckPingPong(o, {"udp"}), crest::InvalidSpec);
+  // The echo's arguments carry every option it needs (the udp port only for udp).
+  EchoOptions e{"cyclonedds", "loop_signals", 181, 0, false, "lockstep"};
+  EXPECT_EQ(EchoArguments(e),
+            (std::vector<std::string>{"--backend", "cyclonedds", "--payload", "loop_signals",
+                                      "--domain", "181", "--qos", "lockstep", "--no-shm"}));
+  e.backend = "udp", e.udp_port = 40000;
+  EXPECT_EQ(EchoArguments(e).back(), "40000");
+}
+
+TEST(PingPong, TheMemoryPathMeasuresInThisProcess) {
+  PingPongOptions o;
+  o.samples = 200, o.warmup = 10;
+  const LatencyStats s = MeasurePath(o, "memory", 0);
+  EXPECT_EQ(s.lost, 0);
+  EXPECT_GT(s.median_us, 0.0);
+  EXPECT_LE(s.median_us, s.p99_us);
+  EXPECT_LE(s.p99_us, s.p999_us);
+  EXPECT_LE(s.p999_us, s.max_us);
+}
+
+}  // namespace
