@@ -43,7 +43,7 @@ crest_add_test(crone_stability_test
           unit/crone/stability/certificate_test.cpp
   LIBS crest::crone_stability)
 crest_add_test(io_test
-  SOURCES unit/io/design_config_test.cpp unit/io/controller_file_test.cpp
+  SOURCES unit/io/design_config_test.cpp unit/io/controller_file_test.cpp unit/io/strict_yaml_test.cpp
           unit/io/element_file_test.cpp
   LIBS crest::io)
 crest_add_test(crone_motion_test SOURCES unit/crone/motion/trajectory_test.cpp LIBS crest::crone_motion)
@@ -82,6 +82,7 @@ crest_add_test(transport_test
           unit/transport/interop_test.cpp unit/transport/qos_files_test.cpp
   LIBS crest::transport)
 crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.cpp cli/bench_cli_test.cpp
+          cli/ranges_cli_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test crest)
 # Multi-process: crest launch of the five components against crest simulate.

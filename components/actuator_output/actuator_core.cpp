@@ -16,8 +16,8 @@ ActuatorCore::ActuatorCore(const ActuatorParams& params, double sample_rate_hz)
       last_(params.safe_value) {}
 
 double ActuatorCore::Quantise(double v) const noexcept {
-  if (q_ == 0.0) return v;
-  return std::clamp(RoundHalfAway(v * per_q_) * q_, -params_.dac_range, params_.dac_range);
+  const double q = q_ == 0.0 ? v : RoundHalfAway(v * per_q_) * q_;
+  return std::clamp(q, -params_.dac_range, params_.dac_range);
 }
 
 double ActuatorCore::Command(double u, messages::Flags<messages::DriveFlag>* flags) noexcept {

@@ -25,11 +25,15 @@ ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
     io::Require(m, "dac_bits", p.dac_bits >= 0 && p.dac_bits <= 32,
                 "must be in 0..32 (0: no quantisation)");
     p.dac_range = m.Number("dac_range", p.dac_range);
-    io::Require(m, "dac_range", p.dac_range > 0.0, "must be positive");
+    io::Require(m, "dac_range", p.dac_range > 0.0 && p.dac_range <= 1e6, "must be in (0, 1e6]");
+    io::Require(m, "limit", p.limit <= p.dac_range,
+                "= " + FormatNumber(p.limit) + " must be within dac_range (" +
+                    FormatNumber(p.dac_range) + "): the DAC cannot drive more");
     p.safe_value = m.Number("safe_value", p.safe_value);
     io::Require(m, "safe_value", std::abs(p.safe_value) <= p.limit, "must be within the limit");
     p.watchdog_periods = m.Integer("watchdog_periods", p.watchdog_periods);
-    io::Require(m, "watchdog_periods", p.watchdog_periods >= 1, "must be >= 1");
+    io::Require(m, "watchdog_periods", p.watchdog_periods >= 1 && p.watchdog_periods <= 10000,
+                "must be in 1..10000");
     return p;
   });
 }

@@ -6,6 +6,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/limits.hpp"
 #include "io/strict_yaml.hpp"
 #include "transport/messages.hpp"
 
@@ -27,7 +28,8 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     for (double f : p.frequencies_hz)
       io::Require(m, "frequencies_hz", f > 0.0, "entries must be positive");
     p.amplitude_m = m.Number("amplitude_m", p.amplitude_m);
-    io::Require(m, "amplitude_m", p.amplitude_m > 0.0, "must be positive");
+    io::Require(m, "amplitude_m", p.amplitude_m > 0.0 && p.amplitude_m <= kMaxTravelM,
+                "must be in (0, " + FormatNumber(kMaxTravelM) + "] m");
     p.settle_cycles = m.Integer("settle_cycles", p.settle_cycles);
     p.measure_cycles = m.Integer("measure_cycles", p.measure_cycles);
     io::Require(m, "measure_cycles", p.measure_cycles >= 1 && p.settle_cycles >= 0,

@@ -34,16 +34,68 @@ std::string Source::Locate(const std::string& key, const std::string& message) c
   return out.str();
 }
 
+namespace {
+
+constexpr int kMaxDepth = 64;  // far beyond any crest file; a deeper document is refused
+
+int LineOf(const YAML::Node& node) { return node.Mark().line + 1; }
+
+// Every mapping of the document: plain string keys, each once; nesting bounded. A duplicate would
+// otherwise keep one of its values silently, a complex key could not be named in an error.
+void CheckStructure(const YAML::Node& node, const Source& source, const std::string& path,
+                    int depth) {
+  const auto fail = [&](const YAML::Node& at, const std::string& message) {
+    throw InvalidSpec(source.name + ":" + std::to_string(LineOf(at)) + ": " + message);
+  };
+  if (depth > kMaxDepth)
+    fail(node, (path.empty() ? "the document" : path) + " is nested deeper than " +
+                   std::to_string(kMaxDepth) + " levels");
+  if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i)
+      CheckStructure(node[i], source, path + "[" + std::to_string(i) + "]", depth + 1);
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::map<std::string, int> seen;  // key -> its line
+  for (const auto& kv : node) {
+    if (!kv.first.IsScalar()) {
+      fail(kv.first, "a key of " + (path.empty() ? std::string("the document") : path) + " is a " +
+                         (kv.first.IsMap() ? "mapping" : "list") + ": keys must be plain strings");
+    }
+    const std::string key = kv.first.Scalar();
+    const std::string full = path.empty() ? key : path + "." + key;
+    if (const auto [it, fresh] = seen.emplace(key, LineOf(kv.first)); !fresh) {
+      fail(kv.first, "key " + full + " appears twice (lines " + std::to_string(it->second) +
+                         " and " + std::to_string(LineOf(kv.first)) +
+                         "): which value is meant? remove one");
+    }
+    CheckStructure(kv.second, source, full, depth + 1);
+  }
+}
+
+}  // namespace
+
 YAML::Node ParseYaml(const std::string& text, const Source& source) {
-  YAML::Node root;
+  if (const size_t nul = text.find('\0'); nul != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(nul), '\n');
+    throw InvalidSpec(source.name + ":" + std::to_string(line) +
+                      ": a NUL byte: the file is not YAML text");
+  }
+  std::vector<YAML::Node> documents;
   try {
-    root = YAML::Load(text);
+    documents = YAML::LoadAll(text);
   } catch (const YAML::Exception& e) {
     std::ostringstream msg;
     msg << source.name << ":" << e.mark.line + 1 << ": YAML syntax error: " << e.msg;
     throw InvalidSpec(msg.str());
   }
+  if (documents.size() > 1) {
+    throw InvalidSpec(source.name + ":" + std::to_string(LineOf(documents[1])) +
+                      ": a second YAML document: a crest file holds one");
+  }
+  const YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
   if (!root.IsMap()) throw InvalidSpec(source.name + ": the document must be a mapping of keys");
+  CheckStructure(root, source, "", 0);
   return root;
 }
 

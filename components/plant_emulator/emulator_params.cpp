@@ -6,6 +6,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/limits.hpp"
 #include "io/design_config.hpp"
 #include "io/strict_yaml.hpp"
 
@@ -40,6 +41,8 @@ EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
     p.encoder_resolution_m = m.Number("encoder_resolution_m", p.encoder_resolution_m);
     io::Require(m, "encoder_resolution_m", p.encoder_resolution_m > 0.0, "must be positive");
     p.initial_position_m = m.Number("initial_position_m", p.initial_position_m);
+    io::Require(m, "initial_position_m", std::abs(p.initial_position_m) <= kMaxTravelM,
+                "must be within +-" + FormatNumber(kMaxTravelM) + " m");
     p.sensor_noise_m = m.Number("sensor_noise_m", p.sensor_noise_m);
     io::Require(m, "sensor_noise_m", p.sensor_noise_m >= 0.0, "must be >= 0");
     if (auto d = m.OptionalMap("disturbance")) {

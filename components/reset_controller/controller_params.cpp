@@ -6,6 +6,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/limits.hpp"
 #include "design/controller_design.hpp"
 #include "io/design_config.hpp"
 #include "io/strict_yaml.hpp"
@@ -54,6 +55,15 @@ ReferenceParams ReadReference(StrictMap& r, double sample_rate_hz,
   } else {
     r.Fail("kind", "reference.kind = " + kind + " must be none, constant, step, sine or scan");
   }
+  // Positions within a stage's travel, times within a run.
+  for (const char* key : {"position_m", "amplitude_m"})
+    if (r.Has(key))
+      io::Require(r, key, std::abs(r.Number(key)) <= kMaxTravelM,
+                  "must be within +-" + FormatNumber(kMaxTravelM) + " m");
+  for (const char* key : {"at_s", "duration_s", "dwell_s"})
+    if (r.Has(key))
+      io::Require(r, key, r.Number(key) >= 0.0 && r.Number(key) <= kMaxRunS,
+                  "must be in [0, " + FormatNumber(kMaxRunS) + "] s");
   return p;
 }
 

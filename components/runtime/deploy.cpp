@@ -1,6 +1,7 @@
 #include "runtime/deploy.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <set>
@@ -61,6 +62,19 @@ namespace {
 
 using ComponentProcesses = std::map<std::string, std::string>;  // component -> its process
 
+// Names that become DDS partitions and participant names: 1 to 64 of [A-Za-z0-9_.-].
+void CheckName(io::StrictMap& m, const std::string& key, const std::string& name) {
+  const bool ok = !name.empty() && name.size() <= 64 &&
+                  std::all_of(name.begin(), name.end(), [](unsigned char c) {
+                    return std::isalnum(c) || c == '_' || c == '-' || c == '.';
+                  });
+  if (!ok) {
+    m.Fail(key, m.PathOf(key) + " = '" + name.substr(0, 64) + (name.size() > 64 ? "...'" : "'") +
+                    " (" + std::to_string(name.size()) +
+                    " characters) must be 1 to 64 letters, digits, '_', '-' or '.'");
+  }
+}
+
 void ReadTiming(io::StrictMap& root, DeploySpec& d) {
   const std::string mode = root.String("mode");
   if (mode == "lockstep")
@@ -70,11 +84,18 @@ void ReadTiming(io::StrictMap& root, DeploySpec& d) {
   else
     root.Fail("mode", "mode = " + mode + " must be lockstep or realtime");
   d.sample_rate_hz = root.Number("sample_rate_hz");
-  if (!(d.sample_rate_hz > 0.0)) root.Fail("sample_rate_hz", "sample_rate_hz must be positive");
+  if (!(d.sample_rate_hz > 0.0 && d.sample_rate_hz <= kMaxSampleRateHz)) {
+    root.Fail("sample_rate_hz", "sample_rate_hz = " + FormatNumber(d.sample_rate_hz) +
+                                    " must be in (0, " + FormatNumber(kMaxSampleRateHz) + "]");
+  }
   d.duration_s = root.Number("duration_s", d.duration_s);
-  if (!(d.duration_s > 0.0)) root.Fail("duration_s", "duration_s must be positive");
+  if (!(d.duration_s > 0.0 && d.duration_s <= kMaxRunS)) {
+    root.Fail("duration_s", "duration_s = " + FormatNumber(d.duration_s) + " must be in (0, " +
+                                FormatNumber(kMaxRunS) + "] s");
+  }
   d.deadline_periods = root.Integer("deadline_periods", d.deadline_periods);
-  if (d.deadline_periods < 1) root.Fail("deadline_periods", "deadline_periods must be >= 1");
+  if (d.deadline_periods < 1 || d.deadline_periods > 10000)
+    root.Fail("deadline_periods", "deadline_periods must be in 1..10000");
   auto rt = root.OptionalMap("realtime");
   if (!rt) return;
   d.realtime.priority = rt->Integer("priority", 0);
@@ -92,6 +113,7 @@ void ReadMiddleware(io::StrictMap& root, DeploySpec& d, const std::filesystem::p
   d.domain_id = root.Integer("domain_id", 0);
   if (d.domain_id < 0 || d.domain_id > 232) root.Fail("domain_id", "domain_id must be in 0..232");
   d.partition = root.String("partition", d.partition);
+  CheckName(root, "partition", d.partition);
   d.qos_dir = dir / root.String("qos_dir", "qos");
   if (!std::filesystem::exists(d.qos_dir / "fastdds.xml") ||
       !std::filesystem::exists(d.qos_dir / "cyclonedds.xml")) {
@@ -137,6 +159,7 @@ void ReadHosts(io::StrictMap& root, DeploySpec& d, const transport::NetworkOptio
   io::StrictMap hosts = root.Map("hosts");
   std::set<std::string> seen_processes;
   for (const std::string& host_name : hosts.Keys()) {
+    CheckName(hosts, host_name, host_name);
     io::StrictMap h = hosts.Map(host_name);
     HostSpec host;
     host.name = host_name;
@@ -147,6 +170,7 @@ void ReadHosts(io::StrictMap& root, DeploySpec& d, const transport::NetworkOptio
       if (!seen_processes.insert(process_name).second)
         processes.Fail(process_name, "process name " + process_name +
                                          " is used twice (names are unique across hosts)");
+      CheckName(processes, process_name, process_name);
       io::StrictMap p = processes.Map(process_name);
       host.processes.push_back(ReadProcess(p, process_name, d.catalog, seen_components));
     }

@@ -3,10 +3,10 @@
 //
 //   name: local
 //   mode: lockstep                 # lockstep | realtime
-//   sample_rate_hz: 20000
-//   duration_s: 0.5                # default run length (crest launch --duration-s overrides)
+//   sample_rate_hz: 20000          # (0, 200000]
+//   duration_s: 0.5                # default run length, (0, 86400] s (--duration-s overrides)
 //   domain_id: 10
-//   partition: crest
+//   partition: crest               # 1 to 64 of [A-Za-z0-9_.-], as host and process names
 //   qos_dir: qos                   # relative to this file: fastdds.xml and cyclonedds.xml
 //   network: { interface: 127.0.0.1, peers: [127.0.0.1], multicast: false, shared_memory: true }
 //   realtime: { priority: 0, lock_memory: false, spin_us: 0 }
@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "common/limits.hpp"
 #include "io/strict_yaml.hpp"
 #include "runtime/ports.hpp"
 #include "transport/bus.hpp"

@@ -142,7 +142,7 @@ TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
   refused(kDesign + " --f-min-hz 1 --f-max-hz 1000 --points 4", "at least 2 points per decade");
   refused(kDesign + " --method multisine --f-min-hz 10 --f-max-hz 30 --points 8",
           "do not fit a period");
-  refused(kDesign + " --f-min-hz 0", "--f-min-hz 0");
+  refused(kDesign + " --f-min-hz 0", "--f-min-hz: 0 is outside (0, 10000000]");
 }
 
 }  // namespace

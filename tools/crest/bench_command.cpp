@@ -80,10 +80,13 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
       ->add_option("--backends", c->backends,
                    "paths: udp, memory, fastdds, cyclonedds, fastdds-cyclonedds")
       ->delimiter(',');
-  transport->add_option("--samples", c->run.samples, "round trips measured (after warm-up)");
-  transport->add_option("--warmup", c->run.warmup, "round trips discarded first");
+  transport->add_option("--samples", c->run.samples, "round trips measured (after warm-up)")
+      ->check(Within(100, 1e7));
+  transport->add_option("--warmup", c->run.warmup, "round trips discarded first")
+      ->check(Within(0, 1e6));
   transport->add_option("--payload", c->run.payload, "position (small) or loop_signals (4 kB)");
-  transport->add_option("--domain", c->domain, "first DDS domain id (one per path)");
+  transport->add_option("--domain", c->domain, "first DDS domain id (one per path)")
+      ->check(Within(0, kMaxDomainId - 6));
   transport->add_flag("!--no-shm", c->run.shared_memory,
                       "Fast DDS over UDP only (no shared memory)");
   transport->add_option("--qos", c->run.qos, "samples QoS class: realtime (default) or lockstep");
@@ -96,8 +99,8 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
   echo->group("");
   echo->add_option("--backend", e->backend)->required();
   echo->add_option("--payload", e->payload);
-  echo->add_option("--domain", e->domain);
-  echo->add_option("--udp-port", e->udp_port);
+  echo->add_option("--domain", e->domain)->check(Within(0, kMaxDomainId));
+  echo->add_option("--udp-port", e->udp_port)->check(Within(0, 65535));
   echo->add_flag("--shm,!--no-shm", e->shared_memory);
   echo->add_option("--qos", e->qos);
   echo->callback([e, exit_code] {

@@ -147,10 +147,12 @@ void AddBenchLockstepCommand(CLI::App& bench, int* exit_code) {
   CLI::App* cmd = bench.add_subcommand(
       "lockstep", "Lockstep throughput: crest launch per bus, and crest simulate's loop");
   cmd->add_option("--deploy", o->deploy, "a lockstep deploy file (default deploy/local.yaml)");
-  cmd->add_option("--runs", o->runs, "runs per figure (the median is printed)");
+  cmd->add_option("--runs", o->runs, "runs per figure (the median is printed)")
+      ->check(Within(1, 100));
   cmd->add_option("--buses", o->buses, "cyclonedds, fastdds, mixed (processes alternating vendors)")
       ->delimiter(',');
-  cmd->add_option("--domain", o->domain, "first DDS domain id (one per run)");
+  cmd->add_option("--domain", o->domain, "first DDS domain id (one per run)")
+      ->check(Within(0, kMaxDomainId));
   cmd->add_flag("--json", o->json, "print JSON");
   cmd->callback([o, exit_code] {
     *exit_code = Guard("bench lockstep", [&] { return RunLockstepBench(*o); });

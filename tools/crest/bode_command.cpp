@@ -67,9 +67,12 @@ void AddBodeCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("config", o->config, "design config (YAML)")->required();
   cmd->add_option("--out", o->out, "output figure (.svg or .png)")->required();
   cmd->add_option("--p", o->p, "values of p to draw (default: 1 and the config's p)")
-      ->delimiter(',');
-  cmd->add_option("--f-min-hz", o->f_min_hz, "lowest frequency (default crossover/1000)");
-  cmd->add_option("--f-max-hz", o->f_max_hz, "highest frequency (default Nyquist)");
+      ->delimiter(',')
+      ->check(Within(0, 1));
+  cmd->add_option("--f-min-hz", o->f_min_hz, "lowest frequency (default crossover/1000)")
+      ->check(Positive(kMaxFrequencyHz));
+  cmd->add_option("--f-max-hz", o->f_max_hz, "highest frequency (default Nyquist)")
+      ->check(Positive(kMaxFrequencyHz));
   cmd->add_flag("--without-delay", o->without_delay,
                 "draw the loop on the plant without its delay (the paper's Fig. bode)");
   cmd->callback([o, exit_code] { *exit_code = Guard("bode", [&] { return RunBode(*o); }); });

@@ -1,6 +1,7 @@
 #include "crest/cli.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 
 #include "common/errors.hpp"
@@ -22,6 +23,28 @@ int Guard(const std::string& command, const std::function<int()>& body) {
     return kFailure;
   }
 }
+
+namespace {
+
+CLI::Validator RangeCheck(double lo, double hi, bool open_low) {
+  const std::string range =
+      (open_low ? "(" : "[") + FormatNumber(lo) + ", " + FormatNumber(hi) + "]";
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0') return text + " is not a number";
+        if (!std::isfinite(v)) return text + " is not a finite number";
+        if (v < lo || v > hi || (open_low && v == lo)) return text + " is outside " + range;
+        return "";
+      },
+      range);
+}
+
+}  // namespace
+
+CLI::Validator Within(double lo, double hi) { return RangeCheck(lo, hi, false); }
+CLI::Validator Positive(double hi) { return RangeCheck(0.0, hi, true); }
 
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option) {
   for (double f : hz) {

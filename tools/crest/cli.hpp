@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "common/limits.hpp"
+
 namespace crest::cli {
 
 // Exit codes of every crest command.
@@ -36,6 +38,14 @@ void AddReportCommand(CLI::App& app, int* exit_code);
 void AddIdentifyCommand(CLI::App& app, int* exit_code);
 void AddExperimentCommand(CLI::App& app, int* exit_code);
 void AddMonitorCommand(CLI::App& app, int* exit_code);
+
+// Ranges of numeric options, checked on every value given (each element of a list): a value out
+// of range, non-finite or not a number is a usage error (exit 2) naming the option and the value.
+// Within: [lo, hi]; Positive: (0, hi].
+CLI::Validator Within(double lo, double hi);
+CLI::Validator Positive(double hi);
+
+inline constexpr int kMaxHarmonic = 1001;  // crest df --harmonics (the others: common/limits.hpp)
 
 // Frequencies from "--eval-hz 1,10,100": positive and finite, or InvalidSpec naming the option.
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option);

@@ -73,7 +73,8 @@ void AddDfCommand(CLI::App& app, int* exit_code) {
                   "reset element (YAML: A, B, C, D, gamma or reset_matrix, p)")
       ->required();
   cmd->add_option("--eval-hz", o->eval_hz, "frequencies (Hz)")->delimiter(',')->required();
-  cmd->add_option("--harmonics", o->harmonics, "highest odd harmonic to report (default 1)");
+  cmd->add_option("--harmonics", o->harmonics, "highest odd harmonic to report (default 1)")
+      ->check(Within(1, kMaxHarmonic));
   cmd->add_flag("--json", o->json, "print JSON");
   cmd->callback([o, exit_code] { *exit_code = Guard("df", [&] { return RunDf(*o); }); });
 }

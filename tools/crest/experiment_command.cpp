@@ -43,13 +43,16 @@ void AddCommon(CLI::App* cmd, ExperimentCommand& c) {
   cmd->add_option("study", c.study, "study config (YAML), e.g. deploy/studies/paper.yaml")
       ->required();
   cmd->add_option("--p", o.p, "reset percentages p to compare (the first is the reference)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(Within(0, 1));
   cmd->add_option("--gamma", o.gamma,
-                  "partial reset gamma for every controller (default: the study's)");
+                  "partial reset gamma for every controller (default: the study's)")
+      ->check(Within(0, 1));
   cmd->add_option("--deploy", c.deploy,
                   "run through this deployment's processes (lockstep); default: in this process");
   cmd->add_option("--bus", o.bus, "with --deploy: bus for every process");
-  cmd->add_option("--domain", o.domain, "with --deploy: DDS domain id");
+  cmd->add_option("--domain", o.domain, "with --deploy: DDS domain id")
+      ->check(Within(0, kMaxDomainId));
   cmd->add_option("--out", c.out, "output folder");
   cmd->add_flag("--allow-uncertified", o.allow_uncertified,
                 "run controllers without a stability certificate");
@@ -67,7 +70,8 @@ void AddExperimentCommand(CLI::App& app, int* exit_code) {
   CLI::App* tracking =
       cmd->add_subcommand("tracking", "Table II: RMS error of a fourth-order scan for each p");
   AddCommon(tracking, *t);
-  tracking->add_option("--cycles", t->run.cycles, "scan cycles (default: the study's)");
+  tracking->add_option("--cycles", t->run.cycles, "scan cycles (default: the study's)")
+      ->check(Within(1, 1000));
   tracking->callback([t, exit_code] {
     *exit_code = Guard("experiment tracking", [&] { return RunExperiment(*t, true); });
   });
@@ -75,10 +79,15 @@ void AddExperimentCommand(CLI::App& app, int* exit_code) {
   CLI::App* noise =
       cmd->add_subcommand("noise", "Table III: output power reduction for a sine at the sensor");
   AddCommon(noise, *n);
-  noise->add_option("--freq-hz", n->run.freq_hz, "sine frequencies (Hz)")->delimiter(',');
-  noise->add_option("--amplitude-m", n->run.amplitude_m, "sine amplitude (m)");
-  noise->add_option("--duration-s", n->run.duration_s, "measured time per frequency (s)");
-  noise->add_option("--settle-s", n->run.settle_s, "settling time per frequency, discarded (s)");
+  noise->add_option("--freq-hz", n->run.freq_hz, "sine frequencies (Hz)")
+      ->delimiter(',')
+      ->check(Positive(kMaxFrequencyHz));
+  noise->add_option("--amplitude-m", n->run.amplitude_m, "sine amplitude (m)")
+      ->check(Positive(kMaxTravelM));
+  noise->add_option("--duration-s", n->run.duration_s, "measured time per frequency (s)")
+      ->check(Positive(kMaxRunS));
+  noise->add_option("--settle-s", n->run.settle_s, "settling time per frequency, discarded (s)")
+      ->check(Within(0, kMaxRunS));
   noise->callback([n, exit_code] {
     *exit_code = Guard("experiment noise", [&] { return RunExperiment(*n, false); });
   });

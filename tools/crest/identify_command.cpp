@@ -103,33 +103,43 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code) {
   cmd->add_option(
       "--method", o->method,
       "stepped (every loop), multisine (linear loops) or sweep (logarithmic, Welch H1)");
-  cmd->add_option("--sweep-s", o->sweep_s, "sweep: seconds per sweep (default 30)");
+  cmd->add_option("--sweep-s", o->sweep_s, "sweep: seconds per sweep (default 30)")
+      ->check(Positive(kMaxRunS));
   cmd->add_option(
       "--estimator", o->estimator,
       "sweep: dft (whole sweeps, exact; default) or welch (H1, Hann, half-overlapping segments)");
   cmd->add_option("--preset", o->preset,
                   "paper: the paper's sweep, 0.1 Hz - 2.5 kHz, 120 s a sweep, 4 sweeps (480 s)");
   cmd->add_option("--periods", o->periods,
-                  "multisine: periods in all; sweep: sweeps in all (default 6)");
+                  "multisine: periods in all; sweep: sweeps in all (default 6)")
+      ->check(Within(1, 10000));
   cmd->add_option("--discard-periods", o->discard_periods,
-                  "multisine, sweep: the first ones, to settle (default 2)");
-  cmd->add_option("--f-min-hz", o->f_min_hz, "lowest line (default 1)");
-  cmd->add_option("--f-max-hz", o->f_max_hz, "highest line (default 2500)");
-  cmd->add_option("--points", o->points, "lines (default 20)");
+                  "multisine, sweep: the first ones, to settle (default 2)")
+      ->check(Within(0, 9999));
+  cmd->add_option("--f-min-hz", o->f_min_hz, "lowest line (default 1)")
+      ->check(Positive(kMaxFrequencyHz));
+  cmd->add_option("--f-max-hz", o->f_max_hz, "highest line (default 2500)")
+      ->check(Positive(kMaxFrequencyHz));
+  cmd->add_option("--points", o->points, "lines (default 20)")->check(Within(1, 10000));
   cmd->add_option("--grid", o->grid,
                   "log (f_min .. f_max, default) or linear (f_k = k f_min: harmonics on lines)");
   cmd->add_flag("--png", o->png, "also write identification.png");
   cmd->add_option("--amplitude-m", o->amplitude_m,
-                  "excitation amplitude at the sensor (default 1e-7)");
+                  "excitation amplitude at the sensor (default 1e-7)")
+      ->check(Positive(kMaxTravelM));
   cmd->add_option("--cycles", o->cycles,
-                  "settle and measure periods per line, at least (default 4)");
-  cmd->add_option("--settle-s", o->settle_s, "settle time per line, at least (default 0.3 s)");
+                  "settle and measure periods per line, at least (default 4)")
+      ->check(Within(1, 10000));
+  cmd->add_option("--settle-s", o->settle_s, "settle time per line, at least (default 0.3 s)")
+      ->check(Within(0, kMaxRunS));
   cmd->add_option("--start-s", o->start_s,
-                  "first line starts here (default: after the reference burst)");
+                  "first line starts here (default: after the reference burst)")
+      ->check(Within(0, kMaxRunS));
   cmd->add_flag("--in-process", o->in_process,
                 "a deploy file's loop in this process instead of its components");
   cmd->add_option("--bus", o->bus, "bus override for the distributed run (as crest launch)");
-  cmd->add_option("--domain", o->domain, "DDS domain id for the distributed run");
+  cmd->add_option("--domain", o->domain, "DDS domain id for the distributed run")
+      ->check(Within(0, kMaxDomainId));
   cmd->add_option("--out", c->out, "output folder (default identification/)");
   cmd->add_flag("--json", c->json, "print the JSON summary");
   cmd->callback(

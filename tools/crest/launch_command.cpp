@@ -73,16 +73,19 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--params", a.params, "another parameter file per component: kind=file,...");
   cmd->add_flag("--progress", o->progress,
                 "progress and identified lines on stderr, also with --json");
-  cmd->add_option("--duration-s", a.duration_s, "run length (default: the deploy file's)");
+  cmd->add_option("--duration-s", a.duration_s, "run length (default: the deploy file's)")
+      ->check(Positive(kMaxRunS));
   cmd->add_option("--record", a.record,
                   "write the loop signals (k, r, y, n, e, u, reset) to this CSV");
-  cmd->add_option("--domain", a.domain, "DDS domain id (overrides the deploy file)");
+  cmd->add_option("--domain", a.domain, "DDS domain id (overrides the deploy file)")
+      ->check(Within(0, kMaxDomainId));
   cmd->add_option("--update", a.update,
                   "a live controller update K:p=..,gamma=.. applied at sample K");
   cmd->add_flag("--allow-uncertified", a.allow_uncertified,
                 "run uncertified controllers and updates (logged)");
   cmd->add_option("--run-dir", a.run_dir, "folder for files the components write");
-  cmd->add_option("--timeout-s", a.timeout_s, "give up after this long without progress");
+  cmd->add_option("--timeout-s", a.timeout_s, "give up after this long without progress")
+      ->check(Positive(kMaxRunS));
   cmd->add_flag("--json", o->json, "print a JSON summary");
   cmd->callback(
       [o, exit_code] { *exit_code = Guard("launch", [&] { return RunLaunchCommand(*o); }); });

@@ -168,9 +168,11 @@ void AddMonitorCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--host", o->host,
                   "which host of the deploy file this is (its network settings)");
   cmd->add_option("--bus", o->bus, "bus to listen on (default: the deployment's first DDS bus)");
-  cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)");
-  cmd->add_option("--interval-s", o->interval_s, "redraw period");
-  cmd->add_option("--duration-s", o->duration_s, "stop after this long (default: until Ctrl-C)");
+  cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)")
+      ->check(Within(0, kMaxDomainId));
+  cmd->add_option("--interval-s", o->interval_s, "redraw period")->check(Within(0.01, 3600));
+  cmd->add_option("--duration-s", o->duration_s, "stop after this long (default: until Ctrl-C)")
+      ->check(Positive(kMaxRunS));
   cmd->add_flag("--json", o->json,
                 "print each component's last status as JSON at the end instead of the table");
   cmd->callback([o, exit_code] { *exit_code = Guard("monitor", [&] { return RunMonitor(*o); }); });

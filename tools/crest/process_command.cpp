@@ -14,10 +14,10 @@ void AddProcessCommand(CLI::App& app, int* exit_code) {
   cmd->group("");
   cmd->add_option("deploy", *deploy)->required();
   cmd->add_option("--process", o->process)->required();
-  cmd->add_option("--domain", o->domain);
+  cmd->add_option("--domain", o->domain)->check(Within(0, kMaxDomainId));
   cmd->add_option("--bus", o->bus);
   cmd->add_option("--params", o->params);
-  cmd->add_option("--duration-s", o->duration_s);
+  cmd->add_option("--duration-s", o->duration_s)->check(Positive(kMaxRunS));
   cmd->add_option("--run-dir", o->run_dir);
   cmd->add_flag("--allow-uncertified", o->allow_uncertified);
   cmd->add_flag("--expect-config", o->expect_config);

@@ -101,7 +101,8 @@ void AddSimulateCommand(CLI::App& app, int* exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "simulate", "The closed loop in one process, no bus (the reference for distributed runs)");
   cmd->add_option("file", o->file, "design config or deploy file")->required();
-  cmd->add_option("--duration-s", o->duration_s, "run length (default: the deploy file's, or 1 s)");
+  cmd->add_option("--duration-s", o->duration_s, "run length (default: the deploy file's, or 1 s)")
+      ->check(Positive(kMaxRunS));
   cmd->add_option("--record", o->record, "write the loop signals to this CSV");
   cmd->add_option("--update", o->update,
                   "a live controller update K:p=..,gamma=.. applied at sample K");

@@ -258,5 +258,45 @@ TEST(Params, UnknownKeysAndBadValuesNameTheFileAndKey) {
   EXPECT_THROW(LoadEmulatorParams(dir + "/missing.yaml"), InvalidSpec);
 }
 
+TEST(Params, AmplitudesAndLimitsOutsideTheirRangesAreRefused) {
+  const std::string dir = test::TempDir("param_ranges");
+  const auto error = [](auto&& load) -> std::string {
+    try {
+      load();
+    } catch (const InvalidSpec& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  // limit beyond the DAC's range, and dac_bits 0 no longer lifting the clamp.
+  Write(dir + "/actuator.yaml", "limit: 1e300\ndac_bits: 0\n");
+  EXPECT_NE(error([&] {
+              LoadActuatorParams(dir + "/actuator.yaml");
+            }).find("actuator.yaml:1: limit = 1e+300 must be within dac_range (10)"),
+            std::string::npos);
+  ActuatorParams p;
+  p.dac_bits = 0;
+  ActuatorCore core(p, 20000.0);
+  EXPECT_EQ(core.Command(1e300, nullptr), 10.0);
+  Write(dir + "/emulator.yaml", "plant_from_design: " CREST_SOURCE_DIR
+                                "/deploy/designs/paper_table1.yaml\ninitial_position_m: 5\n");
+  EXPECT_NE(error([&] {
+              LoadEmulatorParams(dir + "/emulator.yaml");
+            }).find("initial_position_m must be within +-1 m"),
+            std::string::npos);
+  Write(dir + "/identifier.yaml", "amplitude_m: 1e300\n");
+  EXPECT_NE(error([&] {
+              LoadIdentifierParams(dir + "/identifier.yaml");
+            }).find("amplitude_m must be in (0, 1] m"),
+            std::string::npos);
+  Write(dir + "/controller.yaml", "controller: { design: " CREST_SOURCE_DIR
+                                  "/deploy/designs/paper_table1.yaml }\nreference: { kind: sine, "
+                                  "amplitude_m: 1e300, frequency_hz: 10 }\n");
+  EXPECT_NE(error([&] {
+              LoadControllerParams(dir + "/controller.yaml", 20000.0);
+            }).find("reference.amplitude_m must be within +-1 m"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace crest::components

@@ -72,6 +72,32 @@ TEST(Deploy, TheHardwareDeploymentHasNoEmulator) {
   EXPECT_NE(d.ProcessOf("reset_controller"), nullptr);
 }
 
+TEST(Deploy, NumbersAndNamesOutsideTheirRangesAreRefused) {
+  const std::string body = Processes(kFive) + AllParams();
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string h = Header();
+    h.replace(h.find(from), from.size(), to);
+    return h + body;
+  };
+  std::string e = LoadError("long_run", with("duration_s: 0.5", "duration_s: 1e12"));
+  EXPECT_NE(e.find("duration_s = 1e+12 must be in (0, 86400] s"), std::string::npos) << e;
+  e = LoadError("fast", with("sample_rate_hz: 20000", "sample_rate_hz: 1e9"));
+  EXPECT_NE(e.find("sample_rate_hz = 1000000000 must be in (0, 200000]"), std::string::npos) << e;
+  // A 70 kB partition crashed inside libddsc; now it never reaches it.
+  e = LoadError("partition", Header() + "partition: " + std::string(70000, 'p') + "\n" + body);
+  EXPECT_NE(e.find("partition = 'pppp"), std::string::npos) << e;
+  EXPECT_NE(e.find("(70000 characters) must be 1 to 64 letters"), std::string::npos) << e;
+  e = LoadError("partition_chars", Header() + "partition: \"a b\"\n" + body);
+  EXPECT_NE(e.find("partition = 'a b'"), std::string::npos) << e;
+  std::string five = kFive;
+  five.replace(five.find("emulator:"), 9, "\"emu lator\":");
+  e = LoadError("process_name", Header() + Processes(five) + AllParams());
+  EXPECT_NE(e.find("emu lator"), std::string::npos) << e;
+  // Duplicate keys: mode lockstep then realtime used to run lockstep.
+  e = LoadError("duplicate", Header() + "mode: realtime\n" + body);
+  EXPECT_NE(e.find("key mode appears twice (lines 2 and 7)"), std::string::npos) << e;
+}
+
 TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
   const std::string ok = Header() + Processes(kFive) + AllParams();
   EXPECT_EQ(LoadError("ok", ok), "");

@@ -1,0 +1,63 @@
+// Strict YAML: what yaml-cpp accepts silently (duplicate keys keep one value, a second document
+// is ignored, complex keys cannot be named, NUL bytes end the text) is refused with file and line.
+#include "io/strict_yaml.hpp"
+
+#include <gtest/gtest.h>
+
+#include "common/errors.hpp"
+
+namespace {
+
+using crest::InvalidSpec;
+using crest::io::ParseYaml;
+using crest::io::Source;
+
+std::string Refusal(const std::string& text) {
+  try {
+    ParseYaml(text, Source{"f.yaml"});
+  } catch (const InvalidSpec& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(StrictYaml, ADuplicateKeyIsRefusedNamingBothLines) {
+  EXPECT_EQ(Refusal("design:\n  crossover_hz: 100\n  crossover_hz: 5000\n"),
+            "f.yaml:3: key design.crossover_hz appears twice (lines 2 and 3): which value is "
+            "meant? remove one");
+  EXPECT_EQ(Refusal("mode: lockstep\nname: x\nmode: realtime\n"),
+            "f.yaml:3: key mode appears twice (lines 1 and 3): which value is meant? remove one");
+  // In a flow map and inside a list of maps as well.
+  EXPECT_NE(Refusal("reset: { p: 0.5, p: 0.2 }\n").find("key reset.p appears twice"),
+            std::string::npos);
+  EXPECT_NE(Refusal("r:\n  - { w: 1, w: 2 }\n").find("key r[0].w appears twice"),
+            std::string::npos);
+  // The same key in two different maps is no duplicate.
+  EXPECT_EQ(Refusal("a: { x: 1 }\nb: { x: 2 }\n"), "accepted");
+}
+
+TEST(StrictYaml, ASecondDocumentIsRefused) {
+  EXPECT_EQ(Refusal("mode: lockstep\n---\nmode: realtime\n"),
+            "f.yaml:3: a second YAML document: a crest file holds one");
+  EXPECT_EQ(Refusal("---\nmode: lockstep\n"), "accepted");  // one document, marked
+}
+
+TEST(StrictYaml, ComplexKeysAreRefused) {
+  EXPECT_EQ(Refusal("? [a, b]\n: 1\n"),
+            "f.yaml:1: a key of the document is a list: keys must be plain strings");
+  EXPECT_EQ(Refusal("design:\n  ? { a: 1 }\n  : 2\n"),
+            "f.yaml:2: a key of design is a mapping: keys must be plain strings");
+}
+
+TEST(StrictYaml, NulBytesAndDeepNestingAreRefused) {
+  EXPECT_EQ(Refusal(std::string("a: 1\nb: 2\0c: 3\n", 15)),
+            "f.yaml:2: a NUL byte: the file is not YAML text");
+  std::string deep = "a: ";
+  for (int i = 0; i < 100; ++i) deep += "[";
+  for (int i = 0; i < 100; ++i) deep += "]";
+  EXPECT_NE(Refusal(deep + "\n").find("is nested deeper than 64 levels"), std::string::npos);
+  EXPECT_EQ(Refusal(""), "f.yaml: the document must be a mapping of keys");
+  EXPECT_EQ(Refusal("- 1\n- 2\n"), "f.yaml: the document must be a mapping of keys");
+}
+
+}  // namespace
