@@ -26,7 +26,7 @@ echo
 echo "== 2. distributed closed loop (crest launch $deploy) =="
 # A domain of its own so that a second demo (or a test) on this host does not cross it.
 domain=${CREST_DEMO_DOMAIN:-$((20 + RANDOM % 80))}
-"$crest" launch "$deploy" --domain "$domain" --record "$out/run/loop.csv" --run-dir "$out/run" --json \
+"$crest" launch "$deploy" --domain "$domain" --force --record "$out/run/loop.csv" --run-dir "$out/run" --json \
   > "$out/run/launch.json" 2> "$out/run/launch.log" || {
   echo "crest launch failed; its log ($out/run/launch.log) ends with:" >&2
   tail -n 20 "$out/run/launch.log" >&2

@@ -140,6 +140,7 @@ std::vector<crone::LoopSample> ExperimentRunner::Run(const fs::path& dir,
     r.bus = o_.bus;
     r.domain = o_.domain;
     r.allow_uncertified = o_.allow_uncertified;
+    r.force = o_.force;
     components::LaunchAndWait(r, o_.progress);
     return io::ReadRecord(record);
   }
@@ -148,13 +149,13 @@ std::vector<crone::LoopSample> ExperimentRunner::Run(const fs::path& dir,
   const studies::LoopSetup setup = studies::SetupFromDeploy(spec);
   std::vector<crone::LoopSample> out;
   out.reserve(samples);
-  io::RecordWriter writer(record, spec.sample_rate_hz);
+  io::RecordWriter writer(record, spec.sample_rate_hz, o_.force);
   studies::SimulateLoop(setup, samples, std::nullopt, o_.allow_uncertified,
                         [&](std::span<const crone::LoopSample> block) {
                           for (const crone::LoopSample& s : block)
                             writer.Write(s), out.push_back(s);
                         });
-  writer.Flush();
+  writer.Commit();
   return out;
 }
 

@@ -35,6 +35,7 @@ struct ExperimentOptions {
   int domain = -1;               // with deploy: the DDS domain id
   std::filesystem::path out;     // empty: experiment-tracking / experiment-noise
   bool allow_uncertified = false;
+  bool force = false;  // overwrite the records of an earlier study in out
   bool png = false;
   bool progress = false;        // crest launch's progress line on stderr (distributed runs)
   std::optional<int> cycles;    // tracking: scan cycles

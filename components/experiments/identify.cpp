@@ -187,6 +187,7 @@ std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyRequest& 
   run.record = o.out / "loop.csv";
   run.bus = o.bus;
   run.domain = o.domain;
+  run.force = o.force;
   components::LaunchAndWait(run, o.launch_progress);
   return crone::EstimatePlan(io::ReadRecord(o.out / "loop.csv"), plan, fs, o.estimator == "welch");
 }

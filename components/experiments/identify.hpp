@@ -38,6 +38,7 @@ struct IdentifyRequest {
   std::string bus;
   int domain = -1;
   std::filesystem::path out = "identification";
+  bool force = false;                             // overwrite an earlier distributed run in out
   bool launch_progress = false;                   // crest launch's progress line (distributed runs)
   std::function<void(double fraction)> progress;  // in-process runs, when set
 };

@@ -25,7 +25,9 @@ void FrequencyIdentifier::Configure(runtime::ComponentContext& ctx) {
   expected_writers_ = ctx.ExpectedWriters(topics::kLoopSignals);
   // Transient local: the controller gets the plan whenever it joins.
   plan_out_.Write(plan_);
-  raw_ = std::make_unique<io::RecordWriter>(ctx.run().run_dir / params_.output, sample_rate_hz_);
+  // The launcher has refused a run folder holding an earlier run (crest launch --force).
+  raw_ =
+      std::make_unique<io::RecordWriter>(ctx.run().run_dir / params_.output, sample_rate_hz_, true);
   nlohmann::json lines = nlohmann::json::array();
   for (const crone::PlanLine& l : crone::PlanLines(excitation_, plan_)) {
     lines.push_back({{"frequency_hz", l.frequency_hz},
@@ -79,7 +81,18 @@ void FrequencyIdentifier::Poll() {
   }
   const uint64_t end =
       samples_ > 0 ? std::min<uint64_t>(samples_, excitation_.end_k()) : excitation_.end_k();
-  if (!finished_ && last_k_ + 1 >= end) finished_ = true;
+  if (!finished_ && last_k_ + 1 >= end) {
+    finished_ = true;
+    CommitRaw();
+  }
+}
+
+void FrequencyIdentifier::CommitRaw() noexcept {
+  try {
+    raw_->Commit();
+  } catch (const std::exception& e) {
+    spdlog::error("frequency_identifier: {}", e.what());
+  }
 }
 
 void FrequencyIdentifier::PublishCompleteLines() {

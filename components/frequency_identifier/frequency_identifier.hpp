@@ -18,10 +18,13 @@ class FrequencyIdentifier : public runtime::Component {
   void BindTrigger(std::function<void()>) override {}
   runtime::StepStatus Step() noexcept override { return runtime::StepStatus::kNoInput; }
   void Poll() override;
+  // The raw record, whole up to the stop, takes its name.
+  void SafeStop() noexcept override { CommitRaw(); }
   bool Finished() const override { return finished_; }
   runtime::Counters counters() const override;
 
  private:
+  void CommitRaw() noexcept;
   components::IdentifierParams params_;
   messages::ExcitationPlan plan_{};
   crone::Excitation excitation_;

@@ -1,6 +1,8 @@
 #include "frequency_identifier/identifier_params.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 #include <sstream>
 
@@ -53,6 +55,13 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     p.start_s = m.Number("start_s", p.start_s);
     io::Require(m, "start_s", p.start_s >= 0.0, "must be >= 0");
     p.output = m.String("output", p.output);
+    // Written into the run folder: a plain relative path that stays inside it.
+    const std::filesystem::path out(p.output);
+    const bool inside = !p.output.empty() && out.is_relative() &&
+                        std::none_of(out.begin(), out.end(),
+                                     [](const auto& part) { return part == ".." || part == "."; });
+    io::Require(m, "output", inside,
+                "= '" + p.output + "' must be a relative path inside the run folder (no '..')");
     return p;
   });
 }

@@ -18,10 +18,15 @@ std::string RecordRow(const LoopSample& s, double sample_rate_hz) {
   return buf;
 }
 
-RecordWriter::RecordWriter(const std::filesystem::path& path, double sample_rate_hz)
-    : sample_rate_hz_(sample_rate_hz) {
-  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
-  file_ = std::fopen(path.c_str(), "w");
+RecordWriter::RecordWriter(const std::filesystem::path& path, double sample_rate_hz, bool overwrite)
+    : path_(path), sample_rate_hz_(sample_rate_hz) {
+  if (!overwrite && std::filesystem::exists(path)) {
+    throw InvalidSpec(path.string() +
+                      ": a record is already there; it is kept (--force overwrites it)");
+  }
+  std::error_code ec;
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
+  file_ = std::fopen(partial_path().c_str(), "w");
   if (!file_) throw InvalidSpec(path.string() + ": cannot create the record file");
   std::fputs(RecordHeader().c_str(), file_);
 }
@@ -30,12 +35,28 @@ RecordWriter::~RecordWriter() {
   if (file_) std::fclose(file_);
 }
 
+const std::filesystem::path& RecordWriter::Commit() {
+  if (file_) {
+    const bool written = std::fflush(file_) == 0 && !std::ferror(file_);
+    std::fclose(file_);
+    file_ = nullptr;
+    if (!written) throw InvalidSpec(partial_path().string() + ": the record could not be written");
+    std::error_code ec;
+    std::filesystem::rename(partial_path(), path_, ec);
+    if (ec) throw InvalidSpec(path_.string() + ": cannot be written: " + ec.message());
+  }
+  return path_;
+}
+
 void RecordWriter::Write(const LoopSample& s) {
+  if (!file_) return;  // committed
   std::fputs(RecordRow(s, sample_rate_hz_).c_str(), file_);
   ++rows_;
 }
 
-void RecordWriter::Flush() { std::fflush(file_); }
+void RecordWriter::Flush() {
+  if (file_) std::fflush(file_);
+}
 
 std::vector<LoopSample> ReadRecord(const std::filesystem::path& path) {
   std::ifstream in(path);

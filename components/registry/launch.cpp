@@ -31,6 +31,16 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   o.record = a.record;
   o.allow_uncertified = a.allow_uncertified;
   o.run_dir = a.run_dir;
+  o.force = a.force;
+  // Nothing earlier is overwritten without --force, and this is found before anything starts.
+  if (!a.force && !a.record.empty() && std::filesystem::exists(a.record)) {
+    throw InvalidSpec("--record " + a.record.string() +
+                      ": a record is already there; it is kept (--force overwrites it)");
+  }
+  if (!a.force && std::filesystem::exists(a.run_dir / "launch.json")) {
+    throw InvalidSpec("--run-dir " + a.run_dir.string() +
+                      " holds an earlier run (launch.json); it is kept (--force overwrites it)");
+  }
   o.timeout_s = a.timeout_s;
   if (!a.update.empty()) {
     if (!spec.params.count("reset_controller"))

@@ -24,6 +24,7 @@ struct LaunchArgs {
   std::string update;  // --update K:p=..,gamma=..
   bool allow_uncertified = false;
   std::filesystem::path run_dir = ".";
+  bool force = false;  // overwrite an existing record, and an earlier run in run_dir
   double timeout_s = 60.0;
 };
 

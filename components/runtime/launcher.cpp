@@ -137,7 +137,7 @@ void Launcher::Start() {
   config_out_ = bus_->CreatePublisher<messages::ControllerConfig>();
   if (o_.config) config_out_.Write(*o_.config);
   if (!o_.record.empty())
-    record_ = std::make_unique<io::RecordWriter>(o_.record, spec_.sample_rate_hz);
+    record_ = std::make_unique<io::RecordWriter>(o_.record, spec_.sample_rate_hz, o_.force);
 
   start_ = last_progress_ = last_print_ = Clock::now();
   last_status_ = start_ - 1s;
@@ -268,6 +268,25 @@ LaunchSummary Launcher::Stop() {
     std::this_thread::sleep_for(5ms);
   }
   processes_.StopAll(15s);
+  // What the processes published as they stopped (the controller's last, partial block).
+  const Clock::time_point last_block_at = last_block_at_;  // the run's rate: blocks while running
+  for (auto quiet = Clock::now() + 100ms; bus_ && Clock::now() < quiet;) {
+    const uint64_t before = summary_.recorded;
+    TakeTelemetry();
+    if (summary_.recorded != before) quiet = Clock::now() + 100ms;
+    std::this_thread::sleep_for(5ms);
+  }
+  last_block_at_ = last_block_at;
+  // A whole record (the run ended, or was stopped on request) takes its name; a failed run's rows
+  // stay in the .partial file and an earlier record at the name is left as it was.
+  if (record_) {
+    if (summary_.ok() || summary_.failure == "interrupted") {
+      summary_.record = record_->Commit();
+    } else {
+      record_->Flush();
+      summary_.record = record_->partial_path();
+    }
+  }
   summary_.wall_s = std::chrono::duration<double>(Clock::now() - start_).count();
   summary_.run_s = std::chrono::duration<double>(last_block_at_ - first_block_at_).count();
   summary_.run_samples_per_s =

@@ -43,6 +43,7 @@ struct LaunchOptions {
   std::filesystem::path record;  // the loop signals as CSV (io/record.hpp); empty: none
   bool allow_uncertified = false;
   std::filesystem::path run_dir = ".";
+  bool force = false;  // an existing record is overwritten (else refused before anything starts)
   double timeout_s = 60.0;  // give up after this long without a loop-signal block
   // A live controller update, sent before the start (transient local: the controller has it
   // before its first sample and applies it at config.k). Its process is started --expect-config.

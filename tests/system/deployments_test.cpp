@@ -115,9 +115,10 @@ TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
              "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir +
              "/rc) > /dev/null 2>&1 &");
   const auto until = std::chrono::steady_clock::now() + 30s;
-  while (Lines(dir + "/loop.csv") < 4000 && std::chrono::steady_clock::now() < until)
+  // The record is written to loop.csv.partial and renamed only when the run is whole.
+  while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(20ms);
-  ASSERT_GE(Lines(dir + "/loop.csv"), 4000u) << Text(dir + "/out");
+  ASSERT_GE(Lines(dir + "/loop.csv.partial"), 4000u) << Text(dir + "/out");
   const auto pid = RunCommand("pgrep -f -- '--process controller --domain 77 '");
   ASSERT_EQ(pid.exit_code, 0) << pid.out;
   ASSERT_EQ(kill(static_cast<pid_t>(std::stol(pid.out)), SIGKILL), 0);
@@ -131,8 +132,10 @@ TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
             std::string::npos)
       << out;
 
-  // The loop record up to the kill: whole rows, every sample from 0 in order.
-  const auto record = Csv(dir + "/loop.csv");
+  // The loop record up to the kill, left as loop.csv.partial (the run failed): whole rows, every
+  // sample from 0 in order.
+  EXPECT_FALSE(fs::exists(dir + "/loop.csv"));
+  const auto record = Csv(dir + "/loop.csv.partial");
   ASSERT_GE(record.size(), 4000u);
   for (size_t i = 0; i < record.size(); ++i) {
     ASSERT_EQ(record[i].size(), 8u) << i;
@@ -288,9 +291,10 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
              hosts.InAnalysis(launch + "/analysis --host analysis") + " > /dev/null 2> " + dir +
              "/analysis.out; echo $? > " + dir + "/analysis.rc) > /dev/null 2>&1 &");
   const auto until = std::chrono::steady_clock::now() + 30s;
-  while (Lines(dir + "/stage.csv") < 4000 && std::chrono::steady_clock::now() < until)
+  // Written to stage.csv.partial until the run is whole (this one is cut: it stays partial).
+  while (Lines(dir + "/stage.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(20ms);
-  ASSERT_GE(Lines(dir + "/stage.csv"), 4000u)
+  ASSERT_GE(Lines(dir + "/stage.csv.partial"), 4000u)
       << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
   ASSERT_TRUE(hosts.Cut());
   while (!(fs::exists(dir + "/stage.rc") && fs::exists(dir + "/analysis.rc")) &&

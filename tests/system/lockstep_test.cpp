@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 
 #include "support/run_command.hpp"
@@ -207,7 +208,7 @@ TEST(BadDeployment, TheHardwareTemplateNamesTheMissingDriver) {
   EXPECT_EQ(r.out.find("configured"), std::string::npos) << "a process started:\n" << r.out;
 }
 
-TEST(Interrupt, SigintStopsEveryProcessCleanlyAndKeepsTheRecord) {
+TEST(Interrupt, SigtermStopsEveryProcessCleanlyAndKeepsEverySampleComputed) {
   const std::string dir = crest::test::TempDir("interrupt");
   const std::string record = dir + "/loop.csv";
   auto shm_files = [] {
@@ -224,9 +225,9 @@ TEST(Interrupt, SigintStopsEveryProcessCleanlyAndKeepsTheRecord) {
                           " --run-dir " + dir + " > " + dir +
                           "/out.log 2>&1 & pid=$!; "
                           "for i in $(seq 100); do sleep 0.1; [ -s " +
-                          record + " ] && [ $(wc -l < " + record +
-                          ") -gt 2000 ] && break; done; "
-                          "kill -INT $pid; wait $pid; echo exit=$?";
+                          record + ".partial ] && [ $(wc -l < " + record +
+                          ".partial) -gt 2000 ] && break; done; "
+                          "kill -TERM $pid; wait $pid; echo exit=$?";
   const auto r = crest::test::RunCommand(cmd);
   const std::string log = Read(dir + "/out.log");
   EXPECT_NE(r.out.find("exit=1"), std::string::npos) << r.out << log;
@@ -241,6 +242,42 @@ TEST(Interrupt, SigintStopsEveryProcessCleanlyAndKeepsTheRecord) {
   for (size_t i = 1; i < lines.size(); ++i)
     ASSERT_EQ(lines[i].substr(0, lines[i].find(',')), std::to_string(i - 1));
   EXPECT_EQ(shm_files(), shm_before) << "Fast DDS shared-memory files left behind";
+  // Every sample the controller computed is in the record, the last partial block of loop
+  // signals included (it is published when the controller stops): its count at the stop, from
+  // its process's log line "reset_controller: N samples, ...".
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("reset_controller: ([0-9]+) samples,"))) << log;
+  const uint64_t computed = std::stoull(m[1].str());
+  EXPECT_EQ(lines.size() - 1, computed) << "rows of the record against samples computed";
+  EXPECT_FALSE(fs::exists(record + ".partial"));  // a requested stop: the record took its name
+}
+
+TEST(Records, AnEarlierRecordOrRunIsNeverOverwrittenWithoutForce) {
+  const std::string dir = crest::test::TempDir("no_overwrite");
+  const std::string record = dir + "/loop.csv";
+  std::ofstream(record) << "precious\n";
+  const auto launch = crest::test::Crest("launch " + kLocal + " --domain 67 --record " + record +
+                                         " --run-dir " + dir);
+  EXPECT_EQ(launch.exit_code, 2) << launch.out;
+  EXPECT_NE(launch.out.find("--record " + record +
+                            ": a record is already there; it is kept (--force overwrites it)"),
+            std::string::npos)
+      << launch.out;
+  EXPECT_EQ(launch.out.find("configured"), std::string::npos) << "a process started";
+  const auto simulate =
+      crest::test::Crest("simulate " + kLocal + " --duration-s 0.01 --record " + record);
+  EXPECT_EQ(simulate.exit_code, 2) << simulate.out;
+  EXPECT_EQ(Read(record), "precious\n");
+  std::ofstream(dir + "/launch.json") << "{}\n";
+  const auto rerun = crest::test::Crest("launch " + kLocal + " --domain 67 --run-dir " + dir);
+  EXPECT_EQ(rerun.exit_code, 2) << rerun.out;
+  EXPECT_NE(rerun.out.find("holds an earlier run (launch.json)"), std::string::npos) << rerun.out;
+  // With --force the record is replaced, whole.
+  const auto forced =
+      crest::test::Crest("simulate " + kLocal + " --duration-s 0.01 --force --record " + record);
+  ASSERT_EQ(forced.exit_code, 0) << forced.out;
+  EXPECT_EQ(Lines(Read(record)).size(), 201u);  // the header and 200 samples at 20 kHz
+  EXPECT_FALSE(fs::exists(record + ".partial"));
 }
 
 }  // namespace

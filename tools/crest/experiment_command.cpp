@@ -58,6 +58,7 @@ void AddCommon(CLI::App* cmd, ExperimentCommand& c) {
                 "run controllers without a stability certificate");
   cmd->add_flag("--json", c.json, "print the JSON summary");
   cmd->add_flag("--png", o.png, "PNG figures beside the SVG ones");
+  cmd->add_flag("--force", o.force, "overwrite the records of an earlier study in --out");
 }
 
 }  // namespace

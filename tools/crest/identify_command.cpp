@@ -142,6 +142,7 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code) {
       ->check(Within(0, kMaxDomainId));
   cmd->add_option("--out", c->out, "output folder (default identification/)");
   cmd->add_flag("--json", c->json, "print the JSON summary");
+  cmd->add_flag("--force", o->force, "overwrite an earlier run in --out");
   cmd->callback(
       [c, exit_code] { *exit_code = Guard("identify", [&] { return RunIdentify(*c); }); });
 }

@@ -75,6 +75,7 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
                 "progress and identified lines on stderr, also with --json");
   cmd->add_option("--duration-s", a.duration_s, "run length (default: the deploy file's)")
       ->check(Positive(kMaxRunS));
+  cmd->add_flag("--force", a.force, "overwrite an existing record and an earlier run in --run-dir");
   cmd->add_option("--record", a.record,
                   "write the loop signals (k, r, y, n, e, u, reset) to this CSV");
   cmd->add_option("--domain", a.domain, "DDS domain id (overrides the deploy file)")

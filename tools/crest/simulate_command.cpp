@@ -25,6 +25,7 @@ struct SimulateOptions {
   std::string file;
   double duration_s = 0.0;
   std::string record;
+  bool force = false;
   std::string update;
   bool allow_uncertified = false;
   bool json = false;
@@ -48,7 +49,7 @@ int RunSimulate(const SimulateOptions& o) {
     update = studies::ParseFractionsUpdate(o.update, setup.controller.controller.controller);
   std::unique_ptr<io::RecordWriter> record;
   if (!o.record.empty())
-    record = std::make_unique<io::RecordWriter>(o.record, setup.sample_rate_hz);
+    record = std::make_unique<io::RecordWriter>(o.record, setup.sample_rate_hz, o.force);
   double sum_e2 = 0.0, max_u = 0.0;
   uint64_t resets = 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -62,7 +63,7 @@ int RunSimulate(const SimulateOptions& o) {
                                                }
                                              });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (record) record->Flush();
+  if (record) record->Commit();
   nlohmann::json j = {
       {"source", o.file},
       {"samples", samples},
@@ -104,6 +105,7 @@ void AddSimulateCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--duration-s", o->duration_s, "run length (default: the deploy file's, or 1 s)")
       ->check(Positive(kMaxRunS));
   cmd->add_option("--record", o->record, "write the loop signals to this CSV");
+  cmd->add_flag("--force", o->force, "overwrite an existing record");
   cmd->add_option("--update", o->update,
                   "a live controller update K:p=..,gamma=.. applied at sample K");
   cmd->add_flag("--allow-uncertified", o->allow_uncertified,

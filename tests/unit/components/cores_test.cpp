@@ -289,6 +289,14 @@ TEST(Params, AmplitudesAndLimitsOutsideTheirRangesAreRefused) {
               LoadIdentifierParams(dir + "/identifier.yaml");
             }).find("amplitude_m must be in (0, 1] m"),
             std::string::npos);
+  for (const char* outside : {"../../x.csv", "/tmp/x.csv", "a/../../x.csv", ""}) {
+    Write(dir + "/identifier.yaml", std::string("output: \"") + outside + "\"\n");
+    EXPECT_NE(error([&] {
+                LoadIdentifierParams(dir + "/identifier.yaml");
+              }).find("must be a relative path inside the run folder"),
+              std::string::npos)
+        << outside;
+  }
   Write(dir + "/controller.yaml", "controller: { design: " CREST_SOURCE_DIR
                                   "/deploy/designs/paper_table1.yaml }\nreference: { kind: sine, "
                                   "amplitude_m: 1e300, frequency_hz: 10 }\n");
