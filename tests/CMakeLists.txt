@@ -55,6 +55,8 @@ crest_add_test(studies_test
   SOURCES unit/studies/identification_test.cpp unit/studies/identify_test.cpp unit/studies/study_test.cpp
           unit/studies/feedforward_test.cpp
   LIBS crest::studies)
+# The config parsers under a seeded mutation loop (bounded iterations; CREST_FUZZ_ITERATIONS).
+crest_add_test(config_fuzz_test SOURCES fuzz/config_fuzz_test.cpp LIBS crest::components crest::studies)
 crest_add_test(experiments_test SOURCES unit/experiments/experiments_test.cpp LIBS crest::experiments)
 crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp unit/runtime/supervisor_test.cpp LIBS crest::runtime crest::catalog)
 crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components crest::studies)

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -73,6 +74,35 @@ void CheckStructure(const YAML::Node& node, const Source& source, const std::str
   }
 }
 
+// The line of a second document's start ("---" after content, or content after "..."), else 0.
+// At column 0 these markers cannot be inside a block scalar, whose lines are indented.
+int SecondDocumentLine(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  bool content = false, ended = false;
+  for (int n = 1; std::getline(in, line); ++n) {
+    const auto marker = [&](const char* m) {
+      return line.rfind(m, 0) == 0 &&
+             (line.size() == 3 || std::isspace(static_cast<unsigned char>(line[3])));
+    };
+    const size_t first = line.find_first_not_of(" \t\r");
+    const bool blank = first == std::string::npos || line[first] == '#';
+    if (marker("---")) {
+      if (content || ended) return n;
+      continue;
+    }
+    if (marker("...")) {
+      ended = true;
+      continue;
+    }
+    if (line.rfind('%', 0) == 0 && !content) continue;  // a directive
+    if (blank) continue;
+    if (ended) return n;
+    content = true;
+  }
+  return 0;
+}
+
 }  // namespace
 
 YAML::Node ParseYaml(const std::string& text, const Source& source) {
@@ -81,19 +111,18 @@ YAML::Node ParseYaml(const std::string& text, const Source& source) {
     throw InvalidSpec(source.name + ":" + std::to_string(line) +
                       ": a NUL byte: the file is not YAML text");
   }
-  std::vector<YAML::Node> documents;
+  if (const int line = SecondDocumentLine(text); line > 0) {
+    throw InvalidSpec(source.name + ":" + std::to_string(line) +
+                      ": a second YAML document: a crest file holds one");
+  }
+  YAML::Node root;
   try {
-    documents = YAML::LoadAll(text);
+    root = YAML::Load(text);  // not LoadAll: yaml-cpp 0.7's loops forever on some inputs (",")
   } catch (const YAML::Exception& e) {
     std::ostringstream msg;
     msg << source.name << ":" << e.mark.line + 1 << ": YAML syntax error: " << e.msg;
     throw InvalidSpec(msg.str());
   }
-  if (documents.size() > 1) {
-    throw InvalidSpec(source.name + ":" + std::to_string(LineOf(documents[1])) +
-                      ": a second YAML document: a crest file holds one");
-  }
-  const YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
   if (!root.IsMap()) throw InvalidSpec(source.name + ": the document must be a mapping of keys");
   CheckStructure(root, source, "", 0);
   return root;

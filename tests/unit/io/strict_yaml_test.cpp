@@ -38,7 +38,11 @@ TEST(StrictYaml, ADuplicateKeyIsRefusedNamingBothLines) {
 
 TEST(StrictYaml, ASecondDocumentIsRefused) {
   EXPECT_EQ(Refusal("mode: lockstep\n---\nmode: realtime\n"),
-            "f.yaml:3: a second YAML document: a crest file holds one");
+            "f.yaml:2: a second YAML document: a crest file holds one");
+  EXPECT_EQ(Refusal("a: 1\n...\n# after the end\nb: 2\n"),
+            "f.yaml:4: a second YAML document: a crest file holds one");
+  EXPECT_EQ(Refusal("a: 1\n...\n"), "accepted");
+  EXPECT_EQ(Refusal("a: |\n  ---\n  text\n"), "accepted");  // inside a block scalar
   EXPECT_EQ(Refusal("---\nmode: lockstep\n"), "accepted");  // one document, marked
 }
 
@@ -57,6 +61,9 @@ TEST(StrictYaml, NulBytesAndDeepNestingAreRefused) {
   for (int i = 0; i < 100; ++i) deep += "]";
   EXPECT_NE(Refusal(deep + "\n").find("is nested deeper than 64 levels"), std::string::npos);
   EXPECT_EQ(Refusal(""), "f.yaml: the document must be a mapping of keys");
+  // Inputs on which yaml-cpp 0.7's LoadAll never returns (the fuzz test found ",# A").
+  EXPECT_EQ(Refusal(","), "f.yaml: the document must be a mapping of keys");
+  EXPECT_EQ(Refusal(",# A"), "f.yaml: the document must be a mapping of keys");
   EXPECT_EQ(Refusal("- 1\n- 2\n"), "f.yaml: the document must be a mapping of keys");
 }
 
