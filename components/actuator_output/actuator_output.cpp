@@ -42,7 +42,11 @@ void ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
   if (last == 0 || Finished() || tripped_.load(std::memory_order_relaxed) ||
       SteadyNs() - last <= watchdog_ns_)
     return;
-  tripped_.store(true, std::memory_order_relaxed);
+  std::lock_guard<std::mutex> lock(drive_mutex_);
+  if (SteadyNs() - last_command_ns_.load(std::memory_order_acquire) <= watchdog_ns_)
+    return;  // a command came while this waited for the lock
+  tripped_at_k_.store(done_.load(), std::memory_order_relaxed);
+  tripped_.store(true, std::memory_order_release);
   trips_.fetch_add(1, std::memory_order_relaxed);
   WriteSafe();
 }
@@ -65,6 +69,15 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
   messages::ControlEffort e;
   runtime::StepStatus status = runtime::StepStatus::kNoInput;
   while (effort_.Take(e) == transport::ReadStatus::kNew) {
+    // Realtime: the watchdog's trip and a command's write exclude each other, so that no command
+    // lands after the safe value (uncontended but at a trip; lockstep has no watchdog).
+    std::unique_lock<std::mutex> lock(drive_mutex_, std::defer_lock);
+    if (realtime_) lock.lock();
+    if (tripped_.load(std::memory_order_acquire)) {  // the safe value stays: the loop is broken
+      after_trip_.fetch_add(1, std::memory_order_relaxed);
+      status = runtime::StepStatus::kFailed;
+      continue;
+    }
     DriveSample d;
     d.k = e.k;
     d.stamp_ns = e.stamp_ns;
@@ -73,11 +86,8 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
     if (!device_->Write(d)) ++refused_;
     done_ = e.k + 1;
     last_stamp_ns_.store(e.stamp_ns, std::memory_order_relaxed);
-    if (realtime_) {
-      last_command_ns_.store(SteadyNs(), std::memory_order_release);
-      tripped_.store(false, std::memory_order_relaxed);
-    }
-    status = runtime::StepStatus::kOk;
+    if (realtime_) last_command_ns_.store(SteadyNs(), std::memory_order_release);
+    if (status != runtime::StepStatus::kFailed) status = runtime::StepStatus::kOk;
   }
   return status;
 }
@@ -92,12 +102,20 @@ void ActuatorOutput::SafeStop() noexcept {
   if (!device_->Write(d)) ++refused_;
 }
 
+std::string ActuatorOutput::last_error() const {
+  if (!tripped_.load(std::memory_order_acquire)) return {};
+  return "watchdog: no command for " + std::to_string(watchdog_ns_ / 1000000) +
+         " ms after sample " + std::to_string(tripped_at_k_.load()) +
+         ": the safe value is latched until the run ends (" + std::to_string(after_trip_.load()) +
+         " later commands not applied)";
+}
+
 runtime::Counters ActuatorOutput::counters() const {
   runtime::Counters c = device_ ? device_->counters() : runtime::Counters{};
   c.samples = done_.load();
   const auto& s = effort_.stats();
   c.sequence_gaps += s.sequence_gaps;
-  c.invalid_dropped += s.invalid_dropped + s.regressions_dropped;
+  c.invalid_dropped += s.invalid_dropped + s.regressions_dropped + after_trip_.load();
   c.missed_deadlines += s.deadline_missed;
   c.failed_writes += refused_.load();
   return c;

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <mutex>
+#include <string>
 
 #include "actuator_output/actuator_core.hpp"
 #include "devices/actuator_device.hpp"
@@ -22,7 +24,8 @@ class ActuatorOutput : public runtime::Component {
   }
   runtime::StepStatus Step() noexcept override;
   // Realtime watchdog: once commands have started, watchdog_periods periods without one drive the
-  // safe value (flagged DriveFlag::kWatchdogSafe); a command afterwards resumes the loop.
+  // safe value (flagged DriveFlag::kWatchdogSafe), and it is latched: a command that comes later is
+  // not applied, the component fails (the process exits 1) and last_error names the trip.
   bool WantsTicks() const override { return realtime_; }
   void Tick(uint64_t period, int64_t late_ns) noexcept override;
   // The watchdog's resolution: 1 ms (or the sample period, if longer).
@@ -33,6 +36,7 @@ class ActuatorOutput : public runtime::Component {
   void SafeStop() noexcept override;
   bool Finished() const override { return samples_ > 0 && done_.load() >= samples_; }
   runtime::Counters counters() const override;
+  std::string last_error() const override;
 
  private:
   void WriteSafe() noexcept;
@@ -41,7 +45,10 @@ class ActuatorOutput : public runtime::Component {
   bool realtime_ = false;
   int64_t watchdog_ns_ = 0;
   std::atomic<int64_t> last_command_ns_{0};  // steady clock; 0: no command yet
-  std::atomic<bool> tripped_{false};
+  std::mutex drive_mutex_;            // realtime: a command's write against the watchdog's trip
+  std::atomic<bool> tripped_{false};  // latched until the run ends
+  std::atomic<uint64_t> tripped_at_k_{0};  // the samples applied when it tripped
+  std::atomic<uint64_t> after_trip_{0};    // commands that came after the trip, not applied
   std::atomic<uint64_t> trips_{0};
   uint64_t trips_logged_ = 0;
   std::unique_ptr<ActuatorDevice> device_;

@@ -100,6 +100,24 @@ class ExperimentRunner {
   runtime::DeploySpec spec_;
 };
 
+// What both studies carry while they run: their inputs, each p's controller, the report's lines on
+// controllers without a certificate, whether one was refused.
+struct StudyRun {
+  StudyRun(const ExperimentOptions& o_, const studies::StudyConfig& study_,
+           const ExperimentRunner& runner_, std::filesystem::path out_)
+      : o(o_), study(study_), runner(runner_), out(std::move(out_)) {}
+  const ExperimentOptions& o;
+  const studies::StudyConfig& study;
+  const ExperimentRunner& runner;
+  std::filesystem::path out;
+  std::vector<StudyController> controllers;
+  std::string certificates;
+  bool refused = false;  // a p was not run: no certificate
+  void Announce(const std::string& line) const {
+    if (o.announce) o.announce(line);
+  }
+};
+
 // The report's opening paragraph: the study, its design and gamma, where it ran.
 std::string StudyHeader(const ExperimentOptions& o, const studies::StudyConfig& s,
                         const ExperimentRunner& runner);

@@ -18,18 +18,9 @@ namespace fs = std::filesystem;
 namespace {
 
 // The study as it runs.
-struct Noise {
-  Noise(const ExperimentOptions& o_, const studies::StudyConfig& study_,
-        const ExperimentRunner& runner_, fs::path out_)
-      : o(o_), study(study_), runner(runner_), out(std::move(out_)) {}
-  const ExperimentOptions& o;
-  const studies::StudyConfig& study;
-  const ExperimentRunner& runner;
-  fs::path out;
-  std::vector<StudyController> controllers;
-  std::vector<double> ps;    // the fractions that run; the first is the reference
-  std::string certificates;  // the report's lines on controllers without a certificate
-  bool refused = false;      // a p was not run: no certificate
+struct Noise : StudyRun {
+  using StudyRun::StudyRun;
+  std::vector<double> ps;  // the fractions that run; the first is the reference
   nlohmann::json summary;
   plot::Figure response, reduction;
   std::map<std::pair<double, bool>, plot::Series> reduction_series;  // (p, at f only)
@@ -44,10 +35,6 @@ struct Noise {
 struct Measured {
   double power = 0.0, at_f = 0.0;
 };
-
-void Announce(const ExperimentOptions& o, const std::string& line) {
-  if (o.announce) o.announce(line);
-}
 
 // Designs and certifies every p; the ones that may run go to n.ps.
 void DesignFractions(Noise& n, const io::DesignConfig& config) {
@@ -64,7 +51,7 @@ void DesignFractions(Noise& n, const io::DesignConfig& config) {
       throw NotCertified("the reference p = " + FormatNumber(p) + " is not certified (" +
                          c.why_not + "); nothing was run (--allow-uncertified runs it anyway)");
     }
-    Announce(n.o, "noise p = " + FormatNumber(p) + ": not certified, not run (" + c.why_not + ")");
+    n.Announce("noise p = " + FormatNumber(p) + ": not certified, not run (" + c.why_not + ")");
     n.refused = true;
   }
   n.rest_min.assign(n.ps.size(), 1e300);
@@ -135,9 +122,9 @@ Measured RunFraction(Noise& n, size_t i, double f, const components::IdentifierP
                            {"record", (dir / "loop.csv").string()}});
   n.table << " " << FormatFixed(std::sqrt(m.power) * 1e9, 1) << " | " << FormatFixed(t_db, 2)
           << " |";
-  Announce(n.o, "noise " + FormatNumber(f) + " Hz, p = " + FormatNumber(p) + ": y rms " +
-                    FormatFixed(std::sqrt(m.power) * 1e9, 2) + " nm, abs T " +
-                    FormatFixed(t_db, 2) + " dB");
+  n.Announce("noise " + FormatNumber(f) + " Hz, p = " + FormatNumber(p) + ": y rms " +
+             FormatFixed(std::sqrt(m.power) * 1e9, 2) + " nm, abs T " + FormatFixed(t_db, 2) +
+             " dB");
   if (f == n.study.noise.freq_hz.back()) {  // the response figure: the last 10 ms
     std::vector<double> t, y;
     const uint64_t from =

@@ -19,27 +19,14 @@ struct TrackingRow {
   studies::TrackingFigures f;
 };
 
-// The study as it runs: each p's controller, the figures of the p that ran, the summary.
-struct Tracking {
-  Tracking(const ExperimentOptions& o_, const studies::StudyConfig& study_,
-           const ExperimentRunner& runner_, fs::path out_)
-      : o(o_), study(study_), runner(runner_), out(std::move(out_)) {}
-  const ExperimentOptions& o;
-  const studies::StudyConfig& study;
-  const ExperimentRunner& runner;
-  fs::path out;
+// The study as it runs: the figures of the p that ran, the summary.
+struct Tracking : StudyRun {
+  using StudyRun::StudyRun;
   uint64_t samples = 0;
-  std::vector<StudyController> controllers;
   std::vector<TrackingRow> rows;
   nlohmann::json summary;
   plot::Figure figure;
-  std::string certificates;  // the report's lines on controllers without a certificate
-  bool refused = false;      // a p was not run: no certificate
 };
-
-void Announce(const ExperimentOptions& o, const std::string& line) {
-  if (o.announce) o.announce(line);
-}
 
 plot::Figure TrackingFigure() {
   plot::Figure fig{"Tracking the fourth-order scan: reference, error r - y and control input",
@@ -77,8 +64,7 @@ void RunFraction(Tracking& t, const io::DesignConfig& config, double p) {
   t.certificates += CertificateLine(c, t.o.allow_uncertified);
   if (!c.certified && !t.o.allow_uncertified) {
     run["refused"] = "not certified: " + c.why_not;
-    Announce(t.o,
-             "tracking p = " + FormatNumber(p) + ": not certified, not run (" + c.why_not + ")");
+    t.Announce("tracking p = " + FormatNumber(p) + ": not certified, not run (" + c.why_not + ")");
     t.refused = true;
     t.summary["runs"].push_back(run);
     return;
@@ -101,10 +87,10 @@ void RunFraction(Tracking& t, const io::DesignConfig& config, double p) {
               {"resets", f.resets},
               {"record", (dir / "loop.csv").string()}});
   t.summary["runs"].push_back(run);
-  Announce(t.o, "tracking p = " + FormatNumber(p) + ": nu = " + FormatFixed(c.design.nu, 5) +
-                    ", rms error " + FormatFixed(f.rms_error_m * 1e9, 1) + " nm, max " +
-                    FormatFixed(f.max_error_m * 1e9, 1) + " nm, max |u| " +
-                    FormatFixed(f.max_abs_u, 3) + ", " + std::to_string(f.resets) + " resets");
+  t.Announce("tracking p = " + FormatNumber(p) + ": nu = " + FormatFixed(c.design.nu, 5) +
+             ", rms error " + FormatFixed(f.rms_error_m * 1e9, 1) + " nm, max " +
+             FormatFixed(f.max_error_m * 1e9, 1) + " nm, max |u| " + FormatFixed(f.max_abs_u, 3) +
+             ", " + std::to_string(f.resets) + " resets");
   AddToFigure(t.figure, record, p, t.study.sample_rate_hz);
 }
 

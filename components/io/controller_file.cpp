@@ -153,13 +153,7 @@ void SaveControllerFile(const std::filesystem::path& path, const ControllerFile&
 }
 
 ControllerFile LoadControllerFile(const std::filesystem::path& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InvalidSpec(path.string() + ": not valid JSON: " + e.what());
-  }
-  return ControllerFromJson(j, path.string());
+  return ControllerFromJson(ParseJson(ReadFile(path), path.string()), path.string());
 }
 
 bool IsCertified(const ControllerFile& file) {

@@ -1,10 +1,70 @@
 #include "io/json_util.hpp"
 
 #include <cmath>
+#include <set>
+#include <vector>
 
 #include "common/errors.hpp"
 
 namespace crest::io {
+
+nlohmann::json ParseJson(const std::string& text, const std::string& source) {
+  using Event = nlohmann::json::parse_event_t;
+  // Per open object or array: its path, and the keys seen (objects) or the next index (arrays).
+  struct Level {
+    std::string path;
+    bool object;
+    std::set<std::string> keys;
+    size_t index = 0;
+    std::string key;  // the key whose value comes next (objects)
+  };
+  std::vector<Level> levels;
+  std::string duplicate;
+  const auto child_path = [&]() -> std::string {
+    if (levels.empty()) return "";
+    const Level& l = levels.back();
+    const std::string base = l.path;
+    return l.object ? (base.empty() ? l.key : base + "." + l.key)
+                    : base + "[" + std::to_string(l.index) + "]";
+  };
+  const auto after_value = [&] {
+    if (!levels.empty() && !levels.back().object) ++levels.back().index;
+  };
+  const nlohmann::json::parser_callback_t check = [&](int, Event event, nlohmann::json& parsed) {
+    switch (event) {
+      case Event::object_start:
+      case Event::array_start:
+        levels.push_back({child_path(), event == Event::object_start, {}, 0, ""});
+        break;
+      case Event::object_end:
+      case Event::array_end:
+        if (!levels.empty()) levels.pop_back();
+        after_value();
+        break;
+      case Event::key: {
+        Level& l = levels.back();
+        l.key = parsed.get<std::string>();
+        if (!l.keys.insert(l.key).second && duplicate.empty()) duplicate = child_path();
+        break;
+      }
+      case Event::value:
+        after_value();
+        break;
+    }
+    return true;
+  };
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text, check);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InvalidSpec(source + ": not valid JSON: " + e.what());
+  }
+  if (!duplicate.empty()) {
+    throw InvalidSpec(source + ": key " + duplicate +
+                      " appears twice in its object: which value is meant? remove one");
+  }
+  return j;
+}
 
 nlohmann::json MatrixToJson(const Eigen::MatrixXd& m) {
   nlohmann::json rows = nlohmann::json::array();

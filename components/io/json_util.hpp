@@ -9,6 +9,11 @@
 
 namespace crest::io {
 
+// Parses JSON text strictly: a syntax error, or a key that appears twice in one object (which
+// nlohmann would silently resolve to one value), is InvalidSpec "<source>: ..." naming the key's
+// path ("controller.sections[2].a").
+nlohmann::json ParseJson(const std::string& text, const std::string& source);
+
 nlohmann::json MatrixToJson(const Eigen::MatrixXd& m);
 // Rows of numbers; throws InvalidSpec "<where>: ..." when ragged, not numbers or not finite.
 Eigen::MatrixXd MatrixFromJson(const nlohmann::json& j, const std::string& where);

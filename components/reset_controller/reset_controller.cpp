@@ -4,6 +4,7 @@
 
 #include "common/errors.hpp"
 #include "io/controller_file.hpp"
+#include "io/json_util.hpp"
 
 namespace crest::components {
 
@@ -63,6 +64,14 @@ runtime::StepStatus ResetController::Step() noexcept {
   messages::Position p;
   runtime::StepStatus status = runtime::StepStatus::kNoInput;
   while (position_.Take(p) == transport::ReadStatus::kNew) {
+    if (!p.flags.has(messages::PositionFlag::kValid) || stopped_.load(std::memory_order_relaxed)) {
+      // The stage's position is unknown (a diverged stage, an encoder fault): no command is
+      // computed from it, the component fails; in realtime the actuator's watchdog then drives
+      // the safe value and latches it.
+      if (!stopped_.exchange(true, std::memory_order_acq_rel)) invalid_at_k_.store(p.k);
+      status = runtime::StepStatus::kFailed;
+      continue;
+    }
     const crone::LoopSample s = core_->Step(p.k, p.position_m);
     messages::ControlEffort e;
     e.k = p.k;
@@ -125,8 +134,8 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
         spdlog::warn("reset_controller: applying UNCERTIFIED gamma {} p {}", c.gamma, c.p);
       next = d.next;
     } else {
-      const io::ControllerFile file =
-          io::ControllerFromJson(nlohmann::json::parse(c.controller_json), "controller_config");
+      const io::ControllerFile file = io::ControllerFromJson(
+          io::ParseJson(c.controller_json, "controller_config"), "controller_config");
       if (!io::IsCertified(file) && !allow) {
         Answer(c.config_id, false, 0, "the new controller file is not certified");
         return;
@@ -201,6 +210,10 @@ runtime::Counters ResetController::counters() const {
 }
 
 std::string ResetController::last_error() const {
+  if (stopped_.load(std::memory_order_acquire)) {
+    return "the position of sample " + std::to_string(invalid_at_k_.load()) +
+           " is not valid (the encoder's flag): no command computed from it or after it";
+  }
   std::lock_guard<std::mutex> lock(error_mutex_);
   return last_error_;
 }

@@ -52,6 +52,9 @@ class ResetController : public runtime::Component {
   messages::LoopSignals block_{};
   std::unique_ptr<runtime::SpscQueue<messages::LoopSignals>> blocks_;
   std::atomic<uint64_t> done_{0};
+  // A position without its valid flag stops the loop: no command is computed from it or after it.
+  std::atomic<bool> stopped_{false};
+  std::atomic<uint64_t> invalid_at_k_{0};
   uint64_t telemetry_direct_ = 0;
   uint32_t pending_config_id_ = 0;
   mutable std::mutex error_mutex_;

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -56,12 +57,17 @@ void ProcessSupervisor::Start(const std::string& name, const std::vector<std::st
     throw std::runtime_error("process " + name + ": cannot open " + stderr_file->string() + ": " +
                              std::strerror(errno));
   }
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) {
     if (log_fd >= 0) close(log_fd);
     throw std::runtime_error("process " + name + ": fork failed: " + std::strerror(errno));
   }
   if (pid == 0) {
+    // The child dies with its supervisor, however that ends (kill -9 included): SIGTERM, a clean
+    // stop (the actuator to its safe value). Also when the supervisor died before this line.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(125);
     if (log_fd >= 0) dup2(log_fd, 2);
     execv(argv[0], argv.data());
     _exit(127);

@@ -166,6 +166,47 @@ TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
   for (size_t i = safe_at; i < periods.size(); ++i) ASSERT_EQ(std::stod(periods[i][2]), 0.0) << i;
 }
 
+TEST(Realtime, AStalledControllerTripsTheWatchdogAndTheSafeValueStaysLatched) {
+  const std::string dir = crest::test::TempDir("realtime_sigstop");
+  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy +
+             "/local-realtime.yaml --domain 142 --duration-s 30 --record " + dir +
+             "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir +
+             "/rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  ASSERT_GE(Lines(dir + "/loop.csv.partial"), 4000u) << Text(dir + "/out");
+  const auto pid = RunCommand("pgrep -f -- '--process controller --domain 142 '");
+  ASSERT_EQ(pid.exit_code, 0) << pid.out;
+  const pid_t controller = static_cast<pid_t>(std::stol(pid.out));
+  // 0.5 s stalled (2000 periods at 4 kHz, ten times the watchdog's 200), then it works off its
+  // backlog: before, the actuator applied those stale commands and the loop ran on.
+  ASSERT_EQ(kill(controller, SIGSTOP), 0);
+  std::this_thread::sleep_for(500ms);
+  ASSERT_EQ(kill(controller, SIGCONT), 0);
+  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until + 20s)
+    std::this_thread::sleep_for(20ms);
+  ASSERT_TRUE(fs::exists(dir + "/rc"));
+  std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(Text(dir + "/rc"), "1\n");
+  const std::string out = Text(dir + "/out");
+  EXPECT_NE(out.find("watchdog: no command for 50 ms after sample"), std::string::npos) << out;
+  EXPECT_NE(out.find("the safe value is latched until the run ends"), std::string::npos) << out;
+  // The emulator's record: once the safe value came, every later period has it.
+  const auto periods = Csv(dir + "/emulator_record.csv");
+  size_t safe_at = 0;
+  for (size_t i = 0; i < periods.size() && safe_at == 0; ++i)
+    if (periods[i][4] != "0") safe_at = i;
+  ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
+  for (size_t i = safe_at; i < periods.size(); ++i) {
+    ASSERT_NE(periods[i][4], "0") << "period " << i << " applied a command after the trip at "
+                                  << safe_at;
+    ASSERT_EQ(std::stod(periods[i][2]), 0.0) << i;
+  }
+  std::cout << "watchdog: safe from period " << safe_at << " to the end ("
+            << periods.size() - safe_at << " periods)\n";
+}
+
 TEST(Realtime, AComposedProcessInLockstepRecordsExactlyWhatSeparateProcessesRecord) {
   const std::string dir = crest::test::TempDir("realtime_composed");
   const std::string composed =

@@ -252,11 +252,29 @@ TEST(Interrupt, SigtermStopsEveryProcessCleanlyAndKeepsEverySampleComputed) {
   EXPECT_FALSE(fs::exists(record + ".partial"));  // a requested stop: the record took its name
 }
 
+TEST(Interrupt, KillingTheLauncherStopsEveryProcessItStarted) {
+  const std::string dir = crest::test::TempDir("kill_launcher");
+  const std::string record = dir + "/loop.csv";
+  // The launcher in the background, killed with -9 once the run is under way.
+  const auto r = crest::test::RunCommand(
+      std::string(CREST_EXECUTABLE) + " launch " + kLocal +
+      " --domain 140 --duration-s 60 --record " + record + " --run-dir " + dir + " > " + dir +
+      "/out.log 2>&1 & pid=$!; for i in $(seq 100); do sleep 0.1; [ -s " + record +
+      ".partial ] && [ $(wc -l < " + record + ".partial) -gt 2000 ] && break; done; kill -KILL " +
+      "$pid; wait $pid; echo exit=$?; sleep 2; pgrep -f -- '--process [a-z]* --domain 140 ' | wc "
+      "-l");
+  EXPECT_NE(r.out.find("exit=137"), std::string::npos) << r.out;
+  // Every process got SIGTERM from its dead parent and stopped within the 2 s.
+  EXPECT_EQ(r.out.substr(r.out.rfind("exit=137") + 9), "0\n") << r.out << Read(dir + "/out.log");
+  crest::test::RunCommand(
+      "pkill -KILL -f -- '--process [a-z]* --domain 140 '");  // nothing to kill when it passed
+}
+
 TEST(Records, AnEarlierRecordOrRunIsNeverOverwrittenWithoutForce) {
   const std::string dir = crest::test::TempDir("no_overwrite");
   const std::string record = dir + "/loop.csv";
   std::ofstream(record) << "precious\n";
-  const auto launch = crest::test::Crest("launch " + kLocal + " --domain 67 --record " + record +
+  const auto launch = crest::test::Crest("launch " + kLocal + " --domain 141 --record " + record +
                                          " --run-dir " + dir);
   EXPECT_EQ(launch.exit_code, 2) << launch.out;
   EXPECT_NE(launch.out.find("--record " + record +
@@ -269,7 +287,7 @@ TEST(Records, AnEarlierRecordOrRunIsNeverOverwrittenWithoutForce) {
   EXPECT_EQ(simulate.exit_code, 2) << simulate.out;
   EXPECT_EQ(Read(record), "precious\n");
   std::ofstream(dir + "/launch.json") << "{}\n";
-  const auto rerun = crest::test::Crest("launch " + kLocal + " --domain 67 --run-dir " + dir);
+  const auto rerun = crest::test::Crest("launch " + kLocal + " --domain 141 --run-dir " + dir);
   EXPECT_EQ(rerun.exit_code, 2) << rerun.out;
   EXPECT_NE(rerun.out.find("holds an earlier run (launch.json)"), std::string::npos) << rerun.out;
   // With --force the record is replaced, whole.

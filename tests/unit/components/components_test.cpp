@@ -162,6 +162,45 @@ class CapturingDac : public ActuatorDevice {
   }
 };
 
+// Counts 3 k, valid up to k = 499 and without the valid flag from 500 (a diverged stage).
+class FailingEncoder : public RampEncoder {
+ public:
+  bool Read(EncoderSample& out) noexcept override {
+    if (!RampEncoder::Read(out)) return false;
+    if (out.k >= 500) out.flags = {};
+    return true;
+  }
+};
+
+TEST(Components, AnInvalidPositionStopsTheLoopAndNoCommandIsComputedFromIt) {
+  RegisterEncoderDevice("test_failing",
+                        [](io::StrictMap&) { return std::make_unique<FailingEncoder>(); });
+  RegisterActuatorDevice("test_dac",
+                         [](io::StrictMap&) { return std::make_unique<CapturingDac>(); });
+  const std::string dir = test::TempDir("components_invalid_position");
+  std::ofstream(dir + "/encoder.yaml") << "device: test_failing\nresolution_m: 1.0e-8\n";
+  std::ofstream(dir + "/actuator.yaml") << "device: test_dac\nlimit: 10\n";
+  const std::string file =
+      ComposedDeploy("invalid", {"encoder_acquisition", "reset_controller", "actuator_output"},
+                     {{"encoder_acquisition", dir + "/encoder.yaml"},
+                      {"actuator_output", dir + "/actuator.yaml"}});
+  Composed c(file, 1000);
+  runtime::StepStatus controller = runtime::StepStatus::kOk;
+  for (int i = 0; i < 1000; ++i) {
+    c["encoder_acquisition"].Step();
+    const runtime::StepStatus s = c["reset_controller"].Step();
+    if (s == runtime::StepStatus::kFailed) controller = s;
+    c["actuator_output"].Step();
+  }
+  EXPECT_EQ(controller, runtime::StepStatus::kFailed);
+  // Commands for samples 0..499 only; before, sample 500's garbage position was controlled too.
+  ASSERT_EQ(Bench::sent_count, 500u);
+  EXPECT_EQ(Bench::sent[499].k, 499u);
+  EXPECT_EQ(c["reset_controller"].last_error(),
+            "the position of sample 500 is not valid (the encoder's flag): no command computed "
+            "from it or after it");
+}
+
 TEST(Components, AHardwareDriverPlugsInByName) {
   RegisterEncoderDevice("test_ramp",
                         [](io::StrictMap&) { return std::make_unique<RampEncoder>(); });

@@ -1,10 +1,12 @@
-// Strict YAML: what yaml-cpp accepts silently (duplicate keys keep one value, a second document
-// is ignored, complex keys cannot be named, NUL bytes end the text) is refused with file and line.
+// Strict YAML (and JSON): what the parsers accept silently (duplicate keys keep one value, a second
+// document is ignored, complex keys cannot be named, NUL bytes end the text) is refused with file
+// and line.
 #include "io/strict_yaml.hpp"
 
 #include <gtest/gtest.h>
 
 #include "common/errors.hpp"
+#include "io/json_util.hpp"
 
 namespace {
 
@@ -65,6 +67,29 @@ TEST(StrictYaml, NulBytesAndDeepNestingAreRefused) {
   EXPECT_EQ(Refusal(","), "f.yaml: the document must be a mapping of keys");
   EXPECT_EQ(Refusal(",# A"), "f.yaml: the document must be a mapping of keys");
   EXPECT_EQ(Refusal("- 1\n- 2\n"), "f.yaml: the document must be a mapping of keys");
+}
+
+}  // namespace
+
+namespace {
+
+std::string JsonRefusal(const std::string& text) {
+  try {
+    crest::io::ParseJson(text, "c.json");
+  } catch (const crest::InvalidSpec& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(StrictJson, ADuplicateKeyIsRefusedNamingItsPath) {
+  EXPECT_EQ(JsonRefusal(R"({"gamma": 0.5, "gamma": 1})"),
+            "c.json: key gamma appears twice in its object: which value is meant? remove one");
+  EXPECT_EQ(JsonRefusal(R"({"a": {"b": [1, {"c": 1, "c": 2}]}})"),
+            "c.json: key a.b[1].c appears twice in its object: which value is meant? remove one");
+  EXPECT_EQ(JsonRefusal(R"({"a": {"c": 1}, "b": {"c": 2}, "l": [{"c": 1}, {"c": 2}]})"),
+            "accepted");
+  EXPECT_NE(JsonRefusal(R"({"a": )").find("c.json: not valid JSON"), std::string::npos);
 }
 
 }  // namespace
