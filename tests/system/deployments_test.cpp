@@ -107,26 +107,39 @@ TEST(Realtime, FiveProcessesRunInWallClockTimeAndCountWhatWasLate) {
   }
 }
 
+// A 30 s realtime run of deploy/local-realtime.yaml started in the background into dir (its
+// output in dir/out, its exit code in dir/rc once it ends), returned once 4000 samples are recorded
+// (loop.csv.partial: the record takes its name only when the run is whole), with the controller's
+// pid; 0 when the run did not get that far.
+pid_t StartRealtimeRunAndFindTheController(const std::string& dir, int domain) {
+  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain " +
+             std::to_string(domain) + " --duration-s 30 --record " + dir + "/loop.csv --run-dir " +
+             dir + " > " + dir + "/out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  if (Lines(dir + "/loop.csv.partial") < 4000) return 0;
+  const auto pid =
+      RunCommand("pgrep -f -- '--process controller --domain " + std::to_string(domain) + " '");
+  return pid.exit_code == 0 ? static_cast<pid_t>(std::stol(pid.out)) : 0;
+}
+
+// The exit code the background run wrote, waiting up to 50 s for it.
+std::string WaitForExitCode(const std::string& dir) {
+  const auto until = std::chrono::steady_clock::now() + 50s;
+  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  std::this_thread::sleep_for(50ms);
+  return Text(dir + "/rc");
+}
+
 TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
   const std::string dir = crest::test::TempDir("realtime_kill");
   // 30 s at most; the controller is killed after about a second.
-  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy +
-             "/local-realtime.yaml --domain 77 --duration-s 30 --record " + dir +
-             "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir +
-             "/rc) > /dev/null 2>&1 &");
-  const auto until = std::chrono::steady_clock::now() + 30s;
-  // The record is written to loop.csv.partial and renamed only when the run is whole.
-  while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(20ms);
-  ASSERT_GE(Lines(dir + "/loop.csv.partial"), 4000u) << Text(dir + "/out");
-  const auto pid = RunCommand("pgrep -f -- '--process controller --domain 77 '");
-  ASSERT_EQ(pid.exit_code, 0) << pid.out;
-  ASSERT_EQ(kill(static_cast<pid_t>(std::stol(pid.out)), SIGKILL), 0);
-  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until + 20s)
-    std::this_thread::sleep_for(20ms);
-  ASSERT_TRUE(fs::exists(dir + "/rc"));
-  std::this_thread::sleep_for(50ms);
-  EXPECT_EQ(Text(dir + "/rc"), "1\n");
+  const pid_t controller = StartRealtimeRunAndFindTheController(dir, 77);
+  ASSERT_GT(controller, 0) << Text(dir + "/out");
+  ASSERT_EQ(kill(controller, SIGKILL), 0);
+  EXPECT_EQ(WaitForExitCode(dir), "1\n");
   const std::string out = Text(dir + "/out");
   EXPECT_NE(out.find("process controller died before the run finished (killed by signal 9"),
             std::string::npos)
@@ -168,27 +181,14 @@ TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
 
 TEST(Realtime, AStalledControllerTripsTheWatchdogAndTheSafeValueStaysLatched) {
   const std::string dir = crest::test::TempDir("realtime_sigstop");
-  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy +
-             "/local-realtime.yaml --domain 142 --duration-s 30 --record " + dir +
-             "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir +
-             "/rc) > /dev/null 2>&1 &");
-  const auto until = std::chrono::steady_clock::now() + 30s;
-  while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(20ms);
-  ASSERT_GE(Lines(dir + "/loop.csv.partial"), 4000u) << Text(dir + "/out");
-  const auto pid = RunCommand("pgrep -f -- '--process controller --domain 142 '");
-  ASSERT_EQ(pid.exit_code, 0) << pid.out;
-  const pid_t controller = static_cast<pid_t>(std::stol(pid.out));
+  const pid_t controller = StartRealtimeRunAndFindTheController(dir, 142);
+  ASSERT_GT(controller, 0) << Text(dir + "/out");
   // 0.5 s stalled (2000 periods at 4 kHz, ten times the watchdog's 200), then it works off its
   // backlog: before, the actuator applied those stale commands and the loop ran on.
   ASSERT_EQ(kill(controller, SIGSTOP), 0);
   std::this_thread::sleep_for(500ms);
   ASSERT_EQ(kill(controller, SIGCONT), 0);
-  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until + 20s)
-    std::this_thread::sleep_for(20ms);
-  ASSERT_TRUE(fs::exists(dir + "/rc"));
-  std::this_thread::sleep_for(50ms);
-  EXPECT_EQ(Text(dir + "/rc"), "1\n");
+  EXPECT_EQ(WaitForExitCode(dir), "1\n");
   const std::string out = Text(dir + "/out");
   EXPECT_NE(out.find("watchdog: no command for 50 ms after sample"), std::string::npos) << out;
   EXPECT_NE(out.find("the safe value is latched until the run ends"), std::string::npos) << out;
