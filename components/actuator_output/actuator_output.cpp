@@ -42,11 +42,12 @@ void ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
   if (last == 0 || Finished() || tripped_.load(std::memory_order_relaxed) ||
       SteadyNs() - last <= watchdog_ns_)
     return;
-  std::lock_guard<std::mutex> lock(drive_mutex_);
-  if (SteadyNs() - last_command_ns_.load(std::memory_order_acquire) <= watchdog_ns_)
-    return;  // a command came while this waited for the lock
+  // Trip first, then let a command write already under way finish (Step announces each write
+  // before it checks the trip, both sequentially consistent): the safe value is written last.
   tripped_at_k_.store(done_.load(), std::memory_order_relaxed);
-  tripped_.store(true, std::memory_order_release);
+  tripped_.store(true, std::memory_order_seq_cst);
+  while (writing_.load(std::memory_order_seq_cst)) {
+  }
   trips_.fetch_add(1, std::memory_order_relaxed);
   WriteSafe();
 }
@@ -69,11 +70,11 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
   messages::ControlEffort e;
   runtime::StepStatus status = runtime::StepStatus::kNoInput;
   while (effort_.Take(e) == transport::ReadStatus::kNew) {
-    // Realtime: the watchdog's trip and a command's write exclude each other, so that no command
-    // lands after the safe value (uncontended but at a trip; lockstep has no watchdog).
-    std::unique_lock<std::mutex> lock(drive_mutex_, std::defer_lock);
-    if (realtime_) lock.lock();
-    if (tripped_.load(std::memory_order_acquire)) {  // the safe value stays: the loop is broken
+    // No lock: the write is announced before the trip is checked, and the watchdog's Tick trips
+    // before it waits for an announced write, so no command lands after the safe value.
+    writing_.store(true, std::memory_order_seq_cst);
+    if (tripped_.load(std::memory_order_seq_cst)) {  // the safe value stays: the loop is broken
+      writing_.store(false, std::memory_order_release);
       after_trip_.fetch_add(1, std::memory_order_relaxed);
       status = runtime::StepStatus::kFailed;
       continue;
@@ -84,6 +85,7 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
     d.command = core_->Command(e.effort, &d.flags);
     if (d.flags.has(messages::DriveFlag::kSaturated)) ++saturated_;
     if (!device_->Write(d)) ++refused_;
+    writing_.store(false, std::memory_order_release);
     done_ = e.k + 1;
     last_stamp_ns_.store(e.stamp_ns, std::memory_order_relaxed);
     if (realtime_) last_command_ns_.store(SteadyNs(), std::memory_order_release);

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <mutex>
 #include <string>
 
 #include "actuator_output/actuator_core.hpp"
@@ -45,7 +44,7 @@ class ActuatorOutput : public runtime::Component {
   bool realtime_ = false;
   int64_t watchdog_ns_ = 0;
   std::atomic<int64_t> last_command_ns_{0};  // steady clock; 0: no command yet
-  std::mutex drive_mutex_;            // realtime: a command's write against the watchdog's trip
+  std::atomic<bool> writing_{false};  // Step is writing a command (against the watchdog's trip)
   std::atomic<bool> tripped_{false};  // latched until the run ends
   std::atomic<uint64_t> tripped_at_k_{0};  // the samples applied when it tripped
   std::atomic<uint64_t> after_trip_{0};    // commands that came after the trip, not applied

@@ -7,7 +7,7 @@
 // Threads (runtime/component.hpp): Open, Ready and counters on the host thread. Write is called
 // from the component's Step (the trigger thread) and, in realtime, from its watchdog Tick (the
 // rate-loop thread) and from SafeStop (the host thread, after the others have stopped). Never two
-// at a time: the actuator serialises Step's writes against the watchdog's (so that no command lands
+// at a time: the actuator orders Step's writes against the watchdog's (so that no command lands
 // after a trip's safe value), and SafeStop runs after both have stopped.
 
 #include <cstdint>
