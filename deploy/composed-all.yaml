@@ -8,6 +8,9 @@ mode: realtime
 sample_rate_hz: 20000
 duration_s: 2
 deadline_periods: 100
+# The chain runs on the tick's thread: command k is there before tick k, so it drives the stage at k
+# itself (D = 0, the lockstep loop's timing).
+latency_budget_samples: 0
 domain_id: 15
 partition: crest
 qos_dir: qos

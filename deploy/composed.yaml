@@ -7,6 +7,7 @@ mode: realtime
 sample_rate_hz: 20000
 duration_s: 2
 deadline_periods: 100
+latency_budget_samples: 2
 domain_id: 13
 partition: crest
 qos_dir: qos

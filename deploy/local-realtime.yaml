@@ -6,7 +6,14 @@ name: local-realtime
 mode: realtime
 sample_rate_hz: 4000
 duration_s: 2
-deadline_periods: 20
+# The stage's watchdog: 100 ticks (25 ms) in a row without their command latch its safe drive
+# (a shared 2-core host stalls a process for several ms now and then; the actuator's own watchdog
+# is 200 periods).
+deadline_periods: 100
+# The command computed from sample k drives the stage at tick k + 2: 0.75 ms from the counts to the
+# tick, beyond the four hops' p99 here (0.6 ms); about one tick in 500 misses (it holds the value
+# before). The controller is designed for the plant's 250 us plus these 0.5 ms.
+latency_budget_samples: 2
 domain_id: 12
 partition: crest
 qos_dir: qos

@@ -16,9 +16,11 @@ function(crest_add_test name)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 
-add_library(crest_test_support support/alloc_counter.cpp support/paper.cpp support/run_command.cpp)
+add_library(crest_test_support support/alloc_counter.cpp support/paper.cpp support/run_command.cpp
+            support/runs.cpp)
 target_include_directories(crest_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(crest_test_support PRIVATE CREST_EXECUTABLE="$<TARGET_FILE:crest>")
+target_compile_definitions(crest_test_support PRIVATE CREST_EXECUTABLE="$<TARGET_FILE:crest>"
+                           CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(crest_test_support PUBLIC crest::crone_core GTest::gtest)
 crest_set_warnings(crest_test_support)
 
@@ -89,7 +91,8 @@ crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.c
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test crest)
 # Multi-process: crest launch of the five components against crest simulate.
-crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp system/experiment_test.cpp system/deployments_test.cpp LIBS nlohmann_json::nlohmann_json)
+crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp system/experiment_test.cpp system/deployments_test.cpp system/trust_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
 add_dependencies(system_test crest)
 
 # Second opinions from an independent implementation (Debian's python3 with numpy and scipy).

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/format.hpp"
+
 namespace crest::components {
 void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
   const components::ActuatorParams params = components::LoadActuatorParams(ctx.params_file());
@@ -36,12 +38,11 @@ void ActuatorOutput::WriteSafe() noexcept {
   if (!device_->Write(d)) ++refused_;
 }
 
-void ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
+runtime::StepStatus ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
+  if (tripped_.load(std::memory_order_relaxed)) return runtime::StepStatus::kFailed;
   const int64_t last = last_command_ns_.load(std::memory_order_acquire);
   // Not before the first command, not after the last sample of the run, once per silence.
-  if (last == 0 || Finished() || tripped_.load(std::memory_order_relaxed) ||
-      SteadyNs() - last <= watchdog_ns_)
-    return;
+  if (last == 0 || Finished() || SteadyNs() - last <= watchdog_ns_) return runtime::StepStatus::kOk;
   // Trip first, then let a command write already under way finish (Step announces each write
   // before it checks the trip, both sequentially consistent): the safe value is written last.
   tripped_at_k_.store(done_.load(), std::memory_order_relaxed);
@@ -50,6 +51,7 @@ void ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
   }
   trips_.fetch_add(1, std::memory_order_relaxed);
   WriteSafe();
+  return runtime::StepStatus::kFailed;  // the loop is broken: the run ends, failed
 }
 
 void ActuatorOutput::Poll() {
@@ -83,7 +85,22 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
     d.k = e.k;
     d.stamp_ns = e.stamp_ns;
     d.command = core_->Command(e.effort, &d.flags);
-    if (d.flags.has(messages::DriveFlag::kSaturated)) ++saturated_;
+    if (d.flags.has(messages::DriveFlag::kSaturated)) {
+      ++saturated_;
+      const int n = core_->params().saturation_trip_periods;
+      if (n > 0 && ++saturated_in_a_row_ >= n) {  // the supervisor: the loop is lost
+        tripped_at_k_.store(e.k, std::memory_order_relaxed);
+        saturation_trip_.store(true, std::memory_order_relaxed);
+        tripped_.store(true, std::memory_order_seq_cst);
+        trips_.fetch_add(1, std::memory_order_relaxed);
+        WriteSafe();
+        writing_.store(false, std::memory_order_release);
+        status = runtime::StepStatus::kFailed;
+        continue;
+      }
+    } else {
+      saturated_in_a_row_ = 0;
+    }
     if (!device_->Write(d)) ++refused_;
     writing_.store(false, std::memory_order_release);
     done_ = e.k + 1;
@@ -106,6 +123,12 @@ void ActuatorOutput::SafeStop() noexcept {
 
 std::string ActuatorOutput::last_error() const {
   if (!tripped_.load(std::memory_order_acquire)) return {};
+  if (saturation_trip_.load(std::memory_order_relaxed))
+    return "supervisor: the drive at its limit " + FormatNumber(core_->params().limit) + " for " +
+           std::to_string(core_->params().saturation_trip_periods) +
+           " commands in a row up to sample " + std::to_string(tripped_at_k_.load()) +
+           ": the safe value is latched until the run ends (" + std::to_string(after_trip_.load()) +
+           " later commands not applied)";
   return "watchdog: no command for " + std::to_string(watchdog_ns_ / 1000000) +
          " ms after sample " + std::to_string(tripped_at_k_.load()) +
          ": the safe value is latched until the run ends (" + std::to_string(after_trip_.load()) +
@@ -118,8 +141,11 @@ runtime::Counters ActuatorOutput::counters() const {
   const auto& s = effort_.stats();
   c.sequence_gaps += s.sequence_gaps;
   c.invalid_dropped += s.invalid_dropped + s.regressions_dropped + after_trip_.load();
+  c.window_dropped += s.window_dropped;
+  c.invalid_dropped += s.foreign_dropped;  // not the deployment's writers
   c.missed_deadlines += s.deadline_missed;
   c.failed_writes += refused_.load();
+  c.trips += trips_.load();
   return c;
 }
 

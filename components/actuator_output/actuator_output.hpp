@@ -26,7 +26,7 @@ class ActuatorOutput : public runtime::Component {
   // safe value (flagged DriveFlag::kWatchdogSafe), and it is latched: a command that comes later is
   // not applied, the component fails (the process exits 1) and last_error names the trip.
   bool WantsTicks() const override { return realtime_; }
-  void Tick(uint64_t period, int64_t late_ns) noexcept override;
+  runtime::StepStatus Tick(uint64_t period, int64_t late_ns) noexcept override;
   // The watchdog's resolution: 1 ms (or the sample period, if longer).
   double TickRateHz(double sample_rate_hz) const override {
     return std::min(sample_rate_hz, 1000.0);
@@ -49,6 +49,8 @@ class ActuatorOutput : public runtime::Component {
   std::atomic<uint64_t> tripped_at_k_{0};  // the samples applied when it tripped
   std::atomic<uint64_t> after_trip_{0};    // commands that came after the trip, not applied
   std::atomic<uint64_t> trips_{0};
+  std::atomic<bool> saturation_trip_{false};  // the trip was the supervisor's (saturated run)
+  int saturated_in_a_row_ = 0;                // Step only
   uint64_t trips_logged_ = 0;
   std::unique_ptr<ActuatorDevice> device_;
   transport::Subscriber<messages::ControlEffort> effort_;

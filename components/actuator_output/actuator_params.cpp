@@ -6,6 +6,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/limits.hpp"
 #include "io/driver_spec.hpp"
 #include "io/strict_yaml.hpp"
 
@@ -25,7 +26,8 @@ ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
     io::Require(m, "dac_bits", p.dac_bits >= 0 && p.dac_bits <= 32,
                 "must be in 0..32 (0: no quantisation)");
     p.dac_range = m.Number("dac_range", p.dac_range);
-    io::Require(m, "dac_range", p.dac_range > 0.0 && p.dac_range <= 1e6, "must be in (0, 1e6]");
+    io::Require(m, "dac_range", p.dac_range > 0.0 && p.dac_range <= kMaxDrive,
+                "must be in (0, " + FormatNumber(kMaxDrive) + "]");
     io::Require(m, "limit", p.limit <= p.dac_range,
                 "= " + FormatNumber(p.limit) + " must be within dac_range (" +
                     FormatNumber(p.dac_range) + "): the DAC cannot drive more");
@@ -34,6 +36,10 @@ ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
     p.watchdog_periods = m.Integer("watchdog_periods", p.watchdog_periods);
     io::Require(m, "watchdog_periods", p.watchdog_periods >= 1 && p.watchdog_periods <= 10000,
                 "must be in 1..10000");
+    p.saturation_trip_periods = m.Integer("saturation_trip_periods", p.saturation_trip_periods);
+    io::Require(m, "saturation_trip_periods",
+                p.saturation_trip_periods >= 0 && p.saturation_trip_periods <= 1000000,
+                "must be in 0..1000000 (0: off)");
     return p;
   });
 }

@@ -20,6 +20,9 @@ struct ActuatorParams {
   double dac_range = 10.0;
   double safe_value = 0.0;
   int watchdog_periods = 10;  // realtime: safe value after this many periods without a command
+  // The supervisor: this many commands in a row at the limit (saturated) trip it: the safe value,
+  // latched until the run ends. 0: never (a drive that lives at its limit has lost the loop).
+  int saturation_trip_periods = 2000;
 };
 
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key.

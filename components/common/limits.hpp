@@ -8,7 +8,9 @@ namespace crest {
 inline constexpr double kMaxTravelM = 1.0;   // |position|, amplitudes of references and sines
 inline constexpr double kMaxRunS = 86400.0;  // a run, a reference's times: at most a day
 inline constexpr double kMaxSampleRateHz = 200000.0;
-inline constexpr double kMaxFrequencyHz = 1e7;  // any frequency of an option
-inline constexpr int kMaxDomainId = 232;        // DDS domain ids 0..232
+inline constexpr double kMaxFrequencyHz = 1e7;        // any frequency of an option
+inline constexpr int kMaxDomainId = 232;              // DDS domain ids 0..232
+inline constexpr double kMaxDrive = 1e6;              // a DAC's range, a stage's input range
+inline constexpr int kMaxLatencyBudgetSamples = 256;  // a deployment's D
 
 }  // namespace crest

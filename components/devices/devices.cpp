@@ -35,6 +35,8 @@ class SimEncoder : public EncoderDevice {
     const auto s = counts_.stats();
     c.sequence_gaps = s.sequence_gaps;
     c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
+    c.window_dropped += s.window_dropped;
+    c.invalid_dropped += s.foreign_dropped;  // not the deployment's writers
     c.missed_deadlines = s.deadline_missed;
     return c;
   }

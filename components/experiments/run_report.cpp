@@ -267,8 +267,8 @@ fs::path WriteRunReport(const RunReportRequest& request) {
   r.j["samples"] = r.record.size();
   Overview(r);
   DeterminismSection(r);
-  const components::ControllerParams cp =
-      components::LoadControllerParams(r.spec.params.at("reset_controller"), r.spec.sample_rate_hz);
+  const components::ControllerParams cp = components::LoadControllerParams(
+      r.spec.params.at("reset_controller"), r.spec.sample_rate_hz, r.spec.latency_budget_samples);
   TrackingSection(r, cp);
   IdentificationSection(r, cp);
   io::WriteFileAtomically(r.out / "report.md", r.md.str());

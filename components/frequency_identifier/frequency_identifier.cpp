@@ -140,6 +140,8 @@ runtime::Counters FrequencyIdentifier::counters() const {
   const auto& s = signals_.stats();
   c.sequence_gaps = s.sequence_gaps;
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
+  c.window_dropped += s.window_dropped;
+  c.invalid_dropped += s.foreign_dropped;  // not the deployment's writers
   c.failed_writes = plan_out_.failed_writes();
   return c;
 }

@@ -1,6 +1,7 @@
 #include "io/controller_file.hpp"
 
 #include "common/errors.hpp"
+#include "common/limits.hpp"
 #include "io/certificate_json.hpp"
 #include "io/json_util.hpp"
 #include "io/strict_yaml.hpp"
@@ -45,6 +46,9 @@ nlohmann::json ControllerToJson(const ControllerFile& file) {
   } else {
     j["certification_basis"] = nullptr;
   }
+  j["designed_for"] = {{"latency_budget_samples", file.latency_budget_samples},
+                       {"total_delay_s", file.basis ? nlohmann::json(file.basis->plant.delay_s())
+                                                    : nlohmann::json()}};
   return j;
 }
 
@@ -144,6 +148,16 @@ ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& so
     } catch (const InvalidSpec& e) {
       fail(e.what());
     }
+  }
+  if (j.contains("designed_for")) {
+    const auto& d = j["designed_for"];
+    const auto& budget =
+        d.is_object() ? d.value("latency_budget_samples", nlohmann::json()) : nlohmann::json();
+    if (!budget.is_number_integer() || budget.get<int64_t>() < 0 ||
+        budget.get<int64_t>() > kMaxLatencyBudgetSamples)
+      fail("designed_for.latency_budget_samples " + budget.dump() + " must be an integer in 0.." +
+           std::to_string(kMaxLatencyBudgetSamples));
+    file.latency_budget_samples = budget.get<int>();
   }
   return file;
 }

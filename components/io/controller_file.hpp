@@ -10,7 +10,9 @@
 //                "Ad": ..., "Bd": ..., "C": ..., "D": ..., "reset_matrix": ... },
 //     "design": { ...what it was designed from, for people... },
 //     "certificate": null or { "certified": bool, ... },
-//     "certification_basis": { "nonreset": zpk, "plant": zpk with delay_s, "delay": "ignore" } }
+//     "certification_basis": { "nonreset": zpk, "plant": zpk with delay_s, "delay": "ignore" },
+//     "designed_for": { "latency_budget_samples": D, "total_delay_s": plant delay + D / fs } }
+// (designed_for absent: D = 0; total_delay_s is the basis plant's delay, null without a basis).
 //
 // Numbers are written with 17 significant digits, so a file read back gives the identical doubles.
 
@@ -33,7 +35,8 @@ struct ControllerFile {
   crone::DiscreteController controller;
   nlohmann::json design = nlohmann::json::object();  // informational
   nlohmann::json certificate;                        // null until certified
-  std::optional<CertificationBasis> basis;
+  std::optional<CertificationBasis> basis;           // its plant has the total delay designed for
+  int latency_budget_samples = 0;                    // D of the deployment it was designed for
 };
 
 // Whether the file carries a certificate that says certified.

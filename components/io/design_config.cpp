@@ -5,6 +5,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/limits.hpp"
 
 namespace crest::io {
 
@@ -131,6 +132,12 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
   reset.Finish();
 
   c.sample_rate_hz = root.Number("sample_rate_hz");
+  c.latency_budget_samples = root.Integer("latency_budget_samples", 0);
+  if (c.latency_budget_samples < 0 || c.latency_budget_samples > kMaxLatencyBudgetSamples) {
+    root.Fail("latency_budget_samples",
+              "latency_budget_samples = " + std::to_string(c.latency_budget_samples) +
+                  " must be in 0.." + std::to_string(kMaxLatencyBudgetSamples));
+  }
   if (auto disc = root.OptionalMap("discretization")) {
     const std::string method = disc->String("method", "tustin");
     if (method != "tustin")

@@ -38,6 +38,9 @@ struct DesignConfig {
   double sample_rate_hz = 0.0;
   std::optional<double> prewarp_hz;
   crone::DelayTreatment stability_delay;  // how the certificate treats the plant delay
+  // D: the deployment applies the command computed from sample k at k + D, D / sample_rate_hz more
+  // delay than the plant's own, which the design and its certificate include (DesignController).
+  int latency_budget_samples = 0;
 };
 
 // Throws InvalidSpec "file:line: key = value ..." for any bad, missing or unknown key.

@@ -37,10 +37,10 @@ crone::Zpk EmulatedPlant(const EmulatorParams& p) {
   return plant;
 }
 
-EmulatorCore::EmulatorCore(const EmulatorParams& params, double sample_rate_hz)
+EmulatorCore::EmulatorCore(const EmulatorParams& params, double sample_rate_hz, int input_lead)
     : params_(params),
       sample_time_s_(1.0 / sample_rate_hz),
-      plant_(EmulatedPlant(params), 1.0 / sample_rate_hz),
+      plant_(EmulatedPlant(params), 1.0 / sample_rate_hz, input_lead),
       rng_(params.seed),
       normal_(0.0, 1.0),
       counts_per_m_(1.0 / params.encoder_resolution_m) {
@@ -68,6 +68,63 @@ void EmulatorCore::Advance() noexcept {
   plant_.Advance();
   ++k_;
   if (params_.sensor_noise_m > 0.0) noise_ = params_.sensor_noise_m * normal_(rng_);
+}
+
+StageInput::StageInput(int budget_samples, int deadline_periods, double safe_drive,
+                       double drive_range)
+    : budget_(budget_samples),
+      deadline_periods_(deadline_periods),
+      safe_drive_(safe_drive),
+      drive_range_(drive_range) {
+  if (budget_ < 0 || static_cast<uint64_t>(budget_) + 1 >= kRing || deadline_periods_ < 1)
+    throw InvalidSpec("stage input: latency budget " + std::to_string(budget_) +
+                      " or deadline_periods " + std::to_string(deadline_periods_) +
+                      " out of range");
+}
+
+StageInput::Offered StageInput::Offer(uint64_t k, double command, uint64_t s) noexcept {
+  const uint64_t d = static_cast<uint64_t>(budget_);
+  // Written so that no index overflows: k may be anything a writer sent (2^64 - 2, say).
+  if (k > s) return Bump(future_), Offered::kFuture;
+  if (s - k > d) return Bump(late_), Offered::kLate;
+  if (!(std::abs(command) <= drive_range_)) return Bump(out_of_range_), Offered::kOutOfRange;
+  Slot& slot = ring_[k & (kRing - 1)];
+  if (slot.k == k) return Bump(duplicates_), Offered::kDuplicate;
+  slot.k = k;
+  slot.command = command;
+  return Offered::kAccepted;
+}
+
+StageInput::Choice StageInput::Select(uint64_t s) noexcept {
+  const uint64_t d = static_cast<uint64_t>(budget_);
+  Choice c;
+  if (latched()) {
+    c.value = safe_drive_, c.kind = latched_;
+  } else if (s < d) {
+    c.value = held_, c.kind = Kind::kBeforeFirst;
+  } else if (const Slot& slot = ring_[(s - d) & (kRing - 1)]; slot.k == s - d) {
+    held_ = slot.command, held_k_ = static_cast<int64_t>(s - d), in_a_row_ = 0;
+    c.value = held_, c.kind = Kind::kOnTime, c.command_k = held_k_;
+  } else {
+    Bump(misses_);
+    c.value = held_, c.kind = Kind::kMiss, c.command_k = held_k_;
+    if (++in_a_row_ >= deadline_periods_) {  // the stage's own watchdog: safe from this tick on
+      tripped_at_.store(static_cast<int64_t>(s), std::memory_order_relaxed);
+      Latch(Kind::kSafe);
+      c.value = safe_drive_, c.kind = Kind::kSafe, c.command_k = -1;
+    }
+  }
+  return c;
+}
+
+void StageInput::Latch(Kind why) noexcept {
+  if (!latched()) latched_ = why;  // the first cause stays
+}
+
+StageInput::Counts StageInput::counts() const noexcept {
+  return {misses_.load(std::memory_order_relaxed), late_.load(std::memory_order_relaxed),
+          future_.load(std::memory_order_relaxed), out_of_range_.load(std::memory_order_relaxed),
+          duplicates_.load(std::memory_order_relaxed)};
 }
 
 }  // namespace crest::components

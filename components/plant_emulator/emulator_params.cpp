@@ -72,6 +72,13 @@ EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
       }
       mm->Finish();
     }
+    p.drive_range = m.Number("drive_range", p.drive_range);
+    io::Require(
+        m, "drive_range", p.drive_range > 0.0 && p.drive_range <= kMaxDrive,
+        "= " + FormatNumber(p.drive_range) + " must be in (0, " + FormatNumber(kMaxDrive) + "]");
+    p.safe_drive = m.Number("safe_drive", p.safe_drive);
+    io::Require(m, "safe_drive", std::abs(p.safe_drive) <= p.drive_range,
+                "= " + FormatNumber(p.safe_drive) + " must be within +-drive_range");
     p.seed = static_cast<uint64_t>(m.Integer("seed", 1));
     return p;
   });

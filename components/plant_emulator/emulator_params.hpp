@@ -36,6 +36,13 @@ struct EmulatorParams {
   double gain_scale = 1.0;
   double mass_scale = 1.0;
   uint64_t seed = 1;
+  // The stage's input range, plant input units: a drive command beyond it is not a command this
+  // stage can be given (it is dropped and counted, never clamped). The actuator's limit must be
+  // within it.
+  double drive_range = 10.0;
+  // What the stage is driven with once its watchdog has tripped or the run stops (the actuator's
+  // safe value must be the same).
+  double safe_drive = 0.0;
 };
 
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key.

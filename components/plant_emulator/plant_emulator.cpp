@@ -7,24 +7,39 @@
 #include <string>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 
 namespace crest::components {
 
 void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   const double fs = ctx.run().sample_rate_hz;
-  core_ = std::make_unique<components::EmulatorCore>(
-      components::LoadEmulatorParams(ctx.params_file()), fs);
+  realtime_ = ctx.run().mode == transport::Mode::kRealtime;
+  budget_ = static_cast<uint64_t>(ctx.run().latency_budget_samples);
+  deadline_periods_ = ctx.run().deadline_periods;
+  const EmulatorParams params = components::LoadEmulatorParams(ctx.params_file());
+  // Lockstep runs the plant up to its delay plus D ahead of the commands (D leading zeros below).
+  core_ = std::make_unique<components::EmulatorCore>(params, fs,
+                                                     realtime_ ? 0 : static_cast<int>(budget_));
   counts_ = ctx.Publish<messages::EncoderCounts>(topics::kEncoderCounts);
   drive_ = ctx.Subscribe<messages::DriveCommand>(topics::kDriveCommand);
+  // The stage places each command by its own clock (lockstep: exactly the next one; realtime:
+  // StageInput's window), so no index from the wire can block later commands.
+  drive_.SetIndexOrdering(false);
+  drive_.SetIndexEnd(transport::kProbeIndex);
   expected_readers_ = ctx.ExpectedReaders(topics::kEncoderCounts);
   expected_writers_ = ctx.ExpectedWriters(topics::kDriveCommand);
   sample_time_ns_ = 1e9 / fs;
   samples_ = ctx.run().samples;
-  // At most this many samples in flight (beyond that the stamp ring would wrap; no plant here
-  // has a delay anywhere near 512 samples).
-  max_ahead_ = std::min<uint64_t>(static_cast<uint64_t>(core_->lookahead()), 512);
-  realtime_ = ctx.run().mode == transport::Mode::kRealtime;
+  // At most this many samples in flight (beyond that the stamp ring would wrap).
+  max_ahead_ = static_cast<uint64_t>(core_->lookahead()) + budget_;
+  if (max_ahead_ > 512) {
+    throw InvalidSpec(ctx.params_file().string() + ": the plant's delay (" +
+                      std::to_string(core_->lookahead()) + " samples) plus the latency budget (" +
+                      std::to_string(budget_) + ") exceeds 512 samples in flight");
+  }
   if (realtime_) {
+    stage_ = std::make_unique<StageInput>(static_cast<int>(budget_), ctx.run().deadline_periods,
+                                          params.safe_drive, params.drive_range);
     // A second of periods between two polls (10 ms apart) is plenty.
     periods_ = std::make_unique<runtime::SpscQueue<Period>>(static_cast<size_t>(fs) + 1024);
     arrived_ = std::make_unique<runtime::SpscQueue<messages::DriveCommand>>(4096);
@@ -34,7 +49,11 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
     record_ = std::fopen(path.c_str(), "w");
     if (!record_) throw InvalidSpec(path.string() + ": cannot be created");
     // safe: 1 the actuator's watchdog value, 2 its value at shutdown, 0 a controller command.
-    std::fputs("k,late_us,command,command_k,safe\n", record_);
+    // safe: 1 latched by a watchdog or trip, 2 the stop; miss: 1 the command for this tick
+    // (k - D) had not come, the value before was held. What crest simulate --replay reads.
+    std::fputs("k,late_us,command,command_k,safe,miss\n", record_);
+  } else {
+    for (uint64_t i = 0; i < budget_; ++i) core_->PushInput(0.0);  // nothing computed before D
   }
 }
 
@@ -89,15 +108,21 @@ runtime::StepStatus PlantEmulator::Step() noexcept {
     // The actuator's safe value at shutdown comes after the last sample of a lockstep run:
     // nothing is left to apply it to.
     if (d.flags.has(messages::DriveFlag::kWatchdogSafe)) continue;
-    if (d.k != core_->inputs() || d.k >= samples_) {
+    if (d.k != commands_ || d.k >= samples_) {
       out_of_order_.fetch_add(1, std::memory_order_relaxed);  // a command for another sample (or
                                                               // past the run): lockstep is broken
+      continue;
+    }
+    if (!(std::abs(d.command) <= core_->params().drive_range)) {
+      bounds_dropped_.fetch_add(1, std::memory_order_relaxed);  // not a command for this stage
       continue;
     }
     round_trip_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(
                         std::chrono::steady_clock::now() - published_at_[d.k & kStampMask])
                         .count());
-    core_->PushInput(d.command);
+    commands_.store(d.k + 1, std::memory_order_relaxed);
+    // Command k drives the stage over k + D -> k + D + 1: the last D commands act past the run.
+    if (d.k + budget_ < samples_) core_->PushInput(d.command);
     PublishAhead();
     status = runtime::StepStatus::kOk;
   }
@@ -115,39 +140,47 @@ void PlantEmulator::OnDrive() noexcept {
   }
 }
 
-void PlantEmulator::Tick(uint64_t, int64_t late_ns) noexcept {
-  if (Finished()) return;
+runtime::StepStatus PlantEmulator::Tick(uint64_t, int64_t late_ns) noexcept {
+  if (Finished()) return runtime::StepStatus::kDone;
+  const uint64_t s = core_->k();
   messages::DriveCommand d;
   while (arrived_->Pop(d)) {
-    held_ = d;
-    have_command_ = true;
+    if (d.flags.has(messages::DriveFlag::kWatchdogSafe)) {
+      // The actuator went safe (its watchdog, or its stop): so does the stage, for good.
+      const bool stop = d.flags.has(messages::DriveFlag::kStopSafe);
+      if (!stage_->latched() && !stop) actuator_safe_at_.store(static_cast<int64_t>(s));
+      stage_->Latch(stop ? StageInput::Kind::kStop : StageInput::Kind::kSafe);
+      continue;
+    }
+    stage_->Offer(d.k, d.command, s);
   }
-  const uint64_t k = core_->k();
-  // Over k -> k + 1 the command computed from counts k belongs; an older one held is late.
-  if (!have_command_ || held_.k < k) late_.fetch_add(1, std::memory_order_relaxed);
-  const double u = have_command_ ? held_.command : 0.0;
-  core_->Step(u);
+  const StageInput::Choice c = stage_->Select(s);
+  core_->Step(c.value);
   Period p;
-  p.k = k;
+  p.k = s;
   p.late_ns = late_ns;
-  p.command = u;
-  p.command_k = have_command_ ? static_cast<int64_t>(held_.k) : -1;
-  p.flags = have_command_ ? held_.flags : messages::Flags<messages::DriveFlag>();
+  p.command = c.value;
+  p.command_k = c.command_k;
+  p.kind = c.kind;
   if (!periods_->Push(p)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
   ticks_.fetch_add(1, std::memory_order_relaxed);
   PublishCounts();
+  return c.kind == StageInput::Kind::kSafe ? runtime::StepStatus::kFailed
+                                           : runtime::StepStatus::kOk;
 }
 
 void PlantEmulator::WriteRecord() noexcept {
   if (!periods_) return;
   Period p;
   while (periods_->Pop(p)) {
-    std::fprintf(record_, "%llu,%.3f,%.17g,%lld,%d\n", static_cast<unsigned long long>(p.k),
+    using Kind = StageInput::Kind;
+    std::fprintf(record_, "%llu,%.3f,%.17g,%lld,%d,%d\n", static_cast<unsigned long long>(p.k),
                  static_cast<double>(p.late_ns) / 1e3, p.command,
                  static_cast<long long>(p.command_k),
-                 p.flags.has(messages::DriveFlag::kStopSafe)       ? 2
-                 : p.flags.has(messages::DriveFlag::kWatchdogSafe) ? 1
-                                                                   : 0);
+                 p.kind == Kind::kStop   ? 2
+                 : p.kind == Kind::kSafe ? 1
+                                         : 0,
+                 p.kind == Kind::kMiss ? 1 : 0);
   }
   std::fflush(record_);
 }
@@ -155,11 +188,23 @@ void PlantEmulator::WriteRecord() noexcept {
 void PlantEmulator::Poll() { WriteRecord(); }
 
 void PlantEmulator::SafeStop() noexcept {
+  if (realtime_) {
+    // The rate loop has stopped: the stage is left at its safe drive, the record's last row.
+    stage_->Latch(StageInput::Kind::kStop);
+    Period p;
+    p.k = core_->k();
+    p.command = core_->params().safe_drive;
+    p.kind = stage_->latched_kind();
+    if (!periods_->Push(p)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
+  }
   WriteRecord();
   if (realtime_) {
+    const StageInput::Counts n = stage_->counts();
     spdlog::info(
-        "plant_emulator: {} periods, {} with their drive command late (the latest one held){}",
-        ticks_.load(), late_.load(),
+        "plant_emulator: {} periods at a latency budget of {} samples: {} deadline misses (the "
+        "value before held), {} commands after their tick, {} beyond the stage clock, {} beyond "
+        "the drive range, {} second commands for a sample (none applied){}",
+        ticks_.load(), budget_, n.misses, n.late, n.future, n.out_of_range, n.duplicates,
         record_dropped_.load()
             ? ", " + std::to_string(record_dropped_.load()) + " record rows dropped"
             : std::string());
@@ -174,13 +219,39 @@ void PlantEmulator::SafeStop() noexcept {
 runtime::Counters PlantEmulator::counters() const {
   runtime::Counters c;
   c.samples = core_ ? core_->k() : 0;
-  c.late = late_.load(std::memory_order_relaxed);
   const auto& s = drive_.stats();
   c.sequence_gaps = s.sequence_gaps + out_of_order_.load(std::memory_order_relaxed);
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped;
+  c.window_dropped += s.window_dropped;
+  c.invalid_dropped += s.foreign_dropped;  // not the deployment's writers
+  c.bounds_dropped = bounds_dropped_.load(std::memory_order_relaxed);
+  if (stage_) {
+    const StageInput::Counts n = stage_->counts();
+    c.late = n.misses;
+    c.window_dropped += n.future;
+    c.bounds_dropped += n.out_of_range;
+    c.invalid_dropped += n.duplicates;
+    c.trips = stage_->tripped_at() >= 0 || actuator_safe_at_.load() >= 0 ? 1 : 0;
+  }
   c.missed_deadlines = s.deadline_missed;
   c.failed_writes = counts_.failed_writes();
   return c;
+}
+
+std::string PlantEmulator::last_error() const {
+  if (!stage_) return {};
+  const double safe = core_->params().safe_drive;
+  if (const int64_t at = stage_->tripped_at(); at >= 0) {
+    return "stage watchdog: no drive command for its tick " + std::to_string(deadline_periods_) +
+           " ticks in a row up to tick " + std::to_string(at) + " (latency budget " +
+           std::to_string(budget_) + " samples): the safe drive " + FormatNumber(safe) +
+           " is latched until the run ends";
+  }
+  if (const int64_t at = actuator_safe_at_.load(); at >= 0) {
+    return "the actuator sent its safe value at tick " + std::to_string(at) +
+           ": the stage's safe drive " + FormatNumber(safe) + " is latched until the run ends";
+  }
+  return {};
 }
 
 }  // namespace crest::components

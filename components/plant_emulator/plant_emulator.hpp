@@ -4,10 +4,13 @@
 // publishes the counts of sample k + 1 only once the drive commands that sample depends on have
 // arrived, which with the plant's delay of d whole samples is command k - d (so up to d + 1
 // samples are in flight around the loop, and every value is still exactly crest simulate's).
-// In realtime the host's rate loop ticks it once per period: it applies the latest drive command
-// that has arrived (as a DAC holds its last value; a period whose command is not there yet counts
-// as late), advances the stage one sample and publishes the counts; every period is recorded to
-// emulator_record.csv in the run folder. See README.md.
+// With a latency budget of D samples the command computed from sample k drives the stage over
+// k + D -> k + D + 1 (lockstep: D leading zeros). In realtime the host's rate loop ticks it once
+// per period: StageInput picks the command for the tick by its index (a tick whose command has not
+// come holds the value before: a deadline miss; deadline_periods of them in a row, or the
+// actuator's safe value, latch the stage's safe drive), it advances the stage one sample and
+// publishes the counts; every period is recorded to emulator_record.csv in the run folder (what
+// crest simulate --replay reproduces the run from). See README.md.
 
 #include <array>
 #include <chrono>
@@ -38,22 +41,22 @@ class PlantEmulator : public runtime::Component {
   void Start() override;
   runtime::StepStatus Step() noexcept override;
   bool WantsTicks() const override { return realtime_; }
-  void Tick(uint64_t period, int64_t late_ns) noexcept override;
+  runtime::StepStatus Tick(uint64_t period, int64_t late_ns) noexcept override;
   void Poll() override;
   bool Finished() const override {
-    return realtime_ ? core_->k() + 1 >= samples_ : core_->inputs() >= samples_;
+    return realtime_ ? core_->k() + 1 >= samples_ : commands_.load() >= samples_;
   }
   runtime::Counters counters() const override;
+  std::string last_error() const override;
   void SafeStop() noexcept override;
 
   // One realtime period as the stage saw it.
   struct Period {
     uint64_t k = 0;          // the sample the command was applied over (k -> k + 1)
     int64_t late_ns = 0;     // how late the rate loop served this period
-    double command = 0.0;    // the drive command applied (the latest arrived)
-    int64_t command_k = -1;  // its sample index (-1: none had arrived)
-    // Its flags (kWatchdogSafe: the actuator's safe value)
-    messages::Flags<messages::DriveFlag> flags;
+    double command = 0.0;    // the value applied
+    int64_t command_k = -1;  // the sample it was computed from (-1: none, or the safe drive)
+    StageInput::Kind kind = StageInput::Kind::kBeforeFirst;
   };
 
  private:
@@ -65,10 +68,15 @@ class PlantEmulator : public runtime::Component {
 
   std::unique_ptr<components::EmulatorCore> core_;
   bool realtime_ = false;
-  // Realtime: the command the DAC holds, periods whose own command had not arrived, the record.
-  messages::DriveCommand held_{};
-  bool have_command_ = false;
-  std::atomic<uint64_t> late_{0}, ticks_{0}, record_dropped_{0};
+  uint64_t budget_ = 0;  // D, samples
+  int deadline_periods_ = 4;
+  // Lockstep: the next drive command expected (the commands taken so far).
+  std::atomic<uint64_t> commands_{0};
+  std::atomic<uint64_t> bounds_dropped_{0};
+  // Realtime: what drives the stage at each tick, the record.
+  std::unique_ptr<StageInput> stage_;
+  std::atomic<int64_t> actuator_safe_at_{-1};  // the tick the actuator's safe value came
+  std::atomic<uint64_t> ticks_{0}, record_dropped_{0};
   std::unique_ptr<runtime::SpscQueue<Period>> periods_;
   // Middleware thread -> rate loop.
   std::unique_ptr<runtime::SpscQueue<messages::DriveCommand>> arrived_;

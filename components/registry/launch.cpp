@@ -20,9 +20,8 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   runtime::OverrideBuses(spec, a.bus);
   runtime::OverrideParams(spec, a.params);
   if (a.domain >= 0) spec.domain_id = a.domain;
-  CheckDeployment(spec, a.allow_uncertified);
-
   runtime::LaunchOptions& o = p.options;
+  o.uncertified = CheckDeployment(spec, a.allow_uncertified);
   o.deploy = a.deploy;
   o.host = a.host;
   o.bus = a.bus;
@@ -45,8 +44,8 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   if (!a.update.empty()) {
     if (!spec.params.count("reset_controller"))
       throw InvalidSpec("--update: the deployment has no reset_controller");
-    const ControllerParams cp =
-        LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz);
+    const ControllerParams cp = LoadControllerParams(
+        spec.params.at("reset_controller"), spec.sample_rate_hz, spec.latency_budget_samples);
     const studies::FractionsUpdate u =
         studies::ParseFractionsUpdate(a.update, cp.controller.controller);
     messages::ControllerConfig c;

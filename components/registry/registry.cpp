@@ -2,6 +2,7 @@
 
 #include "actuator_output/actuator_output.hpp"
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "devices/driver_plugin.hpp"
 #include "encoder_acquisition/encoder_acquisition.hpp"
 #include "frequency_identifier/frequency_identifier.hpp"
@@ -48,10 +49,51 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
       " (known: " + list + "); components/" + kind + "/README.md says how to add a driver");
 }
 
+// The parts that meet at the stage agree: the actuator's limit within the stage's drive range, one
+// safe value, and the controller designed for the delay the loop has (the emulator's plant delay
+// plus the latency budget's D periods).
+void CheckStageAgrees(const runtime::DeploySpec& spec) {
+  if (!spec.params.count("plant_emulator")) return;  // hardware: the stage's delay is not known
+  const std::filesystem::path& stage_file = spec.params.at("plant_emulator");
+  const EmulatorParams stage = LoadEmulatorParams(stage_file);
+  if (spec.params.count("actuator_output")) {
+    const std::filesystem::path& file = spec.params.at("actuator_output");
+    const ActuatorParams a = LoadActuatorParams(file);
+    if (a.limit > stage.drive_range)
+      throw InvalidSpec(file.string() + ": limit " + FormatNumber(a.limit) +
+                        " is beyond the stage's drive_range " + FormatNumber(stage.drive_range) +
+                        " (" + stage_file.string() + ")");
+    if (a.safe_value != stage.safe_drive)
+      throw InvalidSpec(file.string() + ": safe_value " + FormatNumber(a.safe_value) +
+                        " differs from the stage's safe_drive " + FormatNumber(stage.safe_drive) +
+                        " (" + stage_file.string() + "): a trip must end in one safe value");
+  }
+  if (!spec.params.count("reset_controller")) return;
+  const std::filesystem::path& file = spec.params.at("reset_controller");
+  const ControllerParams p =
+      LoadControllerParams(file, spec.sample_rate_hz, spec.latency_budget_samples);
+  if (!p.controller.basis) return;  // no plant model: nothing to compare with
+  const double loop_s =
+      EmulatedPlant(stage).delay_s() + spec.latency_budget_samples / spec.sample_rate_hz;
+  const double designed_s = p.controller.basis->plant.delay_s();
+  if (std::abs(loop_s - designed_s) > 1e-12 * std::max(1.0, loop_s) * 1e3) {
+    throw InvalidSpec(file.string() + ": controller " + p.controller_source +
+                      " was designed for a total delay of " + FormatNumber(designed_s) +
+                      " s, the deployment's loop has " + FormatNumber(loop_s) +
+                      " s (the emulator's plant delay " +
+                      FormatNumber(EmulatedPlant(stage).delay_s()) + " s in " +
+                      stage_file.string() + " plus latency_budget_samples " +
+                      std::to_string(spec.latency_budget_samples) + " at " +
+                      FormatNumber(spec.sample_rate_hz) + " Hz)");
+  }
+}
+
 }  // namespace
 
-void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
+bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
+  bool uncertified = false;
   runtime::CheckRunnable(spec);
+  CheckStageAgrees(spec);
   for (const auto& [kind, file] : spec.params) {
     if (kind == "plant_emulator")
       components::LoadEmulatorParams(file);
@@ -63,7 +105,7 @@ void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
       components::LoadIdentifierParams(file);
     else if (kind == "reset_controller") {
       const components::ControllerParams p =
-          components::LoadControllerParams(file, spec.sample_rate_hz);
+          components::LoadControllerParams(file, spec.sample_rate_hz, spec.latency_budget_samples);
       if (!io::IsCertified(p.controller) && !(allow_uncertified || p.allow_uncertified)) {
         const auto& c = p.controller.certificate;
         throw InvalidSpec(file.string() + ": controller " + p.controller_source +
@@ -73,8 +115,10 @@ void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
                                : std::string("no certificate")) +
                           "); nothing was started. Use --allow-uncertified to run it anyway.");
       }
+      uncertified = !io::IsCertified(p.controller);
     }
   }
+  return uncertified;
 }
 
 }  // namespace crest::components

@@ -14,6 +14,8 @@ std::unique_ptr<runtime::Component> CreateComponent(const std::string& kind);
 // Loads every component's parameter file of a deployment with that component's loader and checks
 // the controller's certificate (unless uncertified controllers are allowed): everything a process
 // would refuse at start-up, refused before any process starts. Throws InvalidSpec.
-void CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified);
+// Returns true when the controller is not certified and runs only because that is allowed (the
+// run's summary then says it is not ok).
+bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified);
 
 }  // namespace crest::components

@@ -103,7 +103,8 @@ FeedforwardParams ReadFeedforward(StrictMap& f, const io::ControllerFile& contro
   return ff;
 }
 
-ControllerParams LoadControllerParams(const std::filesystem::path& file, double sample_rate_hz) {
+ControllerParams LoadControllerParams(const std::filesystem::path& file, double sample_rate_hz,
+                                      int latency_budget_samples) {
   return io::LoadParamsFile(file, [&](StrictMap& m) {
     ControllerParams p;
     StrictMap c = m.Map("controller");
@@ -135,6 +136,9 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       // at_deployment_rate: discretised at the deployment's rate instead of the config's (a
       // realtime deployment at a rate its host holds uses the same design).
       if (c.Boolean("at_deployment_rate", false)) config.sample_rate_hz = sample_rate_hz;
+      // Designed for the loop as deployed: the deployment's latency budget D adds D periods of
+      // delay to the plant's, in the design and its certificate.
+      config.latency_budget_samples = latency_budget_samples;
       // The certificate only (the frequency-domain second opinion is for crest stability).
       crone::CertifyOptions certify;
       certify.frequency_domain = false;
@@ -142,6 +146,13 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       p.controller_source = path.string();
     }
     c.Finish();
+    if (p.controller.latency_budget_samples != latency_budget_samples) {
+      m.Fail("controller", p.controller_source + " was designed for a latency budget of " +
+                               std::to_string(p.controller.latency_budget_samples) +
+                               " samples, the deployment's is " +
+                               std::to_string(latency_budget_samples) +
+                               " (latency_budget_samples): design it for the deployment");
+    }
     if (p.controller.controller.sample_rate_hz != sample_rate_hz) {
       m.Fail("controller", p.controller_source + " was discretised at " +
                                FormatNumber(p.controller.controller.sample_rate_hz) +
@@ -164,6 +175,10 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
                 p.loop_signals_block >= 1 && p.loop_signals_block <= messages::kLoopBlockSamples,
                 "must be in 1..100");
     p.allow_uncertified = m.Boolean("allow_uncertified", p.allow_uncertified);
+    p.travel_m = m.Number("travel_m", p.travel_m);
+    io::Require(
+        m, "travel_m", p.travel_m > 0.0 && p.travel_m <= kMaxTravelM,
+        "= " + FormatNumber(p.travel_m) + " must be in (0, " + FormatNumber(kMaxTravelM) + "] m");
     return p;
   });
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "common/limits.hpp"
 #include "io/controller_file.hpp"
 #include "io/strict_yaml.hpp"
 
@@ -45,6 +46,9 @@ struct ControllerParams {
   bool excitation_from_identifier = false;  // wait for an excitation plan before the run starts
   int loop_signals_block = 100;
   bool allow_uncertified = false;
+  // The supervisor: a measured |y| beyond this travel trips it (no command computed from it or
+  // after it), as a non-finite command does. (0, 1] m.
+  double travel_m = kMaxTravelM;
 };
 
 // The reference and feedforward maps of a controller parameter file, read from an open map (the
@@ -55,6 +59,9 @@ FeedforwardParams ReadFeedforward(io::StrictMap& feedforward, const io::Controll
 
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key. sample_rate_hz is the
 // deployment's.
-ControllerParams LoadControllerParams(const std::filesystem::path& file, double sample_rate_hz);
+// latency_budget_samples: the deployment's D; a controller file must have been designed for it,
+// a design at start-up is made for it.
+ControllerParams LoadControllerParams(const std::filesystem::path& file, double sample_rate_hz,
+                                      int latency_budget_samples = 0);
 
 }  // namespace crest::components

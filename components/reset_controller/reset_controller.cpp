@@ -2,7 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
+
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "io/controller_file.hpp"
 #include "io/json_util.hpp"
 
@@ -10,7 +13,8 @@ namespace crest::components {
 
 void ResetController::Configure(runtime::ComponentContext& ctx) {
   run_ = ctx.run();
-  params_ = components::LoadControllerParams(ctx.params_file(), run_.sample_rate_hz);
+  params_ = components::LoadControllerParams(ctx.params_file(), run_.sample_rate_hz,
+                                             run_.latency_budget_samples);
   const bool allow = run_.allow_uncertified || params_.allow_uncertified;
   if (!io::IsCertified(params_.controller)) {
     const auto& c = params_.controller.certificate;
@@ -64,15 +68,15 @@ runtime::StepStatus ResetController::Step() noexcept {
   messages::Position p;
   runtime::StepStatus status = runtime::StepStatus::kNoInput;
   while (position_.Take(p) == transport::ReadStatus::kNew) {
-    if (!p.flags.has(messages::PositionFlag::kValid) || stopped_.load(std::memory_order_relaxed)) {
-      // The stage's position is unknown (a diverged stage, an encoder fault): no command is
-      // computed from it, the component fails; in realtime the actuator's watchdog then drives
-      // the safe value and latches it.
-      if (!stopped_.exchange(true, std::memory_order_acq_rel)) invalid_at_k_.store(p.k);
+    if (stopped_.load(std::memory_order_relaxed) || !Supervise(p, 0.0)) {
       status = runtime::StepStatus::kFailed;
       continue;
     }
     const crone::LoopSample s = core_->Step(p.k, p.position_m);
+    if (!Supervise(p, s.u)) {
+      status = runtime::StepStatus::kFailed;
+      continue;
+    }
     messages::ControlEffort e;
     e.k = p.k;
     e.stamp_ns = p.stamp_ns;
@@ -204,15 +208,51 @@ runtime::Counters ResetController::counters() const {
   c.sequence_gaps = s.sequence_gaps;
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped + plan_.stats().invalid_dropped +
                       config_.stats().invalid_dropped;
+  c.window_dropped += s.window_dropped;
+  c.invalid_dropped += s.foreign_dropped;  // not the deployment's writers
   c.missed_deadlines = s.deadline_missed;
   c.failed_writes = effort_.failed_writes() + signals_.failed_writes() + status_.failed_writes();
+  c.trips = stopped_.load(std::memory_order_acquire) ? 1 : 0;
   return c;
+}
+
+// The supervisor: a position without its valid flag (a diverged stage, an encoder fault), beyond
+// the travel, or a command that is not finite trips it: no command is computed or sent from then
+// on, the component fails, and the stage's watchdogs drive the safe value and latch it.
+bool ResetController::Supervise(const messages::Position& p, double u) noexcept {
+  Trip trip = Trip::kNone;
+  double value = 0.0;
+  if (!p.flags.has(messages::PositionFlag::kValid)) {
+    trip = Trip::kInvalid;
+  } else if (!(std::abs(p.position_m) <= params_.travel_m)) {
+    trip = Trip::kTravel, value = p.position_m;
+  } else if (!std::isfinite(u)) {
+    trip = Trip::kNonFinite, value = u;
+  }
+  if (trip == Trip::kNone) return true;
+  if (!stopped_.exchange(true, std::memory_order_acq_rel)) {
+    invalid_at_k_.store(p.k);
+    trip_value_.store(value);
+    trip_.store(trip, std::memory_order_release);
+  }
+  return false;
 }
 
 std::string ResetController::last_error() const {
   if (stopped_.load(std::memory_order_acquire)) {
-    return "the position of sample " + std::to_string(invalid_at_k_.load()) +
-           " is not valid (the encoder's flag): no command computed from it or after it";
+    const std::string k = std::to_string(invalid_at_k_.load());
+    switch (trip_.load(std::memory_order_acquire)) {
+      case Trip::kTravel:
+        return "supervisor: |y| = " + FormatNumber(std::abs(trip_value_.load())) + " m at sample " +
+               k + " is beyond the travel " + FormatNumber(params_.travel_m) +
+               " m: no command computed from it or after it";
+      case Trip::kNonFinite:
+        return "supervisor: the command computed from sample " + k +
+               " is not finite: no command sent from it or after it";
+      default:
+        return "the position of sample " + k +
+               " is not valid (the encoder's flag): no command computed from it or after it";
+    }
   }
   std::lock_guard<std::mutex> lock(error_mutex_);
   return last_error_;

@@ -53,8 +53,13 @@ class ResetController : public runtime::Component {
   std::unique_ptr<runtime::SpscQueue<messages::LoopSignals>> blocks_;
   std::atomic<uint64_t> done_{0};
   // A position without its valid flag stops the loop: no command is computed from it or after it.
+  // The supervisor's trip: why, at which sample, with which value (written once, by Step).
+  enum class Trip : uint8_t { kNone, kInvalid, kTravel, kNonFinite };
   std::atomic<bool> stopped_{false};
+  std::atomic<Trip> trip_{Trip::kNone};
   std::atomic<uint64_t> invalid_at_k_{0};
+  std::atomic<double> trip_value_{0.0};
+  bool Supervise(const messages::Position& p, double u) noexcept;
   uint64_t telemetry_direct_ = 0;
   uint32_t pending_config_id_ = 0;
   mutable std::mutex error_mutex_;

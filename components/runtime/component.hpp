@@ -52,7 +52,10 @@ struct Counters {
   uint64_t missed_deadlines = 0;
   uint64_t sequence_gaps = 0;
   uint64_t invalid_dropped = 0;
-  uint64_t failed_writes = 0;  // samples this component's publishers could not send
+  uint64_t failed_writes = 0;   // samples this component's publishers could not send
+  uint64_t window_dropped = 0;  // sample index outside the stage clock's window (never applied)
+  uint64_t bounds_dropped = 0;  // finite values beyond a physical bound (never clamped silently)
+  uint64_t trips = 0;           // watchdog and supervisor trips: the stage latched safe
 };
 
 // How this run goes (from the deploy file and the launcher's command line).
@@ -60,6 +63,8 @@ struct RunSettings {
   transport::Mode mode = transport::Mode::kLockstep;
   double sample_rate_hz = 20000.0;
   uint64_t samples = 0;            // run length; 0: until stopped
+  int latency_budget_samples = 0;  // D: sample k's command drives the stage at tick k + D
+  int deadline_periods = 4;        // stage-side: this many missed ticks in a row trip its watchdog
   bool allow_uncertified = false;  // the controller accepts uncertified controllers (logged)
   bool expect_config = false;      // the launcher sends controller configuration before the start
   bool with_launcher = false;      // crest launch records loop signals: wait for it
@@ -132,17 +137,38 @@ class ComponentContext {
     RequireDeclared(topic, false);
     const bool writer_here = WriterInProcess(topic);
     transport::Bus* bus = (writer_here && local_) || !external_ ? local_ : external_;
-    return bus->CreateSubscriber<T>(topic);
+    transport::Subscriber<T> s = bus->CreateSubscriber<T>(topic);
+    // No sample of this run has an index at or beyond its length: such a sample is dropped and
+    // counted before it could make later ones look like regressions.
+    if (run_.samples > 0) s.SetIndexEnd(run_.samples);
+    subscriptions_.push_back(
+        {topic, s.gate(), s.MatchedWritersCount(), AllowedWriters(topic), bus == external_});
+    return s;
   }
 
   // How many readers a publication of this component must match before the run starts, and how
   // many writers a subscription must (the launcher counts when it takes part).
   int ExpectedReaders(const std::string& topic) const;
   int ExpectedWriters(const std::string& topic) const;
+  // The writers a subscription may have at all: the expected ones, and the launchers' (one per
+  // host) whenever they take part (they may send a configuration, or none).
+  int AllowedWriters(const std::string& topic) const;
 
   // The link checks of this component's DDS sample publications, for the host to run until each
   // returns true before the component counts as ready.
   std::vector<std::function<bool()>> TakeLinkChecks() { return std::move(link_checks_); }
+
+  // This component's subscriptions, for the host: when the component is ready, none may have more
+  // writers than the deployment has (another deployment, a stray writer: the run is refused), and
+  // each gate is limited to the deployment's writers (WriterGate).
+  struct Subscription {
+    std::string topic;
+    std::shared_ptr<transport::WriterGate> gate;
+    std::function<int()> matched_writers;  // valid wherever the subscriber is moved
+    int allowed_writers = 0;
+    bool external = false;  // over DDS (else the in-process bus)
+  };
+  std::vector<Subscription> TakeSubscriptions() { return std::move(subscriptions_); }
 
   // This component's declaration (from the deployment's catalog).
   const ComponentDeclaration& declaration() const;
@@ -160,6 +186,7 @@ class ComponentContext {
   transport::Bus* local_;
   transport::Bus* external_;
   std::vector<std::function<bool()>> link_checks_;
+  std::vector<Subscription> subscriptions_;
 };
 
 class Component {
@@ -183,9 +210,12 @@ class Component {
   // the stage, the actuator's watchdog) are ticked by the host's rate loop once per period, at the
   // absolute deadlines start + period T (period 1, 2, ...); late_ns is how late this call is. A
   // period the loop woke too late for is still ticked (in a burst), so period indices never skip.
-  // Never called in lockstep; noexcept and allocation-free like Step.
+  // Never called in lockstep; noexcept and allocation-free like Step. kFailed (a tripped watchdog,
+  // the stage latched safe) fails the component as a Step's kFailed does; other values: carry on.
   virtual bool WantsTicks() const { return false; }
-  virtual void Tick(uint64_t /*period*/, int64_t /*late_ns*/) noexcept {}
+  virtual StepStatus Tick(uint64_t /*period*/, int64_t /*late_ns*/) noexcept {
+    return StepStatus::kOk;
+  }
   // How often it needs ticking: every period (the clock owner) or less (a watchdog). The host ticks
   // it every round(sample rate / this) periods.
   virtual double TickRateHz(double sample_rate_hz) const { return sample_rate_hz; }

@@ -96,6 +96,14 @@ void ReadTiming(io::StrictMap& root, DeploySpec& d) {
   d.deadline_periods = root.Integer("deadline_periods", d.deadline_periods);
   if (d.deadline_periods < 1 || d.deadline_periods > 10000)
     root.Fail("deadline_periods", "deadline_periods must be in 1..10000");
+  // Realtime: the stage needs at least one period to compute a command in; lockstep: none.
+  d.latency_budget_samples = root.Integer(
+      "latency_budget_samples", d.mode == transport::Mode::kRealtime ? kDefaultRealtimeBudget : 0);
+  if (d.latency_budget_samples < 0 || d.latency_budget_samples > kMaxLatencyBudgetSamples) {
+    root.Fail("latency_budget_samples",
+              "latency_budget_samples = " + std::to_string(d.latency_budget_samples) +
+                  " must be in 0.." + std::to_string(kMaxLatencyBudgetSamples));
+  }
   auto rt = root.OptionalMap("realtime");
   if (!rt) return;
   d.realtime.priority = rt->Integer("priority", 0);

@@ -5,6 +5,8 @@
 //   mode: lockstep                 # lockstep | realtime
 //   sample_rate_hz: 20000          # (0, 200000]
 //   duration_s: 0.5                # default run length, (0, 86400] s (--duration-s overrides)
+//   latency_budget_samples: 2      # D, 0..256: the command computed from sample k drives the
+//                                  # stage over k + D -> k + D + 1 (default 0 lockstep, 2 realtime)
 //   domain_id: 10
 //   partition: crest               # 1 to 64 of [A-Za-z0-9_.-], as host and process names
 //   qos_dir: qos                   # relative to this file: fastdds.xml and cyclonedds.xml
@@ -58,6 +60,8 @@ struct RealtimeSpec {
   double spin_us = 0.0;      // wake this long before each deadline and spin to it (0: sleep only)
 };
 
+inline constexpr int kDefaultRealtimeBudget = 2;
+
 struct DeploySpec {
   io::Source source;
   std::filesystem::path file;
@@ -66,6 +70,9 @@ struct DeploySpec {
   double sample_rate_hz = 20000.0;
   double duration_s = 1.0;
   int deadline_periods = 4;
+  // D: the command computed from sample k is applied at the stage's tick k + D (logical execution
+  // time). A loop with D samples more delay than the plant's own: the design is made for it.
+  int latency_budget_samples = 0;
   RealtimeSpec realtime;
   int domain_id = 0;
   std::string partition = "crest";

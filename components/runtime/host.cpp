@@ -45,6 +45,7 @@ struct Hosted {
   ComponentState state = ComponentState::kConfigured;
   uint64_t last_samples = 0;  // at the previous status: the rate is samples per second
   std::vector<std::function<bool()>> link_checks;  // run until true, before the component is ready
+  std::vector<ComponentContext::Subscription> subscriptions;
   bool LinksProven() {
     std::erase_if(link_checks, [](std::function<bool()>& check) { return check(); });
     return link_checks.empty();
@@ -65,6 +66,9 @@ messages::ComponentStatus Status(const Hosted& h, double period_s, uint64_t k) {
   s.sequence_gaps = c.sequence_gaps;
   s.invalid_dropped = c.invalid_dropped;
   s.failed_writes = c.failed_writes;
+  s.window_dropped = c.window_dropped;
+  s.bounds_dropped = c.bounds_dropped;
+  s.trips = c.trips;
   s.rate_hz = period_s > 0.0 && c.samples >= h.last_samples
                   ? static_cast<double>(c.samples - h.last_samples) / period_s
                   : 0.0;
@@ -118,6 +122,7 @@ class ProcessHost {
                              external_.get());
         h.component->Configure(ctx);
         h.link_checks = ctx.TakeLinkChecks();
+        h.subscriptions = ctx.TakeSubscriptions();
         hosted_.push_back(std::move(h));
       }
     } catch (const InvalidSpec& e) {
@@ -157,6 +162,8 @@ class ProcessHost {
     run_.mode = deploy_.mode;
     run_.sample_rate_hz = deploy_.sample_rate_hz;
     run_.samples = deploy_.Samples(o_.duration_s > 0.0 ? o_.duration_s : deploy_.duration_s);
+    run_.latency_budget_samples = deploy_.latency_budget_samples;
+    run_.deadline_periods = deploy_.deadline_periods;
     run_.allow_uncertified = o_.allow_uncertified;
     run_.expect_config = o_.expect_config;
     run_.with_launcher = o_.with_launcher;
@@ -195,14 +202,35 @@ class ProcessHost {
     for (const Hosted& h : hosted_) seen_[h.name] = h.state;
   }
 
+  // A ready component's subscriptions have the deployment's writers and no more (else another
+  // deployment or a stray writer is on this domain and partition: false, nothing starts); from now
+  // on each takes samples from those writers only.
+  bool OnlyTheDeploymentsWriters(Hosted& h) {
+    for (const ComponentContext::Subscription& s : h.subscriptions) {
+      const int matched = s.matched_writers();
+      if (s.external && matched > s.allowed_writers) {
+        log_->error(
+            "{}: topic {} has {} writers on domain {} partition {}, the deployment has {}: another "
+            "deployment (or a stray writer) is using them; nothing was started (give each "
+            "deployment its own domain_id or partition)",
+            h.name, s.topic, matched, deploy_.domain_id, deploy_.partition, s.allowed_writers);
+        return false;
+      }
+      s.gate->Limit(s.allowed_writers);
+    }
+    return true;
+  }
+
   // Until every component here has its peers (false: stopped, or the peers never came).
   bool AwaitOwnComponents() {
     for (;;) {
       bool all = true;
       for (Hosted& h : hosted_) {
         h.component->Poll();
-        if (h.state == ComponentState::kConfigured && h.component->Ready() && h.LinksProven())
+        if (h.state == ComponentState::kConfigured && h.component->Ready() && h.LinksProven()) {
+          if (!OnlyTheDeploymentsWriters(h)) return false;
           h.state = ComponentState::kReady;
+        }
         all = all && h.state == ComponentState::kReady;
       }
       PublishStatus(false);
@@ -318,7 +346,8 @@ class ProcessHost {
       for (Hosted& h : hosted_) {
         h.component->Poll();
         if (h.state == ComponentState::kRunning &&
-            h.stats->failed.load(std::memory_order_acquire)) {
+            (h.stats->failed.load(std::memory_order_acquire) ||
+             h.tick_stats->failed.load(std::memory_order_acquire))) {
           h.state = ComponentState::kFailed;
           log_->error("{} failed: {}; stopping the process", h.name,
                       h.component->last_error().empty() ? std::string("its step returned a failure")

@@ -46,6 +46,25 @@ nlohmann::json ResponseJson(const messages::FrequencyResponse& fr) {
 
 }  // namespace
 
+namespace {
+
+// Every counter that makes a run not ok, named with its component; "" when none is set.
+std::string DroppedOrTripped(const LaunchSummary& s) {
+  std::string what;
+  for (const auto& [name, st] : s.components) {
+    const std::pair<const char*, uint64_t> counters[] = {{"trips", st.trips},
+                                                         {"window_dropped", st.window_dropped},
+                                                         {"bounds_dropped", st.bounds_dropped},
+                                                         {"invalid_dropped", st.invalid_dropped}};
+    for (const auto& [counter, n] : counters)
+      if (n > 0)
+        what += (what.empty() ? "" : ", ") + name + " " + counter + " " + std::to_string(n);
+  }
+  return what.empty() ? what : "samples were dropped or the stage tripped: " + what;
+}
+
+}  // namespace
+
 nlohmann::json ToJson(const LaunchSummary& s) {
   nlohmann::json processes = nlohmann::json::array();
   for (const ProcessSupervisor::Child& c : s.processes)
@@ -59,6 +78,9 @@ nlohmann::json ToJson(const LaunchSummary& s) {
                         {"sequence_gaps", st.sequence_gaps},
                         {"invalid_dropped", st.invalid_dropped},
                         {"failed_writes", st.failed_writes},
+                        {"window_dropped", st.window_dropped},
+                        {"bounds_dropped", st.bounds_dropped},
+                        {"trips", st.trips},
                         {"step_time_max_us", st.step_time_max_us},
                         {"last_error", messages::Text(st.last_error)}};
   }
@@ -298,6 +320,9 @@ LaunchSummary Launcher::Stop() {
     if (summary_.ok() && !ExitedCleanly(c.status))
       summary_.failure = "process " + c.name + " ended with " + DescribeExit(c.status);
   }
+  if (summary_.ok()) summary_.failure = DroppedOrTripped(summary_);
+  if (summary_.ok() && o_.uncertified)
+    summary_.failure = "the controller ran uncertified (--allow-uncertified)";
   return summary_;
 }
 

@@ -42,6 +42,7 @@ struct LaunchOptions {
   double duration_s = 0.0;       // 0: the deploy file's
   std::filesystem::path record;  // the loop signals as CSV (io/record.hpp); empty: none
   bool allow_uncertified = false;
+  bool uncertified = false;  // the controller runs uncertified (allowed): the run is not ok
   std::filesystem::path run_dir = ".";
   bool force = false;  // an existing record is overwritten (else refused before anything starts)
   double timeout_s = 60.0;  // give up after this long without a loop-signal block

@@ -55,8 +55,9 @@ void RateLoop::Run() {
       for (const Ticked& t : ticked_) {
         if (period % t.every != 0) continue;
         const int64_t t0 = MonotonicNs();
-        t.component->Tick(period, late);
+        const StepStatus status = t.component->Tick(period, late);
         t.stats->Record(MonotonicNs() - t0);
+        if (status == StepStatus::kFailed) t.stats->failed.store(true, std::memory_order_release);
         if (missed) t.stats->missed_periods.fetch_add(1, std::memory_order_relaxed);
       }
     }

@@ -1,11 +1,15 @@
 #include "studies/in_process_loop.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "design/controller_design.hpp"
 #include "io/design_config.hpp"
+#include "io/strict_yaml.hpp"
 
 namespace crest::studies {
 
@@ -51,9 +55,79 @@ FractionsUpdate ParseFractionsUpdate(const std::string& text,
   return u;
 }
 
+namespace {
+
+const char* KindName(StageInput::Kind kind) {
+  switch (kind) {
+    case StageInput::Kind::kOnTime:
+      return "its command";
+    case StageInput::Kind::kBeforeFirst:
+      return "before the first command";
+    case StageInput::Kind::kMiss:
+      return "a deadline miss";
+    case StageInput::Kind::kSafe:
+      return "the safe drive (tripped)";
+    case StageInput::Kind::kStop:
+      return "the safe drive (stopping)";
+  }
+  return "?";
+}
+
+// Tick k of a replay: the safe drive latched where the run's was; then what the stage chose must
+// be what the run applied.
+void ReplayTick(const StageReplay& replay, uint64_t k, StageInput& stage) {
+  const StageInput::Kind want = replay.kinds[k];
+  if ((want == StageInput::Kind::kSafe || want == StageInput::Kind::kStop) && !stage.latched())
+    stage.Latch(want);
+}
+
+void CheckReplayed(const StageReplay& replay, uint64_t k, const StageInput::Choice& c) {
+  if (c.kind == replay.kinds[k] && c.value == replay.commands[k]) return;
+  throw InvalidSpec(replay.source + ": tick " + std::to_string(k) + " applied " +
+                    FormatNumber(replay.commands[k]) + " (" + KindName(replay.kinds[k]) +
+                    ") in the run, but " + FormatNumber(c.value) + " (" + KindName(c.kind) +
+                    ") when replayed: the run was not made with this deployment and parameters");
+}
+
+}  // namespace
+
+StageReplay LoadStageReplay(const std::filesystem::path& file) {
+  StageReplay r;
+  r.source = file.string();
+  std::istringstream in(io::ReadFile(file));
+  std::string line;
+  if (!std::getline(in, line) || line != "k,late_us,command,command_k,safe,miss")
+    throw InvalidSpec(r.source +
+                      ":1: not an emulator record (k,late_us,command,command_k,safe,miss)");
+  for (size_t i = 1; std::getline(in, line); ++i) {
+    std::vector<std::string> row;
+    std::istringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');) row.push_back(cell);
+    const std::string at = r.source + ":" + std::to_string(i + 1) + ": ";
+    if (row.size() != 6 || row[0] != std::to_string(i - 1))
+      throw InvalidSpec(at + "expected tick " + std::to_string(i - 1) + " with 6 columns");
+    char* end = nullptr;
+    const double command = std::strtod(row[2].c_str(), &end);
+    if (end == row[2].c_str() || *end != '\0' || !std::isfinite(command))
+      throw InvalidSpec(at + "command '" + row[2] + "' is not a finite number");
+    using Kind = StageInput::Kind;
+    Kind kind = row[4] == "2"    ? Kind::kStop
+                : row[4] == "1"  ? Kind::kSafe
+                : row[5] == "1"  ? Kind::kMiss
+                : row[3] == "-1" ? Kind::kBeforeFirst
+                                 : Kind::kOnTime;
+    if ((row[4] != "0" && row[4] != "1" && row[4] != "2") || (row[5] != "0" && row[5] != "1"))
+      throw InvalidSpec(at + "safe must be 0, 1 or 2 and miss 0 or 1");
+    r.kinds.push_back(kind);
+    r.commands.push_back(command);
+  }
+  return r;
+}
+
 std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
                                           const std::optional<FractionsUpdate>& update,
-                                          bool allow_uncertified, const SampleSink& sink) {
+                                          bool allow_uncertified, const SampleSink& sink,
+                                          const StageReplay* replay) {
   if (!io::IsCertified(setup.controller.controller) &&
       !(allow_uncertified || setup.controller.allow_uncertified)) {
     throw InvalidSpec(setup.controller.controller_source +
@@ -65,6 +139,10 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
   const EncoderCore encoder(setup.encoder);
   ControllerCore controller(setup.controller, fs);
   ActuatorCore actuator(setup.actuator, fs);
+  const uint64_t budget = static_cast<uint64_t>(setup.latency_budget_samples);
+  StageInput stage(setup.latency_budget_samples, setup.deadline_periods, setup.emulator.safe_drive,
+                   setup.emulator.drive_range);
+  if (replay) samples = std::min<uint64_t>(samples, replay->kinds.size() + 1);
   if (setup.identifier) controller.SetExcitation(ExcitationPlanFor(*setup.identifier, fs, 1));
 
   std::optional<UpdateOutcome> outcome;
@@ -81,7 +159,16 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
     const double y = encoder.Position(emulator.Counts());
     const LoopSample s = controller.Step(k, y);
     messages::Flags<messages::DriveFlag> flags;
-    emulator.Step(actuator.Command(s.u, &flags));
+    const double drive = actuator.Command(s.u, &flags);
+    // Command k drives tick k + D, unless the replayed run's tick k + D missed it.
+    const bool missed = replay && k + budget < replay->kinds.size() &&
+                        replay->kinds[k + budget] == StageInput::Kind::kMiss;
+    if (!missed) stage.Offer(k, drive, k);
+    const bool replayed = replay && k < replay->kinds.size();
+    if (replayed) ReplayTick(*replay, k, stage);
+    const StageInput::Choice c = stage.Select(k);
+    if (replayed) CheckReplayed(*replay, k, c);
+    emulator.Step(c.value);
     block[filled++] = s;
     if (filled == block.size() || k + 1 == samples) {
       sink(std::span<const LoopSample>(block.data(), filled));
@@ -104,9 +191,12 @@ LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec) {
   }
   LoopSetup s;
   s.sample_rate_hz = spec.sample_rate_hz;
+  s.latency_budget_samples = spec.latency_budget_samples;
+  s.deadline_periods = spec.deadline_periods;
   s.emulator = LoadEmulatorParams(spec.params.at("plant_emulator"));
   s.encoder = LoadEncoderParams(spec.params.at("encoder_acquisition"));
-  s.controller = LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz);
+  s.controller = LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz,
+                                      spec.latency_budget_samples);
   s.actuator = LoadActuatorParams(spec.params.at("actuator_output"));
   if (spec.params.count("frequency_identifier") && s.controller.excitation_from_identifier) {
     s.identifier = LoadIdentifierParams(spec.params.at("frequency_identifier"));

@@ -7,6 +7,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "actuator_output/actuator_core.hpp"
 #include "encoder_acquisition/encoder_core.hpp"
@@ -26,6 +27,10 @@ using crone::LoopSample;
 
 struct LoopSetup {
   double sample_rate_hz = 20000.0;
+  // D: the command computed from sample k drives the stage over k + D -> k + D + 1, as in the
+  // deployment (its stage watchdog trips after deadline_periods misses in a row: in a replay).
+  int latency_budget_samples = 0;
+  int deadline_periods = 4;
   EmulatorParams emulator;
   EncoderParams encoder;
   ControllerParams controller;
@@ -50,14 +55,28 @@ struct UpdateOutcome {
   std::string reason;
 };
 
+// What the stage did at each tick of a realtime run, from its emulator_record.csv: the only part
+// of a realtime run that is not determined by its deployment (which ticks missed their command,
+// when the safe drive latched), and the value each tick applied (which a replay must reproduce).
+struct StageReplay {
+  std::string source;
+  std::vector<components::StageInput::Kind> kinds;  // tick k's
+  std::vector<double> commands;                     // the value tick k applied
+};
+// Throws InvalidSpec naming the file and line for a missing file or a malformed row.
+StageReplay LoadStageReplay(const std::filesystem::path& emulator_record);
+
 // Runs `samples` samples and hands them to sink in order, in blocks of up to kSimulateBlock (one
 // call per block: a call per sample would cost a fifth of the loop). Throws InvalidSpec for an
-// uncertified controller unless allowed.
+// uncertified controller unless allowed. With a replay, tick k misses its command and latches the
+// safe drive exactly where the recorded run's did, and every tick must apply the value the run
+// applied (else InvalidSpec naming the tick): at most as many samples as the record has ticks + 1.
 inline constexpr size_t kSimulateBlock = 128;
 using SampleSink = std::function<void(std::span<const LoopSample>)>;
 std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
                                           const std::optional<FractionsUpdate>& update,
-                                          bool allow_uncertified, const SampleSink& sink);
+                                          bool allow_uncertified, const SampleSink& sink,
+                                          const StageReplay* replay = nullptr);
 
 // The in-process loop of a deployment (crest simulate): the same parameter files, the same cores.
 // Throws InvalidSpec when the deployment has no plant emulator or lacks one of the loop's parts.

@@ -39,9 +39,11 @@ class RawWriter {
 class RawReader {
  public:
   virtual ~RawReader() = default;
-  // Takes the oldest waiting sample into *message (the plain struct of the reader's type).
-  // Returns false when none is waiting.
-  virtual bool TakeNext(void* message) noexcept = 0;
+  // Takes the oldest waiting sample into *message (the plain struct of the reader's type) and the
+  // identity of the writer that sent it into *writer (the same number for every sample of one
+  // writer while it lives; the memory backend's in-process writers are all 1). Returns false when
+  // none is waiting.
+  virtual bool TakeNext(void* message, uint64_t* writer) noexcept = 0;
   // How many samples have arrived so far. Read it before draining with TakeNext; then
   // WaitForData(seen, ..) returns as soon as anything arrived after that read, so a sample landing
   // between the drain and the wait is never slept through.

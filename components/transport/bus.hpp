@@ -11,6 +11,7 @@
 // gaps in the sample index. Reads say whether data is new, stale or missing (never silently
 // reused). No vendor type appears here.
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -60,6 +61,8 @@ struct SubscriberStats {
   uint64_t accepted = 0;             // handed to the caller as kNew
   uint64_t invalid_dropped = 0;      // failed Validate
   uint64_t regressions_dropped = 0;  // sample index not beyond the last accepted
+  uint64_t window_dropped = 0;       // sample index at or beyond the run's end (SetIndexEnd)
+  uint64_t foreign_dropped = 0;      // from a writer that is not the deployment's (WriterGate)
   uint64_t sequence_gaps = 0;        // samples missing between accepted messages
   uint64_t stale_reads = 0;          // reads that returned kStale
   uint64_t deadline_missed = 0;      // from the backend's deadline watchdog
@@ -68,6 +71,31 @@ struct SubscriberStats {
 };
 
 class Bus;
+
+// Which writers a subscriber takes samples from. Before the run starts every writer is heard and
+// the first kMaxWriters distinct ones remembered (each external writer's link probe arrives before
+// the start); Limit(n) at the start admits from then on the first n distinct writers only: the
+// deployment's, matched and proven before the start. A writer that joins later (a second
+// deployment, a forger) is never heard; its samples are dropped and counted. Admit runs on the
+// reading thread only; Limit on another before the first sample of the run.
+class WriterGate {
+ public:
+  static constexpr int kMaxWriters = 8;
+  void Limit(int n) noexcept { limit_.store(n, std::memory_order_release); }
+  bool Admit(uint64_t writer) noexcept {
+    for (int i = 0; i < known_; ++i)
+      if (writers_[i] == writer) return true;
+    const int limit = limit_.load(std::memory_order_acquire);
+    if ((limit >= 0 && known_ >= limit) || known_ == kMaxWriters) return false;
+    writers_[known_++] = writer;
+    return true;
+  }
+
+ private:
+  std::atomic<int> limit_{-1};  // -1: not limited yet
+  std::array<uint64_t, kMaxWriters> writers_{};
+  int known_ = 0;
+};
 
 // The sample index of a link probe (Publisher::LinkCheck): subscribers drop such messages on
 // arrival, before validation; they never reach a component and count as nothing but received.
@@ -138,6 +166,11 @@ class Subscriber {
   // Writers this reader has matched. A writer may see a reader before the reader sees the writer,
   // and a VOLATILE reader gets nothing written before it matched: wait for both sides.
   int matched_writers() const noexcept { return raw_ ? raw_->events().matched_writers : 0; }
+  // matched_writers() as a function that stays valid wherever the subscriber is moved.
+  std::function<int()> MatchedWritersCount() const {
+    RawReader* raw = raw_.get();
+    return [raw] { return raw ? raw->events().matched_writers : 0; };
+  }
   // Runs callback on the middleware's receive thread each time data arrives, typically to Take it
   // there and save a thread hop (DDS listeners beat waitsets by tens of microseconds a round trip).
   // The callback and other calls on this subscriber must not run concurrently. For the memory
@@ -145,23 +178,37 @@ class Subscriber {
   void SetDataCallback(std::function<void()> callback) {
     if (raw_) raw_->SetDataCallback(std::move(callback));
   }
+  // Off: every valid sample is handed over in arrival order, none dropped for its index (the
+  // caller places each by its index against a clock it owns: the stage's StageInput). A sample
+  // index from the wire then cannot stop later samples from being read (one at 2^64 - 2 would
+  // make every later one a "regression"). Before the first Take.
+  void SetIndexOrdering(bool on) noexcept { ordered_ = on; }
+  // Samples with an index at or beyond end are dropped and counted (window_dropped) before any
+  // ordering: a run of N samples has none (ComponentContext sets N). Before the first Take.
+  void SetIndexEnd(uint64_t end) noexcept { index_end_ = end; }
+  // The gate on its writers (see WriterGate): the host limits it when the run starts.
+  const std::shared_ptr<WriterGate>& gate() const noexcept { return gate_; }
   explicit operator bool() const { return static_cast<bool>(raw_); }
 
  private:
   friend class Bus;
   explicit Subscriber(std::unique_ptr<RawReader> raw) : raw_(std::move(raw)) {}
-  bool Accept(const T& m) noexcept;
+  bool Accept(const T& m, uint64_t writer) noexcept;
 
   std::unique_ptr<RawReader> raw_;
+  std::shared_ptr<WriterGate> gate_ = std::make_shared<WriterGate>();
+  uint64_t writer_ = 0;
   T scratch_{};
   T last_{};
   bool has_last_ = false;
+  bool ordered_ = true;
+  uint64_t index_end_ = kProbeIndex;
   uint64_t next_k_ = 0;  // first index expected next (kPerSample, kBlock)
   // Written by the reading thread only (a plain load and store, no locked instruction), read by
   // stats() anywhere. In a unique_ptr so that the subscriber stays movable.
   struct Counters {
     std::atomic<uint64_t> received{0}, accepted{0}, invalid_dropped{0}, regressions_dropped{0},
-        sequence_gaps{0}, stale_reads{0};
+        window_dropped{0}, foreign_dropped{0}, sequence_gaps{0}, stale_reads{0};
     std::atomic<const char*> last_invalid{nullptr};
   };
   static void Add(std::atomic<uint64_t>& counter, uint64_t n) noexcept {
@@ -209,7 +256,11 @@ class Bus {
 // ---------------------------------------------------------------------------------------------
 
 template <typename T>
-bool Subscriber<T>::Accept(const T& m) noexcept {
+bool Subscriber<T>::Accept(const T& m, uint64_t writer) noexcept {
+  if (!gate_->Admit(writer)) {
+    Add(counts_->foreign_dropped, 1);
+    return false;
+  }
   if (m.k == kProbeIndex) return false;  // a link probe, not data
   if (const char* problem = Validate(m)) {
     Add(counts_->invalid_dropped, 1);
@@ -217,6 +268,11 @@ bool Subscriber<T>::Accept(const T& m) noexcept {
     return false;
   }
   constexpr SequenceRule rule = MessageTraits<T>::kSequence;
+  if (rule != SequenceRule::kNone && m.k >= index_end_) {
+    Add(counts_->window_dropped, 1);
+    return false;
+  }
+  if (!ordered_) return true;
   if constexpr (rule == SequenceRule::kNone) {
     return true;
   } else {
@@ -239,9 +295,9 @@ bool Subscriber<T>::Accept(const T& m) noexcept {
 template <typename T>
 ReadStatus Subscriber<T>::Take(T& out) noexcept {
   if (!raw_) return ReadStatus::kNone;
-  while (raw_->TakeNext(&scratch_)) {
+  while (raw_->TakeNext(&scratch_, &writer_)) {
     Add(counts_->received, 1);
-    if (!Accept(scratch_)) continue;
+    if (!Accept(scratch_, writer_)) continue;
     Add(counts_->accepted, 1);
     last_ = scratch_;
     has_last_ = true;
@@ -278,6 +334,8 @@ SubscriberStats Subscriber<T>::stats() const noexcept {
   s.accepted = c.accepted.load(std::memory_order_relaxed);
   s.invalid_dropped = c.invalid_dropped.load(std::memory_order_relaxed);
   s.regressions_dropped = c.regressions_dropped.load(std::memory_order_relaxed);
+  s.window_dropped = c.window_dropped.load(std::memory_order_relaxed);
+  s.foreign_dropped = c.foreign_dropped.load(std::memory_order_relaxed);
   s.sequence_gaps = c.sequence_gaps.load(std::memory_order_relaxed);
   s.stale_reads = c.stale_reads.load(std::memory_order_relaxed);
   s.last_invalid = c.last_invalid.load(std::memory_order_relaxed);

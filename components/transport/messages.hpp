@@ -260,8 +260,11 @@ struct ComponentStatus {
   uint64_t missed_deadlines = 0;
   uint64_t sequence_gaps = 0;
   uint64_t invalid_dropped = 0;
-  uint64_t failed_writes = 0;  // samples the component's writers could not send
-  double rate_hz = 0.0;        // samples per second since the previous status
+  uint64_t failed_writes = 0;   // samples the component's writers could not send
+  uint64_t window_dropped = 0;  // sample index outside the stage clock's window [k - D, k]
+  uint64_t bounds_dropped = 0;  // finite values beyond the topic's physical bounds
+  uint64_t trips = 0;           // watchdog and supervisor trips (the stage latched safe)
+  double rate_hz = 0.0;         // samples per second since the previous status
   double step_time_last_us = 0.0;
   double step_time_max_us = 0.0;
   std::array<char, kReasonLength> last_error{};

@@ -39,7 +39,7 @@
   X(k) X(stamp_ns) X(config_id) X(state) X(applied_at_k) X(reason)
 #define CREST_WIRE_FIELDS_ComponentStatus(X) \
   X(k) X(stamp_ns) X(name) X(state) X(samples) X(late) X(missed_deadlines) X(sequence_gaps) \
-  X(invalid_dropped) X(failed_writes) X(rate_hz) X(step_time_last_us) X(step_time_max_us) \
+  X(invalid_dropped) X(failed_writes) X(window_dropped) X(bounds_dropped) X(trips) X(rate_hz) X(step_time_last_us) X(step_time_max_us) \
   X(last_error)
 
 // Every message type, in the order of messages::MessageType.

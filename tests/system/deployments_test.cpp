@@ -19,65 +19,22 @@
 #include <thread>
 
 #include "support/run_command.hpp"
+#include "support/runs.hpp"
 
 namespace {
 
 using crest::test::Crest;
+using crest::test::Csv;
+using crest::test::kDeploy;
+using crest::test::Lines;
 using crest::test::RunCommand;
+using crest::test::StartRealtimeRunAndFindTheController;
+using crest::test::Text;
+using crest::test::TwoHosts;
+using crest::test::Variant;
+using crest::test::WaitForExitCode;
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-
-const std::string kDeploy = CREST_SOURCE_DIR "/deploy";
-
-std::vector<std::vector<std::string>> Csv(const std::string& file) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(file);
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> fields;
-    std::stringstream s(line);
-    for (std::string f; std::getline(s, f, ',');) fields.push_back(f);
-    rows.push_back(fields);
-  }
-  return rows;
-}
-
-size_t Lines(const std::string& file) {
-  std::ifstream in(file);
-  return static_cast<size_t>(
-      std::count(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>(), '\n'));
-}
-
-std::string Text(const std::string& file) {
-  std::ifstream in(file);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// A copy of a deploy file with its relative paths made absolute and some text replaced (every
-// occurrence; each must occur).
-std::string Variant(const std::string& deploy, const std::string& out,
-                    const std::vector<std::pair<std::string, std::string>>& replace) {
-  std::string text = Text(kDeploy + "/" + deploy);
-  for (const auto& [from, to] : replace) {
-    EXPECT_NE(text.find(from), std::string::npos) << from;
-    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
-      text.replace(at, from.size(), to);
-  }
-  for (const std::string key : {"qos_dir: qos", ": params/"}) {
-    for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
-      const std::string absolute = key == std::string("qos_dir: qos")
-                                       ? "qos_dir: " + kDeploy + "/qos"
-                                       : ": " + kDeploy + "/params/";
-      text.replace(at, key.size(), absolute);
-      at += absolute.size() - 1;
-    }
-  }
-  std::ofstream(out) << text;
-  return out;
-}
 
 TEST(Realtime, FiveProcessesRunInWallClockTimeAndCountWhatWasLate) {
   const std::string dir = crest::test::TempDir("realtime_normal");
@@ -93,47 +50,38 @@ TEST(Realtime, FiveProcessesRunInWallClockTimeAndCountWhatWasLate) {
   const auto& emulator = j["components"]["plant_emulator"];
   ASSERT_TRUE(emulator.is_object()) << j.dump(2);
   EXPECT_LE(emulator["late"].get<uint64_t>(), emulator["samples"].get<uint64_t>());
-  // The emulator's record: one row per period, each applying the newest command that had arrived.
-  const auto periods = Csv(dir + "/emulator_record.csv");
-  ASSERT_GE(periods.size(), 1999u);
+  // The emulator's record: one row per tick. Tick k applies the command computed from sample
+  // k - D (D = 2 in local-realtime.yaml) and no other: never an earlier one, never an older one
+  // once a newer was applied; a tick whose command had not come holds the value before (a miss).
+  auto periods = Csv(dir + "/emulator_record.csv");
+  ASSERT_GE(periods.size(), 2000u);
+  // The last row: the stage left at its safe drive when the run stopped.
+  EXPECT_EQ(periods.back()[4], "2");
+  EXPECT_EQ(periods.back()[2], "0");
+  periods.pop_back();
+  size_t misses = 0;
   for (size_t i = 0; i < periods.size(); ++i) {
-    ASSERT_EQ(periods[i].size(), 5u) << i;
+    ASSERT_EQ(periods[i].size(), 6u) << i;
     EXPECT_EQ(std::stoull(periods[i][0]), i);
-    if (i > 0) {
-      // Never an older command.
-      EXPECT_GE(std::stoll(periods[i][3]), std::stoll(periods[i - 1][3])) << i;
-    }
+    const long long command_k = std::stoll(periods[i][3]);
     EXPECT_EQ(periods[i][4], "0") << i;  // no watchdog trip in a healthy run
+    if (i < 2) {
+      EXPECT_EQ(command_k, -1) << i;  // nothing computed for the first D ticks
+    } else if (periods[i][5] == "1") {
+      ++misses;
+      EXPECT_LT(command_k, static_cast<long long>(i) - 2) << i;  // the value before, held
+      EXPECT_EQ(periods[i][2], periods[i - 1][2]) << i;
+    } else {
+      EXPECT_EQ(command_k, static_cast<long long>(i) - 2) << i;
+    }
   }
+  EXPECT_EQ(misses, emulator["late"].get<uint64_t>());
+  EXPECT_LT(misses, periods.size() / 20) << "more than 5 % of the ticks missed their command";
+  std::cout << "latency budget 2 samples at 4 kHz: " << misses << " of " << periods.size()
+            << " ticks missed their command\n";
 }
 
-// A 30 s realtime run of deploy/local-realtime.yaml started in the background into dir (its
-// output in dir/out, its exit code in dir/rc once it ends), returned once 4000 samples are recorded
-// (loop.csv.partial: the record takes its name only when the run is whole), with the controller's
-// pid; 0 when the run did not get that far.
-pid_t StartRealtimeRunAndFindTheController(const std::string& dir, int domain) {
-  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain " +
-             std::to_string(domain) + " --duration-s 30 --record " + dir + "/loop.csv --run-dir " +
-             dir + " > " + dir + "/out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
-  const auto until = std::chrono::steady_clock::now() + 30s;
-  while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(20ms);
-  if (Lines(dir + "/loop.csv.partial") < 4000) return 0;
-  const auto pid =
-      RunCommand("pgrep -f -- '--process controller --domain " + std::to_string(domain) + " '");
-  return pid.exit_code == 0 ? static_cast<pid_t>(std::stol(pid.out)) : 0;
-}
-
-// The exit code the background run wrote, waiting up to 50 s for it.
-std::string WaitForExitCode(const std::string& dir) {
-  const auto until = std::chrono::steady_clock::now() + 50s;
-  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(20ms);
-  std::this_thread::sleep_for(50ms);
-  return Text(dir + "/rc");
-}
-
-TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
+TEST(Realtime, KillingTheControllerLatchesTheStageSafeAfterDeadlinePeriodsMisses) {
   const std::string dir = crest::test::TempDir("realtime_kill");
   // 30 s at most; the controller is killed after about a second.
   const pid_t controller = StartRealtimeRunAndFindTheController(dir, 77);
@@ -154,8 +102,9 @@ TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
     ASSERT_EQ(record[i].size(), 8u) << i;
     ASSERT_EQ(std::stoull(record[i][0]), i);
   }
-  // The emulator's record: the last controller command, then the watchdog's safe value within
-  // watchdog_periods (200, params/realtime/actuator_output.yaml) plus a hop; 0 from then on.
+  // The emulator's record: the last controller command, then deadline_periods (100) ticks without
+  // their command: the stage's own watchdog latches the safe drive at the 100th; 0 from then on
+  // (before the actuator's watchdog, 200 periods, would have).
   const auto periods = Csv(dir + "/emulator_record.csv");
   int64_t last_command_k = -1;
   size_t last_command_at = 0, safe_at = 0;
@@ -172,11 +121,17 @@ TEST(Realtime, KillingTheControllerDrivesTheActuatorSafeWithinItsWatchdog) {
   }
   ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
   const size_t silence = safe_at - last_command_at;
-  std::cout << "watchdog: safe value " << silence
-            << " periods after the last command (configured 200)\n";
-  EXPECT_GE(silence, 150u);        // not early: a healthy loop never trips it (previous test)
-  EXPECT_LE(silence, 200u + 80u);  // 200 periods plus 20 ms for the hop and the rate loops
-  for (size_t i = safe_at; i < periods.size(); ++i) ASSERT_EQ(std::stod(periods[i][2]), 0.0) << i;
+  std::cout << "stage watchdog: safe drive " << silence
+            << " ticks after the last command (deadline_periods 100)\n";
+  EXPECT_EQ(silence, 100u);
+  for (size_t i = last_command_at + 1; i < safe_at; ++i) ASSERT_EQ(periods[i][5], "1") << i;
+  for (size_t i = safe_at; i < periods.size(); ++i) {
+    ASSERT_EQ(std::stod(periods[i][2]), 0.0) << i;
+    ASSERT_NE(periods[i][4], "0") << i;
+  }
+  EXPECT_NE(out.find("stage watchdog: no drive command for its tick 100 ticks in a row"),
+            std::string::npos)
+      << out;
 }
 
 TEST(Realtime, AStalledControllerTripsTheWatchdogAndTheSafeValueStaysLatched) {
@@ -230,51 +185,6 @@ TEST(Realtime, AComposedProcessInLockstepRecordsExactlyWhatSeparateProcessesReco
   EXPECT_EQ(Text(dir + "/composed.csv"), Text(dir + "/separate.csv"));
 }
 
-// Two network namespaces joined by a veth pair, with addresses only this test uses; removed (with
-// the pair) when it goes out of scope.
-class TwoHosts {
- public:
-  TwoHosts() {
-    const std::string id = std::to_string(getpid() % 100000);
-    a_ = "crest-stage-" + id, b_ = "crest-analysis-" + id;
-    va_ = "cst" + id;
-    const std::string& va = va_;
-    const std::string vb = "can" + id;
-    ok_ = RunCommand("ip netns add " + a_ + " && ip netns add " + b_ + " && ip link add " + va +
-                     " type veth peer name " + vb + " && ip link set " + va + " netns " + a_ +
-                     " && ip link set " + vb + " netns " + b_ + " && ip -n " + a_ + " addr add " +
-                     kStage + "/24 dev " + va + " && ip -n " + b_ + " addr add " + kAnalysis +
-                     "/24 dev " + vb + " && ip -n " + a_ + " link set " + va + " up && ip -n " +
-                     b_ + " link set " + vb + " up && ip -n " + a_ + " link set lo up && ip -n " +
-                     b_ + " link set lo up")
-              .exit_code == 0;
-  }
-  ~TwoHosts() {
-    RunCommand("ip netns del " + a_ + " 2>/dev/null; ip netns del " + b_ + " 2>/dev/null");
-  }
-  bool ok() const { return ok_; }
-  // Takes the stage's end of the link down: nothing passes between the hosts any more.
-  bool Cut() const {
-    return RunCommand("ip -n " + a_ + " link set " + va_ + " down").exit_code == 0;
-  }
-  std::string InStage(const std::string& command) const {
-    return "ip netns exec " + a_ + " " + command;
-  }
-  std::string InAnalysis(const std::string& command) const {
-    return "ip netns exec " + b_ + " " + command;
-  }
-  static constexpr const char* kStage = "10.213.77.1";
-  static constexpr const char* kAnalysis = "10.213.77.2";
-  // lab-two-hosts.yaml's example addresses to these.
-  static std::vector<std::pair<std::string, std::string>> Addresses() {
-    return {{"192.168.10.10", kStage}, {"192.168.10.20", kAnalysis}};
-  }
-
- private:
-  std::string a_, b_, va_;
-  bool ok_ = false;
-};
-
 TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
   const TwoHosts hosts;
   if (!hosts.ok())
@@ -314,7 +224,8 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
   const std::string lab =
       Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
               {{"mode: lockstep", "mode: realtime"},
-               {"sample_rate_hz: 20000", "sample_rate_hz: 4000\ndeadline_periods: 20"},
+               {"sample_rate_hz: 20000",
+                "sample_rate_hz: 4000\ndeadline_periods: 100\nlatency_budget_samples: 4"},
                {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
                {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
                 "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
@@ -342,17 +253,20 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
          std::chrono::steady_clock::now() < until + 20s)
     std::this_thread::sleep_for(20ms);
   std::this_thread::sleep_for(50ms);
-  // The stage's launcher gives up (no loop signals any more), names why and exits non-zero; the
+  // The stage notices first: deadline_periods (100) ticks without their command latch its safe
+  // drive and the emulator fails, naming its watchdog; the stage's launcher exits non-zero; the
   // actuator's reader saw its deadline pass (the cut was detected on the stage host).
   EXPECT_EQ(Text(dir + "/stage.rc"), "1\n") << Text(dir + "/stage.out");
   const auto stage = nlohmann::json::parse(Text(dir + "/stage.json"), nullptr, false);
   ASSERT_TRUE(stage.is_object()) << Text(dir + "/stage.out");
-  EXPECT_NE(stage["failure"].get<std::string>().find("no progress"), std::string::npos)
+  EXPECT_NE(stage["components"]["plant_emulator"]["last_error"].get<std::string>().find(
+                "stage watchdog: no drive command for its tick 100 ticks in a row"),
+            std::string::npos)
       << stage.dump(2);
   EXPECT_GT(stage["components"]["actuator_output"]["missed_deadlines"].get<uint64_t>(), 0u)
       << stage.dump(2);
-  // The emulator's record: the watchdog's safe value within 200 periods (plus the rate loops) of
-  // the last command that crossed the link.
+  // The emulator's record: the stage's safe drive exactly 100 ticks after the last command that
+  // crossed the link.
   const auto periods = Csv(dir + "/stage/emulator_record.csv");
   int64_t last_command_k = -1;
   size_t last_command_at = 0, safe_at = 0;
@@ -363,8 +277,7 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
   }
   ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
   EXPECT_EQ(periods[safe_at][4], "1");  // the watchdog's, not the shutdown's
-  EXPECT_LE(safe_at - last_command_at, 200u + 80u);
-  EXPECT_GE(safe_at - last_command_at, 150u);
+  EXPECT_EQ(safe_at - last_command_at, 100u);
 }
 
 TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
@@ -489,9 +402,10 @@ TEST(Realtime, TheWholeLoopInOneProcessClosesWithinEveryPeriodAt20kHz) {
   EXPECT_EQ(j["recorded"].get<uint64_t>(), 10000u);
   EXPECT_EQ(j["components"]["plant_emulator"]["late"].get<uint64_t>(), 0u) << j.dump(2);
   const auto periods = Csv(dir + "/emulator_record.csv");
-  ASSERT_EQ(periods.size(), 9999u);
-  for (size_t i = 1; i < periods.size(); ++i)
-    // Command k applied over k.
+  ASSERT_EQ(periods.size(), 10000u);  // 9999 ticks and the stop
+  EXPECT_EQ(periods.back()[4], "2");
+  for (size_t i = 0; i + 1 < periods.size(); ++i)
+    // Command k applied over k (latency_budget_samples: 0 in composed-all.yaml).
     ASSERT_EQ(std::stoll(periods[i][3]), static_cast<long long>(i)) << i;
 }
 

@@ -1,9 +1,12 @@
 // crest simulate CONFIG.yaml|DEPLOY.yaml [--duration-s T] [--record FILE.csv] [--update K:p=..]
-// [--json]
+// [--replay RUN_DIR [--stage-record FILE]] [--json]
 //
 // The closed loop in one process without any bus: the same controller, plant, encoder, actuator
 // and excitation cores as the components, as fast as the CPU allows. The reference every
-// distributed run is compared against: same CSV columns, same formatting.
+// distributed run is compared against: same CSV columns, same formatting. With --replay, a
+// realtime run of the deployment again: its deadline misses and safe-drive latch where the run's
+// stage recorded them (RUN_DIR/emulator_record.csv, or --stage-record), which reproduces its
+// loop record byte for byte.
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -28,6 +31,8 @@ struct SimulateOptions {
   bool force = false;
   std::string update;
   bool allow_uncertified = false;
+  std::string replay;        // a realtime run's folder
+  std::string stage_record;  // its emulator record, when not in that folder
   bool json = false;
 };
 
@@ -43,7 +48,15 @@ int RunSimulate(const SimulateOptions& o) {
     setup = studies::SetupFromDesign(o.file);
   }
   if (o.duration_s > 0.0) duration = o.duration_s;
-  const uint64_t samples = static_cast<uint64_t>(std::llround(duration * setup.sample_rate_hz));
+  uint64_t samples = static_cast<uint64_t>(std::llround(duration * setup.sample_rate_hz));
+  std::optional<studies::StageReplay> replay;
+  if (!o.replay.empty() || !o.stage_record.empty()) {
+    if (!root["hosts"]) throw InvalidSpec(o.file + ": --replay needs the run's deploy file");
+    replay = studies::LoadStageReplay(o.stage_record.empty()
+                                          ? std::filesystem::path(o.replay) / "emulator_record.csv"
+                                          : std::filesystem::path(o.stage_record));
+    samples = std::min<uint64_t>(samples, replay->kinds.size() + 1);
+  }
   std::optional<studies::FractionsUpdate> update;
   if (!o.update.empty())
     update = studies::ParseFractionsUpdate(o.update, setup.controller.controller.controller);
@@ -53,15 +66,17 @@ int RunSimulate(const SimulateOptions& o) {
   double sum_e2 = 0.0, max_u = 0.0;
   uint64_t resets = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto outcome = studies::SimulateLoop(setup, samples, update, o.allow_uncertified,
-                                             [&](std::span<const crone::LoopSample> block) {
-                                               for (const crone::LoopSample& s : block) {
-                                                 if (record) record->Write(s);
-                                                 sum_e2 += (s.r - s.y) * (s.r - s.y);
-                                                 max_u = std::max(max_u, std::abs(s.u));
-                                                 resets += s.reset ? 1 : 0;
-                                               }
-                                             });
+  const auto outcome = studies::SimulateLoop(
+      setup, samples, update, o.allow_uncertified,
+      [&](std::span<const crone::LoopSample> block) {
+        for (const crone::LoopSample& s : block) {
+          if (record) record->Write(s);
+          sum_e2 += (s.r - s.y) * (s.r - s.y);
+          max_u = std::max(max_u, std::abs(s.u));
+          resets += s.reset ? 1 : 0;
+        }
+      },
+      replay ? &*replay : nullptr);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (record) record->Commit();
   nlohmann::json j = {
@@ -110,6 +125,11 @@ void AddSimulateCommand(CLI::App& app, int* exit_code) {
                   "a live controller update K:p=..,gamma=.. applied at sample K");
   cmd->add_flag("--allow-uncertified", o->allow_uncertified,
                 "run uncertified controllers and updates");
+  cmd->add_option("--replay", o->replay,
+                  "a realtime run's folder: replay its deadline misses and safe-drive latch (with "
+                  "the run's --duration-s)");
+  cmd->add_option("--stage-record", o->stage_record,
+                  "the run's emulator_record.csv when it is not in the --replay folder");
   cmd->add_flag("--json", o->json, "print a JSON summary");
   cmd->callback(
       [o, exit_code] { *exit_code = Guard("simulate", [&] { return RunSimulate(*o); }); });

@@ -22,7 +22,7 @@ std::pair<Eigen::MatrixXd, Eigen::VectorXd> Hold(const Eigen::MatrixXd& a, const
 
 }  // namespace
 
-DiscretePlant::DiscretePlant(const Zpk& plant, double sample_time_s) {
+DiscretePlant::DiscretePlant(const Zpk& plant, double sample_time_s, int input_lead) {
   if (!(sample_time_s > 0.0) || !std::isfinite(sample_time_s)) {
     throw InvalidSpec("plant emulator: sample time must be positive");
   }
@@ -57,9 +57,12 @@ DiscretePlant::DiscretePlant(const Zpk& plant, double sample_time_s) {
     c_[i] = ss.C(0, i);
   }
   // A power-of-two ring: the index wraps with a mask, not a division. It must hold d + 2 inputs:
-  // u_(k-d-1) .. u_k while Step runs, and the zeros before the first input.
+  // u_(k-d-1) .. u_k while Step runs, and the zeros before the first input; and the inputs pushed
+  // ahead.
+  if (input_lead < 0) throw InvalidSpec("plant emulator: input lead must be >= 0");
   uint64_t size = 1;
-  while (size < static_cast<uint64_t>(delay_samples_) + 2) size *= 2;
+  while (size < static_cast<uint64_t>(delay_samples_) + 2 + static_cast<uint64_t>(input_lead))
+    size *= 2;
   history_.assign(size, 0.0);
   mask_ = size - 1;
 }

@@ -24,8 +24,9 @@ class DiscretePlant {
  public:
   DiscretePlant() = default;
   // Throws InvalidSpec for a plant that is not strictly proper, has no states, or a sample time
-  // that is not positive.
-  DiscretePlant(const Zpk& plant, double sample_time_s);
+  // that is not positive. input_lead: how many inputs beyond k() + 1 may be pushed ahead of the
+  // state (the lockstep emulator pushes a latency budget's D leading zeros before any command).
+  DiscretePlant(const Zpk& plant, double sample_time_s, int input_lead = 0);
 
   // The output at the current sample (before Step): y_k = C x_k.
   double Output() const noexcept;
@@ -40,7 +41,7 @@ class DiscretePlant {
   // possible: x_(k+1) needs inputs up to u_(k-d) only, so the state may advance up to d samples
   // past the last input (the lockstep plant emulator publishes that far ahead, which pipelines a
   // distributed loop d samples deep). Both are exactly the arithmetic of Step.
-  void PushInput(double u) noexcept;  // u_j, j = inputs(); inputs may not run ahead of k() + 1
+  void PushInput(double u) noexcept;  // u_j, j = inputs(); at most k() + 1 + input_lead
   bool CanAdvance() const noexcept { return inputs_ + static_cast<uint64_t>(delay_samples_) > k_; }
   void Advance() noexcept;  // x_k -> x_(k+1); only when CanAdvance()
   uint64_t k() const { return k_; }

@@ -146,11 +146,12 @@ class CycloneReader : public RawReader {
     // Strings taken into wire_ were allocated by Cyclone.
     dds_sample_free(&wire_, desc_, DDS_FREE_CONTENTS);
   }
-  bool TakeNext(void* message) noexcept override {
+  bool TakeNext(void* message, uint64_t* writer) noexcept override {
     void* samples[1] = {&wire_};
     dds_sample_info_t info;
     while (dds_take(reader_, samples, &info, 1, 1) == 1) {
       if (!info.valid_data) continue;
+      *writer = info.publication_handle;
       FromWire(wire_, *static_cast<Plain*>(message));
       return true;
     }

@@ -170,10 +170,14 @@ class FastReader : public RawReader {
       : subscriber_(subscriber), reader_(reader), listener_(std::move(listener)) {}
   // The reader goes first: its listener must outlive it.
   ~FastReader() override { subscriber_->delete_datareader(reader_); }
-  bool TakeNext(void* message) noexcept override {
+  bool TakeNext(void* message, uint64_t* writer) noexcept override {
     dds::SampleInfo info;
     while (reader_->take_next_sample(&wire_, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;  // dispose or unregister notices carry no data
+      // The writer's GUID (16 bytes) to one number: FNV-1a.
+      uint64_t h = 14695981039346656037ull;
+      for (int i = 0; i < 16; ++i) h = (h ^ info.publication_handle.value[i]) * 1099511628211ull;
+      *writer = h;
       FromWire(wire_, *static_cast<Plain*>(message));
       return true;
     }

@@ -89,9 +89,10 @@ class MemoryReader : public RawReader {
     if (callback_) callback_();
   }
 
-  bool TakeNext(void* message) noexcept override {
+  bool TakeNext(void* message, uint64_t* writer) noexcept override {
     std::lock_guard<std::mutex> lock(mutex_);
     if (size_ == 0) return false;
+    *writer = 1;  // in this process
     *static_cast<T*>(message) = ring_[head_];
     head_ = (head_ + 1) % ring_.size();
     --size_;

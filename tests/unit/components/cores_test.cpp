@@ -71,6 +71,101 @@ TEST(EmulatorCore, DisturbanceAndNoiseFollowTheirParameters) {
   EXPECT_NEAR(std::sqrt(sum2 / 20000), 1e-7, 0.05e-7);  // quantised white noise of 100 nm rms
 }
 
+using Kind = StageInput::Kind;
+using Offered = StageInput::Offered;
+
+TEST(StageInput, TickKAppliesTheCommandOfSampleKMinusDAndNoOther) {
+  StageInput stage(2, 4, 0.0, 10.0);
+  // Ticks 0 and 1: nothing can have been computed for them yet.
+  EXPECT_EQ(stage.Offer(0, 0.5, 0), Offered::kAccepted);
+  const StageInput::Choice c0 = stage.Select(0);
+  EXPECT_EQ(c0.kind, Kind::kBeforeFirst);
+  EXPECT_EQ(c0.value, 0.0);
+  EXPECT_EQ(c0.command_k, -1);
+  EXPECT_EQ(stage.Offer(1, 0.75, 1), Offered::kAccepted);
+  EXPECT_EQ(stage.Select(1).kind, Kind::kBeforeFirst);
+  // Tick 2: command 0, not the newer command 1 that is also there.
+  const StageInput::Choice c2 = stage.Select(2);
+  EXPECT_EQ(c2.kind, Kind::kOnTime);
+  EXPECT_EQ(c2.value, 0.5);
+  EXPECT_EQ(c2.command_k, 0);
+  EXPECT_EQ(stage.Select(3).value, 0.75);
+}
+
+TEST(StageInput, AMissHoldsTheValueBeforeAndALateCommandIsNeverApplied) {
+  StageInput stage(1, 3, -0.25, 10.0);
+  stage.Offer(0, 1.0, 0);
+  stage.Select(0);
+  EXPECT_EQ(stage.Select(1).value, 1.0);  // command 0 at tick 1
+  // Command 1 does not come in time for tick 2: the value before is held, counted.
+  const StageInput::Choice miss = stage.Select(2);
+  EXPECT_EQ(miss.kind, Kind::kMiss);
+  EXPECT_EQ(miss.value, 1.0);
+  EXPECT_EQ(miss.command_k, 0);
+  // It comes now, at tick 3: after its tick, never applied; command 2 is on time.
+  EXPECT_EQ(stage.Offer(1, 2.0, 3), Offered::kLate);
+  EXPECT_EQ(stage.Offer(2, 3.0, 3), Offered::kAccepted);
+  EXPECT_EQ(stage.Select(3).value, 3.0);
+  EXPECT_EQ(stage.counts().misses, 1u);
+  EXPECT_EQ(stage.counts().late, 1u);
+  EXPECT_EQ(stage.tripped_at(), -1);
+}
+
+TEST(StageInput, DeadlinePeriodsMissesInARowLatchTheSafeDriveForGood) {
+  StageInput stage(1, 3, -0.25, 10.0);
+  stage.Offer(0, 1.0, 0);
+  stage.Select(0);
+  stage.Select(1);
+  EXPECT_EQ(stage.Select(2).kind, Kind::kMiss);
+  EXPECT_EQ(stage.Select(3).kind, Kind::kMiss);
+  const StageInput::Choice trip = stage.Select(4);  // the third in a row
+  EXPECT_EQ(trip.kind, Kind::kSafe);
+  EXPECT_EQ(trip.value, -0.25);
+  EXPECT_EQ(stage.tripped_at(), 4);
+  // Commands keep coming, on time: the safe drive stays.
+  for (uint64_t s = 5; s < 50; ++s) {
+    EXPECT_EQ(stage.Offer(s - 1, 5.0, s), Offered::kAccepted);
+    ASSERT_EQ(stage.Select(s).value, -0.25) << s;
+  }
+  stage.Latch(Kind::kStop);  // the first cause stays
+  EXPECT_EQ(stage.Select(50).kind, Kind::kSafe);
+}
+
+TEST(StageInput, ForgedIndicesValuesAndSecondCommandsAreDroppedAndCounted) {
+  StageInput stage(2, 4, 0.0, 10.0);
+  for (uint64_t s = 0; s < 10; ++s) {
+    stage.Offer(s, 0.1 * static_cast<double>(s), s);
+    stage.Select(s);
+  }
+  // At tick 10: an index beyond the stage clock (the attack's 2^64 - 2 among them), no overflow.
+  EXPECT_EQ(stage.Offer(std::numeric_limits<uint64_t>::max() - 1, 0.5, 10), Offered::kFuture);
+  EXPECT_EQ(stage.Offer(11, 0.5, 10), Offered::kFuture);
+  // Finite but beyond the stage's drive range, and not finite: dropped, not clamped.
+  EXPECT_EQ(stage.Offer(10, 1e300, 10), Offered::kOutOfRange);
+  EXPECT_EQ(stage.Offer(10, 10.000001, 10), Offered::kOutOfRange);
+  EXPECT_EQ(stage.Offer(10, std::nan(""), 10), Offered::kOutOfRange);
+  // The first command for a sample wins; a second one (another writer) is dropped.
+  EXPECT_EQ(stage.Offer(10, 1.0, 10), Offered::kAccepted);
+  EXPECT_EQ(stage.Offer(10, -9.0, 10), Offered::kDuplicate);
+  // Far in the past: late.
+  EXPECT_EQ(stage.Offer(0, 1.0, 10), Offered::kLate);
+  const StageInput::Counts n = stage.counts();
+  EXPECT_EQ(n.future, 2u);
+  EXPECT_EQ(n.out_of_range, 3u);
+  EXPECT_EQ(n.duplicates, 1u);
+  EXPECT_EQ(n.late, 1u);
+  EXPECT_EQ(stage.Select(10).value, 0.1 * 8);  // tick 10 applies command 8, untouched
+  stage.Select(11);
+  EXPECT_EQ(stage.Select(12).value, 1.0);
+}
+
+TEST(StageInput, OutOfRangeBudgetsAreRefused) {
+  EXPECT_THROW(StageInput(-1, 4, 0.0, 10.0), InvalidSpec);
+  EXPECT_THROW(StageInput(511, 4, 0.0, 10.0), InvalidSpec);
+  EXPECT_THROW(StageInput(2, 0, 0.0, 10.0), InvalidSpec);
+  EXPECT_NO_THROW(StageInput(256, 1, 0.0, 10.0));
+}
+
 TEST(ActuatorCore, SaturatesSlewsAndQuantises) {
   ActuatorParams p;
   p.limit = 1.0;
@@ -227,11 +322,13 @@ TEST(Cores, EveryStepIsAllocationFree) {
       LoadEncoderParams(CREST_SOURCE_DIR "/deploy/params/encoder_acquisition.yaml"));
   ActuatorCore actuator(LoadActuatorParams(CREST_SOURCE_DIR "/deploy/params/actuator_output.yaml"),
                         kFs);
+  StageInput stage(2, 4, 0.0, 10.0);
   test::AllocationScope scope;
   for (uint64_t k = 0; k < 5000; ++k) {
     const LoopSample s = controller.Step(k, encoder.Position(emulator.Counts()));
     messages::Flags<messages::DriveFlag> flags;
-    emulator.Step(actuator.Command(s.u, &flags));
+    stage.Offer(k, actuator.Command(s.u, &flags), k);
+    emulator.Step(stage.Select(k).value);
   }
   EXPECT_EQ(scope.allocations(), 0u) << "the excitation swap, the controller swap and every step";
   EXPECT_TRUE(controller.TakeApplied().has_value());

@@ -1,0 +1,114 @@
+#include "support/runs.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <thread>
+
+#include "support/run_command.hpp"
+
+namespace crest::test {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+std::vector<std::vector<std::string>> Csv(const std::string& file) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream s(line);
+    for (std::string f; std::getline(s, f, ',');) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+size_t Lines(const std::string& file) {
+  std::ifstream in(file);
+  return static_cast<size_t>(
+      std::count(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>(), '\n'));
+}
+
+std::string Text(const std::string& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Variant(const std::string& deploy, const std::string& out,
+                    const std::vector<std::pair<std::string, std::string>>& replace) {
+  std::string text = Text(kDeploy + "/" + deploy);
+  for (const auto& [from, to] : replace) {
+    EXPECT_NE(text.find(from), std::string::npos) << from;
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+      text.replace(at, from.size(), to);
+  }
+  for (const std::string key : {"qos_dir: qos", ": params/"}) {
+    for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+      const std::string absolute = key == std::string("qos_dir: qos")
+                                       ? "qos_dir: " + kDeploy + "/qos"
+                                       : ": " + kDeploy + "/params/";
+      text.replace(at, key.size(), absolute);
+      at += absolute.size() - 1;
+    }
+  }
+  std::ofstream(out) << text;
+  return out;
+}
+
+pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& process) {
+  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain " +
+             std::to_string(domain) + " --duration-s 30 --record " + dir + "/loop.csv --run-dir " +
+             dir + " > " + dir + "/out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  if (Lines(dir + "/loop.csv.partial") < 4000) return 0;
+  const auto pid = RunCommand("pgrep -f -- '--process " + process + " --domain " +
+                              std::to_string(domain) + " '");
+  return pid.exit_code == 0 ? static_cast<pid_t>(std::stol(pid.out)) : 0;
+}
+
+std::string WaitForExitCode(const std::string& dir) {
+  const auto until = std::chrono::steady_clock::now() + 50s;
+  while (!fs::exists(dir + "/rc") && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  std::this_thread::sleep_for(50ms);
+  return Text(dir + "/rc");
+}
+
+TwoHosts::TwoHosts() {
+  const std::string id = std::to_string(getpid() % 100000);
+  a_ = "crest-stage-" + id, b_ = "crest-analysis-" + id;
+  va_ = "cst" + id;
+  const std::string& va = va_;
+  const std::string vb = "can" + id;
+  ok_ = RunCommand("ip netns add " + a_ + " && ip netns add " + b_ + " && ip link add " + va +
+                   " type veth peer name " + vb + " && ip link set " + va + " netns " + a_ +
+                   " && ip link set " + vb + " netns " + b_ + " && ip -n " + a_ + " addr add " +
+                   kStage + "/24 dev " + va + " && ip -n " + b_ + " addr add " + kAnalysis +
+                   "/24 dev " + vb + " && ip -n " + a_ + " link set " + va + " up && ip -n " + b_ +
+                   " link set " + vb + " up && ip -n " + a_ + " link set lo up && ip -n " + b_ +
+                   " link set lo up")
+            .exit_code == 0;
+}
+
+TwoHosts::~TwoHosts() {
+  RunCommand("ip netns del " + a_ + " 2>/dev/null; ip netns del " + b_ + " 2>/dev/null");
+}
+
+bool TwoHosts::Cut() const {
+  return RunCommand("ip -n " + a_ + " link set " + va_ + " down").exit_code == 0;
+}
+
+}  // namespace crest::test

@@ -1,0 +1,63 @@
+#pragma once
+// What the multi-process tests share: reading records, variants of the shipped deploy files, a
+// realtime run in the background, and two network namespaces joined by a link.
+
+#include <sys/types.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace crest::test {
+
+inline const std::string kDeploy = CREST_SOURCE_DIR "/deploy";
+
+// The rows of a CSV file after its header, split at commas.
+std::vector<std::vector<std::string>> Csv(const std::string& file);
+size_t Lines(const std::string& file);
+std::string Text(const std::string& file);
+
+// A copy of a deploy file (of deploy/) at out with its relative paths made absolute and some text
+// replaced (every occurrence; each must occur, else the test fails).
+std::string Variant(const std::string& deploy, const std::string& out,
+                    const std::vector<std::pair<std::string, std::string>>& replace);
+
+// A 30 s realtime run of deploy/local-realtime.yaml started in the background into dir (its
+// output in dir/out, its exit code in dir/rc once it ends), returned once 4000 samples are recorded
+// (loop.csv.partial: the record takes its name only when the run is whole), with the pid of its
+// process `process`; 0 when the run did not get that far.
+pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& process);
+inline pid_t StartRealtimeRunAndFindTheController(const std::string& dir, int domain) {
+  return StartRealtimeRun(dir, domain, "controller");
+}
+// The exit code the background run wrote, waiting up to 50 s for it.
+std::string WaitForExitCode(const std::string& dir);
+
+// Two network namespaces joined by a veth pair, with addresses only this test uses; removed (with
+// the pair) when it goes out of scope.
+class TwoHosts {
+ public:
+  TwoHosts();
+  ~TwoHosts();
+  bool ok() const { return ok_; }
+  // Takes the stage's end of the link down: nothing passes between the hosts any more.
+  bool Cut() const;
+  std::string InStage(const std::string& command) const {
+    return "ip netns exec " + a_ + " " + command;
+  }
+  std::string InAnalysis(const std::string& command) const {
+    return "ip netns exec " + b_ + " " + command;
+  }
+  static constexpr const char* kStage = "10.213.77.1";
+  static constexpr const char* kAnalysis = "10.213.77.2";
+  // lab-two-hosts.yaml's example addresses to these.
+  static std::vector<std::pair<std::string, std::string>> Addresses() {
+    return {{"192.168.10.10", kStage}, {"192.168.10.20", kAnalysis}};
+  }
+
+ private:
+  std::string a_, b_, va_;
+  bool ok_ = false;
+};
+
+}  // namespace crest::test
