@@ -2,8 +2,9 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # crest_add_test(<name> SOURCES ... LIBS ...): one gtest binary, its tests discovered into ctest.
+# SERIAL: its tests run alone (wall-clock loops that a second test on 2 cores would starve).
 function(crest_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} crest_test_support GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
@@ -13,7 +14,11 @@ function(crest_add_test name)
     CREST_VERSION="${PROJECT_VERSION}")
   crest_set_warnings(${name})
   # A test that skips itself (GTEST_SKIP: e.g. no network namespaces here) shows as skipped, not passed.
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  set(serial "")
+  if(ARG_SERIAL)
+    set(serial RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300 ${serial} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 
 add_library(crest_test_support support/alloc_counter.cpp support/paper.cpp support/run_command.cpp
@@ -91,9 +96,19 @@ crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.c
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test crest)
 # Multi-process: crest launch of the five components against crest simulate.
-crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp system/experiment_test.cpp system/deployments_test.cpp system/trust_test.cpp
+crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp system/experiment_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(system_test crest)
+# Realtime runs on the wall clock, one at a time.
+crest_add_test(realtime_test SERIAL SOURCES system/deployments_test.cpp system/trust_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(realtime_test crest crest_test_attacker)
+# A participant outside every deployment, writing forged samples (system/trust_test.cpp).
+add_executable(crest_test_attacker support/attacker.cpp)
+target_link_libraries(crest_test_attacker PRIVATE crest::transport)
+target_compile_definitions(crest_test_attacker PRIVATE CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+crest_set_warnings(crest_test_attacker)
+target_compile_definitions(realtime_test PRIVATE CREST_TEST_ATTACKER="$<TARGET_FILE:crest_test_attacker>")
 
 # Second opinions from an independent implementation (Debian's python3 with numpy and scipy).
 find_program(CREST_DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -52,6 +52,23 @@ nlohmann::json ControllerToJson(const ControllerFile& file) {
   return j;
 }
 
+namespace {
+
+// designed_for.latency_budget_samples (0 when the file has no designed_for).
+int LatencyBudgetOf(const nlohmann::json& j, const std::string& source) {
+  if (!j.contains("designed_for")) return 0;
+  const auto& d = j["designed_for"];
+  const auto& budget =
+      d.is_object() ? d.value("latency_budget_samples", nlohmann::json()) : nlohmann::json();
+  if (!budget.is_number_integer() || budget.get<int64_t>() < 0 ||
+      budget.get<int64_t>() > kMaxLatencyBudgetSamples)
+    throw InvalidSpec(source + ": designed_for.latency_budget_samples " + budget.dump() +
+                      " must be an integer in 0.." + std::to_string(kMaxLatencyBudgetSamples));
+  return budget.get<int>();
+}
+
+}  // namespace
+
 ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& source) {
   auto fail = [&](const std::string& what) -> void { throw InvalidSpec(source + ": " + what); };
   if (!j.is_object() || j.value("format", "") != "crest-controller") {
@@ -149,16 +166,7 @@ ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& so
       fail(e.what());
     }
   }
-  if (j.contains("designed_for")) {
-    const auto& d = j["designed_for"];
-    const auto& budget =
-        d.is_object() ? d.value("latency_budget_samples", nlohmann::json()) : nlohmann::json();
-    if (!budget.is_number_integer() || budget.get<int64_t>() < 0 ||
-        budget.get<int64_t>() > kMaxLatencyBudgetSamples)
-      fail("designed_for.latency_budget_samples " + budget.dump() + " must be an integer in 0.." +
-           std::to_string(kMaxLatencyBudgetSamples));
-    file.latency_budget_samples = budget.get<int>();
-  }
+  file.latency_budget_samples = LatencyBudgetOf(j, source);
   return file;
 }
 

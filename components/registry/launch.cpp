@@ -1,7 +1,11 @@
 #include "registry/launch.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
+#include <random>
 #include <stdexcept>
 
 #include "actuator_output/actuator_params.hpp"
@@ -14,12 +18,35 @@
 
 namespace crest::components {
 
+namespace {
+
+// --run-id as given (checked), or a random one for a deployment on one host (its launcher starts
+// every process, so they all get it); a multi-host deployment shares the one given on each host.
+std::string RunIdFor(const LaunchArgs& a, const runtime::DeploySpec& spec) {
+  if (!a.run_id.empty()) {
+    const bool ok =
+        a.run_id.size() <= 32 && std::all_of(a.run_id.begin(), a.run_id.end(), [](unsigned char c) {
+          return std::isalnum(c) || c == '_' || c == '-';
+        });
+    if (!ok) throw InvalidSpec("--run-id '" + a.run_id + "' must be 1 to 32 of [A-Za-z0-9_-]");
+    return a.run_id;
+  }
+  if (spec.hosts.size() != 1) return {};
+  std::random_device device;
+  char id[17];
+  std::snprintf(id, sizeof id, "%08x%08x", device(), device());
+  return id;
+}
+
+}  // namespace
+
 PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   PreparedLaunch p{runtime::LoadDeploy(a.deploy, CrestCatalog()), {}};
   runtime::DeploySpec& spec = p.spec;
   runtime::OverrideBuses(spec, a.bus);
   runtime::OverrideParams(spec, a.params);
   if (a.domain >= 0) spec.domain_id = a.domain;
+  spec.run_id = RunIdFor(a, spec);
   runtime::LaunchOptions& o = p.options;
   o.uncertified = CheckDeployment(spec, a.allow_uncertified);
   o.deploy = a.deploy;

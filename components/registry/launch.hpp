@@ -26,6 +26,9 @@ struct LaunchArgs {
   std::filesystem::path run_dir = ".";
   bool force = false;  // overwrite an existing record, and an earlier run in run_dir
   double timeout_s = 60.0;
+  // The run's id, the same on every host of a multi-host deployment; empty: a random one when the
+  // deployment has one host, none otherwise (see DeploySpec::run_id).
+  std::string run_id;
 };
 
 struct PreparedLaunch {

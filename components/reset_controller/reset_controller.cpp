@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
@@ -62,6 +64,15 @@ void ResetController::FlushBlock() noexcept {
     signals_.Write(block_);
   }
   block_.count = 0;
+}
+
+// The last, partial block, and then up to 250 ms for its readers to have it: a process that exits
+// right after a write can take the sample with it (seen under load: the record short of the
+// samples computed by the last block). Not longer: a reader that died never acknowledges.
+void ResetController::SafeStop() noexcept {
+  FlushBlock();
+  for (int i = 0; i < 50 && !signals_.Acknowledged(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
 }
 
 runtime::StepStatus ResetController::Step() noexcept {

@@ -25,7 +25,7 @@ class ResetController : public runtime::Component {
   runtime::StepStatus Step() noexcept override;
   void Poll() override;
   // The last, partial block of loop signals goes out too (Poll publishes it after).
-  void SafeStop() noexcept override { FlushBlock(); }
+  void SafeStop() noexcept override;
   bool Finished() const override;
   runtime::Counters counters() const override;
   std::string last_error() const override;

@@ -87,6 +87,7 @@ class RoutedPublisher {
   int matched_readers() const noexcept {
     return (local_ ? local_.matched_readers() : 0) + (external_ ? external_.matched_readers() : 0);
   }
+  bool Acknowledged() const noexcept { return local_.Acknowledged() && external_.Acknowledged(); }
   uint64_t failed_writes() const noexcept {
     return local_.failed_writes() + external_.failed_writes();
   }

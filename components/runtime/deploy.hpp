@@ -76,6 +76,10 @@ struct DeploySpec {
   RealtimeSpec realtime;
   int domain_id = 0;
   std::string partition = "crest";
+  // The run's own id (crest launch --run-id, or a random one on a single host): appended to the
+  // partition ("crest.<run id>"), so that two runs on one domain never see each other. Empty: the
+  // partition alone (processes started without a launcher, e.g. by systemd).
+  std::string run_id;
   std::filesystem::path qos_dir;
   std::vector<HostSpec> hosts;
   std::map<std::string, std::filesystem::path> params;  // component -> parameter file

@@ -153,6 +153,7 @@ class ProcessHost {
     OverrideBuses(deploy_, o_.bus);
     OverrideParams(deploy_, o_.params);
     if (o_.domain >= 0) deploy_.domain_id = o_.domain;
+    deploy_.run_id = o_.run_id;
     CheckRunnable(deploy_);
     for (const HostSpec& h : deploy_.hosts)
       for (const ProcessSpec& p : h.processes)

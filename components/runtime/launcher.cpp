@@ -104,6 +104,7 @@ nlohmann::json ToJson(const LaunchSummary& s) {
           {"run_s", s.run_s},
           {"run_samples_per_s", s.run_samples_per_s},
           {"record", s.record.string()},
+          {"run_id", s.run_id},
           {"processes", processes},
           {"config_status", answers},
           {"frequency_response", responses},
@@ -137,6 +138,7 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
   }
   if (o_.executable.empty()) o_.executable = SelfExecutable();
   summary_.deploy = o_.deploy.string();
+  summary_.run_id = spec_.run_id;
   summary_.mode = spec_.mode;
   summary_.samples = samples_;
   summary_.record = o_.record;
@@ -177,6 +179,7 @@ void Launcher::Start() {
                                   "--run-dir",
                                   o_.run_dir.string()};
     if (!o_.bus.empty()) args.insert(args.end(), {"--bus", o_.bus});
+    if (!spec_.run_id.empty()) args.insert(args.end(), {"--run-id", spec_.run_id});
     if (!o_.params.empty()) args.insert(args.end(), {"--params", o_.params});
     if (o_.allow_uncertified) args.push_back("--allow-uncertified");
     if (o_.config && std::find(p.components.begin(), p.components.end(), "reset_controller") !=

@@ -68,6 +68,7 @@ struct LaunchEvents {
 
 struct LaunchSummary {
   std::string deploy;
+  std::string run_id;  // its DDS partition is the deployment's, then "." and this
   transport::Mode mode = transport::Mode::kLockstep;
   uint64_t samples = 0, recorded = 0;
   double wall_s = 0.0;             // the whole launch, start-up included

@@ -114,6 +114,8 @@ class Publisher {
     return false;
   }
   int matched_readers() const noexcept { return raw_ ? raw_->matched_readers() : 0; }
+  // Every matched reader has acknowledged everything written so far.
+  bool Acknowledged() const noexcept { return !raw_ || raw_->Acknowledged(); }
   // Samples the backend refused (a full writer history under RELIABLE KEEP_ALL, for one): in
   // lockstep each of them breaks the loop, so components report the count in their status.
   uint64_t failed_writes() const noexcept {

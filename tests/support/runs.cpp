@@ -66,10 +66,14 @@ std::string Variant(const std::string& deploy, const std::string& out,
   return out;
 }
 
-pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& process) {
-  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local-realtime.yaml --domain " +
-             std::to_string(domain) + " --duration-s 30 --record " + dir + "/loop.csv --run-dir " +
-             dir + " > " + dir + "/out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
+pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& process,
+                       double duration_s, const std::string& run_id,
+                       const std::string& deploy_file) {
+  RunCommand("(" CREST_EXECUTABLE " launch " + deploy_file + " --domain " + std::to_string(domain) +
+             " --duration-s " + std::to_string(duration_s) +
+             (run_id.empty() ? "" : " --run-id " + run_id) + " --record " + dir +
+             "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir +
+             "/rc) > /dev/null 2>&1 &");
   const auto until = std::chrono::steady_clock::now() + 30s;
   while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(20ms);

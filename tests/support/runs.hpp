@@ -22,11 +22,13 @@ std::string Text(const std::string& file);
 std::string Variant(const std::string& deploy, const std::string& out,
                     const std::vector<std::pair<std::string, std::string>>& replace);
 
-// A 30 s realtime run of deploy/local-realtime.yaml started in the background into dir (its
-// output in dir/out, its exit code in dir/rc once it ends), returned once 4000 samples are recorded
-// (loop.csv.partial: the record takes its name only when the run is whole), with the pid of its
-// process `process`; 0 when the run did not get that far.
-pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& process);
+// A 30 s realtime run of deploy/local-realtime.yaml (or deploy_file) started in the background into
+// dir (its output in dir/out, its exit code in dir/rc once it ends), returned once 4000 samples are
+// recorded (loop.csv.partial: the record takes its name only when the run is whole), with the pid
+// of its process `process`; 0 when the run did not get that far.
+pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& process,
+                       double duration_s = 30.0, const std::string& run_id = "",
+                       const std::string& deploy_file = kDeploy + "/local-realtime.yaml");
 inline pid_t StartRealtimeRunAndFindTheController(const std::string& dir, int domain) {
   return StartRealtimeRun(dir, domain, "controller");
 }

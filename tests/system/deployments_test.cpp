@@ -361,10 +361,11 @@ TEST(ComponentExecutables, EachRunsItsProcessOfADeploymentLinkedWithItsOwnCompon
 TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   const std::string dir = crest::test::TempDir("monitor");
   RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy +
-             "/local-realtime.yaml --domain 103 --duration-s 3 --run-dir " + dir + " > " + dir +
-             "/launch.out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
-  const auto m = crest::test::CrestSplit("monitor " + kDeploy +
-                                         "/local-realtime.yaml --domain 103 --duration-s 2 --json");
+             "/local-realtime.yaml --domain 103 --run-id monitored --duration-s 3 --run-dir " +
+             dir + " > " + dir + "/launch.out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
+  const auto m = crest::test::CrestSplit(
+      "monitor " + kDeploy +
+      "/local-realtime.yaml --domain 103 --run-id monitored --duration-s 2 --json");
   ASSERT_EQ(m.exit_code, 0) << m.err;
   const auto j = nlohmann::json::parse(m.out, nullptr, false);
   ASSERT_TRUE(j.is_object()) << m.out;
@@ -377,8 +378,9 @@ TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   EXPECT_GT(j["plant_emulator"]["rate_hz"].get<double>(),
             2000.0);  // 4 kHz, give or take a status period
   // The table, as a terminal would show it.
-  const auto t = Crest("monitor " + kDeploy +
-                       "/local-realtime.yaml --domain 103 --duration-s 0.6 --interval-s 0.5");
+  const auto t = Crest(
+      "monitor " + kDeploy +
+      "/local-realtime.yaml --domain 103 --run-id monitored --duration-s 0.6 --interval-s 0.5");
   EXPECT_NE(t.out.find("reset_controller"), std::string::npos) << t.out;
   EXPECT_NE(t.out.find("step us"), std::string::npos) << t.out;
   const auto until = std::chrono::steady_clock::now() + 20s;

@@ -240,6 +240,114 @@ TEST(KillNine, OfTheController) { KillOneProcess("controller", 149); }
 TEST(KillNine, OfTheActuator) { KillOneProcess("actuator", 150); }
 TEST(KillNine, OfTheIdentifier) { KillOneProcess("identifier", 151); }
 
+// An attack on a realtime run under way (3 s of deploy/local-realtime.yaml) by a participant that
+// knows the run's partition (it is in the discovery traffic): the attacker's samples never reach
+// the stage (its record has no trace of the forged value), the loop runs on untripped, and the run
+// ends not ok, naming the dropped samples.
+void ExpectAttackRepelled(int domain, const std::string& attack, double forged_value) {
+  const std::string dir = crest::test::TempDir("attack_" + std::to_string(domain));
+  const std::string run_id = "attacked" + std::to_string(domain);
+  ASSERT_GT(StartRealtimeRun(dir, domain, "emulator", 3.0, run_id), 0) << Text(dir + "/out");
+  const auto a = RunCommand(std::string(CREST_TEST_ATTACKER) + " " + std::to_string(domain) +
+                            " crest." + run_id + " " + attack);
+  ASSERT_EQ(a.exit_code, 0) << a.out;
+  EXPECT_EQ(WaitForExitCode(dir), "1\n");
+  const std::string out = Text(dir + "/out");
+  EXPECT_NE(out.find("FAILED: samples were dropped or the stage tripped:"), std::string::npos)
+      << out;
+  EXPECT_NE(out.find("invalid_dropped"), std::string::npos) << out;
+  auto periods = Csv(dir + "/emulator_record.csv");
+  ASSERT_GE(periods.size(), 11999u);
+  EXPECT_EQ(periods.back()[kSafe], "2");  // the stop, and no trip before it
+  periods.pop_back();
+  for (const auto& row : periods) {
+    ASSERT_EQ(row[kSafe], "0") << row[kK];
+    ASSERT_NE(std::stod(row[kCommand]), forged_value) << row[kK];
+    ASSERT_LE(std::stoll(row[kCommandK]), std::stoll(row[kK])) << row[kK];
+  }
+  ExpectEveryCommandOnItsTick(periods, 2);
+  std::cout << attack << ": " << a.out;
+}
+
+TEST(Attack, AForgedDriveCommandAtTheEndOfTheIndexRangeIsNeverApplied) {
+  ExpectAttackRepelled(152, "drive_command 18446744073709551614 0.5 200", 0.5);
+}
+
+TEST(Attack, ADriveOf1e300FromAnotherParticipantNeverReachesTheStage) {
+  ExpectAttackRepelled(153, "drive_command 100 1e300 200", 1e300);
+}
+
+TEST(Attack, AForgedEffortAtTheEndOfTheIndexRangeIsNeverApplied) {
+  ExpectAttackRepelled(154, "control_effort 18446744073709551614 7.5 200", 7.5);
+}
+
+TEST(Attack, ASecondWriterOfDriveCommandsFollowingTheStageClockIsNeverApplied) {
+  ExpectAttackRepelled(155, "follow 7.5 0.5", 7.5);
+}
+
+TEST(Attack, AStrayWriterPresentAtTheStartIsRefusedOrNeverHeard) {
+  const std::string dir = crest::test::TempDir("attack_first");
+  RunCommand("(" + std::string(CREST_TEST_ATTACKER) + " 156 crest.first follow 7.5 20 > " + dir +
+             "/attacker.out 2>&1 &)");
+  std::this_thread::sleep_for(500ms);
+  const auto r = Crest("launch " + kDeploy + "/local-realtime.yaml --domain 156 --duration-s 1 " +
+                       "--run-id first --timeout-s 5 --run-dir " + dir);
+  RunCommand("pkill -f -- 'crest_test_attacke[r] 156 '");
+  // Refused at start when discovery had found the stray writer by then; else its commands are
+  // dropped from the first on (the gate already holds the actuator, proven by its link probe).
+  // Either way the run is not ok and the stage never had the forged 7.5.
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  const bool refused =
+      r.out.find(
+          "plant_emulator: topic drive_command has 2 writers on domain 156 partition "
+          "crest.first, the deployment has 1: another deployment (or a stray writer)") !=
+      std::string::npos;
+  const bool dropped = r.out.find("plant_emulator invalid_dropped") != std::string::npos;
+  EXPECT_TRUE(refused || dropped) << r.out;
+  for (const auto& row : Csv(dir + "/emulator_record.csv"))
+    ASSERT_NE(std::stod(row[kCommand]), 7.5) << row[kK];
+  std::cout << "a stray writer present at the start: " << (refused ? "refused" : "dropped") << "\n";
+}
+
+TEST(Attack, ASecondDeploymentOnTheSameDomainIsIsolatedAndNeverMerges) {
+  // Two runs of one deploy file on one domain at once, each with its own (random) run id: neither
+  // sees the other. Each run's loop record is exactly its own replay, so nothing of the other got
+  // into it.
+  const std::string a = crest::test::TempDir("second_deployment_a");
+  const std::string b = crest::test::TempDir("second_deployment_b");
+  // Starting five more processes stalls this 2-core host for tens of ms: the first run's
+  // watchdogs get half a second here (the test is about isolation, not timing).
+  std::ofstream(a + "/actuator.yaml")
+      << Text(kDeploy + "/params/realtime/actuator_output.yaml") << "\n";
+  std::string actuator = Text(a + "/actuator.yaml");
+  actuator.replace(actuator.find("watchdog_periods: 200"), 21, "watchdog_periods: 2000");
+  std::ofstream(a + "/actuator.yaml") << actuator;
+  const std::string tolerant = Variant("local-realtime.yaml", a + "/tolerant.yaml",
+                                       {{"deadline_periods: 100", "deadline_periods: 2000"},
+                                        {"actuator_output: params/realtime/actuator_output.yaml",
+                                         "actuator_output: " + a + "/actuator.yaml"}});
+  ASSERT_GT(StartRealtimeRun(a, 157, "emulator", 3.0, "", tolerant), 0) << Text(a + "/out");
+  const auto second = Crest("launch " + kDeploy + "/local-realtime.yaml --domain 157 " +
+                            "--duration-s 1 --record " + b + "/loop.csv --run-dir " + b);
+  EXPECT_EQ(second.exit_code, 0) << second.out;
+  // The first: nothing foreign was ever heard (it may still have tripped, starved of CPU while the
+  // second started: that is its supervisor's business, not a merge).
+  WaitForExitCode(a);
+  const std::string out = Text(a + "/out");
+  for (const char* counter : {"invalid_dropped", "window_dropped", "bounds_dropped"})
+    EXPECT_EQ(out.find(counter), std::string::npos) << out;
+  for (const auto& [dir, seconds] : {std::pair{a, "3"}, std::pair{b, "1"}}) {
+    const auto replay =
+        Crest("simulate " + (dir == a ? tolerant : kDeploy + "/local-realtime.yaml") +
+              " --duration-s " + seconds + " --replay " + dir + " --record " + dir + "/replay.csv");
+    ASSERT_EQ(replay.exit_code, 0) << replay.out;
+    const std::string record =
+        Text(dir + (fs::exists(dir + "/loop.csv") ? "/loop.csv" : "/loop.csv.partial"));
+    ASSERT_GT(record.size(), 1000u) << dir;
+    EXPECT_TRUE(Text(dir + "/replay.csv").substr(0, record.size()) == record) << dir;
+  }
+}
+
 TEST(Replay, TheLabAcrossTwoNamespacesWithTheControllerFarAwayIsReplayedByteForByte) {
   const TwoHosts hosts;
   if (!hosts.ok())

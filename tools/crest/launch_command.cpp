@@ -32,7 +32,7 @@ void PrintSummary(const runtime::LaunchSummary& s) {
             << static_cast<int>(static_cast<double>(s.recorded) / s.wall_s)
             << " samples/s with start-up, " << static_cast<int>(s.run_samples_per_s)
             << " samples/s running)" << (s.record.empty() ? "" : ", record " + s.record.string())
-            << "\n";
+            << (s.run_id.empty() ? "" : ", run id " + s.run_id) << "\n";
   for (const auto& c : s.processes)
     std::cout << "  " << c.name << ": " << runtime::DescribeExit(c.status) << "\n";
   if (s.ok()) return;
@@ -85,6 +85,9 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_flag("--allow-uncertified", a.allow_uncertified,
                 "run uncertified controllers and updates (logged)");
   cmd->add_option("--run-dir", a.run_dir, "folder for files the components write");
+  cmd->add_option("--run-id", a.run_id,
+                  "the run's id in its DDS partition: the same on every host of a multi-host "
+                  "deployment (default: random on one host, none on several)");
   cmd->add_option("--timeout-s", a.timeout_s, "give up after this long without progress")
       ->check(Positive(kMaxRunS));
   cmd->add_flag("--json", o->json, "print a JSON summary");

@@ -34,6 +34,7 @@ struct MonitorOptions {
   std::string host;
   std::string bus;
   int domain = -1;
+  std::string run_id;
   double interval_s = 0.5;
   double duration_s = 0.0;
   bool json = false;
@@ -101,6 +102,7 @@ int RunMonitor(const MonitorOptions& o) {
   runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   runtime::OverrideBuses(spec, o.bus);
   if (o.domain >= 0) spec.domain_id = o.domain;
+  spec.run_id = o.run_id;
   const runtime::HostSpec* host = o.host.empty() ? &spec.hosts.front() : spec.FindHost(o.host);
   if (!host) throw InvalidSpec("--host " + o.host + ": no such host in " + o.deploy);
   std::string bus_name;
@@ -170,6 +172,8 @@ void AddMonitorCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--bus", o->bus, "bus to listen on (default: the deployment's first DDS bus)");
   cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)")
       ->check(Within(0, kMaxDomainId));
+  cmd->add_option("--run-id", o->run_id,
+                  "the run's id (crest launch prints it, and launch.json has it)");
   cmd->add_option("--interval-s", o->interval_s, "redraw period")->check(Within(0.01, 3600));
   cmd->add_option("--duration-s", o->duration_s, "stop after this long (default: until Ctrl-C)")
       ->check(Positive(kMaxRunS));

@@ -50,6 +50,32 @@ TEST(ControllerFile, RoundTripIsBitIdentical) {
   }
 }
 
+TEST(ControllerFile, TheLatencyBudgetItWasDesignedForTravelsWithIt) {
+  ControllerFile file = TableIController();
+  file.latency_budget_samples = 3;
+  const nlohmann::json j = ControllerToJson(file);
+  EXPECT_EQ(j["designed_for"]["latency_budget_samples"], 3);
+  EXPECT_TRUE(j["designed_for"]["total_delay_s"].is_null());  // no basis: no plant to say it
+  EXPECT_EQ(ControllerFromJson(j, "c.json").latency_budget_samples, 3);
+  nlohmann::json old = j;
+  old.erase("designed_for");  // a file from before: designed for D = 0
+  EXPECT_EQ(ControllerFromJson(old, "c.json").latency_budget_samples, 0);
+  for (const nlohmann::json& bad :
+       {nlohmann::json(-1), nlohmann::json(257), nlohmann::json(2.5), nlohmann::json("2")}) {
+    nlohmann::json b = j;
+    b["designed_for"]["latency_budget_samples"] = bad;
+    try {
+      ControllerFromJson(b, "c.json");
+      FAIL() << bad.dump() << " accepted";
+    } catch (const InvalidSpec& e) {
+      EXPECT_NE(std::string(e.what()).find("c.json: designed_for.latency_budget_samples " +
+                                           bad.dump() + " must be an integer in 0..256"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(ControllerFile, MalformedFilesAreRefusedWithTheirKey) {
   nlohmann::json j = ControllerToJson(TableIController());
   auto error = [](const nlohmann::json& doc) {

@@ -1,0 +1,86 @@
+// A participant that is not part of any deployment, for the trust tests: it writes forged samples
+// on a deployment's domain and partition (Cyclone DDS, loopback).
+//
+//   crest_test_attacker DOMAIN PARTITION TOPIC K VALUE COUNT
+//     TOPIC drive_command or control_effort: COUNT samples with index K and value VALUE, 1 ms
+//     apart;
+//   crest_test_attacker DOMAIN PARTITION follow VALUE SECONDS
+//     a second actuator: a drive command of VALUE for every encoder sample it hears, for SECONDS.
+// PARTITION: the run's, "crest.<run id>" (an attacker who read it from the discovery traffic).
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <thread>
+
+#include "transport/bus.hpp"
+#include "transport/topics.hpp"
+
+using namespace crest;
+using namespace std::chrono_literals;
+
+int main(int argc, char** argv) {
+  if (argc < 5) {
+    std::fprintf(
+        stderr,
+        "usage: crest_test_attacker DOMAIN TOPIC K VALUE COUNT | DOMAIN follow VALUE SECONDS\n");
+    return 2;
+  }
+  transport::BusOptions o;
+  o.backend = "cyclonedds";
+  o.domain_id = std::atoi(argv[1]);
+  o.partition = argv[2];
+  ++argv, --argc;  // the rest as without the partition
+  o.qos_dir = CREST_SOURCE_DIR "/deploy/qos";
+  o.mode = transport::Mode::kRealtime;
+  o.sample_rate_hz = 4000.0;
+  o.deadline_periods = 100;
+  o.participant_name = "attacker";
+  o.network.interface = "127.0.0.1";
+  const auto bus = transport::Bus::Create(o);
+  const std::string topic = argv[2];
+  if (topic == "follow") {
+    auto counts = bus->CreateSubscriber<messages::EncoderCounts>(topics::kEncoderCounts);
+    auto drive = bus->CreatePublisher<messages::DriveCommand>(topics::kDriveCommand);
+    const double value = std::atof(argv[3]);
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::atof(argv[4]));
+    uint64_t sent = 0;
+    while (std::chrono::steady_clock::now() < until) {
+      messages::EncoderCounts c;
+      if (counts.Wait(c, 10ms) != transport::ReadStatus::kNew) continue;
+      messages::DriveCommand d;
+      d.k = c.k;
+      d.command = value;
+      d.flags = messages::DriveFlag::kValid;
+      sent += drive.Write(d) ? 1 : 0;
+    }
+    std::printf("followed: %llu drive commands sent\n", static_cast<unsigned long long>(sent));
+    return 0;
+  }
+  if (argc < 6) return 2;  // DOMAIN TOPIC K VALUE COUNT after the shift
+  const uint64_t k = std::strtoull(argv[3], nullptr, 10);
+  const double value = std::atof(argv[4]);
+  const int count = std::atoi(argv[5]);
+  auto drive = bus->CreatePublisher<messages::DriveCommand>(topics::kDriveCommand);
+  auto effort = bus->CreatePublisher<messages::ControlEffort>(topics::kControlEffort);
+  int sent = 0;
+  for (int i = 0; i < count; ++i) {
+    if (topic == "drive_command") {
+      messages::DriveCommand d;
+      d.k = k;
+      d.command = value;
+      d.flags = messages::DriveFlag::kValid;
+      sent += drive.Write(d) ? 1 : 0;
+    } else {
+      messages::ControlEffort e;
+      e.k = k;
+      e.effort = value;
+      e.flags = messages::EffortFlag::kValid;
+      sent += effort.Write(e) ? 1 : 0;
+    }
+    std::this_thread::sleep_for(1ms);
+  }
+  std::printf("sent %d\n", sent);
+  return 0;
+}
