@@ -71,6 +71,8 @@ void ResetController::FlushBlock() noexcept {
 // samples computed by the last block). Not longer: a reader that died never acknowledges.
 void ResetController::SafeStop() noexcept {
   FlushBlock();
+  messages::LoopSignals b;  // Step has stopped: this thread may publish what Poll would
+  while (blocks_->Pop(b)) signals_.Write(b);
   for (int i = 0; i < 50 && !signals_.Acknowledged(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
 }

@@ -278,7 +278,7 @@ transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host
                                     const std::string& participant_name) {
   transport::BusOptions bus;
   bus.domain_id = spec.domain_id;
-  bus.partition = spec.run_id.empty() ? spec.partition : spec.partition + "." + spec.run_id;
+  bus.partition = spec.DdsPartition();
   bus.qos_dir = spec.qos_dir;
   bus.mode = spec.mode;
   bus.sample_rate_hz = spec.sample_rate_hz;

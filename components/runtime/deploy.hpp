@@ -89,6 +89,8 @@ struct DeploySpec {
   const ProcessSpec* ProcessOf(const std::string& component, const HostSpec** host = nullptr) const;
   const HostSpec* FindHost(const std::string& name) const;
   std::vector<std::string> Components() const;
+  // The DDS partition its participants use: partition, or partition.run_id.
+  std::string DdsPartition() const { return run_id.empty() ? partition : partition + "." + run_id; }
   uint64_t Samples(double duration_s) const;
 };
 

@@ -214,7 +214,7 @@ class ProcessHost {
             "{}: topic {} has {} writers on domain {} partition {}, the deployment has {}: another "
             "deployment (or a stray writer) is using them; nothing was started (give each "
             "deployment its own domain_id or partition)",
-            h.name, s.topic, matched, deploy_.domain_id, deploy_.partition, s.allowed_writers);
+            h.name, s.topic, matched, deploy_.domain_id, deploy_.DdsPartition(), s.allowed_writers);
         return false;
       }
       s.gate->Limit(s.allowed_writers);

@@ -74,8 +74,8 @@ class Bus;
 
 // Which writers a subscriber takes samples from. Before the run starts every writer is heard and
 // the first kMaxWriters distinct ones remembered (each external writer's link probe arrives before
-// the start); Limit(n) at the start admits from then on the first n distinct writers only: the
-// deployment's, matched and proven before the start. A writer that joins later (a second
+// the start); Limit(n <= kMaxWriters) at the start admits from then on the first n distinct writers
+// only: the deployment's, matched and proven before the start. A writer that joins later (a second
 // deployment, a forger) is never heard; its samples are dropped and counted. Admit runs on the
 // reading thread only; Limit on another before the first sample of the run.
 class WriterGate {
@@ -86,8 +86,10 @@ class WriterGate {
     for (int i = 0; i < known_; ++i)
       if (writers_[i] == writer) return true;
     const int limit = limit_.load(std::memory_order_acquire);
-    if ((limit >= 0 && known_ >= limit) || known_ == kMaxWriters) return false;
-    writers_[known_++] = writer;
+    if (limit >= 0 && known_ >= limit) return false;
+    // Not limited (a launcher's or a monitor's reader), or to more writers than are remembered:
+    // every writer is heard.
+    if (known_ < kMaxWriters) writers_[known_++] = writer;
     return true;
   }
 

@@ -111,6 +111,22 @@ TwoHosts::~TwoHosts() {
   RunCommand("ip netns del " + a_ + " 2>/dev/null; ip netns del " + b_ + " 2>/dev/null");
 }
 
+std::string TwoHosts::RealtimeLab(const std::string& dir) {
+  return Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
+                 {{"mode: lockstep", "mode: realtime"},
+                  {"sample_rate_hz: 20000",
+                   "sample_rate_hz: 4000\ndeadline_periods: 100\nlatency_budget_samples: 4"},
+                  {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
+                  {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
+                   "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
+                   "      controller: { bus: cyclonedds, components: [reset_controller] }"},
+                  {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
+                  {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
+                  {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"},
+                  Addresses()[0],
+                  Addresses()[1]});
+}
+
 bool TwoHosts::Cut() const {
   return RunCommand("ip -n " + a_ + " link set " + va_ + " down").exit_code == 0;
 }

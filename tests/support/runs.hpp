@@ -53,6 +53,9 @@ class TwoHosts {
   static constexpr const char* kStage = "10.213.77.1";
   static constexpr const char* kAnalysis = "10.213.77.2";
   // lab-two-hosts.yaml's example addresses to these.
+  // lab-two-hosts.yaml in realtime at 4 kHz (D = 4: the link's hops) with the controller on the
+  // analysis host, so that the loop crosses the link; written to dir/lab.yaml.
+  static std::string RealtimeLab(const std::string& dir);
   static std::vector<std::pair<std::string, std::string>> Addresses() {
     return {{"192.168.10.10", kStage}, {"192.168.10.20", kAnalysis}};
   }

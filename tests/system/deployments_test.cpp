@@ -221,20 +221,7 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
   const std::string dir = crest::test::TempDir("two_hosts_cut");
   // The lab file in realtime at 4 kHz with the controller on the analysis host: the loop crosses
   // the link.
-  const std::string lab =
-      Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
-              {{"mode: lockstep", "mode: realtime"},
-               {"sample_rate_hz: 20000",
-                "sample_rate_hz: 4000\ndeadline_periods: 100\nlatency_budget_samples: 4"},
-               {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
-               {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
-                "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
-                "      controller: { bus: cyclonedds, components: [reset_controller] }"},
-               {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
-               {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
-               {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"},
-               TwoHosts::Addresses()[0],
-               TwoHosts::Addresses()[1]});
+  const std::string lab = TwoHosts::RealtimeLab(dir);
   const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab +
                              " --domain 101 --duration-s 30 --timeout-s 2 --json --run-dir " + dir;
   RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") +

@@ -353,20 +353,7 @@ TEST(Replay, TheLabAcrossTwoNamespacesWithTheControllerFarAwayIsReplayedByteForB
   if (!hosts.ok())
     GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2)";
   const std::string dir = crest::test::TempDir("replay_two_hosts");
-  const std::string lab =
-      Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
-              {{"mode: lockstep", "mode: realtime"},
-               {"sample_rate_hz: 20000",
-                "sample_rate_hz: 4000\ndeadline_periods: 100\nlatency_budget_samples: 4"},
-               {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
-               {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
-                "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
-                "      controller: { bus: cyclonedds, components: [reset_controller] }"},
-               {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
-               {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
-               {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"},
-               TwoHosts::Addresses()[0],
-               TwoHosts::Addresses()[1]});
+  const std::string lab = TwoHosts::RealtimeLab(dir);
   const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab +
                              " --domain 107 --duration-s 1 --run-dir " + dir;
   const auto r = RunCommand(

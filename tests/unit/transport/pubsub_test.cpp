@@ -233,6 +233,38 @@ TEST_P(PubSub, DataCallbackRunsOnArrivalAndCanBeRemovedWhileDataFlows) {
   EXPECT_GT(after_removal, 50);
 }
 
+TEST_P(PubSub, IndicesBeyondTheRunAndWritersThatJoinLateAreDroppedAndCounted) {
+  auto bus = MakeBus(12);
+  auto sub = bus->CreateSubscriber<messages::Position>();
+  sub.SetIndexEnd(100);  // a run of 100 samples
+  auto pub = bus->CreatePublisher<messages::Position>();
+  WaitMatched(pub, sub);
+  pub.Write(At(UINT64_MAX - 1));  // forged: before the order check, so 5 is not a "regression"
+  pub.Write(At(5));
+  std::vector<uint64_t> got;
+  messages::Position p;
+  ASSERT_TRUE(WaitUntil([&] {
+    while (sub.Take(p) == ReadStatus::kNew) got.push_back(p.k);
+    return sub.stats().received == 2;
+  }));
+  EXPECT_EQ(got, (std::vector<uint64_t>{5}));
+  EXPECT_EQ(sub.stats().window_dropped, 1u);
+  EXPECT_EQ(sub.stats().regressions_dropped, 0u);
+  if (GetParam() == "memory") return;  // in-process writers are all this process's own
+  sub.gate()->Limit(1);                // the run starts: the one writer heard so far
+  auto other = MakeBus(12);
+  auto intruder = other->CreatePublisher<messages::Position>();
+  ASSERT_TRUE(WaitUntil([&] { return intruder.matched_readers() > 0; }));
+  intruder.Write(At(6));
+  pub.Write(At(7));
+  ASSERT_TRUE(WaitUntil([&] {
+    while (sub.Take(p) == ReadStatus::kNew) got.push_back(p.k);
+    return sub.stats().received == 4;
+  }));
+  EXPECT_EQ(got, (std::vector<uint64_t>{5, 7}));
+  EXPECT_EQ(sub.stats().foreign_dropped, 1u);
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, PubSub, ::testing::ValuesIn(Bus::Backends()),
                          [](const auto& param_info) { return param_info.param; });
 

@@ -4,8 +4,30 @@
 
 #include <cmath>
 
+#include "transport/bus.hpp"
+
 namespace crest::transport {
 namespace {
+
+TEST(WriterGate, OnceLimitedOnlyTheWritersHeardBeforeAreAdmitted) {
+  WriterGate gate;
+  EXPECT_TRUE(gate.Admit(7));  // link probes, before the start
+  EXPECT_TRUE(gate.Admit(9));
+  gate.Limit(2);
+  EXPECT_TRUE(gate.Admit(7));
+  EXPECT_FALSE(gate.Admit(11));  // joined after the start
+  EXPECT_TRUE(gate.Admit(9));
+  WriterGate first;  // limited before anyone was heard: the first one
+  first.Limit(1);
+  EXPECT_TRUE(first.Admit(5));
+  EXPECT_FALSE(first.Admit(6));
+  EXPECT_TRUE(first.Admit(5));
+  WriterGate none;
+  none.Limit(0);
+  EXPECT_FALSE(none.Admit(1));
+  WriterGate open;  // never limited (a launcher's status reader): everyone, beyond those remembered
+  for (uint64_t w = 0; w < 3 * WriterGate::kMaxWriters; ++w) EXPECT_TRUE(open.Admit(w)) << w;
+}
 
 TEST(Validate, PhysicalValuesMustBeFinite) {
   messages::Position p;
