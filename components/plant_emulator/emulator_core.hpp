@@ -99,7 +99,6 @@ class StageInput {
   // The tick of the trip by the stage's own watchdog (deadline_periods misses in a row), or -1.
   int64_t tripped_at() const noexcept { return tripped_at_.load(std::memory_order_relaxed); }
   Counts counts() const noexcept;
-  int budget() const noexcept { return budget_; }
 
  private:
   static constexpr uint64_t kRing = 512;  // > kMaxLatencyBudgetSamples + 1 slots in use

@@ -1,5 +1,7 @@
 #include "registry/registry.hpp"
 
+#include <optional>
+
 #include "actuator_output/actuator_output.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
@@ -51,8 +53,9 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
 
 // The parts that meet at the stage agree: the actuator's limit within the stage's drive range, one
 // safe value, and the controller designed for the delay the loop has (the emulator's plant delay
-// plus the latency budget's D periods).
-void CheckStageAgrees(const runtime::DeploySpec& spec) {
+// plus the latency budget's D periods). controller: the deployment's, loaded once by the caller
+// (loading designs and certifies it), or null.
+void CheckStageAgrees(const runtime::DeploySpec& spec, const ControllerParams* controller) {
   if (!spec.params.count("plant_emulator")) return;  // hardware: the stage's delay is not known
   const std::filesystem::path& stage_file = spec.params.at("plant_emulator");
   const EmulatorParams stage = LoadEmulatorParams(stage_file);
@@ -68,10 +71,9 @@ void CheckStageAgrees(const runtime::DeploySpec& spec) {
                         " differs from the stage's safe_drive " + FormatNumber(stage.safe_drive) +
                         " (" + stage_file.string() + "): a trip must end in one safe value");
   }
-  if (!spec.params.count("reset_controller")) return;
+  if (!controller) return;
   const std::filesystem::path& file = spec.params.at("reset_controller");
-  const ControllerParams p =
-      LoadControllerParams(file, spec.sample_rate_hz, spec.latency_budget_samples);
+  const ControllerParams& p = *controller;
   if (!p.controller.basis) return;  // no plant model: nothing to compare with
   const double loop_s =
       EmulatedPlant(stage).delay_s() + spec.latency_budget_samples / spec.sample_rate_hz;
@@ -93,7 +95,7 @@ void CheckStageAgrees(const runtime::DeploySpec& spec) {
 bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
   bool uncertified = false;
   runtime::CheckRunnable(spec);
-  CheckStageAgrees(spec);
+  std::optional<ControllerParams> controller;
   for (const auto& [kind, file] : spec.params) {
     if (kind == "plant_emulator")
       components::LoadEmulatorParams(file);
@@ -104,8 +106,8 @@ bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
     else if (kind == "frequency_identifier")
       components::LoadIdentifierParams(file);
     else if (kind == "reset_controller") {
-      const components::ControllerParams p =
-          components::LoadControllerParams(file, spec.sample_rate_hz, spec.latency_budget_samples);
+      const components::ControllerParams& p = controller.emplace(
+          components::LoadControllerParams(file, spec.sample_rate_hz, spec.latency_budget_samples));
       if (!io::IsCertified(p.controller) && !(allow_uncertified || p.allow_uncertified)) {
         const auto& c = p.controller.certificate;
         throw InvalidSpec(file.string() + ": controller " + p.controller_source +
@@ -118,6 +120,7 @@ bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
       uncertified = !io::IsCertified(p.controller);
     }
   }
+  CheckStageAgrees(spec, controller ? &*controller : nullptr);
   return uncertified;
 }
 
