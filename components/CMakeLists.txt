@@ -9,10 +9,13 @@ add_subdirectory(runtime)
 # shared with crest simulate), the component class (component_<component>) and a small main
 # (crest-<component>).
 set(CREST_COMPONENTS plant_emulator encoder_acquisition reset_controller actuator_output frequency_identifier)
+# Logical execution time at the stage (which command drives each tick) and the stage record's
+# format: the plant emulator, a clocked DAC and crest simulate --replay decide with it.
+crest_add_library(NAME stage SOURCES stage/stage_input.cpp HEADERS stage/stage_input.hpp DEPS crest::common)
 crest_add_library(NAME core_plant_emulator
   SOURCES plant_emulator/emulator_core.cpp plant_emulator/emulator_params.cpp
   HEADERS plant_emulator/emulator_core.hpp plant_emulator/emulator_params.hpp
-  DEPS crest::crone_sim crest::messages
+  DEPS crest::crone_sim crest::messages crest::stage
   PRIVATE_DEPS crest::io)
 crest_add_library(NAME core_encoder_acquisition
   SOURCES encoder_acquisition/encoder_params.cpp
@@ -39,15 +42,18 @@ foreach(component ${CREST_COMPONENTS})
     HEADERS ${component}/${component}.hpp
     DEPS crest::runtime crest::core_${component})
 endforeach()
-# The encoder's and the actuator's device interfaces, their sim devices and the loader of driver
-# libraries (devices/driver_plugin.hpp): what a lab's driver builds against.
+# The encoder's and the actuator's device interfaces, their sim devices, the loader of driver
+# libraries (devices/driver_plugin.hpp): what a lab's driver builds against; and the stage side of
+# logical execution time for whatever drives the stage on its clock (devices/stage_output.hpp).
 crest_add_library(NAME devices
-  SOURCES devices/devices.cpp
+  SOURCES devices/devices.cpp devices/stage_output.cpp
   HEADERS devices/encoder_device.hpp devices/actuator_device.hpp devices/driver_plugin.hpp
-  DEPS crest::runtime crest::core_encoder_acquisition crest::core_actuator_output
+          devices/stage_output.hpp
+  DEPS crest::runtime crest::core_encoder_acquisition crest::core_actuator_output crest::stage
   PRIVATE_DEPS ${CMAKE_DL_LIBS})
 target_link_libraries(crest_component_encoder_acquisition PUBLIC crest::devices)
 target_link_libraries(crest_component_actuator_output PUBLIC crest::devices)
+target_link_libraries(crest_component_plant_emulator PUBLIC crest::devices)
 
 # The declarations of every kind (no component code): what each executable routes by.
 set(ports_headers)

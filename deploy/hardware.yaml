@@ -5,7 +5,11 @@
 #      and components/actuator_output/README.md; tests/package/driver/ is a complete example);
 #   3. build the library against the installed crest (find_package(crest), crest::devices);
 #   4. put its path and device names in params/hardware/*.yaml;
-#   5. crest launch deploy/hardware.yaml: the encoder's sample clock drives the loop.
+#   5. crest launch deploy/hardware.yaml: the encoder's sample clock drives the loop. A DAC updated
+#      on that same clock (ActuatorDevice::Clocked) applies command k at tick k + D
+#      (latency_budget_samples, 2 by default in realtime), holds on a miss and goes safe after
+#      deadline_periods misses in a row, every tick in the run's dac_record.csv; a DAC without a
+#      clock writes each command as it arrives.
 # As shipped, /opt/lab/lib/libstage_io.so does not exist and this file is refused before anything
 # starts, naming it. deploy/README.md has more.
 name: hardware

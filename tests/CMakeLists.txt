@@ -70,10 +70,10 @@ crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS 
 # Driver libraries (devices/driver_plugin.hpp): a good one, one for another ABI version, and a
 # shared library that is no driver at all.
 add_library(crest_test_driver MODULE plugins/test_driver.cpp)
-target_link_libraries(crest_test_driver PRIVATE crest::devices)
+target_link_libraries(crest_test_driver PRIVATE crest::devices crest::core_plant_emulator)
 add_library(crest_test_wrong_abi_driver MODULE plugins/test_driver.cpp)
 target_compile_definitions(crest_test_wrong_abi_driver PRIVATE CREST_TEST_WRONG_ABI)
-target_link_libraries(crest_test_wrong_abi_driver PRIVATE crest::devices)
+target_link_libraries(crest_test_wrong_abi_driver PRIVATE crest::devices crest::core_plant_emulator)
 add_library(crest_test_not_a_driver MODULE support/paper.cpp)
 target_include_directories(crest_test_not_a_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(crest_test_not_a_driver PRIVATE crest::crone_core GTest::gtest)
@@ -102,13 +102,14 @@ add_dependencies(system_test crest)
 # Realtime runs on the wall clock, one at a time.
 crest_add_test(realtime_test SERIAL SOURCES system/deployments_test.cpp system/trust_test.cpp
   LIBS nlohmann_json::nlohmann_json)
-add_dependencies(realtime_test crest crest_test_attacker)
+add_dependencies(realtime_test crest crest_test_attacker crest_test_driver)
 # A participant outside every deployment, writing forged samples (system/trust_test.cpp).
 add_executable(crest_test_attacker support/attacker.cpp)
 target_link_libraries(crest_test_attacker PRIVATE crest::transport)
 target_compile_definitions(crest_test_attacker PRIVATE CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 crest_set_warnings(crest_test_attacker)
-target_compile_definitions(realtime_test PRIVATE CREST_TEST_ATTACKER="$<TARGET_FILE:crest_test_attacker>")
+target_compile_definitions(realtime_test PRIVATE CREST_TEST_ATTACKER="$<TARGET_FILE:crest_test_attacker>"
+  CREST_TEST_DRIVER="$<TARGET_FILE:crest_test_driver>")
 
 # Second opinions from an independent implementation (Debian's python3 with numpy and scipy).
 find_program(CREST_DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -11,12 +11,20 @@ namespace crest::components {
 void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
   const components::ActuatorParams params = components::LoadActuatorParams(ctx.params_file());
   core_ = std::make_unique<components::ActuatorCore>(params, ctx.run().sample_rate_hz);
+  realtime_ = ctx.run().mode == transport::Mode::kRealtime;
   device_ = CreateActuatorDevice(params, ctx.params_file());
   device_->Open(ctx, params);
+  CheckClockedMode(*device_, params, realtime_, ctx.params_file());
+  if (device_->Clocked()) {
+    // The commands are limited to +-limit already: beyond it is only what is not a number.
+    stage_ = std::make_unique<StageOutput>(ctx.run(), params.safe_value, params.limit,
+                                           ctx.run().run_dir / "dac_record.csv");
+    device_->BindClock(
+        [this](uint64_t s, int64_t late_ns) noexcept { return ClockTick(s, late_ns); });
+  }
   effort_ = ctx.Subscribe<messages::ControlEffort>(topics::kControlEffort);
   expected_writers_ = ctx.ExpectedWriters(topics::kControlEffort);
   samples_ = ctx.run().samples;
-  realtime_ = ctx.run().mode == transport::Mode::kRealtime;
   watchdog_ns_ = std::llround(1e9 * params.watchdog_periods / ctx.run().sample_rate_hz);
 }
 
@@ -29,6 +37,10 @@ int64_t SteadyNs() noexcept {
 }  // namespace
 
 void ActuatorOutput::WriteSafe() noexcept {
+  if (stage_) {  // from the clock's next tick on
+    if (!stage_->ArriveSafe(false)) ++refused_;
+    return;
+  }
   DriveSample d;
   d.k = done_.load();
   d.stamp_ns = last_stamp_ns_.load(std::memory_order_relaxed);
@@ -38,8 +50,21 @@ void ActuatorOutput::WriteSafe() noexcept {
   if (!device_->Write(d)) ++refused_;
 }
 
+DriveSample ActuatorOutput::ClockTick(uint64_t s, int64_t late_ns) noexcept {
+  const StageInput::Choice c = stage_->Tick(s, late_ns);
+  DriveSample d;
+  d.k = s;
+  d.command = c.value;
+  d.flags = messages::DriveFlag::kValid;
+  if (c.kind == StageInput::Kind::kSafe) d.flags = d.flags | messages::DriveFlag::kWatchdogSafe;
+  if (c.kind == StageInput::Kind::kStop)
+    d.flags = d.flags | messages::DriveFlag::kWatchdogSafe | messages::DriveFlag::kStopSafe;
+  return d;
+}
+
 runtime::StepStatus ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
-  if (tripped_.load(std::memory_order_relaxed)) return runtime::StepStatus::kFailed;
+  if (tripped_.load(std::memory_order_relaxed) || (stage_ && stage_->tripped()))
+    return runtime::StepStatus::kFailed;
   const int64_t last = last_command_ns_.load(std::memory_order_acquire);
   // Not before the first command, not after the last sample of the run, once per silence.
   if (last == 0 || Finished() || SteadyNs() - last <= watchdog_ns_) return runtime::StepStatus::kOk;
@@ -55,6 +80,7 @@ runtime::StepStatus ActuatorOutput::Tick(uint64_t, int64_t) noexcept {
 }
 
 void ActuatorOutput::Poll() {
+  if (stage_) stage_->Flush();
   const uint64_t trips = trips_.load();
   if (trips != trips_logged_) {
     spdlog::warn(
@@ -101,7 +127,7 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
     } else {
       saturated_in_a_row_ = 0;
     }
-    if (!device_->Write(d)) ++refused_;
+    if (!(stage_ ? stage_->Arrive(d.k, d.command) : device_->Write(d))) ++refused_;
     writing_.store(false, std::memory_order_release);
     done_ = e.k + 1;
     last_stamp_ns_.store(e.stamp_ns, std::memory_order_relaxed);
@@ -118,11 +144,17 @@ void ActuatorOutput::SafeStop() noexcept {
   d.command = core_->Safe();
   d.flags = messages::DriveFlag::kValid | messages::DriveFlag::kWatchdogSafe |
             messages::DriveFlag::kStopSafe;
+  // A clocked device: its next ticks hold the safe value too, if its clock still runs.
+  if (stage_) stage_->ArriveSafe(true);
   if (!device_->Write(d)) ++refused_;
+  if (stage_) {
+    stage_->Flush();
+    spdlog::info("actuator_output: DAC on the stage clock: {}", stage_->Summary());
+  }
 }
 
 std::string ActuatorOutput::last_error() const {
-  if (!tripped_.load(std::memory_order_acquire)) return {};
+  if (!tripped_.load(std::memory_order_acquire)) return stage_ ? stage_->last_error("DAC") : "";
   if (saturation_trip_.load(std::memory_order_relaxed))
     return "supervisor: the drive at its limit " + FormatNumber(core_->params().limit) + " for " +
            std::to_string(core_->params().saturation_trip_periods) +
@@ -146,6 +178,11 @@ runtime::Counters ActuatorOutput::counters() const {
   c.missed_deadlines += s.deadline_missed;
   c.failed_writes += refused_.load();
   c.trips += trips_.load();
+  if (stage_) {
+    const uint64_t own = c.trips;  // a trip of ours latched the DAC: one trip, not two
+    stage_->AddTo(c);
+    if (own > 0) c.trips = own;
+  }
   return c;
 }
 

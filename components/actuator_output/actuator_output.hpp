@@ -2,7 +2,9 @@
 // actuator_output: the controller's effort to the drive command: saturation, slew rate, DAC
 // quantisation, and the safe value when the process stops (and, in realtime, when commands stop).
 // Device sim sends drive_command to the plant emulator; a hardware driver replaces it (see
-// README.md for the interface).
+// README.md for the interface). A DAC on the stage's sample clock (ActuatorDevice::Clocked) gets
+// each command at its tick k + D (StageOutput: misses held and counted, deadline_periods of them in
+// a row latch the safe value; every tick in dac_record.csv, which crest simulate --replay reads).
 
 #include <algorithm>
 #include <atomic>
@@ -10,6 +12,7 @@
 
 #include "actuator_output/actuator_core.hpp"
 #include "devices/actuator_device.hpp"
+#include "devices/stage_output.hpp"
 #include "runtime/component.hpp"
 
 namespace crest::components {
@@ -39,6 +42,8 @@ class ActuatorOutput : public runtime::Component {
 
  private:
   void WriteSafe() noexcept;
+  // A clocked device's tick s (its clock's thread).
+  DriveSample ClockTick(uint64_t s, int64_t late_ns) noexcept;
 
   std::unique_ptr<components::ActuatorCore> core_;
   bool realtime_ = false;
@@ -52,6 +57,8 @@ class ActuatorOutput : public runtime::Component {
   std::atomic<bool> saturation_trip_{false};  // the trip was the supervisor's (saturated run)
   int saturated_in_a_row_ = 0;                // Step only
   uint64_t trips_logged_ = 0;
+  // A clocked device's ticks (destroyed after the device, which stops calling ClockTick).
+  std::unique_ptr<StageOutput> stage_;
   std::unique_ptr<ActuatorDevice> device_;
   transport::Subscriber<messages::ControlEffort> effort_;
   int expected_writers_ = 0;

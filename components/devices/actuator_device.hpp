@@ -4,11 +4,24 @@
 // (driver: { library, name, options }, see devices/driver_plugin.hpp). crest builds one in: sim,
 // which publishes drive_command to the plant emulator over the bus.
 //
-// Threads (runtime/component.hpp): Open, Ready and counters on the host thread. Write is called
-// from the component's Step (the trigger thread) and, in realtime, from its watchdog Tick (the
-// rate-loop thread) and from SafeStop (the host thread, after the others have stopped). Never two
-// at a time: the actuator orders Step's writes against the watchdog's (so that no command lands
-// after a trip's safe value), and SafeStop runs after both have stopped.
+// Two kinds of device:
+// - one that puts each command out as it arrives (sim, a driver of a DAC without a sample clock):
+//   Write carries every command;
+// - a DAC updated on the stage's own sample clock (a DAQ card's output strobe, the clock the
+//   encoder latches on), Clocked() true: realtime only. The device calls the function bound with
+//   BindClock once per tick s of that clock, from its clock's thread, and puts out what it returns
+//   for the tick: crest binds each command to its tick there (logical execution time,
+//   latency_budget_samples D; devices/stage_output.hpp): the command computed from sample s - D,
+//   the value before when that one has not come (a deadline miss, counted and recorded), and the
+//   safe value from a watchdog or supervisor trip, or deadline_periods misses in a row, on (flagged
+//   DriveFlag::kWatchdogSafe). Write then carries only the safe value at the stop.
+//
+// Threads (runtime/component.hpp): Open, Ready, Clocked, BindClock and counters on the host thread.
+// Write is called from the component's Step (the trigger thread) and, in realtime, from its
+// watchdog Tick (the rate-loop thread) and from SafeStop (the host thread, after the others have
+// stopped). Never two at a time: the actuator orders Step's writes against the watchdog's (so that
+// no command lands after a trip's safe value), and SafeStop runs after both have stopped. A clocked
+// device's Write comes only from SafeStop, which may run while its clock still ticks.
 
 #include <cstdint>
 #include <functional>
@@ -43,6 +56,14 @@ class ActuatorDevice {
   // (counted as a failed write). The safe value at shutdown comes through here too, flagged
   // DriveFlag::kWatchdogSafe: a driver must apply it even when nothing else follows.
   virtual bool Write(const DriveSample& d) noexcept = 0;
+  // A DAC on the stage's sample clock (above). Its tick s must be the index the encoder gives the
+  // reading latched at that same clock edge (EncoderSample::k): one stage, one clock.
+  virtual bool Clocked() const { return false; }
+  // Called once, before the run starts; the device calls tick(s, late_ns) once per tick of its
+  // clock, s = 0, 1, 2, ... (late_ns: how late its thread serves the tick, for the record), and
+  // puts out the returned command over s -> s + 1. tick is noexcept and allocation-free.
+  using ClockTick = std::function<DriveSample(uint64_t s, int64_t late_ns)>;
+  virtual void BindClock(ClockTick tick) { (void)tick; }
   virtual runtime::Counters counters() const { return {}; }
 };
 
@@ -52,6 +73,9 @@ using ActuatorDeviceFactory =
 // As CreateEncoderDevice.
 std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const ActuatorParams& params,
                                                      const std::filesystem::path& file);
+// A clocked device outside realtime mode: InvalidSpec naming the file and the device.
+void CheckClockedMode(const ActuatorDevice& device, const ActuatorParams& params, bool realtime,
+                      const std::filesystem::path& file);
 void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory factory);
 std::vector<std::string> ActuatorDeviceNames();
 

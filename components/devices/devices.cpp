@@ -126,6 +126,12 @@ std::unique_ptr<ActuatorDevice> CreateActuatorDevice(const ActuatorParams& param
                                                      const std::filesystem::path& file) {
   return Create(Actuators(), params, file);
 }
+void CheckClockedMode(const ActuatorDevice& device, const ActuatorParams& params, bool realtime,
+                      const std::filesystem::path& file) {
+  if (device.Clocked() && !realtime)
+    throw InvalidSpec(file.string() + ": device " + params.device +
+                      " is a DAC on the stage's sample clock: it needs mode: realtime");
+}
 void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory factory) {
   Actuators().Register(name, std::move(factory));
 }

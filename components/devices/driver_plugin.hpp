@@ -32,7 +32,7 @@
 namespace crest::components {
 
 // Bumped whenever the device interfaces, DriverRegistrar or the factories' signatures change.
-inline constexpr uint32_t kDriverAbiVersion = 1;
+inline constexpr uint32_t kDriverAbiVersion = 2;  // 2: clocked DACs (ActuatorDevice::Clocked)
 
 class DriverRegistrar {
  public:

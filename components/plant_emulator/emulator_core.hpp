@@ -9,6 +9,7 @@
 
 #include "crone/sim/discrete_plant.hpp"
 #include "plant_emulator/emulator_params.hpp"
+#include "stage/stage_input.hpp"
 
 namespace crest::components {
 
@@ -52,72 +53,6 @@ class EmulatorCore {
   double counts_per_m_;  // 1 / resolution: a multiplication on the loop's critical path, not a
                          // division
   uint64_t k_ = 0;
-};
-
-// What drives the stage at each tick under a latency budget of D samples (logical execution time):
-// at tick s (the stage advancing s -> s + 1) the command computed from sample s - D, when it came
-// in time; before tick D nothing was computed yet (0); a tick whose command has not come holds
-// the value of the tick before (a DAC holds) and is a deadline miss; deadline_periods misses in a
-// row trip the stage's own watchdog, and from a trip (or the actuator's safe value, or a stop) on
-// the stage gets its safe drive until the run ends. The plant emulator's rate loop and crest
-// simulate (which replays a realtime run's misses with it) both decide with this one class.
-// Offer and Select are noexcept and allocation-free; one thread calls them, counters() any.
-class StageInput {
- public:
-  enum class Kind : uint8_t {
-    kOnTime,       // the command for this tick
-    kBeforeFirst,  // s < D: no command can exist yet
-    kMiss,         // its command had not come: the previous value held
-    kSafe,         // latched: a watchdog (the stage's or the actuator's) or a supervisor trip
-    kStop,         // latched: the run is stopping
-  };
-  enum class Offered : uint8_t {
-    kAccepted,
-    kLate,        // its tick has passed (k < s - D): never applied
-    kFuture,      // beyond the stage clock (k > s): no such sample was measured yet
-    kOutOfRange,  // |command| beyond the stage's drive range (or not finite)
-    kDuplicate,   // a command for this sample was accepted already (a second writer)
-  };
-  struct Choice {
-    double value = 0.0;
-    Kind kind = Kind::kBeforeFirst;
-    int64_t command_k = -1;  // the sample the applied value was computed from (-1: none)
-  };
-  struct Counts {
-    uint64_t misses = 0, late = 0, future = 0, out_of_range = 0, duplicates = 0;
-  };
-
-  StageInput(int budget_samples, int deadline_periods, double safe_drive, double drive_range);
-  // A drive command for sample k, offered while the stage is at tick s (before Select(s)).
-  Offered Offer(uint64_t k, double command, uint64_t s) noexcept;
-  // The value for tick s; called once per tick, s increasing by one.
-  Choice Select(uint64_t s) noexcept;
-  // From the next Select on, the safe drive (kSafe or kStop), until the run ends.
-  void Latch(Kind why) noexcept;
-  bool latched() const noexcept { return latched_ != Kind::kOnTime; }
-  Kind latched_kind() const noexcept { return latched_; }
-  // The tick of the trip by the stage's own watchdog (deadline_periods misses in a row), or -1.
-  int64_t tripped_at() const noexcept { return tripped_at_.load(std::memory_order_relaxed); }
-  Counts counts() const noexcept;
-
- private:
-  static constexpr uint64_t kRing = 512;  // > kMaxLatencyBudgetSamples + 1 slots in use
-  struct Slot {
-    uint64_t k = UINT64_MAX;
-    double command = 0.0;
-  };
-  static void Bump(std::atomic<uint64_t>& c) noexcept {
-    c.store(c.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
-  }
-  int budget_, deadline_periods_;
-  double safe_drive_, drive_range_;
-  std::array<Slot, kRing> ring_{};
-  double held_ = 0.0;
-  int64_t held_k_ = -1;
-  int in_a_row_ = 0;
-  Kind latched_ = Kind::kOnTime;  // kOnTime: not latched
-  std::atomic<int64_t> tripped_at_{-1};
-  std::atomic<uint64_t> misses_{0}, late_{0}, future_{0}, out_of_range_{0}, duplicates_{0};
 };
 
 }  // namespace crest::components

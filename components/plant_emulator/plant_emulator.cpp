@@ -15,7 +15,6 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   const double fs = ctx.run().sample_rate_hz;
   realtime_ = ctx.run().mode == transport::Mode::kRealtime;
   budget_ = static_cast<uint64_t>(ctx.run().latency_budget_samples);
-  deadline_periods_ = ctx.run().deadline_periods;
   const EmulatorParams params = components::LoadEmulatorParams(ctx.params_file());
   // Lockstep runs the plant up to its delay plus D ahead of the commands (D leading zeros below).
   core_ = std::make_unique<components::EmulatorCore>(params, fs,
@@ -38,27 +37,11 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
                       std::to_string(budget_) + ") exceeds 512 samples in flight");
   }
   if (realtime_) {
-    stage_ = std::make_unique<StageInput>(static_cast<int>(budget_), ctx.run().deadline_periods,
-                                          params.safe_drive, params.drive_range);
-    // A second of periods between two polls (10 ms apart) is plenty.
-    periods_ = std::make_unique<runtime::SpscQueue<Period>>(static_cast<size_t>(fs) + 1024);
-    arrived_ = std::make_unique<runtime::SpscQueue<messages::DriveCommand>>(4096);
-    std::error_code ec;
-    std::filesystem::create_directories(ctx.run().run_dir, ec);
-    const std::filesystem::path path = ctx.run().run_dir / "emulator_record.csv";
-    record_ = std::fopen(path.c_str(), "w");
-    if (!record_) throw InvalidSpec(path.string() + ": cannot be created");
-    // safe: 1 the actuator's watchdog value, 2 its value at shutdown, 0 a controller command.
-    // safe: 1 latched by a watchdog or trip, 2 the stop; miss: 1 the command for this tick
-    // (k - D) had not come, the value before was held. What crest simulate --replay reads.
-    std::fputs("k,late_us,command,command_k,safe,miss\n", record_);
+    stage_ = std::make_unique<StageOutput>(ctx.run(), params.safe_drive, params.drive_range,
+                                           ctx.run().run_dir / "emulator_record.csv");
   } else {
     for (uint64_t i = 0; i < budget_; ++i) core_->PushInput(0.0);  // nothing computed before D
   }
-}
-
-PlantEmulator::~PlantEmulator() {
-  if (record_) std::fclose(record_);
 }
 
 bool PlantEmulator::Ready() {
@@ -135,79 +118,34 @@ void PlantEmulator::OnDrive() noexcept {
     const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
                             std::chrono::steady_clock::now().time_since_epoch())
                             .count();
-    if (!d.flags.has(messages::DriveFlag::kWatchdogSafe)) encoder_to_drive_.Add(now - d.stamp_ns);
-    if (!arrived_->Push(d)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
+    if (!d.flags.has(messages::DriveFlag::kWatchdogSafe)) {
+      encoder_to_drive_.Add(now - d.stamp_ns);
+      stage_->Arrive(d.k, d.command);
+    } else {  // the actuator went safe (its watchdog, or its stop): so does the stage, for good
+      stage_->ArriveSafe(d.flags.has(messages::DriveFlag::kStopSafe));
+    }
   }
 }
 
 runtime::StepStatus PlantEmulator::Tick(uint64_t, int64_t late_ns) noexcept {
   if (Finished()) return runtime::StepStatus::kDone;
-  const uint64_t s = core_->k();
-  messages::DriveCommand d;
-  while (arrived_->Pop(d)) {
-    if (d.flags.has(messages::DriveFlag::kWatchdogSafe)) {
-      // The actuator went safe (its watchdog, or its stop): so does the stage, for good.
-      const bool stop = d.flags.has(messages::DriveFlag::kStopSafe);
-      if (!stage_->latched() && !stop) actuator_safe_at_.store(static_cast<int64_t>(s));
-      stage_->Latch(stop ? StageInput::Kind::kStop : StageInput::Kind::kSafe);
-      continue;
-    }
-    stage_->Offer(d.k, d.command, s);
-  }
-  const StageInput::Choice c = stage_->Select(s);
+  const StageInput::Choice c = stage_->Tick(core_->k(), late_ns);
   core_->Step(c.value);
-  Period p;
-  p.k = s;
-  p.late_ns = late_ns;
-  p.command = c.value;
-  p.command_k = c.command_k;
-  p.kind = c.kind;
-  if (!periods_->Push(p)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
-  ticks_.fetch_add(1, std::memory_order_relaxed);
   PublishCounts();
   return c.kind == StageInput::Kind::kSafe ? runtime::StepStatus::kFailed
                                            : runtime::StepStatus::kOk;
 }
 
-void PlantEmulator::WriteRecord() noexcept {
-  if (!periods_) return;
-  Period p;
-  while (periods_->Pop(p)) {
-    using Kind = StageInput::Kind;
-    std::fprintf(record_, "%llu,%.3f,%.17g,%lld,%d,%d\n", static_cast<unsigned long long>(p.k),
-                 static_cast<double>(p.late_ns) / 1e3, p.command,
-                 static_cast<long long>(p.command_k),
-                 p.kind == Kind::kStop   ? 2
-                 : p.kind == Kind::kSafe ? 1
-                                         : 0,
-                 p.kind == Kind::kMiss ? 1 : 0);
-  }
-  std::fflush(record_);
+void PlantEmulator::Poll() {
+  if (stage_) stage_->Flush();
 }
-
-void PlantEmulator::Poll() { WriteRecord(); }
 
 void PlantEmulator::SafeStop() noexcept {
   if (realtime_) {
     // The rate loop has stopped: the stage is left at its safe drive, the record's last row.
-    stage_->Latch(StageInput::Kind::kStop);
-    Period p;
-    p.k = core_->k();
-    p.command = core_->params().safe_drive;
-    p.kind = stage_->latched_kind();
-    if (!periods_->Push(p)) record_dropped_.fetch_add(1, std::memory_order_relaxed);
-  }
-  WriteRecord();
-  if (realtime_) {
-    const StageInput::Counts n = stage_->counts();
-    spdlog::info(
-        "plant_emulator: {} periods at a latency budget of {} samples: {} deadline misses (the "
-        "value before held), {} commands after their tick, {} beyond the stage clock, {} beyond "
-        "the drive range, {} second commands for a sample (none applied){}",
-        ticks_.load(), budget_, n.misses, n.late, n.future, n.out_of_range, n.duplicates,
-        record_dropped_.load()
-            ? ", " + std::to_string(record_dropped_.load()) + " record rows dropped"
-            : std::string());
+    stage_->Stop(core_->k());
+    stage_->Flush();
+    spdlog::info("plant_emulator: {}", stage_->Summary());
     spdlog::info(
         "plant_emulator: encoder-to-drive latency (counts published -> drive command here) {}",
         encoder_to_drive_.Summary());
@@ -225,33 +163,12 @@ runtime::Counters PlantEmulator::counters() const {
   c.window_dropped += s.window_dropped;
   c.invalid_dropped += s.foreign_dropped;  // not the deployment's writers
   c.bounds_dropped = bounds_dropped_.load(std::memory_order_relaxed);
-  if (stage_) {
-    const StageInput::Counts n = stage_->counts();
-    c.late = n.misses;
-    c.window_dropped += n.future;
-    c.bounds_dropped += n.out_of_range;
-    c.invalid_dropped += n.duplicates;
-    c.trips = stage_->tripped_at() >= 0 || actuator_safe_at_.load() >= 0 ? 1 : 0;
-  }
+  if (stage_) stage_->AddTo(c);
   c.missed_deadlines = s.deadline_missed;
   c.failed_writes = counts_.failed_writes();
   return c;
 }
 
-std::string PlantEmulator::last_error() const {
-  if (!stage_) return {};
-  const double safe = core_->params().safe_drive;
-  if (const int64_t at = stage_->tripped_at(); at >= 0) {
-    return "stage watchdog: no drive command for its tick " + std::to_string(deadline_periods_) +
-           " ticks in a row up to tick " + std::to_string(at) + " (latency budget " +
-           std::to_string(budget_) + " samples): the safe drive " + FormatNumber(safe) +
-           " is latched until the run ends";
-  }
-  if (const int64_t at = actuator_safe_at_.load(); at >= 0) {
-    return "the actuator sent its safe value at tick " + std::to_string(at) +
-           ": the stage's safe drive " + FormatNumber(safe) + " is latched until the run ends";
-  }
-  return {};
-}
+std::string PlantEmulator::last_error() const { return stage_ ? stage_->last_error("stage") : ""; }
 
 }  // namespace crest::components

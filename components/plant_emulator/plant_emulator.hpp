@@ -14,12 +14,11 @@
 
 #include <array>
 #include <chrono>
-#include <cstdio>
 
+#include "devices/stage_output.hpp"
 #include "plant_emulator/emulator_core.hpp"
 #include "runtime/component.hpp"
 #include "runtime/latency_histogram.hpp"
-#include "runtime/spsc_queue.hpp"
 
 namespace crest::components {
 
@@ -27,7 +26,6 @@ class PlantEmulator : public runtime::Component {
  public:
   void Configure(runtime::ComponentContext& ctx) override;
   bool Ready() override;
-  ~PlantEmulator() override;
   // Lockstep: stepped by drive commands. Realtime: by the rate loop; drive commands are taken as
   // they arrive (timestamped: the encoder-to-drive latency) and handed to the rate loop.
   void BindTrigger(std::function<void()> step) override {
@@ -50,39 +48,22 @@ class PlantEmulator : public runtime::Component {
   std::string last_error() const override;
   void SafeStop() noexcept override;
 
-  // One realtime period as the stage saw it.
-  struct Period {
-    uint64_t k = 0;          // the sample the command was applied over (k -> k + 1)
-    int64_t late_ns = 0;     // how late the rate loop served this period
-    double command = 0.0;    // the value applied
-    int64_t command_k = -1;  // the sample it was computed from (-1: none, or the safe drive)
-    StageInput::Kind kind = StageInput::Kind::kBeforeFirst;
-  };
-
  private:
   void PublishCounts() noexcept;
   void PublishAhead() noexcept;
 
-  void WriteRecord() noexcept;
   void OnDrive() noexcept;
 
   std::unique_ptr<components::EmulatorCore> core_;
   bool realtime_ = false;
   uint64_t budget_ = 0;  // D, samples
-  int deadline_periods_ = 4;
   // Lockstep: the next drive command expected (the commands taken so far).
   std::atomic<uint64_t> commands_{0};
   std::atomic<uint64_t> bounds_dropped_{0};
-  // Realtime: what drives the stage at each tick, the record.
-  std::unique_ptr<StageInput> stage_;
-  std::atomic<int64_t> actuator_safe_at_{-1};  // the tick the actuator's safe value came
-  std::atomic<uint64_t> ticks_{0}, record_dropped_{0};
-  std::unique_ptr<runtime::SpscQueue<Period>> periods_;
-  // Middleware thread -> rate loop.
-  std::unique_ptr<runtime::SpscQueue<messages::DriveCommand>> arrived_;
+  // Realtime: what drives the stage at each tick, the record (fed by the middleware's thread).
+  std::unique_ptr<StageOutput> stage_;
   // Realtime: counts published -> drive command arrived.
   runtime::LatencyHistogram encoder_to_drive_;
-  FILE* record_ = nullptr;
   runtime::RoutedPublisher<messages::EncoderCounts> counts_;
   transport::Subscriber<messages::DriveCommand> drive_;
   int expected_readers_ = 0, expected_writers_ = 0;

@@ -21,7 +21,8 @@ namespace crest::components {
 namespace {
 
 // --run-id as given (checked), or a random one for a deployment on one host (its launcher starts
-// every process, so they all get it); a multi-host deployment shares the one given on each host.
+// every process, so they all get it); a multi-host deployment shares the one given on each host,
+// or else the one its layout gives every host (runtime::LayoutRunId).
 std::string RunIdFor(const LaunchArgs& a, const runtime::DeploySpec& spec) {
   if (!a.run_id.empty()) {
     const bool ok =
@@ -31,7 +32,7 @@ std::string RunIdFor(const LaunchArgs& a, const runtime::DeploySpec& spec) {
     if (!ok) throw InvalidSpec("--run-id '" + a.run_id + "' must be 1 to 32 of [A-Za-z0-9_-]");
     return a.run_id;
   }
-  if (spec.hosts.size() != 1) return {};
+  if (spec.hosts.size() != 1) return runtime::LayoutRunId(spec);
   std::random_device device;
   char id[17];
   std::snprintf(id, sizeof id, "%08x%08x", device(), device());

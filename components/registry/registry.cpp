@@ -101,9 +101,13 @@ bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
       components::LoadEmulatorParams(file);
     else if (kind == "encoder_acquisition")
       CheckDevice(file, kind, components::LoadEncoderParams(file), &EncoderDeviceNames);
-    else if (kind == "actuator_output")
-      CheckDevice(file, kind, components::LoadActuatorParams(file), &ActuatorDeviceNames);
-    else if (kind == "frequency_identifier")
+    else if (kind == "actuator_output") {
+      const ActuatorParams p = components::LoadActuatorParams(file);
+      CheckDevice(file, kind, p, &ActuatorDeviceNames);
+      // Made (not opened) to ask it: a DAC on the stage's clock needs the stage's clock to run.
+      if (spec.mode != transport::Mode::kRealtime)
+        CheckClockedMode(*CreateActuatorDevice(p, file), p, false, file);
+    } else if (kind == "frequency_identifier")
       components::LoadIdentifierParams(file);
     else if (kind == "reset_controller") {
       const components::ControllerParams& p = controller.emplace(

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 #include <sstream>
@@ -56,6 +57,24 @@ std::vector<std::string> DeploySpec::Components() const {
 
 uint64_t DeploySpec::Samples(double seconds) const {
   return static_cast<uint64_t>(std::llround(seconds * sample_rate_hz));
+}
+
+std::string LayoutRunId(const DeploySpec& spec) {
+  uint32_t h = 2166136261u;  // FNV-1a, 32 bits
+  const auto add = [&h](const std::string& text) {
+    for (const unsigned char c : text + '\n') h = (h ^ c) * 16777619u;
+  };
+  add(spec.name);
+  for (const HostSpec& host : spec.hosts) {
+    add("host " + host.name);
+    for (const ProcessSpec& p : host.processes) {
+      add("process " + p.name);
+      for (const std::string& c : p.components) add(c);
+    }
+  }
+  char id[10];
+  std::snprintf(id, sizeof id, "L%08x", h);
+  return id;
 }
 
 namespace {

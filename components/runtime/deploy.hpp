@@ -76,9 +76,10 @@ struct DeploySpec {
   RealtimeSpec realtime;
   int domain_id = 0;
   std::string partition = "crest";
-  // The run's own id (crest launch --run-id, or a random one on a single host): appended to the
-  // partition ("crest.<run id>"), so that two runs on one domain never see each other. Empty: the
-  // partition alone (processes started without a launcher, e.g. by systemd).
+  // The run's own id (crest launch --run-id; else a random one on a single host, LayoutRunId on
+  // several): appended to the partition ("crest.<run id>"), so that two runs on one domain never
+  // see each other. Empty: the partition alone (processes started without a launcher, e.g. by
+  // systemd).
   std::string run_id;
   std::filesystem::path qos_dir;
   std::vector<HostSpec> hosts;
@@ -93,6 +94,13 @@ struct DeploySpec {
   std::string DdsPartition() const { return run_id.empty() ? partition : partition + "." + run_id; }
   uint64_t Samples(double duration_s) const;
 };
+
+// The run id the hosts of a multi-host deployment agree on without a word: "L" and 8 hex digits
+// of a hash of its name and layout (hosts, processes, components), the same from every host's copy
+// of the file whatever its parameter paths. Two different deployments on one domain are isolated;
+// two runs of one deployment at once are not (the second is refused at start: its readers see the
+// first's writers), so give those --run-id.
+std::string LayoutRunId(const DeploySpec& spec);
 
 // Parses and checks the file: keys, modes, hosts and processes, every component named once and
 // declared in the catalog, every parameter file present. Throws InvalidSpec "file:line: ...".

@@ -91,14 +91,24 @@ void CheckReplayed(const StageReplay& replay, uint64_t k, const StageInput::Choi
 
 }  // namespace
 
+std::filesystem::path StageRecordIn(const std::filesystem::path& run_dir) {
+  const std::filesystem::path emulator = run_dir / "emulator_record.csv",
+                              dac = run_dir / "dac_record.csv";
+  const bool has_emulator = std::filesystem::exists(emulator),
+             has_dac = std::filesystem::exists(dac);
+  if (has_emulator != has_dac) return has_emulator ? emulator : dac;
+  throw InvalidSpec(run_dir.string() + (has_emulator ? " holds both" : " holds neither") +
+                    " emulator_record.csv and dac_record.csv: name the stage's record with " +
+                    "--stage-record");
+}
+
 StageReplay LoadStageReplay(const std::filesystem::path& file) {
   StageReplay r;
   r.source = file.string();
   std::istringstream in(io::ReadFile(file));
   std::string line;
-  if (!std::getline(in, line) || line != "k,late_us,command,command_k,safe,miss")
-    throw InvalidSpec(r.source +
-                      ":1: not an emulator record (k,late_us,command,command_k,safe,miss)");
+  if (!std::getline(in, line) || line != kStageRecordHeader)
+    throw InvalidSpec(r.source + ":1: not a stage record (" + kStageRecordHeader + ")");
   for (size_t i = 1; std::getline(in, line); ++i) {
     std::vector<std::string> row;
     std::istringstream cells(line);
@@ -110,14 +120,11 @@ StageReplay LoadStageReplay(const std::filesystem::path& file) {
     const double command = std::strtod(row[2].c_str(), &end);
     if (end == row[2].c_str() || *end != '\0' || !std::isfinite(command))
       throw InvalidSpec(at + "command '" + row[2] + "' is not a finite number");
-    using Kind = StageInput::Kind;
-    Kind kind = row[4] == "2"    ? Kind::kStop
-                : row[4] == "1"  ? Kind::kSafe
-                : row[5] == "1"  ? Kind::kMiss
-                : row[3] == "-1" ? Kind::kBeforeFirst
-                                 : Kind::kOnTime;
-    if ((row[4] != "0" && row[4] != "1" && row[4] != "2") || (row[5] != "0" && row[5] != "1"))
-      throw InvalidSpec(at + "safe must be 0, 1 or 2 and miss 0 or 1");
+    const long long command_k = std::strtoll(row[3].c_str(), &end, 10);
+    StageInput::Kind kind = StageInput::Kind::kOnTime;
+    if (end == row[3].c_str() || *end != '\0' ||
+        !KindOfRow(row[4].c_str(), row[5].c_str(), command_k, &kind))
+      throw InvalidSpec(at + "command_k must be an integer, safe 0, 1 or 2 and miss 0 or 1");
     r.kinds.push_back(kind);
     r.commands.push_back(command);
   }

@@ -55,7 +55,8 @@ struct UpdateOutcome {
   std::string reason;
 };
 
-// What the stage did at each tick of a realtime run, from its emulator_record.csv: the only part
+// What the stage did at each tick of a realtime run, from its stage record (emulator_record.csv,
+// or dac_record.csv of a DAC on the stage's clock; stage/stage_input.hpp): the only part
 // of a realtime run that is not determined by its deployment (which ticks missed their command,
 // when the safe drive latched), and the value each tick applied (which a replay must reproduce).
 struct StageReplay {
@@ -64,7 +65,10 @@ struct StageReplay {
   std::vector<double> commands;                     // the value tick k applied
 };
 // Throws InvalidSpec naming the file and line for a missing file or a malformed row.
-StageReplay LoadStageReplay(const std::filesystem::path& emulator_record);
+StageReplay LoadStageReplay(const std::filesystem::path& stage_record);
+// The stage record in a run folder: emulator_record.csv or dac_record.csv; InvalidSpec naming the
+// folder when it holds neither, or both.
+std::filesystem::path StageRecordIn(const std::filesystem::path& run_dir);
 
 // Runs `samples` samples and hands them to sink in order, in blocks of up to kSimulateBlock (one
 // call per block: a call per sample would cost a fifth of the loop). Throws InvalidSpec for an

@@ -1,7 +1,14 @@
-// Driver libraries for driver_plugin_test: a good one (an encoder that reads a strict option and a
-// DAC that counts its writes), and, built with CREST_TEST_WRONG_ABI, one that says it was built for
-// another driver ABI version.
+// Driver libraries for the tests: a good one (an encoder that reads a strict option, a DAC that
+// counts its writes, and a stage on its own sample clock, for trust_test), and, built with
+// CREST_TEST_WRONG_ABI, one that says it was built for another driver ABI version.
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <thread>
+
 #include "devices/driver_plugin.hpp"
+#include "io/strict_yaml.hpp"
+#include "plant_emulator/emulator_core.hpp"
 
 namespace {
 
@@ -30,7 +37,105 @@ class CountingDac : public ActuatorDevice {
   bool Write(const DriveSample&) noexcept override { return true; }
 };
 
+// A stage whose encoder and DAC share one sample clock, as a DAQ card's do: at each edge s of the
+// clock the DAC puts out the value crest chose for tick s, the plant (an EmulatorCore, from the
+// stage option's emulator parameters) advances over s -> s + 1 and the encoder latches reading
+// s + 1. The clock runs on the wall clock at the run's rate, whether commands come or not.
+struct ClockedStage {
+  std::mutex mutex;  // the DAC's tick, against its binding and unbinding
+  ActuatorDevice::ClockTick tick;
+};
+ClockedStage& TheClockedStage() {
+  static ClockedStage stage;
+  return stage;
+}
+
+class ClockedEncoder : public EncoderDevice {
+ public:
+  explicit ClockedEncoder(std::string stage_params) : stage_params_(std::move(stage_params)) {}
+  ~ClockedEncoder() override {
+    stop_ = true;
+    if (clock_.joinable()) clock_.join();
+  }
+  void Open(crest::runtime::ComponentContext& ctx, const EncoderParams&) override {
+    core_ =
+        std::make_unique<EmulatorCore>(LoadEmulatorParams(stage_params_), ctx.run().sample_rate_hz);
+    samples_ = ctx.run().samples;
+    period_ = std::chrono::nanoseconds(std::llround(1e9 / ctx.run().sample_rate_hz));
+  }
+  bool Ready() override { return true; }
+  void BindTrigger(std::function<void()> step) override { step_ = std::move(step); }
+  bool OwnsClock() const override { return true; }
+  void Start() override {
+    clock_ = std::thread([this] { Run(); });
+  }
+  bool Read(EncoderSample& out) noexcept override {
+    if (!pending_) return false;
+    out = reading_;
+    pending_ = false;
+    return true;
+  }
+
+ private:
+  void Latch() {
+    reading_ = {core_->k(),
+                std::chrono::duration_cast<std::chrono::nanoseconds>(
+                    std::chrono::steady_clock::now().time_since_epoch())
+                    .count(),
+                core_->Counts(), crest::messages::EncoderFlag::kValid};
+    pending_ = true;
+    if (step_) step_();
+  }
+  void Run() {
+    Latch();  // reading 0 at the start
+    const auto t0 = std::chrono::steady_clock::now();
+    for (uint64_t s = 0; (samples_ == 0 || s + 1 < samples_) && !stop_; ++s) {
+      const auto edge = t0 + (s + 1) * period_;
+      std::this_thread::sleep_until(edge);
+      const int64_t late = (std::chrono::steady_clock::now() - edge).count();
+      double u = 0.0;
+      {
+        ClockedStage& stage = TheClockedStage();
+        std::lock_guard<std::mutex> lock(stage.mutex);
+        if (stage.tick) u = stage.tick(s, late).command;
+      }
+      core_->Step(u);
+      Latch();
+    }
+  }
+
+  std::string stage_params_;
+  std::unique_ptr<EmulatorCore> core_;
+  uint64_t samples_ = 0;
+  std::chrono::nanoseconds period_{0};
+  std::function<void()> step_;
+  std::thread clock_;
+  std::atomic<bool> stop_{false};
+  EncoderSample reading_{};
+  bool pending_ = false;
+};
+
+class ClockedDac : public ActuatorDevice {
+ public:
+  ~ClockedDac() override { BindClock({}); }
+  void Open(crest::runtime::ComponentContext&, const ActuatorParams&) override {}
+  bool Ready() override { return true; }
+  bool Write(const DriveSample&) noexcept override { return true; }  // the stop: the clock holds it
+  bool Clocked() const override { return true; }
+  void BindClock(ClockTick tick) override {
+    ClockedStage& stage = TheClockedStage();
+    std::lock_guard<std::mutex> lock(stage.mutex);
+    stage.tick = std::move(tick);
+  }
+};
+
 void Register(DriverRegistrar& r) {
+  r.AddEncoder("test_clocked_encoder", [](crest::io::StrictMap& options) {
+    return std::make_unique<ClockedEncoder>(
+        crest::io::PathRelativeTo(options.source().name, options.String("stage")).string());
+  });
+  r.AddActuator("test_clocked_dac",
+                [](crest::io::StrictMap&) { return std::make_unique<ClockedDac>(); });
   r.AddEncoder("test_plugin_encoder", [](crest::io::StrictMap& options) {
     return std::make_unique<ConstantEncoder>(options.Integer("counts", 7));
   });

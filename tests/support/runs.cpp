@@ -1,6 +1,7 @@
 #include "support/runs.hpp"
 
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -89,6 +90,22 @@ std::string WaitForExitCode(const std::string& dir) {
     std::this_thread::sleep_for(20ms);
   std::this_thread::sleep_for(50ms);
   return Text(dir + "/rc");
+}
+
+StalledRun RunWithTheControllerStalled(const std::string& dir, int domain,
+                                       const std::string& deploy_file) {
+  const pid_t controller = StartRealtimeRun(dir, domain, "controller", 30.0, "", deploy_file);
+  if (controller <= 0 || kill(controller, SIGSTOP) != 0) return {"", Text(dir + "/out")};
+  std::this_thread::sleep_for(500ms);
+  kill(controller, SIGCONT);
+  const std::string exit_code = WaitForExitCode(dir);
+  return {exit_code, Text(dir + "/out")};
+}
+
+size_t FirstSafeTick(const std::vector<std::vector<std::string>>& ticks) {
+  for (size_t i = 0; i < ticks.size(); ++i)
+    if (ticks[i].size() > 4 && ticks[i][4] != "0") return i;
+  return 0;
 }
 
 TwoHosts::TwoHosts() {

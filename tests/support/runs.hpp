@@ -35,6 +35,20 @@ inline pid_t StartRealtimeRunAndFindTheController(const std::string& dir, int do
 // The exit code the background run wrote, waiting up to 50 s for it.
 std::string WaitForExitCode(const std::string& dir);
 
+// A realtime run as StartRealtimeRun's whose controller is stopped (SIGSTOP) for 0.5 s once 4000
+// samples are recorded and then let go: 2000 periods at 4 kHz, far beyond every watchdog. Returns
+// once the run has ended: its exit code ("" when it never got going) and its output.
+struct StalledRun {
+  std::string exit_code, out;
+};
+StalledRun RunWithTheControllerStalled(const std::string& dir, int domain,
+                                       const std::string& deploy_file = kDeploy +
+                                                                        "/local-realtime.yaml");
+
+// The first row of a stage record (emulator_record.csv, dac_record.csv) whose safe column is set,
+// or 0 when none is.
+size_t FirstSafeTick(const std::vector<std::vector<std::string>>& ticks);
+
 // Two network namespaces joined by a veth pair, with addresses only this test uses; removed (with
 // the pair) when it goes out of scope.
 class TwoHosts {

@@ -136,22 +136,16 @@ TEST(Realtime, KillingTheControllerLatchesTheStageSafeAfterDeadlinePeriodsMisses
 
 TEST(Realtime, AStalledControllerTripsTheWatchdogAndTheSafeValueStaysLatched) {
   const std::string dir = crest::test::TempDir("realtime_sigstop");
-  const pid_t controller = StartRealtimeRunAndFindTheController(dir, 142);
-  ASSERT_GT(controller, 0) << Text(dir + "/out");
   // 0.5 s stalled (2000 periods at 4 kHz, ten times the watchdog's 200), then it works off its
   // backlog: before, the actuator applied those stale commands and the loop ran on.
-  ASSERT_EQ(kill(controller, SIGSTOP), 0);
-  std::this_thread::sleep_for(500ms);
-  ASSERT_EQ(kill(controller, SIGCONT), 0);
-  EXPECT_EQ(WaitForExitCode(dir), "1\n");
-  const std::string out = Text(dir + "/out");
+  const auto run = crest::test::RunWithTheControllerStalled(dir, 142);
+  EXPECT_EQ(run.exit_code, "1\n") << run.out;
+  const std::string& out = run.out;
   EXPECT_NE(out.find("watchdog: no command for 50 ms after sample"), std::string::npos) << out;
   EXPECT_NE(out.find("the safe value is latched until the run ends"), std::string::npos) << out;
   // The emulator's record: once the safe value came, every later period has it.
   const auto periods = Csv(dir + "/emulator_record.csv");
-  size_t safe_at = 0;
-  for (size_t i = 0; i < periods.size() && safe_at == 0; ++i)
-    if (periods[i][4] != "0") safe_at = i;
+  const size_t safe_at = crest::test::FirstSafeTick(periods);
   ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
   for (size_t i = safe_at; i < periods.size(); ++i) {
     ASSERT_NE(periods[i][4], "0") << "period " << i << " applied a command after the trip at "

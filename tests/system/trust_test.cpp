@@ -18,9 +18,11 @@ namespace {
 
 using crest::test::Crest;
 using crest::test::Csv;
+using crest::test::FirstSafeTick;
 using crest::test::kDeploy;
 using crest::test::Lines;
 using crest::test::RunCommand;
+using crest::test::RunWithTheControllerStalled;
 using crest::test::StartRealtimeRun;
 using crest::test::Text;
 using crest::test::TwoHosts;
@@ -60,41 +62,39 @@ size_t ExpectEveryCommandOnItsTick(const std::vector<std::vector<std::string>>& 
   return misses;
 }
 
-TEST(Replay, ARealtimeRunOfFiveProcessesIsReproducedByteForByte) {
-  const std::string dir = crest::test::TempDir("replay_five");
-  const auto run = Crest("launch " + kDeploy + "/local-realtime.yaml --domain 143 --duration-s 1 " +
-                         "--record " + dir + "/loop.csv --run-dir " + dir);
-  ASSERT_EQ(run.exit_code, 0) << run.out;
-  const size_t misses = ExpectEveryCommandOnItsTick(Csv(dir + "/emulator_record.csv"), 2);
-  // The same command line as the run's (its --duration-s), and the record of its stage.
+// crest simulate of local-realtime.yaml with the command line of a 1 s run (its --duration-s) and
+// the record of the run's stage reproduces the run's loop.csv byte for byte.
+void ExpectTheReplayIsTheRun(const std::string& dir) {
   const auto replay =
       Crest("simulate " + kDeploy + "/local-realtime.yaml --duration-s 1 --replay " + dir +
             " --record " + dir + "/replay.csv");
   ASSERT_EQ(replay.exit_code, 0) << replay.out;
   EXPECT_EQ(Lines(dir + "/loop.csv"), 4001u);
   EXPECT_TRUE(Text(dir + "/replay.csv") == Text(dir + "/loop.csv"));
+}
+
+TEST(Replay, ARealtimeRunOfFiveProcessesIsReproducedByteForByte) {
+  const std::string dir = crest::test::TempDir("replay_five");
+  const auto run = Crest("launch " + kDeploy + "/local-realtime.yaml --domain 143 --duration-s 1 " +
+                         "--record " + dir + "/loop.csv --run-dir " + dir);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const size_t misses = ExpectEveryCommandOnItsTick(Csv(dir + "/emulator_record.csv"), 2);
+  ExpectTheReplayIsTheRun(dir);
   std::cout << "replayed a realtime run of 4000 samples with " << misses
             << " deadline misses byte for byte\n";
 }
 
 TEST(Replay, AStalledControllerIsReplayedMissesTripAndAllAndNoCommandOlderThanItsTickApplies) {
   const std::string dir = crest::test::TempDir("replay_sigstop");
-  const pid_t controller = StartRealtimeRun(dir, 144, "controller");
-  ASSERT_GT(controller, 0) << Text(dir + "/out");
-  ASSERT_EQ(kill(controller, SIGSTOP), 0);
-  std::this_thread::sleep_for(500ms);
-  ASSERT_EQ(kill(controller, SIGCONT), 0);
-  EXPECT_EQ(WaitForExitCode(dir), "1\n");
-  const std::string out = Text(dir + "/out");
-  EXPECT_NE(out.find("stage watchdog: no drive command for its tick 100 ticks in a row"),
+  const auto run = RunWithTheControllerStalled(dir, 144);
+  EXPECT_EQ(run.exit_code, "1\n") << run.out;
+  EXPECT_NE(run.out.find("stage watchdog: no drive command for its tick 100 ticks in a row"),
             std::string::npos)
-      << out;
+      << run.out;
   const auto periods = Csv(dir + "/emulator_record.csv");
   const size_t misses = ExpectEveryCommandOnItsTick(periods, 2);
   EXPECT_GE(misses, 99u);  // the 99 before the trip at least
-  size_t safe_at = 0;
-  for (size_t i = 0; i < periods.size() && safe_at == 0; ++i)
-    if (periods[i][kSafe] != "0") safe_at = i;
+  const size_t safe_at = FirstSafeTick(periods);
   ASSERT_GT(safe_at, 0u);
   for (size_t i = safe_at; i < periods.size(); ++i) ASSERT_EQ(periods[i][kSafe], "1") << i;
 
@@ -361,6 +361,14 @@ TEST(Replay, TheLabAcrossTwoNamespacesWithTheControllerFarAwayIsReplayedByteForB
       "/stage.out 2>&1 & " + hosts.InAnalysis(launch + "/analysis --host analysis") + " > " + dir +
       "/analysis.out 2>&1; a=$?; wait $!; s=$?; echo $s $a");
   ASSERT_EQ(r.out, "0 0\n") << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
+  // Without --run-id both hosts took the run id of the deployment's layout: one partition.
+  const auto run_id = [](const std::string& out) {
+    const size_t at = out.find(", run id ");
+    return at == std::string::npos ? std::string("none") : out.substr(at + 9, 9);
+  };
+  const std::string stage_out = Text(dir + "/stage.out");
+  EXPECT_EQ(run_id(stage_out), run_id(Text(dir + "/analysis.out")));
+  EXPECT_EQ(run_id(stage_out).substr(0, 1), "L") << stage_out;
   // Commands computed on the far host still land on tick k + D (D = 4: the link's hops take more
   // than the local ones).
   const size_t misses = ExpectEveryCommandOnItsTick(Csv(dir + "/stage/emulator_record.csv"), 4);
@@ -371,6 +379,86 @@ TEST(Replay, TheLabAcrossTwoNamespacesWithTheControllerFarAwayIsReplayedByteForB
   EXPECT_TRUE(Text(dir + "/replay.csv") == Text(dir + "/stage.csv"));
   std::cout << "two hosts, the controller on the far one: " << misses
             << " misses, replayed byte for byte\n";
+}
+
+}  // namespace
+
+namespace {
+
+// The five processes of local-realtime.yaml with the stage through a driver (tests/plugins): an
+// encoder and a DAC on one sample clock, as a DAQ card's, and no plant emulator; the driver's
+// plant is the emulator's (params/plant_emulator.yaml), so crest simulate of local-realtime.yaml
+// is the same loop. Written to dir/stage.yaml, with more replacements if given.
+std::string ClockedStage(const std::string& dir,
+                         std::vector<std::pair<std::string, std::string>> more = {}) {
+  std::ofstream(dir + "/encoder.yaml")
+      << "driver:\n  library: " CREST_TEST_DRIVER "\n  name: test_clocked_encoder\n"
+      << "  options: { stage: " << kDeploy << "/params/plant_emulator.yaml }\n"
+      << "resolution_m: 1.0e-8\noffset_m: 0.0\ndirection: 1\n";
+  std::string dac = Text(kDeploy + "/params/realtime/actuator_output.yaml");
+  dac.replace(dac.find("device: sim"), 11,
+              "driver: { library: " CREST_TEST_DRIVER ", name: test_clocked_dac }");
+  std::ofstream(dir + "/dac.yaml") << dac;
+  std::vector<std::pair<std::string, std::string>> replace = {
+      {"      emulator:   { bus: cyclonedds, components: [plant_emulator] }\n", ""},
+      {"      encoder:    { bus: cyclonedds, components: [encoder_acquisition] }",
+       "      stage:      { bus: cyclonedds, components: [encoder_acquisition, actuator_output] }"},
+      {"      actuator:   { bus: cyclonedds, components: [actuator_output] }\n", ""},
+      {"  plant_emulator: params/plant_emulator.yaml\n", ""},
+      {"  encoder_acquisition: params/encoder_acquisition.yaml",
+       "  encoder_acquisition: " + dir + "/encoder.yaml"},
+      {"  actuator_output: params/realtime/actuator_output.yaml",
+       "  actuator_output: " + dir + "/dac.yaml"}};
+  replace.insert(replace.end(), more.begin(), more.end());
+  return Variant("local-realtime.yaml", dir + "/stage.yaml", replace);
+}
+
+TEST(ClockedDac, GetsCommandKAtTickKPlusDAndTheRunIsReplayedByteForByte) {
+  const std::string dir = crest::test::TempDir("clocked_dac");
+  const std::string deploy = ClockedStage(dir);
+  const auto run = Crest("launch " + deploy + " --domain 158 --duration-s 1 --record " + dir +
+                         "/loop.csv --run-dir " + dir);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_FALSE(fs::exists(dir + "/emulator_record.csv"));
+  const auto ticks = Csv(dir + "/dac_record.csv");
+  EXPECT_EQ(ticks.size(), 3999u);  // ticks 0 -> 1 up to 3998 -> 3999
+  const size_t misses = ExpectEveryCommandOnItsTick(ticks, 2);
+  // crest simulate of the same loop with the emulator, given the DAC's ticks, is this run.
+  ExpectTheReplayIsTheRun(dir);
+  std::cout << "a DAC on the stage clock: " << ticks.size() << " ticks, " << misses
+            << " deadline misses, replayed byte for byte\n";
+}
+
+TEST(ClockedDac, InLockstepIsRefusedNamingTheFileAndTheMode) {
+  const std::string dir = crest::test::TempDir("clocked_dac_lockstep");
+  const auto r = Crest("launch " + ClockedStage(dir, {{"mode: realtime", "mode: lockstep"}}) +
+                       " --domain 158 --duration-s 0.1 --run-dir " + dir);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find(dir + "/dac.yaml: device test_clocked_dac is a DAC on the stage's sample "
+                             "clock: it needs mode: realtime"),
+            std::string::npos)
+      << r.out;
+}
+
+TEST(ClockedDac, AStalledControllerLatchesItsSafeValueOnTheStageClock) {
+  const std::string dir = crest::test::TempDir("clocked_dac_sigstop");
+  const auto run = RunWithTheControllerStalled(dir, 159, ClockedStage(dir));
+  EXPECT_EQ(run.exit_code, "1\n") << run.out;
+  EXPECT_NE(run.out.find("DAC watchdog: no drive command for its tick 100 ticks in a row"),
+            std::string::npos)
+      << run.out;
+  const auto ticks = Csv(dir + "/dac_record.csv");
+  const size_t misses = ExpectEveryCommandOnItsTick(ticks, 2);
+  EXPECT_GE(misses, 99u);
+  const size_t safe_at = FirstSafeTick(ticks);
+  ASSERT_GT(safe_at, 0u);
+  // Latched: every later tick puts out the safe value (the stop's rows, 2, at the very end).
+  for (size_t i = safe_at; i < ticks.size(); ++i) {
+    ASSERT_NE(ticks[i][kSafe], "0") << i;
+    ASSERT_EQ(std::stod(ticks[i][kCommand]), 0.0) << i;
+  }
+  std::cout << "a DAC on the stage clock, its controller stopped: " << misses
+            << " misses, safe from tick " << safe_at << " of " << ticks.size() << "\n";
 }
 
 }  // namespace

@@ -87,7 +87,8 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--run-dir", a.run_dir, "folder for files the components write");
   cmd->add_option("--run-id", a.run_id,
                   "the run's id in its DDS partition: the same on every host of a multi-host "
-                  "deployment (default: random on one host, none on several)");
+                  "deployment (default: random on one host; on several, one from the deployment's "
+                  "layout, which every host computes alike)");
   cmd->add_option("--timeout-s", a.timeout_s, "give up after this long without progress")
       ->check(Positive(kMaxRunS));
   cmd->add_flag("--json", o->json, "print a JSON summary");

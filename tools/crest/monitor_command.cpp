@@ -102,7 +102,8 @@ int RunMonitor(const MonitorOptions& o) {
   runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   runtime::OverrideBuses(spec, o.bus);
   if (o.domain >= 0) spec.domain_id = o.domain;
-  spec.run_id = o.run_id;
+  // A multi-host run without --run-id has its layout's (as crest launch gives it).
+  spec.run_id = !o.run_id.empty() || spec.hosts.size() == 1 ? o.run_id : runtime::LayoutRunId(spec);
   const runtime::HostSpec* host = o.host.empty() ? &spec.hosts.front() : spec.FindHost(o.host);
   if (!host) throw InvalidSpec("--host " + o.host + ": no such host in " + o.deploy);
   std::string bus_name;
@@ -173,7 +174,8 @@ void AddMonitorCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)")
       ->check(Within(0, kMaxDomainId));
   cmd->add_option("--run-id", o->run_id,
-                  "the run's id (crest launch prints it, and launch.json has it)");
+                  "the run's id (crest launch prints it, and launch.json has it; default on a "
+                  "multi-host deployment: its layout's, as crest launch gives it)");
   cmd->add_option("--interval-s", o->interval_s, "redraw period")->check(Within(0.01, 3600));
   cmd->add_option("--duration-s", o->duration_s, "stop after this long (default: until Ctrl-C)")
       ->check(Positive(kMaxRunS));

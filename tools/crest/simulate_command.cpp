@@ -52,9 +52,9 @@ int RunSimulate(const SimulateOptions& o) {
   std::optional<studies::StageReplay> replay;
   if (!o.replay.empty() || !o.stage_record.empty()) {
     if (!root["hosts"]) throw InvalidSpec(o.file + ": --replay needs the run's deploy file");
-    replay = studies::LoadStageReplay(o.stage_record.empty()
-                                          ? std::filesystem::path(o.replay) / "emulator_record.csv"
-                                          : std::filesystem::path(o.stage_record));
+    replay =
+        studies::LoadStageReplay(o.stage_record.empty() ? studies::StageRecordIn(o.replay)
+                                                        : std::filesystem::path(o.stage_record));
     samples = std::min<uint64_t>(samples, replay->kinds.size() + 1);
   }
   std::optional<studies::FractionsUpdate> update;
@@ -129,7 +129,8 @@ void AddSimulateCommand(CLI::App& app, int* exit_code) {
                   "a realtime run's folder: replay its deadline misses and safe-drive latch (with "
                   "the run's --duration-s)");
   cmd->add_option("--stage-record", o->stage_record,
-                  "the run's emulator_record.csv when it is not in the --replay folder");
+                  "the run's stage record (emulator_record.csv, dac_record.csv) when it is not "
+                  "the one in the --replay folder");
   cmd->add_flag("--json", o->json, "print a JSON summary");
   cmd->callback(
       [o, exit_code] { *exit_code = Guard("simulate", [&] { return RunSimulate(*o); }); });

@@ -10,6 +10,7 @@
 #include "common/errors.hpp"
 #include "devices/actuator_device.hpp"
 #include "devices/encoder_device.hpp"
+#include "devices/stage_output.hpp"
 #include "io/record.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
@@ -245,6 +246,49 @@ TEST(Components, AHardwareDriverPlugsInByName) {
     EXPECT_NE(m.find("renishaw_spi"), std::string::npos) << m;
     EXPECT_NE(m.find("sim"), std::string::npos) << m;
   }
+}
+
+TEST(StageOutput, TicksPlaceCommandsByIndexRecordEveryTickAndAllocateNothing) {
+  const std::string dir = test::TempDir("components_stage_output");
+  runtime::RunSettings run;
+  run.sample_rate_hz = 1000.0;
+  run.latency_budget_samples = 1;
+  run.deadline_periods = 2;
+  StageOutput stage(run, -0.25, 10.0, dir + "/record.csv");
+  std::vector<StageInput::Kind> kinds;
+  kinds.reserve(4);
+  {
+    const test::AllocationScope scope;
+    stage.Arrive(0, 0.5);
+    stage.Arrive(0, 0.75);  // a second command for sample 0: not applied
+    stage.Arrive(7, 1.0);   // beyond the stage clock at tick 0
+    for (uint64_t s = 0; s < 2; ++s) kinds.push_back(stage.Tick(s, 1500).kind);
+    stage.Arrive(1, 11.0);  // beyond the drive range: tick 2 misses, holds 0.5
+    kinds.push_back(stage.Tick(2, 0).kind);
+    stage.ArriveSafe(false);  // the actuator's watchdog
+    kinds.push_back(stage.Tick(3, 0).kind);
+    stage.Stop(4);
+    EXPECT_EQ(scope.allocations(), 0u);
+  }
+  using Kind = StageInput::Kind;
+  EXPECT_EQ(kinds,
+            (std::vector<Kind>{Kind::kBeforeFirst, Kind::kOnTime, Kind::kMiss, Kind::kSafe}));
+  stage.Flush();
+  std::ifstream in(dir + "/record.csv");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text,
+            "k,late_us,command,command_k,safe,miss\n0,1.500,0,-1,0,0\n1,1.500,0.5,0,0,0\n"
+            "2,0.000,0.5,0,0,1\n3,0.000,-0.25,-1,1,0\n4,0.000,-0.25,-1,1,0\n");
+  runtime::Counters c;
+  stage.AddTo(c);
+  EXPECT_EQ(c.late, 1u);
+  EXPECT_EQ(c.window_dropped, 1u);
+  EXPECT_EQ(c.bounds_dropped, 1u);
+  EXPECT_EQ(c.invalid_dropped, 1u);
+  EXPECT_EQ(c.trips, 1u);
+  EXPECT_EQ(stage.last_error("DAC"),
+            "the actuator sent its safe value at tick 3: the DAC's safe drive -0.25 is latched "
+            "until the run ends");
 }
 
 }  // namespace

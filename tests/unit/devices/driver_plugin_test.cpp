@@ -33,7 +33,8 @@ fs::path Params(const std::string& name, const std::string& text) {
 
 TEST(DriverPlugin, AGoodLibraryRegistersItsDevicesOnceAndTheyReadTheirOptions) {
   const std::vector<std::string> names = LoadDriverLibrary(CREST_TEST_DRIVER);
-  EXPECT_EQ(names, (std::vector<std::string>{"test_plugin_encoder", "test_plugin_dac"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"test_clocked_encoder", "test_clocked_dac",
+                                             "test_plugin_encoder", "test_plugin_dac"}));
   EXPECT_EQ(LoadDriverLibrary(CREST_TEST_DRIVER), names);  // once per process
   const fs::path file =
       Params("good.yaml", std::string("driver: { library: ") + CREST_TEST_DRIVER +
