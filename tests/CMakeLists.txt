@@ -58,6 +58,7 @@ crest_add_test(crone_motion_test SOURCES unit/crone/motion/trajectory_test.cpp L
 crest_add_test(cores_test SOURCES unit/components/cores_test.cpp
   LIBS crest::core_plant_emulator crest::core_encoder_acquisition crest::core_actuator_output
        crest::core_reset_controller crest::core_frequency_identifier)
+crest_add_test(design_test SOURCES unit/design/verify_certificate_test.cpp LIBS crest::design)
 crest_add_test(studies_test
   SOURCES unit/studies/identification_test.cpp unit/studies/identify_test.cpp unit/studies/study_test.cpp
           unit/studies/feedforward_test.cpp
@@ -97,6 +98,7 @@ crest_add_test(cli_test SOURCES cli/design_cli_test.cpp cli/stability_cli_test.c
 add_dependencies(cli_test crest)
 # Multi-process: crest launch of the five components against crest simulate.
 crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test.cpp system/experiment_test.cpp
+          system/forged_controller_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(system_test crest)
 # Realtime runs on the wall clock, one at a time.

@@ -1,6 +1,10 @@
 #include "design/controller_design.hpp"
 
+#include <chrono>
+#include <cmath>
+
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "crone/stability/closed_loop.hpp"
 #include "io/certificate_json.hpp"
 #include "io/strict_yaml.hpp"
@@ -65,7 +69,7 @@ DesignedController DesignController(const io::DesignConfig& given,
 }
 
 crone::StabilityCertificate CertifyWithFractions(const io::ControllerFile& file, double gamma,
-                                                 double p) {
+                                                 double p, const crone::CertifyOptions& options) {
   if (!file.basis) {
     throw InvalidSpec(
         "controller file has no certification_basis: new gamma and p cannot be certified");
@@ -76,7 +80,101 @@ crone::StabilityCertificate CertifyWithFractions(const io::ControllerFile& file,
       crone::ReducedResetPart(c.reset_base, c.strategy, gamma, p),
       crone::NonresetAndPlant(file.basis->nonreset, file.basis->plant, file.basis->delay));
   loop.delay = file.basis->delay.ToString();
-  return crone::CertifyStability(loop);
+  return crone::CertifyStability(loop, options);
+}
+
+namespace {
+
+bool Same(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(b), 1e-300); }
+
+// "" when the loaded Sigma_nr is the basis's, discretised as the file says; else what differs.
+std::string NonresetDiffers(const crone::DiscreteController& c, const crone::Zpk& basis) {
+  const std::optional<double> prewarp =
+      c.prewarp_hz ? std::optional<double>(crone::HzToRadS(*c.prewarp_hz)) : std::nullopt;
+  const crone::DiscreteCascade want =
+      crone::Tustin(crone::ToCascade(basis), c.sample_time_s(), prewarp);
+  const crone::DiscreteCascade& have = c.nonreset;
+  if (have.sections.size() != want.sections.size())
+    return "nonreset has " + std::to_string(have.sections.size()) +
+           " sections, the certification basis gives " + std::to_string(want.sections.size());
+  if (!Same(have.gain, want.gain))
+    return "nonreset.gain is " + FormatNumber(have.gain) + ", the certification basis gives " +
+           FormatNumber(want.gain);
+  for (size_t i = 0; i < want.sections.size(); ++i) {
+    const crone::DiscreteSection &h = have.sections[i], &w = want.sections[i];
+    const std::pair<const char*, std::pair<double, double>> coefficients[] = {{"b0", {h.b0, w.b0}},
+                                                                              {"b1", {h.b1, w.b1}},
+                                                                              {"b2", {h.b2, w.b2}},
+                                                                              {"a1", {h.a1, w.a1}},
+                                                                              {"a2", {h.a2, w.a2}}};
+    for (const auto& [name, v] : coefficients)
+      if (!Same(v.first, v.second))
+        return "nonreset section " + std::to_string(i) + " " + name + " is " +
+               FormatNumber(v.first) + ", the certification basis gives " + FormatNumber(v.second);
+  }
+  return {};
+}
+
+// "" when the loaded reset element is its base's with the file's gamma and p; else what differs.
+std::string ResetDiffers(const crone::DiscreteController& c) {
+  if (c.strategy == crone::ResetStrategy::kNone)
+    return c.reset.order() == 0 ? "" : "reset has states but strategy none";
+  const crone::DiscreteReset want = crone::WithResetFractions(c, c.gamma, c.p).reset;
+  const std::pair<const char*, std::pair<const Eigen::MatrixXd*, const Eigen::MatrixXd*>>
+      matrices[] = {{"Ad", {&c.reset.Ad, &want.Ad}},
+                    {"Bd", {&c.reset.Bd, &want.Bd}},
+                    {"C", {&c.reset.C, &want.C}},
+                    {"D", {&c.reset.D, &want.D}},
+                    {"reset_matrix", {&c.reset.reset_matrix, &want.reset_matrix}}};
+  for (const auto& [name, m] : matrices) {
+    const Eigen::MatrixXd &h = *m.first, &w = *m.second;
+    if (h.rows() != w.rows() || h.cols() != w.cols())
+      return std::string("reset.") + name + " is " + std::to_string(h.rows()) + "x" +
+             std::to_string(h.cols()) + ", its base gives " + std::to_string(w.rows()) + "x" +
+             std::to_string(w.cols());
+    for (Eigen::Index i = 0; i < w.rows(); ++i)
+      for (Eigen::Index j = 0; j < w.cols(); ++j)
+        if (!Same(h(i, j), w(i, j)))
+          return std::string("reset.") + name + "(" + std::to_string(i) + ", " + std::to_string(j) +
+                 ") is " + FormatNumber(h(i, j)) + ", its base with gamma " +
+                 FormatNumber(c.gamma) + " and p " + FormatNumber(c.p) + " gives " +
+                 FormatNumber(w(i, j));
+  }
+  return {};
+}
+
+}  // namespace
+
+CertificateCheck VerifyCertificate(const io::ControllerFile& file) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CertificateCheck check;
+  const auto done = [&](std::string refusal) {
+    check.refusal = std::move(refusal);
+    check.verified = check.refusal.empty();
+    check.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return check;
+  };
+  if (!io::IsCertified(file)) return done("it does not claim a certificate");
+  if (!file.basis)
+    return done("it claims a certificate but has no certification_basis to check it against");
+  if (std::string d = NonresetDiffers(file.controller, file.basis->nonreset); !d.empty())
+    return done(d + ": the coefficients are not the ones the certificate was made for");
+  if (std::string d = ResetDiffers(file.controller); !d.empty())
+    return done(d + ": the coefficients are not the ones the certificate was made for");
+  try {
+    // The certificate and its own checks (the frequency-domain second opinion is crest
+    // stability's).
+    crone::CertifyOptions options;
+    options.frequency_domain = false;
+    check.certificate =
+        CertifyWithFractions(file, file.controller.gamma, file.controller.p, options);
+  } catch (const std::exception& e) {
+    return done(std::string("the certificate cannot be solved again: ") + e.what());
+  }
+  if (!check.certificate->certified())
+    return done("solved again on the loaded controller and its plant, it does not hold (" +
+                check.certificate->reason + ")");
+  return done("");
 }
 
 }  // namespace crest::design

@@ -28,6 +28,23 @@ DesignedController DesignController(const io::DesignConfig& config,
 // The certificate of the same loop with new reset fractions (a live update). Throws InvalidSpec
 // when the file has no certification basis or the fractions are out of range.
 crone::StabilityCertificate CertifyWithFractions(const io::ControllerFile& file, double gamma,
-                                                 double p);
+                                                 double p,
+                                                 const crone::CertifyOptions& options = {});
+
+// A controller file's certificate checked against the coefficients it actually carries, never
+// believed: the discrete sections must be the Tustin discretisation of the certification basis's
+// Sigma_nr at the file's rate and prewarp, the reset element's matrices those of its base with its
+// gamma and p, and the certificate is solved again on that loop (the basis's plant, delay and
+// treatment; the LMI and its independent checks: about 0.1 s for the paper's controller, at load,
+// off the real-time path). The file's own "certified" counts for nothing.
+struct CertificateCheck {
+  bool verified = false;
+  // Why not, naming what differs ("" when verified): no claim, no basis, a coefficient that is not
+  // the basis's, or a loop the re-solved certificate does not cover.
+  std::string refusal;
+  std::optional<crone::StabilityCertificate> certificate;  // the one solved here, when it was
+  double seconds = 0.0;                                    // what the check cost
+};
+CertificateCheck VerifyCertificate(const io::ControllerFile& file);
 
 }  // namespace crest::design

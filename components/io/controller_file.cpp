@@ -182,4 +182,11 @@ bool IsCertified(const ControllerFile& file) {
   return file.certificate.is_object() && file.certificate.value("certified", false);
 }
 
+std::string UncertifiedReason(const ControllerFile& file) {
+  const nlohmann::json& c = file.certificate;
+  return c.is_object() && c.contains("reason") && c["reason"].is_string()
+             ? c["reason"].get<std::string>()
+             : std::string("no certificate");
+}
+
 }  // namespace crest::io

@@ -41,6 +41,8 @@ struct ControllerFile {
 
 // Whether the file carries a certificate that says certified.
 bool IsCertified(const ControllerFile& file);
+// Why it is not: its certificate's reason, or "no certificate".
+std::string UncertifiedReason(const ControllerFile& file);
 
 nlohmann::json ControllerToJson(const ControllerFile& file);
 // Validates every field; throws InvalidSpec "<source>: <key> ..." on anything malformed.

@@ -79,14 +79,14 @@ void CheckStageAgrees(const runtime::DeploySpec& spec, const ControllerParams* c
       EmulatedPlant(stage).delay_s() + spec.latency_budget_samples / spec.sample_rate_hz;
   const double designed_s = p.controller.basis->plant.delay_s();
   if (std::abs(loop_s - designed_s) > 1e-12 * std::max(1.0, loop_s) * 1e3) {
-    throw InvalidSpec(file.string() + ": controller " + p.controller_source +
-                      " was designed for a total delay of " + FormatNumber(designed_s) +
-                      " s, the deployment's loop has " + FormatNumber(loop_s) +
-                      " s (the emulator's plant delay " +
-                      FormatNumber(EmulatedPlant(stage).delay_s()) + " s in " +
-                      stage_file.string() + " plus latency_budget_samples " +
-                      std::to_string(spec.latency_budget_samples) + " at " +
-                      FormatNumber(spec.sample_rate_hz) + " Hz)");
+    throw NotCertified(file.string() + ": controller " + p.controller_source +
+                       " was designed for a total delay of " + FormatNumber(designed_s) +
+                       " s, the deployment's loop has " + FormatNumber(loop_s) +
+                       " s (the emulator's plant delay " +
+                       FormatNumber(EmulatedPlant(stage).delay_s()) + " s in " +
+                       stage_file.string() + " plus latency_budget_samples " +
+                       std::to_string(spec.latency_budget_samples) + " at " +
+                       FormatNumber(spec.sample_rate_hz) + " Hz)");
   }
 }
 
@@ -113,13 +113,9 @@ bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
       const components::ControllerParams& p = controller.emplace(
           components::LoadControllerParams(file, spec.sample_rate_hz, spec.latency_budget_samples));
       if (!io::IsCertified(p.controller) && !(allow_uncertified || p.allow_uncertified)) {
-        const auto& c = p.controller.certificate;
-        throw InvalidSpec(file.string() + ": controller " + p.controller_source +
-                          " is not certified (" +
-                          (c.is_object() && c.contains("reason") && c["reason"].is_string()
-                               ? c["reason"].get<std::string>()
-                               : std::string("no certificate")) +
-                          "); nothing was started. Use --allow-uncertified to run it anyway.");
+        throw NotCertified(file.string() + ": controller " + p.controller_source +
+                           " is not certified (" + io::UncertifiedReason(p.controller) +
+                           "); nothing was started. Use --allow-uncertified to run it anyway.");
       }
       uncertified = !io::IsCertified(p.controller);
     }

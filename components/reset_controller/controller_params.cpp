@@ -8,6 +8,7 @@
 #include "common/format.hpp"
 #include "common/limits.hpp"
 #include "design/controller_design.hpp"
+#include "io/certificate_json.hpp"
 #include "io/design_config.hpp"
 #include "io/strict_yaml.hpp"
 #include "transport/messages.hpp"
@@ -119,6 +120,18 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       const std::filesystem::path path = io::PathRelativeTo(file, c.String("file"));
       p.controller = io::LoadControllerFile(path);
       p.controller_source = path.string();
+      // Its certificate is checked against what it carries, never believed (a file made by hand,
+      // edited or copied): a claim that does not verify becomes a refusal naming what differs.
+      if (io::IsCertified(p.controller)) {
+        const design::CertificateCheck check = design::VerifyCertificate(p.controller);
+        p.controller.certificate =
+            check.verified
+                ? io::CertificateSummaryJson(*check.certificate)
+                : nlohmann::json{{"certified", false},
+                                 {"status", "refused"},
+                                 {"reason", "its certificate does not verify: " + check.refusal}};
+        p.certificate_verified_s = check.seconds;
+      }
     } else {
       const std::filesystem::path path = io::PathRelativeTo(file, c.String("design"));
       io::DesignConfig config = io::LoadDesignConfig(path);
@@ -146,18 +159,20 @@ ControllerParams LoadControllerParams(const std::filesystem::path& file, double 
       p.controller_source = path.string();
     }
     c.Finish();
+    // A certificate covers the loop it was made for: another budget or rate is another loop.
     if (p.controller.latency_budget_samples != latency_budget_samples) {
-      m.Fail("controller", p.controller_source + " was designed for a latency budget of " +
-                               std::to_string(p.controller.latency_budget_samples) +
-                               " samples, the deployment's is " +
-                               std::to_string(latency_budget_samples) +
-                               " (latency_budget_samples): design it for the deployment");
+      throw NotCertified(file.string() + ": controller " + p.controller_source +
+                         " was designed for a latency budget of " +
+                         std::to_string(p.controller.latency_budget_samples) +
+                         " samples, the deployment's is " + std::to_string(latency_budget_samples) +
+                         " (latency_budget_samples): its certificate does not cover this loop; "
+                         "design it for the deployment");
     }
     if (p.controller.controller.sample_rate_hz != sample_rate_hz) {
-      m.Fail("controller", p.controller_source + " was discretised at " +
-                               FormatNumber(p.controller.controller.sample_rate_hz) +
-                               " Hz, the deployment runs at " + FormatNumber(sample_rate_hz) +
-                               " Hz");
+      throw NotCertified(
+          file.string() + ": controller " + p.controller_source + " was discretised at " +
+          FormatNumber(p.controller.controller.sample_rate_hz) + " Hz, the deployment runs at " +
+          FormatNumber(sample_rate_hz) + " Hz: its certificate does not cover this loop");
     }
     if (auto r = m.OptionalMap("reference")) {
       p.reference = ReadReference(*r, sample_rate_hz);

@@ -40,6 +40,9 @@ struct FeedforwardParams {
 struct ControllerParams {
   io::ControllerFile controller;  // from controller.file, or designed from controller.design
   std::string controller_source;  // the file it came from, for messages
+  // A controller file's certificate was checked against its coefficients at load
+  // (design::VerifyCertificate; a refusal is its certificate's reason): what it cost, s.
+  double certificate_verified_s = 0.0;
   ReferenceParams reference;
   FeedforwardParams feedforward;
   bool feedback = true;  // false: u is the feedforward alone (commissioning, tests)

@@ -19,13 +19,11 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
                                              run_.latency_budget_samples);
   const bool allow = run_.allow_uncertified || params_.allow_uncertified;
   if (!io::IsCertified(params_.controller)) {
-    const auto& c = params_.controller.certificate;
-    const std::string reason = c.is_object() && c.contains("reason") && c["reason"].is_string()
-                                   ? c["reason"].get<std::string>()
-                                   : std::string("no certificate");
+    const std::string reason = io::UncertifiedReason(params_.controller);
     if (!allow) {
-      throw InvalidSpec(params_.controller_source + ": the controller is not certified (" + reason +
-                        "); refusing to run it. Start with --allow-uncertified to run it anyway.");
+      throw NotCertified(params_.controller_source + ": the controller is not certified (" +
+                         reason +
+                         "); refusing to run it. Start with --allow-uncertified to run it anyway.");
     }
     spdlog::warn(
         "reset_controller: running the UNCERTIFIED controller {} ({}) because uncertified "

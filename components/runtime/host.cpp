@@ -102,7 +102,8 @@ class ProcessHost {
   }
 
  private:
-  // The deploy file, the buses and the components. 2 for bad configuration, 1 for another failure.
+  // The deploy file, the buses and the components. 2 for bad configuration, 3 for a controller
+  // that is not certified (or whose certificate does not verify), 1 for another failure.
   int Configure() {
     spdlog::drop("crest:" + o_.process);  // a process hosted twice (tests) gets a fresh logger
     log_ = spdlog::stderr_logger_mt("crest:" + o_.process);
@@ -128,6 +129,9 @@ class ProcessHost {
     } catch (const InvalidSpec& e) {
       log_->error("{}", e.what());
       return 2;
+    } catch (const NotCertified& e) {  // a controller that may not run: nothing ran
+      log_->error("{}", e.what());
+      return 3;
     } catch (const std::exception& e) {
       log_->error("{}", e.what());
       return 1;

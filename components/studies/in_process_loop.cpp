@@ -137,9 +137,9 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
                                           const StageReplay* replay) {
   if (!io::IsCertified(setup.controller.controller) &&
       !(allow_uncertified || setup.controller.allow_uncertified)) {
-    throw InvalidSpec(setup.controller.controller_source +
-                      ": the controller is not certified; refusing to run it "
-                      "(allow uncertified controllers to run it anyway)");
+    throw NotCertified(setup.controller.controller_source + ": the controller is not certified (" +
+                       io::UncertifiedReason(setup.controller.controller) +
+                       "); refusing to run it (allow uncertified controllers to run it anyway)");
   }
   const double fs = setup.sample_rate_hz;
   EmulatorCore emulator(setup.emulator, fs);

@@ -160,9 +160,10 @@ std::string BrokenDeploy(const std::string& name, const std::string& from, const
   return dir;
 }
 
-void ExpectRefusedBeforeStarting(const std::string& dir, const std::string& what) {
+void ExpectRefusedBeforeStarting(const std::string& dir, const std::string& what,
+                                 int exit_code = 2) {
   const auto r = Crest("launch " + dir + "/local.yaml --domain 65 --run-dir " + dir + kDuration);
-  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_EQ(r.exit_code, exit_code) << r.out;
   EXPECT_NE(r.out.find(what), std::string::npos) << "the message should name " << what << ":\n"
                                                  << r.out;
   EXPECT_EQ(r.out.find("configured"), std::string::npos) << "a process started:\n" << r.out;
@@ -192,7 +193,7 @@ TEST(BadDeployment, IsRefusedWithAClearErrorBeforeAnyProcessStarts) {
     std::string design = Read(dir + "/designs/paper_table1.yaml");
     design.replace(design.find("p: 0.5"), 6, "p: 0");
     std::ofstream(dir + "/designs/paper_table1.yaml") << design;
-    ExpectRefusedBeforeStarting(dir, "not certified");
+    ExpectRefusedBeforeStarting(dir, "not certified", 3);  // 3: not certified
   }
 }
 

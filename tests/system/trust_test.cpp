@@ -168,7 +168,7 @@ TEST(LatencyBudget, AControllerDesignedForAnotherDelayIsRefusedNamingBoth) {
                                      {{"plant_emulator: params/plant_emulator.yaml",
                                        "plant_emulator: " + dir + "/slow_plant.yaml"}});
   const auto r = Crest("launch " + slower + " --domain 146 --duration-s 0.1 --run-dir " + dir);
-  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_EQ(r.exit_code, 3) << r.out;
   EXPECT_NE(r.out.find("was designed for a total delay of 0.00025 s, the deployment's loop has "
                        "0.0004 s (the emulator's plant delay 0.0004 s in " +
                        dir + "/slow_plant.yaml plus latency_budget_samples 0 at 20000 Hz)"),
@@ -186,7 +186,7 @@ TEST(LatencyBudget, AControllerDesignedForAnotherDelayIsRefusedNamingBoth) {
                {"reset_controller: params/reset_controller.yaml",
                 "reset_controller: " + dir + "/controller.yaml"}});
   const auto b = Crest("launch " + budget + " --domain 146 --duration-s 0.1 --run-dir " + dir);
-  EXPECT_EQ(b.exit_code, 2) << b.out;
+  EXPECT_EQ(b.exit_code, 3) << b.out;
   EXPECT_NE(b.out.find("controller.json was designed for a latency budget of 0 samples, the "
                        "deployment's "
                        "is 2 (latency_budget_samples)"),
