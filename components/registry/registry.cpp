@@ -51,11 +51,9 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
       " (known: " + list + "); components/" + kind + "/README.md says how to add a driver");
 }
 
-// The parts that meet at the stage agree: the actuator's limit within the stage's drive range, one
-// safe value, and the controller designed for the delay the loop has (the emulator's plant delay
-// plus the latency budget's D periods). controller: the deployment's, loaded once by the caller
-// (loading designs and certifies it), or null.
-void CheckStageAgrees(const runtime::DeploySpec& spec, const ControllerParams* controller) {
+// The parts that meet at the stage agree: the actuator's limit within the stage's drive range, and
+// one safe value.
+void CheckStageAgrees(const runtime::DeploySpec& spec) {
   if (!spec.params.count("plant_emulator")) return;  // hardware: the stage's delay is not known
   const std::filesystem::path& stage_file = spec.params.at("plant_emulator");
   const EmulatorParams stage = LoadEmulatorParams(stage_file);
@@ -71,23 +69,44 @@ void CheckStageAgrees(const runtime::DeploySpec& spec, const ControllerParams* c
                         " differs from the stage's safe_drive " + FormatNumber(stage.safe_drive) +
                         " (" + stage_file.string() + "): a trip must end in one safe value");
   }
-  if (!controller) return;
-  const std::filesystem::path& file = spec.params.at("reset_controller");
-  const ControllerParams& p = *controller;
-  if (!p.controller.basis) return;  // no plant model: nothing to compare with
+}
+
+// Why the controller's certificate does not cover the deployment's loop ("" when it does): it was
+// solved for another total delay (the emulator's plant delay plus D periods) or on another plant
+// than the emulator's model. The model is what counts: the emulator's declared study conditions
+// (model_mismatch, resonances, disturbances) perturb the stage on purpose, and the certificate
+// covers the model only (README.md, "Stability certificate").
+std::string CertificateDoesNotCover(const runtime::DeploySpec& spec, const ControllerParams& p) {
+  if (!spec.params.count("plant_emulator") || !p.controller.basis) return {};
+  const std::filesystem::path& stage_file = spec.params.at("plant_emulator");
+  const EmulatorParams stage = LoadEmulatorParams(stage_file);
+  const std::string controller = "controller " + p.controller_source;
   const double loop_s =
       EmulatedPlant(stage).delay_s() + spec.latency_budget_samples / spec.sample_rate_hz;
-  const double designed_s = p.controller.basis->plant.delay_s();
-  if (std::abs(loop_s - designed_s) > 1e-12 * std::max(1.0, loop_s) * 1e3) {
-    throw NotCertified(file.string() + ": controller " + p.controller_source +
-                       " was designed for a total delay of " + FormatNumber(designed_s) +
-                       " s, the deployment's loop has " + FormatNumber(loop_s) +
-                       " s (the emulator's plant delay " +
-                       FormatNumber(EmulatedPlant(stage).delay_s()) + " s in " +
-                       stage_file.string() + " plus latency_budget_samples " +
-                       std::to_string(spec.latency_budget_samples) + " at " +
-                       FormatNumber(spec.sample_rate_hz) + " Hz)");
+  const crone::Zpk& basis = p.controller.basis->plant;
+  if (std::abs(loop_s - basis.delay_s()) > 1e-12 * std::max(1.0, loop_s) * 1e3) {
+    return controller + " was designed for a total delay of " + FormatNumber(basis.delay_s()) +
+           " s, the deployment's loop has " + FormatNumber(loop_s) +
+           " s (the emulator's plant delay " + FormatNumber(EmulatedPlant(stage).delay_s()) +
+           " s in " + stage_file.string() + " plus latency_budget_samples " +
+           std::to_string(spec.latency_budget_samples) + " at " +
+           FormatNumber(spec.sample_rate_hz) + " Hz)";
   }
+  // The responses without their delays (compared above), from 1 Hz to Nyquist.
+  const crone::Zpk certified(basis.gain(), basis.zeros(), basis.poles()),
+      model(stage.plant.gain(), stage.plant.zeros(), stage.plant.poles());
+  for (double hz = 1.0; hz <= spec.sample_rate_hz / 2; hz *= 2.0) {
+    const double w = crone::HzToRadS(hz);
+    const crone::Complex a = certified.Evaluate(w), b = model.Evaluate(w);
+    if (std::abs(a - b) > 1e-9 * std::abs(b)) {
+      return controller + " was certified on another plant than the emulator's model (" +
+             stage_file.string() + "): at " + FormatNumber(hz) + " Hz its plant gives |P| " +
+             FormatNumber(std::abs(a)) + ", arg P " + FormatNumber(std::arg(a) * 180 / crone::kPi) +
+             " deg, the emulator's " + FormatNumber(std::abs(b)) + ", " +
+             FormatNumber(std::arg(b) * 180 / crone::kPi) + " deg";
+    }
+  }
+  return {};
 }
 
 }  // namespace
@@ -120,7 +139,17 @@ bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
       uncertified = !io::IsCertified(p.controller);
     }
   }
-  CheckStageAgrees(spec, controller ? &*controller : nullptr);
+  CheckStageAgrees(spec);
+  if (controller) {
+    // A certificate made for another loop: refused like a missing one (exit 3), or run uncertified.
+    if (const std::string why = CertificateDoesNotCover(spec, *controller); !why.empty()) {
+      if (!(allow_uncertified || controller->allow_uncertified))
+        throw NotCertified(spec.params.at("reset_controller").string() + ": " + why +
+                           "; its certificate does not cover this loop. Use --allow-uncertified "
+                           "to run it anyway.");
+      uncertified = true;
+    }
+  }
   return uncertified;
 }
 

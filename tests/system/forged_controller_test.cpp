@@ -71,6 +71,32 @@ TEST(ForgedController, AControllerForAnotherSampleRateIsRefusedNamingBoth) {
       << r.out;
 }
 
+TEST(ForgedController, AControllerCertifiedOnAnotherPlantIsRefusedAStudyConditionIsNot) {
+  const std::string dir = crest::test::TempDir("forged_plant");
+  // The paper's stage with twice its mass (the same delay): the start-up design's certificate was
+  // solved on the paper's plant.
+  std::ofstream(dir + "/heavy.yaml")
+      << "plant: { numerator: [0.5474], denominator: [1.1436, 0.95, 146.3], delay_s: 2.5e-4 }\n";
+  const std::string heavy = Variant(
+      "local.yaml", dir + "/heavy_stage.yaml",
+      {{"plant_emulator: params/plant_emulator.yaml", "plant_emulator: " + dir + "/heavy.yaml"}});
+  const auto r = Crest("launch " + heavy + " --domain 160 --duration-s 0.1 --run-dir " + dir);
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_NE(r.out.find("was certified on another plant than the emulator's model (" + dir +
+                       "/heavy.yaml): at 1 Hz its plant gives |P| "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("its certificate does not cover this loop"), std::string::npos) << r.out;
+  // The study's 1 % heavier stage is a declared condition on the paper's model: it runs.
+  const std::string study =
+      Variant("local.yaml", dir + "/study.yaml",
+              {{"plant_emulator: params/plant_emulator.yaml",
+                "plant_emulator: params/studies/plant_emulator_disturbed.yaml"}});
+  const auto s =
+      Crest("launch " + study + " --domain 160 --duration-s 0.1 --run-dir " + dir + "/study");
+  EXPECT_EQ(s.exit_code, 0) << s.out;
+}
+
 TEST(ForgedController, AFullResetControllerLabelledCertifiedIsRefused) {
   const std::string dir = crest::test::TempDir("forged_label");
   nlohmann::json c = Designed(dir, "0");
