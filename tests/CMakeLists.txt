@@ -51,7 +51,7 @@ crest_add_test(crone_stability_test
   LIBS crest::crone_stability)
 crest_add_test(io_test
   SOURCES unit/io/design_config_test.cpp unit/io/controller_file_test.cpp unit/io/strict_yaml_test.cpp
-          unit/io/record_test.cpp
+          unit/io/record_test.cpp unit/io/design_from_data_test.cpp
           unit/io/element_file_test.cpp
   LIBS crest::io)
 crest_add_test(crone_motion_test SOURCES unit/crone/motion/trajectory_test.cpp LIBS crest::crone_motion)

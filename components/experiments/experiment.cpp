@@ -66,7 +66,7 @@ StudyController DesignStudyController(const io::DesignConfig& config, double gam
   k.design = d.design;
   const crone::DesignAnalysis analysis = crone::AnalyzeDesign(d.design, c.plant);
   k.pm_deg = Deg(analysis.margins.phase_margin_rad);
-  const auto [w0, w1] = crone::AnalysisBand(c.design);
+  const auto [w0, w1] = analysis.band_rad_s;
   k.pm_no_delay_deg = Deg(
       crone::ComputeMargins(crone::OpenLoop(d.design, c.plant, false), w0, w1).phase_margin_rad);
   k.certified = d.certificate && d.certificate->certified();

@@ -1,5 +1,6 @@
 #include "io/design_config.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -11,48 +12,66 @@ namespace crest::io {
 
 using crone::Complex;
 
-crone::FrequencyData LoadFrequencyDataCsv(const std::filesystem::path& path) {
+crone::FrequencyData LoadFrequencyDataCsv(const std::filesystem::path& path,
+                                          std::optional<int> integrators) {
   std::istringstream in(ReadFile(path));
   std::string line;
   std::vector<double> omega;
   std::vector<Complex> values;
   int line_number = 0;
-  bool header_seen = false;
+  // The columns by name: hz, phase_deg, and magnitude (linear) or magnitude_db; coherence and
+  // others are read past.
+  std::vector<std::string> names;
+  int hz = -1, magnitude = -1, magnitude_db = -1, phase = -1;
   while (std::getline(in, line)) {
     ++line_number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
-    if (!header_seen) {
-      if (line != "hz,magnitude,phase_deg") {
-        throw InvalidSpec(path.string() + ":" + std::to_string(line_number) + ": header '" + line +
-                          "' must be hz,magnitude,phase_deg");
+    const std::string at = path.string() + ":" + std::to_string(line_number) + ": ";
+    std::istringstream row(line);
+    std::vector<std::string> cells;
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    if (names.empty()) {
+      names = cells;
+      for (size_t i = 0; i < names.size(); ++i) {
+        int* column = names[i] == "hz"             ? &hz
+                      : names[i] == "magnitude"    ? &magnitude
+                      : names[i] == "magnitude_db" ? &magnitude_db
+                      : names[i] == "phase_deg"    ? &phase
+                                                   : nullptr;
+        if (column && *column >= 0) throw InvalidSpec(at + "column " + names[i] + " twice");
+        if (column) *column = static_cast<int>(i);
       }
-      header_seen = true;
+      if (hz < 0 || phase < 0 || (magnitude < 0) == (magnitude_db < 0))
+        throw InvalidSpec(at + "header '" + line +
+                          "' must name hz, phase_deg and one of magnitude (linear) or "
+                          "magnitude_db");
       continue;
     }
-    std::istringstream row(line);
-    std::string cell;
-    std::vector<double> cells;
-    while (std::getline(row, cell, ',')) {
+    if (cells.size() != names.size()) {
+      throw InvalidSpec(at + "expected " + std::to_string(names.size()) + " columns (" +
+                        std::to_string(cells.size()) + " given)");
+    }
+    const auto number = [&](int column) {
+      const std::string& cell = cells[static_cast<size_t>(column)];
+      size_t used = 0;
+      double v = 0.0;
       try {
-        size_t used = 0;
-        cells.push_back(std::stod(cell, &used));
-        if (used != cell.size()) throw std::invalid_argument(cell);
+        v = std::stod(cell, &used);
       } catch (const std::exception&) {
-        throw InvalidSpec(path.string() + ":" + std::to_string(line_number) + ": '" + cell +
-                          "' is not a number");
+        used = 0;
       }
-    }
-    if (cells.size() != 3) {
-      throw InvalidSpec(path.string() + ":" + std::to_string(line_number) +
-                        ": expected 3 columns hz, magnitude, phase_deg, got " +
-                        std::to_string(cells.size()));
-    }
-    omega.push_back(crone::HzToRadS(cells[0]));
-    values.push_back(std::polar(cells[1], crone::DegToRad(cells[2])));
+      if (used == 0 || used != cell.size() || !std::isfinite(v))
+        throw InvalidSpec(at + names[static_cast<size_t>(column)] + " '" + cell +
+                          "' is not a finite number");
+      return v;
+    };
+    const double m = magnitude >= 0 ? number(magnitude) : std::pow(10.0, number(magnitude_db) / 20);
+    omega.push_back(crone::HzToRadS(number(hz)));
+    values.push_back(std::polar(m, crone::DegToRad(number(phase))));
   }
   try {
-    return crone::FrequencyData(std::move(omega), std::move(values));
+    return crone::FrequencyData(std::move(omega), std::move(values), integrators);
   } catch (const InvalidSpec& e) {
     throw InvalidSpec(path.string() + ": " + e.what());
   }
@@ -85,10 +104,19 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
     }
     c.plant = crone::Plant::FromModel(*c.plant_model);
   }
+  std::filesystem::path data_file;
   if (has_data) {
-    std::filesystem::path file = plant.String("frequency_data");
-    if (file.is_relative()) file = base_dir / file;
-    c.plant = crone::Plant::FromData(LoadFrequencyDataCsv(file), delay_s);
+    data_file = plant.String("frequency_data");
+    if (data_file.is_relative()) data_file = base_dir / data_file;
+    std::optional<int> integrators;
+    if (plant.Has("integrators")) {
+      integrators = plant.Integer("integrators");
+      io::Require(plant, "integrators", *integrators >= 0 && *integrators <= 4,
+                  "= " + std::to_string(*integrators) + " must be in 0..4");
+    }
+    c.plant = crone::Plant::FromData(LoadFrequencyDataCsv(data_file, integrators), delay_s);
+  } else if (plant.Has("integrators")) {
+    plant.Fail("integrators", "plant.integrators applies to frequency_data only");
   }
   plant.Finish();
 
@@ -113,6 +141,20 @@ DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base
     d.c0_gain = *parsed;
   }
   design.Finish();
+  if (const auto& data = c.plant.data()) {
+    // The design reads the plant at the crossover; its margins and the reset's phase lead need a
+    // decade either side. No measurement supplies more than it measured.
+    const double lo_hz = d.crossover_hz / 10.0, hi_hz = d.crossover_hz * 10.0;
+    const double from_hz = data->omega_rad_s().front() / crone::HzToRadS(1.0),
+                 to_hz = data->omega_rad_s().back() / crone::HzToRadS(1.0);
+    if (!(from_hz <= lo_hz * (1 + 1e-12) && to_hz >= hi_hz * (1 - 1e-12))) {
+      throw InvalidSpec(c.source.name + ": plant.frequency_data " + data_file.string() +
+                        " covers " + FormatNumber(from_hz) + " to " + FormatNumber(to_hz) +
+                        " Hz; the design needs the plant from " + FormatNumber(lo_hz) + " to " +
+                        FormatNumber(hi_hz) + " Hz (a decade either side of design.crossover_hz " +
+                        FormatNumber(d.crossover_hz) + ")");
+    }
+  }
 
   StrictMap reset = root.Map("reset");
   const std::string strategy = reset.String("strategy");

@@ -52,7 +52,10 @@ DesignConfig ParseDesignConfig(const std::string& text, const std::string& name,
 // Reads a design config from an already opened map (lets other files embed one).
 DesignConfig ReadDesignConfig(StrictMap& root, const std::filesystem::path& base_dir);
 
-// Loads a frequency-response CSV (hz, magnitude, phase_deg).
-crone::FrequencyData LoadFrequencyDataCsv(const std::filesystem::path& path);
+// Loads a frequency-response CSV whose header names its columns: hz, phase_deg, and magnitude
+// (linear) or magnitude_db; others (coherence, ...) are read past. integrators: the plant's poles
+// at the origin, which resolve the phase's whole turns (crone::FrequencyData).
+crone::FrequencyData LoadFrequencyDataCsv(const std::filesystem::path& path,
+                                          std::optional<int> integrators = std::nullopt);
 
 }  // namespace crest::io

@@ -59,6 +59,10 @@ nlohmann::json DesignToJson(const DesignConfig& config, const CroneResetDesign& 
                           {"reset_matrix", MatrixToJson(design.reset.reset_matrix)}};
   j["reset"] = reset;
   j["open_loop"] = MarginsToJson(analysis.margins);
+  // Where the margins were looked for: with measured data, only inside the measured band.
+  j["analysis_band_hz"] = {{"from", analysis.band_rad_s.first / HzToRadS(1.0)},
+                           {"to", analysis.band_rad_s.second / HzToRadS(1.0)},
+                           {"within_measured_data", plant.data().has_value()}};
   j["linear_reference"] = {
       {"nu", linear.nu}, {"c0", linear.c0}, {"open_loop", MarginsToJson(analysis.linear_margins)}};
   nlohmann::json advantage = nlohmann::json::array();

@@ -24,6 +24,24 @@ inline const std::vector<double> kCnrNumerator{2.387e10, 4.589e13, 2.351e16,
 inline const std::vector<double> kCnrDenominator{0.0285,   530.6,    3.267e6, 7.426e9,
                                                  5.722e12, 1.175e15, 0.0};
 
+// Table I's design (the design config's design, reset and sample_rate_hz, without its plant), as
+// the tests' design configs write it.
+inline constexpr const char* kTableIDesignYaml = R"(design:
+  phase_margin_deg: 55
+  crossover_hz: 100
+  lead_corner_hz: 12.5
+  lag_corner_hz: 800
+  integrator_corner_hz: 8.33
+  lowpass_corner_hz: 1200
+  integrator_order: 1
+  lowpass_order: 1
+  oustaloup_cells: 4
+  include_delay_in_design: false
+  c0_gain: describing_function
+reset: { strategy: lag, gamma: 0.5, p: 0.5 }
+sample_rate_hz: 20000
+)";
+
 // A printed polynomial evaluated at s = j omega by Horner's rule. Only tests do this: it is the
 // reference as the paper printed it.
 crone::Complex Horner(const std::vector<double>& coefficients, double omega_rad_s);

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "crest/cli.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "design/controller_design.hpp"
@@ -56,6 +57,10 @@ std::string Summary(const nlohmann::json& j) {
       << "    linear (p = 1)    crossover " << Fixed(lin["crossover_hz"], 2, " Hz")
       << ", phase margin " << Fixed(lin["phase_margin_deg"], 2, " deg") << ", gain margin "
       << Fixed(lin["gain_margin_db"], 2, " dB") << "\n";
+  if (const auto& band = j["analysis_band_hz"]; band["within_measured_data"].get<bool>())
+    out << "    margins looked for inside the measured data only: "
+        << FormatNumber(band["from"].get<double>()) << " to "
+        << FormatNumber(band["to"].get<double>()) << " Hz\n";
   for (const auto& a : j["gain_advantage_db"]) {
     out << "  gain advantage      " << Fixed(a["db"], 2, " dB") << " at " << a["hz"].get<double>()
         << " Hz over the linear design (positive is better)\n";
@@ -94,6 +99,13 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file) {
     md << "| gain advantage at " << a["hz"].get<double>() << " Hz | " << Fixed(a["db"], 2, " dB")
        << " | over the linear design (p = 1); positive is better |\n";
   }
+  const auto& band = j["analysis_band_hz"];
+  md << "\nMargins were looked for from " << FormatNumber(band["from"].get<double>()) << " to "
+     << FormatNumber(band["to"].get<double>()) << " Hz"
+     << (band["within_measured_data"].get<bool>()
+             ? ", inside the plant's measured data: nothing outside it is known or claimed"
+             : "")
+     << ".\n";
   md << "\nThe design basis: the plant phase in eq. (alpha) "
      << (j["design_basis"]["include_delay_in_design"].get<bool>() ? "includes" : "leaves out")
      << " the delay (the paper leaves it out); every margin above is computed on the plant with "
@@ -123,7 +135,10 @@ int RunDesign(const DesignOptions& o) {
     plot::Figure fig = experiments::OpenLoopBode(
         "open loop (DF), plant with delay", config.plant,
         {{"linear CRONE (p = 1)", &analysis.linear_reference}, {"reset (DF)", &design}},
-        std::max(0.1, config.design.crossover_hz / 1000.0), config.sample_rate_hz / 2.0);
+        config.plant.data() ? analysis.band_rad_s.first / crone::HzToRadS(1.0)
+                            : std::max(0.1, config.design.crossover_hz / 1000.0),
+        config.plant.data() ? analysis.band_rad_s.second / crone::HzToRadS(1.0)
+                            : config.sample_rate_hz / 2.0);
     plot::Render(fig, dir / "bode.svg");
     io::WriteFileAtomically(dir / "design.json", report.dump(2) + "\n");
     io::SaveControllerFile(dir / "controller.json", controller);

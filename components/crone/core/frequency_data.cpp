@@ -1,13 +1,16 @@
 #include "crone/core/frequency_data.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
+#include <string>
 
 #include "common/errors.hpp"
 
 namespace crest::crone {
 
-FrequencyData::FrequencyData(std::vector<double> omega_rad_s, std::vector<Complex> values)
+FrequencyData::FrequencyData(std::vector<double> omega_rad_s, std::vector<Complex> values,
+                             std::optional<int> integrators)
     : omega_(std::move(omega_rad_s)), values_(std::move(values)) {
   if (omega_.size() != values_.size() || omega_.size() < 2) {
     throw InvalidSpec("frequency data needs at least two points and one value per frequency");
@@ -28,13 +31,23 @@ FrequencyData::FrequencyData(std::vector<double> omega_rad_s, std::vector<Comple
       throw InvalidSpec(msg.str());
     }
   }
+  if (integrators && (*integrators < 0 || *integrators > 4)) {
+    throw InvalidSpec("frequency data: integrators = " + std::to_string(*integrators) +
+                      " must be in 0..4");
+  }
   log_magnitude_.reserve(values_.size());
   phase_.reserve(values_.size());
-  for (size_t i = 0; i < values_.size(); ++i) {
-    log_magnitude_.push_back(std::log(std::abs(values_[i])));
-    const double raw = std::arg(values_[i]);
-    phase_.push_back(i == 0 ? raw : phase_.back() + WrapPi(raw - phase_.back()));
-  }
+  for (const Complex& v : values_) log_magnitude_.push_back(std::log(std::abs(v)));
+  // The first point's turn: nearest the phase its integrators, or the magnitude's slope over the
+  // first decade, say it has at low frequency.
+  size_t j = 1;
+  while (j + 1 < omega_.size() && omega_[j + 1] <= 10.0 * omega_[0]) ++j;
+  const double slope = (log_magnitude_[j] - log_magnitude_[0]) / std::log(omega_[j] / omega_[0]);
+  const double expected = integrators ? -*integrators * kPi / 2.0 : slope * kPi / 2.0;
+  const double first = std::arg(values_[0]);
+  phase_.push_back(first + 2.0 * kPi * std::round((expected - first) / (2.0 * kPi)));
+  for (size_t i = 1; i < values_.size(); ++i)
+    phase_.push_back(phase_.back() + WrapPi(std::arg(values_[i]) - phase_.back()));
 }
 
 std::pair<size_t, double> FrequencyData::Locate(double omega_rad_s) const {

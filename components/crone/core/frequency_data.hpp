@@ -1,6 +1,7 @@
 #pragma once
 // Measured frequency-response data: H(j omega_i) on a grid, interpolated in log frequency.
 
+#include <optional>
 #include <vector>
 
 #include "crone/core/types.hpp"
@@ -12,7 +13,14 @@ class FrequencyData {
   // omega_rad_s strictly increasing and positive, values finite and non-zero. The phase is
   // unwrapped along the grid (consecutive points must differ by less than pi in phase, i.e. the
   // grid must be dense enough). Throws InvalidSpec otherwise.
-  FrequencyData(std::vector<double> omega_rad_s, std::vector<Complex> values);
+  //
+  // A measured phase is known up to whole turns; the first point's turn is resolved so that its
+  // phase is nearest the low-frequency phase -integrators * 90 deg when the integrator count (the
+  // plant's poles at the origin, 0..4) is declared, else slope * 90 deg, slope being the magnitude
+  // slope over the data's first decade (Bode's gain-phase relation for a minimum-phase plant: a
+  // mass line falls at -2 and sits at -180 deg, never at +180).
+  FrequencyData(std::vector<double> omega_rad_s, std::vector<Complex> values,
+                std::optional<int> integrators = std::nullopt);
 
   const std::vector<double>& omega_rad_s() const { return omega_; }
   const std::vector<Complex>& values() const { return values_; }

@@ -1,5 +1,6 @@
 #include "crone/design/analysis.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -40,6 +41,15 @@ LoopFunction OpenLoop(const CroneResetDesign& design, const Plant& plant, bool w
 
 std::pair<double, double> AnalysisBand(const Crone1Spec& spec) {
   return {HzToRadS(spec.crossover_hz) * 1e-3, HzToRadS(spec.lag_corner_hz) * 100.0};
+}
+
+std::pair<double, double> AnalysisBand(const Crone1Spec& spec, const Plant& plant) {
+  auto band = AnalysisBand(spec);
+  if (const auto& data = plant.data()) {
+    band.first = std::max(band.first, data->omega_rad_s().front());
+    band.second = std::min(band.second, data->omega_rad_s().back());
+  }
+  return band;
 }
 
 Margins ComputeMargins(const LoopFunction& loop, double omega_min_rad_s, double omega_max_rad_s,
@@ -104,8 +114,10 @@ double GainAdvantageDb(const LoopFunction& loop, const LoopFunction& reference, 
 DesignAnalysis AnalyzeDesign(const CroneResetDesign& design, const Plant& plant) {
   ResetSpec linear = design.reset_spec;
   linear.p = 1.0;
-  DesignAnalysis a{DesignCroneReset(plant, design.spec, linear), {}, {}};
-  const auto [w_min, w_max] = AnalysisBand(design.spec);
+  DesignAnalysis a{DesignCroneReset(plant, design.spec, linear), {}, {}, {}, false};
+  a.band_rad_s = AnalysisBand(design.spec, plant);
+  a.measured_band = plant.data() && a.band_rad_s != AnalysisBand(design.spec);
+  const auto [w_min, w_max] = a.band_rad_s;
   a.margins = ComputeMargins(OpenLoop(design, plant, true), w_min, w_max);
   a.linear_margins = ComputeMargins(OpenLoop(a.linear_reference, plant, true), w_min, w_max);
   return a;

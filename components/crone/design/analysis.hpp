@@ -44,6 +44,9 @@ Margins ComputeMargins(const LoopFunction& loop, double omega_min_rad_s, double 
 // The band ComputeMargins uses for a design: three decades below the crossover to a hundred times
 // the lag corner frequency.
 std::pair<double, double> AnalysisBand(const Crone1Spec& spec);
+// The same, inside the measured band when the plant is measured data (no loop is known outside
+// it).
+std::pair<double, double> AnalysisBand(const Crone1Spec& spec, const Plant& plant);
 
 // Gain advantage of a reset loop over a reference (linear) loop at omega, in dB, signed so that
 // positive is better: above the design crossover lower gain is better (noise attenuation), below
@@ -57,6 +60,8 @@ struct DesignAnalysis {
   CroneResetDesign linear_reference;
   Margins margins;
   Margins linear_margins;
+  std::pair<double, double> band_rad_s;  // where the margins were looked for
+  bool measured_band = false;            // the band was cut to the plant's measured data
 };
 DesignAnalysis AnalyzeDesign(const CroneResetDesign& design, const Plant& plant);
 

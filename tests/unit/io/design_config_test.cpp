@@ -4,27 +4,15 @@
 
 #include "common/errors.hpp"
 #include "crone/design/crone1.hpp"
+#include "support/paper.hpp"
 
 namespace crest::io {
 namespace {
 
-const char* kTableI =
-    R"(plant: { numerator: [0.5474], denominator: [0.5718, 0.95, 146.3], delay_s: 2.5e-4 }
-design:
-  phase_margin_deg: 55
-  crossover_hz: 100
-  lead_corner_hz: 12.5
-  lag_corner_hz: 800
-  integrator_corner_hz: 8.33
-  lowpass_corner_hz: 1200
-  integrator_order: 1
-  lowpass_order: 1
-  oustaloup_cells: 4
-  include_delay_in_design: false
-  c0_gain: describing_function
-reset: { strategy: lag, gamma: 0.5, p: 0.5 }
-sample_rate_hz: 20000
-)";
+const std::string kTableI =
+    std::string(
+        "plant: { numerator: [0.5474], denominator: [0.5718, 0.95, 146.3], delay_s: 2.5e-4 }\n") +
+    test::paper::kTableIDesignYaml;
 
 std::string Replace(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
