@@ -53,10 +53,8 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
 
 // The parts that meet at the stage agree: the actuator's limit within the stage's drive range, and
 // one safe value.
-void CheckStageAgrees(const runtime::DeploySpec& spec) {
-  if (!spec.params.count("plant_emulator")) return;  // hardware: the stage's delay is not known
+void CheckStageAgrees(const runtime::DeploySpec& spec, const EmulatorParams& stage) {
   const std::filesystem::path& stage_file = spec.params.at("plant_emulator");
-  const EmulatorParams stage = LoadEmulatorParams(stage_file);
   if (spec.params.count("actuator_output")) {
     const std::filesystem::path& file = spec.params.at("actuator_output");
     const ActuatorParams a = LoadActuatorParams(file);
@@ -76,19 +74,19 @@ void CheckStageAgrees(const runtime::DeploySpec& spec) {
 // than the emulator's model. The model is what counts: the emulator's declared study conditions
 // (model_mismatch, resonances, disturbances) perturb the stage on purpose, and the certificate
 // covers the model only (README.md, "Stability certificate").
-std::string CertificateDoesNotCover(const runtime::DeploySpec& spec, const ControllerParams& p) {
-  if (!spec.params.count("plant_emulator") || !p.controller.basis) return {};
+std::string CertificateDoesNotCover(const runtime::DeploySpec& spec, const EmulatorParams& stage,
+                                    const ControllerParams& p) {
+  if (!p.controller.basis) return {};
   const std::filesystem::path& stage_file = spec.params.at("plant_emulator");
-  const EmulatorParams stage = LoadEmulatorParams(stage_file);
   const std::string controller = "controller " + p.controller_source;
-  const double loop_s =
-      EmulatedPlant(stage).delay_s() + spec.latency_budget_samples / spec.sample_rate_hz;
+  const double plant_s = EmulatedPlant(stage).delay_s();
+  const double loop_s = plant_s + spec.latency_budget_samples / spec.sample_rate_hz;
   const crone::Zpk& basis = p.controller.basis->plant;
   if (std::abs(loop_s - basis.delay_s()) > 1e-12 * std::max(1.0, loop_s) * 1e3) {
     return controller + " was designed for a total delay of " + FormatNumber(basis.delay_s()) +
            " s, the deployment's loop has " + FormatNumber(loop_s) +
-           " s (the emulator's plant delay " + FormatNumber(EmulatedPlant(stage).delay_s()) +
-           " s in " + stage_file.string() + " plus latency_budget_samples " +
+           " s (the emulator's plant delay " + FormatNumber(plant_s) + " s in " +
+           stage_file.string() + " plus latency_budget_samples " +
            std::to_string(spec.latency_budget_samples) + " at " +
            FormatNumber(spec.sample_rate_hz) + " Hz)";
   }
@@ -115,9 +113,10 @@ bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
   bool uncertified = false;
   runtime::CheckRunnable(spec);
   std::optional<ControllerParams> controller;
+  std::optional<EmulatorParams> stage;  // none on hardware: the stage's delay is not known
   for (const auto& [kind, file] : spec.params) {
     if (kind == "plant_emulator")
-      components::LoadEmulatorParams(file);
+      stage = components::LoadEmulatorParams(file);
     else if (kind == "encoder_acquisition")
       CheckDevice(file, kind, components::LoadEncoderParams(file), &EncoderDeviceNames);
     else if (kind == "actuator_output") {
@@ -139,10 +138,11 @@ bool CheckDeployment(const runtime::DeploySpec& spec, bool allow_uncertified) {
       uncertified = !io::IsCertified(p.controller);
     }
   }
-  CheckStageAgrees(spec);
+  if (!stage) return uncertified;
+  CheckStageAgrees(spec, *stage);
   if (controller) {
     // A certificate made for another loop: refused like a missing one (exit 3), or run uncertified.
-    if (const std::string why = CertificateDoesNotCover(spec, *controller); !why.empty()) {
+    if (const std::string why = CertificateDoesNotCover(spec, *stage, *controller); !why.empty()) {
       if (!(allow_uncertified || controller->allow_uncertified))
         throw NotCertified(spec.params.at("reset_controller").string() + ": " + why +
                            "; its certificate does not cover this loop. Use --allow-uncertified "
