@@ -21,8 +21,8 @@ function(crest_add_test name)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300 ${serial} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 
-add_library(crest_test_support support/alloc_counter.cpp support/paper.cpp support/run_command.cpp
-            support/runs.cpp)
+add_library(crest_test_support support/alloc_counter.cpp support/measurement.cpp support/paper.cpp
+            support/run_command.cpp support/runs.cpp)
 target_include_directories(crest_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(crest_test_support PRIVATE CREST_EXECUTABLE="$<TARGET_FILE:crest>"
                            CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -14,11 +14,7 @@ namespace crest::design {
 
 using io::CertificationBasis;
 
-namespace {
-
-// The loop as deployed: the plant's delay plus D sample periods (the command computed from sample k
-// drives the stage at k + D), in the model and in measured data alike.
-io::DesignConfig WithLatencyBudget(io::DesignConfig config) {
+io::DesignConfig LoopAsDeployed(io::DesignConfig config) {
   const int d = config.latency_budget_samples;
   if (d == 0) return config;
   const double extra_s = d / config.sample_rate_hz;
@@ -31,33 +27,52 @@ io::DesignConfig WithLatencyBudget(io::DesignConfig config) {
     std::vector<crone::Complex> values = data.values();
     for (size_t i = 0; i < values.size(); ++i)
       values[i] *= std::polar(1.0, -data.omega_rad_s()[i] * extra_s);
-    config.plant = crone::Plant::FromData(crone::FrequencyData(data.omega_rad_s(), values),
-                                          config.plant.delay_s() + extra_s);
+    config.plant = crone::Plant::FromData(
+        crone::FrequencyData(data.omega_rad_s(), values, config.plant_integrators),
+        config.plant.delay_s() + extra_s);
   }
   return config;
 }
 
-}  // namespace
+std::optional<CertificationBasis> BasisOf(const io::DesignConfig& config,
+                                          const crone::Zpk& nonreset) {
+  if (config.plant_model)
+    return CertificationBasis{nonreset, crone::Plant::FromModel(*config.plant_model),
+                              config.stability_delay, ""};
+  if (config.plant.data())
+    return CertificationBasis{nonreset, config.plant, config.stability_delay,
+                              config.plant_data_file.string()};
+  return std::nullopt;
+}
 
-crone::StabilityCertificate CertifyConfigured(const io::DesignConfig& config,
-                                              const crone::CroneResetDesign& design,
-                                              const crone::CertifyOptions& options) {
-  if (config.plant_model || !config.plant.data())
-    return crone::CertifyDesign(design, config.plant_model, config.stability_delay, options);
-  if (!config.stability_delay.exact) {
+crone::StabilityCertificate CertifyOnBasis(const crone::ResetSystem& reset_part,
+                                           const CertificationBasis& basis,
+                                           const crone::CertifyOptions& options) {
+  const crone::Plant& plant = basis.plant;
+  if (plant.model())
+    return crone::CertifyLoop(reset_part, basis.nonreset, *plant.model(), basis.delay, options);
+  if (!basis.delay.exact) {
     throw InvalidSpec("stability.delay",
-                      "stability.delay = " + config.stability_delay.ToString() +
+                      "stability.delay = " + basis.delay.ToString() +
                           ": a measured plant is certified with its delay as measured; use exact");
   }
   return crone::CertifyInFrequency(
-      crone::ReducedResetPart(design),
-      crone::LoopResponse::FromData(design.nonreset, *config.plant.data(), config.plant.delay_s()),
+      reset_part, crone::LoopResponse::FromData(basis.nonreset, *plant.data(), plant.delay_s()),
       "exact");
+}
+
+crone::StabilityCertificate CertifyConfigured(const io::DesignConfig& given,
+                                              const crone::CroneResetDesign& design,
+                                              const crone::CertifyOptions& options) {
+  const io::DesignConfig config = LoopAsDeployed(given);
+  const std::optional<CertificationBasis> basis = BasisOf(config, design.nonreset);
+  if (!basis) return crone::CertifyDesign(design, std::nullopt, config.stability_delay, options);
+  return CertifyOnBasis(crone::ReducedResetPart(design), *basis, options);
 }
 
 DesignedController DesignController(const io::DesignConfig& given,
                                     const crone::CertifyOptions& options) {
-  const io::DesignConfig config = WithLatencyBudget(given);
+  const io::DesignConfig config = LoopAsDeployed(given);
   DesignedController d;
   d.file.latency_budget_samples = config.latency_budget_samples;
   io::WithSource(config.source, [&] {
@@ -65,17 +80,14 @@ DesignedController DesignController(const io::DesignConfig& given,
     d.file.controller = crone::Discretize(d.design, config.sample_rate_hz, config.prewarp_hz);
   });
   try {
-    d.certificate = CertifyConfigured(config, d.design, options);
+    d.certificate = CertifyConfigured(given, d.design, options);
     d.file.certificate = io::CertificateSummaryJson(*d.certificate);
   } catch (const InvalidSpec& e) {
     d.certificate_error = e.what();
     d.file.certificate = {{"certified", false}, {"status", "not_computed"}, {"reason", e.what()}};
   }
-  d.file.certificate["scope"] = CertificateScopeJson(config);
-  if (config.plant_model) {
-    d.file.basis =
-        CertificationBasis{d.design.nonreset, *config.plant_model, config.stability_delay};
-  }
+  d.file.certificate["scope"] = CertificateScopeJson(given);
+  d.file.basis = BasisOf(config, d.design.nonreset);
   d.file.design = {{"source", config.source.name},
                    {"strategy", std::string(crone::ToString(config.reset.strategy))},
                    {"gamma", config.reset.gamma},
@@ -93,8 +105,8 @@ crone::StabilityCertificate CertifyWithFractions(const io::ControllerFile& file,
   }
   crone::ValidateResetFractions(gamma, p, "");
   const crone::DiscreteController& c = file.controller;
-  return crone::CertifyLoop(crone::ReducedResetPart(c.reset_base, c.strategy, gamma, p),
-                            file.basis->nonreset, file.basis->plant, file.basis->delay, options);
+  return CertifyOnBasis(crone::ReducedResetPart(c.reset_base, c.strategy, gamma, p), *file.basis,
+                        options);
 }
 
 namespace {
@@ -199,7 +211,8 @@ std::string DelayTreatmentInWords(const crone::DelayTreatment& delay, double del
   return loop + " replaced by its " + delay.ToString() + " approximant";
 }
 
-nlohmann::json CertificateScopeJson(const io::DesignConfig& config) {
+nlohmann::json CertificateScopeJson(const io::DesignConfig& given) {
+  const io::DesignConfig config = LoopAsDeployed(given);
   const double loop_delay_s =
       config.plant_model ? config.plant_model->delay_s() : config.plant.delay_s();
   std::string plant = "none";
@@ -230,6 +243,7 @@ std::vector<CertifiableEdge> CertifiableRange(const io::DesignConfig& config,
   options.trajectories = 4;
   io::DesignConfig with_delay = config;
   with_delay.stability_delay = delay;
+  const crone::Plant deployed = LoopAsDeployed(config).plant;
   std::vector<CertifiableEdge> edges;
   for (double gamma : gammas) {
     crone::ValidateResetFractions(gamma, 0.5, "range: ");
@@ -237,7 +251,7 @@ std::vector<CertifiableEdge> CertifiableRange(const io::DesignConfig& config,
       crone::ResetSpec reset = config.reset;
       reset.gamma = gamma;
       reset.p = p;
-      const crone::CroneResetDesign d = crone::DesignCroneReset(config.plant, config.design, reset);
+      const crone::CroneResetDesign d = crone::DesignCroneReset(deployed, config.design, reset);
       return CertifyConfigured(with_delay, d, options).certified();
     };
     CertifiableEdge edge{gamma, std::nullopt, false};

@@ -26,7 +26,24 @@ struct DesignedController {
 DesignedController DesignController(const io::DesignConfig& config,
                                     const crone::CertifyOptions& options = {});
 
-// The certificate of a design made from `config`: on its plant model (crone::CertifyDesign: the
+// The loop as deployed: the plant's delay plus D = latency_budget_samples sample periods (the
+// command computed from sample k drives the stage at k + D), in a model and in measured data
+// alike. What DesignController designs and certifies on; apply it to a config as loaded, once.
+io::DesignConfig LoopAsDeployed(io::DesignConfig config);
+
+// What a design from a deployed config (LoopAsDeployed) is certified on: its Sigma_nr and the
+// plant model or measurement, with the config's delay treatment. Empty without a plant.
+std::optional<io::CertificationBasis> BasisOf(const io::DesignConfig& deployed,
+                                              const crone::Zpk& nonreset);
+// The certificate of a reset part on a basis: crone::CertifyLoop on a model, the frequency-domain
+// test on a measurement (its delay is in the data, so the treatment must be exact). Throws
+// InvalidSpec.
+crone::StabilityCertificate CertifyOnBasis(const crone::ResetSystem& reset_part,
+                                           const io::CertificationBasis& basis,
+                                           const crone::CertifyOptions& options = {});
+
+// The certificate of a design made from `config` (as loaded; the loop as deployed is made here):
+// on its plant model (crone::CertifyDesign: the
 // LMI, or the frequency-domain test with the delay exactly), or, for a measured plant, the
 // frequency-domain test on the data (the delay is in them, so stability.delay must be exact;
 // crone::LoopResponse::FromData says what is assumed outside the data). Throws InvalidSpec.
@@ -61,7 +78,8 @@ CertificateCheck VerifyCertificate(const io::ControllerFile& file);
 // approximant"; "no delay" when delay_s is 0.
 std::string DelayTreatmentInWords(const crone::DelayTreatment& delay, double delay_s);
 
-// What a design config's certificate covers, as every certificate states it ("scope"): the
+// What a design config's certificate covers (config as loaded), as every certificate states it
+// ("scope"): the
 // delay treatment, the loop's delay, the plant ("model" or "none"), the sample rate, the latency
 // budget and the same in words.
 nlohmann::json CertificateScopeJson(const io::DesignConfig& config);

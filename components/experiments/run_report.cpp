@@ -182,8 +182,10 @@ bool IdentificationRow(Report& r, const crone::SteppedSinePoint& p,
                           {"y_amplitude_m", std::abs(p.y)},
                           {"below_one_count", coarse},
                           {"y_harmonics_3_5_7", p.y_harmonics}};
-  if (predicted) {
-    const Complex l = predicted(crone::HzToRadS(p.frequency_hz));
+  // Not predicted: no plant to predict with, or a line outside the measured plant's data.
+  const Complex l =
+      predicted ? predicted(crone::HzToRadS(p.frequency_hz)) : Complex(std::nan(""), 0.0);
+  if (std::isfinite(std::abs(l))) {
     point["predicted_s_db"] = Db(1.0 / (1.0 + l));
     point["predicted_t_db"] = Db(l / (1.0 + l));
     r.md << FormatFixed(Db(1.0 / (1.0 + l)), 2) << " / " << FormatFixed(Db(l / (1.0 + l)), 2);

@@ -1,6 +1,7 @@
 #include "io/controller_file.hpp"
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "common/limits.hpp"
 #include "io/certificate_json.hpp"
 #include "io/json_util.hpp"
@@ -38,11 +39,17 @@ nlohmann::json ControllerToJson(const ControllerFile& file) {
   j["design"] = file.design;
   j["certificate"] = file.certificate;
   if (file.basis) {
-    nlohmann::json plant = ZpkToJson(file.basis->plant);
-    plant["delay_s"] = file.basis->plant.delay_s();
-    j["certification_basis"] = {{"nonreset", ZpkToJson(file.basis->nonreset)},
-                                {"plant", plant},
-                                {"delay", file.basis->delay.ToString()}};
+    const crone::Plant& p = file.basis->plant;
+    nlohmann::json& b = j["certification_basis"];
+    b = {{"nonreset", ZpkToJson(file.basis->nonreset)}, {"delay", file.basis->delay.ToString()}};
+    if (p.model()) {
+      b["plant"] = ZpkToJson(*p.model());
+      b["plant"]["delay_s"] = p.delay_s();
+    } else {
+      b["measured_plant"] = FrequencyDataToJson(*p.data());
+      b["measured_plant"]["file"] = file.basis->measured_in;
+      b["measured_plant"]["delay_s"] = p.delay_s();
+    }
   } else {
     j["certification_basis"] = nullptr;
   }
@@ -158,10 +165,29 @@ ControllerFile ControllerFromJson(const nlohmann::json& j, const std::string& so
   if (j.contains("certification_basis") && !j["certification_basis"].is_null()) {
     const auto& b = j["certification_basis"];
     try {
-      file.basis = CertificationBasis{
+      if (b.contains("plant") == b.contains("measured_plant"))
+        throw InvalidSpec(
+            "certification_basis needs plant (a model) or measured_plant, one of them");
+      CertificationBasis basis{
           ZpkFromJson(b.value("nonreset", nlohmann::json()), "certification_basis.nonreset"),
-          ZpkFromJson(b.value("plant", nlohmann::json()), "certification_basis.plant"),
-          crone::DelayTreatment::Parse(b.value("delay", "ignore"))};
+          {},
+          crone::DelayTreatment::Parse(b.value("delay", "ignore")),
+          {}};
+      if (b.contains("plant")) {
+        basis.plant = crone::Plant::FromModel(ZpkFromJson(b["plant"], "certification_basis.plant"));
+      } else {
+        const std::string where = "certification_basis.measured_plant";
+        const nlohmann::json& m = b["measured_plant"];
+        const double delay_s = JsonNumber(m, "delay_s", where);
+        if (delay_s < 0.0)
+          throw InvalidSpec(where + ".delay_s = " + FormatNumber(delay_s) + " must be >= 0");
+        if (!basis.delay.exact)
+          throw InvalidSpec("certification_basis.delay = " + basis.delay.ToString() +
+                            ": a measured plant is certified with its delay as measured (exact)");
+        basis.plant = crone::Plant::FromData(FrequencyDataFromJson(m, where), delay_s);
+        if (m.contains("file") && m["file"].is_string()) basis.measured_in = m["file"];
+      }
+      file.basis = std::move(basis);
     } catch (const InvalidSpec& e) {
       fail(e.what());
     }

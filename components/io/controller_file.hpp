@@ -10,7 +10,10 @@
 //                "Ad": ..., "Bd": ..., "C": ..., "D": ..., "reset_matrix": ... },
 //     "design": { ...what it was designed from, for people... },
 //     "certificate": null or { "certified": bool, ... },
-//     "certification_basis": { "nonreset": zpk, "plant": zpk with delay_s, "delay": "ignore" },
+//     "certification_basis": { "nonreset": zpk, "plant": zpk with delay_s, "delay": "ignore" }
+//       or, certified on a measurement, { "nonreset": zpk, "measured_plant": { "file": name,
+//       "omega_rad_s": [..], "magnitude": [..], "phase_rad": [..], "delay_s": s }, "delay": "exact"
+//       },
 //     "designed_for": { "latency_budget_samples": D, "total_delay_s": plant delay + D / fs } }
 // (designed_for absent: D = 0; total_delay_s is the basis plant's delay, null without a basis).
 //
@@ -19,16 +22,22 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "crone/core/plant.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "crone/stability/certificate.hpp"
 
 namespace crest::io {
 
-// What a live update of gamma and p is certified against: the loop's other parts.
+// What a certificate was solved on, and a live update of gamma and p is certified against: the
+// loop's other parts. The plant is a model (Plant::FromModel, its delay the total designed for:
+// the plant's plus the latency budget's) or a measured response (Plant::FromData: the measurement
+// with the latency budget's delay applied, delay_s the total), written into the file whole so
+// that the certificate can be solved again without the measurement file.
 struct CertificationBasis {
   crone::Zpk nonreset;  // Sigma_nr, continuous
-  crone::Zpk plant;     // with its delay
+  crone::Plant plant;
   crone::DelayTreatment delay;
+  std::string measured_in;  // the measurement's file, for people ("" for a model)
 };
 
 struct ControllerFile {

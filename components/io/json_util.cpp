@@ -1,10 +1,12 @@
 #include "io/json_util.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <vector>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 
 namespace crest::io {
 
@@ -139,6 +141,52 @@ crone::Zpk ZpkFromJson(const nlohmann::json& j, const std::string& where) {
     const std::string what = e.what();
     if (what.rfind(where, 0) == 0) throw;
     throw InvalidSpec(where + ": " + what);
+  }
+}
+
+nlohmann::json FrequencyDataToJson(const crone::FrequencyData& data) {
+  nlohmann::json magnitude = nlohmann::json::array(), phase = nlohmann::json::array();
+  for (size_t i = 0; i < data.omega_rad_s().size(); ++i) {
+    magnitude.push_back(std::abs(data.values()[i]));
+    phase.push_back(data.PhaseRad(data.omega_rad_s()[i]));  // at a grid point: the point's own
+  }
+  return {{"omega_rad_s", data.omega_rad_s()}, {"magnitude", magnitude}, {"phase_rad", phase}};
+}
+
+crone::FrequencyData FrequencyDataFromJson(const nlohmann::json& j, const std::string& where) {
+  auto numbers = [&](const char* key) {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_array())
+      throw InvalidSpec(where + ": missing list " + key);
+    std::vector<double> out;
+    for (const auto& v : j[key]) {
+      if (!v.is_number() || !std::isfinite(v.get<double>()))
+        throw InvalidSpec(where + "." + key + "[" + std::to_string(out.size()) + "] = " + v.dump() +
+                          " is not a finite number");
+      out.push_back(v.get<double>());
+    }
+    return out;
+  };
+  const std::vector<double> w = numbers("omega_rad_s"), m = numbers("magnitude"),
+                            phase = numbers("phase_rad");
+  if (m.size() != w.size() || phase.size() != w.size())
+    throw InvalidSpec(where + ": omega_rad_s, magnitude and phase_rad have " +
+                      std::to_string(w.size()) + ", " + std::to_string(m.size()) + " and " +
+                      std::to_string(phase.size()) + " entries; one of each per frequency");
+  std::vector<crone::Complex> values;
+  for (size_t i = 0; i < w.size(); ++i) {
+    if (!(m[i] > 0.0))
+      throw InvalidSpec(where + ".magnitude[" + std::to_string(i) + "] = " + FormatNumber(m[i]) +
+                        " must be positive");
+    values.push_back(std::polar(m[i], phase[i]));
+  }
+  // The integrator line nearest the first phase resolves its turn back to that phase.
+  const int k = phase.empty() ? 0
+                              : static_cast<int>(std::clamp<long>(
+                                    std::lround(-phase.front() / (crone::kPi / 2.0)), 0, 4));
+  try {
+    return crone::FrequencyData(w, values, k);
+  } catch (const InvalidSpec& e) {
+    throw InvalidSpec(where + ": " + e.what());
   }
 }
 

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "crone/core/frequency_data.hpp"
 #include "crone/core/zpk.hpp"
 
 namespace crest::io {
@@ -25,6 +26,13 @@ nlohmann::json ZpkToJson(const crone::Zpk& zpk);
 nlohmann::json ComplexToJson(const crone::Complex& c);
 // The inverse of ZpkToJson (plus "delay_s" when present); throws InvalidSpec "<where>: ...".
 crone::Zpk ZpkFromJson(const nlohmann::json& j, const std::string& where);
+
+// {"omega_rad_s": [...], "magnitude": [...], "phase_rad": [...]}: a measured response with its
+// phase as unwrapped (whole turns resolved), so that it reads back to the same response.
+nlohmann::json FrequencyDataToJson(const crone::FrequencyData& data);
+// The inverse; throws InvalidSpec "<where>: ..." for ragged lists, entries that are not finite
+// numbers, or data FrequencyData refuses.
+crone::FrequencyData FrequencyDataFromJson(const nlohmann::json& j, const std::string& where);
 
 // A finite number at key of an object; throws InvalidSpec "<where>.key ..." otherwise.
 double JsonNumber(const nlohmann::json& object, const std::string& key, const std::string& where);

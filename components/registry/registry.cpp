@@ -5,6 +5,7 @@
 #include "actuator_output/actuator_output.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "crone/sim/discrete_plant.hpp"
 #include "design/controller_design.hpp"
 #include "devices/driver_plugin.hpp"
 #include "encoder_acquisition/encoder_acquisition.hpp"
@@ -70,19 +71,69 @@ void CheckStageAgrees(const runtime::DeploySpec& spec, const EmulatorParams& sta
   }
 }
 
+// How far a measured plant may lie from the emulator's model for a certificate on the measurement
+// to stand for the emulated loop, measured on the loop that the controller closes: the base loop
+// L = C P (C the discrete controller's linear response) of the measurement may differ from the
+// model's by at most this fraction of the model's return difference, |L_meas - L_model| <= this
+// |1 + L_model|, at every measured frequency up to Nyquist. Where |L| >> 1 that is 10 % of |P|
+// (0.83 dB or 5.7 deg alone); where the loop is small, the measurement's own error (a stepped sine
+// reads T = -Y/N from a y of a few encoder counts above 1 kHz) does not count, as it cannot move
+// the loop towards -1. Below 1 the two loops encircle -1 alike (Rouche), which is the Nyquist half
+// of what the certificate on the measurement says about the model.
+constexpr double kMeasuredLoopTolerance = 0.1;
+
+std::string Polar(crone::Complex v, const char* name) {
+  return std::string("|") + name + "| " + FormatNumber(std::abs(v)) + ", arg " + name + " " +
+         FormatNumber(crone::RadToDeg(std::arg(v))) + " deg";
+}
+
+// Why a certificate on a measured plant does not cover the emulated loop ("" when it does): the
+// measurement is not of this stage. It is compared with what the discrete controller sees of the
+// emulator's model: the model held by the zero-order hold, sampled, with its delay and the
+// deployment's latency budget (the measurement carries the hold's half sample; a model basis
+// leaves it out, as the continuous certificate does).
+std::string MeasurementDoesNotCover(const runtime::DeploySpec& spec, const EmulatorParams& stage,
+                                    const ControllerParams& p) {
+  const crone::FrequencyData& measured = *p.controller.basis->plant.data();
+  const double t = 1.0 / spec.sample_rate_hz;
+  const crone::DiscretePlant model(stage.plant, t);
+  const double budget_s = spec.latency_budget_samples * t;
+  for (size_t i = 0; i < measured.omega_rad_s().size(); ++i) {
+    const double w = measured.omega_rad_s()[i];
+    if (w > crone::kPi / t) break;
+    const crone::Complex c = crone::LinearResponse(p.controller.controller, w);
+    const crone::Complex a = measured.values()[i],
+                         b = model.FrequencyResponse(w) * std::polar(1.0, -w * budget_s);
+    const double apart = std::abs(c * (a - b)),
+                 allowed = kMeasuredLoopTolerance * std::abs(1.0 + c * b);
+    if (apart > allowed) {
+      return "controller " + p.controller_source + " was certified on the measurement " +
+             p.controller.basis->measured_in + ", which is not of the emulator's stage (" +
+             spec.params.at("plant_emulator").string() + "): at " +
+             FormatNumber(crone::RadSToHz(w)) + " Hz it gives " + Polar(a, "P") +
+             ", the emulator's model with the hold, its delay and latency_budget_samples " +
+             std::to_string(spec.latency_budget_samples) + " gives " + Polar(b, "P") +
+             "; the loops C P differ by " + FormatNumber(apart / std::abs(1.0 + c * b)) +
+             " of |1 + L|, more than " + FormatNumber(kMeasuredLoopTolerance);
+    }
+  }
+  return {};
+}
+
 // Why the controller's certificate does not cover the deployment's loop ("" when it does): it was
 // solved for another total delay (the emulator's plant delay plus D periods) or on another plant
-// than the emulator's model. The model is what counts: the emulator's declared study conditions
-// (model_mismatch, resonances, disturbances) perturb the stage on purpose, and the certificate
-// covers the model only (README.md, "Stability certificate").
+// than the emulator's model, or on a measurement of another stage. The model is what counts: the
+// emulator's declared study conditions (model_mismatch, resonances, disturbances) perturb the stage
+// on purpose, and the certificate covers the model only (README.md, "Stability certificate").
 std::string CertificateDoesNotCover(const runtime::DeploySpec& spec, const EmulatorParams& stage,
                                     const ControllerParams& p) {
   if (!p.controller.basis) return {};
+  if (!p.controller.basis->plant.model()) return MeasurementDoesNotCover(spec, stage, p);
   const std::filesystem::path& stage_file = spec.params.at("plant_emulator");
   const std::string controller = "controller " + p.controller_source;
   const double plant_s = EmulatedPlant(stage).delay_s();
   const double loop_s = plant_s + spec.latency_budget_samples / spec.sample_rate_hz;
-  const crone::Zpk& basis = p.controller.basis->plant;
+  const crone::Zpk& basis = *p.controller.basis->plant.model();
   if (std::abs(loop_s - basis.delay_s()) > 1e-12 * std::max(1.0, loop_s) * 1e3) {
     return controller + " was designed for a total delay of " + FormatNumber(basis.delay_s()) +
            " s, the deployment's loop has " + FormatNumber(loop_s) +
@@ -99,10 +150,8 @@ std::string CertificateDoesNotCover(const runtime::DeploySpec& spec, const Emula
     const crone::Complex a = certified.Evaluate(w), b = model.Evaluate(w);
     if (std::abs(a - b) > 1e-9 * std::abs(b)) {
       return controller + " was certified on another plant than the emulator's model (" +
-             stage_file.string() + "): at " + FormatNumber(hz) + " Hz its plant gives |P| " +
-             FormatNumber(std::abs(a)) + ", arg P " + FormatNumber(std::arg(a) * 180 / crone::kPi) +
-             " deg, the emulator's " + FormatNumber(std::abs(b)) + ", " +
-             FormatNumber(std::arg(b) * 180 / crone::kPi) + " deg";
+             stage_file.string() + "): at " + FormatNumber(hz) + " Hz its plant gives " +
+             Polar(a, "P") + ", the emulator's " + Polar(b, "P");
     }
   }
   return {};
@@ -122,25 +171,29 @@ CertificateScope ScopeOf(const runtime::DeploySpec& spec, const EmulatorParams* 
     return s;
   }
   const std::string method = p.controller.certificate.value("method", std::string("H_beta"));
+  // A certified controller has a basis: the controller's loader verified the certificate on it.
   if (!p.controller.basis) {
-    // Certified on measured data (design: with plant.frequency_data): nothing the gate could
-    // solve again, and nothing to compare with the stage's model.
-    s.words = method + " on measured data, not checked again by the deploy gate";
-    s.refusal = "controller " + p.controller_source +
-                " is certified on measured data, which the deploy gate cannot check again (a "
-                "controller file has no certification basis from data yet); nothing was started. "
-                "Use --allow-uncertified to run it anyway.";
+    s.refusal = "controller " + p.controller_source + " claims a certificate without a basis";
+    return s;
+  }
+  const io::CertificationBasis& basis = *p.controller.basis;
+  const std::string at = " at " + FormatNumber(spec.sample_rate_hz) +
+                         " Hz, latency_budget_samples " +
+                         std::to_string(spec.latency_budget_samples);
+  if (const auto& data = basis.plant.data()) {
+    s.words = method + " on the plant measured in " + basis.measured_in + " (" +
+              FormatNumber(crone::RadSToHz(data->omega_rad_s().front())) + " to " +
+              FormatNumber(crone::RadSToHz(data->omega_rad_s().back())) +
+              " Hz) with the loop's delay as measured" + at;
     return s;
   }
   // The treatment the certificate was solved with is its basis's (verified), not its label.
-  const crone::DelayTreatment treatment = p.controller.basis->delay;
+  const crone::DelayTreatment treatment = basis.delay;
   const std::string delay = treatment.ToString();
   const double loop_s =
       stage ? EmulatedPlant(*stage).delay_s() + spec.latency_budget_samples / spec.sample_rate_hz
-            : p.controller.basis->plant.delay_s();
-  s.words = method + " with " + design::DelayTreatmentInWords(treatment, loop_s) + " at " +
-            FormatNumber(spec.sample_rate_hz) + " Hz, latency_budget_samples " +
-            std::to_string(spec.latency_budget_samples);
+            : basis.plant.delay_s();
+  s.words = method + " with " + design::DelayTreatmentInWords(treatment, loop_s) + at;
   if (treatment.exact || !(loop_s > 0.0)) return s;
   s.words += ", accepted by certify: { delay: " + delay + " } in " + spec.file.string();
   if (delay != spec.certify_delay) {

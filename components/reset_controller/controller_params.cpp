@@ -75,9 +75,14 @@ FeedforwardParams ReadFeedforward(StrictMap& f, const io::ControllerFile& contro
   FeedforwardParams ff;
   ff.enabled = true;
   if (from == "plant") {
-    if (!controller.basis)
-      f.Fail("from", "from: plant needs a controller designed from a plant model");
-    const crone::Zpk& plant = controller.basis->plant;
+    if (!controller.basis || !controller.basis->plant.model())
+      f.Fail("from",
+             "from: plant needs a controller designed from a plant model" +
+                 std::string(controller.basis ? " (this one was designed from the measurement " +
+                                                    controller.basis->measured_in + ")"
+                                              : "") +
+                 "; give mass, damping, stiffness and gain with from: manual");
+    const crone::Zpk& plant = *controller.basis->plant.model();
     if (plant.poles().size() != 2 || !plant.zeros().empty()) {
       f.Fail("from",
              "from: plant needs a plant gain / (m s^2 + c s + k); give mass, damping, stiffness, "

@@ -60,11 +60,15 @@ std::function<crone::Complex(double)> PredictedLoop(const io::ControllerFile& fi
   if (!file.basis)
     throw InvalidSpec(
         "the controller file has no certification basis: no plant to predict the loop with");
-  const crone::Zpk nonreset = file.basis->nonreset, plant = file.basis->plant;
+  const crone::Zpk nonreset = file.basis->nonreset;
+  const crone::Plant plant = file.basis->plant;
   const crone::DiscreteController& c = file.controller;
   const crone::ResetSystem reset = crone::ConvexReset(c.reset_base, c.gamma, c.p);
   return [nonreset, plant, reset](double w) {
-    return nonreset.Evaluate(w) * crone::DescribingFunction(reset, w) * plant.Evaluate(w);
+    if (const auto& data = plant.data();
+        data && !(w >= data->omega_rad_s().front() && w <= data->omega_rad_s().back()))
+      return crone::Complex(std::nan(""), std::nan(""));
+    return nonreset.Evaluate(w) * crone::DescribingFunction(reset, w) * plant.Evaluate(w, true);
   };
 }
 

@@ -41,7 +41,8 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
                                  const std::function<void(double)>& progress = {});
 
 // The loop a controller file predicts, continuous, with the plant's delay: L(j w) = Sigma_nr(j w)
-// N_r(w) P(j w), N_r the describing function of its reset part. Throws InvalidSpec when the file
+// N_r(w) P(j w), N_r the describing function of its reset part. A measured plant is known over its
+// data only: outside them the prediction is NaN (not predicted). Throws InvalidSpec when the file
 // carries no certification basis (no plant to predict with).
 std::function<crone::Complex(double omega_rad_s)> PredictedLoop(const io::ControllerFile& file);
 

@@ -89,7 +89,8 @@ StudyConfig LoadStudyConfig(const fs::path& file) {
       } else {
         // Checked as the controller will read it, against the design's plant.
         io::ControllerFile plant_only;
-        plant_only.basis = io::CertificationBasis{crone::Zpk(), *design.plant_model, {}};
+        plant_only.basis =
+            io::CertificationBasis{crone::Zpk(), design.plant, {}, design.plant_data_file.string()};
         const FeedforwardParams ff = ReadFeedforward(*f, plant_only);
         s.tracking.feedforward_from_plant = from == "plant";
         if (from == "plant" && f->Has("advance_s")) s.tracking.feedforward_advance_s = ff.advance_s;

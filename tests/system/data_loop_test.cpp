@@ -1,9 +1,10 @@
 // The data loop, closed on data alone (issue 15, item 5): identify the emulated stage under a
 // stabilising linear controller, design a reset controller from the measured plant P = T/(C S),
 // certify it with the frequency-domain H_beta test on the same data with the delay as measured,
-// and compare with the design and certificate made from the stage's model.
+// compare with the design and certificate made from the stage's model, then deploy and run it.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -80,20 +81,72 @@ TEST(DataLoop, IdentifyDesignAndCertifyFromTheMeasuredPlantMatchTheModel) {
   EXPECT_NEAR(fi[0].get<double>(), mi[0].get<double>(), 0.05 * width);
   EXPECT_NEAR(fi[1].get<double>(), mi[1].get<double>(), 0.05 * width);
 
-  // 4. Not yet deployable: the deploy gate has nothing to check such a certificate against, and
-  //    refuses it before any process starts (exit 3, naming why).
-  std::ofstream(dir + "/reset_controller.yaml") << "controller: { design: " << data << " }\n";
-  const std::string deploy =
-      crest::test::Variant("local.yaml", dir + "/local.yaml",
-                           {{"reset_controller: params/reset_controller.yaml",
-                             "reset_controller: " + dir + "/reset_controller.yaml"}});
-  const auto launch = Crest("launch " + deploy + " --domain 163 --duration-s 0.1 --run-dir " + dir);
-  EXPECT_EQ(launch.exit_code, 3) << launch.out;
-  EXPECT_NE(launch.out.find("is certified on measured data, which the deploy gate cannot check "
-                            "again"),
+  // 4. Deploy and run it, designed at start-up from the data: the controller file carries the
+  //    measurement as its certification basis, its loader solves the certificate again on it, and
+  //    the deploy gate finds the measurement to be of the emulated stage. Beside it, the model
+  //    design on the same deployment.
+  auto deploy_with = [&](const std::string& name, const std::string& design,
+                         const std::string& stage) {
+    std::ofstream(dir + "/" + name + "_controller.yaml")
+        << "controller: { design: " << design << " }\n"
+        << "reference: { kind: sine, amplitude_m: 1.0e-6, frequency_hz: 10, duration_s: 0.2 }\n";
+    std::vector<std::pair<std::string, std::string>> replace = {
+        {"reset_controller: params/reset_controller.yaml",
+         "reset_controller: " + dir + "/" + name + "_controller.yaml"},
+        {"certify: { delay: ignore }", "certify: { delay: exact }"}};
+    if (!stage.empty())
+      replace.push_back({"plant_emulator: params/plant_emulator.yaml", "plant_emulator: " + stage});
+    return crest::test::Variant("local.yaml", dir + "/" + name + "_deploy.yaml", replace);
+  };
+  auto launch = [&](const std::string& deploy, const std::string& name) {
+    return Crest("launch " + deploy + " --domain 163 --duration-s 0.3 --json --record " + dir +
+                 "/" + name + ".csv --run-dir " + dir + "/" + name);
+  };
+  const auto run = launch(deploy_with("data", data, ""), "data_run");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("frequency-domain H_beta on the plant measured in " + dir +
+                         "/id/plant.csv (5 to 2000 Hz) with the loop's delay as measured at 20000 "
+                         "Hz, latency_budget_samples 0"),
             std::string::npos)
-      << launch.out;
-  EXPECT_EQ(launch.out.find("configured"), std::string::npos) << "a process started";
+      << run.out;
+  EXPECT_EQ(run.out.find("uncertified"), std::string::npos) << run.out;
+  // (The model deployed is the stage's, 250 us: the gate compares the model basis with the
+  // emulator's continuous model, the hold left out as the continuous certificate leaves it out.)
+  const std::string deployed_model =
+      Config(dir + "/deployed_model.yaml",
+             "plant: { numerator: [0.5474], denominator: [0.5718, 0.95, 146.3], delay_s: 2.5e-4 }",
+             "0.75");
+  const auto model_run = launch(deploy_with("model", deployed_model, ""), "model_run");
+  ASSERT_EQ(model_run.exit_code, 0) << model_run.out;
+  // The loop it ran is the designed one: over the 1 um sine it tracks with the model design's
+  // error, to 1 % (rms of e over the first 0.2 s; 0.02 % apart when measured).
+  auto rms_error = [](const std::string& record) {
+    const auto rows = crest::test::Csv(record);
+    double sum = 0.0;
+    size_t n = 0;
+    for (; n < rows.size() && n < 4000; ++n) sum += std::pow(std::stod(rows[n][5]), 2);
+    EXPECT_EQ(n, 4000u) << record;
+    return std::sqrt(sum / static_cast<double>(std::max<size_t>(n, 1)));
+  };
+  const double e_data = rms_error(dir + "/data_run.csv"),
+               e_model = rms_error(dir + "/model_run.csv");
+  EXPECT_GT(e_model, 0.0);
+  EXPECT_NEAR(e_data / e_model, 1.0, 0.01) << e_data << " m rms against " << e_model;
+
+  // 5. A measurement of another stage does not cover the emulated one: the same controller on an
+  //    emulator whose stage is 30 % heavier is refused before any process starts (exit 3), naming
+  //    the frequency where the two part.
+  std::ofstream(dir + "/heavy_stage.yaml")
+      << "plant: { numerator: [0.5474], denominator: [0.74334, 0.95, 146.3], delay_s: 2.5e-4 }\n"
+      << "encoder_resolution_m: 1.0e-8\n";
+  const auto refused = launch(deploy_with("heavy", data, dir + "/heavy_stage.yaml"), "heavy_run");
+  EXPECT_EQ(refused.exit_code, 3) << refused.out;
+  EXPECT_NE(refused.out.find("was certified on the measurement " + dir +
+                             "/id/plant.csv, which is not of the emulator's stage (" + dir +
+                             "/heavy_stage.yaml): at 5 Hz"),
+            std::string::npos)
+      << refused.out;
+  EXPECT_EQ(refused.out.find("configured"), std::string::npos) << "a process started";
   std::filesystem::remove_all(dir);
 }
 

@@ -73,7 +73,9 @@ int RunStability(const StabilityOptions& o) {
                         "plant has no states (its denominator is a constant): the stability "
                         "certificate needs a dynamic, strictly proper plant model");
     }
-    const CroneResetDesign design = DesignCroneReset(config.plant, config.design, config.reset);
+    // Designed as crest design does, on the loop as deployed (the latency budget's delay added).
+    const CroneResetDesign design =
+        DesignCroneReset(design::LoopAsDeployed(config).plant, config.design, config.reset);
     j = io::CertificateToJson(design::CertifyConfigured(config, design));
   });
   j["source"] = config.source.name;

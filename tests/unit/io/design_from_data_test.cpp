@@ -16,6 +16,7 @@
 #include "crone/design/analysis.hpp"
 #include "crone/design/crone1.hpp"
 #include "io/design_config.hpp"
+#include "support/measurement.hpp"
 #include "support/paper.hpp"
 
 namespace crest::io {
@@ -35,23 +36,13 @@ struct Case {
   std::vector<double> numerator, denominator;
 };
 
-// The model's response on `points` log-spaced frequencies from `from_hz` to `to_hz`, written as
-// an analyser would: phase wrapped into (-180, 180] deg, magnitude linear or in dB.
 fs::path Measure(const crone::Zpk& model, const std::string& name, double from_hz, double to_hz,
                  bool db = false, int points = 400) {
-  const fs::path file =
+  return test::WriteMeasurement(
+      model,
       fs::temp_directory_path() /
-      ("crest_design_from_data_" + std::to_string(getpid()) + "_" + name + ".csv");
-  std::ofstream out(file);
-  out << "hz," << (db ? "magnitude_db" : "magnitude") << ",phase_deg,coherence\n"
-      << std::setprecision(17);
-  for (int i = 0; i < points; ++i) {
-    const double hz = from_hz * std::pow(to_hz / from_hz, double(i) / (points - 1));
-    const crone::Complex h = model.Evaluate(crone::HzToRadS(hz));
-    out << hz << "," << (db ? 20 * std::log10(std::abs(h)) : std::abs(h)) << ","
-        << crone::RadToDeg(std::arg(h)) << ",0.99\n";
-  }
-  return file;
+          ("crest_design_from_data_" + std::to_string(getpid()) + "_" + name + ".csv"),
+      from_hz, to_hz, db, points);
 }
 
 DesignConfig WithPlant(const std::string& plant) {
