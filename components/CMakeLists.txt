@@ -1,4 +1,5 @@
 add_subdirectory(common)
+add_subdirectory(security)
 add_subdirectory(transport)
 add_subdirectory(crone)
 add_subdirectory(io)

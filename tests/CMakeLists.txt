@@ -104,6 +104,10 @@ crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test
           system/data_loop_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(system_test crest)
+# DDS-Security: crest security init and check, secured runs on both vendors, rogue participants.
+crest_add_test(security_test SOURCES system/security_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(security_test crest crest_test_attacker)
+target_compile_definitions(security_test PRIVATE CREST_TEST_ATTACKER="$<TARGET_FILE:crest_test_attacker>")
 # Realtime runs on the wall clock, one at a time.
 crest_add_test(realtime_test SERIAL SOURCES system/deployments_test.cpp system/trust_test.cpp
   LIBS nlohmann_json::nlohmann_json)

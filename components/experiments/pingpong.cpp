@@ -15,6 +15,7 @@
 
 #include "common/errors.hpp"
 #include "runtime/supervisor.hpp"
+#include "security/security.hpp"
 #include "transport/bus.hpp"
 
 namespace crest::experiments {
@@ -32,7 +33,8 @@ void OnSignal(int) { g_stop = 1; }
 // qos: "realtime" (the realtime samples class: best effort, keep last 1, deadline watchdog) or
 // "lockstep" (reliable, bounded keep all, no deadline). Loopback only.
 tr::BusOptions BenchBus(const std::string& backend, int domain, bool shared_memory,
-                        const std::string& qos) {
+                        const std::string& qos, const std::string& security_dir = "",
+                        const std::string& protection = "", const std::string& identity = "") {
   tr::BusOptions o;
   o.backend = backend;
   o.domain_id = domain;
@@ -43,6 +45,10 @@ tr::BusOptions BenchBus(const std::string& backend, int domain, bool shared_memo
   o.network.peers = {"127.0.0.1"};
   o.network.multicast = false;
   o.network.shared_memory = shared_memory;
+  if (!security_dir.empty()) {
+    o.security = security::FilesOf(security_dir, identity, *security::ParseProtection(protection));
+    security::CheckIdentity(*o.security, identity, domain);
+  }
   return o;
 }
 
@@ -71,7 +77,8 @@ T Payload(uint64_t i) {
 
 template <typename T>
 int EchoBus(const EchoOptions& o) {
-  auto bus = tr::Bus::Create(BenchBus(o.backend, o.domain, o.shared_memory, o.qos));
+  auto bus = tr::Bus::Create(
+      BenchBus(o.backend, o.domain, o.shared_memory, o.qos, o.security_dir, o.protection, "echo"));
   auto ping = bus->CreateSubscriber<T>("bench_ping");
   auto pong = bus->CreatePublisher<T>("bench_pong");
   T m{};
@@ -211,9 +218,11 @@ class PongWaiter {
 
 template <typename T>
 LatencyStats PingBus(const PingPongOptions& o, const std::string& local, const std::string& remote,
-                     int domain) {
-  const Echo echo(o, {remote, o.payload, domain, 0, o.shared_memory, o.qos});
-  auto bus = tr::Bus::Create(BenchBus(local, domain, o.shared_memory, o.qos));
+                     int domain, const std::string& protection = "") {
+  const std::string dir = protection.empty() ? "" : o.security_dir;
+  const Echo echo(o, {remote, o.payload, domain, 0, o.shared_memory, o.qos, dir, protection});
+  auto bus =
+      tr::Bus::Create(BenchBus(local, domain, o.shared_memory, o.qos, dir, protection, "ping"));
   auto ping = bus->CreatePublisher<T>("bench_ping");
   auto pong = bus->CreateSubscriber<T>("bench_pong");
   const auto until = Clock::now() + 20s;
@@ -269,6 +278,11 @@ template <typename T>
 LatencyStats Measure(const PingPongOptions& o, const std::string& path, int domain) {
   if (path == "udp") return PingUdp<T>(o);
   if (path == "memory") return PingMemory<T>(o, domain);
+  if (const auto plus = path.find('+'); plus != std::string::npos) {
+    if (o.security_dir.empty()) throw InvalidSpec("--backends " + path + " needs --secure");
+    const std::string vendor = path.substr(0, plus);
+    return PingBus<T>(o, vendor, vendor, domain, path.substr(plus + 1));
+  }
   const auto dash = path.find('-');
   if (dash == std::string::npos) return PingBus<T>(o, path, path, domain);
   return PingBus<T>(o, path.substr(0, dash), path.substr(dash + 1), domain);
@@ -277,9 +291,30 @@ LatencyStats Measure(const PingPongOptions& o, const std::string& path, int doma
 }  // namespace
 
 const std::vector<std::string>& PingPongPaths() {
-  static const std::vector<std::string> paths{
-      "udp", "memory", "fastdds", "cyclonedds", "fastdds-cyclonedds", "cyclonedds-fastdds"};
+  static const std::vector<std::string> paths{"udp",
+                                              "memory",
+                                              "fastdds",
+                                              "cyclonedds",
+                                              "fastdds-cyclonedds",
+                                              "cyclonedds-fastdds",
+                                              "fastdds+sign",
+                                              "fastdds+encrypt",
+                                              "cyclonedds+sign",
+                                              "cyclonedds+encrypt"};
   return paths;
+}
+
+void MakeBenchSecurity(const std::string& dir, int domain_min, int domain_max) {
+  security::InitOptions init;
+  init.domain_min = domain_min;
+  init.domain_max = domain_max;
+  init.partition = "crest";
+  init.days = 1;
+  init.deploy = "crest bench transport --secure";
+  init.force = true;
+  security::Init(
+      dir, {{"ping", {"bench_ping"}, {"bench_pong"}}, {"echo", {"bench_pong"}, {"bench_ping"}}},
+      init);
 }
 
 void CheckPingPong(const PingPongOptions& o, const std::vector<std::string>& paths) {
@@ -291,9 +326,9 @@ void CheckPingPong(const PingPongOptions& o, const std::vector<std::string>& pat
   const auto& known = PingPongPaths();
   for (const auto& b : paths) {
     if (std::find(known.begin(), known.end(), b) == known.end()) {
-      throw InvalidSpec(
-          "--backends: '" + b +
-          "' is not udp, memory, fastdds, cyclonedds, fastdds-cyclonedds or cyclonedds-fastdds");
+      throw InvalidSpec("--backends: '" + b +
+                        "' is not udp, memory, fastdds, cyclonedds, fastdds-cyclonedds, "
+                        "cyclonedds-fastdds, or fastdds or cyclonedds with +sign or +encrypt");
     }
   }
 }
@@ -308,6 +343,8 @@ std::vector<std::string> EchoArguments(const EchoOptions& o) {
                                 o.payload,   "--domain", std::to_string(o.domain),
                                 "--qos",     o.qos,      o.shared_memory ? "--shm" : "--no-shm"};
   if (o.backend == "udp") args.insert(args.end(), {"--udp-port", std::to_string(o.udp_port)});
+  if (!o.security_dir.empty())
+    args.insert(args.end(), {"--security", o.security_dir, "--protection", o.protection});
   return args;
 }
 

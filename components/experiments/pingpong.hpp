@@ -19,7 +19,16 @@ struct PingPongOptions {
   std::string qos = "realtime";           // the samples QoS class: realtime or lockstep
   bool shared_memory = true;              // Fast DDS's shared-memory transport
   std::vector<std::string> echo_command;  // argv of the echo process, without its options
+  // A security folder with identities "ping" and "echo" (MakeBenchSecurity): what the secured
+  // paths ("cyclonedds+sign", "fastdds+encrypt") authenticate with.
+  std::string security_dir;
 };
+
+// The secured paths: a DDS path with "+sign" or "+encrypt" (DDS-Security with that protection;
+// one vendor: secured mixed-vendor runs are refused, deploy/README.md).
+// A security folder for the bench in dir: identities ping (publishes bench_ping, reads bench_pong)
+// and echo (the reverse), on domains [domain_min, domain_max].
+void MakeBenchSecurity(const std::string& dir, int domain_min, int domain_max);
 
 struct LatencyStats {
   double median_us = 0, p99_us = 0, p999_us = 0, max_us = 0;  // one hop
@@ -44,6 +53,7 @@ struct EchoOptions {
   int udp_port = 0;
   bool shared_memory = true;
   std::string qos = "realtime";
+  std::string security_dir, protection;  // secured with identity "echo" when set
 };
 // The echo's options as echo_command appends them.
 std::vector<std::string> EchoArguments(const EchoOptions& o);

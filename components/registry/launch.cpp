@@ -39,6 +39,21 @@ std::string RunIdFor(const LaunchArgs& a, const runtime::DeploySpec& spec) {
   return id;
 }
 
+// A secured deployment's files for what this host starts (its processes and the operator, which
+// crest launch joins as), checked before anything starts: the vendors refuse a bad file only with
+// "could not create participant", and a process would fail after its peers had started.
+void CheckIdentitiesOfThisHost(const runtime::DeploySpec& spec, const std::string& host) {
+  if (!spec.security) return;
+  std::vector<std::string> identities{security::kOperator};
+  for (const runtime::HostSpec& h : spec.hosts)
+    if (host.empty() ? spec.hosts.size() == 1 : h.name == host)
+      for (const runtime::ProcessSpec& p : h.processes) identities.push_back(p.name);
+  for (const std::string& identity : identities)
+    security::CheckIdentity(
+        security::FilesOf(spec.security->dir, identity, spec.security->protection), identity,
+        spec.domain_id);
+}
+
 }  // namespace
 
 PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
@@ -46,8 +61,11 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   runtime::DeploySpec& spec = p.spec;
   runtime::OverrideBuses(spec, a.bus);
   runtime::OverrideParams(spec, a.params);
+  runtime::OverrideSecurity(spec, a.security);
   if (a.domain >= 0) spec.domain_id = a.domain;
   spec.run_id = RunIdFor(a, spec);
+  runtime::CheckSecurable(spec);
+  CheckIdentitiesOfThisHost(spec, a.host);
   runtime::LaunchOptions& o = p.options;
   const DeploymentCheck check = CheckDeployment(spec, a.allow_uncertified);
   o.uncertified = check.uncertified;
@@ -56,6 +74,7 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   o.host = a.host;
   o.bus = a.bus;
   o.params = a.params;
+  o.security = a.security.empty() ? std::filesystem::path() : spec.security->dir;
   o.duration_s = a.duration_s;
   o.record = a.record;
   o.allow_uncertified = a.allow_uncertified;

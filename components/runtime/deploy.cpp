@@ -151,6 +151,21 @@ void ReadMiddleware(io::StrictMap& root, DeploySpec& d, const std::filesystem::p
   d.partition = root.String("partition", d.partition);
   CheckName(root, "partition", d.partition);
   d.qos_dir = dir / root.String("qos_dir", "qos");
+  if (auto sec = root.OptionalMap("security")) {
+    SecuritySpec security;
+    security.dir = std::filesystem::absolute(dir / sec->String("dir"));
+    const std::string p = sec->String("protection", "encrypt");
+    const auto protection = security::ParseProtection(p);
+    if (!protection)
+      sec->Fail("protection", "security.protection = " + p + " must be encrypt or sign");
+    security.protection = *protection;
+    if (!std::filesystem::is_directory(security.dir))
+      sec->Fail("dir", "security.dir " + security.dir.string() +
+                           " is not a folder (crest security init " + d.file.string() +
+                           " --out DIR makes one)");
+    sec->Finish();
+    d.security = security;
+  }
   if (!std::filesystem::exists(d.qos_dir / "fastdds.xml") ||
       !std::filesystem::exists(d.qos_dir / "cyclonedds.xml")) {
     root.Fail("qos_dir",
@@ -303,7 +318,8 @@ void CheckRunnable(const DeploySpec& d) {
 }
 
 transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host,
-                                    const std::string& participant_name) {
+                                    const std::string& participant_name,
+                                    const std::string& identity) {
   transport::BusOptions bus;
   bus.domain_id = spec.domain_id;
   bus.partition = spec.DdsPartition();
@@ -313,7 +329,73 @@ transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host
   bus.deadline_periods = spec.deadline_periods;
   bus.participant_name = participant_name;
   bus.network = host.network;
+  if (spec.security) {
+    bus.security = security::FilesOf(spec.security->dir, identity, spec.security->protection);
+    security::CheckIdentity(*bus.security, identity, spec.domain_id);
+  }
   return bus;
+}
+
+void OverrideSecurity(DeploySpec& spec, const std::filesystem::path& dir) {
+  if (dir.empty()) return;
+  const security::Protection p =
+      spec.security ? spec.security->protection : security::Protection::kEncrypt;
+  spec.security = SecuritySpec{std::filesystem::absolute(dir), p};
+}
+
+void CheckSecurable(const DeploySpec& spec) {
+  if (!spec.security) return;
+  std::string vendor, first;
+  for (const HostSpec& h : spec.hosts) {
+    for (const ProcessSpec& p : h.processes) {
+      if (!std::all_of(p.name.begin(), p.name.end(),
+                       [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-'; }) ||
+          p.name == security::kOperator)
+        throw InvalidSpec(spec.source.Locate(
+            "hosts", "process " + p.name +
+                         ": a secured deployment names its processes with [A-Za-z0-9_-] (and not " +
+                         std::string(security::kOperator) + "): each is an identity"));
+      if (p.bus == "memory") continue;
+      if (vendor.empty()) {
+        vendor = p.bus, first = p.name;
+      } else if (p.bus != vendor) {
+        throw InvalidSpec(spec.source.Locate(
+            "security",
+            "a secured deployment uses one DDS vendor: process " + first + " uses " + vendor +
+                ", process " + p.name + " uses " + p.bus +
+                " (a secure handshake between Fast DDS 2.9 and Cyclone DDS 0.10 succeeds only when "
+                "Cyclone initiates it, so such a run would hang or lose a peer); use --bus " +
+                vendor + " or run it unsecured"));
+      }
+    }
+  }
+}
+
+std::vector<security::Grant> SecurityGrants(const DeploySpec& spec) {
+  auto grant = [](const std::string& name, std::vector<const ComponentDeclaration*> declarations,
+                  std::vector<std::string> publishes, std::vector<std::string> subscribes) {
+    for (const ComponentDeclaration* d : declarations) {
+      for (const Port& p : d->publishes) publishes.emplace_back(p.topic);
+      for (const Port& p : d->subscribes) subscribes.emplace_back(p.topic);
+    }
+    for (auto* list : {&publishes, &subscribes}) {
+      list->push_back(topics::kComponentStatus);
+      std::sort(list->begin(), list->end());
+      list->erase(std::unique(list->begin(), list->end()), list->end());
+    }
+    return security::Grant{name, publishes, subscribes};
+  };
+  std::vector<security::Grant> grants;
+  for (const HostSpec& h : spec.hosts) {
+    for (const ProcessSpec& p : h.processes) {
+      std::vector<const ComponentDeclaration*> declarations;
+      for (const std::string& c : p.components) declarations.push_back(&spec.catalog.Get(c));
+      grants.push_back(grant(p.name, declarations, {}, {}));
+    }
+  }
+  grants.push_back(
+      grant(security::kOperator, {&LauncherDeclaration()}, {topics::kExcitationPlan}, {}));
+  return grants;
 }
 
 void OverrideBuses(DeploySpec& spec, const std::string& overrides) {

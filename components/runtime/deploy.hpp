@@ -33,6 +33,7 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,13 @@ struct RealtimeSpec {
 
 inline constexpr int kDefaultRealtimeBudget = 2;
 
+// security: { dir: DIR, protection: encrypt|sign }: DDS-Security for every participant, with the
+// files crest security init made in DIR (relative to the deploy file).
+struct SecuritySpec {
+  std::filesystem::path dir;
+  security::Protection protection = security::Protection::kEncrypt;
+};
+
 struct DeploySpec {
   io::Source source;
   std::filesystem::path file;
@@ -88,6 +96,7 @@ struct DeploySpec {
   // systemd).
   std::string run_id;
   std::filesystem::path qos_dir;
+  std::optional<SecuritySpec> security;  // none: unsecured
   std::vector<HostSpec> hosts;
   std::map<std::string, std::filesystem::path> params;  // component -> parameter file
   Catalog catalog;  // the kinds it was checked against: their declarations route its topics
@@ -117,9 +126,24 @@ DeploySpec LoadDeploy(const std::filesystem::path& file, const Catalog& catalog)
 void CheckRunnable(const DeploySpec& spec);
 
 // The bus options of a participant on `host` of a deployment (domain, partition, QoS, mode, rate,
-// the host's network); the backend is left to the caller.
+// the host's network, and in a secured deployment the identity's files, checked here: InvalidSpec
+// naming the file and the fault before any participant exists); the backend is left to the
+// caller. identity: the process's name, or security::kOperator for crest launch.
 transport::BusOptions BusOptionsFor(const DeploySpec& spec, const HostSpec& host,
-                                    const std::string& participant_name);
+                                    const std::string& participant_name,
+                                    const std::string& identity);
+
+// --security DIR: secures the deployment with DIR's files (the deploy file's protection, else
+// encrypt). Empty: unchanged.
+void OverrideSecurity(DeploySpec& spec, const std::filesystem::path& dir);
+// What a secured deployment needs that its layout may not give: every DDS process on one vendor
+// (secure Fast DDS <-> Cyclone DDS handshakes fail with these versions: ../DDS-NOTES.md) and
+// process names that can be identities. Throws InvalidSpec; nothing for an unsecured one.
+void CheckSecurable(const DeploySpec& spec);
+// What each identity of a deployment may publish and subscribe, as its components declare their
+// ports (with component_status, which every participant writes and reads): one grant per process,
+// and the operator's (the launcher's endpoints, controller updates and excitation plans).
+std::vector<security::Grant> SecurityGrants(const DeploySpec& spec);
 
 // Applies "--bus B" (every process) or "--bus proc=B,proc2=B2" (some processes); throws
 // InvalidSpec for an unknown process or backend.

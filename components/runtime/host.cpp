@@ -156,9 +156,11 @@ class ProcessHost {
     deploy_ = LoadDeploy(o_.deploy, catalog_);
     OverrideBuses(deploy_, o_.bus);
     OverrideParams(deploy_, o_.params);
+    OverrideSecurity(deploy_, o_.security);
     if (o_.domain >= 0) deploy_.domain_id = o_.domain;
     deploy_.run_id = o_.run_id;
     CheckRunnable(deploy_);
+    CheckSecurable(deploy_);
     for (const HostSpec& h : deploy_.hosts)
       for (const ProcessSpec& p : h.processes)
         if (p.name == o_.process) process_ = &p, host_ = &h;
@@ -176,7 +178,8 @@ class ProcessHost {
   }
 
   void CreateBuses() {
-    transport::BusOptions bus = BusOptionsFor(deploy_, *host_, "crest:" + process_->name);
+    transport::BusOptions bus =
+        BusOptionsFor(deploy_, *host_, "crest:" + process_->name, process_->name);
     if (process_->bus != "memory") {
       bus.backend = process_->bus;
       external_ = transport::Bus::Create(bus);

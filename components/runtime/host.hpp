@@ -18,12 +18,13 @@ namespace crest::runtime {
 
 struct ProcessOptions {
   std::filesystem::path deploy;
-  std::string process;      // which process of the deploy file
-  int domain = -1;          // override the deploy file's domain id
-  std::string bus;          // --bus override (see OverrideBuses)
-  std::string params;       // --params override (see OverrideParams)
-  std::string run_id;       // the run's id (see DeploySpec::run_id)
-  double duration_s = 0.0;  // 0: the deploy file's
+  std::string process;             // which process of the deploy file
+  int domain = -1;                 // override the deploy file's domain id
+  std::string bus;                 // --bus override (see OverrideBuses)
+  std::string params;              // --params override (see OverrideParams)
+  std::string run_id;              // the run's id (see DeploySpec::run_id)
+  std::filesystem::path security;  // --security override (see OverrideSecurity)
+  double duration_s = 0.0;         // 0: the deploy file's
   bool allow_uncertified = false;
   bool expect_config = false;
   bool with_launcher = false;

@@ -152,7 +152,7 @@ Launcher::~Launcher() {
 }
 
 void Launcher::Start() {
-  transport::BusOptions bus = BusOptionsFor(spec_, *host_, "crest:launcher");
+  transport::BusOptions bus = BusOptionsFor(spec_, *host_, "crest:launcher", security::kOperator);
   bus.backend = LauncherBus(spec_);
   bus_ = transport::Bus::Create(bus);
   signals_ = bus_->CreateSubscriber<messages::LoopSignals>();
@@ -183,6 +183,7 @@ void Launcher::Start() {
     if (!o_.bus.empty()) args.insert(args.end(), {"--bus", o_.bus});
     if (!spec_.run_id.empty()) args.insert(args.end(), {"--run-id", spec_.run_id});
     if (!o_.params.empty()) args.insert(args.end(), {"--params", o_.params});
+    if (!o_.security.empty()) args.insert(args.end(), {"--security", o_.security.string()});
     if (o_.allow_uncertified) args.push_back("--allow-uncertified");
     if (o_.config && std::find(p.components.begin(), p.components.end(), "reset_controller") !=
                          p.components.end())

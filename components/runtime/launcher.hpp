@@ -35,12 +35,13 @@ class RecordWriter;
 namespace crest::runtime {
 
 struct LaunchOptions {
-  std::filesystem::path deploy;  // as the processes are to load it
-  std::string host;              // which host of the deploy file (empty: its only one)
-  std::string bus;               // --bus, passed to every process (see OverrideBuses)
-  std::string params;            // --params, passed to every process (see OverrideParams)
-  double duration_s = 0.0;       // 0: the deploy file's
-  std::filesystem::path record;  // the loop signals as CSV (io/record.hpp); empty: none
+  std::filesystem::path deploy;    // as the processes are to load it
+  std::string host;                // which host of the deploy file (empty: its only one)
+  std::string bus;                 // --bus, passed to every process (see OverrideBuses)
+  std::string params;              // --params, passed to every process (see OverrideParams)
+  std::filesystem::path security;  // --security, passed to every process (see OverrideSecurity)
+  double duration_s = 0.0;         // 0: the deploy file's
+  std::filesystem::path record;    // the loop signals as CSV (io/record.hpp); empty: none
   bool allow_uncertified = false;
   bool uncertified = false;  // the controller runs uncertified (allowed): the run is not ok
   std::string certificate;   // what the controller's certificate covers, in words (the summary's)

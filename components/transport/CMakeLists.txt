@@ -13,7 +13,7 @@ crest_add_library(NAME messages HEADERS messages.hpp topics.hpp)
 crest_add_library(NAME transport
   SOURCES bus.cpp qos.cpp qos_xml.cpp validation.cpp memory/memory_backend.cpp
   HEADERS bus.hpp backend.hpp qos.hpp qos_xml.hpp validation.hpp wire_fields.hpp
-  DEPS crest::common crest::messages
+  DEPS crest::common crest::messages crest::security
   PRIVATE_DEPS tinyxml2::tinyxml2)
 target_compile_definitions(crest_transport PRIVATE
   CREST_SOURCE_QOS_DIR="${PROJECT_SOURCE_DIR}/deploy/qos"
@@ -39,7 +39,7 @@ if(CREST_WITH_FASTDDS)
   target_link_libraries(crest_transport_fastdds_types PUBLIC fastrtps fastcdr)
   add_library(crest_transport_fastdds OBJECT fastdds/fastdds_backend.cpp ${fast_out}/crestPubSubTypes.h)
   target_include_directories(crest_transport_fastdds PRIVATE ${PROJECT_SOURCE_DIR}/components ${fast_out})
-  target_link_libraries(crest_transport_fastdds PRIVATE fastrtps fastcdr crest::common)
+  target_link_libraries(crest_transport_fastdds PRIVATE fastrtps fastcdr crest::common crest::security)
   crest_set_warnings(crest_transport_fastdds)
   target_sources(crest_transport PRIVATE $<TARGET_OBJECTS:crest_transport_fastdds>
                                          $<TARGET_OBJECTS:crest_transport_fastdds_types>)
@@ -55,7 +55,17 @@ if(CREST_WITH_CYCLONEDDS)
   # its header.
   target_include_directories(crest_transport_cyclonedds PRIVATE ${PROJECT_SOURCE_DIR}/components
                              $<TARGET_PROPERTY:crest_transport_cyclonedds_types,INTERFACE_INCLUDE_DIRECTORIES>)
-  target_link_libraries(crest_transport_cyclonedds PRIVATE CycloneDDS::ddsc crest::common)
+  target_link_libraries(crest_transport_cyclonedds PRIVATE CycloneDDS::ddsc crest::common crest::security)
+  # Where the DDS-Security plugins are: beside libddsc, in Debian's libddsc0debian/.
+  get_target_property(ddsc_location CycloneDDS::ddsc LOCATION)
+  get_filename_component(ddsc_dir "${ddsc_location}" DIRECTORY)
+  find_path(CREST_CYCLONEDDS_SECURITY_DIR libdds_security_auth.so
+            PATHS ${ddsc_dir}/libddsc0debian ${ddsc_dir} NO_DEFAULT_PATH)
+  if(NOT CREST_CYCLONEDDS_SECURITY_DIR)
+    set(CREST_CYCLONEDDS_SECURITY_DIR ${ddsc_dir})
+  endif()
+  target_compile_definitions(crest_transport_cyclonedds PRIVATE
+    CREST_CYCLONEDDS_SECURITY_DIR="${CREST_CYCLONEDDS_SECURITY_DIR}")
   add_dependencies(crest_transport_cyclonedds crest_transport_cyclonedds_c)
   crest_set_warnings(crest_transport_cyclonedds)
   add_library(crest_transport_cyclonedds_c OBJECT)

@@ -17,9 +17,11 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "security/security.hpp"
 #include "transport/backend.hpp"
 #include "transport/validation.hpp"
 
@@ -53,6 +55,9 @@ struct BusOptions {
   int deadline_periods = 4;
   std::string participant_name = "crest";
   NetworkOptions network;
+  // DDS-Security: the participant's identity, CA, governance and permissions (checked before by
+  // security::CheckIdentity); empty: unsecured. The memory bus ignores it.
+  std::optional<security::IdentityFiles> security;
 };
 
 // Counters of one subscriber: a snapshot (Subscriber::stats()), safe to take on any thread.

@@ -6,18 +6,26 @@
 //     apart;
 //   crest_test_attacker DOMAIN PARTITION follow VALUE SECONDS
 //     a second actuator: a drive command of VALUE for every encoder sample it hears, for SECONDS.
+//   crest_test_attacker DOMAIN PARTITION listen SECONDS
+//     a reader of encoder_counts and loop_signals: prints how many samples it heard.
 // PARTITION: the run's, "crest.<run id>" (an attacker who read it from the discovery traffic).
+// CREST_ATTACKER_BUS=fastdds: on Fast DDS instead. CREST_ATTACKER_IDENTITY=DIR:NAME: with that
+// identity of a security folder (an insider holding, say, the encoder's files); an endpoint its
+// permissions do not grant is refused: "refused: ..." and exit code 3.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <thread>
 
+#include "security/security.hpp"
 #include "transport/bus.hpp"
 #include "transport/topics.hpp"
 
 using namespace crest;
 using namespace std::chrono_literals;
+
+int Attack(const transport::BusOptions& o, int argc, char** argv);
 
 int main(int argc, char** argv) {
   if (argc < 5) {
@@ -37,8 +45,40 @@ int main(int argc, char** argv) {
   o.deadline_periods = 100;
   o.participant_name = "attacker";
   o.network.interface = "127.0.0.1";
+  if (const char* b = std::getenv("CREST_ATTACKER_BUS")) o.backend = b;
+  if (const char* id = std::getenv("CREST_ATTACKER_IDENTITY")) {
+    const std::string spec = id;
+    const size_t colon = spec.rfind(':');
+    o.security = security::FilesOf(spec.substr(0, colon), spec.substr(colon + 1),
+                                   security::Protection::kEncrypt);
+  }
+  try {
+    return Attack(o, argc, argv);
+  } catch (const std::exception& e) {
+    std::printf("refused: %s\n", e.what());
+    return 3;
+  }
+}
+
+int Attack(const transport::BusOptions& o, int argc, char** argv) {
   const auto bus = transport::Bus::Create(o);
   const std::string topic = argv[2];
+  if (topic == "listen") {
+    auto counts = bus->CreateSubscriber<messages::EncoderCounts>(topics::kEncoderCounts);
+    auto signals = bus->CreateSubscriber<messages::LoopSignals>(topics::kLoopSignals);
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::atof(argv[3]));
+    uint64_t heard = 0;
+    while (std::chrono::steady_clock::now() < until) {
+      messages::EncoderCounts c;
+      messages::LoopSignals l;
+      while (counts.Take(c) == transport::ReadStatus::kNew) ++heard;
+      while (signals.Take(l) == transport::ReadStatus::kNew) ++heard;
+      std::this_thread::sleep_for(1ms);
+    }
+    std::printf("heard %llu\n", static_cast<unsigned long long>(heard));
+    return 0;
+  }
   if (topic == "follow") {
     auto counts = bus->CreateSubscriber<messages::EncoderCounts>(topics::kEncoderCounts);
     auto drive = bus->CreatePublisher<messages::DriveCommand>(topics::kDriveCommand);
@@ -64,6 +104,8 @@ int main(int argc, char** argv) {
   const int count = std::atoi(argv[5]);
   auto drive = bus->CreatePublisher<messages::DriveCommand>(topics::kDriveCommand);
   auto effort = bus->CreatePublisher<messages::ControlEffort>(topics::kControlEffort);
+  std::printf("publishing %s\n", topic.c_str());
+  std::fflush(stdout);
   int sent = 0;
   for (int i = 0; i < count; ++i) {
     if (topic == "drive_command") {

@@ -4,7 +4,10 @@
 // (crest::experiments, pingpong.hpp, measures; this prints). The echo side of each network path is
 // `crest bench echo`, a process of its own. DDS paths use the realtime samples QoS (best effort,
 // keep last 1) unless --qos lockstep; one DDS domain per path from --domain up.
+#include <unistd.h>
+
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -22,10 +25,28 @@ struct BenchCommand {
   std::vector<std::string> backends{"udp", "memory", "fastdds", "cyclonedds", "fastdds-cyclonedds"};
   int domain = 200;
   bool json = false;
+  bool secure = false;  // Cyclone DDS and Fast DDS unsecured, +sign and +encrypt
 };
 
 int RunBench(BenchCommand& c) {
   c.run.echo_command = {runtime::SelfExecutable().string(), "bench", "echo"};
+  if (c.secure) {
+    // The same vendors unsecured, signed and encrypted, in this run.
+    c.backends = {"cyclonedds", "cyclonedds+sign", "cyclonedds+encrypt",
+                  "fastdds",    "fastdds+sign",    "fastdds+encrypt"};
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                      ("crest-bench-security-" + std::to_string(getpid()));
+    experiments::MakeBenchSecurity(dir.string(), c.domain,
+                                   c.domain + static_cast<int>(c.backends.size()));
+    c.run.security_dir = dir.string();
+  }
+  struct Cleanup {
+    std::string dir;
+    ~Cleanup() {
+      std::error_code ec;
+      if (!dir.empty()) std::filesystem::remove_all(dir, ec);
+    }
+  } cleanup{c.run.security_dir};
   experiments::CheckPingPong(c.run, c.backends);
   std::vector<std::pair<std::string, experiments::LatencyStats>> results;
   int domain = c.domain;
@@ -91,6 +112,10 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
                       "Fast DDS over UDP only (no shared memory)");
   transport->add_option("--qos", c->run.qos, "samples QoS class: realtime (default) or lockstep");
   transport->add_flag("--json", c->json, "print JSON");
+  transport->add_flag(
+      "--secure", c->secure,
+      "DDS-Security cost: Cyclone DDS and Fast DDS unsecured, signed and encrypted, "
+      "in one run (replaces --backends)");
   transport->callback(
       [c, exit_code] { *exit_code = Guard("bench transport", [&] { return RunBench(*c); }); });
 
@@ -103,6 +128,8 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
   echo->add_option("--udp-port", e->udp_port)->check(Within(0, 65535));
   echo->add_flag("--shm,!--no-shm", e->shared_memory);
   echo->add_option("--qos", e->qos);
+  echo->add_option("--security", e->security_dir);
+  echo->add_option("--protection", e->protection);
   echo->callback([e, exit_code] {
     *exit_code = Guard("bench echo", [&] { return experiments::RunEcho(*e); });
   });

@@ -72,6 +72,9 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--bus", a.bus,
                   "bus for every process (fastdds, cyclonedds) or per process: name=bus,...");
   cmd->add_option("--params", a.params, "another parameter file per component: kind=file,...");
+  cmd->add_option("--security", a.security,
+                  "DDS-Security for every participant with the files of this folder (crest "
+                  "security init; the deploy file's security.protection, else encrypt)");
   cmd->add_flag("--progress", o->progress,
                 "progress and identified lines on stderr, also with --json");
   cmd->add_option("--duration-s", a.duration_s, "run length (default: the deploy file's)")

@@ -113,7 +113,8 @@ int RunMonitor(const MonitorOptions& o) {
   if (bus_name.empty())
     throw InvalidSpec(o.deploy +
                       ": every process uses the memory bus; there is nothing to listen to");
-  transport::BusOptions options = runtime::BusOptionsFor(spec, *host, "crest:monitor");
+  transport::BusOptions options =
+      runtime::BusOptionsFor(spec, *host, "crest:monitor", security::kOperator);
   options.backend = bus_name;
   auto bus = transport::Bus::Create(options);
   auto statuses = bus->CreateSubscriber<messages::ComponentStatus>();

@@ -224,7 +224,28 @@ std::string DomainConfig(const BusOptions& o) {
   } else {
     x << "<Verbosity>warning</Verbosity><OutputFile>stderr</OutputFile>";
   }
-  x << "</Tracing></Domain></CycloneDDS>";
+  x << "</Tracing>";
+  if (o.security) {
+    // The builtin plugins, from where Debian's libddsc0debian installs them.
+    const security::IdentityFiles& f = *o.security;
+    const std::string lib = CREST_CYCLONEDDS_SECURITY_DIR;
+    auto library = [&](const char* name, const char* init, const char* fini) {
+      return "<Library path=\"" + lib + "/libdds_security_" + name + ".so\" initFunction=\"" +
+             init + "\" finalizeFunction=\"" + fini + "\"/>";
+    };
+    x << "<Security><Authentication>"
+      << library("auth", "init_authentication", "finalize_authentication")
+      << "<IdentityCA>file:" << f.identity_ca.string() << "</IdentityCA>"
+      << "<IdentityCertificate>file:" << f.certificate.string() << "</IdentityCertificate>"
+      << "<PrivateKey>file:" << f.private_key.string() << "</PrivateKey></Authentication>"
+      << "<AccessControl>" << library("ac", "init_access_control", "finalize_access_control")
+      << "<PermissionsCA>file:" << f.permissions_ca.string() << "</PermissionsCA>"
+      << "<Governance>file:" << f.governance.string() << "</Governance>"
+      << "<Permissions>file:" << f.permissions.string() << "</Permissions></AccessControl>"
+      << "<Cryptographic>" << library("crypto", "init_crypto", "finalize_crypto")
+      << "</Cryptographic></Security>";
+  }
+  x << "</Domain></CycloneDDS>";
   return x.str();
 }
 

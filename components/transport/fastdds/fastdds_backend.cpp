@@ -251,10 +251,32 @@ class FastDdsBackend : public BusBackend {
       builtin.metatrafficUnicastLocatorList.push_back(meta);
       pqos.wire_protocol().default_unicast_locator_list.push_back(meta);
     }
+    if (o.security) {
+      // The builtin plugins, as participant properties (files as file:// URIs).
+      const security::IdentityFiles& f = *o.security;
+      auto& props = pqos.properties().properties();
+      const auto uri = [](const std::filesystem::path& p) {
+        return "file://" + std::filesystem::absolute(p).string();
+      };
+      props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", uri(f.identity_ca));
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", uri(f.certificate));
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", uri(f.private_key));
+      props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca",
+                         uri(f.permissions_ca));
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", uri(f.governance));
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions",
+                         uri(f.permissions));
+      props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    }
     participant_ = factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pqos);
     if (!participant_)
       throw InvalidSpec("bus: Fast DDS could not create a participant on domain " +
-                        std::to_string(o.domain_id));
+                        std::to_string(o.domain_id) +
+                        (o.security ? " with DDS-Security (its files were checked: see Fast DDS's "
+                                      "log above)"
+                                    : ""));
 
     dds::PublisherQos pub = dds::PUBLISHER_QOS_DEFAULT;
     pub.partition().push_back(o.partition.c_str());

@@ -100,12 +100,21 @@ TEST(PingPong, BadOptionsAreRefusedNamingTheOption) {
   o.payload = "loop_signals", o.qos = "fast";
   EXPECT_THROW(CheckPingPong(o, {"udp"}), crest::InvalidSpec);
   // The echo's arguments carry every option it needs (the udp port only for udp).
-  EchoOptions e{"cyclonedds", "loop_signals", 181, 0, false, "lockstep"};
+  EchoOptions e{"cyclonedds", "loop_signals", 181, 0, false, "lockstep", "", ""};
   EXPECT_EQ(EchoArguments(e),
             (std::vector<std::string>{"--backend", "cyclonedds", "--payload", "loop_signals",
                                       "--domain", "181", "--qos", "lockstep", "--no-shm"}));
   e.backend = "udp", e.udp_port = 40000;
   EXPECT_EQ(EchoArguments(e).back(), "40000");
+  // A secured echo is told its folder and protection; a secured path needs a folder (--secure).
+  e.backend = "cyclonedds", e.security_dir = "/sec", e.protection = "sign";
+  const std::vector<std::string> args = EchoArguments(e);
+  EXPECT_EQ(std::vector<std::string>(args.end() - 4, args.end()),
+            (std::vector<std::string>{"--security", "/sec", "--protection", "sign"}));
+  o.qos = "realtime";
+  EXPECT_NO_THROW(CheckPingPong(o, {"cyclonedds+sign", "fastdds+encrypt"}));
+  EXPECT_THROW(CheckPingPong(o, {"cyclonedds+none"}), crest::InvalidSpec);
+  EXPECT_THROW(MeasurePath(o, "cyclonedds+sign", 182), crest::InvalidSpec);
 }
 
 TEST(PingPong, TheMemoryPathMeasuresInThisProcess) {

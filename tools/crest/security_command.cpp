@@ -1,0 +1,152 @@
+// crest security init DEPLOY.yaml --out DIR: the DDS-Security files of a deployment (a CA, one
+// identity and permissions per process and the operator's, both governance documents).
+// crest security check DIR DEPLOY.yaml: what is valid, what expires when, what does not match the
+// deployment's wiring. Exit 0 when every identity the deployment needs is valid and grants what
+// its components use; 2 otherwise.
+#include <ctime>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "catalog/catalog.hpp"
+#include "common/errors.hpp"
+#include "crest/cli.hpp"
+#include "runtime/deploy.hpp"
+#include "security/security.hpp"
+
+namespace crest::cli {
+namespace {
+
+struct SecurityOptions {
+  std::filesystem::path deploy, dir;
+  int days = 365;
+  std::string domains;     // "A-B"; default: the deploy file's domain id
+  std::string valid_from;  // "YYYY-MM-DD"; default: now
+  std::string protection;  // check: default the deploy file's, else encrypt
+  int domain = -1;         // check: default the deploy file's
+  bool force = false, json = false;
+};
+
+std::pair<int, int> ParseDomains(const std::string& text, int fallback) {
+  if (text.empty()) return {fallback, fallback};
+  int a = -1, b = -1;
+  char dash = 0, rest = 0;
+  std::istringstream in(text);
+  in >> a >> dash >> b;
+  if (in.fail() || dash != '-' || (in >> rest) || a < 0 || b > kMaxDomainId || a > b)
+    throw InvalidSpec("--domains " + text +
+                      " must be A-B with 0 <= A <= B <= " + std::to_string(kMaxDomainId));
+  return {a, b};
+}
+
+std::chrono::system_clock::time_point ParseDay(const std::string& text) {
+  if (text.empty()) return std::chrono::system_clock::now();
+  std::tm tm{};
+  std::istringstream in(text);
+  in >> std::get_time(&tm, "%Y-%m-%d");
+  if (in.fail()) throw InvalidSpec("--valid-from " + text + " must be YYYY-MM-DD");
+  return std::chrono::system_clock::from_time_t(timegm(&tm));
+}
+
+int RunInit(const SecurityOptions& o) {
+  const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
+  security::InitOptions init;
+  std::tie(init.domain_min, init.domain_max) = ParseDomains(o.domains, spec.domain_id);
+  init.partition = spec.partition;
+  init.valid_from = ParseDay(o.valid_from);
+  init.days = o.days;
+  init.deploy = o.deploy.string();
+  init.force = o.force;
+  const std::vector<security::Grant> grants = runtime::SecurityGrants(spec);
+  security::Init(o.dir, grants, init);
+  std::cout << "crest security init " << o.deploy.string() << ": " << o.dir.string()
+            << " holds a CA, " << grants.size() << " identities (";
+  for (size_t i = 0; i < grants.size(); ++i) std::cout << (i ? ", " : "") << grants[i].identity;
+  std::cout << "), governance_encrypt.p7s and governance_sign.p7s, valid " << o.days
+            << " days, domains " << init.domain_min << "-" << init.domain_max << ", partition "
+            << init.partition << "\n"
+            << "  deploy with security: { dir: " << o.dir.string()
+            << ", protection: encrypt } in the deploy file, or crest launch --security "
+            << o.dir.string() << "\n";
+  return kOk;
+}
+
+int RunCheck(const SecurityOptions& o) {
+  runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
+  security::Protection protection =
+      spec.security ? spec.security->protection : security::Protection::kEncrypt;
+  if (!o.protection.empty()) {
+    const auto p = security::ParseProtection(o.protection);
+    if (!p) throw InvalidSpec("--protection " + o.protection + " must be encrypt or sign");
+    protection = *p;
+  }
+  const int domain = o.domain >= 0 ? o.domain : spec.domain_id;
+  const security::CheckReport r =
+      security::Check(o.dir, runtime::SecurityGrants(spec), protection, domain);
+  if (o.json) {
+    nlohmann::json j = {{"ok", r.ok()},
+                        {"ca_not_after", r.ca_not_after},
+                        {"protection", security::ToString(protection)},
+                        {"domain", domain},
+                        {"identities", nlohmann::json::array()}};
+    for (const auto& i : r.identities)
+      j["identities"].push_back({{"identity", i.identity},
+                                 {"valid", i.fault.empty()},
+                                 {"fault", i.fault},
+                                 {"not_after", i.not_after},
+                                 {"missing", i.missing},
+                                 {"extra", i.extra}});
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "crest security check " << o.dir.string() << " " << o.deploy.string() << " ("
+              << security::ToString(protection) << ", domain " << domain << ")\n"
+              << "  CA valid until " << r.ca_not_after << "\n";
+    for (const auto& i : r.identities) {
+      std::cout << "  " << std::left << std::setw(12) << i.identity << " ";
+      if (!i.fault.empty()) {
+        std::cout << "INVALID: " << i.fault << "\n";
+        continue;
+      }
+      std::cout << "valid until " << i.not_after;
+      for (const auto& m : i.missing) std::cout << "; MISSING " << m;
+      for (const auto& e : i.extra) std::cout << "; beyond the wiring: " << e;
+      std::cout << "\n";
+    }
+    std::cout << "  " << (r.ok() ? "ok" : "NOT OK") << "\n";
+  }
+  return r.ok() ? kOk : kBadInput;
+}
+
+}  // namespace
+
+void AddSecurityCommand(CLI::App& app, int* exit_code) {
+  auto o = std::make_shared<SecurityOptions>();
+  CLI::App* cmd = app.add_subcommand("security", "DDS-Security files of a deployment");
+  cmd->require_subcommand(1);
+  CLI::App* init = cmd->add_subcommand(
+      "init",
+      "Make a CA, an identity and permissions per process and the operator's, and the "
+      "governance documents");
+  init->add_option("deploy", o->deploy, "deploy file")->required();
+  init->add_option("--out", o->dir, "folder to write")->required();
+  init->add_option("--days", o->days, "validity of the CA, certificates and permissions")
+      ->check(CLI::Range(1, 36500));
+  init->add_option("--domains", o->domains,
+                   "DDS domain ids the files allow, A-B (default: the deploy file's)");
+  init->add_option("--valid-from", o->valid_from, "first day of validity, YYYY-MM-DD (UTC)");
+  init->add_flag("--force", o->force, "replace the files of an existing folder");
+  init->callback(
+      [o, exit_code] { *exit_code = Guard("security init", [&] { return RunInit(*o); }); });
+  CLI::App* check = cmd->add_subcommand(
+      "check", "Say which identities are valid, when they expire, and what does not match");
+  check->add_option("dir", o->dir, "security folder")->required();
+  check->add_option("deploy", o->deploy, "deploy file")->required();
+  check->add_option("--protection", o->protection, "encrypt or sign (default: the deploy file's)");
+  check->add_option("--domain", o->domain, "domain id (default: the deploy file's)")
+      ->check(Within(0, kMaxDomainId));
+  check->add_flag("--json", o->json, "print a JSON report");
+  check->callback(
+      [o, exit_code] { *exit_code = Guard("security check", [&] { return RunCheck(*o); }); });
+}
+
+}  // namespace crest::cli
