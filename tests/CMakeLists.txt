@@ -108,6 +108,9 @@ add_dependencies(system_test crest)
 crest_add_test(security_test SOURCES system/security_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(security_test crest crest_test_attacker)
 target_compile_definitions(security_test PRIVATE CREST_TEST_ATTACKER="$<TARGET_FILE:crest_test_attacker>")
+crest_add_test(security_realtime_test SERIAL SOURCES system/security_realtime_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(security_realtime_test crest)
 # Realtime runs on the wall clock, one at a time.
 crest_add_test(realtime_test SERIAL SOURCES system/deployments_test.cpp system/trust_test.cpp
   LIBS nlohmann_json::nlohmann_json)

@@ -6,6 +6,8 @@
 //     apart;
 //   crest_test_attacker DOMAIN PARTITION follow VALUE SECONDS
 //     a second actuator: a drive command of VALUE for every encoder sample it hears, for SECONDS.
+//   crest_test_attacker DOMAIN PARTITION controller_config K P COUNT
+//     a live update p = P at sample K (gamma 0.5), COUNT times 1 ms apart;
 //   crest_test_attacker DOMAIN PARTITION listen SECONDS
 //     a reader of encoder_counts and loop_signals: prints how many samples it heard.
 // PARTITION: the run's, "crest.<run id>" (an attacker who read it from the discovery traffic).
@@ -102,6 +104,22 @@ int Attack(const transport::BusOptions& o, int argc, char** argv) {
   const uint64_t k = std::strtoull(argv[3], nullptr, 10);
   const double value = std::atof(argv[4]);
   const int count = std::atoi(argv[5]);
+  if (topic == "controller_config") {
+    // A live update p = VALUE at sample K, as crest launch --update sends it.
+    auto config = bus->CreatePublisher<messages::ControllerConfig>(topics::kControllerConfig);
+    std::printf("publishing %s\n", topic.c_str());
+    messages::ControllerConfig c;
+    c.k = k;
+    c.config_id = 7;
+    c.kind = messages::ConfigKind::kFractions;
+    c.gamma = 0.5;
+    c.p = value;
+    int sent = 0;
+    for (int i = 0; i < count; ++i, std::this_thread::sleep_for(1ms))
+      sent += config.Write(c) ? 1 : 0;
+    std::printf("sent %d\n", sent);
+    return 0;
+  }
   auto drive = bus->CreatePublisher<messages::DriveCommand>(topics::kDriveCommand);
   auto effort = bus->CreatePublisher<messages::ControlEffort>(topics::kControlEffort);
   std::printf("publishing %s\n", topic.c_str());

@@ -217,14 +217,31 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
       << Text(dir + "/run/out");
   const std::string attacker = CREST_TEST_ATTACKER, target = " 169 crest.rogue ";
   // Without credentials, on either vendor: forged drive commands and efforts for samples still
-  // to come, a second actuator answering every encoder sample, and a listener.
+  // to come, a live update (p = 0.25 at sample 30000), a second actuator answering every encoder
+  // sample, and a listener.
   const auto drive = crest::test::RunCommand(attacker + target + "drive_command 30000 0.5 200");
   const auto effort = crest::test::RunCommand("CREST_ATTACKER_BUS=fastdds " + attacker + target +
                                               "control_effort 32000 0.5 200");
+  const auto update =
+      crest::test::RunCommand(attacker + target + "controller_config 30000 0.25 50");
+  EXPECT_NE(update.out.find("sent 50"), std::string::npos) << update.out;
   const auto follow = crest::test::RunCommand(attacker + target + "follow 0.7 0.3");
   const auto listen = crest::test::RunCommand(attacker + target + "listen 0.3");
   EXPECT_NE(follow.out.find("followed: 0 drive commands sent"), std::string::npos) << follow.out;
   EXPECT_NE(listen.out.find("heard 0"), std::string::npos) << listen.out;
+  // crest monitor sees the run with the operator's identity (its secure handshakes with six
+  // participants take a few hundred ms here), and nothing without it.
+  const auto seen = crest::test::CrestSplit("monitor " + deploy +
+                                            " --domain 169 --run-id rogue --duration-s 1.5 --json");
+  ASSERT_EQ(seen.exit_code, 0) << seen.err;
+  const auto j = nlohmann::json::parse(seen.out, nullptr, false);
+  ASSERT_TRUE(j.is_object()) << seen.out;
+  for (const char* c : {"plant_emulator", "encoder_acquisition", "reset_controller",
+                        "actuator_output", "frequency_identifier"})
+    EXPECT_TRUE(j.contains(c)) << c << ": " << j.dump(2);
+  const auto unseen = crest::test::CrestSplit(
+      "monitor " + kDeploy + "/local.yaml --domain 169 --run-id rogue --duration-s 0.6 --json");
+  EXPECT_EQ(unseen.out.find("plant_emulator"), std::string::npos) << unseen.out;
   // With the encoder's identity (an insider): drive_command is not its to publish.
   for (const std::string bus : {"cyclonedds", "fastdds"}) {
     const auto insider = crest::test::RunCommand(
@@ -235,14 +252,37 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
     EXPECT_EQ(insider.out.find("publishing"), std::string::npos) << insider.out;
   }
   ASSERT_EQ(crest::test::WaitForExitCode(dir + "/run"), "0\n") << Text(dir + "/run/out");
-  // Nothing it sent was applied: the record is the unsecured, unattacked run's, byte for byte.
-  const auto plain = Crest("launch " + kDeploy +
-                           "/local.yaml --domain 170 --duration-s 2 "
-                           "--record " +
-                           dir + "/plain/loop.csv --run-dir " + dir + "/plain");
+  // Nothing it sent was applied: the record is crest simulate's, byte for byte.
+  const auto plain = Crest("simulate " + kDeploy + "/local.yaml --duration-s 2 --record " + dir +
+                           "/plain/loop.csv");
   ASSERT_EQ(plain.exit_code, 0) << plain.out;
   EXPECT_EQ(crest::test::Lines(dir + "/run/loop.csv"), 40001u);
   EXPECT_EQ(Text(dir + "/run/loop.csv"), Text(dir + "/plain/loop.csv")) << "the records differ";
+}
+
+TEST(SecuredRun, AnOperatorUpdateIsAppliedAtItsSampleAndNoOneElsesIs) {
+  const std::string dir = crest::test::TempDir("secured_update");
+  const std::string update = " --update 3000:p=0.25";
+  // crest launch --update joins as the operator: applied at sample 3000, as crest simulate does.
+  const auto run = Launch(SecurityFolder(), 171, dir + "/run/loop.csv", update + " --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const auto j = nlohmann::json::parse(run.out.substr(run.out.find("{\n")));
+  ASSERT_EQ(j["config_status"].size(), 1u) << j.dump(2);
+  EXPECT_TRUE(j["config_status"][0]["accepted"].get<bool>());
+  EXPECT_EQ(j["config_status"][0]["applied_at_k"].get<uint64_t>(), 3000u);
+  const auto sim = Crest("simulate " + kDeploy + "/local.yaml --duration-s 0.3" + update +
+                         " --record " + dir + "/sim.csv");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  EXPECT_EQ(Text(dir + "/run/loop.csv"), Text(dir + "/sim.csv"));
+  // The same update from the identifier's identity: its permissions do not grant controller_config.
+  const std::string attacker = CREST_TEST_ATTACKER;
+  for (const std::string bus : {"cyclonedds", "fastdds"}) {
+    const auto insider = crest::test::RunCommand(
+        "CREST_ATTACKER_BUS=" + bus + " CREST_ATTACKER_IDENTITY=" + SecurityFolder() +
+        ":identifier " + attacker + " 171 crest.x controller_config 3000 0.25 5");
+    EXPECT_EQ(insider.exit_code, 3) << insider.out;
+    EXPECT_NE(insider.out.find("refused: bus:"), std::string::npos) << insider.out;
+  }
 }
 
 }  // namespace

@@ -35,6 +35,7 @@ struct MonitorOptions {
   std::string bus;
   int domain = -1;
   std::string run_id;
+  std::string security;  // --security DIR: join a secured deployment as the operator
   double interval_s = 0.5;
   double duration_s = 0.0;
   bool json = false;
@@ -101,6 +102,7 @@ int RunMonitor(const MonitorOptions& o) {
     throw InvalidSpec("--interval-s " + FormatNumber(o.interval_s) + ": must be positive");
   runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   runtime::OverrideBuses(spec, o.bus);
+  runtime::OverrideSecurity(spec, o.security);
   if (o.domain >= 0) spec.domain_id = o.domain;
   // A multi-host run without --run-id has its layout's (as crest launch gives it).
   spec.run_id = !o.run_id.empty() || spec.hosts.size() == 1 ? o.run_id : runtime::LayoutRunId(spec);
@@ -177,6 +179,8 @@ void AddMonitorCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--run-id", o->run_id,
                   "the run's id (crest launch prints it, and launch.json has it; default on a "
                   "multi-host deployment: its layout's, as crest launch gives it)");
+  cmd->add_option("--security", o->security,
+                  "join a secured deployment with this folder's operator identity");
   cmd->add_option("--interval-s", o->interval_s, "redraw period")->check(Within(0.01, 3600));
   cmd->add_option("--duration-s", o->duration_s, "stop after this long (default: until Ctrl-C)")
       ->check(Positive(kMaxRunS));
