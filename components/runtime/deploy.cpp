@@ -159,10 +159,8 @@ void ReadMiddleware(io::StrictMap& root, DeploySpec& d, const std::filesystem::p
     if (!protection)
       sec->Fail("protection", "security.protection = " + p + " must be encrypt or sign");
     security.protection = *protection;
-    if (!std::filesystem::is_directory(security.dir))
-      sec->Fail("dir", "security.dir " + security.dir.string() +
-                           " is not a folder (crest security init " + d.file.string() +
-                           " --out DIR makes one)");
+    // Not required to exist yet (crest security init reads this file to make it): each
+    // participant's files are checked before it is made (security::CheckIdentity).
     sec->Finish();
     d.security = security;
   }

@@ -50,20 +50,22 @@ std::string Subject(const std::string& name) {
 
 struct ToolResult {
   int rc = -1;
-  std::string out;  // stdout and stderr, interleaved
+  std::string out;  // stdout, and stderr interleaved unless err was asked for
+  std::string err;  // stderr, when asked for
 };
 
-// Runs a program (no shell) and collects what it prints.
-ToolResult RunTool(const std::vector<std::string>& args) {
-  int pipe_fds[2];
-  if (pipe(pipe_fds) != 0) return {-1, "pipe failed"};
+// Runs a program (no shell) and collects what it prints. separate_err: stderr apart from stdout
+// (read after stdout ends: openssl's messages are far below a pipe's 64 kB).
+ToolResult RunTool(const std::vector<std::string>& args, bool separate_err = false) {
+  int out_fds[2], err_fds[2] = {-1, -1};
+  if (pipe(out_fds) != 0 || (separate_err && pipe(err_fds) != 0)) return {-1, "pipe failed", ""};
   const pid_t pid = fork();
-  if (pid < 0) return {-1, "fork failed"};
+  if (pid < 0) return {-1, "fork failed", ""};
   if (pid == 0) {
-    dup2(pipe_fds[1], STDOUT_FILENO);
-    dup2(pipe_fds[1], STDERR_FILENO);
-    close(pipe_fds[0]);
-    close(pipe_fds[1]);
+    dup2(out_fds[1], STDOUT_FILENO);
+    dup2(separate_err ? err_fds[1] : out_fds[1], STDERR_FILENO);
+    for (int fd : {out_fds[0], out_fds[1], err_fds[0], err_fds[1]})
+      if (fd >= 0) close(fd);
     const int null = open("/dev/null", O_RDONLY);
     if (null >= 0) dup2(null, STDIN_FILENO);
     std::vector<char*> argv;
@@ -72,13 +74,17 @@ ToolResult RunTool(const std::vector<std::string>& args) {
     execvp(argv[0], argv.data());
     _exit(127);
   }
-  close(pipe_fds[1]);
+  close(out_fds[1]);
+  if (separate_err) close(err_fds[1]);
   ToolResult r;
-  char buffer[4096];
-  ssize_t n;
-  while ((n = read(pipe_fds[0], buffer, sizeof buffer)) > 0)
-    r.out.append(buffer, static_cast<size_t>(n));
-  close(pipe_fds[0]);
+  const auto drain = [](int fd, std::string& into) {
+    char buffer[4096];
+    ssize_t n;
+    while ((n = read(fd, buffer, sizeof buffer)) > 0) into.append(buffer, static_cast<size_t>(n));
+    close(fd);
+  };
+  drain(out_fds[0], r.out);
+  if (separate_err) drain(err_fds[0], r.err);
   int status = 0;
   waitpid(pid, &status, 0);
   r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -104,13 +110,6 @@ std::string Openssl(std::vector<std::string> args, const std::string& what) {
   if (r.rc == 127) throw InvalidSpec("the openssl tool is not installed (apt-get install openssl)");
   if (r.rc != 0) throw InvalidSpec(what + ": openssl " + args[1] + ": " + FirstLine(r.out));
   return r.out;
-}
-
-std::string ReadText(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 void WriteText(const fs::path& file, const std::string& text) {
@@ -192,21 +191,18 @@ void Sign(const fs::path& dir, const fs::path& xml, const fs::path& p7s) {
           p7s.string());
 }
 
-// The content of a document signed by the CA, or InvalidSpec naming the file.
+// The content of a document signed by the CA, or InvalidSpec naming the file. (On stdout, never
+// through a file: a predictable temporary name would be a gift to a local attacker.)
 std::string VerifiedContent(const fs::path& p7s, const fs::path& ca) {
-  const fs::path out = fs::temp_directory_path() / ("crest-security-" + std::to_string(getpid()) +
-                                                    "-" + p7s.filename().string() + ".xml");
   const ToolResult r = RunTool({"openssl", "smime", "-verify", "-text", "-purpose", "any", "-in",
-                                p7s.string(), "-CAfile", ca.string(), "-out", out.string()});
+                                p7s.string(), "-CAfile", ca.string()},
+                               true);
   if (r.rc == 127) throw InvalidSpec("the openssl tool is not installed (apt-get install openssl)");
-  const std::string content = ReadText(out);
-  std::error_code ec;
-  fs::remove(out, ec);
   if (r.rc != 0)
     throw InvalidSpec(p7s.string() + ": its signature does not verify against the CA " +
-                      ca.string() + " (" + FirstLine(r.out) +
+                      ca.string() + " (" + FirstLine(r.err) +
                       "): edited after signing, or signed by another CA");
-  return content;
+  return r.out;
 }
 
 std::string Between(const std::string& text, const std::string& open, const std::string& close) {

@@ -103,6 +103,14 @@ TEST(SecurityFiles, InitMakesAnIdentityPerProcessAndTheOperatorWithTheWiringsGra
     EXPECT_NE(governance.find(rule), std::string::npos) << rule;
   EXPECT_NE(Text(sec + "/governance_sign.xml").find("<data_protection_kind>SIGN"),
             std::string::npos);
+  // A deploy file may name its folder before the folder exists: init reads it to make the folder.
+  const std::string ahead = crest::test::TempDir("security_ahead");
+  const std::string named =
+      crest::test::Variant("local.yaml", ahead + "/local.yaml",
+                           {{"partition: crest\n", "partition: crest\nsecurity: { dir: sec }\n"}});
+  const auto made = Crest("security init " + named + " --out " + ahead + "/sec" + kDomains);
+  EXPECT_EQ(made.exit_code, 0) << made.out;
+  EXPECT_EQ(CheckJson(ahead + "/sec")["ok"], true);
   // An existing folder is not overwritten without --force.
   const auto again = Crest("security init " + kDeploy + "/local.yaml --out " + sec + kDomains);
   EXPECT_EQ(again.exit_code, 2);

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -34,8 +35,11 @@ int RunBench(BenchCommand& c) {
     // The same vendors unsecured, signed and encrypted, in this run.
     c.backends = {"cyclonedds", "cyclonedds+sign", "cyclonedds+encrypt",
                   "fastdds",    "fastdds+sign",    "fastdds+encrypt"};
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                      ("crest-bench-security-" + std::to_string(getpid()));
+    // A fresh private folder (mkdtemp: 0700, a name no one could have prepared).
+    std::string pattern =
+        (std::filesystem::temp_directory_path() / "crest-bench-security-XXXXXX").string();
+    if (!mkdtemp(pattern.data())) throw InvalidSpec("--secure: cannot make a temporary folder");
+    const std::filesystem::path dir = pattern;
     experiments::MakeBenchSecurity(dir.string(), c.domain,
                                    c.domain + static_cast<int>(c.backends.size()));
     c.run.security_dir = dir.string();
