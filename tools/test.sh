@@ -14,7 +14,7 @@ if [[ ${CREST_SKIP_TSAN:-0} != 1 ]]; then
   tsan_tests=(runtime_test transport_test components_test)
   if [[ ! -f $tsan_dir/build.ninja ]]; then
     cmake -S . -B "$tsan_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCREST_SANITIZE=thread \
-      -DCREST_BUILD_BENCHMARKS=OFF > /dev/null
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCREST_BUILD_BENCHMARKS=OFF > /dev/null
   fi
   cmake --build "$tsan_dir" -j "$(nproc)" --target "${tsan_tests[@]}"
   # The DDS vendors' Debian libraries are not instrumented: ignore_noninstrumented_modules keeps
