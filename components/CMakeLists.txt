@@ -78,6 +78,7 @@ foreach(component ${CREST_COMPONENTS})
 endforeach()
 
 add_subdirectory(studies)
+add_subdirectory(scope)
 
 # Figures for reports (gnuplot to SVG / PNG).
 crest_add_library(NAME plot SOURCES plot/plot.cpp HEADERS plot/plot.hpp DEPS crest::common)

@@ -80,6 +80,7 @@ target_link_libraries(crest_test_wrong_abi_driver PRIVATE crest::devices crest::
 add_library(crest_test_not_a_driver MODULE support/paper.cpp)
 target_include_directories(crest_test_not_a_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(crest_test_not_a_driver PRIVATE crest::crone_core GTest::gtest)
+crest_add_test(scope_test SOURCES unit/scope/scope_test.cpp LIBS crest::scope)
 crest_add_test(devices_test SOURCES unit/devices/driver_plugin_test.cpp LIBS crest::devices)
 target_compile_definitions(devices_test PRIVATE
   CREST_TEST_DRIVER="$<TARGET_FILE:crest_test_driver>"
@@ -133,6 +134,13 @@ if(CREST_DEBIAN_PYTHON)
            COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consistency/python/design_crosscheck.py
                    $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR}/deploy/designs/paper_table1.yaml)
 endif()
+
+# The live scope in a real browser: Debian's headless chromium driven through chromedriver
+# (WebDriver, from the standard library of Debian's python3), against a lockstep run (domain 173).
+add_test(NAME browser.scope
+         COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/scope_test.py
+                 $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser-scope)
+set_tests_properties(browser.scope PROPERTIES TIMEOUT 300)
 
 # find_package(crest) from separate projects against an installed copy: every target, and a driver
 # library that the installed crest launch loads (package/run_package_test.cmake).

@@ -4,10 +4,10 @@ add_executable(crest crest/main.cpp crest/cli.cpp crest/design_command.cpp
                      crest/simulate_command.cpp crest/report_command.cpp
                      crest/bench_lockstep_command.cpp crest/identify_command.cpp
                      crest/experiment_command.cpp crest/monitor_command.cpp
-                     crest/security_command.cpp)
+                     crest/security_command.cpp crest/scope_command.cpp crest/observer.cpp)
 target_include_directories(crest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(crest PRIVATE crest::io crest::transport crest::components crest::studies
-                                    crest::experiments CLI11::CLI11)
+                                    crest::experiments crest::scope CLI11::CLI11)
 crest_set_warnings(crest)
 install(TARGETS crest RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

@@ -202,6 +202,7 @@ void Launcher::TakeTelemetry() {
                         block.reset[i] != 0});
       record_->Flush();
     }
+    if (events_.signals) events_.signals(block);
     if (summary_.recorded == 0) first_block_ = block.count, first_block_at_ = Clock::now();
     summary_.recorded += block.count;
     next_k_ = block.k + block.count;
@@ -210,6 +211,7 @@ void Launcher::TakeTelemetry() {
   messages::ComponentStatus s;
   while (statuses_.Take(s) == transport::ReadStatus::kNew) {
     if (messages::Text(s.name) != "launcher") summary_.components[messages::Text(s.name)] = s;
+    if (events_.status) events_.status(s);
   }
   messages::FrequencyResponse fr;
   while (responses_.Take(fr) == transport::ReadStatus::kNew) {
@@ -245,6 +247,11 @@ bool Launcher::Poll() {
     last_status_ = Clock::now();
   }
   TakeTelemetry();
+  while (events_.outgoing) {
+    const std::optional<messages::ControllerConfig> c = events_.outgoing();
+    if (!c) break;
+    config_out_.Write(*c);
+  }
   for (const size_t i : processes_.Poll()) {
     if (!summary_.failure.empty()) continue;
     const ProcessSupervisor::Child& c = processes_.children()[i];
@@ -291,8 +298,10 @@ LaunchSummary Launcher::Stop() {
   // give them a moment to arrive.
   for (const auto until = Clock::now() + 150ms; summary_.ok() && bus_ && Clock::now() < until;) {
     messages::FrequencyResponse fr;
-    while (responses_.Take(fr) == transport::ReadStatus::kNew)
+    while (responses_.Take(fr) == transport::ReadStatus::kNew) {
       summary_.frequency_response.push_back(fr);
+      if (events_.response) events_.response(fr);
+    }
     std::this_thread::sleep_for(5ms);
   }
   processes_.StopAll(15s);

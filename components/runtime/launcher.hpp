@@ -66,6 +66,11 @@ struct LaunchEvents {
   std::function<void(const std::string& failure)> failure;
   // About once a second: samples recorded so far, of samples, and the seconds left at this rate.
   std::function<void(uint64_t next_k, uint64_t samples, double seconds_left)> progress;
+  // Every loop-signal block and component status as it is taken (the live scope's feed).
+  std::function<void(const messages::LoopSignals&)> signals;
+  std::function<void(const messages::ComponentStatus&)> status;
+  // Live controller updates to send during the run: called each Poll until it gives none.
+  std::function<std::optional<messages::ControllerConfig>()> outgoing;
 };
 
 struct LaunchSummary {

@@ -249,6 +249,25 @@ enum class ComponentState : uint8_t {
   kFailed = 5,
 };
 
+// Lower case, as crest monitor and the scope show it ("FAILED" stands out).
+constexpr const char* ToString(ComponentState s) {
+  switch (s) {
+    case ComponentState::kConfigured:
+      return "configured";
+    case ComponentState::kReady:
+      return "ready";
+    case ComponentState::kRunning:
+      return "running";
+    case ComponentState::kStopping:
+      return "stopping";
+    case ComponentState::kFinished:
+      return "finished";
+    case ComponentState::kFailed:
+      return "FAILED";
+  }
+  return "?";
+}
+
 // Health of one component, 10 times a second.
 struct ComponentStatus {
   uint64_t k = 0;

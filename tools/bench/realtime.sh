@@ -2,8 +2,13 @@
 # Realtime figures (a benchmark, not a test): deploy/composed-all.yaml and composed.yaml at 20 kHz, and
 # deploy/local-realtime.yaml (five processes) at several rates on each DDS backend.
 #   tools/bench/realtime.sh [composed_seconds=60] [rates="3000 4000 5000 8000 10000"] [seconds=10] [composed_rates="20000"]
-# Per run: periods whose drive command was late (the loop did not close within the period) and
-# rate-loop wake-ups more than a period late, both per million periods; the rate loop's wake-up
+#   tools/bench/realtime.sh scope [seconds=10] [rate=4000] [pairs=3]
+# The second form measures what the live scope costs the loop: local-realtime.yaml on Cyclone DDS
+# without crest launch --scope, with it and a client making the page's requests (one keep-alive
+# connection: the server's cost), and with it and the page in headless chromium (the browser's
+# cost too, on this host), in turn, pairs times; the same figures per run and the clients' rates.
+# Per run: the stage's deadline misses (ticks whose command, from D samples before, had not come:
+# the value before held) and rate-loop wake-ups more than a period late, both per million ticks; the rate loop's wake-up
 # lateness (period jitter); the encoder-to-drive latency; the controller's step time.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -23,23 +28,46 @@ variant() {  # file rate bus -> path
   echo "$tmp/$1.$2.$3.yaml"
 }
 
-run() {  # file rate bus seconds
+run() {  # file rate bus seconds [more crest launch arguments]
   local file log
   file=$(variant "$1" "$2" "$3")
   log=$tmp/log
-  "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" > "$tmp/out" 2> "$log" || { echo "  (the run failed:)"; grep -E "FAILED|warning" "$tmp/out" "$log" | head -3; }
+  "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" --force "${@:5}" > "$tmp/out" 2> "$log" || { echo "  (the run failed:)"; grep -E "FAILED|warning" "$tmp/out" "$log" | head -3; }
   local periods late wake latency step
   # (the emulator's rate loop is the one at the sample rate: the actuator's watchdog ticks at 1 kHz)
-  periods=$(grep -o 'plant_emulator: [0-9]* periods, [0-9]* with' "$log" | awk '{print $2}' || true)
-  late=$(grep -o 'periods, [0-9]* with their drive command late' "$log" | awk '{print $2}' || true)
+  # The stage's summary: "N ticks at a latency budget of D samples: M deadline misses (...)".
+  periods=$(grep -o '[0-9]* ticks at a latency budget' "$log" | head -1 | awk '{print $1}' || true)
+  late=$(grep -o 'samples: [0-9]* deadline misses' "$log" | head -1 | awk '{print $2}' || true)
   wake=$(grep "rate loop at $2 Hz" "$log" | head -1 | sed 's/.*: \([0-9]*\) periods late by more than a period; lateness of the wake-ups \(.*\)/\1 missed; lateness \2/' || true)
   latency=$(grep -o 'encoder-to-drive latency.*' "$log" | sed 's/.*here) //' || true)
   step=$(grep -o 'reset_controller: step time .*' "$log" | sed 's/reset_controller: step time //' || true)
-  printf '%s at %s Hz on %s, %s s: %s periods, late commands %s (%.0f per million); rate loop %s\n' "$1" "$2" "$3" "$4" \
+  printf '%s at %s Hz on %s, %s s: %s ticks, deadline misses %s (%.0f per million); rate loop %s\n' "$1" "$2" "$3" "$4" \
     "${periods:-?}" "${late:-?}" "$(awk -v l="${late:-0}" -v p="${periods:-1}" 'BEGIN{print 1e6*l/p}')" "${wake:-?}"
   printf '    encoder-to-drive %s\n    controller step %s\n' "${latency:-?}" "${step:-?}"
   [ -n "$periods" ] || tail -5 "$log"
 }
+
+if [[ ${1:-} == scope ]]; then
+  seconds=${2:-10}; rate=${3:-4000}; pairs=${4:-3}
+  echo "== local-realtime.yaml at $rate Hz, $seconds s: without the scope, with it and the page's requests from one client (poll), with it and the page in headless chromium (browser); clients at idle priority; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+  for ((i = 1; i <= pairs; i++)); do
+    echo "-- without the scope"
+    run local-realtime.yaml "$rate" cyclonedds "$seconds"
+    for client in poll browser; do
+      echo "-- with crest launch --scope and the $client client"
+      port=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+      # A browser is started (a few seconds of both cores) before the run, as an engineer's is.
+      /usr/bin/python3 tools/bench/scope_page.py "$client" "http://127.0.0.1:$port/" "$seconds" > "$tmp/page" 2>&1 &
+      page=$!
+      for ((t = 0; t < 300; t++)); do grep -q "browser ready" "$tmp/page" && break; sleep 0.1; done
+      [[ $client == browser ]] && sleep 2
+      run local-realtime.yaml "$rate" cyclonedds "$seconds" --scope "127.0.0.1:$port"
+      wait "$page" || true
+      grep -v "browser ready" "$tmp/page" | sed 's/^/    /'
+    done
+  done
+  exit 0
+fi
 
 echo "== composed-all.yaml (the whole loop, emulator included, in one process; identifier apart)"
 for rate in $composed_rates; do run composed-all.yaml "$rate" cyclonedds "$composed_s"; done

@@ -39,6 +39,7 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code);
 void AddExperimentCommand(CLI::App& app, int* exit_code);
 void AddMonitorCommand(CLI::App& app, int* exit_code);
 void AddSecurityCommand(CLI::App& app, int* exit_code);
+void AddScopeCommand(CLI::App& app, int* exit_code);
 
 // Ranges of numeric options, checked on every value given (each element of a list): a value out
 // of range, non-finite or not a number is a usage error (exit 2) naming the option and the value.

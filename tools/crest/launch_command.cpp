@@ -10,6 +10,7 @@
 
 #include "crest/cli.hpp"
 #include "registry/launch.hpp"
+#include "scope/live_scope.hpp"
 
 namespace crest::cli {
 namespace {
@@ -18,6 +19,7 @@ struct LaunchCommandOptions {
   components::LaunchArgs args;
   bool progress = false;
   bool json = false;
+  std::string scope;  // --scope 127.0.0.1:PORT
 };
 
 void PrintSummary(const runtime::LaunchSummary& s) {
@@ -49,9 +51,15 @@ void PrintSummary(const runtime::LaunchSummary& s) {
 
 int RunLaunchCommand(const LaunchCommandOptions& o) {
   components::PreparedLaunch p = components::PrepareLaunch(o.args);
+  runtime::LaunchEvents events = components::TerminalEvents(!o.json, !o.json || o.progress);
+  std::unique_ptr<scope::LiveScope> live;
+  if (!o.scope.empty()) {
+    live = std::make_unique<scope::LiveScope>(p.spec, o.scope, /*tuning=*/true);
+    std::cerr << "crest launch: scope at " << live->url() << std::endl;
+    events = live->Feed(std::move(events));
+  }
   const runtime::LaunchSummary s =
-      runtime::RunLaunch(std::move(p.spec), std::move(p.options),
-                         components::TerminalEvents(!o.json, !o.json || o.progress));
+      runtime::RunLaunch(std::move(p.spec), std::move(p.options), std::move(events));
   if (o.json) {
     std::cout << runtime::ToJson(s).dump(2) << "\n";
   } else {
@@ -96,6 +104,9 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--timeout-s", a.timeout_s, "give up after this long without progress")
       ->check(Positive(kMaxRunS));
   cmd->add_flag("--json", o->json, "print a JSON summary");
+  cmd->add_option("--scope", o->scope,
+                  "serve the live scope at 127.0.0.1:PORT for the length of the run (0: any "
+                  "free port; the address is printed)");
   cmd->callback(
       [o, exit_code] { *exit_code = Guard("launch", [&] { return RunLaunchCommand(*o); }); });
 }

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   crest::cli::AddExperimentCommand(app, &exit_code);
   crest::cli::AddMonitorCommand(app, &exit_code);
   crest::cli::AddSecurityCommand(app, &exit_code);
+  crest::cli::AddScopeCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -17,10 +17,10 @@
 #include <sstream>
 #include <thread>
 
-#include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "crest/cli.hpp"
+#include "crest/observer.hpp"
 #include "runtime/component.hpp"
 #include "runtime/deploy.hpp"
 
@@ -30,12 +30,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct MonitorOptions {
-  std::string deploy;
-  std::string host;
-  std::string bus;
-  int domain = -1;
-  std::string run_id;
-  std::string security;  // --security DIR: join a secured deployment as the operator
+  ObserverArgs run;
   double interval_s = 0.5;
   double duration_s = 0.0;
   bool json = false;
@@ -43,24 +38,6 @@ struct MonitorOptions {
 
 volatile std::sig_atomic_t g_stop = 0;
 void OnStop(int) { g_stop = 1; }
-
-const char* StateName(messages::ComponentState s) {
-  switch (s) {
-    case messages::ComponentState::kConfigured:
-      return "configured";
-    case messages::ComponentState::kReady:
-      return "ready";
-    case messages::ComponentState::kRunning:
-      return "running";
-    case messages::ComponentState::kStopping:
-      return "stopping";
-    case messages::ComponentState::kFinished:
-      return "finished";
-    case messages::ComponentState::kFailed:
-      return "FAILED";
-  }
-  return "?";
-}
 
 struct Seen {
   messages::ComponentStatus status{};
@@ -86,12 +63,12 @@ std::string Table(const std::map<std::string, Seen>& seen, const runtime::Deploy
     }
     const messages::ComponentStatus& s = it->second.status;
     const double age = std::chrono::duration<double>(now - it->second.at).count();
-    t << std::setw(11) << (age > 1.0 ? "silent" : StateName(s.state)) << std::right << std::setw(10)
-      << s.samples << std::setw(10) << static_cast<int64_t>(s.rate_hz) << std::setw(8) << s.late
-      << std::setw(9) << s.missed_deadlines << std::setw(7) << s.sequence_gaps << std::setw(9)
-      << s.invalid_dropped << std::setw(11) << std::fixed << std::setprecision(1)
-      << s.step_time_last_us << std::setw(11) << s.step_time_max_us << std::defaultfloat << "  "
-      << messages::Text(s.last_error)
+    t << std::setw(11) << (age > 1.0 ? "silent" : messages::ToString(s.state)) << std::right
+      << std::setw(10) << s.samples << std::setw(10) << static_cast<int64_t>(s.rate_hz)
+      << std::setw(8) << s.late << std::setw(9) << s.missed_deadlines << std::setw(7)
+      << s.sequence_gaps << std::setw(9) << s.invalid_dropped << std::setw(11) << std::fixed
+      << std::setprecision(1) << s.step_time_last_us << std::setw(11) << s.step_time_max_us
+      << std::defaultfloat << "  " << messages::Text(s.last_error)
       << (age > 1.0 ? "  (last status " + FormatFixed(age, 1) + " s ago)" : "") << "\n";
   }
   return t.str();
@@ -100,26 +77,9 @@ std::string Table(const std::map<std::string, Seen>& seen, const runtime::Deploy
 int RunMonitor(const MonitorOptions& o) {
   if (!(o.interval_s > 0.0))
     throw InvalidSpec("--interval-s " + FormatNumber(o.interval_s) + ": must be positive");
-  runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
-  runtime::OverrideBuses(spec, o.bus);
-  runtime::OverrideSecurity(spec, o.security);
-  if (o.domain >= 0) spec.domain_id = o.domain;
-  // A multi-host run without --run-id has its layout's (as crest launch gives it).
-  spec.run_id = !o.run_id.empty() || spec.hosts.size() == 1 ? o.run_id : runtime::LayoutRunId(spec);
-  const runtime::HostSpec* host = o.host.empty() ? &spec.hosts.front() : spec.FindHost(o.host);
-  if (!host) throw InvalidSpec("--host " + o.host + ": no such host in " + o.deploy);
-  std::string bus_name;
-  for (const auto& h : spec.hosts)
-    for (const auto& p : h.processes)
-      if (bus_name.empty() && p.bus != "memory") bus_name = p.bus;
-  if (bus_name.empty())
-    throw InvalidSpec(o.deploy +
-                      ": every process uses the memory bus; there is nothing to listen to");
-  transport::BusOptions options =
-      runtime::BusOptionsFor(spec, *host, "crest:monitor", security::kOperator);
-  options.backend = bus_name;
-  auto bus = transport::Bus::Create(options);
-  auto statuses = bus->CreateSubscriber<messages::ComponentStatus>();
+  Observer run = JoinRun(o.run, "crest:monitor");
+  const runtime::DeploySpec& spec = run.spec;
+  auto statuses = run.bus->CreateSubscriber<messages::ComponentStatus>();
 
   std::signal(SIGINT, OnStop);
   std::signal(SIGTERM, OnStop);
@@ -147,7 +107,7 @@ int RunMonitor(const MonitorOptions& o) {
     nlohmann::json j = nlohmann::json::object();
     for (const auto& [name, v] : seen) {
       const messages::ComponentStatus& s = v.status;
-      j[name] = {{"state", StateName(s.state)},
+      j[name] = {{"state", messages::ToString(s.state)},
                  {"samples", s.samples},
                  {"rate_hz", s.rate_hz},
                  {"late", s.late},
@@ -170,17 +130,7 @@ void AddMonitorCommand(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<MonitorOptions>();
   CLI::App* cmd =
       app.add_subcommand("monitor", "Live status of every component of a running deployment");
-  cmd->add_option("deploy", o->deploy, "deploy file of the running deployment")->required();
-  cmd->add_option("--host", o->host,
-                  "which host of the deploy file this is (its network settings)");
-  cmd->add_option("--bus", o->bus, "bus to listen on (default: the deployment's first DDS bus)");
-  cmd->add_option("--domain", o->domain, "DDS domain id (overrides the deploy file)")
-      ->check(Within(0, kMaxDomainId));
-  cmd->add_option("--run-id", o->run_id,
-                  "the run's id (crest launch prints it, and launch.json has it; default on a "
-                  "multi-host deployment: its layout's, as crest launch gives it)");
-  cmd->add_option("--security", o->security,
-                  "join a secured deployment with this folder's operator identity");
+  AddObserverOptions(cmd, o->run);
   cmd->add_option("--interval-s", o->interval_s, "redraw period")->check(Within(0.01, 3600));
   cmd->add_option("--duration-s", o->duration_s, "stop after this long (default: until Ctrl-C)")
       ->check(Positive(kMaxRunS));

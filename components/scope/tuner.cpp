@@ -1,0 +1,105 @@
+#include "scope/tuner.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "common/format.hpp"
+#include "design/controller_design.hpp"
+
+namespace crest::scope {
+
+namespace {
+
+// The scope's update ids start here, apart from crest launch --update's (1).
+constexpr uint32_t kFirstScopeConfigId = 1000;
+
+std::string RangeError(const char* name, double v) {
+  if (std::isnan(v)) return std::string(name) + " is not a number";
+  if (!(v >= 0.0 && v <= 1.0))
+    return std::string(name) + " = " + FormatNumber(v) + " is outside [0, 1]";
+  return {};
+}
+
+}  // namespace
+
+Tuner::Tuner(io::ControllerFile file, const ScopeStore& store, double lead_s)
+    : file_(std::move(file)), store_(store), lead_s_(lead_s), next_id_(kFirstScopeConfigId) {}
+
+TuneResult Tuner::Request(double gamma, double p) {
+  TuneResult r;
+  r.gamma = gamma;
+  r.p = p;
+  r.reason = RangeError("gamma", gamma);
+  if (r.reason.empty()) r.reason = RangeError("p", p);
+  if (r.reason.empty()) {
+    std::lock_guard<std::mutex> one_at_a_time(certify_mutex_);
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      const crone::StabilityCertificate cert = design::CertifyWithFractions(file_, gamma, p);
+      if (!cert.certified())
+        r.reason = "gamma = " + FormatNumber(gamma) + ", p = " + FormatNumber(p) +
+                   " is not certified: " + cert.reason;
+    } catch (const std::exception& e) {
+      r.reason = e.what();
+    }
+    r.certify_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  r.config_id = next_id_++;
+  if (r.reason.empty()) {
+    // Far enough ahead at the rate samples arrive now (lockstep runs faster than real time): the
+    // controller certifies the change again before it schedules it, which takes it about as long
+    // as it took here (and holds up its telemetry meanwhile, so the newest sample seen may be that
+    // much behind); at least one telemetry block past the newest sample seen.
+    const double rate = std::max(store_.samples_per_s(), 1.0);
+    r.apply_k = store_.next_k() + messages::kLoopBlockSamples +
+                static_cast<uint64_t>(std::ceil((lead_s_ + 2.0 * r.certify_s) * rate));
+    r.published = true;
+    messages::ControllerConfig c;
+    c.k = r.apply_k;
+    c.config_id = r.config_id;
+    c.kind = messages::ConfigKind::kFractions;
+    c.gamma = gamma;
+    c.p = p;
+    outgoing_.push_back(c);
+  }
+  requests_.push_back(r);
+  return r;
+}
+
+std::optional<messages::ControllerConfig> Tuner::TakeOutgoing() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (outgoing_.empty()) return std::nullopt;
+  const messages::ControllerConfig c = outgoing_.front();
+  outgoing_.erase(outgoing_.begin());
+  return c;
+}
+
+nlohmann::json Tuner::State() const {
+  const std::vector<messages::ConfigStatus> answers = store_.Answers();
+  std::lock_guard<std::mutex> lock(mutex_);
+  double gamma = file_.controller.gamma, p = file_.controller.p;
+  nlohmann::json requests = nlohmann::json::array();
+  for (const TuneResult& r : requests_) {
+    nlohmann::json answer;
+    for (const messages::ConfigStatus& a : answers) {
+      if (a.config_id != r.config_id) continue;
+      const bool accepted = a.state == messages::ConfigState::kAccepted;
+      answer = {{"accepted", accepted},
+                {"applied_at_k", a.applied_at_k},
+                {"reason", messages::Text(a.reason)}};
+      if (accepted) gamma = r.gamma, p = r.p;
+    }
+    requests.push_back({{"config_id", r.config_id},
+                        {"gamma", r.gamma},
+                        {"p", r.p},
+                        {"published", r.published},
+                        {"apply_k", r.apply_k},
+                        {"reason", r.reason},
+                        {"certify_s", r.certify_s},
+                        {"answer", answer}});
+  }
+  return {{"gamma", gamma}, {"p", p}, {"requests", requests}};
+}
+
+}  // namespace crest::scope

@@ -1,0 +1,175 @@
+// The live scope's store, tuner and address rules, without a browser (tests/browser has the page).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "reset_controller/controller_params.hpp"
+#include "scope/scope_server.hpp"
+#include "scope/scope_store.hpp"
+#include "scope/tuner.hpp"
+
+namespace crest::scope {
+namespace {
+
+messages::LoopSignals Block(uint64_t k, uint32_t count = 100) {
+  messages::LoopSignals b{};
+  b.k = k;
+  b.count = count;
+  for (uint32_t i = 0; i < count; ++i) {
+    b.r[i] = 1e-6 * static_cast<double>(k + i);
+    b.y[i] = -b.r[i];
+    b.e[i] = 2.0 * b.r[i];
+    b.u[i] = static_cast<double>(k + i);
+    b.reset[i] = (k + i) % 7 == 0;
+  }
+  return b;
+}
+
+TEST(ScopeStore, ServesTheLastSamplesExactlyAndDecimatesOnWholeMultiples) {
+  ScopeStore store({"reset_controller"}, 20000.0, 1000);
+  for (uint64_t k = 0; k < 3000; k += 100) store.Add(Block(k));
+  const auto all = store.Signals(500, 1000);
+  ASSERT_EQ(all["every"], 1);
+  ASSERT_EQ(all["k"].size(), 500u);
+  EXPECT_EQ(all["k"][0], 2500);
+  EXPECT_EQ(all["next_k"], 3000);
+  EXPECT_EQ(all["u"][499].get<double>(), 2999.0);
+  EXPECT_EQ(all["r"][0].get<double>(), 1e-6 * 2500.0);  // the sample itself, to the last bit
+  // Every reset in the window, each with its u.
+  uint64_t resets = 0;
+  for (uint64_t k = 2500; k < 3000; ++k) resets += k % 7 == 0;
+  EXPECT_EQ(all["resets_in_window"], resets);
+  ASSERT_EQ(all["resets"].size(), resets);
+  EXPECT_EQ(all["resets"][0].get<uint64_t>() % 7, 0u);
+  EXPECT_EQ(all["reset_u"][0].get<double>(), all["resets"][0].get<double>());
+  // 1000 samples (the whole history: the ring holds 1000) in at most 300 points: every 4th, on
+  // multiples of 4, so that the points do not move as the window does.
+  const auto some = store.Signals(5000, 300);
+  EXPECT_EQ(some["every"], 4);
+  EXPECT_EQ(some["k"].size(), 250u);
+  for (const auto& k : some["k"]) EXPECT_EQ(k.get<uint64_t>() % 4, 0u);
+}
+
+TEST(ScopeStore, SkipsSamplesThatNeverArrived) {
+  ScopeStore store({}, 20000.0, 1000);
+  store.Add(Block(0));
+  store.Add(Block(200));  // 100..199 lost (realtime telemetry is best effort)
+  const auto s = store.Signals(300, 1000);
+  EXPECT_EQ(s["k"].size(), 200u);
+  EXPECT_EQ(s["k"][100], 200);
+}
+
+TEST(ScopeStore, StatusNamesEveryComponentHeardOrNot) {
+  ScopeStore store({"plant_emulator", "reset_controller"}, 20000.0);
+  messages::ComponentStatus s{};
+  messages::SetText(s.name, "reset_controller");
+  s.state = messages::ComponentState::kRunning;
+  s.late = 3;
+  s.window_dropped = 2;
+  s.bounds_dropped = 1;
+  store.Add(s);
+  messages::SetText(s.name, "launcher");  // the launcher's own status is not a component's
+  store.Add(s);
+  const auto j = store.Status();
+  ASSERT_EQ(j["components"].size(), 2u);
+  EXPECT_EQ(j["components"][0]["name"], "plant_emulator");
+  EXPECT_FALSE(j["components"][0]["heard"]);
+  EXPECT_EQ(j["components"][1]["state"], "running");
+  EXPECT_EQ(j["components"][1]["late"], 3);
+  EXPECT_EQ(j["components"][1]["dropped"], 3);
+}
+
+TEST(ScopeStore, FrequencyLinesUnwrappedInFrequencyOrderNonFiniteAsNull) {
+  ScopeStore store({}, 20000.0);
+  // L turning through -180 deg and on: wrapped, the phase jumps by 360 deg between lines.
+  const double phases_deg[] = {-170.0, -190.0, -260.0, -350.0};
+  for (int i = 3; i >= 0; --i) {  // arrive out of order
+    messages::FrequencyResponse fr{};
+    fr.index = static_cast<uint32_t>(i);
+    fr.frequency_hz = 10.0 * (i + 1);
+    const std::complex<double> l = std::polar(2.0, phases_deg[i] * M_PI / 180.0);
+    fr.l_re = l.real(), fr.l_im = l.imag();
+    fr.s_re = i == 2 ? std::numeric_limits<double>::quiet_NaN() : 1.0;
+    fr.coherence = i == 1 ? 0.5 : 0.99;
+    store.Add(fr);
+  }
+  const auto f = store.Frequency();
+  ASSERT_EQ(f["hz"].size(), 4u);
+  EXPECT_EQ(f["hz"][0], 10.0);
+  for (int i = 0; i < 4; ++i)
+    EXPECT_NEAR(f["functions"]["l"]["phase_deg"][i].get<double>(), phases_deg[i], 1e-9) << i;
+  EXPECT_NEAR(f["functions"]["l"]["magnitude_db"][0].get<double>(), 20.0 * std::log10(2.0), 1e-12);
+  EXPECT_TRUE(f["functions"]["s"]["magnitude_db"][2].is_null());
+  EXPECT_EQ(f["functions"]["s"]["magnitude_db"].size(), 4u);  // kept in place, not dropped
+  EXPECT_EQ(f["low_coherence"], nlohmann::json({false, true, false, false}));
+}
+
+class TunerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    params_ = new components::ControllerParams(components::LoadControllerParams(
+        CREST_SOURCE_DIR "/deploy/params/reset_controller.yaml", 20000.0));
+  }
+  static void TearDownTestSuite() { delete params_; }
+  static components::ControllerParams* params_;
+};
+components::ControllerParams* TunerTest::params_ = nullptr;
+
+TEST_F(TunerTest, PublishesOnlyWhatTheCertificateHolds) {
+  ScopeStore store({}, 20000.0);
+  for (uint64_t k = 0; k < 1000; k += 100) store.Add(Block(k));
+  Tuner tuner(params_->controller, store);
+  // p = 0 on the paper's controller: the H_beta LMI has no solution (crest simulate refuses it
+  // too).
+  const TuneResult refused = tuner.Request(0.5, 0.0);
+  EXPECT_FALSE(refused.published);
+  EXPECT_NE(refused.reason.find("p = 0 is not certified"), std::string::npos) << refused.reason;
+  EXPECT_FALSE(tuner.TakeOutgoing());
+  for (const double bad : {std::nan(""), -0.1, 1.5}) {
+    const TuneResult r = tuner.Request(0.5, bad);
+    EXPECT_FALSE(r.published);
+    EXPECT_NE(r.reason.find("p "), std::string::npos) << r.reason;
+  }
+  EXPECT_FALSE(tuner.TakeOutgoing());
+  const TuneResult ok = tuner.Request(0.5, 0.25);
+  ASSERT_TRUE(ok.published) << ok.reason;
+  EXPECT_GE(ok.apply_k, 1000u + messages::kLoopBlockSamples);
+  const auto c = tuner.TakeOutgoing();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->k, ok.apply_k);
+  EXPECT_EQ(c->config_id, ok.config_id);
+  EXPECT_EQ(c->kind, messages::ConfigKind::kFractions);
+  EXPECT_EQ(c->p, 0.25);
+  EXPECT_FALSE(tuner.TakeOutgoing());  // once
+  // What runs changes with the controller's answer, not with the request.
+  EXPECT_EQ(tuner.State()["p"], params_->controller.controller.p);
+  messages::ConfigStatus answer{};
+  answer.config_id = ok.config_id;
+  answer.state = messages::ConfigState::kAccepted;
+  answer.applied_at_k = ok.apply_k;
+  store.Add(answer);
+  const auto state = tuner.State();
+  EXPECT_EQ(state["p"], 0.25);
+  EXPECT_EQ(state["requests"].size(), 5u);
+  EXPECT_EQ(state["requests"][4]["answer"]["applied_at_k"], ok.apply_k);
+}
+
+TEST(ScopeServer, ListensOnLoopbackOnly) {
+  EXPECT_EQ(ParseListen("127.0.0.1:8080", "--scope"),
+            std::make_pair(std::string("127.0.0.1"), 8080));
+  EXPECT_EQ(ParseListen("127.0.0.2:0", "--scope").second, 0);
+  for (const char* bad : {"0.0.0.0:8080", "192.168.1.2:80", "localhost:80", "127.0.0.1",
+                          "127.0.0.1:x", "127.0.0.1:70000", ":80"}) {
+    try {
+      ParseListen(bad, "--scope");
+      ADD_FAILURE() << bad << " was taken";
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("--scope ") + bad), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace crest::scope
