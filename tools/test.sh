@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: installs what is missing, builds, and runs
 #   0. the format check (tools/check_format.sh: clang-format 14 and .clang-format),
-#   1. the runtime, transport and component tests under ThreadSanitizer (build-tsan/), then
+#   1. the runtime, transport, component and scope tests under ThreadSanitizer (build-tsan/), then
 #   2. every test with ctest (build/).
 # CREST_SKIP_TSAN=1 skips step 1 (a quicker local run); CI runs both.
 set -euo pipefail
@@ -11,7 +11,7 @@ tools/check_format.sh
 
 if [[ ${CREST_SKIP_TSAN:-0} != 1 ]]; then
   tsan_dir=${CREST_TSAN_BUILD_DIR:-build-tsan}
-  tsan_tests=(runtime_test transport_test components_test)
+  tsan_tests=(runtime_test transport_test components_test scope_test)
   if [[ ! -f $tsan_dir/build.ninja ]]; then
     cmake -S . -B "$tsan_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCREST_SANITIZE=thread \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCREST_BUILD_BENCHMARKS=OFF > /dev/null

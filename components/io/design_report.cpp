@@ -1,5 +1,8 @@
 #include "io/design_report.hpp"
 
+#include <cmath>
+
+#include "common/format.hpp"
 #include "io/json_util.hpp"
 
 namespace crest::io {
@@ -10,6 +13,46 @@ namespace {
 
 nlohmann::json OptionalJson(const std::optional<double>& v, double scale = 1.0) {
   return v ? nlohmann::json(*v * scale) : nlohmann::json();
+}
+
+// What a control engineer would want to be told about the design against its spec: a phase margin
+// more than half a degree from the one asked for, a crossover more than 1 % off, and why when the
+// reason is known (the plant's delay left out of eq. (alpha), as the paper does).
+nlohmann::json SpecWarnings(const CroneResetDesign& design, const Plant& plant,
+                            const Margins& margins) {
+  nlohmann::json warnings = nlohmann::json::array();
+  const Crone1Spec& spec = design.spec;
+  const double wc = HzToRadS(spec.crossover_hz);
+  if (!margins.phase_margin_rad) {
+    warnings.push_back(
+        "the open loop has no phase margin: it does not cross 0 dB in the band "
+        "looked at, the spec asks " +
+        FormatNumber(spec.phase_margin_deg) + " deg at " + FormatNumber(spec.crossover_hz) + " Hz");
+    return warnings;
+  }
+  const double pm_deg = RadToDeg(*margins.phase_margin_rad);
+  if (std::abs(pm_deg - spec.phase_margin_deg) > 0.5) {
+    std::string w = "the phase margin is " + FormatFixed(pm_deg, 2) + " deg, the spec asks " +
+                    FormatNumber(spec.phase_margin_deg) + " deg";
+    std::string why;
+    if (plant.delay_s() > 0.0 && !spec.include_delay_in_design) {
+      why = "the plant's " + FormatNumber(plant.delay_s() * 1e6) + " us delay takes " +
+            FormatFixed(RadToDeg(wc * plant.delay_s()), 2) +
+            " deg at the crossover and the design leaves it out of eq. (alpha) "
+            "(design.include_delay_in_design: false, as the paper does; true designs for it)";
+    }
+    // Eq. (alpha) is exact for the fractional order; the controller is its Oustaloup approximation.
+    why += (why.empty() ? "" : "; ") + std::string("the ") + std::to_string(spec.oustaloup_cells) +
+           "-cell Oustaloup approximation departs from the fractional order's phase by up to " +
+           FormatFixed(RadToDeg(design.oustaloup_phase_ripple_rad), 2) +
+           " deg over its band (design.oustaloup_cells: more cells, less ripple)";
+    warnings.push_back(w + ": " + why);
+  }
+  if (margins.crossover_rad_s && std::abs(*margins.crossover_rad_s / wc - 1.0) > 0.01) {
+    warnings.push_back("the crossover is at " + FormatFixed(RadSToHz(*margins.crossover_rad_s), 2) +
+                       " Hz, the spec asks " + FormatNumber(spec.crossover_hz) + " Hz");
+  }
+  return warnings;
 }
 
 }  // namespace
@@ -59,6 +102,9 @@ nlohmann::json DesignToJson(const DesignConfig& config, const CroneResetDesign& 
                           {"reset_matrix", MatrixToJson(design.reset.reset_matrix)}};
   j["reset"] = reset;
   j["open_loop"] = MarginsToJson(analysis.margins);
+  j["spec"] = {{"phase_margin_deg", design.spec.phase_margin_deg},
+               {"crossover_hz", design.spec.crossover_hz}};
+  j["warnings"] = SpecWarnings(design, plant, analysis.margins);
   // Where the margins were looked for: with measured data, only inside the measured band.
   j["analysis_band_hz"] = {{"from", analysis.band_rad_s.first / HzToRadS(1.0)},
                            {"to", analysis.band_rad_s.second / HzToRadS(1.0)},

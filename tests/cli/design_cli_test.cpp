@@ -155,3 +155,86 @@ TEST(CrestBode, WritesSvgAndPng) {
 }
 
 }  // namespace
+
+namespace {
+
+// The paper's config with its text edited (from -> to, each once).
+std::string PaperEdited(const std::string& name,
+                        const std::vector<std::pair<std::string, std::string>>& edits) {
+  std::ifstream in(kPaper);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& [from, to] : edits) {
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  const fs::path file = TempDir(name) / "design.yaml";
+  std::ofstream(file) << text;
+  return file.string();
+}
+
+// The design report says when the phase margin misses the spec, and why: the paper's Table I asks
+// 55 deg and has 43.97 with its 250 us delay, which takes w_cg * 250 us = 9.00 deg at 100 Hz and
+// which eq. (alpha) leaves out; with the delay designed for, the 4-cell Oustaloup approximation's
+// ripple is what is left (52.34 deg); with 12 cells as well the margin is within half a degree and
+// nothing is said.
+TEST(CrestDesign, WarnsWhenThePhaseMarginMissesTheSpecAndSaysWhy) {
+  const fs::path out = TempDir("pm-warning") / "out";
+  const CommandResult paper = Crest("design " + kPaper + " --out " + out.string());
+  ASSERT_EQ(paper.exit_code, 0) << paper.out;
+  EXPECT_NE(paper.out.find("warning             the phase margin is 43.97 deg, the spec asks 55 "
+                           "deg: the plant's 250 us delay takes 9.00 deg at the crossover"),
+            std::string::npos)
+      << paper.out;
+  std::ifstream md(out / "report.md");
+  const std::string report((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("**Warning:** the phase margin is 43.97 deg, the spec asks 55 deg"),
+            std::string::npos)
+      << report;
+  EXPECT_NE(report.find("| phase margin asked | 55.00 deg |"), std::string::npos) << report;
+
+  const auto with_delay = nlohmann::json::parse(
+      Crest("design " +
+            PaperEdited("pm-delay",
+                        {{"include_delay_in_design: false", "include_delay_in_design: true"}}) +
+            " --json")
+          .out);
+  ASSERT_EQ(with_delay["warnings"].size(), 1u);
+  const std::string w = with_delay["warnings"][0];
+  EXPECT_EQ(w.find("delay"), std::string::npos) << w;
+  EXPECT_NE(w.find("the 4-cell Oustaloup approximation"), std::string::npos) << w;
+  EXPECT_NEAR(with_delay["open_loop"]["phase_margin_deg"].get<double>(), 52.34, 0.005);
+
+  const auto fine = nlohmann::json::parse(
+      Crest("design " +
+            PaperEdited("pm-fine",
+                        {{"include_delay_in_design: false", "include_delay_in_design: true"},
+                         {"oustaloup_cells: 4", "oustaloup_cells: 12"}}) +
+            " --json")
+          .out);
+  EXPECT_TRUE(fine["warnings"].empty()) << fine["warnings"];
+  EXPECT_NEAR(fine["open_loop"]["phase_margin_deg"].get<double>(), 55.0, 0.5);
+  EXPECT_EQ(fine["spec"]["phase_margin_deg"], 55.0);
+}
+
+}  // namespace
+
+namespace {
+
+// crest simulate of a design config runs the loop with no reference: it says so, and what its
+// rms r - y is then; a deployment with a reference says nothing of the kind.
+TEST(CrestSimulate, SaysWhenThereIsNoReference) {
+  const CommandResult design = Crest("simulate " + kPaper + " --duration-s 0.05");
+  ASSERT_EQ(design.exit_code, 0) << design.out;
+  EXPECT_NE(design.out.find("no reference (the controller's reference.kind is none): r = 0"),
+            std::string::npos)
+      << design.out;
+  EXPECT_FALSE(nlohmann::json::parse(
+      Crest("simulate " + kPaper + " --duration-s 0.05 --json").out)["reference"]);
+  const CommandResult deployed =
+      Crest("simulate " + std::string(CREST_SOURCE_DIR) + "/deploy/local.yaml --duration-s 0.05");
+  ASSERT_EQ(deployed.exit_code, 0) << deployed.out;
+  EXPECT_EQ(deployed.out.find("no reference"), std::string::npos) << deployed.out;
+}
+
+}  // namespace

@@ -65,6 +65,8 @@ std::string Summary(const nlohmann::json& j) {
     out << "  gain advantage      " << Fixed(a["db"], 2, " dB") << " at " << a["hz"].get<double>()
         << " Hz over the linear design (positive is better)\n";
   }
+  for (const auto& w : j["warnings"])
+    out << "  warning             " << w.get<std::string>() << "\n";
   if (j.contains("certificate")) {
     const auto& c = j["certificate"];
     out << "  stability           "
@@ -99,11 +101,15 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file,
      << "| crossover | " << Fixed(ol["crossover_hz"], 2, " Hz")
      << " | DF open loop, plant with delay |\n"
      << "| phase margin | " << Fixed(ol["phase_margin_deg"], 2, " deg") << " | same |\n"
+     << "| phase margin asked | " << Fixed(j["spec"]["phase_margin_deg"], 2, " deg")
+     << " | the spec, at " << Fixed(j["spec"]["crossover_hz"], 2, " Hz") << " |\n"
      << "| gain margin | " << Fixed(ol["gain_margin_db"], 2, " dB") << " | same |\n";
   for (const auto& a : j["gain_advantage_db"]) {
     md << "| gain advantage at " << a["hz"].get<double>() << " Hz | " << Fixed(a["db"], 2, " dB")
        << " | over the linear design (p = 1); positive is better |\n";
   }
+  if (!j["warnings"].empty()) md << "\n";
+  for (const auto& w : j["warnings"]) md << "**Warning:** " << w.get<std::string>() << ".\n\n";
   const auto& band = j["analysis_band_hz"];
   md << "\nMargins were looked for from " << FormatNumber(band["from"].get<double>()) << " to "
      << FormatNumber(band["to"].get<double>()) << " Hz"

@@ -88,6 +88,7 @@ int RunSimulate(const SimulateOptions& o) {
       {"rms_tracking_error_m", std::sqrt(sum_e2 / static_cast<double>(samples))},
       {"max_abs_u", max_u},
       {"resets", resets},
+      {"reference", setup.controller.reference.kind != components::ReferenceKind::kNone},
       {"record", o.record}};
   if (outcome)
     j["update"] = {{"accepted", outcome->accepted},
@@ -100,6 +101,9 @@ int RunSimulate(const SimulateOptions& o) {
               << j["realtime_factor"].get<double>() << "x real time), rms r - y "
               << j["rms_tracking_error_m"].get<double>() * 1e9 << " nm, max |u| " << max_u << ", "
               << resets << " resets\n";
+    if (setup.controller.reference.kind == components::ReferenceKind::kNone)
+      std::cout << "  no reference (the controller's reference.kind is none): r = 0, so rms r - y "
+                   "is what the excitation, noise and resets leave, not a tracking error\n";
     if (outcome) {
       std::cout << "  update: "
                 << (outcome->accepted ? "applied at sample " + std::to_string(outcome->applied_at_k)

@@ -1,8 +1,14 @@
 // The live scope's store, tuner and address rules, without a browser (tests/browser has the page).
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <thread>
 
 #include "reset_controller/controller_params.hpp"
 #include "scope/scope_server.hpp"
@@ -153,6 +159,72 @@ TEST_F(TunerTest, PublishesOnlyWhatTheCertificateHolds) {
   EXPECT_EQ(state["p"], 0.25);
   EXPECT_EQ(state["requests"].size(), 5u);
   EXPECT_EQ(state["requests"][4]["answer"]["applied_at_k"], ok.apply_k);
+}
+
+// One HTTP/1.0 GET on loopback; the status code and the body.
+std::pair<int, std::string> Get(int port, const std::string& path, const std::string& host = "") {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    close(fd);
+    return {0, "connect failed"};
+  }
+  const std::string request = "GET " + path + " HTTP/1.0\r\nHost: " +
+                              (host.empty() ? "127.0.0.1:" + std::to_string(port) : host) +
+                              "\r\n\r\n";
+  (void)!write(fd, request.data(), request.size());
+  std::string response;
+  char buf[4096];
+  for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;)
+    response.append(buf, static_cast<size_t>(n));
+  close(fd);
+  const size_t body = response.find("\r\n\r\n");
+  const int status = response.size() > 12 ? std::atoi(response.c_str() + 9) : 0;
+  return {status, body == std::string::npos ? "" : response.substr(body + 4)};
+}
+
+// The server's threads read the store while the run's thread adds to it (ThreadSanitizer runs
+// this test too).
+TEST(ScopeServer, ServesWhileTheRunAdds) {
+  ScopeStore store({"reset_controller"}, 20000.0, 4096);
+  ScopeServer server("127.0.0.1:0", store, nullptr, {{{"deploy", "test"}}, nullptr});
+  ASSERT_GT(server.port(), 0);
+  std::atomic<bool> failed{false};
+  std::vector<std::thread> clients;
+  for (const char* path : {"/api/signals?last=300&points=100", "/api/status", "/api/frequency"}) {
+    clients.emplace_back([&, path] {
+      uint64_t last_k = 0;
+      for (int i = 0; i < 40; ++i) {
+        const auto [status, body] = Get(server.port(), path);
+        const auto j = nlohmann::json::parse(body, nullptr, false);
+        if (status != 200 || j.is_discarded()) failed = true;
+        if (j.is_object() && j.contains("next_k")) {
+          if (j["next_k"].get<uint64_t>() < last_k) failed = true;  // never goes back
+          last_k = j["next_k"].get<uint64_t>();
+        }
+      }
+    });
+  }
+  for (uint64_t k = 0; k < 50000; k += 100) {
+    store.Add(Block(k));
+    messages::FrequencyResponse fr{};
+    fr.index = static_cast<uint32_t>(k / 100 % 10);
+    fr.frequency_hz = 10.0 * (fr.index + 1);
+    fr.coherence = 1.0;
+    store.Add(fr);
+  }
+  for (auto& t : clients) t.join();
+  EXPECT_FALSE(failed);
+  EXPECT_EQ(Get(server.port(), "/api/info").second, R"({"deploy":"test"})");
+  EXPECT_EQ(Get(server.port(), "/chart.min.js").first, 200);
+  EXPECT_EQ(Get(server.port(), "/api/status", "rebound.example:80").first, 403);
+  EXPECT_EQ(Get(server.port(), "/nothing").first, 404);
+  const auto [status, body] = Get(server.port(), "/api/tune");
+  EXPECT_EQ(status, 200);
+  EXPECT_FALSE(nlohmann::json::parse(body)["tuning"]);
 }
 
 TEST(ScopeServer, ListensOnLoopbackOnly) {
