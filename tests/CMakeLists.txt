@@ -80,6 +80,7 @@ target_link_libraries(crest_test_wrong_abi_driver PRIVATE crest::devices crest::
 add_library(crest_test_not_a_driver MODULE support/paper.cpp)
 target_include_directories(crest_test_not_a_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(crest_test_not_a_driver PRIVATE crest::crone_core GTest::gtest)
+crest_add_test(plot_test SOURCES unit/plot/plot_test.cpp LIBS crest::plot)
 crest_add_test(scope_test SOURCES unit/scope/scope_test.cpp LIBS crest::scope)
 crest_add_test(devices_test SOURCES unit/devices/driver_plugin_test.cpp LIBS crest::devices)
 target_compile_definitions(devices_test PRIVATE
@@ -130,6 +131,9 @@ if(CREST_DEBIAN_PYTHON)
   add_test(NAME python_crosscheck.describing_function
            COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consistency/python/df_crosscheck.py
                    $<TARGET_FILE:crest>)
+  add_test(NAME python_crosscheck.linear_sos
+           COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consistency/python/sos_crosscheck.py
+                   $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sos-crosscheck)
   add_test(NAME python_crosscheck.design
            COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consistency/python/design_crosscheck.py
                    $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR}/deploy/designs/paper_table1.yaml)

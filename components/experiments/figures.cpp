@@ -101,15 +101,32 @@ plot::Figure FrequencyResponseFigure(const std::string& title,
   fig.panels = {{"magnitude (dB)", {}}, {"phase (deg)", {}}};
   const size_t count = with_l ? 3 : 2;
   std::vector<plot::Series> magnitude, phase;  // predicted lines first, then measured points
+  // Phases unwrapped along frequency; the measured points on the prediction's branch at their
+  // first frequency, so that both are drawn where they agree.
+  std::vector<double> branch(count, std::numeric_limits<double>::quiet_NaN());
   if (predicted) {
     constexpr int kLines = 300;
     for (size_t r = 0; r < count; ++r) {
       plot::Series m{"|" + kResponses[r].name + "|" + predicted_suffix, {}, {}},
           a{"arg " + kResponses[r].name + predicted_suffix, {}, {}};
+      std::vector<Complex> values;
       for (int i = 0; i <= kLines; ++i) {
         const double f = f_min_hz * std::pow(f_max_hz / f_min_hz, i / double(kLines));
-        const Complex v = kResponses[r].of_l(predicted(crone::HzToRadS(f)));
-        m.x.push_back(f), m.y.push_back(Db(v)), a.x.push_back(f), a.y.push_back(Deg(v));
+        values.push_back(kResponses[r].of_l(predicted(crone::HzToRadS(f))));
+        m.x.push_back(f), m.y.push_back(Db(values.back())), a.x.push_back(f);
+      }
+      for (const double rad : crone::UnwrappedPhase(values)) a.y.push_back(crone::RadToDeg(rad));
+      if (!points.empty()) {
+        const Complex at =
+            kResponses[r].of_l(predicted(crone::HzToRadS(points.front().frequency_hz)));
+        // The prediction's unwrapped phase at the first point, from the nearest grid line.
+        size_t nearest = 0;
+        for (size_t i = 1; i < a.x.size(); ++i)
+          if (std::abs(std::log(a.x[i] / points.front().frequency_hz)) <
+              std::abs(std::log(a.x[nearest] / points.front().frequency_hz)))
+            nearest = i;
+        const double there = crone::DegToRad(a.y[nearest]);
+        if (std::isfinite(there)) branch[r] = there + crone::WrapPi(std::arg(at) - there);
       }
       magnitude.push_back(std::move(m)), phase.push_back(std::move(a));
     }
@@ -117,11 +134,14 @@ plot::Figure FrequencyResponseFigure(const std::string& title,
   for (size_t r = 0; r < count; ++r) {
     plot::Series m{"|" + kResponses[r].name + "|" + measured_suffix, {}, {}, true},
         a{"arg " + kResponses[r].name + measured_suffix, {}, {}, true};
+    std::vector<Complex> values;
     for (const crone::SteppedSinePoint& p : points) {
-      const Complex v = kResponses[r].of_point(p);
-      m.x.push_back(p.frequency_hz), m.y.push_back(Db(v));
-      a.x.push_back(p.frequency_hz), a.y.push_back(Deg(v));
+      values.push_back(kResponses[r].of_point(p));
+      m.x.push_back(p.frequency_hz), m.y.push_back(Db(values.back()));
+      a.x.push_back(p.frequency_hz);
     }
+    for (const double rad : crone::UnwrappedPhase(values, branch[r]))
+      a.y.push_back(crone::RadToDeg(rad));
     magnitude.push_back(std::move(m)), phase.push_back(std::move(a));
   }
   fig.panels[0].series = std::move(magnitude);

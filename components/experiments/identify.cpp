@@ -229,10 +229,19 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
          "h7_pct\n"
       << std::setprecision(10);
   j["points"] = nlohmann::json::array();
-  for (const auto& p : points) {
-    csv << p.frequency_hz << "," << Db(p.S) << "," << Deg(p.S) << "," << Db(p.T) << "," << Deg(p.T)
-        << "," << Db(p.L) << "," << Deg(p.L) << "," << p.coherence << "," << 100 * p.y_harmonics[0]
-        << "," << 100 * p.y_harmonics[1] << "," << 100 * p.y_harmonics[2] << "\n";
+  // Phases unwrapped along the lines (in frequency order), each from its first line's arg.
+  std::vector<Complex> s_values, t_values, l_values;
+  for (const auto& p : points)
+    s_values.push_back(p.S), t_values.push_back(p.T), l_values.push_back(p.L);
+  const std::vector<double> arg_s = crone::UnwrappedPhase(s_values),
+                            arg_t = crone::UnwrappedPhase(t_values),
+                            arg_l = crone::UnwrappedPhase(l_values);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const crone::SteppedSinePoint& p = points[i];
+    csv << p.frequency_hz << "," << Db(p.S) << "," << crone::RadToDeg(arg_s[i]) << "," << Db(p.T)
+        << "," << crone::RadToDeg(arg_t[i]) << "," << Db(p.L) << "," << crone::RadToDeg(arg_l[i])
+        << "," << p.coherence << "," << 100 * p.y_harmonics[0] << "," << 100 * p.y_harmonics[1]
+        << "," << 100 * p.y_harmonics[2] << "\n";
     nlohmann::json point = {{"frequency_hz", p.frequency_hz},
                             {"s", {p.S.real(), p.S.imag()}},
                             {"t", {p.T.real(), p.T.imag()}},
@@ -240,7 +249,7 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
                             {"s_db", Db(p.S)},
                             {"t_db", Db(p.T)},
                             {"l_db", Db(p.L)},
-                            {"l_deg", Deg(p.L)},
+                            {"l_deg", crone::RadToDeg(arg_l[i])},
                             {"coherence", p.coherence},
                             {"y_harmonics_3_5_7", p.y_harmonics}};
     if (predicted) {

@@ -36,6 +36,13 @@ nlohmann::json ControllerToJson(const ControllerFile& file) {
                 {"C", MatrixToJson(c.reset.C)},
                 {"D", MatrixToJson(c.reset.D)},
                 {"reset_matrix", MatrixToJson(c.reset.reset_matrix)}};
+  // For other tools (scipy.signal.sosfilt, MATLAB's sosfilt): the linear controller, p = 1. Read
+  // back by nothing: the sections above are what crest runs.
+  nlohmann::json sos = nlohmann::json::array();
+  for (const auto& row : crone::LinearSections(c)) sos.push_back(row);
+  j["linear_sos"] = {{"layout", "[b0, b1, b2, 1, a1, a2] per row, in z^-1, from rest"},
+                     {"covers", "the reset element without its resets, then the nonreset part"},
+                     {"sos", sos.empty() ? nlohmann::json() : sos}};
   j["design"] = file.design;
   j["certificate"] = file.certificate;
   if (file.basis) {

@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -48,13 +50,30 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
        << " font 'Helvetica,10'\n";
   }
   gp << "set output " << Quote(tmp_out.string()) << "\n";
+  // Colours that stand out on white (no yellow, no light grey), in a fixed order.
+  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                           "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+  for (int i = 0; i < 8; ++i)
+    gp << "set linetype " << i + 1 << " lc rgb '" << colours[i] << "' lw 1.5\n";
+  gp << "set linetype cycle 8\n";
   gp << "set datafile separator ','\nset grid\n"
      << (figure.equal_axes ? "set size ratio -1\nset key below\n" : "set key outside right top\n");
   gp << "set multiplot layout " << figure.panels.size() << ",1 title " << Quote(figure.title)
      << "\n";
   if (figure.log_x) gp << "set logscale x\nset format x '10^{%T}'\n";
-  gp << "set xrange [" << (figure.x_min ? std::to_string(*figure.x_min) : std::string("*")) << ":"
-     << (figure.x_max ? std::to_string(*figure.x_max) : std::string("*")) << "]\n";
+  // Stacked panels share one x-axis: the figure's range, else the span of every series.
+  double x_lo = INFINITY, x_hi = -INFINITY;
+  for (const Panel& panel : figure.panels)
+    for (const Series& series : panel.series)
+      for (const double x : series.x)
+        if (std::isfinite(x) && (!figure.log_x || x > 0.0))
+          x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x);
+  auto bound = [](const std::optional<double>& given, double found) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", given ? *given : found);
+    return given || std::isfinite(found) ? std::string(buf) : std::string("*");
+  };
+  gp << "set xrange [" << bound(figure.x_min, x_lo) << ":" << bound(figure.x_max, x_hi) << "]\n";
   int file_index = 0;
   for (size_t p = 0; p < figure.panels.size(); ++p) {
     const Panel& panel = figure.panels[p];
@@ -69,13 +88,24 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
       const fs::path data = work / ("series" + std::to_string(file_index++) + ".csv");
       std::ofstream f(data);
       f.precision(10);
+      // A non-finite value breaks the line (an empty row) and is counted in the legend: shown as
+      // missing, never silently joined over.
+      size_t missing = 0;
       for (size_t i = 0; i < series.x.size() && i < series.y.size(); ++i) {
-        if (std::isfinite(series.x[i]) && std::isfinite(series.y[i]))
+        if (std::isfinite(series.x[i]) && std::isfinite(series.y[i])) {
           f << series.x[i] << "," << series.y[i] << "\n";
+        } else {
+          ++missing;
+          f << "\n";
+        }
       }
+      const std::string title =
+          missing == 0 ? series.title
+                       : series.title + " (" + std::to_string(missing) + " not finite, not drawn)";
       gp << (s ? ", " : "") << Quote(data.string()) << " using 1:2 with "
-         << (series.points ? "points pt 7 ps " + std::to_string(series.point_size) : "lines lw 1.5")
-         << " title " << Quote(series.title);
+         << (series.points ? "points pt 7 ps " + std::to_string(std::max(series.point_size, 0.8))
+                           : "lines lw 1.5")
+         << " title " << Quote(title);
     }
     gp << "\n";
   }

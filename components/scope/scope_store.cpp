@@ -13,16 +13,12 @@ using nlohmann::json;
 
 json FunctionJson(const std::vector<std::complex<double>>& values) {
   json mag = json::array(), phase = json::array(), re = json::array(), im = json::array();
-  double unwrapped = 0.0;
-  bool first = true;
-  for (const std::complex<double>& v : values) {
-    const bool finite = std::isfinite(v.real()) && std::isfinite(v.imag());
-    if (finite) {
-      unwrapped = first ? std::arg(v) : unwrapped + crone::WrapPi(std::arg(v) - unwrapped);
-      first = false;
-    }
+  const std::vector<double> unwrapped = crone::UnwrappedPhase(values);
+  for (size_t i = 0; i < values.size(); ++i) {
+    const std::complex<double> v = values[i];
+    const bool finite = !std::isnan(unwrapped[i]);
     mag.push_back(finite && std::abs(v) > 0.0 ? json(crone::MagnitudeToDb(std::abs(v))) : json());
-    phase.push_back(finite ? json(crone::RadToDeg(unwrapped)) : json());
+    phase.push_back(finite ? json(crone::RadToDeg(unwrapped[i])) : json());
     re.push_back(finite ? json(v.real()) : json());
     im.push_back(finite ? json(v.imag()) : json());
   }

@@ -9,6 +9,7 @@
 import base64
 import json
 import os
+import signal
 import socket
 import subprocess
 import tempfile
@@ -40,7 +41,8 @@ class Browser:
         self.profile = tempfile.mkdtemp(prefix="crest-chromium-")
         self.driver = subprocess.Popen(
             (["chrt", "--idle", "0"] if idle else []) + ["chromedriver", "--port=%d" % self.port],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            start_new_session=True)  # its own process group: chromium goes with it in close()
         self.base = "http://127.0.0.1:%d" % self.port
         deadline = time.time() + 20
         while True:
@@ -111,11 +113,18 @@ class Browser:
             self._s("DELETE", "")
         except Exception:  # the browser may be gone already
             pass
-        self.driver.terminate()
-        try:
-            self.driver.wait(10)
-        except subprocess.TimeoutExpired:
-            self.driver.kill()
+        # chromedriver and every chromium process it started (one process group): nothing is left
+        # to take the CPU from the tests after this one.
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            try:
+                os.killpg(self.driver.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.driver.wait(5)
+            except subprocess.TimeoutExpired:
+                continue
+            time.sleep(0.2)  # the group's other processes
         subprocess.run(["rm", "-rf", self.profile])
 
     def __enter__(self):

@@ -103,7 +103,8 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code) {
       ->required();
   cmd->add_option(
       "--method", o->method,
-      "stepped (every loop), multisine (linear loops) or sweep (logarithmic, Welch H1)");
+      "stepped (every loop), multisine (linear loops) or sweep (logarithmic sweeps back to back, "
+      "estimated as --estimator says)");
   cmd->add_option("--sweep-s", o->sweep_s, "sweep: seconds per sweep (default 30)")
       ->check(Positive(kMaxRunS));
   cmd->add_option(

@@ -3,7 +3,9 @@
 
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
+#include <vector>
 
 namespace crest::crone {
 
@@ -22,6 +24,26 @@ inline double MagnitudeToDb(double magnitude) { return 20.0 * std::log10(magnitu
 inline double WrapPi(double angle_rad) {
   double wrapped = std::remainder(angle_rad, kTwoPi);
   return wrapped <= -kPi ? wrapped + kTwoPi : wrapped;
+}
+
+// The phases of values in order (along a frequency grid), unwrapped: each within pi of the one
+// before. The first finite one is its arg, or with start_rad its branch nearest start_rad (to lay
+// measured points on a prediction's branch). A non-finite value gives NaN and is passed over.
+inline std::vector<double> UnwrappedPhase(
+    const std::vector<Complex>& values,
+    double start_rad = std::numeric_limits<double>::quiet_NaN()) {
+  std::vector<double> out;
+  out.reserve(values.size());
+  double last = start_rad;
+  for (const Complex& v : values) {
+    if (!std::isfinite(v.real()) || !std::isfinite(v.imag())) {
+      out.push_back(std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
+    last = std::isnan(last) ? std::arg(v) : last + WrapPi(std::arg(v) - last);
+    out.push_back(last);
+  }
+  return out;
 }
 
 }  // namespace crest::crone

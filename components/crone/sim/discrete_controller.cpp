@@ -243,4 +243,29 @@ Complex LinearResponse(const DiscreteController& controller, double omega_rad_s)
   return controller.nonreset.Evaluate(omega_rad_s) * reset;
 }
 
+std::vector<std::array<double, 6>> LinearSections(const DiscreteController& controller) {
+  const DiscreteReset& r = controller.reset;
+  const int n = r.order();
+  if (n > 2) return {};
+  std::vector<std::array<double, 6>> sos;
+  // H_r(w) = D + C (I - Ad w)^-1 Bd (1 + w), w = z^-1. With adj(I - Ad w) = (1 - tr(Ad) w) I +
+  // Ad w (n = 2; n = 1: 1), C adj Bd = c0 + c1 w; over det(I - Ad w) = 1 + a1 w + a2 w^2.
+  const double d = r.D.size() > 0 ? r.D(0, 0) : 1.0;
+  double a1 = 0.0, a2 = 0.0, c0 = 0.0, c1 = 0.0;
+  if (n >= 1) {
+    const double cb = (r.C.row(0) * r.Bd.col(0))(0);
+    const double tr = r.Ad.trace();
+    a1 = -tr;
+    a2 = n == 2 ? r.Ad.determinant() : 0.0;
+    c0 = cb;
+    c1 = n == 2 ? (r.C.row(0) * r.Ad * r.Bd.col(0))(0) - tr * cb : 0.0;
+  }
+  // (c0 + c1 w)(1 + w) + d (1 + a1 w + a2 w^2)
+  sos.push_back({d + c0, c0 + c1 + d * a1, c1 + d * a2, 1.0, a1, a2});
+  for (const DiscreteSection& s : controller.nonreset.sections)
+    sos.push_back({s.b0, s.b1, s.b2, 1.0, s.a1, s.a2});
+  for (int i = 0; i < 3; ++i) sos.front()[static_cast<size_t>(i)] *= controller.nonreset.gain;
+  return sos;
+}
+
 }  // namespace crest::crone

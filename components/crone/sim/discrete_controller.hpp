@@ -58,6 +58,13 @@ DiscreteController Discretize(const CroneResetDesign& design, double sample_rate
 // strategy none); for a reset controller, the base its describing function departs from.
 Complex LinearResponse(const DiscreteController& controller, double omega_rad_s);
 
+// The same linear system as second-order sections in scipy.signal's layout, one row
+// [b0, b1, b2, 1, a1, a2] per section, in z^-1: the reset element (without its resets) first, then
+// Sigma_nr's sections, its gain folded into the first of them. scipy.signal.sosfilt(sos, e) from
+// rest gives u sample for sample for p = 1 (or strategy none). Empty when the reset element has
+// more than two states (no single section holds it).
+std::vector<std::array<double, 6>> LinearSections(const DiscreteController& controller);
+
 // The same controller with a new reset fraction and linear share (a live update): only the reset
 // element's output and reset matrices change, so its states carry over unchanged.
 DiscreteController WithResetFractions(const DiscreteController& controller, double gamma, double p);

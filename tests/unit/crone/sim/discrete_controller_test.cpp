@@ -101,3 +101,70 @@ TEST(DiscreteController, BadRatesAreRejected) {
 
 }  // namespace
 }  // namespace crest::crone
+
+namespace crest::crone {
+namespace {
+
+// A direct form II transposed cascade, as scipy.signal.sosfilt runs one.
+std::vector<double> SosFilter(const std::vector<std::array<double, 6>>& sos,
+                              const std::vector<double>& x) {
+  std::vector<double> y = x;
+  for (const auto& s : sos) {
+    double z1 = 0.0, z2 = 0.0;
+    for (double& v : y) {
+      const double in = v;
+      v = s[0] * in + z1;
+      z1 = s[1] * in - s[4] * v + z2;
+      z2 = s[2] * in - s[5] * v;
+    }
+  }
+  return y;
+}
+
+Complex SosResponse(const std::vector<std::array<double, 6>>& sos, double w, double t) {
+  const Complex zi = std::polar(1.0, -w * t);
+  Complex h = 1.0;
+  for (const auto& s : sos)
+    h *= (s[0] + s[1] * zi + s[2] * zi * zi) / (1.0 + s[4] * zi + s[5] * zi * zi);
+  return h;
+}
+
+// The exported sections are the linear controller: its response at every frequency for each reset
+// strategy (their base systems have one or two states), and for p = 1 the runtime's output sample
+// for sample.
+TEST(DiscreteController, LinearSectionsAreTheLinearController) {
+  const Plant plant = Plant::FromModel(Zpk::FromPolynomials(
+      test::paper::kPlantNumerator, test::paper::kPlantDenominator, test::paper::kPlantDelayS));
+  for (const ResetStrategy strategy :
+       {ResetStrategy::kIntegrator, ResetStrategy::kFirstOrderFilter, ResetStrategy::kLag}) {
+    const DiscreteController c =
+        Discretize(DesignCroneReset(plant, Crone1Spec{}, {strategy, 0.5, 1.0}), 20000.0);
+    const auto sos = LinearSections(c);
+    ASSERT_EQ(sos.size(), c.nonreset.sections.size() + 1) << ToString(strategy);
+    for (const double hz : {0.1, 1.0, 10.0, 100.0, 1000.0, 9000.0}) {
+      const double w = HzToRadS(hz);
+      // Near z = 1 (the integrators' poles: two of them with the integrator strategy) both ways of
+      // evaluating lose digits as 1/(w T)^2; elsewhere they agree to rounding.
+      const double wt = w * c.sample_time_s();
+      EXPECT_NEAR(std::abs(SosResponse(sos, w, c.sample_time_s()) / LinearResponse(c, w) - 1.0),
+                  0.0, 1e-11 + 1e-14 / (wt * wt))
+          << ToString(strategy) << " at " << hz << " Hz";
+    }
+    DiscreteResetController runtime(c);
+    std::vector<double> e(4000), u;
+    for (size_t k = 0; k < e.size(); ++k)
+      e[k] = 1e-7 * (std::sin(0.013 * static_cast<double>(k)) +
+                     0.3 * std::cos(0.7 * static_cast<double>(k)));
+    for (const double v : e) u.push_back(runtime.Step(v));
+    const std::vector<double> filtered = SosFilter(sos, e);
+    double worst = 0.0, scale = 0.0;
+    for (size_t k = 0; k < u.size(); ++k) {
+      worst = std::max(worst, std::abs(filtered[k] - u[k]));
+      scale = std::max(scale, std::abs(u[k]));
+    }
+    EXPECT_LT(worst, 1e-10 * scale) << ToString(strategy);
+  }
+}
+
+}  // namespace
+}  // namespace crest::crone
