@@ -3,12 +3,25 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/format.hpp"
+
 namespace crest::experiments {
 
 using crone::Complex;
 
 double Db(Complex v) { return 20.0 * std::log10(std::abs(v)); }
 double Deg(Complex v) { return crone::RadToDeg(std::arg(v)); }
+
+nlohmann::json HarmonicsDbJson(const std::array<double, 3>& ratios) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const double r : ratios)
+    j.push_back(r > 0.0 ? nlohmann::json(crone::HarmonicDb(r)) : nlohmann::json());
+  return j;
+}
+
+std::string HarmonicText(double ratio) {
+  return ratio > 0.0 ? FormatFixed(crone::HarmonicDb(ratio), 1) : std::string("none");
+}
 
 plot::Figure OpenLoopBode(const std::string& title, const crone::Plant& plant,
                           const std::vector<LabelledDesign>& designs, double f_min_hz,

@@ -3,7 +3,9 @@
 // responses against the describing function's prediction, and long time series thinned for a
 // figure.
 
+#include <array>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -56,5 +58,10 @@ void Draw(const plot::Figure& figure, const std::filesystem::path& svg, bool png
 // 20 log10 |v| and arg v in degrees.
 double Db(crone::Complex v);
 double Deg(crone::Complex v);
+
+// Harmonics 3, 5 and 7 of a line in dB relative to the fundamental (crone::HarmonicDb): as JSON,
+// null for none at all, and as a report's table cell, "none" for none at all.
+nlohmann::json HarmonicsDbJson(const std::array<double, 3>& ratios);
+std::string HarmonicText(double ratio);
 
 }  // namespace crest::experiments

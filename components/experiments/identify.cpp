@@ -225,8 +225,8 @@ std::string WritePlantResponse(const IdentifyRequest& o,
 void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSinePoint>& points,
                   const PredictedLoopFn& predicted, nlohmann::json& j) {
   std::ostringstream csv;
-  csv << "f_hz,abs_s_db,arg_s_deg,abs_t_db,arg_t_deg,abs_l_db,arg_l_deg,coherence,h3_pct,h5_pct,"
-         "h7_pct\n"
+  csv << "f_hz,abs_s_db,arg_s_deg,abs_t_db,arg_t_deg,abs_l_db,arg_l_deg,coherence,h3_db,h5_db,"
+         "h7_db\n"
       << std::setprecision(10);
   j["points"] = nlohmann::json::array();
   // Phases unwrapped along the lines (in frequency order), each from its first line's arg.
@@ -240,8 +240,9 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
     const crone::SteppedSinePoint& p = points[i];
     csv << p.frequency_hz << "," << Db(p.S) << "," << crone::RadToDeg(arg_s[i]) << "," << Db(p.T)
         << "," << crone::RadToDeg(arg_t[i]) << "," << Db(p.L) << "," << crone::RadToDeg(arg_l[i])
-        << "," << p.coherence << "," << 100 * p.y_harmonics[0] << "," << 100 * p.y_harmonics[1]
-        << "," << 100 * p.y_harmonics[2] << "\n";
+        << "," << p.coherence << "," << crone::HarmonicDb(p.y_harmonics[0]) << ","
+        << crone::HarmonicDb(p.y_harmonics[1]) << "," << crone::HarmonicDb(p.y_harmonics[2])
+        << "\n";
     nlohmann::json point = {{"frequency_hz", p.frequency_hz},
                             {"s", {p.S.real(), p.S.imag()}},
                             {"t", {p.T.real(), p.T.imag()}},
@@ -251,7 +252,7 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
                             {"l_db", Db(p.L)},
                             {"l_deg", crone::RadToDeg(arg_l[i])},
                             {"coherence", p.coherence},
-                            {"y_harmonics_3_5_7", p.y_harmonics}};
+                            {"y_harmonics_db_3_5_7", HarmonicsDbJson(p.y_harmonics)}};
     if (predicted) {
       const Complex l = predicted(crone::HzToRadS(p.frequency_hz));
       point["predicted_s_db"] = Db(1.0 / (1.0 + l));

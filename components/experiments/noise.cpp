@@ -119,7 +119,7 @@ Measured RunFraction(Noise& n, size_t i, double f, const components::IdentifierP
                            {"power_at_f_m2", m.at_f},
                            {"rest_rms_nm", rest_nm},
                            {"abs_t_db", t_db},
-                           {"y_harmonics_3_5_7", point.y_harmonics},
+                           {"y_harmonics_db_3_5_7", HarmonicsDbJson(point.y_harmonics)},
                            {"record", (dir / "loop.csv").string()}});
   n.table << " " << FormatFixed(std::sqrt(m.power) * 1e9, 1) << " | " << FormatFixed(t_db, 2)
           << " |";

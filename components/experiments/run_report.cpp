@@ -165,23 +165,25 @@ void TrackingSection(Report& r, const components::ControllerParams& cp) {
 
 // One line of the identification table, and its point in report.json. Returns whether the line
 // moved the stage by less than one encoder count.
+// deg: the phases of S, T and L unwrapped along the lines.
 bool IdentificationRow(Report& r, const crone::SteppedSinePoint& p,
-                       const PredictedLoopFn& predicted, double lsb) {
+                       const std::array<double, 3>& deg, const PredictedLoopFn& predicted,
+                       double lsb) {
   r.md << "| " << FormatNumber(p.frequency_hz) << " | " << FormatFixed(Db(p.S), 2) << " | "
-       << FormatFixed(Deg(p.S), 1) << " | " << FormatFixed(Db(p.T), 2) << " | "
-       << FormatFixed(Deg(p.T), 1) << " | " << FormatFixed(Db(p.L), 2) << " | "
-       << FormatFixed(Deg(p.L), 1) << " | ";
+       << FormatFixed(deg[0], 1) << " | " << FormatFixed(Db(p.T), 2) << " | "
+       << FormatFixed(deg[1], 1) << " | " << FormatFixed(Db(p.L), 2) << " | "
+       << FormatFixed(deg[2], 1) << " | ";
   const bool coarse = std::abs(p.y) < lsb;
   nlohmann::json point = {{"frequency_hz", p.frequency_hz},
                           {"s_db", Db(p.S)},
-                          {"s_deg", Deg(p.S)},
+                          {"s_deg", deg[0]},
                           {"t_db", Db(p.T)},
-                          {"t_deg", Deg(p.T)},
+                          {"t_deg", deg[1]},
                           {"l_db", Db(p.L)},
-                          {"l_deg", Deg(p.L)},
+                          {"l_deg", deg[2]},
                           {"y_amplitude_m", std::abs(p.y)},
                           {"below_one_count", coarse},
-                          {"y_harmonics_3_5_7", p.y_harmonics}};
+                          {"y_harmonics_db_3_5_7", HarmonicsDbJson(p.y_harmonics)}};
   // Not predicted: no plant to predict with, or a line outside the measured plant's data.
   const Complex l =
       predicted ? predicted(crone::HzToRadS(p.frequency_hz)) : Complex(std::nan(""), 0.0);
@@ -194,9 +196,8 @@ bool IdentificationRow(Report& r, const crone::SteppedSinePoint& p,
   }
   r.j["identification"].push_back(point);
   r.md << " | " << FormatFixed(std::abs(p.y) * 1e9, 2) << (coarse ? " (below 1 count)" : "")
-       << " | " << FormatFixed(100 * p.y_harmonics[0], 2) << " / "
-       << FormatFixed(100 * p.y_harmonics[1], 2) << " / " << FormatFixed(100 * p.y_harmonics[2], 2)
-       << " |\n";
+       << " | " << HarmonicText(p.y_harmonics[0]) << " / " << HarmonicText(p.y_harmonics[1])
+       << " / " << HarmonicText(p.y_harmonics[2]) << " |\n";
   return coarse;
 }
 
@@ -231,10 +232,18 @@ void IdentificationSection(Report& r, const components::ControllerParams& cp) {
           ? components::LoadEmulatorParams(r.spec.params.at("plant_emulator")).encoder_resolution_m
           : 0.0;
   r.md << "| f (Hz) | abs S (dB) | arg S (deg) | abs T (dB) | arg T (deg) | abs L (dB) | arg L "
-          "(deg) | predicted abs S / abs T (dB) | y amplitude (nm) | y harmonics 3/5/7 (% of "
+          "(deg) | predicted abs S / abs T (dB) | y amplitude (nm) | y harmonics 3/5/7 (dB re "
           "fundamental) |\n|---|---|---|---|---|---|---|---|---|---|\n";
   int below_lsb = 0;
-  for (const auto& p : points) below_lsb += IdentificationRow(r, p, predicted, lsb);
+  std::vector<crone::Complex> s, t, l;
+  for (const auto& p : points) s.push_back(p.S), t.push_back(p.T), l.push_back(p.L);
+  const std::vector<double> arg_s = crone::UnwrappedPhase(s), arg_t = crone::UnwrappedPhase(t),
+                            arg_l = crone::UnwrappedPhase(l);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const std::array<double, 3> deg = {crone::RadToDeg(arg_s[i]), crone::RadToDeg(arg_t[i]),
+                                       crone::RadToDeg(arg_l[i])};
+    below_lsb += IdentificationRow(r, points[i], deg, predicted, lsb);
+  }
   if (points.empty()) r.md << "\nNo line was measured completely in this run (make it longer).\n";
   if (predicted && !points.empty()) {
     Draw(FrequencyResponseFigure("Stepped-sine S and T (points) against the DF prediction (lines)",

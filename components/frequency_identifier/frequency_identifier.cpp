@@ -119,7 +119,8 @@ void FrequencyIdentifier::PublishCompleteLines() {
     m.l_re = p.L.real(), m.l_im = p.L.imag();
     m.coherence = std::clamp(p.coherence, 0.0, 1.0);
     for (size_t h = 0; h < 3; ++h)
-      m.harmonic_db[h] = p.y_harmonics[h] > 1e-15 ? 20.0 * std::log10(p.y_harmonics[h]) : -300.0;
+      // The wire carries finite values: -300 dB stands for none at all.
+      m.harmonic_db[h] = std::max(crone::HarmonicDb(p.y_harmonics[h]), -300.0);
     // A line whose y was all zero (below one count) has no finite T: say nothing rather than NaN.
     if (std::isfinite(m.t_re) && std::isfinite(m.t_im) && std::isfinite(m.l_re) &&
         std::isfinite(m.l_im))

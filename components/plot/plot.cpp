@@ -73,6 +73,7 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
     std::snprintf(buf, sizeof buf, "%.10g", given ? *given : found);
     return given || std::isfinite(found) ? std::string(buf) : std::string("*");
   };
+  if (!(x_hi > x_lo)) x_lo = INFINITY, x_hi = -INFINITY;  // one x (or none): gnuplot's own range
   gp << "set xrange [" << bound(figure.x_min, x_lo) << ":" << bound(figure.x_max, x_hi) << "]\n";
   int file_index = 0;
   for (size_t p = 0; p < figure.panels.size(); ++p) {

@@ -19,7 +19,8 @@ std::function<void(const T&)> Both(std::function<void(const T&)> first, ScopeSto
 
 }  // namespace
 
-LiveScope::LiveScope(const runtime::DeploySpec& spec, const std::string& listen, bool tuning) {
+LiveScope::LiveScope(const runtime::DeploySpec& spec, const std::string& listen, bool tuning,
+                     uint64_t run_samples) {
   store_ = std::make_unique<ScopeStore>(spec.Components(), spec.sample_rate_hz);
   nlohmann::json controller;
   ScopeInfo info;
@@ -29,10 +30,10 @@ LiveScope::LiveScope(const runtime::DeploySpec& spec, const std::string& listen,
     controller = {{"source", cp.controller_source},
                   {"gamma", cp.controller.controller.gamma},
                   {"p", cp.controller.controller.p}};
-    // From a hundredth of a hertz per kilohertz of sample rate to Nyquist.
+    // From fs / 20000 (1 Hz at 20 kHz) to Nyquist.
     info.prediction =
         PredictionJson(cp.controller, spec.sample_rate_hz / 20000.0, spec.sample_rate_hz / 2.0);
-    if (tuning) tuner_ = std::make_unique<Tuner>(cp.controller, *store_);
+    if (tuning) tuner_ = std::make_unique<Tuner>(cp.controller, *store_, run_samples);
   }
   info.deployment = {{"deploy", spec.name},
                      {"file", spec.file.string()},

@@ -26,7 +26,9 @@ class LiveScope {
   // configuration writers it matched before the start and no other (runtime's writer gate), so a
   // scope that attaches to a running deployment reads only. Throws InvalidSpec for a bad address
   // or parameter file.
-  LiveScope(const runtime::DeploySpec& spec, const std::string& listen, bool tuning);
+  // run_samples: the run's length, when known (0: not).
+  LiveScope(const runtime::DeploySpec& spec, const std::string& listen, bool tuning,
+            uint64_t run_samples = 0);
   ~LiveScope();
 
   // events with the scope's feed added: every telemetry message into the store, and the tuner's

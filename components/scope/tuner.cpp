@@ -22,8 +22,12 @@ std::string RangeError(const char* name, double v) {
 
 }  // namespace
 
-Tuner::Tuner(io::ControllerFile file, const ScopeStore& store, double lead_s)
-    : file_(std::move(file)), store_(store), lead_s_(lead_s), next_id_(kFirstScopeConfigId) {}
+Tuner::Tuner(io::ControllerFile file, const ScopeStore& store, uint64_t run_samples, double lead_s)
+    : file_(std::move(file)),
+      store_(store),
+      run_samples_(run_samples),
+      lead_s_(lead_s),
+      next_id_(kFirstScopeConfigId) {}
 
 TuneResult Tuner::Request(double gamma, double p) {
   TuneResult r;
@@ -54,6 +58,13 @@ TuneResult Tuner::Request(double gamma, double p) {
     const double rate = std::max(store_.samples_per_s(), 1.0);
     r.apply_k = store_.next_k() + messages::kLoopBlockSamples +
                 static_cast<uint64_t>(std::ceil((lead_s_ + 2.0 * r.certify_s) * rate));
+    if (run_samples_ > 0 && r.apply_k >= run_samples_) {
+      r.reason = "the run ends at sample " + std::to_string(run_samples_) +
+                 ", before the change could be applied (at sample " + std::to_string(r.apply_k) +
+                 ", far enough ahead for the controller to have it)";
+      requests_.push_back(r);
+      return r;
+    }
     r.published = true;
     messages::ControllerConfig c;
     c.k = r.apply_k;

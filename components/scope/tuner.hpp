@@ -34,7 +34,9 @@ class Tuner {
   // file: the running controller (its gamma and p are the panel's start); store: where the loop's
   // newest sample and rate are read, and the answers. lead_s: how far ahead, in wall time at the
   // rate the samples arrive, an update is scheduled, beyond twice the time its certificate took.
-  Tuner(io::ControllerFile file, const ScopeStore& store, double lead_s = 0.25);
+  // run_samples: the run's length (0: not known); a change that would come after it is refused.
+  Tuner(io::ControllerFile file, const ScopeStore& store, uint64_t run_samples = 0,
+        double lead_s = 0.25);
 
   // Certifies gamma and p (each finite, in [0, 1]); when certified, queues the update for a sample
   // lead_s ahead of the newest one seen. Never throws.
@@ -51,6 +53,7 @@ class Tuner {
  private:
   io::ControllerFile file_;
   const ScopeStore& store_;
+  uint64_t run_samples_;
   double lead_s_;
   mutable std::mutex mutex_;
   std::mutex certify_mutex_;  // one certificate at a time (the SDP solver is not reentrant)

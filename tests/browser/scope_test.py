@@ -25,7 +25,7 @@ from webdriver import Browser, png_pixels  # noqa: E402
 CREST, SOURCE, WORK = sys.argv[1], sys.argv[2], sys.argv[3]
 DEPLOY = os.path.join(SOURCE, "deploy", "local.yaml")
 DOMAIN = "173"
-DURATION = "8"
+DURATION = "10"
 FS = 20000.0
 failures = []
 
@@ -113,6 +113,26 @@ with Browser(height=1900) as browser:
             "return crestScope.updates > 5 && crestScope.last.signals && "
             "crestScope.last.signals.next_k > 2000"), what="the page's first samples")
 
+        # Tuning on the page: p = 0 is not certified (refused, nothing sent), p = 0.25 is.
+        browser.type("#p", "0")
+        browser.click("#apply")
+        refused = browser.wait(lambda: "Refused" in browser.text("#tune-result") and
+                               browser.text("#tune-result"), what="the refusal of p = 0")
+        check("nothing sent" in refused and "not certified" in refused,
+              "p = 0 is refused on the page: %s" % refused)
+        browser.type("#p", "0.25")
+        browser.click("#apply")
+        scheduled = browser.wait(lambda: re.search(r"scheduled at sample (\d+)",
+                                                   browser.text("#tune-result")),
+                                 what="the certified change's sample")
+        shown_k = int(scheduled.group(1))
+        applied = browser.wait(lambda: re.search(r"Applied at sample (\d+)",
+                                                 browser.text("#tune-result")),
+                               timeout=60, what="the controller's answer")
+        check(int(applied.group(1)) == shown_k,
+              "p = 0.25 is applied at the sample the page showed (%d, applied at %s)" %
+              (shown_k, applied.group(1)))
+
         # The 10 ms window: 200 samples, fewer than the chart is wide, so every one is drawn.
         browser.click('#window option[value="0.01"]')
         browser.wait(lambda: browser.js("return crestScope.last.signals.k.length === 200"),
@@ -146,26 +166,6 @@ with Browser(height=1900) as browser:
         check(share > 0.03 and len(colours) > 20,
               "the screenshot is not blank: %dx%d, %.1f %% not white, %d colours" %
               (w, h, 100 * share, len(colours)))
-
-        # Tuning on the page: p = 0 is not certified (refused, nothing sent), p = 0.25 is.
-        browser.type("#p", "0")
-        browser.click("#apply")
-        refused = browser.wait(lambda: "Refused" in browser.text("#tune-result") and
-                               browser.text("#tune-result"), what="the refusal of p = 0")
-        check("nothing sent" in refused and "not certified" in refused,
-              "p = 0 is refused on the page: %s" % refused)
-        browser.type("#p", "0.25")
-        browser.click("#apply")
-        scheduled = browser.wait(lambda: re.search(r"scheduled at sample (\d+)",
-                                                   browser.text("#tune-result")),
-                                 what="the certified change's sample")
-        shown_k = int(scheduled.group(1))
-        applied = browser.wait(lambda: re.search(r"Applied at sample (\d+)",
-                                                 browser.text("#tune-result")),
-                               timeout=60, what="the controller's answer")
-        check(int(applied.group(1)) == shown_k,
-              "p = 0.25 is applied at the sample the page showed (%d, applied at %s)" %
-              (shown_k, applied.group(1)))
 
         # The identified lines on the page: the T points are the summary's lines, magnitude in dB
         # and phase unwrapped; a line of low coherence is drawn hollow, not dropped.

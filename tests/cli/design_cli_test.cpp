@@ -238,3 +238,25 @@ TEST(CrestSimulate, SaysWhenThereIsNoReference) {
 }
 
 }  // namespace
+
+namespace {
+
+// The example element files: the Clegg integrator's describing function is its closed form,
+// (1 + j 4/pi) / (j w), and Table I's lag element leads by what crest design reports at 100 Hz.
+TEST(CrestDf, TheExampleElementFilesGiveTheirClosedFormAndTheDesignsLead) {
+  const std::string dir = std::string(CREST_SOURCE_DIR) + "/deploy/elements/";
+  const auto clegg =
+      nlohmann::json::parse(Crest("df " + dir + "clegg.yaml --eval-hz 1,10 --json").out);
+  for (const auto& p : clegg["points"]) {
+    const double w = 2.0 * M_PI * p["hz"].get<double>();
+    EXPECT_NEAR(p["df"][0].get<double>(), 4.0 / M_PI / w, 1e-12 / w);
+    EXPECT_NEAR(p["df"][1].get<double>(), -1.0 / w, 1e-12 / w);
+  }
+  const auto lag =
+      nlohmann::json::parse(Crest("df " + dir + "table1_lag.yaml --eval-hz 100 --json").out);
+  const auto design = nlohmann::json::parse(Crest("design " + kPaper + " --json").out);
+  EXPECT_NEAR(lag["points"][0]["phase_lead_deg"].get<double>(),
+              design["phase_lead_deg"].get<double>(), 1e-3);
+}
+
+}  // namespace

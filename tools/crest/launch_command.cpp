@@ -54,7 +54,9 @@ int RunLaunchCommand(const LaunchCommandOptions& o) {
   runtime::LaunchEvents events = components::TerminalEvents(!o.json, !o.json || o.progress);
   std::unique_ptr<scope::LiveScope> live;
   if (!o.scope.empty()) {
-    live = std::make_unique<scope::LiveScope>(p.spec, o.scope, /*tuning=*/true);
+    live = std::make_unique<scope::LiveScope>(
+        p.spec, o.scope, /*tuning=*/true,
+        p.spec.Samples(p.options.duration_s > 0.0 ? p.options.duration_s : p.spec.duration_s));
     std::cerr << "crest launch: scope at " << live->url() << std::endl;
     events = live->Feed(std::move(events));
   }

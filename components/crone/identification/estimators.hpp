@@ -13,6 +13,7 @@
 // I/O.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -38,12 +39,17 @@ struct PlanLine {
 // The same lines from the plan itself.
 std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan);
 
+// A harmonic relative to the fundamental in dB, the one unit crest gives harmonics in (crest df,
+// the frequency_response topic, identification files and reports): -inf for none at all.
+inline double HarmonicDb(double ratio) { return 20.0 * std::log10(ratio); }
+
 struct SteppedSinePoint {
   double frequency_hz = 0.0;
   crone::Complex n, y;  // fundamentals (sine convention of crone::SineAmplitude)
   crone::Complex S, T, L;
   std::array<double, 3> y_harmonics{};  // |Y_h| / |Y_1| for h = 3, 5, 7 (stepped sine only: a
-                                        // multisine's harmonics land on other lines)
+                                        // multisine's harmonics land on other lines); files and
+                                        // reports give them in dB (HarmonicDb)
   // Coherence of y with n over the measured periods, |sum Y_m N_m*|^2 / (sum |N_m|^2 sum |Y_m|^2)
   // with Y_m, N_m the fundamentals of period m: 1 when every period says the same (steady state,
   // no noise), lower with noise or a transient still dying out.

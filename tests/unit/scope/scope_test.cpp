@@ -188,6 +188,18 @@ std::pair<int, std::string> Get(int port, const std::string& path, const std::st
 
 // The server's threads read the store while the run's thread adds to it (ThreadSanitizer runs
 // this test too).
+TEST_F(TunerTest, RefusesAChangeThatWouldComeAfterTheRun) {
+  ScopeStore store({}, 20000.0);
+  for (uint64_t k = 0; k < 1000; k += 100) store.Add(Block(k));
+  Tuner tuner(params_->controller, store, /*run_samples=*/1100);  // at least a block ahead: 1100
+  const TuneResult r = tuner.Request(0.5, 0.25);
+  EXPECT_FALSE(r.published);
+  EXPECT_NE(r.reason.find("the run ends at sample 1100, before the change could be applied"),
+            std::string::npos)
+      << r.reason;
+  EXPECT_FALSE(tuner.TakeOutgoing());
+}
+
 TEST(ScopeServer, ServesWhileTheRunAdds) {
   ScopeStore store({"reset_controller"}, 20000.0, 4096);
   ScopeServer server("127.0.0.1:0", store, nullptr, {{{"deploy", "test"}}, nullptr});
