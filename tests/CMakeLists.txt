@@ -144,7 +144,9 @@ endif()
 add_test(NAME browser.scope
          COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/scope_test.py
                  $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser-scope)
-set_tests_properties(browser.scope PROPERTIES TIMEOUT 300)
+# Alone: chromium's drawing takes both cores, which starves the wall-clock tests beside it (a
+# secured monitor's handshakes missed their 1.5 s window beside it in one CI run).
+set_tests_properties(browser.scope PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # find_package(crest) from separate projects against an installed copy: every target, and a driver
 # library that the installed crest launch loads (package/run_package_test.cmake).
