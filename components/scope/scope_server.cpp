@@ -209,8 +209,8 @@ int ScopeServer::Serve(mg_connection* conn) {
     if (request.is_discarded() || !request.is_object())
       return SendError(conn, 400,
                        "/api/tune: the body is not a JSON object: " + body.substr(0, 80));
-    const json now = tuner_->State();
-    double values[2] = {now["gamma"].get<double>(), now["p"].get<double>()};
+    const auto [gamma_now, p_now] = tuner_->Running();
+    double values[2] = {gamma_now, p_now};
     const char* names[2] = {"gamma", "p"};
     for (int i = 0; i < 2; ++i) {
       if (!request.contains(names[i])) continue;

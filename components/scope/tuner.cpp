@@ -86,21 +86,44 @@ std::optional<messages::ControllerConfig> Tuner::TakeOutgoing() {
   return c;
 }
 
+namespace {
+
+// The controller's answer to a request, if it has come.
+const messages::ConfigStatus* AnswerTo(const TuneResult& r,
+                                       const std::vector<messages::ConfigStatus>& answers) {
+  for (const messages::ConfigStatus& a : answers)
+    if (a.config_id == r.config_id) return &a;
+  return nullptr;
+}
+
+}  // namespace
+
+std::pair<double, double> Tuner::Running() const {
+  const std::vector<messages::ConfigStatus> answers = store_.Answers();
+  std::lock_guard<std::mutex> lock(mutex_);
+  return RunningLocked(answers);
+}
+
+std::pair<double, double> Tuner::RunningLocked(
+    const std::vector<messages::ConfigStatus>& answers) const {
+  std::pair<double, double> running{file_.controller.gamma, file_.controller.p};
+  for (const TuneResult& r : requests_)
+    if (const auto* a = AnswerTo(r, answers); a && a->state == messages::ConfigState::kAccepted)
+      running = {r.gamma, r.p};
+  return running;
+}
+
 nlohmann::json Tuner::State() const {
   const std::vector<messages::ConfigStatus> answers = store_.Answers();
   std::lock_guard<std::mutex> lock(mutex_);
-  double gamma = file_.controller.gamma, p = file_.controller.p;
+  const auto [gamma, p] = RunningLocked(answers);
   nlohmann::json requests = nlohmann::json::array();
   for (const TuneResult& r : requests_) {
     nlohmann::json answer;
-    for (const messages::ConfigStatus& a : answers) {
-      if (a.config_id != r.config_id) continue;
-      const bool accepted = a.state == messages::ConfigState::kAccepted;
-      answer = {{"accepted", accepted},
-                {"applied_at_k", a.applied_at_k},
-                {"reason", messages::Text(a.reason)}};
-      if (accepted) gamma = r.gamma, p = r.p;
-    }
+    if (const messages::ConfigStatus* a = AnswerTo(r, answers))
+      answer = {{"accepted", a->state == messages::ConfigState::kAccepted},
+                {"applied_at_k", a->applied_at_k},
+                {"reason", messages::Text(a->reason)}};
     requests.push_back({{"config_id", r.config_id},
                         {"gamma", r.gamma},
                         {"p", r.p},

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/controller_file.hpp"
@@ -50,7 +51,12 @@ class Tuner {
   // null}]}.
   nlohmann::json State() const;
 
+  // What runs now: the file's gamma and p, then each accepted update's.
+  std::pair<double, double> Running() const;
+
  private:
+  std::pair<double, double> RunningLocked(const std::vector<messages::ConfigStatus>& answers) const;
+
   io::ControllerFile file_;
   const ScopeStore& store_;
   uint64_t run_samples_;
