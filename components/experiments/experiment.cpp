@@ -150,7 +150,7 @@ std::vector<crone::LoopSample> ExperimentRunner::Run(const fs::path& dir,
   std::vector<crone::LoopSample> out;
   out.reserve(samples);
   io::RecordWriter writer(record, spec.sample_rate_hz, o_.force);
-  studies::SimulateLoop(setup, samples, std::nullopt, o_.allow_uncertified,
+  studies::SimulateLoop(setup, samples, {}, o_.allow_uncertified,
                         [&](std::span<const crone::LoopSample> block) {
                           for (const crone::LoopSample& s : block)
                             writer.Write(s), out.push_back(s);

@@ -67,9 +67,9 @@ void Overview(Report& r) {
 // The record against crest simulate of the same deployment: "" when identical, else where not.
 std::string CompareWithSimulate(const Report& r, uint64_t* compared) {
   const studies::LoopSetup setup = studies::SetupFromDeploy(r.spec);
-  std::optional<studies::FractionsUpdate> u;
+  std::vector<studies::LiveUpdate> u;
   if (!r.request.update.empty())
-    u = studies::ParseFractionsUpdate(r.request.update, setup.controller.controller.controller);
+    u.push_back(studies::ParseLiveUpdate(r.request.update, setup.controller, setup.sample_rate_hz));
   std::string difference;
   size_t i = 0;
   const double fs_hz = r.spec.sample_rate_hz;

@@ -95,15 +95,7 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
       throw InvalidSpec("--update: the deployment has no reset_controller");
     const ControllerParams cp = LoadControllerParams(
         spec.params.at("reset_controller"), spec.sample_rate_hz, spec.latency_budget_samples);
-    const studies::FractionsUpdate u =
-        studies::ParseFractionsUpdate(a.update, cp.controller.controller);
-    messages::ControllerConfig c;
-    c.k = u.apply_k;
-    c.config_id = 1;
-    c.kind = messages::ConfigKind::kFractions;
-    c.gamma = u.gamma;
-    c.p = u.p;
-    o.config = c;
+    o.config = studies::ConfigOf(studies::ParseLiveUpdate(a.update, cp, spec.sample_rate_hz), 1);
   }
   if (spec.mode == transport::Mode::kRealtime && spec.params.count("actuator_output")) {
     const ActuatorParams actuator = LoadActuatorParams(spec.params.at("actuator_output"));

@@ -54,9 +54,11 @@ MotionState Reference::ScanAt(double t) const noexcept {
 }
 
 ControllerCore::ControllerCore(const ControllerParams& params, double sample_rate_hz)
-    : reference_(params.reference, sample_rate_hz),
+    : reference_(std::make_unique<Reference>(params.reference, sample_rate_hz)),
+      reference_data_(params.reference),
       feedforward_(params.feedforward),
       feedback_(params.feedback),
+      sample_rate_hz_(sample_rate_hz),
       sample_time_s_(1.0 / sample_rate_hz),
       active_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
       next_(std::make_unique<crone::DiscreteResetController>(params.controller.controller)),
@@ -75,8 +77,11 @@ bool ControllerCore::SetExcitation(const messages::ExcitationPlan& plan) {
 
 LoopSample ControllerCore::Step(uint64_t k, double y) noexcept {
   if (slot_.load(std::memory_order_acquire) == kPending && k >= apply_k_) {
-    next_->CopyStateFrom(*active_);
-    active_.swap(next_);
+    if (pending_controller_) {
+      next_->CopyStateFrom(*active_);
+      active_.swap(next_);
+    }
+    if (pending_reference_) reference_.swap(next_reference_);
     applied_k_ = k;
     slot_.store(kApplied, std::memory_order_release);
   }
@@ -86,7 +91,7 @@ LoopSample ControllerCore::Step(uint64_t k, double y) noexcept {
   }
   LoopSample s;
   s.k = k;
-  s.r = reference_.At(k);
+  s.r = reference_->At(k);
   s.y = y;
   s.n = excitation_->At(k);
   s.e = s.r - (s.y + s.n);
@@ -94,8 +99,8 @@ LoopSample ControllerCore::Step(uint64_t k, double y) noexcept {
   s.reset = feedback_ && active_->reset_fired();
   if (feedforward_.enabled) {
     // The held u_k acts over [kT, (k+1)T) after the delay: the scan at the middle of that interval.
-    const MotionState r = reference_.ScanAt(static_cast<double>(k) * sample_time_s_ +
-                                            feedforward_.advance_s + 0.5 * sample_time_s_);
+    const MotionState r = reference_->ScanAt(static_cast<double>(k) * sample_time_s_ +
+                                             feedforward_.advance_s + 0.5 * sample_time_s_);
     s.u += (feedforward_.mass * r.acceleration + feedforward_.damping * r.velocity +
             feedforward_.stiffness * r.position) /
            feedforward_.gain;
@@ -114,6 +119,22 @@ bool ControllerCore::Schedule(const crone::DiscreteController& next, uint64_t ap
         "than the running one; it cannot take over its states");
   }
   next_data_ = next;
+  pending_controller_ = true;
+  pending_reference_ = false;
+  return Claim(apply_k);
+}
+
+bool ControllerCore::ScheduleReference(const ReferenceParams& next, uint64_t apply_k) {
+  if (slot_.load(std::memory_order_acquire) != kEmpty) return false;
+  // Built here, off the real-time path (a sine's table, a scan's trajectory).
+  next_reference_ = std::make_unique<Reference>(next, sample_rate_hz_);
+  next_reference_data_ = next;
+  pending_controller_ = false;
+  pending_reference_ = true;
+  return Claim(apply_k);
+}
+
+bool ControllerCore::Claim(uint64_t apply_k) {
   apply_k_ = apply_k;
   slot_.store(kPending, std::memory_order_release);
   return true;
@@ -121,7 +142,8 @@ bool ControllerCore::Schedule(const crone::DiscreteController& next, uint64_t ap
 
 std::optional<uint64_t> ControllerCore::TakeApplied() noexcept {
   if (slot_.load(std::memory_order_acquire) != kApplied) return std::nullopt;
-  std::swap(current_data_, next_data_);
+  if (pending_controller_) std::swap(current_data_, next_data_);
+  if (pending_reference_) std::swap(reference_data_, next_reference_data_);
   const uint64_t k = applied_k_;
   slot_.store(kEmpty, std::memory_order_release);
   return k;

@@ -42,7 +42,7 @@ class Reference {
 };
 
 // The controller's computation: reference, excitation, error and the CRONE reset controller, with
-// live updates applied at a sample boundary.
+// live updates (a controller or a reference) applied at a sample boundary, one pending at a time.
 class ControllerCore {
  public:
   ControllerCore(const ControllerParams& params, double sample_rate_hz);
@@ -58,17 +58,25 @@ class ControllerCore {
   // (or at the first sample after it is ready). It must have this one's structure, so that every
   // state carries over. Returns false (and changes nothing) while another update is pending.
   bool Schedule(const crone::DiscreteController& next, uint64_t apply_k);
+  // Live update of the reference, the same way: r_k is the new reference's from the sample it is
+  // applied at (its times count from the run's start, as the parameter file's do).
+  bool ScheduleReference(const ReferenceParams& next, uint64_t apply_k);
   // The sample at which the last scheduled update took effect, once it has; each is reported once.
   std::optional<uint64_t> TakeApplied() noexcept;
 
   const crone::DiscreteController& current() const { return current_data_; }
+  // The reference in use, as its parameters (updated by TakeApplied).
+  const ReferenceParams& reference() const { return reference_data_; }
 
  private:
   enum Slot : int { kEmpty, kPending, kApplied };
-  Reference reference_;
+  bool Claim(uint64_t apply_k);
+  std::unique_ptr<Reference> reference_, next_reference_;
+  ReferenceParams reference_data_, next_reference_data_;
+  bool pending_controller_ = false, pending_reference_ = false;  // what the pending slot holds
   FeedforwardParams feedforward_;
   bool feedback_ = true;
-  double sample_time_s_ = 0.0;
+  double sample_rate_hz_ = 0.0, sample_time_s_ = 0.0;
   std::unique_ptr<Excitation> excitation_, next_excitation_;
   std::atomic<bool> excitation_pending_{false};
   std::unique_ptr<crone::DiscreteResetController> active_, next_;

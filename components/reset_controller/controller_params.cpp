@@ -60,12 +60,68 @@ ReferenceParams ReadReference(StrictMap& r, double sample_rate_hz,
   for (const char* key : {"position_m", "amplitude_m"})
     if (r.Has(key))
       io::Require(r, key, std::abs(r.Number(key)) <= kMaxTravelM,
-                  "must be within +-" + FormatNumber(kMaxTravelM) + " m");
+                  "= " + FormatNumber(r.Number(key)) + " must be within +-" +
+                      FormatNumber(kMaxTravelM) + " m");
   for (const char* key : {"at_s", "duration_s", "dwell_s"})
     if (r.Has(key))
-      io::Require(r, key, r.Number(key) >= 0.0 && r.Number(key) <= kMaxRunS,
-                  "must be in [0, " + FormatNumber(kMaxRunS) + "] s");
+      io::Require(
+          r, key, r.Number(key) >= 0.0 && r.Number(key) <= kMaxRunS,
+          "= " + FormatNumber(r.Number(key)) + " must be in [0, " + FormatNumber(kMaxRunS) + "] s");
   return p;
+}
+
+ReferenceParams ReferenceFromText(const std::string& text, const std::string& source,
+                                  double sample_rate_hz, double travel_m) {
+  const io::Source src{source};
+  StrictMap m(io::ParseYaml(text, src), "reference", src);
+  const ReferenceParams p = ReadReference(m, sample_rate_hz);
+  m.Finish();
+  // The largest |r| the reference reaches: a scan's peak is its amplitude.
+  const double peak =
+      p.kind == ReferenceKind::kConstant ? std::abs(p.position_m) : std::abs(p.amplitude_m);
+  const char* key = p.kind == ReferenceKind::kConstant ? "position_m" : "amplitude_m";
+  io::Require(m, key, peak <= travel_m,
+              "= " + FormatNumber(peak) + " m is beyond the supervisor's travel +-" +
+                  FormatNumber(travel_m) + " m (travel_m): the stage would trip");
+  return p;
+}
+
+std::string ReferenceText(const ReferenceParams& p) {
+  std::string s;
+  auto add = [&](const char* key, double v) {
+    s += std::string(", ") + key + ": " + FormatExact(v);
+  };
+  switch (p.kind) {
+    case ReferenceKind::kNone:
+      return "{kind: none}";
+    case ReferenceKind::kConstant:
+      s = "{kind: constant";
+      add("position_m", p.position_m);
+      break;
+    case ReferenceKind::kStep:
+      s = "{kind: step";
+      add("amplitude_m", p.amplitude_m);
+      add("at_s", p.at_s);
+      add("duration_s", p.duration_s);
+      break;
+    case ReferenceKind::kSine:
+      s = "{kind: sine";
+      add("amplitude_m", p.amplitude_m);
+      add("frequency_hz", p.frequency_hz);
+      add("duration_s", p.duration_s);
+      break;
+    case ReferenceKind::kScan:
+      s = "{kind: scan";
+      add("amplitude_m", p.amplitude_m);
+      s += ", cycles: " + std::to_string(p.cycles);
+      add("velocity_m_s", p.velocity_m_s);
+      add("acceleration_m_s2", p.acceleration_m_s2);
+      add("jerk_m_s3", p.jerk_m_s3);
+      add("snap_m_s4", p.snap_m_s4);
+      add("dwell_s", p.dwell_s);
+      break;
+  }
+  return s + "}";
 }
 
 FeedforwardParams ReadFeedforward(StrictMap& f, const io::ControllerFile& controller) {

@@ -60,6 +60,14 @@ ReferenceParams ReadReference(io::StrictMap& reference, double sample_rate_hz,
                               const std::string& default_kind = "none");
 FeedforwardParams ReadFeedforward(io::StrictMap& feedforward, const io::ControllerFile& controller);
 
+// A live reference update: the reference map as YAML text ("{kind: constant, position_m: 2e-6}"),
+// read as the parameter file's is, and refused when it would take the stage beyond the
+// supervisor's travel. Throws InvalidSpec naming source and the key.
+ReferenceParams ReferenceFromText(const std::string& text, const std::string& source,
+                                  double sample_rate_hz, double travel_m);
+// The reference as a one-line YAML map that ReferenceFromText reads back exactly.
+std::string ReferenceText(const ReferenceParams& reference);
+
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key. sample_rate_hz is the
 // deployment's.
 // latency_budget_samples: the deployment's D; a controller file must have been designed for it,

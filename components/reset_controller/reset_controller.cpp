@@ -137,6 +137,17 @@ void ResetController::Answer(uint32_t config_id, bool accepted, uint64_t applied
 void ResetController::HandleConfig(const messages::ControllerConfig& c) {
   const bool allow = run_.allow_uncertified || params_.allow_uncertified;
   try {
+    if (c.kind == messages::ConfigKind::kReference) {
+      const components::ReferenceParams r =
+          components::ReferenceFromText(c.document, "configuration " + std::to_string(c.config_id),
+                                        run_.sample_rate_hz, params_.travel_m);
+      if (!core_->ScheduleReference(r, c.k)) {
+        Answer(c.config_id, false, 0, "another update is still pending");
+        return;
+      }
+      pending_config_id_ = c.config_id;
+      return;
+    }
     crone::DiscreteController next;
     if (c.kind == messages::ConfigKind::kFractions) {
       const components::UpdateDecision d = components::DecideFractionsUpdate(
@@ -150,7 +161,7 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
       next = d.next;
     } else {
       const io::ControllerFile file = io::ControllerFromJson(
-          io::ParseJson(c.controller_json, "controller_config"), "controller_config");
+          io::ParseJson(c.document, "controller_config"), "controller_config");
       if (!io::IsCertified(file) && !allow) {
         Answer(c.config_id, false, 0, "the new controller file is not certified");
         return;

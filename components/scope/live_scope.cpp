@@ -29,11 +29,12 @@ LiveScope::LiveScope(const runtime::DeploySpec& spec, const std::string& listen,
         it->second, spec.sample_rate_hz, spec.latency_budget_samples);
     controller = {{"source", cp.controller_source},
                   {"gamma", cp.controller.controller.gamma},
-                  {"p", cp.controller.controller.p}};
+                  {"p", cp.controller.controller.p},
+                  {"reference", components::ReferenceText(cp.reference)}};
     // From fs / 20000 (1 Hz at 20 kHz) to Nyquist.
     info.prediction =
         PredictionJson(cp.controller, spec.sample_rate_hz / 20000.0, spec.sample_rate_hz / 2.0);
-    if (tuning) tuner_ = std::make_unique<Tuner>(cp.controller, *store_, run_samples);
+    if (tuning) tuner_ = std::make_unique<Tuner>(cp, *store_, run_samples);
   }
   info.deployment = {{"deploy", spec.name},
                      {"file", spec.file.string()},

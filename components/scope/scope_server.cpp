@@ -209,27 +209,41 @@ int ScopeServer::Serve(mg_connection* conn) {
     if (request.is_discarded() || !request.is_object())
       return SendError(conn, 400,
                        "/api/tune: the body is not a JSON object: " + body.substr(0, 80));
-    const auto [gamma_now, p_now] = tuner_->Running();
-    double values[2] = {gamma_now, p_now};
-    const char* names[2] = {"gamma", "p"};
-    for (int i = 0; i < 2; ++i) {
-      if (!request.contains(names[i])) continue;
-      if (!request[names[i]].is_number())
-        return SendError(conn, 400,
-                         std::string("/api/tune: ") + names[i] + " = " + request[names[i]].dump() +
-                             " is not a number");
-      values[i] = request[names[i]].get<double>();
-    }
     for (const auto& [key, value] : request.items())
-      if (key != "gamma" && key != "p")
-        return SendError(conn, 400, "/api/tune: unknown key '" + key + "' (gamma, p)");
-    const TuneResult r = tuner_->Request(values[0], values[1]);
+      if (key != "gamma" && key != "p" && key != "reference")
+        return SendError(conn, 400, "/api/tune: unknown key '" + key + "' (gamma, p, reference)");
+    TuneResult r;
+    if (request.contains("reference")) {
+      const json& map = request["reference"];
+      if (request.size() != 1)
+        return SendError(conn, 400,
+                         "/api/tune: a reference change comes alone, without gamma or p");
+      if (!map.is_object())
+        return SendError(conn, 400,
+                         "/api/tune: reference = " + map.dump().substr(0, 80) +
+                             " is not a map like {\"kind\": \"constant\", \"position_m\": 2e-6}");
+      r = tuner_->RequestReference(map.dump());  // JSON is YAML
+    } else {
+      const Tuner::Now now = tuner_->Running();
+      double values[2] = {now.gamma, now.p};
+      const char* names[2] = {"gamma", "p"};
+      for (int i = 0; i < 2; ++i) {
+        if (!request.contains(names[i])) continue;
+        if (!request[names[i]].is_number())
+          return SendError(conn, 400,
+                           std::string("/api/tune: ") + names[i] + " = " +
+                               request[names[i]].dump() + " is not a number");
+        values[i] = request[names[i]].get<double>();
+      }
+      r = tuner_->Request(values[0], values[1]);
+    }
     return SendJson(conn, r.published ? 200 : 409,
                     {{"published", r.published},
                      {"config_id", r.config_id},
                      {"apply_k", r.apply_k},
                      {"gamma", r.gamma},
                      {"p", r.p},
+                     {"reference", r.reference},
                      {"reason", r.reason},
                      {"certify_s", r.certify_s}});
   }

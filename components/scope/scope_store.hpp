@@ -70,6 +70,7 @@ class ScopeStore {
   // The next sample the loop will record (one past the newest seen), and the rate at which
   // samples arrive (per second of wall time, over the last second or so; 0 before two blocks).
   uint64_t next_k() const;
+  double sample_rate_hz() const { return sample_rate_hz_; }
   double samples_per_s() const;
 
  private:

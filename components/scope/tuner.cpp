@@ -22,8 +22,9 @@ std::string RangeError(const char* name, double v) {
 
 }  // namespace
 
-Tuner::Tuner(io::ControllerFile file, const ScopeStore& store, uint64_t run_samples, double lead_s)
-    : file_(std::move(file)),
+Tuner::Tuner(components::ControllerParams params, const ScopeStore& store, uint64_t run_samples,
+             double lead_s)
+    : params_(std::move(params)),
       store_(store),
       run_samples_(run_samples),
       lead_s_(lead_s),
@@ -39,7 +40,8 @@ TuneResult Tuner::Request(double gamma, double p) {
     std::lock_guard<std::mutex> one_at_a_time(certify_mutex_);
     const auto start = std::chrono::steady_clock::now();
     try {
-      const crone::StabilityCertificate cert = design::CertifyWithFractions(file_, gamma, p);
+      const crone::StabilityCertificate cert =
+          design::CertifyWithFractions(params_.controller, gamma, p);
       if (!cert.certified())
         r.reason = "gamma = " + FormatNumber(gamma) + ", p = " + FormatNumber(p) +
                    " is not certified: " + cert.reason;
@@ -50,6 +52,35 @@ TuneResult Tuner::Request(double gamma, double p) {
   }
   std::lock_guard<std::mutex> lock(mutex_);
   r.config_id = next_id_++;
+  messages::ControllerConfig c;
+  c.kind = messages::ConfigKind::kFractions;
+  c.gamma = gamma;
+  c.p = p;
+  PublishLocked(r, c);
+  return r;
+}
+
+TuneResult Tuner::RequestReference(const std::string& map) {
+  TuneResult r;
+  try {
+    r.reference = components::ReferenceText(components::ReferenceFromText(
+        map, "the scope's reference", store_.sample_rate_hz(), params_.travel_m));
+  } catch (const std::exception& e) {
+    r.reason = e.what();
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  r.config_id = next_id_++;
+  const Now now = RunningLocked(store_.Answers());
+  r.gamma = now.gamma;
+  r.p = now.p;
+  messages::ControllerConfig c;
+  c.kind = messages::ConfigKind::kReference;
+  c.document = r.reference;
+  PublishLocked(r, c);
+  return r;
+}
+
+void Tuner::PublishLocked(TuneResult& r, messages::ControllerConfig c) {
   if (r.reason.empty()) {
     // Far enough ahead at the rate samples arrive now (lockstep runs faster than real time): the
     // controller certifies the change again before it schedules it, which takes it about as long
@@ -62,20 +93,14 @@ TuneResult Tuner::Request(double gamma, double p) {
       r.reason = "the run ends at sample " + std::to_string(run_samples_) +
                  ", before the change could be applied (at sample " + std::to_string(r.apply_k) +
                  ", far enough ahead for the controller to have it)";
-      requests_.push_back(r);
-      return r;
+    } else {
+      r.published = true;
+      c.k = r.apply_k;
+      c.config_id = r.config_id;
+      outgoing_.push_back(std::move(c));
     }
-    r.published = true;
-    messages::ControllerConfig c;
-    c.k = r.apply_k;
-    c.config_id = r.config_id;
-    c.kind = messages::ConfigKind::kFractions;
-    c.gamma = gamma;
-    c.p = p;
-    outgoing_.push_back(c);
   }
   requests_.push_back(r);
-  return r;
 }
 
 std::optional<messages::ControllerConfig> Tuner::TakeOutgoing() {
@@ -98,25 +123,32 @@ const messages::ConfigStatus* AnswerTo(const TuneResult& r,
 
 }  // namespace
 
-std::pair<double, double> Tuner::Running() const {
+Tuner::Now Tuner::Running() const {
   const std::vector<messages::ConfigStatus> answers = store_.Answers();
   std::lock_guard<std::mutex> lock(mutex_);
   return RunningLocked(answers);
 }
 
-std::pair<double, double> Tuner::RunningLocked(
-    const std::vector<messages::ConfigStatus>& answers) const {
-  std::pair<double, double> running{file_.controller.gamma, file_.controller.p};
-  for (const TuneResult& r : requests_)
-    if (const auto* a = AnswerTo(r, answers); a && a->state == messages::ConfigState::kAccepted)
-      running = {r.gamma, r.p};
-  return running;
+Tuner::Now Tuner::RunningLocked(const std::vector<messages::ConfigStatus>& answers) const {
+  Now now{params_.controller.controller.gamma, params_.controller.controller.p,
+          components::ReferenceText(params_.reference)};
+  for (const TuneResult& r : requests_) {
+    const auto* a = AnswerTo(r, answers);
+    if (!a || a->state != messages::ConfigState::kAccepted) continue;
+    if (r.reference.empty()) {
+      now.gamma = r.gamma;
+      now.p = r.p;
+    } else {
+      now.reference = r.reference;
+    }
+  }
+  return now;
 }
 
 nlohmann::json Tuner::State() const {
   const std::vector<messages::ConfigStatus> answers = store_.Answers();
   std::lock_guard<std::mutex> lock(mutex_);
-  const auto [gamma, p] = RunningLocked(answers);
+  const Now now = RunningLocked(answers);
   nlohmann::json requests = nlohmann::json::array();
   for (const TuneResult& r : requests_) {
     nlohmann::json answer;
@@ -127,13 +159,14 @@ nlohmann::json Tuner::State() const {
     requests.push_back({{"config_id", r.config_id},
                         {"gamma", r.gamma},
                         {"p", r.p},
+                        {"reference", r.reference},
                         {"published", r.published},
                         {"apply_k", r.apply_k},
                         {"reason", r.reason},
                         {"certify_s", r.certify_s},
                         {"answer", answer}});
   }
-  return {{"gamma", gamma}, {"p", p}, {"requests", requests}};
+  return {{"gamma", now.gamma}, {"p", now.p}, {"reference", now.reference}, {"requests", requests}};
 }
 
 }  // namespace crest::scope

@@ -102,7 +102,7 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
   id.excitation_s = static_cast<double>(excitation.end_k() - id.plan.start_k) / fs;
   std::vector<LoopSample> record;
   record.reserve(static_cast<size_t>(id.samples));
-  SimulateLoop(setup, id.samples, std::nullopt, false, [&](std::span<const LoopSample> block) {
+  SimulateLoop(setup, id.samples, {}, false, [&](std::span<const LoopSample> block) {
     record.insert(record.end(), block.begin(), block.end());
     if (progress && record.size() % (1u << 20) < block.size())
       progress(static_cast<double>(record.size()) / static_cast<double>(id.samples));

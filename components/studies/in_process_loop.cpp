@@ -15,14 +15,16 @@ namespace crest::studies {
 
 using namespace components;
 
-FractionsUpdate ParseFractionsUpdate(const std::string& text,
-                                     const crone::DiscreteController& current) {
-  FractionsUpdate u;
-  u.gamma = current.gamma;
-  u.p = current.p;
+LiveUpdate ParseLiveUpdate(const std::string& text, const ControllerParams& current,
+                           double sample_rate_hz) {
+  LiveUpdate u;
+  u.gamma = current.controller.controller.gamma;
+  u.p = current.controller.controller.p;
   const auto colon = text.find(':');
   auto bad = [&] {
-    throw InvalidSpec("--update '" + text + "' must look like K:p=0.25,gamma=0.5");
+    throw InvalidSpec("--update '" + text +
+                      "' must look like K:p=0.25,gamma=0.5, K:r=2e-6 or "
+                      "K:reference={kind: step, amplitude_m: 1e-6, at_s: 0.1}");
   };
   if (colon == std::string::npos) bad();
   try {
@@ -32,9 +34,28 @@ FractionsUpdate ParseFractionsUpdate(const std::string& text,
   } catch (const std::exception&) {
     bad();
   }
-  std::stringstream rest(text.substr(colon + 1));
+  const std::string rest = text.substr(colon + 1);
+  auto reference = [&](const std::string& yaml) {
+    u.kind = messages::ConfigKind::kReference;
+    u.reference =
+        ReferenceText(ReferenceFromText(yaml, "--update", sample_rate_hz, current.travel_m));
+    return u;
+  };
+  if (rest.rfind("reference=", 0) == 0) return reference(rest.substr(10));
+  if (rest.rfind("r=", 0) == 0) {
+    double r = 0.0;
+    size_t used = 0;
+    try {
+      r = std::stod(rest.substr(2), &used);
+    } catch (const std::exception&) {
+      bad();
+    }
+    if (used != rest.size() - 2) bad();
+    return reference("{kind: constant, position_m: " + FormatExact(r) + "}");
+  }
+  std::stringstream items(rest);
   std::string item;
-  while (std::getline(rest, item, ',')) {
+  while (std::getline(items, item, ',')) {
     const auto eq = item.find('=');
     if (eq == std::string::npos) bad();
     const std::string key = item.substr(0, eq);
@@ -53,6 +74,20 @@ FractionsUpdate ParseFractionsUpdate(const std::string& text,
   }
   crone::ValidateResetFractions(u.gamma, u.p, "--update ");
   return u;
+}
+
+messages::ControllerConfig ConfigOf(const LiveUpdate& u, uint32_t config_id) {
+  messages::ControllerConfig c;
+  c.k = u.apply_k;
+  c.config_id = config_id;
+  c.kind = u.kind;
+  if (u.kind == messages::ConfigKind::kReference) {
+    c.document = u.reference;
+  } else {
+    c.gamma = u.gamma;
+    c.p = u.p;
+  }
+  return c;
 }
 
 namespace {
@@ -131,10 +166,10 @@ StageReplay LoadStageReplay(const std::filesystem::path& file) {
   return r;
 }
 
-std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
-                                          const std::optional<FractionsUpdate>& update,
-                                          bool allow_uncertified, const SampleSink& sink,
-                                          const StageReplay* replay) {
+std::vector<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
+                                        const std::vector<LiveUpdate>& updates,
+                                        bool allow_uncertified, const SampleSink& sink,
+                                        const StageReplay* replay) {
   if (!io::IsCertified(setup.controller.controller) &&
       !(allow_uncertified || setup.controller.allow_uncertified)) {
     throw NotCertified(setup.controller.controller_source + ": the controller is not certified (" +
@@ -152,19 +187,41 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
   if (replay) samples = std::min<uint64_t>(samples, replay->kinds.size() + 1);
   if (setup.identifier) controller.SetExcitation(ExcitationPlanFor(*setup.identifier, fs, 1));
 
-  std::optional<UpdateOutcome> outcome;
-  if (update) {
-    const UpdateDecision d =
-        DecideFractionsUpdate(setup.controller.controller, controller.current(), update->gamma,
-                              update->p, allow_uncertified || setup.controller.allow_uncertified);
-    outcome = UpdateOutcome{d.accepted, 0, d.reason};
-    if (d.accepted) controller.Schedule(d.next, update->apply_k);
-  }
+  // The updates in order, each scheduled once the one before has taken effect (or was refused),
+  // and decided as the controller decides it then.
+  std::vector<UpdateOutcome> outcomes;
+  size_t next_update = 0;
+  bool pending = false;
+  auto schedule_next = [&] {
+    while (!pending && next_update < updates.size()) {
+      const LiveUpdate& u = updates[next_update++];
+      if (u.kind == messages::ConfigKind::kReference) {
+        outcomes.push_back({true, 0, ""});
+        controller.ScheduleReference(
+            ReferenceFromText(u.reference, "--update", fs, setup.controller.travel_m), u.apply_k);
+      } else {
+        const UpdateDecision d =
+            DecideFractionsUpdate(setup.controller.controller, controller.current(), u.gamma, u.p,
+                                  allow_uncertified || setup.controller.allow_uncertified);
+        outcomes.push_back({d.accepted, 0, d.reason});
+        if (d.accepted) controller.Schedule(d.next, u.apply_k);
+      }
+      pending = outcomes.back().accepted;
+    }
+  };
+  schedule_next();
   std::vector<LoopSample> block(kSimulateBlock);
   size_t filled = 0;
   for (uint64_t k = 0; k < samples; ++k) {
     const double y = encoder.Position(emulator.Counts());
     const LoopSample s = controller.Step(k, y);
+    if (pending) {
+      if (const auto applied = controller.TakeApplied()) {
+        outcomes.back().applied_at_k = *applied;
+        pending = false;
+        schedule_next();
+      }
+    }
     messages::Flags<messages::DriveFlag> flags;
     const double drive = actuator.Command(s.u, &flags);
     // Command k drives tick k + D, unless the replayed run's tick k + D missed it.
@@ -180,12 +237,9 @@ std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t sampl
     if (filled == block.size() || k + 1 == samples) {
       sink(std::span<const LoopSample>(block.data(), filled));
       filled = 0;
-      if (outcome && outcome->accepted && outcome->applied_at_k == 0) {
-        if (const auto applied = controller.TakeApplied()) outcome->applied_at_k = *applied;
-      }
     }
   }
-  return outcome;
+  return outcomes;
 }
 
 LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec) {

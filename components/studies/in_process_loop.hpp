@@ -38,16 +38,23 @@ struct LoopSetup {
   std::optional<IdentifierParams> identifier;
 };
 
-// A live update of the reset fractions requested for sample apply_k.
-struct FractionsUpdate {
+// A live update requested for sample apply_k: new reset fractions, or a new reference.
+struct LiveUpdate {
   uint64_t apply_k = 0;
-  double gamma = 0.0;
+  messages::ConfigKind kind = messages::ConfigKind::kFractions;
+  double gamma = 0.0;  // kFractions
   double p = 1.0;
+  std::string reference;  // kReference: its map, one line of YAML (components::ReferenceText)
 };
 
-// Parses "K:p=0.25,gamma=0.5" (gamma and p default to the controller's).
-FractionsUpdate ParseFractionsUpdate(const std::string& text,
-                                     const crone::DiscreteController& current);
+// Parses "K:p=0.25,gamma=0.5" (gamma and p default to the controller's), "K:r=2e-6" (a constant
+// reference of 2 um from sample K) or "K:reference={kind: sine, amplitude_m: 1e-6, frequency_hz:
+// 20}" (any reference map of the parameter file). Throws InvalidSpec naming the text, and for a
+// reference beyond the supervisor's travel.
+LiveUpdate ParseLiveUpdate(const std::string& text, const ControllerParams& current,
+                           double sample_rate_hz);
+// The update as the controller's configuration topic carries it.
+messages::ControllerConfig ConfigOf(const LiveUpdate& update, uint32_t config_id);
 
 struct UpdateOutcome {
   bool accepted = false;
@@ -77,10 +84,12 @@ std::filesystem::path StageRecordIn(const std::filesystem::path& run_dir);
 // applied (else InvalidSpec naming the tick): at most as many samples as the record has ticks + 1.
 inline constexpr size_t kSimulateBlock = 128;
 using SampleSink = std::function<void(std::span<const LoopSample>)>;
-std::optional<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
-                                          const std::optional<FractionsUpdate>& update,
-                                          bool allow_uncertified, const SampleSink& sink,
-                                          const StageReplay* replay = nullptr);
+// Live updates are applied in order, each scheduled once the one before took effect; one outcome
+// each (applied_at_k 0 for one not applied within the run).
+std::vector<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples,
+                                        const std::vector<LiveUpdate>& updates,
+                                        bool allow_uncertified, const SampleSink& sink,
+                                        const StageReplay* replay = nullptr);
 
 // The in-process loop of a deployment (crest simulate): the same parameter files, the same cores.
 // Throws InvalidSpec when the deployment has no plant emulator or lacks one of the loop's parts.

@@ -207,7 +207,8 @@ struct ExcitationPlan {
 
 enum class ConfigKind : uint8_t {
   kFractions = 1,       // new gamma and p for the loaded controller
-  kControllerFile = 2,  // a whole controller file (controller_json)
+  kControllerFile = 2,  // a whole controller file (document: its JSON)
+  kReference = 3,       // a new reference (document: its map, as in the parameter file, in YAML)
 };
 
 // A live controller update, applied at sample k (or the first sample after it is ready).
@@ -216,9 +217,9 @@ struct ControllerConfig {
   int64_t stamp_ns = 0;
   uint32_t config_id = 0;
   ConfigKind kind = ConfigKind::kFractions;
-  double gamma = 0.0;           // kFractions: partial reset, 0..1
-  double p = 0.0;               // kFractions: reset percentage, 0..1
-  std::string controller_json;  // kControllerFile; off the real-time path
+  double gamma = 0.0;    // kFractions: partial reset, 0..1
+  double p = 0.0;        // kFractions: reset percentage, 0..1
+  std::string document;  // kControllerFile, kReference; off the real-time path
   bool operator==(const ControllerConfig&) const = default;
 };
 

@@ -93,14 +93,16 @@ const char* Validate(const messages::FrequencyResponse& m) noexcept {
 
 const char* Validate(const messages::ControllerConfig& m) noexcept {
   using messages::ConfigKind;
-  if (m.kind != ConfigKind::kFractions && m.kind != ConfigKind::kControllerFile)
-    return "kind is not 1 (fractions) or 2 (controller file)";
+  if (m.kind != ConfigKind::kFractions && m.kind != ConfigKind::kControllerFile &&
+      m.kind != ConfigKind::kReference)
+    return "kind is not 1 (fractions), 2 (controller file) or 3 (reference)";
   if (const char* e = CheckFields(m)) return e;
   if (m.kind == ConfigKind::kFractions &&
       (m.gamma < 0.0 || m.gamma > 1.0 || m.p < 0.0 || m.p > 1.0))
     return "gamma or p outside [0, 1]";
-  if (m.kind == ConfigKind::kControllerFile && m.controller_json.empty())
-    return "controller_json is empty";
+  if ((m.kind == ConfigKind::kControllerFile || m.kind == ConfigKind::kReference) &&
+      m.document.empty())
+    return "document is empty";
   return nullptr;
 }
 

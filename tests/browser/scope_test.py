@@ -4,8 +4,8 @@ A lockstep run of deploy/local.yaml with crest launch --scope, and crest scope a
 run from outside. The page is loaded and read: its charts hold the run's samples (every value
 compared with the run's record), its status table lists all five components running, its
 screenshot is not blank, and a tuning change made on the page is refused for an uncertified p and
-applied at the sample the page shows for a certified one (the record is then crest simulate
---update's, byte for byte).
+applied at the sample the page shows for a certified one, as is a new reference (refused beyond
+the travel); the record is then crest simulate --update's, byte for byte.
 
     scope_test.py CREST SOURCE_DIR WORK_DIR
 """
@@ -133,6 +133,30 @@ with Browser(height=1900) as browser:
               "p = 0.25 is applied at the sample the page showed (%d, applied at %s)" %
               (shown_k, applied.group(1)))
 
+        # The reference on the page: 2 m is beyond any stage's travel (refused, named, nothing
+        # sent), a constant 2 um is applied at the sample shown.
+        browser.click('#ref-kind option[value="constant"]')
+        browser.type("#ref-value", "2")
+        browser.click("#apply-reference")
+        refused = browser.wait(lambda: "Refused" in browser.text("#tune-result") and
+                               browser.text("#tune-result"), what="the refusal of r = 2 m")
+        check("nothing sent" in refused and "position_m = 2 must be within +-1 m" in refused,
+              "a reference of 2 m is refused on the page: %s" % refused)
+        browser.type("#ref-value", "2e-6")
+        browser.click("#apply-reference")
+        scheduled = browser.wait(lambda: re.search(r"scheduled at sample (\d+)",
+                                                   browser.text("#tune-result")),
+                                 what="the reference change's sample")
+        reference_k = int(scheduled.group(1))
+        applied = browser.wait(lambda: re.search(r"Applied at sample (\d+)",
+                                                 browser.text("#tune-result")),
+                               timeout=60, what="the controller's answer to the reference")
+        check(int(applied.group(1)) == reference_k,
+              "r = 2 um is applied at the sample the page showed (%d, applied at %s)" %
+              (reference_k, applied.group(1)))
+        browser.wait(lambda: "position_m: 2e-06" in browser.text("#running-reference"),
+                     what="the running reference shown")
+
         # The 10 ms window: 200 samples, fewer than the chart is wide, so every one is drawn.
         browser.click('#window option[value="0.01"]')
         browser.wait(lambda: browser.js("return crestScope.last.signals.k.length === 200"),
@@ -216,8 +240,8 @@ with Browser(height=1900) as browser:
         check(all(abs(math.degrees(a) - b) < 1e-9 for a, b in zip(unwrapped, page_phase)),
               "the phase of L is unwrapped (%s deg)" % [round(v, 1) for v in page_phase])
         answers = [(a["accepted"], a["applied_at_k"]) for a in summary["config_status"]]
-        check(answers == [(True, shown_k)],
-              "the controller answered only the certified change: %s" % answers)
+        check(answers == [(True, shown_k), (True, reference_k)],
+              "the controller answered only the two changes sent: %s" % answers)
         attach.terminate()
         attach.wait(10)
     finally:
@@ -242,9 +266,14 @@ check(page_resets == resets & window and page_resets,
 # The run with the page's change is crest simulate's with the same update, byte for byte.
 sim = os.path.join(WORK, "sim.csv")
 subprocess.run([CREST, "simulate", DEPLOY, "--duration-s", DURATION, "--update",
-                "%d:p=0.25" % shown_k, "--record", sim], check=True, stdout=subprocess.DEVNULL)
+                "%d:p=0.25" % shown_k, "--update", "%d:r=2e-6" % reference_k, "--record", sim],
+               check=True, stdout=subprocess.DEVNULL)
 check(open(sim, "rb").read() == open(record, "rb").read(),
-      "the record is crest simulate --update %d:p=0.25's, byte for byte" % shown_k)
+      "the record is crest simulate --update %d:p=0.25 --update %d:r=2e-6's, byte for byte" %
+      (shown_k, reference_k))
+rec_r = [float(rec[k]["r_m"]) for k in (reference_k - 1, reference_k)]
+check(rec_r[1] == 2e-6 and rec_r[0] != 2e-6,
+      "the record's r becomes 2 um at sample %d exactly (%g before)" % (reference_k, rec_r[0]))
 
 if failures:
     sys.exit("%d check(s) failed" % len(failures))

@@ -115,8 +115,9 @@ TEST(LiveUpdate, ANewPIsAppliedAtTheSampleItNamesInBothRuns) {
   const auto sim = Crest("simulate " + kLocal + kDuration + update + " --json");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
   const auto j = nlohmann::json::parse(sim.out);
-  EXPECT_TRUE(j["update"]["accepted"].get<bool>());
-  EXPECT_EQ(j["update"]["applied_at_k"].get<uint64_t>(), 5000u);
+  ASSERT_EQ(j["updates"].size(), 1u) << sim.out;
+  EXPECT_TRUE(j["updates"][0]["accepted"].get<bool>());
+  EXPECT_EQ(j["updates"][0]["applied_at_k"].get<uint64_t>(), 5000u);
 
   const std::string simulated = Simulate("update", update);
   ExpectIdentical(l.record, simulated);
@@ -141,7 +142,40 @@ TEST(LiveUpdate, AnUncertifiedUpdateIsRefusedAndTheLoopRunsOn) {
 
   const auto sim = Crest("simulate " + kLocal + kDuration + update + " --json");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
-  EXPECT_FALSE(nlohmann::json::parse(sim.out)["update"]["accepted"].get<bool>());
+  EXPECT_FALSE(nlohmann::json::parse(sim.out)["updates"][0]["accepted"].get<bool>());
+}
+
+// A new reference from sample 5000: r is the old one's before it and the new one's from it on, in
+// the distributed run and in crest simulate alike, byte for byte.
+TEST(LiveUpdate, ANewReferenceIsAppliedAtTheSampleItNamesInBothRuns) {
+  const std::string update = " --update 5000:r=2e-6";
+  const Launched l = Launch("reference", 59, update);
+  ASSERT_EQ(l.exit_code, 0) << l.log;
+  ASSERT_EQ(l.summary["config_status"].size(), 1u) << l.summary.dump(2);
+  EXPECT_TRUE(l.summary["config_status"][0]["accepted"].get<bool>());
+  EXPECT_EQ(l.summary["config_status"][0]["applied_at_k"].get<uint64_t>(), 5000u);
+  const std::string simulated = Simulate("reference", update);
+  ExpectIdentical(l.record, simulated);
+  const auto updated = Lines(simulated), base = Lines(Reference());
+  for (size_t i = 1; i <= 5000; ++i) ASSERT_EQ(updated[i], base[i]) << "line " << i + 1;
+  // Column 3 is r: 2e-6 from sample 5000 (line 5002) to the end.
+  for (size_t i = 5001; i < updated.size(); ++i) {
+    std::stringstream row(updated[i]);
+    std::string k, t, r;
+    std::getline(row, k, ',');
+    std::getline(row, t, ',');
+    std::getline(row, r, ',');
+    ASSERT_EQ(std::stod(r), 2e-6) << "line " << i + 1;
+  }
+  // A reference beyond any stage's travel is refused before the run starts, and named (the unit
+  // test ReferenceTextReadsBackExactlyAndBadOnesAreNamed checks a supervisor's own travel).
+  for (const std::string& command : {"simulate " + kLocal, "launch " + kLocal + " --domain 59"}) {
+    const auto far = Crest(command + kDuration + " --update 5000:r=2");
+    EXPECT_NE(far.exit_code, 0) << command;
+    EXPECT_NE(far.out.find("--update:1: reference.position_m = 2 must be within +-1 m"),
+              std::string::npos)
+        << far.out;
+  }
 }
 
 // A copy of local.yaml in its own folder with one edit, and the parameter files it names.

@@ -27,10 +27,9 @@ void BM_SimulateLocal(benchmark::State& state) {
   const studies::LoopSetup& s = Local();
   double sum = 0.0;
   for (auto _ : state) {
-    studies::SimulateLoop(s, kSamples, std::nullopt, false,
-                          [&](std::span<const crone::LoopSample> block) {
-                            for (const crone::LoopSample& x : block) sum += x.u;
-                          });
+    studies::SimulateLoop(s, kSamples, {}, false, [&](std::span<const crone::LoopSample> block) {
+      for (const crone::LoopSample& x : block) sum += x.u;
+    });
   }
   benchmark::DoNotOptimize(sum);
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * kSamples));

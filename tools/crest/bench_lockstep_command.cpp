@@ -83,10 +83,9 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
   double checksum = 0.0;
   for (int r = 0; r < o.runs; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
-    studies::SimulateLoop(setup, samples, std::nullopt, false,
-                          [&](std::span<const crone::LoopSample> block) {
-                            checksum += block.back().y;  // keeps the loop from being optimised away
-                          });
+    studies::SimulateLoop(setup, samples, {}, false, [&](std::span<const crone::LoopSample> block) {
+      checksum += block.back().y;  // keeps the loop from being optimised away
+    });
     sim_rates.push_back(
         static_cast<double>(samples) /
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

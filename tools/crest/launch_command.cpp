@@ -94,8 +94,9 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
                   "write the loop signals (k, r, y, n, e, u, reset) to this CSV");
   cmd->add_option("--domain", a.domain, "DDS domain id (overrides the deploy file)")
       ->check(Within(0, kMaxDomainId));
-  cmd->add_option("--update", a.update,
-                  "a live controller update K:p=..,gamma=.. applied at sample K");
+  cmd->add_option(
+      "--update", a.update,
+      "a live update applied at sample K: K:p=..,gamma=.., K:r=METRES or K:reference={YAML map}");
   cmd->add_flag("--allow-uncertified", a.allow_uncertified,
                 "run uncertified controllers and updates (logged)");
   cmd->add_option("--run-dir", a.run_dir, "folder for files the components write");

@@ -29,7 +29,7 @@ struct SimulateOptions {
   double duration_s = 0.0;
   std::string record;
   bool force = false;
-  std::string update;
+  std::vector<std::string> updates;
   bool allow_uncertified = false;
   std::string replay;        // a realtime run's folder
   std::string stage_record;  // its emulator record, when not in that folder
@@ -57,17 +57,17 @@ int RunSimulate(const SimulateOptions& o) {
                                                         : std::filesystem::path(o.stage_record));
     samples = std::min<uint64_t>(samples, replay->kinds.size() + 1);
   }
-  std::optional<studies::FractionsUpdate> update;
-  if (!o.update.empty())
-    update = studies::ParseFractionsUpdate(o.update, setup.controller.controller.controller);
+  std::vector<studies::LiveUpdate> updates;
+  for (const std::string& u : o.updates)
+    updates.push_back(studies::ParseLiveUpdate(u, setup.controller, setup.sample_rate_hz));
   std::unique_ptr<io::RecordWriter> record;
   if (!o.record.empty())
     record = std::make_unique<io::RecordWriter>(o.record, setup.sample_rate_hz, o.force);
   double sum_e2 = 0.0, max_u = 0.0;
   uint64_t resets = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto outcome = studies::SimulateLoop(
-      setup, samples, update, o.allow_uncertified,
+  const auto outcomes = studies::SimulateLoop(
+      setup, samples, updates, o.allow_uncertified,
       [&](std::span<const crone::LoopSample> block) {
         for (const crone::LoopSample& s : block) {
           if (record) record->Write(s);
@@ -90,10 +90,10 @@ int RunSimulate(const SimulateOptions& o) {
       {"resets", resets},
       {"reference", setup.controller.reference.kind != components::ReferenceKind::kNone},
       {"record", o.record}};
-  if (outcome)
-    j["update"] = {{"accepted", outcome->accepted},
-                   {"applied_at_k", outcome->applied_at_k},
-                   {"reason", outcome->reason}};
+  j["updates"] = nlohmann::json::array();
+  for (const studies::UpdateOutcome& u : outcomes)
+    j["updates"].push_back(
+        {{"accepted", u.accepted}, {"applied_at_k", u.applied_at_k}, {"reason", u.reason}});
   if (o.json) {
     std::cout << j.dump(2) << "\n";
   } else {
@@ -104,10 +104,12 @@ int RunSimulate(const SimulateOptions& o) {
     if (setup.controller.reference.kind == components::ReferenceKind::kNone)
       std::cout << "  no reference (the controller's reference.kind is none): r = 0, so rms r - y "
                    "is what the excitation, noise and resets leave, not a tracking error\n";
-    if (outcome) {
-      std::cout << "  update: "
-                << (outcome->accepted ? "applied at sample " + std::to_string(outcome->applied_at_k)
-                                      : "refused: " + outcome->reason)
+    for (size_t i = 0; i < outcomes.size(); ++i) {
+      const studies::UpdateOutcome& u = outcomes[i];
+      std::cout << "  update " << o.updates[i] << ": "
+                << (!u.accepted          ? "refused: " + u.reason
+                    : u.applied_at_k > 0 ? "applied at sample " + std::to_string(u.applied_at_k)
+                                         : std::string("not applied within the run"))
                 << "\n";
     }
   }
@@ -125,8 +127,11 @@ void AddSimulateCommand(CLI::App& app, int* exit_code) {
       ->check(Positive(kMaxRunS));
   cmd->add_option("--record", o->record, "write the loop signals to this CSV");
   cmd->add_flag("--force", o->force, "overwrite an existing record");
-  cmd->add_option("--update", o->update,
-                  "a live controller update K:p=..,gamma=.. applied at sample K");
+  cmd->add_option("--update", o->updates,
+                  "a live update applied at sample K: K:p=..,gamma=.., K:r=METRES or "
+                  "K:reference={YAML map}; several apply in order, each once the one before has")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cmd->add_flag("--allow-uncertified", o->allow_uncertified,
                 "run uncertified controllers and updates");
   cmd->add_option("--replay", o->replay,

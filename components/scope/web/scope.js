@@ -209,6 +209,7 @@ function drawTune(t) {
     return;
   }
   document.getElementById('running-fractions').textContent = 'gamma ' + t.gamma + ', p ' + t.p;
+  document.getElementById('running-reference').textContent = t.reference;
   if (!fractionsShown) {
     document.getElementById('gamma').value = t.gamma;
     document.getElementById('p').value = t.p;
@@ -221,7 +222,8 @@ function drawTune(t) {
     tr.dataset.configId = r.config_id;
     let answer = r.published ? 'sent' : 'refused: ' + r.reason;
     if (r.answer) answer = r.answer.accepted ? 'applied at ' + r.answer.applied_at_k : 'refused by the controller: ' + r.answer.reason;
-    [r.config_id, r.gamma, r.p, r.published ? r.apply_k : '-', answer].forEach((v) => tr.appendChild(cell(v)));
+    const change = r.reference ? 'reference ' + r.reference : 'gamma ' + r.gamma + ', p ' + r.p;
+    [r.config_id, change, r.published ? r.apply_k : '-', answer].forEach((v) => tr.appendChild(cell(v)));
     body.appendChild(tr);
   }
   const pending = scope.pendingTune;
@@ -231,19 +233,18 @@ function drawTune(t) {
       const out = document.getElementById('tune-result');
       out.className = r.answer.accepted ? 'ok' : 'refused';
       out.textContent = r.answer.accepted
-        ? 'Applied at sample ' + r.answer.applied_at_k + ' (gamma ' + r.gamma + ', p ' + r.p + ')'
+        ? 'Applied at sample ' + r.answer.applied_at_k + ' (' + (r.reference ? 'reference ' + r.reference : 'gamma ' + r.gamma + ', p ' + r.p) + ')'
         : 'Refused by the controller: ' + r.answer.reason;
       scope.pendingTune = null;
     }
   }
 }
 
-document.getElementById('tune').addEventListener('submit', async (ev) => {
-  ev.preventDefault();
+// Sends one change and shows what came of it: scheduled at a sample, or refused and why.
+async function sendChange(body, what) {
   const out = document.getElementById('tune-result');
-  const body = { gamma: Number(document.getElementById('gamma').value), p: Number(document.getElementById('p').value) };
   out.className = '';
-  out.textContent = 'Certifying gamma ' + body.gamma + ', p ' + body.p + '...';
+  out.textContent = 'Checking ' + what + '...';
   try {
     const r = await fetch('api/tune', {
       method: 'POST', headers: { 'Content-Type': 'application/json', 'X-Crest-Scope': 'tune' }, body: JSON.stringify(body),
@@ -251,7 +252,8 @@ document.getElementById('tune').addEventListener('submit', async (ev) => {
     const j = await r.json();
     if (j.published) {
       out.className = 'ok';
-      out.textContent = 'Certified in ' + j.certify_s.toFixed(2) + ' s; scheduled at sample ' + j.apply_k;
+      out.textContent = (j.reference ? 'Within the travel' : 'Certified in ' + j.certify_s.toFixed(2) + ' s') +
+        '; scheduled at sample ' + j.apply_k;
       out.dataset.applyK = j.apply_k;
       scope.pendingTune = j.config_id;
     } else {
@@ -262,6 +264,37 @@ document.getElementById('tune').addEventListener('submit', async (ev) => {
     out.className = 'refused';
     out.textContent = 'The scope did not answer: ' + e;
   }
+}
+
+document.getElementById('tune').addEventListener('submit', (ev) => {
+  ev.preventDefault();
+  const body = { gamma: Number(document.getElementById('gamma').value), p: Number(document.getElementById('p').value) };
+  sendChange(body, 'gamma ' + body.gamma + ', p ' + body.p);
+});
+
+// The reference form shows the keys of the kind chosen, named as in the parameter file.
+const refKind = document.getElementById('ref-kind');
+function showReferenceKeys() {
+  const kind = refKind.value;
+  document.getElementById('ref-value-name').textContent = kind === 'constant' ? 'position_m' : 'amplitude_m';
+  document.getElementById('ref-value').parentElement.style.display = kind === 'none' ? 'none' : '';
+  document.getElementById('ref-at').style.display = kind === 'step' ? '' : 'none';
+  document.getElementById('ref-frequency').style.display = kind === 'sine' ? '' : 'none';
+}
+refKind.addEventListener('change', showReferenceKeys);
+showReferenceKeys();
+
+document.getElementById('reference').addEventListener('submit', (ev) => {
+  ev.preventDefault();
+  const kind = refKind.value;
+  const map = { kind: kind };
+  // Number('') is 0: an empty field is sent as text, and the server names it.
+  const number = (id) => { const v = document.getElementById(id).value; return v === '' ? v : Number(v); };
+  if (kind === 'constant') map.position_m = number('ref-value');
+  if (kind === 'step' || kind === 'sine') map.amplitude_m = number('ref-value');
+  if (kind === 'step') map.at_s = number('ref-at-s');
+  if (kind === 'sine') map.frequency_hz = number('ref-frequency-hz');
+  sendChange({ reference: map }, 'reference ' + JSON.stringify(map));
 });
 
 async function loop() {

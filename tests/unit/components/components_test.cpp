@@ -110,9 +110,9 @@ TEST(Components, EveryStepIsAllocationFreeAndTheLoopIsCrestSimulates) {
   // The identifier's raw record is crest simulate's, row for row.
   const studies::LoopSetup setup = studies::SetupFromDeploy(c.deploy);
   std::vector<crone::LoopSample> want;
-  studies::SimulateLoop(
-      setup, kSamples, std::nullopt, false,
-      [&](std::span<const crone::LoopSample> b) { want.insert(want.end(), b.begin(), b.end()); });
+  studies::SimulateLoop(setup, kSamples, {}, false, [&](std::span<const crone::LoopSample> b) {
+    want.insert(want.end(), b.begin(), b.end());
+  });
   std::ifstream raw(file.substr(0, file.rfind('/')) + "/identifier_raw.csv");
   std::string line;
   std::getline(raw, line);  // header

@@ -296,6 +296,68 @@ TEST(ControllerCore, ALiveUpdateTakesEffectAtItsSampleAndKeepsEveryState) {
   EXPECT_EQ(core.current().p, 0.25);
 }
 
+TEST(ControllerCore, ANewReferenceTakesEffectAtItsSampleWithoutAllocating) {
+  const ControllerParams& p = TableIController();
+  ControllerCore core(p, kFs);
+  ReferenceParams next;
+  next.kind = ReferenceKind::kSine;
+  next.amplitude_m = 3e-6;
+  next.frequency_hz = 400.0;  // 50 samples a period: tabulated when scheduled, not in Step
+  const Reference direct(next, kFs);
+  ASSERT_TRUE(core.ScheduleReference(next, 300));
+  EXPECT_FALSE(core.Schedule(p.controller.controller, 400)) << "one update pending at a time";
+  EXPECT_FALSE(core.ScheduleReference(next, 400));
+  const Reference before(p.reference, kFs);
+  test::AllocationScope scope;
+  for (uint64_t k = 0; k < 1000; ++k) {
+    const LoopSample s = core.Step(k, 0.0);
+    ASSERT_EQ(s.r, k < 300 ? before.At(k) : direct.At(k)) << "k = " << k;
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_EQ(core.TakeApplied(), std::optional<uint64_t>(300));
+  EXPECT_EQ(core.reference().amplitude_m, 3e-6);
+  EXPECT_TRUE(core.Schedule(p.controller.controller, 2000)) << "the slot is free again";
+}
+
+// A live reference is read as the parameter file's is, kept within the supervisor's travel, and
+// written back as text that reads back exactly.
+TEST(ControllerCore, ReferenceTextReadsBackExactlyAndBadOnesAreNamed) {
+  for (const char* text :
+       {"{kind: none}", "{kind: constant, position_m: 2.5e-7}",
+        "{kind: step, amplitude_m: 1e-6, at_s: 0.1, duration_s: 0.3}",
+        "{\"kind\": \"sine\", \"amplitude_m\": 1e-6, \"frequency_hz\": 7.3}",
+        "{kind: scan, amplitude_m: 1e-3, cycles: 2, velocity_m_s: 0.01, acceleration_m_s2: 1, "
+        "jerk_m_s3: 100, snap_m_s4: 1e5}"}) {
+    const ReferenceParams r = ReferenceFromText(text, "test", kFs, 0.01);
+    const ReferenceParams back = ReferenceFromText(ReferenceText(r), "test", kFs, 0.01);
+    EXPECT_EQ(ReferenceText(back), ReferenceText(r)) << text;
+    for (uint64_t k : {0u, 1999u, 2000u, 7777u, 40000u})
+      EXPECT_EQ(Reference(back, kFs).At(k), Reference(r, kFs).At(k)) << text << " k = " << k;
+  }
+  auto refusal = [](const std::string& text) {
+    try {
+      ReferenceFromText(text, "the scope", kFs, 1e-3);
+    } catch (const InvalidSpec& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refusal("{kind: constant, position_m: 0.002}")
+                .find("position_m = 0.002 m is beyond the supervisor's travel +-0.001 m"),
+            std::string::npos);
+  EXPECT_NE(refusal("{kind: sine, amplitude_m: -0.005, frequency_hz: 3}").find("amplitude_m"),
+            std::string::npos);
+  EXPECT_NE(refusal("{kind: constant, position_m: .nan}").find("position_m"), std::string::npos);
+  EXPECT_NE(refusal("{kind: sine, amplitude_m: 1e-6, frequency_hz: 15000}").find("Nyquist"),
+            std::string::npos);
+  EXPECT_NE(refusal("{kind: ramp}").find("must be none, constant, step, sine or scan"),
+            std::string::npos);
+  EXPECT_NE(refusal("{kind: constant, position_m: 1e-6, speed: 3}").find("speed"),
+            std::string::npos);
+  EXPECT_NE(refusal("[1, 2]").find("mapping"), std::string::npos);
+  EXPECT_NE(refusal("{kind: constant").find("the scope"), std::string::npos);
+}
+
 TEST(ControllerCore, AnUpdateOfAnotherStructureIsRefused) {
   const ControllerParams& p = TableIController();
   ControllerCore core(p, kFs);
@@ -399,7 +461,7 @@ TEST(Params, AmplitudesAndLimitsOutsideTheirRangesAreRefused) {
                                   "amplitude_m: 1e300, frequency_hz: 10 }\n");
   EXPECT_NE(error([&] {
               LoadControllerParams(dir + "/controller.yaml", 20000.0);
-            }).find("reference.amplitude_m must be within +-1 m"),
+            }).find("reference.amplitude_m = 1e+300 must be within +-1 m"),
             std::string::npos);
 }
 

@@ -125,7 +125,7 @@ components::ControllerParams* TunerTest::params_ = nullptr;
 TEST_F(TunerTest, PublishesOnlyWhatTheCertificateHolds) {
   ScopeStore store({}, 20000.0);
   for (uint64_t k = 0; k < 1000; k += 100) store.Add(Block(k));
-  Tuner tuner(params_->controller, store);
+  Tuner tuner(*params_, store);
   // p = 0 on the paper's controller: the H_beta LMI has no solution (crest simulate refuses it
   // too).
   const TuneResult refused = tuner.Request(0.5, 0.0);
@@ -161,6 +161,43 @@ TEST_F(TunerTest, PublishesOnlyWhatTheCertificateHolds) {
   EXPECT_EQ(state["requests"][4]["answer"]["applied_at_k"], ok.apply_k);
 }
 
+// A reference change is read as the parameter file's reference map is and kept within the
+// supervisor's travel; what runs changes with the controller's answer.
+TEST_F(TunerTest, QueuesAReferenceWithinTheTravelAndNamesABadOne) {
+  ScopeStore store({}, 20000.0);
+  for (uint64_t k = 0; k < 1000; k += 100) store.Add(Block(k));
+  components::ControllerParams params = *params_;
+  params.travel_m = 1e-4;
+  Tuner tuner(params, store);
+  for (const auto& [map, named] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"kind": "constant", "position_m": 2e-4})",
+            "position_m = 0.0002 m is beyond the supervisor's travel +-0.0001 m"},
+           {R"({"kind": "constant", "position_m": "near"})", "position_m"},
+           {R"({"kind": "sine", "amplitude_m": 1e-6, "frequency_hz": 10001})", "Nyquist"},
+           {R"({"kind": "ramp"})", "must be none, constant, step, sine or scan"},
+           {R"({"kind": "constant", "position_m": 1e-6, "at": 3})", "at"}}) {
+    const TuneResult r = tuner.RequestReference(map);
+    EXPECT_FALSE(r.published) << map;
+    EXPECT_NE(r.reason.find(named), std::string::npos) << r.reason;
+  }
+  EXPECT_FALSE(tuner.TakeOutgoing()) << "nothing sent for a refused reference";
+  const TuneResult ok = tuner.RequestReference(R"({"kind": "constant", "position_m": 2e-6})");
+  ASSERT_TRUE(ok.published) << ok.reason;
+  const auto c = tuner.TakeOutgoing();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->kind, messages::ConfigKind::kReference);
+  EXPECT_EQ(c->document, "{kind: constant, position_m: 2e-06}");
+  EXPECT_EQ(c->k, ok.apply_k);
+  EXPECT_EQ(tuner.Running().reference, components::ReferenceText(params.reference));
+  messages::ConfigStatus answer{};
+  answer.config_id = ok.config_id;
+  answer.state = messages::ConfigState::kAccepted;
+  answer.applied_at_k = ok.apply_k;
+  store.Add(answer);
+  EXPECT_EQ(tuner.Running().reference, c->document);
+  EXPECT_EQ(tuner.Running().p, params.controller.controller.p) << "p is untouched";
+}
+
 // One HTTP/1.0 GET on loopback; the status code and the body.
 std::pair<int, std::string> Get(int port, const std::string& path, const std::string& host = "") {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
@@ -191,7 +228,7 @@ std::pair<int, std::string> Get(int port, const std::string& path, const std::st
 TEST_F(TunerTest, RefusesAChangeThatWouldComeAfterTheRun) {
   ScopeStore store({}, 20000.0);
   for (uint64_t k = 0; k < 1000; k += 100) store.Add(Block(k));
-  Tuner tuner(params_->controller, store, /*run_samples=*/1100);  // at least a block ahead: 1100
+  Tuner tuner(*params_, store, /*run_samples=*/1100);  // at least a block ahead: 1100
   const TuneResult r = tuner.Request(0.5, 0.25);
   EXPECT_FALSE(r.published);
   EXPECT_NE(r.reason.find("the run ends at sample 1100, before the change could be applied"),

@@ -46,7 +46,7 @@ TEST(Feedforward, AloneWithAPerfectModelTracksTheScanToTheEncoderResolution) {
   const uint64_t samples = static_cast<uint64_t>(std::ceil(scan.duration() * kFs)) + 200;
   double sum2 = 0.0, worst = 0.0;
   uint64_t n = 0;
-  SimulateLoop(s, samples, std::nullopt, false, [&](std::span<const LoopSample> block) {
+  SimulateLoop(s, samples, {}, false, [&](std::span<const LoopSample> block) {
     for (const LoopSample& x : block) {
       sum2 += (x.r - x.y) * (x.r - x.y);
       worst = std::max(worst, std::abs(x.r - x.y));
@@ -61,7 +61,7 @@ TEST(Feedforward, AloneWithAPerfectModelTracksTheScanToTheEncoderResolution) {
   // Without the feedforward the same scan is not tracked at all (the check can fail).
   s.controller.feedforward.enabled = false;
   double worst_without = 0.0;
-  SimulateLoop(s, samples, std::nullopt, false, [&](std::span<const LoopSample> block) {
+  SimulateLoop(s, samples, {}, false, [&](std::span<const LoopSample> block) {
     for (const LoopSample& x : block) worst_without = std::max(worst_without, std::abs(x.r - x.y));
   });
   EXPECT_GT(worst_without, 5e-5);

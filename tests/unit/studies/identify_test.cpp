@@ -287,7 +287,7 @@ TEST(IdentifyInProcess, TheResetLoopFundamentalIsTheFirstHarmonicOfTheClosedLoop
     const messages::ExcitationPlan plan = ExcitationPlanFor(params, kFs, 1);
     const Excitation excitation(plan, kFs);
     std::vector<LoopSample> record;
-    SimulateLoop(setup, excitation.end_k(), std::nullopt, true, [&](std::span<const LoopSample> b) {
+    SimulateLoop(setup, excitation.end_k(), {}, true, [&](std::span<const LoopSample> b) {
       record.insert(record.end(), b.begin(), b.end());
     });
     const auto lines = PlanLines(excitation, plan);

@@ -20,7 +20,7 @@ T Valid(uint64_t seed) {
     m.kind = messages::PlanKind::kMultisine, m.lines = 256,
     m.sweep_law = messages::SweepLaw::kLogarithmic;
   if constexpr (std::is_same_v<T, messages::ControllerConfig>)
-    m.kind = messages::ConfigKind::kControllerFile, m.controller_json = std::string(20000, 'c');
+    m.kind = messages::ConfigKind::kControllerFile, m.document = std::string(20000, 'c');
   if constexpr (std::is_same_v<T, messages::ConfigStatus>)
     m.state = messages::ConfigState::kRejected, m.reason.back() = '\0';
   if constexpr (std::is_same_v<T, messages::ComponentStatus>)
