@@ -49,6 +49,20 @@ std::optional<double> PaperNoiseReductionDb(double f_hz, double gamma) {
   return Lookup(kPaperNoiseReductionDb, f_hz, gamma);
 }
 
+bool IsPapersLoop(const io::DesignConfig& c, double gamma) {
+  if (gamma != kPaperGamma || c.reset.strategy != crone::ResetStrategy::kLag ||
+      c.design.crossover_hz != 100.0 || c.design.phase_margin_deg != 55.0 || !c.plant.model())
+    return false;
+  // eq. (plant): 0.5474 / (0.5718 s^2 + 0.95 s + 146.3) e^{-2.5e-4 s}, at four frequencies.
+  for (const double hz : {1.0, 10.0, 100.0, 1000.0}) {
+    const crone::Complex s(0.0, crone::HzToRadS(hz));
+    const crone::Complex paper =
+        0.5474 / (0.5718 * s * s + 0.95 * s + 146.3) * std::exp(-2.5e-4 * s);
+    if (std::abs(c.plant.Evaluate(s.imag(), true) - paper) > 1e-9 * std::abs(paper)) return false;
+  }
+  return true;
+}
+
 double StudyController::PredictedT(double f_hz) const {
   const crone::Complex l = loop(crone::HzToRadS(f_hz));
   return std::abs(l / (1.0 + l));

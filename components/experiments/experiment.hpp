@@ -64,6 +64,10 @@ ExperimentOutcome RunNoiseExperiment(const ExperimentOptions& o);
 // against p = 1, dB), both at gamma = 0.5: nullopt for another gamma or a p / f it has no row for.
 std::optional<double> PaperTrackingRmsNm(double p, double gamma);
 std::optional<double> PaperNoiseReductionDb(double f_hz, double gamma);
+// Whether a study is the paper's own: its stage (eq. plant, with the 250 us delay), its spec (55
+// deg at 100 Hz), lag reset, gamma = 0.5. Only then do the reports set the paper's numbers beside
+// their own; on another loop they would compare unlike with unlike.
+bool IsPapersLoop(const io::DesignConfig& config, double gamma);
 
 // One controller of a study: its design, the phase margins it predicts and its certificate.
 struct StudyController {
@@ -113,6 +117,7 @@ struct StudyRun {
   std::vector<StudyController> controllers;
   std::string certificates;
   bool refused = false;  // a p was not run: no certificate
+  bool papers = false;   // the paper's own loop (IsPapersLoop): its columns are shown
   void Announce(const std::string& line) const {
     if (o.announce) o.announce(line);
   }

@@ -30,11 +30,16 @@ plot::Figure OpenLoopBode(const std::string& title, const crone::Plant& plant,
   fig.title = title;
   fig.xlabel = "frequency (Hz)";
   fig.log_x = true;
-  fig.panels = {{"|L| (dB)", {}, false, {}, {}}, {"arg L (deg)", {}, false, -360.0, 0.0}};
+  fig.panels = {{"|L| (dB)", {}, false, {}, {}, {}, {0.0}},
+                {"arg L (deg)", {}, false, -360.0, 0.0, {}, {-180.0}}};
   constexpr int kPoints = 600;
   for (const LabelledDesign& d : designs) {
     const crone::LoopFunction loop = crone::OpenLoop(*d.design, plant, with_delay);
+    // The linear one dashed: told apart from the reset ones by line style, not colour alone.
+    const bool linear = d.design->reset_spec.strategy == crone::ResetStrategy::kNone ||
+                        d.design->reset_spec.p == 1.0;
     plot::Series mag{d.label, {}, {}}, phase{d.label, {}, {}};
+    mag.dashed = phase.dashed = linear;
     for (int i = 0; i <= kPoints; ++i) {
       const double hz = f_min_hz * std::pow(f_max_hz / f_min_hz, double(i) / kPoints);
       const crone::LoopPoint point = loop(crone::HzToRadS(hz));
@@ -45,6 +50,22 @@ plot::Figure OpenLoopBode(const std::string& title, const crone::Plant& plant,
     }
     fig.panels[0].series.push_back(std::move(mag));
     fig.panels[1].series.push_back(std::move(phase));
+    // Crossover, phase margin and gain margin in the band drawn (crone::ComputeMargins, the
+    // design report's figures).
+    const crone::Margins m =
+        crone::ComputeMargins(loop, crone::HzToRadS(f_min_hz), crone::HzToRadS(f_max_hz));
+    if (m.crossover_rad_s && m.phase_margin_rad) {
+      const double fc = *m.crossover_rad_s / crone::HzToRadS(1.0);
+      const double pm = crone::RadToDeg(*m.phase_margin_rad);
+      fig.panels[0].marks.push_back({fc, {}, {}, "f_c " + FormatFixed(fc, 1) + " Hz", d.label});
+      fig.panels[1].marks.push_back(
+          {fc, -180.0, -180.0 + pm, "PM " + FormatFixed(pm, 1) + " deg", d.label});
+    }
+    if (m.phase_crossover_rad_s && m.gain_margin_db) {
+      const double f180 = *m.phase_crossover_rad_s / crone::HzToRadS(1.0);
+      fig.panels[0].marks.push_back({f180, 0.0, -*m.gain_margin_db,
+                                     "GM " + FormatFixed(*m.gain_margin_db, 1) + " dB", d.label});
+    }
   }
   return fig;
 }
@@ -120,8 +141,9 @@ plot::Figure FrequencyResponseFigure(const std::string& title,
   if (predicted) {
     constexpr int kLines = 300;
     for (size_t r = 0; r < count; ++r) {
-      plot::Series m{"|" + kResponses[r].name + "|" + predicted_suffix, {}, {}},
-          a{"arg " + kResponses[r].name + predicted_suffix, {}, {}};
+      // The same title in both panels: one legend entry, one colour.
+      plot::Series m{kResponses[r].name + predicted_suffix, {}, {}},
+          a{kResponses[r].name + predicted_suffix, {}, {}};
       std::vector<Complex> values;
       for (int i = 0; i <= kLines; ++i) {
         const double f = f_min_hz * std::pow(f_max_hz / f_min_hz, i / double(kLines));
@@ -145,8 +167,8 @@ plot::Figure FrequencyResponseFigure(const std::string& title,
     }
   }
   for (size_t r = 0; r < count; ++r) {
-    plot::Series m{"|" + kResponses[r].name + "|" + measured_suffix, {}, {}, true},
-        a{"arg " + kResponses[r].name + measured_suffix, {}, {}, true};
+    plot::Series m{kResponses[r].name + measured_suffix, {}, {}, true},
+        a{kResponses[r].name + measured_suffix, {}, {}, true};
     std::vector<Complex> values;
     for (const crone::SteppedSinePoint& p : points) {
       values.push_back(kResponses[r].of_point(p));

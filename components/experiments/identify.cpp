@@ -264,8 +264,8 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
   if (points.size() < 2) return;
   Draw(FrequencyResponseFigure(
            "Stepped-sine S, T and L (points) against the describing-function prediction (lines)",
-           points, predicted, true, points.front().frequency_hz, points.back().frequency_hz, "",
-           " DF"),
+           points, predicted, true, points.front().frequency_hz, points.back().frequency_hz,
+           " measured", " DF"),
        o.out / "identification.svg", o.png);
 }
 

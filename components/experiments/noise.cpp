@@ -83,9 +83,11 @@ void StartFiguresAndTable(Noise& n) {
   for (size_t i = 1; i < n.ps.size(); ++i)
     n.table << " reduction, p = " << FormatNumber(n.ps[i])
             << " (dB) | at f, p = " << FormatNumber(n.ps[i]) << " (dB) | DF predicts (dB) |";
-  n.table << " paper (dB) |\n|";
+  // The paper's column on the paper's own loop, against p = 1, only.
+  const bool paper = n.papers && reference_p == 1.0;
+  n.table << (paper ? " paper (dB) |\n|" : "\n|");
   // Columns: f, 2 per p, 3 per compared p, paper.
-  for (size_t i = 0; i < 5 * n.ps.size() - 1; ++i) n.table << "---|";
+  for (size_t i = 0; i < 5 * n.ps.size() - (paper ? 1 : 2); ++i) n.table << "---|";
   n.table << "\n";
 }
 
@@ -160,9 +162,10 @@ void Compare(Noise& n, double f, double f_exact, const std::vector<Measured>& m,
       series.x.push_back(f), series.y.push_back(fundamental ? db_f : db);
     }
   }
-  const auto paper = n.ps.front() == 1.0 ? PaperNoiseReductionDb(f, n.study.gamma) : std::nullopt;
+  const bool column = n.papers && n.ps.front() == 1.0;
+  const auto paper = column ? PaperNoiseReductionDb(f, n.study.gamma) : std::nullopt;
   entry["paper_reduction_db"] = Json(paper);
-  n.table << " " << Optional(paper, 2) << " |\n";
+  n.table << (column ? " " + Optional(paper, 2) + " |\n" : std::string("\n"));
   if (!paper) return;
   n.paper_series.x.push_back(f), n.paper_series.y.push_back(*paper);
   const auto zero = std::find(n.ps.begin(), n.ps.end(), 0.0);
@@ -196,7 +199,9 @@ void MeasureFrequency(Noise& n, double f) {
 std::string NoiseReport(const Noise& n) {
   const studies::NoiseStudy& s = n.study.noise;
   std::ostringstream md;
-  md << "# Noise study: the paper's Table III\n\n"
+  md << (n.papers ? "# Noise study: the paper's Table III\n\n"
+                  : "# Noise study (the paper's Table III on this loop; not the paper's, so not "
+                    "compared)\n\n")
      << StudyHeader(n.o, n.study, n.runner) << "A sine of " << FormatNumber(s.amplitude_m * 1e6)
      << " um at the sensor (n in e = r - (y + n)), no reference; after " << FormatNumber(s.settle_s)
      << " s to settle the output y (the encoder's position) is recorded for "
@@ -207,10 +212,14 @@ std::string NoiseReport(const Noise& n) {
      << n.table.str() << "\n"
      << "The part of y that is not the sine (disturbance response, sensor noise, quantisation, "
         "harmonics) is";
-  for (size_t i = 0; i < n.ps.size(); ++i)
-    md << (i ? "; " : " ") << FormatFixed(n.rest_min[i], 1) << " to "
-       << FormatFixed(n.rest_max[i], 1) << " nm rms at " << FractionLabel(n.ps[i]);
-  md << " over the frequencies. Where it grows with reset, the resets the sine triggers (e crosses "
+  // A range over several frequencies; one value for one.
+  for (size_t i = 0; i < n.ps.size(); ++i) {
+    const std::string lo = FormatFixed(n.rest_min[i], 1), hi = FormatFixed(n.rest_max[i], 1);
+    md << (i ? "; " : " ") << (lo == hi ? lo : lo + " to " + hi) << " nm rms at "
+       << FractionLabel(n.ps[i]);
+  }
+  md << (s.freq_hz.size() > 1 ? " over the frequencies." : ".")
+     << " Where it grows with reset, the resets the sine triggers (e crosses "
         "zero twice a period) keep the reset filter from building its low-frequency gain, and the "
         "emulator's slow disturbance is rejected less: the total power then rises although the "
         "sine's own transmission falls. The describing function, a one-sine analysis, cannot "
@@ -248,6 +257,7 @@ ExperimentOutcome RunNoiseExperiment(const ExperimentOptions& o) {
   }
   const io::DesignConfig config = io::LoadDesignConfig(study.design);
   Noise n{o, study, runner, o.out.empty() ? fs::path("experiment-noise") : o.out};
+  n.papers = IsPapersLoop(config, study.gamma);
   fs::create_directories(n.out);
   DesignFractions(n, config);
   n.summary = {{"study", o.study.string()},

@@ -55,12 +55,13 @@ void AddToFigure(plot::Figure& fig, const std::vector<crone::LoopSample>& record
 void RunFraction(Tracking& t, const io::DesignConfig& config, double p) {
   t.controllers.push_back(DesignStudyController(config, t.study.gamma, p));
   const StudyController& c = t.controllers.back();
-  nlohmann::json run = {{"p", p},
-                        {"nu", c.design.nu},
-                        {"phase_margin_deg", Json(c.pm_deg)},
-                        {"phase_margin_no_delay_deg", Json(c.pm_no_delay_deg)},
-                        {"certified", c.certified},
-                        {"paper_rms_error_nm", Json(PaperTrackingRmsNm(p, t.study.gamma))}};
+  nlohmann::json run = {
+      {"p", p},
+      {"nu", c.design.nu},
+      {"phase_margin_deg", Json(c.pm_deg)},
+      {"phase_margin_no_delay_deg", Json(c.pm_no_delay_deg)},
+      {"certified", c.certified},
+      {"paper_rms_error_nm", Json(t.papers ? PaperTrackingRmsNm(p, t.study.gamma) : std::nullopt)}};
   t.certificates += CertificateLine(c, t.o.allow_uncertified);
   if (!c.certified && !t.o.allow_uncertified) {
     run["refused"] = "not certified: " + c.why_not;
@@ -114,9 +115,11 @@ std::string ScanDescription(const Tracking& t) {
 
 std::string TrackingTable(const Tracking& t) {
   std::ostringstream md;
+  // The paper's column on the paper's own loop only.
   md << "| p | nu* | PM, DF, no delay (deg) | PM, DF, with delay (deg) | certified | RMS error "
-        "(nm) | paper (nm) | max error (nm) | max abs u | resets |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|\n";
+        "(nm) | "
+     << (t.papers ? "paper (nm) | " : "") << "max error (nm) | max abs u | resets |\n"
+     << "|---|---|---|---|---|---|" << (t.papers ? "---|" : "") << "---|---|---|\n";
   for (const StudyController& c : t.controllers) {
     const auto row = std::find_if(t.rows.begin(), t.rows.end(),
                                   [&](const TrackingRow& r) { return r.p == c.p; });
@@ -125,7 +128,7 @@ std::string TrackingTable(const Tracking& t) {
        << Optional(c.pm_no_delay_deg, 2) << " | " << Optional(c.pm_deg, 2) << " | "
        << (c.certified ? "yes" : "NO") << " | "
        << (ran ? FormatFixed(row->f.rms_error_m * 1e9, 1) : "not run") << " | "
-       << Optional(PaperTrackingRmsNm(c.p, t.study.gamma), 1) << " | "
+       << (t.papers ? Optional(PaperTrackingRmsNm(c.p, t.study.gamma), 1) + " | " : "")
        << (ran ? FormatFixed(row->f.max_error_m * 1e9, 1) + " | " +
                      FormatFixed(row->f.max_abs_u, 3) + " | " + std::to_string(row->f.resets)
                : std::string("- | - | -"))
@@ -179,6 +182,7 @@ ExperimentOutcome RunTrackingExperiment(const ExperimentOptions& o) {
   const ExperimentRunner runner(o, study);
   const io::DesignConfig config = io::LoadDesignConfig(study.design);
   Tracking t{o, study, runner, o.out.empty() ? fs::path("experiment-tracking") : o.out};
+  t.papers = IsPapersLoop(config, study.gamma);
   fs::create_directories(t.out);
   t.samples = studies::TrackingSamples(study);
   t.controllers.reserve(study.tracking.p.size());
@@ -190,9 +194,12 @@ ExperimentOutcome RunTrackingExperiment(const ExperimentOptions& o) {
 
   ExperimentOutcome outcome;
   outcome.table = TrackingTable(t);
-  const std::string md = "# Tracking study: the paper's Table II\n\n" +
+  const std::string md = std::string(t.papers ? "# Tracking study: the paper's Table II\n\n"
+                                              : "# Tracking study (the paper's Table II on this "
+                                                "loop; not the paper's, so not compared)\n\n") +
                          StudyHeader(o, study, runner) + ScanDescription(t) + outcome.table + "\n" +
-                         CertificateScopeLine(config) + t.certificates + AgainstPaper(t) +
+                         CertificateScopeLine(config) + t.certificates +
+                         (t.papers ? AgainstPaper(t) : std::string()) +
                          "\n![tracking](tracking.svg)\n\n![open loop](bode.svg)\n";
   if (!t.rows.empty()) Draw(t.figure, t.out / "tracking.svg", o.png);
   Draw(StudyBode(study, config, t.controllers), t.out / "bode.svg", o.png);

@@ -49,8 +49,16 @@ nlohmann::json SpecWarnings(const CroneResetDesign& design, const Plant& plant,
     warnings.push_back(w + ": " + why);
   }
   if (margins.crossover_rad_s && std::abs(*margins.crossover_rad_s / wc - 1.0) > 0.01) {
-    warnings.push_back("the crossover is at " + FormatFixed(RadSToHz(*margins.crossover_rad_s), 2) +
-                       " Hz, the spec asks " + FormatNumber(spec.crossover_hz) + " Hz");
+    std::string w = "the crossover is at " + FormatFixed(RadSToHz(*margins.crossover_rad_s), 2) +
+                    " Hz, the spec asks " + FormatNumber(spec.crossover_hz) + " Hz";
+    // C0 from the linear gain leaves the reset part's describing-function gain in the loop.
+    const double df_db = MagnitudeToDb(std::abs(design.ResetResponse(wc)) /
+                                       std::abs(design.reset_base_tf.Evaluate(wc)));
+    if (spec.c0_gain == C0Gain::kLinear && design.reset_spec.strategy != ResetStrategy::kNone)
+      w += ": C0 makes the linear loop's gain 1 there (design.c0_gain: linear), and the reset "
+           "part's describing function adds " +
+           FormatFixed(df_db, 2) + " dB to it (describing_function sets C0 for the reset loop)";
+    warnings.push_back(w);
   }
   return warnings;
 }

@@ -21,6 +21,18 @@ std::string Quote(const std::string& s) {
   return out + "'";
 }
 
+// Colours that stand out on white (no yellow, no light grey), in a fixed order.
+constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                                    "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+constexpr int kColourCount = 8;
+constexpr const char* kMarkGrey = "#444444";
+
+std::string Number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
 }  // namespace
 
 void Render(const Figure& figure, const std::filesystem::path& out) {
@@ -50,14 +62,27 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
        << " font 'Helvetica,10'\n";
   }
   gp << "set output " << Quote(tmp_out.string()) << "\n";
-  // Colours that stand out on white (no yellow, no light grey), in a fixed order.
-  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
-                           "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
-  for (int i = 0; i < 8; ++i)
-    gp << "set linetype " << i + 1 << " lc rgb '" << colours[i] << "' lw 1.5\n";
-  gp << "set linetype cycle 8\n";
-  gp << "set datafile separator ','\nset grid\n"
-     << (figure.equal_axes ? "set size ratio -1\nset key below\n" : "set key outside right top\n");
+  for (int i = 0; i < kColourCount; ++i)
+    gp << "set linetype " << i + 1 << " lc rgb '" << kColours[i] << "' lw 1.5\n";
+  gp << "set linetype cycle " << kColourCount << "\n";
+  gp << "set datafile separator ','\nset grid\n";
+  if (figure.equal_axes) {
+    gp << "set size ratio -1\nset key below\n";
+  } else {
+    // The key in a right margin every panel keeps, so that the plot areas line up.
+    gp << "set key outside right top Left reverse\nset lmargin 11\nset rmargin at screen 0.70\n";
+  }
+  // One colour per title, in order of first appearance; listed in the key once.
+  std::vector<std::string> titles;
+  auto colour_of = [&](const std::string& title) -> int {
+    for (size_t i = 0; i < titles.size(); ++i)
+      if (titles[i] == title) return static_cast<int>(i);
+    return -1;
+  };
+  for (const Panel& panel : figure.panels)
+    for (const Series& series : panel.series)
+      if (colour_of(series.title) < 0) titles.push_back(series.title);
+  std::vector<bool> listed(titles.size(), false);
   gp << "set multiplot layout " << figure.panels.size() << ",1 title " << Quote(figure.title)
      << "\n";
   if (figure.log_x) gp << "set logscale x\nset format x '10^{%T}'\n";
@@ -83,6 +108,31 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
     gp << "set yrange [" << (panel.y_min ? std::to_string(*panel.y_min) : std::string("*")) << ":"
        << (panel.y_max ? std::to_string(*panel.y_max) : std::string("*")) << "]\n";
     gp << "set xlabel " << Quote(p + 1 == figure.panels.size() ? figure.xlabel : "") << "\n";
+    gp << "unset arrow\nunset label\n";
+    for (const double y : panel.y_lines)
+      gp << "set arrow from graph 0, first " << Number(y) << " to graph 1, first " << Number(y)
+         << " nohead back lw 1.2 lc rgb '" << kMarkGrey << "'\n";
+    int marked = 0;
+    for (const Mark& m : panel.marks) {
+      const int c = colour_of(m.of);
+      const std::string colour = c < 0 ? kMarkGrey : kColours[c % kColourCount];
+      const std::string x = Number(m.x);
+      if (m.y_from && m.y_to) {
+        gp << "set arrow from first " << x << ", first " << Number(*m.y_from) << " to first " << x
+           << ", first " << Number(*m.y_to) << " heads size screen 0.006,90 front lw 2 lc rgb '"
+           << colour << "'\n";
+        gp << "set label " << Quote(m.label) << " at first " << x << ", first "
+           << Number(0.5 * (*m.y_from + *m.y_to)) << " offset 0.7," << -1.1 * marked
+           << " front font ',9' tc rgb '" << colour << "'\n";
+      } else {
+        gp << "set arrow from first " << x << ", graph 0 to first " << x
+           << ", graph 1 nohead back dt 3 lw 1.2 lc rgb '" << colour << "'\n";
+        gp << "set label " << Quote(m.label) << " at first " << x << ", graph "
+           << Number(0.94 - 0.07 * marked) << " offset 0.5,0 front font ',9' tc rgb '" << colour
+           << "'\n";
+      }
+      ++marked;
+    }
     gp << "plot ";
     for (size_t s = 0; s < panel.series.size(); ++s) {
       const Series& series = panel.series[s];
@@ -100,13 +150,17 @@ void Render(const Figure& figure, const std::filesystem::path& out) {
           f << "\n";
         }
       }
+      const int c = colour_of(series.title);
       const std::string title =
           missing == 0 ? series.title
                        : series.title + " (" + std::to_string(missing) + " not finite, not drawn)";
+      // Listed once, unless this panel's copy has points the first one drew.
+      const bool list = !listed[static_cast<size_t>(c)] || missing > 0;
+      listed[static_cast<size_t>(c)] = true;
       gp << (s ? ", " : "") << Quote(data.string()) << " using 1:2 with "
          << (series.points ? "points pt 7 ps " + std::to_string(std::max(series.point_size, 0.8))
-                           : "lines lw 1.5")
-         << " title " << Quote(title);
+                           : std::string("lines lw 1.5") + (series.dashed ? " dt 2" : ""))
+         << " lt " << c % kColourCount + 1 << (list ? " title " + Quote(title) : " notitle");
     }
     gp << "\n";
   }

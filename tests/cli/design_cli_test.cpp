@@ -178,6 +178,31 @@ std::string PaperEdited(const std::string& name,
 // which eq. (alpha) leaves out; with the delay designed for, the 4-cell Oustaloup approximation's
 // ripple is what is left (52.34 deg); with 12 cells as well the margin is within half a degree and
 // nothing is said.
+// C0 from the linear gain on a reset design: the describing function's gain at w_cg moves the
+// crossover, and the warning says by how much the reset part adds there. The shift is the one that
+// gain gives on the loop's slope: 0.35 dB at about -23 dB/decade is 3.5 % (103.12 Hz).
+TEST(CrestDesign, WarnsWhenTheCrossoverMissesTheSpecAndSaysWhy) {
+  const auto j = nlohmann::json::parse(
+      Crest("design " +
+            PaperEdited("crossover", {{"c0_gain: describing_function", "c0_gain: linear"}}) +
+            " --json")
+          .out);
+  const double fc = j["open_loop"]["crossover_hz"].get<double>();
+  EXPECT_NEAR(fc, 103.12, 0.005);
+  std::string warning;
+  for (const auto& w : j["warnings"])
+    if (w.get<std::string>().rfind("the crossover", 0) == 0) warning = w;
+  EXPECT_NE(warning.find("the crossover is at 103.12 Hz, the spec asks 100 Hz: C0 makes the "
+                         "linear loop's gain 1 there (design.c0_gain: linear), and the reset "
+                         "part's describing function adds 0.35 dB"),
+            std::string::npos)
+      << j["warnings"].dump();
+  // And the paper's own C0 (describing_function) crosses where it is asked: no such warning.
+  const auto paper = nlohmann::json::parse(Crest("design " + kPaper + " --json").out);
+  for (const auto& w : paper["warnings"])
+    EXPECT_EQ(w.get<std::string>().find("crossover is at"), std::string::npos) << w;
+}
+
 TEST(CrestDesign, WarnsWhenThePhaseMarginMissesTheSpecAndSaysWhy) {
   const fs::path out = TempDir("pm-warning") / "out";
   const CommandResult paper = Crest("design " + kPaper + " --out " + out.string());

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 
 #include "support/run_command.hpp"
 
@@ -48,6 +49,18 @@ TEST(CrestStability, TableIJsonHasEveryField) {
   EXPECT_TRUE(j["verification"]["passed"].get<bool>());
   ASSERT_EQ(j["frequency_domain"]["beta_interval"].size(), 2u);
   EXPECT_TRUE(j["methods_agree"].get<bool>());
+}
+
+// The terminal shows four significant digits (--json keeps every one).
+TEST(CrestStability, HumanOutputHasDigitsForReading) {
+  const auto r = Crest("stability " + kPaper);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("margin t*           1.483e-05\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("beta, P_rho         [-0.7509], [[172.3]]"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::regex_search(r.out, std::regex("[0-9]{9}"))) << "no long digit strings:\n"
+                                                                 << r.out;
+  const auto j = nlohmann::json::parse(Crest("stability " + kPaper + " --json").out);
+  EXPECT_NE(j["margin"].dump().size(), std::string("1.483e-05").size()) << "JSON keeps them";
 }
 
 TEST(CrestStability, NotCertifiedExitsThreeWithAReason) {

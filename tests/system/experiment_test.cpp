@@ -126,6 +126,46 @@ TEST(Experiment, NoiseDistributedAndInProcessAgreeAndFollowTheDescribingFunction
     EXPECT_TRUE(fs::exists(a + file)) << file;
 }
 
+// On a loop that is not the paper's (here its design at 80 Hz instead of 100 Hz), the reports set
+// no paper numbers beside their own: no column, no comparison, null in the summary.
+TEST(Experiment, ThePapersNumbersAppearOnThePapersLoopOnly) {
+  const std::string dir = crest::test::TempDir("experiment_other_loop");
+  std::ifstream in(kDeploy + "/designs/paper_table1.yaml");
+  std::stringstream design;
+  design << in.rdbuf();
+  std::string text = design.str();
+  text.replace(text.find("crossover_hz: 100"), 17, "crossover_hz: 80");
+  std::ofstream(dir + "/design.yaml") << text;
+  std::string study = Bytes(ShortStudy());
+  study.replace(study.find(kDeploy + "/designs/paper_table1.yaml"),
+                (kDeploy + "/designs/paper_table1.yaml").size(), dir + "/design.yaml");
+  std::ofstream(dir + "/study.yaml") << study;
+  const auto t = Crest("experiment tracking " + dir + "/study.yaml --out " + dir + "/t");
+  ASSERT_EQ(t.exit_code, 0) << t.out;
+  const std::string tracking = Bytes(dir + "/t/report.md");
+  EXPECT_EQ(tracking.find("paper (nm)"), std::string::npos) << tracking;
+  EXPECT_EQ(tracking.find("Against the paper"), std::string::npos);
+  EXPECT_NE(tracking.find("not the paper's, so not compared"), std::string::npos);
+  EXPECT_EQ(tracking.find("480.1"), std::string::npos);
+  for (const auto& run : Load(dir + "/t/tracking.json")["runs"])
+    EXPECT_TRUE(run["paper_rms_error_nm"].is_null()) << run.dump();
+  const auto n = Crest("experiment noise " + dir + "/study.yaml --out " + dir + "/n");
+  ASSERT_EQ(n.exit_code, 0) << n.out;
+  const std::string noise = Bytes(dir + "/n/report.md");
+  EXPECT_EQ(noise.find("paper (dB)"), std::string::npos) << noise;
+  EXPECT_EQ(noise.find("Against the paper"), std::string::npos);
+  // Every table row has as many cells as its header.
+  const std::string header = noise.substr(noise.find("| f (Hz) |"));
+  const auto cells = [](const std::string& line) {
+    return std::count(line.begin(), line.end(), '|');
+  };
+  std::stringstream rows(header);
+  std::string first, line;
+  std::getline(rows, first);
+  for (int i = 0; i < 2 && std::getline(rows, line); ++i)
+    EXPECT_EQ(cells(line), cells(first)) << line;
+}
+
 TEST(Experiment, UncertifiedControllersAreNotRun) {
   const std::string study = ShortStudy();
   const std::string out = crest::test::TempDir("experiment_uncertified");

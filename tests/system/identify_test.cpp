@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "support/run_command.hpp"
 
@@ -55,6 +56,16 @@ TEST(Identify, DistributedAndInProcessGiveTheSameNumbersToTheBit) {
   }
   ASSERT_FALSE(ja["crossover_hz"].is_null());
   EXPECT_NEAR(ja["crossover_hz"].get<double>(), 100.0, 10.0);
+  // The terminal's table shows the unwrapped phases of identification.json (arg L, column 7).
+  std::stringstream table(p.out.substr(p.out.find("f (Hz)")));
+  std::string line;
+  std::getline(table, line);
+  for (size_t i = 0; i < 5 && std::getline(table, line); ++i) {
+    std::stringstream row(line);
+    double column[8];
+    for (double& c : column) row >> c;
+    EXPECT_NEAR(column[6], ja["points"][i]["l_deg"].get<double>(), 0.05) << line;
+  }
 }
 
 TEST(Identify, AMultisineAlsoGivesTheSameNumbersDistributedAndInProcess) {

@@ -40,16 +40,23 @@ std::function<void(double)> ProgressLine() {
 }
 
 void PrintTable(const experiments::IdentifyOutcome& r) {
-  using experiments::Db, experiments::Deg;
+  using experiments::Db;
+  // Phases unwrapped along the lines, as in identification.csv.
+  std::vector<crone::Complex> s, t, l;
+  for (const auto& pt : r.points) s.push_back(pt.S), t.push_back(pt.T), l.push_back(pt.L);
+  const std::vector<double> arg_s = crone::UnwrappedPhase(s), arg_t = crone::UnwrappedPhase(t),
+                            arg_l = crone::UnwrappedPhase(l);
   std::cout << "       f (Hz)   |S| dB  arg S   |T| dB  arg T   |L| dB  arg L  coherence\n"
             << std::fixed;
-  for (const auto& pt : r.points) {
+  for (size_t i = 0; i < r.points.size(); ++i) {
+    const auto& pt = r.points[i];
     std::cout << std::setw(13) << std::setprecision(2) << pt.frequency_hz << std::setw(9)
-              << Db(pt.S) << std::setw(7) << std::setprecision(1) << Deg(pt.S) << std::setw(9)
-              << std::setprecision(2) << Db(pt.T) << std::setw(7) << std::setprecision(1)
-              << Deg(pt.T) << std::setw(9) << std::setprecision(2) << Db(pt.L) << std::setw(7)
-              << std::setprecision(1) << Deg(pt.L) << std::setw(11) << std::setprecision(5)
-              << pt.coherence << "\n";
+              << Db(pt.S) << std::setw(7) << std::setprecision(1) << crone::RadToDeg(arg_s[i])
+              << std::setw(9) << std::setprecision(2) << Db(pt.T) << std::setw(7)
+              << std::setprecision(1) << crone::RadToDeg(arg_t[i]) << std::setw(9)
+              << std::setprecision(2) << Db(pt.L) << std::setw(7) << std::setprecision(1)
+              << crone::RadToDeg(arg_l[i]) << std::setw(11) << std::setprecision(5) << pt.coherence
+              << "\n";
   }
   std::cout << std::defaultfloat;
 }

@@ -54,6 +54,22 @@ int RunRange(const io::DesignConfig& config, bool json) {
   return kOk;
 }
 
+// Numbers for reading, four significant digits ("1.483e-05"), in lists too; --json keeps every
+// digit.
+std::string Brief(const nlohmann::json& j) {
+  if (j.is_number_float()) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4g", j.get<double>());
+    return buf;
+  }
+  if (j.is_array()) {
+    std::string s = "[";
+    for (size_t i = 0; i < j.size(); ++i) s += (i ? ", " : "") + Brief(j[i]);
+    return s + "]";
+  }
+  return j.is_string() ? j.get<std::string>() : j.dump();
+}
+
 std::string Interval(const nlohmann::json& j) {
   if (j.is_null()) return "empty (no beta works)";
   auto end = [](const nlohmann::json& x) {
@@ -96,15 +112,15 @@ int RunStability(const StabilityOptions& o) {
               << (j["base_linear_stable"].get<bool>() ? "stable" : "NOT stable") << "\n";
     if (j["reset_states"].get<int>() > 0 && j["base_linear_stable"].get<bool>()) {
       if (j["method"] != "frequency-domain H_beta")
-        std::cout << "  margin t*           " << j["margin"] << "\n"
-                  << "  beta, P_rho         " << j["beta"].dump() << ", " << j["p_rho"].dump()
+        std::cout << "  margin t*           " << Brief(j["margin"]) << "\n"
+                  << "  beta, P_rho         " << Brief(j["beta"]) << ", " << Brief(j["p_rho"])
                   << "\n"
-                  << "  eig P               " << j["p_eigenvalues"].dump() << "\n"
+                  << "  eig P               " << Brief(j["p_eigenvalues"]) << "\n"
                   << "  verification        " << (v["passed"].get<bool>() ? "passed" : "FAILED")
-                  << ": min eig P " << v["min_p_eigenvalue"] << ", max eig A'P+PA "
-                  << v["max_lyapunov_eigenvalue"] << ", equality residual "
-                  << v["equality_residual"] << ", " << v["resets"]
-                  << " simulated resets, worst dV/V at a reset " << v["worst_reset_increase"]
+                  << ": min eig P " << Brief(v["min_p_eigenvalue"]) << ", max eig A'P+PA "
+                  << Brief(v["max_lyapunov_eigenvalue"]) << ", equality residual "
+                  << Brief(v["equality_residual"]) << ", " << v["resets"]
+                  << " simulated resets, worst dV/V at a reset " << Brief(v["worst_reset_increase"])
                   << "\n";
       if (j["method"] == "frequency-domain H_beta") {
         const auto& f = j["frequency_domain"];
@@ -113,13 +129,13 @@ int RunStability(const StabilityOptions& o) {
                   << "  beta interval       " << Interval(f["beta_interval"]) << "\n"
                   << "  bound from below by " << f["lower_binding"].get<std::string>() << "\n"
                   << "  bound from above by " << f["upper_binding"].get<std::string>() << "\n"
-                  << "  frequencies         " << f["frequencies"] << "\n";
+                  << "  frequencies         " << Brief(f["frequencies"]) << "\n";
         if (j["certified"].get<bool>()) {
-          std::cout << "  beta                " << j["beta"].dump()
-                    << " for P_rho = 1 (min Re H/|H| " << j["margin"] << ")\n";
+          std::cout << "  beta                " << Brief(j["beta"])
+                    << " for P_rho = 1 (min Re H/|H| " << Brief(j["margin"]) << ")\n";
         }
       } else if (!j["frequency_domain"].is_null()) {
-        std::cout << "  beta/P_rho          " << j.value("beta_over_p_rho", 0.0) << "\n"
+        std::cout << "  beta/P_rho          " << Brief(j.value("beta_over_p_rho", 0.0)) << "\n"
                   << "  frequency domain    beta in "
                   << Interval(j["frequency_domain"]["beta_interval"]) << " for P_rho = 1\n"
                   << "  LMI                 beta in " << Interval(j["lmi_beta_interval"])

@@ -5,11 +5,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
+#include "crone/design/analysis.hpp"
 #include "experiments/experiment.hpp"
 #include "experiments/figures.hpp"
 #include "experiments/pingpong.hpp"
+#include "io/design_config.hpp"
+#include "support/run_command.hpp"
 
 namespace {
 
@@ -41,10 +47,10 @@ TEST(Figures, FrequencyResponseShowsThePointsAndThePredictionOfSAndT) {
   const PredictedLoopFn l = [](double w) { return Complex(0.0, -100.0 / w); };  // an integrator
   const auto fig = FrequencyResponseFigure("t", {a, b}, l, false, 5.0, 200.0, " m", " p");
   ASSERT_EQ(fig.panels.size(), 2u);
-  ASSERT_EQ(fig.panels[0].series.size(), 4u);  // |S| p, |T| p, |S| m, |T| m
-  EXPECT_EQ(fig.panels[0].series[0].title, "|S| p");
-  EXPECT_EQ(fig.panels[0].series[3].title, "|T| m");
-  EXPECT_EQ(fig.panels[1].series[2].title, "arg S m");
+  ASSERT_EQ(fig.panels[0].series.size(), 4u);  // S p, T p, S m, T m: one title in both panels
+  EXPECT_EQ(fig.panels[0].series[0].title, "S p");
+  EXPECT_EQ(fig.panels[0].series[3].title, "T m");
+  EXPECT_EQ(fig.panels[1].series[2].title, "S m");
   EXPECT_NEAR(fig.panels[0].series[2].y[0], 20 * std::log10(0.5), 1e-12);
   EXPECT_NEAR(fig.panels[1].series[2].y[1], -90.0, 1e-12);  // arg S at 100 Hz
   EXPECT_NEAR(fig.panels[1].series[3].y[0], 90.0, 1e-12);   // arg T at 10 Hz
@@ -56,8 +62,68 @@ TEST(Figures, FrequencyResponseShowsThePointsAndThePredictionOfSAndT) {
   // With L and without a prediction: the three measured responses only.
   const auto measured = FrequencyResponseFigure("t", {a, b}, {}, true, 5.0, 200.0, "", "");
   ASSERT_EQ(measured.panels[0].series.size(), 3u);
-  EXPECT_EQ(measured.panels[0].series[2].title, "|L|");
+  EXPECT_EQ(measured.panels[0].series[2].title, "L");
   EXPECT_NEAR(measured.panels[0].series[2].y[1], 20 * std::log10(std::sqrt(2.0)), 1e-12);
+}
+
+// The open-loop Bode plot marks what a control engineer reads off it, each in its design's
+// colour: the crossover, the phase margin (an arrow up from -180 deg) and the gain margin (an
+// arrow from 0 dB), the numbers those of the design analysis; the linear reference is dashed; one
+// legend lists each design once.
+TEST(Figures, TheBodePlotMarksCrossoverAndMarginsAndDashesTheLinearLoop) {
+  const crest::io::DesignConfig config =
+      crest::io::LoadDesignConfig(CREST_SOURCE_DIR "/deploy/designs/paper_table1.yaml");
+  const crest::crone::CroneResetDesign design =
+      crest::crone::DesignCroneReset(config.plant, config.design, config.reset);
+  const crest::crone::DesignAnalysis analysis = crest::crone::AnalyzeDesign(design, config.plant);
+  const auto fig = OpenLoopBode("Table I", config.plant,
+                                {{"linear CRONE", &analysis.linear_reference}, {"reset", &design}},
+                                1.0, 10000.0);
+  ASSERT_EQ(fig.panels.size(), 2u);
+  EXPECT_TRUE(fig.panels[0].series[0].dashed);
+  EXPECT_FALSE(fig.panels[0].series[1].dashed);
+  EXPECT_TRUE(fig.panels[1].series[0].dashed);
+  EXPECT_EQ(fig.panels[0].y_lines, std::vector<double>{0.0});
+  EXPECT_EQ(fig.panels[1].y_lines, std::vector<double>{-180.0});
+  const crest::crone::Margins& m = analysis.margins;
+  const double fc = *m.crossover_rad_s / (2 * M_PI), pm = *m.phase_margin_rad * 180 / M_PI;
+  const crest::plot::Mark* crossover = nullptr;
+  const crest::plot::Mark* margin = nullptr;
+  for (const auto& mark : fig.panels[0].marks)
+    if (mark.of == "reset" && !mark.y_from) crossover = &mark;
+  for (const auto& mark : fig.panels[1].marks)
+    if (mark.of == "reset") margin = &mark;
+  ASSERT_TRUE(crossover && margin);
+  EXPECT_NEAR(crossover->x, fc, 1e-9 * fc);
+  EXPECT_EQ(crossover->label, "f_c " + crest::FormatFixed(fc, 1) + " Hz");
+  EXPECT_NEAR(margin->x, fc, 1e-9 * fc);
+  EXPECT_EQ(*margin->y_from, -180.0);
+  EXPECT_NEAR(*margin->y_to, -180.0 + pm, 1e-9);
+  EXPECT_EQ(margin->label, "PM " + crest::FormatFixed(pm, 1) + " deg");
+  if (m.gain_margin_db) {
+    bool gm = false;
+    for (const auto& mark : fig.panels[0].marks)
+      gm |= mark.of == "reset" &&
+            mark.label == "GM " + crest::FormatFixed(*m.gain_margin_db, 1) + " dB";
+    EXPECT_TRUE(gm);
+  }
+  // Drawn: the marks' labels are there, the linear line is dashed, each design listed once.
+  const std::filesystem::path out =
+      std::filesystem::path(crest::test::TempDir("bode_marks")) / "bode.svg";
+  crest::plot::Render(fig, out);
+  std::ifstream in(out);
+  const std::string svg{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  EXPECT_NE(svg.find("PM " + crest::FormatFixed(pm, 1) + " deg"), std::string::npos);
+  EXPECT_NE(svg.find("stroke-dasharray"), std::string::npos);
+  auto count = [&](const std::string& text) {
+    size_t n = 0;
+    for (size_t at = svg.find(text); at != std::string::npos; at = svg.find(text, at + 1)) ++n;
+    return n;
+  };
+  // A key entry is a plot group with a title; the phase panel's lines have none.
+  EXPECT_EQ(count("<title>linear CRONE</title>"), 1u) << "one legend";
+  EXPECT_EQ(count("<title>reset</title>"), 1u);
+  EXPECT_EQ(count("<g id=\"gnuplot_plot_"), 4u) << "both designs in both panels";
 }
 
 TEST(Experiments, ThePapersTablesAtGammaOneHalfOnly) {
