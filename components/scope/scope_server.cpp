@@ -29,7 +29,9 @@ void Send(mg_connection* conn, int status, std::string_view mime, std::string_vi
             "Cache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n\r\n",
             status, mg_get_response_code_text(conn, status), static_cast<int>(mime.size()),
             mime.data(), body.size());
-  mg_write(conn, body.data(), body.size());
+  // HEAD: the headers GET would send, Content-Length included, and no body.
+  const char* method = mg_get_request_info(conn)->request_method;
+  if (!method || std::string_view(method) != "HEAD") mg_write(conn, body.data(), body.size());
 }
 
 int SendJson(mg_connection* conn, int status, const json& j) {
@@ -167,7 +169,7 @@ int ScopeServer::Serve(mg_connection* conn) {
   }
   if (method == "GET" || method == "HEAD") {
     if (const Asset* a = FindAsset(path)) {
-      Send(conn, 200, a->mime, method == "HEAD" ? std::string_view() : a->body);
+      Send(conn, 200, a->mime, a->body);
       return 200;
     }
     std::string error;

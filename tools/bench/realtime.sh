@@ -6,7 +6,8 @@
 # The second form measures what the live scope costs the loop: local-realtime.yaml on Cyclone DDS
 # without crest launch --scope, with it and a client making the page's requests (one keep-alive
 # connection: the server's cost), and with it and the page in headless chromium (the browser's
-# cost too, on this host), in turn, pairs times; the same figures per run and the clients' rates.
+# cost too, on this host), and with the browser capped at a tenth of a core (a CPU cgroup), in
+# turn, pairs times; the same figures per run and the clients' rates.
 # Per run: the stage's deadline misses (ticks whose command, from D samples before, had not come:
 # the value before held) and rate-loop wake-ups more than a period late, both per million ticks; the rate loop's wake-up
 # lateness (period jitter); the encoder-to-drive latency; the controller's step time.
@@ -47,20 +48,53 @@ run() {  # file rate bus seconds [more crest launch arguments]
   [ -n "$periods" ] || tail -5 "$log"
 }
 
+# A CPU cgroup for the capped browser, its quota set (cgroup v2 cpu.max, else v1 cfs): its path.
+browser_quota=0.1
+cpu_group() {
+  local g quota_us
+  quota_us=$(awk -v q="$browser_quota" 'BEGIN{printf "%d", q * 100000}')
+  if [[ -f /sys/fs/cgroup/cgroup.controllers ]] && grep -qw cpu /sys/fs/cgroup/cgroup.controllers; then
+    g=/sys/fs/cgroup/crest-scope-browser
+    mkdir -p "$g" && echo "$quota_us 100000" > "$g/cpu.max" || return 1
+  elif [[ -d /sys/fs/cgroup/cpu ]]; then
+    g=/sys/fs/cgroup/cpu/crest-scope-browser
+    mkdir -p "$g" && echo 100000 > "$g/cpu.cfs_period_us" && echo "$quota_us" > "$g/cpu.cfs_quota_us" || return 1
+  else
+    return 1
+  fi
+  echo "$g"
+}
+
+# A process and all its descendants into a cgroup (children forked later inherit it).
+move_tree() {  # pid group
+  local child
+  for child in $(pgrep -P "$1" || true); do move_tree "$child" "$2"; done
+  echo "$1" > "$2/cgroup.procs" 2>/dev/null || true
+}
+
 if [[ ${1:-} == scope ]]; then
   seconds=${2:-10}; rate=${3:-4000}; pairs=${4:-3}
-  echo "== local-realtime.yaml at $rate Hz, $seconds s: without the scope, with it and the page's requests from one client (poll), with it and the page in headless chromium (browser); clients at idle priority; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+  echo "== local-realtime.yaml at $rate Hz, $seconds s: without the scope, with it and the page's requests from one client (poll), with it and the page in headless chromium (browser), the same with chromium capped at $browser_quota of a core (capped); clients at idle priority; load average $(cut -d' ' -f1-3 /proc/loadavg)"
   for ((i = 1; i <= pairs; i++)); do
     echo "-- without the scope"
     run local-realtime.yaml "$rate" cyclonedds "$seconds"
-    for client in poll browser; do
+    for client in poll browser capped; do
       echo "-- with crest launch --scope and the $client client"
       port=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
       # A browser is started (a few seconds of both cores) before the run, as an engineer's is.
-      /usr/bin/python3 tools/bench/scope_page.py "$client" "http://127.0.0.1:$port/" "$seconds" > "$tmp/page" 2>&1 &
+      # capped: the browser in a CPU cgroup with a quota of $browser_quota of one core (what
+      # deploy/README advises when the page must be opened on the realtime host itself).
+      # It starts uncapped (at a tenth of a core chromium takes longer to start than a run lasts)
+      # and is moved into the group, every process of it, once it is ready.
+      group=
+      if [[ $client == capped ]]; then
+        group=$(cpu_group) || { echo "    no cpu cgroup here: skipped"; continue; }
+      fi
+      /usr/bin/python3 tools/bench/scope_page.py "${client/capped/browser}" "http://127.0.0.1:$port/" "$seconds" > "$tmp/page" 2>&1 &
       page=$!
       for ((t = 0; t < 300; t++)); do grep -q "browser ready" "$tmp/page" && break; sleep 0.1; done
-      [[ $client == browser ]] && sleep 2
+      [[ -n $group ]] && move_tree "$page" "$group"
+      [[ $client != poll ]] && sleep 2
       run local-realtime.yaml "$rate" cyclonedds "$seconds" --scope "127.0.0.1:$port"
       wait "$page" || true
       grep -v "browser ready" "$tmp/page" | sed 's/^/    /'

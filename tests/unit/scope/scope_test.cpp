@@ -199,7 +199,8 @@ TEST_F(TunerTest, QueuesAReferenceWithinTheTravelAndNamesABadOne) {
 }
 
 // One HTTP/1.0 GET on loopback; the status code and the body.
-std::pair<int, std::string> Get(int port, const std::string& path, const std::string& host = "") {
+std::pair<int, std::string> Get(int port, const std::string& path, const std::string& host = "",
+                                const std::string& method = "GET") {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -209,7 +210,7 @@ std::pair<int, std::string> Get(int port, const std::string& path, const std::st
     close(fd);
     return {0, "connect failed"};
   }
-  const std::string request = "GET " + path + " HTTP/1.0\r\nHost: " +
+  const std::string request = method + " " + path + " HTTP/1.0\r\nHost: " +
                               (host.empty() ? "127.0.0.1:" + std::to_string(port) : host) +
                               "\r\n\r\n";
   (void)!write(fd, request.data(), request.size());
@@ -220,6 +221,7 @@ std::pair<int, std::string> Get(int port, const std::string& path, const std::st
   close(fd);
   const size_t body = response.find("\r\n\r\n");
   const int status = response.size() > 12 ? std::atoi(response.c_str() + 9) : 0;
+  if (method == "HEAD") return {status, response};  // all of it: headers, and a body if sent
   return {status, body == std::string::npos ? "" : response.substr(body + 4)};
 }
 
@@ -274,6 +276,15 @@ TEST(ScopeServer, ServesWhileTheRunAdds) {
   const auto [status, body] = Get(server.port(), "/api/tune");
   EXPECT_EQ(status, 200);
   EXPECT_FALSE(nlohmann::json::parse(body)["tuning"]);
+  // HEAD: GET's headers, its Content-Length, no body (an endpoint and a page alike).
+  for (const char* path : {"/api/info", "/chart.min.js"}) {
+    const auto [head_status, headers] = Get(server.port(), path, "", "HEAD");
+    EXPECT_EQ(head_status, 200) << path;
+    const std::string get_body = Get(server.port(), path).second;
+    EXPECT_NE(headers.find("Content-Length: " + std::to_string(get_body.size())), std::string::npos)
+        << headers;
+    EXPECT_EQ(headers.find("\r\n\r\n") + 4, headers.size()) << "no body after HEAD";
+  }
 }
 
 TEST(ScopeServer, ListensOnLoopbackOnly) {
