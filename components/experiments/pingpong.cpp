@@ -8,8 +8,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
+#include <cstdio>
+#include <limits>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -274,9 +278,113 @@ LatencyStats PingMemory(const PingPongOptions& o, int domain) {
   return Summarize(hops, 0);
 }
 
+// "14.452us" in microseconds (ddsperf prints ns, us, ms or s); NaN for anything else.
+double DdsperfMicroseconds(const std::string& v) {
+  char* end = nullptr;
+  const double x = std::strtod(v.c_str(), &end);
+  const std::string unit = end ? end : "";
+  if (unit == "ns") return x * 1e-3;
+  if (unit == "us") return x;
+  if (unit == "ms") return x * 1e3;
+  if (unit == "s") return x * 1e6;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string ShellQuote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+DdsperfStats ParseDdsperfPing(const std::string& output) {
+  // One line a second: "[pid] 3.000  vm:.. size 32 mean 15.2us min 10.2us 50% 14.4us 90% 14.9us
+  // 99% 26.9us max 1549.7us cnt 32620"; the first second (discovery, warm-up) is left out.
+  DdsperfStats st;
+  std::istringstream lines(output);
+  std::string line;
+  double weighted50 = 0.0, weighted99 = 0.0;
+  bool first = true;
+  while (std::getline(lines, line)) {
+    if (line.find(" 50% ") == std::string::npos || line.find(" cnt ") == std::string::npos)
+      continue;
+    if (first) {
+      first = false;
+      continue;
+    }
+    std::istringstream words(line);
+    std::string w, p50, p99, max;
+    double count = 0.0;
+    while (words >> w) {
+      if (w == "50%") words >> p50;
+      if (w == "99%") words >> p99;
+      if (w == "max") words >> max;
+      if (w == "cnt") words >> count;
+    }
+    const double a = DdsperfMicroseconds(p50), b = DdsperfMicroseconds(p99),
+                 c = DdsperfMicroseconds(max);
+    if (!(count > 0.0) || !std::isfinite(a) || !std::isfinite(b) || !std::isfinite(c)) continue;
+    weighted50 += a * count, weighted99 += b * count;
+    st.round_trips += static_cast<uint64_t>(count);
+    st.max_rtt_us = std::max(st.max_rtt_us, c);
+    ++st.seconds;
+  }
+  if (st.round_trips > 0) {
+    st.p50_rtt_us = weighted50 / static_cast<double>(st.round_trips);
+    st.p99_rtt_us = weighted99 / static_cast<double>(st.round_trips);
+  }
+  return st;
+}
+
+namespace {
+
+// Cyclone's own ping-pong tool, both sides with crest's domain configuration (CYCLONEDDS_URI),
+// best effort (as the realtime QoS), keep last 1 (ddsperf's ping-pong always is), a payload of the
+// size crest's message has on the wire, the echo answering from its listener as crest's does.
+LatencyStats PingDdsperf(const PingPongOptions& o, int domain) {
+  if (std::system("command -v ddsperf > /dev/null 2>&1") != 0)
+    throw InvalidSpec(
+        "--backends ddsperf: ddsperf is not installed (apt-get install cyclonedds-tools)");
+  const std::string config = tr::Bus::CycloneDdsConfig(BenchBus("cyclonedds", domain, true, o.qos));
+  if (config.empty()) throw InvalidSpec("--backends ddsperf: this crest is built without Cyclone");
+  // The bytes of the payload's fields (XCDR1, no padding at the end).
+  const int size = o.payload == "loop_signals" ? 8 + 8 + 4 + 5 * 100 * 8 + 100 : 8 + 8 + 8 + 4;
+  // About 30 000 round trips a second here: enough seconds for the samples, after one of warm-up.
+  const int seconds = 2 + std::max(1, o.samples / 10000);
+  const std::string d = std::to_string(domain);
+  runtime::ProcessSupervisor pong;
+  pong.Start("ddsperf pong",
+             {"/bin/sh", "-c",
+              "exec env CYCLONEDDS_URI=" + ShellQuote(config) + " ddsperf -u -i " + d + " -D " +
+                  std::to_string(seconds + 3) + " pong listener > /dev/null 2>&1"});
+  const std::string command = "CYCLONEDDS_URI=" + ShellQuote(config) + " ddsperf -u -i " + d +
+                              " -D " + std::to_string(seconds) + " ping size " +
+                              std::to_string(size) + " listener 2>&1";
+  std::string output;
+  if (FILE* f = popen(command.c_str(), "r")) {
+    char buf[4096];
+    for (size_t n; (n = fread(buf, 1, sizeof buf, f)) > 0;) output.append(buf, n);
+    pclose(f);
+  }
+  pong.StopAll(std::chrono::seconds(5));
+  const DdsperfStats st = ParseDdsperfPing(output);
+  if (st.round_trips == 0)
+    throw std::runtime_error("ddsperf ping measured nothing: " + output.substr(0, 400));
+  LatencyStats l;
+  l.median_us = st.p50_rtt_us / 2.0;
+  l.p99_us = st.p99_rtt_us / 2.0;
+  l.p999_us = std::numeric_limits<double>::quiet_NaN();  // ddsperf does not print it
+  l.max_us = st.max_rtt_us / 2.0;
+  l.lost = -1;  // ddsperf's ping-pong does not count lost round trips
+  l.samples = static_cast<int>(st.round_trips);
+  return l;
+}
+
 template <typename T>
 LatencyStats Measure(const PingPongOptions& o, const std::string& path, int domain) {
   if (path == "udp") return PingUdp<T>(o);
+  if (path == "ddsperf") return PingDdsperf(o, domain);
   if (path == "memory") return PingMemory<T>(o, domain);
   if (const auto plus = path.find('+'); plus != std::string::npos) {
     if (o.security_dir.empty()) throw InvalidSpec("--backends " + path + " needs --secure");
@@ -292,6 +400,7 @@ LatencyStats Measure(const PingPongOptions& o, const std::string& path, int doma
 
 const std::vector<std::string>& PingPongPaths() {
   static const std::vector<std::string> paths{"udp",
+                                              "ddsperf",
                                               "memory",
                                               "fastdds",
                                               "cyclonedds",
@@ -327,7 +436,7 @@ void CheckPingPong(const PingPongOptions& o, const std::vector<std::string>& pat
   for (const auto& b : paths) {
     if (std::find(known.begin(), known.end(), b) == known.end()) {
       throw InvalidSpec("--backends: '" + b +
-                        "' is not udp, memory, fastdds, cyclonedds, fastdds-cyclonedds, "
+                        "' is not udp, ddsperf, memory, fastdds, cyclonedds, fastdds-cyclonedds, "
                         "cyclonedds-fastdds, or fastdds or cyclonedds with +sign or +encrypt");
     }
   }

@@ -7,6 +7,7 @@
 // options appended); the memory backend is measured the way crest composes components: writer and
 // reader stepping in one thread. Lost round trips are counted.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -31,12 +32,24 @@ struct PingPongOptions {
 void MakeBenchSecurity(const std::string& dir, int domain_min, int domain_max);
 
 struct LatencyStats {
-  double median_us = 0, p99_us = 0, p999_us = 0, max_us = 0;  // one hop
-  int lost = 0;
+  double median_us = 0, p99_us = 0, p999_us = 0, max_us = 0;  // one hop; NaN: not measured
+  int lost = 0;                                               // -1: not counted (ddsperf)
+  int samples = 0;  // round trips measured (0: the options' samples)
 };
 
-// The paths crest bench transport knows: udp, memory, fastdds, cyclonedds and the mixed ones
-// (writer vendor - echo vendor).
+// What ddsperf's ping prints once a second, over the seconds after the first: round trips, their
+// median and p99 (each second's, weighted by its count: ddsperf prints no percentile over the
+// whole run) and the largest.
+struct DdsperfStats {
+  uint64_t round_trips = 0;
+  int seconds = 0;
+  double p50_rtt_us = 0, p99_rtt_us = 0, max_rtt_us = 0;
+};
+DdsperfStats ParseDdsperfPing(const std::string& output);
+
+// The paths crest bench transport knows: udp (the raw-socket floor), ddsperf (Cyclone's own
+// ping-pong, the vendor's floor), memory, fastdds, cyclonedds and the mixed ones (writer vendor -
+// echo vendor).
 const std::vector<std::string>& PingPongPaths();
 
 // Throws InvalidSpec naming the option (--payload, --samples, --qos, --backends).

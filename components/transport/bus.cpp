@@ -23,6 +23,14 @@ std::vector<std::string> Bus::Backends() {
   return b;
 }
 
+std::string Bus::CycloneDdsConfig([[maybe_unused]] const BusOptions& options) {
+#ifdef CREST_HAVE_CYCLONEDDS
+  return CycloneDdsDomainConfig(options);
+#else
+  return {};
+#endif
+}
+
 Bus::~Bus() = default;
 
 std::unique_ptr<Bus> Bus::Create(const BusOptions& input) {

@@ -248,6 +248,9 @@ class Bus {
 
   // The backends this build has ("memory", "fastdds", "cyclonedds").
   static std::vector<std::string> Backends();
+  // The Cyclone DDS domain configuration (XML) a bus with these options creates: for a tool of
+  // Cyclone's own (ddsperf, through CYCLONEDDS_URI) to run as crest does. Empty without Cyclone.
+  static std::string CycloneDdsConfig(const BusOptions& options);
 
  private:
   Bus(BusOptions options, std::unique_ptr<BusBackend> backend)

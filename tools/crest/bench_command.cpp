@@ -6,9 +6,11 @@
 // keep last 1) unless --qos lockstep; one DDS domain per path from --domain up.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -21,9 +23,18 @@
 namespace crest::cli {
 namespace {
 
+// The 1, 5 and 15 minute load averages, as /proc/loadavg has them.
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
 struct BenchCommand {
   experiments::PingPongOptions run;
-  std::vector<std::string> backends{"udp", "memory", "fastdds", "cyclonedds", "fastdds-cyclonedds"};
+  std::vector<std::string> backends{"udp",     "ddsperf",    "memory",
+                                    "fastdds", "cyclonedds", "fastdds-cyclonedds"};
   int domain = 200;
   bool json = false;
   bool secure = false;  // Cyclone DDS and Fast DDS unsecured, +sign and +encrypt
@@ -58,37 +69,63 @@ int RunBench(BenchCommand& c) {
     if (!c.json) std::cerr << "measuring " << b << " ..." << std::endl;
     results.emplace_back(b, experiments::MeasurePath(c.run, b, domain++));
   }
-  const experiments::LatencyStats* floor = nullptr;
-  for (const auto& [name, s] : results)
-    if (name == "udp") floor = &s;
+  // Every path against both floors of this run: the raw socket and Cyclone's own tool.
+  const experiments::LatencyStats *udp = nullptr, *ddsperf = nullptr;
+  for (const auto& [name, s] : results) {
+    if (name == "udp") udp = &s;
+    if (name == "ddsperf") ddsperf = &s;
+  }
+  auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
   nlohmann::json j = {{"payload", c.run.payload},
                       {"samples", c.run.samples},
                       {"unit", "us one-hop (half round trip)"},
+                      {"load_average", LoadAverage()},
                       {"results", nlohmann::json::array()}};
   if (!c.json) {
-    std::printf("one-hop latency (half round trip), %s payload, %d samples, %s\n",
+    std::printf("one-hop latency (half round trip), %s payload, %d samples, %s, load average %s\n",
                 c.run.payload.c_str(), c.run.samples,
-                c.run.shared_memory ? "Fast DDS shared memory on" : "UDP only");
-    std::printf("%-20s %10s %10s %10s %10s %6s   %s\n", "path", "median us", "p99 us", "p99.9 us",
-                "max us", "lost", "ratio to UDP (median, p99)");
+                c.run.shared_memory ? "Fast DDS shared memory on" : "UDP only",
+                LoadAverage().c_str());
+    std::printf("%-20s %10s %10s %10s %10s %6s   %-16s %s\n", "path", "median us", "p99 us",
+                "p99.9 us", "max us", "lost", "x UDP (p50, p99)", "x ddsperf (p50, p99)");
   }
   for (const auto& [name, s] : results) {
-    nlohmann::json r = {{"path", name},         {"median_us", s.median_us}, {"p99_us", s.p99_us},
-                        {"p999_us", s.p999_us}, {"max_us", s.max_us},       {"lost", s.lost}};
-    if (floor) {
-      r["ratio_median"] = s.median_us / floor->median_us;
-      r["ratio_p99"] = s.p99_us / floor->p99_us;
-      r["ratio_p999"] = s.p999_us / floor->p999_us;
-      r["ratio_max"] = s.max_us / floor->max_us;
+    nlohmann::json r = {{"path", name},
+                        {"median_us", s.median_us},
+                        {"p99_us", s.p99_us},
+                        {"p999_us", number(s.p999_us)},
+                        {"max_us", s.max_us},
+                        {"lost", s.lost < 0 ? nlohmann::json() : nlohmann::json(s.lost)},
+                        {"round_trips", s.samples > 0 ? s.samples : c.run.samples}};
+    for (const auto& [floor, key] : {std::pair{udp, "udp"}, std::pair{ddsperf, "ddsperf"}}) {
+      if (!floor) continue;
+      r[std::string("ratio_median_") + key] = s.median_us / floor->median_us;
+      r[std::string("ratio_p99_") + key] = s.p99_us / floor->p99_us;
+      r[std::string("ratio_p999_") + key] = number(s.p999_us / floor->p999_us);
+      r[std::string("ratio_max_") + key] = s.max_us / floor->max_us;
     }
     j["results"].push_back(r);
     if (c.json) continue;
-    std::printf("%-20s %10.2f %10.2f %10.2f %10.1f %6d", name.c_str(), s.median_us, s.p99_us,
-                s.p999_us, s.max_us, s.lost);
-    if (floor)
-      std::printf("   %.2fx, %.2fx", s.median_us / floor->median_us, s.p99_us / floor->p99_us);
+    auto cell = [](double v, const char* format) {
+      char buf[32];
+      if (!std::isfinite(v)) return std::string("-");
+      std::snprintf(buf, sizeof buf, format, v);
+      return std::string(buf);
+    };
+    std::printf("%-20s %10.2f %10.2f %10s %10.1f %6s", name.c_str(), s.median_us, s.p99_us,
+                cell(s.p999_us, "%.2f").c_str(), s.max_us,
+                s.lost < 0 ? "-" : std::to_string(s.lost).c_str());
+    for (const experiments::LatencyStats* floor : {udp, ddsperf})
+      std::printf("   %-16s", floor ? (cell(s.median_us / floor->median_us, "%.2fx") + ", " +
+                                       cell(s.p99_us / floor->p99_us, "%.2fx"))
+                                          .c_str()
+                                    : "-");
     std::printf("\n");
   }
+  if (!c.json && ddsperf)
+    std::printf(
+        "ddsperf prints a median and p99 per second (weighted by count here) and counts no "
+        "lost round trips: its p99.9 and lost are '-'\n");
   if (c.json) std::cout << j.dump(2) << "\n";
   return kOk;
 }
@@ -103,7 +140,8 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
       bench->add_subcommand("transport", "Ping-pong latency per bus backend against raw UDP");
   transport
       ->add_option("--backends", c->backends,
-                   "paths: udp, memory, fastdds, cyclonedds, fastdds-cyclonedds")
+                   "paths: udp, ddsperf, memory, fastdds, cyclonedds, fastdds-cyclonedds, "
+                   "cyclonedds-fastdds")
       ->delimiter(',');
   transport->add_option("--samples", c->run.samples, "round trips measured (after warm-up)")
       ->check(Within(100, 1e7));

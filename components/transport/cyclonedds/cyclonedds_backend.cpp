@@ -191,7 +191,9 @@ Domains& GetDomains() {
   return d;
 }
 
-std::string DomainConfig(const BusOptions& o) {
+}  // namespace
+
+std::string CycloneDdsDomainConfig(const BusOptions& o) {
   in_addr probe{};
   const bool is_address = inet_pton(AF_INET, o.network.interface.c_str(), &probe) == 1;
   std::ostringstream x;
@@ -249,6 +251,8 @@ std::string DomainConfig(const BusOptions& o) {
   return x.str();
 }
 
+namespace {
+
 class CycloneDdsBackend : public BusBackend {
  public:
   CycloneDdsBackend(const BusOptions& o, QosTable qos)
@@ -258,7 +262,7 @@ class CycloneDdsBackend : public BusBackend {
       std::lock_guard<std::mutex> lock(d.mutex);
       auto& slot = d.domains[domain_id_];
       if (slot.second == 0) {
-        const std::string config = DomainConfig(o);
+        const std::string config = CycloneDdsDomainConfig(o);
         slot.first = dds_create_domain(static_cast<dds_domainid_t>(domain_id_), config.c_str());
         if (slot.first < 0) {
           d.domains.erase(domain_id_);

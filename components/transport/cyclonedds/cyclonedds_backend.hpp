@@ -5,6 +5,7 @@
 // the only one that interoperates with Fast DDS 2.9.
 
 #include <memory>
+#include <string>
 
 #include "transport/backend.hpp"
 #include "transport/qos_xml.hpp"
@@ -13,5 +14,8 @@ namespace crest::transport {
 
 struct BusOptions;
 std::unique_ptr<BusBackend> CreateCycloneDdsBackend(const BusOptions& options, QosTable qos);
+// The domain configuration the backend creates its domain with (interface, peers, multicast,
+// watermarks, tracing, security), as XML.
+std::string CycloneDdsDomainConfig(const BusOptions& options);
 
 }  // namespace crest::transport

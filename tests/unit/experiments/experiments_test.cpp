@@ -183,6 +183,23 @@ TEST(PingPong, BadOptionsAreRefusedNamingTheOption) {
   EXPECT_THROW(MeasurePath(o, "cyclonedds+sign", 182), crest::InvalidSpec);
 }
 
+// ddsperf's ping output (Cyclone 0.10): the first second left out, the others weighted by count.
+TEST(PingPong, DdsperfsOutputIsReadAsItPrintsIt) {
+  const std::string out =
+      "[1] 1.000  vm:2 size 28 mean 90us min 10us 50% 80us 90% 95us 99% 99us max 5ms cnt 100\n"
+      "[1] 1.000  rss:7.6MB vcsw:32182 ivcsw:1344 ddsperf:1%+0% recvUC:17%+39%\n"
+      "[1] 2.000  vm:2 size 28 mean 15us min 10us 50% 14us 90% 15us 99% 26us max 1.5ms cnt 3000\n"
+      "[1] 2.000  discarded 0 rexmit 0 Trexmit 0 Tthrottle 0 Nthrottle 0\n"
+      "[1] 3.000  vm:2 size 28 mean 15us min 10us 50% 18us 90% 15us 99% 30us max 900us cnt 1000\n";
+  const DdsperfStats s = ParseDdsperfPing(out);
+  EXPECT_EQ(s.seconds, 2);
+  EXPECT_EQ(s.round_trips, 4000u);
+  EXPECT_DOUBLE_EQ(s.p50_rtt_us, (14.0 * 3000 + 18.0 * 1000) / 4000);
+  EXPECT_DOUBLE_EQ(s.p99_rtt_us, (26.0 * 3000 + 30.0 * 1000) / 4000);
+  EXPECT_DOUBLE_EQ(s.max_rtt_us, 1500.0);  // the first second's 5 ms is warm-up
+  EXPECT_EQ(ParseDdsperfPing("ddsperf: no peers\n").round_trips, 0u);
+}
+
 TEST(PingPong, TheMemoryPathMeasuresInThisProcess) {
   PingPongOptions o;
   o.samples = 200, o.warmup = 10;
