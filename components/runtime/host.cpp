@@ -18,6 +18,7 @@
 
 #include "common/errors.hpp"
 #include "runtime/component.hpp"
+#include "runtime/host_check.hpp"
 #include "runtime/latency_histogram.hpp"
 #include "runtime/rate_loop.hpp"
 
@@ -341,9 +342,17 @@ class ProcessHost {
       ticked.push_back({h.component.get(), h.tick_stats.get(),
                         static_cast<uint64_t>(std::max(1.0, std::round(loop_rate / rate)))});
     }
-    if (!ticked.empty() && !g_stop)
-      rate_loop_ = std::make_unique<RateLoop>(
-          std::move(ticked), loop_rate, deploy_.realtime.priority, deploy_.realtime.spin_us, *log_);
+    if (ticked.empty() || g_stop) return;
+    // What else the host gives the rate loop, said by each process that runs one; a missing one
+    // is a warning (the priority and the memory lock say their own).
+    for (const HostFinding& f : CheckRealtimeHost()) {
+      if (f.ok)
+        log_->info("realtime host: {}", f.text);
+      else
+        log_->warn("realtime host: {}", f.text);
+    }
+    rate_loop_ = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy_.realtime.priority,
+                                            deploy_.realtime.spin_us, *log_);
   }
 
   // Polls until stopped, every component finished (with exit_when_finished) or one failed (1).

@@ -73,6 +73,19 @@ TEST(Deploy, TheHardwareDeploymentHasNoEmulator) {
   EXPECT_NE(d.ProcessOf("reset_controller"), nullptr);
 }
 
+// The tuned-host profile: the whole loop in one process, SCHED_FIFO, memory locked, spinning.
+TEST(Deploy, TheRealtimeHostProfileComposesTheLoopAtFifoPriority) {
+  const DeploySpec d =
+      LoadDeploy(CREST_SOURCE_DIR "/deploy/rt-host.yaml", components::CrestCatalog());
+  EXPECT_EQ(d.mode, transport::Mode::kRealtime);
+  EXPECT_EQ(d.sample_rate_hz, 20000.0);
+  EXPECT_EQ(d.realtime.priority, 80);
+  EXPECT_TRUE(d.realtime.lock_memory);
+  EXPECT_EQ(d.realtime.spin_us, 10.0);
+  EXPECT_EQ(d.ProcessOf("plant_emulator"), d.ProcessOf("actuator_output"));
+  EXPECT_EQ(d.ProcessOf("encoder_acquisition"), d.ProcessOf("reset_controller"));
+}
+
 TEST(Deploy, TheLayoutRunIdIsTheSameOnEveryHostsCopyAndDiffersBetweenDeployments) {
   const DeploySpec lab =
       LoadDeploy(CREST_SOURCE_DIR "/deploy/lab-two-hosts.yaml", components::CrestCatalog());

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 
+#include "runtime/host_check.hpp"
 #include "transport/bus.hpp"
 
 namespace crest::runtime {
@@ -120,6 +121,42 @@ TEST_F(Host, AFailedStepFailsTheComponentAndTheProcessExitsOne) {
   EXPECT_EQ(states.back(), ComponentState::kFailed);
   EXPECT_EQ(last_error_, "stage position is not finite at sample 3");
   EXPECT_EQ(safe_stops_.load(), 1);
+}
+
+// A host as sysfs describes it: the governor of every CPU, isolated cores, a PREEMPT_RT kernel;
+// each missing one says what to set, and a host without cpufreq (a VM) says it was not checked.
+TEST(HostCheck, SaysWhatARealtimeHostLacks) {
+  const fs::path sys = fs::temp_directory_path() / ("crest-sys-" + std::to_string(getpid()));
+  fs::remove_all(sys);
+  auto write = [&](const std::string& file, const std::string& text) {
+    fs::create_directories((sys / file).parent_path());
+    std::ofstream(sys / file) << text << "\n";
+  };
+  write("devices/system/cpu/cpu0/cpufreq/scaling_governor", "performance");
+  write("devices/system/cpu/cpu1/cpufreq/scaling_governor", "powersave");
+  write("devices/system/cpu/isolated", "");
+  std::vector<HostFinding> f = CheckRealtimeHost(sys);
+  ASSERT_EQ(f.size(), 3u);
+  EXPECT_FALSE(f[0].ok);
+  EXPECT_NE(f[0].text.find("cpu1 powersave, not performance"), std::string::npos) << f[0].text;
+  EXPECT_EQ(f[0].text.find("cpu0"), std::string::npos) << "only the ones that are not";
+  EXPECT_FALSE(f[1].ok);
+  EXPECT_NE(f[1].text.find("isolcpus="), std::string::npos);
+  EXPECT_FALSE(f[2].ok);
+  EXPECT_NE(f[2].text.find("not PREEMPT_RT"), std::string::npos);
+
+  write("devices/system/cpu/cpu1/cpufreq/scaling_governor", "performance");
+  write("devices/system/cpu/isolated", "1");
+  write("kernel/realtime", "1");
+  f = CheckRealtimeHost(sys);
+  for (const HostFinding& x : f) EXPECT_TRUE(x.ok) << x.text;
+  EXPECT_EQ(f[1].text, "isolated cores: 1");
+
+  fs::remove_all(sys / "devices/system/cpu/cpu0"), fs::remove_all(sys / "devices/system/cpu/cpu1");
+  f = CheckRealtimeHost(sys);
+  EXPECT_TRUE(f[0].ok);
+  EXPECT_NE(f[0].text.find("no cpufreq here"), std::string::npos);
+  fs::remove_all(sys);
 }
 
 }  // namespace
