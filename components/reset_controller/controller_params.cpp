@@ -87,40 +87,37 @@ ReferenceParams ReferenceFromText(const std::string& text, const std::string& so
 }
 
 std::string ReferenceText(const ReferenceParams& p) {
-  std::string s;
-  auto add = [&](const char* key, double v) {
-    s += std::string(", ") + key + ": " + FormatExact(v);
-  };
+  // Every key of the kind, in the order the parameter file documents them.
+  using Keys = std::vector<std::pair<const char*, double>>;
+  const char* kind = "none";
+  Keys keys;
   switch (p.kind) {
     case ReferenceKind::kNone:
-      return "{kind: none}";
+      break;
     case ReferenceKind::kConstant:
-      s = "{kind: constant";
-      add("position_m", p.position_m);
+      kind = "constant", keys = {{"position_m", p.position_m}};
       break;
     case ReferenceKind::kStep:
-      s = "{kind: step";
-      add("amplitude_m", p.amplitude_m);
-      add("at_s", p.at_s);
-      add("duration_s", p.duration_s);
+      kind = "step",
+      keys = {{"amplitude_m", p.amplitude_m}, {"at_s", p.at_s}, {"duration_s", p.duration_s}};
       break;
     case ReferenceKind::kSine:
-      s = "{kind: sine";
-      add("amplitude_m", p.amplitude_m);
-      add("frequency_hz", p.frequency_hz);
-      add("duration_s", p.duration_s);
+      kind = "sine", keys = {{"amplitude_m", p.amplitude_m},
+                             {"frequency_hz", p.frequency_hz},
+                             {"duration_s", p.duration_s}};
       break;
     case ReferenceKind::kScan:
-      s = "{kind: scan";
-      add("amplitude_m", p.amplitude_m);
-      s += ", cycles: " + std::to_string(p.cycles);
-      add("velocity_m_s", p.velocity_m_s);
-      add("acceleration_m_s2", p.acceleration_m_s2);
-      add("jerk_m_s3", p.jerk_m_s3);
-      add("snap_m_s4", p.snap_m_s4);
-      add("dwell_s", p.dwell_s);
+      kind = "scan", keys = {{"amplitude_m", p.amplitude_m},
+                             {"cycles", p.cycles},
+                             {"velocity_m_s", p.velocity_m_s},
+                             {"acceleration_m_s2", p.acceleration_m_s2},
+                             {"jerk_m_s3", p.jerk_m_s3},
+                             {"snap_m_s4", p.snap_m_s4},
+                             {"dwell_s", p.dwell_s}};
       break;
   }
+  std::string s = std::string("{kind: ") + kind;
+  for (const auto& [key, value] : keys) s += std::string(", ") + key + ": " + FormatExact(value);
   return s + "}";
 }
 

@@ -113,47 +113,39 @@ with Browser(height=1900) as browser:
             "return crestScope.updates > 5 && crestScope.last.signals && "
             "crestScope.last.signals.next_k > 2000"), what="the page's first samples")
 
+        def change_on_page(field, value, button, what):
+            """Types value into field and presses button: the page's answer once it has one."""
+            browser.type(field, value)
+            browser.click(button)
+            return browser.wait(lambda: re.search(r"Refused.*|scheduled at sample (\d+)",
+                                                  browser.text("#tune-result")), what=what)
+
+        def applied_as_shown(field, value, button, what):
+            """A change that is sent: the sample the page showed, once the controller applied it."""
+            scheduled = change_on_page(field, value, button, what + ": its sample")
+            shown = int(scheduled.group(1)) if scheduled.group(1) else -1
+            applied = browser.wait(lambda: re.search(r"Applied at sample (\d+)",
+                                                     browser.text("#tune-result")),
+                                   timeout=60, what=what + ": the controller's answer")
+            check(int(applied.group(1)) == shown,
+                  "%s is applied at the sample the page showed (%d, applied at %s)" %
+                  (what, shown, applied.group(1)))
+            return shown
+
         # Tuning on the page: p = 0 is not certified (refused, nothing sent), p = 0.25 is.
-        browser.type("#p", "0")
-        browser.click("#apply")
-        refused = browser.wait(lambda: "Refused" in browser.text("#tune-result") and
-                               browser.text("#tune-result"), what="the refusal of p = 0")
+        refused = change_on_page("#p", "0", "#apply", "the refusal of p = 0").group(0)
         check("nothing sent" in refused and "not certified" in refused,
               "p = 0 is refused on the page: %s" % refused)
-        browser.type("#p", "0.25")
-        browser.click("#apply")
-        scheduled = browser.wait(lambda: re.search(r"scheduled at sample (\d+)",
-                                                   browser.text("#tune-result")),
-                                 what="the certified change's sample")
-        shown_k = int(scheduled.group(1))
-        applied = browser.wait(lambda: re.search(r"Applied at sample (\d+)",
-                                                 browser.text("#tune-result")),
-                               timeout=60, what="the controller's answer")
-        check(int(applied.group(1)) == shown_k,
-              "p = 0.25 is applied at the sample the page showed (%d, applied at %s)" %
-              (shown_k, applied.group(1)))
+        shown_k = applied_as_shown("#p", "0.25", "#apply", "p = 0.25")
 
         # The reference on the page: 2 m is beyond any stage's travel (refused, named, nothing
         # sent), a constant 2 um is applied at the sample shown.
         browser.click('#ref-kind option[value="constant"]')
-        browser.type("#ref-value", "2")
-        browser.click("#apply-reference")
-        refused = browser.wait(lambda: "Refused" in browser.text("#tune-result") and
-                               browser.text("#tune-result"), what="the refusal of r = 2 m")
+        refused = change_on_page("#ref-value", "2", "#apply-reference",
+                                 "the refusal of r = 2 m").group(0)
         check("nothing sent" in refused and "position_m = 2 must be within +-1 m" in refused,
               "a reference of 2 m is refused on the page: %s" % refused)
-        browser.type("#ref-value", "2e-6")
-        browser.click("#apply-reference")
-        scheduled = browser.wait(lambda: re.search(r"scheduled at sample (\d+)",
-                                                   browser.text("#tune-result")),
-                                 what="the reference change's sample")
-        reference_k = int(scheduled.group(1))
-        applied = browser.wait(lambda: re.search(r"Applied at sample (\d+)",
-                                                 browser.text("#tune-result")),
-                               timeout=60, what="the controller's answer to the reference")
-        check(int(applied.group(1)) == reference_k,
-              "r = 2 um is applied at the sample the page showed (%d, applied at %s)" %
-              (reference_k, applied.group(1)))
+        reference_k = applied_as_shown("#ref-value", "2e-6", "#apply-reference", "r = 2 um")
         browser.wait(lambda: "position_m: 2e-06" in browser.text("#running-reference"),
                      what="the running reference shown")
 
