@@ -68,8 +68,10 @@ std::string DroppedOrTripped(const LaunchSummary& s) {
 nlohmann::json ToJson(const LaunchSummary& s) {
   nlohmann::json processes = nlohmann::json::array();
   for (const ProcessSupervisor::Child& c : s.processes)
-    processes.push_back(
-        {{"name", c.name}, {"exit", DescribeExit(c.status)}, {"ok", ExitedCleanly(c.status)}});
+    processes.push_back({{"name", c.name},
+                         {"exit", DescribeExit(c.status)},
+                         {"ok", ExitedCleanly(c.status)},
+                         {"cpu_s", c.cpu_s}});
   nlohmann::json components = nlohmann::json::object();
   for (const auto& [name, st] : s.components) {
     components[name] = {{"samples", st.samples},
@@ -103,6 +105,10 @@ nlohmann::json ToJson(const LaunchSummary& s) {
           {"samples_per_s", static_cast<double>(s.recorded) / s.wall_s},
           {"run_s", s.run_s},
           {"run_samples_per_s", s.run_samples_per_s},
+          {"cpu_s", s.cpu_s()},
+          {"cpu_us_per_sample",
+           s.recorded > 0 ? nlohmann::json(1e6 * s.cpu_s() / static_cast<double>(s.recorded))
+                          : nlohmann::json()},
           {"record", s.record.string()},
           {"run_id", s.run_id},
           {"certificate", s.certificate},

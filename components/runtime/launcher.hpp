@@ -84,6 +84,12 @@ struct LaunchSummary {
   std::filesystem::path record;
   std::string certificate;  // what the controller's certificate covers, in words
   std::vector<ProcessSupervisor::Child> processes;
+  // The CPU time of every process (user + system, start-up and discovery included).
+  double cpu_s() const {
+    double sum = 0.0;
+    for (const ProcessSupervisor::Child& c : processes) sum += c.cpu_s;
+    return sum;
+  }
   std::map<std::string, messages::ComponentStatus> components;  // each one's last status
   std::vector<messages::ConfigStatus> config_status;
   std::vector<messages::FrequencyResponse> frequency_response;

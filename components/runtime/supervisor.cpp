@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -76,15 +77,26 @@ void ProcessSupervisor::Start(const std::string& name, const std::vector<std::st
   children_.push_back({name, pid, false, 0});
 }
 
+namespace {
+
+double CpuSeconds(const rusage& u) {
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+}  // namespace
+
 std::vector<size_t> ProcessSupervisor::Poll() {
   std::vector<size_t> ended;
   for (size_t i = 0; i < children_.size(); ++i) {
     Child& c = children_[i];
     if (c.exited) continue;
     int status = 0;
-    if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
+    rusage usage{};
+    if (wait4(c.pid, &status, WNOHANG, &usage) == c.pid) {
       c.exited = true;
       c.status = status;
+      c.cpu_s = CpuSeconds(usage);
       ended.push_back(i);
     }
   }
@@ -105,10 +117,12 @@ std::vector<std::string> ProcessSupervisor::StopAll(std::chrono::milliseconds gr
     kill(c.pid, SIGKILL);
     killed.push_back(c.name);
     int status = 0;
-    while (waitpid(c.pid, &status, 0) < 0 && errno == EINTR) {
+    rusage usage{};
+    while (wait4(c.pid, &status, 0, &usage) < 0 && errno == EINTR) {
     }
     c.exited = true;
     c.status = status;
+    c.cpu_s = CpuSeconds(usage);
   }
   return killed;
 }

@@ -32,7 +32,8 @@ class ProcessSupervisor {
     std::string name;
     pid_t pid = -1;
     bool exited = false;
-    int status = 0;  // the wait status, once exited
+    int status = 0;      // the wait status, once exited
+    double cpu_s = 0.0;  // its user + system CPU time, once exited (getrusage of the child)
   };
 
   ProcessSupervisor() = default;

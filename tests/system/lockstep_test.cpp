@@ -87,7 +87,16 @@ TEST_P(Determinism, FiveProcessesInLockstepRecordExactlyWhatOneProcessComputes) 
   ASSERT_TRUE(l.summary.is_object()) << l.log;
   EXPECT_TRUE(l.summary["ok"].get<bool>());
   EXPECT_EQ(l.summary["recorded"].get<uint64_t>(), 10000u);
-  for (const auto& p : l.summary["processes"]) EXPECT_TRUE(p["ok"].get<bool>()) << p.dump();
+  // Each process's CPU time (getrusage of the child): the launcher's figure for the loop's cost.
+  double cpu_s = 0.0;
+  for (const auto& p : l.summary["processes"]) {
+    EXPECT_TRUE(p["ok"].get<bool>()) << p.dump();
+    EXPECT_GT(p["cpu_s"].get<double>(), 0.0) << p.dump();
+    cpu_s += p["cpu_s"].get<double>();
+  }
+  EXPECT_DOUBLE_EQ(l.summary["cpu_s"].get<double>(), cpu_s);
+  EXPECT_DOUBLE_EQ(l.summary["cpu_us_per_sample"].get<double>(),
+                   1e6 * cpu_s / l.summary["recorded"].get<double>());
   ExpectIdentical(l.record, Reference());
 }
 

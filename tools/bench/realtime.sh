@@ -34,7 +34,7 @@ run() {  # file rate bus seconds [more crest launch arguments]
   file=$(variant "$1" "$2" "$3")
   log=$tmp/log
   "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" --force "${@:5}" > "$tmp/out" 2> "$log" || { echo "  (the run failed:)"; grep -E "FAILED|warning" "$tmp/out" "$log" | head -3; }
-  local periods late wake latency step
+  local periods late wake latency step cpu
   # (the emulator's rate loop is the one at the sample rate: the actuator's watchdog ticks at 1 kHz)
   # The stage's summary: "N ticks at a latency budget of D samples: M deadline misses (...)".
   periods=$(grep -o '[0-9]* ticks at a latency budget' "$log" | head -1 | awk '{print $1}' || true)
@@ -42,9 +42,10 @@ run() {  # file rate bus seconds [more crest launch arguments]
   wake=$(grep "rate loop at $2 Hz" "$log" | head -1 | sed 's/.*: \([0-9]*\) periods late by more than a period; lateness of the wake-ups \(.*\)/\1 missed; lateness \2/' || true)
   latency=$(grep -o 'encoder-to-drive latency.*' "$log" | sed 's/.*here) //' || true)
   step=$(grep -o 'reset_controller: step time .*' "$log" | sed 's/reset_controller: step time //' || true)
+  cpu=$(grep -o 'CPU: .*' "$tmp/out" | sed 's/CPU: //' || true)
   printf '%s at %s Hz on %s, %s s: %s ticks, deadline misses %s (%.0f per million); rate loop %s\n' "$1" "$2" "$3" "$4" \
     "${periods:-?}" "${late:-?}" "$(awk -v l="${late:-0}" -v p="${periods:-1}" 'BEGIN{print 1e6*l/p}')" "${wake:-?}"
-  printf '    encoder-to-drive %s\n    controller step %s\n' "${latency:-?}" "${step:-?}"
+  printf '    encoder-to-drive %s\n    controller step %s\n    CPU %s\n' "${latency:-?}" "${step:-?}" "${cpu:-?}"
   [ -n "$periods" ] || tail -5 "$log"
 }
 

@@ -8,6 +8,7 @@
 // recorded up to then.
 #include <iostream>
 
+#include "common/format.hpp"
 #include "crest/cli.hpp"
 #include "registry/launch.hpp"
 #include "scope/live_scope.hpp"
@@ -36,6 +37,10 @@ void PrintSummary(const runtime::LaunchSummary& s) {
             << " samples/s running)" << (s.record.empty() ? "" : ", record " + s.record.string())
             << (s.run_id.empty() ? "" : ", run id " + s.run_id) << "\n";
   if (!s.certificate.empty()) std::cout << "  certificate: " << s.certificate << "\n";
+  if (s.recorded > 0)
+    std::cout << "  CPU: " << FormatNumber(s.cpu_s()) << " s over " << s.processes.size()
+              << " processes, " << FormatFixed(1e6 * s.cpu_s() / static_cast<double>(s.recorded), 2)
+              << " us a sample (start-up and discovery included)\n";
   for (const auto& c : s.processes)
     std::cout << "  " << c.name << ": " << runtime::DescribeExit(c.status) << "\n";
   if (s.ok()) return;
