@@ -68,9 +68,10 @@ TuneResult Tuner::RequestReference(const std::string& map) {
   } catch (const std::exception& e) {
     r.reason = e.what();
   }
+  const std::vector<messages::ConfigStatus> answers = store_.Answers();  // before mutex_, as State
   std::lock_guard<std::mutex> lock(mutex_);
   r.config_id = next_id_++;
-  const Now now = RunningLocked(store_.Answers());
+  const Now now = RunningLocked(answers);
   r.gamma = now.gamma;
   r.p = now.p;
   messages::ControllerConfig c;
