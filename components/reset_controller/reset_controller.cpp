@@ -51,7 +51,9 @@ bool ResetController::Ready() {
   const bool peers = effort_.matched_readers() >= expected_effort_readers_ &&
                      signals_.matched_readers() >= expected_signal_readers_ &&
                      position_.matched_writers() >= expected_position_writers_;
-  return peers && (plan_received_ || !wait_for_plan_) && (config_received_ || !run_.expect_config);
+  // An update sent before the start is decided before the first sample, as crest simulate's is.
+  return peers && (plan_received_ || !wait_for_plan_) &&
+         ((config_received_ && !certifying_) || !run_.expect_config);
 }
 
 void ResetController::FlushBlock() noexcept {
@@ -134,7 +136,34 @@ void ResetController::Answer(uint32_t config_id, bool accepted, uint64_t applied
   }
 }
 
+void ResetController::FinishCertifying() {
+  if (!certifying_ ||
+      certifying_->decision.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return;
+  const messages::ControllerConfig c = certifying_->config;
+  try {
+    const components::UpdateDecision d = certifying_->decision.get();
+    if (!d.accepted) {
+      Answer(c.config_id, false, 0, d.reason);
+    } else {
+      if (d.uncertified)
+        spdlog::warn("reset_controller: applying UNCERTIFIED gamma {} p {}", c.gamma, c.p);
+      if (core_->Schedule(d.next, c.k))
+        pending_config_id_ = c.config_id;
+      else
+        Answer(c.config_id, false, 0, "another update is still pending");
+    }
+  } catch (const std::exception& e) {
+    Answer(c.config_id, false, 0, e.what());
+  }
+  certifying_.reset();
+}
+
 void ResetController::HandleConfig(const messages::ControllerConfig& c) {
+  if (certifying_) {  // one certificate at a time (the SDP solver is not reentrant), in order
+    waiting_configs_.push_back(c);
+    return;
+  }
   const bool allow = run_.allow_uncertified || params_.allow_uncertified;
   try {
     if (c.kind == messages::ConfigKind::kReference) {
@@ -150,15 +179,13 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
     }
     crone::DiscreteController next;
     if (c.kind == messages::ConfigKind::kFractions) {
-      const components::UpdateDecision d = components::DecideFractionsUpdate(
-          params_.controller, core_->current(), c.gamma, c.p, allow);
-      if (!d.accepted) {
-        Answer(c.config_id, false, 0, d.reason);
-        return;
-      }
-      if (d.uncertified)
-        spdlog::warn("reset_controller: applying UNCERTIFIED gamma {} p {}", c.gamma, c.p);
-      next = d.next;
+      // Certified off this thread; FinishCertifying schedules it.
+      certifying_ =
+          Certifying{c, std::async(std::launch::async, [file = params_.controller,
+                                                        current = core_->current(), c, allow] {
+                       return components::DecideFractionsUpdate(file, current, c.gamma, c.p, allow);
+                     })};
+      return;
     } else {
       const io::ControllerFile file = io::ControllerFromJson(
           io::ParseJson(c.document, "controller_config"), "controller_config");
@@ -212,6 +239,13 @@ void ResetController::Poll() {
   while (config_.Take(config) == transport::ReadStatus::kNew) {
     config_received_ = true;
     HandleConfig(config);
+  }
+  FinishCertifying();
+  while (!certifying_ && !waiting_configs_.empty()) {
+    const messages::ControllerConfig next = waiting_configs_.front();
+    waiting_configs_.pop_front();
+    HandleConfig(next);
+    FinishCertifying();
   }
   if (const auto applied = core_->TakeApplied()) Answer(pending_config_id_, true, *applied, "");
   messages::LoopSignals b;

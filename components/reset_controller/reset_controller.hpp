@@ -7,6 +7,8 @@
 // and answered with a config status. An uncertified controller is refused unless the component
 // runs with allow_uncertified (then a warning says so). See README.md.
 
+#include <deque>
+#include <future>
 #include <mutex>
 
 #include "reset_controller/controller_core.hpp"
@@ -32,6 +34,10 @@ class ResetController : public runtime::Component {
 
  private:
   void HandleConfig(const messages::ControllerConfig& config);
+  // A new gamma and p is certified on a thread of its own (about 0.4 s of SDP here), so that Poll
+  // goes on publishing the loop's telemetry and status meanwhile; Poll schedules it once decided.
+  // One at a time, in order: configurations that arrive meanwhile wait.
+  void FinishCertifying();
   void Answer(uint32_t config_id, bool accepted, uint64_t applied_at_k, const std::string& reason);
   void FlushBlock() noexcept;
 
@@ -62,6 +68,12 @@ class ResetController : public runtime::Component {
   bool Supervise(const messages::Position& p, double u) noexcept;
   uint64_t telemetry_direct_ = 0;
   uint32_t pending_config_id_ = 0;
+  struct Certifying {
+    messages::ControllerConfig config;
+    std::future<components::UpdateDecision> decision;
+  };
+  std::optional<Certifying> certifying_;
+  std::deque<messages::ControllerConfig> waiting_configs_;
   mutable std::mutex error_mutex_;
   std::string last_error_;
 };

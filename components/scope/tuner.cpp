@@ -85,8 +85,8 @@ void Tuner::PublishLocked(TuneResult& r, messages::ControllerConfig c) {
   if (r.reason.empty()) {
     // Far enough ahead at the rate samples arrive now (lockstep runs faster than real time): the
     // controller certifies the change again before it schedules it, which takes it about as long
-    // as it took here (and holds up its telemetry meanwhile, so the newest sample seen may be that
-    // much behind); at least one telemetry block past the newest sample seen.
+    // as it took here (twice that, for a host busier there than here); at least one telemetry
+    // block past the newest sample seen.
     const double rate = std::max(store_.samples_per_s(), 1.0);
     r.apply_k = store_.next_k() + messages::kLoopBlockSamples +
                 static_cast<uint64_t>(std::ceil((lead_s_ + 2.0 * r.certify_s) * rate));
