@@ -121,7 +121,8 @@ bool ControllerCore::Schedule(const crone::DiscreteController& next, uint64_t ap
   next_data_ = next;
   pending_controller_ = true;
   pending_reference_ = false;
-  return Claim(apply_k);
+  Claim(apply_k);
+  return true;
 }
 
 bool ControllerCore::ScheduleReference(const ReferenceParams& next, uint64_t apply_k) {
@@ -131,13 +132,13 @@ bool ControllerCore::ScheduleReference(const ReferenceParams& next, uint64_t app
   next_reference_data_ = next;
   pending_controller_ = false;
   pending_reference_ = true;
-  return Claim(apply_k);
+  Claim(apply_k);
+  return true;
 }
 
-bool ControllerCore::Claim(uint64_t apply_k) {
+void ControllerCore::Claim(uint64_t apply_k) {
   apply_k_ = apply_k;
   slot_.store(kPending, std::memory_order_release);
-  return true;
 }
 
 std::optional<uint64_t> ControllerCore::TakeApplied() noexcept {

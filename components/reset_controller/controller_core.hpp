@@ -70,7 +70,8 @@ class ControllerCore {
 
  private:
   enum Slot : int { kEmpty, kPending, kApplied };
-  bool Claim(uint64_t apply_k);
+  // Hands the prepared update to Step, for sample apply_k (the slot was empty).
+  void Claim(uint64_t apply_k);
   std::unique_ptr<Reference> reference_, next_reference_;
   ReferenceParams reference_data_, next_reference_data_;
   bool pending_controller_ = false, pending_reference_ = false;  // what the pending slot holds
