@@ -14,6 +14,8 @@
 // CREST_ATTACKER_BUS=fastdds: on Fast DDS instead. CREST_ATTACKER_IDENTITY=DIR:NAME: with that
 // identity of a security folder (an insider holding, say, the encoder's files); an endpoint its
 // permissions do not grant is refused: "refused: ..." and exit code 3.
+// CREST_ATTACKER_DEADLINE_PERIODS=N: the deployment's deadline_periods when not 100 (DDS matches a
+// reader only with a writer whose deadline is no longer than the reader's: the attacker knows it).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -48,6 +50,7 @@ int main(int argc, char** argv) {
   o.participant_name = "attacker";
   o.network.interface = "127.0.0.1";
   if (const char* b = std::getenv("CREST_ATTACKER_BUS")) o.backend = b;
+  if (const char* d = std::getenv("CREST_ATTACKER_DEADLINE_PERIODS")) o.deadline_periods = std::atoi(d);
   if (const char* id = std::getenv("CREST_ATTACKER_IDENTITY")) {
     const std::string spec = id;
     const size_t colon = spec.rfind(':');

@@ -1,5 +1,6 @@
 #include "support/run_command.hpp"
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <mutex>
+#include <vector>
 
 namespace crest::test {
 
@@ -46,12 +49,35 @@ CommandResult CrestSplit(const std::string& args) {
   return RunCommandSplit(std::string(CREST_EXECUTABLE) + " " + args);
 }
 
+namespace {
+
+// The folders TempDir made, removed when the test program ends with every test passed (a failed
+// test's are kept to be looked at; its output names them).
+struct Made {
+  std::mutex mutex;
+  std::vector<std::filesystem::path> dirs;
+  ~Made() {
+    const ::testing::UnitTest* u = ::testing::UnitTest::GetInstance();
+    if (u->failed_test_count() > 0) return;
+    std::error_code ec;
+    for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
+  }
+};
+Made& made() {
+  static Made m;
+  return m;
+}
+
+}  // namespace
+
 std::string TempDir(const std::string& name) {
   namespace fs = std::filesystem;
   const fs::path dir =
       fs::temp_directory_path() / ("crest-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  const std::lock_guard<std::mutex> lock(made().mutex);
+  made().dirs.push_back(dir);
   return dir.string();
 }
 

@@ -19,7 +19,8 @@ CommandResult RunCommandSplit(const std::string& command);
 CommandResult Crest(const std::string& args);
 CommandResult CrestSplit(const std::string& args);
 
-// A fresh empty folder under the temporary directory, unique to this process and name.
+// A fresh empty folder under the temporary directory, unique to this process and name; removed when
+// the test program ends with no test failed.
 std::string TempDir(const std::string& name);
 
 }  // namespace crest::test

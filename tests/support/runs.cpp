@@ -79,9 +79,23 @@ pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& pr
   while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(20ms);
   if (Lines(dir + "/loop.csv.partial") < 4000) return 0;
-  const auto pid = RunCommand("pgrep -f -- '--process " + process + " --domain " +
+  // The bracket keeps the pattern from matching the shell that runs pgrep: pids wrap here
+  // (pid_max 32768), and the shell's may be the lower one.
+  const auto pid = RunCommand("pgrep -f -- '--proces[s] " + process + " --domain " +
                               std::to_string(domain) + " '");
   return pid.exit_code == 0 ? static_cast<pid_t>(std::stol(pid.out)) : 0;
+}
+
+std::string TolerantRealtime(const std::string& dir) {
+  std::string actuator = Text(kDeploy + "/params/realtime/actuator_output.yaml");
+  const std::string watchdog = "watchdog_periods: 200";
+  EXPECT_NE(actuator.find(watchdog), std::string::npos);
+  actuator.replace(actuator.find(watchdog), watchdog.size(), "watchdog_periods: 2000");
+  std::ofstream(dir + "/tolerant_actuator.yaml") << actuator;
+  return Variant("local-realtime.yaml", dir + "/tolerant.yaml",
+                 {{"deadline_periods: 100", "deadline_periods: 2000"},
+                  {"actuator_output: params/realtime/actuator_output.yaml",
+                   "actuator_output: " + dir + "/tolerant_actuator.yaml"}});
 }
 
 std::string WaitForExitCode(const std::string& dir) {

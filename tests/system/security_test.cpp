@@ -220,8 +220,9 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
       "local.yaml", dir + "/secured.yaml",
       {{"partition: crest\n", "partition: crest\nsecurity: { dir: " + SecurityFolder() + " }\n"}});
   fs::create_directories(dir + "/run");
-  // A 2 s lockstep run (40000 samples, a few seconds of wall time) with a known run id.
-  ASSERT_GT(crest::test::StartRealtimeRun(dir + "/run", 169, "controller", 2.0, "rogue", deploy), 0)
+  // A 4 s lockstep run (80000 samples, several seconds of wall time) with a known run id: long
+  // enough for every attack below and the monitor's handshakes on a loaded 2-core host.
+  ASSERT_GT(crest::test::StartRealtimeRun(dir + "/run", 169, "controller", 4.0, "rogue", deploy), 0)
       << Text(dir + "/run/out");
   const std::string attacker = CREST_TEST_ATTACKER, target = " 169 crest.rogue ";
   // Without credentials, on either vendor: forged drive commands and efforts for samples still
@@ -238,9 +239,10 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
   EXPECT_NE(follow.out.find("followed: 0 drive commands sent"), std::string::npos) << follow.out;
   EXPECT_NE(listen.out.find("heard 0"), std::string::npos) << listen.out;
   // crest monitor sees the run with the operator's identity (its secure handshakes with six
-  // participants take a few hundred ms here), and nothing without it.
+  // participants take a few hundred ms here, seconds when other tests load the host), and nothing
+  // without it.
   const auto seen = crest::test::CrestSplit("monitor " + deploy +
-                                            " --domain 169 --run-id rogue --duration-s 1.5 --json");
+                                            " --domain 169 --run-id rogue --duration-s 3 --json");
   ASSERT_EQ(seen.exit_code, 0) << seen.err;
   const auto j = nlohmann::json::parse(seen.out, nullptr, false);
   ASSERT_TRUE(j.is_object()) << seen.out;
@@ -261,10 +263,10 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
   }
   ASSERT_EQ(crest::test::WaitForExitCode(dir + "/run"), "0\n") << Text(dir + "/run/out");
   // Nothing it sent was applied: the record is crest simulate's, byte for byte.
-  const auto plain = Crest("simulate " + kDeploy + "/local.yaml --duration-s 2 --record " + dir +
+  const auto plain = Crest("simulate " + kDeploy + "/local.yaml --duration-s 4 --record " + dir +
                            "/plain/loop.csv");
   ASSERT_EQ(plain.exit_code, 0) << plain.out;
-  EXPECT_EQ(crest::test::Lines(dir + "/run/loop.csv"), 40001u);
+  EXPECT_EQ(crest::test::Lines(dir + "/run/loop.csv"), 80001u);
   EXPECT_EQ(Text(dir + "/run/loop.csv"), Text(dir + "/plain/loop.csv")) << "the records differ";
 }
 

@@ -247,8 +247,12 @@ TEST(KillNine, OfTheIdentifier) { KillOneProcess("identifier", 151); }
 void ExpectAttackRepelled(int domain, const std::string& attack, double forged_value) {
   const std::string dir = crest::test::TempDir("attack_" + std::to_string(domain));
   const std::string run_id = "attacked" + std::to_string(domain);
-  ASSERT_GT(StartRealtimeRun(dir, domain, "emulator", 3.0, run_id), 0) << Text(dir + "/out");
-  const auto a = RunCommand(std::string(CREST_TEST_ATTACKER) + " " + std::to_string(domain) +
+  // Tolerant of a starved host (the test is about what reaches the stage, not timing): the
+  // attacker's own traffic takes CPU from the loop's five processes.
+  ASSERT_GT(StartRealtimeRun(dir, domain, "emulator", 3.0, run_id, crest::test::TolerantRealtime(dir)), 0)
+      << Text(dir + "/out");
+  const auto a = RunCommand("CREST_ATTACKER_DEADLINE_PERIODS=2000 " +
+                            std::string(CREST_TEST_ATTACKER) + " " + std::to_string(domain) +
                             " crest." + run_id + " " + attack);
   ASSERT_EQ(a.exit_code, 0) << a.out;
   EXPECT_EQ(WaitForExitCode(dir), "1\n");
@@ -315,17 +319,8 @@ TEST(Attack, ASecondDeploymentOnTheSameDomainIsIsolatedAndNeverMerges) {
   // into it.
   const std::string a = crest::test::TempDir("second_deployment_a");
   const std::string b = crest::test::TempDir("second_deployment_b");
-  // Starting five more processes stalls this 2-core host for tens of ms: the first run's
-  // watchdogs get half a second here (the test is about isolation, not timing).
-  std::ofstream(a + "/actuator.yaml")
-      << Text(kDeploy + "/params/realtime/actuator_output.yaml") << "\n";
-  std::string actuator = Text(a + "/actuator.yaml");
-  actuator.replace(actuator.find("watchdog_periods: 200"), 21, "watchdog_periods: 2000");
-  std::ofstream(a + "/actuator.yaml") << actuator;
-  const std::string tolerant = Variant("local-realtime.yaml", a + "/tolerant.yaml",
-                                       {{"deadline_periods: 100", "deadline_periods: 2000"},
-                                        {"actuator_output: params/realtime/actuator_output.yaml",
-                                         "actuator_output: " + a + "/actuator.yaml"}});
+  // The first run's watchdogs get half a second (the test is about isolation, not timing).
+  const std::string tolerant = crest::test::TolerantRealtime(a);
   ASSERT_GT(StartRealtimeRun(a, 157, "emulator", 3.0, "", tolerant), 0) << Text(a + "/out");
   const auto second = Crest("launch " + kDeploy + "/local-realtime.yaml --domain 157 " +
                             "--duration-s 1 --record " + b + "/loop.csv --run-dir " + b);
