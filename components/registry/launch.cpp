@@ -61,6 +61,7 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   runtime::DeploySpec& spec = p.spec;
   runtime::OverrideBuses(spec, a.bus);
   runtime::OverrideParams(spec, a.params);
+  runtime::OverrideRate(spec, a.rate_hz);
   runtime::OverrideSecurity(spec, a.security);
   if (a.domain >= 0) spec.domain_id = a.domain;
   spec.run_id = RunIdFor(a, spec);
@@ -74,6 +75,7 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   o.host = a.host;
   o.bus = a.bus;
   o.params = a.params;
+  o.rate_hz = a.rate_hz;
   o.security = a.security.empty() ? std::filesystem::path() : spec.security->dir;
   o.duration_s = a.duration_s;
   o.record = a.record;

@@ -18,6 +18,7 @@ struct LaunchArgs {
   std::string host;
   std::string bus;                 // --bus B or proc=B,...
   std::string params;              // --params kind=file,...
+  double rate_hz = 0.0;            // --rate-hz (0: the deploy file's sample_rate_hz)
   std::filesystem::path security;  // --security DIR (see runtime::OverrideSecurity)
   double duration_s = 0.0;
   std::filesystem::path record;

@@ -424,6 +424,18 @@ void OverrideBuses(DeploySpec& spec, const std::string& overrides) {
   }
 }
 
+void OverrideRate(DeploySpec& spec, double rate_hz) {
+  if (rate_hz == 0.0) return;
+  if (!(rate_hz > 0.0 && rate_hz <= kMaxSampleRateHz))
+    throw InvalidSpec("--rate-hz " + FormatNumber(rate_hz) + " must be in (0, " +
+                      FormatNumber(kMaxSampleRateHz) + "]");
+  if (!(spec.realtime.spin_us < 1e6 / rate_hz))
+    throw InvalidSpec("--rate-hz " + FormatNumber(rate_hz) + ": " + spec.file.string() +
+                      "'s realtime.spin_us = " + FormatNumber(spec.realtime.spin_us) +
+                      " is not shorter than the period, " + FormatNumber(1e6 / rate_hz) + " us");
+  spec.sample_rate_hz = rate_hz;
+}
+
 void OverrideParams(DeploySpec& spec, const std::string& overrides) {
   if (overrides.empty()) return;
   std::stringstream list(overrides);

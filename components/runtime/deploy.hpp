@@ -148,6 +148,10 @@ std::vector<security::Grant> SecurityGrants(const DeploySpec& spec);
 // Applies "--bus B" (every process) or "--bus proc=B,proc2=B2" (some processes); throws
 // InvalidSpec for an unknown process or backend.
 void OverrideBuses(DeploySpec& spec, const std::string& overrides);
+// "--rate-hz R": the deployment at another sample rate (0: the deploy file's), checked as the
+// deploy file's sample_rate_hz is (and its realtime.spin_us against the new period). Throws
+// InvalidSpec.
+void OverrideRate(DeploySpec& spec, double rate_hz);
 // "kind=file,...": another parameter file for these components (crest identify writes the
 // identifier's). Throws InvalidSpec for an unknown component or a missing file.
 void OverrideParams(DeploySpec& spec, const std::string& overrides);

@@ -157,6 +157,7 @@ class ProcessHost {
     deploy_ = LoadDeploy(o_.deploy, catalog_);
     OverrideBuses(deploy_, o_.bus);
     OverrideParams(deploy_, o_.params);
+    OverrideRate(deploy_, o_.rate_hz);
     OverrideSecurity(deploy_, o_.security);
     if (o_.domain >= 0) deploy_.domain_id = o_.domain;
     deploy_.run_id = o_.run_id;

@@ -22,6 +22,7 @@ struct ProcessOptions {
   int domain = -1;                 // override the deploy file's domain id
   std::string bus;                 // --bus override (see OverrideBuses)
   std::string params;              // --params override (see OverrideParams)
+  double rate_hz = 0.0;            // --rate-hz override (see OverrideRate)
   std::string run_id;              // the run's id (see DeploySpec::run_id)
   std::filesystem::path security;  // --security override (see OverrideSecurity)
   double duration_s = 0.0;         // 0: the deploy file's

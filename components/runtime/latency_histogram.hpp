@@ -50,6 +50,15 @@ class LatencyHistogram {
                   QuantileUs(0.999), static_cast<double>(max_ns_) / 1e3);
     return text;
   }
+  // Summary()'s text read back from the start of text: false when it does not start with one.
+  struct Quantiles {
+    unsigned long long n = 0;
+    double p50_us = 0.0, p99_us = 0.0, p999_us = 0.0, max_us = 0.0;
+  };
+  static bool ParseSummary(const char* text, Quantiles& q) {
+    return std::sscanf(text, "n %llu, median %lf us, p99 %lf us, p99.9 %lf us, max %lf us", &q.n,
+                       &q.p50_us, &q.p99_us, &q.p999_us, &q.max_us) == 5;
+  }
 
  private:
   static constexpr int kFirstOctave = 10;  // 2^10 ns

@@ -109,6 +109,11 @@ nlohmann::json ToJson(const LaunchSummary& s) {
           {"cpu_us_per_sample",
            s.recorded > 0 ? nlohmann::json(1e6 * s.cpu_s() / static_cast<double>(s.recorded))
                           : nlohmann::json()},
+          {"running_cpu_s", s.running_cpu_s},
+          {"running_cpu_us_per_sample",
+           s.running_samples > 0
+               ? nlohmann::json(1e6 * s.running_cpu_s / static_cast<double>(s.running_samples))
+               : nlohmann::json()},
           {"record", s.record.string()},
           {"run_id", s.run_id},
           {"certificate", s.certificate},
@@ -189,6 +194,7 @@ void Launcher::Start() {
     if (!o_.bus.empty()) args.insert(args.end(), {"--bus", o_.bus});
     if (!spec_.run_id.empty()) args.insert(args.end(), {"--run-id", spec_.run_id});
     if (!o_.params.empty()) args.insert(args.end(), {"--params", o_.params});
+    if (o_.rate_hz > 0.0) args.insert(args.end(), {"--rate-hz", Number(o_.rate_hz)});
     if (!o_.security.empty()) args.insert(args.end(), {"--security", o_.security.string()});
     if (o_.allow_uncertified) args.push_back("--allow-uncertified");
     if (o_.config && std::find(p.components.begin(), p.components.end(), "reset_controller") !=
@@ -211,6 +217,12 @@ void Launcher::TakeTelemetry() {
     if (events_.signals) events_.signals(block);
     if (summary_.recorded == 0) first_block_ = block.count, first_block_at_ = Clock::now();
     summary_.recorded += block.count;
+    if (!stopping_) {
+      // (five clock reads a block: the launcher's cost, off the loop)
+      (summary_.recorded == first_block_ ? cpu_at_first_block_ : cpu_at_last_block_) =
+          processes_.RunningCpuS();
+      recorded_at_last_block_ = summary_.recorded;
+    }
     next_k_ = block.k + block.count;
     last_progress_ = last_block_at_ = Clock::now();
   }
@@ -310,6 +322,7 @@ LaunchSummary Launcher::Stop() {
     }
     std::this_thread::sleep_for(5ms);
   }
+  stopping_ = true;
   processes_.StopAll(15s);
   // What the processes published as they stopped (the controller's last, partial block).
   const Clock::time_point last_block_at = last_block_at_;  // the run's rate: blocks while running
@@ -337,6 +350,10 @@ LaunchSummary Launcher::Stop() {
           ? static_cast<double>(summary_.recorded - first_block_) / summary_.run_s
           : 0.0;
   summary_.processes = processes_.children();
+  if (recorded_at_last_block_ > first_block_ && cpu_at_last_block_ > cpu_at_first_block_) {
+    summary_.running_cpu_s = cpu_at_last_block_ - cpu_at_first_block_;
+    summary_.running_samples = recorded_at_last_block_ - first_block_;
+  }
   for (const ProcessSupervisor::Child& c : summary_.processes) {
     if (summary_.ok() && !ExitedCleanly(c.status))
       summary_.failure = "process " + c.name + " ended with " + DescribeExit(c.status);

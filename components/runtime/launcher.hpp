@@ -39,6 +39,7 @@ struct LaunchOptions {
   std::string host;                // which host of the deploy file (empty: its only one)
   std::string bus;                 // --bus, passed to every process (see OverrideBuses)
   std::string params;              // --params, passed to every process (see OverrideParams)
+  double rate_hz = 0.0;            // --rate-hz, passed to every process (see OverrideRate)
   std::filesystem::path security;  // --security, passed to every process (see OverrideSecurity)
   double duration_s = 0.0;         // 0: the deploy file's
   std::filesystem::path record;    // the loop signals as CSV (io/record.hpp); empty: none
@@ -84,6 +85,10 @@ struct LaunchSummary {
   std::filesystem::path record;
   std::string certificate;  // what the controller's certificate covers, in words
   std::vector<ProcessSupervisor::Child> processes;
+  // The CPU time of the processes while the loop ran, from the first loop-signal block to the last
+  // (start-up, discovery and the stop left out), and the samples recorded over it.
+  double running_cpu_s = 0.0;
+  uint64_t running_samples = 0;
   // The CPU time of every process (user + system, start-up and discovery included).
   double cpu_s() const {
     double sum = 0.0;
@@ -140,6 +145,9 @@ class Launcher {
   Clock::time_point start_{}, failed_at_{}, last_progress_{}, last_status_{}, last_print_{};
   Clock::time_point first_block_at_{}, last_block_at_{};
   uint64_t next_k_ = 0, first_block_ = 0, status_k_ = 0;
+  double cpu_at_first_block_ = 0.0, cpu_at_last_block_ = 0.0;
+  uint64_t recorded_at_last_block_ = 0;
+  bool stopping_ = false;  // the processes are being stopped: blocks still taken, CPU no longer
 };
 
 // Start, Poll until over (2 ms apart), Stop; SIGINT and SIGTERM interrupt the run meanwhile.

@@ -6,6 +6,7 @@
 #include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -129,6 +130,18 @@ std::vector<std::string> ProcessSupervisor::StopAll(std::chrono::milliseconds gr
 
 void ProcessSupervisor::Signal(size_t index, int signal) {
   if (index < children_.size() && !children_[index].exited) kill(children_[index].pid, signal);
+}
+
+double ProcessSupervisor::RunningCpuS() const {
+  double sum = 0.0;
+  for (const Child& c : children_) {
+    clockid_t clock{};
+    timespec t{};
+    if (c.exited || clock_getcpuclockid(c.pid, &clock) != 0 || clock_gettime(clock, &t) != 0)
+      continue;
+    sum += static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) / 1e9;
+  }
+  return sum;
 }
 
 bool ProcessSupervisor::AllExited() const {

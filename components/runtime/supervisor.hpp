@@ -57,6 +57,9 @@ class ProcessSupervisor {
   void Signal(size_t index, int signal);
 
   const std::vector<Child>& children() const { return children_; }
+  // The CPU time (user + system) the children still running have used so far, summed: their
+  // process CPU clocks (clock_getcpuclockid), to the nanosecond.
+  double RunningCpuS() const;
   bool AllExited() const;
 
  private:

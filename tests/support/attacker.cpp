@@ -50,7 +50,8 @@ int main(int argc, char** argv) {
   o.participant_name = "attacker";
   o.network.interface = "127.0.0.1";
   if (const char* b = std::getenv("CREST_ATTACKER_BUS")) o.backend = b;
-  if (const char* d = std::getenv("CREST_ATTACKER_DEADLINE_PERIODS")) o.deadline_periods = std::atoi(d);
+  if (const char* d = std::getenv("CREST_ATTACKER_DEADLINE_PERIODS"))
+    o.deadline_periods = std::atoi(d);
   if (const char* id = std::getenv("CREST_ATTACKER_IDENTITY")) {
     const std::string spec = id;
     const size_t colon = spec.rfind(':');

@@ -32,9 +32,10 @@ pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& pr
 inline pid_t StartRealtimeRunAndFindTheController(const std::string& dir, int domain) {
   return StartRealtimeRun(dir, domain, "controller");
 }
-// deploy/local-realtime.yaml with watchdogs and deadlines of 2000 periods (0.5 s) instead of 100-200,
-// written to dir/tolerant.yaml: for tests about what is applied, not about timing, on a host whose
-// CPU other tests share (starting five processes stalls this 2-core host for tens of ms).
+// deploy/local-realtime.yaml with watchdogs and deadlines of 2000 periods (0.5 s) instead of
+// 100-200, written to dir/tolerant.yaml: for tests about what is applied, not about timing, on a
+// host whose CPU other tests share (starting five processes stalls this 2-core host for tens of
+// ms).
 std::string TolerantRealtime(const std::string& dir);
 // The exit code the background run wrote, waiting up to 50 s for it.
 std::string WaitForExitCode(const std::string& dir);

@@ -249,11 +249,12 @@ void ExpectAttackRepelled(int domain, const std::string& attack, double forged_v
   const std::string run_id = "attacked" + std::to_string(domain);
   // Tolerant of a starved host (the test is about what reaches the stage, not timing): the
   // attacker's own traffic takes CPU from the loop's five processes.
-  ASSERT_GT(StartRealtimeRun(dir, domain, "emulator", 3.0, run_id, crest::test::TolerantRealtime(dir)), 0)
+  ASSERT_GT(
+      StartRealtimeRun(dir, domain, "emulator", 3.0, run_id, crest::test::TolerantRealtime(dir)), 0)
       << Text(dir + "/out");
-  const auto a = RunCommand("CREST_ATTACKER_DEADLINE_PERIODS=2000 " +
-                            std::string(CREST_TEST_ATTACKER) + " " + std::to_string(domain) +
-                            " crest." + run_id + " " + attack);
+  const auto a =
+      RunCommand("CREST_ATTACKER_DEADLINE_PERIODS=2000 " + std::string(CREST_TEST_ATTACKER) + " " +
+                 std::to_string(domain) + " crest." + run_id + " " + attack);
   ASSERT_EQ(a.exit_code, 0) << a.out;
   EXPECT_EQ(WaitForExitCode(dir), "1\n");
   const std::string out = Text(dir + "/out");

@@ -40,7 +40,14 @@ void PrintSummary(const runtime::LaunchSummary& s) {
   if (s.recorded > 0)
     std::cout << "  CPU: " << FormatNumber(s.cpu_s()) << " s over " << s.processes.size()
               << " processes, " << FormatFixed(1e6 * s.cpu_s() / static_cast<double>(s.recorded), 2)
-              << " us a sample (start-up and discovery included)\n";
+              << " us a sample (start-up and discovery included)"
+              << (s.running_samples > 0
+                      ? "; while running " +
+                            FormatFixed(
+                                1e6 * s.running_cpu_s / static_cast<double>(s.running_samples), 2) +
+                            " us a sample"
+                      : std::string())
+              << "\n";
   for (const auto& c : s.processes)
     std::cout << "  " << c.name << ": " << runtime::DescribeExit(c.status) << "\n";
   if (s.ok()) return;
@@ -87,6 +94,9 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--bus", a.bus,
                   "bus for every process (fastdds, cyclonedds) or per process: name=bus,...");
   cmd->add_option("--params", a.params, "another parameter file per component: kind=file,...");
+  cmd->add_option("--rate-hz", a.rate_hz,
+                  "run at this sample rate instead of the deploy file's (certified, and the "
+                  "controller discretised, at it)");
   cmd->add_option("--security", a.security,
                   "DDS-Security for every participant with the files of this folder (crest "
                   "security init; the deploy file's security.protection, else encrypt)");

@@ -18,6 +18,7 @@ void AddProcessCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--bus", o->bus);
   cmd->add_option("--run-id", o->run_id);
   cmd->add_option("--params", o->params);
+  cmd->add_option("--rate-hz", o->rate_hz);
   cmd->add_option("--security", o->security);
   cmd->add_option("--duration-s", o->duration_s)->check(Positive(kMaxRunS));
   cmd->add_option("--run-dir", o->run_dir);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <utility>
 
@@ -266,6 +267,39 @@ TEST(LatencyHistogram, QuantilesWithinOneBucket) {
   EXPECT_EQ(h.QuantileUs(1.0), 1000.0);  // capped at the largest value seen
   LatencyHistogram empty;
   EXPECT_EQ(empty.QuantileUs(0.5), 0.0);
+  // The summary the processes log reads back to its figures (to the 0.1 us it prints).
+  LatencyHistogram::Quantiles q;
+  ASSERT_TRUE(LatencyHistogram::ParseSummary(h.Summary().c_str(), q)) << h.Summary();
+  EXPECT_EQ(q.n, 1000u);
+  EXPECT_NEAR(q.p50_us, h.QuantileUs(0.5), 0.05);
+  EXPECT_NEAR(q.p99_us, h.QuantileUs(0.99), 0.05);
+  EXPECT_NEAR(q.p999_us, h.QuantileUs(0.999), 0.05);
+  EXPECT_EQ(q.max_us, 1000.0);
+  EXPECT_FALSE(LatencyHistogram::ParseSummary("n 12, median 3 us", q));
+  EXPECT_FALSE(LatencyHistogram::ParseSummary(
+      "lateness n 1, median 1 us, p99 1 us, p99.9 1 us, max 1 us", q));
+}
+
+TEST(DeploySpec, ARateOverrideIsCheckedAsTheFilesRateIs) {
+  DeploySpec d =
+      LoadDeploy(CREST_SOURCE_DIR "/deploy/local-realtime.yaml", components::CrestCatalog());
+  OverrideRate(d, 0.0);
+  EXPECT_EQ(d.sample_rate_hz, 4000.0);
+  OverrideRate(d, 10000.0);
+  EXPECT_EQ(d.sample_rate_hz, 10000.0);
+  EXPECT_EQ(d.Samples(1.0), 10000u);
+  for (const double bad : {-1.0, 1e9, std::nan("")}) {
+    try {
+      OverrideRate(d, bad);
+      ADD_FAILURE() << bad;
+    } catch (const InvalidSpec& e) {
+      EXPECT_NE(std::string(e.what()).find("--rate-hz"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("must be in (0, "), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(d.sample_rate_hz, 10000.0);  // a refused one changes nothing
+  d.realtime.spin_us = 30.0;
+  EXPECT_THROW(OverrideRate(d, 40000.0), InvalidSpec);  // a period of 25 us, shorter than the spin
 }
 
 }  // namespace
