@@ -11,7 +11,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen cyclonedds-dev cyclonedds-tools
   libtinyxml2-dev iproute2 procps openssl libcivetweb-dev libjs-chart.js
   libgtest-dev libgmock-dev libbenchmark-dev clang-format
-  gnuplot-nox python3 python3-numpy python3-scipy chromium chromium-driver
+  gnuplot-nox python3 python3-numpy python3-scipy chromium chromium-driver rt-tests
 )
 
 missing=()

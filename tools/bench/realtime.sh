@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Realtime figures (a benchmark, not a test): deploy/composed-all.yaml and composed.yaml at 20 kHz, and
-# deploy/local-realtime.yaml (five processes) at several rates on each DDS backend.
+# Realtime figures (a benchmark, not a test).
 #   tools/bench/realtime.sh [composed_seconds=60] [rates="3000 4000 5000 8000 10000"] [seconds=10] [composed_rates="20000"]
+# runs crest bench realtime on deploy/composed-all.yaml and composed.yaml at composed_rates, and
+# on deploy/local-realtime.yaml (five processes) at rates on each DDS backend: each beside the
+# raw-UDP floor loop and cyclictest at the same rate and priority (see crest bench realtime --help).
 #   tools/bench/realtime.sh scope [seconds=10] [rate=4000] [pairs=3]
 # The second form measures what the live scope costs the loop: local-realtime.yaml on Cyclone DDS
 # without crest launch --scope, with it and a client making the page's requests (one keep-alive
@@ -105,12 +107,8 @@ if [[ ${1:-} == scope ]]; then
 fi
 
 echo "== composed-all.yaml (the whole loop, emulator included, in one process; identifier apart)"
-for rate in $composed_rates; do run composed-all.yaml "$rate" cyclonedds "$composed_s"; done
+"$crest" bench realtime "$deploy/composed-all.yaml" --rates "${composed_rates// /,}" --seconds "$composed_s"
 echo "== composed.yaml (encoder, controller, actuator in one process; emulator and identifier apart)"
-for rate in $composed_rates; do run composed.yaml "$rate" cyclonedds "$composed_s"; done
+"$crest" bench realtime "$deploy/composed.yaml" --rates "${composed_rates// /,}" --seconds "$composed_s"
 echo "== local-realtime.yaml (five processes)"
-for bus in cyclonedds fastdds; do
-  for rate in $rates; do run local-realtime.yaml "$rate" "$bus" "$seconds"; done
-done
-echo "== the raw UDP floor (one hop) for comparison"
-"$crest" bench transport --backends udp --samples 5000 | grep -i udp || true
+"$crest" bench realtime "$deploy/local-realtime.yaml" --rates "${rates// /,}" --buses cyclonedds,fastdds --seconds "$seconds"

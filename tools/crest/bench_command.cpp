@@ -23,14 +23,6 @@
 namespace crest::cli {
 namespace {
 
-// The 1, 5 and 15 minute load averages, as /proc/loadavg has them.
-std::string LoadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
-
 struct BenchCommand {
   experiments::PingPongOptions run;
   std::vector<std::string> backends{"udp",     "ddsperf",    "memory",
@@ -176,6 +168,7 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
     *exit_code = Guard("bench echo", [&] { return experiments::RunEcho(*e); });
   });
   AddBenchLockstepCommand(*bench, exit_code);
+  AddBenchRealtimeCommand(*bench, exit_code);
 }
 
 }  // namespace crest::cli

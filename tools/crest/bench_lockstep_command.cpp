@@ -4,7 +4,9 @@
 // (crest launch, once per bus choice) and in one process (the loop of crest simulate, no bus).
 // Distributed runs report two figures: "running", from the first loop-signal block to the last,
 // and "with start-up", the whole launch including DDS discovery. Medians over --runs.
-// Targets (issue 5): in-process at least 1000x real time at 20 kHz, distributed at least 5000/s.
+// Targets: in-process at least 1000x real time at 20 kHz (issue 5); distributed on Cyclone DDS at
+// least 20 000 samples/s running, real time at 20 kHz (issue 17; 5000/s before). The load average
+// is printed beside each figure.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -31,6 +33,8 @@ struct LockstepBenchOptions {
   int domain = 210;
   bool json = false;
 };
+
+constexpr double kDistributedTarget = 20000.0;  // samples/s running: real time at 20 kHz
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -74,8 +78,11 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
   if (o.runs < 1) throw InvalidSpec("--runs " + std::to_string(o.runs) + ": at least 1");
   const double fs = spec.sample_rate_hz;
   const uint64_t samples = spec.Samples(spec.duration_s);
-  nlohmann::json result = {
-      {"deploy", o.deploy}, {"samples", samples}, {"sample_rate_hz", fs}, {"runs", o.runs}};
+  nlohmann::json result = {{"deploy", o.deploy},
+                           {"samples", samples},
+                           {"sample_rate_hz", fs},
+                           {"runs", o.runs},
+                           {"load_average_before", LoadAverage()}};
 
   // In one process: the loop crest simulate runs, without recording.
   const studies::LoopSetup setup = studies::SetupFromDeploy(spec);
@@ -95,6 +102,7 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
                         {"realtime_factor", sim / fs},
                         {"target_realtime_factor", 1000.0},
                         {"meets_target", sim / fs >= 1000.0},
+                        {"load_average", LoadAverage()},
                         {"checksum", checksum}};
 
   nlohmann::json distributed = nlohmann::json::array();
@@ -112,8 +120,9 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
                            {"with_startup_samples_per_s", Median(whole)},
                            {"running_min", *std::min_element(running.begin(), running.end())},
                            {"running_max", *std::max_element(running.begin(), running.end())},
-                           {"target_samples_per_s", 5000.0},
-                           {"meets_target", run_rate >= 5000.0}});
+                           {"target_samples_per_s", kDistributedTarget},
+                           {"meets_target", run_rate >= kDistributedTarget},
+                           {"load_average", LoadAverage()}});
   }
   result["distributed"] = distributed;
 
@@ -126,15 +135,17 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
   std::cout << std::fixed << std::setprecision(0);
   std::cout << "  in one process (crest simulate)  " << std::setw(10) << sim
             << " samples/s  = " << sim / fs
-            << "x real time (target 1000x: " << (sim / fs >= 1000.0 ? "met" : "NOT met") << ")\n";
+            << "x real time (target 1000x: " << (sim / fs >= 1000.0 ? "met" : "NOT met")
+            << "), load average " << result["simulate"]["load_average"].get<std::string>() << "\n";
   for (const auto& d : distributed) {
     std::cout << "  distributed, " << std::left << std::setw(19) << d["bus"].get<std::string>()
               << std::right << std::setw(10) << d["running_samples_per_s"].get<double>()
               << " samples/s running (" << d["running_min"].get<double>() << " - "
               << d["running_max"].get<double>() << "), "
-              << d["with_startup_samples_per_s"].get<double>()
-              << " with start-up (target 5000 running: "
-              << (d["meets_target"].get<bool>() ? "met" : "NOT met") << ")\n";
+              << d["with_startup_samples_per_s"].get<double>() << " with start-up (target "
+              << kDistributedTarget
+              << " running: " << (d["meets_target"].get<bool>() ? "met" : "NOT met")
+              << "), load average " << d["load_average"].get<std::string>() << "\n";
   }
   return kOk;
 }

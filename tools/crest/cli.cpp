@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 
 #include "common/errors.hpp"
@@ -45,6 +46,13 @@ CLI::Validator RangeCheck(double lo, double hi, bool open_low) {
 
 CLI::Validator Within(double lo, double hi) { return RangeCheck(lo, hi, false); }
 CLI::Validator Positive(double hi) { return RangeCheck(0.0, hi, true); }
+
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
 
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option) {
   for (double f : hz) {

@@ -31,6 +31,7 @@ void AddBodeCommand(CLI::App& app, int* exit_code);
 void AddStabilityCommand(CLI::App& app, int* exit_code);
 void AddBenchCommand(CLI::App& app, int* exit_code);
 void AddBenchLockstepCommand(CLI::App& bench, int* exit_code);  // under crest bench
+void AddBenchRealtimeCommand(CLI::App& bench, int* exit_code);  // under crest bench
 void AddProcessCommand(CLI::App& app, int* exit_code);
 void AddLaunchCommand(CLI::App& app, int* exit_code);
 void AddSimulateCommand(CLI::App& app, int* exit_code);
@@ -48,6 +49,10 @@ CLI::Validator Within(double lo, double hi);
 CLI::Validator Positive(double hi);
 
 inline constexpr int kMaxHarmonic = 1001;  // crest df --harmonics (the others: common/limits.hpp)
+
+// The 1, 5 and 15 minute load averages, as /proc/loadavg has them: printed beside every benchmark
+// figure (the host's other load moves them all).
+std::string LoadAverage();
 
 // Frequencies from "--eval-hz 1,10,100": positive and finite, or InvalidSpec naming the option.
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option);

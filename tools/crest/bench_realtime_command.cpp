@@ -1,0 +1,473 @@
+// crest bench realtime [DEPLOY] [--rates 3000,4000,...] [--buses cyclonedds,fastdds] [--seconds S]
+//                      [--no-floor] [--no-cyclictest] [--domain D] [--json]
+//
+// A realtime deployment (default deploy/local-realtime.yaml) run at each rate (crest launch
+// --rate-hz) on each bus, and beside it, at the same rate, budget and priority, in the same run:
+//   - the raw-UDP floor loop of the same topology (crest-udp-floor: five small processes passing
+//     the same payloads over plain sockets, nothing computed);
+//   - cyclictest (Debian rt-tests), the host's own wake-up lateness.
+// The floor's processes group its roles as the deployment's processes group the components.
+// For each: CPU time per sample summed over the processes while the loop runs (crest: from the
+// first loop-signal block to the last; the floor: its whole run), the stage's deadline misses
+// (ticks whose drive command, from latency_budget_samples before, had not come) and wake-ups late
+// by more than a period, both per million periods, the wake-up lateness and the encoder-to-drive
+// latency (p50, p99, p99.9, max). Then the ratios the efficiency issue sets targets for: CPU per
+// sample against the floor's (1.5x), wake-up lateness p50 and p99 against cyclictest's (1.5x),
+// deadline misses against the host's missed wake-ups (+10 %), and the highest rate at which
+// crest and the floor each stay under 1 % deadline misses.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "catalog/catalog.hpp"
+#include "common/errors.hpp"
+#include "common/format.hpp"
+#include "crest/cli.hpp"
+#include "registry/launch.hpp"
+#include "runtime/deploy.hpp"
+#include "runtime/latency_histogram.hpp"
+#include "runtime/supervisor.hpp"
+
+namespace crest::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Quantiles = runtime::LatencyHistogram::Quantiles;
+
+struct RealtimeBenchOptions {
+  std::string deploy = "deploy/local-realtime.yaml";
+  std::vector<double> rates{3000, 4000, 5000, 8000, 10000};
+  std::vector<std::string> buses{"cyclonedds"};
+  double seconds = 10.0;
+  bool floor = true, cyclictest = true, json = false;
+  int domain = 186;
+};
+
+// The figures of one run of one path at one rate.
+struct RunFigures {
+  std::string path;  // a bus, "udp floor" or "cyclictest"
+  bool measured = false;
+  std::string failure;  // the run's failure (its figures are still those it printed)
+  uint64_t periods = 0, deadline_misses = 0, missed_wakeups = 0;
+  Quantiles lateness, encoder_to_drive;
+  double cpu_us_per_sample = NAN;        // while running
+  double cpu_us_per_sample_whole = NAN;  // start-up and discovery included (crest runs)
+  bool has_deadlines = true;             // cyclictest has none
+  double PerMillion(uint64_t n) const {
+    return periods ? 1e6 * static_cast<double>(n) / static_cast<double>(periods) : NAN;
+  }
+};
+
+nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+nlohmann::json ToJson(const Quantiles& q) {
+  return {{"n", q.n},
+          {"p50_us", q.p50_us},
+          {"p99_us", q.p99_us},
+          {"p999_us", q.p999_us},
+          {"max_us", q.max_us}};
+}
+
+nlohmann::json ToJson(const RunFigures& f) {
+  nlohmann::json j = {
+      {"path", f.path},
+      {"periods", f.periods},
+      {"missed_wakeups", f.missed_wakeups},
+      {"missed_wakeups_per_million", Number(f.PerMillion(f.missed_wakeups))},
+      {"lateness", ToJson(f.lateness)},
+      {"failure", f.failure.empty() ? nlohmann::json() : nlohmann::json(f.failure)}};
+  if (f.has_deadlines) {
+    j["deadline_misses"] = f.deadline_misses;
+    j["deadline_misses_per_million"] = Number(f.PerMillion(f.deadline_misses));
+    j["encoder_to_drive"] = ToJson(f.encoder_to_drive);
+    j["cpu_us_per_sample"] = Number(f.cpu_us_per_sample);
+  }
+  if (std::isfinite(f.cpu_us_per_sample_whole))
+    j["cpu_us_per_sample_with_startup"] = f.cpu_us_per_sample_whole;
+  return j;
+}
+
+Quantiles FromJson(const nlohmann::json& j) {
+  Quantiles q;
+  q.n = j.value("n", 0ull);
+  q.p50_us = j.value("p50_us", 0.0), q.p99_us = j.value("p99_us", 0.0);
+  q.p999_us = j.value("p999_us", 0.0), q.max_us = j.value("max_us", 0.0);
+  return q;
+}
+
+// The first line of log holding `key` (and, when given, `also`), from just after key; "" if none.
+std::string After(const std::string& log, const std::string& key, const std::string& also = "") {
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);) {
+    const size_t at = line.find(key);
+    if (at != std::string::npos && (also.empty() || line.find(also) != std::string::npos))
+      return line.substr(at + key.size());
+  }
+  return {};
+}
+
+// What the deployment's processes logged as they stopped (runtime/host.cpp, plant_emulator,
+// devices/stage_output): the rate loop at the sample rate, the stage's deadline misses, the
+// encoder-to-drive latency.
+void ReadProcessLog(const std::string& log, double rate_hz, RunFigures& f) {
+  // "rate loop at 4000 Hz: 78 periods late by more than a period; lateness of the wake-ups n ..."
+  const std::string loop = After(log, "rate loop at " + FormatNumber(rate_hz) + " Hz: ");
+  unsigned long long missed = 0;
+  const size_t summary = loop.find("wake-ups ");
+  if (std::sscanf(loop.c_str(), "%llu periods late", &missed) == 1 &&
+      summary != std::string::npos &&
+      runtime::LatencyHistogram::ParseSummary(loop.c_str() + summary + 9, f.lateness)) {
+    f.missed_wakeups = missed;
+    f.periods = f.lateness.n;
+  }
+  // "11999 ticks at a latency budget of 2 samples: 118 deadline misses (...)"
+  const std::string stage = After(log, "plant_emulator: ", "ticks at a latency budget");
+  unsigned long long ticks = 0, misses = 0, budget = 0;
+  if (std::sscanf(stage.c_str(), "%llu ticks at a latency budget of %llu samples: %llu deadline",
+                  &ticks, &budget, &misses) == 3)
+    f.periods = ticks, f.deadline_misses = misses;
+  const std::string e2d =
+      After(log, "encoder-to-drive latency (counts published -> drive command here) ");
+  runtime::LatencyHistogram::ParseSummary(e2d.c_str(), f.encoder_to_drive);
+  f.measured = f.lateness.n > 0 && ticks > 0;
+}
+
+fs::path TempFolder() {
+  std::string pattern = (fs::temp_directory_path() / "crest-bench-realtime-XXXXXX").string();
+  if (!mkdtemp(pattern.data())) throw std::runtime_error("cannot make a folder in /tmp");
+  return pattern;
+}
+
+RunFigures RunCrest(const RealtimeBenchOptions& o, double rate, const std::string& bus,
+                    int domain) {
+  RunFigures f;
+  f.path = bus;
+  const fs::path dir = TempFolder();
+  std::string out, err;
+  const int status = runtime::RunCapture(
+      {runtime::SelfExecutable().string(), "launch", o.deploy, "--rate-hz", FormatNumber(rate),
+       "--bus", bus, "--domain", std::to_string(domain), "--duration-s", FormatNumber(o.seconds),
+       "--run-dir", dir.string(), "--force", "--json"},
+      &out, &err);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  const nlohmann::json j = nlohmann::json::parse(out, nullptr, false);
+  if (!j.is_object()) {
+    // Refused before it ran (exit 2: a bad rate, an uncertified controller): nothing to measure.
+    const std::string reason = After(err, "crest launch: ");
+    throw InvalidSpec("crest launch " + o.deploy + " at " + FormatNumber(rate) + " Hz on " + bus +
+                      " did not run (exit " + std::to_string(status) + ")" +
+                      (reason.empty() ? "" : ": " + reason));
+  }
+  if (!j.value("ok", false))
+    f.failure = j["failure"].is_string() ? j["failure"].get<std::string>() : "failed";
+  if (j["running_cpu_us_per_sample"].is_number())
+    f.cpu_us_per_sample = j["running_cpu_us_per_sample"].get<double>();
+  if (j["cpu_us_per_sample"].is_number())
+    f.cpu_us_per_sample_whole = j["cpu_us_per_sample"].get<double>();
+  ReadProcessLog(err, rate, f);
+  if (!f.measured && f.failure.empty())
+    f.failure = "its processes logged no rate loop at " + FormatNumber(rate) + " Hz or no stage";
+  return f;
+}
+
+fs::path FloorExecutable() {
+  const fs::path self = runtime::SelfExecutable();
+  for (const fs::path& p :
+       {self.parent_path() / "crest-udp-floor", self.parent_path() / "bench" / "crest-udp-floor"})
+    if (fs::exists(p)) return p;
+  throw InvalidSpec("crest-udp-floor is not beside " + self.string() +
+                    " (it is built with crest; --no-floor runs without the floor)");
+}
+
+// The deployment's processes as the floor's roles ("emulator,encoder+controller+actuator,
+// identifier" for composed.yaml): the same hops between processes, the rest calls. A role no
+// process has runs in a process of its own.
+std::string FloorProcesses(const runtime::DeploySpec& spec) {
+  const std::vector<std::pair<std::string, std::string>> roles = {
+      {"plant_emulator", "emulator"},
+      {"encoder_acquisition", "encoder"},
+      {"reset_controller", "controller"},
+      {"actuator_output", "actuator"},
+      {"frequency_identifier", "identifier"}};
+  std::string out;
+  std::vector<bool> placed(roles.size(), false);
+  for (const runtime::HostSpec& h : spec.hosts)
+    for (const runtime::ProcessSpec& p : h.processes) {
+      std::string group;
+      for (const std::string& c : p.components)
+        for (size_t i = 0; i < roles.size(); ++i)
+          if (c == roles[i].first && !placed[i])
+            group += (group.empty() ? "" : "+") + roles[i].second, placed[i] = true;
+      if (!group.empty()) out += (out.empty() ? "" : ",") + group;
+    }
+  for (size_t i = 0; i < roles.size(); ++i)
+    if (!placed[i]) out += (out.empty() ? "" : ",") + roles[i].second;
+  return out;
+}
+
+RunFigures RunFloor(const RealtimeBenchOptions& o, double rate, const runtime::DeploySpec& spec) {
+  RunFigures f;
+  f.path = "udp floor";
+  std::string out, err;
+  const int status = runtime::RunCapture(
+      {FloorExecutable().string(), "--rate-hz", FormatNumber(rate), "--seconds",
+       FormatNumber(o.seconds), "--budget", std::to_string(spec.latency_budget_samples),
+       "--priority", std::to_string(spec.realtime.priority), "--processes", FloorProcesses(spec)},
+      &out, &err);
+  const nlohmann::json j = nlohmann::json::parse(out, nullptr, false);
+  if (status != 0 || !j.is_object()) {
+    f.failure = "crest-udp-floor failed (exit " + std::to_string(status) + "): " + err;
+    return f;
+  }
+  f.measured = true;
+  f.periods = j.value("periods", 0ull);
+  f.missed_wakeups = j.value("missed_wakeups", 0ull);
+  f.deadline_misses = j.value("deadline_misses", 0ull);
+  f.lateness = FromJson(j["lateness"]);
+  f.encoder_to_drive = FromJson(j["encoder_to_drive"]);
+  f.cpu_us_per_sample = j.value("cpu_us_per_sample", NAN);
+  return f;
+}
+
+fs::path OnPath(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::istringstream dirs(path ? path : "/usr/bin:/bin");
+  for (std::string d; std::getline(dirs, d, ':');)
+    if (!d.empty() && access((fs::path(d) / name).c_str(), X_OK) == 0) return fs::path(d) / name;
+  return {};
+}
+
+// cyclictest's histogram (-h: one line "latency_us count" per microsecond, then "# Total:",
+// "# Max Latencies:", "# Histogram Overflows:") as quantiles and the wake-ups late by more than
+// a period.
+RunFigures ReadCyclictest(const std::string& out, double period_us) {
+  RunFigures f;
+  f.path = "cyclictest";
+  f.has_deadlines = false;
+  std::vector<std::pair<unsigned long, unsigned long long>> bins;
+  unsigned long long overflows = 0, max_us = 0;
+  std::istringstream in(out);
+  for (std::string line; std::getline(in, line);) {
+    unsigned long us = 0;
+    unsigned long long n = 0;
+    if (line[0] != '#' && std::sscanf(line.c_str(), "%lu %llu", &us, &n) == 2) {
+      if (n) bins.emplace_back(us, n);
+    } else {
+      std::sscanf(line.c_str(), "# Max Latencies: %llu", &max_us);
+      std::sscanf(line.c_str(), "# Histogram Overflows: %llu", &overflows);
+    }
+  }
+  unsigned long long total = overflows;
+  for (const auto& [us, n] : bins) total += n;
+  if (total == 0) {
+    f.failure = "cyclictest printed no histogram";
+    return f;
+  }
+  const auto quantile = [&](double q) {
+    const double target = q * static_cast<double>(total);
+    unsigned long long seen = 0;
+    for (const auto& [us, n] : bins)
+      if (static_cast<double>(seen += n) >= target) return static_cast<double>(us);
+    return static_cast<double>(max_us);  // in the overflow
+  };
+  f.measured = true;
+  f.periods = total;
+  f.lateness = {total, quantile(0.5), quantile(0.99), quantile(0.999), static_cast<double>(max_us)};
+  f.missed_wakeups = overflows;
+  for (const auto& [us, n] : bins)
+    if (static_cast<double>(us) > period_us) f.missed_wakeups += n;
+  return f;
+}
+
+fs::path CyclictestExecutable() {
+  const fs::path exe = OnPath("cyclictest");
+  if (exe.empty())
+    throw InvalidSpec(
+        "cyclictest is not installed (apt-get install rt-tests; --no-cyclictest "
+        "runs without it)");
+  return exe;
+}
+
+RunFigures RunCyclictest(const RealtimeBenchOptions& o, double rate, int priority) {
+  const fs::path exe = CyclictestExecutable();
+  // The rate loop's period in whole microseconds (cyclictest's -i), as crest's is at this rate;
+  // --laptop: /dev/cpu_dma_latency left alone, as crest leaves it.
+  const long period_us = std::lround(1e6 / rate);
+  std::vector<std::string> argv{
+      exe.string(), "--laptop",
+      "-q",         "-m",
+      "-t",         "1",
+      "-i",         std::to_string(period_us),
+      "-D",         std::to_string(static_cast<long>(std::ceil(o.seconds))),
+      "-h",         "100000"};
+  if (priority > 0)
+    argv.insert(argv.end(), {"--policy=fifo", "-p", std::to_string(priority)});
+  else
+    argv.insert(argv.end(), {"--policy=other", "-p", "0"});
+  std::string out, err;
+  const int status = runtime::RunCapture(argv, &out, &err);
+  RunFigures f = ReadCyclictest(out, static_cast<double>(period_us));
+  if (status != 0) f.failure = "cyclictest exit " + std::to_string(status) + ": " + err;
+  return f;
+}
+
+std::string Cell(double v, int decimals) {
+  return std::isfinite(v) ? FormatFixed(v, decimals) : std::string("-");
+}
+
+std::string Ratio(double a, double b) {
+  return std::isfinite(a) && std::isfinite(b) && b > 0.0 ? FormatFixed(a / b, 2) + "x" : "-";
+}
+
+int RunRealtimeBench(RealtimeBenchOptions o) {
+  runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
+  if (spec.mode != transport::Mode::kRealtime)
+    throw InvalidSpec(o.deploy +
+                      ": mode is lockstep; crest bench realtime runs a realtime "
+                      "deployment (crest bench lockstep measures a lockstep one)");
+  if (o.rates.empty()) throw InvalidSpec("--rates: give at least one rate");
+  for (const std::string& b : o.buses)
+    if (b != "cyclonedds" && b != "fastdds")
+      throw InvalidSpec("--buses " + b + " must be cyclonedds or fastdds");
+  // Every rate as crest launch will check it (the controller designed and certified at it), before
+  // any runs.
+  for (const double r : o.rates) {
+    components::LaunchArgs a;
+    a.deploy = o.deploy;
+    a.rate_hz = r;
+    a.force = true;
+    components::PrepareLaunch(a);
+  }
+  const int runs = static_cast<int>(o.rates.size() * o.buses.size());
+  if (o.domain + runs - 1 > kMaxDomainId)
+    throw InvalidSpec("--domain " + std::to_string(o.domain) + ": " + std::to_string(runs) +
+                      " runs need domains up to " + std::to_string(o.domain + runs - 1) +
+                      ", beyond " + std::to_string(kMaxDomainId));
+  if (o.floor) FloorExecutable();  // both found before anything runs
+  if (o.cyclictest) CyclictestExecutable();
+
+  const int priority = spec.realtime.priority;
+  nlohmann::json result = {{"deploy", o.deploy},
+                           {"seconds", o.seconds},
+                           {"latency_budget_samples", spec.latency_budget_samples},
+                           {"priority", priority},
+                           {"floor_processes", FloorProcesses(spec)},
+                           {"load_average_before", LoadAverage()},
+                           {"rates", nlohmann::json::array()}};
+  std::map<std::string, double> highest_under_1pct;
+  int domain = o.domain;
+  if (!o.json)
+    std::printf(
+        "%s for %s s a run, latency budget %d samples, priority %d, floor processes %s, load "
+        "average %s\n",
+        o.deploy.c_str(), FormatNumber(o.seconds).c_str(), spec.latency_budget_samples, priority,
+        FloorProcesses(spec).c_str(), LoadAverage().c_str());
+  for (const double rate : o.rates) {
+    std::vector<RunFigures> rows;
+    for (const std::string& bus : o.buses) {
+      if (!o.json) std::cerr << "measuring " << bus << " at " << rate << " Hz ..." << std::endl;
+      rows.push_back(RunCrest(o, rate, bus, domain++));
+    }
+    const RunFigures floor = o.floor ? RunFloor(o, rate, spec) : RunFigures{};
+    const RunFigures host = o.cyclictest ? RunCyclictest(o, rate, priority) : RunFigures{};
+    if (o.floor) rows.push_back(floor);
+    nlohmann::json at = {
+        {"rate_hz", rate}, {"load_average", LoadAverage()}, {"runs", nlohmann::json::array()}};
+    for (const RunFigures& f : rows) {
+      nlohmann::json j = ToJson(f);
+      if (floor.measured && f.path != floor.path)
+        j["cpu_ratio_to_floor"] = Number(f.cpu_us_per_sample / floor.cpu_us_per_sample);
+      if (host.measured) {
+        j["lateness_p50_ratio_to_cyclictest"] = Number(f.lateness.p50_us / host.lateness.p50_us);
+        j["lateness_p99_ratio_to_cyclictest"] = Number(f.lateness.p99_us / host.lateness.p99_us);
+        // The host's own missed wake-ups + 10 % (the composed.yaml target).
+        j["deadline_misses_within_host_plus_10pct"] =
+            f.PerMillion(f.deadline_misses) <= 1.1 * host.PerMillion(host.missed_wakeups);
+      }
+      if (f.measured && f.failure.empty() && f.PerMillion(f.deadline_misses) < 1e4)
+        highest_under_1pct[f.path] = std::max(highest_under_1pct[f.path], rate);
+      at["runs"].push_back(j);
+    }
+    if (host.measured || !host.failure.empty()) at["cyclictest"] = ToJson(host);
+    result["rates"].push_back(at);
+    if (o.json) continue;
+    std::printf("\n%s Hz (load average %s)\n", FormatNumber(rate).c_str(), LoadAverage().c_str());
+    std::printf("  %-11s %12s %8s %11s %11s %22s %12s %20s\n", "path", "CPU us/smp", "x floor",
+                "misses /M", "late wk /M", "wake-up p50/p99/max us", "x cyclictest",
+                "enc->drive p50/p99 us");
+    const auto print = [&](const RunFigures& f) {
+      const std::string wake = Cell(f.lateness.p50_us, 1) + "/" + Cell(f.lateness.p99_us, 1) + "/" +
+                               Cell(f.lateness.max_us, 0);
+      const std::string e2d = f.has_deadlines ? Cell(f.encoder_to_drive.p50_us, 1) + "/" +
+                                                    Cell(f.encoder_to_drive.p99_us, 1)
+                                              : "-";
+      const std::string x_host = host.measured && f.path != host.path
+                                     ? Ratio(f.lateness.p50_us, host.lateness.p50_us) + "/" +
+                                           Ratio(f.lateness.p99_us, host.lateness.p99_us)
+                                     : "-";
+      std::printf("  %-11s %12s %8s %11s %11s %22s %12s %20s%s\n", f.path.c_str(),
+                  f.has_deadlines ? Cell(f.cpu_us_per_sample, 2).c_str() : "-",
+                  floor.measured && f.has_deadlines && f.path != floor.path
+                      ? Ratio(f.cpu_us_per_sample, floor.cpu_us_per_sample).c_str()
+                      : "-",
+                  f.has_deadlines ? Cell(f.PerMillion(f.deadline_misses), 0).c_str() : "-",
+                  Cell(f.PerMillion(f.missed_wakeups), 0).c_str(), wake.c_str(), x_host.c_str(),
+                  e2d.c_str(), f.failure.empty() ? "" : ("  (" + f.failure + ")").c_str());
+    };
+    for (const RunFigures& f : rows) print(f);
+    if (host.measured || !host.failure.empty()) print(host);
+  }
+  nlohmann::json highest = nlohmann::json::object();
+  for (const auto& [path, rate] : highest_under_1pct) highest[path] = rate;
+  result["highest_rate_under_1pct_deadline_misses"] = highest;
+  result["load_average_after"] = LoadAverage();
+  if (o.json) {
+    std::cout << result.dump(2) << "\n";
+    return kOk;
+  }
+  std::printf("\nhighest rate with under 1 %% deadline misses, of those run:");
+  for (const auto& [path, rate] : highest_under_1pct)
+    std::printf("  %s %s Hz", path.c_str(), FormatNumber(rate).c_str());
+  std::printf("%s\n", highest_under_1pct.empty() ? " none" : "");
+  std::printf(
+      "targets: CPU per sample within 1.5x of the floor's; wake-up lateness p50 and p99 within "
+      "1.5x of cyclictest's; deadline misses per million within the host's missed wake-ups "
+      "(cyclictest's 'late wk /M') + 10 %%\n");
+  return kOk;
+}
+
+}  // namespace
+
+void AddBenchRealtimeCommand(CLI::App& bench, int* exit_code) {
+  auto o = std::make_shared<RealtimeBenchOptions>();
+  CLI::App* cmd = bench.add_subcommand(
+      "realtime",
+      "A realtime deployment at several rates beside its raw-UDP floor loop and cyclictest");
+  cmd->add_option("deploy", o->deploy,
+                  "a realtime deploy file (default deploy/local-realtime.yaml)");
+  cmd->add_option("--rates", o->rates, "sample rates, Hz")
+      ->delimiter(',')
+      ->check(Positive(kMaxSampleRateHz));
+  cmd->add_option("--buses", o->buses, "cyclonedds, fastdds (one run of each per rate)")
+      ->delimiter(',');
+  cmd->add_option("--seconds", o->seconds, "length of each run")->check(Positive(3600));
+  cmd->add_flag("!--no-floor", o->floor, "without the raw-UDP floor loop");
+  cmd->add_flag("!--no-cyclictest", o->cyclictest, "without cyclictest");
+  cmd->add_option("--domain", o->domain, "first DDS domain id (one per run)")
+      ->check(Within(0, kMaxDomainId));
+  cmd->add_flag("--json", o->json, "print JSON");
+  cmd->callback([o, exit_code] {
+    *exit_code = Guard("bench realtime", [&] { return RunRealtimeBench(*o); });
+  });
+}
+
+}  // namespace crest::cli
