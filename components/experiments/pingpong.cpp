@@ -56,13 +56,29 @@ tr::BusOptions BenchBus(const std::string& backend, int domain, bool shared_memo
   return o;
 }
 
-LatencyStats Summarize(std::vector<double> one_hop_us, int lost) {
+// The round trips lost, by index (from the first of the warm-up).
+struct Losses {
+  int count = 0, in_warmup = 0;
+  std::vector<int> at;
+  void Add(int i, int warmup) {
+    ++count;
+    in_warmup += i < warmup ? 1 : 0;
+    if (at.size() < 20) at.push_back(i);
+  }
+};
+
+LatencyStats Summarize(std::vector<double> one_hop_us, const Losses& lost) {
   std::sort(one_hop_us.begin(), one_hop_us.end());
   auto q = [&](double f) {
     return one_hop_us[std::min(one_hop_us.size() - 1,
                                static_cast<size_t>(f * static_cast<double>(one_hop_us.size())))];
   };
-  return {q(0.5), q(0.99), q(0.999), one_hop_us.back(), lost};
+  LatencyStats s;
+  s.median_us = q(0.5), s.p99_us = q(0.99), s.p999_us = q(0.999), s.max_us = one_hop_us.back();
+  s.lost = lost.count;
+  s.lost_at = lost.at;
+  s.lost_in_warmup = lost.in_warmup;
+  return s;
 }
 
 // The i-th payload; blocks of loop signals advance by their sample count, as the receiving side's
@@ -163,7 +179,7 @@ LatencyStats PingUdp(const PingPongOptions& o) {
     if (recv(fd, &in, sizeof in, 0) > 0) break;
   }
   std::vector<double> hops;
-  int lost = 0;
+  Losses lost;
   for (int i = 0; i < o.warmup + o.samples; ++i) {
     out.k = static_cast<uint64_t>(i) + 1;
     const auto t0 = Clock::now();
@@ -172,7 +188,7 @@ LatencyStats PingUdp(const PingPongOptions& o) {
     while (!ok && recv(fd, &in, sizeof in, 0) > 0) ok = in.k == out.k;
     const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
     if (!ok) {
-      ++lost;
+      lost.Add(i, o.warmup);
       continue;
     }
     if (i >= o.warmup) hops.push_back(us / 2.0);
@@ -237,11 +253,12 @@ LatencyStats PingBus(const PingPongOptions& o, const std::string& local, const s
   std::this_thread::sleep_for(200ms);  // let discovery settle on both ends
   PongWaiter<T> waiter(pong);
   std::vector<double> hops;
-  int lost = 0, lost_in_a_row = 0;
+  Losses lost;
+  int lost_in_a_row = 0;
   for (int i = 0; i < o.warmup + o.samples; ++i) {
     const double us = waiter.RoundTrip(ping, Payload<T>(static_cast<uint64_t>(i) + 1));
     if (us < 0.0) {
-      ++lost;
+      lost.Add(i, o.warmup);
       if (++lost_in_a_row == 20) {
         throw std::runtime_error("bench: " + local + " -> " + remote +
                                  " lost 20 round trips in a row after " + std::to_string(i) +
@@ -275,7 +292,7 @@ LatencyStats PingMemory(const PingPongOptions& o, int domain) {
     const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
     if (i >= o.warmup) hops.push_back(us / 2.0);
   }
-  return Summarize(hops, 0);
+  return Summarize(hops, Losses{});
 }
 
 // "14.452us" in microseconds (ddsperf prints ns, us, ms or s); NaN for anything else.

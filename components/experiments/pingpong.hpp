@@ -35,6 +35,10 @@ struct LatencyStats {
   double median_us = 0, p99_us = 0, p999_us = 0, max_us = 0;  // one hop; NaN: not measured
   int lost = 0;                                               // -1: not counted (ddsperf)
   int samples = 0;  // round trips measured (0: the options' samples)
+  // Where the lost ones were (the first 20, counted from the first warm-up round trip) and how
+  // many of them fell in the warm-up: a loss that only the first round trips see is discovery's.
+  std::vector<int> lost_at;
+  int lost_in_warmup = 0;
 };
 
 // What ddsperf's ping prints once a second, over the seconds after the first: round trips, their

@@ -17,7 +17,8 @@
 // a call, as crest's memory bus does, and only the hops between processes are datagrams.
 //
 // Prints one JSON object: the emulator's periods, wake-ups late by more than a period, deadline
-// misses (ticks whose drive command for k - budget had not come), the wake-up lateness and the
+// misses (ticks k whose drive command for k - budget had not come: as crest's stage, the counts
+// of k + 1 go out at tick k, so a command has budget + 1 periods), the wake-up lateness and the
 // encoder-to-drive latency (percentiles, us), and the CPU time of the five processes (wait4).
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -201,6 +202,10 @@ Figures Emulate(const Layout& layout, double rate_hz, uint64_t periods, uint64_t
   const auto deadline_of = [&](uint64_t k) {
     return start + std::llround(static_cast<double>(k) * period_ns);
   };
+  // As crest's emulator: the counts of sample 0 before the first tick, then at tick s the command
+  // for s - budget is due and the counts of s + 1 go out (budget + 1 periods to close the loop).
+  f.sent[0] = Now();
+  p.Deliver({0, f.sent[0], kEncoder}, kSmall);
   uint64_t period = 1;
   while (period <= periods) {
     const int64_t deadline = deadline_of(period);
@@ -217,8 +222,10 @@ Figures Emulate(const Layout& layout, double rate_hz, uint64_t periods, uint64_t
       const uint64_t k = period - 1;
       p.Receive(false);
       if (k >= budget && f.newest_command < static_cast<int64_t>(k - budget)) ++f.deadline_misses;
-      f.sent[k] = Now();
-      p.Deliver({k, f.sent[k], kEncoder}, kSmall);
+      if (k + 1 < f.sent.size()) {
+        f.sent[k + 1] = Now();
+        p.Deliver({k + 1, f.sent[k + 1], kEncoder}, kSmall);
+      }
       ++f.periods;
     }
   }

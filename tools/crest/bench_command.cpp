@@ -89,6 +89,10 @@ int RunBench(BenchCommand& c) {
                         {"max_us", s.max_us},
                         {"lost", s.lost < 0 ? nlohmann::json() : nlohmann::json(s.lost)},
                         {"round_trips", s.samples > 0 ? s.samples : c.run.samples}};
+    if (s.lost > 0) {
+      r["lost_at"] = s.lost_at;
+      r["lost_in_warmup"] = s.lost_in_warmup;
+    }
     for (const auto& [floor, key] : {std::pair{udp, "udp"}, std::pair{ddsperf, "ddsperf"}}) {
       if (!floor) continue;
       r[std::string("ratio_median_") + key] = s.median_us / floor->median_us;
@@ -112,6 +116,12 @@ int RunBench(BenchCommand& c) {
                                        cell(s.p99_us / floor->p99_us, "%.2fx"))
                                           .c_str()
                                     : "-");
+    if (s.lost > 0) {
+      std::string at;
+      for (const int i : s.lost_at) at += (at.empty() ? "" : ",") + std::to_string(i);
+      std::printf("   lost round trips %s of %d (%d in the warm-up of %d)", at.c_str(),
+                  c.run.warmup + c.run.samples, s.lost_in_warmup, c.run.warmup);
+    }
     std::printf("\n");
   }
   if (!c.json && ddsperf)
