@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "support/run_command.hpp"
@@ -255,14 +256,25 @@ TEST(BadDeployment, TheHardwareTemplateNamesTheMissingDriver) {
 TEST(Interrupt, SigtermStopsEveryProcessCleanlyAndKeepsEverySampleComputed) {
   const std::string dir = crest::test::TempDir("interrupt");
   const std::string record = dir + "/loop.csv";
+  // Fast DDS's shared-memory files; other tests' Fast DDS processes may be running meanwhile, so a
+  // file left behind is one that appeared during the run and that no process has mapped.
   auto shm_files = [] {
-    size_t n = 0;
+    std::set<std::string> names;
     if (fs::exists("/dev/shm"))
       for (const auto& e : fs::directory_iterator("/dev/shm"))
-        n += e.path().filename().string().rfind("fast", 0) == 0;
-    return n;
+        if (e.path().filename().string().rfind("fast", 0) == 0)
+          names.insert(e.path().filename().string());
+    return names;
   };
-  const size_t shm_before = shm_files();
+  auto mapped = [](const std::string& name) {
+    for (const auto& p : fs::directory_iterator("/proc")) {
+      std::ifstream maps(p.path() / "maps");
+      for (std::string line; std::getline(maps, line);)
+        if (line.find("/dev/shm/" + name) != std::string::npos) return true;
+    }
+    return false;
+  };
+  const std::set<std::string> shm_before = shm_files();
   // The launcher in the background, interrupted once the run is under way.
   const std::string cmd = std::string(CREST_EXECUTABLE) + " launch " + kLocal +
                           " --bus fastdds --domain 66 --duration-s 60 --record " + record +
@@ -285,7 +297,9 @@ TEST(Interrupt, SigtermStopsEveryProcessCleanlyAndKeepsEverySampleComputed) {
   // The record up to the interrupt is whole: every line complete and k consecutive.
   for (size_t i = 1; i < lines.size(); ++i)
     ASSERT_EQ(lines[i].substr(0, lines[i].find(',')), std::to_string(i - 1));
-  EXPECT_EQ(shm_files(), shm_before) << "Fast DDS shared-memory files left behind";
+  for (const std::string& name : shm_files())
+    EXPECT_TRUE(shm_before.count(name) || mapped(name))
+        << "Fast DDS shared-memory file left behind: /dev/shm/" << name;
   // Every sample the controller computed is in the record, the last partial block of loop
   // signals included (it is published when the controller stops): its count at the stop, from
   // its process's log line "reset_controller: N samples, ...".

@@ -303,8 +303,23 @@ class FastDdsBackend : public BusBackend {
         w.deadline().period = FromDuration(deadline);
         r.deadline().period = FromDuration(deadline);
       }
-      w.data_sharing().off();
-      r.data_sharing().off();
+      // Realtime samples (best effort, keep last 1) between Fast DDS participants on one host go
+      // by data-sharing (the reader takes from the writer's shared-memory history: no copy through
+      // a transport), when shared memory is on and the participant is unsecured (Fast DDS does not
+      // protect a data-sharing segment). Not lockstep's reliable, bounded KEEP_ALL samples: with
+      // data-sharing Fast DDS 2.9 stalled the five-process lockstep loop at its first sample. A
+      // one-hop ping-pong here: 21.7 us median against 29.5-37.0 without it (raw UDP 9.3 in the
+      // same runs). Everything else, and every peer off the host or of the other vendor, goes by
+      // the transports; with UDP only data-sharing stays off (else Fast DDS 2.9 sends every sample
+      // twice, ../DDS-NOTES.md).
+      if (c == TopicClass::kSamples && o.mode == Mode::kRealtime && o.network.shared_memory &&
+          !o.security) {
+        w.data_sharing().automatic();
+        r.data_sharing().automatic();
+      } else {
+        w.data_sharing().off();
+        r.data_sharing().off();
+      }
       if (!(ToPolicy(w) == ToPolicy(r))) {
         throw InvalidSpec(qos_file.string() + ": profile " + profile + ": data_writer (" +
                           ToPolicy(w).Describe() + ") and data_reader (" + ToPolicy(r).Describe() +
