@@ -64,6 +64,12 @@ struct RunFigures {
   double PerMillion(uint64_t n) const {
     return periods ? 1e6 * static_cast<double>(n) / static_cast<double>(periods) : NAN;
   }
+  // Late wake-ups per million wake-ups (a rate loop wakes a few more times than the stage ticks:
+  // it runs until every process has stopped).
+  double MissedWakeupsPerMillion() const {
+    return lateness.n ? 1e6 * static_cast<double>(missed_wakeups) / static_cast<double>(lateness.n)
+                      : NAN;
+  }
 };
 
 nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
@@ -81,7 +87,7 @@ nlohmann::json ToJson(const RunFigures& f) {
       {"path", f.path},
       {"periods", f.periods},
       {"missed_wakeups", f.missed_wakeups},
-      {"missed_wakeups_per_million", Number(f.PerMillion(f.missed_wakeups))},
+      {"missed_wakeups_per_million", Number(f.MissedWakeupsPerMillion())},
       {"lateness", ToJson(f.lateness)},
       {"failure", f.failure.empty() ? nlohmann::json() : nlohmann::json(f.failure)}};
   if (f.has_deadlines) {
@@ -391,7 +397,7 @@ int RunRealtimeBench(RealtimeBenchOptions o) {
         j["lateness_p99_ratio_to_cyclictest"] = Number(f.lateness.p99_us / host.lateness.p99_us);
         // The host's own missed wake-ups + 10 % (the composed.yaml target).
         j["deadline_misses_within_host_plus_10pct"] =
-            f.PerMillion(f.deadline_misses) <= 1.1 * host.PerMillion(host.missed_wakeups);
+            f.PerMillion(f.deadline_misses) <= 1.1 * host.MissedWakeupsPerMillion();
       }
       if (f.measured && f.failure.empty() && f.PerMillion(f.deadline_misses) < 1e4)
         highest_under_1pct[f.path] = std::max(highest_under_1pct[f.path], rate);
@@ -420,7 +426,7 @@ int RunRealtimeBench(RealtimeBenchOptions o) {
                       ? Ratio(f.cpu_us_per_sample, floor.cpu_us_per_sample).c_str()
                       : "-",
                   f.has_deadlines ? Cell(f.PerMillion(f.deadline_misses), 0).c_str() : "-",
-                  Cell(f.PerMillion(f.missed_wakeups), 0).c_str(), wake.c_str(), x_host.c_str(),
+                  Cell(f.MissedWakeupsPerMillion(), 0).c_str(), wake.c_str(), x_host.c_str(),
                   e2d.c_str(), f.failure.empty() ? "" : ("  (" + f.failure + ")").c_str());
     };
     for (const RunFigures& f : rows) print(f);
