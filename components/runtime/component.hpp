@@ -122,12 +122,10 @@ class ComponentContext {
     const Route r = RouteOf(deploy_, process_, topic);
     auto external =
         r.external && external_ ? external_->CreatePublisher<T>(topic) : transport::Publisher<T>();
-    // Sample streams over DDS are proven before the run (see Publisher::LinkCheck); configuration
-    // is TRANSIENT_LOCAL (late joiners get it anyway) and a probe there would replace the value.
-    constexpr transport::TopicClass kClass = transport::MessageTraits<T>::kClass;
-    if (external &&
-        (kClass == transport::TopicClass::kSamples || kClass == transport::TopicClass::kTelemetry))
-      link_checks_.push_back(external.LinkCheck(ExternalReaders(topic)));
+    // Sample streams over DDS are proven before the run, by probes until every reader has heard
+    // one (see Publisher::LinkCheck); configuration is TRANSIENT_LOCAL (late joiners get it
+    // anyway) and a probe there would replace the value.
+    if (external && Probed<T>()) link_checks_.push_back(external.LinkCheck(ExternalReaders(topic)));
     return RoutedPublisher<T>(
         r.local && local_ ? local_->CreatePublisher<T>(topic) : transport::Publisher<T>(),
         std::move(external));
@@ -136,14 +134,19 @@ class ComponentContext {
   template <typename T>
   transport::Subscriber<T> Subscribe(const std::string& topic) {
     RequireDeclared(topic, false);
-    const bool writer_here = WriterInProcess(topic);
-    transport::Bus* bus = (writer_here && local_) || !external_ ? local_ : external_;
+    const bool external = external_ && !(WriterInProcess(topic) && local_);
+    transport::Bus* bus = external ? external_ : local_;
     transport::Subscriber<T> s = bus->CreateSubscriber<T>(topic);
     // No sample of this run has an index at or beyond its length: such a sample is dropped and
     // counted before it could make later ones look like regressions.
     if (run_.samples > 0) s.SetIndexEnd(run_.samples);
-    subscriptions_.push_back(
-        {topic, s.gate(), s.MatchedWritersCount(), AllowedWriters(topic), bus == external_});
+    // A sample stream from other processes admits only the writers whose link probe it heard
+    // before the run (WriterGate::RequireProbes); the host takes those probes (drain).
+    const bool probed = external && Probed<T>();
+    if (probed) s.gate()->RequireProbes();
+    subscriptions_.push_back({topic, s.gate(), s.MatchedWritersCount(), AllowedWriters(topic),
+                              probed ? ExpectedWriters(topic) : 0, external,
+                              probed ? s.PreRunDrain() : std::function<void()>()});
     return s;
   }
 
@@ -167,7 +170,9 @@ class ComponentContext {
     std::shared_ptr<transport::WriterGate> gate;
     std::function<int()> matched_writers;  // valid wherever the subscriber is moved
     int allowed_writers = 0;
-    bool external = false;  // over DDS (else the in-process bus)
+    int probing_writers = 0;      // whose probes must be heard before the component is ready
+    bool external = false;        // over DDS (else the in-process bus)
+    std::function<void()> drain;  // probed: Subscriber::PreRunDrain, else empty
   };
   std::vector<Subscription> TakeSubscriptions() { return std::move(subscriptions_); }
 
@@ -175,6 +180,12 @@ class ComponentContext {
   const ComponentDeclaration& declaration() const;
 
  private:
+  // Whether a stream of T between processes is proven by link probes: samples and telemetry.
+  template <typename T>
+  static constexpr bool Probed() {
+    constexpr transport::TopicClass c = transport::MessageTraits<T>::kClass;
+    return c == transport::TopicClass::kSamples || c == transport::TopicClass::kTelemetry;
+  }
   void RequireDeclared(const std::string& topic, bool publish) const;
   bool WriterInProcess(const std::string& topic) const;
   int ExternalReaders(const std::string& topic) const;  // readers in other processes

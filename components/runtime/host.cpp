@@ -45,11 +45,20 @@ struct Hosted {
   }
   ComponentState state = ComponentState::kConfigured;
   uint64_t last_samples = 0;  // at the previous status: the rate is samples per second
-  std::vector<std::function<bool()>> link_checks;  // run until true, before the component is ready
+  // Run on the host thread from configuration until the trigger is bound: the component is ready
+  // once every check is true and every probed subscription heard each of its writers' probes.
+  std::vector<std::function<bool()>> link_checks;
   std::vector<ComponentContext::Subscription> subscriptions;
+  // Probes out (see Publisher::LinkCheck) and in; true when every link is proven.
   bool LinksProven() {
-    std::erase_if(link_checks, [](std::function<bool()>& check) { return check(); });
-    return link_checks.empty();
+    bool proven = true;
+    for (std::function<bool()>& check : link_checks) proven = check() && proven;
+    for (ComponentContext::Subscription& s : subscriptions) {
+      if (!s.drain) continue;
+      s.drain();
+      proven = proven && s.gate->heard() >= s.probing_writers;
+    }
+    return proven;
   }
 };
 
@@ -88,10 +97,10 @@ class ProcessHost {
 
   int Run() {
     if (const int rc = Configure(); rc != 0) return rc;
-    if (!AwaitOwnComponents()) return g_stop ? 0 : 1;
-    log_->info("ready");
+    if (!AwaitTheDeployment()) return g_stop ? 0 : 1;
     LockMemory();
     BindTriggers();
+    PublishStatus(true);  // running: the clock owner waits for it
     if (!StartClock()) {
       Stop();
       return 1;
@@ -215,15 +224,17 @@ class ProcessHost {
   // A ready component's subscriptions have the deployment's writers and no more (else another
   // deployment or a stray writer is on this domain and partition: false, nothing starts); from now
   // on each takes samples from those writers only.
+  // Checked at ready and again at every poll until the trigger is bound, so that a stray writer
+  // discovered a little later still refuses the run.
   bool OnlyTheDeploymentsWriters(Hosted& h) {
     for (const ComponentContext::Subscription& s : h.subscriptions) {
-      const int matched = s.matched_writers();
-      if (s.external && matched > s.allowed_writers) {
+      const int writers = std::max(s.matched_writers(), s.gate->heard());
+      if (s.external && writers > s.allowed_writers) {
         log_->error(
             "{}: topic {} has {} writers on domain {} partition {}, the deployment has {}: another "
             "deployment (or a stray writer) is using them; nothing was started (give each "
             "deployment its own domain_id or partition)",
-            h.name, s.topic, matched, deploy_.domain_id, deploy_.DdsPartition(), s.allowed_writers);
+            h.name, s.topic, writers, deploy_.domain_id, deploy_.DdsPartition(), s.allowed_writers);
         return false;
       }
       s.gate->Limit(s.allowed_writers);
@@ -231,26 +242,43 @@ class ProcessHost {
     return true;
   }
 
-  // Until every component here has its peers (false: stopped, or the peers never came).
-  bool AwaitOwnComponents() {
+  // Until every component of the deployment is ready. A component here is once its peers are
+  // connected, its links proven and the probes of each of its writers heard; meanwhile its probes
+  // go out (again and again on best-effort links: a reader there is ready only once it heard
+  // one, see Publisher::LinkCheck) and the probes coming in are taken, until every component
+  // everywhere is ready. Then no link needs a probe any more and the triggers may be bound (the
+  // clock owner starts only once every component's is). The writers are checked at every poll:
+  // a stray writer discovered a little later still refuses the run. False: stopped, a stray
+  // writer, or the peers never came.
+  bool AwaitTheDeployment() {
+    bool said_ready = false;
     for (;;) {
-      bool all = true;
+      bool here = true, changed = false;
       for (Hosted& h : hosted_) {
         h.component->Poll();
-        if (h.state == ComponentState::kConfigured && h.component->Ready() && h.LinksProven()) {
-          if (!OnlyTheDeploymentsWriters(h)) return false;
+        const bool proven = h.LinksProven();
+        if (h.state == ComponentState::kConfigured && h.component->Ready() && proven) {
           h.state = ComponentState::kReady;
+          changed = true;
         }
-        all = all && h.state == ComponentState::kReady;
+        if (h.state == ComponentState::kReady && !OnlyTheDeploymentsWriters(h)) return false;
+        here = here && h.state == ComponentState::kReady;
       }
-      PublishStatus(false);
-      if (all) return true;
+      if (here && !said_ready) {
+        log_->info("ready");
+        said_ready = true;
+      }
+      PublishStatus(changed);
+      CollectStatus();
+      const std::string missing = NotYet(ComponentState::kReady);
+      if (missing.empty()) return true;
       if (g_stop) return false;
       if (Clock::now() > ready_deadline_) {
         for (const Hosted& h : hosted_)
           if (h.state != ComponentState::kReady)
             log_->error("{} never became ready (its peers did not connect): {}", h.name,
                         h.component->last_error());
+        if (here) log_->error("{} never reported ready", missing);
         return false;
       }
       std::this_thread::sleep_for(10ms);
@@ -285,20 +313,22 @@ class ProcessHost {
     }
   }
 
-  // The deployment's components (and the launcher) that have not reported ready, "" when none.
-  std::string NotYetReady() {
-    std::set<std::string> expected;
-    for (const std::string& c : deploy_.Components()) expected.insert(c);
-    if (o_.with_launcher) expected.insert("launcher");
+  // The deployment's components that have not reported `state` yet (and the launcher, if it takes
+  // part, that has not reported ready), "" when none.
+  std::string NotYet(ComponentState state) {
+    std::map<std::string, ComponentState> expected;
+    for (const std::string& c : deploy_.Components()) expected[c] = state;
+    if (o_.with_launcher) expected["launcher"] = ComponentState::kReady;
     std::string missing;
-    for (const std::string& e : expected)
-      if (!seen_.count(e) || seen_[e] < ComponentState::kReady)
-        missing += (missing.empty() ? "" : ", ") + e;
+    for (const auto& [name, at_least] : expected)
+      if (!seen_.count(name) || seen_[name] < at_least)
+        missing += (missing.empty() ? "" : ", ") + name;
     return missing;
   }
 
-  // The clock owner starts the run once every component of the deployment (and the launcher) is
-  // ready: no sample is written before every reader exists. False when they never came.
+  // The clock owner starts the run once every component of the deployment is running (its trigger
+  // bound, its probes over) and the launcher ready: no sample is written before every reader
+  // takes it. False when they never came.
   bool StartClock() {
     for (Hosted& h : hosted_) {
       if (!h.component->IsClockOwner()) continue;
@@ -306,14 +336,14 @@ class ProcessHost {
       for (;;) {
         CollectStatus();
         PublishStatus(false);
-        const std::string missing = NotYetReady();
+        const std::string missing = NotYet(ComponentState::kRunning);
         if (missing.empty() || g_stop) break;
         if (Clock::now() > next_note) {
-          log_->info("waiting for {} to report ready", missing);
+          log_->info("waiting for {} to report running", missing);
           next_note += 1s;
         }
         if (Clock::now() > ready_deadline_) {
-          log_->error("{} never reported ready", missing);
+          log_->error("{} never reported running", missing);
           return false;
         }
         std::this_thread::sleep_for(10ms);

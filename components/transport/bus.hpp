@@ -77,29 +77,40 @@ struct SubscriberStats {
 
 class Bus;
 
-// Which writers a subscriber takes samples from. Before the run starts every writer is heard and
-// the first kMaxWriters distinct ones remembered (each external writer's link probe arrives before
-// the start); Limit(n <= kMaxWriters) at the start admits from then on the first n distinct writers
-// only: the deployment's, matched and proven before the start. A writer that joins later (a second
-// deployment, a forger) is never heard; its samples are dropped and counted. Admit runs on the
-// reading thread only; Limit on another before the first sample of the run.
+// Which writers a subscriber takes samples from. Before the run starts the first kMaxWriters
+// distinct writers heard are remembered; Limit(n <= kMaxWriters) at the start admits from then on
+// the first n distinct writers only: the deployment's, matched and heard before the start. A writer
+// that joins later (a second deployment, a forger) is never heard; its samples are dropped and
+// counted. With RequireProbes (a sample stream between processes: each of its writers proves its
+// link with probes, Publisher::LinkCheck) only a link probe makes a writer known: a writer that
+// sends data without having probed is never admitted, whenever it comes, so a stray writer that is
+// quicker than the deployment's own (one following the stage clock) cannot take its place in the
+// gate, and once limited no new writer is heard at all. Admit runs on the reading thread only;
+// RequireProbes before the first Admit; Limit on another thread before the first sample of the run;
+// heard() on the thread that calls Admit.
 class WriterGate {
  public:
   static constexpr int kMaxWriters = 8;
+  void RequireProbes() noexcept { probed_ = true; }
   void Limit(int n) noexcept { limit_.store(n, std::memory_order_release); }
-  bool Admit(uint64_t writer) noexcept {
+  // True: take the message of this writer (probe: it is a link probe).
+  bool Admit(uint64_t writer, bool probe = false) noexcept {
     for (int i = 0; i < known_; ++i)
       if (writers_[i] == writer) return true;
+    if (probed_ && !probe) return false;
     const int limit = limit_.load(std::memory_order_acquire);
-    if (limit >= 0 && known_ >= limit) return false;
+    if (limit >= 0 && (probed_ || known_ >= limit)) return false;
     // Not limited (a launcher's or a monitor's reader), or to more writers than are remembered:
     // every writer is heard.
     if (known_ < kMaxWriters) writers_[known_++] = writer;
     return true;
   }
+  // The distinct writers heard so far (up to kMaxWriters).
+  int heard() const noexcept { return known_; }
 
  private:
   std::atomic<int> limit_{-1};  // -1: not limited yet
+  bool probed_ = false;
   std::array<uint64_t, kMaxWriters> writers_{};
   int known_ = 0;
 };
@@ -130,23 +141,29 @@ class Publisher {
   }
   // Proves the link to this publisher's readers before a run depends on it. A reliable DDS reader
   // that has only just matched a writer can lose that writer's first samples (across vendors,
-  // DATA that arrives before the first HEARTBEAT is dropped, and the reader then starts after
-  // it). The returned function, called every few ms until it returns true, writes one probe
-  // message once `expected` readers have matched and returns true once every matched reader has
-  // acknowledged it: from then on each reader is in sync and gets every sample written after.
-  // The function stays valid while the writer lives, wherever the publisher is moved.
+  // DATA that arrives before the first HEARTBEAT is dropped, and the reader then starts after it),
+  // a best-effort one any sample, and a KEEP_LAST 1 cache holds only the newest; yet a reader
+  // admits only writers whose probe it heard (WriterGate::RequireProbes). The returned function,
+  // called every few ms by the host until every component of the deployment is ready, writes a
+  // probe message once `expected` readers have matched and another each time every matched reader
+  // has acknowledged the ones before (at every call on a best-effort link, where that is at once);
+  // it returns true from the first acknowledgement on: from then on each reader is in sync and
+  // gets every sample written after, and it reports ready once it heard a probe. The function stays
+  // valid while the writer lives, wherever the publisher is moved; it must not run once the
+  // component may write samples.
   std::function<bool()> LinkCheck(int expected) const {
     RawWriter* raw = raw_.get();
-    return [raw, expected, written = false]() mutable {
+    return [raw, expected, written = false, proven = false]() mutable {
       if (!raw) return true;
       if (raw->matched_readers() < expected) return false;
-      if (!written) {
+      const bool acknowledged = written && raw->Acknowledged();
+      proven = proven || acknowledged;
+      if (!written || acknowledged) {  // one probe in flight at a time
         T probe{};
         probe.k = kProbeIndex;
-        written = raw->Write(&probe);
-        return false;
+        written = raw->Write(&probe) || written;
       }
-      return raw->Acknowledged();
+      return proven;
     };
   }
   explicit operator bool() const { return static_cast<bool>(raw_); }
@@ -197,6 +214,20 @@ class Subscriber {
   void SetIndexEnd(uint64_t end) noexcept { index_end_ = end; }
   // The gate on its writers (see WriterGate): the host limits it when the run starts.
   const std::shared_ptr<WriterGate>& gate() const noexcept { return gate_; }
+  // Takes whatever has arrived before the run, for the host thread to call until it binds the
+  // trigger (no Take or Wait meanwhile): link probes make their writers known to the gate, and
+  // anything else is dropped and counted as foreign (no sample of a run is written before every
+  // component has bound its trigger). Valid wherever the subscriber is moved.
+  std::function<void()> PreRunDrain() {
+    return [raw = raw_.get(), gate = gate_.get(), counts = counts_.get(), scratch = T{}]() mutable {
+      uint64_t writer = 0;
+      while (raw && raw->TakeNext(&scratch, &writer)) {
+        Add(counts->received, 1);
+        const bool probe = scratch.k == kProbeIndex;
+        if (!gate->Admit(writer, probe) || !probe) Add(counts->foreign_dropped, 1);
+      }
+    };
+  }
   explicit operator bool() const { return static_cast<bool>(raw_); }
 
  private:
@@ -269,7 +300,7 @@ class Bus {
 
 template <typename T>
 bool Subscriber<T>::Accept(const T& m, uint64_t writer) noexcept {
-  if (!gate_->Admit(writer)) {
+  if (!gate_->Admit(writer, m.k == kProbeIndex)) {
     Add(counts_->foreign_dropped, 1);
     return false;
   }

@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <iostream>
 #include <set>
 #include <thread>
 
@@ -275,19 +276,88 @@ TEST_P(PubSub, ALinkCheckProbesOnceReadersMatchAndTheProbeNeverReachesTheReader)
   // No reader yet: nothing is written and the link is not proven.
   for (int i = 0; i < 3; ++i) EXPECT_FALSE(check());
   auto sub = bus->CreateSubscriber<messages::Position>();
-  ASSERT_TRUE(WaitUntil([&] { return check(); }))
-      << "the probe was never acknowledged on " << GetParam();
+  int calls = 0;
+  ASSERT_TRUE(WaitUntil([&] {
+    ++calls;
+    return check();
+  })) << "the probe was never acknowledged on "
+      << GetParam();
+  ASSERT_GE(calls, 2);  // the first call wrote a probe, a later one found it acknowledged
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(check());  // proven stays proven (and probes go on)
   ASSERT_TRUE(pub.Write(At(0, 1e-9)));
   messages::Position p;
   ASSERT_EQ(sub.Wait(p, 5s), ReadStatus::kNew);
-  EXPECT_EQ(p.k, 0u);  // the probe came first and was dropped
+  EXPECT_EQ(p.k, 0u);  // the probes came first and were dropped
   EXPECT_EQ(p.position_m, 1e-9);
-  EXPECT_EQ(sub.stats().received, 2u);
+  EXPECT_GE(sub.stats().received, 3u);  // probes (one in flight at a time), then the sample
   EXPECT_EQ(sub.stats().accepted, 1u);
   EXPECT_EQ(
       sub.stats().invalid_dropped + sub.stats().regressions_dropped + sub.stats().sequence_gaps,
       0u);
   EXPECT_EQ(sub.Take(p), ReadStatus::kStale);
+}
+
+// The start of a realtime run with a stray writer already there, sending data from before the
+// start on (as one following the stage clock would, quicker than the deployment's own writer).
+// The deployment's writer probes again and again (best effort: any one probe may be lost, or
+// replaced in the KEEP_LAST 1 cache by the stray's data before it is taken); the host drains the
+// reader until it heard a probe. From then on the stray's data is never taken, before the start
+// or after, and every sample of the deployment's writer is.
+TEST_P(PubSub, ARealtimeReaderAdmitsOnlyTheWriterItHeardProbeNeverAQuickerStrayOne) {
+  if (GetParam() == "memory") GTEST_SKIP() << "in-process writers are all this process's own";
+  auto bus = MakeBus(13, Mode::kRealtime);
+  auto sub = bus->CreateSubscriber<messages::Position>();
+  sub.gate()->RequireProbes();
+  auto drain = sub.PreRunDrain();
+  auto other = MakeBus(13, Mode::kRealtime);
+  auto stray = other->CreatePublisher<messages::Position>();
+  ASSERT_TRUE(WaitUntil([&] { return stray.matched_readers() > 0 && sub.matched_writers() > 0; }));
+  std::atomic<bool> stop{false};
+  std::atomic<uint64_t> stray_writes{0};
+  std::thread quick([&] {  // 2 kHz of forged data, before the start and after
+    for (uint64_t k = 0; !stop; ++k) {
+      stray.Write(At(k, 7.5));
+      stray_writes.fetch_add(1);
+      std::this_thread::sleep_for(500us);
+    }
+  });
+  // It was first: its data before the start is dropped and counted.
+  ASSERT_TRUE(WaitUntil([&] {
+    drain();
+    return stray_writes > 100 && sub.stats().foreign_dropped > 0;
+  }));
+  auto own = bus->CreatePublisher<messages::Position>();
+  auto probe = own.LinkCheck(1);
+  int probes = 0;
+  ASSERT_TRUE(WaitUntil([&] {
+    ++probes;
+    probe();
+    drain();
+    return sub.gate()->heard() >= 1 && sub.matched_writers() == 2;
+  })) << "the probes were never heard on "
+      << GetParam();
+  sub.gate()->Limit(1);  // the run starts
+  EXPECT_EQ(sub.gate()->heard(), 1);
+  const uint64_t dropped_before = sub.stats().foreign_dropped;
+  EXPECT_EQ(sub.stats().accepted, 0u);
+  std::vector<uint64_t> got;
+  messages::Position p;
+  for (uint64_t k = 0; k < 50; ++k) {
+    ASSERT_TRUE(own.Write(At(k, 1e-9)));
+    const auto until = std::chrono::steady_clock::now() + 2ms;
+    while (std::chrono::steady_clock::now() < until)
+      if (sub.Take(p) == ReadStatus::kNew) {
+        EXPECT_EQ(p.position_m, 1e-9) << p.k;  // never the stray's 7.5
+        got.push_back(p.k);
+      }
+  }
+  stop = true;
+  quick.join();
+  EXPECT_GE(got.size(), 40u);  // best effort on loopback: nearly all (the stray's traffic too)
+  EXPECT_GT(sub.stats().foreign_dropped, dropped_before);
+  std::cout << GetParam() << ": " << probes << " probe calls until heard, "
+            << sub.stats().foreign_dropped << " stray samples dropped, " << got.size()
+            << " of 50 own taken\n";
 }
 
 // component_status is written by every process of a deployment at about the same moment: none of

@@ -29,6 +29,30 @@ TEST(WriterGate, OnceLimitedOnlyTheWritersHeardBeforeAreAdmitted) {
   for (uint64_t w = 0; w < 3 * WriterGate::kMaxWriters; ++w) EXPECT_TRUE(open.Admit(w)) << w;
 }
 
+// A sample stream between processes: only a writer heard probing is ever admitted, so a stray
+// writer that sends data first (quicker than the deployment's own, before or after the start)
+// never takes the deployment writer's place.
+TEST(WriterGate, WithProbesRequiredOnlyAWriterThatProbedIsAdmitted) {
+  WriterGate gate;
+  gate.RequireProbes();
+  EXPECT_FALSE(gate.Admit(3));  // data of a writer that never probed, before the start
+  EXPECT_EQ(gate.heard(), 0);
+  EXPECT_TRUE(gate.Admit(7, true));  // the deployment's writer probes
+  EXPECT_TRUE(gate.Admit(7, true));  // and again (best effort): still one writer
+  EXPECT_EQ(gate.heard(), 1);
+  gate.Limit(1);
+  EXPECT_FALSE(gate.Admit(3));        // after the start: still never heard
+  EXPECT_FALSE(gate.Admit(9, true));  // a probe after the start: too late
+  EXPECT_TRUE(gate.Admit(7));
+  EXPECT_EQ(gate.heard(), 1);
+  WriterGate quiet;  // the deployment's writer unheard at the start: nobody is admitted
+  quiet.RequireProbes();
+  quiet.Limit(1);
+  EXPECT_FALSE(quiet.Admit(3));
+  EXPECT_FALSE(quiet.Admit(3, true));  // limited before the first probe: one is not enough
+  EXPECT_EQ(quiet.heard(), 0);
+}
+
 TEST(Validate, PhysicalValuesMustBeFinite) {
   messages::Position p;
   EXPECT_EQ(Validate(p), nullptr);
