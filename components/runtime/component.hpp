@@ -32,6 +32,7 @@
 #include <string>
 
 #include "runtime/deploy.hpp"
+#include "runtime/priority.hpp"
 #include "transport/bus.hpp"
 
 namespace crest::runtime {
@@ -136,6 +137,8 @@ class ComponentContext {
     RequireDeclared(topic, false);
     const bool external = external_ && !(WriterInProcess(topic) && local_);
     transport::Bus* bus = external ? external_ : local_;
+    // A reader's own threads (Fast DDS data-sharing) at the middleware's priority, as the bus's.
+    const ScopedPriority middleware(external ? MiddlewarePriority(deploy_) : 0);
     transport::Subscriber<T> s = bus->CreateSubscriber<T>(topic);
     // No sample of this run has an index at or beyond its length: such a sample is dropped and
     // counted before it could make later ones look like regressions.

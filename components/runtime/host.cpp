@@ -20,6 +20,7 @@
 #include "runtime/component.hpp"
 #include "runtime/host_check.hpp"
 #include "runtime/latency_histogram.hpp"
+#include "runtime/priority.hpp"
 #include "runtime/rate_loop.hpp"
 
 namespace crest::runtime {
@@ -124,7 +125,14 @@ class ProcessHost {
     InstallStopHandlers();
     try {
       LoadSettings();
-      CreateBuses();
+      // The buses' threads at the middleware's priority (a realtime deployment's components step
+      // on them); the readers' are raised as each is created (ComponentContext::Subscribe).
+      {
+        const ScopedPriority middleware(MiddlewarePriority(deploy_));
+        if (middleware.raised())
+          log_->info("middleware threads: SCHED_FIFO priority {}", MiddlewarePriority(deploy_));
+        CreateBuses();
+      }
       for (const std::string& kind : process_->components) {
         Hosted h;
         h.name = kind;

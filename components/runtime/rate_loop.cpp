@@ -8,6 +8,8 @@
 #include <cstring>
 #include <ctime>
 
+#include "runtime/priority.hpp"
+
 namespace crest::runtime {
 
 int64_t MonotonicNs() noexcept {
@@ -21,10 +23,9 @@ void RateLoop::Run() {
   // a whole period at 20 kHz. 1 ns asks for none (SCHED_FIFO threads have none anyway).
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   if (priority_ > 0) {
-    sched_param sp{};
-    sp.sched_priority = priority_;
-    // Raised here, after every DDS entity of the process exists (their threads keep theirs).
-    if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0) {
+    // The middleware's threads, where components step on their inputs, run one below (the host
+    // raised them when it created the buses).
+    if (const int rc = SetThreadPriority(priority_); rc != 0) {
       log_.warn("rate loop: SCHED_FIFO priority {} not permitted ({}): running at normal priority",
                 priority_, std::strerror(rc));
     } else {

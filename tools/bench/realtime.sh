@@ -4,8 +4,10 @@
 # runs crest bench realtime on deploy/composed-all.yaml and composed.yaml at composed_rates, and
 # on deploy/local-realtime.yaml (five processes) at rates on each DDS backend: each beside the
 # raw-UDP floor loop and cyclictest at the same rate and priority (see crest bench realtime --help).
-#   tools/bench/realtime.sh scope [seconds=10] [rate=4000] [pairs=3]
+#   tools/bench/realtime.sh scope [seconds=10] [rate=4000] [pairs=3] [priority=0] [clients="poll browser capped"]
 # The second form measures what the live scope costs the loop: local-realtime.yaml on Cyclone DDS
+# (at its priority 0, the normal scheduler, or at the SCHED_FIFO priority given: its rate loops
+# there, the middleware's threads one below)
 # without crest launch --scope, with it and a client making the page's requests (one keep-alive
 # connection: the server's cost), and with it and the page in headless chromium (the browser's
 # cost too, on this host), and with the browser capped at a tenth of a core (a CPU cgroup), in
@@ -26,7 +28,10 @@ trap 'rm -rf "$tmp"' EXIT
 
 # A copy of a deploy file at another rate and bus, its relative paths made absolute.
 variant() {  # file rate bus -> path
+  local lock=false
+  ((${priority:-0} > 0)) && lock=true
   sed -e "s#^sample_rate_hz: .*#sample_rate_hz: $2#" -e "s#bus: cyclonedds#bus: $3#g" \
+      -e "s#^realtime: { priority: 0, lock_memory: false }#realtime: { priority: ${priority:-0}, lock_memory: $lock }#" \
       -e "s#: params/#: $deploy/params/#" -e "s#^qos_dir: qos#qos_dir: $deploy/qos#" "$deploy/$1" > "$tmp/$1.$2.$3.yaml"
   echo "$tmp/$1.$2.$3.yaml"
 }
@@ -76,12 +81,12 @@ move_tree() {  # pid group
 }
 
 if [[ ${1:-} == scope ]]; then
-  seconds=${2:-10}; rate=${3:-4000}; pairs=${4:-3}
-  echo "== local-realtime.yaml at $rate Hz, $seconds s: without the scope, with it and the page's requests from one client (poll), with it and the page in headless chromium (browser), the same with chromium capped at $browser_quota of a core (capped); clients at idle priority; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+  seconds=${2:-10}; rate=${3:-4000}; pairs=${4:-3}; priority=${5:-0}; clients=${6:-poll browser capped}
+  echo "== local-realtime.yaml at $rate Hz, priority $priority, $seconds s: without the scope, with it and the page's requests from one client (poll), with it and the page in headless chromium (browser), the same with chromium capped at $browser_quota of a core (capped); clients at idle priority; load average $(cut -d' ' -f1-3 /proc/loadavg)"
   for ((i = 1; i <= pairs; i++)); do
     echo "-- without the scope"
     run local-realtime.yaml "$rate" cyclonedds "$seconds"
-    for client in poll browser capped; do
+    for client in $clients; do
       echo "-- with crest launch --scope and the $client client"
       port=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
       # A browser is started (a few seconds of both cores) before the run, as an engineer's is.

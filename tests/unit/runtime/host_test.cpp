@@ -9,8 +9,12 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
+#include <thread>
 
 #include "runtime/host_check.hpp"
+#include "runtime/priority.hpp"
+#include "support/bus_helpers.hpp"
 #include "transport/bus.hpp"
 
 namespace crest::runtime {
@@ -157,6 +161,66 @@ TEST(HostCheck, SaysWhatARealtimeHostLacks) {
   EXPECT_TRUE(f[0].ok);
   EXPECT_NE(f[0].text.find("no cpufreq here"), std::string::npos);
   fs::remove_all(sys);
+}
+
+// Scheduling policy and real-time priority of each thread of this process (/proc/self/task).
+std::map<int, std::pair<int, int>> ThreadScheduling() {
+  std::map<int, std::pair<int, int>> threads;
+  for (const auto& task : fs::directory_iterator("/proc/self/task")) {
+    const int tid = std::stoi(task.path().filename());
+    sched_param sp{};
+    const int policy = sched_getscheduler(tid);
+    if (policy < 0 || sched_getparam(tid, &sp) != 0) continue;  // it just ended
+    threads[tid] = {policy, sp.sched_priority};
+  }
+  return threads;
+}
+
+TEST(Priority, TheMiddlewaresThreadsRunOneBelowTheRateLoopAndTheHostThreadReturnsToNormal) {
+  DeploySpec d;
+  d.mode = transport::Mode::kRealtime;
+  d.realtime.priority = 80;
+  EXPECT_EQ(MiddlewarePriority(d), 79);
+  d.realtime.priority = 1;
+  EXPECT_EQ(MiddlewarePriority(d), 1);  // the rate loop's own: nothing lower is real-time
+  d.realtime.priority = 0;
+  EXPECT_EQ(MiddlewarePriority(d), 0);
+  d.realtime.priority = 80;
+  d.mode = transport::Mode::kLockstep;
+  EXPECT_EQ(MiddlewarePriority(d), 0);  // lockstep: virtual time, nothing to preempt for
+
+  if (SetThreadPriority(1) != 0) GTEST_SKIP() << "SCHED_FIFO is not permitted here (not root)";
+  ASSERT_EQ(SetThreadPriority(0), 0);
+  const auto before = ThreadScheduling();
+  const std::string backend = transport::Bus::Backends().back();  // a DDS vendor's where built
+  std::unique_ptr<transport::Bus> bus;
+  {
+    const ScopedPriority raised(7);
+    ASSERT_TRUE(raised.raised());
+    EXPECT_EQ(sched_getscheduler(0), SCHED_FIFO);
+    bus = transport::Bus::Create(test::LoopbackOptions(backend, 222, transport::Mode::kRealtime));
+    std::thread([] {
+      sched_param sp{};
+      EXPECT_EQ(sched_getscheduler(0), SCHED_FIFO);
+      EXPECT_EQ(sched_getparam(0, &sp), 0);
+      EXPECT_EQ(sp.sched_priority, 7);
+    }).join();
+  }
+  EXPECT_EQ(sched_getscheduler(0), SCHED_OTHER);  // the host thread: normal again
+  {
+    const ScopedPriority none(0);
+    EXPECT_FALSE(none.raised());
+  }
+  EXPECT_EQ(sched_getscheduler(0), SCHED_OTHER);
+  int created = 0;
+  for (const auto& [tid, scheduling] : ThreadScheduling()) {
+    if (before.count(tid)) continue;
+    ++created;
+    EXPECT_EQ(scheduling, std::make_pair(SCHED_FIFO, 7)) << "thread " << tid;
+  }
+  if (backend != "memory") {
+    EXPECT_GT(created, 0) << backend << " created no thread";
+  }
 }
 
 }  // namespace
