@@ -134,6 +134,20 @@ if(CREST_DEBIAN_PYTHON)
   add_test(NAME python_crosscheck.linear_sos
            COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consistency/python/sos_crosscheck.py
                    $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sos-crosscheck)
+  # The README's MATLAB lines (tools/matlab/crest_csv.m, jsondecode, sosfilt) run by GNU Octave on
+  # the same record and controller.json, and on an identification.
+  find_program(CREST_OCTAVE octave-cli)
+  if(CREST_OCTAVE)
+    set_tests_properties(python_crosscheck.linear_sos PROPERTIES FIXTURES_SETUP linear_record)
+    add_test(NAME octave.matlab_loading
+             COMMAND ${CREST_OCTAVE} --no-gui --quiet --norc
+                     ${CMAKE_CURRENT_SOURCE_DIR}/consistency/matlab/loading_check.m
+                     $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sos-crosscheck
+                     ${CMAKE_CURRENT_BINARY_DIR}/octave-loading)
+    set_tests_properties(octave.matlab_loading PROPERTIES FIXTURES_REQUIRED linear_record)
+  else()
+    message(WARNING "octave-cli not found (tools/setup.sh installs it): the MATLAB loading test is left out")
+  endif()
   add_test(NAME python_crosscheck.design
            COMMAND ${CREST_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/consistency/python/design_crosscheck.py
                    $<TARGET_FILE:crest> ${PROJECT_SOURCE_DIR}/deploy/designs/paper_table1.yaml)

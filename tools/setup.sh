@@ -12,6 +12,7 @@ packages=(
   libtinyxml2-dev iproute2 procps openssl libcivetweb-dev libjs-chart.js
   libgtest-dev libgmock-dev libbenchmark-dev clang-format
   gnuplot-nox python3 python3-numpy python3-scipy chromium chromium-driver rt-tests
+  octave octave-signal
 )
 
 missing=()
