@@ -12,6 +12,9 @@
 # connection: the server's cost), and with it and the page in headless chromium (the browser's
 # cost too, on this host), and with the browser capped at a tenth of a core (a CPU cgroup), in
 # turn, pairs times; the same figures per run and the clients' rates.
+# CREST_BENCH_LOOP_CPUS and CREST_BENCH_CLIENT_CPUS (taskset lists, e.g. 1 and 0) pin the loop's
+# processes (the launcher and every process it starts) and the scope's client (chromium and all its
+# processes) to cores of their own, as deploy/README's "Tuning a real-time host" isolates them.
 # Per run: the stage's deadline misses (ticks whose command, from D samples before, had not come:
 # the value before held) and rate-loop wake-ups more than a period late, both per million ticks; the rate loop's wake-up
 # lateness (period jitter); the encoder-to-drive latency; the controller's step time.
@@ -23,6 +26,9 @@ composed_s=${1:-60}
 rates=${2:-"3000 4000 5000 8000 10000"}
 seconds=${3:-10}
 composed_rates=${4:-20000}
+loop_pin=() client_pin=()
+[[ -n ${CREST_BENCH_LOOP_CPUS:-} ]] && loop_pin=(taskset -c "$CREST_BENCH_LOOP_CPUS")
+[[ -n ${CREST_BENCH_CLIENT_CPUS:-} ]] && client_pin=(taskset -c "$CREST_BENCH_CLIENT_CPUS")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -40,7 +46,7 @@ run() {  # file rate bus seconds [more crest launch arguments]
   local file log
   file=$(variant "$1" "$2" "$3")
   log=$tmp/log
-  "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" --force "${@:5}" > "$tmp/out" 2> "$log" || { echo "  (the run failed:)"; grep -E "FAILED|warning" "$tmp/out" "$log" | head -3; }
+  "${loop_pin[@]}" "$crest" launch "$file" --domain 99 --duration-s "$4" --run-dir "$tmp/run" --force "${@:5}" > "$tmp/out" 2> "$log" || { echo "  (the run failed:)"; grep -E "FAILED|warning" "$tmp/out" "$log" | head -3; }
   local periods late wake latency step cpu
   # (the emulator's rate loop is the one at the sample rate: the actuator's watchdog ticks at 1 kHz)
   # The stage's summary: "N ticks at a latency budget of D samples: M deadline misses (...)".
@@ -82,7 +88,7 @@ move_tree() {  # pid group
 
 if [[ ${1:-} == scope ]]; then
   seconds=${2:-10}; rate=${3:-4000}; pairs=${4:-3}; priority=${5:-0}; clients=${6:-poll browser capped}
-  echo "== local-realtime.yaml at $rate Hz, priority $priority, $seconds s: without the scope, with it and the page's requests from one client (poll), with it and the page in headless chromium (browser), the same with chromium capped at $browser_quota of a core (capped); clients at idle priority; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+  echo "== local-realtime.yaml at $rate Hz, priority $priority, loop on cores ${CREST_BENCH_LOOP_CPUS:-any}, client on ${CREST_BENCH_CLIENT_CPUS:-any}, $seconds s: without the scope, with it and the page's requests from one client (poll), with it and the page in headless chromium (browser), the same with chromium capped at $browser_quota of a core (capped); clients at idle priority; load average $(cut -d' ' -f1-3 /proc/loadavg)"
   for ((i = 1; i <= pairs; i++)); do
     echo "-- without the scope"
     run local-realtime.yaml "$rate" cyclonedds "$seconds"
@@ -98,7 +104,7 @@ if [[ ${1:-} == scope ]]; then
       if [[ $client == capped ]]; then
         group=$(cpu_group) || { echo "    no cpu cgroup here: skipped"; continue; }
       fi
-      /usr/bin/python3 tools/bench/scope_page.py "${client/capped/browser}" "http://127.0.0.1:$port/" "$seconds" > "$tmp/page" 2>&1 &
+      "${client_pin[@]}" /usr/bin/python3 tools/bench/scope_page.py "${client/capped/browser}" "http://127.0.0.1:$port/" "$seconds" > "$tmp/page" 2>&1 &
       page=$!
       for ((t = 0; t < 300; t++)); do grep -q "browser ready" "$tmp/page" && break; sleep 0.1; done
       [[ -n $group ]] && move_tree "$page" "$group"
