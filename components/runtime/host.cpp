@@ -13,7 +13,6 @@
 #include <cstring>
 #include <ctime>
 #include <map>
-#include <set>
 #include <thread>
 
 #include "common/errors.hpp"
@@ -128,9 +127,9 @@ class ProcessHost {
       // The buses' threads at the middleware's priority (a realtime deployment's components step
       // on them); the readers' are raised as each is created (ComponentContext::Subscribe).
       {
-        const ScopedPriority middleware(MiddlewarePriority(deploy_));
-        if (middleware.raised())
-          log_->info("middleware threads: SCHED_FIFO priority {}", MiddlewarePriority(deploy_));
+        const int priority = MiddlewarePriority(deploy_);
+        const ScopedPriority middleware(priority);
+        if (middleware.raised()) log_->info("middleware threads: SCHED_FIFO priority {}", priority);
         CreateBuses();
       }
       for (const std::string& kind : process_->components) {
@@ -229,11 +228,10 @@ class ProcessHost {
     for (const Hosted& h : hosted_) seen_[h.name] = h.state;
   }
 
-  // A ready component's subscriptions have the deployment's writers and no more (else another
-  // deployment or a stray writer is on this domain and partition: false, nothing starts); from now
-  // on each takes samples from those writers only.
-  // Checked at ready and again at every poll until the trigger is bound, so that a stray writer
-  // discovered a little later still refuses the run.
+  // A ready component's subscriptions have the deployment's writers and no more, matched or heard
+  // (else another deployment or a stray writer is on this domain and partition: false, nothing
+  // starts); from now on each takes samples from those writers only. Checked at every poll until
+  // the trigger is bound (AwaitTheDeployment).
   bool OnlyTheDeploymentsWriters(Hosted& h) {
     for (const ComponentContext::Subscription& s : h.subscriptions) {
       const int writers = std::max(s.matched_writers(), s.gate->heard());
