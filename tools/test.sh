@@ -21,9 +21,17 @@ if [[ ${CREST_SKIP_TSAN:-0} != 1 ]]; then
   # TSan from reporting their internal memory traffic (it still sees their locks), so every report
   # left is about crest's own code. Any report fails the run (exit code 66).
   export TSAN_OPTIONS="halt_on_error=1 exitcode=66 second_deadlock_stack=1 ignore_noninstrumented_modules=1"
+  # Each binary gets 15 minutes (they take 1-3): a hang (a vendor's thread spinning, say) fails
+  # the run with the binary's name instead of stalling CI.
   for t in "${tsan_tests[@]}"; do
     echo "crest: ThreadSanitizer: $t"
-    "$tsan_dir/tests/$t" --gtest_brief=1
+    rc=0
+    timeout --kill-after=30 900 "$tsan_dir/tests/$t" --gtest_brief=1 || rc=$?
+    if [[ $rc -eq 124 || $rc -eq 137 ]]; then
+      echo "crest: ThreadSanitizer: $t hung for 15 minutes (exit $rc); rerun it alone with" \
+        "--gtest_filter to see which test" >&2
+    fi
+    [[ $rc -eq 0 ]] || exit "$rc"
   done
   unset TSAN_OPTIONS
 fi

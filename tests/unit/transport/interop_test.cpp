@@ -115,6 +115,12 @@ TEST_P(InteropBursts, ReliableLockstepSamplesArriveCompleteAndInOrder) {
     }
   }
   EXPECT_EQ(sub.stats().sequence_gaps, 0u);
+  // The writer goes only once the reader has acknowledged everything: Fast DDS 2.9's periodic
+  // heartbeat, fired while its writer is being deleted, once spun in
+  // StatefulWriter::add_gaps_for_holes_in_history_ with the writer's mutex held (CI of 3c5c6cb,
+  // under ThreadSanitizer). With every sample acknowledged no heartbeat is due.
+  EXPECT_TRUE(test::WaitUntil([&] { return pub.Acknowledged(); }))
+      << writer_vendor << " -> " << reader_vendor << ": the last samples were never acknowledged";
 }
 
 // The start of a lockstep run: the writer proves the link (Publisher::LinkCheck) without waiting
