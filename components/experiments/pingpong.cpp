@@ -344,14 +344,25 @@ DdsperfStats ParseDdsperfPing(const std::string& output) {
     if (!(count > 0.0) || !std::isfinite(a) || !std::isfinite(b) || !std::isfinite(c)) continue;
     weighted50 += a * count, weighted99 += b * count;
     st.round_trips += static_cast<uint64_t>(count);
-    st.max_rtt_us = std::max(st.max_rtt_us, c);
+    st.max_us = std::max(st.max_us, c);
     ++st.seconds;
   }
   if (st.round_trips > 0) {
-    st.p50_rtt_us = weighted50 / static_cast<double>(st.round_trips);
-    st.p99_rtt_us = weighted99 / static_cast<double>(st.round_trips);
+    st.p50_us = weighted50 / static_cast<double>(st.round_trips);
+    st.p99_us = weighted99 / static_cast<double>(st.round_trips);
   }
   return st;
+}
+
+LatencyStats DdsperfOneHop(const DdsperfStats& st) {
+  LatencyStats l;
+  l.median_us = st.p50_us;
+  l.p99_us = st.p99_us;
+  l.p999_us = std::numeric_limits<double>::quiet_NaN();  // ddsperf does not print it
+  l.max_us = st.max_us;
+  l.lost = -1;  // ddsperf's ping-pong does not count lost round trips
+  l.samples = static_cast<int>(st.round_trips);
+  return l;
 }
 
 namespace {
@@ -388,14 +399,7 @@ LatencyStats PingDdsperf(const PingPongOptions& o, int domain) {
   const DdsperfStats st = ParseDdsperfPing(output);
   if (st.round_trips == 0)
     throw std::runtime_error("ddsperf ping measured nothing: " + output.substr(0, 400));
-  LatencyStats l;
-  l.median_us = st.p50_rtt_us / 2.0;
-  l.p99_us = st.p99_rtt_us / 2.0;
-  l.p999_us = std::numeric_limits<double>::quiet_NaN();  // ddsperf does not print it
-  l.max_us = st.max_rtt_us / 2.0;
-  l.lost = -1;  // ddsperf's ping-pong does not count lost round trips
-  l.samples = static_cast<int>(st.round_trips);
-  return l;
+  return DdsperfOneHop(st);
 }
 
 template <typename T>

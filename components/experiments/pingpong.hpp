@@ -43,13 +43,17 @@ struct LatencyStats {
 
 // What ddsperf's ping prints once a second, over the seconds after the first: round trips, their
 // median and p99 (each second's, weighted by its count: ddsperf prints no percentile over the
-// whole run) and the largest.
+// whole run) and the largest. ddsperf's latencies are already one hop: it records half of each
+// round trip (`(tnow - source_timestamp) / 2` in its process_pong), so they compare with crest's
+// one-hop figures as printed.
 struct DdsperfStats {
   uint64_t round_trips = 0;
   int seconds = 0;
-  double p50_rtt_us = 0, p99_rtt_us = 0, max_rtt_us = 0;
+  double p50_us = 0, p99_us = 0, max_us = 0;
 };
 DdsperfStats ParseDdsperfPing(const std::string& output);
+// ddsperf's figures as a path's one-hop latency: as printed, no p99.9, losses not counted (-1).
+LatencyStats DdsperfOneHop(const DdsperfStats& st);
 
 // The paths crest bench transport knows: udp (the raw-socket floor), ddsperf (Cyclone's own
 // ping-pong, the vendor's floor), memory, fastdds, cyclonedds and the mixed ones (writer vendor -

@@ -194,10 +194,19 @@ TEST(PingPong, DdsperfsOutputIsReadAsItPrintsIt) {
   const DdsperfStats s = ParseDdsperfPing(out);
   EXPECT_EQ(s.seconds, 2);
   EXPECT_EQ(s.round_trips, 4000u);
-  EXPECT_DOUBLE_EQ(s.p50_rtt_us, (14.0 * 3000 + 18.0 * 1000) / 4000);
-  EXPECT_DOUBLE_EQ(s.p99_rtt_us, (26.0 * 3000 + 30.0 * 1000) / 4000);
-  EXPECT_DOUBLE_EQ(s.max_rtt_us, 1500.0);  // the first second's 5 ms is warm-up
+  EXPECT_DOUBLE_EQ(s.p50_us, (14.0 * 3000 + 18.0 * 1000) / 4000);
+  EXPECT_DOUBLE_EQ(s.p99_us, (26.0 * 3000 + 30.0 * 1000) / 4000);
+  EXPECT_DOUBLE_EQ(s.max_us, 1500.0);  // the first second's 5 ms is warm-up
   EXPECT_EQ(ParseDdsperfPing("ddsperf: no peers\n").round_trips, 0u);
+  // ddsperf already prints half the round trip: its figures are one hop as they stand. (Halving
+  // them again made ddsperf look faster than a raw UDP ping-pong, 7.5 against 12.7 us here.)
+  const LatencyStats hop = DdsperfOneHop(s);
+  EXPECT_DOUBLE_EQ(hop.median_us, s.p50_us);
+  EXPECT_DOUBLE_EQ(hop.p99_us, s.p99_us);
+  EXPECT_DOUBLE_EQ(hop.max_us, 1500.0);
+  EXPECT_TRUE(std::isnan(hop.p999_us));
+  EXPECT_EQ(hop.lost, -1);
+  EXPECT_EQ(hop.samples, 4000);
 }
 
 TEST(PingPong, TheMemoryPathMeasuresInThisProcess) {
