@@ -84,11 +84,15 @@ LatencyStats Summarize(std::vector<double> one_hop_us, const Losses& lost) {
 // The i-th payload; blocks of loop signals advance by their sample count, as the receiving side's
 // sequence check expects.
 template <typename T>
+uint64_t PayloadIndex(uint64_t i) {
+  if constexpr (std::is_same_v<T, msg::LoopSignals>) return i * msg::kLoopBlockSamples;
+  return i;
+}
+template <typename T>
 T Payload(uint64_t i) {
   T m{};
-  m.k = i;
+  m.k = PayloadIndex<T>(i);
   if constexpr (std::is_same_v<T, msg::LoopSignals>) {
-    m.k = i * msg::kLoopBlockSamples;
     m.count = msg::kLoopBlockSamples;
     for (int s = 0; s < msg::kLoopBlockSamples; ++s) m.y[s] = 1e-9 * s;
   }
@@ -197,43 +201,72 @@ LatencyStats PingUdp(const PingPongOptions& o) {
   return Summarize(hops, lost);
 }
 
-// The pong is timestamped on arrival in the receive thread; the measuring thread only paces.
+// The ping-pong on the middleware's receive threads, as ddsperf's: each pong is timestamped in the
+// reader's listener, which writes the next ping at once. The raw-UDP loop does the same on its one
+// thread, so no path has a thread hand-off the others lack. The measuring thread only looks every
+// 200 ms (it is woken once, at the end): a round trip still in flight since the last look is
+// counted lost, and it writes the next ping itself.
 template <typename T>
-class PongWaiter {
+class PingLoop {
  public:
-  explicit PongWaiter(tr::Subscriber<T>& pong) : pong_(pong) {
+  PingLoop(tr::Publisher<T>& ping, tr::Subscriber<T>& pong, int round_trips, int warmup)
+      : ping_(ping), pong_(pong), total_(round_trips), warmup_(warmup) {
+    hops_.reserve(static_cast<size_t>(round_trips));
     pong_.SetDataCallback([this] {
       while (pong_.Take(in_) == tr::ReadStatus::kNew) {
         const auto now = Clock::now();
         std::lock_guard<std::mutex> lock(mutex_);
-        if (in_.k == expected_) {
-          arrival_ = now, got_ = true;
-          arrived_.notify_one();
-        }
+        if (next_ >= total_ || in_.k != out_.k) continue;  // late: its ping was counted lost
+        if (next_ >= warmup_)
+          hops_.push_back(std::chrono::duration<double, std::micro>(now - sent_).count() / 2.0);
+        ++next_;
+        WriteNext();
+        if (next_ == total_) done_.notify_one();
       }
     });
   }
-  ~PongWaiter() { pong_.SetDataCallback({}); }
-  // Writes out and returns the one-hop time in us, or a negative value when no pong came in 200 ms.
-  double RoundTrip(tr::Publisher<T>& ping, const T& out) {
+  ~PingLoop() { pong_.SetDataCallback({}); }
+
+  // Runs every round trip; throws after 20 lost in a row (the echo has stopped).
+  std::vector<double> Run(Losses& lost, const std::string& path) {
     std::unique_lock<std::mutex> lock(mutex_);
-    expected_ = out.k, got_ = false;
-    const auto t0 = Clock::now();
-    lock.unlock();
-    ping.Write(out);
-    lock.lock();
-    if (!arrived_.wait_for(lock, 200ms, [&] { return got_; })) return -1.0;
-    return std::chrono::duration<double, std::micro>(arrival_ - t0).count() / 2.0;
+    WriteNext();
+    int lost_in_a_row = 0;
+    while (next_ < total_) {
+      const int at = next_;
+      if (done_.wait_for(lock, 200ms, [&] { return next_ == total_; }) || next_ != at) {
+        lost_in_a_row = 0;
+        continue;
+      }
+      lost.Add(at, warmup_);
+      if (++lost_in_a_row == 20) {
+        throw std::runtime_error("bench: " + path + " lost 20 round trips in a row after " +
+                                 std::to_string(at) + "; the echo stopped answering");
+      }
+      ++next_;
+      WriteNext();
+    }
+    return std::move(hops_);
   }
 
  private:
+  // Under mutex_.
+  void WriteNext() {
+    if (next_ >= total_) return;
+    out_.k = PayloadIndex<T>(static_cast<uint64_t>(next_) + 1);
+    sent_ = Clock::now();
+    ping_.Write(out_);
+  }
+
+  tr::Publisher<T>& ping_;
   tr::Subscriber<T>& pong_;
+  const int total_, warmup_;
   std::mutex mutex_;
-  std::condition_variable arrived_;
-  uint64_t expected_ = 0;
-  Clock::time_point arrival_{};
-  bool got_ = false;
-  T in_{};
+  std::condition_variable done_;
+  int next_ = 0;  // the round trip in flight
+  Clock::time_point sent_{};
+  std::vector<double> hops_;
+  T out_ = Payload<T>(1), in_{};
 };
 
 template <typename T>
@@ -251,25 +284,9 @@ LatencyStats PingBus(const PingPongOptions& o, const std::string& local, const s
   if (ping.matched_readers() == 0 || pong.matched_writers() == 0)
     throw std::runtime_error("bench: the " + remote + " echo never matched the " + local + " side");
   std::this_thread::sleep_for(200ms);  // let discovery settle on both ends
-  PongWaiter<T> waiter(pong);
-  std::vector<double> hops;
   Losses lost;
-  int lost_in_a_row = 0;
-  for (int i = 0; i < o.warmup + o.samples; ++i) {
-    const double us = waiter.RoundTrip(ping, Payload<T>(static_cast<uint64_t>(i) + 1));
-    if (us < 0.0) {
-      lost.Add(i, o.warmup);
-      if (++lost_in_a_row == 20) {
-        throw std::runtime_error("bench: " + local + " -> " + remote +
-                                 " lost 20 round trips in a row after " + std::to_string(i) +
-                                 "; the echo stopped answering");
-      }
-      continue;
-    }
-    lost_in_a_row = 0;
-    if (i >= o.warmup) hops.push_back(us);
-  }
-  return Summarize(hops, lost);
+  PingLoop<T> loop(ping, pong, o.warmup + o.samples, o.warmup);
+  return Summarize(loop.Run(lost, local + " -> " + remote), lost);
 }
 
 // Composed components: the ping and the echo step in one thread over the memory bus.

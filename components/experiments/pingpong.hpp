@@ -1,8 +1,9 @@
 #pragma once
 // Ping-pong latency over a bus backend or a raw UDP socket (the floor), same payloads (crest bench
 // transport). One-hop latency is half the round trip, from Write to the data arriving in the
-// reader's listener (the echo answers from its listener, as ddsperf does; a thread hop to a
-// waiting application thread would add a scheduler wake-up per hop). The echo side of every
+// reader's listener. Both ends answer from their listeners, as ddsperf's ping-pong does and as
+// crest's components step (a thread hop to a waiting application thread would add a scheduler
+// wake-up per hop); the raw-UDP loop sends and receives on its one thread. The echo side of every
 // network path runs in a separate process (echo_command, e.g. `crest bench echo`, with the echo's
 // options appended); the memory backend is measured the way crest composes components: writer and
 // reader stepping in one thread. Lost round trips are counted.
