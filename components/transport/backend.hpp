@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "transport/qos.hpp"
@@ -18,9 +19,40 @@ struct TopicSpec {
   QosPolicy qos;
 };
 
+// A reader's deadline watchdog, kept by crest instead of the middleware: one miss for each full
+// deadline period that passes without a sample, counted from the last arrival (DDS's
+// requested-deadline-missed total), read at arrivals and whenever the count is asked for. No timer:
+// DDS's own deadline QoS re-arms a timer on the middleware's event thread at every write and every
+// arrival, and Fast DDS 2.9 wakes that thread for each (one hop cost 24-38 us with it, 16 us
+// without, raw UDP 14.4 us; `crest bench transport --backends udp,fastdds`). So no crest entity
+// carries a DDS deadline. Not thread-safe: the reader's own mutex guards it.
+class DeadlineWatch {
+ public:
+  using Clock = std::chrono::steady_clock;
+  explicit DeadlineWatch(std::optional<std::chrono::nanoseconds> period) : period_(period) {}
+  void Arrived(Clock::time_point now) noexcept {
+    missed_ += Periods(now);
+    last_ = now;
+    seen_ = true;
+  }
+  uint64_t Missed(Clock::time_point now) const noexcept { return missed_ + Periods(now); }
+
+ private:
+  // Full periods since the last arrival: a gap of exactly one period is not yet a miss.
+  uint64_t Periods(Clock::time_point now) const noexcept {
+    if (!period_ || !seen_ || now <= last_ || period_->count() <= 0) return 0;
+    return static_cast<uint64_t>((now - last_ - std::chrono::nanoseconds(1)) / *period_);
+  }
+
+  std::optional<std::chrono::nanoseconds> period_;
+  Clock::time_point last_{};
+  bool seen_ = false;
+  uint64_t missed_ = 0;
+};
+
 // Events a reader observes besides data.
 struct ReaderEvents {
-  uint64_t deadline_missed = 0;  // requested deadline missed, total
+  uint64_t deadline_missed = 0;  // deadline periods without a sample, total (DeadlineWatch)
   uint64_t liveliness_lost = 0;  // a matched writer became not alive, total
   int matched_writers = 0;
 };

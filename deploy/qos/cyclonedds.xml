@@ -3,7 +3,9 @@
      Read by crest for Cyclone DDS 0.10 (which has no QoS provider of its own) and by the memory
      backend; deploy/qos/fastdds.xml says the same in Fast DDS profile syntax, and the test
      suite checks that both files load to identical policies. Deadlines and leases are durations;
-     the realtime samples deadline is reset at run time to deadline_periods / sample_rate_hz. -->
+     the realtime samples deadline is reset at run time to deadline_periods / sample_rate_hz.
+     A deadline here is the period of crest's own watchdog in each reader (DeadlineWatch): no
+     entity gets it as a DDS deadline QoS. -->
 <dds xmlns="http://www.omg.org/spec/DDS-XML">
   <qos_library name="crest">
     <!-- samples and commands in lockstep: every sample delivered, in order (bounded KEEP_ALL); no wall-clock deadline in virtual time -->

@@ -1,9 +1,12 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- crest QoS per topic class for Fast DDS 2.9 (profile syntax). The same semantics as
      deploy/qos/cyclonedds.xml; the test suite checks that both load to identical policies.
-     Data sharing is switched off in code for every endpoint (Fast 2.9 turns it on for plain
-     types and doubles the datagrams). The liveliness announcement period must be shorter
-     than the lease, or Fast DDS rejects the profile. -->
+     Data sharing is set in code: on for realtime samples between unsecured participants with
+     shared memory, off for every other endpoint (Fast 2.9 would turn it on for plain types and,
+     over UDP only, double the datagrams). The liveliness announcement period must be shorter
+     than the lease, or Fast DDS rejects the profile. A deadline here is the period of crest's
+     own watchdog in each reader (DeadlineWatch): no entity gets it as a DDS deadline QoS, since
+     Fast DDS 2.9 wakes its event thread at every write and every arrival to re-arm one. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <!-- samples and commands in lockstep: every sample delivered, in order (bounded KEEP_ALL); no wall-clock deadline in virtual time -->

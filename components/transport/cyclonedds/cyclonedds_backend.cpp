@@ -71,7 +71,8 @@ dds_qos_t* ToCyclone(const QosPolicy& p) {
     dds_qset_resource_limits(q, p.max_samples, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   dds_qset_durability(q,
                       p.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
-  dds_qset_deadline(q, ToCyclone(p.deadline));
+  // No DDS deadline: crest keeps the watchdog itself (DeadlineWatch), on every vendor alike, so
+  // that a reader never asks for a deadline a writer of the other vendor does not offer.
   dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, ToCyclone(p.liveliness_lease));
   const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
   dds_qset_data_representation(q, 1, &xcdr1);
@@ -79,12 +80,13 @@ dds_qos_t* ToCyclone(const QosPolicy& p) {
 }
 
 struct Listener {
+  explicit Listener(std::optional<std::chrono::nanoseconds> period) : deadline(period) {}
   std::mutex mutex;
   std::condition_variable cv;
   uint64_t arrivals = 0;
+  DeadlineWatch deadline;     // under mutex
   std::mutex callback_mutex;  // held while the callback runs
   std::function<void()> callback;
-  std::atomic<uint64_t> deadline_missed{0};
   std::atomic<uint64_t> liveliness_lost{0};
   std::atomic<int> matched{0};
 };
@@ -94,15 +96,13 @@ void OnDataAvailable(dds_entity_t, void* arg) {
   {
     std::lock_guard<std::mutex> lock(l->mutex);
     ++l->arrivals;
+    l->deadline.Arrived(DeadlineWatch::Clock::now());
   }
   l->cv.notify_one();
   // Under its own lock, so that removing the callback waits for a running one; no copy, no
   // allocation per sample.
   std::lock_guard<std::mutex> lock(l->callback_mutex);
   if (l->callback) l->callback();
-}
-void OnDeadlineMissed(dds_entity_t, const dds_requested_deadline_missed_status_t s, void* arg) {
-  static_cast<Listener*>(arg)->deadline_missed = s.total_count;
 }
 void OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t s, void* arg) {
   if (s.not_alive_count_change > 0)
@@ -166,8 +166,9 @@ class CycloneReader : public RawReader {
     return listener_->cv.wait_for(lock, timeout, [&] { return listener_->arrivals != seen; });
   }
   ReaderEvents events() const noexcept override {
-    return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(),
-            listener_->matched.load()};
+    std::lock_guard<std::mutex> lock(listener_->mutex);
+    return {listener_->deadline.Missed(DeadlineWatch::Clock::now()),
+            listener_->liveliness_lost.load(), listener_->matched.load()};
   }
   void SetDataCallback(std::function<void()> callback) override {
     std::lock_guard<std::mutex> lock(listener_->callback_mutex);
@@ -322,10 +323,9 @@ class CycloneDdsBackend : public BusBackend {
     switch (spec.type) {
 #define CREST_CYC_READER(Name)                                                                  \
   case messages::MessageType::k##Name: {                                                        \
-    auto listener = std::make_unique<Listener>();                                               \
+    auto listener = std::make_unique<Listener>(spec.qos.deadline);                              \
     dds_listener_t* l = dds_create_listener(listener.get());                                    \
     dds_lset_data_available(l, OnDataAvailable);                                                \
-    dds_lset_requested_deadline_missed(l, OnDeadlineMissed);                                    \
     dds_lset_liveliness_changed(l, OnLiveliness);                                               \
     dds_lset_subscription_matched(l, OnMatched);                                                \
     dds_qos_t* q = ToCyclone(spec.qos);                                                         \

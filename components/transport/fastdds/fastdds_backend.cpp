@@ -103,20 +103,18 @@ std::string InterfaceAddress(const std::string& interface) {
 
 class Listener : public dds::DataReaderListener {
  public:
+  explicit Listener(std::optional<std::chrono::nanoseconds> period) : deadline(period) {}
   void on_data_available(dds::DataReader*) override {
     {
       std::lock_guard<std::mutex> lock(mutex);
       ++arrivals;
+      deadline.Arrived(DeadlineWatch::Clock::now());
     }
     cv.notify_one();
     // Under its own lock, so that removing the callback waits for a running one; no copy, no
     // allocation per sample on the receive thread.
     std::lock_guard<std::mutex> lock(callback_mutex);
     if (callback) callback();
-  }
-  void on_requested_deadline_missed(dds::DataReader*,
-                                    const dds::RequestedDeadlineMissedStatus& s) override {
-    deadline_missed = static_cast<uint64_t>(s.total_count);
   }
   void on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) override {
     if (s.not_alive_count_change > 0)
@@ -129,9 +127,9 @@ class Listener : public dds::DataReaderListener {
   std::mutex mutex;
   std::condition_variable cv;
   uint64_t arrivals = 0;
+  DeadlineWatch deadline;     // under mutex
   std::mutex callback_mutex;  // held while the callback runs
   std::function<void()> callback;
-  std::atomic<uint64_t> deadline_missed{0};
   std::atomic<uint64_t> liveliness_lost{0};
   std::atomic<int> matched{0};
 };
@@ -194,8 +192,9 @@ class FastReader : public RawReader {
     return listener_->cv.wait_for(lock, timeout, [&] { return listener_->arrivals != seen; });
   }
   ReaderEvents events() const noexcept override {
-    return {listener_->deadline_missed.load(), listener_->liveliness_lost.load(),
-            listener_->matched.load()};
+    std::lock_guard<std::mutex> lock(listener_->mutex);
+    return {listener_->deadline.Missed(DeadlineWatch::Clock::now()),
+            listener_->liveliness_lost.load(), listener_->matched.load()};
   }
   void SetDataCallback(std::function<void()> callback) override {
     std::lock_guard<std::mutex> lock(listener_->callback_mutex);
@@ -325,6 +324,10 @@ class FastDdsBackend : public BusBackend {
                           ToPolicy(w).Describe() + ") and data_reader (" + ToPolicy(r).Describe() +
                           ") differ; crest uses one QoS per class");
       }
+      policy_[c] = ToPolicy(w);
+      // The deadline is crest's own watchdog (DeadlineWatch), not the entities' QoS.
+      w.deadline().period = eprosima::fastrtps::c_TimeInfinite;
+      r.deadline().period = eprosima::fastrtps::c_TimeInfinite;
       writer_qos_[c] = w;
       reader_qos_[c] = r;
     }
@@ -337,7 +340,7 @@ class FastDdsBackend : public BusBackend {
     }
   }
 
-  QosPolicy Qos(TopicClass c) const override { return ToPolicy(writer_qos_.at(c)); }
+  QosPolicy Qos(TopicClass c) const override { return policy_.at(c); }
 
   std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) override {
     switch (spec.type) {
@@ -359,7 +362,7 @@ class FastDdsBackend : public BusBackend {
 #define CREST_FAST_READER(Name)                                                                  \
   case messages::MessageType::k##Name: {                                                         \
     dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                      \
-    auto listener = std::make_unique<Listener>();                                                \
+    auto listener = std::make_unique<Listener>(spec.qos.deadline);                               \
     dds::DataReader* r = subscriber_->create_datareader(topic, reader_qos_.at(spec.topic_class), \
                                                         listener.get(), dds::StatusMask::all()); \
     if (!r) throw InvalidSpec("bus: Fast DDS could not create a reader for " + spec.topic);      \
@@ -408,6 +411,7 @@ class FastDdsBackend : public BusBackend {
   dds::Subscriber* subscriber_ = nullptr;
   std::mutex mutex_;
   std::map<std::string, dds::Topic*> topics_;
+  std::map<TopicClass, QosPolicy> policy_;  // as the profile says, the deadline included
   std::map<TopicClass, dds::DataWriterQos> writer_qos_;
   std::map<TopicClass, dds::DataReaderQos> reader_qos_;
 };

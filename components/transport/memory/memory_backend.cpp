@@ -13,8 +13,6 @@
 namespace crest::transport {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 class ChannelBase {
  public:
   virtual ~ChannelBase() = default;
@@ -43,7 +41,7 @@ template <typename T>
 class MemoryReader : public RawReader {
  public:
   MemoryReader(std::shared_ptr<Channel<T>> channel, const QosPolicy& qos)
-      : channel_(std::move(channel)), qos_(qos) {
+      : channel_(std::move(channel)), qos_(qos), deadline_(qos.deadline) {
     const size_t capacity = qos.keep_all
                                 ? static_cast<size_t>(qos.max_samples > 0 ? qos.max_samples : 10000)
                                 : static_cast<size_t>(qos.depth);
@@ -61,11 +59,7 @@ class MemoryReader : public RawReader {
   // Called by writers with the channel mutex held.
   void PushLocked(const T& m) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const auto now = Clock::now();
-    UpdateDeadlineLocked(now);
-    last_arrival_ = now;
-    deadline_mark_ = now;
-    has_arrival_ = true;
+    deadline_.Arrived(DeadlineWatch::Clock::now());
     ring_[(head_ + size_) % ring_.size()] = m;
     ++arrivals_;
     if (size_ < ring_.size()) {
@@ -110,23 +104,13 @@ class MemoryReader : public RawReader {
 
   ReaderEvents events() const noexcept override {
     std::lock_guard<std::mutex> lock(mutex_);
-    UpdateDeadlineLocked(Clock::now());
     ReaderEvents e;
-    e.deadline_missed = deadline_missed_;
+    e.deadline_missed = deadline_.Missed(DeadlineWatch::Clock::now());
     e.matched_writers = channel_->writers;
     return e;
   }
 
  private:
-  // One miss per deadline period without a sample, counted from the last arrival.
-  void UpdateDeadlineLocked(Clock::time_point now) const {
-    if (!qos_.deadline || !has_arrival_) return;
-    while (now - deadline_mark_ > *qos_.deadline) {
-      ++deadline_missed_;
-      deadline_mark_ += *qos_.deadline;
-    }
-  }
-
   std::shared_ptr<Channel<T>> channel_;
   QosPolicy qos_;
   mutable std::mutex mutex_;
@@ -134,10 +118,7 @@ class MemoryReader : public RawReader {
   std::vector<T> ring_;
   size_t head_ = 0, size_ = 0;
   uint64_t arrivals_ = 0;
-  Clock::time_point last_arrival_{};
-  mutable Clock::time_point deadline_mark_{};
-  bool has_arrival_ = false;
-  mutable uint64_t deadline_missed_ = 0;
+  DeadlineWatch deadline_;
   std::mutex callback_mutex_;  // held while the callback runs
   std::function<void()> callback_;
 };

@@ -388,6 +388,30 @@ TEST_P(PubSub, StatusesOfSeveralWritersAtOnceAreAllRead) {
   EXPECT_EQ(names.size(), 6u);
 }
 
+// The watchdog every backend's reader keeps (no DDS deadline on any entity): one miss for each full
+// period without a sample, counted from the last arrival, as DDS's requested-deadline-missed total.
+TEST(DeadlineWatch, CountsFullPeriodsWithoutASampleFromTheLastArrival) {
+  using std::chrono::nanoseconds;
+  const auto t0 = DeadlineWatch::Clock::time_point(std::chrono::seconds(100));
+  const nanoseconds d(250000);  // 4 periods at 16 kHz
+  DeadlineWatch w(d);
+  EXPECT_EQ(w.Missed(t0 + 10 * d), 0u);  // nothing before the first sample
+  w.Arrived(t0);
+  EXPECT_EQ(w.Missed(t0 + d), 0u);  // exactly one period: not yet a miss
+  EXPECT_EQ(w.Missed(t0 + d + nanoseconds(1)), 1u);
+  EXPECT_EQ(w.Missed(t0 + 3 * d), 2u);
+  EXPECT_EQ(w.Missed(t0 + 3 * d + nanoseconds(1)), 3u);
+  w.Arrived(t0 + 3 * d + d / 2);  // the writer is back: the 3 stay, the count starts again
+  EXPECT_EQ(w.Missed(t0 + 4 * d + d / 2), 3u);
+  EXPECT_EQ(w.Missed(t0 + 6 * d), 5u);  // 2.5 periods since the last: 2 more
+  w.Arrived(t0 + 4 * d);                // samples within a period add nothing
+  EXPECT_EQ(w.Missed(t0 + 4 * d), 3u);
+  EXPECT_EQ(w.Missed(t0 + 3 * d), 3u);  // a clock read before the last arrival adds nothing
+  DeadlineWatch none(std::nullopt);     // no deadline: never a miss
+  none.Arrived(t0);
+  EXPECT_EQ(none.Missed(t0 + std::chrono::hours(1)), 0u);
+}
+
 TEST(Bus, BadOptionsAreClearErrors) {
   BusOptions o;
   o.backend = "zeromq";
