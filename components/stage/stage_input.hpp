@@ -4,6 +4,7 @@
 
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 
 namespace crest::components {
@@ -74,6 +75,44 @@ class StageInput {
   std::atomic<int64_t> tripped_at_{-1};
   std::atomic<uint64_t> misses_{0}, late_{0}, future_{0}, out_of_range_{0}, duplicates_{0};
 };
+
+// Inline: both sit on the loop's critical path, drive to stage to plant, once a sample. Out of line
+// they cost the in-process loop 5 % (bench_loop BM_SimulateLocal pinned to one core: 648x real time
+// against 680x inline).
+inline StageInput::Offered StageInput::Offer(uint64_t k, double command, uint64_t s) noexcept {
+  const uint64_t d = static_cast<uint64_t>(budget_);
+  // Written so that no index overflows: k may be anything a writer sent (2^64 - 2, say).
+  if (k > s) return Bump(future_), Offered::kFuture;
+  if (s - k > d) return Bump(late_), Offered::kLate;
+  if (!(std::abs(command) <= drive_range_)) return Bump(out_of_range_), Offered::kOutOfRange;
+  Slot& slot = ring_[k & (kRing - 1)];
+  if (slot.k == k) return Bump(duplicates_), Offered::kDuplicate;
+  slot.k = k;
+  slot.command = command;
+  return Offered::kAccepted;
+}
+
+inline StageInput::Choice StageInput::Select(uint64_t s) noexcept {
+  const uint64_t d = static_cast<uint64_t>(budget_);
+  Choice c;
+  if (latched()) {
+    c.value = safe_drive_, c.kind = latched_;
+  } else if (s < d) {
+    c.value = held_, c.kind = Kind::kBeforeFirst;
+  } else if (const Slot& slot = ring_[(s - d) & (kRing - 1)]; slot.k == s - d) {
+    held_ = slot.command, held_k_ = static_cast<int64_t>(s - d), in_a_row_ = 0;
+    c.value = held_, c.kind = Kind::kOnTime, c.command_k = held_k_;
+  } else {
+    Bump(misses_);
+    c.value = held_, c.kind = Kind::kMiss, c.command_k = held_k_;
+    if (++in_a_row_ >= deadline_periods_) {  // the stage's own watchdog: safe from this tick on
+      tripped_at_.store(static_cast<int64_t>(s), std::memory_order_relaxed);
+      Latch(Kind::kSafe);
+      c.value = safe_drive_, c.kind = Kind::kSafe, c.command_k = -1;
+    }
+  }
+  return c;
+}
 
 // The stage record (emulator_record.csv, dac_record.csv): one row per tick,
 //   k        the tick (the stage advancing k -> k + 1)
