@@ -47,10 +47,8 @@ std::unique_ptr<Bus> Bus::Create(const BusOptions& input) {
   // Every backend applies the same topic-class semantics; the realtime samples deadline follows the
   // rate: deadline_periods sample periods.
   auto with_rate = [&](QosTable table) {
-    if (options.mode == Mode::kRealtime) {
-      table[TopicClass::kSamples].deadline = std::chrono::nanoseconds(
-          static_cast<long long>(1e9 * options.deadline_periods / options.sample_rate_hz));
-    }
+    if (options.mode == Mode::kRealtime)
+      table[TopicClass::kSamples].deadline = RealtimeSamplesDeadline(options);
     return table;
   };
   std::unique_ptr<BusBackend> backend;

@@ -60,6 +60,13 @@ struct BusOptions {
   std::optional<security::IdentityFiles> security;
 };
 
+// The realtime samples deadline: deadline_periods sample periods (the period of each reader's
+// DeadlineWatch; every backend's QoS table takes it in realtime mode).
+inline std::chrono::nanoseconds RealtimeSamplesDeadline(const BusOptions& o) {
+  return std::chrono::nanoseconds(
+      static_cast<long long>(1e9 * o.deadline_periods / o.sample_rate_hz));
+}
+
 // Counters of one subscriber: a snapshot (Subscriber::stats()), safe to take on any thread.
 struct SubscriberStats {
   uint64_t received = 0;             // messages taken from the backend

@@ -61,11 +61,6 @@ std::optional<std::chrono::nanoseconds> ToDuration(const eprosima::fastrtps::Dur
   return std::chrono::seconds(d.seconds) + std::chrono::nanoseconds(d.nanosec);
 }
 
-eprosima::fastrtps::Duration_t FromDuration(std::chrono::nanoseconds d) {
-  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(d.count() / 1000000000),
-                                        static_cast<uint32_t>(d.count() % 1000000000));
-}
-
 template <typename Q>
 QosPolicy ToPolicy(const Q& q) {
   QosPolicy p;
@@ -296,21 +291,15 @@ class FastDdsBackend : public BusBackend {
         throw InvalidSpec(qos_file.string() + ": missing data_writer or data_reader profile '" +
                           profile + "'");
       }
-      if (c == TopicClass::kSamples && o.mode == Mode::kRealtime) {
-        const auto deadline = std::chrono::nanoseconds(
-            static_cast<long long>(1e9 * o.deadline_periods / o.sample_rate_hz));
-        w.deadline().period = FromDuration(deadline);
-        r.deadline().period = FromDuration(deadline);
-      }
       // Realtime samples (best effort, keep last 1) between Fast DDS participants on one host go
       // by data-sharing (the reader takes from the writer's shared-memory history: no copy through
       // a transport), when shared memory is on and the participant is unsecured (Fast DDS does not
       // protect a data-sharing segment). Not lockstep's reliable, bounded KEEP_ALL samples: with
       // data-sharing Fast DDS 2.9 stalled the five-process lockstep loop at its first sample. A
-      // one-hop ping-pong here: 21.7 us median against 29.5-37.0 without it (raw UDP 9.3 in the
-      // same runs). Everything else, and every peer off the host or of the other vendor, goes by
-      // the transports; with UDP only data-sharing stays off (else Fast DDS 2.9 sends every sample
-      // twice, ../DDS-NOTES.md).
+      // one-hop ping-pong here, when it came: 21.7 us median against 29.5-37.0 without it (raw UDP
+      // 9.3 in the same runs; 16.4 us since no entity has a DDS deadline). Everything else, and
+      // every peer off the host or of the other vendor, goes by the transports; with UDP only
+      // data-sharing stays off (else Fast DDS 2.9 sends every sample twice, ../DDS-NOTES.md).
       if (c == TopicClass::kSamples && o.mode == Mode::kRealtime && o.network.shared_memory &&
           !o.security) {
         w.data_sharing().automatic();
@@ -325,6 +314,8 @@ class FastDdsBackend : public BusBackend {
                           ") differ; crest uses one QoS per class");
       }
       policy_[c] = ToPolicy(w);
+      if (c == TopicClass::kSamples && o.mode == Mode::kRealtime)
+        policy_[c].deadline = RealtimeSamplesDeadline(o);
       // The deadline is crest's own watchdog (DeadlineWatch), not the entities' QoS.
       w.deadline().period = eprosima::fastrtps::c_TimeInfinite;
       r.deadline().period = eprosima::fastrtps::c_TimeInfinite;

@@ -41,7 +41,7 @@ template <typename T>
 class MemoryReader : public RawReader {
  public:
   MemoryReader(std::shared_ptr<Channel<T>> channel, const QosPolicy& qos)
-      : channel_(std::move(channel)), qos_(qos), deadline_(qos.deadline) {
+      : channel_(std::move(channel)), deadline_(qos.deadline) {
     const size_t capacity = qos.keep_all
                                 ? static_cast<size_t>(qos.max_samples > 0 ? qos.max_samples : 10000)
                                 : static_cast<size_t>(qos.depth);
@@ -112,7 +112,6 @@ class MemoryReader : public RawReader {
 
  private:
   std::shared_ptr<Channel<T>> channel_;
-  QosPolicy qos_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::vector<T> ring_;
