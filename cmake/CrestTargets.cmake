@@ -40,3 +40,24 @@ function(crest_add_library)
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
           RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
+
+# crest_loop_executable(<target>)
+#
+# The loop's per-sample path is a dozen small functions in several files (the controller's
+# cascade, the plant, the encoder's counts, the DAC, the stage's window), each called once a
+# sample. The executables that run the loop flat out (crest: simulate, bench lockstep,
+# experiment; bench_loop) link those files a second time, compiled for link-time optimisation
+# (crest_loop_lto, components/CMakeLists.txt), which inlines across them: +5-7 % in bench_loop
+# SimulateLocal. The libraries, and whatever links them (the components' processes, a lab's
+# driver), keep ordinary objects. The arithmetic is the same: no -ffast-math, and baseline x86-64
+# has no FMA to contract into, so both compute the same bits (crest launch checks a lockstep run
+# against crest simulate). GCC only, and not under a sanitizer.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CREST_SANITIZE STREQUAL "")
+  set(CREST_LOOP_LTO ON)
+endif()
+function(crest_loop_executable target)
+  if(CREST_LOOP_LTO)
+    target_link_libraries(${target} PRIVATE crest_loop_lto)
+    target_link_options(${target} PRIVATE -flto=auto)
+  endif()
+endfunction()

@@ -92,3 +92,16 @@ crest_add_library(NAME experiments
   HEADERS experiments/figures.hpp experiments/experiment.hpp experiments/identify.hpp
           experiments/run_report.hpp experiments/pingpong.hpp
   DEPS crest::components crest::studies crest::plot)
+
+# The loop's per-sample path once more, for link-time optimisation into the executables that run
+# it flat out (crest_loop_executable, cmake/CrestTargets.cmake). Objects named on the link line
+# come before the libraries, so these define the symbols and the libraries' copies stay unused.
+if(CREST_LOOP_LTO)
+  add_library(crest_loop_lto OBJECT
+    crone/sim/discrete_controller.cpp crone/sim/discrete_plant.cpp crone/identification/excitation.cpp
+    stage/stage_input.cpp plant_emulator/emulator_core.cpp actuator_output/actuator_core.cpp
+    reset_controller/controller_core.cpp studies/in_process_loop.cpp)
+  target_link_libraries(crest_loop_lto PRIVATE crest::studies)
+  target_compile_options(crest_loop_lto PRIVATE -flto=auto)
+  crest_set_warnings(crest_loop_lto)
+endif()

@@ -10,6 +10,7 @@ target_include_directories(crest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(crest PRIVATE crest::io crest::transport crest::components crest::studies
                                     crest::experiments crest::scope CLI11::CLI11)
 crest_set_warnings(crest)
+crest_loop_executable(crest)
 install(TARGETS crest RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The raw-UDP floor of the five-process realtime loop, beside crest (crest bench realtime runs it).

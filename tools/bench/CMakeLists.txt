@@ -17,4 +17,5 @@ add_executable(bench_loop bench_loop.cpp)
 target_compile_definitions(bench_loop PRIVATE CREST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_loop PRIVATE crest::components crest::studies benchmark::benchmark benchmark::benchmark_main)
 crest_set_warnings(bench_loop)
+crest_loop_executable(bench_loop)
 

@@ -113,6 +113,11 @@ bool DiscreteResetElement::UpdateMatrices(const DiscreteReset& reset) noexcept {
     bd_[i] = reset.Bd(i, 0);
     c_[i] = reset.C(0, i);
   }
+  for (int j = 0; j < n_; ++j) {
+    double v = 0.0;
+    for (int i = 0; i < n_; ++i) v += c_[i] * reset_matrix_[static_cast<size_t>(i * n_ + j)];
+    c_reset_[j] = v;
+  }
   return true;
 }
 
@@ -166,12 +171,18 @@ double DiscreteResetElement::StepOrder(double e) noexcept {
     // two tiny errors can underflow to zero).
     reset_fired_ = (e == 0.0) | ((e > 0.0) & (e_prev_ < 0.0)) | ((e < 0.0) & (e_prev_ > 0.0));
     cur_ ^= reset_fired_ ? 0 : 1;
+    // The output from x_(k+1) before the jump, through c or through c A_rho: it need not wait
+    // for the jump and the select above (the loop's critical path runs through here).
+    double u = d_ * e, u_jumped = d_ * e;
+    for (int i = 0; i < n; ++i) {
+      u += c_[i] * next[i];
+      u_jumped += c_reset_[i] * next[i];
+    }
+    e_prev_ = e;
+    return reset_fired_ ? u_jumped : u;
   }
   e_prev_ = e;
-  const Vector& x = x_[cur_];
-  double u = d_ * e;
-  for (int i = 0; i < n; ++i) u += c_[i] * x[i];
-  return u;
+  return d_ * e;
 }
 
 void DiscreteResetElement::CopyStateFrom(const DiscreteResetElement& other) noexcept {

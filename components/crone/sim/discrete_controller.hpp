@@ -101,6 +101,7 @@ class DiscreteResetElement {
   int n_ = 0;
   std::array<double, kMaxResetStates * kMaxResetStates> ad_{}, reset_matrix_{};  // row-major
   Vector bd_{}, c_{};
+  Vector c_reset_{};  // c_ A_rho: the output row when the reset fires
   // Ping-pong state buffers: x_[cur_] is x_k; Step writes the other one and flips cur_ (copying a
   // freshly written array back costs a store-forwarding stall per sample).
   std::array<Vector, 2> x_{};

@@ -62,6 +62,30 @@ TEST(DiscreteController, ResetMultipliesTheStateByTheResetMatrixBeforeTheOutput)
   EXPECT_NEAR(element.Step(-1.0), 0.25 * 0.15, 1e-15);  // reset: 0.15 + 0 then times gamma
 }
 
+// Step forms the output through c A_rho when the reset fires, without waiting for the jump: it must
+// be the output of the state it keeps, C x_(k+1) + D e_k, on the paper's two-state lag element (a
+// reset matrix that is not the identity), sample by sample through resets and between them.
+TEST(DiscreteController, OutputIsTheOutputOfTheKeptStateThroughResets) {
+  const DiscreteReset r = Discretize(TableI(), 20000.0).reset;
+  ASSERT_EQ(r.order(), 2);
+  ASSERT_FALSE(r.reset_matrix.isIdentity());
+  DiscreteResetElement element(r);
+  int resets = 0;
+  for (int k = 0; k < 400; ++k) {
+    const double e = std::sin(kTwoPi * k / 37.0) + 0.3 * std::sin(kTwoPi * k / 5.0);
+    const double u = element.Step(e);
+    resets += element.reset_fired();
+    double expected = r.D(0, 0) * e, scale = std::abs(expected);
+    for (int i = 0; i < 2; ++i) {
+      expected += r.C(0, i) * element.state()[static_cast<size_t>(i)];
+      scale += std::abs(r.C(0, i) * element.state()[static_cast<size_t>(i)]);
+    }
+    ASSERT_NEAR(u, expected, 4e-16 * scale)
+        << "k = " << k << ", reset fired " << element.reset_fired();
+  }
+  EXPECT_GT(resets, 20);
+}
+
 TEST(DiscreteController, StepDoesNotAllocate) {
   const DiscreteController c = Discretize(TableI(), 20000.0);
   DiscreteResetController runtime(c);
