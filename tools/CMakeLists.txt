@@ -5,7 +5,8 @@ add_executable(crest crest/main.cpp crest/cli.cpp crest/design_command.cpp
                      crest/bench_lockstep_command.cpp crest/bench_realtime_command.cpp
                      crest/identify_command.cpp
                      crest/experiment_command.cpp crest/monitor_command.cpp
-                     crest/security_command.cpp crest/scope_command.cpp crest/observer.cpp)
+                     crest/security_command.cpp crest/scope_command.cpp crest/observer.cpp
+                     crest/udp_floor.cpp)
 target_include_directories(crest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(crest PRIVATE crest::io crest::transport crest::components crest::studies
                                     crest::experiments crest::scope CLI11::CLI11)

@@ -2,6 +2,7 @@
 // here), against both floors of the same run: the raw UDP socket and Cyclone's own ddsperf.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -114,6 +115,61 @@ TEST(CrestBenchRealtime, BadArgumentsAreNamedAndNothingRuns) {
   const auto lockstep = crest::test::Crest("bench realtime " CREST_SOURCE_DIR "/deploy/local.yaml");
   EXPECT_EQ(lockstep.exit_code, 2);
   EXPECT_NE(lockstep.out.find("mode is lockstep"), std::string::npos) << lockstep.out;
+}
+
+}  // namespace
+
+namespace {
+
+// crest-udp-floor --lockstep-ahead: every sample through the five processes and back, no clock.
+TEST(CrestUdpFloor, LockstepPassesEverySampleAndReportsItsRate) {
+  const std::string floor = CREST_BINARY_DIR "/tools/crest-udp-floor";
+  const auto r =
+      crest::test::RunCommandSplit(floor + " --rate-hz 20000 --seconds 0.1 --lockstep-ahead 6");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out, nullptr, false);
+  ASSERT_TRUE(j.is_object()) << r.out;
+  EXPECT_EQ(j["lockstep_ahead"].get<int>(), 6);
+  EXPECT_EQ(j["periods"].get<int>(), 2000);
+  EXPECT_EQ(j["round_trip"]["n"].get<int>(), 2000) << "each sample's command came back once";
+  EXPECT_GT(j["wall_s"].get<double>(), 0.0);
+  // Samples over wall time (wall_s is printed to the microsecond, the rate to 0.1/s).
+  EXPECT_NEAR(j["samples_per_s"].get<double>() * j["wall_s"].get<double>(), 2000.0, 0.1);
+  EXPECT_GT(j["cpu_us_per_sample"].get<double>(), 0.0);
+  for (const char* bad : {"0", "2.5", "513", "six"}) {
+    const auto b =
+        crest::test::RunCommand(floor + " --rate-hz 20000 --seconds 0.1 --lockstep-ahead " + bad);
+    EXPECT_EQ(b.exit_code, 2) << bad;
+    EXPECT_NE(b.out.find("--lockstep-ahead"), std::string::npos) << b.out;
+  }
+}
+
+// crest bench lockstep: the deployment beside the floor of the same lockstep, with as many
+// samples in flight as the emulator keeps (the paper's 250 us delay at 20 kHz: 5, budget 0, + 1).
+TEST(CrestBenchLockstep, ReportsTheFloorAndEachBusAsAFractionOfIt) {
+  const auto r = crest::test::CrestSplit("bench lockstep --deploy " CREST_SOURCE_DIR
+                                         "/deploy/local.yaml --runs 1 --buses cyclonedds "
+                                         "--domain 226 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out, nullptr, false);
+  ASSERT_TRUE(j.is_object()) << r.out;
+  SCOPED_TRACE(j.dump(2));
+  EXPECT_EQ(j["udp_floor"]["in_flight"].get<int>(), 6);
+  EXPECT_EQ(j["udp_floor"]["processes"], "emulator,encoder,controller,actuator,identifier");
+  const double floor = j["udp_floor"]["samples_per_s"].get<double>();
+  EXPECT_GT(floor, 0.0);
+  ASSERT_EQ(j["distributed"].size(), 1u);
+  const auto& d = j["distributed"][0];
+  EXPECT_DOUBLE_EQ(d["fraction_of_floor"].get<double>(),
+                   d["running_samples_per_s"].get<double>() / floor);
+  EXPECT_GT(j["simulate"]["samples_per_s"].get<double>(), 0.0);
+  const auto no_floor = crest::test::CrestSplit("bench lockstep --deploy " CREST_SOURCE_DIR
+                                                "/deploy/local.yaml --runs 1 --buses cyclonedds "
+                                                "--domain 227 --no-floor --json");
+  ASSERT_EQ(no_floor.exit_code, 0) << no_floor.err;
+  const auto n = nlohmann::json::parse(no_floor.out, nullptr, false);
+  EXPECT_FALSE(n.contains("udp_floor"));
+  EXPECT_FALSE(n["distributed"][0].contains("fraction_of_floor"));
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 //
 //   crest-udp-floor --rate-hz 4000 --seconds 10 [--budget 2] [--priority 0]
 //                   [--processes emulator,encoder,controller,actuator,identifier]
+//                   [--lockstep-ahead A]
 //
 // The topology and payloads of deploy/local-realtime.yaml over plain sockets on 127.0.0.1, with
 // nothing computed: an emulator whose rate loop ticks as crest's does (absolute deadlines,
@@ -20,6 +21,12 @@
 // misses (ticks k whose drive command for k - budget had not come: as crest's stage, the counts
 // of k + 1 go out at tick k, so a command has budget + 1 periods), the wake-up lateness and the
 // encoder-to-drive latency (percentiles, us), and the CPU time of the five processes (wait4).
+//
+// --lockstep-ahead A: the floor of a lockstep run instead (crest bench lockstep runs it). No
+// clock: the emulator sends the counts of sample k as soon as the command for k - A is back, A
+// samples in flight as crest's emulator keeps its plant's delay plus the latency budget ahead,
+// for rate x seconds samples; it prints the samples per wall-clock second, the round trip
+// (counts out -> command back) and the CPU time.
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -236,6 +243,34 @@ Figures Emulate(const Layout& layout, double rate_hz, uint64_t periods, uint64_t
   return f;
 }
 
+// The lockstep floor: as many samples as fast as the chain passes them, at most `ahead` counts
+// out whose command has not come back.
+Figures Lockstep(const Layout& layout, uint64_t samples, uint64_t ahead, double* wall_s) {
+  const timeval patience{5, 0};
+  setsockopt(layout.fd[static_cast<size_t>(layout.group_of[kEmulator])], SOL_SOCKET, SO_RCVTIMEO,
+             &patience, sizeof patience);
+  Figures f;
+  f.sent.assign(samples, 0);
+  Process p(layout, layout.group_of[kEmulator], &f);
+  const int64_t start = Now();
+  uint64_t next = 0;
+  const auto send_ahead = [&] {
+    for (; next < samples && next < static_cast<uint64_t>(f.newest_command + 1) + ahead; ++next) {
+      f.sent[next] = Now();
+      p.Deliver({next, f.sent[next], kEncoder}, kSmall);
+    }
+  };
+  send_ahead();
+  while (f.newest_command + 1 < static_cast<int64_t>(samples)) {
+    p.Receive(true);
+    send_ahead();
+  }
+  *wall_s = static_cast<double>(Now() - start) / 1e9;
+  f.periods = samples;
+  p.Deliver({kStop, Now(), kEncoder}, kSmall);
+  return f;
+}
+
 // "emulator,encoder+controller+actuator,identifier": the processes, each its roles joined by '+'.
 bool ParseGroups(const std::string& text, Layout& layout) {
   std::array<bool, kRoles> seen{};
@@ -277,7 +312,7 @@ double Seconds(const timeval& t) {
 
 int main(int argc, char** argv) {
   double rate_hz = 4000.0, seconds = 5.0;
-  long budget = 2, priority = 0;
+  long budget = 2, priority = 0, lockstep_ahead = 0;
   std::string groups = "emulator,encoder,controller,actuator,identifier";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i];
@@ -299,10 +334,13 @@ int main(int argc, char** argv) {
       budget = static_cast<long>(v);
     } else if (key == "--priority" && v >= 0.0 && v <= 99.0) {
       priority = static_cast<long>(v);
+    } else if (key == "--lockstep-ahead" && v >= 1.0 && v <= 512.0 && v == std::floor(v)) {
+      lockstep_ahead = static_cast<long>(v);
     } else {
       std::fprintf(stderr,
                    "crest-udp-floor: %s %s: unknown or out of range (--rate-hz 1..200000, "
-                   "--seconds (0, 3600], --budget 0..1000, --priority 0..99)\n",
+                   "--seconds (0, 3600], --budget 0..1000, --priority 0..99, "
+                   "--lockstep-ahead 1..512)\n",
                    key.c_str(), argv[i + 1]);
       return 2;
     }
@@ -310,7 +348,8 @@ int main(int argc, char** argv) {
   if (argc % 2 == 0) {
     std::fprintf(stderr,
                  "usage: crest-udp-floor --rate-hz HZ --seconds S [--budget D] [--priority P] "
-                 "[--processes emulator,encoder+controller+actuator,identifier]\n");
+                 "[--processes emulator,encoder+controller+actuator,identifier] "
+                 "[--lockstep-ahead A]\n");
     return 2;
   }
   Layout layout;
@@ -342,13 +381,26 @@ int main(int argc, char** argv) {
   pids[static_cast<size_t>(emulator)] = fork();
   if (pids[static_cast<size_t>(emulator)] < 0) Die("fork");
   if (pids[static_cast<size_t>(emulator)] == 0) {
-    const Figures f = Emulate(layout, rate_hz, periods, static_cast<uint64_t>(budget),
-                              static_cast<int>(priority));
-    const std::string json = "{\"periods\": " + std::to_string(f.periods) +
-                             ", \"missed_wakeups\": " + std::to_string(f.missed_wakeups) +
-                             ", \"deadline_misses\": " + std::to_string(f.deadline_misses) +
-                             ", \"lateness\": " + Percentiles(f.lateness) +
-                             ", \"encoder_to_drive\": " + Percentiles(f.encoder_to_drive);
+    std::string json;
+    if (lockstep_ahead > 0) {
+      double wall_s = 0.0;
+      const Figures f = Lockstep(layout, std::max<uint64_t>(periods, 1),
+                                 static_cast<uint64_t>(lockstep_ahead), &wall_s);
+      char rate[120];
+      std::snprintf(rate, sizeof rate, ", \"wall_s\": %.6f, \"samples_per_s\": %.1f", wall_s,
+                    static_cast<double>(f.periods) / wall_s);
+      json = "{\"lockstep_ahead\": " + std::to_string(lockstep_ahead) +
+             ", \"periods\": " + std::to_string(f.periods) + rate +
+             ", \"round_trip\": " + Percentiles(f.encoder_to_drive);
+    } else {
+      const Figures f = Emulate(layout, rate_hz, periods, static_cast<uint64_t>(budget),
+                                static_cast<int>(priority));
+      json = "{\"periods\": " + std::to_string(f.periods) +
+             ", \"missed_wakeups\": " + std::to_string(f.missed_wakeups) +
+             ", \"deadline_misses\": " + std::to_string(f.deadline_misses) +
+             ", \"lateness\": " + Percentiles(f.lateness) +
+             ", \"encoder_to_drive\": " + Percentiles(f.encoder_to_drive);
+    }
     if (write(pipe_fd[1], json.data(), json.size()) != static_cast<ssize_t>(json.size())) _exit(2);
     _exit(0);
   }

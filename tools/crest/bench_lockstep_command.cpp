@@ -1,9 +1,13 @@
-// crest bench lockstep [--deploy deploy/local.yaml] [--runs N] [--buses ...] [--json]
+// crest bench lockstep [--deploy deploy/local.yaml] [--runs N] [--buses ...] [--no-floor] [--json]
 //
 // Lockstep throughput: simulated samples per wall-clock second of the deployment, distributed
 // (crest launch, once per bus choice) and in one process (the loop of crest simulate, no bus).
 // Distributed runs report two figures: "running", from the first loop-signal block to the last,
-// and "with start-up", the whole launch including DDS discovery. Medians over --runs.
+// and "with start-up", the whole launch including DDS discovery. Medians over --runs. Beside
+// them, the raw-UDP floor of the same lockstep (crest-udp-floor --lockstep-ahead: the
+// deployment's processes passing the same payloads over plain sockets, with as many samples in
+// flight as the emulator keeps: its plant's delay plus the latency budget, plus one), and each
+// bus's running figure as a fraction of it.
 // Targets: in-process at least 1000x real time at 20 kHz (issue 5); distributed on Cyclone DDS at
 // least 20 000 samples/s running, real time at 20 kHz (issue 17; 5000/s before). The load average
 // is printed beside each figure.
@@ -17,7 +21,10 @@
 
 #include "catalog/catalog.hpp"
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "crest/cli.hpp"
+#include "crest/udp_floor.hpp"
+#include "plant_emulator/emulator_core.hpp"
 #include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
 #include "runtime/supervisor.hpp"
@@ -31,7 +38,7 @@ struct LockstepBenchOptions {
   int runs = 3;
   std::vector<std::string> buses{"cyclonedds", "fastdds", "mixed"};
   int domain = 210;
-  bool json = false;
+  bool floor = true, json = false;
 };
 
 constexpr double kDistributedTarget = 20000.0;  // samples/s running: real time at 20 kHz
@@ -71,11 +78,27 @@ nlohmann::json LaunchOnce(const std::string& deploy, const std::string& bus, int
   return j;
 }
 
+// One run of the lockstep floor: its samples per wall-clock second.
+double FloorOnce(const runtime::DeploySpec& spec, int ahead) {
+  std::string out, err;
+  const int status = runtime::RunCapture(
+      {FloorExecutable().string(), "--rate-hz", FormatNumber(spec.sample_rate_hz), "--seconds",
+       FormatNumber(spec.duration_s), "--lockstep-ahead", std::to_string(ahead), "--processes",
+       FloorProcesses(spec)},
+      &out, &err);
+  const nlohmann::json j = nlohmann::json::parse(out, nullptr, false);
+  if (status != 0 || !j.is_object() || !j["samples_per_s"].is_number())
+    throw std::runtime_error("crest-udp-floor --lockstep-ahead " + std::to_string(ahead) +
+                             " failed (exit " + std::to_string(status) + "): " + err);
+  return j["samples_per_s"].get<double>();
+}
+
 int RunLockstepBench(const LockstepBenchOptions& o) {
   const runtime::DeploySpec spec = runtime::LoadDeploy(o.deploy, components::CrestCatalog());
   if (spec.mode != transport::Mode::kLockstep)
     throw InvalidSpec(o.deploy + ": mode is not lockstep");
   if (o.runs < 1) throw InvalidSpec("--runs " + std::to_string(o.runs) + ": at least 1");
+  if (o.floor) FloorExecutable();  // found before anything runs
   const double fs = spec.sample_rate_hz;
   const uint64_t samples = spec.Samples(spec.duration_s);
   nlohmann::json result = {{"deploy", o.deploy},
@@ -105,6 +128,21 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
                         {"load_average", LoadAverage()},
                         {"checksum", checksum}};
 
+  // The floor: as many samples in flight as crest's emulator keeps (PlantEmulator::PublishAhead).
+  const int ahead =
+      components::EmulatorCore(setup.emulator, fs).lookahead() + spec.latency_budget_samples + 1;
+  std::vector<double> floor_rates;
+  for (int r = 0; o.floor && r < o.runs; ++r) floor_rates.push_back(FloorOnce(spec, ahead));
+  const double floor = Median(floor_rates);
+  if (o.floor) {
+    result["udp_floor"] = {{"samples_per_s", floor},
+                           {"in_flight", ahead},
+                           {"processes", FloorProcesses(spec)},
+                           {"min", *std::min_element(floor_rates.begin(), floor_rates.end())},
+                           {"max", *std::max_element(floor_rates.begin(), floor_rates.end())},
+                           {"load_average", LoadAverage()}};
+  }
+
   nlohmann::json distributed = nlohmann::json::array();
   int domain = o.domain;
   for (const std::string& bus : o.buses) {
@@ -123,6 +161,7 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
                            {"target_samples_per_s", kDistributedTarget},
                            {"meets_target", run_rate >= kDistributedTarget},
                            {"load_average", LoadAverage()}});
+    if (o.floor) distributed.back()["fraction_of_floor"] = run_rate / floor;
   }
   result["distributed"] = distributed;
 
@@ -137,6 +176,13 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
             << " samples/s  = " << sim / fs
             << "x real time (target 1000x: " << (sim / fs >= 1000.0 ? "met" : "NOT met")
             << "), load average " << result["simulate"]["load_average"].get<std::string>() << "\n";
+  if (o.floor) {
+    std::cout << "  udp floor, " << std::left << std::setw(22)
+              << (std::to_string(ahead) + " in flight") << std::right << std::setw(10) << floor
+              << " samples/s (" << result["udp_floor"]["min"].get<double>() << " - "
+              << result["udp_floor"]["max"].get<double>() << "), load average "
+              << result["udp_floor"]["load_average"].get<std::string>() << "\n";
+  }
   for (const auto& d : distributed) {
     std::cout << "  distributed, " << std::left << std::setw(19) << d["bus"].get<std::string>()
               << std::right << std::setw(10) << d["running_samples_per_s"].get<double>()
@@ -144,8 +190,11 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
               << d["running_max"].get<double>() << "), "
               << d["with_startup_samples_per_s"].get<double>() << " with start-up (target "
               << kDistributedTarget
-              << " running: " << (d["meets_target"].get<bool>() ? "met" : "NOT met")
-              << "), load average " << d["load_average"].get<std::string>() << "\n";
+              << " running: " << (d["meets_target"].get<bool>() ? "met" : "NOT met") << ")";
+    if (o.floor)
+      std::cout << std::setprecision(2) << ", " << d["fraction_of_floor"].get<double>()
+                << " of the floor" << std::setprecision(0);
+    std::cout << ", load average " << d["load_average"].get<std::string>() << "\n";
   }
   return kOk;
 }
@@ -163,6 +212,7 @@ void AddBenchLockstepCommand(CLI::App& bench, int* exit_code) {
       ->delimiter(',');
   cmd->add_option("--domain", o->domain, "first DDS domain id (one per run)")
       ->check(Within(0, kMaxDomainId));
+  cmd->add_flag("!--no-floor", o->floor, "without the raw-UDP floor of the same lockstep");
   cmd->add_flag("--json", o->json, "print JSON");
   cmd->callback([o, exit_code] {
     *exit_code = Guard("bench lockstep", [&] { return RunLockstepBench(*o); });

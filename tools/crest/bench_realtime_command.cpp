@@ -31,6 +31,7 @@
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "crest/cli.hpp"
+#include "crest/udp_floor.hpp"
 #include "registry/launch.hpp"
 #include "runtime/deploy.hpp"
 #include "runtime/latency_histogram.hpp"
@@ -183,41 +184,6 @@ RunFigures RunCrest(const RealtimeBenchOptions& o, double rate, const std::strin
   if (!f.measured && f.failure.empty())
     f.failure = "its processes logged no rate loop at " + FormatNumber(rate) + " Hz or no stage";
   return f;
-}
-
-fs::path FloorExecutable() {
-  const fs::path self = runtime::SelfExecutable();
-  for (const fs::path& p :
-       {self.parent_path() / "crest-udp-floor", self.parent_path() / "bench" / "crest-udp-floor"})
-    if (fs::exists(p)) return p;
-  throw InvalidSpec("crest-udp-floor is not beside " + self.string() +
-                    " (it is built with crest; --no-floor runs without the floor)");
-}
-
-// The deployment's processes as the floor's roles ("emulator,encoder+controller+actuator,
-// identifier" for composed.yaml): the same hops between processes, the rest calls. A role no
-// process has runs in a process of its own.
-std::string FloorProcesses(const runtime::DeploySpec& spec) {
-  const std::vector<std::pair<std::string, std::string>> roles = {
-      {"plant_emulator", "emulator"},
-      {"encoder_acquisition", "encoder"},
-      {"reset_controller", "controller"},
-      {"actuator_output", "actuator"},
-      {"frequency_identifier", "identifier"}};
-  std::string out;
-  std::vector<bool> placed(roles.size(), false);
-  for (const runtime::HostSpec& h : spec.hosts)
-    for (const runtime::ProcessSpec& p : h.processes) {
-      std::string group;
-      for (const std::string& c : p.components)
-        for (size_t i = 0; i < roles.size(); ++i)
-          if (c == roles[i].first && !placed[i])
-            group += (group.empty() ? "" : "+") + roles[i].second, placed[i] = true;
-      if (!group.empty()) out += (out.empty() ? "" : ",") + group;
-    }
-  for (size_t i = 0; i < roles.size(); ++i)
-    if (!placed[i]) out += (out.empty() ? "" : ",") + roles[i].second;
-  return out;
 }
 
 RunFigures RunFloor(const RealtimeBenchOptions& o, double rate, const runtime::DeploySpec& spec) {
