@@ -67,7 +67,6 @@ int RunBench(BenchCommand& c) {
     if (name == "udp") udp = &s;
     if (name == "ddsperf") ddsperf = &s;
   }
-  auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
   nlohmann::json j = {{"payload", c.run.payload},
                       {"samples", c.run.samples},
                       {"unit", "us one-hop (half round trip)"},
@@ -85,7 +84,7 @@ int RunBench(BenchCommand& c) {
     nlohmann::json r = {{"path", name},
                         {"median_us", s.median_us},
                         {"p99_us", s.p99_us},
-                        {"p999_us", number(s.p999_us)},
+                        {"p999_us", FiniteOrNull(s.p999_us)},
                         {"max_us", s.max_us},
                         {"lost", s.lost < 0 ? nlohmann::json() : nlohmann::json(s.lost)},
                         {"round_trips", s.samples > 0 ? s.samples : c.run.samples}};
@@ -97,7 +96,7 @@ int RunBench(BenchCommand& c) {
       if (!floor) continue;
       r[std::string("ratio_median_") + key] = s.median_us / floor->median_us;
       r[std::string("ratio_p99_") + key] = s.p99_us / floor->p99_us;
-      r[std::string("ratio_p999_") + key] = number(s.p999_us / floor->p999_us);
+      r[std::string("ratio_p999_") + key] = FiniteOrNull(s.p999_us / floor->p999_us);
       r[std::string("ratio_max_") + key] = s.max_us / floor->max_us;
     }
     j["results"].push_back(r);

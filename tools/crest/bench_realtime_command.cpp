@@ -73,8 +73,6 @@ struct RunFigures {
   }
 };
 
-nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-
 nlohmann::json ToJson(const Quantiles& q) {
   return {{"n", q.n},
           {"p50_us", q.p50_us},
@@ -88,14 +86,14 @@ nlohmann::json ToJson(const RunFigures& f) {
       {"path", f.path},
       {"periods", f.periods},
       {"missed_wakeups", f.missed_wakeups},
-      {"missed_wakeups_per_million", Number(f.MissedWakeupsPerMillion())},
+      {"missed_wakeups_per_million", FiniteOrNull(f.MissedWakeupsPerMillion())},
       {"lateness", ToJson(f.lateness)},
       {"failure", f.failure.empty() ? nlohmann::json() : nlohmann::json(f.failure)}};
   if (f.has_deadlines) {
     j["deadline_misses"] = f.deadline_misses;
-    j["deadline_misses_per_million"] = Number(f.PerMillion(f.deadline_misses));
+    j["deadline_misses_per_million"] = FiniteOrNull(f.PerMillion(f.deadline_misses));
     j["encoder_to_drive"] = ToJson(f.encoder_to_drive);
-    j["cpu_us_per_sample"] = Number(f.cpu_us_per_sample);
+    j["cpu_us_per_sample"] = FiniteOrNull(f.cpu_us_per_sample);
   }
   if (std::isfinite(f.cpu_us_per_sample_whole))
     j["cpu_us_per_sample_with_startup"] = f.cpu_us_per_sample_whole;
@@ -357,10 +355,12 @@ int RunRealtimeBench(RealtimeBenchOptions o) {
     for (const RunFigures& f : rows) {
       nlohmann::json j = ToJson(f);
       if (floor.measured && f.path != floor.path)
-        j["cpu_ratio_to_floor"] = Number(f.cpu_us_per_sample / floor.cpu_us_per_sample);
+        j["cpu_ratio_to_floor"] = FiniteOrNull(f.cpu_us_per_sample / floor.cpu_us_per_sample);
       if (host.measured) {
-        j["lateness_p50_ratio_to_cyclictest"] = Number(f.lateness.p50_us / host.lateness.p50_us);
-        j["lateness_p99_ratio_to_cyclictest"] = Number(f.lateness.p99_us / host.lateness.p99_us);
+        j["lateness_p50_ratio_to_cyclictest"] =
+            FiniteOrNull(f.lateness.p50_us / host.lateness.p50_us);
+        j["lateness_p99_ratio_to_cyclictest"] =
+            FiniteOrNull(f.lateness.p99_us / host.lateness.p99_us);
         // The host's own missed wake-ups + 10 % (the composed.yaml target).
         j["deadline_misses_within_host_plus_10pct"] =
             f.PerMillion(f.deadline_misses) <= 1.1 * host.MissedWakeupsPerMillion();

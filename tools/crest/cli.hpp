@@ -2,6 +2,7 @@
 // Shared pieces of the crest command line: exit codes and the error guard every command runs in.
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -53,6 +54,11 @@ inline constexpr int kMaxHarmonic = 1001;  // crest df --harmonics (the others: 
 // The 1, 5 and 15 minute load averages, as /proc/loadavg has them: printed beside every benchmark
 // figure (the host's other load moves them all).
 std::string LoadAverage();
+
+// A figure for --json: the number, or null when there is none (NaN, infinite): never a made-up one.
+inline nlohmann::json FiniteOrNull(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 // Frequencies from "--eval-hz 1,10,100": positive and finite, or InvalidSpec naming the option.
 void CheckFrequencies(const std::vector<double>& hz, const std::string& option);
