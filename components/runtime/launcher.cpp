@@ -255,6 +255,23 @@ bool Launcher::AllFinished() const {
   return all;
 }
 
+// A process that ended before the run did: why, in the words of the component that failed when
+// its last status said so (a stage that tripped, a watchdog), else how the process ended.
+std::string Launcher::ProcessFailure(const std::string& process, int status) const {
+  for (const ProcessSpec& p : host_->processes) {
+    if (p.name != process) continue;
+    for (const std::string& c : p.components) {
+      const auto it = summary_.components.find(c);
+      if (it == summary_.components.end() || it->second.state != messages::ComponentState::kFailed)
+        continue;
+      const std::string why = messages::Text(it->second.last_error);
+      return "process " + process + " stopped before the run finished (" + DescribeExit(status) +
+             "): " + c + " failed" + (why.empty() ? "" : ": " + why);
+    }
+  }
+  return "process " + process + " died before the run finished (" + DescribeExit(status) + ")";
+}
+
 bool Launcher::Poll() {
   if (Clock::now() - last_status_ > 100ms) {
     messages::ComponentStatus s{};
@@ -273,8 +290,7 @@ bool Launcher::Poll() {
   for (const size_t i : processes_.Poll()) {
     if (!summary_.failure.empty()) continue;
     const ProcessSupervisor::Child& c = processes_.children()[i];
-    summary_.failure =
-        "process " + c.name + " died before the run finished (" + DescribeExit(c.status) + ")";
+    summary_.failure = ProcessFailure(c.name, c.status);
     failed_at_ = Clock::now();
     if (events_.failure) events_.failure(summary_.failure);
   }

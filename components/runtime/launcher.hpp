@@ -124,6 +124,7 @@ class Launcher {
  private:
   void TakeTelemetry();
   bool AllFinished() const;
+  std::string ProcessFailure(const std::string& process, int status) const;
 
   DeploySpec spec_;
   LaunchOptions o_;

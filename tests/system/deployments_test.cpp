@@ -143,6 +143,12 @@ TEST(Realtime, AStalledControllerTripsTheWatchdogAndTheSafeValueStaysLatched) {
   const std::string& out = run.out;
   EXPECT_NE(out.find("watchdog: no command for 50 ms after sample"), std::string::npos) << out;
   EXPECT_NE(out.find("the safe value is latched until the run ends"), std::string::npos) << out;
+  // The launcher names the trip, in the stage's words, not a process that "died".
+  EXPECT_NE(out.find("process emulator stopped before the run finished (exit status 1): "
+                     "plant_emulator failed: stage watchdog: no drive command for its tick"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(out.find("died before the run finished"), std::string::npos) << out;
   // The emulator's record: once the safe value came, every later period has it.
   const auto periods = Csv(dir + "/emulator_record.csv");
   const size_t safe_at = crest::test::FirstSafeTick(periods);
