@@ -47,8 +47,8 @@ endfunction()
 # cascade, the plant, the encoder's counts, the DAC, the stage's window), each called once a
 # sample. The executables that run the loop flat out (crest: simulate, bench lockstep,
 # experiment; bench_loop) link those files a second time, compiled for link-time optimisation
-# (crest_loop_lto, components/CMakeLists.txt), which inlines across them: +5-7 % in bench_loop
-# SimulateLocal. The libraries, and whatever links them (the components' processes, a lab's
+# (crest_loop_lto, components/CMakeLists.txt), which inlines across them: 945x real time against
+# 874-891x without it in bench_loop SimulateLocal, pinned, one set of runs. The libraries, and whatever links them (the components' processes, a lab's
 # driver), keep ordinary objects. The arithmetic is the same: no -ffast-math, and baseline x86-64
 # has no FMA to contract into, so both compute the same bits (crest launch checks a lockstep run
 # against crest simulate). GCC only, and not under a sanitizer.

@@ -12,9 +12,12 @@ tools/check_format.sh
 if [[ ${CREST_SKIP_TSAN:-0} != 1 ]]; then
   tsan_dir=${CREST_TSAN_BUILD_DIR:-build-tsan}
   tsan_tests=(runtime_test transport_test components_test scope_test)
+  # -O1 (ThreadSanitizer's documented minimum): the instrumented build is a third of CI's time, and
+  # -O1 compiles it about a fifth faster than -O2 (certificate.cpp 62 s against 76 s).
   if [[ ! -f $tsan_dir/build.ninja ]]; then
     cmake -S . -B "$tsan_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCREST_SANITIZE=thread \
-      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCREST_BUILD_BENCHMARKS=OFF > /dev/null
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+      -DCREST_BUILD_BENCHMARKS=OFF > /dev/null
   fi
   cmake --build "$tsan_dir" -j "$(nproc)" --target "${tsan_tests[@]}"
   # The DDS vendors' Debian libraries are not instrumented: ignore_noninstrumented_modules keeps

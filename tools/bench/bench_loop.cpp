@@ -1,7 +1,8 @@
 // Per-sample cost of the closed loop in one process: what bounds crest simulate (target: 1000x real
 // time at 20 kHz, i.e. under 50 ns for a whole sample of plant, encoder, controller and actuator),
 // and each core on its own.
-//   build/tools/bench/bench_loop
+//   taskset -c 1 build/tools/bench/bench_loop   (pinned: this VM's two cores differ by ~20 %)
+// Linked, as crest is, with the per-sample path link-time optimised (crest_loop_executable).
 // The distributed lockstep figures come from `crest bench lockstep deploy/local.yaml`.
 #include <benchmark/benchmark.h>
 
