@@ -41,6 +41,12 @@ class EmulatorCore {
   void Advance() noexcept;
   uint64_t inputs() const { return plant_.inputs(); }
   int lookahead() const { return plant_.delay_samples(); }
+  // Lockstep: how far the counts may run ahead of the last command back, the plant's delay plus
+  // the latency budget (PlantEmulator publishes that far; crest bench lockstep's floor keeps as
+  // many in flight, plus the sample being answered).
+  int lockstep_ahead(int latency_budget_samples) const {
+    return lookahead() + latency_budget_samples;
+  }
   const EmulatorParams& params() const { return params_; }
 
  private:

@@ -30,7 +30,7 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   sample_time_ns_ = 1e9 / fs;
   samples_ = ctx.run().samples;
   // At most this many samples in flight (beyond that the stamp ring would wrap).
-  max_ahead_ = static_cast<uint64_t>(core_->lookahead()) + budget_;
+  max_ahead_ = static_cast<uint64_t>(core_->lockstep_ahead(static_cast<int>(budget_)));
   if (max_ahead_ > 512) {
     throw InvalidSpec(ctx.params_file().string() + ": the plant's delay (" +
                       std::to_string(core_->lookahead()) + " samples) plus the latency budget (" +

@@ -130,7 +130,7 @@ int RunLockstepBench(const LockstepBenchOptions& o) {
 
   // The floor: as many samples in flight as crest's emulator keeps (PlantEmulator::PublishAhead).
   const int ahead =
-      components::EmulatorCore(setup.emulator, fs).lookahead() + spec.latency_budget_samples + 1;
+      components::EmulatorCore(setup.emulator, fs).lockstep_ahead(spec.latency_budget_samples) + 1;
   std::vector<double> floor_rates;
   for (int r = 0; o.floor && r < o.runs; ++r) floor_rates.push_back(FloorOnce(spec, ahead));
   const double floor = Median(floor_rates);
