@@ -63,6 +63,34 @@ std::string DroppedOrTripped(const LaunchSummary& s) {
   return what.empty() ? what : "samples were dropped or the stage tripped: " + what;
 }
 
+// The CPU each thread (by process and name) used between two snapshots; a thread name first seen
+// in the later one started in between, all of its time is inside.
+std::vector<ProcessSupervisor::ThreadCpu> ThreadCpuBetween(
+    const std::vector<ProcessSupervisor::ThreadCpu>& first,
+    std::vector<ProcessSupervisor::ThreadCpu> last) {
+  for (ProcessSupervisor::ThreadCpu& t : last) {
+    for (const ProcessSupervisor::ThreadCpu& f : first) {
+      if (f.process != t.process || f.thread != t.thread) continue;
+      t.cpu_s = std::max(0.0, t.cpu_s - f.cpu_s);
+      t.switches = t.switches > f.switches ? t.switches - f.switches : 0;
+    }
+  }
+  return last;
+}
+
+nlohmann::json ThreadsJson(const LaunchSummary& s) {
+  if (s.running_threads_samples == 0) return nullptr;
+  const double n = static_cast<double>(s.running_threads_samples);
+  nlohmann::json threads = nlohmann::json::array();
+  for (const ProcessSupervisor::ThreadCpu& t : s.running_threads)
+    threads.push_back({{"process", t.process},
+                       {"thread", t.thread},
+                       {"threads", t.threads},
+                       {"cpu_us_per_sample", 1e6 * t.cpu_s / n},
+                       {"switches_per_sample", static_cast<double>(t.switches) / n}});
+  return {{"samples", s.running_threads_samples}, {"threads", threads}};
+}
+
 }  // namespace
 
 nlohmann::json ToJson(const LaunchSummary& s) {
@@ -114,6 +142,7 @@ nlohmann::json ToJson(const LaunchSummary& s) {
            s.running_samples > 0
                ? nlohmann::json(1e6 * s.running_cpu_s / static_cast<double>(s.running_samples))
                : nlohmann::json()},
+          {"running_cpu_by_thread", ThreadsJson(s)},
           {"record", s.record.string()},
           {"run_id", s.run_id},
           {"certificate", s.certificate},
@@ -222,6 +251,12 @@ void Launcher::TakeTelemetry() {
       (summary_.recorded == first_block_ ? cpu_at_first_block_ : cpu_at_last_block_) =
           processes_.RunningCpuS();
       recorded_at_last_block_ = summary_.recorded;
+      if (summary_.recorded == first_block_ || Clock::now() - threads_at_ >= 500ms) {
+        (summary_.recorded == first_block_ ? threads_at_first_block_ : threads_at_last_) =
+            processes_.RunningThreadCpu();
+        if (summary_.recorded != first_block_) recorded_at_threads_ = summary_.recorded;
+        threads_at_ = Clock::now();
+      }
     }
     next_k_ = block.k + block.count;
     last_progress_ = last_block_at_ = Clock::now();
@@ -369,6 +404,10 @@ LaunchSummary Launcher::Stop() {
   if (recorded_at_last_block_ > first_block_ && cpu_at_last_block_ > cpu_at_first_block_) {
     summary_.running_cpu_s = cpu_at_last_block_ - cpu_at_first_block_;
     summary_.running_samples = recorded_at_last_block_ - first_block_;
+  }
+  if (recorded_at_threads_ > first_block_) {
+    summary_.running_threads = ThreadCpuBetween(threads_at_first_block_, threads_at_last_);
+    summary_.running_threads_samples = recorded_at_threads_ - first_block_;
   }
   for (const ProcessSupervisor::Child& c : summary_.processes) {
     if (summary_.ok() && !ExitedCleanly(c.status))

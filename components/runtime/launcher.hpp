@@ -89,6 +89,10 @@ struct LaunchSummary {
   // (start-up, discovery and the stop left out), and the samples recorded over it.
   double running_cpu_s = 0.0;
   uint64_t running_samples = 0;
+  // The same, thread by thread (each process's rate loop, middleware threads, main thread), from
+  // the first block to the last of the snapshots taken half a second apart, and its samples.
+  std::vector<ProcessSupervisor::ThreadCpu> running_threads;
+  uint64_t running_threads_samples = 0;
   // The CPU time of every process (user + system, start-up and discovery included).
   double cpu_s() const {
     double sum = 0.0;
@@ -148,6 +152,10 @@ class Launcher {
   uint64_t next_k_ = 0, first_block_ = 0, status_k_ = 0;
   double cpu_at_first_block_ = 0.0, cpu_at_last_block_ = 0.0;
   uint64_t recorded_at_last_block_ = 0;
+  // Thread snapshots (reading /proc for every thread: half a second apart, not every block).
+  std::vector<ProcessSupervisor::ThreadCpu> threads_at_first_block_, threads_at_last_;
+  uint64_t recorded_at_threads_ = 0;
+  Clock::time_point threads_at_{};
   bool stopping_ = false;  // the processes are being stopped: blocks still taken, CPU no longer
 };
 

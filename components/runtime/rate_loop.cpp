@@ -22,6 +22,7 @@ void RateLoop::Run() {
   // Linux lets a normal thread's timers fire up to 50 us late (timer slack) to batch wake-ups:
   // a whole period at 20 kHz. 1 ns asks for none (SCHED_FIFO threads have none anyway).
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  pthread_setname_np(pthread_self(), "rate loop");  // as crest launch reports where CPU goes
   if (priority_ > 0) {
     // The middleware's threads, where components step on their inputs, run one below (the host
     // raised them when it created the buses).

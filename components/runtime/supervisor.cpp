@@ -9,8 +9,10 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <fstream>
 #include <stdexcept>
 #include <thread>
 
@@ -142,6 +144,35 @@ double ProcessSupervisor::RunningCpuS() const {
     sum += static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) / 1e9;
   }
   return sum;
+}
+
+std::vector<ProcessSupervisor::ThreadCpu> ProcessSupervisor::RunningThreadCpu() const {
+  std::vector<ThreadCpu> out;
+  for (const Child& c : children_) {
+    if (c.exited) continue;
+    const std::filesystem::path tasks = "/proc/" + std::to_string(c.pid) + "/task";
+    std::string process_comm;
+    std::getline(std::ifstream("/proc/" + std::to_string(c.pid) + "/comm"), process_comm);
+    std::error_code ec;
+    for (const auto& task : std::filesystem::directory_iterator(tasks, ec)) {
+      std::ifstream comm(task.path() / "comm"), sched(task.path() / "schedstat");
+      std::string name;
+      unsigned long long run_ns = 0, wait_ns = 0, slices = 0;
+      if (!std::getline(comm, name) || !(sched >> run_ns >> wait_ns >> slices)) continue;
+      // The first thread, and the threads that never named themselves (they carry its name).
+      if (task.path().filename() == std::to_string(c.pid))
+        name = "main";
+      else if (name == process_comm)
+        name = "unnamed";
+      auto same = [&](const ThreadCpu& t) { return t.process == c.name && t.thread == name; };
+      auto at = std::find_if(out.begin(), out.end(), same);
+      if (at == out.end()) at = out.insert(out.end(), ThreadCpu{c.name, name});
+      at->threads += 1;
+      at->cpu_s += static_cast<double>(run_ns) / 1e9;
+      at->switches += slices;
+    }
+  }
+  return out;
 }
 
 bool ProcessSupervisor::AllExited() const {

@@ -60,6 +60,18 @@ class ProcessSupervisor {
   // The CPU time (user + system) the children still running have used so far, summed: their
   // process CPU clocks (clock_getcpuclockid), to the nanosecond.
   double RunningCpuS() const;
+  // The CPU time and the times scheduled in of every thread of the children still running, one
+  // entry per process and thread name (threads of one name summed): where a loop's CPU goes.
+  // From /proc/<pid>/task/*/schedstat (ns; a thread that has ended since is not counted).
+  struct ThreadCpu {
+    std::string process;  // the child's name
+    std::string thread;   // its name (comm); "main": the process's first thread; "unnamed": the
+                          // threads that carry the process's name (never named themselves)
+    int threads = 0;      // how many of that name
+    double cpu_s = 0.0;
+    uint64_t switches = 0;
+  };
+  std::vector<ThreadCpu> RunningThreadCpu() const;
   bool AllExited() const;
 
  private:

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -92,6 +94,29 @@ TEST(CrestBenchRealtime, ReportsTheDeploymentItsUdpFloorAndCyclictestWithTheirRa
   EXPECT_DOUBLE_EQ(
       crest["lateness_p99_ratio_to_cyclictest"].get<double>(),
       crest["lateness"]["p99_us"].get<double>() / host["lateness"]["p99_us"].get<double>());
+  // Where the CPU goes: crest's threads by process add up to its CPU a sample (the two are
+  // measured over nearly the same span; start-up CPU counted in would double it), each process's
+  // first thread is there, and the emulator's rate loop wakes about once a period.
+  double threads_sum = 0.0;
+  std::map<std::string, std::set<std::string>> threads_of;
+  for (const auto& t : crest["cpu_by_thread"]) {
+    threads_sum += t["cpu_us_per_sample"].get<double>();
+    threads_of[t["process"].get<std::string>()].insert(t["thread"].get<std::string>());
+    if (t["process"] == "emulator" && t["thread"] == "rate loop") {
+      EXPECT_GT(t["switches_per_sample"].get<double>(), 0.25) << t.dump();
+    }
+  }
+  EXPECT_NEAR(threads_sum / crest["cpu_us_per_sample"].get<double>(), 1.0, 0.4);
+  ASSERT_EQ(threads_of.size(), 5u);
+  for (const auto& [process, threads] : threads_of) EXPECT_EQ(threads.count("main"), 1u) << process;
+  EXPECT_EQ(threads_of["emulator"].count("rate loop"), 1u);
+  EXPECT_EQ(threads_of["emulator"].count("recvUC"), 1u) << "Cyclone's receive thread";
+  // The floor's by process: its CPU, from the same wait4 figures.
+  double floor_sum = 0.0;
+  for (const auto& p : floor["cpu_by_thread"]) floor_sum += p["cpu_us_per_sample"].get<double>();
+  EXPECT_EQ(floor["cpu_by_thread"].size(), 5u);
+  EXPECT_NEAR(floor_sum, floor["cpu_us_per_sample"].get<double>(),
+              1e-3 * floor["cpu_us_per_sample"].get<double>());
 }
 
 TEST(CrestBenchRealtime, BadArgumentsAreNamedAndNothingRuns) {

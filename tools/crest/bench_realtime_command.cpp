@@ -62,6 +62,13 @@ struct RunFigures {
   double cpu_us_per_sample = NAN;        // while running
   double cpu_us_per_sample_whole = NAN;  // start-up and discovery included (crest runs)
   bool has_deadlines = true;             // cyclictest has none
+  // Where the CPU went while running, us a sample: crest by process and thread (with the times a
+  // thread was scheduled in, a sample), the floor by process (its thread is "").
+  struct Share {
+    std::string process, thread;
+    double cpu_us = NAN, switches = NAN;
+  };
+  std::vector<Share> shares;
   double PerMillion(uint64_t n) const {
     return periods ? 1e6 * static_cast<double>(n) / static_cast<double>(periods) : NAN;
   }
@@ -97,6 +104,16 @@ nlohmann::json ToJson(const RunFigures& f) {
   }
   if (std::isfinite(f.cpu_us_per_sample_whole))
     j["cpu_us_per_sample_with_startup"] = f.cpu_us_per_sample_whole;
+  if (!f.shares.empty()) {
+    nlohmann::json shares = nlohmann::json::array();
+    for (const RunFigures::Share& t : f.shares) {
+      nlohmann::json one = {{"process", t.process}, {"cpu_us_per_sample", FiniteOrNull(t.cpu_us)}};
+      if (!t.thread.empty())
+        one["thread"] = t.thread, one["switches_per_sample"] = FiniteOrNull(t.switches);
+      shares.push_back(one);
+    }
+    j["cpu_by_thread"] = shares;
+  }
   return j;
 }
 
@@ -178,6 +195,10 @@ RunFigures RunCrest(const RealtimeBenchOptions& o, double rate, const std::strin
     f.cpu_us_per_sample = j["running_cpu_us_per_sample"].get<double>();
   if (j["cpu_us_per_sample"].is_number())
     f.cpu_us_per_sample_whole = j["cpu_us_per_sample"].get<double>();
+  if (j["running_cpu_by_thread"].is_object())
+    for (const nlohmann::json& t : j["running_cpu_by_thread"]["threads"])
+      f.shares.push_back({t.value("process", ""), t.value("thread", ""),
+                          t.value("cpu_us_per_sample", NAN), t.value("switches_per_sample", NAN)});
   ReadProcessLog(err, rate, f);
   if (!f.measured && f.failure.empty())
     f.failure = "its processes logged no rate loop at " + FormatNumber(rate) + " Hz or no stage";
@@ -205,6 +226,17 @@ RunFigures RunFloor(const RealtimeBenchOptions& o, double rate, const runtime::D
   f.lateness = FromJson(j["lateness"]);
   f.encoder_to_drive = FromJson(j["encoder_to_drive"]);
   f.cpu_us_per_sample = j.value("cpu_us_per_sample", NAN);
+  // In the deployment's order (the JSON object's is alphabetical).
+  const std::string order = FloorProcesses(spec) + ",";
+  std::vector<std::pair<size_t, RunFigures::Share>> shares;
+  if (f.periods > 0 && j["cpu_s_per_process"].is_object())
+    for (const auto& [process, cpu_s] : j["cpu_s_per_process"].items())
+      shares.push_back(
+          {order.find(process + ","),
+           {process, "", 1e6 * cpu_s.get<double>() / static_cast<double>(f.periods), NAN}});
+  std::sort(shares.begin(), shares.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [at, share] : shares) f.shares.push_back(share);
   return f;
 }
 
@@ -296,6 +328,46 @@ std::string Cell(double v, int decimals) {
 
 std::string Ratio(double a, double b) {
   return std::isfinite(a) && std::isfinite(b) && b > 0.0 ? FormatFixed(a / b, 2) + "x" : "-";
+}
+
+// "emulator 62.3: rate loop 38.5 (1.48), recvUC 20.3 (1.00), main 3.3, others 0.2" a process, in
+// us a sample (times scheduled in a sample) for the threads of 0.5 us a sample or more; the floor's
+// "emulator 31.2, encoder 26.6, ...".
+void PrintShares(RunFigures f) {
+  if (f.shares.empty()) return;
+  std::stable_sort(f.shares.begin(), f.shares.end(),
+                   [](const RunFigures::Share& a, const RunFigures::Share& b) {
+                     return a.process == b.process && a.cpu_us > b.cpu_us;
+                   });
+  std::vector<std::string> processes;
+  for (const RunFigures::Share& t : f.shares)
+    if (std::find(processes.begin(), processes.end(), t.process) == processes.end())
+      processes.push_back(t.process);
+  std::string line;
+  for (const std::string& p : processes) {
+    double total = 0.0, others = 0.0;
+    std::string threads;
+    for (const RunFigures::Share& t : f.shares) {
+      if (t.process != p) continue;
+      total += t.cpu_us;
+      if (t.thread.empty()) continue;
+      if (t.cpu_us < 0.5) {
+        others += t.cpu_us;
+        continue;
+      }
+      threads += (threads.empty() ? "" : ", ") + t.thread + " " + Cell(t.cpu_us, 1) +
+                 (t.switches >= 0.1 ? " (" + Cell(t.switches, 2) + ")" : "");
+    }
+    if (others > 0.0) threads += ", others " + Cell(others, 1);
+    if (threads.empty()) {
+      line += (line.empty() ? "" : ", ") + p + " " + Cell(total, 1);
+    } else {
+      std::printf("    %-11s %s %s: %s\n",
+                  line.empty() && p == processes.front() ? f.path.c_str() : "", p.c_str(),
+                  Cell(total, 1).c_str(), threads.c_str());
+    }
+  }
+  if (!line.empty()) std::printf("    %-11s %s\n", f.path.c_str(), line.c_str());
 }
 
 int RunRealtimeBench(RealtimeBenchOptions o) {
@@ -397,6 +469,10 @@ int RunRealtimeBench(RealtimeBenchOptions o) {
     };
     for (const RunFigures& f : rows) print(f);
     if (host.measured || !host.failure.empty()) print(host);
+    std::printf(
+        "  where the CPU goes while running, us a sample (a thread's times scheduled in, a "
+        "sample):\n");
+    for (const RunFigures& f : rows) PrintShares(f);
   }
   nlohmann::json highest = nlohmann::json::object();
   for (const auto& [path, rate] : highest_under_1pct) highest[path] = rate;

@@ -88,6 +88,35 @@ TEST(Supervisor, AMissingExecutableExits127) {
   EXPECT_EQ(DescribeExit(s.children()[0].status), "exit status 127");
 }
 
+// The CPU of each child's threads, as the process CPU clock counts it: a child that spins has
+// used about the wall time so far on its one thread, one that sleeps almost nothing.
+TEST(Supervisor, ThreadCpuIsEachChildsThreadsAndAddsUpToItsProcessClock) {
+  ProcessSupervisor s;
+  s.Start("spins", Sh("while :; do :; done"));
+  s.Start("sleeps", Sh("sleep 30"));
+  std::this_thread::sleep_for(400ms);
+  const auto threads = s.RunningThreadCpu();
+  const double process_clocks = s.RunningCpuS();
+  ASSERT_EQ(threads.size(), 2u);
+  EXPECT_EQ(threads[0].process, "spins");
+  EXPECT_EQ(threads[1].process, "sleeps");
+  double sum = 0.0;
+  for (const auto& t : threads) {
+    EXPECT_EQ(t.thread, "main") << t.process;
+    EXPECT_EQ(t.threads, 1) << t.process;
+    EXPECT_GE(t.switches, 1u) << t.process;
+    sum += t.cpu_s;
+  }
+  // A 2-core host shared with other tests gives the spinner a good part of 0.4 s, at least.
+  EXPECT_GT(threads[0].cpu_s, 0.05);
+  EXPECT_LT(threads[1].cpu_s, 0.05);
+  // The clocks were read just after the threads: the spinner ran on for that long, no more.
+  EXPECT_GE(process_clocks, sum);
+  EXPECT_LT(process_clocks - sum, 0.02);
+  s.StopAll(5000ms);
+  EXPECT_TRUE(s.RunningThreadCpu().empty()) << "the ended are not counted";
+}
+
 TEST(Supervisor, RunCaptureSeparatesStdoutAndStderr) {
   std::string out, err;
   EXPECT_EQ(RunCapture(Sh("echo out; echo err >&2; exit 4"), &out, &err), 4);
