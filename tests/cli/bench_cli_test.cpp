@@ -169,6 +169,28 @@ TEST(CrestUdpFloor, LockstepPassesEverySampleAndReportsItsRate) {
   }
 }
 
+// crest-udp-floor --receive-thread 1: the emulator's drive commands taken by a second thread
+// blocked in recv (as a middleware's receive thread takes them) instead of drained at each tick:
+// every command still arrives once and the stop still ends every process.
+TEST(CrestUdpFloor, AReceiveThreadTakesEveryCommand) {
+  const std::string floor = CREST_BINARY_DIR "/tools/crest-udp-floor";
+  for (const char* mode : {"0", "1"}) {
+    const auto r = crest::test::RunCommandSplit(
+        floor + " --rate-hz 2000 --seconds 0.5 --receive-thread " + mode);
+    ASSERT_EQ(r.exit_code, 0) << mode << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out, nullptr, false);
+    ASSERT_TRUE(j.is_object()) << r.out;
+    EXPECT_EQ(j["receive_thread"].get<bool>(), std::string(mode) == "1");
+    EXPECT_EQ(j["periods"].get<int>(), 1000);
+    // The counts of sample 0 and of each of the 1000 ticks' next samples, each answered once.
+    EXPECT_EQ(j["encoder_to_drive"]["n"].get<int>(), 1001) << mode;
+  }
+  const auto bad =
+      crest::test::RunCommand(floor + " --rate-hz 2000 --seconds 0.1 --receive-thread 2");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.out.find("--receive-thread"), std::string::npos) << bad.out;
+}
+
 // crest bench lockstep: the deployment beside the floor of the same lockstep, with as many
 // samples in flight as the emulator keeps (the paper's 250 us delay at 20 kHz: 5, budget 0, + 1).
 TEST(CrestBenchLockstep, ReportsTheFloorAndEachBusAsAFractionOfIt) {

@@ -3,7 +3,7 @@
 //
 //   crest-udp-floor --rate-hz 4000 --seconds 10 [--budget 2] [--priority 0]
 //                   [--processes emulator,encoder,controller,actuator,identifier]
-//                   [--lockstep-ahead A]
+//                   [--lockstep-ahead A] [--receive-thread 0|1]
 //
 // The topology and payloads of deploy/local-realtime.yaml over plain sockets on 127.0.0.1, with
 // nothing computed: an emulator whose rate loop ticks as crest's does (absolute deadlines,
@@ -22,6 +22,11 @@
 // of k + 1 go out at tick k, so a command has budget + 1 periods), the wake-up lateness and the
 // encoder-to-drive latency (percentiles, us), and the CPU time of the five processes (wait4).
 //
+// --receive-thread 1: the emulator takes its drive commands on a second thread blocked in recv, as
+// crest's emulator takes them on its middleware's receive thread (each command then wakes a
+// thread, and the actuator pays for the wake-up), instead of draining its socket at each tick.
+// It measures what that structure costs (crest bench realtime's floor is the default).
+//
 // --lockstep-ahead A: the floor of a lockstep run instead (crest bench lockstep runs it). No
 // clock: the emulator sends the counts of sample k as soon as the command for k - A is back, A
 // samples in flight as crest's emulator keeps its plant's delay plus the latency budget ahead,
@@ -39,6 +44,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -47,6 +53,7 @@
 #include <cstring>
 #include <ctime>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "runtime/latency_histogram.hpp"
@@ -105,8 +112,9 @@ struct Layout {
 struct Figures {
   uint64_t periods = 0, missed_wakeups = 0, deadline_misses = 0;
   LatencyHistogram lateness, encoder_to_drive;
-  std::vector<int64_t> sent;  // when the counts of sample k left the emulator
-  int64_t newest_command = -1;
+  std::vector<int64_t> sent;    // when the counts of sample k left the emulator
+  int64_t newest_command = -1;  // with --receive-thread 1: written by it, read by the tick's
+  int64_t NewestCommand() { return std::atomic_ref<int64_t>(newest_command).load(); }
 };
 
 // One process: the roles of its group. A message for a role of the same group is a call, for
@@ -143,7 +151,8 @@ class Process {
       case kEmulator:
         if (figures_ && m.k < figures_->sent.size()) {
           figures_->encoder_to_drive.Add(Now() - figures_->sent[m.k]);
-          figures_->newest_command = std::max(figures_->newest_command, static_cast<int64_t>(m.k));
+          std::atomic_ref<int64_t>(figures_->newest_command)
+              .store(std::max(figures_->newest_command, static_cast<int64_t>(m.k)));
         }
         return;
       default:
@@ -192,7 +201,7 @@ void Relay(const Layout& layout, int group) {
 }
 
 Figures Emulate(const Layout& layout, double rate_hz, uint64_t periods, uint64_t budget,
-                int priority) {
+                int priority, bool receive_thread) {
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   if (priority > 0) {
     sched_param sp{};
@@ -203,6 +212,20 @@ Figures Emulate(const Layout& layout, double rate_hz, uint64_t periods, uint64_t
   Figures f;
   f.sent.assign(periods + 1, 0);
   Process p(layout, layout.group_of[kEmulator], &f);
+  // --receive-thread 1: the drive commands are taken by a second thread blocked in recv, as a
+  // middleware's receive thread takes them in crest's emulator (each one then wakes it, and its
+  // sender pays for the wake-up); by default the tick drains the socket without blocking.
+  std::thread receiver;
+  if (receive_thread) {
+    const timeval patience{5, 0};
+    setsockopt(layout.fd[static_cast<size_t>(layout.group_of[kEmulator])], SOL_SOCKET, SO_RCVTIMEO,
+               &patience, sizeof patience);
+    receiver = std::thread([&] {
+      Process rx(layout, layout.group_of[kEmulator], &f);
+      while (rx.Receive(true)) {
+      }
+    });
+  }
   const double period_ns = 1e9 / rate_hz;
   const int64_t one_period = std::llround(period_ns);
   const int64_t start = Now();
@@ -227,8 +250,8 @@ Figures Emulate(const Layout& layout, double rate_hz, uint64_t periods, uint64_t
       f.missed_wakeups += late > one_period ? 1 : 0;
       // The tick of sample k = period - 1: the command for k - budget must be here.
       const uint64_t k = period - 1;
-      p.Receive(false);
-      if (k >= budget && f.newest_command < static_cast<int64_t>(k - budget)) ++f.deadline_misses;
+      if (!receive_thread) p.Receive(false);
+      if (k >= budget && f.NewestCommand() < static_cast<int64_t>(k - budget)) ++f.deadline_misses;
       if (k + 1 < f.sent.size()) {
         f.sent[k + 1] = Now();
         p.Deliver({k + 1, f.sent[k + 1], kEncoder}, kSmall);
@@ -236,10 +259,18 @@ Figures Emulate(const Layout& layout, double rate_hz, uint64_t periods, uint64_t
       ++f.periods;
     }
   }
-  // The last commands, then the stop down the chain.
+  // The last commands, then the stop down the chain (and back to the receiver, which then ends).
   const int64_t until = Now() + 20 * one_period;
-  while (Now() < until) p.Receive(false);
+  while (Now() < until) {
+    if (receive_thread) {
+      const timespec t{0, static_cast<long>(std::min<int64_t>(until - Now(), 1000000))};
+      nanosleep(&t, nullptr);
+    } else {
+      p.Receive(false);
+    }
+  }
   p.Deliver({kStop, Now(), kEncoder}, kSmall);
+  if (receiver.joinable()) receiver.join();
   return f;
 }
 
@@ -313,6 +344,7 @@ double Seconds(const timeval& t) {
 int main(int argc, char** argv) {
   double rate_hz = 4000.0, seconds = 5.0;
   long budget = 2, priority = 0, lockstep_ahead = 0;
+  bool receive_thread = false;
   std::string groups = "emulator,encoder,controller,actuator,identifier";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i];
@@ -336,11 +368,13 @@ int main(int argc, char** argv) {
       priority = static_cast<long>(v);
     } else if (key == "--lockstep-ahead" && v >= 1.0 && v <= 512.0 && v == std::floor(v)) {
       lockstep_ahead = static_cast<long>(v);
+    } else if (key == "--receive-thread" && (v == 0.0 || v == 1.0)) {
+      receive_thread = v == 1.0;
     } else {
       std::fprintf(stderr,
                    "crest-udp-floor: %s %s: unknown or out of range (--rate-hz 1..200000, "
                    "--seconds (0, 3600], --budget 0..1000, --priority 0..99, "
-                   "--lockstep-ahead 1..512)\n",
+                   "--lockstep-ahead 1..512, --receive-thread 0 or 1)\n",
                    key.c_str(), argv[i + 1]);
       return 2;
     }
@@ -349,7 +383,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "usage: crest-udp-floor --rate-hz HZ --seconds S [--budget D] [--priority P] "
                  "[--processes emulator,encoder+controller+actuator,identifier] "
-                 "[--lockstep-ahead A]\n");
+                 "[--lockstep-ahead A] [--receive-thread 0|1]\n");
     return 2;
   }
   Layout layout;
@@ -394,7 +428,7 @@ int main(int argc, char** argv) {
              ", \"round_trip\": " + Percentiles(f.encoder_to_drive);
     } else {
       const Figures f = Emulate(layout, rate_hz, periods, static_cast<uint64_t>(budget),
-                                static_cast<int>(priority));
+                                static_cast<int>(priority), receive_thread);
       json = "{\"periods\": " + std::to_string(f.periods) +
              ", \"missed_wakeups\": " + std::to_string(f.missed_wakeups) +
              ", \"deadline_misses\": " + std::to_string(f.deadline_misses) +
@@ -434,8 +468,9 @@ int main(int argc, char** argv) {
   char tail[300];
   std::snprintf(tail, sizeof tail,
                 ", \"rate_hz\": %.17g, \"seconds\": %.17g, \"budget\": %ld, \"priority\": %ld, "
-                "\"cpu_s\": %.6f, \"cpu_us_per_sample\": %.4f, \"cpu_s_per_process\": {",
-                rate_hz, seconds, budget, priority, cpu_s,
+                "\"receive_thread\": %s, \"cpu_s\": %.6f, \"cpu_us_per_sample\": %.4f, "
+                "\"cpu_s_per_process\": {",
+                rate_hz, seconds, budget, priority, receive_thread ? "true" : "false", cpu_s,
                 periods ? 1e6 * cpu_s / static_cast<double>(periods) : 0.0);
   std::printf("%s%s%s}}\n", json.c_str(), tail, processes.c_str());
   return 0;
