@@ -335,14 +335,18 @@ std::string Ratio(double a, double b) {
 // "emulator 31.2, encoder 26.6, ...".
 void PrintShares(RunFigures f) {
   if (f.shares.empty()) return;
-  std::stable_sort(f.shares.begin(), f.shares.end(),
-                   [](const RunFigures::Share& a, const RunFigures::Share& b) {
-                     return a.process == b.process && a.cpu_us > b.cpu_us;
-                   });
+  // The processes in the order they came, each one's threads the busiest first.
   std::vector<std::string> processes;
   for (const RunFigures::Share& t : f.shares)
     if (std::find(processes.begin(), processes.end(), t.process) == processes.end())
       processes.push_back(t.process);
+  const auto rank = [&](const RunFigures::Share& t) {
+    return std::find(processes.begin(), processes.end(), t.process) - processes.begin();
+  };
+  std::stable_sort(f.shares.begin(), f.shares.end(),
+                   [&](const RunFigures::Share& a, const RunFigures::Share& b) {
+                     return rank(a) != rank(b) ? rank(a) < rank(b) : a.cpu_us > b.cpu_us;
+                   });
   std::string line;
   for (const std::string& p : processes) {
     double total = 0.0, others = 0.0;
@@ -358,7 +362,7 @@ void PrintShares(RunFigures f) {
       threads += (threads.empty() ? "" : ", ") + t.thread + " " + Cell(t.cpu_us, 1) +
                  (t.switches >= 0.1 ? " (" + Cell(t.switches, 2) + ")" : "");
     }
-    if (others > 0.0) threads += ", others " + Cell(others, 1);
+    if (others > 0.0) threads += (threads.empty() ? "others " : ", others ") + Cell(others, 1);
     if (threads.empty()) {
       line += (line.empty() ? "" : ", ") + p + " " + Cell(total, 1);
     } else {
