@@ -226,17 +226,14 @@ RunFigures RunFloor(const RealtimeBenchOptions& o, double rate, const runtime::D
   f.lateness = FromJson(j["lateness"]);
   f.encoder_to_drive = FromJson(j["encoder_to_drive"]);
   f.cpu_us_per_sample = j.value("cpu_us_per_sample", NAN);
-  // In the deployment's order (the JSON object's is alphabetical).
-  const std::string order = FloorProcesses(spec) + ",";
-  std::vector<std::pair<size_t, RunFigures::Share>> shares;
-  if (f.periods > 0 && j["cpu_s_per_process"].is_object())
-    for (const auto& [process, cpu_s] : j["cpu_s_per_process"].items())
-      shares.push_back(
-          {order.find(process + ","),
-           {process, "", 1e6 * cpu_s.get<double>() / static_cast<double>(f.periods), NAN}});
-  std::sort(shares.begin(), shares.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (const auto& [at, share] : shares) f.shares.push_back(share);
+  // Each of the floor's processes, in the deployment's order (the JSON object's is alphabetical).
+  const nlohmann::json& per_process = j["cpu_s_per_process"];
+  std::istringstream names(FloorProcesses(spec));
+  for (std::string process; f.periods > 0 && std::getline(names, process, ',');)
+    if (per_process.contains(process) && per_process[process].is_number())
+      f.shares.push_back({process, "",
+                          1e6 * per_process[process].get<double>() / static_cast<double>(f.periods),
+                          NAN});
   return f;
 }
 
