@@ -320,11 +320,12 @@ TEST(Attack, ASecondDeploymentOnTheSameDomainIsIsolatedAndNeverMerges) {
   // into it.
   const std::string a = crest::test::TempDir("second_deployment_a");
   const std::string b = crest::test::TempDir("second_deployment_b");
-  // The first run's watchdogs get half a second (the test is about isolation, not timing).
+  // Both runs' watchdogs get half a second (the test is about isolation, not timing: ten
+  // processes at 4 kHz on a 2-core host beside other tests tripped the second run's stage once).
   const std::string tolerant = crest::test::TolerantRealtime(a);
   ASSERT_GT(StartRealtimeRun(a, 157, "emulator", 3.0, "", tolerant), 0) << Text(a + "/out");
-  const auto second = Crest("launch " + kDeploy + "/local-realtime.yaml --domain 157 " +
-                            "--duration-s 1 --record " + b + "/loop.csv --run-dir " + b);
+  const auto second = Crest("launch " + tolerant + " --domain 157 --duration-s 1 --record " + b +
+                            "/loop.csv --run-dir " + b);
   EXPECT_EQ(second.exit_code, 0) << second.out;
   // The first: nothing foreign was ever heard (it may still have tripped, starved of CPU while the
   // second started: that is its supervisor's business, not a merge).
@@ -333,9 +334,8 @@ TEST(Attack, ASecondDeploymentOnTheSameDomainIsIsolatedAndNeverMerges) {
   for (const char* counter : {"invalid_dropped", "window_dropped", "bounds_dropped"})
     EXPECT_EQ(out.find(counter), std::string::npos) << out;
   for (const auto& [dir, seconds] : {std::pair{a, "3"}, std::pair{b, "1"}}) {
-    const auto replay =
-        Crest("simulate " + (dir == a ? tolerant : kDeploy + "/local-realtime.yaml") +
-              " --duration-s " + seconds + " --replay " + dir + " --record " + dir + "/replay.csv");
+    const auto replay = Crest("simulate " + tolerant + " --duration-s " + seconds + " --replay " +
+                              dir + " --record " + dir + "/replay.csv");
     ASSERT_EQ(replay.exit_code, 0) << replay.out;
     const std::string record =
         Text(dir + (fs::exists(dir + "/loop.csv") ? "/loop.csv" : "/loop.csv.partial"));
