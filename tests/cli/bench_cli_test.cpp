@@ -70,11 +70,14 @@ TEST(CrestBenchRealtime, ReportsTheDeploymentItsUdpFloorAndCyclictestWithTheirRa
   EXPECT_EQ(crest["path"], "cyclonedds");
   EXPECT_EQ(floor["path"], "udp floor");
   // The stage ticks once a sample (the first has no command to wait for: 2999 of 3000), the floor
-  // once a period, cyclictest once a period of its 1 s (-D counts whole seconds; -i 333 us).
+  // once a period, cyclictest about once a period of its 1 s (-D counts whole seconds; -i 333 us:
+  // 3003). cyclictest counts its wake-ups, not the periods a late one slept past: a loaded host
+  // gives fewer (2918 in a fresh-clone CI, 17 wake-ups up to 2.9 ms late), never more.
   EXPECT_EQ(crest["periods"].get<int>(), 2999) << crest.dump(2);
   EXPECT_EQ(floor["periods"].get<int>(), 3000) << floor.dump(2);
   const auto& host = at["cyclictest"];
-  EXPECT_NEAR(host["periods"].get<double>(), 3003.0, 60.0) << host.dump(2);
+  EXPECT_LE(host["periods"].get<double>(), 3003.0 + 60.0) << host.dump(2);
+  EXPECT_GE(host["periods"].get<double>(), 0.9 * 3003.0) << host.dump(2);
   for (const auto* f : {&crest, &floor, &host}) {
     const auto& l = (*f)["lateness"];
     EXPECT_LE(l["p50_us"].get<double>(), l["p99_us"].get<double>()) << f->dump(2);
