@@ -43,7 +43,7 @@ crest_add_test(crone_design_test
   LIBS crest::crone_design)
 crest_add_test(crone_sim_test
   SOURCES unit/crone/sim/discrete_controller_test.cpp unit/crone/sim/harmonics_test.cpp
-          unit/crone/sim/discrete_plant_test.cpp
+          unit/crone/sim/discrete_plant_test.cpp unit/crone/sim/loop_as_run_test.cpp
   LIBS crest::crone_sim)
 crest_add_test(crone_stability_test
   SOURCES unit/crone/stability/sdp_test.cpp unit/crone/stability/closed_loop_test.cpp
@@ -63,7 +63,7 @@ crest_add_test(design_test
   LIBS crest::design)
 crest_add_test(studies_test
   SOURCES unit/studies/identification_test.cpp unit/studies/identify_test.cpp unit/studies/study_test.cpp
-          unit/studies/feedforward_test.cpp
+          unit/studies/feedforward_test.cpp unit/studies/loop_as_run_margins_test.cpp
   LIBS crest::studies)
 # The config parsers under a seeded mutation loop (bounded iterations; CREST_FUZZ_ITERATIONS).
 crest_add_test(config_fuzz_test SOURCES fuzz/config_fuzz_test.cpp LIBS crest::components crest::studies)

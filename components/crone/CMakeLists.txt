@@ -16,8 +16,9 @@ crest_add_library(NAME crone_design
   DEPS crest::crone_df)
 
 crest_add_library(NAME crone_sim
-  SOURCES sim/discrete_controller.cpp sim/harmonics.cpp sim/discrete_plant.cpp
+  SOURCES sim/discrete_controller.cpp sim/harmonics.cpp sim/discrete_plant.cpp sim/loop_as_run.cpp
   HEADERS sim/discrete_controller.hpp sim/harmonics.hpp sim/discrete_plant.hpp sim/loop_sample.hpp
+          sim/loop_as_run.hpp
   DEPS crest::crone_design)
 
 # Fourth-order trajectories (Lambrechts et al. 2005) for the tracking experiment.

@@ -34,7 +34,8 @@ plot::Figure OpenLoopBode(const std::string& title, const crone::Plant& plant,
                 {"arg L (deg)", {}, false, -360.0, 0.0, {}, {-180.0}}};
   constexpr int kPoints = 600;
   for (const LabelledDesign& d : designs) {
-    const crone::LoopFunction loop = crone::OpenLoop(*d.design, plant, with_delay);
+    const crone::LoopFunction loop =
+        d.loop ? d.loop : crone::OpenLoop(*d.design, plant, with_delay);
     // The linear one dashed: told apart from the reset ones by line style, not colour alone.
     const bool linear = d.design->reset_spec.strategy == crone::ResetStrategy::kNone ||
                         d.design->reset_spec.p == 1.0;
@@ -79,7 +80,7 @@ plot::Figure NyquistFigure(const std::string& title, const crone::Plant& plant,
   std::vector<plot::Series>& series = fig.panels[0].series;
   constexpr int kPoints = 3000;
   for (const LabelledDesign& d : designs) {
-    const crone::LoopFunction loop = crone::OpenLoop(*d.design, plant, true);
+    const crone::LoopFunction loop = d.loop ? d.loop : crone::OpenLoop(*d.design, plant, true);
     plot::Series s{d.label, {}, {}};
     for (int i = 0; i <= kPoints; ++i) {
       const double hz = f_min_hz * std::pow(f_max_hz / f_min_hz, double(i) / kPoints);
@@ -98,7 +99,9 @@ plot::Figure NyquistFigure(const std::string& title, const crone::Plant& plant,
   series.push_back(std::move(circle));
   series.push_back({"-1", {-1.0}, {0.0}, true, 1.5});
   if (!designs.empty()) {
-    const crone::LoopFunction loop = crone::OpenLoop(*designs.back().design, plant, true);
+    const LabelledDesign& last = designs.back();
+    const crone::LoopFunction loop =
+        last.loop ? last.loop : crone::OpenLoop(*last.design, plant, true);
     for (const auto& [label, hz] : marks) {
       const Complex l = loop(crone::HzToRadS(hz)).value;
       series.push_back({label, {l.real()}, {l.imag()}, true, 1.2});

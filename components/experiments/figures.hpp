@@ -18,6 +18,9 @@ namespace crest::experiments {
 struct LabelledDesign {
   std::string label;
   const crone::CroneResetDesign* design;
+  // The loop to draw, when it is not the design's continuous one (crone::OpenLoop): the loop as it
+  // runs (crone::SampledLoop), say.
+  crone::LoopFunction loop = {};
 };
 
 // Magnitude (dB) and phase (deg, drawn in [-360, 0]) of L = Sigma_nr N_r P, on the plant with or
@@ -35,7 +38,8 @@ plot::Figure NyquistFigure(const std::string& title, const crone::Plant& plant,
                            double f_max_hz,
                            const std::vector<std::pair<std::string, double>>& marks);
 
-// L(j w) as the describing function predicts it; empty when there is no prediction.
+// L(j w) as the controller file predicts it for the loop as it runs (studies::PredictedLoop: the
+// describing function of its resets on the sampled loop); empty when there is no prediction.
 using PredictedLoopFn = std::function<crone::Complex(double w_rad_s)>;
 
 // Measured S and T (and L with with_l) of stepped-sine points as markers, over the prediction's

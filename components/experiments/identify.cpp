@@ -11,6 +11,7 @@
 #include "common/format.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "experiments/figures.hpp"
+#include "io/design_report.hpp"
 #include "io/record.hpp"
 #include "io/strict_yaml.hpp"
 #include "registry/launch.hpp"
@@ -269,6 +270,26 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
        o.out / "identification.svg", o.png);
 }
 
+// The margins the controller file predicts for the loop as it runs, over the band of the lines
+// (inside the measured plant's data, below Nyquist): what the measured margins are compared with.
+void PredictMargins(const io::ControllerFile& file, IdentifyOutcome& outcome, nlohmann::json& j) {
+  j["predicted"] = nullptr;
+  if (outcome.points.size() < 2 || !file.basis) return;
+  const crone::SampledLoop loop = studies::PredictedSampledLoop(file);
+  double lo = crone::HzToRadS(outcome.points.front().frequency_hz);
+  double hi = std::min(crone::HzToRadS(outcome.points.back().frequency_hz),
+                       crone::BelowNyquistRadS(loop.sample_rate_hz()));
+  if (const auto& data = file.basis->plant.data()) {
+    lo = std::max(lo, data->omega_rad_s().front());
+    hi = std::min(hi, data->omega_rad_s().back());
+  }
+  if (!(hi > lo)) return;
+  outcome.predicted_margins = crone::ComputeMargins(loop.AsFunction(), lo, hi);
+  j["predicted"] = io::MarginsToJson(*outcome.predicted_margins);
+  j["predicted"]["form"] = loop.resets() ? "loop as run, describing function of the resets"
+                                         : "loop as run, linear (exact)";
+}
+
 }  // namespace
 
 IdentifyOutcome Identify(IdentifyRequest o) {
@@ -314,6 +335,7 @@ IdentifyOutcome Identify(IdentifyRequest o) {
   j["phase_margin_deg"] =
       m.phase_margin_deg ? nlohmann::json(*m.phase_margin_deg) : nlohmann::json();
   j["modulus_margin"] = m.modulus_margin;
+  PredictMargins(loop.setup.controller.controller, outcome, j);
   double min_coherence = 1.0;
   for (const auto& pt : outcome.points) min_coherence = std::min(min_coherence, pt.coherence);
   j["min_coherence"] = min_coherence;

@@ -11,9 +11,11 @@
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "crone/design/analysis.hpp"
 #include "crone/identification/estimators.hpp"
 
 namespace crest::experiments {
@@ -49,6 +51,10 @@ struct IdentifyOutcome {
   nlohmann::json summary;  // identification.json
   std::vector<crone::SteppedSinePoint> points;
   crone::LoopMargins margins;
+  // The margins the controller file predicts for the loop as it runs
+  // (studies::PredictedSampledLoop) over the band of the lines: empty without a prediction (no
+  // plant in the file).
+  std::optional<crone::Margins> predicted_margins;
 };
 
 // Throws InvalidSpec, naming the option, for an excitation the loop cannot take (a line at or

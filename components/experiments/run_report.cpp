@@ -222,9 +222,10 @@ void IdentificationSection(Report& r, const components::ControllerParams& cp) {
   }
   r.md << "The excitation n is added at the sensor; on each line's fundamental T = -Y/N, S = "
           "(Y+N)/N and L = T/S, from exact DFT bins over whole measurement periods (the "
-          "describing function of the reset loop). Prediction: the describing function of the "
-          "controller file's reset part with the continuous non-reset part and plant (delay "
-          "included), S = 1/(1+L), T = L/(1+L).\n\n";
+          "describing function of the reset loop). Prediction: the controller file's loop as it "
+          "runs (crone::SampledLoop: its discretised sections, the zero-order hold, the latency "
+          "budget and the plant's delay; the resets by the describing function of its reset part "
+          "over its base), S = 1/(1+L), T = L/(1+L).\n\n";
   // T comes from y, which the encoder quantises: below one count its fundamental is mostly
   // quantisation error and the T (and L) of that line mean little.
   const double lsb =

@@ -1,6 +1,8 @@
 #include "io/design_report.hpp"
 
 #include <cmath>
+#include <optional>
+#include <string>
 
 #include "common/format.hpp"
 #include "io/json_util.hpp"
@@ -63,6 +65,58 @@ nlohmann::json SpecWarnings(const CroneResetDesign& design, const Plant& plant,
   return warnings;
 }
 
+// What the loop as run holds, and what its parts cost in phase at its crossover.
+nlohmann::json LoopAsRunJson(const SampledDesignAnalysis& a, double plant_delay_s) {
+  const double fs = a.sample_rate_hz;
+  nlohmann::json j = {
+      {"sample_rate_hz", fs},
+      {"nyquist_hz", fs / 2.0},
+      {"hold", "zero-order"},
+      {"latency_budget_samples", a.latency_budget_samples},
+      {"plant_delay_s", plant_delay_s},
+      {"loop_delay_s", a.loop_delay_s},
+      {"controller", "the discretised sections as run (Tustin per section)"},
+      {"reset_form", a.resets ? "describing function of Sigma*_r over its continuous base, applied "
+                                "to the sampled base (an approximation for a resetting element)"
+                              : "linear (exact: no resets)"}};
+  if (a.margins.crossover_rad_s) {
+    const double wc = *a.margins.crossover_rad_s;
+    j["at_crossover_deg"] = {{"hold", RadToDeg(wc / fs / 2.0)},
+                             {"latency_budget", RadToDeg(wc * a.latency_budget_samples / fs)},
+                             {"plant_delay", RadToDeg(wc * plant_delay_s)}};
+  }
+  return j;
+}
+
+// The loop as run losing phase margin the continuous analysis does not show: said when it is more
+// than 0.5 deg below the spec and more than 0.1 deg below the continuous loop's, with what the hold
+// and the latency budget cost at its crossover.
+std::optional<std::string> AsRunWarning(const Crone1Spec& spec, const SampledDesignAnalysis& a,
+                                        const Margins& continuous, double plant_delay_s) {
+  if (!a.margins.phase_margin_rad || !a.margins.crossover_rad_s) {
+    return "the loop as run (" + FormatNumber(a.sample_rate_hz) +
+           " Hz, hold and latency budget included) does not cross 0 dB below Nyquist";
+  }
+  const double pm = RadToDeg(*a.margins.phase_margin_rad);
+  const double pm_c = continuous.phase_margin_rad ? RadToDeg(*continuous.phase_margin_rad) : pm;
+  if (!(pm < spec.phase_margin_deg - 0.5 && pm < pm_c - 0.1)) return std::nullopt;
+  const double wc = *a.margins.crossover_rad_s, fs = a.sample_rate_hz;
+  std::string w = "as it runs at " + FormatNumber(fs) + " Hz the phase margin is " +
+                  FormatFixed(pm, 2) + " deg at " + FormatFixed(RadSToHz(wc), 2) + " Hz (" +
+                  FormatFixed(pm_c - pm, 2) + " deg below the continuous loop's " +
+                  FormatFixed(pm_c, 2) + " deg), the spec asks " +
+                  FormatNumber(spec.phase_margin_deg) + " deg: the zero-order hold takes " +
+                  FormatFixed(RadToDeg(wc / fs / 2.0), 2) + " deg there";
+  if (a.latency_budget_samples > 0) {
+    w += " and the latency budget of " + std::to_string(a.latency_budget_samples) + " sample" +
+         (a.latency_budget_samples == 1 ? "" : "s") + " " +
+         FormatFixed(RadToDeg(wc * a.latency_budget_samples / fs), 2) +
+         " deg (design.include_delay_in_design: true designs for the budget, with the plant's " +
+         FormatNumber(plant_delay_s * 1e6) + " us)";
+  }
+  return w;
+}
+
 }  // namespace
 
 nlohmann::json MarginsToJson(const Margins& m) {
@@ -77,8 +131,10 @@ nlohmann::json MarginsToJson(const Margins& m) {
 }
 
 nlohmann::json DesignToJson(const DesignConfig& config, const CroneResetDesign& design,
-                            const DesignAnalysis& analysis, const std::vector<double>& eval_hz) {
+                            const SampledDesignAnalysis& as_run,
+                            const std::vector<double>& eval_hz) {
   const Plant& plant = config.plant;
+  const DesignAnalysis& analysis = as_run.continuous;
   const CroneResetDesign& linear = analysis.linear_reference;
   const LoopFunction loop = OpenLoop(design, plant, true);
   const LoopFunction reference = OpenLoop(linear, plant, true);
@@ -109,16 +165,25 @@ nlohmann::json DesignToJson(const DesignConfig& config, const CroneResetDesign& 
                           {"D", MatrixToJson(design.reset.base.D)},
                           {"reset_matrix", MatrixToJson(design.reset.reset_matrix)}};
   j["reset"] = reset;
-  j["open_loop"] = MarginsToJson(analysis.margins);
+  j["open_loop"] = MarginsToJson(as_run.margins);
+  j["open_loop_continuous"] = MarginsToJson(analysis.margins);
+  j["loop_as_run"] = LoopAsRunJson(as_run, plant.delay_s());
   j["spec"] = {{"phase_margin_deg", design.spec.phase_margin_deg},
                {"crossover_hz", design.spec.crossover_hz}};
   j["warnings"] = SpecWarnings(design, plant, analysis.margins);
-  // Where the margins were looked for: with measured data, only inside the measured band.
-  j["analysis_band_hz"] = {{"from", analysis.band_rad_s.first / HzToRadS(1.0)},
-                           {"to", analysis.band_rad_s.second / HzToRadS(1.0)},
+  if (auto w = AsRunWarning(design.spec, as_run, analysis.margins, plant.delay_s()))
+    j["warnings"].push_back(*w);
+  // Where the margins were looked for: with measured data, only inside the measured band; the loop
+  // as run up to Nyquist.
+  j["analysis_band_hz"] = {{"from", as_run.band_rad_s.first / HzToRadS(1.0)},
+                           {"to", as_run.band_rad_s.second / HzToRadS(1.0)},
                            {"within_measured_data", plant.data().has_value()}};
-  j["linear_reference"] = {
-      {"nu", linear.nu}, {"c0", linear.c0}, {"open_loop", MarginsToJson(analysis.linear_margins)}};
+  j["analysis_band_continuous_hz"] = {{"from", analysis.band_rad_s.first / HzToRadS(1.0)},
+                                      {"to", analysis.band_rad_s.second / HzToRadS(1.0)}};
+  j["linear_reference"] = {{"nu", linear.nu},
+                           {"c0", linear.c0},
+                           {"open_loop", MarginsToJson(as_run.linear_margins)},
+                           {"open_loop_continuous", MarginsToJson(analysis.linear_margins)}};
   nlohmann::json advantage = nlohmann::json::array();
   for (double hz : {design.spec.crossover_hz / 10.0, design.spec.crossover_hz * 10.0}) {
     advantage.push_back({{"hz", hz}, {"db", GainAdvantageDb(loop, reference, HzToRadS(hz), wcg)}});
@@ -129,11 +194,14 @@ nlohmann::json DesignToJson(const DesignConfig& config, const CroneResetDesign& 
     nlohmann::json eval = nlohmann::json::array();
     for (double hz : eval_hz) {
       const double w = HzToRadS(hz);
-      eval.push_back({{"hz", hz},
-                      {"nonreset", ComplexToJson(design.nonreset.Evaluate(w))},
-                      {"reset_df", ComplexToJson(design.ResetResponse(w))},
-                      {"open_loop", ComplexToJson(loop(w).value)},
-                      {"gain_advantage_db", GainAdvantageDb(loop, reference, w, wcg)}});
+      eval.push_back(
+          {{"hz", hz},
+           {"nonreset", ComplexToJson(design.nonreset.Evaluate(w))},
+           {"reset_df", ComplexToJson(design.ResetResponse(w))},
+           {"open_loop", ComplexToJson(loop(w).value)},
+           {"open_loop_as_run",
+            w < as_run.band_rad_s.second ? ComplexToJson(as_run.loop(w).value) : nlohmann::json()},
+           {"gain_advantage_db", GainAdvantageDb(loop, reference, w, wcg)}});
     }
     j["eval"] = eval;
   }

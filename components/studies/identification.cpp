@@ -56,19 +56,22 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
   return lines;
 }
 
-std::function<crone::Complex(double)> PredictedLoop(const io::ControllerFile& file) {
+crone::SampledLoop PredictedSampledLoop(const io::ControllerFile& file) {
   if (!file.basis)
     throw InvalidSpec(
         "the controller file has no certification basis: no plant to predict the loop with");
-  const crone::Zpk nonreset = file.basis->nonreset;
+  return crone::SampledLoop(file.controller, file.basis->nonreset, file.basis->plant);
+}
+
+std::function<crone::Complex(double)> PredictedLoop(const io::ControllerFile& file) {
+  auto loop = std::make_shared<const crone::SampledLoop>(PredictedSampledLoop(file));
   const crone::Plant plant = file.basis->plant;
-  const crone::DiscreteController& c = file.controller;
-  const crone::ResetSystem reset = crone::ConvexReset(c.reset_base, c.gamma, c.p);
-  return [nonreset, plant, reset](double w) {
+  return [loop, plant](double w) {
     if (const auto& data = plant.data();
         data && !(w >= data->omega_rad_s().front() && w <= data->omega_rad_s().back()))
       return crone::Complex(std::nan(""), std::nan(""));
-    return nonreset.Evaluate(w) * crone::DescribingFunction(reset, w) * plant.Evaluate(w, true);
+    if (!(w <= loop->nyquist_rad_s())) return crone::Complex(std::nan(""), std::nan(""));
+    return (*loop)(w).value;
   };
 }
 
@@ -78,8 +81,10 @@ std::function<Complex(double)> DiscreteLinearLoop(const LoopSetup& setup) {
   const crone::DiscreteController controller = setup.controller.controller.controller;
   const double sensor =
       setup.encoder.direction * setup.encoder.resolution_m / setup.emulator.encoder_resolution_m;
-  return [plant, controller, sensor](double w) {
-    return crone::LinearResponse(controller, w) * plant->FrequencyResponse(w) * sensor;
+  const int budget = setup.latency_budget_samples;  // sample k's command drives the stage at k + D
+  return [plant, controller, sensor, t, budget](double w) {
+    return crone::LinearResponse(controller, w) * plant->FrequencyResponse(w) * sensor *
+           std::polar(1.0, -w * t * budget);
   };
 }
 

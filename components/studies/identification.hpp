@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "crone/identification/estimators.hpp"
+#include "crone/sim/loop_as_run.hpp"
 #include "io/controller_file.hpp"
 #include "studies/in_process_loop.hpp"
 
@@ -20,7 +21,8 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file);
 
 // The loop of a setup as a linear discrete system, L(z) = C(z) P(z) at z = exp(j omega T): the
 // controller's crone::LinearResponse, the emulator's plant discretisation with its delay
-// (DiscretePlant::FrequencyResponse) and the encoder's scale and direction; the quantisation of
+// (DiscretePlant::FrequencyResponse), the latency budget's z^-D and the encoder's scale and
+// direction; the quantisation of
 // encoder and DAC, the actuator's limits and the resets are left out. For p = 1 with a fine encoder
 // and no DAC quantisation this is exactly the loop crest simulates (S = 1/(1+L), T = L/(1+L)).
 std::function<crone::Complex(double omega_rad_s)> DiscreteLinearLoop(const LoopSetup& setup);
@@ -40,10 +42,13 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
                                  bool welch = false,
                                  const std::function<void(double)>& progress = {});
 
-// The loop a controller file predicts, continuous, with the plant's delay: L(j w) = Sigma_nr(j w)
-// N_r(w) P(j w), N_r the describing function of its reset part. A measured plant is known over its
-// data only: outside them the prediction is NaN (not predicted). Throws InvalidSpec when the file
-// carries no certification basis (no plant to predict with).
+// The loop a controller file predicts, as it runs (crone::SampledLoop): its sections, the
+// zero-order hold, the latency budget and the plant's delay (its basis's plant, which includes the
+// budget), the resets by the describing function of Sigma*_r over its base. A measured plant is
+// known over its data only: outside them, and above Nyquist, the prediction is NaN (not
+// predicted). Throws InvalidSpec when the file carries no certification basis (no plant to predict
+// with).
+crone::SampledLoop PredictedSampledLoop(const io::ControllerFile& file);
 std::function<crone::Complex(double omega_rad_s)> PredictedLoop(const io::ControllerFile& file);
 
 }  // namespace crest::studies

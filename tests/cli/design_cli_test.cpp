@@ -187,7 +187,7 @@ TEST(CrestDesign, WarnsWhenTheCrossoverMissesTheSpecAndSaysWhy) {
             PaperEdited("crossover", {{"c0_gain: describing_function", "c0_gain: linear"}}) +
             " --json")
           .out);
-  const double fc = j["open_loop"]["crossover_hz"].get<double>();
+  const double fc = j["open_loop_continuous"]["crossover_hz"].get<double>();
   EXPECT_NEAR(fc, 103.12, 0.005);
   std::string warning;
   for (const auto& w : j["warnings"])
@@ -224,11 +224,14 @@ TEST(CrestDesign, WarnsWhenThePhaseMarginMissesTheSpecAndSaysWhy) {
                         {{"include_delay_in_design: false", "include_delay_in_design: true"}}) +
             " --json")
           .out);
-  ASSERT_EQ(with_delay["warnings"].size(), 1u);
+  // The continuous warning (the Oustaloup ripple), then the loop as run's (the hold).
+  ASSERT_EQ(with_delay["warnings"].size(), 2u) << with_delay["warnings"];
   const std::string w = with_delay["warnings"][0];
   EXPECT_EQ(w.find("delay"), std::string::npos) << w;
   EXPECT_NE(w.find("the 4-cell Oustaloup approximation"), std::string::npos) << w;
-  EXPECT_NEAR(with_delay["open_loop"]["phase_margin_deg"].get<double>(), 52.34, 0.005);
+  EXPECT_EQ(with_delay["warnings"][1].get<std::string>().rfind("as it runs at 20000 Hz", 0), 0u)
+      << with_delay["warnings"][1];
+  EXPECT_NEAR(with_delay["open_loop_continuous"]["phase_margin_deg"].get<double>(), 52.34, 0.005);
 
   const auto fine = nlohmann::json::parse(
       Crest("design " +
@@ -237,8 +240,16 @@ TEST(CrestDesign, WarnsWhenThePhaseMarginMissesTheSpecAndSaysWhy) {
                          {"oustaloup_cells: 4", "oustaloup_cells: 12"}}) +
             " --json")
           .out);
-  EXPECT_TRUE(fine["warnings"].empty()) << fine["warnings"];
-  EXPECT_NEAR(fine["open_loop"]["phase_margin_deg"].get<double>(), 55.0, 0.5);
+  // Continuous, the spec is met; as run at 20 kHz the hold takes w_c T / 2 = 0.90 deg at 100 Hz,
+  // and that is the one warning.
+  ASSERT_EQ(fine["warnings"].size(), 1u) << fine["warnings"];
+  EXPECT_NE(fine["warnings"][0].get<std::string>().find("the zero-order hold takes 0.90 deg there"),
+            std::string::npos)
+      << fine["warnings"][0];
+  EXPECT_NEAR(fine["open_loop_continuous"]["phase_margin_deg"].get<double>(), 55.0, 0.5);
+  EXPECT_NEAR(fine["open_loop"]["phase_margin_deg"].get<double>(),
+              fine["open_loop_continuous"]["phase_margin_deg"].get<double>() - 0.90, 0.3);
+  EXPECT_NEAR(fine["loop_as_run"]["at_crossover_deg"]["hold"].get<double>(), 0.90, 0.01);
   EXPECT_EQ(fine["spec"]["phase_margin_deg"], 55.0);
 }
 

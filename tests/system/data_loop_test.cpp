@@ -62,10 +62,23 @@ TEST(DataLoop, IdentifyDesignAndCertifyFromTheMeasuredPlantMatchTheModel) {
   const nlohmann::json m = Json(Crest("design " + model + " --json"));
   EXPECT_NEAR(d["nu"].get<double>() / m["nu"].get<double>(), 1.0, 0.005);
   EXPECT_NEAR(d["c0"].get<double>() / m["c0"].get<double>(), 1.0, 0.005);
+  // The continuous margins: the model's 275 us stands for the delay and the hold's half sample.
+  EXPECT_NEAR(d["open_loop_continuous"]["crossover_hz"].get<double>(),
+              m["open_loop_continuous"]["crossover_hz"].get<double>(), 0.5);
+  EXPECT_NEAR(d["open_loop_continuous"]["phase_margin_deg"].get<double>(),
+              m["open_loop_continuous"]["phase_margin_deg"].get<double>(), 0.5);
+  // As run, the data hold the hold already and the true model (250 us) gets it by its exact
+  // zero-order-hold discretisation: the same loop.
+  const nlohmann::json m250 = Json(Crest(
+      "design " +
+      Config(dir + "/model250.yaml",
+             "plant: { numerator: [0.5474], denominator: [0.5718, 0.95, 146.3], delay_s: 2.5e-4 }",
+             "0.75") +
+      " --json"));
   EXPECT_NEAR(d["open_loop"]["crossover_hz"].get<double>(),
-              m["open_loop"]["crossover_hz"].get<double>(), 0.5);
+              m250["open_loop"]["crossover_hz"].get<double>(), 0.5);
   EXPECT_NEAR(d["open_loop"]["phase_margin_deg"].get<double>(),
-              m["open_loop"]["phase_margin_deg"].get<double>(), 0.5);
+              m250["open_loop"]["phase_margin_deg"].get<double>(), 0.5);
   EXPECT_TRUE(d["analysis_band_hz"]["within_measured_data"].get<bool>());
 
   // 3. Certify on the same data, the delay as measured: the model's verdict and interval.

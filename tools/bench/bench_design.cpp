@@ -26,11 +26,12 @@ void BM_CrestDesignTableI(benchmark::State& state) {
   for (auto _ : state) {
     const auto design = crone::DesignCroneReset(c.plant, c.design, c.reset);
     const auto discrete = crone::Discretize(design, c.sample_rate_hz, c.prewarp_hz);
-    const auto analysis = crone::AnalyzeDesign(design, c.plant);
+    const auto analysis = crone::AnalyzeSampledDesign(design, c.plant, c.plant, c.sample_rate_hz,
+                                                      c.prewarp_hz, c.latency_budget_samples);
     const auto json = io::DesignToJson(c, design, analysis, {});
     benchmark::DoNotOptimize(json.size() + discrete.nonreset.sections.size());
   }
-  state.SetLabel("design + discretise + margins + report");
+  state.SetLabel("design + discretise + margins (continuous and as run) + report");
 }
 BENCHMARK(BM_CrestDesignTableI)->Unit(benchmark::kMillisecond);
 

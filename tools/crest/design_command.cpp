@@ -32,10 +32,18 @@ std::string Fixed(const nlohmann::json& v, int digits, const char* unit = "") {
   return buf;
 }
 
+// "    reset design      crossover 100.00 Hz, phase margin 43.01 deg, gain margin 12.10 dB".
+std::string MarginLine(const char* what, const nlohmann::json& m) {
+  return std::string("    ") + what + "crossover " + Fixed(m["crossover_hz"], 2, " Hz") +
+         ", phase margin " + Fixed(m["phase_margin_deg"], 2, " deg") + ", gain margin " +
+         Fixed(m["gain_margin_db"], 2, " dB") + "\n";
+}
+
 std::string Summary(const nlohmann::json& j) {
   std::ostringstream out;
   const auto& ol = j["open_loop"];
   const auto& lin = j["linear_reference"]["open_loop"];
+  const auto& run = j["loop_as_run"];
   out << "crest design " << j["source"].get<std::string>() << "\n"
       << "  reset strategy      " << j["strategy"].get<std::string>()
       << ", gamma = " << j["gamma"].get<double>() << ", p = " << j["p"].get<double>() << "\n"
@@ -49,14 +57,14 @@ std::string Summary(const nlohmann::json& j) {
       << "  Oustaloup           exponent " << Fixed(j["oustaloup"]["exponent"], 4) << ", "
       << j["oustaloup"]["cells"].get<int>() << " cells, phase ripple "
       << Fixed(j["oustaloup"]["phase_ripple_deg"], 3, " deg") << "\n"
-      << "  open loop, DF, plant with its "
-      << j["design_basis"]["plant_delay_s"].get<double>() * 1e6 << " us delay:\n"
-      << "    reset design      crossover " << Fixed(ol["crossover_hz"], 2, " Hz")
-      << ", phase margin " << Fixed(ol["phase_margin_deg"], 2, " deg") << ", gain margin "
-      << Fixed(ol["gain_margin_db"], 2, " dB") << "\n"
-      << "    linear (p = 1)    crossover " << Fixed(lin["crossover_hz"], 2, " Hz")
-      << ", phase margin " << Fixed(lin["phase_margin_deg"], 2, " deg") << ", gain margin "
-      << Fixed(lin["gain_margin_db"], 2, " dB") << "\n";
+      << "  open loop as it runs: " << FormatNumber(run["sample_rate_hz"].get<double>())
+      << " Hz, zero-order hold, latency budget " << run["latency_budget_samples"].get<int>()
+      << ", plant delay " << FormatNumber(run["plant_delay_s"].get<double>() * 1e6)
+      << " us, up to Nyquist" << (j["p"].get<double>() < 1.0 ? " (DF form)" : "") << ":\n"
+      << MarginLine("reset design      ", ol) << MarginLine("linear (p = 1)    ", lin)
+      << "  open loop continuous (the paper's: no hold, no budget), DF, plant with its delay:\n"
+      << MarginLine("reset design      ", j["open_loop_continuous"])
+      << MarginLine("linear (p = 1)    ", j["linear_reference"]["open_loop_continuous"]);
   if (const auto& band = j["analysis_band_hz"]; band["within_measured_data"].get<bool>())
     out << "    margins looked for inside the measured data only: "
         << FormatNumber(band["from"].get<double>()) << " to "
@@ -86,6 +94,8 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file,
                      const std::string& nyquist_file) {
   std::ostringstream md;
   const auto& ol = j["open_loop"];
+  const auto& olc = j["open_loop_continuous"];
+  const auto& run = j["loop_as_run"];
   md << "# CRONE reset design: " << j["source"].get<std::string>() << "\n\n"
      << "Strategy **" << j["strategy"].get<std::string>()
      << "** reset, gamma = " << j["gamma"].get<double>() << ", p = " << j["p"].get<double>()
@@ -98,12 +108,21 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file,
      << "| nu* | " << Fixed(j["nu"], 4) << " | renewed order, eq. (nu*) |\n"
      << "| C0 | " << j["c0"].get<double>() << " | unit loop gain at w_cg ("
      << j["design_basis"]["c0_gain"].get<std::string>() << " gain) |\n"
-     << "| crossover | " << Fixed(ol["crossover_hz"], 2, " Hz")
-     << " | DF open loop, plant with delay |\n"
+     << "| crossover | " << Fixed(ol["crossover_hz"], 2, " Hz") << " | open loop as it runs ("
+     << FormatNumber(run["sample_rate_hz"].get<double>())
+     << " Hz: sections, zero-order hold, latency budget "
+     << run["latency_budget_samples"].get<int>() << ", plant delay; "
+     << run["reset_form"].get<std::string>() << ") |\n"
      << "| phase margin | " << Fixed(ol["phase_margin_deg"], 2, " deg") << " | same |\n"
+     << "| gain margin | " << Fixed(ol["gain_margin_db"], 2, " dB") << " | same |\n"
+     << "| lower gain margin | " << Fixed(ol["lower_gain_margin_db"], 2, " dB") << " | same |\n"
      << "| phase margin asked | " << Fixed(j["spec"]["phase_margin_deg"], 2, " deg")
      << " | the spec, at " << Fixed(j["spec"]["crossover_hz"], 2, " Hz") << " |\n"
-     << "| gain margin | " << Fixed(ol["gain_margin_db"], 2, " dB") << " | same |\n";
+     << "| crossover, continuous | " << Fixed(olc["crossover_hz"], 2, " Hz")
+     << " | the paper's: continuous controller, DF, plant with its delay, no hold or budget |\n"
+     << "| phase margin, continuous | " << Fixed(olc["phase_margin_deg"], 2, " deg")
+     << " | same |\n"
+     << "| gain margin, continuous | " << Fixed(olc["gain_margin_db"], 2, " dB") << " | same |\n";
   for (const auto& a : j["gain_advantage_db"]) {
     md << "| gain advantage at " << a["hz"].get<double>() << " Hz | " << Fixed(a["db"], 2, " dB")
        << " | over the linear design (p = 1); positive is better |\n";
@@ -115,12 +134,16 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file,
      << FormatNumber(band["to"].get<double>()) << " Hz"
      << (band["within_measured_data"].get<bool>()
              ? ", inside the plant's measured data: nothing outside it is known or claimed"
-             : "")
+             : " (Nyquist)")
      << ".\n";
   md << "\nThe design basis: the plant phase in eq. (alpha) "
      << (j["design_basis"]["include_delay_in_design"].get<bool>() ? "includes" : "leaves out")
      << " the delay (the paper leaves it out); every margin above is computed on the plant with "
         "its delay.\n\n";
+  if (const auto& at = run["at_crossover_deg"]; at.is_object())
+    md << "At the crossover as run, the zero-order hold costs " << Fixed(at["hold"], 2, " deg")
+       << ", the latency budget " << Fixed(at["latency_budget"], 2, " deg")
+       << " and the plant's delay " << Fixed(at["plant_delay"], 2, " deg") << " of phase.\n\n";
   if (j.contains("certificate")) {
     const auto& c = j["certificate"];
     md << "**Stability:** " << (c.value("certified", false) ? "certified" : "**not certified**");
@@ -142,8 +165,11 @@ int RunDesign(const DesignOptions& o) {
   design::DesignedController designed = design::DesignController(config);
   const CroneResetDesign& design = designed.design;
   io::ControllerFile& controller = designed.file;
-  const DesignAnalysis analysis = AnalyzeDesign(design, config.plant);
-  nlohmann::json report = io::DesignToJson(config, design, analysis, o.eval_hz);
+  const SampledDesignAnalysis as_run =
+      AnalyzeSampledDesign(design, config.plant, design::LoopAsDeployed(config).plant,
+                           config.sample_rate_hz, config.prewarp_hz, config.latency_budget_samples);
+  const DesignAnalysis& analysis = as_run.continuous;
+  nlohmann::json report = io::DesignToJson(config, design, as_run, o.eval_hz);
   report["certificate"] =
       designed.certificate ? io::CertificateToJson(*designed.certificate) : controller.certificate;
   report["certificate"]["scope"] = controller.certificate["scope"];
@@ -155,15 +181,20 @@ int RunDesign(const DesignOptions& o) {
   if (!o.out.empty()) {
     // Everything is computed before the first file is written; each file is written atomically.
     const std::filesystem::path dir(o.out);
+    // The loops as run (what the margins are of), and the reset design's continuous loop beside
+    // them (the paper's).
     const std::vector<experiments::LabelledDesign> designs = {
-        {"linear CRONE (p = 1)", &analysis.linear_reference}, {"reset (DF)", &design}};
+        {"linear CRONE (p = 1), as run", &analysis.linear_reference, as_run.linear_loop},
+        {"reset (DF), continuous", &design},
+        {"reset (DF), as run", &design, as_run.loop}};
     const double f_min = config.plant.data() ? analysis.band_rad_s.first / crone::HzToRadS(1.0)
                                              : std::max(0.1, config.design.crossover_hz / 1000.0);
-    const double f_max = config.plant.data() ? analysis.band_rad_s.second / crone::HzToRadS(1.0)
-                                             : config.sample_rate_hz / 2.0;
-    plot::Render(experiments::OpenLoopBode("open loop (DF), plant with delay", config.plant,
-                                           designs, f_min, f_max),
-                 dir / "bode.svg");
+    const double f_max = config.plant.data() ? as_run.band_rad_s.second / crone::HzToRadS(1.0)
+                                             : config.sample_rate_hz / 2.0 * (1.0 - 1e-6);
+    plot::Render(
+        experiments::OpenLoopBode("open loop (DF), plant with delay, as run and continuous",
+                                  config.plant, designs, f_min, f_max),
+        dir / "bode.svg");
     // The certificate's binding frequencies (the exact-delay test reports them) on the Nyquist
     // plot.
     std::vector<std::pair<std::string, double>> marks;

@@ -92,6 +92,13 @@ int RunIdentify(IdentifyCommand& c) {
               << FormatNumber(*r.margins.phase_margin_deg) << " deg, modulus margin "
               << FormatNumber(r.margins.modulus_margin) << "\n";
   }
+  if (r.predicted_margins && r.predicted_margins->crossover_rad_s) {
+    const crone::Margins& m = *r.predicted_margins;
+    std::cout << "predicted (" << r.summary["predicted"]["form"].get<std::string>()
+              << "): crossover " << FormatNumber(crone::RadSToHz(*m.crossover_rad_s))
+              << " Hz, phase margin " << FormatNumber(crone::RadToDeg(*m.phase_margin_rad))
+              << " deg\n";
+  }
   std::cout << "wrote " << std::filesystem::absolute(o.out).string()
             << "/identification.{csv,json,svg}"
             << (r.summary["plant_file"].is_null() ? "" : " and plant.csv (P = T/(C S))") << "\n";
