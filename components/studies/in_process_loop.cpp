@@ -271,6 +271,8 @@ LoopSetup SetupFromDesign(const std::filesystem::path& file) {
     throw InvalidSpec(file.string() + ": the loop needs a plant model (numerator, denominator)");
   LoopSetup s;
   s.sample_rate_hz = config.sample_rate_hz;
+  // The loop the config describes: its controller is designed for this budget.
+  s.latency_budget_samples = config.latency_budget_samples;
   s.emulator.plant = *config.plant_model;
   crone::CertifyOptions certify;
   certify.frequency_domain = false;

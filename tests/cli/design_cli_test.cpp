@@ -295,4 +295,46 @@ TEST(CrestDf, TheExampleElementFilesGiveTheirClosedFormAndTheDesignsLead) {
               design["phase_lead_deg"].get<double>(), 1e-3);
 }
 
+// The stage (2.5 kg, 8 Hz, damping 0.02, 150 us delay, crossover 150 Hz) at 4 kHz with one
+// sample of latency budget: the design prints what the hold and the budget take (6.76 and 13.52 deg
+// at the crossover), and its loop identified in process (the emulator's 10 nm encoder and 16-bit
+// DAC) has the phase margin the design predicts for the loop as run, within 0.5 deg (34.70 against
+// 34.74 deg; before the loop of a design config ran without its budget and measured 47.76). The
+// continuous margin, which the old summary printed, is 6.8 deg off.
+TEST(CrestDesign, TheLoopAsRunIsTheOneIdentifiedWithItsHoldAndBudget) {
+  const fs::path dir = TempDir("as-run");
+  const fs::path config = dir / "stage.yaml";
+  std::ofstream(config)
+      << "plant: { numerator: [1.0], denominator: [2.5, 2.5132741, 6316.5467], delay_s: 1.5e-4 }\n"
+         "design: { phase_margin_deg: 45, crossover_hz: 150, lead_corner_hz: 10, lag_corner_hz: "
+         "1500,\n          integrator_corner_hz: 15, lowpass_corner_hz: 1800, "
+         "include_delay_in_design: true }\n"
+         "reset: { strategy: lag, gamma: 0.5, p: 1 }\nsample_rate_hz: 4000\n"
+         "latency_budget_samples: 1\n";
+  const CommandResult d = Crest("design " + config.string() + " --json");
+  ASSERT_EQ(d.exit_code, 0) << d.out;
+  const auto j = nlohmann::json::parse(d.out);
+  const double as_run = j["open_loop"]["phase_margin_deg"].get<double>();
+  const double continuous = j["open_loop_continuous"]["phase_margin_deg"].get<double>();
+  EXPECT_NEAR(j["loop_as_run"]["at_crossover_deg"]["hold"].get<double>(), 6.76, 0.01);
+  EXPECT_NEAR(j["loop_as_run"]["at_crossover_deg"]["latency_budget"].get<double>(), 13.52, 0.01);
+  EXPECT_NEAR(j["analysis_band_hz"]["to"].get<double>(), 2000.0, 1e-3);
+  bool warned = false;
+  for (const auto& w : j["warnings"])
+    warned |=
+        w.get<std::string>().find("the latency budget of 1 sample 13.52 deg") != std::string::npos;
+  EXPECT_TRUE(warned) << j["warnings"];
+
+  const CommandResult id =
+      Crest("identify " + config.string() + " --f-min-hz 100 --f-max-hz 250 --points 48 --out " +
+            (dir / "id").string() + " --json");
+  ASSERT_EQ(id.exit_code, 0) << id.out;
+  const auto m = nlohmann::json::parse(id.out);
+  const double measured = m["phase_margin_deg"].get<double>();
+  EXPECT_NEAR(m["predicted"]["phase_margin_deg"].get<double>(), as_run, 1e-6);
+  EXPECT_EQ(m["predicted"]["form"], "loop as run, linear (exact)");
+  EXPECT_NEAR(measured, as_run, 0.5);
+  EXPECT_GT(continuous - measured, 5.0);
+}
+
 }  // namespace

@@ -62,7 +62,7 @@ std::string Summary(const nlohmann::json& j) {
       << ", plant delay " << FormatNumber(run["plant_delay_s"].get<double>() * 1e6)
       << " us, up to Nyquist" << (j["p"].get<double>() < 1.0 ? " (DF form)" : "") << ":\n"
       << MarginLine("reset design      ", ol) << MarginLine("linear (p = 1)    ", lin)
-      << "  open loop continuous (the paper's: no hold, no budget), DF, plant with its delay:\n"
+      << "  open loop continuous (the paper's: no hold), DF, plant with its delay and the budget:\n"
       << MarginLine("reset design      ", j["open_loop_continuous"])
       << MarginLine("linear (p = 1)    ", j["linear_reference"]["open_loop_continuous"]);
   if (const auto& band = j["analysis_band_hz"]; band["within_measured_data"].get<bool>())
@@ -119,7 +119,9 @@ std::string Markdown(const nlohmann::json& j, const std::string& bode_file,
      << "| phase margin asked | " << Fixed(j["spec"]["phase_margin_deg"], 2, " deg")
      << " | the spec, at " << Fixed(j["spec"]["crossover_hz"], 2, " Hz") << " |\n"
      << "| crossover, continuous | " << Fixed(olc["crossover_hz"], 2, " Hz")
-     << " | the paper's: continuous controller, DF, plant with its delay, no hold or budget |\n"
+     << " | the paper's: continuous controller, DF, plant with its delay (and the budget's), no "
+        "hold "
+        "|\n"
      << "| phase margin, continuous | " << Fixed(olc["phase_margin_deg"], 2, " deg")
      << " | same |\n"
      << "| gain margin, continuous | " << Fixed(olc["gain_margin_db"], 2, " dB") << " | same |\n";
@@ -165,9 +167,12 @@ int RunDesign(const DesignOptions& o) {
   design::DesignedController designed = design::DesignController(config);
   const CroneResetDesign& design = designed.design;
   io::ControllerFile& controller = designed.file;
+  // Both on the deployed plant (its delay includes the latency budget, as the design's does): the
+  // continuous margins leave out only the hold and the sections as run.
+  const crone::Plant deployed = design::LoopAsDeployed(config).plant;
   const SampledDesignAnalysis as_run =
-      AnalyzeSampledDesign(design, config.plant, design::LoopAsDeployed(config).plant,
-                           config.sample_rate_hz, config.prewarp_hz, config.latency_budget_samples);
+      AnalyzeSampledDesign(design, deployed, deployed, config.sample_rate_hz, config.prewarp_hz,
+                           config.latency_budget_samples);
   const DesignAnalysis& analysis = as_run.continuous;
   nlohmann::json report = io::DesignToJson(config, design, as_run, o.eval_hz);
   report["certificate"] =
