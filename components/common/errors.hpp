@@ -37,4 +37,11 @@ class NotCertified : public std::runtime_error {
   explicit NotCertified(const std::string& what) : std::runtime_error(what) {}
 };
 
+// Measured data that fail their quality checks: nothing trustworthy to use (the measured data
+// themselves are kept). The command line answers exit 3, as for an uncertified controller.
+class BadData : public std::runtime_error {
+ public:
+  explicit BadData(const std::string& what) : std::runtime_error(what) {}
+};
+
 }  // namespace crest

@@ -6,9 +6,11 @@
 #include <optional>
 #include <sstream>
 
+#include "actuator_output/actuator_params.hpp"
 #include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/limits.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "experiments/figures.hpp"
 #include "io/design_report.hpp"
@@ -49,6 +51,10 @@ void CheckRequest(IdentifyRequest& o) {
   }
   if (!(o.amplitude_m > 0.0) || !std::isfinite(o.amplitude_m))
     throw InvalidSpec("--amplitude-m " + FormatNumber(o.amplitude_m) + ": must be positive");
+  if (o.amplitude_auto && o.method != "stepped")
+    throw InvalidSpec(
+        "--amplitude-m auto: for --method stepped only (the lines of a multisine or "
+        "sweep share one amplitude)");
   if (o.cycles < 1) throw InvalidSpec("--cycles " + std::to_string(o.cycles) + ": at least 1");
   if (!(o.settle_s >= 0.0))
     throw InvalidSpec("--settle-s " + FormatNumber(o.settle_s) + ": must be >= 0");
@@ -140,15 +146,18 @@ void CheckExcitation(const studies::LoopSetup& setup, const components::Identifi
   // A multisine's lines add up (at worst in phase); a stepped sine has one line at a time.
   const auto loop = studies::DiscreteLinearLoop(setup);
   double total = 0.0;
-  for (double f : p.frequencies_hz) {
+  for (size_t i = 0; i < p.frequencies_hz.size(); ++i) {
+    const double f = p.frequencies_hz[i];
     const double w = crone::HzToRadS(f);
+    const double amplitude =
+        p.amplitude_m * (p.amplitude_scales.empty() ? 1.0 : p.amplitude_scales[i]);
     const double line = std::abs(crone::LinearResponse(setup.controller.controller.controller, w) /
                                  (1.0 + loop(w))) *
-                        p.amplitude_m;
+                        amplitude;
     total += line;
     const double effort = p.method == "multisine" ? total : line;
     if (effort > setup.actuator.limit) {
-      throw InvalidSpec("--amplitude-m " + FormatNumber(p.amplitude_m) + ": at " + FormatNumber(f) +
+      throw InvalidSpec("--amplitude-m " + FormatNumber(amplitude) + ": at " + FormatNumber(f) +
                         " Hz the controller would need " + FormatNumber(effort) +
                         " of the actuator's " + FormatNumber(setup.actuator.limit) +
                         " (its limit); lower the amplitude or --f-max-hz; nothing was injected");
@@ -193,6 +202,93 @@ std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyRequest& 
   return crone::EstimatePlan(io::ReadRecord(o.out / "loop.csv"), plan, fs, o.estimator == "welch");
 }
 
+double FiniteOr(double v, double otherwise) { return std::isfinite(v) ? v : otherwise; }
+
+nlohmann::json QualityJson(const crone::LineQuality& q) {
+  auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  return {{"y_counts", number(q.y_counts)},
+          {"u_steps", number(q.u_steps)},
+          {"distortion_db_2f_3f", {number(q.distortion_db[0]), number(q.distortion_db[1])}},
+          {"snr_db", number(q.snr_db)},
+          {"good", q.good()},
+          {"reason", q.good() ? nlohmann::json() : nlohmann::json(q.reason)}};
+}
+
+// Each line against crone::LineQualityLimits: the encoder step is what one count of the position
+// the controller sees is, the DAC step the actuator's (none without quantisation).
+std::vector<crone::LineQuality> AssessLines(const std::vector<crone::SteppedSinePoint>& points,
+                                            const studies::LoopSetup& setup) {
+  const components::ActuatorParams& a = setup.actuator;
+  const double dac_step = a.dac_bits == 0 ? 0.0 : 2.0 * a.dac_range / std::ldexp(1.0, a.dac_bits);
+  std::vector<crone::LineQuality> quality;
+  for (const auto& p : points)
+    quality.push_back(crone::AssessLine(p, setup.encoder.resolution_m, dac_step));
+  return quality;
+}
+
+// Runs the lines of p on the loop: through the deployment's processes, or in this process.
+std::vector<crone::SteppedSinePoint> RunLines(const IdentifyRequest& o, const Loop& loop,
+                                              const components::IdentifierParams& p,
+                                              nlohmann::json& j) {
+  if (loop.spec && !o.in_process) return IdentifyDistributed(o, *loop.spec, p, j);
+  const studies::Identification id =
+      studies::IdentifyInProcess(loop.setup, p, o.estimator == "welch", o.progress);
+  j["run"] = "in-process";
+  j["excitation_s"] = id.excitation_s;
+  return id.points;
+}
+
+// What --amplitude-m auto aims each line at: four times crone::LineQualityLimits::min_counts.
+constexpr double kAutoCounts = 8.0;
+
+// --amplitude-m auto (IdentifyRequest::amplitude_auto): a pre-scan of the same lines at
+// o.amplitude_m, two periods each, into out/prescan; then each line's amplitude is the one that
+// gives kAutoCounts encoder counts of y and DAC steps of the drive (the responses scale with the
+// amplitude: the loop is linear), at most what keeps the drive within half the actuator's limit
+// and y within a tenth of the supervisor's travel. A line measured below 0.05 counts at the
+// pre-scan is scaled as if it had 0.05 (one more pre-scan would refine it; its quality is still
+// judged after the run). Sets p.amplitude_m (the largest) and p.amplitude_scales.
+void ChooseAmplitudes(const IdentifyRequest& o, const Loop& loop, components::IdentifierParams& p,
+                      nlohmann::json& j) {
+  IdentifyRequest pre = o;
+  pre.cycles = 2;
+  pre.out = o.out / "prescan";
+  pre.progress = {};
+  fs::create_directories(pre.out);
+  components::IdentifierParams pp = IdentifierFor(pre, loop.setup);
+  nlohmann::json pj;
+  const std::vector<crone::SteppedSinePoint> points = RunLines(pre, loop, pp, pj);
+  if (points.size() != p.frequencies_hz.size())
+    throw InvalidSpec("--amplitude-m auto: the pre-scan measured " + std::to_string(points.size()) +
+                      " of " + std::to_string(p.frequencies_hz.size()) + " lines");
+  const std::vector<crone::LineQuality> quality = AssessLines(points, loop.setup);
+  const double a0 = pp.amplitude_m;
+  const double limit = loop.setup.actuator.limit, travel = loop.setup.controller.travel_m;
+  std::vector<double> amplitudes;
+  j["amplitude_auto"] = nlohmann::json::array();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const crone::LineQuality& q = quality[i];
+    double want = a0 * kAutoCounts / std::max(q.y_counts, 0.05);
+    if (std::isfinite(q.u_steps))
+      want = std::max(want, a0 * kAutoCounts / std::max(q.u_steps, 0.05));
+    const double drive_cap = 0.5 * limit * a0 / std::max(std::abs(points[i].u), 1e-300);
+    const double travel_cap = 0.1 * travel * a0 / std::max(std::abs(points[i].y), 1e-300);
+    double a = std::min({want, drive_cap, travel_cap, kMaxTravelM});
+    const char* by = a == want ? "counts" : a == drive_cap ? "drive limit" : "travel";
+    amplitudes.push_back(a);
+    j["amplitude_auto"].push_back(
+        {{"frequency_hz", points[i].frequency_hz},
+         {"amplitude_m", a},
+         {"set_by", by},
+         {"prescan_y_counts", q.y_counts},
+         {"prescan_u_steps",
+          std::isfinite(q.u_steps) ? nlohmann::json(q.u_steps) : nlohmann::json()}});
+  }
+  p.amplitude_m = *std::max_element(amplitudes.begin(), amplitudes.end());
+  p.amplitude_scales.clear();
+  for (double a : amplitudes) p.amplitude_scales.push_back(a / p.amplitude_m);
+}
+
 // plant.csv: the plant as the loop's controller sees it, P = T/(C S) = L/C with C the known
 // discrete controller's response (a linear controller only: a reset controller has no response of
 // its own to divide by), in the columns crest design reads (hz, magnitude_db, phase_deg unwrapped
@@ -200,6 +296,7 @@ std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyRequest& 
 // column. Returns the file, or why there is none.
 std::string WritePlantResponse(const IdentifyRequest& o,
                                const std::vector<crone::SteppedSinePoint>& points,
+                               const std::vector<crone::LineQuality>& quality,
                                const crone::DiscreteController& controller) {
   if (controller.strategy != crone::ResetStrategy::kNone && controller.p < 1.0 &&
       controller.gamma < 1.0) {
@@ -207,16 +304,20 @@ std::string WritePlantResponse(const IdentifyRequest& o,
            "), and P = T/(C S) needs a linear controller (identify with p = 1)";
   }
   std::ostringstream csv;
-  csv << "hz,magnitude_db,phase_deg,coherence\n" << std::setprecision(12);
+  csv << "hz,magnitude_db,phase_deg,coherence,y_counts,u_steps,snr_db\n" << std::setprecision(12);
   double phase = 0.0;
+  bool first = true;
   for (size_t i = 0; i < points.size(); ++i) {
     const crone::SteppedSinePoint& p = points[i];
     const Complex plant = p.L / crone::LinearResponse(controller, crone::HzToRadS(p.frequency_hz));
+    // A line that fails its quality checks is left out (identification.json says why).
+    if (!quality[i].good() || !std::isfinite(std::abs(plant)) || std::abs(plant) == 0.0) continue;
     const double arg = std::arg(plant);
-    phase = i == 0 ? arg : phase + crone::WrapPi(arg - phase);
-    if (!std::isfinite(std::abs(plant)) || std::abs(plant) == 0.0) continue;
+    phase = first ? arg : phase + crone::WrapPi(arg - phase);
+    first = false;
     csv << p.frequency_hz << "," << Db(plant) << "," << crone::RadToDeg(phase) << "," << p.coherence
-        << "\n";
+        << "," << quality[i].y_counts << "," << FiniteOr(quality[i].u_steps, -1.0) << ","
+        << FiniteOr(quality[i].snr_db, -1.0) << "\n";
   }
   io::WriteFileAtomically(o.out / "plant.csv", csv.str());
   return (o.out / "plant.csv").string();
@@ -224,10 +325,11 @@ std::string WritePlantResponse(const IdentifyRequest& o,
 
 // identification.csv, the points of identification.json and the figure.
 void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSinePoint>& points,
-                  const PredictedLoopFn& predicted, nlohmann::json& j) {
+                  const std::vector<crone::LineQuality>& quality, const PredictedLoopFn& predicted,
+                  nlohmann::json& j) {
   std::ostringstream csv;
   csv << "f_hz,abs_s_db,arg_s_deg,abs_t_db,arg_t_deg,abs_l_db,arg_l_deg,coherence,h3_db,h5_db,"
-         "h7_db\n"
+         "h7_db,y_counts,u_steps,d2_db,d3_db,snr_db,good\n"
       << std::setprecision(10);
   j["points"] = nlohmann::json::array();
   // Phases unwrapped along the lines (in frequency order), each from its first line's arg.
@@ -242,8 +344,10 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
     csv << p.frequency_hz << "," << Db(p.S) << "," << crone::RadToDeg(arg_s[i]) << "," << Db(p.T)
         << "," << crone::RadToDeg(arg_t[i]) << "," << Db(p.L) << "," << crone::RadToDeg(arg_l[i])
         << "," << p.coherence << "," << crone::HarmonicDb(p.y_harmonics[0]) << ","
-        << crone::HarmonicDb(p.y_harmonics[1]) << "," << crone::HarmonicDb(p.y_harmonics[2])
-        << "\n";
+        << crone::HarmonicDb(p.y_harmonics[1]) << "," << crone::HarmonicDb(p.y_harmonics[2]) << ","
+        << quality[i].y_counts << "," << quality[i].u_steps << "," << quality[i].distortion_db[0]
+        << "," << quality[i].distortion_db[1] << "," << quality[i].snr_db << ","
+        << (quality[i].good() ? 1 : 0) << "\n";
     nlohmann::json point = {{"frequency_hz", p.frequency_hz},
                             {"s", {p.S.real(), p.S.imag()}},
                             {"t", {p.T.real(), p.T.imag()}},
@@ -253,7 +357,8 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
                             {"l_db", Db(p.L)},
                             {"l_deg", crone::RadToDeg(arg_l[i])},
                             {"coherence", p.coherence},
-                            {"y_harmonics_db_3_5_7", HarmonicsDbJson(p.y_harmonics)}};
+                            {"y_harmonics_db_3_5_7", HarmonicsDbJson(p.y_harmonics)},
+                            {"quality", QualityJson(quality[i])}};
     if (predicted) {
       const Complex l = predicted(crone::HzToRadS(p.frequency_hz));
       point["predicted_s_db"] = Db(1.0 / (1.0 + l));
@@ -295,7 +400,7 @@ void PredictMargins(const io::ControllerFile& file, IdentifyOutcome& outcome, nl
 IdentifyOutcome Identify(IdentifyRequest o) {
   CheckRequest(o);
   const Loop loop = LoadLoop(o.file);
-  const components::IdentifierParams p = IdentifierFor(o, loop.setup);
+  components::IdentifierParams p = IdentifierFor(o, loop.setup);
   CheckExcitation(loop.setup, p);
   fs::create_directories(o.out);
   IdentifyOutcome outcome;
@@ -309,24 +414,49 @@ IdentifyOutcome Identify(IdentifyRequest o) {
         "its S and T are not the describing function; use --method stepped for a reset loop");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  if (loop.spec && !o.in_process) {
-    outcome.points = IdentifyDistributed(o, *loop.spec, p, j);
-  } else {
-    const studies::Identification id =
-        studies::IdentifyInProcess(loop.setup, p, o.estimator == "welch", o.progress);
-    j["run"] = "in-process";
-    j["excitation_s"] = id.excitation_s;
-    outcome.points = id.points;
-  }
+  if (o.amplitude_auto) ChooseAmplitudes(o, loop, p, j);
+  CheckExcitation(loop.setup, p);
+  outcome.points = RunLines(o, loop, p, j);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   PredictedLoopFn predicted;
   try {
     predicted = studies::PredictedLoop(loop.setup.controller.controller);
   } catch (const InvalidSpec&) {  // no prediction for this controller: measured points only
   }
-  WriteOutputs(o, outcome.points, predicted, j);
+  const std::vector<crone::LineQuality> quality = AssessLines(outcome.points, loop.setup);
+  WriteOutputs(o, outcome.points, quality, predicted, j);
+  j["dropped_lines"] = nlohmann::json::array();
+  std::string dropped;
+  size_t good = 0;
+  for (size_t i = 0; i < quality.size(); ++i) {
+    if (quality[i].good()) {
+      ++good;
+      continue;
+    }
+    j["dropped_lines"].push_back(
+        {{"frequency_hz", outcome.points[i].frequency_hz}, {"reason", quality[i].reason}});
+    dropped += (dropped.empty() ? "" : "; ") + FormatNumber(outcome.points[i].frequency_hz) +
+               " Hz: " + quality[i].reason;
+  }
+  outcome.dropped = j["dropped_lines"].size();
+  const bool linear = !(dc.strategy != crone::ResetStrategy::kNone && dc.p < 1.0 && dc.gamma < 1.0);
+  const size_t needed = std::max<size_t>(3, (quality.size() + 1) / 2);
+  if (linear && good < needed) {
+    // Everything measured is kept (identification.csv and .json, each line with its figures);
+    // only the plant, which would rest on too few lines, is not written.
+    j["plant_file"] = nullptr;
+    j["plant_file_reason"] = "too few good lines: " + std::to_string(good) + " of " +
+                             std::to_string(quality.size()) + " (at least " +
+                             std::to_string(needed) + ")";
+    io::WriteFileAtomically(o.out / "identification.json", j.dump(2) + "\n");
+    throw BadData("only " + std::to_string(good) + " of " + std::to_string(quality.size()) +
+                  " lines are good enough for plant.csv (at least " + std::to_string(needed) +
+                  " needed); dropped " + dropped +
+                  ". Raise --amplitude-m (or use --amplitude-m auto); every measured line is in " +
+                  (o.out / "identification.json").string());
+  }
   // Not a warning when there is none: most identifications are of the reset loop.
-  const std::string plant = WritePlantResponse(o, outcome.points, dc);
+  const std::string plant = WritePlantResponse(o, outcome.points, quality, dc);
   const bool written = plant.rfind("no plant.csv", 0) != 0;
   j["plant_file"] = written ? nlohmann::json(plant) : nlohmann::json();
   if (!written) j["plant_file_reason"] = plant;

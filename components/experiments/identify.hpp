@@ -28,6 +28,10 @@ struct IdentifyRequest {
   double f_max_hz = 2500.0;
   int points = 20;
   double amplitude_m = 1e-7;
+  // --amplitude-m auto: each line's amplitude from a pre-scan at amplitude_m (two periods a line,
+  // written to out/prescan): enough encoder counts and DAC steps (kAutoCounts), the drive within
+  // half the actuator's limit and y within a tenth of the supervisor's travel.
+  bool amplitude_auto = false;
   int cycles = 4;
   double settle_s = 0.3;
   int periods = 6;
@@ -55,6 +59,7 @@ struct IdentifyOutcome {
   // (studies::PredictedSampledLoop) over the band of the lines: empty without a prediction (no
   // plant in the file).
   std::optional<crone::Margins> predicted_margins;
+  size_t dropped = 0;  // lines that failed crone::AssessLine (left out of plant.csv)
 };
 
 // Throws InvalidSpec, naming the option, for an excitation the loop cannot take (a line at or

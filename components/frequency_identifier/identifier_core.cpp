@@ -46,7 +46,7 @@ messages::ExcitationPlan SteppedSinePlan(const IdentifierParams& p, double sampl
             ? std::max(1.0, std::round(p.frequencies_hz[i] * base_period / sample_rate_hz)) *
                   sample_rate_hz / base_period
             : sample_rate_hz / period;
-    plan.amplitude_scale[i] = 1.0;
+    plan.amplitude_scale[i] = p.amplitude_scales.empty() ? 1.0 : p.amplitude_scales[i];
     plan.phase_rad[i] = 0.0;
     // Whole cycles, and at least settle_s / measure_s of time: a fixed number of cycles would leave
     // the high lines milliseconds for the loop's slow transients to die out.

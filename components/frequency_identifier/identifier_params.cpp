@@ -32,6 +32,14 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     p.amplitude_m = m.Number("amplitude_m", p.amplitude_m);
     io::Require(m, "amplitude_m", p.amplitude_m > 0.0 && p.amplitude_m <= kMaxTravelM,
                 "must be in (0, " + FormatNumber(kMaxTravelM) + "] m");
+    if (m.Has("amplitude_scales")) p.amplitude_scales = m.Numbers("amplitude_scales");
+    io::Require(m, "amplitude_scales",
+                p.amplitude_scales.empty() || p.amplitude_scales.size() == p.frequencies_hz.size(),
+                "needs one scale per frequency (" + std::to_string(p.frequencies_hz.size()) + ")");
+    for (double a : p.amplitude_scales)
+      io::Require(m, "amplitude_scales", a > 0.0 && a <= 1.0, "entries must be in (0, 1]");
+    io::Require(m, "amplitude_scales", p.amplitude_scales.empty() || p.method == "stepped",
+                "are for method stepped only");
     p.settle_cycles = m.Integer("settle_cycles", p.settle_cycles);
     p.measure_cycles = m.Integer("measure_cycles", p.measure_cycles);
     io::Require(m, "measure_cycles", p.measure_cycles >= 1 && p.settle_cycles >= 0,
@@ -73,10 +81,16 @@ std::string IdentifierParamsYaml(const IdentifierParams& p) {
     << "\nfrequencies_hz: [";
   for (size_t i = 0; i < p.frequencies_hz.size(); ++i) y << (i ? ", " : "") << p.frequencies_hz[i];
   y << "]\nsweep_s: " << p.sweep_s << "\nsweep_law: " << (p.sweep_log ? "log" : "linear")
-    << "\namplitude_m: " << p.amplitude_m << "\nsettle_cycles: " << p.settle_cycles
-    << "\nmeasure_cycles: " << p.measure_cycles << "\nbase_hz: " << p.base_hz
-    << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s << "\nstart_s: " << p.start_s
-    << "\noutput: " << p.output << "\n";
+    << "\namplitude_m: " << p.amplitude_m;
+  if (!p.amplitude_scales.empty()) {
+    y << "\namplitude_scales: [";
+    for (size_t i = 0; i < p.amplitude_scales.size(); ++i)
+      y << (i ? ", " : "") << p.amplitude_scales[i];
+    y << "]";
+  }
+  y << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
+    << "\nbase_hz: " << p.base_hz << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s
+    << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
   return y.str();
 }
 

@@ -12,6 +12,9 @@ struct IdentifierParams {
   std::string method = "stepped";
   std::vector<double> frequencies_hz{10, 20, 50, 100, 200, 500, 1000};
   double amplitude_m = 1e-7;
+  // Stepped sine and multisine: line i's amplitude is amplitude_m * amplitude_scales[i], each in
+  // (0, 1]; empty: every line at amplitude_m (crest identify --amplitude-m auto sets them).
+  std::vector<double> amplitude_scales;
   int settle_cycles = 10;   // per line at least this many whole periods, discarded
   int measure_cycles = 10;  // and measured
   double base_hz = 0.0;     // stepped: > 0 for a linear grid, lines whole multiples of it

@@ -50,7 +50,20 @@ TEST(DataLoop, IdentifyDesignAndCertifyFromTheMeasuredPlantMatchTheModel) {
                         dir + "/id --json");
   ASSERT_EQ(id.exit_code, 0) << id.out;
   ASSERT_TRUE(std::filesystem::exists(dir + "/id/plant.csv"));
-  EXPECT_EQ(crest::test::Csv(dir + "/id/plant.csv").size(), 40u);
+  // The two top lines move the stage by less than 2 encoder counts (10 nm): their plant would be
+  // quantisation, so they are left out and named with the reason (crone::AssessLine).
+  EXPECT_EQ(crest::test::Csv(dir + "/id/plant.csv").size(), 38u);
+  {
+    std::ifstream in(dir + "/id/identification.json");
+    const auto summary = nlohmann::json::parse(in);
+    ASSERT_EQ(summary["dropped_lines"].size(), 2u) << summary["dropped_lines"];
+    EXPECT_NEAR(summary["dropped_lines"][0]["frequency_hz"].get<double>(), 1666.67, 0.01);
+    EXPECT_NEAR(summary["dropped_lines"][1]["frequency_hz"].get<double>(), 2000.0, 1e-9);
+    for (const auto& d : summary["dropped_lines"])
+      EXPECT_NE(d["reason"].get<std::string>().find("encoder counts (at least 2)"),
+                std::string::npos)
+          << d;
+  }
 
   // 2. Design Table I's reset controller (p = 0.75) from the data and from the model.
   const std::string data = Config(
@@ -117,10 +130,11 @@ TEST(DataLoop, IdentifyDesignAndCertifyFromTheMeasuredPlantMatchTheModel) {
   };
   const auto run = launch(deploy_with("data", data, ""), "data_run");
   ASSERT_EQ(run.exit_code, 0) << run.out;
-  EXPECT_NE(run.out.find("frequency-domain H_beta on the plant measured in " + dir +
-                         "/id/plant.csv (5 to 2000 Hz) with the loop's delay as measured at 20000 "
-                         "Hz, latency_budget_samples 0"),
-            std::string::npos)
+  EXPECT_NE(
+      run.out.find("frequency-domain H_beta on the plant measured in " + dir +
+                   "/id/plant.csv (5 to 1428.571429 Hz) with the loop's delay as measured at 20000 "
+                   "Hz, latency_budget_samples 0"),
+      std::string::npos)
       << run.out;
   EXPECT_EQ(run.out.find("uncertified"), std::string::npos) << run.out;
   // (The model deployed is the stage's, 250 us: the gate compares the model basis with the

@@ -3,12 +3,16 @@
 // anything is injected. Domain 68.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <complex>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "support/run_command.hpp"
+#include "support/runs.hpp"
 
 namespace {
 
@@ -154,6 +158,111 @@ TEST(Identify, BadExcitationsAreRefusedBeforeAnythingIsInjected) {
   refused(kDesign + " --method multisine --f-min-hz 10 --f-max-hz 30 --points 8",
           "do not fit a period");
   refused(kDesign + " --f-min-hz 0", "--f-min-hz: 0 is outside (0, 10000000]");
+}
+
+// The stage (2.5 kg on flexures, 8 Hz, damping 0.02, 150 us delay, crossover 150 Hz) at
+// 10 kHz with one sample of budget, on the emulator's 10 nm encoder and 16-bit DAC (10 V range).
+std::string StageConfig(const std::string& dir) {
+  const std::string file = dir + "/stage.yaml";
+  std::ofstream(file)
+      << "plant: { numerator: [1.0], denominator: [2.5, 2.5132741, 6316.5467], delay_s: 1.5e-4 }\n"
+         "design: { phase_margin_deg: 45, crossover_hz: 150, lead_corner_hz: 10, lag_corner_hz: "
+         "1500,\n          integrator_corner_hz: 15, lowpass_corner_hz: 1500, "
+         "include_delay_in_design: true }\n"
+         "reset: { strategy: lag, gamma: 0.5, p: 1 }\nsample_rate_hz: 10000\n"
+         "latency_budget_samples: 1\n";
+  return file;
+}
+
+// The plant as the controller sees it: P(j w) with its delay, the budget's sample and the hold's
+// half sample and sinc gain (aliasing left out: below 0.01 dB up to 2 kHz for this plant).
+std::complex<double> StageSeen(double hz) {
+  const double w = 2.0 * M_PI * hz, t = 1e-4;
+  const std::complex<double> s(0.0, w);
+  const double sinc = hz * t > 0.0 ? std::sin(M_PI * hz * t) / (M_PI * hz * t) : 1.0;
+  return 1.0 / (2.5 * s * s + 2.5132741 * s + 6316.5467) *
+         std::exp(std::complex<double>(0.0, -w * (1.5e-4 + t + t / 2.0))) * sinc;
+}
+
+// Worst |dB| and |deg| of plant.csv against StageSeen, and its line count.
+std::tuple<double, double, size_t> AgainstStage(const std::string& plant_csv) {
+  double worst_db = 0.0, worst_deg = 0.0;
+  const auto rows = crest::test::Csv(plant_csv);
+  for (size_t i = 0; i < rows.size(); ++i) {  // Csv leaves out the header
+    const double hz = std::stod(rows[i][0]);
+    const std::complex<double> measured = std::polar(std::pow(10.0, std::stod(rows[i][1]) / 20.0),
+                                                     std::stod(rows[i][2]) * M_PI / 180.0);
+    const std::complex<double> ratio = measured / StageSeen(hz);
+    worst_db = std::max(worst_db, std::abs(20.0 * std::log10(std::abs(ratio))));
+    worst_deg = std::max(worst_deg, std::abs(std::arg(ratio)) * 180.0 / M_PI);
+  }
+  return {worst_db, worst_deg, rows.size()};
+}
+
+// Around the 8 Hz resonance the stage needs almost no drive: at the default 100 nm the drive spans
+// 0.05 to 0.9 steps of the DAC, and P = T/(C S) was 7 to 9 deg off there with coherence
+// 0.99999999 (wrong the same way every period). Every line is now dropped with that reason and the
+// run exits 3, keeping what it measured; --amplitude-m auto raises each line until the drive spans
+// 8 steps, and the plant is then within 0.5 dB and 3 deg.
+TEST(IdentifyQuality, LinesBelowADacStepAreDroppedAndAutoAmplitudesMeasureTheResonance) {
+  const std::string dir = crest::test::TempDir("identify_quality");
+  const std::string config = StageConfig(dir);
+  const std::string band = " --f-min-hz 6 --f-max-hz 10 --points 20";
+  const auto bad = Crest("identify " + config + band + " --out " + dir + "/default");
+  EXPECT_EQ(bad.exit_code, 3) << bad.out;
+  EXPECT_NE(bad.out.find("only 0 of 20 lines are good enough for plant.csv"), std::string::npos)
+      << bad.out;
+  EXPECT_NE(bad.out.find("8.064516129 Hz: the drive spans 0.05 DAC steps (at least 2)"),
+            std::string::npos)
+      << bad.out;
+  EXPECT_FALSE(fs::exists(dir + "/default/plant.csv"));
+  const auto kept = Summary(dir + "/default");
+  EXPECT_EQ(kept["points"].size(), 20u);  // nothing measured is lost
+  EXPECT_EQ(kept["dropped_lines"].size(), 20u);
+  EXPECT_TRUE(kept["plant_file"].is_null());
+
+  const auto good =
+      Crest("identify " + config + band + " --amplitude-m auto --out " + dir + "/auto");
+  ASSERT_EQ(good.exit_code, 0) << good.out;
+  const auto [db, deg, lines] = AgainstStage(dir + "/auto/plant.csv");
+  EXPECT_EQ(lines, 20u);
+  EXPECT_LT(db, 0.5);
+  EXPECT_LT(deg, 3.0);
+  const auto j = Summary(dir + "/auto");
+  ASSERT_EQ(j["amplitude_auto"].size(), 20u);
+  for (const auto& a : j["amplitude_auto"]) EXPECT_EQ(a["set_by"], "counts") << a;
+  EXPECT_TRUE(j["dropped_lines"].empty()) << j["dropped_lines"];
+}
+
+// 2 Hz to 2 kHz: at 100 nm the lines above 600 Hz move the stage by less than 2 encoder counts
+// (1000 Hz: 0.79 counts, 0.9 dB off) and are dropped by name; the run keeps the 16 good ones of 30.
+// With auto the high lines are limited by the drive (half the actuator's limit), which the summary
+// says, and plant.csv is within 0.5 dB and 3 deg everywhere it has a line.
+TEST(IdentifyQuality, TheWideBandKeepsTheGoodLinesAndAutoStaysWithinTheDrive) {
+  const std::string dir = crest::test::TempDir("identify_quality_wide");
+  const std::string config = StageConfig(dir);
+  const std::string band = " --f-min-hz 2 --f-max-hz 2000 --points 30";
+  const auto plain = Crest("identify " + config + band + " --out " + dir + "/default");
+  ASSERT_EQ(plain.exit_code, 0) << plain.out;
+  EXPECT_NE(plain.out.find("dropped 1000 Hz: y spans 0.79 encoder counts (at least 2)"),
+            std::string::npos)
+      << plain.out;
+  const auto [db0, deg0, lines0] = AgainstStage(dir + "/default/plant.csv");
+  EXPECT_EQ(lines0, 16u);
+  EXPECT_LT(db0, 0.5);
+  EXPECT_LT(deg0, 3.0);
+
+  const auto best =
+      Crest("identify " + config + band + " --amplitude-m auto --out " + dir + "/auto");
+  ASSERT_EQ(best.exit_code, 0) << best.out;
+  const auto [db, deg, lines] = AgainstStage(dir + "/auto/plant.csv");
+  EXPECT_GE(lines, 23u);
+  EXPECT_LT(db, 0.5);
+  EXPECT_LT(deg, 3.0);
+  const auto j = Summary(dir + "/auto");
+  int by_drive = 0;
+  for (const auto& a : j["amplitude_auto"]) by_drive += a["set_by"] == "drive limit";
+  EXPECT_GE(by_drive, 4);
 }
 
 }  // namespace

@@ -19,6 +19,9 @@ int Guard(const std::string& command, const std::function<int()>& body) {
   } catch (const NotCertified& e) {
     std::cerr << "crest " << command << ": " << e.what() << "\n";
     return kNotCertified;
+  } catch (const BadData& e) {
+    std::cerr << "crest " << command << ": " << e.what() << "\n";
+    return kNotCertified;
   } catch (const std::exception& e) {
     std::cerr << "crest " << command << ": error: " << e.what() << "\n";
     return kFailure;

@@ -18,7 +18,8 @@ enum ExitCode : int {
   kOk = 0,
   kFailure = 1,      // a run or computation failed (numerical failure, a component died, ...)
   kBadInput = 2,     // a file, key or argument cannot be used; nothing was started or written
-  kNotCertified = 3  // the controller has no stability certificate
+  kNotCertified = 3  // the controller has no stability certificate, or measured data fail their
+                     // quality checks (crest identify: too few good lines for plant.csv)
 };
 
 // Runs a command body; maps InvalidSpec to kBadInput, NotCertified to kNotCertified and other

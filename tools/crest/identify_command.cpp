@@ -23,6 +23,7 @@ namespace {
 
 struct IdentifyCommand {
   experiments::IdentifyRequest request;
+  std::string amplitude;  // --amplitude-m: a number or auto
   std::string out = "identification";
   bool json = false;
 };
@@ -64,6 +65,8 @@ void PrintTable(const experiments::IdentifyOutcome& r) {
 int RunIdentify(IdentifyCommand& c) {
   experiments::IdentifyRequest& o = c.request;
   o.out = c.out;
+  o.amplitude_auto = c.amplitude == "auto";
+  if (!c.amplitude.empty() && !o.amplitude_auto) o.amplitude_m = std::stod(c.amplitude);
   const bool terminal = isatty(2) && !c.json;
   o.launch_progress = terminal;
   if (terminal) o.progress = ProgressLine();
@@ -79,14 +82,14 @@ int RunIdentify(IdentifyCommand& c) {
             << r.summary["method"].get<std::string>() << "): " << r.points.size() << " lines, "
             << FormatNumber(r.summary["excitation_s"].get<double>()) << " s of excitation\n";
   PrintTable(r);
-  for (const auto& pt : r.points) {
-    if (pt.coherence < 0.9) {
-      std::cout << "warning: " << FormatNumber(pt.frequency_hz) << " Hz has coherence "
-                << FormatNumber(pt.coherence)
-                << ": y there is mostly the encoder's quantisation (T and L are not measured); "
-                   "raise --amplitude-m\n";
-    }
+  // The lines that failed their quality checks (crone::AssessLine), with every reason.
+  for (const auto& d : r.summary["dropped_lines"]) {
+    std::cout << "dropped " << FormatNumber(d["frequency_hz"].get<double>())
+              << " Hz: " << d["reason"].get<std::string>() << "\n";
   }
+  if (r.dropped > 0)
+    std::cout << r.dropped << " of " << r.points.size()
+              << " lines left out of plant.csv (a larger --amplitude-m, or auto, fixes counts)\n";
   if (r.margins.crossover_hz) {
     std::cout << "crossover " << FormatNumber(*r.margins.crossover_hz) << " Hz, phase margin "
               << FormatNumber(*r.margins.phase_margin_deg) << " deg, modulus margin "
@@ -140,9 +143,15 @@ void AddIdentifyCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--grid", o->grid,
                   "log (f_min .. f_max, default) or linear (f_k = k f_min: harmonics on lines)");
   cmd->add_flag("--png", o->png, "also write identification.png");
-  cmd->add_option("--amplitude-m", o->amplitude_m,
-                  "excitation amplitude at the sensor (default 1e-7)")
-      ->check(Positive(kMaxTravelM));
+  cmd->add_option("--amplitude-m", c->amplitude,
+                  "excitation amplitude at the sensor (default 1e-7), or auto: each line's from a "
+                  "pre-scan at 1e-7 (enough encoder counts and DAC steps, the drive within its "
+                  "limit)")
+      ->check(CLI::Validator(
+          [positive = Positive(kMaxTravelM)](std::string& text) mutable {
+            return text == "auto" ? std::string() : positive(text);
+          },
+          "auto or a number"));
   cmd->add_option("--cycles", o->cycles,
                   "settle and measure periods per line, at least (default 4)")
       ->check(Within(1, 10000));

@@ -1,6 +1,8 @@
 #include "crone/identification/estimators.hpp"
 
 #include <cmath>
+#include <functional>
+#include <initializer_list>
 #include <memory>
 #include <span>
 #include <unsupported/Eigen/FFT>
@@ -10,6 +12,30 @@
 #include "crone/sim/harmonics.hpp"
 
 namespace crest::crone {
+namespace {
+
+// SteppedSinePoint::snr_db of signals whose fundamentals are x1, over a window of `cycles` periods
+// of the line (bin `cycles`) and `samples` samples.
+double SignalToNoiseDb(std::initializer_list<std::reference_wrapper<const std::vector<double>>> xs,
+                       std::initializer_list<Complex> x1s, int cycles, uint64_t samples) {
+  constexpr int kSide = 8;
+  std::vector<int> bins;
+  for (int b = std::max(1, cycles - kSide); b <= cycles + kSide; ++b)
+    if (b % cycles != 0 && 2 * static_cast<uint64_t>(b) < samples) bins.push_back(b);
+  if (bins.empty()) return std::nan("");
+  double snr = INFINITY;
+  auto x1 = x1s.begin();
+  for (const auto& x : xs) {
+    double noise = 0.0;
+    for (const int b : bins) noise += std::norm(crone::SineAmplitude(x.get(), 1, b));
+    noise /= static_cast<double>(bins.size());
+    const double signal = std::norm(*x1++);
+    snr = std::min(snr, noise > 0.0 ? 10.0 * std::log10(signal / noise) : INFINITY);
+  }
+  return snr;
+}
+
+}  // namespace
 
 std::vector<PlanLine> PlanLines(const Excitation& excitation,
                                 const messages::ExcitationPlan& plan) {
@@ -45,7 +71,7 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
   std::vector<SteppedSinePoint> points;
   if (record.empty()) return points;
   const uint64_t first = record.front().k;
-  std::vector<double> n, y;
+  std::vector<double> n, y, u;
   uint64_t window_start = 0,
            window_samples = 0;  // what n and y hold: lines of a multisine share it
   for (const PlanLine& line : lines) {
@@ -57,13 +83,16 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
                              window_start == line.measure_start_k && !n.empty();
     window_start = line.measure_start_k;
     window_samples = line.measure_samples;
-    if (!same_window) n.resize(line.measure_samples), y.resize(line.measure_samples);
+    if (!same_window)
+      n.resize(line.measure_samples), y.resize(line.measure_samples),
+          u.resize(line.measure_samples);
     for (size_t i = 0; i < n.size() && !same_window; ++i) {
       const LoopSample& s = record[at + i];
       if (s.k != line.measure_start_k + i)
         throw InvalidSpec("identification: the record has a gap at sample " + std::to_string(s.k));
       n[i] = s.n;
       y[i] = s.y;
+      u[i] = s.u;
     }
     const int segments =
         static_cast<int>(line.measure_samples / static_cast<uint64_t>(line.period_samples));
@@ -72,6 +101,7 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
     p.frequency_hz = line.frequency_hz;
     p.n = crone::SineAmplitude(n, segments * per_segment, 1);
     p.y = crone::SineAmplitude(y, segments * per_segment, 1);
+    p.u = crone::SineAmplitude(u, segments * per_segment, 1);
     p.T = -p.y / p.n;
     p.S = (p.y + p.n) / p.n;
     p.L = p.T / p.S;
@@ -98,6 +128,19 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
           harmonic * per_segment * 2 < line.period_samples
               ? std::abs(crone::SineAmplitude(y, segments * per_segment, harmonic)) / std::abs(p.y)
               : 0.0;
+    }
+    if (!line.shared) {
+      const int cycles = segments * per_segment;
+      for (int h = 2; h <= 3; ++h) {
+        if (h * cycles * 2 >= static_cast<int>(line.measure_samples)) continue;
+        for (const auto& [x, x1] : {std::pair{&y, p.y}, std::pair{&u, p.u}}) {
+          const double ratio = std::abs(crone::SineAmplitude(*x, cycles, h)) / std::abs(x1);
+          if (std::isfinite(ratio))
+            p.distortion[static_cast<size_t>(h - 2)] =
+                std::max(p.distortion[static_cast<size_t>(h - 2)], ratio);
+        }
+      }
+      p.snr_db = SignalToNoiseDb({y, u}, {p.y, p.u}, cycles, line.measure_samples);
     }
     points.push_back(p);
   }
@@ -193,6 +236,38 @@ std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points) {
   for (int i = 0; i < points; ++i)
     f[static_cast<size_t>(i)] = f_min_hz * std::pow(f_max_hz / f_min_hz, i / (points - 1.0));
   return f;
+}
+
+LineQuality AssessLine(const SteppedSinePoint& point, double encoder_step_m, double dac_step,
+                       const LineQualityLimits& limits) {
+  LineQuality q;
+  q.y_counts = std::abs(point.y) / encoder_step_m;
+  if (dac_step > 0.0) q.u_steps = std::abs(point.u) / dac_step;
+  for (size_t h = 0; h < 2; ++h) q.distortion_db[h] = HarmonicDb(point.distortion[h]);
+  q.snr_db = point.snr_db;
+  q.coherence = point.coherence;
+  std::vector<std::string> missed;
+  auto fixed = [](double v, int digits) { return FormatFixed(v, digits); };
+  if (!(q.y_counts >= limits.min_counts))
+    missed.push_back("y spans " + fixed(q.y_counts, 2) + " encoder counts (at least " +
+                     FormatNumber(limits.min_counts) + ")");
+  if (!(q.u_steps >= limits.min_counts))
+    missed.push_back("the drive spans " + fixed(q.u_steps, 2) + " DAC steps (at least " +
+                     FormatNumber(limits.min_counts) + ")");
+  for (size_t h = 0; h < 2; ++h) {
+    if (q.distortion_db[h] > limits.max_distortion_db)
+      missed.push_back("distortion at " + std::to_string(h + 2) + "f " +
+                       fixed(q.distortion_db[h], 1) + " dB (at most " +
+                       FormatNumber(limits.max_distortion_db) + ")");
+  }
+  if (q.snr_db < limits.min_snr_db)
+    missed.push_back("signal-to-noise " + fixed(q.snr_db, 1) + " dB (at least " +
+                     FormatNumber(limits.min_snr_db) + ")");
+  if (!(q.coherence >= limits.min_coherence))
+    missed.push_back("coherence " + FormatNumber(q.coherence) + " (at least " +
+                     FormatNumber(limits.min_coherence) + ")");
+  for (const std::string& m : missed) q.reason += (q.reason.empty() ? "" : "; ") + m;
+  return q;
 }
 
 LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points) {

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "crone/core/types.hpp"
@@ -52,8 +53,21 @@ struct SteppedSinePoint {
                                         // reports give them in dB (HarmonicDb)
   // Coherence of y with n over the measured periods, |sum Y_m N_m*|^2 / (sum |N_m|^2 sum |Y_m|^2)
   // with Y_m, N_m the fundamentals of period m: 1 when every period says the same (steady state,
-  // no noise), lower with noise or a transient still dying out.
+  // no noise), lower with noise or a transient still dying out. It cannot see a response that is
+  // wrong the same way every period (a few encoder counts, a drive below the DAC's step): the
+  // figures below can.
   double coherence = 0.0;
+  // The controller output's fundamental (what the drive carries), sine convention.
+  crone::Complex u;
+  // Harmonic distortion at 2f and 3f: the larger of |X_h| / |X_1| for x = y and x = u (stepped
+  // sine only; 0 where the harmonic has no bin below Nyquist).
+  std::array<double, 2> distortion{};
+  // Signal-to-noise ratio in dB: the smaller over y and u of |X_1|^2 over the mean power of the
+  // DFT bins of the window that nothing excites (up to 8 on each side of the fundamental, not its
+  // harmonics). Noise, and a transient still dying out, land there. NaN where there is no such
+  // bin (one measured period, or a multisine or sweep, whose other lines fill them); +inf where
+  // they are exactly zero.
+  double snr_db = std::nan("");
 };
 
 // The lines whose whole measurement lies inside the record (samples in order of k, any start);
@@ -75,6 +89,32 @@ std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& recor
 std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record,
                                            const messages::ExcitationPlan& plan,
                                            double sample_rate_hz, bool welch = false);
+
+// Whether a line can be trusted as a measurement of the plant (crest identify's plant.csv): the
+// thresholds a line must meet, each a documented default. Counts: the fundamental's amplitude
+// against one step of the quantiser, the encoder's for y and the DAC's for the drive u (a
+// response a few counts wide, or a drive below one DAC step, is wrong the same way every period,
+// so coherence stays 1); 2 counts keep the plant within about 0.5 dB and 3 deg on crest's
+// emulator (README, "Identifying the loop").
+struct LineQualityLimits {
+  double min_counts = 2.0;           // |Y| / encoder step and |U| / DAC step, each at least
+  double max_distortion_db = -20.0;  // at 2f and at 3f, of y and of u
+  double min_snr_db = 26.0;          // SteppedSinePoint::snr_db (a NaN one is not judged)
+  double min_coherence = 0.99;
+};
+struct LineQuality {
+  double y_counts = 0.0;                  // |Y| / encoder step
+  double u_steps = INFINITY;              // |U| / DAC step; +inf without quantisation (a step of 0)
+  std::array<double, 2> distortion_db{};  // at 2f, 3f (HarmonicDb)
+  double snr_db = std::nan("");
+  double coherence = 0.0;
+  std::string reason;  // every threshold missed, "; "-separated; empty when the line is good
+  bool good() const { return reason.empty(); }
+};
+// encoder_step_m: what one count of the position the controller sees is (> 0); dac_step: the
+// drive's quantisation step in its units (0: none).
+LineQuality AssessLine(const SteppedSinePoint& point, double encoder_step_m, double dac_step,
+                       const LineQualityLimits& limits = {});
 
 // f_min .. f_max with `points` frequencies evenly spaced in log f. Throws InvalidSpec naming the
 // option for f_min <= 0, f_max <= f_min, or points < 2.

@@ -465,5 +465,39 @@ TEST(Params, AmplitudesAndLimitsOutsideTheirRangesAreRefused) {
             std::string::npos);
 }
 
+// Per-line amplitudes (crest identify --amplitude-m auto): one scale per frequency in (0, 1], for
+// the stepped sine, read back as written, and each line's amplitude in the plan.
+TEST(Params, IdentifierAmplitudeScalesAreOnePerLineInRangeAndReachThePlan) {
+  const std::string dir = test::TempDir("amplitude_scales");
+  const auto error = [&](const std::string& text) -> std::string {
+    Write(dir + "/identifier.yaml", text);
+    try {
+      LoadIdentifierParams(dir + "/identifier.yaml");
+    } catch (const InvalidSpec& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  EXPECT_NE(error("frequencies_hz: [10, 20]\namplitude_scales: [1]\n")
+                .find("identifier.yaml:2: amplitude_scales needs one scale per frequency (2)"),
+            std::string::npos);
+  EXPECT_NE(error("frequencies_hz: [10, 20]\namplitude_scales: [1, 1.5]\n")
+                .find("amplitude_scales entries must be in (0, 1]"),
+            std::string::npos);
+  EXPECT_NE(error("method: multisine\nfrequencies_hz: [10, 20]\namplitude_scales: [1, 0.5]\n")
+                .find("amplitude_scales are for method stepped only"),
+            std::string::npos);
+  IdentifierParams p;
+  p.frequencies_hz = {10.0, 20.0, 40.0};
+  p.amplitude_m = 2e-6;
+  p.amplitude_scales = {1.0, 0.25, 0.123456789012345678};
+  Write(dir + "/identifier.yaml", IdentifierParamsYaml(p));
+  const IdentifierParams back = LoadIdentifierParams(dir + "/identifier.yaml");
+  EXPECT_EQ(back.amplitude_scales, p.amplitude_scales);
+  const messages::ExcitationPlan plan = ExcitationPlanFor(back, 20000.0, 1);
+  EXPECT_EQ(plan.amplitude_scale[1], 0.25);
+  EXPECT_EQ(plan.amplitude_m * plan.amplitude_scale[2], 2e-6 * 0.123456789012345678);
+}
+
 }  // namespace
 }  // namespace crest::components

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <random>
 
 #include "common/errors.hpp"
 #include "support/run_command.hpp"
@@ -79,6 +80,53 @@ TEST(SteppedSine, LinesOutsideTheRecordAreLeftOutAndGapsAreErrors) {
   } catch (const InvalidSpec& e) {
     EXPECT_NE(std::string(e.what()).find("gap at sample"), std::string::npos) << e.what();
   }
+}
+
+// The quality figures of a line against closed forms: y = 0.5 a sin(theta) + 0.15 (0.5 a)
+// sin(2 theta) + white noise of sigma, u = 3 a sin(theta); 32 periods of 200 samples. The 2f
+// distortion is 0.15 (-16.5 dB); a noise bin's expected power is 4 sigma^2 / N in the sine
+// convention, so SNR = |Y|^2 N / (4 sigma^2) (the mean of 16 bins: within 1.5 dB); the counts are
+// the fundamentals over the steps. AssessLine names each threshold missed.
+TEST(LineQuality, FiguresMatchTheirClosedFormsAndEveryMissIsNamed) {
+  const int64_t period = 200;
+  const size_t samples = 32 * period;
+  const double a = 1e-6, sigma = 2e-8;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, sigma);
+  std::vector<LoopSample> r(samples);
+  for (size_t i = 0; i < samples; ++i) {
+    const double theta = 2.0 * kPi * static_cast<double>(i % period) / period;
+    r[i].k = i;
+    r[i].n = a * std::sin(theta);
+    r[i].y = 0.5 * a * std::sin(theta) + 0.15 * 0.5 * a * std::sin(2.0 * theta) + noise(rng);
+    r[i].u = 3.0 * a * std::sin(theta);
+  }
+  const PlanLine line{100.0, period, 0, samples, 1, false};
+  const auto points = crone::EstimateSteppedSine(r, {line});
+  ASSERT_EQ(points.size(), 1u);
+  const SteppedSinePoint& p = points[0];
+  EXPECT_NEAR(p.distortion[0], 0.15, 0.01);
+  EXPECT_LT(p.distortion[1], 0.01);
+  const double snr = 10.0 * std::log10(std::norm(0.5 * a) * samples / (4.0 * sigma * sigma));
+  EXPECT_NEAR(p.snr_db, snr, 1.5);
+  EXPECT_NEAR(std::abs(p.u), 3.0 * a, 1e-15);
+
+  // Steps that make y 5 counts and the drive 0.3: the drive and the distortion are named, the
+  // counts of y are not; the SNR (about 42 dB) passes.
+  const crone::LineQuality q = crone::AssessLine(p, 0.1 * a, 10.0 * a);
+  EXPECT_NEAR(q.y_counts, 5.0, 0.01);
+  EXPECT_NEAR(q.u_steps, 0.3, 1e-9);
+  EXPECT_FALSE(q.good());
+  EXPECT_EQ(q.reason,
+            "the drive spans 0.30 DAC steps (at least 2); distortion at 2f -16.5 dB (at most -20)");
+  // No DAC quantisation, a lenient distortion limit: good.
+  crone::LineQualityLimits lenient;
+  lenient.max_distortion_db = -10.0;
+  EXPECT_TRUE(crone::AssessLine(p, 0.1 * a, 0.0, lenient).good());
+  // Noise that swamps it: named by its SNR.
+  lenient.min_snr_db = snr + 10.0;
+  EXPECT_NE(crone::AssessLine(p, 0.1 * a, 0.0, lenient).reason.find("signal-to-noise"),
+            std::string::npos);
 }
 
 TEST(ReadPlan, ReadsTheLinesAndNamesFileAndKeyOnErrors) {
