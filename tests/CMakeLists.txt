@@ -115,7 +115,8 @@ crest_add_test(security_realtime_test SERIAL SOURCES system/security_realtime_te
 add_dependencies(security_realtime_test crest)
 # Realtime runs on the wall clock, one at a time.
 crest_add_test(realtime_test SERIAL SOURCES system/deployments_test.cpp system/trust_test.cpp
-  LIBS nlohmann_json::nlohmann_json)
+          system/identify_realtime_test.cpp
+  LIBS nlohmann_json::nlohmann_json crest::crone_sim)
 add_dependencies(realtime_test crest crest_test_attacker crest_test_driver)
 # A participant outside every deployment, writing forged samples (system/trust_test.cpp).
 add_executable(crest_test_attacker support/attacker.cpp)

@@ -17,6 +17,7 @@
 #include "io/record.hpp"
 #include "io/strict_yaml.hpp"
 #include "registry/launch.hpp"
+#include "registry/registry.hpp"
 #include "runtime/deploy.hpp"
 #include "studies/identification.hpp"
 #include "studies/in_process_loop.hpp"
@@ -86,8 +87,9 @@ Loop LoadLoop(const std::string& file) {
     return loop;
   }
   loop.spec = runtime::LoadDeploy(file, components::CrestCatalog());
-  if (loop.spec->mode != transport::Mode::kLockstep)
-    throw InvalidSpec(file + ": crest identify runs lockstep deployments (mode is realtime)");
+  // crest launch's checks before any process starts (components::CheckDeployment), for an
+  // in-process identification of the deployment too: the same refusal, message and exit code.
+  components::CheckDeployment(*loop.spec, false);
   loop.setup = studies::SetupFromDeploy(*loop.spec);
   if (!loop.spec->params.count("frequency_identifier"))
     throw InvalidSpec(file + ": the deployment has no frequency_identifier");
@@ -132,8 +134,9 @@ components::IdentifierParams IdentifierFor(const IdentifyRequest& o,
 }
 
 // Refuses, before anything is injected, an excitation the loop cannot take: a line at or above
-// Nyquist, one whose control effort |C S| A would pass the actuator's limit, multisine lines that
-// share a bin.
+// Nyquist, one whose control effort |C S| A would pass the actuator's limit or whose stage motion
+// |T| A (with the reference's amplitude) the supervisor's travel, multisine lines that share a bin.
+// (The loop as a linear system: for a reset loop its base, which the resets change by a few dB.)
 void CheckExcitation(const studies::LoopSetup& setup, const components::IdentifierParams& p) {
   const double fs = setup.sample_rate_hz;
   for (double f : p.frequencies_hz) {
@@ -162,6 +165,14 @@ void CheckExcitation(const studies::LoopSetup& setup, const components::Identifi
                         " of the actuator's " + FormatNumber(setup.actuator.limit) +
                         " (its limit); lower the amplitude or --f-max-hz; nothing was injected");
     }
+    const double motion = std::abs(loop(w) / (1.0 + loop(w))) * amplitude;
+    const double travel = setup.controller.travel_m;
+    if (motion + std::abs(setup.controller.reference.amplitude_m) > travel) {
+      throw InvalidSpec("--amplitude-m " + FormatNumber(amplitude) + ": at " + FormatNumber(f) +
+                        " Hz the stage would move " + FormatNumber(motion) +
+                        " m, beyond the supervisor's travel of " + FormatNumber(travel) +
+                        " m; lower the amplitude; nothing was injected");
+    }
   }
   if (p.method != "multisine") return;
   // Every line needs a bin of its own in the period 1 / f_min: two that share one cannot both be
@@ -177,15 +188,43 @@ void CheckExcitation(const studies::LoopSetup& setup, const components::Identifi
 }
 
 // The identification through the deployment's processes: crest launch with this identifier.
+// A run whose drive came within 5 % of the actuator's limit while a line was measured took more
+// excitation than the stage can: the line is not a measurement of the linear loop. Fails naming
+// the line, the sample and the drive (the run's files are kept).
+void CheckDriveDuringLines(const std::vector<crone::LoopSample>& record,
+                           const std::vector<crone::PlanLine>& lines, double limit) {
+  if (record.empty()) return;
+  const uint64_t first = record.front().k;
+  for (const crone::PlanLine& line : lines) {
+    for (uint64_t k = line.measure_start_k; k < line.measure_start_k + line.measure_samples; ++k) {
+      if (k < first || k - first >= record.size()) break;
+      const double u = record[k - first].u;
+      if (std::abs(u) >= 0.95 * limit) {
+        throw std::runtime_error(
+            "the drive reached " + FormatNumber(u) + " (the actuator's limit is " +
+            FormatNumber(limit) + ") at sample " + std::to_string(k) + ", during the line at " +
+            FormatNumber(line.frequency_hz) +
+            " Hz: more excitation than the stage takes; lower --amplitude-m (the run's files are "
+            "kept)");
+      }
+    }
+  }
+}
+
+// The lines measured through the deployment's processes, in lockstep or on the wall clock; with
+// the stage's record of what it applied (emulator_record.csv, or a clocked DAC's dac_record.csv),
+// stage_plant gets the plant as the stage saw it (crone::EstimatePlantFromStage), one per point.
 std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyRequest& o,
                                                          const runtime::DeploySpec& spec,
                                                          const components::IdentifierParams& p,
-                                                         nlohmann::json& j) {
+                                                         double drive_limit, nlohmann::json& j,
+                                                         std::vector<Complex>* stage_plant) {
   // The component makes its plan from the parameter file written here, with the same function.
   const double fs = spec.sample_rate_hz;
   const messages::ExcitationPlan plan = components::ExcitationPlanFor(p, fs, 1);
   const crone::Excitation e(plan, fs);
   j["run"] = "distributed";
+  j["mode"] = spec.mode == transport::Mode::kLockstep ? "lockstep" : "realtime";
   j["excitation_s"] = static_cast<double>(e.end_k() - plan.start_k) / fs;
   const fs::path params = fs::absolute(o.out / "identifier.yaml");
   io::WriteFileAtomically(params, components::IdentifierParamsYaml(p));
@@ -199,7 +238,21 @@ std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyRequest& 
   run.domain = o.domain;
   run.force = o.force;
   components::LaunchAndWait(run, o.launch_progress);
-  return crone::EstimatePlan(io::ReadRecord(o.out / "loop.csv"), plan, fs, o.estimator == "welch");
+  const std::vector<crone::LoopSample> record = io::ReadRecord(o.out / "loop.csv");
+  CheckDriveDuringLines(record, crone::PlanLines(e, plan), drive_limit);
+  std::vector<crone::SteppedSinePoint> points =
+      crone::EstimatePlan(record, plan, fs, o.estimator == "welch");
+  // A realtime stage keeps a record of what it applied (lockstep has none: there every command is
+  // applied at its tick, and the plant comes from the loop, L / C).
+  const bool has_stage_record =
+      fs::exists(o.out / "emulator_record.csv") || fs::exists(o.out / "dac_record.csv");
+  if (stage_plant && has_stage_record && o.estimator != "welch") {
+    const fs::path stage = studies::StageRecordIn(o.out);
+    *stage_plant = crone::EstimatePlantFromStage(record, studies::LoadStageReplay(stage).commands,
+                                                 crone::PlanLines(e, plan));
+    j["stage_record"] = stage.string();
+  }
+  return points;
 }
 
 double FiniteOr(double v, double otherwise) { return std::isfinite(v) ? v : otherwise; }
@@ -215,22 +268,31 @@ nlohmann::json QualityJson(const crone::LineQuality& q) {
 }
 
 // Each line against crone::LineQualityLimits: the encoder step is what one count of the position
-// the controller sees is, the DAC step the actuator's (none without quantisation).
+// the controller sees is, the DAC step the actuator's (none without quantisation). Under a
+// resetting controller the harmonics are the resets' own (and the plant, from the stage's record,
+// is the fundamental of y over that of the applied drive, which they do not touch): distortion is
+// judged for a linear controller only.
 std::vector<crone::LineQuality> AssessLines(const std::vector<crone::SteppedSinePoint>& points,
                                             const studies::LoopSetup& setup) {
   const components::ActuatorParams& a = setup.actuator;
   const double dac_step = a.dac_bits == 0 ? 0.0 : 2.0 * a.dac_range / std::ldexp(1.0, a.dac_bits);
+  const crone::DiscreteController& c = setup.controller.controller.controller;
+  crone::LineQualityLimits limits;
+  if (c.strategy != crone::ResetStrategy::kNone && c.p < 1.0 && c.gamma < 1.0)
+    limits.max_distortion_db = INFINITY;
   std::vector<crone::LineQuality> quality;
   for (const auto& p : points)
-    quality.push_back(crone::AssessLine(p, setup.encoder.resolution_m, dac_step));
+    quality.push_back(crone::AssessLine(p, setup.encoder.resolution_m, dac_step, limits));
   return quality;
 }
 
 // Runs the lines of p on the loop: through the deployment's processes, or in this process.
 std::vector<crone::SteppedSinePoint> RunLines(const IdentifyRequest& o, const Loop& loop,
                                               const components::IdentifierParams& p,
-                                              nlohmann::json& j) {
-  if (loop.spec && !o.in_process) return IdentifyDistributed(o, *loop.spec, p, j);
+                                              nlohmann::json& j,
+                                              std::vector<Complex>* stage_plant = nullptr) {
+  if (loop.spec && !o.in_process)
+    return IdentifyDistributed(o, *loop.spec, p, loop.setup.actuator.limit, j, stage_plant);
   const studies::Identification id =
       studies::IdentifyInProcess(loop.setup, p, o.estimator == "welch", o.progress);
   j["run"] = "in-process";
@@ -297,8 +359,10 @@ void ChooseAmplitudes(const IdentifyRequest& o, const Loop& loop, components::Id
 std::string WritePlantResponse(const IdentifyRequest& o,
                                const std::vector<crone::SteppedSinePoint>& points,
                                const std::vector<crone::LineQuality>& quality,
-                               const crone::DiscreteController& controller) {
-  if (controller.strategy != crone::ResetStrategy::kNone && controller.p < 1.0 &&
+                               const crone::DiscreteController& controller,
+                               const std::vector<Complex>& stage_plant) {
+  const bool from_stage = stage_plant.size() == points.size();
+  if (!from_stage && controller.strategy != crone::ResetStrategy::kNone && controller.p < 1.0 &&
       controller.gamma < 1.0) {
     return "no plant.csv: the loop resets (p = " + FormatNumber(controller.p) +
            "), and P = T/(C S) needs a linear controller (identify with p = 1)";
@@ -309,7 +373,9 @@ std::string WritePlantResponse(const IdentifyRequest& o,
   bool first = true;
   for (size_t i = 0; i < points.size(); ++i) {
     const crone::SteppedSinePoint& p = points[i];
-    const Complex plant = p.L / crone::LinearResponse(controller, crone::HzToRadS(p.frequency_hz));
+    const Complex plant =
+        from_stage ? stage_plant[i]
+                   : p.L / crone::LinearResponse(controller, crone::HzToRadS(p.frequency_hz));
     // A line that fails its quality checks is left out (identification.json says why).
     if (!quality[i].good() || !std::isfinite(std::abs(plant)) || std::abs(plant) == 0.0) continue;
     const double arg = std::arg(plant);
@@ -416,7 +482,8 @@ IdentifyOutcome Identify(IdentifyRequest o) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.amplitude_auto) ChooseAmplitudes(o, loop, p, j);
   CheckExcitation(loop.setup, p);
-  outcome.points = RunLines(o, loop, p, j);
+  std::vector<Complex> stage_plant;
+  outcome.points = RunLines(o, loop, p, j, &stage_plant);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   PredictedLoopFn predicted;
   try {
@@ -439,7 +506,9 @@ IdentifyOutcome Identify(IdentifyRequest o) {
                " Hz: " + quality[i].reason;
   }
   outcome.dropped = j["dropped_lines"].size();
-  const bool linear = !(dc.strategy != crone::ResetStrategy::kNone && dc.p < 1.0 && dc.gamma < 1.0);
+  const bool linear =
+      !(dc.strategy != crone::ResetStrategy::kNone && dc.p < 1.0 && dc.gamma < 1.0) ||
+      stage_plant.size() == outcome.points.size();
   const size_t needed = std::max<size_t>(3, (quality.size() + 1) / 2);
   if (linear && good < needed) {
     // Everything measured is kept (identification.csv and .json, each line with its figures);
@@ -456,7 +525,10 @@ IdentifyOutcome Identify(IdentifyRequest o) {
                   (o.out / "identification.json").string());
   }
   // Not a warning when there is none: most identifications are of the reset loop.
-  const std::string plant = WritePlantResponse(o, outcome.points, quality, dc);
+  const std::string plant = WritePlantResponse(o, outcome.points, quality, dc, stage_plant);
+  j["plant_from"] = stage_plant.size() == outcome.points.size()
+                        ? "the stage record: Y over the drive the stage applied"
+                        : "the loop: L / C with the controller's known response";
   const bool written = plant.rfind("no plant.csv", 0) != 0;
   j["plant_file"] = written ? nlohmann::json(plant) : nlohmann::json();
   if (!written) j["plant_file_reason"] = plant;

@@ -1,12 +1,14 @@
 #pragma once
 // crest identify as a library: measures S, T and L = T/S of the loop with an excitation added at
 // the sensor, as the paper's identification diagram, through a deploy file's components (crest
-// launch with an identifier parameter file written to the output folder) or, for a design config
-// or with in_process, in this process on crest simulate's loop. In lockstep both give the same
-// numbers to the bit. Writes identification.csv, identification.json and identification.svg
-// (measured points against the describing-function prediction of the controller file), and, under
-// a linear controller, plant.csv: P = T/(C S) with coherence, which crest design reads as
-// plant: { frequency_data: plant.csv }.
+// launch with an identifier parameter file written to the output folder), in lockstep or on the
+// wall clock, or, for a design config or with in_process, in this process on crest simulate's
+// loop. In lockstep both give the same numbers to the bit. Through a deployment the plant comes
+// from the stage's own record (crone::EstimatePlantFromStage: y over the drive the stage applied),
+// so plant.csv is written for a resetting controller too. Writes identification.csv,
+// identification.json and identification.svg (measured points against the describing-function
+// prediction of the controller file), and, under a linear controller, plant.csv: P = T/(C S) with
+// coherence, which crest design reads as plant: { frequency_data: plant.csv }.
 
 #include <filesystem>
 #include <functional>

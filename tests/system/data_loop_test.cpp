@@ -60,7 +60,7 @@ TEST(DataLoop, IdentifyDesignAndCertifyFromTheMeasuredPlantMatchTheModel) {
     EXPECT_NEAR(summary["dropped_lines"][0]["frequency_hz"].get<double>(), 1666.67, 0.01);
     EXPECT_NEAR(summary["dropped_lines"][1]["frequency_hz"].get<double>(), 2000.0, 1e-9);
     for (const auto& d : summary["dropped_lines"])
-      EXPECT_NE(d["reason"].get<std::string>().find("encoder counts (at least 2)"),
+      EXPECT_NE(d["reason"].get<std::string>().find("encoder counts (at least 3)"),
                 std::string::npos)
           << d;
   }
@@ -174,7 +174,68 @@ TEST(DataLoop, IdentifyDesignAndCertifyFromTheMeasuredPlantMatchTheModel) {
             std::string::npos)
       << refused.out;
   EXPECT_EQ(refused.out.find("configured"), std::string::npos) << "a process started";
+  // crest simulate and an in-process crest identify of the same deployment make the same check
+  // (components::CheckDeployment): before, simulate ran it (exit 0).
+  const std::string heavy = dir + "/heavy_deploy.yaml";
+  for (const std::string& command : {"simulate " + heavy, "identify " + heavy + " --in-process"}) {
+    const auto r = Crest(command + " --json");
+    EXPECT_EQ(r.exit_code, 3) << command << "\n" << r.out;
+    EXPECT_NE(
+        r.out.find("which is not of the emulator's stage (" + dir + "/heavy_stage.yaml): at 5 Hz"),
+        std::string::npos)
+        << command << "\n"
+        << r.out;
+  }
   std::filesystem::remove_all(dir);
+}
+
+// The checks before any process starts are one set (components::CheckDeployment), made by crest
+// simulate, crest identify and crest launch alike: each bad input below is refused by all three
+// with the same exit code and the same words, and nothing runs.
+TEST(ChecksBeforeStart, SimulateIdentifyAndLaunchRefuseTheSameInputsAlike) {
+  const std::string dir = crest::test::TempDir("checks_before_start");
+  std::ofstream(dir + "/typo_actuator.yaml") << "device: sim\nlimitt: 5\n";
+  std::ofstream(dir + "/wide_actuator.yaml") << "device: sim\nlimit: 10\ndac_range: 20\n";
+  std::ofstream(dir + "/narrow_stage.yaml") << "plant_from_design: " CREST_SOURCE_DIR
+                                               "/deploy/designs/paper_table1.yaml\n"
+                                               "encoder_resolution_m: 1.0e-8\ndrive_range: 5\n";
+  struct Case {
+    std::string name;
+    std::vector<std::pair<std::string, std::string>> edits;
+    int exit_code;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {"typo",
+       {{"actuator_output: params/actuator_output.yaml",
+         "actuator_output: " + dir + "/typo_actuator.yaml"}},
+       2,
+       "typo_actuator.yaml:2: unknown key limitt"},
+      {"uncertified",
+       {{"certify: { delay: ignore }", "certify: { delay: exact }"}},
+       3,
+       "is certified with the loop's 250 us delay ignored (the paper's choice), not for the loop "
+       "as deployed"},
+      {"stage",
+       {{"actuator_output: params/actuator_output.yaml",
+         "actuator_output: " + dir + "/wide_actuator.yaml"},
+        {"plant_emulator: params/plant_emulator.yaml",
+         "plant_emulator: " + dir + "/narrow_stage.yaml"}},
+       2,
+       "wide_actuator.yaml: limit 10 is beyond the stage's drive_range 5"},
+  };
+  for (const Case& c : cases) {
+    const std::string deploy =
+        crest::test::Variant("local.yaml", dir + "/" + c.name + ".yaml", c.edits);
+    for (const std::string& command :
+         {"simulate " + deploy, "identify " + deploy + " --in-process --out " + dir + "/id",
+          "launch " + deploy + " --domain 164 --run-dir " + dir + "/" + c.name + "_run"}) {
+      const auto r = Crest(command);
+      EXPECT_EQ(r.exit_code, c.exit_code) << command << "\n" << r.out;
+      EXPECT_NE(r.out.find(c.says), std::string::npos) << command << "\n" << r.out;
+      EXPECT_EQ(r.out.find("configured"), std::string::npos) << "a process started: " << command;
+    }
+  }
 }
 
 }  // namespace

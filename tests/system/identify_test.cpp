@@ -212,7 +212,7 @@ TEST(IdentifyQuality, LinesBelowADacStepAreDroppedAndAutoAmplitudesMeasureTheRes
   EXPECT_EQ(bad.exit_code, 3) << bad.out;
   EXPECT_NE(bad.out.find("only 0 of 20 lines are good enough for plant.csv"), std::string::npos)
       << bad.out;
-  EXPECT_NE(bad.out.find("8.064516129 Hz: the drive spans 0.05 DAC steps (at least 2)"),
+  EXPECT_NE(bad.out.find("8.064516129 Hz: the drive spans 0.05 DAC steps (at least 3)"),
             std::string::npos)
       << bad.out;
   EXPECT_FALSE(fs::exists(dir + "/default/plant.csv"));
@@ -244,7 +244,7 @@ TEST(IdentifyQuality, TheWideBandKeepsTheGoodLinesAndAutoStaysWithinTheDrive) {
   const std::string band = " --f-min-hz 2 --f-max-hz 2000 --points 30";
   const auto plain = Crest("identify " + config + band + " --out " + dir + "/default");
   ASSERT_EQ(plain.exit_code, 0) << plain.out;
-  EXPECT_NE(plain.out.find("dropped 1000 Hz: y spans 0.79 encoder counts (at least 2)"),
+  EXPECT_NE(plain.out.find("dropped 1000 Hz: y spans 0.79 encoder counts (at least 3)"),
             std::string::npos)
       << plain.out;
   const auto [db0, deg0, lines0] = AgainstStage(dir + "/default/plant.csv");
@@ -263,6 +263,30 @@ TEST(IdentifyQuality, TheWideBandKeepsTheGoodLinesAndAutoStaysWithinTheDrive) {
   int by_drive = 0;
   for (const auto& a : j["amplitude_auto"]) by_drive += a["set_by"] == "drive limit";
   EXPECT_GE(by_drive, 4);
+}
+
+// An excitation that would drive the stage beyond the supervisor's travel (here 20 um: a small
+// stage) is refused before the run, naming the line and the motion; nothing is started. The drive
+// it needs (about 267 per m at 5 Hz) is far within the actuator's limit.
+TEST(IdentifyRealtime, AnExcitationBeyondTheTravelIsRefusedBeforeTheRun) {
+  const std::string dir = crest::test::TempDir("identify_travel");
+  std::ofstream(dir + "/controller.yaml")
+      << "controller: { design: " CREST_SOURCE_DIR
+         "/deploy/designs/paper_table1.yaml }\n"
+         "reference: { kind: sine, amplitude_m: 1.0e-6, frequency_hz: 10, duration_s: 0.2 }\n"
+         "excitation_from_identifier: true\ntravel_m: 2.0e-5\n";
+  const std::string deploy =
+      crest::test::Variant("local.yaml", dir + "/deploy.yaml",
+                           {{"reset_controller: params/reset_controller.yaml",
+                             "reset_controller: " + dir + "/controller.yaml"}});
+  const auto r =
+      Crest("identify " + deploy +
+            " --f-min-hz 5 --f-max-hz 10 --points 2 --amplitude-m 3e-5 --out " + dir + "/id");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("--amplitude-m 3e-05: at 5 Hz the stage would move"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("beyond the supervisor's travel of 2e-05 m"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir + "/id/identification.json"));
 }
 
 }  // namespace

@@ -42,6 +42,10 @@ int RunSimulate(const SimulateOptions& o) {
   double duration = 1.0;
   if (root["hosts"]) {
     const runtime::DeploySpec spec = runtime::LoadDeploy(o.file, components::CrestCatalog());
+    // The checks crest launch makes before any process starts (every parameter file, the stage's
+    // agreement with the actuator, the certificate against this loop, a measured plant against the
+    // emulator's): the same refusal, message and exit code.
+    components::CheckDeployment(spec, o.allow_uncertified);
     setup = studies::SetupFromDeploy(spec);
     duration = spec.duration_s;
   } else {

@@ -238,6 +238,35 @@ std::vector<double> LogGrid(double f_min_hz, double f_max_hz, int points) {
   return f;
 }
 
+std::vector<Complex> EstimatePlantFromStage(const std::vector<LoopSample>& record,
+                                            const std::vector<double>& applied,
+                                            const std::vector<PlanLine>& lines) {
+  std::vector<Complex> plant;
+  if (record.empty()) return plant;
+  const uint64_t first = record.front().k;
+  for (const PlanLine& line : lines) {
+    // The lines EstimateSteppedSine keeps.
+    if (line.measure_start_k < first ||
+        line.measure_start_k + line.measure_samples > first + record.size())
+      continue;
+    if (line.measure_start_k + line.measure_samples > applied.size()) {
+      plant.push_back(Complex(std::nan(""), std::nan("")));
+      continue;
+    }
+    const size_t at = static_cast<size_t>(line.measure_start_k - first);
+    std::vector<double> y(line.measure_samples);
+    for (size_t i = 0; i < y.size(); ++i) y[i] = record[at + i].y;
+    const std::span<const double> u(applied.data() + line.measure_start_k, line.measure_samples);
+    const int cycles =
+        static_cast<int>(line.measure_samples / static_cast<uint64_t>(line.period_samples)) *
+        static_cast<int>(line.cycles_per_segment);
+    const Complex u1 = crone::SineAmplitude(u, cycles, 1);
+    plant.push_back(std::abs(u1) > 0.0 ? crone::SineAmplitude(y, cycles, 1) / u1
+                                       : Complex(std::nan(""), std::nan("")));
+  }
+  return plant;
+}
+
 LineQuality AssessLine(const SteppedSinePoint& point, double encoder_step_m, double dac_step,
                        const LineQualityLimits& limits) {
   LineQuality q;

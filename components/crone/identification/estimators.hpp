@@ -82,6 +82,17 @@ std::vector<SteppedSinePoint> EstimateSteppedSine(const std::vector<LoopSample>&
 std::vector<SteppedSinePoint> EstimateSweep(const std::vector<LoopSample>& record,
                                             const messages::ExcitationPlan& plan,
                                             double sample_rate_hz, size_t segment_samples);
+// The plant as the stage saw it, one value per line that EstimateSteppedSine estimates from the
+// same record and lines (in the same order): P = Y / U on the line's window, Y the fundamental of
+// the position measured at tick k (the record's y: the encoder's count of tick k) and U that of the
+// drive the stage applied over tick k (applied[k], the stage record's command: the held one at a
+// miss, the safe value once latched). Whatever the controller is (a resetting one too) this is the
+// plant with its hold and its own delay; the latency budget, between the controller and the stage,
+// is not in it. NaN for a line whose window the stage record does not cover or whose drive is zero.
+std::vector<Complex> EstimatePlantFromStage(const std::vector<LoopSample>& record,
+                                            const std::vector<double>& applied,
+                                            const std::vector<PlanLine>& lines);
+
 // Every point of a plan from its record by exact DFT on whole segments: a stepped sine's periods,
 // a multisine's periods, or whole sweeps (back-to-back sweeps are periodic: bins k / T_sweep, no
 // leakage). With welch, a sweep is estimated by EstimateSweep instead (segments of 4 periods of
@@ -94,10 +105,10 @@ std::vector<SteppedSinePoint> EstimatePlan(const std::vector<LoopSample>& record
 // thresholds a line must meet, each a documented default. Counts: the fundamental's amplitude
 // against one step of the quantiser, the encoder's for y and the DAC's for the drive u (a
 // response a few counts wide, or a drive below one DAC step, is wrong the same way every period,
-// so coherence stays 1); 2 counts keep the plant within about 0.5 dB and 3 deg on crest's
+// so coherence stays 1); 3 counts keep the plant within 0.5 dB and 3 deg on crest's
 // emulator (README, "Identifying the loop").
 struct LineQualityLimits {
-  double min_counts = 2.0;           // |Y| / encoder step and |U| / DAC step, each at least
+  double min_counts = 3.0;           // |Y| / encoder step and |U| / DAC step, each at least
   double max_distortion_db = -20.0;  // at 2f and at 3f, of y and of u
   double min_snr_db = 26.0;          // SteppedSinePoint::snr_db (a NaN one is not judged)
   double min_coherence = 0.99;

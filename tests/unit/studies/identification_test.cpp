@@ -118,7 +118,7 @@ TEST(LineQuality, FiguresMatchTheirClosedFormsAndEveryMissIsNamed) {
   EXPECT_NEAR(q.u_steps, 0.3, 1e-9);
   EXPECT_FALSE(q.good());
   EXPECT_EQ(q.reason,
-            "the drive spans 0.30 DAC steps (at least 2); distortion at 2f -16.5 dB (at most -20)");
+            "the drive spans 0.30 DAC steps (at least 3); distortion at 2f -16.5 dB (at most -20)");
   // No DAC quantisation, a lenient distortion limit: good.
   crone::LineQualityLimits lenient;
   lenient.max_distortion_db = -10.0;
@@ -127,6 +127,32 @@ TEST(LineQuality, FiguresMatchTheirClosedFormsAndEveryMissIsNamed) {
   lenient.min_snr_db = snr + 10.0;
   EXPECT_NE(crone::AssessLine(p, 0.1 * a, 0.0, lenient).reason.find("signal-to-noise"),
             std::string::npos);
+}
+
+// The plant from the stage's record: y = |P| |U| sin(theta + arg U + arg P) against the applied
+// drive U sin(theta + arg U) gives P exactly, whatever the controller's u (here nonsense: the
+// stage record is what counts); a window beyond the stage record is NaN, and a line outside the
+// loop record is left out as EstimateSteppedSine leaves it out.
+TEST(PlantFromStage, IsTheOutputOverTheAppliedDriveOnEachLine) {
+  const int64_t period = 80;
+  const Complex plant = std::polar(2.5e-4, -2.2);
+  std::vector<LoopSample> r(4000);
+  std::vector<double> applied(4000);
+  for (size_t i = 0; i < r.size(); ++i) {
+    const double theta = 2.0 * kPi * static_cast<double>(i % period) / period;
+    r[i].k = i;
+    applied[i] = 0.7 * std::sin(theta + 0.4);
+    r[i].y = std::abs(plant) * 0.7 * std::sin(theta + 0.4 + std::arg(plant));
+    r[i].u = 123.0 * std::cos(3.0 * theta);
+  }
+  const std::vector<PlanLine> lines = {{250.0, period, 800, 1600, 1, false},
+                                       {250.0, period, 2400, 1600, 1, false},
+                                       {250.0, period, 3600, 1600, 1, false}};
+  applied.resize(3000);  // the second line's window ends at 4000: beyond the stage record
+  const std::vector<Complex> p = crone::EstimatePlantFromStage(r, applied, lines);
+  ASSERT_EQ(p.size(), 2u);  // the third is beyond the loop record
+  EXPECT_LT(std::abs(p[0] / plant - 1.0), 1e-12);
+  EXPECT_TRUE(std::isnan(p[1].real()));
 }
 
 TEST(ReadPlan, ReadsTheLinesAndNamesFileAndKeyOnErrors) {

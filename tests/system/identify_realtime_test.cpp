@@ -1,0 +1,81 @@
+// crest identify of a realtime deployment: the five processes on the wall clock, the plant from
+// the stage's record. In realtime_test (SERIAL): a second test on 2 cores starves the loop, and the
+// identification then refuses its lines, as it should, but the test is about the plant. Domain 69.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "crone/core/zpk.hpp"
+#include "crone/sim/discrete_plant.hpp"
+#include "support/run_command.hpp"
+#include "support/runs.hpp"
+
+namespace {
+
+using crest::test::Crest;
+
+nlohmann::json Summary(const std::string& dir) {
+  std::ifstream in(dir + "/identification.json");
+  return nlohmann::json::parse(in);
+}
+
+// Worst |dB| and |deg| of a plant.csv against the exact sampled plant of the paper's stage at fs
+// (its zero-order hold and 250 us delay: crone::DiscretePlant, the emulator's own model).
+std::pair<double, double> AgainstPaperStage(const std::string& plant_csv, double fs,
+                                            size_t* lines) {
+  const crest::crone::DiscretePlant stage(
+      crest::crone::Zpk::FromPolynomials({0.5474}, {0.5718, 0.95, 146.3}, 2.5e-4), 1.0 / fs);
+  double worst_db = 0.0, worst_deg = 0.0;
+  const auto rows = crest::test::Csv(plant_csv);
+  *lines = rows.size();
+  for (const auto& row : rows) {
+    const double hz = std::stod(row[0]);
+    const std::complex<double> measured =
+        std::polar(std::pow(10.0, std::stod(row[1]) / 20.0), std::stod(row[2]) * M_PI / 180.0);
+    const std::complex<double> ratio = measured / stage.FrequencyResponse(2.0 * M_PI * hz);
+    worst_db = std::max(worst_db, std::abs(20.0 * std::log10(std::abs(ratio))));
+    worst_deg = std::max(worst_deg, std::abs(std::arg(ratio)) * 180.0 / M_PI);
+  }
+  return {worst_db, worst_deg};
+}
+
+// The realtime deployment (five processes on the wall clock at 4 kHz, the Table I reset controller,
+// p = 0.5, two samples of latency budget) identified while it runs: the plant comes from the
+// stage's record (y over the drive the stage applied), so it is written for the resetting
+// controller too, and it is the emulator's exact sampled plant within 0.5 dB and 3 deg on every
+// line it keeps, missed deadlines and all (measured: within 0.02 dB and 0.2 deg from 20 to 444 Hz,
+// checked with scipy's zero-order-hold discretisation too). Lines the quality checks refuse are
+// named: 1 kHz moves the stage by 2.2 encoder counts (it was 0.55 to 0.66 dB off when 2 counts
+// passed), and at 444 Hz the reset loop's response is sometimes not periodic (coherence 0.05).
+// Before: "crest identify runs lockstep deployments (mode is realtime)".
+TEST(IdentifyRealtime, TheStageRecordGivesThePlantUnderTheResetController) {
+  const std::string dir = crest::test::TempDir("identify_realtime");
+  const std::string deploy = crest::test::TolerantRealtime(dir);
+  const auto r =
+      Crest("identify " + deploy +
+            " --f-min-hz 20 --f-max-hz 1000 --points 6 --settle-s 0.3 --cycles 8 --amplitude-m "
+            "1e-6 --domain 69 --out " +
+            dir + "/id");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = Summary(dir + "/id");
+  EXPECT_EQ(j["mode"], "realtime");
+  EXPECT_EQ(j["plant_from"], "the stage record: Y over the drive the stage applied");
+  for (const auto& d : j["dropped_lines"])
+    EXPECT_FALSE(d["reason"].get<std::string>().empty()) << d;
+  size_t lines = 0;
+  const auto [db, deg] = AgainstPaperStage(dir + "/id/plant.csv", 4000.0, &lines);
+  EXPECT_GE(lines, 4u);
+  EXPECT_EQ(lines + j["dropped_lines"].size(), 6u);
+  EXPECT_LT(db, 0.5);
+  EXPECT_LT(deg, 3.0);
+  const auto rows = crest::test::Csv(dir + "/id/plant.csv");
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(std::stod(rows.front()[0]), 20.0);
+  EXPECT_GE(std::stod(rows.back()[0]), 200.0);
+}
+
+}  // namespace
