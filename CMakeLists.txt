@@ -49,6 +49,9 @@ configure_package_config_file(cmake/crestConfig.cmake.in "${CMAKE_CURRENT_BINARY
                               INSTALL_DESTINATION "${CREST_INSTALL_CMAKEDIR}")
 write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/crestConfigVersion.cmake"
                                  COMPATIBILITY SameMinorVersion)
+# The deploy files, parameter files, design configs, QoS profiles and systemd units, as a tree: a
+# lab copies share/crest/deploy and edits it (the relative paths inside it hold there too).
+install(DIRECTORY deploy/ DESTINATION "${CMAKE_INSTALL_DATADIR}/crest/deploy")
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/crestConfig.cmake" cmake/FindCSDP.cmake
               "${CMAKE_CURRENT_BINARY_DIR}/crestConfigVersion.cmake"
         DESTINATION "${CREST_INSTALL_CMAKEDIR}")

@@ -45,16 +45,28 @@ nlohmann::json CertificateToJson(const crone::StabilityCertificate& c) {
       "p_eigenvalues and margin are in the conditioned coordinates x = T x_hat with A_cl divided "
       "by its spectral radius; beta and p_rho in the original ones";
   j["spectral_radius_rad_s"] = c.spectral_radius;
-  j["csdp"] = {{"code", c.csdp_code}, {"status", c.csdp_status}};
-  j["verification"] = {{"passed", v.passed},
-                       {"min_p_eigenvalue", v.min_p_eigenvalue},
-                       {"max_lyapunov_eigenvalue", v.max_lyapunov_eigenvalue},
-                       {"equality_residual", v.equality_residual},
-                       {"reset_map_max_eigenvalue", v.reset_map_max_eigenvalue},
-                       {"trajectories", v.trajectories},
-                       {"resets", v.resets},
-                       {"worst_reset_increase", v.worst_reset_increase},
-                       {"worst_flow_increase", v.worst_flow_increase}};
+  // The LMI's solution and its independent checks, where the LMI was solved; a certificate of the
+  // frequency-domain test (the plant's delay exactly) has no solution to check: its verification is
+  // the test's own verdict on its grid and Nyquist count.
+  if (c.csdp_status.empty()) {
+    j["csdp"] = nullptr;
+    j["verification"] = {
+        {"passed", c.status == crone::CertificateStatus::kCertified},
+        {"by", "the " + c.method +
+                   " test itself (its beta interval on its frequency grid and the Nyquist count "
+                   "of the base loop): no LMI solution was made, so none is checked"}};
+  } else {
+    j["csdp"] = {{"code", c.csdp_code}, {"status", c.csdp_status}};
+    j["verification"] = {{"passed", v.passed},
+                         {"min_p_eigenvalue", v.min_p_eigenvalue},
+                         {"max_lyapunov_eigenvalue", v.max_lyapunov_eigenvalue},
+                         {"equality_residual", v.equality_residual},
+                         {"reset_map_max_eigenvalue", v.reset_map_max_eigenvalue},
+                         {"trajectories", v.trajectories},
+                         {"resets", v.resets},
+                         {"worst_reset_increase", v.worst_reset_increase},
+                         {"worst_flow_increase", v.worst_flow_increase}};
+  }
   if (c.frequency_domain.applicable) {
     const crone::FrequencyDomainCheck& f = c.frequency_domain;
     j["frequency_domain"] = {{"beta_interval", IntervalJson(f.beta_interval)},

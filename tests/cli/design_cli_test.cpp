@@ -335,6 +335,18 @@ TEST(CrestDesign, TheLoopAsRunIsTheOneIdentifiedWithItsHoldAndBudget) {
   EXPECT_EQ(m["predicted"]["form"], "loop as run, linear (exact)");
   EXPECT_NEAR(measured, as_run, 0.5);
   EXPECT_GT(continuous - measured, 5.0);
+
+  // Certified by the frequency-domain test (the delay exactly): its verification is that test's
+  // verdict, not the zeros of an LMI that was never solved (before: "passed": false, csdp -1).
+  const auto& c = j["certificate"];
+  EXPECT_TRUE(c["certified"].get<bool>()) << c;
+  EXPECT_TRUE(c["verification"]["passed"].get<bool>()) << c;
+  EXPECT_TRUE(c["csdp"].is_null()) << c;
+  EXPECT_NE(c["verification"]["by"].get<std::string>().find("no LMI solution was made"),
+            std::string::npos);
+  const CommandResult s = Crest("stability " + config.string());
+  EXPECT_EQ(s.exit_code, 0) << s.out;
+  EXPECT_EQ(s.out.find("margin t*"), std::string::npos) << s.out;
 }
 
 }  // namespace

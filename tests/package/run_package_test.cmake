@@ -24,6 +24,17 @@ foreach(f ${target_files})
   endforeach()
 endforeach()
 
+# The deploy and parameter templates come with the package, and run from where they were
+# installed: the installed crest simulate of the installed deploy/local.yaml.
+foreach(f deploy/local.yaml deploy/local-realtime.yaml deploy/params/reset_controller.yaml
+          deploy/designs/paper_table1.yaml deploy/qos/cyclonedds.xml deploy/README.md)
+  if(NOT EXISTS "${prefix}/share/crest/${f}")
+    message(FATAL_ERROR "the package has no share/crest/${f}")
+  endif()
+endforeach()
+run("crest simulate of the installed deploy/local.yaml" "${prefix}/bin/crest" simulate
+    "${prefix}/share/crest/deploy/local.yaml" --duration-s 0.05)
+
 run("configuring the consumer" ${CMAKE_COMMAND} -S "${CONSUMER_DIR}" -B "${WORK_DIR}/consumer" -G "${GENERATOR}"
     "-DCMAKE_PREFIX_PATH=${prefix}")
 run("building the consumer" ${CMAKE_COMMAND} --build "${WORK_DIR}/consumer")

@@ -148,7 +148,10 @@ TEST(LatencyBudget, CommandKDrivesTheStageAtKPlusDInLockstepAndInSimulateAlike) 
   const std::string slower = Variant("local.yaml", dir + "/slow.yaml",
                                      {{"plant_emulator: params/plant_emulator.yaml",
                                        "plant_emulator: " + dir + "/slow_plant.yaml"}});
-  const auto slow = Crest("simulate " + slower + " --duration-s 0.2 --record " + dir + "/slow.csv");
+  // Its certificate does not cover this loop (designed for 250 us): crest simulate refuses it as
+  // crest launch does (next test), unless allowed; the loop is the point here.
+  const auto slow = Crest("simulate " + slower + " --duration-s 0.2 --allow-uncertified --record " +
+                          dir + "/slow.csv");
   ASSERT_EQ(slow.exit_code, 0) << slow.out;
   EXPECT_TRUE(Text(dir + "/slow.csv") == Text(dir + "/sim.csv"));
   // And not the loop without the budget (the test could not tell otherwise).

@@ -111,7 +111,7 @@ int RunStability(const StabilityOptions& o) {
               << "  base linear loop    "
               << (j["base_linear_stable"].get<bool>() ? "stable" : "NOT stable") << "\n";
     if (j["reset_states"].get<int>() > 0 && j["base_linear_stable"].get<bool>()) {
-      if (j["method"] != "frequency-domain H_beta")
+      if (!j["csdp"].is_null())  // the LMI was solved: its solution and independent checks
         std::cout << "  margin t*           " << Brief(j["margin"]) << "\n"
                   << "  beta, P_rho         " << Brief(j["beta"]) << ", " << Brief(j["p_rho"])
                   << "\n"
