@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -160,6 +161,22 @@ std::string TwoHosts::RealtimeLab(const std::string& dir) {
 
 bool TwoHosts::Cut() const {
   return RunCommand("ip -n " + a_ + " link set " + va_ + " down").exit_code == 0;
+}
+
+PlantAgreement AgainstPlant(const std::string& plant_csv,
+                            const std::function<std::complex<double>(double hz)>& reference) {
+  PlantAgreement a;
+  const auto rows = Csv(plant_csv);  // without its header
+  a.lines = rows.size();
+  for (const auto& row : rows) {
+    const double hz = std::stod(row[0]);
+    const std::complex<double> measured =
+        std::polar(std::pow(10.0, std::stod(row[1]) / 20.0), std::stod(row[2]) * M_PI / 180.0);
+    const std::complex<double> ratio = measured / reference(hz);
+    a.worst_db = std::max(a.worst_db, std::abs(20.0 * std::log10(std::abs(ratio))));
+    a.worst_deg = std::max(a.worst_deg, std::abs(std::arg(ratio)) * 180.0 / M_PI);
+  }
+  return a;
 }
 
 }  // namespace crest::test

@@ -4,6 +4,8 @@
 
 #include <sys/types.h>
 
+#include <complex>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -83,5 +85,14 @@ class TwoHosts {
   std::string a_, b_, va_;
   bool ok_ = false;
 };
+
+// How far a plant.csv (crest identify's: hz, magnitude_db, phase_deg, ...) lies from a reference
+// response: the worst |dB| and |deg| over its lines, and how many lines it has.
+struct PlantAgreement {
+  double worst_db = 0.0, worst_deg = 0.0;
+  size_t lines = 0;
+};
+PlantAgreement AgainstPlant(const std::string& plant_csv,
+                            const std::function<std::complex<double>(double hz)>& reference);
 
 }  // namespace crest::test

@@ -7,6 +7,7 @@
 #include <complex>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "crone/core/zpk.hpp"
@@ -23,35 +24,23 @@ nlohmann::json Summary(const std::string& dir) {
   return nlohmann::json::parse(in);
 }
 
-// Worst |dB| and |deg| of a plant.csv against the exact sampled plant of the paper's stage at fs
-// (its zero-order hold and 250 us delay: crone::DiscretePlant, the emulator's own model).
-std::pair<double, double> AgainstPaperStage(const std::string& plant_csv, double fs,
-                                            size_t* lines) {
+// The paper's stage as the plant emulator runs it at fs: held by the zero-order hold, sampled, with
+// its 250 us delay (crone::DiscretePlant, the emulator's own model).
+std::function<std::complex<double>(double)> PaperStage(double fs) {
   const crest::crone::DiscretePlant stage(
       crest::crone::Zpk::FromPolynomials({0.5474}, {0.5718, 0.95, 146.3}, 2.5e-4), 1.0 / fs);
-  double worst_db = 0.0, worst_deg = 0.0;
-  const auto rows = crest::test::Csv(plant_csv);
-  *lines = rows.size();
-  for (const auto& row : rows) {
-    const double hz = std::stod(row[0]);
-    const std::complex<double> measured =
-        std::polar(std::pow(10.0, std::stod(row[1]) / 20.0), std::stod(row[2]) * M_PI / 180.0);
-    const std::complex<double> ratio = measured / stage.FrequencyResponse(2.0 * M_PI * hz);
-    worst_db = std::max(worst_db, std::abs(20.0 * std::log10(std::abs(ratio))));
-    worst_deg = std::max(worst_deg, std::abs(std::arg(ratio)) * 180.0 / M_PI);
-  }
-  return {worst_db, worst_deg};
+  return [stage](double hz) { return stage.FrequencyResponse(2.0 * M_PI * hz); };
 }
 
 // The realtime deployment (five processes on the wall clock at 4 kHz, a certified lag reset
 // controller, p = 0.8, gamma = 0.5, two samples of latency budget) identified while it runs: the
 // plant comes from the stage's record (y over the drive the stage applied), so it is written for
 // the resetting controller too, and it is the emulator's exact sampled plant within 0.5 dB and 3
-// deg on every line it keeps, missed deadlines and all (measured: within 0.02 dB and 0.2 deg from
-// 20 to 444 Hz, checked with scipy's zero-order-hold discretisation too). Lines the quality checks
-// refuse are named: 1 kHz moves the stage by 2.2 encoder counts (it was 0.55 to 0.66 dB off when 2
-// counts passed), and at 444 Hz the reset loop's response is sometimes not periodic (coherence
-// 0.05). Before: "crest identify runs lockstep deployments (mode is realtime)".
+// deg on every line it keeps, missed deadlines and all (with Table I: within 0.02 dB and 0.2 deg
+// from 20 to 444 Hz, checked with scipy's zero-order-hold discretisation too). The lines the
+// quality checks refuse are named (above the 50 Hz crossover the reset loop's response is not
+// always periodic: 211 Hz had coherence 0.51 once). Before: "crest identify runs lockstep
+// deployments (mode is realtime)".
 TEST(IdentifyRealtime, TheStageRecordGivesThePlantUnderTheResetController) {
   const std::string dir = crest::test::TempDir("identify_realtime");
   // The certified realtime design (deploy/designs/realtime_4khz.yaml: 44.6 deg as it runs, where
@@ -82,8 +71,8 @@ TEST(IdentifyRealtime, TheStageRecordGivesThePlantUnderTheResetController) {
   EXPECT_EQ(j["plant_from"], "the stage record: Y over the drive the stage applied");
   for (const auto& d : j["dropped_lines"])
     EXPECT_FALSE(d["reason"].get<std::string>().empty()) << d;
-  size_t lines = 0;
-  const auto [db, deg] = AgainstPaperStage(dir + "/id/plant.csv", 4000.0, &lines);
+  const auto [db, deg, lines] =
+      crest::test::AgainstPlant(dir + "/id/plant.csv", PaperStage(4000.0));
   EXPECT_GE(lines, 4u);
   EXPECT_EQ(lines + j["dropped_lines"].size(), 6u);
   EXPECT_LT(db, 0.5);

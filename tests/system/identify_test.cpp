@@ -184,21 +184,6 @@ std::complex<double> StageSeen(double hz) {
          std::exp(std::complex<double>(0.0, -w * (1.5e-4 + t + t / 2.0))) * sinc;
 }
 
-// Worst |dB| and |deg| of plant.csv against StageSeen, and its line count.
-std::tuple<double, double, size_t> AgainstStage(const std::string& plant_csv) {
-  double worst_db = 0.0, worst_deg = 0.0;
-  const auto rows = crest::test::Csv(plant_csv);
-  for (size_t i = 0; i < rows.size(); ++i) {  // Csv leaves out the header
-    const double hz = std::stod(rows[i][0]);
-    const std::complex<double> measured = std::polar(std::pow(10.0, std::stod(rows[i][1]) / 20.0),
-                                                     std::stod(rows[i][2]) * M_PI / 180.0);
-    const std::complex<double> ratio = measured / StageSeen(hz);
-    worst_db = std::max(worst_db, std::abs(20.0 * std::log10(std::abs(ratio))));
-    worst_deg = std::max(worst_deg, std::abs(std::arg(ratio)) * 180.0 / M_PI);
-  }
-  return {worst_db, worst_deg, rows.size()};
-}
-
 // Around the 8 Hz resonance the stage needs almost no drive: at the default 100 nm the drive spans
 // 0.05 to 0.9 steps of the DAC, and P = T/(C S) was 7 to 9 deg off there with coherence
 // 0.99999999 (wrong the same way every period). Every line is now dropped with that reason and the
@@ -224,7 +209,7 @@ TEST(IdentifyQuality, LinesBelowADacStepAreDroppedAndAutoAmplitudesMeasureTheRes
   const auto good =
       Crest("identify " + config + band + " --amplitude-m auto --out " + dir + "/auto");
   ASSERT_EQ(good.exit_code, 0) << good.out;
-  const auto [db, deg, lines] = AgainstStage(dir + "/auto/plant.csv");
+  const auto [db, deg, lines] = crest::test::AgainstPlant(dir + "/auto/plant.csv", StageSeen);
   EXPECT_EQ(lines, 20u);
   EXPECT_LT(db, 0.5);
   EXPECT_LT(deg, 3.0);
@@ -247,7 +232,7 @@ TEST(IdentifyQuality, TheWideBandKeepsTheGoodLinesAndAutoStaysWithinTheDrive) {
   EXPECT_NE(plain.out.find("dropped 1000 Hz: y spans 0.79 encoder counts (at least 3)"),
             std::string::npos)
       << plain.out;
-  const auto [db0, deg0, lines0] = AgainstStage(dir + "/default/plant.csv");
+  const auto [db0, deg0, lines0] = crest::test::AgainstPlant(dir + "/default/plant.csv", StageSeen);
   EXPECT_EQ(lines0, 16u);
   EXPECT_LT(db0, 0.5);
   EXPECT_LT(deg0, 3.0);
@@ -255,7 +240,7 @@ TEST(IdentifyQuality, TheWideBandKeepsTheGoodLinesAndAutoStaysWithinTheDrive) {
   const auto best =
       Crest("identify " + config + band + " --amplitude-m auto --out " + dir + "/auto");
   ASSERT_EQ(best.exit_code, 0) << best.out;
-  const auto [db, deg, lines] = AgainstStage(dir + "/auto/plant.csv");
+  const auto [db, deg, lines] = crest::test::AgainstPlant(dir + "/auto/plant.csv", StageSeen);
   EXPECT_GE(lines, 23u);
   EXPECT_LT(db, 0.5);
   EXPECT_LT(deg, 3.0);
