@@ -16,7 +16,10 @@ ActuatorCore::ActuatorCore(const ActuatorParams& params, double sample_rate_hz)
       last_(params.safe_value) {}
 
 double ActuatorCore::Quantise(double v) const noexcept {
-  const double q = q_ == 0.0 ? v : RoundHalfAway(v * per_q_) * q_;
+  double q = q_ == 0.0 ? v : RoundHalfAway(v * per_q_) * q_;
+  // A limit that is not a whole number of DAC steps: the nearest step may lie beyond it, and the
+  // stage would refuse it as beyond its range (the DAC holds, its watchdog trips). The step below.
+  if (std::abs(q) > params_.limit && std::abs(v) <= params_.limit) q -= std::copysign(q_, q);
   return std::clamp(q, -params_.dac_range, params_.dac_range);
 }
 

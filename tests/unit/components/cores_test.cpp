@@ -188,6 +188,16 @@ TEST(ActuatorCore, SaturatesSlewsAndQuantises) {
   EXPECT_DOUBLE_EQ(q.Command(-0.125, &flags), -0.13);  // halves away from zero
   EXPECT_DOUBLE_EQ(q.Command(7.0, &flags), 1.28);      // the DAC's own range
   EXPECT_DOUBLE_EQ(q.Safe(), 0.0);
+  // A limit between two DAC steps (0.055 with steps of 0.01): the command at the limit is the step
+  // below it, never the nearest step beyond it, which the stage would refuse as out of its range
+  // (a DAC on the stage clock then held and tripped its watchdog 100 ticks later).
+  ActuatorCore between(
+      ActuatorParams{.limit = 0.055, .slew_per_s = 1e12, .dac_bits = 8, .dac_range = 1.28}, kFs);
+  EXPECT_DOUBLE_EQ(between.Command(5.0, &flags), 0.05);
+  EXPECT_DOUBLE_EQ(between.Command(-5.0, &flags), -0.05);
+  EXPECT_DOUBLE_EQ(between.Command(0.054, &flags), 0.05);
+  EXPECT_DOUBLE_EQ(between.Command(0.0549, &flags), 0.05);
+  EXPECT_DOUBLE_EQ(between.Command(0.044, &flags), 0.04);  // inside: the nearest step, as before
 }
 
 TEST(Excitation, TablesHoldExactlyTheValuesOfTheFormula) {
