@@ -17,6 +17,12 @@ mode: realtime
 sample_rate_hz: 20000
 certify: { delay: ignore }   # the paper's delay-free certificate (Table I is not certified with its delay)
 duration_s: 10
+# The loop's threads, the driver's own among them (made through ctx.realtime_threads()), at
+# SCHED_FIFO 80 and the middleware's at 79, memory locked: as root or with LimitRTPRIO and
+# LimitMEMLOCK (deploy/systemd/). Where not permitted, crest launch warns and the loop runs at normal
+# priority, where a busy host trips the 10-period watchdog (0.5 ms here). crest bench realtime
+# deploy/hardware.yaml says what watchdog and budget this host needs (deploy/README.md).
+realtime: { priority: 80, lock_memory: true }
 domain_id: 10
 partition: crest
 qos_dir: qos

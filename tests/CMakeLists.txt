@@ -18,7 +18,10 @@ function(crest_add_test name)
   if(ARG_SERIAL)
     set(serial RUN_SERIAL TRUE)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300 ${serial} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  # What crest bench realtime measured on this host (runtime::HostTimingFile) stays out of the
+  # tests: they see an empty state folder unless they make their own.
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300 ${serial} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+    ENVIRONMENT "CREST_STATE_DIR=${PROJECT_BINARY_DIR}/tests/no-host-timing")
 endfunction()
 
 add_library(crest_test_support support/alloc_counter.cpp support/measurement.cpp support/paper.cpp
@@ -105,7 +108,8 @@ crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test
           system/forged_controller_test.cpp system/certificate_scope_test.cpp
           system/data_loop_test.cpp
   LIBS nlohmann_json::nlohmann_json)
-add_dependencies(system_test crest)
+add_dependencies(system_test crest crest_test_driver)
+target_compile_definitions(system_test PRIVATE CREST_TEST_DRIVER="$<TARGET_FILE:crest_test_driver>")
 # DDS-Security: crest security init and check, secured runs on both vendors, rogue participants.
 crest_add_test(security_test SOURCES system/security_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(security_test crest crest_test_attacker)
@@ -115,7 +119,7 @@ crest_add_test(security_realtime_test SERIAL SOURCES system/security_realtime_te
 add_dependencies(security_realtime_test crest)
 # Realtime runs on the wall clock, one at a time.
 crest_add_test(realtime_test SERIAL SOURCES system/deployments_test.cpp system/trust_test.cpp
-          system/identify_realtime_test.cpp
+          system/identify_realtime_test.cpp system/driver_stage_test.cpp
   LIBS nlohmann_json::nlohmann_json crest::crone_sim)
 add_dependencies(realtime_test crest crest_test_attacker crest_test_driver)
 # A participant outside every deployment, writing forged samples (system/trust_test.cpp).

@@ -79,8 +79,22 @@ runtime::DeviceRegistry<ActuatorDevice>& Actuators() {
   return r;
 }
 
+// The drivers' options checks, by device name.
+std::map<std::string, DriverOptionsCheck>& OptionChecks() {
+  static std::map<std::string, DriverOptionsCheck> checks;
+  return checks;
+}
+std::mutex& OptionChecksMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
 class Registrar : public DriverRegistrar {
  public:
+  void CheckOptions(const std::string& name, DriverOptionsCheck check) override {
+    std::lock_guard<std::mutex> lock(OptionChecksMutex());
+    OptionChecks()[name] = std::move(check);
+  }
   void AddEncoder(const std::string& name, EncoderDeviceFactory factory) override {
     Encoders().Register(name, std::move(factory));
     names.push_back(name);
@@ -136,6 +150,23 @@ void RegisterActuatorDevice(const std::string& name, ActuatorDeviceFactory facto
   Actuators().Register(name, std::move(factory));
 }
 std::vector<std::string> ActuatorDeviceNames() { return Actuators().Names(); }
+
+void CheckDriverOptions(const io::DriverSpec& driver, bool encoder) {
+  LoadDriverLibrary(driver.library);
+  DriverOptionsCheck check;
+  {
+    std::lock_guard<std::mutex> lock(OptionChecksMutex());
+    if (auto it = OptionChecks().find(driver.name); it != OptionChecks().end()) check = it->second;
+  }
+  io::StrictMap options = driver.Options();
+  if (check)
+    check(options);
+  else if (encoder)
+    Encoders().Create(driver.name, options);
+  else
+    Actuators().Create(driver.name, options);
+  options.Finish();
+}
 
 std::vector<std::string> LoadDriverLibrary(const std::filesystem::path& library) {
   static std::mutex mutex;

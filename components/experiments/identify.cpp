@@ -78,6 +78,10 @@ void CheckRequest(IdentifyRequest& o) {
 struct Loop {
   std::optional<runtime::DeploySpec> spec;
   studies::LoopSetup setup;
+  // Where the plant model of the checks before the run and of the prediction comes from
+  // (studies::SetupOfStage); a deployment without an emulator runs only through its processes.
+  std::string model_from;
+  bool emulated = true;
 };
 
 Loop LoadLoop(const std::string& file) {
@@ -90,7 +94,8 @@ Loop LoadLoop(const std::string& file) {
   // crest launch's checks before any process starts (components::CheckDeployment), for an
   // in-process identification of the deployment too: the same refusal, message and exit code.
   components::CheckDeployment(*loop.spec, false);
-  loop.setup = studies::SetupFromDeploy(*loop.spec);
+  loop.setup = studies::SetupOfStage(*loop.spec, &loop.model_from);
+  loop.emulated = loop.spec->params.count("plant_emulator") > 0;
   if (!loop.spec->params.count("frequency_identifier"))
     throw InvalidSpec(file + ": the deployment has no frequency_identifier");
   if (!loop.setup.controller.excitation_from_identifier) {
@@ -191,6 +196,9 @@ void CheckExcitation(const studies::LoopSetup& setup, const components::Identifi
 // A run whose drive came within 5 % of the actuator's limit while a line was measured took more
 // excitation than the stage can: the line is not a measurement of the linear loop. Fails naming
 // the line, the sample and the drive (the run's files are kept).
+constexpr const char* kOverdriveAdvice =
+    ": more excitation than the stage takes; lower --amplitude-m (the run's files are kept)";
+
 void CheckDriveDuringLines(const std::vector<crone::LoopSample>& record,
                            const std::vector<crone::PlanLine>& lines, double limit) {
   if (record.empty()) return;
@@ -198,15 +206,9 @@ void CheckDriveDuringLines(const std::vector<crone::LoopSample>& record,
   for (const crone::PlanLine& line : lines) {
     for (uint64_t k = line.measure_start_k; k < line.measure_start_k + line.measure_samples; ++k) {
       if (k < first || k - first >= record.size()) break;
-      const double u = record[k - first].u;
-      if (std::abs(u) >= 0.95 * limit) {
-        throw std::runtime_error(
-            "the drive reached " + FormatNumber(u) + " (the actuator's limit is " +
-            FormatNumber(limit) + ") at sample " + std::to_string(k) + ", during the line at " +
-            FormatNumber(line.frequency_hz) +
-            " Hz: more excitation than the stage takes; lower --amplitude-m (the run's files are "
-            "kept)");
-      }
+      if (const std::string over = crone::Overdrive(lines, k, record[k - first].u, limit);
+          !over.empty())
+        throw std::runtime_error(over + kOverdriveAdvice);
     }
   }
 }
@@ -227,11 +229,17 @@ std::vector<crone::SteppedSinePoint> IdentifyDistributed(const IdentifyRequest& 
   j["mode"] = spec.mode == transport::Mode::kLockstep ? "lockstep" : "realtime";
   j["excitation_s"] = static_cast<double>(e.end_k() - plan.start_k) / fs;
   const fs::path params = fs::absolute(o.out / "identifier.yaml");
-  io::WriteFileAtomically(params, components::IdentifierParamsYaml(p));
+  // On the wall clock the identifier stops the excitation itself when the drive nears the limit.
+  components::IdentifierParams with_stop = p;
+  with_stop.drive_limit = drive_limit;
+  io::WriteFileAtomically(params, components::IdentifierParamsYaml(with_stop));
   components::LaunchArgs run;
   run.deploy = o.file;
   run.params = "frequency_identifier=" + params.string();
-  run.duration_s = static_cast<double>(e.end_k()) / fs;
+  // On the wall clock the stage records the drive of ticks 0 .. samples - 2 (the last sample has no
+  // tick after it): one sample more, so that the last line's drive is in the record too.
+  const uint64_t samples = e.end_k() + (spec.mode == transport::Mode::kRealtime ? 1 : 0);
+  run.duration_s = static_cast<double>(samples) / fs;
   run.run_dir = o.out;
   run.record = o.out / "loop.csv";
   run.bus = o.bus;
@@ -278,8 +286,7 @@ std::vector<crone::LineQuality> AssessLines(const std::vector<crone::SteppedSine
   const double dac_step = a.dac_bits == 0 ? 0.0 : 2.0 * a.dac_range / std::ldexp(1.0, a.dac_bits);
   const crone::DiscreteController& c = setup.controller.controller.controller;
   crone::LineQualityLimits limits;
-  if (c.strategy != crone::ResetStrategy::kNone && c.p < 1.0 && c.gamma < 1.0)
-    limits.max_distortion_db = INFINITY;
+  if (c.Resets()) limits.max_distortion_db = INFINITY;
   std::vector<crone::LineQuality> quality;
   for (const auto& p : points)
     quality.push_back(crone::AssessLine(p, setup.encoder.resolution_m, dac_step, limits));
@@ -362,8 +369,7 @@ std::string WritePlantResponse(const IdentifyRequest& o,
                                const crone::DiscreteController& controller,
                                const std::vector<Complex>& stage_plant) {
   const bool from_stage = stage_plant.size() == points.size();
-  if (!from_stage && controller.strategy != crone::ResetStrategy::kNone && controller.p < 1.0 &&
-      controller.gamma < 1.0) {
+  if (!from_stage && controller.Resets()) {
     return "no plant.csv: the loop resets (p = " + FormatNumber(controller.p) +
            "), and P = T/(C S) needs a linear controller (identify with p = 1)";
   }
@@ -445,20 +451,12 @@ void WriteOutputs(const IdentifyRequest& o, const std::vector<crone::SteppedSine
 // (inside the measured plant's data, below Nyquist): what the measured margins are compared with.
 void PredictMargins(const io::ControllerFile& file, IdentifyOutcome& outcome, nlohmann::json& j) {
   j["predicted"] = nullptr;
-  if (outcome.points.size() < 2 || !file.basis) return;
-  const crone::SampledLoop loop = studies::PredictedSampledLoop(file);
-  double lo = crone::HzToRadS(outcome.points.front().frequency_hz);
-  double hi = std::min(crone::HzToRadS(outcome.points.back().frequency_hz),
-                       crone::BelowNyquistRadS(loop.sample_rate_hz()));
-  if (const auto& data = file.basis->plant.data()) {
-    lo = std::max(lo, data->omega_rad_s().front());
-    hi = std::min(hi, data->omega_rad_s().back());
-  }
-  if (!(hi > lo)) return;
-  outcome.predicted_margins = crone::ComputeMargins(loop.AsFunction(), lo, hi);
-  j["predicted"] = io::MarginsToJson(*outcome.predicted_margins);
-  j["predicted"]["form"] = loop.resets() ? "loop as run, describing function of the resets"
-                                         : "loop as run, linear (exact)";
+  if (outcome.points.size() < 2) return;
+  const auto predicted =
+      studies::PredictMargins(file, crone::HzToRadS(outcome.points.front().frequency_hz),
+                              crone::HzToRadS(outcome.points.back().frequency_hz));
+  if (predicted) outcome.predicted_margins = predicted->margins;
+  j["predicted"] = studies::PredictedMarginsJson(predicted);
 }
 
 }  // namespace
@@ -466,14 +464,19 @@ void PredictMargins(const io::ControllerFile& file, IdentifyOutcome& outcome, nl
 IdentifyOutcome Identify(IdentifyRequest o) {
   CheckRequest(o);
   const Loop loop = LoadLoop(o.file);
+  if (o.in_process && !loop.emulated)
+    throw InvalidSpec(o.file +
+                      ": --in-process runs the loop with the plant emulator, and this deployment "
+                      "has none (a stage through drivers): identify it through its processes");
   components::IdentifierParams p = IdentifierFor(o, loop.setup);
   CheckExcitation(loop.setup, p);
   fs::create_directories(o.out);
   IdentifyOutcome outcome;
   nlohmann::json& j = outcome.summary;
   j = {{"source", o.file}, {"method", o.method}, {"warnings", nlohmann::json::array()}};
+  if (!loop.model_from.empty()) j["model_from"] = loop.model_from;
   const crone::DiscreteController& dc = loop.setup.controller.controller.controller;
-  if (o.method == "multisine" && dc.strategy != crone::ResetStrategy::kNone && dc.p < 1.0) {
+  if (o.method == "multisine" && dc.Resets()) {
     j["warnings"].push_back(
         "the loop resets (p = " + FormatNumber(dc.p) +
         "): a multisine's harmonics land on other lines, so "
@@ -490,7 +493,13 @@ IdentifyOutcome Identify(IdentifyRequest o) {
     predicted = studies::PredictedLoop(loop.setup.controller.controller);
   } catch (const InvalidSpec&) {  // no prediction for this controller: measured points only
   }
-  const std::vector<crone::LineQuality> quality = AssessLines(outcome.points, loop.setup);
+  std::vector<crone::LineQuality> quality = AssessLines(outcome.points, loop.setup);
+  const bool from_stage = stage_plant.size() == outcome.points.size();
+  for (size_t i = 0; from_stage && i < quality.size(); ++i) {
+    if (!std::isfinite(std::abs(stage_plant[i])) || std::abs(stage_plant[i]) == 0.0)
+      quality[i].reason += std::string(quality[i].reason.empty() ? "" : "; ") +
+                           "the stage record has no drive for its whole measurement";
+  }
   WriteOutputs(o, outcome.points, quality, predicted, j);
   j["dropped_lines"] = nlohmann::json::array();
   std::string dropped;
@@ -506,9 +515,7 @@ IdentifyOutcome Identify(IdentifyRequest o) {
                " Hz: " + quality[i].reason;
   }
   outcome.dropped = j["dropped_lines"].size();
-  const bool linear =
-      !(dc.strategy != crone::ResetStrategy::kNone && dc.p < 1.0 && dc.gamma < 1.0) ||
-      stage_plant.size() == outcome.points.size();
+  const bool linear = !dc.Resets() || from_stage;
   const size_t needed = std::max<size_t>(3, (quality.size() + 1) / 2);
   if (linear && good < needed) {
     // Everything measured is kept (identification.csv and .json, each line with its figures);
@@ -526,9 +533,8 @@ IdentifyOutcome Identify(IdentifyRequest o) {
   }
   // Not a warning when there is none: most identifications are of the reset loop.
   const std::string plant = WritePlantResponse(o, outcome.points, quality, dc, stage_plant);
-  j["plant_from"] = stage_plant.size() == outcome.points.size()
-                        ? "the stage record: Y over the drive the stage applied"
-                        : "the loop: L / C with the controller's known response";
+  j["plant_from"] = from_stage ? "the stage record: Y over the drive the stage applied"
+                               : "the loop: L / C with the controller's known response";
   const bool written = plant.rfind("no plant.csv", 0) != 0;
   j["plant_file"] = written ? nlohmann::json(plant) : nlohmann::json();
   if (!written) j["plant_file_reason"] = plant;

@@ -73,11 +73,20 @@ void FrequencyIdentifier::Poll() {
         const crone::LoopSample s{k, b.r[i], b.y[i], b.n[i], b.e[i], b.u[i], b.reset[i] != 0};
         raw_->Write(s);
         if (!lines_.empty()) window_.push_back(s);
+        if (overdrive_.empty()) {
+          if (std::string over = crone::Overdrive(lines_, k, s.u, params_.drive_limit);
+              !over.empty())
+            StopExcitation(over);
+        }
       }
       last_k_ = k;
     }
     raw_->Flush();
     PublishCompleteLines();
+  }
+  if (!overdrive_.empty() && !failed_) {
+    failed_ = plan_out_.Acknowledged() ||
+              std::chrono::steady_clock::now() - stopped_at_ > std::chrono::milliseconds(500);
   }
   const uint64_t end =
       samples_ > 0 ? std::min<uint64_t>(samples_, excitation_.end_k()) : excitation_.end_k();
@@ -85,6 +94,19 @@ void FrequencyIdentifier::Poll() {
     finished_ = true;
     CommitRaw();
   }
+}
+
+void FrequencyIdentifier::StopExcitation(const std::string& why) {
+  messages::ExcitationPlan none{};
+  // A later sample than the plan it replaces (the topic's samples only go forward), within the run.
+  none.k = std::max<uint64_t>(plan_.k + 1, last_k_);
+  none.stamp_ns = static_cast<int64_t>(static_cast<double>(none.k) * 1e9 / sample_rate_hz_);
+  none.plan_id = plan_.plan_id + 1;
+  none.kind = messages::PlanKind::kNone;  // no excitation from the controller's next step on
+  plan_out_.Write(none);
+  overdrive_ = why + ": the excitation is stopped; lower the amplitude";
+  stopped_at_ = std::chrono::steady_clock::now();
+  spdlog::error("frequency_identifier: {}", overdrive_);
 }
 
 void FrequencyIdentifier::CommitRaw() noexcept {

@@ -4,6 +4,8 @@
 // excitation window (crest loop-record CSV) and the plan (JSON) to the run folder, and publishes
 // each line's S, T, L and coherence on frequency_response as soon as its measurement is complete.
 
+#include <chrono>
+
 #include "crone/identification/estimators.hpp"
 #include "frequency_identifier/identifier_core.hpp"
 #include "io/record.hpp"
@@ -21,6 +23,8 @@ class FrequencyIdentifier : public runtime::Component {
   // The raw record, whole up to the stop, takes its name.
   void SafeStop() noexcept override { CommitRaw(); }
   bool Finished() const override { return finished_; }
+  bool Failed() const override { return failed_; }
+  std::string last_error() const override { return overdrive_; }
   runtime::Counters counters() const override;
 
  private:
@@ -40,6 +44,14 @@ class FrequencyIdentifier : public runtime::Component {
   double sample_rate_hz_ = 0.0;
   uint64_t last_k_ = 0, samples_ = 0;
   bool finished_ = false;
+  // The drive came within 5 % of the actuator's limit (params_.drive_limit): the excitation is
+  // stopped (a plan of none, plan_id + 1) and this says where.
+  std::string overdrive_;
+  void StopExcitation(const std::string& why);
+  // Failed once the controller has the plan of none (acknowledged), or 0.5 s after it was sent:
+  // the process stops at the failure, and its plan must not go down with it.
+  bool failed_ = false;
+  std::chrono::steady_clock::time_point stopped_at_;
 };
 
 }  // namespace crest::components

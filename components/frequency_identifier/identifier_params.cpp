@@ -62,6 +62,9 @@ IdentifierParams LoadIdentifierParams(const std::filesystem::path& file) {
     p.sweep_log = law == "log";
     p.start_s = m.Number("start_s", p.start_s);
     io::Require(m, "start_s", p.start_s >= 0.0, "must be >= 0");
+    p.drive_limit = m.Number("drive_limit", p.drive_limit);
+    io::Require(m, "drive_limit", std::isfinite(p.drive_limit) && p.drive_limit >= 0.0,
+                "= " + FormatNumber(p.drive_limit) + " must be >= 0 (0: not watched)");
     p.output = m.String("output", p.output);
     // Written into the run folder: a plain relative path that stays inside it.
     const std::filesystem::path out(p.output);
@@ -90,7 +93,8 @@ std::string IdentifierParamsYaml(const IdentifierParams& p) {
   }
   y << "\nsettle_cycles: " << p.settle_cycles << "\nmeasure_cycles: " << p.measure_cycles
     << "\nbase_hz: " << p.base_hz << "\nsettle_s: " << p.settle_s << "\nmeasure_s: " << p.measure_s
-    << "\nstart_s: " << p.start_s << "\noutput: " << p.output << "\n";
+    << "\nstart_s: " << p.start_s << "\ndrive_limit: " << p.drive_limit << "\noutput: " << p.output
+    << "\n";
   return y.str();
 }
 

@@ -25,6 +25,9 @@ struct IdentifierParams {
   double sweep_s = 120.0;   // sweep: one sweep from the lowest to the highest frequency
   bool sweep_log = true;    // sweep: logarithmic (else linear) in frequency
   double start_s = 0.05;
+  // The actuator's limit: a drive within 5 % of it (crone::Overdrive) stops the excitation and
+  // fails the identifier, naming the line; 0: not watched (crest identify sets it).
+  double drive_limit = 0.0;
   std::string output = "identifier_raw.csv";
 };
 

@@ -14,6 +14,8 @@
 #include "io/strict_yaml.hpp"
 #include "registry/registry.hpp"
 #include "reset_controller/controller_params.hpp"
+#include "runtime/host_check.hpp"
+#include "runtime/priority.hpp"
 #include "studies/in_process_loop.hpp"
 
 namespace crest::components {
@@ -99,10 +101,25 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
         spec.params.at("reset_controller"), spec.sample_rate_hz, spec.latency_budget_samples);
     o.config = studies::ConfigOf(studies::ParseLiveUpdate(a.update, cp, spec.sample_rate_hz), 1);
   }
-  if (spec.mode == transport::Mode::kRealtime && spec.params.count("actuator_output")) {
-    const ActuatorParams actuator = LoadActuatorParams(spec.params.at("actuator_output"));
-    o.failure_grace =
-        std::chrono::duration<double>(2.0 * actuator.watchdog_periods / spec.sample_rate_hz + 0.1);
+  if (spec.mode == transport::Mode::kRealtime) {
+    int watchdog_periods = 0;
+    if (spec.params.count("actuator_output")) {
+      const ActuatorParams actuator = LoadActuatorParams(spec.params.at("actuator_output"));
+      watchdog_periods = actuator.watchdog_periods;
+      o.failure_grace =
+          std::chrono::duration<double>(2.0 * watchdog_periods / spec.sample_rate_hz + 0.1);
+    }
+    // The loop's threads as the deployment asks, where this host lets them (each process falls
+    // back the same way and says so in its log).
+    const runtime::ThreadScheduling loop = runtime::LoopScheduling(spec);
+    if (const std::string refused = runtime::SchedulingRefusedHere(loop); !refused.empty())
+      o.warnings.push_back("realtime: " + refused +
+                           ": the loop runs at normal priority (deploy/README.md, \"Realtime\", "
+                           "says how to permit it)");
+    for (std::string& w :
+         runtime::TimingWarnings(spec.name, spec.sample_rate_hz, spec.deadline_periods,
+                                 watchdog_periods, spec.latency_budget_samples))
+      o.warnings.push_back(std::move(w));
   }
   return p;
 }

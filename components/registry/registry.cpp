@@ -42,7 +42,11 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
     }
   }
   const std::vector<std::string> names = known();
-  if (std::find(names.begin(), names.end(), params.device) != names.end()) return;
+  if (std::find(names.begin(), names.end(), params.device) != names.end()) {
+    // Its options, by the driver library itself ("file:line: unknown key driver.options.x").
+    if (params.driver) CheckDriverOptions(*params.driver, kind == "encoder_acquisition");
+    return;
+  }
   std::string list;
   for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
   throw InvalidSpec(

@@ -113,6 +113,9 @@ class ComponentContext {
   const std::string& name() const { return name_; }
   const std::filesystem::path& params_file() const { return params_; }
   const RunSettings& run() const { return run_; }
+  // How to make a thread that is part of the loop (a driver's sample clock): at the deployment's
+  // realtime priority and CPU set (runtime/priority.hpp). May be copied and kept.
+  RealtimeThreads realtime_threads() const { return RealtimeThreads(LoopScheduling(deploy_)); }
 
   // An endpoint of this component: the topic must be among its declared ports (runtime/ports.hpp;
   // otherwise std::logic_error, a programming error). The memory bus carries it to peers in this
@@ -237,6 +240,10 @@ class Component {
   // Host thread, every 10 ms, off the real-time path: configuration answers, telemetry,
   // bookkeeping.
   virtual void Poll() {}
+  // Host thread, after Poll: what Poll found means the component cannot go on (an identifier whose
+  // excitation drove the stage to its limit); last_error says why. The host fails it as a Step's
+  // kFailed does.
+  virtual bool Failed() const { return false; }
   // Host thread, after every trigger is unbound and the rate loop has stopped: outputs to their
   // safe values (the actuator) before the process stops.
   virtual void SafeStop() noexcept {}

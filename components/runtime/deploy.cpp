@@ -1,5 +1,7 @@
 #include "runtime/deploy.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -142,6 +144,17 @@ void ReadTiming(io::StrictMap& root, DeploySpec& d) {
   if (!(d.realtime.spin_us >= 0.0 && d.realtime.spin_us < 1e6 / d.sample_rate_hz))
     rt->Fail("spin_us", rt->PathOf("spin_us") + " = " + FormatNumber(d.realtime.spin_us) +
                             " must be in [0, one period)");
+  if (rt->Has("cpus")) {
+    for (const double c : rt->Numbers("cpus")) {
+      const bool whole = c == std::floor(c) && c >= 0.0 && c < CPU_SETSIZE;
+      if (!whole || std::count(d.realtime.cpus.begin(), d.realtime.cpus.end(), static_cast<int>(c)))
+        rt->Fail("cpus",
+                 rt->PathOf("cpus") + ": " + FormatNumber(c) +
+                     (whole ? " is given twice"
+                            : " is not a CPU number 0.." + std::to_string(CPU_SETSIZE - 1)));
+      d.realtime.cpus.push_back(static_cast<int>(c));
+    }
+  }
   rt->Finish();
 }
 

@@ -14,10 +14,11 @@
 //   partition: crest               # 1 to 64 of [A-Za-z0-9_.-], as host and process names
 //   qos_dir: qos                   # relative to this file: fastdds.xml and cyclonedds.xml
 //   network: { interface: 127.0.0.1, peers: [127.0.0.1], multicast: false, shared_memory: true }
-//   realtime: { priority: 0, lock_memory: false, spin_us: 0 }
-//                                  # realtime mode: SCHED_FIFO priority of the rate loop (0: none)
-//                                  # and mlockall, each applied when permitted, else a warning;
-//                                  # spin_us: wake that early and spin to the deadline
+//   realtime: { priority: 0, lock_memory: false, spin_us: 0, cpus: [] }
+//                                  # realtime mode: SCHED_FIFO priority of the loop's threads (the
+//                                  # rate loop, a driver's threads; 0: none), the CPUs they run on
+//                                  # ([]: any) and mlockall, each applied when permitted, else a
+//                                  # warning; spin_us: wake that early and spin to the deadline
 //   hosts:
 //     local:
 //       processes:
@@ -62,6 +63,7 @@ struct RealtimeSpec {
   int priority = 0;          // SCHED_FIFO 1..99 for the rate-loop thread; 0: the normal scheduler
   bool lock_memory = false;  // mlockall(MCL_CURRENT | MCL_FUTURE) once the DDS entities exist
   double spin_us = 0.0;      // wake this long before each deadline and spin to it (0: sleep only)
+  std::vector<int> cpus;     // the CPUs the loop's threads run on (sched_setaffinity); empty: any
 };
 
 inline constexpr int kDefaultRealtimeBudget = 2;

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <fstream>
 #include <map>
 #include <thread>
 
@@ -144,14 +145,11 @@ class ProcessHost {
         hosted_.push_back(std::move(h));
       }
     } catch (const InvalidSpec& e) {
-      log_->error("{}", e.what());
-      return 2;
+      return ConfigurationFailed(e.what(), 2);
     } catch (const NotCertified& e) {  // a controller that may not run: nothing ran
-      log_->error("{}", e.what());
-      return 3;
+      return ConfigurationFailed(e.what(), 3);
     } catch (const std::exception& e) {
-      log_->error("{}", e.what());
-      return 1;
+      return ConfigurationFailed(e.what(), 1);
     }
     std::string kinds;
     for (const auto& h : hosted_) kinds += (kinds.empty() ? "" : ", ") + h.name;
@@ -167,6 +165,16 @@ class ProcessHost {
     ready_deadline_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                          std::chrono::duration<double>(o_.ready_timeout_s));
     return 0;
+  }
+
+  // Why the process could not be configured: logged, and kept in the run folder for the launcher's
+  // summary (ProcessFailureFile), so that the cause, not only an exit status, is what it reports.
+  int ConfigurationFailed(const std::string& why, int exit_code) {
+    log_->error("{}", why);
+    std::error_code ec;
+    std::filesystem::create_directories(o_.run_dir, ec);
+    std::ofstream(ProcessFailureFile(o_.run_dir, o_.process)) << why << "\n";
+    return exit_code;
   }
 
   void LoadSettings() {
@@ -388,7 +396,7 @@ class ProcessHost {
       else
         log_->warn("realtime host: {}", f.text);
     }
-    rate_loop_ = std::make_unique<RateLoop>(std::move(ticked), loop_rate, deploy_.realtime.priority,
+    rate_loop_ = std::make_unique<RateLoop>(std::move(ticked), loop_rate, LoopScheduling(deploy_),
                                             deploy_.realtime.spin_us, *log_);
   }
 
@@ -401,7 +409,7 @@ class ProcessHost {
         h.component->Poll();
         if (h.state == ComponentState::kRunning &&
             (h.stats->failed.load(std::memory_order_acquire) ||
-             h.tick_stats->failed.load(std::memory_order_acquire))) {
+             h.tick_stats->failed.load(std::memory_order_acquire) || h.component->Failed())) {
           h.state = ComponentState::kFailed;
           log_->error("{} failed: {}; stopping the process", h.name,
                       h.component->last_error().empty() ? std::string("its step returned a failure")

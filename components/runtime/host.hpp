@@ -38,6 +38,13 @@ struct ProcessOptions {
 int RunProcess(const ProcessOptions& options, const Catalog& catalog,
                const ComponentFactory& factory);
 
+// Where a process that could not be configured leaves why ("enc.yaml:4: unknown key
+// driver.options.mass_kgg"): run_dir/<process>.error, read by the launcher for its summary.
+inline std::filesystem::path ProcessFailureFile(const std::filesystem::path& run_dir,
+                                                const std::string& process) {
+  return run_dir / (process + ".error");
+}
+
 // Installs SIGINT and SIGTERM handlers that request a clean stop.
 void InstallStopHandlers();
 bool StopRequested();

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <fstream>
 #include <sstream>
 #include <thread>
 
 #include "common/errors.hpp"
 #include "io/record.hpp"
+#include "runtime/host.hpp"
 
 namespace crest::runtime {
 namespace {
@@ -146,6 +148,7 @@ nlohmann::json ToJson(const LaunchSummary& s) {
           {"record", s.record.string()},
           {"run_id", s.run_id},
           {"certificate", s.certificate},
+          {"warnings", s.warnings},
           {"processes", processes},
           {"config_status", answers},
           {"frequency_response", responses},
@@ -181,6 +184,7 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
   summary_.deploy = o_.deploy.string();
   summary_.run_id = spec_.run_id;
   summary_.certificate = o_.certificate;
+  summary_.warnings = o_.warnings;
   summary_.mode = spec_.mode;
   summary_.samples = samples_;
   summary_.record = o_.record;
@@ -229,6 +233,8 @@ void Launcher::Start() {
     if (o_.config && std::find(p.components.begin(), p.components.end(), "reset_controller") !=
                          p.components.end())
       args.push_back("--expect-config");
+    std::error_code ec;
+    std::filesystem::remove(ProcessFailureFile(o_.run_dir, p.name), ec);  // an earlier run's
     processes_.Start(p.name, args,
                      o_.process_log.empty() ? std::nullopt : std::optional(o_.process_log));
   }
@@ -304,6 +310,12 @@ std::string Launcher::ProcessFailure(const std::string& process, int status) con
              "): " + c + " failed" + (why.empty() ? "" : ": " + why);
     }
   }
+  // One that could not be configured says why (runtime/host.hpp).
+  std::ifstream error(ProcessFailureFile(o_.run_dir, process));
+  std::string why;
+  std::getline(error, why);
+  if (!why.empty())
+    return "process " + process + " could not start (" + DescribeExit(status) + "): " + why;
   return "process " + process + " died before the run finished (" + DescribeExit(status) + ")";
 }
 

@@ -46,6 +46,9 @@ struct LaunchOptions {
   bool allow_uncertified = false;
   bool uncertified = false;  // the controller runs uncertified (allowed): the run is not ok
   std::string certificate;   // what the controller's certificate covers, in words (the summary's)
+  // What the checks before the start found that does not stop the run (a priority not permitted,
+  // a watchdog shorter than this host needs): printed before the run, kept in the summary.
+  std::vector<std::string> warnings;
   std::filesystem::path run_dir = ".";
   bool force = false;  // an existing record is overwritten (else refused before anything starts)
   double timeout_s = 60.0;  // give up after this long without a loop-signal block
@@ -83,7 +86,8 @@ struct LaunchSummary {
   double run_s = 0.0;              // first loop-signal block to the last
   double run_samples_per_s = 0.0;  // over run_s (the first block left out)
   std::filesystem::path record;
-  std::string certificate;  // what the controller's certificate covers, in words
+  std::string certificate;            // what the controller's certificate covers, in words
+  std::vector<std::string> warnings;  // LaunchOptions::warnings
   std::vector<ProcessSupervisor::Child> processes;
   // The CPU time of the processes while the loop ran, from the first loop-signal block to the last
   // (start-up, discovery and the stop left out), and the samples recorded over it.

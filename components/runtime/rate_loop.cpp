@@ -1,7 +1,6 @@
 #include "runtime/rate_loop.hpp"
 
 #include <pthread.h>
-#include <sys/prctl.h>
 
 #include <cerrno>
 #include <cmath>
@@ -19,19 +18,13 @@ int64_t MonotonicNs() noexcept {
 }
 
 void RateLoop::Run() {
-  // Linux lets a normal thread's timers fire up to 50 us late (timer slack) to batch wake-ups:
-  // a whole period at 20 kHz. 1 ns asks for none (SCHED_FIFO threads have none anyway).
-  prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   pthread_setname_np(pthread_self(), "rate loop");  // as crest launch reports where CPU goes
-  if (priority_ > 0) {
-    // The middleware's threads, where components step on their inputs, run one below (the host
-    // raised them when it created the buses).
-    if (const int rc = SetThreadPriority(priority_); rc != 0) {
-      log_.warn("rate loop: SCHED_FIFO priority {} not permitted ({}): running at normal priority",
-                priority_, std::strerror(rc));
-    } else {
-      log_.info("rate loop: SCHED_FIFO priority {}", priority_);
-    }
+  // The middleware's threads, where components step on their inputs, run one below (the host
+  // raised them when it created the buses).
+  if (const std::string refused = ApplyScheduling(scheduling_); !refused.empty()) {
+    log_.warn("rate loop: {}: running at normal priority on any CPU it is allowed", refused);
+  } else if (scheduling_.priority > 0 || !scheduling_.cpus.empty()) {
+    log_.info("rate loop: {}", Describe(scheduling_));
   }
   const int64_t start = MonotonicNs();
   const double period_ns = 1e9 / rate_hz_;

@@ -42,11 +42,11 @@ class RateLoop {
     StepStats* stats;
     uint64_t every = 1;  // ticked every this many periods of the loop
   };
-  RateLoop(std::vector<Ticked> ticked, double rate_hz, int priority, double spin_us,
+  RateLoop(std::vector<Ticked> ticked, double rate_hz, ThreadScheduling scheduling, double spin_us,
            spdlog::logger& log)
       : ticked_(std::move(ticked)),
         rate_hz_(rate_hz),
-        priority_(priority),
+        scheduling_(std::move(scheduling)),
         spin_ns_(std::llround(spin_us * 1e3)),
         log_(log) {
     thread_ = std::thread([this] { Run(); });
@@ -66,7 +66,7 @@ class RateLoop {
 
   std::vector<Ticked> ticked_;
   double rate_hz_;
-  int priority_;
+  ThreadScheduling scheduling_;
   int64_t spin_ns_;
   spdlog::logger& log_;
   std::atomic<bool> stop_{false};

@@ -39,8 +39,11 @@ json PredictionJson(const io::ControllerFile& file, double f_min_hz, double f_ma
     s.push_back(1.0 / (1.0 + L));
     t.push_back(L / (1.0 + L));
   }
+  // The margins of the same loop over the same band: what the page prints beside the lines.
   return {{"hz", hz},
-          {"functions", {{"s", FunctionJson(s)}, {"t", FunctionJson(t)}, {"l", FunctionJson(l)}}}};
+          {"functions", {{"s", FunctionJson(s)}, {"t", FunctionJson(t)}, {"l", FunctionJson(l)}}},
+          {"margins", studies::PredictedMarginsJson(studies::PredictMargins(
+                          file, crone::HzToRadS(f_min_hz), crone::HzToRadS(f_max_hz)))}};
 }
 
 ScopeStore::ScopeStore(std::vector<std::string> components, double sample_rate_hz, size_t history)

@@ -9,6 +9,7 @@
 #include "crone/df/describing_function.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "crone/sim/discrete_plant.hpp"
+#include "io/design_report.hpp"
 
 namespace crest::studies {
 
@@ -73,6 +74,28 @@ std::function<crone::Complex(double)> PredictedLoop(const io::ControllerFile& fi
     if (!(w <= loop->nyquist_rad_s())) return crone::Complex(std::nan(""), std::nan(""));
     return (*loop)(w).value;
   };
+}
+
+std::optional<PredictedMargins> PredictMargins(const io::ControllerFile& file, double lo,
+                                               double hi) {
+  if (!file.basis) return std::nullopt;
+  const crone::SampledLoop loop = PredictedSampledLoop(file);
+  hi = std::min(hi, crone::BelowNyquistRadS(loop.sample_rate_hz()));
+  if (const auto& data = file.basis->plant.data()) {
+    lo = std::max(lo, data->omega_rad_s().front());
+    hi = std::min(hi, data->omega_rad_s().back());
+  }
+  if (!(hi > lo)) return std::nullopt;
+  return PredictedMargins{crone::ComputeMargins(loop.AsFunction(), lo, hi),
+                          loop.resets() ? "loop as run, describing function of the resets"
+                                        : "loop as run, linear (exact)"};
+}
+
+nlohmann::json PredictedMarginsJson(const std::optional<PredictedMargins>& predicted) {
+  if (!predicted) return nullptr;
+  nlohmann::json j = io::MarginsToJson(predicted->margins);
+  j["form"] = predicted->form;
+  return j;
 }
 
 std::function<Complex(double)> DiscreteLinearLoop(const LoopSetup& setup) {

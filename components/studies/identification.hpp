@@ -4,8 +4,12 @@
 
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
 #include <vector>
 
+#include "crone/design/analysis.hpp"
 #include "crone/identification/estimators.hpp"
 #include "crone/sim/loop_as_run.hpp"
 #include "io/controller_file.hpp"
@@ -50,5 +54,18 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
 // with).
 crone::SampledLoop PredictedSampledLoop(const io::ControllerFile& file);
 std::function<crone::Complex(double omega_rad_s)> PredictedLoop(const io::ControllerFile& file);
+
+// The margins of that loop searched over [lo, hi] rad/s, narrowed to a measured plant's data and to
+// below Nyquist, with the form of the prediction ("loop as run, describing function of the resets"
+// or "loop as run, linear (exact)"): what crest identify and the live scope print beside what they
+// measure. None without a basis or when nothing of the band is left.
+struct PredictedMargins {
+  crone::Margins margins;
+  std::string form;
+};
+std::optional<PredictedMargins> PredictMargins(const io::ControllerFile& file, double lo_rad_s,
+                                               double hi_rad_s);
+// The same as JSON (io::MarginsToJson and "form"), null for none.
+nlohmann::json PredictedMarginsJson(const std::optional<PredictedMargins>& predicted);
 
 }  // namespace crest::studies

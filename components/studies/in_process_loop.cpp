@@ -265,6 +265,50 @@ LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec) {
   return s;
 }
 
+LoopSetup SetupOfStage(const runtime::DeploySpec& spec, std::string* plant_from) {
+  if (spec.params.count("plant_emulator")) {
+    *plant_from = "the plant emulator's model (" + spec.params.at("plant_emulator").string() + ")";
+    return SetupFromDeploy(spec);
+  }
+  for (const char* kind : {"encoder_acquisition", "reset_controller", "actuator_output"}) {
+    if (!spec.params.count(kind))
+      throw InvalidSpec(spec.file.string() + ": the loop needs a " + kind + " in the deployment");
+  }
+  LoopSetup s;
+  s.sample_rate_hz = spec.sample_rate_hz;
+  s.latency_budget_samples = spec.latency_budget_samples;
+  s.deadline_periods = spec.deadline_periods;
+  s.encoder = LoadEncoderParams(spec.params.at("encoder_acquisition"));
+  s.controller = LoadControllerParams(spec.params.at("reset_controller"), spec.sample_rate_hz,
+                                      spec.latency_budget_samples);
+  s.actuator = LoadActuatorParams(spec.params.at("actuator_output"));
+  if (spec.params.count("frequency_identifier") && s.controller.excitation_from_identifier)
+    s.identifier = LoadIdentifierParams(spec.params.at("frequency_identifier"));
+  // The stage is the hardware's: the model its controller was designed on stands for it.
+  const std::string design = s.controller.controller_source;
+  const std::string why = spec.file.string() +
+                          ": the deployment has no plant_emulator, and its controller's design " +
+                          (design.empty() ? std::string("(none)") : design);
+  std::optional<io::DesignConfig> config;
+  try {
+    config = io::LoadDesignConfig(design);
+  } catch (const InvalidSpec&) {
+    throw InvalidSpec(why +
+                      " is not a design config: a model of the stage is needed to check the "
+                      "excitation before it is injected (controller: { design: FILE } with a "
+                      "plant model)");
+  }
+  if (!config->plant_model)
+    throw InvalidSpec(why +
+                      " has no plant model (numerator, denominator): one is needed to check the "
+                      "excitation before it is injected");
+  s.emulator.plant = *config->plant_model;
+  s.emulator.encoder_resolution_m = s.encoder.resolution_m;
+  *plant_from = "the model of the controller's design (" + design +
+                "): the stage itself is not known before it is measured";
+  return s;
+}
+
 LoopSetup SetupFromDesign(const std::filesystem::path& file) {
   const io::DesignConfig config = io::LoadDesignConfig(file);
   if (!config.plant_model)

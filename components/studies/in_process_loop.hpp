@@ -94,6 +94,14 @@ std::vector<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples
 // The in-process loop of a deployment (crest simulate): the same parameter files, the same cores.
 // Throws InvalidSpec when the deployment has no plant emulator or lacks one of the loop's parts.
 LoopSetup SetupFromDeploy(const runtime::DeploySpec& spec);
+// The loop of a deployment as crest identify checks and predicts it before the run: with a plant
+// emulator, SetupFromDeploy's; on a stage through drivers (no emulator), the same parts with the
+// plant model of the controller's design config standing for the stage (the model the controller
+// was designed on: the excitation's drive and motion are checked, and the loop predicted, against
+// it). *plant_from says which ("the plant emulator's model (FILE)", "the model of the controller's
+// design (FILE): the stage itself is not known before it is measured"). Throws InvalidSpec when
+// there is neither an emulator nor a design with a model.
+LoopSetup SetupOfStage(const runtime::DeploySpec& spec, std::string* plant_from);
 // The loop of a design config alone: its plant in the emulator, the designed and certified
 // controller, the default encoder (10 nm) and actuator (16-bit DAC); no reference, no excitation.
 LoopSetup SetupFromDesign(const std::filesystem::path& file);

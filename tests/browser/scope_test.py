@@ -199,6 +199,13 @@ with Browser(height=1900) as browser:
               "every line is drawn, %d of low coherence hollow (coherence %s)" %
               (sum(low), [round(c, 3) for c in lines["coherence"]]))
         check(drawn["predicted"] == 3, "the prediction is drawn for S, T and L")
+        # Beside them, the margins of the same prediction (the loop as it runs), as the server has
+        # them (studies::PredictMargins, the numbers crest identify prints).
+        margins = lines["prediction"]["margins"]
+        shown = browser.js("return document.getElementById('predicted-margins').textContent")
+        check(margins is not None and shown.startswith("Predicted (loop as run")
+              and ("phase margin %.1f deg" % margins["phase_margin_deg"]) in shown,
+              "the predicted margins of the loop as it runs are printed: %r" % shown)
         open(os.path.join(WORK, "scope-lines.png"), "wb").write(browser.screenshot())
         elapsed = time.time() - started
         updates = browser.js("return crestScope.updates")

@@ -2,7 +2,10 @@
 // here), against both floors of the same run: the raw UDP socket and Cyclone's own ddsperf.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -51,7 +54,10 @@ namespace {
 TEST(CrestBenchRealtime, ReportsTheDeploymentItsUdpFloorAndCyclictestWithTheirRatios) {
   // Watchdogs and deadlines of 2000 periods: a run that other tests starve of CPU is not tripped
   // (its figures would stop at the trip).
-  const std::string deploy = crest::test::TolerantRealtime(crest::test::TempDir("bench_realtime"));
+  const std::string dir = crest::test::TempDir("bench_realtime");
+  const std::string deploy = crest::test::TolerantRealtime(dir);
+  const crest::test::ScopedEnv state("CREST_STATE_DIR",
+                                     dir);  // what it keeps for crest launch, kept here
   const auto r = crest::test::CrestSplit("bench realtime " + deploy +
                                          " --rates 3000 --seconds 1 --domain 184 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -114,6 +120,25 @@ TEST(CrestBenchRealtime, ReportsTheDeploymentItsUdpFloorAndCyclictestWithTheirRa
   for (const auto& [process, threads] : threads_of) EXPECT_EQ(threads.count("main"), 1u) << process;
   EXPECT_EQ(threads_of["emulator"].count("rate loop"), 1u);
   EXPECT_EQ(threads_of["emulator"].count("recvUC"), 1u) << "Cyclone's receive thread";
+  // What this host needs of the deployment's timing, from the tail just measured
+  // (runtime::TimingNeedOf, by hand here), kept in the state folder for crest launch.
+  const double period_us = 1e6 / 3000.0;
+  const auto& l = crest["lateness"];
+  const auto& e2d = crest["encoder_to_drive"];
+  const auto& need = crest["timing_need"];
+  EXPECT_EQ(
+      need["latency_budget_samples"].get<int>(),
+      std::max(1, static_cast<int>(std::ceil(
+                      (l["p999_us"].get<double>() + e2d["p999_us"].get<double>()) / period_us))));
+  const double stall = l["max_us"].get<double>() + e2d["max_us"].get<double>();
+  EXPECT_DOUBLE_EQ(need["stall_us"].get<double>(), stall);
+  EXPECT_EQ(need["deadline_periods"].get<int>(),
+            std::max(10, static_cast<int>(std::ceil(2.0 * stall / period_us))));
+  EXPECT_EQ(need["watchdog_periods"], need["deadline_periods"]);
+  const auto kept = nlohmann::json::parse(crest::test::Text(dir + "/host-timing.json"));
+  EXPECT_EQ(kept["local-realtime"]["3000"]["cyclonedds"]["deadline_periods"],
+            need["deadline_periods"])
+      << kept.dump(2);
   // The floor's by process: its CPU, from the same wait4 figures.
   double floor_sum = 0.0;
   for (const auto& p : floor["cpu_by_thread"]) floor_sum += p["cpu_us_per_sample"].get<double>();
@@ -122,14 +147,41 @@ TEST(CrestBenchRealtime, ReportsTheDeploymentItsUdpFloorAndCyclictestWithTheirRa
               1e-3 * floor["cpu_us_per_sample"].get<double>());
 }
 
+// crest launch warns, before the run, about a deployment whose timing is shorter than what crest
+// bench realtime measured this host to need (a host-timing.json written here: 5000 periods and 3
+// samples at 4 kHz), and keeps the warnings in its summary.
+TEST(CrestLaunch, WarnsWhenTheWatchdogIsShorterThanThisHostNeeds) {
+  const std::string dir = crest::test::TempDir("host_timing_warning");
+  const std::string deploy = crest::test::TolerantRealtime(dir);
+  std::ofstream(dir + "/host-timing.json")
+      << R"({"local-realtime": {"4000": {"fastdds": {"latency_budget_samples": 3,
+         "deadline_periods": 5000, "stall_us": 620000, "seconds": 10}}}})";
+  const crest::test::ScopedEnv state("CREST_STATE_DIR", dir);
+  const auto r = crest::test::CrestSplit("launch " + deploy +
+                                         " --domain 185 --duration-s 0.1 --json --run-dir " + dir);
+  const std::string expected[] = {
+      "crest launch: warning: deadline_periods = 2000 is shorter than the 5000 periods "
+      "local-realtime needs at 4000 Hz on this host (crest bench realtime, 10 s on fastdds, "
+      "longest stall 620.00 ms): a stall like it trips the stage",
+      "crest launch: warning: the actuator's watchdog_periods = 2000 is shorter than the 5000",
+      "crest launch: warning: latency_budget_samples = 2 is below the 3 samples its commands need"};
+  for (const std::string& w : expected) EXPECT_NE(r.err.find(w), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(r.out, nullptr, false);
+  ASSERT_TRUE(j.is_object()) << r.out << r.err;
+  EXPECT_GE(j["warnings"].size(), 3u) << j["warnings"];  // and one for a priority refused here
+}
+
 TEST(CrestBenchRealtime, BadArgumentsAreNamedAndNothingRuns) {
   const std::string deploy = " " CREST_SOURCE_DIR "/deploy/local-realtime.yaml";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--rates 0", "--rates: 0 is outside (0, 200000]"},
       {"--rates 3000,nan", "--rates"},
       {"--rates 3e6", "--rates: 3e6 is outside (0, 200000]"},
+      // At 2 kHz the example's two samples of budget are 1 ms: its 50 Hz crossover is out of reach
+      // (checked for every rate before any runs).
       {"--rates 3000,2000",
-       "lowpass_corner_hz = 1200 Hz is not below the Nyquist frequency 1000 Hz"},
+       "realtime_4khz.yaml:11: design.crossover_hz = 50 is out of reach: a phase margin of 50 deg "
+       "there needs nu* = "},
       {"--buses zeromq", "--buses zeromq must be cyclonedds or fastdds"},
       {"--domain 230 --rates 3000,4000,5000,6000", "--domain 230: 4 runs need domains up to 233"},
       {"--seconds -1", "--seconds"},

@@ -21,7 +21,7 @@ const std::string kPaper = std::string(CREST_SOURCE_DIR) + "/deploy/designs/pape
 TEST(Crest, VersionNamesTheReleaseAndTheDriverAbi) {
   const CommandResult r = Crest("--version");
   EXPECT_EQ(r.exit_code, 0);
-  EXPECT_EQ(r.out, std::string("crest ") + CREST_VERSION + " (driver ABI version 2)\n");
+  EXPECT_EQ(r.out, std::string("crest ") + CREST_VERSION + " (driver ABI version 3)\n");
 }
 
 TEST(CrestDesign, JsonHasTheIssueFields) {

@@ -83,7 +83,7 @@ string(REPLACE "${driver}" "${WORK_DIR}/old_driver/build/libstage_io.so" encoder
 file(WRITE "${run_dir}/encoder.yaml" "${encoder}")
 execute_process(COMMAND "${prefix}/bin/crest" launch "${run_dir}/stage.yaml" --run-dir "${run_dir}" RESULT_VARIABLE rc
                 OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "built for crest driver ABI version 1000; this crest \\([0-9.]+\\) has driver ABI version 2")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "built for crest driver ABI version 1000; this crest \\([0-9.]+\\) has driver ABI version [0-9]+")
   message(FATAL_ERROR "the old driver was not refused as it should be (exit ${rc}):\n${out}\n${err}")
 endif()
 file(REMOVE_RECURSE "${WORK_DIR}")

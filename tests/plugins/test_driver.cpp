@@ -3,6 +3,7 @@
 // CREST_TEST_WRONG_ABI, one that says it was built for another driver ABI version.
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <mutex>
 #include <thread>
 
@@ -62,12 +63,14 @@ class ClockedEncoder : public EncoderDevice {
         std::make_unique<EmulatorCore>(LoadEmulatorParams(stage_params_), ctx.run().sample_rate_hz);
     samples_ = ctx.run().samples;
     period_ = std::chrono::nanoseconds(std::llround(1e9 / ctx.run().sample_rate_hz));
+    threads_ = ctx.realtime_threads();  // kept for Start
   }
   bool Ready() override { return true; }
   void BindTrigger(std::function<void()> step) override { step_ = std::move(step); }
   bool OwnsClock() const override { return true; }
   void Start() override {
-    clock_ = std::thread([this] { Run(); });
+    // The stage's clock is part of the loop: through crest, at the deployment's priority and CPUs.
+    clock_ = threads_.Start("stage clock", [this] { Run(); });
   }
   bool Read(EncoderSample& out) noexcept override {
     if (!pending_) return false;
@@ -108,6 +111,7 @@ class ClockedEncoder : public EncoderDevice {
   std::unique_ptr<EmulatorCore> core_;
   uint64_t samples_ = 0;
   std::chrono::nanoseconds period_{0};
+  crest::runtime::RealtimeThreads threads_;
   std::function<void()> step_;
   std::thread clock_;
   std::atomic<bool> stop_{false};
@@ -133,6 +137,12 @@ void Register(DriverRegistrar& r) {
   r.AddEncoder("test_clocked_encoder", [](crest::io::StrictMap& options) {
     return std::make_unique<ClockedEncoder>(
         crest::io::PathRelativeTo(options.source().name, options.String("stage")).string());
+  });
+  // Its stage file is checked before any process starts (the driver ABI's validation entry).
+  r.CheckOptions("test_clocked_encoder", [](crest::io::StrictMap& options) {
+    const std::string stage = options.String("stage");
+    if (!std::filesystem::exists(crest::io::PathRelativeTo(options.source().name, stage)))
+      options.Fail("stage", options.PathOf("stage") + ": " + stage + " does not exist");
   });
   r.AddActuator("test_clocked_dac",
                 [](crest::io::StrictMap&) { return std::make_unique<ClockedDac>(); });

@@ -196,6 +196,10 @@ TEST(ChecksBeforeStart, SimulateIdentifyAndLaunchRefuseTheSameInputsAlike) {
   const std::string dir = crest::test::TempDir("checks_before_start");
   std::ofstream(dir + "/typo_actuator.yaml") << "device: sim\nlimitt: 5\n";
   std::ofstream(dir + "/wide_actuator.yaml") << "device: sim\nlimit: 10\ndac_range: 20\n";
+  // A driver's option it does not know (the driver library's own check: devices/driver_plugin.hpp).
+  std::ofstream(dir + "/typo_encoder.yaml")
+      << "driver:\n  library: " CREST_TEST_DRIVER "\n  name: test_plugin_encoder\n"
+      << "  options: { counts: 7, mass_kgg: 2.5 }\nresolution_m: 1.0e-8\n";
   std::ofstream(dir + "/narrow_stage.yaml") << "plant_from_design: " CREST_SOURCE_DIR
                                                "/deploy/designs/paper_table1.yaml\n"
                                                "encoder_resolution_m: 1.0e-8\ndrive_range: 5\n";
@@ -211,6 +215,11 @@ TEST(ChecksBeforeStart, SimulateIdentifyAndLaunchRefuseTheSameInputsAlike) {
          "actuator_output: " + dir + "/typo_actuator.yaml"}},
        2,
        "typo_actuator.yaml:2: unknown key limitt"},
+      {"driver_typo",
+       {{"encoder_acquisition: params/encoder_acquisition.yaml",
+         "encoder_acquisition: " + dir + "/typo_encoder.yaml"}},
+       2,
+       "typo_encoder.yaml:4: unknown key driver.options.mass_kgg"},
       {"uncertified",
        {{"certify: { delay: ignore }", "certify: { delay: exact }"}},
        3,

@@ -360,6 +360,9 @@ TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
                         "actuator_output", "frequency_identifier"}) {
     ASSERT_TRUE(j.contains(c)) << c << ": " << j.dump(2);
     EXPECT_GT(j[c]["samples"].get<uint64_t>(), 0u) << c;
+    // The identifier's plan (params/realtime/frequency_identifier.yaml) ends 1.73 s into the run:
+    // on a quick start it is done before the monitor's 2 s are.
+    if (std::string(c) == "frequency_identifier" && j[c]["state"] == "finished") continue;
     EXPECT_EQ(j[c]["state"], "running") << c;
   }
   EXPECT_GT(j["plant_emulator"]["rate_hz"].get<double>(),

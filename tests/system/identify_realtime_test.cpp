@@ -10,8 +10,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
-#include "crone/core/zpk.hpp"
-#include "crone/sim/discrete_plant.hpp"
+#include "support/driver_stage.hpp"
 #include "support/run_command.hpp"
 #include "support/runs.hpp"
 
@@ -24,13 +23,7 @@ nlohmann::json Summary(const std::string& dir) {
   return nlohmann::json::parse(in);
 }
 
-// The paper's stage as the plant emulator runs it at fs: held by the zero-order hold, sampled, with
-// its 250 us delay (crone::DiscretePlant, the emulator's own model).
-std::function<std::complex<double>(double)> PaperStage(double fs) {
-  const crest::crone::DiscretePlant stage(
-      crest::crone::Zpk::FromPolynomials({0.5474}, {0.5718, 0.95, 146.3}, 2.5e-4), 1.0 / fs);
-  return [stage](double hz) { return stage.FrequencyResponse(2.0 * M_PI * hz); };
-}
+using crest::test::PaperStage;
 
 // The realtime deployment (five processes on the wall clock at 4 kHz, a certified lag reset
 // controller, p = 0.8, gamma = 0.5, two samples of latency budget) identified while it runs: the
@@ -43,23 +36,16 @@ std::function<std::complex<double>(double)> PaperStage(double fs) {
 // deployments (mode is realtime)".
 TEST(IdentifyRealtime, TheStageRecordGivesThePlantUnderTheResetController) {
   const std::string dir = crest::test::TempDir("identify_realtime");
-  // The certified realtime design (deploy/designs/realtime_4khz.yaml: 44.6 deg as it runs, where
-  // Table I has 21.5 deg and a burst of missed deadlines drove it to 160 times the drive limit in
-  // one CI run): a loop that survives this host's stalls is what is identified.
-  std::ofstream(dir + "/controller.yaml")
-      << "controller: { design: " CREST_SOURCE_DIR
-         "/deploy/designs/realtime_4khz.yaml }\n"
-         "reference: { kind: sine, amplitude_m: 1.0e-6, frequency_hz: 10, duration_s: 0.2 }\n"
-         "excitation_from_identifier: true\nloop_signals_block: 100\n";
+  // The shipped realtime example runs the certified realtime design
+  // (deploy/designs/realtime_4khz.yaml: 44.6 deg as it runs, where Table I has 21.5 deg and a
+  // burst of missed deadlines drove it to 160 times the drive limit in one CI run): a loop that
+  // survives this host's stalls is what is identified.
   crest::test::TolerantRealtime(dir);
   const std::string deploy =
       crest::test::Variant("local-realtime.yaml", dir + "/certified.yaml",
                            {{"deadline_periods: 100", "deadline_periods: 2000"},
-                            {"certify: { delay: ignore }", "certify: { delay: exact }"},
                             {"actuator_output: params/realtime/actuator_output.yaml",
-                             "actuator_output: " + dir + "/tolerant_actuator.yaml"},
-                            {"reset_controller: params/realtime/reset_controller.yaml",
-                             "reset_controller: " + dir + "/controller.yaml"}});
+                             "actuator_output: " + dir + "/tolerant_actuator.yaml"}});
   const auto r =
       Crest("identify " + deploy +
             " --f-min-hz 10 --f-max-hz 150 --points 6 --settle-s 0.3 --cycles 8 --amplitude-m "

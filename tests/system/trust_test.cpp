@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "support/driver_stage.hpp"
 #include "support/run_command.hpp"
 #include "support/runs.hpp"
 
@@ -384,33 +385,7 @@ TEST(Replay, TheLabAcrossTwoNamespacesWithTheControllerFarAwayIsReplayedByteForB
 
 namespace {
 
-// The five processes of local-realtime.yaml with the stage through a driver (tests/plugins): an
-// encoder and a DAC on one sample clock, as a DAQ card's, and no plant emulator; the driver's
-// plant is the emulator's (params/plant_emulator.yaml), so crest simulate of local-realtime.yaml
-// is the same loop. Written to dir/stage.yaml, with more replacements if given.
-std::string ClockedStage(const std::string& dir,
-                         std::vector<std::pair<std::string, std::string>> more = {}) {
-  std::ofstream(dir + "/encoder.yaml")
-      << "driver:\n  library: " CREST_TEST_DRIVER "\n  name: test_clocked_encoder\n"
-      << "  options: { stage: " << kDeploy << "/params/plant_emulator.yaml }\n"
-      << "resolution_m: 1.0e-8\noffset_m: 0.0\ndirection: 1\n";
-  std::string dac = Text(kDeploy + "/params/realtime/actuator_output.yaml");
-  dac.replace(dac.find("device: sim"), 11,
-              "driver: { library: " CREST_TEST_DRIVER ", name: test_clocked_dac }");
-  std::ofstream(dir + "/dac.yaml") << dac;
-  std::vector<std::pair<std::string, std::string>> replace = {
-      {"      emulator:   { bus: cyclonedds, components: [plant_emulator] }\n", ""},
-      {"      encoder:    { bus: cyclonedds, components: [encoder_acquisition] }",
-       "      stage:      { bus: cyclonedds, components: [encoder_acquisition, actuator_output] }"},
-      {"      actuator:   { bus: cyclonedds, components: [actuator_output] }\n", ""},
-      {"  plant_emulator: params/plant_emulator.yaml\n", ""},
-      {"  encoder_acquisition: params/encoder_acquisition.yaml",
-       "  encoder_acquisition: " + dir + "/encoder.yaml"},
-      {"  actuator_output: params/realtime/actuator_output.yaml",
-       "  actuator_output: " + dir + "/dac.yaml"}};
-  replace.insert(replace.end(), more.begin(), more.end());
-  return Variant("local-realtime.yaml", dir + "/stage.yaml", replace);
-}
+using crest::test::ClockedStage;
 
 TEST(ClockedDac, GetsCommandKAtTickKPlusDAndTheRunIsReplayedByteForByte) {
   const std::string dir = crest::test::TempDir("clocked_dac");

@@ -14,7 +14,10 @@
 // latency (p50, p99, p99.9, max). Then the ratios the efficiency issue sets targets for: CPU per
 // sample against the floor's (1.5x), wake-up lateness p50 and p99 against cyclictest's (1.5x),
 // deadline misses against the host's missed wake-ups (+10 %), and the highest rate at which
-// crest and the floor each stay under 1 % deadline misses.
+// crest and the floor each stay under 1 % deadline misses. Last, what the deployment's timing needs
+// on this host from each bus's tail (runtime::TimingNeedOf: latency_budget_samples, and
+// deadline_periods and watchdog_periods twice the longest stall), kept where crest launch looks
+// (runtime::HostTimingFile) to warn about a deployment that asks for less.
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +30,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "actuator_output/actuator_params.hpp"
 #include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
@@ -34,6 +38,7 @@
 #include "crest/udp_floor.hpp"
 #include "registry/launch.hpp"
 #include "runtime/deploy.hpp"
+#include "runtime/host_check.hpp"
 #include "runtime/latency_histogram.hpp"
 #include "runtime/supervisor.hpp"
 
@@ -399,6 +404,10 @@ int RunRealtimeBench(RealtimeBenchOptions o) {
   if (o.cyclictest) CyclictestExecutable();
 
   const int priority = spec.realtime.priority;
+  const int watchdog_periods =
+      spec.params.count("actuator_output")
+          ? components::LoadActuatorParams(spec.params.at("actuator_output")).watchdog_periods
+          : 0;
   nlohmann::json result = {{"deploy", o.deploy},
                            {"seconds", o.seconds},
                            {"latency_budget_samples", spec.latency_budget_samples},
@@ -443,6 +452,22 @@ int RunRealtimeBench(RealtimeBenchOptions o) {
       at["runs"].push_back(j);
     }
     if (host.measured || !host.failure.empty()) at["cyclictest"] = ToJson(host);
+    // What the deployment's timing needs on this host, from each bus's tail, kept for crest launch.
+    std::vector<runtime::TimingNeed> needs;
+    for (size_t i = 0; i < o.buses.size(); ++i) {
+      const RunFigures& f = rows[i];
+      if (!f.measured || !f.failure.empty()) continue;
+      runtime::TimingNeed need =
+          runtime::TimingNeedOf(rate, f.lateness.p999_us, f.lateness.max_us,
+                                f.encoder_to_drive.p999_us, f.encoder_to_drive.max_us, o.seconds);
+      need.bus = f.path;
+      runtime::SaveTimingNeed(spec.name, rate, need);
+      at["runs"][i]["timing_need"] = {{"latency_budget_samples", need.latency_budget_samples},
+                                      {"deadline_periods", need.deadline_periods},
+                                      {"watchdog_periods", need.deadline_periods},
+                                      {"stall_us", need.stall_us}};
+      needs.push_back(need);
+    }
     result["rates"].push_back(at);
     if (o.json) continue;
     std::printf("\n%s Hz (load average %s)\n", FormatNumber(rate).c_str(), LoadAverage().c_str());
@@ -474,6 +499,14 @@ int RunRealtimeBench(RealtimeBenchOptions o) {
         "  where the CPU goes while running, us a sample (a thread's times scheduled in, a "
         "sample):\n");
     for (const RunFigures& f : rows) PrintShares(f);
+    for (const runtime::TimingNeed& n : needs)
+      std::printf(
+          "  this host needs, on %s: latency_budget_samples >= %d, deadline_periods and the "
+          "actuator's watchdog_periods >= %d (longest stall %.2f ms in %s s); the deployment has "
+          "%d, %d and %d\n",
+          n.bus.c_str(), n.latency_budget_samples, n.deadline_periods, n.stall_us / 1e3,
+          FormatNumber(n.seconds).c_str(), spec.latency_budget_samples, spec.deadline_periods,
+          watchdog_periods);
   }
   nlohmann::json highest = nlohmann::json::object();
   for (const auto& [path, rate] : highest_under_1pct) highest[path] = rate;
@@ -487,6 +520,10 @@ int RunRealtimeBench(RealtimeBenchOptions o) {
   for (const auto& [path, rate] : highest_under_1pct)
     std::printf("  %s %s Hz", path.c_str(), FormatNumber(rate).c_str());
   std::printf("%s\n", highest_under_1pct.empty() ? " none" : "");
+  std::printf(
+      "the needs are kept in %s for crest launch, which warns when a deployment's are "
+      "shorter\n",
+      runtime::HostTimingFile().c_str());
   std::printf(
       "targets: CPU per sample within 1.5x of the floor's; wake-up lateness p50 and p99 within "
       "1.5x of cyclictest's; deadline misses per million within the host's missed wake-ups "

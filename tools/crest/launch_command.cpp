@@ -37,6 +37,7 @@ void PrintSummary(const runtime::LaunchSummary& s) {
             << " samples/s running)" << (s.record.empty() ? "" : ", record " + s.record.string())
             << (s.run_id.empty() ? "" : ", run id " + s.run_id) << "\n";
   if (!s.certificate.empty()) std::cout << "  certificate: " << s.certificate << "\n";
+  for (const std::string& w : s.warnings) std::cout << "  warning: " << w << "\n";
   if (s.recorded > 0)
     std::cout << "  CPU: " << FormatNumber(s.cpu_s()) << " s over " << s.processes.size()
               << " processes, " << FormatFixed(1e6 * s.cpu_s() / static_cast<double>(s.recorded), 2)
@@ -63,6 +64,8 @@ void PrintSummary(const runtime::LaunchSummary& s) {
 
 int RunLaunchCommand(const LaunchCommandOptions& o) {
   components::PreparedLaunch p = components::PrepareLaunch(o.args);
+  for (const std::string& w : p.options.warnings)
+    std::cerr << "crest launch: warning: " << w << "\n";
   runtime::LaunchEvents events = components::TerminalEvents(!o.json, !o.json || o.progress);
   std::unique_ptr<scope::LiveScope> live;
   if (!o.scope.empty()) {

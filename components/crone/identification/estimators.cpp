@@ -323,4 +323,19 @@ LoopMargins MarginsFromPoints(const std::vector<SteppedSinePoint>& points) {
   return m;
 }
 
+std::string Overdrive(const std::vector<PlanLine>& lines, uint64_t k, double u, double limit) {
+  if (!(limit > 0.0) || std::abs(u) < kOverdriveFraction * limit) return {};
+  std::string where;
+  for (const PlanLine& line : lines) {
+    if (k >= line.measure_start_k && k < line.measure_start_k + line.measure_samples) {
+      where = ", during the line at " + FormatNumber(line.frequency_hz) + " Hz";
+      break;
+    }
+    if (k < line.measure_start_k && where.empty())  // the first line still to come
+      where = ", while settling to the line at " + FormatNumber(line.frequency_hz) + " Hz";
+  }
+  return "the drive reached " + FormatNumber(u) + " (the actuator's limit is " +
+         FormatNumber(limit) + ") at sample " + std::to_string(k) + where;
+}
+
 }  // namespace crest::crone

@@ -40,6 +40,15 @@ struct PlanLine {
 // The same lines from the plan itself.
 std::vector<PlanLine> PlanLines(const Excitation& excitation, const messages::ExcitationPlan& plan);
 
+// A drive within 5 % of the actuator's limit (|u| >= 0.95 limit) at sample k of an excitation: more
+// than the stage takes, and no measurement of the linear loop. "" when |u| is below that (or limit
+// is not positive), else what happened, naming the line ("the drive reached 9.7 (the actuator's
+// limit is 10) at sample 4410, during the line at 50 Hz" or "... while settling to the line at 50
+// Hz"). The identifier stops its excitation on it while the run goes; crest identify checks the
+// record with it too.
+inline constexpr double kOverdriveFraction = 0.95;
+std::string Overdrive(const std::vector<PlanLine>& lines, uint64_t k, double u, double limit);
+
 // A harmonic relative to the fundamental in dB, the one unit crest gives harmonics in (crest df,
 // the frequency_response topic, identification files and reports): -inf for none at all.
 inline double HarmonicDb(double ratio) { return 20.0 * std::log10(ratio); }

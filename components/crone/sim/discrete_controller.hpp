@@ -46,6 +46,11 @@ struct DiscreteController {
   double p = 1.0;
 
   double sample_time_s() const { return 1.0 / sample_rate_hz; }
+  // Whether it resets at all: a reset element with p < 1 and gamma < 1 (else it is the linear
+  // system LinearResponse gives, exactly).
+  bool Resets() const {
+    return strategy != ResetStrategy::kNone && reset_base.order() > 0 && p < 1.0 && gamma < 1.0;
+  }
 };
 
 // Throws InvalidSpec when the sample rate is not positive, a corner frequency of the design is at

@@ -17,7 +17,7 @@ SampledLoop::SampledLoop(const DiscreteController& controller, const Zpk& nonres
     discrete_plant_ =
         std::make_shared<const DiscretePlant>(*plant.model(), controller.sample_time_s());
   if (controller.reset_base.order() > 0) {
-    resets_ = controller.p < 1.0 && controller.gamma < 1.0;
+    resets_ = controller.Resets();
     reset_ = ConvexReset(controller.reset_base, controller.gamma, controller.p);
     if (resets_) ValidateForDescribingFunction(reset_);
   }

@@ -166,6 +166,7 @@ function drawFrequency(f) {
     spanGaps: false, data: hz.map((x, i) => ({ x, y: values[i] === null ? NaN : values[i] })),
   });
   const p = f.prediction;
+  document.getElementById('predicted-margins').textContent = predictedMargins(p);
   for (const [name, key] of [['magnitude', 'magnitude_db'], ['phase', 'phase_deg']]) {
     const sets = [];
     for (const fn of ['s', 't', 'l']) {
@@ -197,6 +198,15 @@ function drawFrequency(f) {
   }
   c.nyquist.data.datasets = ny;
   c.nyquist.update('none');
+}
+
+// "Predicted (loop as run, ...): phase margin 44.6 deg at 50.0 Hz, gain margin 11.2 dB."
+function predictedMargins(p) {
+  const m = p && p.margins;
+  if (!m || m.phase_margin_deg === null || m.phase_margin_deg === undefined) return '';
+  const gm = m.gain_margin_db === null || m.gain_margin_db === undefined ? '' : ', gain margin ' + m.gain_margin_db.toFixed(1) + ' dB';
+  return 'Predicted (' + m.form + '): phase margin ' + m.phase_margin_deg.toFixed(1) + ' deg at ' +
+    m.crossover_hz.toFixed(1) + ' Hz' + gm + '.';
 }
 
 let fractionsShown = false;

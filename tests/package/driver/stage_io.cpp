@@ -51,12 +51,13 @@ class StageEncoder : public EncoderDevice {
         std::make_unique<EmulatorCore>(LoadEmulatorParams(stage_params_), ctx.run().sample_rate_hz);
     samples_ = ctx.run().samples;
     sample_rate_hz_ = ctx.run().sample_rate_hz;
+    threads_ = ctx.realtime_threads();  // its clock thread runs as the deployment's rate loop
   }
   bool Ready() override { return true; }
   void BindTrigger(std::function<void()> step) override { step_ = std::move(step); }
   bool OwnsClock() const override { return true; }
   void Start() override {
-    clock_ = std::thread([this] { Run(); });
+    clock_ = threads_.Start("stage clock", [this] { Run(); });
   }
   bool Read(EncoderSample& out) noexcept override {
     if (!pending_) return false;
@@ -90,6 +91,7 @@ class StageEncoder : public EncoderDevice {
   std::string stage_params_;
   uint64_t samples_ = 0;
   double sample_rate_hz_ = 0.0;
+  crest::runtime::RealtimeThreads threads_;
   std::function<void()> step_;
   std::thread clock_;
   std::atomic<bool> stop_{false};

@@ -213,9 +213,29 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
             80);
   EXPECT_TRUE(LoadDeploy(CREST_SOURCE_DIR "/deploy/composed-all.yaml", components::CrestCatalog())
                   .realtime.lock_memory);
+  // The shipped realtime example asks for SCHED_FIFO (the launcher warns where it is refused).
   EXPECT_EQ(LoadDeploy(CREST_SOURCE_DIR "/deploy/local-realtime.yaml", components::CrestCatalog())
                 .realtime.priority,
-            0);
+            80);
+  // The CPU set of the loop's threads: whole CPU numbers, each once.
+  const DeploySpec pinned =
+      LoadDeploy(WriteDeploy("cpus", realtime + "realtime: { priority: 5, cpus: [1, 0] }\n" +
+                                         Processes(kFive) + AllParams()),
+                 components::CrestCatalog());
+  EXPECT_EQ(pinned.realtime.cpus, (std::vector<int>{1, 0}));
+  EXPECT_TRUE(LoadDeploy(CREST_SOURCE_DIR "/deploy/local-realtime.yaml", components::CrestCatalog())
+                  .realtime.cpus.empty());
+  for (const auto& [cpus, message] : std::vector<std::pair<std::string, std::string>>{
+           {"[1.5]", "realtime.cpus: 1.5 is not a CPU number 0..1023"},
+           {"[-1]", "realtime.cpus: -1 is not a CPU number 0..1023"},
+           {"[.nan]", "realtime.cpus[0] = .nan is not a finite number"},
+           {"[2, 2]", "realtime.cpus: 2 is given twice"},
+           {"[5000]", "realtime.cpus: 5000 is not a CPU number"}}) {
+    e = LoadError("bad_cpus",
+                  realtime + "realtime: { cpus: " + cpus + " }\n" + Processes(kFive) + AllParams());
+    EXPECT_NE(e.find(message), std::string::npos) << cpus << ": " << e;
+    EXPECT_NE(e.find("deploy.yaml:"), std::string::npos) << "file and line: " << e;
+  }
 
   EXPECT_NE(LoadError("not_yaml", "hosts: [unclosed\n"), "");
   EXPECT_NE(LoadError("nan_rate", "sample_rate_hz: .nan\n" +

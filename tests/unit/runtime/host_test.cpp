@@ -4,17 +4,20 @@
 #include "runtime/host.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "runtime/host_check.hpp"
 #include "runtime/priority.hpp"
 #include "support/bus_helpers.hpp"
+#include "support/run_command.hpp"
 #include "transport/bus.hpp"
 
 namespace crest::runtime {
@@ -164,7 +167,7 @@ TEST(HostCheck, SaysWhatARealtimeHostLacks) {
 }
 
 // Scheduling policy and real-time priority of each thread of this process (/proc/self/task).
-std::map<int, std::pair<int, int>> ThreadScheduling() {
+std::map<int, std::pair<int, int>> SchedulingOfEachThread() {
   std::map<int, std::pair<int, int>> threads;
   for (const auto& task : fs::directory_iterator("/proc/self/task")) {
     const int tid = std::stoi(task.path().filename());
@@ -191,7 +194,7 @@ TEST(Priority, TheMiddlewaresThreadsRunOneBelowTheRateLoopAndTheHostThreadReturn
 
   if (SetThreadPriority(1) != 0) GTEST_SKIP() << "SCHED_FIFO is not permitted here (not root)";
   ASSERT_EQ(SetThreadPriority(0), 0);
-  const auto before = ThreadScheduling();
+  const auto before = SchedulingOfEachThread();
   const std::string backend = transport::Bus::Backends().back();  // a DDS vendor's where built
   std::unique_ptr<transport::Bus> bus;
   {
@@ -213,7 +216,7 @@ TEST(Priority, TheMiddlewaresThreadsRunOneBelowTheRateLoopAndTheHostThreadReturn
   }
   EXPECT_EQ(sched_getscheduler(0), SCHED_OTHER);
   int created = 0;
-  for (const auto& [tid, scheduling] : ThreadScheduling()) {
+  for (const auto& [tid, scheduling] : SchedulingOfEachThread()) {
     if (before.count(tid)) continue;
     ++created;
     EXPECT_EQ(scheduling, std::make_pair(SCHED_FIFO, 7)) << "thread " << tid;
@@ -221,6 +224,125 @@ TEST(Priority, TheMiddlewaresThreadsRunOneBelowTheRateLoopAndTheHostThreadReturn
   if (backend != "memory") {
     EXPECT_GT(created, 0) << backend << " created no thread";
   }
+}
+
+// A field of /proc/self/task/TID/stat (1-based, as proc(5) numbers them: 40 rt_priority, 41
+// policy), read after the command name, which may hold spaces.
+long TaskStatField(int tid, int field) {
+  std::ifstream in("/proc/self/task/" + std::to_string(tid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::istringstream rest(stat.substr(stat.rfind(')') + 2));  // field 3 on
+  std::string value;
+  for (int f = 3; f <= field && rest >> value; ++f) {
+  }
+  return std::stol(value);
+}
+
+std::string TaskLine(int tid, const std::string& file, const std::string& key) {
+  std::ifstream in("/proc/self/task/" + std::to_string(tid) + "/" + file);
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(key, 0) == 0) return line.substr(key.size());
+  return {};
+}
+
+// The driver API's threads (ComponentContext::realtime_threads): as /proc sees them, named, at the
+// deployment's SCHED_FIFO priority and on its CPU set; the normal scheduler in lockstep.
+TEST(Priority, ADriversThreadMadeThroughCrestRunsAtTheDeploymentsPriorityAndCpus) {
+  DeploySpec d;
+  d.mode = transport::Mode::kRealtime;
+  d.realtime.priority = 42;
+  d.realtime.cpus = {0};
+  EXPECT_EQ(LoopScheduling(d).priority, 42);
+  EXPECT_EQ(Describe(LoopScheduling(d)), "SCHED_FIFO priority 42, CPUs 0");
+  d.mode = transport::Mode::kLockstep;
+  EXPECT_EQ(LoopScheduling(d).priority, 0);
+  EXPECT_TRUE(LoopScheduling(d).cpus.empty());
+  EXPECT_EQ(Describe(LoopScheduling(d)), "the normal scheduler");
+  d.mode = transport::Mode::kRealtime;
+
+  if (!SchedulingRefusedHere(LoopScheduling(d)).empty())
+    GTEST_SKIP() << "SCHED_FIFO or CPU 0 not permitted here: "
+                 << SchedulingRefusedHere(LoopScheduling(d));
+  std::atomic<int> tid{0};
+  std::atomic<bool> release{false};
+  std::thread t = RealtimeThreads(LoopScheduling(d)).Start("stage clock", [&] {
+    tid = static_cast<int>(gettid());
+    while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  });
+  while (tid == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_EQ(TaskLine(tid, "comm", ""), "stage clock");
+  EXPECT_EQ(TaskStatField(tid, 41), SCHED_FIFO);
+  EXPECT_EQ(TaskStatField(tid, 40), 42);
+  EXPECT_EQ(TaskLine(tid, "status", "Cpus_allowed_list:\t"), "0");
+  release = true;
+  t.join();
+  EXPECT_EQ(sched_getscheduler(0), SCHED_OTHER) << "the thread that made it is left as it was";
+
+  // In lockstep the thread runs as its maker does.
+  d.mode = transport::Mode::kLockstep;
+  tid = 0, release = false;
+  t = RealtimeThreads(LoopScheduling(d)).Start("lockstep clock", [&] {
+    tid = static_cast<int>(gettid());
+    while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  });
+  while (tid == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_EQ(TaskStatField(tid, 41), SCHED_OTHER);
+  EXPECT_EQ(TaskLine(tid, "comm", ""), "lockstep clock");
+  release = true;
+  t.join();
+}
+
+// What a host's measured tail asks of a deployment's timing (runtime/host_check.hpp), by hand: at
+// 4 kHz (250 us) a p99.9 of 180 us wake-up + 300 us to the drive is 1.92 periods -> D = 2; a stall
+// of 9 ms + 1.5 ms is 42 periods, twice that 84.
+TEST(HostTiming, TheNeedsFollowTheTailAndLaunchWarnsAboutAShorterWatchdog) {
+  const TimingNeed n = TimingNeedOf(4000, 180.0, 9000.0, 300.0, 1500.0, 10.0);
+  EXPECT_EQ(n.latency_budget_samples, 2);
+  EXPECT_EQ(n.deadline_periods, 84);
+  EXPECT_DOUBLE_EQ(n.stall_us, 10500.0);
+  // A quiet host: the floors (one sample of budget, ten periods).
+  const TimingNeed quiet = TimingNeedOf(4000, 10.0, 20.0, 30.0, 40.0, 10.0);
+  EXPECT_EQ(quiet.latency_budget_samples, 1);
+  EXPECT_EQ(quiet.deadline_periods, 10);
+
+  const std::string dir = test::TempDir("host_timing");
+  const crest::test::ScopedEnv state("CREST_STATE_DIR", dir);
+  EXPECT_EQ(HostTimingFile(), fs::path(dir) / "host-timing.json");
+  EXPECT_TRUE(TimingWarnings("stage", 4000, 100, 200, 2).empty()) << "nothing measured: silent";
+  TimingNeed cyclone = n;
+  cyclone.bus = "cyclonedds";
+  TimingNeed fast = TimingNeedOf(4000, 400.0, 20000.0, 500.0, 5000.0, 10.0);  // D 4, 200 periods
+  fast.bus = "fastdds";
+  SaveTimingNeed("stage", 4000, cyclone);
+  SaveTimingNeed("stage", 4000, fast);
+  SaveTimingNeed("other", 4000, quiet);
+  ASSERT_EQ(LoadTimingNeeds("stage", 4000).size(), 2u);
+  EXPECT_TRUE(LoadTimingNeeds("stage", 3000).empty());
+  // The worst bus rules: 200 periods and 4 samples.
+  std::vector<std::string> w = TimingWarnings("stage", 4000, 100, 200, 2);
+  ASSERT_EQ(w.size(), 2u) << ::testing::PrintToString(w);
+  EXPECT_NE(w[0].find("deadline_periods = 100 is shorter than the 200 periods stage needs at "
+                      "4000 Hz on this host (crest bench realtime, 10 s on fastdds, longest stall "
+                      "25.00 ms)"),
+            std::string::npos)
+      << w[0];
+  EXPECT_NE(w[1].find("latency_budget_samples = 2 is below the 4 samples"), std::string::npos)
+      << w[1];
+  w = TimingWarnings("stage", 4000, 200, 150, 4);
+  ASSERT_EQ(w.size(), 1u) << ::testing::PrintToString(w);
+  EXPECT_NE(w[0].find("the actuator's watchdog_periods = 150 is shorter than the 200"),
+            std::string::npos)
+      << w[0];
+  EXPECT_TRUE(TimingWarnings("stage", 4000, 200, 200, 4).empty());
+  // A remeasurement replaces its bus's figure.
+  fast = quiet, fast.bus = "fastdds";
+  SaveTimingNeed("stage", 4000, fast);
+  EXPECT_TRUE(TimingWarnings("stage", 4000, 84, 84, 2).empty());
+  // A damaged file is said, not trusted.
+  std::ofstream(HostTimingFile()) << "{ not json";
+  w = TimingWarnings("stage", 4000, 84, 84, 2);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("host-timing.json is not a JSON object"), std::string::npos) << w[0];
 }
 
 }  // namespace

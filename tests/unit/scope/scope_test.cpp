@@ -32,6 +32,21 @@ messages::LoopSignals Block(uint64_t k, uint32_t count = 100) {
   return b;
 }
 
+// The page's prediction carries the margins of the loop as it runs, over its band (a twentieth of
+// a hertz a kilohertz of sample rate up to Nyquist): for deploy/designs/realtime_4khz.yaml those
+// crest design prints as run, 44.64 deg at 50 Hz and 11.2 dB.
+TEST(Prediction, CarriesTheMarginsOfTheLoopAsItRuns) {
+  const auto cp = components::LoadControllerParams(
+      CREST_SOURCE_DIR "/deploy/params/realtime/certified_reset_controller.yaml", 4000.0, 2);
+  const nlohmann::json p = PredictionJson(cp.controller, 4000.0 / 20000.0, 4000.0 / 2.0);
+  const nlohmann::json& m = p["margins"];
+  ASSERT_TRUE(m.is_object()) << p.dump(2).substr(0, 400);
+  EXPECT_NEAR(m["phase_margin_deg"].get<double>(), 44.64, 0.01);
+  EXPECT_NEAR(m["crossover_hz"].get<double>(), 50.0, 0.05);
+  EXPECT_NEAR(m["gain_margin_db"].get<double>(), 11.2, 0.05);
+  EXPECT_EQ(m["form"], "loop as run, describing function of the resets");
+}
+
 TEST(ScopeStore, ServesTheLastSamplesExactlyAndDecimatesOnWholeMultiples) {
   ScopeStore store({"reset_controller"}, 20000.0, 1000);
   for (uint64_t k = 0; k < 3000; k += 100) store.Add(Block(k));
