@@ -37,15 +37,17 @@ std::string ApplyScheduling(const ThreadScheduling& s) {
     std::string list;
     for (const int cpu : s.cpus) {
       CPU_SET(cpu, &set);
-      list += (list.empty() ? "" : ",") + std::to_string(cpu);
+      if (!list.empty()) list += ',';  // (appended in steps: GCC 12 -O3 -Wrestrict misreads a + b)
+      list += std::to_string(cpu);
     }
     if (const int rc = pthread_setaffinity_np(pthread_self(), sizeof set, &set); rc != 0)
       refused = "CPUs " + list + " not permitted (" + std::strerror(rc) + ")";
   }
   if (s.priority > 0) {
     if (const int rc = SetThreadPriority(s.priority); rc != 0) {
-      refused += (refused.empty() ? "" : ", ") + std::string("SCHED_FIFO priority ") +
-                 std::to_string(s.priority) + " not permitted (" + std::strerror(rc) + ")";
+      if (!refused.empty()) refused += ", ";
+      refused += "SCHED_FIFO priority " + std::to_string(s.priority) + " not permitted (" +
+                 std::strerror(rc) + ")";
     }
   }
   return refused;
@@ -60,8 +62,10 @@ std::string SchedulingRefusedHere(const ThreadScheduling& scheduling) {
 std::string Describe(const ThreadScheduling& s) {
   std::string text = s.priority > 0 ? "SCHED_FIFO priority " + std::to_string(s.priority)
                                     : std::string("the normal scheduler");
-  for (size_t i = 0; i < s.cpus.size(); ++i)
-    text += (i == 0 ? ", CPUs " : ",") + std::to_string(s.cpus[i]);
+  for (size_t i = 0; i < s.cpus.size(); ++i) {
+    text += i == 0 ? ", CPUs " : ",";
+    text += std::to_string(s.cpus[i]);
+  }
   return text;
 }
 
