@@ -9,6 +9,11 @@ function(crest_set_warnings target)
                               -Wconversion -Wno-sign-conversion>)
   if(CREST_WARNINGS_AS_ERRORS)
     target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Werror>)
+    # GCC 12 at -O3 (a Release build) reports libstdc++'s own string concatenation as overlapping
+    # memcpy (-Wrestrict, GCC bug 105329): a warning there, not an error.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-error=restrict>)
+    endif()
   endif()
 endfunction()
 
