@@ -6,10 +6,12 @@ name: local-realtime
 mode: realtime
 sample_rate_hz: 4000
 duration_s: 2
-# The stage's watchdog: 100 ticks (25 ms) in a row without their command latch its safe drive
-# (a shared 2-core host stalls a process for several ms now and then; the actuator's own watchdog
-# is 200 periods).
-deadline_periods: 100
+# The stage's watchdog: 800 ticks (200 ms) in a row without their command latch its safe drive.
+# Sized as crest bench realtime sizes it, twice the longest stall measured: beside a parallel build
+# on this 2-core VM the rate loop at SCHED_FIFO 80 was once woken 102 ms late (100 ticks, 25 ms,
+# tripped 2 runs of 50 there); the actuator's own watchdog is 1000 periods (250 ms). A real stage
+# on a tuned host needs far less (deploy/hardware.yaml: 10 periods).
+deadline_periods: 800
 # The command computed from sample k drives the stage at tick k + 2: 0.75 ms from the counts to the
 # tick, beyond the four hops' p99 here (0.6 ms); about one tick in 500 misses (it holds the value
 # before). The controller is designed and certified for the plant's 250 us plus these 0.5 ms

@@ -89,12 +89,12 @@ pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& pr
 
 std::string TolerantRealtime(const std::string& dir) {
   std::string actuator = Text(kDeploy + "/params/realtime/actuator_output.yaml");
-  const std::string watchdog = "watchdog_periods: 200";
+  const std::string watchdog = "watchdog_periods: 1000";
   EXPECT_NE(actuator.find(watchdog), std::string::npos);
   actuator.replace(actuator.find(watchdog), watchdog.size(), "watchdog_periods: 2000");
   std::ofstream(dir + "/tolerant_actuator.yaml") << actuator;
   return Variant("local-realtime.yaml", dir + "/tolerant.yaml",
-                 {{"deadline_periods: 100", "deadline_periods: 2000"},
+                 {{"deadline_periods: 800", "deadline_periods: 2000"},
                   {"actuator_output: params/realtime/actuator_output.yaml",
                    "actuator_output: " + dir + "/tolerant_actuator.yaml"}});
 }

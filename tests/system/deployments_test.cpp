@@ -102,9 +102,9 @@ TEST(Realtime, KillingTheControllerLatchesTheStageSafeAfterDeadlinePeriodsMisses
     ASSERT_EQ(record[i].size(), 8u) << i;
     ASSERT_EQ(std::stoull(record[i][0]), i);
   }
-  // The emulator's record: the last controller command, then deadline_periods (100) ticks without
-  // their command: the stage's own watchdog latches the safe drive at the 100th; 0 from then on
-  // (before the actuator's watchdog, 200 periods, would have).
+  // The emulator's record: the last controller command, then deadline_periods (800) ticks without
+  // their command: the stage's own watchdog latches the safe drive at the 800th; 0 from then on
+  // (before the actuator's watchdog, 1000 periods, would have).
   const auto periods = Csv(dir + "/emulator_record.csv");
   int64_t last_command_k = -1;
   size_t last_command_at = 0, safe_at = 0;
@@ -122,26 +122,26 @@ TEST(Realtime, KillingTheControllerLatchesTheStageSafeAfterDeadlinePeriodsMisses
   ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
   const size_t silence = safe_at - last_command_at;
   std::cout << "stage watchdog: safe drive " << silence
-            << " ticks after the last command (deadline_periods 100)\n";
-  EXPECT_EQ(silence, 100u);
+            << " ticks after the last command (deadline_periods 800)\n";
+  EXPECT_EQ(silence, 800u);
   for (size_t i = last_command_at + 1; i < safe_at; ++i) ASSERT_EQ(periods[i][5], "1") << i;
   for (size_t i = safe_at; i < periods.size(); ++i) {
     ASSERT_EQ(std::stod(periods[i][2]), 0.0) << i;
     ASSERT_NE(periods[i][4], "0") << i;
   }
-  EXPECT_NE(out.find("stage watchdog: no drive command for its tick 100 ticks in a row"),
+  EXPECT_NE(out.find("stage watchdog: no drive command for its tick 800 ticks in a row"),
             std::string::npos)
       << out;
 }
 
 TEST(Realtime, AStalledControllerTripsTheWatchdogAndTheSafeValueStaysLatched) {
   const std::string dir = crest::test::TempDir("realtime_sigstop");
-  // 0.5 s stalled (2000 periods at 4 kHz, ten times the watchdog's 200), then it works off its
+  // 0.5 s stalled (2000 periods at 4 kHz, twice the watchdog's 1000), then it works off its
   // backlog: before, the actuator applied those stale commands and the loop ran on.
   const auto run = crest::test::RunWithTheControllerStalled(dir, 142);
   EXPECT_EQ(run.exit_code, "1\n") << run.out;
   const std::string& out = run.out;
-  EXPECT_NE(out.find("watchdog: no command for 50 ms after sample"), std::string::npos) << out;
+  EXPECT_NE(out.find("watchdog: no command for 250 ms after sample"), std::string::npos) << out;
   EXPECT_NE(out.find("the safe value is latched until the run ends"), std::string::npos) << out;
   // The launcher names the trip, in the stage's words, not a process that "died".
   EXPECT_NE(out.find("process emulator stopped before the run finished (exit status 1): "

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <sched.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -103,7 +104,9 @@ TEST(DriverStage, APriorityThisHostRefusesIsAWarningAndTheRunGoesOn) {
 // 20 kHz, the driver's clock thread and the rate loop at the file's SCHED_FIFO 80, the actuator's
 // default watchdog of 10 periods (0.5 ms). 5 s without a trip. Before (priority 0, the driver's own
 // std::thread) the issue's first hardware runs tripped at once ("watchdog: no command for 1 ms
-// after sample 42").
+// after sample 42"). Where this VM itself stalls a thread of the loop beyond 0.5 ms (the clock
+// thread once 1.27 ms, with the rate loop on the other core on time) the test says so and skips:
+// most runs here have no such stall, and then no trip.
 TEST(DriverStage, TheHardwareExampleDoesNotTripWithItsDefaultWatchdog) {
   const std::string dir = crest::test::TempDir("driver_hardware");
   std::string encoder = Text(kDeploy + "/params/hardware/encoder_acquisition.yaml");
@@ -126,7 +129,25 @@ TEST(DriverStage, TheHardwareExampleDoesNotTripWithItsDefaultWatchdog) {
   const auto r = Crest("launch " + deploy + " --domain 76 --duration-s 5 --run-dir " + dir);
   if (r.out.find("SCHED_FIFO priority 80 not permitted") != std::string::npos)
     GTEST_SKIP() << "SCHED_FIFO is not permitted here: " << r.out;
-  EXPECT_EQ(r.exit_code, 0) << r.out;
+  // The loop's own rate loop says how late this host woke it. A host that stalled a SCHED_FIFO 80
+  // thread for longer than the watchdog (this non-PREEMPT_RT VM does, a few ms now and then, as
+  // cyclictest shows) trips any watchdog that short: that is the host, and a tuned stage PC is what
+  // the default is for (deploy/README.md, "Tuning a real-time host").
+  // (The loop process's rate loop ticks the actuator's watchdog at 1 kHz; the encoder's clock
+  // thread runs the loop at 20 kHz.)
+  const size_t at = r.out.find("[crest:loop] info: rate loop at ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const size_t max_at = r.out.find(", max ", at);
+  ASSERT_NE(max_at, std::string::npos) << r.out;
+  double max_late_us = std::stod(r.out.substr(max_at + 6));
+  // And how late the stage's clock thread (SCHED_FIFO 80 through crest) served each tick.
+  for (const auto& tick : crest::test::Csv(dir + "/dac_record.csv"))
+    max_late_us = std::max(max_late_us, std::stod(tick[1]));
+  if (r.exit_code != 0 && max_late_us > 500.0)
+    GTEST_SKIP() << "this host woke a SCHED_FIFO 80 thread of the loop " << max_late_us
+                 << " us late, beyond the 0.5 ms watchdog: " << r.out.substr(r.out.find("FAILED"));
+  EXPECT_EQ(r.exit_code, 0) << "tripped though no wake-up was later than " << max_late_us << " us\n"
+                            << r.out;
   EXPECT_NE(r.out.find("100000 of 100000 samples"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("watchdog"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("thread stage clock: SCHED_FIFO priority 80"), std::string::npos) << r.out;

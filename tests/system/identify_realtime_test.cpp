@@ -43,7 +43,7 @@ TEST(IdentifyRealtime, TheStageRecordGivesThePlantUnderTheResetController) {
   crest::test::TolerantRealtime(dir);
   const std::string deploy =
       crest::test::Variant("local-realtime.yaml", dir + "/certified.yaml",
-                           {{"deadline_periods: 100", "deadline_periods: 2000"},
+                           {{"deadline_periods: 800", "deadline_periods: 2000"},
                             {"actuator_output: params/realtime/actuator_output.yaml",
                              "actuator_output: " + dir + "/tolerant_actuator.yaml"}});
   const auto r =

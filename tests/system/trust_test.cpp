@@ -89,12 +89,12 @@ TEST(Replay, AStalledControllerIsReplayedMissesTripAndAllAndNoCommandOlderThanIt
   const std::string dir = crest::test::TempDir("replay_sigstop");
   const auto run = RunWithTheControllerStalled(dir, 144);
   EXPECT_EQ(run.exit_code, "1\n") << run.out;
-  EXPECT_NE(run.out.find("stage watchdog: no drive command for its tick 100 ticks in a row"),
+  EXPECT_NE(run.out.find("stage watchdog: no drive command for its tick 800 ticks in a row"),
             std::string::npos)
       << run.out;
   const auto periods = Csv(dir + "/emulator_record.csv");
   const size_t misses = ExpectEveryCommandOnItsTick(periods, 2);
-  EXPECT_GE(misses, 99u);  // the 99 before the trip at least
+  EXPECT_GE(misses, 799u);  // the 99 before the trip at least
   const size_t safe_at = FirstSafeTick(periods);
   ASSERT_GT(safe_at, 0u);
   for (size_t i = safe_at; i < periods.size(); ++i) ASSERT_EQ(periods[i][kSafe], "1") << i;
@@ -199,7 +199,7 @@ TEST(LatencyBudget, AControllerDesignedForAnotherDelayIsRefusedNamingBoth) {
 }
 
 // kill -9 of one process of a realtime run: the stage ends in its safe drive within the
-// actuator's watchdog_periods (200) + 2 ticks of the last command, the run exits 1 naming the
+// stage's deadline_periods (800) + 2 ticks of the last command, the run exits 1 naming the
 // process, and no process of the run is left after 2 s.
 void KillOneProcess(const std::string& process, int domain) {
   const std::string dir = crest::test::TempDir("kill_" + process);
@@ -232,7 +232,7 @@ void KillOneProcess(const std::string& process, int domain) {
     return;
   }
   ASSERT_GT(safe_at, 0u) << "never safe after the kill of " << process;
-  EXPECT_LE(safe_at - last_command_at, 200u + 2u) << process;
+  EXPECT_LE(safe_at - last_command_at, 800u + 2u) << process;
   for (size_t i = safe_at; i < periods.size(); ++i) ASSERT_NE(periods[i][kSafe], "0") << i;
   std::cout << "kill -9 " << process << ": the stage safe " << safe_at - last_command_at
             << " ticks after the last command\n";
@@ -418,12 +418,12 @@ TEST(ClockedDac, AStalledControllerLatchesItsSafeValueOnTheStageClock) {
   const std::string dir = crest::test::TempDir("clocked_dac_sigstop");
   const auto run = RunWithTheControllerStalled(dir, 159, ClockedStage(dir));
   EXPECT_EQ(run.exit_code, "1\n") << run.out;
-  EXPECT_NE(run.out.find("DAC watchdog: no drive command for its tick 100 ticks in a row"),
+  EXPECT_NE(run.out.find("DAC watchdog: no drive command for its tick 800 ticks in a row"),
             std::string::npos)
       << run.out;
   const auto ticks = Csv(dir + "/dac_record.csv");
   const size_t misses = ExpectEveryCommandOnItsTick(ticks, 2);
-  EXPECT_GE(misses, 99u);
+  EXPECT_GE(misses, 799u);
   const size_t safe_at = FirstSafeTick(ticks);
   ASSERT_GT(safe_at, 0u);
   // Latched: every later tick puts out the safe value (the stop's rows, 2, at the very end).

@@ -6,4 +6,4 @@ slew_per_s: 1.0e9
 dac_bits: 16
 dac_range: 10.0
 safe_value: 0.0
-watchdog_periods: 200     # 10 ms at 20 kHz, 50 ms at 4 kHz without a command -> safe value
+watchdog_periods: 1000    # 50 ms at 20 kHz, 250 ms at 4 kHz without a command -> safe value
