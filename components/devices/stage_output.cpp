@@ -84,6 +84,13 @@ void StageOutput::AddTo(runtime::Counters& c) const noexcept {
 }
 
 std::string StageOutput::last_error(const std::string& who) const {
+  if (const int64_t at = input_.tripped_at(); at >= 0 && input_.tripped_by_window()) {
+    return who + " watchdog: no drive command for " + std::to_string(2 * deadline_periods_) +
+           " of the last " + std::to_string(input_.window_ticks()) +
+           " ticks, not in a row, up to tick " + std::to_string(at) + " (latency budget " +
+           std::to_string(budget_) + " samples): the safe drive " + FormatNumber(safe_drive_) +
+           " is latched until the run ends";
+  }
   if (const int64_t at = input_.tripped_at(); at >= 0) {
     return who + " watchdog: no drive command for its tick " + std::to_string(deadline_periods_) +
            " ticks in a row up to tick " + std::to_string(at) + " (latency budget " +

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -9,6 +10,7 @@
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "experiments/figures.hpp"
+#include "io/json_util.hpp"
 #include "io/record.hpp"
 #include "io/strict_yaml.hpp"
 #include "registry/registry.hpp"
@@ -37,8 +39,13 @@ struct Report {
 void Overview(Report& r) {
   const double fs_hz = r.spec.sample_rate_hz;
   nlohmann::json launch;
-  if (std::ifstream in(r.request.run_dir / "launch.json"); in)
-    launch = nlohmann::json::parse(in, nullptr, false);
+  if (std::ifstream in(r.request.run_dir / "launch.json"); in) {
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    try {
+      launch = io::ParseJson(text, (r.request.run_dir / "launch.json").string());
+    } catch (const InvalidSpec&) {  // not the launcher's: the report says the summary is missing
+    }
+  }
   r.md << "# crest run report: " << r.spec.name << "\n\n";
   r.md << "Deployment `" << r.request.deploy.string() << "`, mode "
        << transport::ToString(r.spec.mode) << ", " << FormatNumber(fs_hz) << " Hz, "

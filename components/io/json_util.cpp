@@ -10,7 +10,35 @@
 
 namespace crest::io {
 
+size_t JsonNestingDepth(std::string_view text, size_t limit) {
+  size_t depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+      if (deepest > limit) return deepest;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 nlohmann::json ParseJson(const std::string& text, const std::string& source) {
+  if (JsonNestingDepth(text) > kMaxJsonDepth)
+    throw InvalidSpec(source + ": arrays and objects nested more than " +
+                      std::to_string(kMaxJsonDepth) + " deep: not a crest file");
   using Event = nlohmann::json::parse_event_t;
   // Per open object or array: its path, and the keys seen (objects) or the next index (arrays).
   struct Level {

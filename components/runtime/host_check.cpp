@@ -4,12 +4,15 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <stdexcept>
 
+#include "common/errors.hpp"
 #include "common/format.hpp"
+#include "io/json_util.hpp"
 
 namespace crest::runtime {
 
@@ -99,7 +102,12 @@ nlohmann::json ReadTimingFile(std::string* problem) {
   const std::filesystem::path file = HostTimingFile();
   std::ifstream in(file);
   if (!in) return nlohmann::json::object();
-  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  nlohmann::json j;
+  try {
+    j = io::ParseJson(text, file.string());
+  } catch (const InvalidSpec&) {
+  }
   if (!j.is_object()) {
     if (problem) *problem = file.string() + " is not a JSON object: the host's timing is not known";
     return nlohmann::json::object();

@@ -9,6 +9,7 @@
 #include <mutex>
 
 #include "common/errors.hpp"
+#include "io/json_util.hpp"
 #include "scope/assets.hpp"
 
 namespace crest::scope {
@@ -18,6 +19,8 @@ namespace {
 using nlohmann::json;
 
 constexpr size_t kMaxBody = 4096;
+// {"reference": {"kind": ...}} nests 2 deep; the slack is for a tool of the user's own.
+constexpr size_t kMaxTuneDepth = 4;
 constexpr const char* kNoTuning =
     "this scope only reads: tune with the scope of crest launch --scope (the controller takes "
     "changes from the launcher's writer alone), or the deployment has no reset_controller";
@@ -198,7 +201,6 @@ int ScopeServer::Serve(mg_connection* conn) {
     const char* marker = mg_get_header(conn, "X-Crest-Scope");
     if (!marker || std::string(marker) != "tune")
       return SendError(conn, 403, "/api/tune: a change needs the header X-Crest-Scope: tune");
-    if (!tuner_) return SendError(conn, 409, kNoTuning);
     std::string body;
     char buf[1024];
     for (int n; (n = mg_read(conn, buf, sizeof buf)) > 0;) {
@@ -207,6 +209,14 @@ int ScopeServer::Serve(mg_connection* conn) {
         return SendError(conn, 413,
                          "/api/tune: the body is over " + std::to_string(kMaxBody) + " bytes");
     }
+    // A request nests 2 deep (a reference map in the body): refused before anything parses,
+    // prints or converts it, each of which recurses once a level on this worker's small stack
+    // (2000 levels killed crest launch with SIGSEGV).
+    if (const size_t depth = io::JsonNestingDepth(body, kMaxTuneDepth); depth > kMaxTuneDepth)
+      return SendError(conn, 400,
+                       "/api/tune: the body nests arrays and objects more than " +
+                           std::to_string(kMaxTuneDepth) + " deep");
+    if (!tuner_) return SendError(conn, 409, kNoTuning);
     const json request = json::parse(body, nullptr, false);
     if (request.is_discarded() || !request.is_object())
       return SendError(conn, 400,

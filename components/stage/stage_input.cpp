@@ -18,6 +18,8 @@ StageInput::StageInput(int budget_samples, int deadline_periods, double safe_dri
     throw InvalidSpec("stage input: latency budget " + std::to_string(budget_) +
                       " or deadline_periods " + std::to_string(deadline_periods_) +
                       " out of range");
+  window_.assign(static_cast<size_t>(kMissWindowFactor) * static_cast<size_t>(deadline_periods_),
+                 0);
 }
 
 void StageInput::Latch(Kind why) noexcept {

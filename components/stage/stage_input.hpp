@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 namespace crest::components {
 
@@ -13,11 +14,14 @@ namespace crest::components {
 // at tick s (the stage advancing s -> s + 1) the command computed from sample s - D, when it came
 // in time; before tick D nothing was computed yet (0); a tick whose command has not come holds
 // the value of the tick before (a DAC holds) and is a deadline miss; deadline_periods misses in a
-// row trip the stage's own watchdog, and from a trip (or the actuator's safe value, or a stop) on
-// the stage gets its safe drive until the run ends. Whatever drives the stage decides with this
-// one class: the plant emulator's rate loop, a DAC on the stage's sample clock (both through
-// devices/stage_output.hpp) and crest simulate, which replays a realtime run's misses with it.
-// Offer and Select are noexcept and allocation-free; one thread calls them, counters() any.
+// row trip the stage's own watchdog, and so do 2 x deadline_periods misses within any
+// kMissWindowFactor x deadline_periods ticks (a quarter of the ticks held, not in a row: a flood or
+// a starved host that the in-a-row count never sees; a stall trips the in-a-row count first, the
+// window holding it and the odd miss before); from a trip (or the actuator's safe value, or
+// a stop) on the stage gets its safe drive until the run ends. Whatever drives the stage decides
+// with this one class: the plant emulator's rate loop, a DAC on the stage's sample clock (both
+// through devices/stage_output.hpp) and crest simulate, which replays a realtime run's misses with
+// it. Offer and Select are noexcept and allocation-free; one thread calls them, counters() any.
 class StageInput {
  public:
   enum class Kind : uint8_t {
@@ -43,6 +47,9 @@ class StageInput {
     uint64_t misses = 0, late = 0, future = 0, out_of_range = 0, duplicates = 0;
   };
 
+  // The window of the second watchdog, in multiples of deadline_periods.
+  static constexpr int kMissWindowFactor = 8;
+
   StageInput(int budget_samples, int deadline_periods, double safe_drive, double drive_range);
   // A drive command for sample k, offered while the stage is at tick s (before Select(s)).
   Offered Offer(uint64_t k, double command, uint64_t s) noexcept;
@@ -52,8 +59,11 @@ class StageInput {
   void Latch(Kind why) noexcept;
   bool latched() const noexcept { return latched_ != Kind::kOnTime; }
   Kind latched_kind() const noexcept { return latched_; }
-  // The tick of the trip by the stage's own watchdog (deadline_periods misses in a row), or -1.
+  // The tick of the trip by the stage's own watchdog (deadline_periods misses in a row, or within
+  // the window), or -1; which of the two it was.
   int64_t tripped_at() const noexcept { return tripped_at_.load(std::memory_order_relaxed); }
+  bool tripped_by_window() const noexcept { return by_window_.load(std::memory_order_relaxed); }
+  int window_ticks() const noexcept { return static_cast<int>(window_.size()); }
   Counts counts() const noexcept;
 
  private:
@@ -71,8 +81,18 @@ class StageInput {
   double held_ = 0.0;
   int64_t held_k_ = -1;
   int in_a_row_ = 0;
+  // The last window_.size() ticks' misses (1) and hits (0), by tick modulo the size, and how many
+  // of them are misses. Allocated at construction; Select only indexes it.
+  std::vector<uint8_t> window_;
+  int window_misses_ = 0;
+  void Record(uint64_t s, bool miss) noexcept {
+    uint8_t& slot = window_[s % window_.size()];
+    window_misses_ += (miss ? 1 : 0) - slot;
+    slot = miss ? 1 : 0;
+  }
   Kind latched_ = Kind::kOnTime;  // kOnTime: not latched
   std::atomic<int64_t> tripped_at_{-1};
+  std::atomic<bool> by_window_{false};
   std::atomic<uint64_t> misses_{0}, late_{0}, future_{0}, out_of_range_{0}, duplicates_{0};
 };
 
@@ -102,10 +122,14 @@ inline StageInput::Choice StageInput::Select(uint64_t s) noexcept {
   } else if (const Slot& slot = ring_[(s - d) & (kRing - 1)]; slot.k == s - d) {
     held_ = slot.command, held_k_ = static_cast<int64_t>(s - d), in_a_row_ = 0;
     c.value = held_, c.kind = Kind::kOnTime, c.command_k = held_k_;
+    Record(s, false);
   } else {
     Bump(misses_);
     c.value = held_, c.kind = Kind::kMiss, c.command_k = held_k_;
-    if (++in_a_row_ >= deadline_periods_) {  // the stage's own watchdog: safe from this tick on
+    Record(s, true);
+    const bool in_a_row = ++in_a_row_ >= deadline_periods_;
+    if (in_a_row || window_misses_ >= 2 * deadline_periods_) {  // safe from this tick on
+      by_window_.store(!in_a_row, std::memory_order_relaxed);
       tripped_at_.store(static_cast<int64_t>(s), std::memory_order_relaxed);
       Latch(Kind::kSafe);
       c.value = safe_drive_, c.kind = Kind::kSafe, c.command_k = -1;

@@ -10,6 +10,7 @@
 #include "crone/sim/discrete_controller.hpp"
 #include "crone/sim/discrete_plant.hpp"
 #include "io/design_report.hpp"
+#include "io/json_util.hpp"
 
 namespace crest::studies {
 
@@ -20,12 +21,8 @@ using namespace crone;
 std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw InvalidSpec(file.string() + ": cannot be read");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw InvalidSpec(file.string() + ": not JSON (" + e.what() + ")");
-  }
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const nlohmann::json j = io::ParseJson(text, file.string());
   std::vector<PlanLine> lines;
   if (!j.contains("lines") || !j["lines"].is_array())
     throw InvalidSpec(file.string() + ": lines: missing");

@@ -159,6 +159,39 @@ TEST(StageInput, ForgedIndicesValuesAndSecondCommandsAreDroppedAndCounted) {
   EXPECT_EQ(stage.Select(12).value, 1.0);
 }
 
+// Misses that never come in a row still trip the stage: 2 x deadline_periods (8) of them within
+// 8 x 4 ticks. One miss in two trips at the 8th miss (tick 15, D = 0); one in five never does: any
+// 32 ticks hold at most 7 of its misses (eight span 36 ticks).
+TEST(StageInput, InterleavedMissesTripTheWindowedWatchdog) {
+  StageInput alternating(0, 4, 0.0, 10.0);
+  EXPECT_EQ(alternating.window_ticks(), 32);
+  int64_t tripped = -1;
+  for (uint64_t s = 0; s < 100 && tripped < 0; ++s) {
+    if (s % 2 == 0) alternating.Offer(s, 0.5, s);  // the odd ticks miss
+    const StageInput::Choice c = alternating.Select(s);
+    if (c.kind == StageInput::Kind::kSafe) tripped = static_cast<int64_t>(s);
+  }
+  EXPECT_EQ(tripped, 15);
+  EXPECT_EQ(alternating.tripped_at(), 15);
+  EXPECT_TRUE(alternating.tripped_by_window());
+  EXPECT_EQ(alternating.Select(16).value, 0.0);  // latched
+  StageInput sparse(0, 4, 0.0, 10.0);
+  for (uint64_t s = 0; s < 10000; ++s) {
+    if (s % 5 != 4) sparse.Offer(s, 0.5, s);  // one tick in five misses
+    ASSERT_NE(sparse.Select(s).kind, StageInput::Kind::kSafe) << s;
+  }
+  EXPECT_EQ(sparse.tripped_at(), -1);
+  // Four in a row after three odd misses (7 in the window, short of 8): the in-a-row watchdog,
+  // named as such.
+  StageInput stall(0, 4, 0.0, 10.0);
+  for (uint64_t s = 0; s < 20; ++s) {
+    if (s < 12 && s != 1 && s != 3 && s != 5) stall.Offer(s, 0.5, s);
+    stall.Select(s);
+  }
+  EXPECT_EQ(stall.tripped_at(), 15);
+  EXPECT_FALSE(stall.tripped_by_window());
+}
+
 TEST(StageInput, OutOfRangeBudgetsAreRefused) {
   EXPECT_THROW(StageInput(-1, 4, 0.0, 10.0), InvalidSpec);
   EXPECT_THROW(StageInput(511, 4, 0.0, 10.0), InvalidSpec);

@@ -82,6 +82,23 @@ std::string JsonRefusal(const std::string& text) {
   return "accepted";
 }
 
+// Nesting is counted before anything parses the text (brackets inside strings are text), and a
+// text nested deeper than kMaxJsonDepth is refused: 2000 levels crashed the scope (issue 35).
+TEST(StrictJson, NestingDeeperThanAnyCrestFileIsRefusedBeforeItIsParsed) {
+  using crest::io::JsonNestingDepth;
+  EXPECT_EQ(JsonNestingDepth("1"), 0u);
+  EXPECT_EQ(JsonNestingDepth(R"({"a": [1, [2, {"b": 3}]], "c": []})"), 4u);
+  EXPECT_EQ(JsonNestingDepth(R"({"a": "[[[{{{", "b": "\"[["})"), 1u);
+  EXPECT_EQ(JsonNestingDepth(std::string(2000, '[') + std::string(2000, ']'), 16), 17u);
+  const std::string deep = std::string(65, '[') + std::string(65, ']');
+  EXPECT_EQ(JsonRefusal(deep),
+            "c.json: arrays and objects nested more than 64 deep: not a crest file");
+  const std::string ok = std::string(64, '[') + std::string(64, ']');
+  EXPECT_EQ(JsonRefusal(ok), "accepted");
+  EXPECT_EQ(JsonRefusal("{\"a\": " + std::string(100000, '[')),
+            "c.json: arrays and objects nested more than 64 deep: not a crest file");
+}
+
 TEST(StrictJson, ADuplicateKeyIsRefusedNamingItsPath) {
   EXPECT_EQ(JsonRefusal(R"({"gamma": 0.5, "gamma": 1})"),
             "c.json: key gamma appears twice in its object: which value is meant? remove one");

@@ -240,6 +240,53 @@ std::pair<int, std::string> Get(int port, const std::string& path, const std::st
   return {status, body == std::string::npos ? "" : response.substr(body + 4)};
 }
 
+// A POST with its body, as a client of /api/tune sends it; the status and the body of the answer.
+std::pair<int, std::string> Post(int port, const std::string& path, const std::string& body) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    close(fd);
+    return {0, "connect failed"};
+  }
+  const std::string request = "POST " + path +
+                              " HTTP/1.0\r\nHost: 127.0.0.1:" + std::to_string(port) +
+                              "\r\nX-Crest-Scope: tune\r\nContent-Type: application/json\r\n"
+                              "Content-Length: " +
+                              std::to_string(body.size()) + "\r\n\r\n" + body;
+  (void)!write(fd, request.data(), request.size());
+  std::string response;
+  char buf[4096];
+  for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;)
+    response.append(buf, static_cast<size_t>(n));
+  close(fd);
+  const size_t at = response.find("\r\n\r\n");
+  const int status = response.size() > 12 ? std::atoi(response.c_str() + 9) : 0;
+  return {status, at == std::string::npos ? "" : response.substr(at + 4)};
+}
+
+// One well-formed request nesting 2000 arrays (4 KB) overflowed a worker's stack and killed crest
+// launch with SIGSEGV (issue 35, item 5): it is refused before it is parsed, and the server serves
+// on.
+TEST_F(TunerTest, ADeeplyNestedRequestIsRefusedAndTheServerServesOn) {
+  ScopeStore store({"reset_controller"}, 20000.0, 4096);
+  for (uint64_t k = 0; k < 1000; k += 100) store.Add(Block(k));
+  Tuner tuner(*params_, store);  // a scope that tunes: the request reaches what parses it
+  ScopeServer server("127.0.0.1:0", store, &tuner, {{{"deploy", "test"}}, nullptr});
+  ASSERT_GT(server.port(), 0);
+  const std::string deep =
+      "{\"reference\":" + std::string(2000, '[') + std::string(2000, ']') + "}";
+  ASSERT_LE(deep.size(), 4096u) << "within the body limit: the depth is what refuses it";
+  for (int i = 0; i < 3; ++i) {
+    const auto [status, body] = Post(server.port(), "/api/tune", deep);
+    EXPECT_EQ(status, 400) << body;
+    EXPECT_NE(body.find("nests arrays and objects more than 4 deep"), std::string::npos) << body;
+  }
+  EXPECT_EQ(Get(server.port(), "/api/info").second, R"({"deploy":"test"})");
+}
+
 // The server's threads read the store while the run's thread adds to it (ThreadSanitizer runs
 // this test too).
 TEST_F(TunerTest, RefusesAChangeThatWouldComeAfterTheRun) {

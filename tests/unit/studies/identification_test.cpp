@@ -181,7 +181,8 @@ TEST(ReadPlan, ReadsTheLinesAndNamesFileAndKeyOnErrors) {
     }
   };
   expect_error(dir + "/missing.json", "cannot be read");
-  expect_error(write("broken.json", "{\"lines\": ["), "not JSON");
+  expect_error(write("broken.json", "{\"lines\": ["), "not valid JSON");
+  expect_error(write("deep.json", std::string(100, '[')), "nested more than 64 deep");
   expect_error(write("nolines.json", "{}"), "lines: missing");
   expect_error(
       write("nokey.json",
