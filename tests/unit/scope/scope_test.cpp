@@ -214,8 +214,11 @@ TEST_F(TunerTest, QueuesAReferenceWithinTheTravelAndNamesABadOne) {
 }
 
 // One HTTP/1.0 GET on loopback; the status code and the body.
-std::pair<int, std::string> Get(int port, const std::string& path, const std::string& host = "",
-                                const std::string& method = "GET") {
+// One HTTP/1.0 request (method, path, Host header, extra header lines, body); the status, and the
+// body of the answer (HEAD: all of it, headers included).
+std::pair<int, std::string> Request(int port, const std::string& method, const std::string& path,
+                                    const std::string& host, const std::string& headers,
+                                    const std::string& body) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -226,36 +229,8 @@ std::pair<int, std::string> Get(int port, const std::string& path, const std::st
     return {0, "connect failed"};
   }
   const std::string request = method + " " + path + " HTTP/1.0\r\nHost: " +
-                              (host.empty() ? "127.0.0.1:" + std::to_string(port) : host) +
-                              "\r\n\r\n";
-  (void)!write(fd, request.data(), request.size());
-  std::string response;
-  char buf[4096];
-  for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;)
-    response.append(buf, static_cast<size_t>(n));
-  close(fd);
-  const size_t body = response.find("\r\n\r\n");
-  const int status = response.size() > 12 ? std::atoi(response.c_str() + 9) : 0;
-  if (method == "HEAD") return {status, response};  // all of it: headers, and a body if sent
-  return {status, body == std::string::npos ? "" : response.substr(body + 4)};
-}
-
-// A POST with its body, as a client of /api/tune sends it; the status and the body of the answer.
-std::pair<int, std::string> Post(int port, const std::string& path, const std::string& body) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    close(fd);
-    return {0, "connect failed"};
-  }
-  const std::string request = "POST " + path +
-                              " HTTP/1.0\r\nHost: 127.0.0.1:" + std::to_string(port) +
-                              "\r\nX-Crest-Scope: tune\r\nContent-Type: application/json\r\n"
-                              "Content-Length: " +
-                              std::to_string(body.size()) + "\r\n\r\n" + body;
+                              (host.empty() ? "127.0.0.1:" + std::to_string(port) : host) + "\r\n" +
+                              headers + "\r\n" + body;
   (void)!write(fd, request.data(), request.size());
   std::string response;
   char buf[4096];
@@ -264,7 +239,21 @@ std::pair<int, std::string> Post(int port, const std::string& path, const std::s
   close(fd);
   const size_t at = response.find("\r\n\r\n");
   const int status = response.size() > 12 ? std::atoi(response.c_str() + 9) : 0;
+  if (method == "HEAD") return {status, response};  // all of it: headers, and a body if sent
   return {status, at == std::string::npos ? "" : response.substr(at + 4)};
+}
+
+std::pair<int, std::string> Get(int port, const std::string& path, const std::string& host = "",
+                                const std::string& method = "GET") {
+  return Request(port, method, path, host, "", "");
+}
+
+// A POST to the tuning endpoint as the page sends it (its header, a JSON body).
+std::pair<int, std::string> Post(int port, const std::string& path, const std::string& body) {
+  return Request(port, "POST", path, "",
+                 "X-Crest-Scope: tune\r\nContent-Type: application/json\r\nContent-Length: " +
+                     std::to_string(body.size()) + "\r\n",
+                 body);
 }
 
 // One well-formed request nesting 2000 arrays (4 KB) overflowed a worker's stack and killed crest
