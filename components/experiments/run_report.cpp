@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -39,12 +38,10 @@ struct Report {
 void Overview(Report& r) {
   const double fs_hz = r.spec.sample_rate_hz;
   nlohmann::json launch;
-  if (std::ifstream in(r.request.run_dir / "launch.json"); in) {
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    try {
-      launch = io::ParseJson(text, (r.request.run_dir / "launch.json").string());
-    } catch (const InvalidSpec&) {  // not the launcher's: the report says the summary is missing
-    }
+  try {
+    launch = io::ParseJson(io::ReadFile(r.request.run_dir / "launch.json"),
+                           (r.request.run_dir / "launch.json").string());
+  } catch (const InvalidSpec&) {  // none, or not the launcher's: the report says it is missing
   }
   r.md << "# crest run report: " << r.spec.name << "\n\n";
   r.md << "Deployment `" << r.request.deploy.string() << "`, mode "

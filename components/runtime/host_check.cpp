@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
-#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -13,6 +12,7 @@
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "io/json_util.hpp"
+#include "io/strict_yaml.hpp"
 
 namespace crest::runtime {
 
@@ -100,12 +100,10 @@ namespace {
 
 nlohmann::json ReadTimingFile(std::string* problem) {
   const std::filesystem::path file = HostTimingFile();
-  std::ifstream in(file);
-  if (!in) return nlohmann::json::object();
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!std::filesystem::exists(file)) return nlohmann::json::object();  // never measured here
   nlohmann::json j;
   try {
-    j = io::ParseJson(text, file.string());
+    j = io::ParseJson(io::ReadFile(file), file.string());
   } catch (const InvalidSpec&) {
   }
   if (!j.is_object()) {
@@ -126,17 +124,7 @@ void SaveTimingNeed(const std::string& deploy_name, double rate_hz, const Timing
       {"deadline_periods", need.deadline_periods},
       {"stall_us", need.stall_us},
       {"seconds", need.seconds}};
-  const std::filesystem::path file = HostTimingFile();
-  std::error_code ec;
-  std::filesystem::create_directories(file.parent_path(), ec);
-  const std::filesystem::path part = file.string() + ".part";
-  {
-    std::ofstream out(part);
-    out << all.dump(2) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + part.string());
-  }
-  std::filesystem::rename(part, file, ec);
-  if (ec) throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
+  io::WriteFileAtomically(HostTimingFile(), all.dump(2) + "\n");
 }
 
 std::vector<TimingNeed> LoadTimingNeeds(const std::string& deploy_name, double rate_hz,

@@ -44,7 +44,7 @@ TimingNeed TimingNeedOf(double rate_hz, double lateness_p999_us, double lateness
 // $XDG_STATE_HOME/crest/..., else ~/.local/state/crest/...
 std::filesystem::path HostTimingFile();
 // Kept by deployment name, rate and bus (a new measurement replaces the one before it). Throws
-// std::runtime_error naming the file when it cannot be written.
+// InvalidSpec naming the file when it cannot be written (io::WriteFileAtomically).
 void SaveTimingNeed(const std::string& deploy_name, double rate_hz, const TimingNeed& need);
 // Those kept for this deployment at this rate, one a bus; none if never measured (or the file
 // cannot be read: said in *problem).

@@ -11,6 +11,7 @@
 #include "crone/sim/discrete_plant.hpp"
 #include "io/design_report.hpp"
 #include "io/json_util.hpp"
+#include "io/strict_yaml.hpp"
 
 namespace crest::studies {
 
@@ -19,10 +20,7 @@ using namespace components;
 using namespace crone;
 
 std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InvalidSpec(file.string() + ": cannot be read");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const nlohmann::json j = io::ParseJson(text, file.string());
+  const nlohmann::json j = io::ParseJson(io::ReadFile(file), file.string());
   std::vector<PlanLine> lines;
   if (!j.contains("lines") || !j["lines"].is_array())
     throw InvalidSpec(file.string() + ": lines: missing");

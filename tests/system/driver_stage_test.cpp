@@ -222,12 +222,10 @@ TEST(DriverStage, AnExcitationThatDrivesTheStageToItsLimitIsStoppedWhileItRuns) 
   std::ofstream(dir + "/weak_stage.yaml")
       << "plant: { numerator: [0.05474], denominator: [0.5718, 0.95, 146.3], delay_s: 2.5e-4 }\n"
       << "encoder_resolution_m: 1.0e-8\n";
-  std::string dac = Text(kDeploy + "/params/realtime/actuator_output.yaml");
-  dac.replace(dac.find("device: sim"), 11,
-              "driver: { library: " CREST_TEST_DRIVER ", name: test_clocked_dac }");
+  const std::string stage = ClockedStage(dir);
+  std::string dac = Text(dir + "/dac.yaml");  // the clocked DAC, with a limit of 0.05
   dac.replace(dac.find("limit: 10.0"), 11, "limit: 0.05");
-  std::ofstream(dir + "/small_dac.yaml") << dac;
-  const std::string stage = ClockedStage(dir, {{dir + "/dac.yaml", dir + "/small_dac.yaml"}});
+  std::ofstream(dir + "/dac.yaml") << dac;
   std::string encoder = Text(dir + "/encoder.yaml");
   const std::string paper = kDeploy + "/params/plant_emulator.yaml";
   encoder.replace(encoder.find(paper), paper.size(), dir + "/weak_stage.yaml");
