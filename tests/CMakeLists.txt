@@ -32,7 +32,8 @@ target_compile_definitions(crest_test_support PRIVATE CREST_EXECUTABLE="$<TARGET
 target_link_libraries(crest_test_support PUBLIC crest::crone_core GTest::gtest)
 crest_set_warnings(crest_test_support)
 
-crest_add_test(common_test SOURCES unit/common/rounding_test.cpp LIBS crest::common)
+crest_add_test(common_test SOURCES unit/common/rounding_test.cpp unit/common/text_file_test.cpp
+  LIBS crest::common)
 crest_add_test(crone_core_test
   SOURCES unit/crone/core/zpk_test.cpp unit/crone/core/sections_test.cpp
           unit/crone/core/state_space_test.cpp unit/crone/core/frequency_data_test.cpp

@@ -39,7 +39,7 @@ void Overview(Report& r) {
   const double fs_hz = r.spec.sample_rate_hz;
   nlohmann::json launch;
   try {
-    launch = io::ParseJson(io::ReadFile(r.request.run_dir / "launch.json"),
+    launch = io::ParseJson(ReadTextFile(r.request.run_dir / "launch.json"),
                            (r.request.run_dir / "launch.json").string());
   } catch (const InvalidSpec&) {  // none, or not the launcher's: the report says it is missing
   }

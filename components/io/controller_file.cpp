@@ -208,7 +208,7 @@ void SaveControllerFile(const std::filesystem::path& path, const ControllerFile&
 }
 
 ControllerFile LoadControllerFile(const std::filesystem::path& path) {
-  return ControllerFromJson(ParseJson(ReadFile(path), path.string()), path.string());
+  return ControllerFromJson(ParseJson(ReadTextFile(path), path.string()), path.string());
 }
 
 bool IsCertified(const ControllerFile& file) {

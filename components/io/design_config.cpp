@@ -14,7 +14,7 @@ using crone::Complex;
 
 crone::FrequencyData LoadFrequencyDataCsv(const std::filesystem::path& path,
                                           std::optional<int> integrators) {
-  std::istringstream in(ReadFile(path));
+  std::istringstream in(NormalizedText(ReadTextFile(path), path.string()));
   std::string line;
   std::vector<double> omega;
   std::vector<Complex> values;
@@ -221,7 +221,7 @@ DesignConfig ParseDesignConfig(const std::string& text, const std::string& name,
 }
 
 DesignConfig LoadDesignConfig(const std::filesystem::path& path) {
-  return ParseDesignConfig(ReadFile(path), path.string(), path.parent_path());
+  return ParseDesignConfig(ReadTextFile(path), path.string(), path.parent_path());
 }
 
 }  // namespace crest::io

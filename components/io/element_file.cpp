@@ -53,7 +53,7 @@ crone::ResetSystem ParseResetElement(const std::string& text, const std::string&
 }
 
 crone::ResetSystem LoadResetElement(const std::filesystem::path& path) {
-  return ParseResetElement(ReadFile(path), path.string());
+  return ParseResetElement(ReadTextFile(path), path.string());
 }
 
 }  // namespace crest::io

@@ -7,6 +7,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/text_file.hpp"
 
 namespace crest::io {
 
@@ -35,7 +36,8 @@ size_t JsonNestingDepth(std::string_view text, size_t limit) {
   return deepest;
 }
 
-nlohmann::json ParseJson(const std::string& text, const std::string& source) {
+nlohmann::json ParseJson(const std::string& raw, const std::string& source) {
+  const std::string text = NormalizedText(raw, source);
   if (JsonNestingDepth(text) > kMaxJsonDepth)
     throw InvalidSpec(source + ": arrays and objects nested more than " +
                       std::to_string(kMaxJsonDepth) + " deep: not a crest file");

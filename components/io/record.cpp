@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "common/text_file.hpp"
 
 namespace crest::io {
 
@@ -59,8 +60,7 @@ void RecordWriter::Flush() {
 }
 
 std::vector<LoopSample> ReadRecord(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InvalidSpec(path.string() + ": cannot be read");
+  std::istringstream in(ReadTextFile(path, kMaxRecordFileBytes));
   std::string line;
   std::getline(in, line);
   if (line + "\n" != RecordHeader())

@@ -1,6 +1,7 @@
 #include "io/strict_yaml.hpp"
 
 #include <unistd.h>
+#include <yaml-cpp/eventhandler.h>
 
 #include <algorithm>
 #include <cctype>
@@ -10,6 +11,7 @@
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "common/text_file.hpp"
 
 namespace crest::io {
 
@@ -38,6 +40,8 @@ std::string Source::Locate(const std::string& key, const std::string& message) c
 namespace {
 
 constexpr int kMaxDepth = 64;  // far beyond any crest file; a deeper document is refused
+// Values a document may stand for with its aliases expanded: a deploy file has about 300.
+constexpr double kMaxExpandedNodes = 100000;
 
 int LineOf(const YAML::Node& node) { return node.Mark().line + 1; }
 
@@ -103,13 +107,78 @@ int SecondDocumentLine(const std::string& text) {
   return 0;
 }
 
+// How many nodes a document stands for once its aliases are expanded: a 1 KB file of nine
+// anchors each aliased nine times by the next ("billion laughs") stands for 9^9 strings, which
+// walking the tree (the structure check, a copy) would take minutes over. Counted from the parser's
+// events, an alias adding the size of what its anchor named, so the count itself is linear.
+class ExpandedSize : public YAML::EventHandler {
+ public:
+  explicit ExpandedSize(double limit) : limit_(limit) {}
+
+  // The line where the document first went past the limit, else 0.
+  int line_past_limit() const { return line_past_limit_; }
+
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override { Leaf(mark, anchor); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                const std::string&) override {
+    Leaf(mark, anchor);
+  }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t anchor) override {
+    const auto it = sizes_.find(anchor);
+    Count(it == sizes_.end() ? 1.0 : it->second, mark);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                       YAML::EmitterStyle::value) override {
+    Start(mark, anchor);
+  }
+  void OnSequenceEnd() override { End(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                  YAML::EmitterStyle::value) override {
+    Start(mark, anchor);
+  }
+  void OnMapEnd() override { End(); }
+
+ private:
+  struct Open {
+    YAML::anchor_t anchor;
+    double count_at_start;
+  };
+  void Leaf(const YAML::Mark& mark, YAML::anchor_t anchor) {
+    if (anchor) sizes_[anchor] = 1.0;
+    Count(1.0, mark);
+  }
+  void Start(const YAML::Mark& mark, YAML::anchor_t anchor) {
+    open_.push_back({anchor, count_});
+    Count(1.0, mark);
+  }
+  void End() {
+    if (open_.empty()) return;
+    const Open o = open_.back();
+    open_.pop_back();
+    if (o.anchor) sizes_[o.anchor] = count_ - o.count_at_start;
+  }
+  void Count(double n, const YAML::Mark& mark) {
+    count_ += n;
+    if (count_ > limit_ && line_past_limit_ == 0) line_past_limit_ = mark.line + 1;
+  }
+
+  double limit_, count_ = 0.0;
+  std::vector<Open> open_;
+  std::map<YAML::anchor_t, double> sizes_;
+  int line_past_limit_ = 0;
+};
+
 }  // namespace
 
-YAML::Node ParseYaml(const std::string& text, const Source& source) {
+YAML::Node ParseYaml(const std::string& raw, const Source& source) {
+  const std::string text = NormalizedText(raw, source.name);
   if (const size_t nul = text.find('\0'); nul != std::string::npos) {
     const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(nul), '\n');
-    throw InvalidSpec(source.name + ":" + std::to_string(line) +
-                      ": a NUL byte: the file is not YAML text");
+    throw InvalidSpec(
+        source.name + ":" + std::to_string(line) +
+        ": a NUL byte: the file is not YAML text (UTF-16 without a byte-order mark?)");
   }
   if (const int line = SecondDocumentLine(text); line > 0) {
     throw InvalidSpec(source.name + ":" + std::to_string(line) +
@@ -117,6 +186,15 @@ YAML::Node ParseYaml(const std::string& text, const Source& source) {
   }
   YAML::Node root;
   try {
+    std::istringstream events(text);
+    ExpandedSize size(kMaxExpandedNodes);
+    YAML::Parser(events).HandleNextDocument(size);
+    if (size.line_past_limit() > 0) {
+      throw InvalidSpec(source.name + ":" + std::to_string(size.line_past_limit()) +
+                        ": through its aliases (*name) the document stands for more than " +
+                        std::to_string(static_cast<long>(kMaxExpandedNodes)) +
+                        " values: write the values out, or alias less");
+    }
     root = YAML::Load(text);  // not LoadAll: yaml-cpp 0.7's loops forever on some inputs (",")
   } catch (const YAML::Exception& e) {
     std::ostringstream msg;
@@ -128,16 +206,8 @@ YAML::Node ParseYaml(const std::string& text, const Source& source) {
   return root;
 }
 
-std::string ReadFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidSpec(path.string() + ": cannot be read (missing or no permission)");
-  std::ostringstream content;
-  content << in.rdbuf();
-  return content.str();
-}
-
 YAML::Node LoadYamlFile(const std::filesystem::path& path, const Source& source) {
-  return ParseYaml(ReadFile(path), source);
+  return ParseYaml(ReadTextFile(path), source);
 }
 
 StrictMap::StrictMap(YAML::Node node, std::string path, Source source)

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "common/text_file.hpp"  // ReadTextFile, for every loader of this folder
+
 namespace crest::io {
 
 // Line numbers (1-based) of every key read, by full path ("design.crossover_hz"), so that errors
@@ -118,8 +120,6 @@ inline std::filesystem::path PathRelativeTo(const std::filesystem::path& file,
 // failure never leaves a partial file. Creates the parent folder. Throws InvalidSpec naming the
 // path on failure.
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& content);
-
-std::string ReadFile(const std::filesystem::path& path);
 
 }  // namespace crest::io
 

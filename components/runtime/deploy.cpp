@@ -12,6 +12,7 @@
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
+#include "common/text_file.hpp"
 
 namespace crest::runtime {
 
@@ -190,6 +191,10 @@ transport::NetworkOptions ReadNetwork(io::StrictMap& m, transport::NetworkOption
   if (m.Has("peers")) n.peers = m.Strings("peers");
   n.multicast = m.Boolean("multicast", n.multicast);
   n.shared_memory = m.Boolean("shared_memory", n.shared_memory);
+  if (const std::string problem = transport::NetworkProblem(n); !problem.empty()) {
+    const std::string key = problem.substr(0, problem.find_first_of("[ "));
+    m.Fail(key, m.PathOf("") + problem);
+  }
   m.Finish();
   return n;
 }
@@ -226,7 +231,10 @@ void ReadHosts(io::StrictMap& root, DeploySpec& d, const transport::NetworkOptio
     HostSpec host;
     host.name = host_name;
     host.network = network;
-    if (auto n = h.OptionalMap("network")) host.network = ReadNetwork(*n, network);
+    if (auto n = h.OptionalMap("network")) {
+      host.network = ReadNetwork(*n, network);
+      host.network_key = n->PathOf("").substr(0, n->PathOf("").size() - 1);
+    }
     io::StrictMap processes = h.Map("processes");
     for (const std::string& process_name : processes.Keys()) {
       if (!seen_processes.insert(process_name).second)
@@ -252,8 +260,8 @@ void ReadParams(io::StrictMap& root, DeploySpec& d, const std::filesystem::path&
     if (!seen_components.count(c))
       components.Fail(c, "parameters for " + c + ", which no process runs");
     const std::filesystem::path params = dir / components.String(c);
-    if (!std::filesystem::exists(params))
-      components.Fail(c, "parameter file " + params.string() + " of " + c + " does not exist");
+    if (const std::string why = TextFileProblem(params); !why.empty())
+      components.Fail(c, "parameter file " + params.string() + " of " + c + ": " + why);
     d.params[c] = params;
   }
   for (const auto& [c, process_name] : seen_components) {
@@ -461,8 +469,8 @@ void OverrideParams(DeploySpec& spec, const std::string& overrides) {
     const std::filesystem::path file = item.substr(eq + 1);
     if (!spec.params.count(kind))
       throw InvalidSpec("--params: " + spec.file.string() + " has no component " + kind);
-    if (!std::filesystem::exists(file))
-      throw InvalidSpec("--params " + kind + "=" + file.string() + ": no such file");
+    if (const std::string why = TextFileProblem(file); !why.empty())
+      throw InvalidSpec("--params " + kind + "=" + file.string() + ": " + why);
     spec.params[kind] = file;
   }
 }

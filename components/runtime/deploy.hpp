@@ -55,6 +55,7 @@ struct ProcessSpec {
 struct HostSpec {
   std::string name;
   transport::NetworkOptions network;
+  std::string network_key = "network";  // where network was read ("hosts.stage.network")
   std::vector<ProcessSpec> processes;
 };
 

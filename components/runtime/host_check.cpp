@@ -103,7 +103,7 @@ nlohmann::json ReadTimingFile(std::string* problem) {
   if (!std::filesystem::exists(file)) return nlohmann::json::object();  // never measured here
   nlohmann::json j;
   try {
-    j = io::ParseJson(io::ReadFile(file), file.string());
+    j = io::ParseJson(ReadTextFile(file), file.string());
   } catch (const InvalidSpec&) {
   }
   if (!j.is_object()) {

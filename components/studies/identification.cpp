@@ -20,7 +20,7 @@ using namespace components;
 using namespace crone;
 
 std::vector<PlanLine> ReadPlan(const std::filesystem::path& file) {
-  const nlohmann::json j = io::ParseJson(io::ReadFile(file), file.string());
+  const nlohmann::json j = io::ParseJson(ReadTextFile(file), file.string());
   std::vector<PlanLine> lines;
   if (!j.contains("lines") || !j["lines"].is_array())
     throw InvalidSpec(file.string() + ": lines: missing");

@@ -140,7 +140,7 @@ std::filesystem::path StageRecordIn(const std::filesystem::path& run_dir) {
 StageReplay LoadStageReplay(const std::filesystem::path& file) {
   StageReplay r;
   r.source = file.string();
-  std::istringstream in(io::ReadFile(file));
+  std::istringstream in(ReadTextFile(file, kMaxRecordFileBytes));
   std::string line;
   if (!std::getline(in, line) || line != kStageRecordHeader)
     throw InvalidSpec(r.source + ":1: not a stage record (" + kStageRecordHeader + ")");

@@ -50,7 +50,8 @@ StudyConfig LoadStudyConfig(const fs::path& file) {
   StudyConfig s;
   s.file = file;
   s.stage = Relative(file, m.String("stage"));
-  if (!fs::exists(s.stage)) m.Fail("stage", "stage = " + s.stage.string() + ": no such file");
+  if (const std::string why = TextFileProblem(s.stage); !why.empty())
+    m.Fail("stage", "stage = " + s.stage.string() + ": " + why);
   s.design = Relative(file, m.String("design"));
   const io::DesignConfig design = io::LoadDesignConfig(s.design);
   if (design.reset.strategy == crone::ResetStrategy::kNone)
@@ -61,8 +62,8 @@ StudyConfig LoadStudyConfig(const fs::path& file) {
   s.sample_rate_hz = design.sample_rate_hz;
   if (m.Has("emulator")) {
     s.emulator = Relative(file, m.String("emulator"));
-    if (!fs::exists(*s.emulator))
-      m.Fail("emulator", "emulator = " + s.emulator->string() + ": no such file");
+    if (const std::string why = TextFileProblem(*s.emulator); !why.empty())
+      m.Fail("emulator", "emulator = " + s.emulator->string() + ": " + why);
   }
   s.gamma = m.Number("gamma", design.reset.gamma);
   if (!(s.gamma >= 0.0 && s.gamma <= 1.0))

@@ -43,6 +43,20 @@ struct NetworkOptions {
   bool shared_memory = true;
 };
 
+// Why network cannot be used: the first peer that is not an IPv4 address (both backends take
+// peers as IPv4 addresses: "999.1.1.1" would have Cyclone try to resolve it for a minute), an
+// interface that is neither an IPv4 address nor an interface name; "" when it can. The message
+// names the key under the network map ("peers[1] = 999.1.1.1 is not an IPv4 address"). Syntax
+// only, the same on every host; LocalInterfaceAddress says what this host has.
+std::string NetworkProblem(const NetworkOptions& network);
+
+// The IPv4 address of interface on this host (an address one of its interfaces holds, or an
+// interface's name), else nullopt.
+std::optional<std::string> LocalInterfaceAddress(const std::string& interface);
+
+// This host's IPv4 interfaces as "lo 127.0.0.1, eth0 10.0.0.2", for messages.
+std::string LocalInterfacesText();
+
 struct BusOptions {
   std::string backend = "memory";  // memory | fastdds | cyclonedds
   int domain_id = 0;

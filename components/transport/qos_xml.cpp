@@ -6,6 +6,7 @@
 #include <set>
 
 #include "common/errors.hpp"
+#include "common/text_file.hpp"
 
 namespace crest::transport {
 namespace {
@@ -102,7 +103,8 @@ QosPolicy ParseEntityQos(const XMLElement* q, const std::filesystem::path& file,
 
 QosTable LoadDdsXmlQos(const std::filesystem::path& file, Mode mode) {
   tinyxml2::XMLDocument doc;
-  if (doc.LoadFile(file.c_str()) != tinyxml2::XML_SUCCESS) {
+  const std::string text = ReadTextFile(file);
+  if (doc.Parse(text.data(), text.size()) != tinyxml2::XML_SUCCESS) {
     throw InvalidSpec(file.string() + ": cannot be read as XML: " + std::string(doc.ErrorStr()));
   }
   const XMLElement* root = doc.RootElement();

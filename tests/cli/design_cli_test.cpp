@@ -117,7 +117,7 @@ TEST(CrestDesign, BadInputExitsTwoAndLeavesNothing) {
   EXPECT_FALSE(fs::exists(out));
   const CommandResult missing = Crest("design " + (dir / "nope.yaml").string());
   EXPECT_EQ(missing.exit_code, 2);
-  EXPECT_NE(missing.out.find("nope.yaml: cannot be read"), std::string::npos) << missing.out;
+  EXPECT_NE(missing.out.find("nope.yaml: does not exist"), std::string::npos) << missing.out;
   EXPECT_EQ(Crest("design " + kPaper + " --eval-hz 10,-3").exit_code, 2);
   fs::remove_all(dir);
 }

@@ -11,6 +11,9 @@
 // CREST_FUZZ_SEED (default 1) make a longer or different run.
 #include <gtest/gtest.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -18,6 +21,7 @@
 #include <functional>
 #include <random>
 #include <regex>
+#include <set>
 
 #include "actuator_output/actuator_params.hpp"
 #include "catalog/catalog.hpp"
@@ -110,6 +114,24 @@ struct Seed {
   std::function<void(const fs::path&)> load;
 };
 
+using Loader = std::function<void(const fs::path&)>;
+
+// Every loader of a file crest reads, by name.
+std::vector<std::pair<std::string, Loader>> Loaders() {
+  const auto& catalog = components::CrestCatalog();
+  return {
+      {"deploy", [&](const fs::path& f) { runtime::LoadDeploy(f, catalog); }},
+      {"design", [](const fs::path& f) { io::LoadDesignConfig(f); }},
+      {"plant_emulator", [](const fs::path& f) { components::LoadEmulatorParams(f); }},
+      {"encoder_acquisition", [](const fs::path& f) { components::LoadEncoderParams(f); }},
+      {"actuator_output", [](const fs::path& f) { components::LoadActuatorParams(f); }},
+      {"frequency_identifier", [](const fs::path& f) { components::LoadIdentifierParams(f); }},
+      {"reset_controller", [](const fs::path& f) { components::LoadControllerParams(f, 20000.0); }},
+      {"study", [](const fs::path& f) { studies::LoadStudyConfig(f); }},
+      {"controller file", [](const fs::path& f) { io::LoadControllerFile(f); }},
+  };
+}
+
 TEST(ConfigFuzz, NoMutantOfAnyFileCrashesOrThrowsAnythingButACrestError) {
   // A parser that runs away (yaml-cpp 0.7's LoadAll did on ",") meets std::bad_alloc at 4 GiB,
   // a failure named below, instead of the machine's out-of-memory killer.
@@ -173,6 +195,105 @@ TEST(ConfigFuzz, NoMutantOfAnyFileCrashesOrThrowsAnythingButACrestError) {
             << " mutants: " << loaded << " loaded, " << refused << " refused with a crest error, "
             << failures << " other outcomes\n";
   EXPECT_GT(refused, 0);  // the mutations do reach the checks
+}
+
+// How one corpus case ended in its child process.
+enum class Outcome { kLoaded, kRefused, kOther, kCrashed, kHung };
+
+// Runs load(file) in a child process killed after limit_s (SIGALRM): a hang or a crash there is
+// named here, not the end of the test binary.
+Outcome InChild(const Loader& load, const fs::path& file, unsigned limit_s) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    alarm(limit_s);
+    int code = 3;
+    try {
+      load(file);
+      code = 0;
+    } catch (const InvalidSpec&) {
+      code = 2;
+    } catch (const NumericalError&) {
+      code = 2;
+    } catch (...) {
+    }
+    _exit(code);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (WIFSIGNALED(status)) return WTERMSIG(status) == SIGALRM ? Outcome::kHung : Outcome::kCrashed;
+  switch (WEXITSTATUS(status)) {
+    case 0:
+      return Outcome::kLoaded;
+    case 2:
+      return Outcome::kRefused;
+    default:
+      return Outcome::kOther;
+  }
+}
+
+TEST(ConfigCorpus, EveryCaseThatOnceHungOrCrashedIsAnsweredByEveryLoaderWithinItsLimit) {
+  // The corpus files, and what no file in a repository can be: special files and big ones.
+  std::vector<fs::path> cases;
+  for (const auto& e : fs::directory_iterator(fs::path(CREST_SOURCE_DIR) / "tests/fuzz/corpus"))
+    if (e.path().filename() != "README.md") cases.push_back(e.path());
+  const std::string dir = crest::test::TempDir("corpus");
+  ASSERT_EQ(mkfifo((dir + "/fifo.yaml").c_str(), 0600), 0);
+  fs::create_symlink(dir + "/loop2.yaml", dir + "/loop1.yaml");
+  fs::create_symlink(dir + "/loop1.yaml", dir + "/loop2.yaml");
+  std::ofstream(dir + "/deep.yaml") << "x: " << std::string(100000, '[');
+  std::ofstream(dir + "/deep.json") << std::string(100000, '[');
+  {
+    std::ofstream big(dir + "/big.yaml");  // one byte over the cap: refused unread
+    big << "a: ";
+    big << std::string(kMaxTextFileBytes - 3, '1') << "\n";
+  }
+  for (const char* f : {"/fifo.yaml", "/loop1.yaml", "/deep.yaml", "/deep.json", "/big.yaml"})
+    cases.push_back(dir + f);
+  cases.insert(cases.end(), {"/dev/zero", "/dev/urandom", "/dev/null", dir});
+  std::sort(cases.begin(), cases.end());
+  constexpr unsigned kLimitS = 10;  // each answer takes milliseconds; a hang took 35 s to forever
+  int answered = 0;
+  for (const fs::path& file : cases) {
+    for (const auto& [name, load] : Loaders()) {
+      const Outcome o = InChild(load, file, kLimitS);
+      EXPECT_NE(o, Outcome::kHung)
+          << name << " loader: " << file << " not answered in " << kLimitS << " s";
+      EXPECT_NE(o, Outcome::kCrashed) << name << " loader crashed on " << file;
+      EXPECT_NE(o, Outcome::kOther) << name << " loader threw a non-crest error on " << file;
+      answered += o == Outcome::kLoaded || o == Outcome::kRefused;
+    }
+  }
+  std::cout << "config corpus: " << cases.size() << " cases x " << Loaders().size() << " loaders, "
+            << answered << " answered within " << kLimitS << " s each\n";
+}
+
+// What the corpus cases are refused with: named, with the line where one exists.
+TEST(ConfigCorpus, EachCaseIsRefusedWithWhatIsWrongWithIt) {
+  const fs::path corpus = fs::path(CREST_SOURCE_DIR) / "tests/fuzz/corpus";
+  const auto refusal = [](const fs::path& f) -> std::string {
+    try {
+      io::LoadDesignConfig(f);
+    } catch (const InvalidSpec& e) {
+      return e.what();
+    }
+    return "loaded";
+  };
+  const auto has = [&](const char* file, const std::string& text) {
+    const std::string what = refusal(corpus / file);
+    EXPECT_NE(what.find(text), std::string::npos) << file << ": " << what;
+  };
+  has("billion-laughs.yaml",
+      "billion-laughs.yaml:6: through its aliases (*name) the document stands for more than "
+      "100000");
+  has("utf16.yaml", "utf16.yaml:1: the file is UTF-16 text");
+  has("latin1.yaml", "latin1.yaml:2:27: byte 0xB5 is not UTF-8");
+  has("nul.yaml", "nul.yaml:2: a NUL byte");
+  has("second-document.yaml", "second-document.yaml:2: a second YAML document");
+  // A CR-only file reads as the lines it has: the design config's own check answers.
+  has("cr-only.yaml", "cr-only.yaml: missing key plant");
+  has("comma.yaml", "comma.yaml");
+  // Aliases within the bound load as YAML (here refused only for what a design lacks).
+  has("alias-of-a-map.yaml", "alias-of-a-map.yaml: missing key plant");
 }
 
 }  // namespace

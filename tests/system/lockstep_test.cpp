@@ -5,6 +5,7 @@
 // on; bad deployments are refused before any process starts. Every test has its own DDS domain.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -238,6 +239,43 @@ TEST(BadDeployment, IsRefusedWithAClearErrorBeforeAnyProcessStarts) {
     design.replace(design.find("p: 0.5"), 6, "p: 0");
     std::ofstream(dir + "/designs/paper_table1.yaml") << design;
     ExpectRefusedBeforeStarting(dir, "not certified", 3);  // 3: not certified
+  }
+}
+
+// Issue 35, findings 9 and 10: what would hang or fail deep inside a DDS library is named first.
+TEST(BadDeployment, InputsThatOnceHungOrNamedNothingAreRefusedNamingTheKey) {
+  // An interface this host does not have: "Cyclone DDS could not create domain 205: Error" before.
+  ExpectRefusedBeforeStarting(
+      BrokenDeploy("interface", "interface: 127.0.0.1", "interface: 10.77.0.1"),
+      "local.yaml:10: network.interface = '10.77.0.1' is no IPv4 address or interface of this "
+      "host (it has ");
+  // A peer that is no address: 60 s of no progress before.
+  ExpectRefusedBeforeStarting(BrokenDeploy("peer", "peers: [127.0.0.1]", "peers: [999.1.1.1]"),
+                              "network.peers[0] = '999.1.1.1' is not an IPv4 address");
+  // A parameter file that is a device or a FIFO: it grew to 8 GB, or waited for ever, before.
+  ExpectRefusedBeforeStarting(
+      BrokenDeploy("zero", "params/reset_controller.yaml", "/dev/zero"),
+      "parameter file /dev/zero of reset_controller: is a character device");
+  {
+    const std::string dir = BrokenDeploy("fifo", "", "");
+    fs::remove(dir + "/params/reset_controller.yaml");
+    ASSERT_EQ(mkfifo((dir + "/params/reset_controller.yaml").c_str(), 0600), 0);
+    ExpectRefusedBeforeStarting(dir, "reset_controller.yaml of reset_controller: is a FIFO");
+  }
+  {
+    const std::string dir = BrokenDeploy("loop", "", "");
+    fs::remove(dir + "/params/reset_controller.yaml");
+    fs::create_symlink(dir + "/params/reset_controller.yaml",
+                       dir + "/params/reset_controller.yaml");
+    ExpectRefusedBeforeStarting(dir,
+                                "reset_controller.yaml of reset_controller: is a loop of "
+                                "symbolic links");  // exit 1 and a filesystem error before
+  }
+  {
+    const std::string dir = BrokenDeploy("laughs", "", "");
+    fs::copy_file(CREST_SOURCE_DIR "/tests/fuzz/corpus/billion-laughs.yaml",
+                  dir + "/params/plant_emulator.yaml", fs::copy_options::overwrite_existing);
+    ExpectRefusedBeforeStarting(dir, "plant_emulator.yaml:6: through its aliases");
   }
 }
 

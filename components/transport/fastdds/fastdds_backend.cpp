@@ -74,26 +74,12 @@ QosPolicy ToPolicy(const Q& q) {
   return p;
 }
 
-// The IPv4 address of an interface name ("lo"), or the text itself when it is an address.
+// The IPv4 address of an interface name ("lo") or address on this host.
 std::string InterfaceAddress(const std::string& interface) {
-  in_addr probe{};
-  if (inet_pton(AF_INET, interface.c_str(), &probe) == 1) return interface;
-  ifaddrs* list = nullptr;
-  if (getifaddrs(&list) != 0)
-    throw InvalidSpec("bus.network.interface: cannot list network interfaces");
-  std::string found;
-  for (ifaddrs* i = list; i; i = i->ifa_next) {
-    if (i->ifa_addr && i->ifa_addr->sa_family == AF_INET && interface == i->ifa_name) {
-      char buf[INET_ADDRSTRLEN];
-      inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, buf, sizeof buf);
-      found = buf;
-      break;
-    }
-  }
-  freeifaddrs(list);
-  if (found.empty())
-    throw InvalidSpec("bus.network.interface: no IPv4 interface named '" + interface + "'");
-  return found;
+  if (const auto address = LocalInterfaceAddress(interface)) return *address;
+  throw InvalidSpec("bus.network.interface: '" + interface +
+                    "' is no IPv4 address or interface of this host (it has " +
+                    LocalInterfacesText() + ")");
 }
 
 class Listener : public dds::DataReaderListener {

@@ -57,7 +57,7 @@ TEST(StrictYaml, ComplexKeysAreRefused) {
 
 TEST(StrictYaml, NulBytesAndDeepNestingAreRefused) {
   EXPECT_EQ(Refusal(std::string("a: 1\nb: 2\0c: 3\n", 15)),
-            "f.yaml:2: a NUL byte: the file is not YAML text");
+            "f.yaml:2: a NUL byte: the file is not YAML text (UTF-16 without a byte-order mark?)");
   std::string deep = "a: ";
   for (int i = 0; i < 100; ++i) deep += "[";
   for (int i = 0; i < 100; ++i) deep += "]";

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <utility>
 
@@ -15,6 +16,8 @@
 
 namespace crest::runtime {
 namespace {
+
+namespace fs = std::filesystem;
 
 const std::string kParams = CREST_SOURCE_DIR "/deploy/params/";
 
@@ -242,6 +245,63 @@ TEST(Deploy, BadFilesAreRefusedNamingWhatIsWrong) {
                                       Header().substr(Header().find("duration_s")) +
                                       Processes(kFive) + AllParams()),
             "");
+}
+
+// Issue 35, findings 9 and 10: an address that cannot be one is refused at load, naming the key,
+// rather than handed to Cyclone DDS (which spent 60 s resolving 999.1.1.1) or Fast DDS.
+TEST(Deploy, NetworkAddressesAreCheckedAtLoadNamingTheKeyAndLine) {
+  const std::string base = Header() + Processes(kFive) + AllParams();
+  std::string e = LoadError("peer", "network: { peers: [127.0.0.1, 999.1.1.1] }\n" + base);
+  EXPECT_NE(e.find("deploy.yaml:1: network.peers[1] = '999.1.1.1' is not an IPv4 address"),
+            std::string::npos)
+      << e;
+  e = LoadError("peer_name", "network: { peers: [stage-host] }\n" + base);
+  EXPECT_NE(e.find("network.peers[0] = 'stage-host' is not an IPv4 address"), std::string::npos)
+      << e;
+  e = LoadError("interface", "network:\n  interface: 10.0.0.300\n" + base);
+  EXPECT_NE(e.find("deploy.yaml:2: network.interface = '10.0.0.300' is neither an IPv4 address"),
+            std::string::npos)
+      << e;
+  e = LoadError("interface_spaces", "network: { interface: 'eth 0' }\n" + base);
+  EXPECT_NE(e.find("network.interface = 'eth 0' is neither"), std::string::npos) << e;
+  // A host's own network map is named as such.
+  std::string host = base;
+  host.replace(host.find("  h:\n"), 5, "  h:\n    network: { interface: '1.2.3' }\n");
+  e = LoadError("host_interface", host);
+  EXPECT_NE(e.find("hosts.h.network.interface = '1.2.3' is neither"), std::string::npos) << e;
+  // Names and addresses an interface may have load (whether this host has them is the launcher's
+  // check: another host's interface is no error here).
+  for (const char* ok : {"lo", "eth0", "enp0s31f6", "veth-stage", "br0.100", "10.9.9.9"})
+    EXPECT_EQ(LoadError("ok_interface", std::string("network: { interface: ") + ok + " }\n" + base),
+              "")
+        << ok;
+}
+
+TEST(Deploy, AParameterFileThatIsNoRegularFileIsRefusedAtLoadNamingTheKey) {
+  const std::string dir = test::TempDir("deploy_special_files");
+  fs::create_symlink(dir + "/l2.yaml", dir + "/l1.yaml");
+  fs::create_symlink(dir + "/l1.yaml", dir + "/l2.yaml");
+  for (const auto& [file, why] : std::vector<std::pair<std::string, std::string>>{
+           {"/dev/zero", "is a character device; crest reads regular files only"},
+           {dir + "/l1.yaml", "is a loop of symbolic links"},
+           {dir, "is a folder; crest reads regular files only"}}) {
+    std::string params = AllParams();
+    const std::string from = kParams + "reset_controller.yaml";
+    params.replace(params.find(from), from.size(), file);
+    const std::string e = LoadError("special", Header() + Processes(kFive) + params);
+    EXPECT_NE(e.find("parameter file " + file + " of reset_controller: " + why), std::string::npos)
+        << e;
+    // The same through --params, before any process starts.
+    DeploySpec spec =
+        LoadDeploy(WriteDeploy("special_ok", Header() + Processes(kFive) + AllParams()),
+                   components::CrestCatalog());
+    try {
+      OverrideParams(spec, "reset_controller=" + file);
+      ADD_FAILURE() << file << " accepted by --params";
+    } catch (const InvalidSpec& ex) {
+      EXPECT_EQ(std::string(ex.what()), "--params reset_controller=" + file + ": " + why);
+    }
+  }
 }
 
 TEST(Deploy, BusOverrides) {

@@ -180,7 +180,7 @@ TEST(ReadPlan, ReadsTheLinesAndNamesFileAndKeyOnErrors) {
       EXPECT_NE(what.find(fragment), std::string::npos) << what;
     }
   };
-  expect_error(dir + "/missing.json", "cannot be read");
+  expect_error(dir + "/missing.json", "does not exist");
   expect_error(write("broken.json", "{\"lines\": ["), "not valid JSON");
   expect_error(write("deep.json", std::string(100, '[')), "nested more than 64 deep");
   expect_error(write("nolines.json", "{}"), "lines: missing");

@@ -1,0 +1,1 @@
+design:  crossover_hz: 100

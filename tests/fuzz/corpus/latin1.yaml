@@ -1,0 +1,2 @@
+design:
+  crossover_hz: 100 # 100 µm
