@@ -44,16 +44,21 @@ std::string RunIdFor(const LaunchArgs& a, const runtime::DeploySpec& spec) {
 // A secured deployment's files for what this host starts (its processes and the operator, which
 // crest launch joins as), checked before anything starts: the vendors refuse a bad file only with
 // "could not create participant", and a process would fail after its peers had started.
-void CheckIdentitiesOfThisHost(const runtime::DeploySpec& spec, const std::string& host) {
-  if (!spec.security) return;
+// The CA's key in the folder is refused (any process could sign itself permissions with it);
+// what expires within 30 days is returned as warnings.
+std::vector<std::string> CheckIdentitiesOfThisHost(const runtime::DeploySpec& spec,
+                                                   const std::string& host) {
+  if (!spec.security) return {};
   std::vector<std::string> identities{security::kOperator};
   for (const runtime::HostSpec& h : spec.hosts)
     if (host.empty() ? spec.hosts.size() == 1 : h.name == host)
       for (const runtime::ProcessSpec& p : h.processes) identities.push_back(p.name);
+  security::RefuseCaKeyIn(spec.security->dir);
   for (const std::string& identity : identities)
     security::CheckIdentity(
         security::FilesOf(spec.security->dir, identity, spec.security->protection), identity,
         spec.domain_id);
+  return security::ExpiryWarnings(spec.security->dir, identities, spec.security->protection);
 }
 
 }  // namespace
@@ -68,8 +73,8 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
   if (a.domain >= 0) spec.domain_id = a.domain;
   spec.run_id = RunIdFor(a, spec);
   runtime::CheckSecurable(spec);
-  CheckIdentitiesOfThisHost(spec, a.host);
   runtime::LaunchOptions& o = p.options;
+  o.warnings = CheckIdentitiesOfThisHost(spec, a.host);
   const DeploymentCheck check = CheckDeployment(spec, a.allow_uncertified);
   o.uncertified = check.uncertified;
   o.certificate = check.certificate;

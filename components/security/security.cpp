@@ -185,10 +185,18 @@ std::string PermissionsXml(const Grant& g, const InitOptions& o,
 }
 
 // Signs a document with the CA as S/MIME (clear text, as both vendors read it).
-void Sign(const fs::path& dir, const fs::path& xml, const fs::path& p7s) {
+void Sign(const fs::path& dir, const fs::path& ca_key, const fs::path& xml, const fs::path& p7s) {
   Openssl({"smime", "-sign", "-text", "-in", xml.string(), "-out", p7s.string(), "-signer",
-           (dir / "ca.pem").string(), "-inkey", (dir / "ca.key").string()},
+           (dir / "ca.pem").string(), "-inkey", ca_key.string()},
           p7s.string());
+}
+
+// Whether inner is dir or inside it, by their absolute paths with symbolic links resolved.
+bool IsInside(const fs::path& inner, const fs::path& dir) {
+  const fs::path a = fs::weakly_canonical(fs::absolute(inner)),
+                 d = fs::weakly_canonical(fs::absolute(dir));
+  const auto [end, rest] = std::mismatch(d.begin(), d.end(), a.begin(), a.end());
+  return end == d.end();
 }
 
 // The content of a document signed by the CA, or InvalidSpec naming the file. (On stdout, never
@@ -253,13 +261,27 @@ void Init(const fs::path& dir, const std::vector<Grant>& grants, const InitOptio
                       std::to_string(kMaxSecuredDomain) +
                       " (Cyclone DDS refuses documents naming a domain beyond 230)");
   for (const Grant& g : grants) CheckName(g.identity);
+  const auto until = o.valid_from + std::chrono::hours(24) * o.days;
+  if (until <= std::chrono::system_clock::now())
+    throw InvalidSpec("--valid-from " + IsoUtc(o.valid_from) + " with --days " +
+                      std::to_string(o.days) + " ends " + IsoUtc(until) +
+                      " UTC, which is past: the files would be expired as made (nothing made)");
+  if (!o.ca_key.empty()) {
+    if (IsInside(o.ca_key, dir))
+      throw InvalidSpec("--ca-key " + o.ca_key.string() + " is inside " + dir.string() +
+                        ": the CA's key must not sit beside the identities every process reads "
+                        "(keep it off the hosts)");
+    if (fs::exists(o.ca_key) && !o.force)
+      throw InvalidSpec("--ca-key " + o.ca_key.string() +
+                        " exists: give another path, or --force to replace it");
+  }
   std::error_code ec;
   if (fs::exists(dir) && !fs::is_empty(dir, ec) && !o.force)
     throw InvalidSpec(dir.string() +
                       " exists and is not empty: give another --out, or --force to replace its "
                       "security files (every identity made before is then invalid)");
+  fs::remove(dir / "ca.key", ec);  // a folder made before the key was kept apart
   fs::create_directories(dir / "identities");
-  const auto until = o.valid_from + std::chrono::hours(24) * o.days;
   const std::string start = Utc(o.valid_from, "%Y%m%d%H%M%SZ"), end = Utc(until, "%Y%m%d%H%M%SZ");
 
   // The CA, self-signed, with the same validity window (openssl ca makes its certificate from a
@@ -267,6 +289,9 @@ void Init(const fs::path& dir, const std::vector<Grant>& grants, const InitOptio
   const fs::path work = dir / ".ca";
   fs::remove_all(work, ec);
   fs::create_directories(work);
+  fs::permissions(work, fs::perms::owner_all);
+  // The CA's key lives in the work folder while init signs, then moves out or is deleted.
+  const fs::path ca_key = work / "ca.key";
   WriteText(work / "index.txt", "");
   WriteText(work / "serial", "1000\n");
   WriteText(work / "ca.cnf",
@@ -292,7 +317,7 @@ void Init(const fs::path& dir, const std::vector<Grant>& grants, const InitOptio
                                   "-startdate",  start,         "-enddate",
                                   end,           "-extensions", ext,
                                   "-in",         csr.string(),  "-out",
-                                  cert.string(), "-keyfile",    (dir / "ca.key").string()};
+                                  cert.string(), "-keyfile",    ca_key.string()};
     if (self) {
       args.push_back("-selfsign");
     } else {
@@ -300,13 +325,13 @@ void Init(const fs::path& dir, const std::vector<Grant>& grants, const InitOptio
     }
     Openssl(args, cert.string());
   };
-  key_and_request(dir / "ca.key", work / "ca.csr", "crest-ca");
+  key_and_request(ca_key, work / "ca.csr", "crest-ca");
   issue(work / "ca.csr", dir / "ca.pem", true, "ca_ext");
 
   for (const Protection p : {Protection::kEncrypt, Protection::kSign}) {
     const fs::path xml = dir / (std::string("governance_") + ToString(p) + ".xml");
     WriteText(xml, GovernanceXml(o, p));
-    Sign(dir, xml, FilesOf(dir, "x", p).governance);
+    Sign(dir, ca_key, xml, FilesOf(dir, "x", p).governance);
   }
   nlohmann::json manifest = {
       {"format", "crest-security"},   {"version", 1},
@@ -320,12 +345,76 @@ void Init(const fs::path& dir, const std::vector<Grant>& grants, const InitOptio
     key_and_request(f.private_key, work / (g.identity + ".csr"), g.identity);
     issue(work / (g.identity + ".csr"), f.certificate, false, "leaf_ext");
     WriteText(id / "permissions.xml", PermissionsXml(g, o, until));
-    Sign(dir, id / "permissions.xml", f.permissions);
+    Sign(dir, ca_key, id / "permissions.xml", f.permissions);
     manifest["identities"][g.identity] = {
         {"subject", Subject(g.identity)}, {"publishes", g.publishes}, {"subscribes", g.subscribes}};
   }
+  manifest["ca_key"] = o.ca_key.empty() ? nlohmann::json("not kept")
+                                        : nlohmann::json(fs::absolute(o.ca_key).string());
+  if (!o.ca_key.empty()) {
+    if (!o.ca_key.parent_path().empty()) fs::create_directories(o.ca_key.parent_path());
+    // A copy, not a rename: the key's place may be another file system (a removable disk).
+    fs::copy_file(ca_key, o.ca_key, fs::copy_options::overwrite_existing);
+    fs::permissions(o.ca_key, fs::perms::owner_read | fs::perms::owner_write);
+  }
   fs::remove_all(work, ec);
   WriteText(dir / "manifest.json", manifest.dump(2) + "\n");
+}
+
+std::optional<fs::path> FindCaKey(const fs::path& dir) {
+  const fs::path ca = dir / "ca.pem";
+  std::error_code ec;
+  if (!fs::is_regular_file(ca, ec)) return std::nullopt;
+  const ToolResult ca_public =
+      RunTool({"openssl", "x509", "-in", ca.string(), "-noout", "-pubkey"});
+  if (ca_public.rc != 0) return std::nullopt;
+  std::vector<fs::path> files;
+  for (auto it =
+           fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (it.depth() > 4) it.disable_recursion_pending();
+    if (it->is_regular_file(ec) && it->file_size(ec) < 64 * 1024) files.push_back(it->path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) {
+    if (f.filename() == "ca.key") return f;  // by name, whatever it holds
+    std::ifstream in(f, std::ios::binary);
+    std::string head(4096, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<size_t>(in.gcount()));
+    if (head.find("PRIVATE KEY-----") == std::string::npos) continue;
+    const ToolResult key_public = RunTool({"openssl", "pkey", "-in", f.string(), "-pubout"});
+    if (key_public.rc == 0 && key_public.out == ca_public.out) return f;
+  }
+  return std::nullopt;
+}
+
+std::vector<std::string> ExpiryWarnings(const fs::path& dir,
+                                        const std::vector<std::string>& identities,
+                                        Protection protection) {
+  std::vector<std::string> out;
+  // openssl x509 -checkend N exits 1 when the certificate ends within N seconds.
+  const auto expiring = [&](const fs::path& cert, const std::string& what) {
+    const ToolResult r = RunTool({"openssl", "x509", "-in", cert.string(), "-noout", "-checkend",
+                                  std::to_string(kExpiryWarningDays * 86400)});
+    if (r.rc == 1)
+      out.push_back(what + " expires within " + std::to_string(kExpiryWarningDays) +
+                    " days: make a new folder (crest security init) and distribute it");
+  };
+  expiring(dir / "ca.pem", "the CA " + (dir / "ca.pem").string());
+  for (const std::string& identity : identities) {
+    const fs::path cert = FilesOf(dir, identity, protection).certificate;
+    expiring(cert, "identity " + identity + " (" + cert.string() + ")");
+  }
+  return out;
+}
+
+void RefuseCaKeyIn(const fs::path& dir) {
+  if (const auto key = FindCaKey(dir))
+    throw InvalidSpec(key->string() +
+                      ": the CA's private key is in the security folder, where every process of "
+                      "the deployment can read it and sign itself any permissions: move it off "
+                      "the hosts (crest security init --ca-key PATH keeps it outside)");
 }
 
 void CheckIdentity(const IdentityFiles& f, const std::string& identity, int domain) {
@@ -394,7 +483,8 @@ void CheckIdentity(const IdentityFiles& f, const std::string& identity, int doma
 }
 
 bool CheckReport::ok() const {
-  return std::all_of(identities.begin(), identities.end(),
+  return ca_key_in_folder.empty() &&
+         std::all_of(identities.begin(), identities.end(),
                      [](const IdentityReport& r) { return r.fault.empty() && r.missing.empty(); });
 }
 
@@ -407,6 +497,10 @@ CheckReport Check(const fs::path& dir, const std::vector<Grant>& expected, Prote
   report.ca_not_after =
       Between(Openssl({"x509", "-in", ca.string(), "-noout", "-enddate"}, ca.string()) + "\n",
               "notAfter=", "\n");
+  if (const auto key = FindCaKey(dir)) report.ca_key_in_folder = key->string();
+  std::vector<std::string> identities;
+  for (const Grant& g : expected) identities.push_back(g.identity);
+  report.warnings = ExpiryWarnings(dir, identities, protection);
   for (const Grant& g : expected) {
     IdentityReport r;
     r.identity = g.identity;

@@ -7,7 +7,8 @@
 // `openssl smime -sign -text`).
 //
 // A security folder (crest security init):
-//   ca.pem, ca.key                       the CA (identity CA and permissions CA in one)
+//   ca.pem                               the CA (identity CA and permissions CA in one); its key
+//                                        is never in the folder (InitOptions::ca_key)
 //   governance_encrypt.p7s (.xml)        join access control on, discovery, liveliness and data
 //   governance_sign.p7s (.xml)           protected: ENCRYPT, or SIGN (authenticated, readable)
 //   identities/<name>/cert.pem, key.pem  one per process of the deploy file, and "operator"
@@ -60,11 +61,16 @@ struct InitOptions {
   int days = 365;      // how long the CA, the certificates and the permissions are valid
   std::string deploy;  // the deploy file it was made for (manifest)
   bool force = false;  // replace a folder that already holds a security folder
+  // Where the CA's private key is kept, outside the folder: whoever reads it can sign any
+  // identity permissions for anything, so it never sits beside the identities every process
+  // reads (issue 35). Empty: not kept (a new folder is made to rotate or add an identity).
+  std::filesystem::path ca_key;
 };
 
 // Makes the folder: CA, one identity and permissions per grant, both governance documents and the
 // manifest. Throws InvalidSpec naming what failed (an openssl step and its message, a folder that
-// exists and is not empty without force, a name that is not [A-Za-z0-9_-]).
+// exists and is not empty without force, a name that is not [A-Za-z0-9_-], a validity that has
+// already ended, a ca_key inside the folder or already there).
 void Init(const std::filesystem::path& dir, const std::vector<Grant>& grants,
           const InitOptions& options);
 
@@ -73,6 +79,22 @@ void Init(const std::filesystem::path& dir, const std::vector<Grant>& grants,
 // governance and permissions are signed by the CA; the permissions grant the certificate's subject
 // and are valid now, on `domain`. Throws InvalidSpec "<file>: <reason>" at the first fault.
 void CheckIdentity(const IdentityFiles& files, const std::string& identity, int domain);
+
+// A file in the security folder (any depth) that is the CA's private key, whatever its name: with
+// it any process that reads the folder re-signs its own permissions (issue 35, finding 11).
+// nullopt when there is none. crest security check and crest launch refuse such a folder.
+std::optional<std::filesystem::path> FindCaKey(const std::filesystem::path& dir);
+
+// Throws InvalidSpec naming the file when FindCaKey finds one, saying what to do.
+void RefuseCaKeyIn(const std::filesystem::path& dir);
+
+// How soon before its end a certificate is reported as expiring.
+inline constexpr int kExpiryWarningDays = 30;
+// "identity encoder (DIR/identities/encoder/cert.pem) expires within 30 days: ..." for the CA and
+// each identity's certificate that ends within kExpiryWarningDays (the permissions end with them).
+std::vector<std::string> ExpiryWarnings(const std::filesystem::path& dir,
+                                        const std::vector<std::string>& identities,
+                                        Protection protection);
 
 // What crest security check reports: per identity, its validity and how its grant compares with
 // the one the deployment's wiring needs.
@@ -85,6 +107,8 @@ struct IdentityReport {
 };
 struct CheckReport {
   std::string ca_not_after;
+  std::string ca_key_in_folder;       // the file FindCaKey found, "" when none: not ok
+  std::vector<std::string> warnings;  // "identity encoder expires in 12 days (...)"
   std::vector<IdentityReport> identities;
   bool ok() const;
 };

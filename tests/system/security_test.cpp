@@ -6,6 +6,7 @@
 // component does not. Domains 164-179.
 #include <gtest/gtest.h>
 
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -160,22 +161,115 @@ TEST(SecurityFiles, FaultsAreNamedAndRefusedBeforeAnythingStarts) {
         << run.out;
     EXPECT_EQ(run.out.find("configured"), std::string::npos) << "a process started";
   }
-  // Expired: made valid for one day in 2020.
-  const std::string expired = crest::test::TempDir("security_expired") + "/sec";
-  ASSERT_EQ(Crest("security init " + kDeploy + "/local.yaml --out " + expired + kDomains +
-                  " --valid-from 2020-01-01 --days 1")
+  // Not valid yet: made ahead, for a rotation in 2099.
+  const std::string ahead = crest::test::TempDir("security_ahead_of_time") + "/sec";
+  ASSERT_EQ(Crest("security init " + kDeploy + "/local.yaml --out " + ahead + kDomains +
+                  " --valid-from 2099-01-01 --days 1")
                 .exit_code,
             0);
-  const auto run = Launch(expired, 164, expired + "/../run/loop.csv");
+  const auto run = Launch(ahead, 164, ahead + "/../run/loop.csv");
   EXPECT_EQ(run.exit_code, 2) << run.out;
-  EXPECT_NE(run.out.find(expired + "/identities/operator/cert.pem: it has expired"),
+  EXPECT_NE(run.out.find(ahead + "/identities/operator/cert.pem: it is not valid yet"),
             std::string::npos)
       << run.out;
   // A domain the files do not allow.
-  const auto elsewhere = Launch(SecurityFolder(), 180, expired + "/../run/loop.csv");
+  const auto elsewhere = Launch(SecurityFolder(), 180, ahead + "/../run/loop.csv");
   EXPECT_EQ(elsewhere.exit_code, 2) << elsewhere.out;
   EXPECT_NE(elsewhere.out.find("grants domains 164-179, not domain 180"), std::string::npos)
       << elsewhere.out;
+}
+
+// Issue 35, finding 11: `init` left ca.key beside the identities, readable by every process; with
+// it the identifier's permissions were re-signed to grant controller_config and its update was
+// applied in a secured run. The key is now never in the folder, and a folder holding it (by name
+// or by content) is refused by check and launch before anything starts.
+TEST(SecurityFiles, TheCaKeyIsNeverInTheFolderAndAFolderHoldingItIsRefused) {
+  const std::string dir = crest::test::TempDir("security_ca_key");
+  const auto plain =
+      Crest("security init " + kDeploy + "/local.yaml --out " + dir + "/sec" + kDomains);
+  ASSERT_EQ(plain.exit_code, 0) << plain.out;
+  EXPECT_NE(plain.out.find("the CA's key was not kept"), std::string::npos) << plain.out;
+  for (const auto& e : fs::recursive_directory_iterator(dir + "/sec")) {
+    EXPECT_NE(e.path().filename(), "ca.key") << e.path();
+    if (e.is_regular_file()) {
+      EXPECT_EQ(Text(e.path().string()).find("PRIVATE KEY") != std::string::npos,
+                e.path().filename() == "key.pem")
+          << e.path() << ": only the identities' own keys are private keys";
+    }
+  }
+  EXPECT_EQ(nlohmann::json::parse(Text(dir + "/sec/manifest.json"))["ca_key"], "not kept");
+
+  // Kept where the operator says, outside the folder, readable by its owner only.
+  const std::string key = dir + "/offline/ca.key";
+  const auto kept = Crest("security init " + kDeploy + "/local.yaml --out " + dir + "/kept" +
+                          kDomains + " --ca-key " + key);
+  ASSERT_EQ(kept.exit_code, 0) << kept.out;
+  EXPECT_EQ(fs::status(key).permissions() & fs::perms::all,
+            fs::perms::owner_read | fs::perms::owner_write);
+  const auto pub = crest::test::RunCommand("openssl pkey -in " + key + " -pubout");
+  const auto ca_pub =
+      crest::test::RunCommand("openssl x509 -in " + dir + "/kept/ca.pem -noout -pubkey");
+  EXPECT_EQ(pub.out, ca_pub.out) << "the kept key is the CA's";
+  EXPECT_EQ(CheckJson(dir + "/kept")["ok"], true);
+  // Inside the folder it is refused, naming both.
+  const auto inside = Crest("security init " + kDeploy + "/local.yaml --out " + dir + "/in" +
+                            kDomains + " --ca-key " + dir + "/in/identities/ca.key");
+  EXPECT_EQ(inside.exit_code, 2) << inside.out;
+  EXPECT_NE(inside.out.find("--ca-key " + dir + "/in/identities/ca.key is inside " + dir + "/in"),
+            std::string::npos)
+      << inside.out;
+
+  // The key put back (as ca.key, or renamed among an identity's files): refused.
+  for (const std::string where : {"/kept/ca.key", "/kept/identities/identifier/backup.pem"}) {
+    SCOPED_TRACE(where);
+    fs::copy_file(key, dir + where);
+    const nlohmann::json report = CheckJson(dir + "/kept");
+    EXPECT_EQ(report["ok"], false);
+    EXPECT_EQ(report["ca_key_in_folder"], dir + where);
+    const auto run = Launch(dir + "/kept", 164, dir + "/run/loop.csv");
+    EXPECT_EQ(run.exit_code, 2) << run.out;
+    EXPECT_NE(run.out.find(dir + where + ": the CA's private key is in the security folder"),
+              std::string::npos)
+        << run.out;
+    EXPECT_EQ(run.out.find("configured"), std::string::npos) << "a process started";
+    fs::remove(dir + where);
+  }
+}
+
+// Finding 11: `--valid-from 2020-01-01 --days 1` made an already expired set without a word.
+TEST(SecurityFiles, AnExpiredSetIsRefusedAtInitAndOneEndingSoonIsWarnedOf) {
+  const std::string dir = crest::test::TempDir("security_expiry");
+  const auto expired = Crest("security init " + kDeploy + "/local.yaml --out " + dir + "/old" +
+                             kDomains + " --valid-from 2020-01-01 --days 1");
+  EXPECT_EQ(expired.exit_code, 2) << expired.out;
+  EXPECT_NE(expired.out.find("--valid-from 2020-01-01T00:00:00 with --days 1 ends "
+                             "2020-01-02T00:00:00 UTC, which is past"),
+            std::string::npos)
+      << expired.out;
+  EXPECT_FALSE(fs::exists(dir + "/old/ca.pem"));
+  // Valid from 350 days ago for 365: it ends in 15 days.
+  const std::time_t start = std::time(nullptr) - 350 * 86400;
+  char day[16];
+  std::strftime(day, sizeof day, "%Y-%m-%d", std::gmtime(&start));
+  ASSERT_EQ(Crest("security init " + kDeploy + "/local.yaml --out " + dir + "/soon" + kDomains +
+                  " --valid-from " + day + " --days 365")
+                .exit_code,
+            0);
+  const nlohmann::json report = CheckJson(dir + "/soon");
+  EXPECT_EQ(report["ok"], true) << "valid still";
+  const std::string warnings = report["warnings"].dump();
+  for (const char* what : {"the CA ", "identity operator (", "identity controller ("})
+    EXPECT_NE(warnings.find(std::string(what)), std::string::npos) << what << " in " << warnings;
+  EXPECT_NE(warnings.find("expires within 30 days"), std::string::npos) << warnings;
+  const auto run = Launch(dir + "/soon", 177, dir + "/run/loop.csv", " --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("identity operator (" + dir +
+                         "/soon/identities/operator/cert.pem) "
+                         "expires within 30 days"),
+            std::string::npos)
+      << run.out;
+  // The same set a year from its end warns of nothing.
+  EXPECT_EQ(CheckJson(SecurityFolder())["warnings"].size(), 0u);
 }
 
 TEST(SecuredRun, BothVendorsRecordWhatTheUnsecuredRunRecords) {

@@ -18,7 +18,7 @@ namespace crest::cli {
 namespace {
 
 struct SecurityOptions {
-  std::filesystem::path deploy, dir;
+  std::filesystem::path deploy, dir, ca_key;
   int days = 365;
   std::string domains;     // "A-B"; default: the deploy file's domain id
   std::string valid_from;  // "YYYY-MM-DD"; default: now
@@ -57,6 +57,7 @@ int RunInit(const SecurityOptions& o) {
   init.days = o.days;
   init.deploy = o.deploy.string();
   init.force = o.force;
+  init.ca_key = o.ca_key;
   const std::vector<security::Grant> grants = runtime::SecurityGrants(spec);
   security::Init(o.dir, grants, init);
   std::cout << "crest security init " << o.deploy.string() << ": " << o.dir.string()
@@ -65,6 +66,10 @@ int RunInit(const SecurityOptions& o) {
   std::cout << "), governance_encrypt.p7s and governance_sign.p7s, valid " << o.days
             << " days, domains " << init.domain_min << "-" << init.domain_max << ", partition "
             << init.partition << "\n"
+            << "  the CA's key "
+            << (o.ca_key.empty() ? std::string("was not kept (a new folder adds identities)")
+                                 : "is in " + o.ca_key.string() + ": keep it off the hosts")
+            << "\n"
             << "  deploy with security: { dir: " << o.dir.string()
             << ", protection: encrypt } in the deploy file, or crest launch --security "
             << o.dir.string() << "\n";
@@ -86,6 +91,8 @@ int RunCheck(const SecurityOptions& o) {
   if (o.json) {
     nlohmann::json j = {{"ok", r.ok()},
                         {"ca_not_after", r.ca_not_after},
+                        {"ca_key_in_folder", r.ca_key_in_folder},
+                        {"warnings", r.warnings},
                         {"protection", security::ToString(protection)},
                         {"domain", domain},
                         {"identities", nlohmann::json::array()}};
@@ -101,6 +108,10 @@ int RunCheck(const SecurityOptions& o) {
     std::cout << "crest security check " << o.dir.string() << " " << o.deploy.string() << " ("
               << security::ToString(protection) << ", domain " << domain << ")\n"
               << "  CA valid until " << r.ca_not_after << "\n";
+    if (!r.ca_key_in_folder.empty())
+      std::cout << "  REFUSED: " << r.ca_key_in_folder
+                << " is the CA's private key, in the folder every process reads: move it off "
+                   "the hosts\n";
     for (const auto& i : r.identities) {
       std::cout << "  " << std::left << std::setw(12) << i.identity << " ";
       if (!i.fault.empty()) {
@@ -112,6 +123,7 @@ int RunCheck(const SecurityOptions& o) {
       for (const auto& e : i.extra) std::cout << "; beyond the wiring: " << e;
       std::cout << "\n";
     }
+    for (const std::string& w : r.warnings) std::cout << "  warning: " << w << "\n";
     std::cout << "  " << (r.ok() ? "ok" : "NOT OK") << "\n";
   }
   return r.ok() ? kOk : kBadInput;
@@ -134,6 +146,8 @@ void AddSecurityCommand(CLI::App& app, int* exit_code) {
   init->add_option("--domains", o->domains,
                    "DDS domain ids the files allow, A-B (default: the deploy file's)");
   init->add_option("--valid-from", o->valid_from, "first day of validity, YYYY-MM-DD (UTC)");
+  init->add_option("--ca-key", o->ca_key,
+                   "keep the CA's private key in this file, outside --out (default: not kept)");
   init->add_flag("--force", o->force, "replace the files of an existing folder");
   init->callback(
       [o, exit_code] { *exit_code = Guard("security init", [&] { return RunInit(*o); }); });
