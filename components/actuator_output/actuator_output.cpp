@@ -26,6 +26,7 @@ void ActuatorOutput::Configure(runtime::ComponentContext& ctx) {
   expected_writers_ = ctx.ExpectedWriters(topics::kControlEffort);
   samples_ = ctx.run().samples;
   watchdog_ns_ = std::llround(1e9 * params.watchdog_periods / ctx.run().sample_rate_hz);
+  supervisor_ = SaturationSupervisor(params.saturation_trip_periods);
 }
 
 namespace {
@@ -111,21 +112,18 @@ runtime::StepStatus ActuatorOutput::Step() noexcept {
     d.k = e.k;
     d.stamp_ns = e.stamp_ns;
     d.command = core_->Command(e.effort, &d.flags);
-    if (d.flags.has(messages::DriveFlag::kSaturated)) {
-      ++saturated_;
-      const int n = core_->params().saturation_trip_periods;
-      if (n > 0 && ++saturated_in_a_row_ >= n) {  // the supervisor: the loop is lost
-        tripped_at_k_.store(e.k, std::memory_order_relaxed);
-        saturation_trip_.store(true, std::memory_order_relaxed);
-        tripped_.store(true, std::memory_order_seq_cst);
-        trips_.fetch_add(1, std::memory_order_relaxed);
-        WriteSafe();
-        writing_.store(false, std::memory_order_release);
-        status = runtime::StepStatus::kFailed;
-        continue;
-      }
-    } else {
-      saturated_in_a_row_ = 0;
+    const bool saturated = d.flags.has(messages::DriveFlag::kSaturated);
+    if (saturated) ++saturated_;
+    if (supervisor_.Record(e.k, saturated)) {  // the supervisor: the loop is lost
+      saturation_by_window_.store(supervisor_.by_window(), std::memory_order_relaxed);
+      tripped_at_k_.store(e.k, std::memory_order_relaxed);
+      saturation_trip_.store(true, std::memory_order_relaxed);
+      tripped_.store(true, std::memory_order_seq_cst);
+      trips_.fetch_add(1, std::memory_order_relaxed);
+      WriteSafe();
+      writing_.store(false, std::memory_order_release);
+      status = runtime::StepStatus::kFailed;
+      continue;
     }
     if (!(stage_ ? stage_->Arrive(d.k, d.command) : device_->Write(d))) ++refused_;
     writing_.store(false, std::memory_order_release);
@@ -158,7 +156,11 @@ std::string ActuatorOutput::last_error() const {
   if (saturation_trip_.load(std::memory_order_relaxed))
     return "supervisor: the drive at its limit " + FormatNumber(core_->params().limit) + " for " +
            std::to_string(core_->params().saturation_trip_periods) +
-           " commands in a row up to sample " + std::to_string(tripped_at_k_.load()) +
+           (saturation_by_window_.load(std::memory_order_relaxed)
+                ? " of the last " + std::to_string(supervisor_.window()) +
+                      " commands (not in a row)"
+                : std::string(" commands in a row")) +
+           " up to sample " + std::to_string(tripped_at_k_.load()) +
            ": the safe value is latched until the run ends (" + std::to_string(after_trip_.load()) +
            " later commands not applied)";
   return "watchdog: no command for " + std::to_string(watchdog_ns_ / 1000000) +

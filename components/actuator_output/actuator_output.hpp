@@ -54,8 +54,9 @@ class ActuatorOutput : public runtime::Component {
   std::atomic<uint64_t> tripped_at_k_{0};  // the samples applied when it tripped
   std::atomic<uint64_t> after_trip_{0};    // commands that came after the trip, not applied
   std::atomic<uint64_t> trips_{0};
-  std::atomic<bool> saturation_trip_{false};  // the trip was the supervisor's (saturated run)
-  int saturated_in_a_row_ = 0;                // Step only
+  std::atomic<bool> saturation_trip_{false};       // the trip was the supervisor's (saturated run)
+  std::atomic<bool> saturation_by_window_{false};  // the trip was the window's, not in a row
+  SaturationSupervisor supervisor_{0};             // made at Configure; Step only
   uint64_t trips_logged_ = 0;
   // A clocked device's ticks (destroyed after the device, which stops calling ClockTick).
   std::unique_ptr<StageOutput> stage_;

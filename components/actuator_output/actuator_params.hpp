@@ -21,9 +21,15 @@ struct ActuatorParams {
   double safe_value = 0.0;
   int watchdog_periods = 10;  // realtime: safe value after this many periods without a command
   // The supervisor: this many commands in a row at the limit (saturated) trip it: the safe value,
-  // latched until the run ends. 0: never (a drive that lives at its limit has lost the loop).
+  // latched until the run ends; so do as many within any kSaturationWindowFactor times as many
+  // commands (half of them at the limit, not in a row: a loop bouncing off its limit). The bound on
+  // time at the drive limit, in commands. 0: never (a drive that lives at its limit has lost the
+  // loop).
   int saturation_trip_periods = 2000;
 };
+
+// The window of the supervisor's second count, in multiples of saturation_trip_periods.
+inline constexpr int kSaturationWindowFactor = 2;
 
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key.
 ActuatorParams LoadActuatorParams(const std::filesystem::path& file);

@@ -6,6 +6,7 @@
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "design/controller_design.hpp"
+#include "io/json_util.hpp"
 
 namespace crest::components {
 
@@ -164,6 +165,45 @@ UpdateDecision DecideFractionsUpdate(const io::ControllerFile& file,
     d.uncertified = true;
   }
   d.next = crone::WithResetFractions(current, gamma, p);
+  d.accepted = true;
+  return d;
+}
+
+UpdateDecision DecideFileUpdate(const io::ControllerFile& running, const std::string& document,
+                                const std::string& source, bool allow_uncertified) {
+  UpdateDecision d;
+  const io::ControllerFile next =
+      io::ControllerFromJson(io::ParseJson(document, source), source);  // throws: named
+  std::string why;
+  if (next.controller.sample_rate_hz != running.controller.sample_rate_hz) {
+    why = "it is discretised at " + FormatNumber(next.controller.sample_rate_hz) +
+          " Hz, the loop runs at " + FormatNumber(running.controller.sample_rate_hz) + " Hz";
+  } else if (next.latency_budget_samples != running.latency_budget_samples) {
+    why = "it is designed for a latency budget of " + std::to_string(next.latency_budget_samples) +
+          " samples, the loop runs with " + std::to_string(running.latency_budget_samples);
+  } else if (!io::IsCertified(next)) {
+    why = "it is not certified (" + io::UncertifiedReason(next) + ")";
+  } else if (const design::CertificateCheck check = design::VerifyCertificate(next);
+             !check.verified) {
+    why = "its certificate does not verify: " + check.refusal;
+  } else if (const nlohmann::json a = io::ControllerToJson(next)["certification_basis"],
+             b = io::ControllerToJson(running)["certification_basis"];
+             a.value("plant", nlohmann::json()) != b.value("plant", nlohmann::json()) ||
+             a.value("measured_plant", nlohmann::json()) !=
+                 b.value("measured_plant", nlohmann::json()) ||
+             a.value("delay", nlohmann::json()) != b.value("delay", nlohmann::json())) {
+    why =
+        "its certificate is for another loop (certification_basis: plant or delay) than the "
+        "running controller's, which the deployment was checked against at start";
+  }
+  if (!why.empty()) {
+    if (!allow_uncertified) {
+      d.reason = "the new controller file is refused: " + why;
+      return d;
+    }
+    d.uncertified = true;
+  }
+  d.next = next.controller;
   d.accepted = true;
   return d;
 }

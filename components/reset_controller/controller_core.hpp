@@ -96,5 +96,12 @@ struct UpdateDecision {
 UpdateDecision DecideFractionsUpdate(const io::ControllerFile& file,
                                      const crone::DiscreteController& current, double gamma,
                                      double p, bool allow_uncertified);
+// A whole controller file sent live (ConfigKind::kControllerFile), checked exactly as crest launch
+// checks one at start, never believed on its label: its certificate solved again on its
+// certification basis (design::VerifyCertificate), and that basis the running controller's loop
+// (the same plant and delay, the same rate and latency budget), which the launch checked against
+// the deployment. document: the file's JSON text; source names it in the reasons.
+UpdateDecision DecideFileUpdate(const io::ControllerFile& running, const std::string& document,
+                                const std::string& source, bool allow_uncertified);
 
 }  // namespace crest::components

@@ -146,8 +146,13 @@ void ResetController::FinishCertifying() {
     if (!d.accepted) {
       Answer(c.config_id, false, 0, d.reason);
     } else {
-      if (d.uncertified)
+      if (d.uncertified && c.kind == messages::ConfigKind::kFractions)
         spdlog::warn("reset_controller: applying UNCERTIFIED gamma {} p {}", c.gamma, c.p);
+      else if (d.uncertified)
+        spdlog::warn(
+            "reset_controller: applying the UNCERTIFIED controller file of configuration "
+            "{}",
+            c.config_id);
       if (core_->Schedule(d.next, c.k))
         pending_config_id_ = c.config_id;
       else
@@ -177,29 +182,20 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
       pending_config_id_ = c.config_id;
       return;
     }
-    crone::DiscreteController next;
+    // Certified off this thread (a certificate takes about 0.1 s); FinishCertifying schedules it.
     if (c.kind == messages::ConfigKind::kFractions) {
-      // Certified off this thread; FinishCertifying schedules it.
       certifying_ =
           Certifying{c, std::async(std::launch::async, [file = params_.controller,
                                                         current = core_->current(), c, allow] {
                        return components::DecideFractionsUpdate(file, current, c.gamma, c.p, allow);
                      })};
-      return;
     } else {
-      const io::ControllerFile file = io::ControllerFromJson(
-          io::ParseJson(c.document, "controller_config"), "controller_config");
-      if (!io::IsCertified(file) && !allow) {
-        Answer(c.config_id, false, 0, "the new controller file is not certified");
-        return;
-      }
-      next = file.controller;
+      certifying_ = Certifying{
+          c, std::async(std::launch::async, [running = params_.controller, c, allow] {
+            return components::DecideFileUpdate(
+                running, c.document, "configuration " + std::to_string(c.config_id), allow);
+          })};
     }
-    if (!core_->Schedule(next, c.k)) {
-      Answer(c.config_id, false, 0, "another update is still pending");
-      return;
-    }
-    pending_config_id_ = c.config_id;
   } catch (const std::exception& e) {
     Answer(c.config_id, false, 0, e.what());
   }

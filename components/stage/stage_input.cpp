@@ -1,5 +1,6 @@
 #include "stage/stage_input.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -13,13 +14,13 @@ StageInput::StageInput(int budget_samples, int deadline_periods, double safe_dri
     : budget_(budget_samples),
       deadline_periods_(deadline_periods),
       safe_drive_(safe_drive),
-      drive_range_(drive_range) {
+      drive_range_(drive_range),
+      window_(static_cast<size_t>(kMissWindowFactor) *
+              static_cast<size_t>(std::max(deadline_periods, 1))) {
   if (budget_ < 0 || static_cast<uint64_t>(budget_) + 1 >= kRing || deadline_periods_ < 1)
     throw InvalidSpec("stage input: latency budget " + std::to_string(budget_) +
                       " or deadline_periods " + std::to_string(deadline_periods_) +
                       " out of range");
-  window_.assign(static_cast<size_t>(kMissWindowFactor) * static_cast<size_t>(deadline_periods_),
-                 0);
 }
 
 void StageInput::Latch(Kind why) noexcept {

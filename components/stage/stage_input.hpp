@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/event_window.hpp"
+
 namespace crest::components {
 
 // What drives the stage at each tick under a latency budget of D samples (logical execution time):
@@ -81,15 +83,7 @@ class StageInput {
   double held_ = 0.0;
   int64_t held_k_ = -1;
   int in_a_row_ = 0;
-  // The last window_.size() ticks' misses (1) and hits (0), by tick modulo the size, and how many
-  // of them are misses. Allocated at construction; Select only indexes it.
-  std::vector<uint8_t> window_;
-  int window_misses_ = 0;
-  void Record(uint64_t s, bool miss) noexcept {
-    uint8_t& slot = window_[s % window_.size()];
-    window_misses_ += (miss ? 1 : 0) - slot;
-    slot = miss ? 1 : 0;
-  }
+  EventWindow window_;  // the misses of the last kMissWindowFactor x deadline_periods ticks
   Kind latched_ = Kind::kOnTime;  // kOnTime: not latched
   std::atomic<int64_t> tripped_at_{-1};
   std::atomic<bool> by_window_{false};
@@ -122,13 +116,13 @@ inline StageInput::Choice StageInput::Select(uint64_t s) noexcept {
   } else if (const Slot& slot = ring_[(s - d) & (kRing - 1)]; slot.k == s - d) {
     held_ = slot.command, held_k_ = static_cast<int64_t>(s - d), in_a_row_ = 0;
     c.value = held_, c.kind = Kind::kOnTime, c.command_k = held_k_;
-    Record(s, false);
+    window_.Record(s, false);
   } else {
     Bump(misses_);
     c.value = held_, c.kind = Kind::kMiss, c.command_k = held_k_;
-    Record(s, true);
+    const int in_window = window_.Record(s, true);
     const bool in_a_row = ++in_a_row_ >= deadline_periods_;
-    if (in_a_row || window_misses_ >= 2 * deadline_periods_) {  // safe from this tick on
+    if (in_a_row || in_window >= 2 * deadline_periods_) {  // safe from this tick on
       by_window_.store(!in_a_row, std::memory_order_relaxed);
       tripped_at_.store(static_cast<int64_t>(s), std::memory_order_relaxed);
       Latch(Kind::kSafe);

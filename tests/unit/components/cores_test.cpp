@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "common/errors.hpp"
+#include "io/controller_file.hpp"
 #include "studies/in_process_loop.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/run_command.hpp"
@@ -197,6 +198,38 @@ TEST(StageInput, OutOfRangeBudgetsAreRefused) {
   EXPECT_THROW(StageInput(511, 4, 0.0, 10.0), InvalidSpec);
   EXPECT_THROW(StageInput(2, 0, 0.0, 10.0), InvalidSpec);
   EXPECT_NO_THROW(StageInput(256, 1, 0.0, 10.0));
+}
+
+// Issue 35, item 4: the bound on time at the drive limit. n = 2000 commands at the limit in a row
+// trip (the 2000th, not the 1999th); so do 2000 within any 4000, not in a row: one command in two
+// at the limit trips at the 2000th of them, command 3998 (finding 7: a loop at its limit for 2015
+// ticks under interleaved misses); one in three never does (any 4000 hold at most 1334).
+TEST(SaturationSupervisor, BoundsTimeAtTheDriveLimitInARowAndWithinAWindow) {
+  SaturationSupervisor row(2000);
+  EXPECT_EQ(row.window(), 4000u);
+  for (uint64_t k = 0; k < 1999; ++k) ASSERT_FALSE(row.Record(k, true)) << k;
+  EXPECT_TRUE(row.Record(1999, true));
+  EXPECT_FALSE(row.by_window());
+  // 1999 at the limit and one free is no run of 2000, but the next at the limit is the 2000th
+  // within 4000: the window trips.
+  SaturationSupervisor broken(2000);
+  for (uint64_t k = 0; k < 2000; ++k) ASSERT_FALSE(broken.Record(k, k != 1999)) << k;
+  EXPECT_TRUE(broken.Record(2000, true));
+  EXPECT_TRUE(broken.by_window());
+  // 1999, then 2001 free, then 1999 again: no 4000 commands hold 2000 at the limit.
+  SaturationSupervisor apart(2000);
+  for (uint64_t k = 0; k < 5999; ++k) ASSERT_FALSE(apart.Record(k, k < 1999 || k >= 4000)) << k;
+
+  SaturationSupervisor alternating(2000);
+  int64_t tripped = -1;
+  for (uint64_t k = 0; k < 100000 && tripped < 0; ++k)
+    if (alternating.Record(k, k % 2 == 0)) tripped = static_cast<int64_t>(k);
+  EXPECT_EQ(tripped, 3998);
+  EXPECT_TRUE(alternating.by_window());
+  SaturationSupervisor third(2000);
+  for (uint64_t k = 0; k < 100000; ++k) ASSERT_FALSE(third.Record(k, k % 3 == 0)) << k;
+  SaturationSupervisor off(0);  // saturation_trip_periods 0: never
+  for (uint64_t k = 0; k < 10000; ++k) ASSERT_FALSE(off.Record(k, true));
 }
 
 TEST(ActuatorCore, SaturatesSlewsAndQuantises) {
@@ -399,6 +432,62 @@ TEST(ControllerCore, ReferenceTextReadsBackExactlyAndBadOnesAreNamed) {
             std::string::npos);
   EXPECT_NE(refusal("[1, 2]").find("mapping"), std::string::npos);
   EXPECT_NE(refusal("{kind: constant").find("the scope"), std::string::npos);
+}
+
+// Issue 35, finding 2: a live controller file was believed on its "certified: true" label; the
+// same sign-flipped file that crest launch refuses with exit 3 moved the stage 37.5 mm. It is now
+// checked as at launch, and only a file certified on the running controller's loop is taken.
+TEST(ControllerCore, ALiveControllerFileIsCheckedAsAtLaunchNeverBelievedOnItsLabel) {
+  const io::ControllerFile& running = TableIController().controller;
+  const nlohmann::json good = io::ControllerToJson(running);
+  const auto decide = [&](const nlohmann::json& j, bool allow = false) {
+    return DecideFileUpdate(running, j.dump(), "configuration 7", allow);
+  };
+  const UpdateDecision same = decide(good);
+  EXPECT_TRUE(same.accepted) << same.reason;
+  EXPECT_FALSE(same.uncertified);
+
+  nlohmann::json flipped = good;  // the attack: the gain's sign flipped, the certificate kept
+  flipped["nonreset"]["gain"] = -good["nonreset"]["gain"].get<double>();
+  const UpdateDecision refused = decide(flipped);
+  EXPECT_FALSE(refused.accepted);
+  EXPECT_EQ(refused.reason.rfind("the new controller file is refused: its certificate does not "
+                                 "verify: nonreset.gain is -",
+                                 0),
+            0u)
+      << refused.reason;
+  // Allowed uncertified (--allow-uncertified): taken, and said to be uncertified.
+  const UpdateDecision allowed = decide(flipped, true);
+  EXPECT_TRUE(allowed.accepted);
+  EXPECT_TRUE(allowed.uncertified);
+
+  nlohmann::json unlabelled = good;
+  unlabelled["certificate"] = nullptr;
+  EXPECT_EQ(decide(unlabelled).reason,
+            "the new controller file is refused: it is not certified (no certificate)");
+
+  nlohmann::json rate = good;
+  rate["sample_rate_hz"] = 10000.0;
+  EXPECT_EQ(decide(rate).reason,
+            "the new controller file is refused: it is discretised at 10000 Hz, the loop runs at "
+            "20000 Hz");
+
+  nlohmann::json budget = good;
+  budget["designed_for"]["latency_budget_samples"] = 3;
+  EXPECT_NE(decide(budget).reason.find("designed for a latency budget of 3 samples, the loop "
+                                       "runs with 0"),
+            std::string::npos)
+      << decide(budget).reason;
+
+  // Certified, and it verifies, but on a stage with another delay than the running loop's.
+  nlohmann::json other = good;
+  other["certification_basis"]["plant"]["delay_s"] = 1e-4;
+  const UpdateDecision elsewhere = decide(other);
+  EXPECT_FALSE(elsewhere.accepted);
+  EXPECT_NE(elsewhere.reason.find("refused"), std::string::npos) << elsewhere.reason;
+
+  // Not a controller file at all: named, not thrown past the controller.
+  EXPECT_THROW(DecideFileUpdate(running, "{\"x\": 1}", "configuration 8", false), InvalidSpec);
 }
 
 TEST(ControllerCore, AnUpdateOfAnotherStructureIsRefused) {
