@@ -109,8 +109,9 @@ crest_add_test(system_test SOURCES system/lockstep_test.cpp system/identify_test
           system/forged_controller_test.cpp system/certificate_scope_test.cpp
           system/data_loop_test.cpp
   LIBS nlohmann_json::nlohmann_json)
-add_dependencies(system_test crest crest_test_driver)
-target_compile_definitions(system_test PRIVATE CREST_TEST_DRIVER="$<TARGET_FILE:crest_test_driver>")
+add_dependencies(system_test crest crest_test_driver crest_test_attacker)
+target_compile_definitions(system_test PRIVATE CREST_TEST_DRIVER="$<TARGET_FILE:crest_test_driver>"
+                           CREST_TEST_ATTACKER="$<TARGET_FILE:crest_test_attacker>")
 # DDS-Security: crest security init and check, secured runs on both vendors, rogue participants.
 crest_add_test(security_test SOURCES system/security_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(security_test crest crest_test_attacker)

@@ -34,6 +34,9 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
   position_ = ctx.Subscribe<messages::Position>(topics::kPosition);
   plan_ = ctx.Subscribe<messages::ExcitationPlan>(topics::kExcitationPlan);
   config_ = ctx.Subscribe<messages::ControllerConfig>(topics::kControllerConfig);
+  // The launcher of a one-host deployment is heard before the start: it sends its update or a
+  // probe (runtime::Launcher::Start). Several hosts' launchers do not (a gap: issue 35).
+  config_writers_ = run_.with_launcher && ctx.deploy().hosts.size() == 1 ? 1 : 0;
   effort_ = ctx.Publish<messages::ControlEffort>(topics::kControlEffort);
   signals_ = ctx.Publish<messages::LoopSignals>(topics::kLoopSignals);
   status_ = ctx.Publish<messages::ConfigStatus>(topics::kConfigStatus);
@@ -53,6 +56,7 @@ bool ResetController::Ready() {
                      position_.matched_writers() >= expected_position_writers_;
   // An update sent before the start is decided before the first sample, as crest simulate's is.
   return peers && (plan_received_ || !wait_for_plan_) &&
+         config_.gate()->heard() >= config_writers_ &&
          ((config_received_ && !certifying_) || !run_.expect_config);
 }
 
@@ -261,7 +265,8 @@ runtime::Counters ResetController::counters() const {
   c.invalid_dropped = s.invalid_dropped + s.regressions_dropped + plan_.stats().invalid_dropped +
                       config_.stats().invalid_dropped;
   c.window_dropped += s.window_dropped;
-  c.invalid_dropped += s.foreign_dropped;  // not the deployment's writers
+  // Not the deployment's writers: forged samples, and updates from anyone but a launcher.
+  c.invalid_dropped += s.foreign_dropped + config_.stats().foreign_dropped;
   c.missed_deadlines = s.deadline_missed;
   c.failed_writes = effort_.failed_writes() + signals_.failed_writes() + status_.failed_writes();
   c.trips = stopped_.load(std::memory_order_acquire) ? 1 : 0;

@@ -73,6 +73,7 @@ class ResetController : public runtime::Component {
     std::future<components::UpdateDecision> decision;
   };
   std::optional<Certifying> certifying_;
+  int config_writers_ = 0;  // the launchers, whose update or probe is heard before the start
   std::deque<messages::ControllerConfig> waiting_configs_;
   mutable std::mutex error_mutex_;
   std::string last_error_;

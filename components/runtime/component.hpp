@@ -113,6 +113,7 @@ class ComponentContext {
   const std::string& name() const { return name_; }
   const std::filesystem::path& params_file() const { return params_; }
   const RunSettings& run() const { return run_; }
+  const DeploySpec& deploy() const { return deploy_; }
   // How to make a thread that is part of the loop (a driver's sample clock): at the deployment's
   // realtime priority and CPU set (runtime/priority.hpp). May be copied and kept.
   RealtimeThreads realtime_threads() const { return RealtimeThreads(LoopScheduling(deploy_)); }

@@ -212,7 +212,21 @@ void Launcher::Start() {
   responses_ = bus_->CreateSubscriber<messages::FrequencyResponse>();
   status_out_ = bus_->CreatePublisher<messages::ComponentStatus>();
   config_out_ = bus_->CreatePublisher<messages::ControllerConfig>();
-  if (o_.config) config_out_.Write(*o_.config);
+  // The writer of controller updates (--update, the scope's tuning) makes itself known before the
+  // run even when it has nothing to say: a probe, which the controller's gate takes as this
+  // writer's proof and drops (TRANSIENT_LOCAL: a controller that joins later has it too). The
+  // controller starts only once it has heard it, and from the start admits that writer alone: a
+  // participant that joins later and publishes an update is never heard (issue 35, finding 1:
+  // before, the first writer heard filled the launcher's place). One host only: the topic keeps one
+  // sample (KEEP_LAST 1, one instance) at the reader, so a second launcher's probe could displace
+  // the first's, or its --update, before the controller took it.
+  if (o_.config) {
+    config_out_.Write(*o_.config);
+  } else if (spec_.hosts.size() == 1) {
+    messages::ControllerConfig probe;
+    probe.k = transport::kProbeIndex;
+    config_out_.Write(probe);
+  }
   if (!o_.record.empty())
     record_ = std::make_unique<io::RecordWriter>(o_.record, spec_.sample_rate_hz, o_.force);
 

@@ -15,11 +15,13 @@
 #include <sstream>
 
 #include "support/run_command.hpp"
+#include "support/runs.hpp"
 
 namespace {
 
 using crest::test::Crest;
 using crest::test::CrestSplit;
+using crest::test::Text;
 namespace fs = std::filesystem;
 
 const std::string kLocal = CREST_SOURCE_DIR "/deploy/local.yaml";
@@ -138,6 +140,33 @@ TEST(LiveUpdate, ANewPIsAppliedAtTheSampleItNamesInBothRuns) {
   size_t differing = 0;
   for (size_t i = 5001; i < base.size(); ++i) differing += updated[i] != base[i];
   EXPECT_GT(differing, 4000u);
+}
+
+// Issue 35, finding 1: a participant that joined after the start published updates, and the
+// controller's gate, which had heard no launcher (silent without --update), took its writer for
+// the launcher's: "configuration 900 applied at sample 60000", the stage at the drive limit. Every
+// launcher now proves its writer before the start (an update or a probe) and only it is heard:
+// the late writer's updates are dropped and counted, the run says so (exit 1), and the loop is
+// the unattacked one, sample for sample.
+TEST(LiveUpdate, AWriterThatJoinsAfterTheStartIsNeverHeard) {
+  const std::string dir = crest::test::TempDir("late_writer");
+  ASSERT_GT(crest::test::StartRealtimeRun(dir, 190, "controller", 6.0, "late", kLocal), 0)
+      << Text(dir + "/out");
+  // p = 0.25 at sample 100000, for 1.5 s: certified, so it would have been applied.
+  const auto a = crest::test::RunCommand(std::string(CREST_TEST_ATTACKER) +
+                                         " 190 crest.late controller_config 100000 0.25 1500");
+  ASSERT_EQ(a.exit_code, 0) << a.out;
+  EXPECT_EQ(crest::test::WaitForExitCode(dir), "1\n");
+  const std::string out = Text(dir + "/out");
+  EXPECT_EQ(out.find("applied"), std::string::npos) << out;
+  EXPECT_NE(out.find("FAILED: samples were dropped or the stage tripped: reset_controller "
+                     "invalid_dropped"),
+            std::string::npos)
+      << out;
+  const auto sim = Crest("simulate " + kLocal + " --duration-s 6 --record " + dir + "/sim.csv");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  EXPECT_EQ(Lines(Text(dir + "/loop.csv")).size(), 120001u);
+  EXPECT_TRUE(Text(dir + "/loop.csv") == Text(dir + "/sim.csv")) << "the records differ";
 }
 
 TEST(LiveUpdate, AnUncertifiedUpdateIsRefusedAndTheLoopRunsOn) {
