@@ -12,5 +12,7 @@ inline constexpr double kMaxFrequencyHz = 1e7;        // any frequency of an opt
 inline constexpr int kMaxDomainId = 232;              // DDS domain ids 0..232
 inline constexpr double kMaxDrive = 1e6;              // a DAC's range, a stage's input range
 inline constexpr int kMaxLatencyBudgetSamples = 256;  // a deployment's D
+inline constexpr double kMinResolutionM = 1e-12;      // an encoder count: 1 pm ...
+inline constexpr double kMaxResolutionM = 1e-2;       // ... to 1 cm
 
 }  // namespace crest

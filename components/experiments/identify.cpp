@@ -138,60 +138,6 @@ components::IdentifierParams IdentifierFor(const IdentifyRequest& o,
   return p;
 }
 
-// Refuses, before anything is injected, an excitation the loop cannot take: a line at or above
-// Nyquist, one whose control effort |C S| A would pass the actuator's limit or whose stage motion
-// |T| A (with the reference's amplitude) the supervisor's travel, multisine lines that share a bin.
-// (The loop as a linear system: for a reset loop its base, which the resets change by a few dB.)
-void CheckExcitation(const studies::LoopSetup& setup, const components::IdentifierParams& p) {
-  const double fs = setup.sample_rate_hz;
-  for (double f : p.frequencies_hz) {
-    if (!(f < fs / 2.0)) {
-      throw InvalidSpec("--f-max-hz: " + FormatNumber(f) + " Hz is at or above Nyquist (" +
-                        FormatNumber(fs / 2.0) + " Hz at " + FormatNumber(fs) +
-                        " Hz); nothing was injected");
-    }
-  }
-  // A multisine's lines add up (at worst in phase); a stepped sine has one line at a time.
-  const auto loop = studies::DiscreteLinearLoop(setup);
-  double total = 0.0;
-  for (size_t i = 0; i < p.frequencies_hz.size(); ++i) {
-    const double f = p.frequencies_hz[i];
-    const double w = crone::HzToRadS(f);
-    const double amplitude =
-        p.amplitude_m * (p.amplitude_scales.empty() ? 1.0 : p.amplitude_scales[i]);
-    const double line = std::abs(crone::LinearResponse(setup.controller.controller.controller, w) /
-                                 (1.0 + loop(w))) *
-                        amplitude;
-    total += line;
-    const double effort = p.method == "multisine" ? total : line;
-    if (effort > setup.actuator.limit) {
-      throw InvalidSpec("--amplitude-m " + FormatNumber(amplitude) + ": at " + FormatNumber(f) +
-                        " Hz the controller would need " + FormatNumber(effort) +
-                        " of the actuator's " + FormatNumber(setup.actuator.limit) +
-                        " (its limit); lower the amplitude or --f-max-hz; nothing was injected");
-    }
-    const double motion = std::abs(loop(w) / (1.0 + loop(w))) * amplitude;
-    const double travel = setup.controller.travel_m;
-    if (motion + std::abs(setup.controller.reference.amplitude_m) > travel) {
-      throw InvalidSpec("--amplitude-m " + FormatNumber(amplitude) + ": at " + FormatNumber(f) +
-                        " Hz the stage would move " + FormatNumber(motion) +
-                        " m, beyond the supervisor's travel of " + FormatNumber(travel) +
-                        " m; lower the amplitude; nothing was injected");
-    }
-  }
-  if (p.method != "multisine") return;
-  // Every line needs a bin of its own in the period 1 / f_min: two that share one cannot both be
-  // measured, and the plan would silently drop one.
-  const messages::ExcitationPlan plan = components::MultisinePlan(p, fs, 1);
-  if (plan.lines != p.frequencies_hz.size()) {
-    const double spacing = fs / static_cast<double>(plan.period_samples);
-    throw InvalidSpec("--method multisine: " + std::to_string(p.frequencies_hz.size()) +
-                      " lines do not fit a period of 1 / " + FormatNumber(spacing) + " Hz: only " +
-                      std::to_string(plan.lines) + " distinct bins " + FormatNumber(spacing) +
-                      " Hz apart; use fewer --points or a lower --f-min-hz; nothing was injected");
-  }
-}
-
 // The identification through the deployment's processes: crest launch with this identifier.
 // A run whose drive came within 5 % of the actuator's limit while a line was measured took more
 // excitation than the stage can: the line is not a measurement of the linear loop. Fails naming
@@ -469,7 +415,7 @@ IdentifyOutcome Identify(IdentifyRequest o) {
                       ": --in-process runs the loop with the plant emulator, and this deployment "
                       "has none (a stage through drivers): identify it through its processes");
   components::IdentifierParams p = IdentifierFor(o, loop.setup);
-  CheckExcitation(loop.setup, p);
+  studies::CheckExcitation(loop.setup, p);
   fs::create_directories(o.out);
   IdentifyOutcome outcome;
   nlohmann::json& j = outcome.summary;
@@ -484,7 +430,7 @@ IdentifyOutcome Identify(IdentifyRequest o) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   if (o.amplitude_auto) ChooseAmplitudes(o, loop, p, j);
-  CheckExcitation(loop.setup, p);
+  studies::CheckExcitation(loop.setup, p);
   std::vector<Complex> stage_plant;
   outcome.points = RunLines(o, loop, p, j, &stage_plant);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -206,6 +206,29 @@ YAML::Node ParseYaml(const std::string& raw, const Source& source) {
   return root;
 }
 
+std::string LocateKey(const std::filesystem::path& file, const std::string& key) {
+  int line = 0;
+  try {
+    YAML::Node node = LoadYamlFile(file, Source{file.string()});
+    std::istringstream parts(key);
+    for (std::string part; std::getline(parts, part, '.');) {
+      line = 0;
+      if (!node.IsMap()) break;
+      for (const auto& kv : node) {
+        if (kv.first.IsScalar() && kv.first.Scalar() == part) {
+          line = LineOf(kv.first);
+          node = kv.second;
+          break;
+        }
+      }
+      if (line == 0) break;
+    }
+  } catch (const std::exception&) {
+    line = 0;  // the file was read once already; whatever happened, the message names it
+  }
+  return file.string() + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + key;
+}
+
 YAML::Node LoadYamlFile(const std::filesystem::path& path, const Source& source) {
   return ParseYaml(ReadTextFile(path), source);
 }

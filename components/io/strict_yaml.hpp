@@ -116,6 +116,10 @@ inline std::filesystem::path PathRelativeTo(const std::filesystem::path& file,
   return p.is_relative() ? file.parent_path() / p : p;
 }
 
+// "file:line: key" for a key (full path, "disturbance.bias") of a YAML file read before, for the
+// checks that compare files after they were loaded; "file: key" when the line cannot be found.
+std::string LocateKey(const std::filesystem::path& file, const std::string& key);
+
 // Writes content to path through a temporary file in the same folder and a rename, so that a
 // failure never leaves a partial file. Creates the parent folder. Throws InvalidSpec naming the
 // path on failure.

@@ -39,7 +39,11 @@ EmulatorParams LoadEmulatorParams(const std::filesystem::path& file) {
       plant.Finish();
     }
     p.encoder_resolution_m = m.Number("encoder_resolution_m", p.encoder_resolution_m);
-    io::Require(m, "encoder_resolution_m", p.encoder_resolution_m > 0.0, "must be positive");
+    // 1 pm to 1 cm a count: beyond either end a typo (1e-320 lost the feedback, issue 35).
+    io::Require(
+        m, "encoder_resolution_m",
+        p.encoder_resolution_m >= kMinResolutionM && p.encoder_resolution_m <= kMaxResolutionM,
+        "= " + FormatNumber(p.encoder_resolution_m) + " outside [1e-12, 0.01] m a count");
     p.initial_position_m = m.Number("initial_position_m", p.initial_position_m);
     io::Require(m, "initial_position_m", std::abs(p.initial_position_m) <= kMaxTravelM,
                 "must be within +-" + FormatNumber(kMaxTravelM) + " m");

@@ -15,6 +15,7 @@
 #include "plant_emulator/plant_emulator.hpp"
 #include "reset_controller/reset_controller.hpp"
 #include "runtime/host.hpp"
+#include "studies/identification.hpp"
 
 namespace crest::components {
 
@@ -61,6 +62,25 @@ void CheckDevice(const std::filesystem::path& file, const std::string& kind, con
 // one safe value.
 void CheckStageAgrees(const runtime::DeploySpec& spec, const EmulatorParams& stage) {
   const std::filesystem::path& stage_file = spec.params.at("plant_emulator");
+  // The encoder reads the emulator's counts: the same count size and the same sense, else the
+  // position the controller sees is scaled or has its sign flipped (positive feedback: a stage at
+  // 37.5 mm, issue 35 finding 8). On hardware the driver's own counts are the encoder's concern.
+  if (spec.params.count("encoder_acquisition")) {
+    const std::filesystem::path& file = spec.params.at("encoder_acquisition");
+    const EncoderParams e = LoadEncoderParams(file);
+    if (e.device == "sim" && e.resolution_m != stage.encoder_resolution_m)
+      throw InvalidSpec(io::LocateKey(file, "resolution_m") + " = " + FormatNumber(e.resolution_m) +
+                        " differs from the emulator's encoder_resolution_m " +
+                        FormatNumber(stage.encoder_resolution_m) + " (" +
+                        io::LocateKey(stage_file, "encoder_resolution_m") +
+                        "): the controller would see the stage's position scaled by " +
+                        FormatNumber(e.resolution_m / stage.encoder_resolution_m));
+    if (e.device == "sim" && e.direction != 1)
+      throw InvalidSpec(io::LocateKey(file, "direction") + " = " + std::to_string(e.direction) +
+                        ": the emulator (" + stage_file.string() +
+                        ") counts up as the stage moves up, so the controller would see the "
+                        "position with its sign flipped: positive feedback");
+  }
   if (spec.params.count("actuator_output")) {
     const std::filesystem::path& file = spec.params.at("actuator_output");
     const ActuatorParams a = LoadActuatorParams(file);
@@ -73,6 +93,38 @@ void CheckStageAgrees(const runtime::DeploySpec& spec, const EmulatorParams& sta
                         " differs from the stage's safe_drive " + FormatNumber(stage.safe_drive) +
                         " (" + stage_file.string() + "): a trip must end in one safe value");
   }
+}
+
+// A deployment's identifier excites the loop only as crest identify would (the same check, named by
+// the identifier file's keys): lines below Nyquist, the drive |C S| A within the actuator's limit,
+// the motion within the travel (issue 35, finding 8: lines at 15 and 25 kHz at 20 kHz sampling
+// were reported as 10000 Hz with coherence 0; an amplitude of 0.5 m tripped the saturation
+// supervisor). Lines above Nyquist are refused with or without a model; the drive and motion need
+// the loop's model (the emulator's, or the design's on a stage behind drivers).
+void CheckIdentifierExcitation(const runtime::DeploySpec& spec) {
+  const auto it = spec.params.find("frequency_identifier");
+  if (it == spec.params.end()) return;
+  const std::filesystem::path& file = it->second;
+  const IdentifierParams p = LoadIdentifierParams(file);
+  studies::ExcitationNames names{io::LocateKey(file, "amplitude_m"),
+                                 io::LocateKey(file, "frequencies_hz"), "; nothing was started"};
+  for (double f : p.frequencies_hz)
+    if (!(f < spec.sample_rate_hz / 2.0))
+      throw InvalidSpec(names.frequencies + ": " + FormatNumber(f) +
+                        " Hz is at or above Nyquist (" + FormatNumber(spec.sample_rate_hz / 2.0) +
+                        " Hz at " + FormatNumber(spec.sample_rate_hz) + " Hz)" + names.outcome);
+  if (!spec.params.count("reset_controller") || !spec.params.count("actuator_output")) return;
+  std::string model_from;
+  std::optional<studies::LoopSetup> setup;
+  try {
+    setup = studies::SetupOfStage(spec, &model_from);
+  } catch (const InvalidSpec&) {
+    // A stage behind drivers whose controller carries no model: nothing to compute |C S| on (crest
+    // identify refuses such a stage; a run of its identifier is the operator's to size).
+    if (spec.params.count("plant_emulator")) throw;
+    return;
+  }
+  studies::CheckExcitation(*setup, p, names);
 }
 
 // How far a measured plant may lie from the emulator's model for a certificate on the measurement
@@ -229,9 +281,9 @@ DeploymentCheck CheckDeployment(const runtime::DeploySpec& spec, bool allow_unce
       // Made (not opened) to ask it: a DAC on the stage's clock needs the stage's clock to run.
       if (spec.mode != transport::Mode::kRealtime)
         CheckClockedMode(*CreateActuatorDevice(p, file), p, false, file);
-    } else if (kind == "frequency_identifier")
+    } else if (kind == "frequency_identifier") {
       components::LoadIdentifierParams(file);
-    else if (kind == "reset_controller") {
+    } else if (kind == "reset_controller") {
       const components::ControllerParams& p = controller.emplace(
           components::LoadControllerParams(file, spec.sample_rate_hz, spec.latency_budget_samples));
       if (!io::IsCertified(p.controller) && !(allow_uncertified || p.allow_uncertified)) {
@@ -253,6 +305,7 @@ DeploymentCheck CheckDeployment(const runtime::DeploySpec& spec, bool allow_unce
     }
   }
   check.uncertified = uncertified;
+  CheckIdentifierExcitation(spec);
   if (!stage) return check;
   CheckStageAgrees(spec, *stage);
   if (controller) {

@@ -9,6 +9,7 @@
 #include "crone/df/describing_function.hpp"
 #include "crone/sim/discrete_controller.hpp"
 #include "crone/sim/discrete_plant.hpp"
+#include "frequency_identifier/identifier_core.hpp"
 #include "io/design_report.hpp"
 #include "io/json_util.hpp"
 #include "io/strict_yaml.hpp"
@@ -132,6 +133,57 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
   });
   id.points = EstimatePlan(record, id.plan, fs, welch);
   return id;
+}
+
+void CheckExcitation(const LoopSetup& setup, const IdentifierParams& p,
+                     const ExcitationNames& names) {
+  const double fs = setup.sample_rate_hz;
+  for (double f : p.frequencies_hz) {
+    if (!(f < fs / 2.0)) {
+      throw InvalidSpec(names.frequencies + ": " + FormatNumber(f) +
+                        " Hz is at or above Nyquist (" + FormatNumber(fs / 2.0) + " Hz at " +
+                        FormatNumber(fs) + " Hz)" + names.outcome);
+    }
+  }
+  // A multisine's lines add up (at worst in phase); a stepped sine has one line at a time.
+  const auto loop = DiscreteLinearLoop(setup);
+  double total = 0.0;
+  for (size_t i = 0; i < p.frequencies_hz.size(); ++i) {
+    const double f = p.frequencies_hz[i];
+    const double w = crone::HzToRadS(f);
+    const double amplitude =
+        p.amplitude_m * (p.amplitude_scales.empty() ? 1.0 : p.amplitude_scales[i]);
+    const double line = std::abs(crone::LinearResponse(setup.controller.controller.controller, w) /
+                                 (1.0 + loop(w))) *
+                        amplitude;
+    total += line;
+    const double effort = p.method == "multisine" ? total : line;
+    if (effort > setup.actuator.limit) {
+      throw InvalidSpec(names.amplitude + " " + FormatNumber(amplitude) + ": at " +
+                        FormatNumber(f) + " Hz the controller would need " + FormatNumber(effort) +
+                        " of the actuator's " + FormatNumber(setup.actuator.limit) +
+                        " (its limit); lower the amplitude or the highest line" + names.outcome);
+    }
+    const double motion = std::abs(loop(w) / (1.0 + loop(w))) * amplitude;
+    const double travel = setup.controller.travel_m;
+    if (motion + std::abs(setup.controller.reference.amplitude_m) > travel) {
+      throw InvalidSpec(names.amplitude + " " + FormatNumber(amplitude) + ": at " +
+                        FormatNumber(f) + " Hz the stage would move " + FormatNumber(motion) +
+                        " m, beyond the supervisor's travel of " + FormatNumber(travel) +
+                        " m; lower the amplitude" + names.outcome);
+    }
+  }
+  if (p.method != "multisine") return;
+  // Every line needs a bin of its own in the period 1 / f_min: two that share one cannot both be
+  // measured, and the plan would silently drop one.
+  const messages::ExcitationPlan plan = components::MultisinePlan(p, fs, 1);
+  if (plan.lines != p.frequencies_hz.size()) {
+    const double spacing = fs / static_cast<double>(plan.period_samples);
+    throw InvalidSpec("--method multisine: " + std::to_string(p.frequencies_hz.size()) +
+                      " lines do not fit a period of 1 / " + FormatNumber(spacing) + " Hz: only " +
+                      std::to_string(plan.lines) + " distinct bins " + FormatNumber(spacing) +
+                      " Hz apart; use fewer lines or a lower lowest one" + names.outcome);
+  }
 }
 
 }  // namespace crest::studies

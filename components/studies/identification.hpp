@@ -31,6 +31,23 @@ std::vector<PlanLine> ReadPlan(const std::filesystem::path& file);
 // and no DAC quantisation this is exactly the loop crest simulates (S = 1/(1+L), T = L/(1+L)).
 std::function<crone::Complex(double omega_rad_s)> DiscreteLinearLoop(const LoopSetup& setup);
 
+// How a refusal of CheckExcitation names the excitation's settings and what was not done: crest
+// identify's options ("--amplitude-m", "... nothing was injected"), or a deployment's identifier
+// file and keys ("frequency_identifier.yaml:3: amplitude_m", "... nothing was started").
+struct ExcitationNames {
+  std::string amplitude = "--amplitude-m";
+  std::string frequencies = "--f-max-hz";
+  std::string outcome = "; nothing was injected";
+};
+
+// Refuses, before anything is injected or started, an excitation the loop cannot take: a line at
+// or above Nyquist, one whose control effort |C S| A would pass the actuator's limit or whose stage
+// motion |T| A (with the reference's amplitude) the supervisor's travel, multisine lines that share
+// a bin. (The loop as a linear system: for a reset loop its base, which the resets change by a few
+// dB.) crest identify and crest launch (a deployment's identifier) both check with it.
+void CheckExcitation(const LoopSetup& setup, const IdentifierParams& p,
+                     const ExcitationNames& names = {});
+
 // A stepped-sine identification run in this process: the loop of setup (as crest simulate runs
 // it) with the excitation of params, every line estimated.
 struct Identification {

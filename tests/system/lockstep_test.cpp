@@ -308,6 +308,42 @@ TEST(BadDeployment, InputsThatOnceHungOrNamedNothingAreRefusedNamingTheKey) {
   }
 }
 
+// Issue 35, finding 8: configurations that each load but do not fit together, or not physics. Each
+// ran before (positive feedback to 37.5 mm; an unstable loop; the feedback lost with exit 0; lines
+// above Nyquist reported at 10000 Hz with coherence 0; a saturation trip); each is now exit 2
+// naming the file, line and key before anything starts.
+TEST(BadDeployment, ConfigurationsThatDoNotFitTogetherOrPhysicsAreRefusedNamingFileLineAndKey) {
+  const auto with = [](const std::string& name, const std::string& file, const std::string& from,
+                       const std::string& to) {
+    const std::string dir = BrokenDeploy(name, "", "");
+    std::string text = Read(dir + "/params/" + file);
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    std::ofstream(dir + "/params/" + file) << text;
+    return dir;
+  };
+  ExpectRefusedBeforeStarting(
+      with("direction", "encoder_acquisition.yaml", "direction: 1", "direction: -1"),
+      "params/encoder_acquisition.yaml:4: direction = -1: the emulator");
+  ExpectRefusedBeforeStarting(
+      with("resolution", "encoder_acquisition.yaml", "resolution_m: 1.0e-8", "resolution_m: 1e-6"),
+      "params/encoder_acquisition.yaml:2: resolution_m = 1e-06 differs from the emulator's "
+      "encoder_resolution_m 1e-08");
+  ExpectRefusedBeforeStarting(
+      with("tiny", "encoder_acquisition.yaml", "resolution_m: 1.0e-8", "resolution_m: 1e-320"),
+      "encoder_acquisition.yaml:2: resolution_m = 9.999888672e-321 outside [1e-12, "
+      "0.01] m a count");
+  ExpectRefusedBeforeStarting(
+      with("nyquist", "frequency_identifier.yaml", "[20, 50, 100, 200, 500, 1000]",
+           "[20, 50, 15000, 25000]"),
+      "params/frequency_identifier.yaml:3: frequencies_hz: 15000 Hz is at or above Nyquist (10000 "
+      "Hz at 20000 Hz); nothing was started");
+  ExpectRefusedBeforeStarting(
+      with("amplitude", "frequency_identifier.yaml", "amplitude_m: 1.0e-7", "amplitude_m: 0.5"),
+      "params/frequency_identifier.yaml:4: amplitude_m 0.5: at 20 Hz the controller would need");
+}
+
 // deploy/hardware.yaml is a template naming drivers crest does not ship: refused, naming the
 // parameter file, the device, the devices there are and where to read how to add one.
 TEST(BadDeployment, TheHardwareTemplateNamesTheMissingDriver) {
