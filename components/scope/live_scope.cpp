@@ -44,7 +44,8 @@ LiveScope::LiveScope(const runtime::DeploySpec& spec, const std::string& listen,
                      {"run_id", spec.run_id},
                      {"components", spec.Components()},
                      {"controller", controller}};
-  server_ = std::make_unique<ScopeServer>(listen, *store_, tuner_.get(), std::move(info));
+  server_ = std::make_unique<ScopeServer>(listen, *store_, tuner_.get(), std::move(info),
+                                          tuner_ ? MakeToken() : std::string());
 }
 
 LiveScope::~LiveScope() = default;

@@ -40,6 +40,8 @@ class LiveScope {
   void Attach(transport::Bus& bus, const std::atomic<bool>& stop, double duration_s);
 
   std::string url() const { return server_->url(); }
+  // With tuning, the address that carries this run's token (the only way to tune); else url().
+  std::string tuning_url() const { return server_->tuning_url(); }
   const ScopeStore& store() const { return *store_; }
 
  private:

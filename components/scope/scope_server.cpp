@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cstring>
 #include <mutex>
+#include <random>
+#include <string_view>
 
 #include "common/errors.hpp"
 #include "io/json_util.hpp"
@@ -22,8 +24,9 @@ constexpr size_t kMaxBody = 4096;
 // {"reference": {"kind": ...}} nests 2 deep; the slack is for a tool of the user's own.
 constexpr size_t kMaxTuneDepth = 4;
 constexpr const char* kNoTuning =
-    "this scope only reads: tune with the scope of crest launch --scope (the controller takes "
-    "changes from the launcher's writer alone), or the deployment has no reset_controller";
+    "this scope only reads: tune with the scope of crest launch --scope PORT --tune (the "
+    "controller takes changes from the launcher's writer alone), or the deployment has no "
+    "reset_controller";
 constexpr uint64_t kMaxSignalsPoints = 20000;
 
 void Send(mg_connection* conn, int status, std::string_view mime, std::string_view body) {
@@ -105,9 +108,18 @@ std::pair<std::string, int> ParseListen(const std::string& listen, const std::st
   return {host, static_cast<int>(port)};
 }
 
+std::string MakeToken() {
+  std::random_device random;  // /dev/urandom on Linux
+  char hex[33];
+  for (int i = 0; i < 4; ++i) std::snprintf(hex + 8 * i, 9, "%08x", random());
+  return std::string(hex, 32);
+}
+
 ScopeServer::ScopeServer(const std::string& listen, const ScopeStore& store, Tuner* tuner,
-                         ScopeInfo info)
-    : store_(store), tuner_(tuner), info_(std::move(info)) {
+                         ScopeInfo info, std::string token)
+    : store_(store), tuner_(tuner), info_(std::move(info)), token_(std::move(token)) {
+  if (tuner_ && token_.size() < 16)
+    throw InvalidSpec("the scope's tuning needs a token of 16 characters or more");
   const auto [host, port] = ParseListen(listen, "--scope");
   host_ = host;
   mg_init_library(0);
@@ -147,6 +159,8 @@ ScopeServer::~ScopeServer() {
 std::string ScopeServer::url() const {
   return "http://" + host_ + ":" + std::to_string(port_) + "/";
 }
+
+std::string ScopeServer::tuning_url() const { return tuner_ ? url() + "?token=" + token_ : url(); }
 
 int ScopeServer::Handle(mg_connection* conn, void* self) {
   try {
@@ -198,9 +212,17 @@ int ScopeServer::Serve(mg_connection* conn) {
     return SendError(conn, 404, path + ": no such page or endpoint");
   }
   if (method == "POST" && path == "/api/tune") {
-    const char* marker = mg_get_header(conn, "X-Crest-Scope");
-    if (!marker || std::string(marker) != "tune")
-      return SendError(conn, 403, "/api/tune: a change needs the header X-Crest-Scope: tune");
+    if (!tuner_) return SendError(conn, 409, kNoTuning);
+    // Compared in time independent of where it differs: the token is the only secret here.
+    const char* given = mg_get_header(conn, "X-Crest-Token");
+    const std::string_view g = given ? given : "";
+    unsigned char differs = g.size() == token_.size() ? 0 : 1;
+    for (size_t i = 0; i < token_.size(); ++i)
+      differs |= static_cast<unsigned char>(token_[i] ^ (i < g.size() ? g[i] : 0));
+    if (differs)
+      return SendError(conn, 403,
+                       "/api/tune: a change needs this run's token in the header X-Crest-Token "
+                       "(crest launch --scope ... --tune prints the address that carries it)");
     std::string body;
     char buf[1024];
     for (int n; (n = mg_read(conn, buf, sizeof buf)) > 0;) {
@@ -216,7 +238,6 @@ int ScopeServer::Serve(mg_connection* conn) {
       return SendError(conn, 400,
                        "/api/tune: the body nests arrays and objects more than " +
                            std::to_string(kMaxTuneDepth) + " deep");
-    if (!tuner_) return SendError(conn, 409, kNoTuning);
     const json request = json::parse(body, nullptr, false);
     if (request.is_discarded() || !request.is_object())
       return SendError(conn, 400,

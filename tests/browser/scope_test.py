@@ -46,9 +46,10 @@ def fetch(url, body=None, headers=None):
 
 
 def wait_for_url(log, proc, what):
+    """The address the command printed, with its ?token=... when it tunes."""
     deadline = time.time() + 30
     while time.time() < deadline:
-        m = re.search(r"(http://127\.0\.0\.1:\d+/)", open(log).read())
+        m = re.search(r"(http://127\.0\.0\.1:\d+/(\?token=[0-9a-f]+)?)", open(log).read())
         if m:
             return m.group(1)
         if proc.poll() is not None:
@@ -73,21 +74,31 @@ with Browser(height=1900) as browser:
     launch_log = os.path.join(WORK, "launch.err")
     launch = subprocess.Popen(
         [CREST, "launch", DEPLOY, "--domain", DOMAIN, "--duration-s", DURATION, "--record", record,
-         "--run-dir", run_dir, "--scope", "127.0.0.1:0", "--json"],
+         "--run-dir", run_dir, "--scope", "127.0.0.1:0", "--tune", "--json"],
         stdout=subprocess.PIPE, stderr=open(launch_log, "w"), text=True)
     try:
-        url = wait_for_url(launch_log, launch, "crest launch --scope")
+        page = wait_for_url(launch_log, launch, "crest launch --scope --tune")
+        check("?token=" in page, "the tuning address carries the run's token: %s" % page)
+        url, token = page.split("?token=")[0], page.split("?token=")[-1]
         status, info = fetch(url + "api/info")
         check(status == 200 and info["mode"] == "lockstep", "/api/info answers: %s" % info)
 
         # Attacks on the server: another site's page (Host of its own), a change without the
-        # scope's header, a malformed body, a value out of range. None is sent to the loop.
+        # run's token or with another (any local process can reach the port, issue 35 finding
+        # 12), a malformed body, a value out of range. None is sent to the loop.
         status, body = fetch(url + "api/status", headers={"Host": "attacker.example:80"})
         check(status == 403, "a request with a foreign Host is refused (%d %s)" % (status, body))
         status, body = fetch(url + "api/tune", b'{"p": 0.3}', {"Content-Type": "application/json"})
-        check(status == 403 and "X-Crest-Scope" in body["error"],
-              "a change without the X-Crest-Scope header is refused (%d %s)" % (status, body))
-        tune = {"X-Crest-Scope": "tune", "Content-Type": "application/json"}
+        check(status == 403 and "X-Crest-Token" in body["error"],
+              "a change without the run's token is refused (%d %s)" % (status, body))
+        status, body = fetch(url + "api/tune", b'{"reference": {"kind": "constant", '
+                             b'"position_m": 0.069}}',
+                             {"Content-Type": "application/json", "X-Crest-Scope": "tune",
+                              "X-Crest-Token": "0" * 32})
+        check(status == 403 and "X-Crest-Token" in body["error"],
+              "a reference of 69 mm with the old header and a guessed token is refused (%d %s)"
+              % (status, body))
+        tune = {"X-Crest-Token": token, "Content-Type": "application/json"}
         status, body = fetch(url + "api/tune", b'{"p": ', tune)
         check(status == 400 and "not a JSON object" in body["error"],
               "a malformed body is refused (%d %s)" % (status, body))
@@ -108,7 +119,7 @@ with Browser(height=1900) as browser:
         attached_url = wait_for_url(attach_log, attach, "crest scope")
 
         started = time.time()
-        browser.get(url)
+        browser.get(page)
         browser.wait(lambda: browser.js(
             "return crestScope.updates > 5 && crestScope.last.signals && "
             "crestScope.last.signals.next_k > 2000"), what="the page's first samples")

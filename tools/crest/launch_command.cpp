@@ -21,6 +21,7 @@ struct LaunchCommandOptions {
   bool progress = false;
   bool json = false;
   std::string scope;  // --scope 127.0.0.1:PORT
+  bool tune = false;  // --tune: the scope's tuning panel, with this run's token
 };
 
 void PrintSummary(const runtime::LaunchSummary& s) {
@@ -70,9 +71,15 @@ int RunLaunchCommand(const LaunchCommandOptions& o) {
   std::unique_ptr<scope::LiveScope> live;
   if (!o.scope.empty()) {
     live = std::make_unique<scope::LiveScope>(
-        p.spec, o.scope, /*tuning=*/true,
+        p.spec, o.scope, o.tune,
         p.spec.Samples(p.options.duration_s > 0.0 ? p.options.duration_s : p.spec.duration_s));
-    std::cerr << "crest launch: scope at " << live->url() << std::endl;
+    if (o.tune)
+      std::cerr << "crest launch: scope at " << live->tuning_url()
+                << " (tuning: the address carries this run's token; give it to no one else)"
+                << std::endl;
+    else
+      std::cerr << "crest launch: scope at " << live->url() << " (reads only; --tune to tune)"
+                << std::endl;
     events = live->Feed(std::move(events));
   }
   const runtime::LaunchSummary s =
@@ -128,6 +135,9 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--scope", o->scope,
                   "serve the live scope at 127.0.0.1:PORT for the length of the run (0: any "
                   "free port; the address is printed)");
+  cmd->add_flag("--tune", o->tune,
+                "with --scope: the tuning panel, for whoever has the printed address (it carries "
+                "a token made for this run)");
   cmd->callback(
       [o, exit_code] { *exit_code = Guard("launch", [&] { return RunLaunchCommand(*o); }); });
 }

@@ -5,6 +5,8 @@
 
 const scope = (window.crestScope = { updates: 0, started: performance.now(), charts: {}, last: {} });
 const colours = { r: '#1f77b4', y: '#d62728', e: '#2ca02c', u: '#9467bd', s: '#1f77b4', t: '#d62728', l: '#2ca02c' };
+// The run's tuning token, from the address crest launch --scope ... --tune printed (?token=...).
+const scopeToken = new URLSearchParams(window.location.search).get('token') || '';
 
 // 1.2e-6 -> "1.2 µ": engineering notation for axis ticks, values stay in SI units. As a tick
 // callback (ticks given), a value that is zero to the ticks' resolution is "0".
@@ -257,7 +259,7 @@ async function sendChange(body, what) {
   out.textContent = 'Checking ' + what + '...';
   try {
     const r = await fetch('api/tune', {
-      method: 'POST', headers: { 'Content-Type': 'application/json', 'X-Crest-Scope': 'tune' }, body: JSON.stringify(body),
+      method: 'POST', headers: { 'Content-Type': 'application/json', 'X-Crest-Token': scopeToken }, body: JSON.stringify(body),
     });
     const j = await r.json();
     if (j.published) {

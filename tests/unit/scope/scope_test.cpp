@@ -10,6 +10,7 @@
 #include <limits>
 #include <thread>
 
+#include "common/errors.hpp"
 #include "reset_controller/controller_params.hpp"
 #include "scope/scope_server.hpp"
 #include "scope/scope_store.hpp"
@@ -248,12 +249,54 @@ std::pair<int, std::string> Get(int port, const std::string& path, const std::st
   return Request(port, method, path, host, "", "");
 }
 
-// A POST to the tuning endpoint as the page sends it (its header, a JSON body).
-std::pair<int, std::string> Post(int port, const std::string& path, const std::string& body) {
+const std::string kToken = "0123456789abcdef0123456789abcdef";
+
+// A POST to the tuning endpoint as the page sends it (the run's token, a JSON body).
+std::pair<int, std::string> Post(int port, const std::string& path, const std::string& body,
+                                 const std::string& token = kToken) {
   return Request(port, "POST", path, "",
-                 "X-Crest-Scope: tune\r\nContent-Type: application/json\r\nContent-Length: " +
+                 (token.empty() ? std::string() : "X-Crest-Token: " + token + "\r\n") +
+                     "Content-Type: application/json\r\nContent-Length: " +
                      std::to_string(body.size()) + "\r\n",
                  body);
+}
+
+// Issue 35, finding 12: any local process that sent the scope's fixed header moved the reference.
+// A change now needs the run's token, which only the printed address carries; a scope without a
+// tuner refuses every change.
+TEST_F(TunerTest, AChangeWithoutTheRunsTokenIsRefusedAndNothingIsSent) {
+  const std::string a = MakeToken(), b = MakeToken();
+  EXPECT_EQ(a.size(), 32u);
+  EXPECT_EQ(a.find_first_not_of("0123456789abcdef"), std::string::npos) << a;
+  EXPECT_NE(a, b);
+  ScopeStore store({"reset_controller"}, 20000.0, 4096);
+  for (uint64_t k = 0; k < 1000; k += 100) store.Add(Block(k));
+  Tuner tuner(*params_, store);
+  EXPECT_THROW(ScopeServer("127.0.0.1:0", store, &tuner, {{{"deploy", "test"}}, nullptr}, "short"),
+               InvalidSpec);
+  ScopeServer server("127.0.0.1:0", store, &tuner, {{{"deploy", "test"}}, nullptr}, kToken);
+  EXPECT_EQ(server.tuning_url(), server.url() + "?token=" + kToken);
+  std::string near = kToken;
+  near.back() = 'e';
+  for (const std::string& token : {std::string(), near, kToken.substr(0, 31), kToken + "0",
+                                   std::string("X-Crest-Scope-tune")}) {
+    const auto [status, body] = Post(server.port(), "/api/tune", R"({"p": 0.25})", token);
+    EXPECT_EQ(status, 403) << token << ": " << body;
+    EXPECT_NE(body.find("a change needs this run's token in the header X-Crest-Token"),
+              std::string::npos)
+        << body;
+  }
+  EXPECT_FALSE(tuner.TakeOutgoing()) << "nothing sent without the token";
+  const auto [status, body] = Post(server.port(), "/api/tune", R"({"p": 0.25})");
+  EXPECT_EQ(status, 200) << body;
+  EXPECT_TRUE(tuner.TakeOutgoing());
+  // A scope that only reads (crest launch --scope without --tune, crest scope): 409, whatever the
+  // token.
+  ScopeServer reader("127.0.0.1:0", store, nullptr, {{{"deploy", "test"}}, nullptr});
+  EXPECT_EQ(reader.tuning_url(), reader.url());
+  const auto [refused, why] = Post(reader.port(), "/api/tune", R"({"p": 0.25})");
+  EXPECT_EQ(refused, 409) << why;
+  EXPECT_NE(why.find("this scope only reads"), std::string::npos) << why;
 }
 
 // One well-formed request nesting 2000 arrays (4 KB) overflowed a worker's stack and killed crest
@@ -263,7 +306,7 @@ TEST_F(TunerTest, ADeeplyNestedRequestIsRefusedAndTheServerServesOn) {
   ScopeStore store({"reset_controller"}, 20000.0, 4096);
   for (uint64_t k = 0; k < 1000; k += 100) store.Add(Block(k));
   Tuner tuner(*params_, store);  // a scope that tunes: the request reaches what parses it
-  ScopeServer server("127.0.0.1:0", store, &tuner, {{{"deploy", "test"}}, nullptr});
+  ScopeServer server("127.0.0.1:0", store, &tuner, {{{"deploy", "test"}}, nullptr}, kToken);
   ASSERT_GT(server.port(), 0);
   const std::string deep =
       "{\"reference\":" + std::string(2000, '[') + std::string(2000, ']') + "}";
