@@ -1,12 +1,15 @@
 #include "devices/stage_output.hpp"
 
+#include <cerrno>
+#include <cstring>
+
 #include "common/errors.hpp"
 #include "common/format.hpp"
 
 namespace crest::components {
 
 StageOutput::StageOutput(const runtime::RunSettings& run, double safe_drive, double drive_range,
-                         const std::filesystem::path& record_file)
+                         const std::filesystem::path& record_file, bool until_commit)
     : input_(run.latency_budget_samples, run.deadline_periods, safe_drive, drive_range),
       budget_(run.latency_budget_samples),
       deadline_periods_(run.deadline_periods),
@@ -16,13 +19,15 @@ StageOutput::StageOutput(const runtime::RunSettings& run, double safe_drive, dou
       rows_(static_cast<size_t>(run.sample_rate_hz) + 1024) {
   std::error_code ec;
   std::filesystem::create_directories(record_file.parent_path(), ec);
-  file_ = std::fopen(record_file.c_str(), "w");
-  if (!file_) throw InvalidSpec(record_file.string() + ": cannot be created");
-  std::fprintf(file_, "%s\n", kStageRecordHeader);
+  record_file_ = record_file;
+  const std::string name = until_commit ? record_file.string() + ".partial" : record_file.string();
+  file_ = std::fopen(name.c_str(), "w");
+  if (!file_) throw InvalidSpec(name + ": cannot be created: " + std::strerror(errno));
+  if (std::fprintf(file_, "%s\n", kStageRecordHeader) < 0) write_errno_ = errno;
 }
 
 StageOutput::~StageOutput() {
-  if (file_) std::fclose(file_);
+  if (file_) std::fclose(file_);  // not committed: the rows stay in the .partial file
 }
 
 bool StageOutput::Arrive(uint64_t k, double command) noexcept {
@@ -57,6 +62,7 @@ StageInput::Choice StageOutput::Tick(uint64_t s, int64_t late_ns) noexcept {
 void StageOutput::Stop(uint64_t s) noexcept {
   input_.Latch(StageInput::Kind::kStop);
   Record({s, 0, safe_drive_, -1, input_.latched_kind()});
+  stopped_ = true;
 }
 
 void StageOutput::Record(const Row& row) noexcept {
@@ -64,14 +70,45 @@ void StageOutput::Record(const Row& row) noexcept {
 }
 
 void StageOutput::Flush() noexcept {
+  if (!file_) return;  // committed
   Row r;
   while (rows_.Pop(r)) {
-    std::fprintf(file_, "%llu,%.3f,%.17g,%lld,%d,%d\n", static_cast<unsigned long long>(r.k),
-                 static_cast<double>(r.late_ns) / 1e3, r.command,
-                 static_cast<long long>(r.command_k), SafeColumn(r.kind),
-                 r.kind == StageInput::Kind::kMiss ? 1 : 0);
+    const int n = std::fprintf(
+        file_, "%llu,%.3f,%.17g,%lld,%d,%d\n", static_cast<unsigned long long>(r.k),
+        static_cast<double>(r.late_ns) / 1e3, r.command, static_cast<long long>(r.command_k),
+        SafeColumn(r.kind), r.kind == StageInput::Kind::kMiss ? 1 : 0);
+    if (n < 0 && write_errno_ == 0) write_errno_ = errno;
+    ++rows_written_;
   }
-  std::fflush(file_);
+  if (std::fflush(file_) != 0 && write_errno_ == 0) write_errno_ = errno;
+}
+
+std::string StageOutput::Commit() noexcept {
+  if (!file_) return commit_error_;
+  Flush();
+  const bool closed = std::fclose(file_) == 0;
+  if (!closed && write_errno_ == 0) write_errno_ = errno;
+  file_ = nullptr;
+  const std::string partial = record_file_.string() + ".partial";
+  // A whole record: every tick's row and the stop's (Stop adds one beyond the ticks).
+  const uint64_t want = ticks() + (stopped_ ? 1 : 0), dropped = record_dropped_.load();
+  try {
+    if (write_errno_ != 0) {
+      commit_error_ = partial + ": the stage record could not be written (" +
+                      std::strerror(write_errno_) + "): it is kept as it is, not whole";
+    } else if (dropped > 0 || rows_written_ != want) {
+      commit_error_ = partial + ": the stage record holds " + std::to_string(rows_written_) +
+                      " rows of the " + std::to_string(want) + " ticks (" +
+                      std::to_string(dropped) + " dropped): it is kept as it is, not whole";
+    } else {
+      std::error_code ec;
+      std::filesystem::rename(partial, record_file_, ec);
+      if (ec) commit_error_ = record_file_.string() + ": cannot be written: " + ec.message();
+    }
+  } catch (...) {  // a string that cannot be made: say so as a failure all the same
+    commit_error_ = "the stage record could not be committed";
+  }
+  return commit_error_;
 }
 
 void StageOutput::AddTo(runtime::Counters& c) const noexcept {

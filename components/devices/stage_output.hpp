@@ -26,9 +26,12 @@ namespace crest::components {
 class StageOutput {
  public:
   // D and deadline_periods from the run; the record created at record_file (InvalidSpec when it
-  // cannot be). sample_rate_hz sizes the hand-over and the record's buffer (a second of each).
+  // cannot be), or with until_commit at record_file.partial, renamed by Commit once it is whole
+  // (the emulator's, whose ticks end before it stops; a clocked DAC's clock may tick on while its
+  // component stops, so its record keeps its name from the start). sample_rate_hz sizes the
+  // hand-over and the record's buffer (a second of each).
   StageOutput(const runtime::RunSettings& run, double safe_drive, double drive_range,
-              const std::filesystem::path& record_file);
+              const std::filesystem::path& record_file, bool until_commit = false);
   ~StageOutput();
   StageOutput(const StageOutput&) = delete;
   StageOutput& operator=(const StageOutput&) = delete;
@@ -45,6 +48,12 @@ class StageOutput {
   void Stop(uint64_t s) noexcept;
   // Writes the rows recorded so far to the record file.
   void Flush() noexcept;
+  // After the last Flush: closes the record and, when every row was written (one per tick and the
+  // stop's, none dropped, no write error), renames it to its name. Otherwise it stays .partial and
+  // the reason is returned (also by commit_error()): a write error (a full disk), rows dropped. ""
+  // when committed. Once.
+  std::string Commit() noexcept;
+  const std::string& commit_error() const noexcept { return commit_error_; }
 
   uint64_t ticks() const noexcept { return ticks_.load(std::memory_order_relaxed); }
   // The stage latched its safe drive at a watchdog's or supervisor's word (not at the stop).
@@ -81,6 +90,11 @@ class StageOutput {
   runtime::SpscQueue<Arrival> arrived_;
   runtime::SpscQueue<Row> rows_;
   FILE* file_ = nullptr;
+  std::filesystem::path record_file_;
+  uint64_t rows_written_ = 0;
+  int write_errno_ = 0;  // the first write error (errno), 0: none
+  bool stopped_ = false;
+  std::string commit_error_;
   std::atomic<int64_t> safe_at_{-1};  // the tick the actuator's safe value came
   std::atomic<uint64_t> ticks_{0}, handover_dropped_{0}, record_dropped_{0};
 };

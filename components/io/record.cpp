@@ -41,7 +41,10 @@ const std::filesystem::path& RecordWriter::Commit() {
     const bool written = std::fflush(file_) == 0 && !std::ferror(file_);
     std::fclose(file_);
     file_ = nullptr;
-    if (!written) throw InvalidSpec(partial_path().string() + ": the record could not be written");
+    if (!written)
+      throw InvalidSpec(partial_path().string() +
+                        ": the record could not be written (a full disk?): it is kept as it is, "
+                        "not whole");
     std::error_code ec;
     std::filesystem::rename(partial_path(), path_, ec);
     if (ec) throw InvalidSpec(path_.string() + ": cannot be written: " + ec.message());

@@ -38,7 +38,8 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   }
   if (realtime_) {
     stage_ = std::make_unique<StageOutput>(ctx.run(), params.safe_drive, params.drive_range,
-                                           ctx.run().run_dir / "emulator_record.csv");
+                                           ctx.run().run_dir / "emulator_record.csv",
+                                           /*until_commit=*/true);
   } else {
     for (uint64_t i = 0; i < budget_; ++i) core_->PushInput(0.0);  // nothing computed before D
   }
@@ -144,7 +145,9 @@ void PlantEmulator::SafeStop() noexcept {
   if (realtime_) {
     // The rate loop has stopped: the stage is left at its safe drive, the record's last row.
     stage_->Stop(core_->k());
-    stage_->Flush();
+    // Renamed from .partial only when whole: every tick's row written (a full disk fails the run).
+    if (const std::string error = stage_->Commit(); !error.empty())
+      spdlog::error("plant_emulator: {}", error);
     spdlog::info("plant_emulator: {}", stage_->Summary());
     spdlog::info(
         "plant_emulator: encoder-to-drive latency (counts published -> drive command here) {}",
@@ -169,6 +172,11 @@ runtime::Counters PlantEmulator::counters() const {
   return c;
 }
 
-std::string PlantEmulator::last_error() const { return stage_ ? stage_->last_error("stage") : ""; }
+bool PlantEmulator::Failed() const { return stage_ && !stage_->commit_error().empty(); }
+
+std::string PlantEmulator::last_error() const {
+  if (!stage_) return "";
+  return stage_->commit_error().empty() ? stage_->last_error("stage") : stage_->commit_error();
+}
 
 }  // namespace crest::components

@@ -46,6 +46,8 @@ class PlantEmulator : public runtime::Component {
   }
   runtime::Counters counters() const override;
   std::string last_error() const override;
+  // The stage record could not be committed whole (SafeStop): the run fails, naming the file.
+  bool Failed() const override;
   void SafeStop() noexcept override;
 
  private:

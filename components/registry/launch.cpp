@@ -171,8 +171,7 @@ nlohmann::json LaunchAndWait(const LaunchArgs& args, bool progress) {
   const runtime::LaunchSummary s =
       runtime::RunLaunch(std::move(p.spec), std::move(p.options), TerminalEvents(false, progress));
   if (progress) std::cerr << "\n";
-  const nlohmann::json summary = runtime::ToJson(s);
-  io::WriteFileAtomically(args.run_dir / "launch.json", summary.dump(2) + "\n");
+  const nlohmann::json summary = runtime::ToJson(s);  // RunLaunch wrote it to launch.json
   if (!s.ok()) {
     throw std::runtime_error("the distributed run of " + args.deploy.string() +
                              " failed: " + s.failure + " (log: " + log.string() + ")");

@@ -109,6 +109,7 @@ class ProcessHost {
     StartRateLoop();
     const int exit_code = RunUntilDone();
     Stop();
+    if (exit_code == 0 && failed_at_stop_) return 1;
     return exit_code;
   }
 
@@ -440,6 +441,12 @@ class ProcessHost {
       h.component->BindTrigger({});
       h.component->SafeStop();
       h.component->Poll();
+      // What stopping found (a record that could not be written whole) fails it still.
+      if (h.state != ComponentState::kFailed && h.component->Failed()) {
+        h.state = ComponentState::kFailed;
+        log_->error("{} failed as it stopped: {}", h.name, h.component->last_error());
+        failed_at_stop_ = true;
+      }
       if (h.state != ComponentState::kFailed) h.state = ComponentState::kFinished;
     }
     PublishStatus(true);
@@ -487,6 +494,7 @@ class ProcessHost {
   Clock::time_point ready_deadline_;
   uint64_t status_k_ = 0;
   std::unique_ptr<RateLoop> rate_loop_;
+  bool failed_at_stop_ = false;  // a component failed as it stopped (Stop): the process exits 1
 };
 
 }  // namespace

@@ -1,16 +1,20 @@
 #include "runtime/launcher.hpp"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <thread>
 
 #include "common/errors.hpp"
 #include "io/record.hpp"
+#include "io/strict_yaml.hpp"
 #include "runtime/host.hpp"
 
 namespace crest::runtime {
@@ -188,6 +192,7 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
                       std::to_string(samples_));
   }
   if (o_.executable.empty()) o_.executable = SelfExecutable();
+  ClaimRunDir();
   summary_.deploy = o_.deploy.string();
   summary_.run_id = spec_.run_id;
   summary_.certificate = o_.certificate;
@@ -195,6 +200,34 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
   summary_.mode = spec_.mode;
   summary_.samples = samples_;
   summary_.record = o_.record;
+}
+
+// run_dir/launch.json marks the folder as a run's from its start (its summary replaces it at the
+// end): a second launch into the folder is refused, even one started at the same moment (the file
+// is created exclusively), so no component of another run rewrites this one's files (issue 35,
+// finding 6: a second launch replaced emulator_record.csv, 4001 rows by 801, with exit 0).
+void Launcher::ClaimRunDir() {
+  std::error_code ec;
+  std::filesystem::create_directories(o_.run_dir, ec);
+  const std::filesystem::path file = o_.run_dir / "launch.json";
+  const std::string text = nlohmann::json{{"deploy", o_.deploy.string()},
+                                          {"host", o_.host},
+                                          {"run_id", spec_.run_id},
+                                          {"state", "running"}}
+                               .dump(2) +
+                           "\n";
+  if (o_.force) {
+    io::WriteFileAtomically(file, text);
+    return;
+  }
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0 && errno == EEXIST)
+    throw InvalidSpec("--run-dir " + o_.run_dir.string() +
+                      " holds an earlier run (launch.json); it is kept (--force overwrites it)");
+  if (fd < 0) throw InvalidSpec(file.string() + ": cannot be created: " + std::strerror(errno));
+  const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  ::close(fd);
+  if (!written) throw InvalidSpec(file.string() + ": cannot be written");
 }
 
 Launcher::~Launcher() {
@@ -421,7 +454,12 @@ LaunchSummary Launcher::Stop() {
   // stay in the .partial file and an earlier record at the name is left as it was.
   if (record_) {
     if (summary_.ok() || summary_.failure == "interrupted") {
-      summary_.record = record_->Commit();
+      try {
+        summary_.record = record_->Commit();
+      } catch (const InvalidSpec& e) {  // a write error (a full disk): the run is not whole
+        summary_.failure = e.what();
+        summary_.record = record_->partial_path();
+      }
     } else {
       record_->Flush();
       summary_.record = record_->partial_path();
@@ -465,6 +503,11 @@ LaunchSummary RunLaunch(DeploySpec spec, LaunchOptions options, LaunchEvents eve
   while (launcher.Poll()) std::this_thread::sleep_for(2ms);
   LaunchSummary summary = launcher.Stop();
   g_running.store(nullptr);
+  try {  // the run's summary in its folder, in place of the start's marker
+    io::WriteFileAtomically(launcher.run_dir() / "launch.json", ToJson(summary).dump(2) + "\n");
+  } catch (const InvalidSpec& e) {
+    if (summary.ok()) summary.failure = e.what();  // a run whose summary is lost is not ok
+  }
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
   return summary;

@@ -129,7 +129,10 @@ class Launcher {
   // Collects the identifier's last lines, stops every process still running and sums up.
   LaunchSummary Stop();
 
+  const std::filesystem::path& run_dir() const { return o_.run_dir; }
+
  private:
+  void ClaimRunDir();
   void TakeTelemetry();
   bool AllFinished() const;
   std::string ProcessFailure(const std::string& process, int status) const;

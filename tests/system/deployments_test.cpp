@@ -175,14 +175,71 @@ TEST(Realtime, AComposedProcessInLockstepRecordsExactlyWhatSeparateProcessesReco
                 "      controller: { bus: fastdds, components: [reset_controller] }\n"
                 "      actuator:   { bus: cyclonedds, components: [actuator_output] }"}});
   ASSERT_NE(composed, separate);
+  // Each run in a folder of its own: a folder holds one run (launch.json claims it).
   const auto a = Crest("launch " + composed + " --domain 78 --duration-s 0.3 --record " + dir +
-                       "/composed.csv --run-dir " + dir);
+                       "/composed.csv --run-dir " + dir + "/composed");
   ASSERT_EQ(a.exit_code, 0) << a.out;
   const auto b = Crest("launch " + separate + " --domain 79 --duration-s 0.3 --record " + dir +
-                       "/separate.csv --run-dir " + dir);
+                       "/separate.csv --run-dir " + dir + "/separate");
   ASSERT_EQ(b.exit_code, 0) << b.out;
   EXPECT_EQ(Lines(dir + "/composed.csv"), 6001u);
   EXPECT_EQ(Text(dir + "/composed.csv"), Text(dir + "/separate.csv"));
+}
+
+// Issue 35, finding 6: on a full disk a realtime run ended "8000 of 8000", exit 0, with
+// emulator_record.csv cut mid-row (then simulate --replay failed). The stage record is written
+// under .partial and takes its name only when every tick's row was written: a write error fails
+// the run (exit 1) naming the file, which stays .partial. (/dev/full stands for the full disk:
+// every write to it fails with ENOSPC.)
+TEST(Records, AStageRecordThatCannotBeWrittenWholeFailsTheRunAndKeepsItsPartialName) {
+  const std::string dir = crest::test::TempDir("record_full");
+  std::filesystem::create_symlink("/dev/full", dir + "/emulator_record.csv.partial");
+  const auto r = Crest("launch " + crest::test::TolerantRealtime(dir) +
+                       " --domain 191 --duration-s 1 --run-dir " + dir);
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find(dir + "/emulator_record.csv.partial: the stage record could not be written "
+                             "(No space left on device): it is kept as it is, not whole"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("FAILED: process emulator ended with exit status 1"), std::string::npos)
+      << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/emulator_record.csv"));
+  // Written whole, it takes its name: the header, a row per tick and the stop's (4000 samples at
+  // 4 kHz: ticks 0 to 3998, and the stop at 3999).
+  const std::string good = crest::test::TempDir("record_whole");
+  const auto ok = Crest("launch " + crest::test::TolerantRealtime(good) +
+                        " --domain 191 --duration-s 1 --run-dir " + good);
+  ASSERT_EQ(ok.exit_code, 0) << ok.out;
+  EXPECT_FALSE(std::filesystem::exists(good + "/emulator_record.csv.partial"));
+  EXPECT_EQ(Lines(good + "/emulator_record.csv"), 1u + 4000u);
+  EXPECT_EQ(Csv(good + "/emulator_record.csv").back()[4], "2") << "the last row is the stop";
+}
+
+// Finding 6 too: crest launch never wrote launch.json, so a second launch into the same --run-dir
+// replaced emulator_record.csv (4001 rows by 801) with exit 0. The folder is claimed at the start
+// (launch.json, created exclusively) and the second launch is refused before anything starts; the
+// first runs on to its whole record.
+TEST(Records, ASecondLaunchIntoAFolderARunIsUsingIsRefusedAndTheFirstRunIsKept) {
+  const std::string dir = crest::test::TempDir("record_claimed");
+  ASSERT_GT(crest::test::StartRealtimeRun(dir, 192, "emulator", 3.0, "claimed",
+                                          crest::test::TolerantRealtime(dir)),
+            0)
+      << Text(dir + "/out");
+  EXPECT_NE(Text(dir + "/launch.json").find("\"state\": \"running\""), std::string::npos);
+  const auto second = Crest("launch " + kDeploy +
+                            "/local-realtime.yaml --domain 193 --duration-s "
+                            "0.2 --run-dir " +
+                            dir);
+  EXPECT_EQ(second.exit_code, 2) << second.out;
+  EXPECT_NE(second.out.find("--run-dir " + dir + " holds an earlier run (launch.json)"),
+            std::string::npos)
+      << second.out;
+  EXPECT_EQ(second.out.find("configured"), std::string::npos) << "a process started";
+  EXPECT_EQ(WaitForExitCode(dir), "0\n") << Text(dir + "/out");
+  EXPECT_EQ(Lines(dir + "/emulator_record.csv"), 1u + 12000u);
+  const auto summary = nlohmann::json::parse(Text(dir + "/launch.json"), nullptr, false);
+  ASSERT_TRUE(summary.is_object());
+  EXPECT_EQ(summary["ok"], true) << "the run's summary replaced the start's marker";
 }
 
 TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {

@@ -459,6 +459,21 @@ TEST(Records, AnEarlierRecordOrRunIsNeverOverwrittenWithoutForce) {
   EXPECT_FALSE(fs::exists(record + ".partial"));
 }
 
+// Issue 35, finding 6: a record that could not be written (a full disk: /dev/full stands for it)
+// fails the run with exit 1 naming the file, which keeps its .partial name; nothing is committed.
+TEST(Records, ALoopRecordThatCannotBeWrittenFailsTheRunNamingIt) {
+  const std::string dir = crest::test::TempDir("records_full");
+  fs::create_symlink("/dev/full", dir + "/loop.csv.partial");
+  const auto r =
+      crest::test::Crest("launch " + kLocal + " --domain 142 --duration-s 0.2 --record " + dir +
+                         "/loop.csv --run-dir " + dir + "/run");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find(dir + "/loop.csv.partial: the record could not be written (a full disk?)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(dir + "/loop.csv"));
+}
+
 }  // namespace
 
 namespace {
