@@ -16,6 +16,7 @@
 #include "io/record.hpp"
 #include "io/strict_yaml.hpp"
 #include "runtime/host.hpp"
+#include "transport/topics.hpp"
 
 namespace crest::runtime {
 namespace {
@@ -240,6 +241,12 @@ void Launcher::Start() {
   bus.backend = LauncherBus(spec_);
   bus_ = transport::Bus::Create(bus);
   signals_ = bus_->CreateSubscriber<messages::LoopSignals>();
+  // The record is taken from the deployment's writer of loop signals alone: a writer is heard only
+  // once its link probe came (the controller's come before the run), and from the first block no
+  // other is (issue 35, finding 6: forged blocks replaced 5200 rows of the record).
+  signals_.gate()->RequireProbes();
+  for (const std::string& c : spec_.Components())
+    if (spec_.catalog.Get(c).Publishes(topics::kLoopSignals)) ++signal_writers_;
   statuses_ = bus_->CreateSubscriber<messages::ComponentStatus>();
   answers_ = bus_->CreateSubscriber<messages::ConfigStatus>();
   responses_ = bus_->CreateSubscriber<messages::FrequencyResponse>();
@@ -297,6 +304,11 @@ void Launcher::Start() {
 void Launcher::TakeTelemetry() {
   messages::LoopSignals block;
   while (signals_.Take(block) == transport::ReadStatus::kNew) {
+    if (!signals_limited_) {  // the first block: the writers heard are those of the run
+      signals_limited_ = true;
+      stray_signal_writers_ = std::max(0, signals_.gate()->heard() - signal_writers_);
+      signals_.gate()->Limit(signal_writers_);
+    }
     if (record_) {
       for (uint32_t i = 0; i < block.count; ++i)
         record_->Write({block.k + i, block.r[i], block.y[i], block.n[i], block.e[i], block.u[i],
@@ -450,6 +462,15 @@ LaunchSummary Launcher::Stop() {
     std::this_thread::sleep_for(5ms);
   }
   last_block_at_ = last_block_at;
+  // Blocks from outside the deployment were dropped, or a stray writer proved its link before the
+  // run: the record is the deployment's own, but the run was not alone; it fails, .partial.
+  const uint64_t foreign = signals_.stats().foreign_dropped;
+  if (summary_.ok() && (foreign > 0 || stray_signal_writers_ > 0))
+    summary_.failure = "loop_signals: " + std::to_string(foreign) +
+                       " blocks from writers outside the deployment dropped, " +
+                       std::to_string(stray_signal_writers_) +
+                       " stray writers heard before the run: another participant writes the "
+                       "run's telemetry (the record keeps the deployment's blocks alone, .partial)";
   // A whole record (the run ended, or was stopped on request) takes its name; a failed run's rows
   // stay in the .partial file and an earlier record at the name is left as it was.
   if (record_) {

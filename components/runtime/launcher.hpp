@@ -144,6 +144,9 @@ class Launcher {
   uint64_t samples_ = 0;
   std::unique_ptr<transport::Bus> bus_;
   transport::Subscriber<messages::LoopSignals> signals_;
+  int signal_writers_ = 0;        // the deployment's writers of loop signals (the controller)
+  bool signals_limited_ = false;  // the first block came: no other writer is heard from then on
+  int stray_signal_writers_ = 0;  // writers heard before it beyond the deployment's
   transport::Subscriber<messages::ComponentStatus> statuses_;
   transport::Subscriber<messages::ConfigStatus> answers_;
   transport::Subscriber<messages::FrequencyResponse> responses_;

@@ -8,6 +8,9 @@
 //     a second actuator: a drive command of VALUE for every encoder sample it hears, for SECONDS.
 //   crest_test_attacker DOMAIN PARTITION controller_config K P COUNT
 //     a live update p = P at sample K (gamma 0.5), COUNT times 1 ms apart;
+//   crest_test_attacker DOMAIN PARTITION loop_signals K VALUE COUNT
+//     COUNT blocks of loop signals from sample K on (consecutive, y = VALUE), 1 ms apart: a forged
+//     record for crest launch --record;
 //   crest_test_attacker DOMAIN PARTITION listen SECONDS
 //     a reader of encoder_counts and loop_signals: prints how many samples it heard.
 // PARTITION: the run's, "crest.<run id>" (an attacker who read it from the discovery traffic).
@@ -108,6 +111,20 @@ int Attack(const transport::BusOptions& o, int argc, char** argv) {
   const uint64_t k = std::strtoull(argv[3], nullptr, 10);
   const double value = std::atof(argv[4]);
   const int count = std::atoi(argv[5]);
+  if (topic == "loop_signals") {
+    auto signals = bus->CreatePublisher<messages::LoopSignals>(topics::kLoopSignals);
+    std::printf("publishing %s\n", topic.c_str());
+    int sent = 0;
+    for (int i = 0; i < count; ++i, std::this_thread::sleep_for(1ms)) {
+      messages::LoopSignals b;
+      b.k = k + static_cast<uint64_t>(i) * messages::kLoopBlockSamples;
+      b.count = messages::kLoopBlockSamples;
+      b.y.fill(value);
+      sent += signals.Write(b) ? 1 : 0;
+    }
+    std::printf("sent %d\n", sent);
+    return 0;
+  }
   if (topic == "controller_config") {
     // A live update p = VALUE at sample K, as crest launch --update sends it.
     auto config = bus->CreatePublisher<messages::ControllerConfig>(topics::kControllerConfig);

@@ -459,6 +459,30 @@ TEST(Records, AnEarlierRecordOrRunIsNeverOverwrittenWithoutForce) {
   EXPECT_FALSE(fs::exists(record + ".partial"));
 }
 
+// Issue 35, finding 6: forged loop_signals blocks replaced 5200 rows of the launcher's record,
+// committed as loop.csv. The launcher hears only the writer that proved its link before the run
+// (the controller's probes): the forged blocks are dropped and counted, the run fails naming them,
+// and the record, left .partial, holds the deployment's blocks alone: crest simulate's, byte for
+// byte.
+TEST(Records, ForgedLoopSignalsNeverReachTheRecordAndTheRunSaysSo) {
+  const std::string dir = crest::test::TempDir("records_forged");
+  ASSERT_GT(crest::test::StartRealtimeRun(dir, 144, "controller", 6.0, "forged", kLocal), 0)
+      << Text(dir + "/out");
+  const auto a = crest::test::RunCommand(std::string(CREST_TEST_ATTACKER) +
+                                         " 144 crest.forged loop_signals 60000 0.001 500");
+  ASSERT_EQ(a.exit_code, 0) << a.out;
+  EXPECT_EQ(crest::test::WaitForExitCode(dir), "1\n");
+  const std::string out = Text(dir + "/out");
+  EXPECT_NE(out.find("FAILED: loop_signals: "), std::string::npos) << out;
+  EXPECT_NE(out.find(" blocks from writers outside the deployment dropped, 0 stray writers"),
+            std::string::npos)
+      << out;
+  EXPECT_FALSE(fs::exists(dir + "/loop.csv"));
+  const auto sim = Crest("simulate " + kLocal + " --duration-s 6 --record " + dir + "/sim.csv");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  EXPECT_TRUE(Text(dir + "/loop.csv.partial") == Text(dir + "/sim.csv")) << "the records differ";
+}
+
 // Issue 35, finding 6: a record that could not be written (a full disk: /dev/full stands for it)
 // fails the run with exit 1 naming the file, which keeps its .partial name; nothing is committed.
 TEST(Records, ALoopRecordThatCannotBeWrittenFailsTheRunNamingIt) {
