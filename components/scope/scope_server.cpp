@@ -21,6 +21,7 @@ namespace {
 using nlohmann::json;
 
 constexpr size_t kMaxBody = 4096;
+constexpr int kServerThreads = 64;
 // {"reference": {"kind": ...}} nests 2 deep; the slack is for a tool of the user's own.
 constexpr size_t kMaxTuneDepth = 4;
 constexpr const char* kNoTuning =
@@ -124,9 +125,25 @@ ScopeServer::ScopeServer(const std::string& listen, const ScopeStore& store, Tun
   host_ = host;
   mg_init_library(0);
   const std::string ports = host + ":" + std::to_string(port);
-  const char* options[] = {
-      "listening_ports", ports.c_str(),       "num_threads", "4",    "request_timeout_ms",
-      "10000",           "enable_keep_alive", "yes",         nullptr};
+  // Connections that open and send nothing (or a byte a second) each hold a worker until the
+  // request timeout: with 4 workers and 10 s, 10 such connections kept the page waiting 20 s and 50
+  // had it reset (issue 35, finding 12). Many idle-priority workers, a short timeout for a request
+  // to arrive (a browser on loopback sends its own at once) and a deep accept queue keep the page
+  // answered (figures: deploy/README.md, "The live scope in a browser").
+  const std::string threads = std::to_string(kServerThreads);
+  const char* options[] = {"listening_ports",
+                           ports.c_str(),
+                           "num_threads",
+                           threads.c_str(),
+                           "request_timeout_ms",
+                           "1000",
+                           "keep_alive_timeout_ms",
+                           "1000",
+                           "connection_queue",
+                           "1024",
+                           "enable_keep_alive",
+                           "yes",
+                           nullptr};
   mg_callbacks callbacks{};
   callbacks.log_message = LogMessage;
   callbacks.init_thread = IdleThread;
