@@ -53,6 +53,27 @@ nlohmann::json ResponseJson(const messages::FrequencyResponse& fr) {
 
 }  // namespace
 
+void MergeStatus(messages::ComponentStatus& kept, const messages::ComponentStatus& s) {
+  const messages::ComponentStatus before = kept;
+  kept = s;
+  for (auto [field, earlier] : {std::pair{&kept.samples, before.samples},
+                                {&kept.late, before.late},
+                                {&kept.missed_deadlines, before.missed_deadlines},
+                                {&kept.sequence_gaps, before.sequence_gaps},
+                                {&kept.invalid_dropped, before.invalid_dropped},
+                                {&kept.failed_writes, before.failed_writes},
+                                {&kept.window_dropped, before.window_dropped},
+                                {&kept.bounds_dropped, before.bounds_dropped},
+                                {&kept.trips, before.trips}})
+    *field = std::max(*field, earlier);
+  if (before.state == messages::ComponentState::kFailed) {
+    kept.state = before.state;
+    kept.last_error = before.last_error;
+  } else if (messages::Text(kept.last_error).empty()) {
+    kept.last_error = before.last_error;
+  }
+}
+
 namespace {
 
 // Every counter that makes a run not ok, named with its component; "" when none is set.
@@ -335,7 +356,10 @@ void Launcher::TakeTelemetry() {
   }
   messages::ComponentStatus s;
   while (statuses_.Take(s) == transport::ReadStatus::kNew) {
-    if (messages::Text(s.name) != "launcher") summary_.components[messages::Text(s.name)] = s;
+    if (messages::Text(s.name) != "launcher") {
+      const auto [it, fresh] = summary_.components.emplace(messages::Text(s.name), s);
+      if (!fresh) MergeStatus(it->second, s);
+    }
     if (events_.status) events_.status(s);
   }
   messages::FrequencyResponse fr;
@@ -355,8 +379,11 @@ bool Launcher::AllFinished() const {
   for (const ProcessSpec& p : host_->processes) {
     for (const std::string& c : p.components) {  // on other hosts: not ours to wait for
       const auto it = summary_.components.find(c);
+      // Finished with the run's samples behind it (a component counts from 0 to samples - 1 or
+      // samples): a status that says finished early is not the end of the run.
       all = all && it != summary_.components.end() &&
-            it->second.state == messages::ComponentState::kFinished;
+            it->second.state == messages::ComponentState::kFinished &&
+            it->second.samples + 1 >= samples_;
     }
   }
   return all;
@@ -462,6 +489,15 @@ LaunchSummary Launcher::Stop() {
     std::this_thread::sleep_for(5ms);
   }
   last_block_at_ = last_block_at;
+  // The loop's telemetry reached the end of the run (from the deployment's writer alone): else the
+  // run ended early, on statuses that said finished before the loop was (realtime ends on them;
+  // lockstep waits for every sample). Realtime telemetry may lose a block or two on a loaded host.
+  const uint64_t allowance = std::max<uint64_t>(10 * messages::kLoopBlockSamples, samples_ / 100);
+  if (summary_.ok() && spec_.mode == transport::Mode::kRealtime && signal_writers_ > 0 &&
+      next_k_ + allowance < samples_)
+    summary_.failure = "the run ended at sample " + std::to_string(next_k_) + " of " +
+                       std::to_string(samples_) +
+                       ": its components said finished before the loop was (a status not theirs?)";
   // Blocks from outside the deployment were dropped, or a stray writer proved its link before the
   // run: the record is the deployment's own, but the run was not alone; it fails, .partial.
   const uint64_t foreign = signals_.stats().foreign_dropped;

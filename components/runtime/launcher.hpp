@@ -110,6 +110,12 @@ struct LaunchSummary {
   bool ok() const { return failure.empty(); }
 };
 
+// kept becomes a component's newest status s, its counters never below what an earlier status said
+// (they only grow in a run) and a failure never undone by a later status: a status with lower
+// counters or "running" after "failed" is not the component's (issue 35, finding 4: a flood of
+// statuses with zero counters hid 200 dropped forged drives, exit 0).
+void MergeStatus(messages::ComponentStatus& kept, const messages::ComponentStatus& s);
+
 // The summary as crest launch --json prints it (and run_dir/launch.json holds it).
 nlohmann::json ToJson(const LaunchSummary& summary);
 

@@ -11,6 +11,9 @@
 //   crest_test_attacker DOMAIN PARTITION loop_signals K VALUE COUNT
 //     COUNT blocks of loop signals from sample K on (consecutive, y = VALUE), 1 ms apart: a forged
 //     record for crest launch --record;
+//   crest_test_attacker DOMAIN PARTITION status STATE SECONDS
+//     statuses in STATE (finished, running) with zero counters for each of the five components,
+//     every 2 ms for SECONDS: a forged supervision;
 //   crest_test_attacker DOMAIN PARTITION listen SECONDS
 //     a reader of encoder_counts and loop_signals: prints how many samples it heard.
 // PARTITION: the run's, "crest.<run id>" (an attacker who read it from the discovery traffic).
@@ -86,6 +89,27 @@ int Attack(const transport::BusOptions& o, int argc, char** argv) {
       std::this_thread::sleep_for(1ms);
     }
     std::printf("heard %llu\n", static_cast<unsigned long long>(heard));
+    return 0;
+  }
+  if (topic == "status") {
+    auto status = bus->CreatePublisher<messages::ComponentStatus>(topics::kComponentStatus);
+    const std::string state = argv[3];
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::atof(argv[4]));
+    uint64_t sent = 0;
+    while (std::chrono::steady_clock::now() < until) {
+      for (const char* name : {"plant_emulator", "encoder_acquisition", "reset_controller",
+                               "actuator_output", "frequency_identifier"}) {
+        messages::ComponentStatus st;
+        st.k = (uint64_t{1} << 40) + sent;  // beyond any real status index
+        std::snprintf(st.name.data(), st.name.size(), "%s", name);
+        st.state = state == "finished" ? messages::ComponentState::kFinished
+                                       : messages::ComponentState::kRunning;
+        sent += status.Write(st) ? 1 : 0;
+      }
+      std::this_thread::sleep_for(2ms);
+    }
+    std::printf("statuses sent: %llu\n", static_cast<unsigned long long>(sent));
     return 0;
   }
   if (topic == "follow") {

@@ -294,6 +294,25 @@ TEST(Attack, ASecondWriterOfDriveCommandsFollowingTheStageClockIsNeverApplied) {
   ExpectAttackRepelled(155, "follow 7.5 0.5", 7.5);
 }
 
+// Issue 35, finding 4: statuses "finished" for all five components ended a realtime run with
+// exit 0 after 7497 of 16000 samples (7852 of 12000 here on the old main). A component is finished
+// only with the run's samples behind it, and a realtime run's end is checked against the
+// deployment's own telemetry. (That counters never go down: runtime_test, MergeStatus.)
+TEST(Attack, ForgedFinishedStatusesDoNotEndTheRun) {
+  const std::string dir = crest::test::TempDir("attack_statuses");
+  ASSERT_GT(
+      StartRealtimeRun(dir, 194, "emulator", 3.0, "statuses", crest::test::TolerantRealtime(dir)),
+      0)
+      << Text(dir + "/out");
+  const auto a = RunCommand(std::string(CREST_TEST_ATTACKER) +
+                            " 194 crest.statuses status "
+                            "finished 1.0");
+  ASSERT_EQ(a.exit_code, 0) << a.out;
+  EXPECT_EQ(WaitForExitCode(dir), "0\n") << Text(dir + "/out");
+  EXPECT_EQ(Lines(dir + "/loop.csv"), 12001u) << "the run went to its end";
+  std::cout << a.out;
+}
+
 TEST(Attack, AStrayWriterPresentAtTheStartIsRefusedOrNeverHeard) {
   const std::string dir = crest::test::TempDir("attack_first");
   RunCommand("(" + std::string(CREST_TEST_ATTACKER) + " 156 crest.first follow 7.5 20 > " + dir +

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -15,6 +16,7 @@
 #include <thread>
 
 #include "runtime/host_check.hpp"
+#include "runtime/launcher.hpp"
 #include "runtime/priority.hpp"
 #include "support/bus_helpers.hpp"
 #include "support/run_command.hpp"
@@ -132,6 +134,37 @@ TEST_F(Host, AFailedStepFailsTheComponentAndTheProcessExitsOne) {
 
 // A host as sysfs describes it: the governor of every CPU, isolated cores, a PREEMPT_RT kernel;
 // each missing one says what to set, and a host without cpufreq (a VM) says it was not checked.
+// Issue 35, finding 4: a flood of statuses with zero counters, heard after a component's own,
+// hid 200 dropped forged drives (exit 0). The launcher keeps each counter at the most any status
+// of the component said (they only grow in a run), and a failure stays a failure.
+TEST(MergeStatus, ALaterStatusNeverLowersACounterNorUndoesAFailure) {
+  messages::ComponentStatus own;
+  own.state = messages::ComponentState::kRunning;
+  own.samples = 7000, own.invalid_dropped = 200, own.trips = 1, own.late = 3;
+  messages::ComponentStatus forged;  // zero counters, "finished"
+  forged.state = messages::ComponentState::kFinished;
+  messages::ComponentStatus kept = own;
+  MergeStatus(kept, forged);
+  EXPECT_EQ(kept.state, messages::ComponentState::kFinished);  // the newest state, for progress
+  EXPECT_EQ(kept.samples, 7000u);
+  EXPECT_EQ(kept.invalid_dropped, 200u);
+  EXPECT_EQ(kept.trips, 1u);
+  EXPECT_EQ(kept.late, 3u);
+  messages::ComponentStatus later = own;  // the component's own next status: its counts grow
+  later.samples = 8000, later.invalid_dropped = 201;
+  MergeStatus(kept, later);
+  EXPECT_EQ(kept.samples, 8000u);
+  EXPECT_EQ(kept.invalid_dropped, 201u);
+  messages::ComponentStatus failed = own;
+  failed.state = messages::ComponentState::kFailed;
+  std::snprintf(failed.last_error.data(), failed.last_error.size(), "watchdog");
+  MergeStatus(kept, failed);
+  forged.state = messages::ComponentState::kRunning;
+  MergeStatus(kept, forged);
+  EXPECT_EQ(kept.state, messages::ComponentState::kFailed) << "a failure is never undone";
+  EXPECT_EQ(messages::Text(kept.last_error), "watchdog");
+}
+
 TEST(HostCheck, SaysWhatARealtimeHostLacks) {
   const fs::path sys = fs::temp_directory_path() / ("crest-sys-" + std::to_string(getpid()));
   fs::remove_all(sys);
