@@ -142,6 +142,27 @@ TEST(LiveUpdate, ANewPIsAppliedAtTheSampleItNamesInBothRuns) {
   EXPECT_GT(differing, 4000u);
 }
 
+// A 6 s lockstep run of local.yaml (120000 samples) attacked once it is going by
+// crest_test_attacker with attack ("controller_config ...", "loop_signals ..."); what the launcher
+// printed, once the run has ended with exit_code, and its record (at record under dir) checked
+// against crest simulate's of the same run, byte for byte: the attack changed nothing.
+std::string AttackedRun(const std::string& dir, int domain, const std::string& attack,
+                        const std::string& exit_code, const std::string& record) {
+  const std::string run_id = fs::path(dir).filename().string();
+  EXPECT_GT(crest::test::StartRealtimeRun(dir, domain, "controller", 6.0, run_id, kLocal), 0)
+      << Text(dir + "/out");
+  const auto a =
+      crest::test::RunCommand(std::string(CREST_TEST_ATTACKER) + " " + std::to_string(domain) +
+                              " crest." + run_id + " " + attack);
+  EXPECT_EQ(a.exit_code, 0) << a.out;
+  EXPECT_EQ(crest::test::WaitForExitCode(dir), exit_code);
+  const auto sim = Crest("simulate " + kLocal + " --duration-s 6 --record " + dir + "/sim.csv");
+  EXPECT_EQ(sim.exit_code, 0) << sim.out;
+  EXPECT_EQ(Lines(Text(dir + "/" + record)).size(), 120001u);
+  EXPECT_TRUE(Text(dir + "/" + record) == Text(dir + "/sim.csv")) << "the records differ";
+  return Text(dir + "/out");
+}
+
 // Issue 35, finding 1: a participant that joined after the start published updates, and the
 // controller's gate, which had heard no launcher (silent without --update), took its writer for
 // the launcher's: "configuration 900 applied at sample 60000", the stage at the drive limit. Every
@@ -149,24 +170,14 @@ TEST(LiveUpdate, ANewPIsAppliedAtTheSampleItNamesInBothRuns) {
 // the late writer's updates are dropped and counted, the run says so (exit 1), and the loop is
 // the unattacked one, sample for sample.
 TEST(LiveUpdate, AWriterThatJoinsAfterTheStartIsNeverHeard) {
-  const std::string dir = crest::test::TempDir("late_writer");
-  ASSERT_GT(crest::test::StartRealtimeRun(dir, 190, "controller", 6.0, "late", kLocal), 0)
-      << Text(dir + "/out");
   // p = 0.25 at sample 100000, for 1.5 s: certified, so it would have been applied.
-  const auto a = crest::test::RunCommand(std::string(CREST_TEST_ATTACKER) +
-                                         " 190 crest.late controller_config 100000 0.25 1500");
-  ASSERT_EQ(a.exit_code, 0) << a.out;
-  EXPECT_EQ(crest::test::WaitForExitCode(dir), "1\n");
-  const std::string out = Text(dir + "/out");
+  const std::string out = AttackedRun(crest::test::TempDir("late_writer"), 190,
+                                      "controller_config 100000 0.25 1500", "1\n", "loop.csv");
   EXPECT_EQ(out.find("applied"), std::string::npos) << out;
   EXPECT_NE(out.find("FAILED: samples were dropped or the stage tripped: reset_controller "
                      "invalid_dropped"),
             std::string::npos)
       << out;
-  const auto sim = Crest("simulate " + kLocal + " --duration-s 6 --record " + dir + "/sim.csv");
-  ASSERT_EQ(sim.exit_code, 0) << sim.out;
-  EXPECT_EQ(Lines(Text(dir + "/loop.csv")).size(), 120001u);
-  EXPECT_TRUE(Text(dir + "/loop.csv") == Text(dir + "/sim.csv")) << "the records differ";
 }
 
 TEST(LiveUpdate, AnUncertifiedUpdateIsRefusedAndTheLoopRunsOn) {
@@ -466,21 +477,13 @@ TEST(Records, AnEarlierRecordOrRunIsNeverOverwrittenWithoutForce) {
 // byte.
 TEST(Records, ForgedLoopSignalsNeverReachTheRecordAndTheRunSaysSo) {
   const std::string dir = crest::test::TempDir("records_forged");
-  ASSERT_GT(crest::test::StartRealtimeRun(dir, 144, "controller", 6.0, "forged", kLocal), 0)
-      << Text(dir + "/out");
-  const auto a = crest::test::RunCommand(std::string(CREST_TEST_ATTACKER) +
-                                         " 144 crest.forged loop_signals 60000 0.001 500");
-  ASSERT_EQ(a.exit_code, 0) << a.out;
-  EXPECT_EQ(crest::test::WaitForExitCode(dir), "1\n");
-  const std::string out = Text(dir + "/out");
+  const std::string out =
+      AttackedRun(dir, 144, "loop_signals 60000 0.001 500", "1\n", "loop.csv.partial");
   EXPECT_NE(out.find("FAILED: loop_signals: "), std::string::npos) << out;
   EXPECT_NE(out.find(" blocks from writers outside the deployment dropped, 0 stray writers"),
             std::string::npos)
       << out;
   EXPECT_FALSE(fs::exists(dir + "/loop.csv"));
-  const auto sim = Crest("simulate " + kLocal + " --duration-s 6 --record " + dir + "/sim.csv");
-  ASSERT_EQ(sim.exit_code, 0) << sim.out;
-  EXPECT_TRUE(Text(dir + "/loop.csv.partial") == Text(dir + "/sim.csv")) << "the records differ";
 }
 
 // Issue 35, finding 6: a record that could not be written (a full disk: /dev/full stands for it)
