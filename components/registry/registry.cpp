@@ -108,11 +108,7 @@ void CheckIdentifierExcitation(const runtime::DeploySpec& spec) {
   const IdentifierParams p = LoadIdentifierParams(file);
   studies::ExcitationNames names{io::LocateKey(file, "amplitude_m"),
                                  io::LocateKey(file, "frequencies_hz"), "; nothing was started"};
-  for (double f : p.frequencies_hz)
-    if (!(f < spec.sample_rate_hz / 2.0))
-      throw InvalidSpec(names.frequencies + ": " + FormatNumber(f) +
-                        " Hz is at or above Nyquist (" + FormatNumber(spec.sample_rate_hz / 2.0) +
-                        " Hz at " + FormatNumber(spec.sample_rate_hz) + " Hz)" + names.outcome);
+  studies::CheckLinesBelowNyquist(p, spec.sample_rate_hz, names);
   if (!spec.params.count("reset_controller") || !spec.params.count("actuator_output")) return;
   std::string model_from;
   std::optional<studies::LoopSetup> setup;

@@ -200,12 +200,10 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
         o_.deploy.string() +
         ": crest launch needs a DDS bus to observe the run (every process uses memory)");
   }
-  if (!transport::LocalInterfaceAddress(host_->network.interface)) {
+  if (const std::string problem = transport::LocalInterfaceProblem(host_->network.interface);
+      !problem.empty()) {
     const std::string key = host_->network_key + ".interface";
-    throw InvalidSpec(key, spec_.source.Locate(key, key + " = '" + host_->network.interface +
-                                                        "' is no IPv4 address or interface of "
-                                                        "this host (it has " +
-                                                        transport::LocalInterfacesText() + ")"));
+    throw InvalidSpec(key, spec_.source.Locate(key, key + " = " + problem));
   }
   if (o_.duration_s <= 0.0) o_.duration_s = spec_.duration_s;
   samples_ = spec_.Samples(o_.duration_s);

@@ -135,9 +135,7 @@ Identification IdentifyInProcess(LoopSetup setup, const IdentifierParams& params
   return id;
 }
 
-void CheckExcitation(const LoopSetup& setup, const IdentifierParams& p,
-                     const ExcitationNames& names) {
-  const double fs = setup.sample_rate_hz;
+void CheckLinesBelowNyquist(const IdentifierParams& p, double fs, const ExcitationNames& names) {
   for (double f : p.frequencies_hz) {
     if (!(f < fs / 2.0)) {
       throw InvalidSpec(names.frequencies + ": " + FormatNumber(f) +
@@ -145,6 +143,12 @@ void CheckExcitation(const LoopSetup& setup, const IdentifierParams& p,
                         FormatNumber(fs) + " Hz)" + names.outcome);
     }
   }
+}
+
+void CheckExcitation(const LoopSetup& setup, const IdentifierParams& p,
+                     const ExcitationNames& names) {
+  const double fs = setup.sample_rate_hz;
+  CheckLinesBelowNyquist(p, fs, names);
   // A multisine's lines add up (at worst in phase); a stepped sine has one line at a time.
   const auto loop = DiscreteLinearLoop(setup);
   double total = 0.0;

@@ -47,6 +47,9 @@ struct ExcitationNames {
 // dB.) crest identify and crest launch (a deployment's identifier) both check with it.
 void CheckExcitation(const LoopSetup& setup, const IdentifierParams& p,
                      const ExcitationNames& names = {});
+// CheckExcitation's first part, which needs no model of the loop: every line below Nyquist.
+void CheckLinesBelowNyquist(const IdentifierParams& p, double sample_rate_hz,
+                            const ExcitationNames& names = {});
 
 // A stepped-sine identification run in this process: the loop of setup (as crest simulate runs
 // it) with the excitation of params, every line estimated.

@@ -71,6 +71,12 @@ std::optional<std::string> LocalInterfaceAddress(const std::string& interface) {
   return std::nullopt;
 }
 
+std::string LocalInterfaceProblem(const std::string& interface) {
+  if (LocalInterfaceAddress(interface)) return "";
+  return "'" + interface + "' is no IPv4 address or interface of this host (it has " +
+         LocalInterfacesText() + ")";
+}
+
 std::string LocalInterfacesText() {
   std::string out;
   for (const auto& [name, address] : LocalInterfaces())
@@ -121,11 +127,9 @@ std::unique_ptr<Bus> Bus::Create(const BusOptions& input) {
       "memory") {  // before any DDS entity: a bad address is named, not waited on
     if (const std::string problem = NetworkProblem(options.network); !problem.empty())
       throw InvalidSpec("bus.network", "bus.network." + problem);
-    if (!LocalInterfaceAddress(options.network.interface))
-      throw InvalidSpec("bus.network.interface",
-                        "bus.network.interface = '" + options.network.interface +
-                            "' is no IPv4 address or interface of this host (it has " +
-                            LocalInterfacesText() + ")");
+    if (const std::string problem = LocalInterfaceProblem(options.network.interface);
+        !problem.empty())
+      throw InvalidSpec("bus.network.interface", "bus.network.interface = " + problem);
   }
   std::unique_ptr<BusBackend> backend;
   if (options.backend == "memory") {

@@ -57,6 +57,10 @@ std::optional<std::string> LocalInterfaceAddress(const std::string& interface);
 // This host's IPv4 interfaces as "lo 127.0.0.1, eth0 10.0.0.2", for messages.
 std::string LocalInterfacesText();
 
+// "" when this host has interface (LocalInterfaceAddress), else "'eth9' is no IPv4 address or
+// interface of this host (it has lo 127.0.0.1, ...)" for the caller to put its key before.
+std::string LocalInterfaceProblem(const std::string& interface);
+
 struct BusOptions {
   std::string backend = "memory";  // memory | fastdds | cyclonedds
   int domain_id = 0;

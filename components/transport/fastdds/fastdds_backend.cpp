@@ -77,9 +77,7 @@ QosPolicy ToPolicy(const Q& q) {
 // The IPv4 address of an interface name ("lo") or address on this host.
 std::string InterfaceAddress(const std::string& interface) {
   if (const auto address = LocalInterfaceAddress(interface)) return *address;
-  throw InvalidSpec("bus.network.interface: '" + interface +
-                    "' is no IPv4 address or interface of this host (it has " +
-                    LocalInterfacesText() + ")");
+  throw InvalidSpec("bus.network.interface = " + LocalInterfaceProblem(interface));
 }
 
 class Listener : public dds::DataReaderListener {
