@@ -72,7 +72,8 @@ crest_add_test(studies_test
 # The config parsers under a seeded mutation loop (bounded iterations; CREST_FUZZ_ITERATIONS).
 crest_add_test(config_fuzz_test SOURCES fuzz/config_fuzz_test.cpp LIBS crest::components crest::studies)
 crest_add_test(experiments_test SOURCES unit/experiments/experiments_test.cpp LIBS crest::experiments)
-crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp unit/runtime/supervisor_test.cpp LIBS crest::runtime crest::catalog)
+crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp unit/runtime/supervisor_test.cpp
+          unit/runtime/status_seal_test.cpp LIBS crest::runtime crest::catalog)
 crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components crest::studies)
 # Driver libraries (devices/driver_plugin.hpp): a good one, one for another ABI version, and a
 # shared library that is no driver at all.
@@ -122,7 +123,7 @@ add_dependencies(security_realtime_test crest)
 # Realtime runs on the wall clock, one at a time.
 crest_add_test(realtime_test SERIAL SOURCES system/deployments_test.cpp system/trust_test.cpp
           system/identify_realtime_test.cpp system/driver_stage_test.cpp
-  LIBS nlohmann_json::nlohmann_json crest::crone_sim)
+  LIBS nlohmann_json::nlohmann_json crest::crone_sim crest::runtime)
 add_dependencies(realtime_test crest crest_test_attacker crest_test_driver)
 # A participant outside every deployment, writing forged samples (system/trust_test.cpp).
 add_executable(crest_test_attacker support/attacker.cpp)

@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libsdp-dev liblapack-dev libblas-dev
   libfastrtps-dev libfastcdr-dev fastddsgen cyclonedds-dev cyclonedds-tools
-  libtinyxml2-dev iproute2 procps openssl libcivetweb-dev libjs-chart.js
+  libtinyxml2-dev iproute2 procps openssl libssl-dev libcivetweb-dev libjs-chart.js
   libgtest-dev libgmock-dev libbenchmark-dev clang-format
   gnuplot-nox python3 python3-numpy python3-scipy chromium chromium-driver rt-tests
   octave octave-signal

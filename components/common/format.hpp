@@ -4,8 +4,17 @@
 #include <charconv>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace crest {
+
+// "a, b, c" (or with another separator).
+inline std::string Joined(const std::vector<std::string>& items,
+                          const std::string& separator = ", ") {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : separator) + item;
+  return out;
+}
 
 inline std::string FormatNumber(double value) {
   char buf[32];

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
-#include <random>
 #include <stdexcept>
 
 #include "actuator_output/actuator_params.hpp"
@@ -16,29 +15,29 @@
 #include "reset_controller/controller_params.hpp"
 #include "runtime/host_check.hpp"
 #include "runtime/priority.hpp"
+#include "runtime/status_seal.hpp"
 #include "studies/in_process_loop.hpp"
 
 namespace crest::components {
 
 namespace {
 
-// --run-id as given (checked), or a random one for a deployment on one host (its launcher starts
-// every process, so they all get it); a multi-host deployment shares the one given on each host,
-// or else the one its layout gives every host (runtime::LayoutRunId).
+// The run's secret id (runtime/status_seal.hpp): --run-id or CREST_RUN_ID as given (checked), or
+// a fresh one for a deployment on one host (its launcher starts every process and hands it on).
+// The hosts of a multi-host deployment must be given the same one: none is refused, since an id
+// every host could work out alone (from the layout, as before) is one an attacker can work out too
+// (issue 35, finding 3).
 std::string RunIdFor(const LaunchArgs& a, const runtime::DeploySpec& spec) {
   if (!a.run_id.empty()) {
-    const bool ok =
-        a.run_id.size() <= 32 && std::all_of(a.run_id.begin(), a.run_id.end(), [](unsigned char c) {
-          return std::isalnum(c) || c == '_' || c == '-';
-        });
-    if (!ok) throw InvalidSpec("--run-id '" + a.run_id + "' must be 1 to 32 of [A-Za-z0-9_-]");
+    runtime::CheckRunId(a.run_id, "--run-id (or " + std::string(runtime::kRunIdVariable) + ")");
     return a.run_id;
   }
-  if (spec.hosts.size() != 1) return runtime::LayoutRunId(spec);
-  std::random_device device;
-  char id[17];
-  std::snprintf(id, sizeof id, "%08x%08x", device(), device());
-  return id;
+  if (spec.hosts.size() != 1)
+    throw InvalidSpec(a.deploy.string() + ": a deployment on " + std::to_string(spec.hosts.size()) +
+                      " hosts needs the same run id on every host, a secret: export " +
+                      runtime::kRunIdVariable + "=$(crest run-id) and give it to each host's " +
+                      "crest launch (or --run-id)");
+  return runtime::NewRunId();
 }
 
 // A secured deployment's files for what this host starts (its processes and the operator, which

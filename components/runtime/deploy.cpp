@@ -13,6 +13,7 @@
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "common/text_file.hpp"
+#include "runtime/status_seal.hpp"
 
 namespace crest::runtime {
 
@@ -62,22 +63,8 @@ uint64_t DeploySpec::Samples(double seconds) const {
   return static_cast<uint64_t>(std::llround(seconds * sample_rate_hz));
 }
 
-std::string LayoutRunId(const DeploySpec& spec) {
-  uint32_t h = 2166136261u;  // FNV-1a, 32 bits
-  const auto add = [&h](const std::string& text) {
-    for (const unsigned char c : text + '\n') h = (h ^ c) * 16777619u;
-  };
-  add(spec.name);
-  for (const HostSpec& host : spec.hosts) {
-    add("host " + host.name);
-    for (const ProcessSpec& p : host.processes) {
-      add("process " + p.name);
-      for (const std::string& c : p.components) add(c);
-    }
-  }
-  char id[10];
-  std::snprintf(id, sizeof id, "L%08x", h);
-  return id;
+std::string DeploySpec::DdsPartition() const {
+  return run_id.empty() ? partition : partition + "." + RunTag(run_id);
 }
 
 namespace {

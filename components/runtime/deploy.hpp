@@ -93,10 +93,11 @@ struct DeploySpec {
   RealtimeSpec realtime;
   int domain_id = 0;
   std::string partition = "crest";
-  // The run's own id (crest launch --run-id; else a random one on a single host, LayoutRunId on
-  // several): appended to the partition ("crest.<run id>"), so that two runs on one domain never
-  // see each other. Empty: the partition alone (processes started without a launcher, e.g. by
-  // systemd).
+  // The run's id, its secret (runtime/status_seal.hpp): crest launch --run-id or CREST_RUN_ID,
+  // else a fresh one on a single host (a multi-host run needs the same one given on every host).
+  // Its tag is appended to the partition ("crest.<tag>"), so that two runs on one domain never see
+  // each other, and it keys the seal of every status. Empty: the partition alone (processes started
+  // without a launcher or a run id, e.g. by systemd without CREST_RUN_ID).
   std::string run_id;
   std::filesystem::path qos_dir;
   std::optional<SecuritySpec> security;  // none: unsecured
@@ -108,17 +109,10 @@ struct DeploySpec {
   const ProcessSpec* ProcessOf(const std::string& component, const HostSpec** host = nullptr) const;
   const HostSpec* FindHost(const std::string& name) const;
   std::vector<std::string> Components() const;
-  // The DDS partition its participants use: partition, or partition.run_id.
-  std::string DdsPartition() const { return run_id.empty() ? partition : partition + "." + run_id; }
+  // The DDS partition its participants use: partition, or partition.RunTag(run_id).
+  std::string DdsPartition() const;
   uint64_t Samples(double duration_s) const;
 };
-
-// The run id the hosts of a multi-host deployment agree on without a word: "L" and 8 hex digits
-// of a hash of its name and layout (hosts, processes, components), the same from every host's copy
-// of the file whatever its parameter paths. Two different deployments on one domain are isolated;
-// two runs of one deployment at once are not (the second is refused at start: its readers see the
-// first's writers), so give those --run-id.
-std::string LayoutRunId(const DeploySpec& spec);
 
 // Parses and checks the file: keys, modes, hosts and processes, every component named once and
 // declared in the catalog, every parameter file present. Throws InvalidSpec "file:line: ...".

@@ -17,11 +17,13 @@
 #include <thread>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "runtime/component.hpp"
 #include "runtime/host_check.hpp"
 #include "runtime/latency_histogram.hpp"
 #include "runtime/priority.hpp"
 #include "runtime/rate_loop.hpp"
+#include "runtime/status_seal.hpp"
 
 namespace crest::runtime {
 namespace {
@@ -163,6 +165,12 @@ class ProcessHost {
     transport::Bus& status_bus = external_ ? *external_ : *local_;
     status_out_ = status_bus.CreatePublisher<messages::ComponentStatus>();
     status_in_ = status_bus.CreateSubscriber<messages::ComponentStatus>();
+    seal_ = StatusSeal(deploy_);
+    if (deploy_.run_id.empty() && external_)
+      log_->warn(
+          "no run id (--run-id or {}): statuses are sealed under an empty id, which any "
+          "participant on the domain can forge (crest launch gives its processes one)",
+          kRunIdVariable);
     ready_deadline_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                          std::chrono::duration<double>(o_.ready_timeout_s));
     return 0;
@@ -224,7 +232,9 @@ class ProcessHost {
     const double period = std::chrono::duration<double>(now - last_status_).count();
     if (!force && period < 0.1) return;
     for (Hosted& h : hosted_) {
-      status_out_.Write(Status(h, period, ++status_k_));
+      messages::ComponentStatus status = Status(h, period, ++status_k_);
+      seal_.Seal(status, process_->name);
+      status_out_.Write(status);
       h.last_samples = h.component->counters().samples;
     }
     last_status_ = now;
@@ -232,8 +242,20 @@ class ProcessHost {
 
   void CollectStatus() {
     messages::ComponentStatus s;
-    while (status_in_.Take(s) == transport::ReadStatus::kNew)
-      seen_[messages::Text(s.name)] = s.state;
+    while (status_in_.Take(s) == transport::ReadStatus::kNew) {
+      // Only what a component's own process says counts (a forged "running" for a host that is
+      // not there started the clock: issue 35, finding 3).
+      if (seal_.Admit(s)) {
+        seen_[messages::Text(s.name)] = s.state;
+      } else if (seal_.refused() == 1 || Clock::now() - refusal_noted_ > 1s) {
+        log_->warn(
+            "{} component statuses not sealed by the process they name were dropped (claiming "
+            "{}): another participant on domain {} partition {} writes statuses",
+            seal_.refused(), Joined(seal_.refused_names()), deploy_.domain_id,
+            deploy_.DdsPartition());
+        refusal_noted_ = Clock::now();
+      }
+    }
     for (const Hosted& h : hosted_) seen_[h.name] = h.state;
   }
 
@@ -489,10 +511,12 @@ class ProcessHost {
   std::vector<Hosted> hosted_;
   transport::Publisher<messages::ComponentStatus> status_out_;
   transport::Subscriber<messages::ComponentStatus> status_in_;
-  std::map<std::string, ComponentState> seen_;
+  std::map<std::string, ComponentState> seen_;  // from sealed statuses only
+  StatusSeal seal_;
+  Clock::time_point refusal_noted_{};
   Clock::time_point last_status_ = Clock::now();
   Clock::time_point ready_deadline_;
-  uint64_t status_k_ = 0;
+  uint64_t status_k_ = StatusIndexBase();
   std::unique_ptr<RateLoop> rate_loop_;
   bool failed_at_stop_ = false;  // a component failed as it stopped (Stop): the process exits 1
 };

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "io/record.hpp"
 #include "io/strict_yaml.hpp"
 #include "runtime/host.hpp"
@@ -172,7 +173,8 @@ nlohmann::json ToJson(const LaunchSummary& s) {
                : nlohmann::json()},
           {"running_cpu_by_thread", ThreadsJson(s)},
           {"record", s.record.string()},
-          {"run_id", s.run_id},
+          {"run", s.run_tag},
+          {"partition", s.partition},
           {"certificate", s.certificate},
           {"warnings", s.warnings},
           {"processes", processes},
@@ -212,9 +214,11 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
                       std::to_string(samples_));
   }
   if (o_.executable.empty()) o_.executable = SelfExecutable();
-  ClaimRunDir();
   summary_.deploy = o_.deploy.string();
-  summary_.run_id = spec_.run_id;
+  summary_.run_tag = spec_.run_id.empty() ? "" : RunTag(spec_.run_id);
+  summary_.partition = spec_.DdsPartition();
+  seal_ = StatusSeal(spec_);
+  ClaimRunDir();
   summary_.certificate = o_.certificate;
   summary_.warnings = o_.warnings;
   summary_.mode = spec_.mode;
@@ -232,7 +236,8 @@ void Launcher::ClaimRunDir() {
   const std::filesystem::path file = o_.run_dir / "launch.json";
   const std::string text = nlohmann::json{{"deploy", o_.deploy.string()},
                                           {"host", o_.host},
-                                          {"run_id", spec_.run_id},
+                                          {"run", summary_.run_tag},
+                                          {"partition", summary_.partition},
                                           {"state", "running"}}
                                .dump(2) +
                            "\n";
@@ -305,7 +310,6 @@ void Launcher::Start() {
                                   "--run-dir",
                                   o_.run_dir.string()};
     if (!o_.bus.empty()) args.insert(args.end(), {"--bus", o_.bus});
-    if (!spec_.run_id.empty()) args.insert(args.end(), {"--run-id", spec_.run_id});
     if (!o_.params.empty()) args.insert(args.end(), {"--params", o_.params});
     if (o_.rate_hz > 0.0) args.insert(args.end(), {"--rate-hz", Number(o_.rate_hz)});
     if (!o_.security.empty()) args.insert(args.end(), {"--security", o_.security.string()});
@@ -315,8 +319,10 @@ void Launcher::Start() {
       args.push_back("--expect-config");
     std::error_code ec;
     std::filesystem::remove(ProcessFailureFile(o_.run_dir, p.name), ec);  // an earlier run's
-    processes_.Start(p.name, args,
-                     o_.process_log.empty() ? std::nullopt : std::optional(o_.process_log));
+    // The run id in the environment, where only this user sees it (not in argv: ps shows that).
+    processes_.Start(
+        p.name, args, o_.process_log.empty() ? std::nullopt : std::optional(o_.process_log),
+        {std::string(kRunIdVariable) + (spec_.run_id.empty() ? "" : "=" + spec_.run_id)});
   }
 }
 
@@ -354,6 +360,7 @@ void Launcher::TakeTelemetry() {
   }
   messages::ComponentStatus s;
   while (statuses_.Take(s) == transport::ReadStatus::kNew) {
+    if (!seal_.Admit(s)) continue;  // not said by the process it names: counted, never believed
     if (messages::Text(s.name) != "launcher") {
       const auto [it, fresh] = summary_.components.emplace(messages::Text(s.name), s);
       if (!fresh) MergeStatus(it->second, s);
@@ -370,6 +377,29 @@ void Launcher::TakeTelemetry() {
     summary_.config_status.push_back(a);
     if (events_.answer) events_.answer(a);
   }
+}
+
+// Before the first block: why the clock did not start. The components never heard from their own
+// processes (a host that is not there, or statuses not sealed as theirs), with where the deployment
+// places them, and those heard but not running yet.
+std::string Launcher::NotRunning() const {
+  if (summary_.recorded > 0) return "";
+  std::vector<std::string> unheard, waiting;
+  for (const HostSpec& h : spec_.hosts)
+    for (const ProcessSpec& p : h.processes)
+      for (const std::string& c : p.components) {
+        const auto it = summary_.components.find(c);
+        if (it == summary_.components.end())
+          unheard.push_back(c + " (process " + p.name + " on host " + h.name + ")");
+        else if (it->second.state < messages::ComponentState::kRunning)
+          waiting.push_back(c + " (" + messages::ToString(it->second.state) + ")");
+      }
+  if (unheard.empty() && waiting.empty()) return "";
+  std::string why = "; the clock never started:";
+  if (!unheard.empty()) why += " never heard from its own process: " + Joined(unheard);
+  if (!waiting.empty())
+    why += std::string(unheard.empty() ? "" : ";") + " not running: " + Joined(waiting);
+  return why;
 }
 
 bool Launcher::AllFinished() const {
@@ -416,6 +446,7 @@ bool Launcher::Poll() {
     s.k = ++status_k_;
     messages::SetText(s.name, "launcher");
     s.state = messages::ComponentState::kReady;
+    seal_.Seal(s, LauncherProcess(host_->name));
     status_out_.Write(s);
     last_status_ = Clock::now();
   }
@@ -446,9 +477,9 @@ bool Launcher::Poll() {
     return false;
   }
   if (Clock::now() - last_progress_ > std::chrono::duration<double>(o_.timeout_s)) {
-    summary_.failure = "no progress for " + std::to_string(o_.timeout_s) + " s (recorded " +
+    summary_.failure = "no progress for " + FormatNumber(o_.timeout_s) + " s (recorded " +
                        std::to_string(summary_.recorded) + " of " + std::to_string(samples_) +
-                       " samples)";
+                       " samples)" + NotRunning();
     return false;
   }
   if (events_.progress && Clock::now() - last_print_ > 1s) {
@@ -505,6 +536,14 @@ LaunchSummary Launcher::Stop() {
                        std::to_string(stray_signal_writers_) +
                        " stray writers heard before the run: another participant writes the "
                        "run's telemetry (the record keeps the deployment's blocks alone, .partial)";
+  // Statuses not sealed by the process they name were dropped: someone else on the run's partition
+  // tried to speak for its components (issue 35, findings 3 and 4). Nothing of theirs counted; the
+  // run was not alone, and says so.
+  if (summary_.ok() && seal_.refused() > 0)
+    summary_.failure = "component_status: " + std::to_string(seal_.refused()) +
+                       " statuses not sealed by the process they name were dropped (claiming " +
+                       Joined(seal_.refused_names()) +
+                       "): another participant on the run's partition speaks for its components";
   // A whole record (the run ended, or was stopped on request) takes its name; a failed run's rows
   // stay in the .partial file and an earlier record at the name is left as it was.
   if (record_) {

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "runtime/deploy.hpp"
+#include "runtime/status_seal.hpp"
 #include "runtime/supervisor.hpp"
 #include "transport/bus.hpp"
 
@@ -79,7 +80,8 @@ struct LaunchEvents {
 
 struct LaunchSummary {
   std::string deploy;
-  std::string run_id;  // its DDS partition is the deployment's, then "." and this
+  std::string run_tag;    // the run id's public tag (RunTag): never the id itself, a secret
+  std::string partition;  // its DDS partition: the deployment's, then "." and the tag
   transport::Mode mode = transport::Mode::kLockstep;
   uint64_t samples = 0, recorded = 0;
   double wall_s = 0.0;             // the whole launch, start-up included
@@ -141,6 +143,7 @@ class Launcher {
   void ClaimRunDir();
   void TakeTelemetry();
   bool AllFinished() const;
+  std::string NotRunning() const;
   std::string ProcessFailure(const std::string& process, int status) const;
 
   DeploySpec spec_;
@@ -154,6 +157,7 @@ class Launcher {
   bool signals_limited_ = false;  // the first block came: no other writer is heard from then on
   int stray_signal_writers_ = 0;  // writers heard before it beyond the deployment's
   transport::Subscriber<messages::ComponentStatus> statuses_;
+  StatusSeal seal_;  // statuses are taken only from the processes that say them
   transport::Subscriber<messages::ConfigStatus> answers_;
   transport::Subscriber<messages::FrequencyResponse> responses_;
   transport::Publisher<messages::ComponentStatus> status_out_;
@@ -165,7 +169,7 @@ class Launcher {
   using Clock = std::chrono::steady_clock;
   Clock::time_point start_{}, failed_at_{}, last_progress_{}, last_status_{}, last_print_{};
   Clock::time_point first_block_at_{}, last_block_at_{};
-  uint64_t next_k_ = 0, first_block_ = 0, status_k_ = 0;
+  uint64_t next_k_ = 0, first_block_ = 0, status_k_ = StatusIndexBase();
   double cpu_at_first_block_ = 0.0, cpu_at_last_block_ = 0.0;
   uint64_t recorded_at_last_block_ = 0;
   // Thread snapshots (reading /proc for every thread: half a second apart, not every block).

@@ -51,9 +51,22 @@ bool ExitedCleanly(int status) { return WIFEXITED(status) && WEXITSTATUS(status)
 ProcessSupervisor::~ProcessSupervisor() { StopAll(std::chrono::milliseconds(2000)); }
 
 void ProcessSupervisor::Start(const std::string& name, const std::vector<std::string>& args,
-                              const std::optional<std::filesystem::path>& stderr_file) {
+                              const std::optional<std::filesystem::path>& stderr_file,
+                              const std::vector<std::string>& environment) {
   if (args.empty()) throw std::runtime_error("process " + name + ": no command");
   std::vector<char*> argv = Argv(args);  // built before fork: no allocation in the child
+  // This process's environment, each variable environment names replaced (or removed: NAME alone).
+  std::vector<std::string> env;
+  const auto named = [&environment](const std::string& entry) {
+    const std::string variable = entry.substr(0, entry.find('='));
+    return std::any_of(environment.begin(), environment.end(),
+                       [&](const std::string& e) { return e.substr(0, e.find('=')) == variable; });
+  };
+  for (char** e = environ; *e; ++e)
+    if (!named(*e)) env.emplace_back(*e);
+  for (const std::string& e : environment)
+    if (e.find('=') != std::string::npos) env.push_back(e);
+  std::vector<char*> envp = Argv(env);
   const int log_fd =
       stderr_file ? open(stderr_file->c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644)
                   : -1;
@@ -73,7 +86,7 @@ void ProcessSupervisor::Start(const std::string& name, const std::vector<std::st
     prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (getppid() != parent) _exit(125);
     if (log_fd >= 0) dup2(log_fd, 2);
-    execv(argv[0], argv.data());
+    execve(argv[0], argv.data(), envp.data());
     _exit(127);
   }
   if (log_fd >= 0) close(log_fd);

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "reset_controller/controller_params.hpp"
+#include "runtime/status_seal.hpp"
 
 namespace crest::scope {
 
@@ -20,7 +21,8 @@ std::function<void(const T&)> Both(std::function<void(const T&)> first, ScopeSto
 }  // namespace
 
 LiveScope::LiveScope(const runtime::DeploySpec& spec, const std::string& listen, bool tuning,
-                     uint64_t run_samples) {
+                     uint64_t run_samples)
+    : seal_(spec) {
   store_ = std::make_unique<ScopeStore>(spec.Components(), spec.sample_rate_hz);
   nlohmann::json controller;
   ScopeInfo info;
@@ -41,7 +43,7 @@ LiveScope::LiveScope(const runtime::DeploySpec& spec, const std::string& listen,
                      {"mode", std::string(transport::ToString(spec.mode))},
                      {"sample_rate_hz", spec.sample_rate_hz},
                      {"domain_id", spec.domain_id},
-                     {"run_id", spec.run_id},
+                     {"run", spec.run_id.empty() ? "" : runtime::RunTag(spec.run_id)},
                      {"components", spec.Components()},
                      {"controller", controller}};
   server_ = std::make_unique<ScopeServer>(listen, *store_, tuner_.get(), std::move(info),
@@ -72,7 +74,8 @@ void LiveScope::Attach(transport::Bus& bus, const std::atomic<bool>& stop, doubl
     messages::LoopSignals block;
     while (signals.Take(block) == transport::ReadStatus::kNew) store_->Add(block);
     messages::ComponentStatus s;
-    while (statuses.Take(s) == transport::ReadStatus::kNew) store_->Add(s);
+    while (statuses.Take(s) == transport::ReadStatus::kNew)
+      if (seal_.Admit(s)) store_->Add(s);
     messages::FrequencyResponse fr;
     while (responses.Take(fr) == transport::ReadStatus::kNew) store_->Add(fr);
     messages::ConfigStatus a;

@@ -12,6 +12,7 @@
 
 #include "runtime/deploy.hpp"
 #include "runtime/launcher.hpp"
+#include "runtime/status_seal.hpp"
 #include "scope/scope_server.hpp"
 #include "scope/scope_store.hpp"
 #include "scope/tuner.hpp"
@@ -46,6 +47,7 @@ class LiveScope {
 
  private:
   std::unique_ptr<ScopeStore> store_;
+  runtime::StatusSeal seal_;  // Attach: the run's statuses only (a launcher's feed is checked)
   std::unique_ptr<Tuner> tuner_;
   std::unique_ptr<ScopeServer> server_;
 };

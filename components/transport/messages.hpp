@@ -22,6 +22,7 @@ inline constexpr int kLoopBlockSamples = 100;
 inline constexpr int kMaxPlanLines = 256;
 inline constexpr int kNameLength = 64;
 inline constexpr int kReasonLength = 256;
+inline constexpr int kSealLength = 16;
 
 // The flags of one message type, a bit set on the wire (uint32). Each message has its own flag
 // enumeration, so a flag of one message cannot be set on or read from another.
@@ -288,6 +289,9 @@ struct ComponentStatus {
   double step_time_last_us = 0.0;
   double step_time_max_us = 0.0;
   std::array<char, kReasonLength> last_error{};
+  // Who said it: the first 16 bytes of an HMAC-SHA-256 of every other field, keyed by the run id
+  // and the process that says it (runtime/status_seal.hpp): a status counts only from its process.
+  std::array<uint8_t, kSealLength> seal{};
   bool operator==(const ComponentStatus&) const = default;
 };
 

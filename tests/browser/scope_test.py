@@ -72,10 +72,13 @@ record = os.path.join(WORK, "loop.csv")
 with Browser(height=1900) as browser:
     # The run, with its scope on any free port.
     launch_log = os.path.join(WORK, "launch.err")
+    # The run's secret id, given so that crest scope can join it below (a one-host run makes its
+    # own otherwise, which no one else knows).
+    run_env = dict(os.environ, CREST_RUN_ID="scope-browser-test-" + DOMAIN)
     launch = subprocess.Popen(
         [CREST, "launch", DEPLOY, "--domain", DOMAIN, "--duration-s", DURATION, "--record", record,
          "--run-dir", run_dir, "--scope", "127.0.0.1:0", "--tune", "--json"],
-        stdout=subprocess.PIPE, stderr=open(launch_log, "w"), text=True)
+        stdout=subprocess.PIPE, stderr=open(launch_log, "w"), text=True, env=run_env)
     try:
         page = wait_for_url(launch_log, launch, "crest launch --scope --tune")
         check("?token=" in page, "the tuning address carries the run's token: %s" % page)
@@ -114,8 +117,8 @@ with Browser(height=1900) as browser:
         # crest scope on the same run from outside: a reader of its domain and partition.
         attach_log = os.path.join(WORK, "scope.err")
         attach = subprocess.Popen(
-            [CREST, "scope", DEPLOY, "--domain", DOMAIN, "--run-id", info["run_id"], "--listen",
-             "127.0.0.1:0", "--duration-s", "30"], stderr=open(attach_log, "w"))
+            [CREST, "scope", DEPLOY, "--domain", DOMAIN, "--listen",
+             "127.0.0.1:0", "--duration-s", "30"], stderr=open(attach_log, "w"), env=run_env)
         attached_url = wait_for_url(attach_log, attach, "crest scope")
 
         started = time.time()

@@ -87,6 +87,15 @@ pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& pr
   return pid.exit_code == 0 ? static_cast<pid_t>(std::stol(pid.out)) : 0;
 }
 
+std::string RunPartition(const std::string& dir) {
+  const std::string text = Text(dir + "/launch.json");
+  const std::string key = "\"partition\": \"";
+  const size_t at = text.find(key);
+  EXPECT_NE(at, std::string::npos) << dir << "/launch.json: " << text;
+  if (at == std::string::npos) return "none";
+  return text.substr(at + key.size(), text.find('"', at + key.size()) - at - key.size());
+}
+
 std::string TolerantRealtime(const std::string& dir) {
   std::string actuator = Text(kDeploy + "/params/realtime/actuator_output.yaml");
   const std::string watchdog = "watchdog_periods: 1000";
@@ -127,6 +136,7 @@ TwoHosts::TwoHosts() {
   const std::string id = std::to_string(getpid() % 100000);
   a_ = "crest-stage-" + id, b_ = "crest-analysis-" + id;
   va_ = "cst" + id;
+  run_id_ = "two-hosts-test-" + id;
   const std::string& va = va_;
   const std::string vb = "can" + id;
   ok_ = RunCommand("ip netns add " + a_ + " && ip netns add " + b_ + " && ip link add " + va +
@@ -143,7 +153,8 @@ TwoHosts::~TwoHosts() {
   RunCommand("ip netns del " + a_ + " 2>/dev/null; ip netns del " + b_ + " 2>/dev/null");
 }
 
-std::string TwoHosts::RealtimeLab(const std::string& dir) {
+std::string TwoHosts::RealtimeLab(
+    const std::string& dir, const std::vector<std::pair<std::string, std::string>>& addresses) {
   return Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
                  {{"mode: lockstep", "mode: realtime"},
                   {"sample_rate_hz: 20000",
@@ -155,8 +166,8 @@ std::string TwoHosts::RealtimeLab(const std::string& dir) {
                   {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
                   {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
                   {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"},
-                  Addresses()[0],
-                  Addresses()[1]});
+                  addresses[0],
+                  addresses[1]});
 }
 
 bool TwoHosts::Cut() const {

@@ -31,6 +31,9 @@ std::string Variant(const std::string& deploy, const std::string& out,
 pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& process,
                        double duration_s = 30.0, const std::string& run_id = "",
                        const std::string& deploy_file = kDeploy + "/local-realtime.yaml");
+// The DDS partition of the run in dir (its launch.json, written at its start): what a participant
+// on the domain sees in discovery, and all an attacker there knows (the run id is a secret).
+std::string RunPartition(const std::string& dir);
 inline pid_t StartRealtimeRunAndFindTheController(const std::string& dir, int domain) {
   return StartRealtimeRun(dir, domain, "controller");
 }
@@ -65,24 +68,29 @@ class TwoHosts {
   bool ok() const { return ok_; }
   // Takes the stage's end of the link down: nothing passes between the hosts any more.
   bool Cut() const;
+  // command run on a host, with the run id both hosts share in its environment (a multi-host
+  // run needs one: runtime/status_seal.hpp).
   std::string InStage(const std::string& command) const {
-    return "ip netns exec " + a_ + " " + command;
+    return "ip netns exec " + a_ + " env CREST_RUN_ID=" + run_id_ + " " + command;
   }
   std::string InAnalysis(const std::string& command) const {
-    return "ip netns exec " + b_ + " " + command;
+    return "ip netns exec " + b_ + " env CREST_RUN_ID=" + run_id_ + " " + command;
   }
   static constexpr const char* kStage = "10.213.77.1";
   static constexpr const char* kAnalysis = "10.213.77.2";
   // lab-two-hosts.yaml's example addresses to these.
   // lab-two-hosts.yaml in realtime at 4 kHz (D = 4: the link's hops) with the controller on the
   // analysis host, so that the loop crosses the link; written to dir/lab.yaml.
-  static std::string RealtimeLab(const std::string& dir);
+  // addresses: the two hosts' (default: these namespaces'; 127.0.0.1 for both: one machine).
+  static std::string RealtimeLab(
+      const std::string& dir,
+      const std::vector<std::pair<std::string, std::string>>& addresses = Addresses());
   static std::vector<std::pair<std::string, std::string>> Addresses() {
     return {{"192.168.10.10", kStage}, {"192.168.10.20", kAnalysis}};
   }
 
  private:
-  std::string a_, b_, va_;
+  std::string a_, b_, va_, run_id_;
   bool ok_ = false;
 };
 

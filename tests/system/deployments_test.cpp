@@ -221,7 +221,7 @@ TEST(Records, AStageRecordThatCannotBeWrittenWholeFailsTheRunAndKeepsItsPartialN
 // first runs on to its whole record.
 TEST(Records, ASecondLaunchIntoAFolderARunIsUsingIsRefusedAndTheFirstRunIsKept) {
   const std::string dir = crest::test::TempDir("record_claimed");
-  ASSERT_GT(crest::test::StartRealtimeRun(dir, 192, "emulator", 3.0, "claimed",
+  ASSERT_GT(crest::test::StartRealtimeRun(dir, 192, "emulator", 3.0, "",
                                           crest::test::TolerantRealtime(dir)),
             0)
       << Text(dir + "/out");
@@ -404,12 +404,13 @@ TEST(ComponentExecutables, EachRunsItsProcessOfADeploymentLinkedWithItsOwnCompon
 
 TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   const std::string dir = crest::test::TempDir("monitor");
-  RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy +
-             "/local-realtime.yaml --domain 103 --run-id monitored --duration-s 3 --run-dir " +
-             dir + " > " + dir + "/launch.out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
+  RunCommand(
+      "(" CREST_EXECUTABLE " launch " + kDeploy +
+      "/local-realtime.yaml --domain 103 --run-id monitored-run-0103 --duration-s 3 --run-dir " +
+      dir + " > " + dir + "/launch.out 2>&1; echo $? > " + dir + "/rc) > /dev/null 2>&1 &");
   const auto m = crest::test::CrestSplit(
       "monitor " + kDeploy +
-      "/local-realtime.yaml --domain 103 --run-id monitored --duration-s 2 --json");
+      "/local-realtime.yaml --domain 103 --run-id monitored-run-0103 --duration-s 2 --json");
   ASSERT_EQ(m.exit_code, 0) << m.err;
   const auto j = nlohmann::json::parse(m.out, nullptr, false);
   ASSERT_TRUE(j.is_object()) << m.out;
@@ -425,9 +426,9 @@ TEST(Monitor, ShowsEveryComponentOfARunningDeployment) {
   EXPECT_GT(j["plant_emulator"]["rate_hz"].get<double>(),
             2000.0);  // 4 kHz, give or take a status period
   // The table, as a terminal would show it.
-  const auto t = Crest(
-      "monitor " + kDeploy +
-      "/local-realtime.yaml --domain 103 --run-id monitored --duration-s 0.6 --interval-s 0.5");
+  const auto t = Crest("monitor " + kDeploy +
+                       "/local-realtime.yaml --domain 103 --run-id monitored-run-0103 --duration-s "
+                       "0.6 --interval-s 0.5");
   EXPECT_NE(t.out.find("reset_controller"), std::string::npos) << t.out;
   EXPECT_NE(t.out.find("step us"), std::string::npos) << t.out;
   const auto until = std::chrono::steady_clock::now() + 20s;

@@ -148,12 +148,11 @@ TEST(LiveUpdate, ANewPIsAppliedAtTheSampleItNamesInBothRuns) {
 // against crest simulate's of the same run, byte for byte: the attack changed nothing.
 std::string AttackedRun(const std::string& dir, int domain, const std::string& attack,
                         const std::string& exit_code, const std::string& record) {
-  const std::string run_id = fs::path(dir).filename().string();
-  EXPECT_GT(crest::test::StartRealtimeRun(dir, domain, "controller", 6.0, run_id, kLocal), 0)
+  EXPECT_GT(crest::test::StartRealtimeRun(dir, domain, "controller", 6.0, "", kLocal), 0)
       << Text(dir + "/out");
   const auto a =
       crest::test::RunCommand(std::string(CREST_TEST_ATTACKER) + " " + std::to_string(domain) +
-                              " crest." + run_id + " " + attack);
+                              " " + crest::test::RunPartition(dir) + " " + attack);
   EXPECT_EQ(a.exit_code, 0) << a.out;
   EXPECT_EQ(crest::test::WaitForExitCode(dir), exit_code);
   const auto sim = Crest("simulate " + kLocal + " --duration-s 6 --record " + dir + "/sim.csv");

@@ -308,6 +308,8 @@ TEST(SecuredRun, MixedVendorsAreRefusedSayingWhy) {
   EXPECT_EQ(r.out.find("configured"), std::string::npos) << "a process started";
 }
 
+const std::string kRogueRun = "secured-rogue-run-169";  // given to the monitor as well
+
 TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive) {
   const std::string dir = crest::test::TempDir("secured_rogue");
   const std::string deploy = crest::test::Variant(
@@ -316,9 +318,11 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
   fs::create_directories(dir + "/run");
   // A 4 s lockstep run (80000 samples, several seconds of wall time) with a known run id: long
   // enough for every attack below and the monitor's handshakes on a loaded 2-core host.
-  ASSERT_GT(crest::test::StartRealtimeRun(dir + "/run", 169, "controller", 4.0, "rogue", deploy), 0)
+  ASSERT_GT(crest::test::StartRealtimeRun(dir + "/run", 169, "controller", 4.0, kRogueRun, deploy),
+            0)
       << Text(dir + "/run/out");
-  const std::string attacker = CREST_TEST_ATTACKER, target = " 169 crest.rogue ";
+  const std::string attacker = CREST_TEST_ATTACKER,
+                    target = " 169 " + crest::test::RunPartition(dir + "/run") + " ";
   // Without credentials, on either vendor: forged drive commands and efforts for samples still
   // to come, a live update (p = 0.25 at sample 30000), a second actuator answering every encoder
   // sample, and a listener.
@@ -335,16 +339,17 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
   // crest monitor sees the run with the operator's identity (its secure handshakes with six
   // participants take a few hundred ms here, seconds when other tests load the host), and nothing
   // without it.
-  const auto seen = crest::test::CrestSplit("monitor " + deploy +
-                                            " --domain 169 --run-id rogue --duration-s 3 --json");
+  const auto seen = crest::test::CrestSplit("monitor " + deploy + " --domain 169 --run-id " +
+                                            kRogueRun + " --duration-s 3 --json");
   ASSERT_EQ(seen.exit_code, 0) << seen.err;
   const auto j = nlohmann::json::parse(seen.out, nullptr, false);
   ASSERT_TRUE(j.is_object()) << seen.out;
   for (const char* c : {"plant_emulator", "encoder_acquisition", "reset_controller",
                         "actuator_output", "frequency_identifier"})
     EXPECT_TRUE(j.contains(c)) << c << ": " << j.dump(2);
-  const auto unseen = crest::test::CrestSplit(
-      "monitor " + kDeploy + "/local.yaml --domain 169 --run-id rogue --duration-s 0.6 --json");
+  const auto unseen =
+      crest::test::CrestSplit("monitor " + kDeploy + "/local.yaml --domain 169 --run-id " +
+                              kRogueRun + " --duration-s 0.6 --json");
   EXPECT_EQ(unseen.out.find("plant_emulator"), std::string::npos) << unseen.out;
   // With the encoder's identity (an insider): drive_command is not its to publish.
   for (const std::string bus : {"cyclonedds", "fastdds"}) {

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "runtime/status_seal.hpp"
 #include "support/driver_stage.hpp"
 #include "support/run_command.hpp"
 #include "support/runs.hpp"
@@ -250,15 +251,14 @@ TEST(KillNine, OfTheIdentifier) { KillOneProcess("identifier", 151); }
 // ends not ok, naming the dropped samples.
 void ExpectAttackRepelled(int domain, const std::string& attack, double forged_value) {
   const std::string dir = crest::test::TempDir("attack_" + std::to_string(domain));
-  const std::string run_id = "attacked" + std::to_string(domain);
   // Tolerant of a starved host (the test is about what reaches the stage, not timing): the
   // attacker's own traffic takes CPU from the loop's five processes.
-  ASSERT_GT(
-      StartRealtimeRun(dir, domain, "emulator", 3.0, run_id, crest::test::TolerantRealtime(dir)), 0)
+  ASSERT_GT(StartRealtimeRun(dir, domain, "emulator", 3.0, "", crest::test::TolerantRealtime(dir)),
+            0)
       << Text(dir + "/out");
   const auto a =
       RunCommand("CREST_ATTACKER_DEADLINE_PERIODS=2000 " + std::string(CREST_TEST_ATTACKER) + " " +
-                 std::to_string(domain) + " crest." + run_id + " " + attack);
+                 std::to_string(domain) + " " + crest::test::RunPartition(dir) + " " + attack);
   ASSERT_EQ(a.exit_code, 0) << a.out;
   EXPECT_EQ(WaitForExitCode(dir), "1\n");
   const std::string out = Text(dir + "/out");
@@ -295,40 +295,49 @@ TEST(Attack, ASecondWriterOfDriveCommandsFollowingTheStageClockIsNeverApplied) {
 }
 
 // Issue 35, finding 4: statuses "finished" for all five components ended a realtime run with
-// exit 0 after 7497 of 16000 samples (7852 of 12000 here on the old main). A component is finished
-// only with the run's samples behind it, and a realtime run's end is checked against the
-// deployment's own telemetry. (That counters never go down: runtime_test, MergeStatus.)
+// exit 0 after 7497 of 16000 samples (7852 of 12000 here on the old main). A status counts only
+// when sealed by the process its component is in (runtime/status_seal.hpp): the forged ones are
+// dropped and counted, the run goes to its end, and it fails naming them (the record stays
+// .partial, whole). (That a component is finished only with the run's samples behind it, and that
+// counters never go down: runtime_test, MergeStatus.)
 TEST(Attack, ForgedFinishedStatusesDoNotEndTheRun) {
   const std::string dir = crest::test::TempDir("attack_statuses");
-  ASSERT_GT(
-      StartRealtimeRun(dir, 194, "emulator", 3.0, "statuses", crest::test::TolerantRealtime(dir)),
-      0)
+  ASSERT_GT(StartRealtimeRun(dir, 194, "emulator", 3.0, "", crest::test::TolerantRealtime(dir)), 0)
       << Text(dir + "/out");
-  const auto a = RunCommand(std::string(CREST_TEST_ATTACKER) +
-                            " 194 crest.statuses status "
-                            "finished 1.0");
+  const auto a = RunCommand(std::string(CREST_TEST_ATTACKER) + " 194 " +
+                            crest::test::RunPartition(dir) + " status finished 1.0");
   ASSERT_EQ(a.exit_code, 0) << a.out;
-  EXPECT_EQ(WaitForExitCode(dir), "0\n") << Text(dir + "/out");
-  EXPECT_EQ(Lines(dir + "/loop.csv"), 12001u) << "the run went to its end";
+  EXPECT_EQ(WaitForExitCode(dir), "1\n") << Text(dir + "/out");
+  const std::string out = Text(dir + "/out");
+  EXPECT_NE(out.find("FAILED: component_status: "), std::string::npos) << out;
+  EXPECT_NE(out.find(" statuses not sealed by the process they name were dropped (claiming "
+                     "plant_emulator, encoder_acquisition, reset_controller, actuator_output, "
+                     "frequency_identifier)"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(Lines(dir + "/loop.csv.partial"), 12001u) << "the run went to its end";
+  EXPECT_FALSE(fs::exists(dir + "/loop.csv"));
   std::cout << a.out;
 }
 
 TEST(Attack, AStrayWriterPresentAtTheStartIsRefusedOrNeverHeard) {
   const std::string dir = crest::test::TempDir("attack_first");
-  RunCommand("(" + std::string(CREST_TEST_ATTACKER) + " 156 crest.first follow 7.5 20 > " + dir +
-             "/attacker.out 2>&1 &)");
+  // The run's partition known in advance (as if the attacker had seen it in an earlier discovery).
+  const std::string run_id = "stray-writer-first-156";
+  const std::string partition = "crest." + crest::runtime::RunTag(run_id);
+  RunCommand("(" + std::string(CREST_TEST_ATTACKER) + " 156 " + partition + " follow 7.5 20 > " +
+             dir + "/attacker.out 2>&1 &)");
   std::this_thread::sleep_for(500ms);
   const auto r = Crest("launch " + kDeploy + "/local-realtime.yaml --domain 156 --duration-s 1 " +
-                       "--run-id first --timeout-s 5 --run-dir " + dir);
+                       "--run-id " + run_id + " --timeout-s 5 --run-dir " + dir);
   RunCommand("pkill -f -- 'crest_test_attacke[r] 156 '");
   // Refused at start when discovery had found the stray writer by then; else its commands are
   // dropped from the first on (the gate already holds the actuator, proven by its link probe).
   // Either way the run is not ok and the stage never had the forged 7.5.
   EXPECT_EQ(r.exit_code, 1) << r.out;
   const bool refused =
-      r.out.find(
-          "plant_emulator: topic drive_command has 2 writers on domain 156 partition "
-          "crest.first, the deployment has 1: another deployment (or a stray writer)") !=
+      r.out.find("plant_emulator: topic drive_command has 2 writers on domain 156 partition " +
+                 partition + ", the deployment has 1: another deployment (or a stray writer)") !=
       std::string::npos;
   const bool dropped = r.out.find("plant_emulator invalid_dropped") != std::string::npos;
   EXPECT_TRUE(refused || dropped) << r.out;
@@ -380,14 +389,14 @@ TEST(Replay, TheLabAcrossTwoNamespacesWithTheControllerFarAwayIsReplayedByteForB
       "/stage.out 2>&1 & " + hosts.InAnalysis(launch + "/analysis --host analysis") + " > " + dir +
       "/analysis.out 2>&1; a=$?; wait $!; s=$?; echo $s $a");
   ASSERT_EQ(r.out, "0 0\n") << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
-  // Without --run-id both hosts took the run id of the deployment's layout: one partition.
-  const auto run_id = [](const std::string& out) {
-    const size_t at = out.find(", run id ");
-    return at == std::string::npos ? std::string("none") : out.substr(at + 9, 9);
+  // Both hosts were given one run id (CREST_RUN_ID): one partition, the id's tag.
+  const auto run_tag = [](const std::string& out) {
+    const size_t at = out.find(", run r");
+    return at == std::string::npos ? std::string("none") : out.substr(at + 6, 16);
   };
   const std::string stage_out = Text(dir + "/stage.out");
-  EXPECT_EQ(run_id(stage_out), run_id(Text(dir + "/analysis.out")));
-  EXPECT_EQ(run_id(stage_out).substr(0, 1), "L") << stage_out;
+  EXPECT_EQ(run_tag(stage_out), run_tag(Text(dir + "/analysis.out")));
+  EXPECT_EQ(run_tag(stage_out).substr(0, 1), "r") << stage_out;
   // Commands computed on the far host still land on tick k + D (D = 4: the link's hops take more
   // than the local ones).
   const size_t misses = ExpectEveryCommandOnItsTick(Csv(dir + "/stage/emulator_record.csv"), 4);
@@ -398,6 +407,53 @@ TEST(Replay, TheLabAcrossTwoNamespacesWithTheControllerFarAwayIsReplayedByteForB
   EXPECT_TRUE(Text(dir + "/replay.csv") == Text(dir + "/stage.csv"));
   std::cout << "two hosts, the controller on the far one: " << misses
             << " misses, replayed byte for byte\n";
+}
+
+// Issue 35, finding 3: with only the stage host launched and the run id worked out from the layout,
+// forged "running" statuses for the far host's components let the clock start, and an attacker's
+// efforts drove the stage for 11990 of 12000 ticks, exit 0. Now a multi-host launch needs a run id
+// given (a secret), the partition carries only its tag, and a status counts only when sealed by its
+// component's process: the far host absent is a start-up failure naming what never came, and the
+// stage never moves, whatever the attacker (who knows the partition) says.
+TEST(Attack, TheFarHostAbsentIsAStartFailureWhateverStatusesAreForged) {
+  const std::string dir = crest::test::TempDir("far_host_absent");
+  // The realtime lab (the controller and the identifier on the far host), both hosts on loopback.
+  const std::string lab =
+      TwoHosts::RealtimeLab(dir, {{"192.168.10.10", "127.0.0.1"}, {"192.168.10.20", "127.0.0.1"}});
+  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab +
+                             " --host stage --domain 177 --duration-s 3 --timeout-s 6 --run-dir " +
+                             dir;
+  const auto unnamed = RunCommand("env -u CREST_RUN_ID " + launch + " 2>&1");
+  EXPECT_EQ(unnamed.exit_code, 2) << unnamed.out;
+  EXPECT_NE(unnamed.out.find("a deployment on 2 hosts needs the same run id on every host, a "
+                             "secret: export CREST_RUN_ID=$(crest run-id)"),
+            std::string::npos)
+      << unnamed.out;
+  EXPECT_FALSE(fs::exists(dir + "/launch.json")) << "nothing started";
+
+  const std::string run_id = "far-host-absent-177-secret";
+  const std::string partition = "crest." + crest::runtime::RunTag(run_id);
+  RunCommand("(CREST_RUN_ID=" + run_id + " " + launch + " > " + dir + "/out 2>&1; echo $? > " +
+             dir + "/rc) > /dev/null 2>&1 &");
+  const auto a =
+      RunCommand(std::string(CREST_TEST_ATTACKER) + " 177 " + partition + " status running 5");
+  ASSERT_EQ(a.exit_code, 0) << a.out;
+  EXPECT_EQ(WaitForExitCode(dir), "1\n") << Text(dir + "/out");
+  const std::string out = Text(dir + "/out");
+  EXPECT_NE(out.find("FAILED: no progress for 6 s (recorded 0 of 12000 samples); the clock never "
+                     "started: never heard from its own process: frequency_identifier (process "
+                     "identifier on host analysis), reset_controller (process controller on host "
+                     "analysis); not running: plant_emulator ("),
+            std::string::npos)
+      << out;
+  // The forged statuses were heard, and dropped, by the stage's processes.
+  EXPECT_NE(out.find("component statuses not sealed by the process they name were dropped"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(out.find("starting the clock"), std::string::npos) << out;
+  for (const char* record : {"/emulator_record.csv", "/emulator_record.csv.partial"})
+    EXPECT_LE(Lines(dir + record), 1u) << record << ": the stage moved";
+  std::cout << "far host absent, forged statuses: " << a.out;
 }
 
 }  // namespace

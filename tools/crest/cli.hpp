@@ -36,6 +36,7 @@ void AddBenchLockstepCommand(CLI::App& bench, int* exit_code);  // under crest b
 void AddBenchRealtimeCommand(CLI::App& bench, int* exit_code);  // under crest bench
 void AddProcessCommand(CLI::App& app, int* exit_code);
 void AddLaunchCommand(CLI::App& app, int* exit_code);
+void AddRunIdCommand(CLI::App& app, int* exit_code);  // in launch_command.cpp
 void AddSimulateCommand(CLI::App& app, int* exit_code);
 void AddReportCommand(CLI::App& app, int* exit_code);
 void AddIdentifyCommand(CLI::App& app, int* exit_code);

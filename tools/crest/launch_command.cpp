@@ -11,6 +11,7 @@
 #include "common/format.hpp"
 #include "crest/cli.hpp"
 #include "registry/launch.hpp"
+#include "runtime/status_seal.hpp"
 #include "scope/live_scope.hpp"
 
 namespace crest::cli {
@@ -36,7 +37,7 @@ void PrintSummary(const runtime::LaunchSummary& s) {
             << static_cast<int>(static_cast<double>(s.recorded) / s.wall_s)
             << " samples/s with start-up, " << static_cast<int>(s.run_samples_per_s)
             << " samples/s running)" << (s.record.empty() ? "" : ", record " + s.record.string())
-            << (s.run_id.empty() ? "" : ", run id " + s.run_id) << "\n";
+            << (s.run_tag.empty() ? "" : ", run " + s.run_tag) << "\n";
   if (!s.certificate.empty()) std::cout << "  certificate: " << s.certificate << "\n";
   for (const std::string& w : s.warnings) std::cout << "  warning: " << w << "\n";
   if (s.recorded > 0)
@@ -126,9 +127,10 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
                 "run uncertified controllers and updates (logged)");
   cmd->add_option("--run-dir", a.run_dir, "folder for files the components write");
   cmd->add_option("--run-id", a.run_id,
-                  "the run's id in its DDS partition: the same on every host of a multi-host "
-                  "deployment (default: random on one host; on several, one from the deployment's "
-                  "layout, which every host computes alike)");
+                  "the run's secret id, 16 to 64 of [A-Za-z0-9_-] (crest run-id makes one): the "
+                  "same on every host of a multi-host deployment, which needs it; default on one "
+                  "host: a fresh one. Prefer the environment (ps shows a command line)")
+      ->envname(runtime::kRunIdVariable);
   cmd->add_option("--timeout-s", a.timeout_s, "give up after this long without progress")
       ->check(Positive(kMaxRunS));
   cmd->add_flag("--json", o->json, "print a JSON summary");
@@ -140,6 +142,17 @@ void AddLaunchCommand(CLI::App& app, int* exit_code) {
                 "a token made for this run)");
   cmd->callback(
       [o, exit_code] { *exit_code = Guard("launch", [&] { return RunLaunchCommand(*o); }); });
+}
+
+void AddRunIdCommand(CLI::App& app, int* exit_code) {
+  CLI::App* cmd = app.add_subcommand(
+      "run-id",
+      "Print a fresh run id (128 random bits) for the hosts of a multi-host run to share: "
+      "export CREST_RUN_ID=$(crest run-id) on each host's crest launch");
+  cmd->callback([exit_code] {
+    std::cout << runtime::NewRunId() << "\n";
+    *exit_code = kOk;
+  });
 }
 
 }  // namespace crest::cli

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   crest::cli::AddBenchCommand(app, &exit_code);
   crest::cli::AddProcessCommand(app, &exit_code);
   crest::cli::AddLaunchCommand(app, &exit_code);
+  crest::cli::AddRunIdCommand(app, &exit_code);
   crest::cli::AddSimulateCommand(app, &exit_code);
   crest::cli::AddReportCommand(app, &exit_code);
   crest::cli::AddIdentifyCommand(app, &exit_code);

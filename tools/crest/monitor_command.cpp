@@ -23,6 +23,7 @@
 #include "crest/observer.hpp"
 #include "runtime/component.hpp"
 #include "runtime/deploy.hpp"
+#include "runtime/status_seal.hpp"
 
 namespace crest::cli {
 namespace {
@@ -80,6 +81,7 @@ int RunMonitor(const MonitorOptions& o) {
   Observer run = JoinRun(o.run, "crest:monitor");
   const runtime::DeploySpec& spec = run.spec;
   auto statuses = run.bus->CreateSubscriber<messages::ComponentStatus>();
+  runtime::StatusSeal seal(spec);  // what the run's processes said, nothing forged
 
   std::signal(SIGINT, OnStop);
   std::signal(SIGTERM, OnStop);
@@ -91,7 +93,7 @@ int RunMonitor(const MonitorOptions& o) {
     messages::ComponentStatus s;
     while (statuses.Take(s) == transport::ReadStatus::kNew) {
       const std::string name = messages::Text(s.name);
-      if (name != "launcher") seen[name] = {s, Clock::now()};
+      if (seal.Admit(s) && name != "launcher") seen[name] = {s, Clock::now()};
     }
     const auto now = Clock::now();
     if (o.duration_s > 0.0 && now - start > std::chrono::duration<double>(o.duration_s)) break;

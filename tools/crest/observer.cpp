@@ -3,6 +3,7 @@
 #include "catalog/catalog.hpp"
 #include "common/errors.hpp"
 #include "crest/cli.hpp"
+#include "runtime/status_seal.hpp"
 
 namespace crest::cli {
 
@@ -13,8 +14,9 @@ void AddObserverOptions(CLI::App* cmd, ObserverArgs& a) {
   cmd->add_option("--domain", a.domain, "DDS domain id (overrides the deploy file)")
       ->check(Within(0, kMaxDomainId));
   cmd->add_option("--run-id", a.run_id,
-                  "the run's id (crest launch prints it, and launch.json has it; default on a "
-                  "multi-host deployment: its layout's, as crest launch gives it)");
+                  "the run's secret id (as given to crest launch; CREST_RUN_ID): without it "
+                  "nothing of a run is heard")
+      ->envname(runtime::kRunIdVariable);
   cmd->add_option("--security", a.security,
                   "join a secured deployment with this folder's operator identity");
 }
@@ -25,8 +27,9 @@ Observer JoinRun(const ObserverArgs& a, const std::string& participant_name) {
   runtime::OverrideBuses(spec, a.bus);
   runtime::OverrideSecurity(spec, a.security);
   if (a.domain >= 0) spec.domain_id = a.domain;
-  // A multi-host run without --run-id has its layout's (as crest launch gives it).
-  spec.run_id = !a.run_id.empty() || spec.hosts.size() == 1 ? a.run_id : runtime::LayoutRunId(spec);
+  if (!a.run_id.empty())
+    runtime::CheckRunId(a.run_id, "--run-id (or " + std::string(runtime::kRunIdVariable) + ")");
+  spec.run_id = a.run_id;
   const runtime::HostSpec* host = a.host.empty() ? &spec.hosts.front() : spec.FindHost(a.host);
   if (!host) throw InvalidSpec("--host " + a.host + ": no such host in " + a.deploy);
   std::string bus_name;

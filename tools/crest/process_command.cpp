@@ -3,6 +3,7 @@
 #include "crest/cli.hpp"
 #include "registry/registry.hpp"
 #include "runtime/host.hpp"
+#include "runtime/status_seal.hpp"
 #include "studies/in_process_loop.hpp"
 
 namespace crest::cli {
@@ -16,7 +17,7 @@ void AddProcessCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--process", o->process)->required();
   cmd->add_option("--domain", o->domain)->check(Within(0, kMaxDomainId));
   cmd->add_option("--bus", o->bus);
-  cmd->add_option("--run-id", o->run_id);
+  cmd->add_option("--run-id", o->run_id)->envname(runtime::kRunIdVariable);
   cmd->add_option("--params", o->params);
   cmd->add_option("--rate-hz", o->rate_hz);
   cmd->add_option("--security", o->security);

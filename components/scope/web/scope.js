@@ -317,7 +317,7 @@ async function loop() {
       if (!info) {
         info = await get('api/info');
         document.getElementById('deployment').textContent =
-          info.deploy + ' · ' + info.mode + ' · ' + info.sample_rate_hz + ' Hz' + (info.run_id ? ' · run ' + info.run_id : '');
+          info.deploy + ' · ' + info.mode + ' · ' + info.sample_rate_hz + ' Hz' + (info.run ? ' · run ' + info.run : '');
       }
       // No more points than the chart has pixels across: the server decimates, the browser draws less.
       const last = Math.round(Number(windowSelect.value) * info.sample_rate_hz);

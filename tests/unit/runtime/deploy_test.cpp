@@ -90,29 +90,6 @@ TEST(Deploy, TheRealtimeHostProfileComposesTheLoopAtFifoPriority) {
   EXPECT_EQ(d.ProcessOf("encoder_acquisition"), d.ProcessOf("reset_controller"));
 }
 
-TEST(Deploy, TheLayoutRunIdIsTheSameOnEveryHostsCopyAndDiffersBetweenDeployments) {
-  const DeploySpec lab =
-      LoadDeploy(CREST_SOURCE_DIR "/deploy/lab-two-hosts.yaml", components::CrestCatalog());
-  const std::string id = LayoutRunId(lab);
-  ASSERT_EQ(id.size(), 9u);
-  EXPECT_EQ(id[0], 'L');
-  DeploySpec copy = lab;  // another host's copy: other parameter paths, another domain
-  for (auto& [kind, file] : copy.params) file = "/elsewhere" / file.filename();
-  copy.domain_id = lab.domain_id + 1;
-  EXPECT_EQ(LayoutRunId(copy), id);
-  DeploySpec moved = lab;  // the controller on the other host: another deployment
-  ASSERT_EQ(moved.hosts.size(), 2u);
-  std::swap(moved.hosts[0].processes[0].components, moved.hosts[1].processes[0].components);
-  EXPECT_NE(LayoutRunId(moved), id);
-  DeploySpec renamed = lab;
-  renamed.name += "2";
-  EXPECT_NE(LayoutRunId(renamed), id);
-  // Nothing else may tell two layouts apart: the hash of the local deployment differs too.
-  EXPECT_NE(
-      LayoutRunId(LoadDeploy(CREST_SOURCE_DIR "/deploy/local.yaml", components::CrestCatalog())),
-      id);
-}
-
 TEST(Deploy, NumbersAndNamesOutsideTheirRangesAreRefused) {
   const std::string body = Processes(kFive) + AllParams();
   auto with = [&](const std::string& from, const std::string& to) {
