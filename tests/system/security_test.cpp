@@ -369,6 +369,37 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
   EXPECT_EQ(Text(dir + "/run/loop.csv"), Text(dir + "/plain/loop.csv")) << "the records differ";
 }
 
+// Issue 35, finding 4, secured: with the identifier's identity (an insider: component_status is every
+// identity's to publish), statuses "finished" for all five components gave exit 0 after "0 of
+// 24000 samples". Its statuses are not sealed by the processes they name: dropped, the run goes to
+// its end (the record whole, as crest simulate's) and fails naming them.
+TEST(SecuredRun, AnInsidersForgedStatusesAreDroppedAndTheRunFailsNamingThem) {
+  const std::string dir = crest::test::TempDir("secured_statuses");
+  const std::string deploy = crest::test::Variant(
+      "local.yaml", dir + "/secured.yaml",
+      {{"partition: crest\n", "partition: crest\nsecurity: { dir: " + SecurityFolder() + " }\n"}});
+  fs::create_directories(dir + "/run");
+  ASSERT_GT(crest::test::StartRealtimeRun(dir + "/run", 173, "controller", 4.0, "", deploy), 0)
+      << Text(dir + "/run/out");
+  const auto forged = crest::test::RunCommand(
+      "CREST_ATTACKER_IDENTITY=" + SecurityFolder() + ":identifier " + CREST_TEST_ATTACKER +
+      " 173 " + crest::test::RunPartition(dir + "/run") + " status finished 1.0");
+  ASSERT_EQ(forged.exit_code, 0) << forged.out;
+  ASSERT_EQ(crest::test::WaitForExitCode(dir + "/run"), "1\n") << Text(dir + "/run/out");
+  const std::string out = Text(dir + "/run/out");
+  EXPECT_NE(out.find("FAILED: component_status: "), std::string::npos) << out;
+  EXPECT_NE(out.find(" statuses not sealed by the process they name were dropped (claiming "
+                     "plant_emulator, encoder_acquisition, reset_controller"),
+            std::string::npos)
+      << out;
+  const auto plain = Crest("simulate " + kDeploy + "/local.yaml --duration-s 4 --record " + dir +
+                           "/plain/loop.csv");
+  ASSERT_EQ(plain.exit_code, 0) << plain.out;
+  EXPECT_EQ(crest::test::Lines(dir + "/run/loop.csv.partial"), 80001u) << "the run went to its end";
+  EXPECT_EQ(Text(dir + "/run/loop.csv.partial"), Text(dir + "/plain/loop.csv"));
+  std::cout << forged.out;
+}
+
 TEST(SecuredRun, AnOperatorUpdateIsAppliedAtItsSampleAndNoOneElsesIs) {
   const std::string dir = crest::test::TempDir("secured_update");
   const std::string update = " --update 3000:p=0.25";
