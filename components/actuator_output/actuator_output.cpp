@@ -146,13 +146,22 @@ void ActuatorOutput::SafeStop() noexcept {
   if (stage_) stage_->ArriveSafe(true);
   if (!device_->Write(d)) ++refused_;
   if (stage_) {
-    stage_->Flush();
+    // Renamed from .partial once the clock has served the run's ticks (s -> s + 1 for s up to
+    // samples - 2: samples - 1 of them) with every row written; a write error fails the run.
+    if (const std::string error = stage_->CommitRun(samples_ > 0 ? samples_ - 1 : 0);
+        !error.empty())
+      spdlog::error("actuator_output: {}", error);
     spdlog::info("actuator_output: DAC on the stage clock: {}", stage_->Summary());
   }
 }
 
+bool ActuatorOutput::Failed() const { return stage_ && !stage_->commit_error().empty(); }
+
 std::string ActuatorOutput::last_error() const {
-  if (!tripped_.load(std::memory_order_acquire)) return stage_ ? stage_->last_error("DAC") : "";
+  if (!tripped_.load(std::memory_order_acquire)) {
+    if (!stage_) return "";
+    return stage_->commit_error().empty() ? stage_->last_error("DAC") : stage_->commit_error();
+  }
   if (saturation_trip_.load(std::memory_order_relaxed))
     return "supervisor: the drive at its limit " + FormatNumber(core_->params().limit) + " for " +
            std::to_string(core_->params().saturation_trip_periods) +

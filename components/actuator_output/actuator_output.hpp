@@ -39,6 +39,8 @@ class ActuatorOutput : public runtime::Component {
   bool Finished() const override { return samples_ > 0 && done_.load() >= samples_; }
   runtime::Counters counters() const override;
   std::string last_error() const override;
+  // A clocked DAC's record that could not be written whole (a full disk): the run fails.
+  bool Failed() const override;
 
  private:
   void WriteSafe() noexcept;

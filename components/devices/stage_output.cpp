@@ -9,7 +9,7 @@
 namespace crest::components {
 
 StageOutput::StageOutput(const runtime::RunSettings& run, double safe_drive, double drive_range,
-                         const std::filesystem::path& record_file, bool until_commit)
+                         const std::filesystem::path& record_file)
     : input_(run.latency_budget_samples, run.deadline_periods, safe_drive, drive_range),
       budget_(run.latency_budget_samples),
       deadline_periods_(run.deadline_periods),
@@ -20,7 +20,7 @@ StageOutput::StageOutput(const runtime::RunSettings& run, double safe_drive, dou
   std::error_code ec;
   std::filesystem::create_directories(record_file.parent_path(), ec);
   record_file_ = record_file;
-  const std::string name = until_commit ? record_file.string() + ".partial" : record_file.string();
+  const std::string name = record_file.string() + ".partial";
   file_ = std::fopen(name.c_str(), "w");
   if (!file_) throw InvalidSpec(name + ": cannot be created: " + std::strerror(errno));
   if (std::fprintf(file_, "%s\n", kStageRecordHeader) < 0) write_errno_ = errno;
@@ -86,17 +86,30 @@ void StageOutput::Flush() noexcept {
 std::string StageOutput::Commit() noexcept {
   if (!file_) return commit_error_;
   Flush();
+  // A whole record: every tick's row and the stop's (Stop adds one beyond the ticks).
+  return Close(ticks() + (stopped_ ? 1 : 0), false);
+}
+
+std::string StageOutput::CommitRun(uint64_t run_ticks) noexcept {
+  if (!file_) return commit_error_;
+  Flush();
+  if (rows_written_ < run_ticks && write_errno_ == 0 && record_dropped_.load() == 0)
+    return "";  // the file stays open, .partial: the clock may tick on into it
+  return Close(run_ticks, true);
+}
+
+std::string StageOutput::Close(uint64_t want, bool at_least) noexcept {
   const bool closed = std::fclose(file_) == 0;
   if (!closed && write_errno_ == 0) write_errno_ = errno;
   file_ = nullptr;
   const std::string partial = record_file_.string() + ".partial";
-  // A whole record: every tick's row and the stop's (Stop adds one beyond the ticks).
-  const uint64_t want = ticks() + (stopped_ ? 1 : 0), dropped = record_dropped_.load();
+  const uint64_t dropped = record_dropped_.load();
+  const bool rows_ok = at_least ? rows_written_ >= want : rows_written_ == want;
   try {
     if (write_errno_ != 0) {
       commit_error_ = partial + ": the stage record could not be written (" +
                       std::strerror(write_errno_) + "): it is kept as it is, not whole";
-    } else if (dropped > 0 || rows_written_ != want) {
+    } else if (dropped > 0 || !rows_ok) {
       commit_error_ = partial + ": the stage record holds " + std::to_string(rows_written_) +
                       " rows of the " + std::to_string(want) + " ticks (" +
                       std::to_string(dropped) + " dropped): it is kept as it is, not whole";

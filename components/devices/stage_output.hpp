@@ -25,13 +25,12 @@ namespace crest::components {
 
 class StageOutput {
  public:
-  // D and deadline_periods from the run; the record created at record_file (InvalidSpec when it
-  // cannot be), or with until_commit at record_file.partial, renamed by Commit once it is whole
-  // (the emulator's, whose ticks end before it stops; a clocked DAC's clock may tick on while its
-  // component stops, so its record keeps its name from the start). sample_rate_hz sizes the
-  // hand-over and the record's buffer (a second of each).
+  // D and deadline_periods from the run; the record created at record_file.partial (InvalidSpec
+  // when it cannot be), renamed by Commit (the emulator's, whose ticks end before it stops) or
+  // CommitRun (a clocked DAC's, whose clock may tick on while its component stops) once it is
+  // whole. sample_rate_hz sizes the hand-over and the record's buffer (a second of each).
   StageOutput(const runtime::RunSettings& run, double safe_drive, double drive_range,
-              const std::filesystem::path& record_file, bool until_commit = false);
+              const std::filesystem::path& record_file);
   ~StageOutput();
   StageOutput(const StageOutput&) = delete;
   StageOutput& operator=(const StageOutput&) = delete;
@@ -53,6 +52,13 @@ class StageOutput {
   // the reason is returned (also by commit_error()): a write error (a full disk), rows dropped. ""
   // when committed. Once.
   std::string Commit() noexcept;
+  // A clocked DAC's record at its component's stop, on the host thread (the clock may still tick):
+  // renamed when its first run_ticks rows (the run's ticks) are written, none dropped, no write
+  // error; rows of ticks after them that are already written stay in it, later ones are not
+  // written. A run stopped before its clock served run_ticks leaves the record .partial, and
+  // "" is returned (not whole, but no fault of the record's: the run says why it stopped); a write
+  // error or dropped rows are returned as Commit returns them.
+  std::string CommitRun(uint64_t run_ticks) noexcept;
   const std::string& commit_error() const noexcept { return commit_error_; }
 
   uint64_t ticks() const noexcept { return ticks_.load(std::memory_order_relaxed); }
@@ -83,6 +89,9 @@ class StageOutput {
     StageInput::Kind kind = StageInput::Kind::kBeforeFirst;
   };
   void Record(const Row& row) noexcept;
+  // Closes the record, renamed when whole (rows written: exactly want, or with at_least want or
+  // more); else the reason.
+  std::string Close(uint64_t want, bool at_least) noexcept;
 
   StageInput input_;
   int budget_, deadline_periods_;

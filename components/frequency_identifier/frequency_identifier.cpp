@@ -113,7 +113,8 @@ void FrequencyIdentifier::CommitRaw() noexcept {
   try {
     raw_->Commit();
   } catch (const std::exception& e) {
-    spdlog::error("frequency_identifier: {}", e.what());
+    commit_error_ = e.what();
+    spdlog::error("frequency_identifier: {}", commit_error_);
   }
 }
 

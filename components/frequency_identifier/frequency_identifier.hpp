@@ -20,11 +20,15 @@ class FrequencyIdentifier : public runtime::Component {
   void BindTrigger(std::function<void()>) override {}
   runtime::StepStatus Step() noexcept override { return runtime::StepStatus::kNoInput; }
   void Poll() override;
-  // The raw record, whole up to the stop, takes its name.
-  void SafeStop() noexcept override { CommitRaw(); }
+  // The raw record takes its name once whole (Poll commits it when the plan's last sample is in);
+  // a run stopped before that leaves it .partial.
+  void SafeStop() noexcept override {}
   bool Finished() const override { return finished_; }
-  bool Failed() const override { return failed_; }
-  std::string last_error() const override { return overdrive_; }
+  // Also a raw record that could not be written whole (a full disk): the run fails naming it.
+  bool Failed() const override { return failed_ || !commit_error_.empty(); }
+  std::string last_error() const override {
+    return overdrive_.empty() ? commit_error_ : overdrive_;
+  }
   runtime::Counters counters() const override;
 
  private:
@@ -44,6 +48,7 @@ class FrequencyIdentifier : public runtime::Component {
   double sample_rate_hz_ = 0.0;
   uint64_t last_k_ = 0, samples_ = 0;
   bool finished_ = false;
+  std::string commit_error_;  // why the raw record could not be committed ("": it was, or not yet)
   // The drive came within 5 % of the actuator's limit (params_.drive_limit): the excitation is
   // stopped (a plan of none, plan_id + 1) and this says where.
   std::string overdrive_;

@@ -38,8 +38,7 @@ void PlantEmulator::Configure(runtime::ComponentContext& ctx) {
   }
   if (realtime_) {
     stage_ = std::make_unique<StageOutput>(ctx.run(), params.safe_drive, params.drive_range,
-                                           ctx.run().run_dir / "emulator_record.csv",
-                                           /*until_commit=*/true);
+                                           ctx.run().run_dir / "emulator_record.csv");
   } else {
     for (uint64_t i = 0; i < budget_; ++i) core_->PushInput(0.0);  // nothing computed before D
   }

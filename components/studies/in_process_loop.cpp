@@ -132,9 +132,16 @@ std::filesystem::path StageRecordIn(const std::filesystem::path& run_dir) {
   const bool has_emulator = std::filesystem::exists(emulator),
              has_dac = std::filesystem::exists(dac);
   if (has_emulator != has_dac) return has_emulator ? emulator : dac;
+  // A record of a run cut short keeps its .partial name: replayable, but only when asked for.
+  std::string partial;
+  for (const std::filesystem::path& p : {emulator, dac})
+    if (!has_emulator && std::filesystem::exists(p.string() + ".partial"))
+      partial = " (" + p.filename().string() +
+                ".partial is there: the record of a run that did "
+                "not end whole; --stage-record replays it as far as it goes)";
   throw InvalidSpec(run_dir.string() + (has_emulator ? " holds both" : " holds neither") +
                     " emulator_record.csv and dac_record.csv: name the stage's record with " +
-                    "--stage-record");
+                    "--stage-record" + partial);
 }
 
 StageReplay LoadStageReplay(const std::filesystem::path& file) {

@@ -141,7 +141,10 @@ TEST(DriverStage, TheHardwareExampleDoesNotTripWithItsDefaultWatchdog) {
   ASSERT_NE(max_at, std::string::npos) << r.out;
   double max_late_us = std::stod(r.out.substr(max_at + 6));
   // And how late the stage's clock thread (SCHED_FIFO 80 through crest) served each tick.
-  for (const auto& tick : crest::test::Csv(dir + "/dac_record.csv"))
+  // (dac_record.csv.partial when the run tripped: the record of a run cut short is not whole.)
+  for (const auto& tick :
+       crest::test::Csv(dir + (fs::exists(dir + "/dac_record.csv") ? "/dac_record.csv"
+                                                                   : "/dac_record.csv.partial")))
     max_late_us = std::max(max_late_us, std::stod(tick[1]));
   if (r.exit_code != 0 && max_late_us > 500.0)
     GTEST_SKIP() << "this host woke a SCHED_FIFO 80 thread of the loop " << max_late_us
@@ -247,6 +250,12 @@ TEST(DriverStage, AnExcitationThatDrivesTheStageToItsLimitIsStoppedWhileItRuns) 
   // before it needs the limit too, on this stage), and where the excitation ended.
   const auto plan = nlohmann::json::parse(Text(dir + "/id/identifier_raw_plan.json"));
   const long long start_k = plan["start_k"].get<long long>();
+  // Records of a run cut short keep their .partial names (issue 35, item 3): the identifier's raw
+  // record and the clocked DAC's, as the launcher's loop record.
+  for (const char* file : {"/id/identifier_raw.csv", "/id/dac_record.csv", "/id/loop.csv"}) {
+    EXPECT_FALSE(fs::exists(dir + file)) << file;
+    EXPECT_TRUE(fs::exists(dir + file + std::string(".partial"))) << file;
+  }
   const auto rows = crest::test::Csv(dir + "/id/loop.csv.partial");
   ASSERT_FALSE(rows.empty());
   long long over = -1, last_n = -1;

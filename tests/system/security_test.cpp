@@ -369,8 +369,8 @@ TEST(SecuredRun, ARogueParticipantIsNeitherHeardNorHearsAndAnInsiderCannotDrive)
   EXPECT_EQ(Text(dir + "/run/loop.csv"), Text(dir + "/plain/loop.csv")) << "the records differ";
 }
 
-// Issue 35, finding 4, secured: with the identifier's identity (an insider: component_status is every
-// identity's to publish), statuses "finished" for all five components gave exit 0 after "0 of
+// Issue 35, finding 4, secured: with the identifier's identity (an insider: component_status is
+// every identity's to publish), statuses "finished" for all five components gave exit 0 after "0 of
 // 24000 samples". Its statuses are not sealed by the processes they name: dropped, the run goes to
 // its end (the record whole, as crest simulate's) and fails naming them.
 TEST(SecuredRun, AnInsidersForgedStatusesAreDroppedAndTheRunFailsNamingThem) {

@@ -496,7 +496,9 @@ TEST(ClockedDac, AStalledControllerLatchesItsSafeValueOnTheStageClock) {
   EXPECT_NE(run.out.find("DAC watchdog: no drive command for its tick 800 ticks in a row"),
             std::string::npos)
       << run.out;
-  const auto ticks = Csv(dir + "/dac_record.csv");
+  // The run stopped before its clock served every tick: the record is not whole, and says so.
+  EXPECT_FALSE(fs::exists(dir + "/dac_record.csv"));
+  const auto ticks = Csv(dir + "/dac_record.csv.partial");
   const size_t misses = ExpectEveryCommandOnItsTick(ticks, 2);
   EXPECT_GE(misses, 799u);
   const size_t safe_at = FirstSafeTick(ticks);

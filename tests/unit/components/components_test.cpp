@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <filesystem>
 #include <fstream>
 
 #include "catalog/catalog.hpp"
@@ -20,6 +21,8 @@
 
 namespace crest::components {
 namespace {
+
+namespace fs = std::filesystem;
 
 const std::string kParams = CREST_SOURCE_DIR "/deploy/params/";
 
@@ -274,7 +277,7 @@ TEST(StageOutput, TicksPlaceCommandsByIndexRecordEveryTickAndAllocateNothing) {
   EXPECT_EQ(kinds,
             (std::vector<Kind>{Kind::kBeforeFirst, Kind::kOnTime, Kind::kMiss, Kind::kSafe}));
   stage.Flush();
-  std::ifstream in(dir + "/record.csv");
+  std::ifstream in(dir + "/record.csv.partial");  // the name only once whole (below)
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(text,
             "k,late_us,command,command_k,safe,miss\n0,1.500,0,-1,0,0\n1,1.500,0.5,0,0,0\n"
@@ -289,6 +292,59 @@ TEST(StageOutput, TicksPlaceCommandsByIndexRecordEveryTickAndAllocateNothing) {
   EXPECT_EQ(stage.last_error("DAC"),
             "the actuator sent its safe value at tick 3: the DAC's safe drive -0.25 is latched "
             "until the run ends");
+  EXPECT_EQ(stage.Commit(), "");
+  EXPECT_FALSE(fs::exists(dir + "/record.csv.partial"));
+  std::ifstream renamed(dir + "/record.csv");
+  EXPECT_EQ(
+      std::string((std::istreambuf_iterator<char>(renamed)), std::istreambuf_iterator<char>()),
+      text)
+      << "renamed, as it was";
+}
+
+// A clocked DAC's record (issue 35, item 3): its clock may tick on past its component's stop, so it
+// takes its name once the run's ticks are written; a run stopped before them leaves it .partial,
+// still written as the clock goes; a full disk (/dev/full) is a failure naming the file.
+TEST(StageOutput, AClockedDacsRecordTakesItsNameOnlyWithTheRunsTicksWritten) {
+  const std::string dir = crest::test::TempDir("stage_output_commit_run");
+  const auto lines = [](const std::string& file) {
+    std::ifstream in(file);
+    std::vector<std::string> out;
+    for (std::string line; std::getline(in, line);) out.push_back(line);
+    return out;
+  };
+  runtime::RunSettings run;
+  run.latency_budget_samples = 1;
+  run.deadline_periods = 100;
+  run.sample_rate_hz = 1000.0;
+  {
+    StageOutput whole(run, 0.0, 10.0, dir + "/whole.csv");
+    for (uint64_t s = 0; s < 5; ++s) whole.Tick(s, 0);
+    EXPECT_EQ(whole.CommitRun(4), "") << "5 ticks written of a run of 4: whole";
+    whole.Tick(5, 0);  // the clock ticks on after the commit: nothing torn, nothing written
+    whole.Flush();
+  }
+  EXPECT_EQ(lines(dir + "/whole.csv").size(), 6u) << "the header and the 5 ticks before the commit";
+  EXPECT_FALSE(fs::exists(dir + "/whole.csv.partial"));
+  {
+    StageOutput cut(run, 0.0, 10.0, dir + "/cut.csv");
+    for (uint64_t s = 0; s < 3; ++s) cut.Tick(s, 0);
+    EXPECT_EQ(cut.CommitRun(4), "") << "stopped early: no fault of the record's";
+    cut.Tick(3, 0);
+    cut.Flush();
+    EXPECT_EQ(cut.commit_error(), "");
+  }
+  EXPECT_FALSE(fs::exists(dir + "/cut.csv"));
+  const auto cut = lines(dir + "/cut.csv.partial");
+  ASSERT_EQ(cut.size(), 5u);
+  EXPECT_EQ(cut.back().substr(0, 2), "3,") << "the tick after the stop is in the .partial file";
+  fs::create_symlink("/dev/full", dir + "/full.csv.partial");
+  StageOutput full(run, 0.0, 10.0, dir + "/full.csv");
+  for (uint64_t s = 0; s < 5; ++s) full.Tick(s, 0);
+  EXPECT_EQ(full.CommitRun(4),
+            dir +
+                "/full.csv.partial: the stage record could not be written (No space left on "
+                "device): it is kept as it is, not whole");
+  EXPECT_FALSE(fs::exists(dir + "/full.csv"));
 }
 
 }  // namespace
