@@ -55,6 +55,8 @@ crest_add_library(NAME devices
 target_link_libraries(crest_component_encoder_acquisition PUBLIC crest::devices)
 target_link_libraries(crest_component_actuator_output PUBLIC crest::devices)
 target_link_libraries(crest_component_plant_emulator PUBLIC crest::devices)
+# The controller bounds a live reference by the actuator's limit (CheckReferenceDrive).
+target_link_libraries(crest_component_reset_controller PUBLIC crest::core_actuator_output)
 
 # The declarations of every kind (no component code): what each executable routes by.
 set(ports_headers)

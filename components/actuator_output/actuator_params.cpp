@@ -44,4 +44,9 @@ ActuatorParams LoadActuatorParams(const std::filesystem::path& file) {
   });
 }
 
+double DriveLimitOf(const std::map<std::string, std::filesystem::path>& params) {
+  const auto it = params.find("actuator_output");
+  return it == params.end() ? 0.0 : LoadActuatorParams(it->second).limit;
+}
+
 }  // namespace crest::components

@@ -3,6 +3,7 @@
 // loaded strictly from YAML.
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -33,5 +34,8 @@ inline constexpr int kSaturationWindowFactor = 2;
 
 // Throws InvalidSpec "file:line: key ..." for a bad, missing or unknown key.
 ActuatorParams LoadActuatorParams(const std::filesystem::path& file);
+// The drive limit of a deployment's actuator (its params: component -> file), 0 when it has none:
+// what a live reference may ask of the stage (components::CheckReferenceDrive).
+double DriveLimitOf(const std::map<std::string, std::filesystem::path>& params);
 
 }  // namespace crest::components

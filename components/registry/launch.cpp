@@ -103,7 +103,14 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
       throw InvalidSpec("--update: the deployment has no reset_controller");
     const ControllerParams cp = LoadControllerParams(
         spec.params.at("reset_controller"), spec.sample_rate_hz, spec.latency_budget_samples);
-    o.config = studies::ConfigOf(studies::ParseLiveUpdate(a.update, cp, spec.sample_rate_hz), 1);
+    const studies::LiveUpdate update = studies::ParseLiveUpdate(a.update, cp, spec.sample_rate_hz);
+    // A reference the stage would follow saturated is refused before anything starts (the
+    // controller would refuse it at the run's sample; crest simulate does).
+    if (update.kind == messages::ConfigKind::kReference)
+      CheckReferenceDrive(
+          ReferenceFromText(update.reference, "--update", spec.sample_rate_hz, cp.travel_m),
+          cp.controller, DriveLimitOf(spec.params), "--update");
+    o.config = studies::ConfigOf(update, 1);
   }
   if (spec.mode == transport::Mode::kRealtime) {
     int watchdog_periods = 0;

@@ -7,6 +7,7 @@
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "common/limits.hpp"
+#include "crone/sim/loop_as_run.hpp"
 #include "design/controller_design.hpp"
 #include "io/certificate_json.hpp"
 #include "io/design_config.hpp"
@@ -84,6 +85,40 @@ ReferenceParams ReferenceFromText(const std::string& text, const std::string& so
               "= " + FormatNumber(peak) + " m is beyond the supervisor's travel +-" +
                   FormatNumber(travel_m) + " m (travel_m): the stage would trip");
   return p;
+}
+
+double SteadyDriveOf(const ReferenceParams& r, const io::ControllerFile& file) {
+  if (!file.basis || r.kind == ReferenceKind::kNone)
+    return r.kind == ReferenceKind::kNone ? 0.0 : NAN;
+  const crone::SampledLoop loop(file.controller, file.basis->nonreset, file.basis->plant);
+  const auto& data = file.basis->plant.data();
+  const double lowest = data ? data->omega_rad_s().front() : crone::HzToRadS(0.01);
+  const double w = r.kind == ReferenceKind::kSine ? crone::HzToRadS(r.frequency_hz) : lowest;
+  if (data && !(w >= data->omega_rad_s().front() && w <= data->omega_rad_s().back())) return NAN;
+  if (!(w < loop.nyquist_rad_s())) return NAN;
+  const crone::Complex c = crone::LinearResponse(file.controller, w);
+  const crone::Complex l = c * loop.PlantResponse(w);
+  const double level = r.kind == ReferenceKind::kConstant ? r.position_m : r.amplitude_m;
+  return std::abs(c / (1.0 + l)) * std::abs(level);
+}
+
+void CheckReferenceDrive(const ReferenceParams& r, const io::ControllerFile& file,
+                         double drive_limit, const std::string& source) {
+  if (!(drive_limit > 0.0)) return;  // no actuator in the deployment: nothing to bound by
+  const double drive = SteadyDriveOf(r, file);
+  if (!(drive > drive_limit)) return;  // within, or not predicted (NaN)
+  const bool constant = r.kind == ReferenceKind::kConstant;
+  const double level = constant ? r.position_m : r.amplitude_m;
+  const double most = std::abs(level) * drive_limit / drive;
+  throw InvalidSpec(source + ": reference." + (constant ? "position_m" : "amplitude_m") + " = " +
+                    FormatNumber(level) + " m" +
+                    (r.kind == ReferenceKind::kSine ? " at " + FormatNumber(r.frequency_hz) + " Hz"
+                                                    : std::string()) +
+                    " needs a drive of " + FormatNumber(drive) +
+                    " in the steady state, beyond the "
+                    "actuator's limit " +
+                    FormatNumber(drive_limit) + ": the stage would follow it saturated (at most " +
+                    FormatNumber(most) + " m here)");
 }
 
 std::string ReferenceText(const ReferenceParams& p) {

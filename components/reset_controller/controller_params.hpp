@@ -65,6 +65,21 @@ FeedforwardParams ReadFeedforward(io::StrictMap& feedforward, const io::Controll
 // supervisor's travel. Throws InvalidSpec naming source and the key.
 ReferenceParams ReferenceFromText(const std::string& text, const std::string& source,
                                   double sample_rate_hz, double travel_m);
+// The drive the loop as run would need to follow reference r, by its linear base loop in the steady
+// state (issue 35, item 1): |C S| near 0 Hz (0.01 Hz, or a measured plant's lowest line) times the
+// level of a constant, a step or a scan (a scan's quasi-static part: its accelerations need more),
+// |C S| at a sine's frequency times its amplitude; C the controller's sections as run without
+// resets, S = 1 / (1 + C P) with the file's certification plant (crone::SampledLoop). NaN when the
+// file carries no plant or the loop is not predicted there (beyond a measured plant's data, at or
+// above Nyquist): then only the travel bounds a reference.
+double SteadyDriveOf(const ReferenceParams& r, const io::ControllerFile& file);
+// Throws InvalidSpec (source, the key and both numbers) when SteadyDriveOf(r, file) exceeds
+// drive_limit, the actuator's limit (none when it is 0: no actuator): a reference the stage would
+// follow saturated (finding 12 of issue 35: a constant of 69 mm held the drive at its limit for
+// 2000 ticks).
+void CheckReferenceDrive(const ReferenceParams& r, const io::ControllerFile& file,
+                         double drive_limit, const std::string& source);
+
 // The reference as a one-line YAML map that ReferenceFromText reads back exactly.
 std::string ReferenceText(const ReferenceParams& reference);
 

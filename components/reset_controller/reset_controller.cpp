@@ -6,6 +6,7 @@
 #include <cmath>
 #include <thread>
 
+#include "actuator_output/actuator_params.hpp"
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "io/controller_file.hpp"
@@ -31,6 +32,8 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
         params_.controller_source, reason);
   }
   core_ = std::make_unique<components::ControllerCore>(params_, run_.sample_rate_hz);
+  // The actuator's limit bounds what a live reference may ask for (CheckReferenceDrive).
+  drive_limit_ = components::DriveLimitOf(ctx.deploy().params);
   position_ = ctx.Subscribe<messages::Position>(topics::kPosition);
   plan_ = ctx.Subscribe<messages::ExcitationPlan>(topics::kExcitationPlan);
   config_ = ctx.Subscribe<messages::ControllerConfig>(topics::kControllerConfig);
@@ -176,9 +179,11 @@ void ResetController::HandleConfig(const messages::ControllerConfig& c) {
   const bool allow = run_.allow_uncertified || params_.allow_uncertified;
   try {
     if (c.kind == messages::ConfigKind::kReference) {
+      const std::string source = "configuration " + std::to_string(c.config_id);
       const components::ReferenceParams r =
-          components::ReferenceFromText(c.document, "configuration " + std::to_string(c.config_id),
-                                        run_.sample_rate_hz, params_.travel_m);
+          components::ReferenceFromText(c.document, source, run_.sample_rate_hz, params_.travel_m);
+      // What the stage can do besides its travel: the drive to hold the reference.
+      components::CheckReferenceDrive(r, params_.controller, drive_limit_, source);
       if (!core_->ScheduleReference(r, c.k)) {
         Answer(c.config_id, false, 0, "another update is still pending");
         return;

@@ -73,7 +73,8 @@ class ResetController : public runtime::Component {
     std::future<components::UpdateDecision> decision;
   };
   std::optional<Certifying> certifying_;
-  int config_writers_ = 0;  // the launchers, whose update or probe is heard before the start
+  int config_writers_ = 0;    // the launchers, whose update or probe is heard before the start
+  double drive_limit_ = 0.0;  // the actuator's limit (0: no actuator in the deployment)
   std::deque<messages::ControllerConfig> waiting_configs_;
   mutable std::mutex error_mutex_;
   std::string last_error_;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <thread>
 
+#include "actuator_output/actuator_params.hpp"
 #include "reset_controller/controller_params.hpp"
 #include "runtime/status_seal.hpp"
 
@@ -36,7 +37,9 @@ LiveScope::LiveScope(const runtime::DeploySpec& spec, const std::string& listen,
     // From fs / 20000 (1 Hz at 20 kHz) to Nyquist.
     info.prediction =
         PredictionJson(cp.controller, spec.sample_rate_hz / 20000.0, spec.sample_rate_hz / 2.0);
-    if (tuning) tuner_ = std::make_unique<Tuner>(cp, *store_, run_samples);
+    if (tuning)
+      tuner_ = std::make_unique<Tuner>(cp, *store_, run_samples, 0.25,
+                                       components::DriveLimitOf(spec.params));
   }
   info.deployment = {{"deploy", spec.name},
                      {"file", spec.file.string()},

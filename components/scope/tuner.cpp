@@ -23,8 +23,9 @@ std::string RangeError(const char* name, double v) {
 }  // namespace
 
 Tuner::Tuner(components::ControllerParams params, const ScopeStore& store, uint64_t run_samples,
-             double lead_s)
+             double lead_s, double drive_limit)
     : params_(std::move(params)),
+      drive_limit_(drive_limit),
       store_(store),
       run_samples_(run_samples),
       lead_s_(lead_s),
@@ -63,8 +64,12 @@ TuneResult Tuner::Request(double gamma, double p) {
 TuneResult Tuner::RequestReference(const std::string& map) {
   TuneResult r;
   try {
-    r.reference = components::ReferenceText(components::ReferenceFromText(
-        map, "the scope's reference", store_.sample_rate_hz(), params_.travel_m));
+    const components::ReferenceParams reference = components::ReferenceFromText(
+        map, "the scope's reference", store_.sample_rate_hz(), params_.travel_m);
+    // As the controller will check it (its answer would refuse it).
+    components::CheckReferenceDrive(reference, params_.controller, drive_limit_,
+                                    "the scope's reference");
+    r.reference = components::ReferenceText(reference);
   } catch (const std::exception& e) {
     r.reason = e.what();
   }

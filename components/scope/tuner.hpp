@@ -40,8 +40,9 @@ class Tuner {
   // answers. lead_s: how far ahead, in wall time at the rate the samples arrive, an update is
   // scheduled, beyond twice the time its certificate took. run_samples: the run's length (0: not
   // known); a change that would come after it is refused.
+  // drive_limit: the actuator's (0: none), which a reference may not need more than.
   Tuner(components::ControllerParams params, const ScopeStore& store, uint64_t run_samples = 0,
-        double lead_s = 0.25);
+        double lead_s = 0.25, double drive_limit = 0.0);
 
   // Certifies gamma and p (each finite, in [0, 1]); when certified, queues the update for a sample
   // lead_s ahead of the newest one seen. Never throws.
@@ -72,6 +73,7 @@ class Tuner {
   void PublishLocked(TuneResult& r, messages::ControllerConfig c);
 
   components::ControllerParams params_;
+  double drive_limit_ = 0.0;
   const ScopeStore& store_;
   uint64_t run_samples_;
   double lead_s_;

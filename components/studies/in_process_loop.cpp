@@ -203,9 +203,17 @@ std::vector<UpdateOutcome> SimulateLoop(const LoopSetup& setup, uint64_t samples
     while (!pending && next_update < updates.size()) {
       const LiveUpdate& u = updates[next_update++];
       if (u.kind == messages::ConfigKind::kReference) {
+        // Refused as the controller process refuses it (reset_controller.cpp, HandleConfig).
+        const ReferenceParams r =
+            ReferenceFromText(u.reference, "--update", fs, setup.controller.travel_m);
+        try {
+          CheckReferenceDrive(r, setup.controller.controller, setup.actuator.limit, "--update");
+        } catch (const InvalidSpec& e) {
+          outcomes.push_back({false, 0, e.what()});
+          continue;
+        }
         outcomes.push_back({true, 0, ""});
-        controller.ScheduleReference(
-            ReferenceFromText(u.reference, "--update", fs, setup.controller.travel_m), u.apply_k);
+        controller.ScheduleReference(r, u.apply_k);
       } else {
         const UpdateDecision d =
             DecideFractionsUpdate(setup.controller.controller, controller.current(), u.gamma, u.p,

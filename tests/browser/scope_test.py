@@ -108,6 +108,12 @@ with Browser(height=1900) as browser:
         status, body = fetch(url + "api/tune", b'{"p": 1.5}', tune)
         check(status == 409 and "p = 1.5 is outside [0, 1]" in body["reason"],
               "p = 1.5 is refused, naming the value (%d %s)" % (status, body))
+        status, body = fetch(url + "api/tune", b'{"reference": {"kind": "constant", '
+                             b'"position_m": 0.069}}', tune)
+        check(status == 409 and "needs a drive of 18.44" in body["reason"]
+              and "beyond the actuator's limit 10" in body["reason"],
+              "69 mm with the run's token is refused: the drive it needs is beyond the limit "
+              "(issue 35, finding 12) (%d %s)" % (status, body))
         status, body = fetch(url + "api/tune", b'{"p": "0.3"}', tune)
         check(status == 400 and "is not a number" in body["error"],
               "p given as a string is refused (%d %s)" % (status, body))

@@ -179,6 +179,28 @@ TEST(LiveUpdate, AWriterThatJoinsAfterTheStartIsNeverHeard) {
       << out;
 }
 
+// Issue 35, item 1: a reference is bounded by the drive it needs, not only by the travel (finding
+// 12: 69 mm held the drive at its limit 10 for 2000 ticks). crest launch refuses it before anything
+// starts; crest simulate refuses it as the controller process does, and runs on without it.
+TEST(LiveUpdate, AReferenceTheStageWouldFollowSaturatedIsRefused) {
+  const auto launch = Crest("launch " + kLocal + kDuration + " --domain 65 --update 5000:r=0.069");
+  EXPECT_EQ(launch.exit_code, 2) << launch.out;
+  EXPECT_NE(launch.out.find("--update: reference.position_m = 0.069 m needs a drive of 18.44"),
+            std::string::npos)
+      << launch.out;
+  EXPECT_EQ(launch.out.find("configured"), std::string::npos) << "a process started";
+  const auto sim = Crest("simulate " + kLocal + kDuration + " --update 5000:r=0.069 --json");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  const auto j = nlohmann::json::parse(sim.out);
+  ASSERT_EQ(j["updates"].size(), 1u) << sim.out;
+  EXPECT_FALSE(j["updates"][0]["accepted"].get<bool>());
+  EXPECT_NE(j["updates"][0]["reason"].get<std::string>().find(
+                "beyond the actuator's limit 10: the stage would follow it saturated (at most "
+                "0.03741684235 m here)"),
+            std::string::npos)
+      << sim.out;
+}
+
 TEST(LiveUpdate, AnUncertifiedUpdateIsRefusedAndTheLoopRunsOn) {
   const std::string update = " --update 5000:p=0";  // full reset: never certifiable (issue 3)
   const Launched l = Launch("refused", 64, update);

@@ -53,6 +53,10 @@ LoopPoint SampledLoop::operator()(double w) const {
   return {c.value * sampled, c.phase_rad + phase};
 }
 
+Complex SampledLoop::PlantResponse(double w) const {
+  return discrete_plant_ ? discrete_plant_->FrequencyResponse(w) : plant_.Evaluate(w, true);
+}
+
 LoopFunction SampledLoop::AsFunction() const {
   auto self = std::make_shared<const SampledLoop>(*this);
   return [self](double w) { return (*self)(w); };

@@ -43,6 +43,9 @@ class SampledLoop {
   LoopPoint operator()(double omega_rad_s) const;
   // The controller alone as run: its value and continuous phase (sections and DF ratio).
   LoopPoint Controller(double omega_rad_s) const;
+  // The plant as the controller sees it: the held, sampled model with its delay (measured data as
+  // they are).
+  Complex PlantResponse(double omega_rad_s) const;
   // A copyable LoopFunction holding this loop (for ComputeMargins and the figures).
   LoopFunction AsFunction() const;
 

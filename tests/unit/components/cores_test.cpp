@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <fstream>
 #include <limits>
 #include <numbers>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 #include "io/controller_file.hpp"
 #include "studies/in_process_loop.hpp"
 #include "support/alloc_counter.hpp"
@@ -432,6 +434,64 @@ TEST(ControllerCore, ReferenceTextReadsBackExactlyAndBadOnesAreNamed) {
             std::string::npos);
   EXPECT_NE(refusal("[1, 2]").find("mapping"), std::string::npos);
   EXPECT_NE(refusal("{kind: constant").find("the scope"), std::string::npos);
+}
+
+// Issue 35, item 1 (finding 12: a constant of 69 mm held the drive at its limit for 2000 ticks): a
+// reference is bounded by the drive it needs, not only by the travel. The loop's steady-state drive
+// for a level r is r / P(0) (C S -> 1 / P where the loop gain is large): the paper's plant
+// 0.5474 / (0.5718 s^2 + 0.95 s + 146.3) gives P(0) = 0.5474 / 146.3, closed form. For a sine well
+// inside the bandwidth, C S is 1 / P(j w) within |S|: at 2 Hz, |P(j w)| from the same closed form.
+TEST(ControllerCore, AReferenceIsBoundedByTheDriveItNeedsAgainstTheClosedForm) {
+  const ControllerParams& p = TableIController();
+  const double p0 = 0.5474 / 146.3;
+  for (const double level : {1e-4, 3e-3, 0.069}) {
+    ReferenceParams r;
+    r.kind = ReferenceKind::kConstant;
+    r.position_m = level;
+    EXPECT_NEAR(SteadyDriveOf(r, p.controller), level / p0, 1e-3 * level / p0) << level;
+    r.kind = ReferenceKind::kStep;
+    r.amplitude_m = -level;
+    EXPECT_NEAR(SteadyDriveOf(r, p.controller), level / p0, 1e-3 * level / p0) << level;
+  }
+  ReferenceParams sine;
+  sine.kind = ReferenceKind::kSine;
+  sine.amplitude_m = 1e-3;
+  sine.frequency_hz = 2.0;
+  const double w = crone::HzToRadS(2.0);
+  const double p_2hz = 0.5474 / std::abs(std::complex<double>(146.3 - 0.5718 * w * w, 0.95 * w));
+  EXPECT_NEAR(SteadyDriveOf(sine, p.controller), 1e-3 / p_2hz, 0.02 * 1e-3 / p_2hz);
+  sine.frequency_hz = 12000.0;  // beyond Nyquist: not predicted, the travel alone bounds it
+  EXPECT_TRUE(std::isnan(SteadyDriveOf(sine, p.controller)));
+  ReferenceParams none;
+  EXPECT_EQ(SteadyDriveOf(none, p.controller), 0.0);
+
+  auto refusal = [&](const std::string& text, double limit) {
+    try {
+      CheckReferenceDrive(ReferenceFromText(text, "the scope", kFs, 1.0), p.controller, limit,
+                          "the scope");
+    } catch (const InvalidSpec& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  // The limit 10 holds 10 P(0) = 37.4 mm; the 69 mm of the finding needs 18.4.
+  EXPECT_EQ(refusal("{kind: constant, position_m: 0.069}", 10.0),
+            "the scope: reference.position_m = 0.069 m needs a drive of " +
+                FormatNumber(SteadyDriveOf(
+                    ReferenceFromText("{kind: constant, position_m: 0.069}", "t", kFs, 1.0),
+                    p.controller)) +
+                " in the steady state, beyond the actuator's limit 10: the stage would follow it "
+                "saturated (at most 0.03741684235 m here)");
+  EXPECT_EQ(refusal("{kind: constant, position_m: 0.037}", 10.0), "accepted");
+  EXPECT_EQ(refusal("{kind: constant, position_m: 0.069}", 0.0), "accepted") << "no actuator";
+  EXPECT_NE(refusal("{kind: sine, amplitude_m: 0.2, frequency_hz: 2}", 10.0)
+                .find("reference.amplitude_m = 0.2 m at 2 Hz needs a drive of "),
+            std::string::npos);
+  // A controller file without its plant (no basis): nothing to predict with, the travel alone.
+  ControllerParams bare = p;
+  bare.controller.basis.reset();
+  EXPECT_TRUE(std::isnan(SteadyDriveOf(
+      ReferenceFromText("{kind: constant, position_m: 0.069}", "t", kFs, 1.0), bare.controller)));
 }
 
 // Issue 35, finding 2: a live controller file was believed on its "certified: true" label; the
