@@ -37,9 +37,9 @@ void ResetController::Configure(runtime::ComponentContext& ctx) {
   position_ = ctx.Subscribe<messages::Position>(topics::kPosition);
   plan_ = ctx.Subscribe<messages::ExcitationPlan>(topics::kExcitationPlan);
   config_ = ctx.Subscribe<messages::ControllerConfig>(topics::kControllerConfig);
-  // The launcher of a one-host deployment is heard before the start: it sends its update or a
-  // probe (runtime::Launcher::Start). Several hosts' launchers do not (a gap: issue 35).
-  config_writers_ = run_.with_launcher && ctx.deploy().hosts.size() == 1 ? 1 : 0;
+  // The launcher of this host (the configuration host) is heard before the start: it sends its
+  // update or a probe (runtime::Launcher::Start); the gate admits that writer alone from then on.
+  config_writers_ = run_.with_launcher ? 1 : 0;
   effort_ = ctx.Publish<messages::ControlEffort>(topics::kControlEffort);
   signals_ = ctx.Publish<messages::LoopSignals>(topics::kLoopSignals);
   status_ = ctx.Publish<messages::ConfigStatus>(topics::kConfigStatus);

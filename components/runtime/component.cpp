@@ -56,9 +56,9 @@ int ComponentContext::AllowedWriters(const std::string& topic) const {
   int n = 0;
   for (const std::string& c : deploy_.Components())
     if (c != name_ && deploy_.catalog.Get(c).Publishes(topic)) ++n;
-  // One launcher per host of the deployment (crest launch --host H on each).
-  if (run_.with_launcher && LauncherDeclaration().Publishes(topic))
-    n += static_cast<int>(deploy_.hosts.size());
+  // The launcher of the configuration host (ConfigurationHost), whether or not it sends anything:
+  // the other hosts' launchers write nothing.
+  if (run_.with_launcher && LauncherDeclaration().Publishes(topic)) ++n;
   return n;
 }
 

@@ -161,8 +161,8 @@ class ComponentContext {
   // many writers a subscription must (the launcher counts when it takes part).
   int ExpectedReaders(const std::string& topic) const;
   int ExpectedWriters(const std::string& topic) const;
-  // The writers a subscription may have at all: the expected ones, and the launchers' (one per
-  // host) whenever they take part (they may send a configuration, or none).
+  // The writers a subscription may have at all: the expected ones, and the launcher's (that of the
+  // configuration host, ConfigurationHost) whenever launchers take part.
   int AllowedWriters(const std::string& topic) const;
 
   // The link checks of this component's DDS sample publications, for the host to run until each

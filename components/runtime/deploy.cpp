@@ -32,6 +32,15 @@ Route RouteOf(const DeploySpec& spec, const ProcessSpec& process, const std::str
   return r;
 }
 
+const HostSpec* ConfigurationHost(const DeploySpec& spec) {
+  for (const HostSpec& h : spec.hosts)
+    for (const ProcessSpec& p : h.processes)
+      for (const std::string& c : p.components)
+        for (const Port& port : LauncherDeclaration().publishes)
+          if (spec.catalog.Get(c).Subscribes(port.topic)) return &h;
+  return nullptr;
+}
+
 const HostSpec* DeploySpec::FindHost(const std::string& host_name) const {
   for (const HostSpec& h : hosts)
     if (h.name == host_name) return &h;

@@ -161,4 +161,10 @@ struct Route {
 };
 Route RouteOf(const DeploySpec& spec, const ProcessSpec& process, const std::string& topic);
 
+// The host whose launcher writes what the launchers publish (controller_config: --update, the
+// scope's tuning): the host of the components that read it, the controller's (nullptr when none
+// does). Only that launcher writes it, and its reader admits that writer alone, proven before the
+// start (issue 35, finding 1; with several hosts the gate once admitted any writer heard first).
+const HostSpec* ConfigurationHost(const DeploySpec& spec);
+
 }  // namespace crest::runtime

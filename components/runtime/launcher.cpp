@@ -209,6 +209,10 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
   }
   if (o_.duration_s <= 0.0) o_.duration_s = spec_.duration_s;
   samples_ = spec_.Samples(o_.duration_s);
+  if (const HostSpec* config_host = ConfigurationHost(spec_); o_.config && config_host != host_)
+    throw InvalidSpec("--update: live updates are sent by the launcher of host " +
+                      (config_host ? config_host->name : std::string("(none)")) +
+                      ", where the controller runs; give --update there");
   if (o_.config && o_.config->k >= samples_) {
     throw InvalidSpec("--update: sample " + std::to_string(o_.config->k) + " is past the run's " +
                       std::to_string(samples_));
@@ -275,21 +279,24 @@ void Launcher::Start() {
   answers_ = bus_->CreateSubscriber<messages::ConfigStatus>();
   responses_ = bus_->CreateSubscriber<messages::FrequencyResponse>();
   status_out_ = bus_->CreatePublisher<messages::ComponentStatus>();
-  config_out_ = bus_->CreatePublisher<messages::ControllerConfig>();
-  // The writer of controller updates (--update, the scope's tuning) makes itself known before the
-  // run even when it has nothing to say: a probe, which the controller's gate takes as this
-  // writer's proof and drops (TRANSIENT_LOCAL: a controller that joins later has it too). The
-  // controller starts only once it has heard it, and from the start admits that writer alone: a
-  // participant that joins later and publishes an update is never heard (issue 35, finding 1:
-  // before, the first writer heard filled the launcher's place). One host only: the topic keeps one
-  // sample (KEEP_LAST 1, one instance) at the reader, so a second launcher's probe could displace
-  // the first's, or its --update, before the controller took it.
-  if (o_.config) {
-    config_out_.Write(*o_.config);
-  } else if (spec_.hosts.size() == 1) {
-    messages::ControllerConfig probe;
-    probe.k = transport::kProbeIndex;
-    config_out_.Write(probe);
+  if (ConfigurationHost(spec_) == host_)
+    config_out_ = bus_->CreatePublisher<messages::ControllerConfig>();
+  // The writer of controller updates (--update, the scope's tuning), the configuration host's
+  // launcher alone, makes itself known before the run even when it has nothing to say: a probe,
+  // which the controller's gate takes as this writer's proof and drops (TRANSIENT_LOCAL: a
+  // controller that joins later has it too). The controller starts only once it has heard it, and
+  // from the start admits that writer alone: a participant that joins later and publishes an
+  // update is never heard (issue 35, finding 1: before, the first writer heard filled the
+  // launcher's place). One writer: the topic keeps one sample (KEEP_LAST 1, one instance) at the
+  // reader, so a second launcher's probe could displace the first's, or its --update.
+  if (config_out_) {
+    if (o_.config) {
+      config_out_.Write(*o_.config);
+    } else {
+      messages::ControllerConfig probe;
+      probe.k = transport::kProbeIndex;
+      config_out_.Write(probe);
+    }
   }
   if (!o_.record.empty())
     record_ = std::make_unique<io::RecordWriter>(o_.record, spec_.sample_rate_hz, o_.force);
@@ -451,7 +458,7 @@ bool Launcher::Poll() {
     last_status_ = Clock::now();
   }
   TakeTelemetry();
-  while (events_.outgoing) {
+  while (events_.outgoing && config_out_) {
     const std::optional<messages::ControllerConfig> c = events_.outgoing();
     if (!c) break;
     config_out_.Write(*c);

@@ -13,6 +13,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "support/run_command.hpp"
 #include "support/runs.hpp"
@@ -199,6 +200,89 @@ TEST(LiveUpdate, AReferenceTheStageWouldFollowSaturatedIsRefused) {
                 "0.03741684235 m here)"),
             std::string::npos)
       << sim.out;
+}
+
+// Issue 35, item 1 with several hosts: the controller's gate admitted any controller_config writer
+// it heard first, since the launchers of a multi-host run proved none before the start. Now the
+// configuration host's launcher alone writes it (a probe when it has nothing to say) and is proven
+// before the start: an update from a participant that joins later is dropped and counted, and the
+// loop is crest simulate's, sample for sample. The lab, lockstep, with the controller on the far
+// host, both hosts on loopback; --update on the other host is refused naming the right one.
+TEST(LiveUpdate, WithTwoHostsOnlyTheControllersHostsLauncherIsHeard) {
+  const std::string dir = crest::test::TempDir("two_host_update");
+  const std::string lab = crest::test::Variant(
+      "lab-two-hosts.yaml", dir + "/lab.yaml",
+      {{"192.168.10.10", "127.0.0.1"},
+       {"192.168.10.20", "127.0.0.1"},
+       {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
+       {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
+        "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
+        "      controller: { bus: cyclonedds, components: [reset_controller] }"}});
+  const std::string launch = "CREST_RUN_ID=two-host-update-run-178 " +
+                             std::string(CREST_EXECUTABLE) + " launch " + lab +
+                             " --domain 178 --duration-s 6 --timeout-s 30";
+  const auto wrong = crest::test::RunCommand(launch + " --host stage --update 5000:p=0.25 2>&1");
+  EXPECT_EQ(wrong.exit_code, 2) << wrong.out;
+  EXPECT_NE(wrong.out.find("--update: live updates are sent by the launcher of host analysis, "
+                           "where the controller runs; give --update there"),
+            std::string::npos)
+      << wrong.out;
+  crest::test::RunCommand(
+      "(" + launch + " --host stage --record " + dir + "/loop.csv --run-dir " + dir + "/stage > " +
+      dir + "/stage.out 2>&1; echo $? > " + dir + "/stage.rc) > /dev/null 2>&1 & (" + launch +
+      " --host analysis --run-dir " + dir + "/analysis > " + dir +
+      "/analysis.out 2>&1; echo $? > " + dir + "/analysis.rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (crest::test::Lines(dir + "/loop.csv.partial") < 4000 &&
+         std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_GE(crest::test::Lines(dir + "/loop.csv.partial"), 4000u) << Text(dir + "/stage.out");
+  const auto a = crest::test::RunCommand(std::string(CREST_TEST_ATTACKER) + " 178 " +
+                                         crest::test::RunPartition(dir + "/stage") +
+                                         " controller_config 100000 0.25 1500");
+  EXPECT_EQ(a.exit_code, 0) << a.out;
+  while (!(fs::exists(dir + "/stage.rc") && fs::exists(dir + "/analysis.rc")) &&
+         std::chrono::steady_clock::now() < until + std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const std::string out = Text(dir + "/analysis.out");
+  EXPECT_EQ(Text(dir + "/analysis.rc"), "1\n") << out;
+  EXPECT_EQ(out.find("applied"), std::string::npos) << out;
+  EXPECT_NE(out.find("FAILED: samples were dropped or the stage tripped: reset_controller "
+                     "invalid_dropped"),
+            std::string::npos)
+      << out;
+  const auto sim = Crest("simulate " + lab + " --duration-s 6 --record " + dir + "/sim.csv");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  const std::string record =
+      fs::exists(dir + "/loop.csv") ? dir + "/loop.csv" : dir + "/loop.csv.partial";
+  EXPECT_EQ(crest::test::Lines(record), 120001u) << Text(dir + "/stage.out");
+  EXPECT_TRUE(Text(record) == Text(dir + "/sim.csv")) << "the records differ";
+
+  // The controller's host's --update is heard and applied at its sample, as crest simulate does.
+  const std::string again = "CREST_RUN_ID=two-host-update-run-178-b " +
+                            std::string(CREST_EXECUTABLE) + " launch " + lab +
+                            " --domain 178 --duration-s 0.5 --timeout-s 30";
+  const auto both = crest::test::RunCommand(
+      "(" + again + " --host stage --record " + dir + "/update.csv --run-dir " + dir +
+      "/stage_update > " + dir + "/stage_update.out 2>&1; echo $? > " + dir +
+      "/stage_update.rc) > /dev/null 2>&1 & " + again +
+      " --host analysis --update 5000:p=0.25 --json --run-dir " + dir + "/analysis_update 2> " +
+      dir + "/analysis_update.err");
+  for (int i = 0; i < 1500 && !fs::exists(dir + "/stage_update.rc"); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(Text(dir + "/stage_update.rc"), "0\n") << Text(dir + "/stage_update.out");
+  const size_t json_at = both.out.find("{\n");
+  ASSERT_NE(json_at, std::string::npos) << both.out;
+  const auto j = nlohmann::json::parse(both.out.substr(json_at), nullptr, false);
+  ASSERT_TRUE(j.is_object()) << both.out << Text(dir + "/analysis_update.err");
+  ASSERT_EQ(j["config_status"].size(), 1u) << j.dump(2);
+  EXPECT_EQ(j["config_status"][0]["applied_at_k"].get<uint64_t>(), 5000u);
+  const auto updated =
+      Crest("simulate " + lab + " --duration-s 0.5 --update 5000:p=0.25 --record " + dir +
+            "/update_sim.csv");
+  ASSERT_EQ(updated.exit_code, 0) << updated.out;
+  EXPECT_TRUE(Text(dir + "/update.csv") == Text(dir + "/update_sim.csv"))
+      << Text(dir + "/stage_update.out");
 }
 
 TEST(LiveUpdate, AnUncertifiedUpdateIsRefusedAndTheLoopRunsOn) {

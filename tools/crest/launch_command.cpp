@@ -8,6 +8,7 @@
 // recorded up to then.
 #include <iostream>
 
+#include "common/errors.hpp"
 #include "common/format.hpp"
 #include "crest/cli.hpp"
 #include "registry/launch.hpp"
@@ -70,6 +71,15 @@ int RunLaunchCommand(const LaunchCommandOptions& o) {
     std::cerr << "crest launch: warning: " << w << "\n";
   runtime::LaunchEvents events = components::TerminalEvents(!o.json, !o.json || o.progress);
   std::unique_ptr<scope::LiveScope> live;
+  if (o.tune) {  // the tuning panel sends updates: only the configuration host's launcher may
+    const runtime::HostSpec* here =
+        o.args.host.empty() ? &p.spec.hosts.front() : p.spec.FindHost(o.args.host);
+    const runtime::HostSpec* config_host = runtime::ConfigurationHost(p.spec);
+    if (config_host != here)
+      throw InvalidSpec("--tune: live updates are sent by the launcher of host " +
+                        (config_host ? config_host->name : std::string("(none)")) +
+                        ", where the controller runs; tune from there");
+  }
   if (!o.scope.empty()) {
     live = std::make_unique<scope::LiveScope>(
         p.spec, o.scope, o.tune,
