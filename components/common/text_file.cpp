@@ -7,8 +7,12 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <future>
+#include <memory>
+#include <thread>
 
 #include "common/errors.hpp"
+#include "common/format.hpp"
 
 namespace crest {
 
@@ -69,6 +73,8 @@ Descriptor Open(const std::filesystem::path& path, std::uintmax_t max_bytes, std
   return file;
 }
 
+std::string ReadWhole(const std::filesystem::path& path, std::uintmax_t max_bytes);
+
 }  // namespace
 
 std::string TextFileProblem(const std::filesystem::path& path, std::uintmax_t max_bytes) {
@@ -78,7 +84,25 @@ std::string TextFileProblem(const std::filesystem::path& path, std::uintmax_t ma
   return problem;
 }
 
+std::string WithinReadTime(const std::function<std::string()>& read, const std::string& name,
+                           std::chrono::milliseconds timeout) {
+  auto task = std::make_shared<std::packaged_task<std::string()>>(read);
+  std::future<std::string> result = task->get_future();
+  std::thread([task] { (*task)(); }).detach();
+  if (result.wait_for(timeout) != std::future_status::ready)
+    throw InvalidSpec(name + ": no answer from the file system after " +
+                      FormatNumber(static_cast<double>(timeout.count()) / 1000.0) +
+                      " s (a hung network mount?); nothing of it was read");
+  return result.get();
+}
+
 std::string ReadTextFile(const std::filesystem::path& path, std::uintmax_t max_bytes) {
+  return WithinReadTime([path, max_bytes] { return ReadWhole(path, max_bytes); }, path.string());
+}
+
+namespace {
+
+std::string ReadWhole(const std::filesystem::path& path, std::uintmax_t max_bytes) {
   const std::string name = path.string();
   std::string problem;
   std::uintmax_t size = 0;
@@ -101,6 +125,8 @@ std::string ReadTextFile(const std::filesystem::path& path, std::uintmax_t max_b
   }
   return content;
 }
+
+}  // namespace
 
 std::string NormalizedText(std::string text, const std::string& name) {
   const auto starts = [&](const char* bom, size_t n) {

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <thread>
@@ -133,12 +134,14 @@ void ResetController::Answer(uint32_t config_id, bool accepted, uint64_t applied
   s.applied_at_k = applied_at_k;
   messages::SetText(s.reason, reason);
   status_.Write(s);
+  const auto origin = origins_.find(config_id);
+  const std::string from = origin == origins_.end() ? "" : " from " + origin->second;
   if (!accepted) {
-    spdlog::warn("reset_controller: configuration {} refused: {}", config_id, reason);
+    spdlog::warn("reset_controller: configuration {}{} refused: {}", config_id, from, reason);
     std::lock_guard<std::mutex> lock(error_mutex_);
     last_error_ = "configuration " + std::to_string(config_id) + " refused: " + reason;
   } else {
-    spdlog::info("reset_controller: configuration {} applied at sample {}", config_id,
+    spdlog::info("reset_controller: configuration {}{} applied at sample {}", config_id, from,
                  applied_at_k);
   }
 }
@@ -243,6 +246,13 @@ void ResetController::Poll() {
   messages::ControllerConfig config;
   while (config_.Take(config) == transport::ReadStatus::kNew) {
     config_received_ = true;
+    // Who sent it goes into the run's log with its answer (issue 35, item 1): whatever it claims,
+    // only printable characters.
+    std::string origin = messages::Text(config.origin);
+    for (char& ch : origin)
+      if (!std::isprint(static_cast<unsigned char>(ch))) ch = '?';
+    origins_[config.config_id] = origin.empty() ? "(no origin given)" : origin;
+    if (origins_.size() > 256) origins_.erase(origins_.begin());
     HandleConfig(config);
   }
   FinishCertifying();

@@ -9,6 +9,7 @@
 
 #include <deque>
 #include <future>
+#include <map>
 #include <mutex>
 
 #include "reset_controller/controller_core.hpp"
@@ -75,6 +76,7 @@ class ResetController : public runtime::Component {
   std::optional<Certifying> certifying_;
   int config_writers_ = 0;    // the launchers, whose update or probe is heard before the start
   double drive_limit_ = 0.0;  // the actuator's limit (0: no actuator in the deployment)
+  std::map<uint32_t, std::string> origins_;  // who sent each configuration (Poll's thread)
   std::deque<messages::ControllerConfig> waiting_configs_;
   mutable std::mutex error_mutex_;
   std::string last_error_;

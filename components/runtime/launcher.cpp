@@ -1,6 +1,7 @@
 #include "runtime/launcher.hpp"
 
 #include <fcntl.h>
+#include <pwd.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -259,6 +260,14 @@ void Launcher::ClaimRunDir() {
   if (!written) throw InvalidSpec(file.string() + ": cannot be written");
 }
 
+std::string OperatorName() {
+  std::string user = "uid " + std::to_string(::getuid());
+  if (const passwd* pw = ::getpwuid(::getuid()); pw && pw->pw_name) user = pw->pw_name;
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
+  return (user + "@" + host).substr(0, messages::kNameLength - 32);
+}
+
 Launcher::~Launcher() {
   Launcher* self = this;
   g_running.compare_exchange_strong(self, nullptr);
@@ -291,7 +300,9 @@ void Launcher::Start() {
   // reader, so a second launcher's probe could displace the first's, or its --update.
   if (config_out_) {
     if (o_.config) {
-      config_out_.Write(*o_.config);
+      messages::ControllerConfig update = *o_.config;
+      messages::SetText(update.origin, OperatorName() + ", crest launch --update");
+      config_out_.Write(update);
     } else {
       messages::ControllerConfig probe;
       probe.k = transport::kProbeIndex;
@@ -409,6 +420,26 @@ std::string Launcher::NotRunning() const {
   return why;
 }
 
+// Once the clock ran: where the loop waits (issue 35, finding 10: a stopped reliable reader stalled
+// lockstep at 118000 of 120000 with "no progress" and no cause). The processes the kernel holds
+// stopped, and the component furthest behind by its own count, which the others wait for.
+std::string Launcher::Stalled() const {
+  if (summary_.recorded == 0) return "";
+  std::string why;
+  if (const std::vector<std::string> stopped = processes_.Stopped(); !stopped.empty())
+    why += "; stopped (SIGSTOP or a debugger): process " + Joined(stopped, ", process ");
+  const messages::ComponentStatus* behind = nullptr;
+  std::string name;
+  for (const auto& [c, st] : summary_.components)
+    if (!behind || st.samples < behind->samples) behind = &st, name = c;
+  if (behind) {
+    const ProcessSpec* p = spec_.ProcessOf(name);
+    why += "; furthest behind: " + name + " at sample " + std::to_string(behind->samples) +
+           (p ? " (process " + p->name + ")" : "");
+  }
+  return why;
+}
+
 bool Launcher::AllFinished() const {
   bool all = !spec_.Components().empty();
   for (const ProcessSpec& p : host_->processes) {
@@ -459,8 +490,9 @@ bool Launcher::Poll() {
   }
   TakeTelemetry();
   while (events_.outgoing && config_out_) {
-    const std::optional<messages::ControllerConfig> c = events_.outgoing();
+    std::optional<messages::ControllerConfig> c = events_.outgoing();
     if (!c) break;
+    messages::SetText(c->origin, OperatorName() + ", the scope's tuning");
     config_out_.Write(*c);
   }
   for (const size_t i : processes_.Poll()) {
@@ -486,7 +518,7 @@ bool Launcher::Poll() {
   if (Clock::now() - last_progress_ > std::chrono::duration<double>(o_.timeout_s)) {
     summary_.failure = "no progress for " + FormatNumber(o_.timeout_s) + " s (recorded " +
                        std::to_string(summary_.recorded) + " of " + std::to_string(samples_) +
-                       " samples)" + NotRunning();
+                       " samples)" + NotRunning() + Stalled();
     return false;
   }
   if (events_.progress && Clock::now() - last_print_ > 1s) {

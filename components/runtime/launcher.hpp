@@ -118,6 +118,10 @@ struct LaunchSummary {
 // statuses with zero counters hid 200 dropped forged drives, exit 0).
 void MergeStatus(messages::ComponentStatus& kept, const messages::ComponentStatus& s);
 
+// Who runs this launcher, "user@host" (at most 31 characters): each update it sends carries it,
+// with what sent it, into the controller's log (messages::ControllerConfig::origin).
+std::string OperatorName();
+
 // The summary as crest launch --json prints it (and run_dir/launch.json holds it).
 nlohmann::json ToJson(const LaunchSummary& summary);
 
@@ -144,6 +148,7 @@ class Launcher {
   void TakeTelemetry();
   bool AllFinished() const;
   std::string NotRunning() const;
+  std::string Stalled() const;
   std::string ProcessFailure(const std::string& process, int status) const;
 
   DeploySpec spec_;

@@ -120,8 +120,11 @@ std::vector<size_t> ProcessSupervisor::Poll() {
 }
 
 std::vector<std::string> ProcessSupervisor::StopAll(std::chrono::milliseconds grace) {
-  for (const Child& c : children_)
-    if (!c.exited) kill(c.pid, SIGTERM);
+  for (const Child& c : children_) {
+    if (c.exited) continue;
+    kill(c.pid, SIGTERM);
+    kill(c.pid, SIGCONT);  // a stopped child (SIGSTOP) handles its SIGTERM too: a clean stop
+  }
   const auto deadline = Clock::now() + grace;
   while (!AllExited() && Clock::now() < deadline) {
     Poll();
@@ -157,6 +160,22 @@ double ProcessSupervisor::RunningCpuS() const {
     sum += static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) / 1e9;
   }
   return sum;
+}
+
+std::vector<std::string> ProcessSupervisor::Stopped() const {
+  std::vector<std::string> stopped;
+  for (const Child& c : children_) {
+    if (c.exited) continue;
+    std::ifstream stat("/proc/" + std::to_string(c.pid) + "/stat");
+    std::string line;
+    std::getline(stat, line);
+    // "pid (comm) S ...": the state follows the last ')' (a comm may hold one).
+    const size_t close = line.rfind(')');
+    if (close != std::string::npos && close + 2 < line.size() &&
+        (line[close + 2] == 'T' || line[close + 2] == 't'))
+      stopped.push_back(c.name);
+  }
+  return stopped;
 }
 
 std::vector<ProcessSupervisor::ThreadCpu> ProcessSupervisor::RunningThreadCpu() const {

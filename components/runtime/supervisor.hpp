@@ -52,8 +52,9 @@ class ProcessSupervisor {
              const std::vector<std::string>& environment = {});
   // Reaps every child that has ended since the last call, without blocking; returns their indices.
   std::vector<size_t> Poll();
-  // SIGTERM to every child still running, then waits up to grace for them to end, then SIGKILL to
-  // the rest (and waits for those). Returns the names of the children that had to be killed.
+  // SIGTERM to every child still running (and SIGCONT, so that a stopped one handles it), then
+  // waits up to grace for them to end, then SIGKILL to the rest (and waits for those). Returns the
+  // names of the children that had to be killed.
   std::vector<std::string> StopAll(std::chrono::milliseconds grace);
   // Sends signal to one child still running (tests, and kill on request).
   void Signal(size_t index, int signal);
@@ -74,6 +75,9 @@ class ProcessSupervisor {
     uint64_t switches = 0;
   };
   std::vector<ThreadCpu> RunningThreadCpu() const;
+  // The children still running that the kernel holds stopped (SIGSTOP, a debugger: state T or t
+  // in /proc/<pid>/stat), by name: a stopped reader stalls a lockstep loop without a word.
+  std::vector<std::string> Stopped() const;
   bool AllExited() const;
 
  private:

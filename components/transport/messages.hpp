@@ -221,6 +221,9 @@ struct ControllerConfig {
   double gamma = 0.0;    // kFractions: partial reset, 0..1
   double p = 0.0;        // kFractions: reset percentage, 0..1
   std::string document;  // kControllerFile, kReference; off the real-time path
+  // Who sent it, for the run's log ("alice@stage, crest launch --update"): the operator's word,
+  // which DDS-Security authenticates as the operator identity's (only it may write the topic).
+  std::array<char, kNameLength> origin{};
   bool operator==(const ControllerConfig&) const = default;
 };
 

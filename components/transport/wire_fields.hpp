@@ -34,7 +34,7 @@
   X(k) X(stamp_ns) X(plan_id) X(index) X(frequency_hz) \
   X(s_re) X(s_im) X(t_re) X(t_im) X(l_re) X(l_im) X(coherence) X(harmonic_db)
 #define CREST_WIRE_FIELDS_ControllerConfig(X) \
-  X(k) X(stamp_ns) X(config_id) X(kind) X(gamma) X(p) X(document)
+  X(k) X(stamp_ns) X(config_id) X(kind) X(gamma) X(p) X(document) X(origin)
 #define CREST_WIRE_FIELDS_ConfigStatus(X) \
   X(k) X(stamp_ns) X(config_id) X(state) X(applied_at_k) X(reason)
 #define CREST_WIRE_FIELDS_ComponentStatus(X) \

@@ -1,6 +1,7 @@
 #include "support/run_command.hpp"
 
 #include <gtest/gtest.h>
+#include <pwd.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -79,6 +80,17 @@ std::string TempDir(const std::string& name) {
   const std::lock_guard<std::mutex> lock(made().mutex);
   made().dirs.push_back(dir);
   return dir.string();
+}
+
+}  // namespace crest::test
+
+namespace crest::test {
+
+std::string ThisUserAtHost() {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  const passwd* pw = getpwuid(getuid());
+  return std::string(pw ? pw->pw_name : "?") + "@" + host;
 }
 
 }  // namespace crest::test

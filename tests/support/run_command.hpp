@@ -25,6 +25,8 @@ CommandResult CrestSplit(const std::string& args);
 // A fresh empty folder under the temporary directory, unique to this process and name; removed when
 // the test program ends with no test failed.
 std::string TempDir(const std::string& name);
+// "user@host" of whoever runs the tests: how crest launch names its operator in each update.
+std::string ThisUserAtHost();
 
 // An environment variable set while it lives (the commands a test runs inherit it), then as before.
 class ScopedEnv {

@@ -125,6 +125,11 @@ TEST(LiveUpdate, ANewPIsAppliedAtTheSampleItNamesInBothRuns) {
   ASSERT_EQ(l.summary["config_status"].size(), 1u) << l.summary.dump(2);
   EXPECT_TRUE(l.summary["config_status"][0]["accepted"].get<bool>());
   EXPECT_EQ(l.summary["config_status"][0]["applied_at_k"].get<uint64_t>(), 5000u);
+  // Who sent it is in the run's log with the controller's answer (issue 35, item 1).
+  EXPECT_NE(l.log.find("reset_controller: configuration 1 from " + crest::test::ThisUserAtHost() +
+                       ", crest launch --update applied at sample 5000"),
+            std::string::npos)
+      << l.log;
 
   const auto sim = Crest("simulate " + kLocal + kDuration + update + " --json");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
@@ -283,6 +288,35 @@ TEST(LiveUpdate, WithTwoHostsOnlyTheControllersHostsLauncherIsHeard) {
   ASSERT_EQ(updated.exit_code, 0) << updated.out;
   EXPECT_TRUE(Text(dir + "/update.csv") == Text(dir + "/update_sim.csv"))
       << Text(dir + "/stage_update.out");
+}
+
+// Issue 35, finding 10: a stopped reliable reader stalled lockstep at 118000 of 120000 with "no
+// progress" and no cause. The launcher now names the process the kernel holds stopped and the
+// component furthest behind, which the loop waits for.
+TEST(Lockstep, AStalledRunNamesTheStoppedProcessAndTheComponentFurthestBehind) {
+  const std::string dir = crest::test::TempDir("stalled_reader");
+  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + kLocal +
+                             " --domain 66 --duration-s 6 --timeout-s 3 --record " + dir +
+                             "/loop.csv --run-dir " + dir;
+  crest::test::RunCommand("(" + launch + " > " + dir + "/out 2>&1; echo $? > " + dir +
+                          "/rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (crest::test::Lines(dir + "/loop.csv.partial") < 4000 &&
+         std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_GE(crest::test::Lines(dir + "/loop.csv.partial"), 4000u) << Text(dir + "/out");
+  const auto stop =
+      crest::test::RunCommand("pkill -STOP -f -- '--proces[s] identifier --domain 66 '; echo $?");
+  ASSERT_EQ(stop.out, "0\n");
+  EXPECT_EQ(crest::test::WaitForExitCode(dir), "1\n") << Text(dir + "/out");
+  crest::test::RunCommand("pkill -CONT -f -- '--proces[s] identifier --domain 66 '");
+  const std::string out = Text(dir + "/out");
+  EXPECT_NE(out.find("FAILED: no progress for 3 s (recorded "), std::string::npos) << out;
+  EXPECT_NE(out.find(" samples); stopped (SIGSTOP or a debugger): process identifier; furthest "
+                     "behind: frequency_identifier at sample "),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find(" (process identifier)"), std::string::npos) << out;
 }
 
 TEST(LiveUpdate, AnUncertifiedUpdateIsRefusedAndTheLoopRunsOn) {

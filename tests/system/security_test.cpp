@@ -410,6 +410,11 @@ TEST(SecuredRun, AnOperatorUpdateIsAppliedAtItsSampleAndNoOneElsesIs) {
   ASSERT_EQ(j["config_status"].size(), 1u) << j.dump(2);
   EXPECT_TRUE(j["config_status"][0]["accepted"].get<bool>());
   EXPECT_EQ(j["config_status"][0]["applied_at_k"].get<uint64_t>(), 3000u);
+  // The operator's name is in the run's log with the answer (issue 35, item 1).
+  EXPECT_NE(run.out.find("reset_controller: configuration 1 from " + crest::test::ThisUserAtHost() +
+                         ", crest launch --update applied at sample 3000"),
+            std::string::npos)
+      << run.out;
   const auto sim = Crest("simulate " + kDeploy + "/local.yaml --duration-s 0.3" + update +
                          " --record " + dir + "/sim.csv");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;

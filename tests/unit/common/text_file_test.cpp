@@ -12,6 +12,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "common/errors.hpp"
 #include "support/run_command.hpp"
@@ -93,6 +94,33 @@ TEST(ReadTextFile, AFileOverTheCapIsRefusedWithItsSize) {
   EXPECT_EQ(ErrorOf(f, 1000),
             f.string() + ": is 1001 bytes, more than the 1000 crest reads from such a file");
   EXPECT_EQ(ReadTextFile(f, 1001).size(), 1001u);
+}
+
+// The read time cap (issue 35, item 6): a read that never comes back (a hung network mount; here a
+// reader that sleeps past the cap) is refused after the cap, naming the file, and the caller goes
+// on; a reader's own refusal and its content come through as they are.
+TEST(ReadTextFile, AReadThatDoesNotAnswerIsRefusedAfterTheTimeCap) {
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    WithinReadTime(
+        [] {
+          std::this_thread::sleep_for(std::chrono::seconds(2));
+          return std::string("late");
+        },
+        "/mnt/hung/params.yaml", std::chrono::milliseconds(100));
+    ADD_FAILURE() << "a read past its cap was waited for";
+  } catch (const InvalidSpec& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "/mnt/hung/params.yaml: no answer from the file system after 0.1 s (a hung network "
+              "mount?); nothing of it was read");
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2))
+      << "the caller waited for the reader";
+  EXPECT_EQ(WithinReadTime([] { return std::string("text"); }, "f.yaml"), "text");
+  EXPECT_THROW(
+      WithinReadTime([]() -> std::string { throw InvalidSpec("f.yaml: refused"); }, "f.yaml"),
+      InvalidSpec);
+  EXPECT_EQ(kMaxReadTime, std::chrono::milliseconds(10000));
 }
 
 TEST(NormalizedText, AcceptsAByteOrderMarkAndEveryLineEnding) {
