@@ -31,6 +31,7 @@ void Fill(V& v, uint64_t seed, int field) {
 template <typename V, size_t N>
 void Fill(std::array<V, N>& a, uint64_t seed, int field) {
   for (size_t i = 0; i < N; ++i) a[i] = FieldValue<V>(seed, field, static_cast<int>(i));
+  if constexpr (std::is_same_v<V, char>) a.back() = '\0';  // a text field: NUL-terminated
 }
 inline void Fill(std::string& s, uint64_t seed, int /*field*/) {
   s = "{\"json\": " + std::to_string(seed) + "}";
