@@ -7,6 +7,7 @@
 #include <sys/mman.h>
 #include <sys/prctl.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -233,6 +234,8 @@ class ProcessHost {
     if (!force && period < 0.1) return;
     for (Hosted& h : hosted_) {
       messages::ComponentStatus status = Status(h, period, ++status_k_);
+      if (h.state == ComponentState::kFailed && !peer_lost_.empty())
+        messages::SetText(status.last_error, peer_lost_);
       seal_.Seal(status, process_->name);
       status_out_.Write(status);
       h.last_samples = h.component->counters().samples;
@@ -247,6 +250,7 @@ class ProcessHost {
       // not there started the clock: issue 35, finding 3).
       if (seal_.Admit(s)) {
         seen_[messages::Text(s.name)] = s.state;
+        heard_from_[seal_.last_speaker()] = Clock::now();
       } else if (seal_.refused() == 1 || Clock::now() - refusal_noted_ > 1s) {
         log_->warn(
             "{} component statuses not sealed by the process they name were dropped (claiming "
@@ -310,6 +314,10 @@ class ProcessHost {
       const std::string missing = NotYet(ComponentState::kReady);
       if (missing.empty()) return true;
       if (g_stop) return false;
+      if (Clock::now() > next_wait_note_) {  // every few seconds: who, and where
+        log_->info("waiting for {} to report ready", Where(missing));
+        next_wait_note_ = Clock::now() + 5s;
+      }
       if (Clock::now() > ready_deadline_) {
         for (const Hosted& h : hosted_)
           if (h.state != ComponentState::kReady)
@@ -376,7 +384,7 @@ class ProcessHost {
         const std::string missing = NotYet(ComponentState::kRunning);
         if (missing.empty() || g_stop) break;
         if (Clock::now() > next_note) {
-          log_->info("waiting for {} to report running", missing);
+          log_->info("waiting for {} to report running", Where(missing));
           next_note += 1s;
         }
         if (Clock::now() > ready_deadline_) {
@@ -426,7 +434,18 @@ class ProcessHost {
   // Polls until stopped, every component finished (with exit_when_finished) or one failed (1).
   int RunUntilDone() {
     int exit_code = 0;
+    for (const HostSpec& h : deploy_.hosts)  // every peer counts as heard at the start
+      for (const ProcessSpec& p : h.processes) heard_from_[p.name] = Clock::now();
     while (!g_stop) {
+      CollectStatus();
+      if (peer_lost_.empty()) peer_lost_ = LostHost();
+      if (!peer_lost_.empty()) {
+        for (Hosted& h : hosted_)
+          if (h.state == ComponentState::kRunning) h.state = ComponentState::kFailed;
+        log_->error("{}; stopping the process", peer_lost_);
+        PublishStatus(true);
+        return 1;
+      }
       bool all_finished = true;
       for (Hosted& h : hosted_) {
         h.component->Poll();
@@ -449,6 +468,57 @@ class ProcessHost {
       std::this_thread::sleep_for(10ms);
     }
     return exit_code;
+  }
+
+  // "" while every process of the other hosts is heard (or done), else which host is lost and
+  // what it runs. Only while a component here still runs: a peer's silence after our own end is
+  // the peer's stop.
+  std::string LostHost() const {
+    const bool running = std::any_of(hosted_.begin(), hosted_.end(), [](const Hosted& h) {
+      return h.state == ComponentState::kRunning;
+    });
+    if (!running) return "";
+    const Clock::time_point now = Clock::now();
+    for (const HostSpec& h : deploy_.hosts) {
+      if (&h == host_) continue;
+      std::vector<std::string> silent;
+      double silent_s = 0.0;
+      for (const ProcessSpec& p : h.processes) {
+        const bool done = std::all_of(p.components.begin(), p.components.end(), [&](auto& c) {
+          const auto it = seen_.find(c);
+          return it != seen_.end() && it->second >= ComponentState::kFinished;
+        });
+        const auto heard = heard_from_.find(p.name);
+        if (done || heard == heard_from_.end() || now - heard->second <= kPeerLease) continue;
+        silent.push_back("process " + p.name + " (" + Joined(p.components) + ")");
+        silent_s = std::max(silent_s, std::chrono::duration<double>(now - heard->second).count());
+      }
+      if (!silent.empty())
+        return "host " + h.name + " lost: no status from " + Joined(silent) + " for " +
+               FormatFixed(silent_s, 1) + " s (the lease is " +
+               FormatNumber(std::chrono::duration<double>(kPeerLease).count()) +
+               " s): the link or the host is down";
+    }
+    return "";
+  }
+
+  // "a, b" with where each is when on another process: "reset_controller (process controller on
+  // host analysis)".
+  std::string Where(const std::string& names) const {
+    std::vector<std::string> out;
+    size_t from = 0;
+    for (;;) {
+      const size_t comma = names.find(", ", from);
+      const std::string name = names.substr(from, comma - from);
+      const HostSpec* host = nullptr;
+      const ProcessSpec* p = deploy_.ProcessOf(name, &host);
+      out.push_back(p && p != process_
+                        ? name + " (process " + p->name + " on host " + host->name + ")"
+                        : name);
+      if (comma == std::string::npos) break;
+      from = comma + 2;
+    }
+    return Joined(out);
   }
 
   // Rate loop and triggers off, every component to its safe stop, the last status, the summary.
@@ -511,7 +581,10 @@ class ProcessHost {
   std::vector<Hosted> hosted_;
   transport::Publisher<messages::ComponentStatus> status_out_;
   transport::Subscriber<messages::ComponentStatus> status_in_;
-  std::map<std::string, ComponentState> seen_;  // from sealed statuses only
+  std::map<std::string, ComponentState> seen_;           // from sealed statuses only
+  std::map<std::string, Clock::time_point> heard_from_;  // process -> its last sealed status
+  std::string peer_lost_;                                // LostHost's word, once a host is lost
+  Clock::time_point next_wait_note_ = Clock::now() + 5s;
   StatusSeal seal_;
   Clock::time_point refusal_noted_{};
   Clock::time_point last_status_ = Clock::now();

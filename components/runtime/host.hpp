@@ -3,18 +3,29 @@
 // cleanly on SIGINT/SIGTERM (actuator to its safe value, DDS entities deleted so no shared-memory
 // files are left), and publishes every component's status at 10 Hz.
 //
+// Peers on other hosts are watched by their statuses (10 Hz, sealed: runtime/status_seal.hpp): once
+// the run has started, a process of another host that has not finished and is silent for
+// kPeerLease fails every running component here, naming the host and its components ("host
+// analysis lost: ..."), so that a cut link or a dead host ends the run on every host within the
+// lease, the stage at its safe value, in lockstep too (issue 37, item 1). Processes of this host
+// are the launcher's to watch (it sees them end at once).
+//
 // Exit codes: 0 finished or stopped on request, 1 a component failed (its Step returned
 // StepStatus::kFailed, or Configure threw something other than InvalidSpec) or its peers never
 // came, 2 bad configuration (nothing was started). A failed component stops the whole process:
 // every trigger is unbound, every component's SafeStop runs (the actuator drives its safe value),
 // the last status says kFailed with the component's last_error, and the process exits 1.
 
+#include <chrono>
 #include <filesystem>
 #include <string>
 
 #include "runtime/component.hpp"
 
 namespace crest::runtime {
+
+// Ten status periods: a host whose processes are silent this long is lost.
+inline constexpr std::chrono::milliseconds kPeerLease{1000};
 
 struct ProcessOptions {
   std::filesystem::path deploy;

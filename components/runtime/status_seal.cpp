@@ -134,6 +134,7 @@ bool StatusSeal::Admit(const messages::ComponentStatus& s) {
       uint64_t& newest = newest_[process];
       if (s.k <= newest) break;  // sealed by it, but not new: a replay
       newest = s.k;
+      last_speaker_ = process;
       return true;
     }
   }

@@ -68,6 +68,8 @@ class StatusSeal {
   bool Admit(const messages::ComponentStatus& s);
 
   uint64_t refused() const noexcept { return refused_; }
+  // The process that sealed the status Admit last took (a process's name, or a launcher's).
+  const std::string& last_speaker() const noexcept { return last_speaker_; }
   // The component names the refused statuses claimed (up to 8), for the failure's words.
   const std::vector<std::string>& refused_names() const noexcept { return refused_names_; }
 
@@ -80,6 +82,7 @@ class StatusSeal {
   std::map<std::string, uint64_t> newest_;                    // process -> newest index taken
   uint64_t refused_ = 0;
   std::vector<std::string> refused_names_;
+  std::string last_speaker_;
 };
 
 }  // namespace crest::runtime

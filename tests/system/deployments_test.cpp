@@ -270,6 +270,40 @@ TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
   EXPECT_EQ(Text(dir + "/stage.csv"), Text(dir + "/simulate.csv"));
 }
 
+// Both hosts of lab (launched with extra, into dir) under way, then the link cut once the stage has
+// recorded 4000 samples: the seconds from the cut until each host's launcher ended (stage,
+// analysis; -1 when one did not end within 40 s). Each host's stdout in dir/<host>.json, stderr in
+// dir/<host>.out, exit code in dir/<host>.rc.
+std::pair<double, double> CutTheLinkUnderWay(const TwoHosts& hosts, const std::string& lab,
+                                             const std::string& dir, const std::string& extra) {
+  const std::string launch =
+      std::string(CREST_EXECUTABLE) + " launch " + lab + extra + " --json --run-dir " + dir;
+  RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") +
+             " > " + dir + "/stage.json 2> " + dir + "/stage.out; echo $? > " + dir +
+             "/stage.rc) > /dev/null 2>&1 & (" +
+             hosts.InAnalysis(launch + "/analysis --host analysis") + " > " + dir +
+             "/analysis.json 2> " + dir + "/analysis.out; echo $? > " + dir +
+             "/analysis.rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  // Written to stage.csv.partial until the run is whole (this one is cut: it stays partial).
+  while (Lines(dir + "/stage.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  EXPECT_GE(Lines(dir + "/stage.csv.partial"), 4000u)
+      << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
+  EXPECT_TRUE(hosts.Cut());
+  const auto cut = std::chrono::steady_clock::now();
+  double stage_s = -1.0, analysis_s = -1.0;
+  while ((stage_s < 0.0 || analysis_s < 0.0) && std::chrono::steady_clock::now() < cut + 40s) {
+    const double since =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - cut).count();
+    if (stage_s < 0.0 && fs::exists(dir + "/stage.rc")) stage_s = since;
+    if (analysis_s < 0.0 && fs::exists(dir + "/analysis.rc")) analysis_s = since;
+    std::this_thread::sleep_for(20ms);
+  }
+  std::this_thread::sleep_for(50ms);
+  return {stage_s, analysis_s};
+}
+
 TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesSafe) {
   const TwoHosts hosts;
   if (!hosts.ok())
@@ -277,26 +311,9 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
                     "test did not run";
   const std::string dir = crest::test::TempDir("two_hosts_cut");
   // The lab file in realtime at 4 kHz with the controller on the analysis host: the loop crosses
-  // the link.
-  const std::string lab = TwoHosts::RealtimeLab(dir);
-  const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab +
-                             " --domain 101 --duration-s 30 --timeout-s 2 --json --run-dir " + dir;
-  RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") +
-             " > " + dir + "/stage.json 2> " + dir + "/stage.out; echo $? > " + dir +
-             "/stage.rc) > /dev/null 2>&1 & (" +
-             hosts.InAnalysis(launch + "/analysis --host analysis") + " > /dev/null 2> " + dir +
-             "/analysis.out; echo $? > " + dir + "/analysis.rc) > /dev/null 2>&1 &");
-  const auto until = std::chrono::steady_clock::now() + 30s;
-  // Written to stage.csv.partial until the run is whole (this one is cut: it stays partial).
-  while (Lines(dir + "/stage.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(20ms);
-  ASSERT_GE(Lines(dir + "/stage.csv.partial"), 4000u)
-      << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
-  ASSERT_TRUE(hosts.Cut());
-  while (!(fs::exists(dir + "/stage.rc") && fs::exists(dir + "/analysis.rc")) &&
-         std::chrono::steady_clock::now() < until + 20s)
-    std::this_thread::sleep_for(20ms);
-  std::this_thread::sleep_for(50ms);
+  // the link. A launcher's own timeout (10 s) is not what ends it.
+  const auto [stage_s, analysis_s] = CutTheLinkUnderWay(
+      hosts, TwoHosts::RealtimeLab(dir), dir, " --domain 101 --duration-s 30 --timeout-s 10");
   // The stage notices first: deadline_periods (100) ticks without their command latch its safe
   // drive and the emulator fails, naming its watchdog; the stage's launcher exits non-zero; the
   // actuator's reader saw its deadline pass (the cut was detected on the stage host).
@@ -322,6 +339,55 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
   ASSERT_GT(safe_at, 0u) << "no safe value in the emulator's record";
   EXPECT_EQ(periods[safe_at][4], "1");  // the watchdog's, not the shutdown's
   EXPECT_EQ(safe_at - last_command_at, 100u);
+  // The far host finds the stage host lost within the lease (issue 37, item 1: it waited for its
+  // 20 s timeout before) and exits 1, naming it.
+  EXPECT_EQ(Text(dir + "/analysis.rc"), "1\n") << Text(dir + "/analysis.out");
+  EXPECT_NE(Text(dir + "/analysis.out").find("host stage lost: no status from process "),
+            std::string::npos)
+      << Text(dir + "/analysis.out");
+  std::cout << "realtime, link cut: the stage host ended " << stage_s << " s after, the far host "
+            << analysis_s << " s after\n";
+}
+
+// Issue 37, item 1: with the link down in lockstep both hosts stalled and exited 1 only when
+// --timeout-s ran out, the far processes 0, with no safe latch. Each host now watches the other's
+// processes by their statuses: a host silent for the lease (1 s) fails every running component on
+// the other, naming the host and what it runs; the stage stops at its safe value, both exit 1, and
+// the stage's record stays .partial.
+TEST(TwoHosts, CuttingTheLinkInLockstepFailsBothHostsWithinTheLeaseNamingTheOther) {
+  const TwoHosts hosts;
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the link "
+                    "test did not run";
+  const std::string dir = crest::test::TempDir("two_hosts_cut_lockstep");
+  const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
+  const auto [stage_s, analysis_s] =
+      CutTheLinkUnderWay(hosts, lab, dir, " --domain 108 --duration-s 30 --timeout-s 30");
+  const std::string stage = Text(dir + "/stage.out"), analysis = Text(dir + "/analysis.out");
+  EXPECT_EQ(Text(dir + "/stage.rc"), "1\n") << stage;
+  EXPECT_EQ(Text(dir + "/analysis.rc"), "1\n") << analysis;
+  EXPECT_NE(stage.find("host analysis lost: no status from process identifier "
+                       "(frequency_identifier) for "),
+            std::string::npos)
+      << stage;
+  // (Those of its processes past the lease when it is first found: the last status of each came
+  // at its own moment.)
+  EXPECT_NE(analysis.find("host stage lost: no status from process "), std::string::npos)
+      << analysis;
+  for (const std::string& out : {stage, analysis})
+    EXPECT_EQ(out.find("no progress for"), std::string::npos) << out;
+  // The actuator failed on the loss (its SafeStop drove the safe value), and the loop record is
+  // not whole.
+  const auto summary = nlohmann::json::parse(Text(dir + "/stage.json"), nullptr, false);
+  ASSERT_TRUE(summary.is_object()) << stage;
+  EXPECT_NE(summary["components"]["actuator_output"]["last_error"].get<std::string>().find(
+                "host analysis lost"),
+            std::string::npos)
+      << summary.dump(2);
+  EXPECT_FALSE(fs::exists(dir + "/stage.csv"));
+  EXPECT_TRUE(fs::exists(dir + "/stage.csv.partial"));
+  std::cout << "lockstep, link cut: the stage host ended " << stage_s << " s after, the far host "
+            << analysis_s << " s after (the lease is 1 s; --timeout-s 30)\n";
 }
 
 TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
