@@ -86,6 +86,9 @@ void ProcessSupervisor::Start(const std::string& name, const std::vector<std::st
     prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (getppid() != parent) _exit(125);
     if (log_fd >= 0) dup2(log_fd, 2);
+    // Nothing of the supervisor's but stdin, stdout and stderr: its DDS sockets (the middleware
+    // does not mark them close-on-exec) stayed open in every process it started.
+    close_range(3, ~0U, 0);
     execve(argv[0], argv.data(), envp.data());
     _exit(127);
   }

@@ -390,6 +390,50 @@ TEST(TwoHosts, CuttingTheLinkInLockstepFailsBothHostsWithinTheLeaseNamingTheOthe
             << analysis_s << " s after (the lease is 1 s; --timeout-s 30)\n";
 }
 
+// The ports deploy/README.md documents for a firewall (issue 37, item 5): every UDP socket of a
+// run's processes and its launcher, on either vendor, is one of the domain's well-known RTPS ports
+// (B + 10 to B + 75, B = 7400 + 250 domain_id) or a sender's ephemeral port (the kernel's local
+// port range, which nothing sends to), and each process listens on at least one of the former.
+TEST(Ports, EveryProcessListensOnlyOnTheDomainsDocumentedPorts) {
+  for (const auto& [bus, domain] : {std::pair{"cyclonedds", 31}, std::pair{"fastdds", 32}}) {
+    SCOPED_TRACE(bus);
+    const std::string dir = crest::test::TempDir(std::string("ports_") + bus);
+    RunCommand("(" CREST_EXECUTABLE " launch " + kDeploy + "/local.yaml --bus " + bus +
+               " --domain " + std::to_string(domain) + " --duration-s 3 --record " + dir +
+               "/loop.csv --run-dir " + dir + " > " + dir + "/out 2>&1; echo $? > " + dir +
+               "/rc) > /dev/null 2>&1 &");
+    const auto until = std::chrono::steady_clock::now() + 30s;
+    while (Lines(dir + "/loop.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(20ms);
+    ASSERT_GE(Lines(dir + "/loop.csv.partial"), 4000u) << Text(dir + "/out");
+    const auto pids = RunCommand("for p in $(pgrep -f -- '--domai[n] " + std::to_string(domain) +
+                                 " '); do [ \"$(cat /proc/$p/comm)\" = crest ] && echo $p; done");
+    const auto sockets = RunCommand("ss -H -uanp");
+    const int base = 7400 + 250 * domain;
+    std::map<std::string, int> in_range;  // pid -> its sockets on the domain's ports
+    std::istringstream pid_list(pids.out);
+    for (std::string pid; pid_list >> pid;) in_range[pid] = 0;
+    ASSERT_EQ(in_range.size(), 6u) << "five processes and the launcher: " << pids.out;
+    std::istringstream lines(sockets.out);
+    for (std::string line; std::getline(lines, line);) {
+      std::vector<std::string> owners;  // a socket may be shared (inherited across a fork)
+      for (const auto& [p, count] : in_range)
+        if (line.find("pid=" + p + ",") != std::string::npos) owners.push_back(p);
+      if (owners.empty()) continue;
+      EXPECT_EQ(owners.size(), 1u) << "a socket shared between processes: " << line;
+      std::istringstream fields(line);
+      std::string state, recv_q, send_q, local;
+      fields >> state >> recv_q >> send_q >> local;
+      const int port = std::stoi(local.substr(local.rfind(':') + 1));
+      const bool documented = port >= base + 10 && port <= base + 75;
+      EXPECT_TRUE(documented || port >= 32768) << "port " << port << ": " << line;
+      for (const std::string& p : owners) in_range[p] += documented ? 1 : 0;
+    }
+    for (const auto& [pid, count] : in_range) EXPECT_GE(count, 1) << "pid " << pid;
+    EXPECT_EQ(WaitForExitCode(dir), "0\n") << Text(dir + "/out");
+  }
+}
+
 TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
   // deploy/systemd/crest@.service's ExecStart, with the environment file's variables and %i filled
   // in, for each process of deploy/local.yaml: the five start, find each other and finish.
