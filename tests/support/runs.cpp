@@ -87,6 +87,19 @@ pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& pr
   return pid.exit_code == 0 ? static_cast<pid_t>(std::stol(pid.out)) : 0;
 }
 
+void ExpectForgedStatusesOfAllFiveNamed(const std::string& out) {
+  const size_t failed = out.find("FAILED: component_status: ");
+  ASSERT_NE(failed, std::string::npos) << out;
+  // The summary's words (the processes' logs name what they had refused by then).
+  const size_t at =
+      out.find(" statuses not sealed by the process they name were dropped (claiming ", failed);
+  ASSERT_NE(at, std::string::npos) << out;
+  const std::string claimed = out.substr(at, out.find(')', at) - at);
+  for (const char* c : {"plant_emulator", "encoder_acquisition", "reset_controller",
+                        "actuator_output", "frequency_identifier"})
+    EXPECT_NE(claimed.find(c), std::string::npos) << c << ": " << claimed;
+}
+
 std::string RunPartition(const std::string& dir) {
   const std::string text = Text(dir + "/launch.json");
   const std::string key = "\"partition\": \"";

@@ -31,6 +31,10 @@ std::string Variant(const std::string& deploy, const std::string& out,
 pid_t StartRealtimeRun(const std::string& dir, int domain, const std::string& process,
                        double duration_s = 30.0, const std::string& run_id = "",
                        const std::string& deploy_file = kDeploy + "/local-realtime.yaml");
+// A launch's output whose run failed on forged statuses: its summary says so and names every one of
+// the five components the forger claimed (in the order they came).
+void ExpectForgedStatusesOfAllFiveNamed(const std::string& out);
+
 // The DDS partition of the run in dir (its launch.json, written at its start): what a participant
 // on the domain sees in discovery, and all an attacker there knows (the run id is a secret).
 std::string RunPartition(const std::string& dir);

@@ -387,16 +387,7 @@ TEST(SecuredRun, AnInsidersForgedStatusesAreDroppedAndTheRunFailsNamingThem) {
   ASSERT_EQ(forged.exit_code, 0) << forged.out;
   ASSERT_EQ(crest::test::WaitForExitCode(dir + "/run"), "1\n") << Text(dir + "/run/out");
   const std::string out = Text(dir + "/run/out");
-  EXPECT_NE(out.find("FAILED: component_status: "), std::string::npos) << out;
-  // The summary's words (the processes' logs name what they had refused by then).
-  const size_t at =
-      out.find(" statuses not sealed by the process they name were dropped (claiming ",
-               out.find("FAILED: component_status: "));
-  ASSERT_NE(at, std::string::npos) << out;
-  const std::string claimed = out.substr(at, out.find(')', at) - at);
-  for (const char* c : {"plant_emulator", "encoder_acquisition", "reset_controller",
-                        "actuator_output", "frequency_identifier"})  // in the order they came
-    EXPECT_NE(claimed.find(c), std::string::npos) << c << ": " << claimed;
+  crest::test::ExpectForgedStatusesOfAllFiveNamed(out);
   const auto plain = Crest("simulate " + kDeploy + "/local.yaml --duration-s 4 --record " + dir +
                            "/plain/loop.csv");
   ASSERT_EQ(plain.exit_code, 0) << plain.out;

@@ -309,16 +309,7 @@ TEST(Attack, ForgedFinishedStatusesDoNotEndTheRun) {
   ASSERT_EQ(a.exit_code, 0) << a.out;
   EXPECT_EQ(WaitForExitCode(dir), "1\n") << Text(dir + "/out");
   const std::string out = Text(dir + "/out");
-  EXPECT_NE(out.find("FAILED: component_status: "), std::string::npos) << out;
-  // The summary's words (the processes' logs name what they had refused by then).
-  const size_t at =
-      out.find(" statuses not sealed by the process they name were dropped (claiming ",
-               out.find("FAILED: component_status: "));
-  ASSERT_NE(at, std::string::npos) << out;
-  const std::string claimed = out.substr(at, out.find(')', at) - at);
-  for (const char* c : {"plant_emulator", "encoder_acquisition", "reset_controller",
-                        "actuator_output", "frequency_identifier"})  // in the order they came
-    EXPECT_NE(claimed.find(c), std::string::npos) << c << ": " << claimed;
+  crest::test::ExpectForgedStatusesOfAllFiveNamed(out);
   EXPECT_EQ(Lines(dir + "/loop.csv.partial"), 12001u) << "the run went to its end";
   EXPECT_FALSE(fs::exists(dir + "/loop.csv"));
   std::cout << a.out;
