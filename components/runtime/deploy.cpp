@@ -32,6 +32,12 @@ Route RouteOf(const DeploySpec& spec, const ProcessSpec& process, const std::str
   return r;
 }
 
+std::string Placement(const DeploySpec& spec, const std::string& component) {
+  const HostSpec* host = nullptr;
+  const ProcessSpec* p = spec.ProcessOf(component, &host);
+  return p ? component + " (process " + p->name + " on host " + host->name + ")" : component;
+}
+
 const HostSpec* ConfigurationHost(const DeploySpec& spec) {
   for (const HostSpec& h : spec.hosts)
     for (const ProcessSpec& p : h.processes)
@@ -39,6 +45,15 @@ const HostSpec* ConfigurationHost(const DeploySpec& spec) {
         for (const Port& port : LauncherDeclaration().publishes)
           if (spec.catalog.Get(c).Subscribes(port.topic)) return &h;
   return nullptr;
+}
+
+void RequireConfigurationHost(const DeploySpec& spec, const HostSpec* host,
+                              const std::string& option, const std::string& where_instead) {
+  const HostSpec* config_host = ConfigurationHost(spec);
+  if (config_host == host) return;
+  throw InvalidSpec(option + ": live updates are sent by the launcher of host " +
+                    (config_host ? config_host->name : std::string("(none)")) +
+                    ", where the controller runs; " + where_instead);
 }
 
 const HostSpec* DeploySpec::FindHost(const std::string& host_name) const {

@@ -161,10 +161,18 @@ struct Route {
 };
 Route RouteOf(const DeploySpec& spec, const ProcessSpec& process, const std::string& topic);
 
+// "reset_controller (process controller on host analysis)": a component with where the deployment
+// places it (the name alone when it has none), for messages about what is missing.
+std::string Placement(const DeploySpec& spec, const std::string& component);
+
 // The host whose launcher writes what the launchers publish (controller_config: --update, the
 // scope's tuning): the host of the components that read it, the controller's (nullptr when none
 // does). Only that launcher writes it, and its reader admits that writer alone, proven before the
 // start (issue 35, finding 1; with several hosts the gate once admitted any writer heard first).
 const HostSpec* ConfigurationHost(const DeploySpec& spec);
+// Throws InvalidSpec "<option>: live updates are sent by the launcher of host H, where the
+// controller runs; <where_instead>" when host is not the configuration host.
+void RequireConfigurationHost(const DeploySpec& spec, const HostSpec* host,
+                              const std::string& option, const std::string& where_instead);
 
 }  // namespace crest::runtime

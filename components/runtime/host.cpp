@@ -311,7 +311,7 @@ class ProcessHost {
       }
       PublishStatus(changed);
       CollectStatus();
-      const std::string missing = NotYet(ComponentState::kReady);
+      const std::vector<std::string> missing = NotYet(ComponentState::kReady);
       if (missing.empty()) return true;
       if (g_stop) return false;
       if (Clock::now() > next_wait_note_) {  // every few seconds: who, and where
@@ -323,7 +323,7 @@ class ProcessHost {
           if (h.state != ComponentState::kReady)
             log_->error("{} never became ready (its peers did not connect): {}", h.name,
                         h.component->last_error());
-        if (here) log_->error("{} never reported ready", missing);
+        if (here) log_->error("{} never reported ready", Joined(missing));
         return false;
       }
       std::this_thread::sleep_for(10ms);
@@ -360,14 +360,13 @@ class ProcessHost {
 
   // The deployment's components that have not reported `state` yet (and the launcher, if it takes
   // part, that has not reported ready), "" when none.
-  std::string NotYet(ComponentState state) {
+  std::vector<std::string> NotYet(ComponentState state) {
     std::map<std::string, ComponentState> expected;
     for (const std::string& c : deploy_.Components()) expected[c] = state;
     if (o_.with_launcher) expected["launcher"] = ComponentState::kReady;
-    std::string missing;
+    std::vector<std::string> missing;
     for (const auto& [name, at_least] : expected)
-      if (!seen_.count(name) || seen_[name] < at_least)
-        missing += (missing.empty() ? "" : ", ") + name;
+      if (!seen_.count(name) || seen_[name] < at_least) missing.push_back(name);
     return missing;
   }
 
@@ -381,14 +380,14 @@ class ProcessHost {
       for (;;) {
         CollectStatus();
         PublishStatus(false);
-        const std::string missing = NotYet(ComponentState::kRunning);
+        const std::vector<std::string> missing = NotYet(ComponentState::kRunning);
         if (missing.empty() || g_stop) break;
         if (Clock::now() > next_note) {
           log_->info("waiting for {} to report running", Where(missing));
           next_note += 1s;
         }
         if (Clock::now() > ready_deadline_) {
-          log_->error("{} never reported running", missing);
+          log_->error("{} never reported running", Joined(missing));
           return false;
         }
         std::this_thread::sleep_for(10ms);
@@ -438,7 +437,7 @@ class ProcessHost {
       for (const ProcessSpec& p : h.processes) heard_from_[p.name] = Clock::now();
     while (!g_stop) {
       CollectStatus();
-      if (peer_lost_.empty()) peer_lost_ = LostHost();
+      peer_lost_ = LostHost();
       if (!peer_lost_.empty()) {
         for (Hosted& h : hosted_)
           if (h.state == ComponentState::kRunning) h.state = ComponentState::kFailed;
@@ -502,22 +501,12 @@ class ProcessHost {
     return "";
   }
 
-  // "a, b" with where each is when on another process: "reset_controller (process controller on
-  // host analysis)".
-  std::string Where(const std::string& names) const {
+  // The components, each with where it runs when that is another process (Placement).
+  std::string Where(const std::vector<std::string>& components) const {
     std::vector<std::string> out;
-    size_t from = 0;
-    for (;;) {
-      const size_t comma = names.find(", ", from);
-      const std::string name = names.substr(from, comma - from);
-      const HostSpec* host = nullptr;
-      const ProcessSpec* p = deploy_.ProcessOf(name, &host);
-      out.push_back(p && p != process_
-                        ? name + " (process " + p->name + " on host " + host->name + ")"
-                        : name);
-      if (comma == std::string::npos) break;
-      from = comma + 2;
-    }
+    for (const std::string& c : components)
+      out.push_back(deploy_.ProcessOf(c) && deploy_.ProcessOf(c) != process_ ? Placement(deploy_, c)
+                                                                             : c);
     return Joined(out);
   }
 

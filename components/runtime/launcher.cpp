@@ -210,10 +210,7 @@ Launcher::Launcher(DeploySpec spec, LaunchOptions options, LaunchEvents events)
   }
   if (o_.duration_s <= 0.0) o_.duration_s = spec_.duration_s;
   samples_ = spec_.Samples(o_.duration_s);
-  if (const HostSpec* config_host = ConfigurationHost(spec_); o_.config && config_host != host_)
-    throw InvalidSpec("--update: live updates are sent by the launcher of host " +
-                      (config_host ? config_host->name : std::string("(none)")) +
-                      ", where the controller runs; give --update there");
+  if (o_.config) RequireConfigurationHost(spec_, host_, "--update", "give --update there");
   if (o_.config && o_.config->k >= samples_) {
     throw InvalidSpec("--update: sample " + std::to_string(o_.config->k) + " is past the run's " +
                       std::to_string(samples_));
@@ -403,15 +400,13 @@ void Launcher::TakeTelemetry() {
 std::string Launcher::NotRunning() const {
   if (summary_.recorded > 0) return "";
   std::vector<std::string> unheard, waiting;
-  for (const HostSpec& h : spec_.hosts)
-    for (const ProcessSpec& p : h.processes)
-      for (const std::string& c : p.components) {
-        const auto it = summary_.components.find(c);
-        if (it == summary_.components.end())
-          unheard.push_back(c + " (process " + p.name + " on host " + h.name + ")");
-        else if (it->second.state < messages::ComponentState::kRunning)
-          waiting.push_back(c + " (" + messages::ToString(it->second.state) + ")");
-      }
+  for (const std::string& c : spec_.Components()) {
+    const auto it = summary_.components.find(c);
+    if (it == summary_.components.end())
+      unheard.push_back(Placement(spec_, c));
+    else if (it->second.state < messages::ComponentState::kRunning)
+      waiting.push_back(c + " (" + messages::ToString(it->second.state) + ")");
+  }
   if (unheard.empty() && waiting.empty()) return "";
   std::string why = "; the clock never started:";
   if (!unheard.empty()) why += " never heard from its own process: " + Joined(unheard);

@@ -74,11 +74,7 @@ int RunLaunchCommand(const LaunchCommandOptions& o) {
   if (o.tune) {  // the tuning panel sends updates: only the configuration host's launcher may
     const runtime::HostSpec* here =
         o.args.host.empty() ? &p.spec.hosts.front() : p.spec.FindHost(o.args.host);
-    const runtime::HostSpec* config_host = runtime::ConfigurationHost(p.spec);
-    if (config_host != here)
-      throw InvalidSpec("--tune: live updates are sent by the launcher of host " +
-                        (config_host ? config_host->name : std::string("(none)")) +
-                        ", where the controller runs; tune from there");
+    runtime::RequireConfigurationHost(p.spec, here, "--tune", "tune from there");
   }
   if (!o.scope.empty()) {
     live = std::make_unique<scope::LiveScope>(
