@@ -4,8 +4,9 @@
 # host's interface, then run on each host
 #   crest launch deploy/lab-two-hosts.yaml --host stage       (this one records the loop)
 #   crest launch deploy/lab-two-hosts.yaml --host analysis
-# Lockstep here (tests/system/deployments_test.cpp runs it across two network namespaces); for the
-# stage in wall-clock time set mode: realtime and compose the loop as in composed.yaml.
+# Lockstep here, with the whole loop on the stage PC (tests/system/deployments_test.cpp runs it
+# across two network namespaces); in wall-clock time with the controller on the analysis PC, the
+# loop across the link: lab-two-hosts-realtime.yaml.
 name: lab-two-hosts
 mode: lockstep
 sample_rate_hz: 20000

@@ -73,7 +73,7 @@ crest_add_test(studies_test
 crest_add_test(config_fuzz_test SOURCES fuzz/config_fuzz_test.cpp LIBS crest::components crest::studies)
 crest_add_test(experiments_test SOURCES unit/experiments/experiments_test.cpp LIBS crest::experiments)
 crest_add_test(runtime_test SOURCES unit/runtime/deploy_test.cpp unit/runtime/host_test.cpp unit/runtime/supervisor_test.cpp
-          unit/runtime/status_seal_test.cpp LIBS crest::runtime crest::catalog)
+          unit/runtime/status_seal_test.cpp unit/runtime/deployment_digest_test.cpp LIBS crest::runtime crest::catalog)
 crest_add_test(components_test SOURCES unit/components/components_test.cpp LIBS crest::components crest::studies)
 # Driver libraries (devices/driver_plugin.hpp): a good one, one for another ABI version, and a
 # shared library that is no driver at all.

@@ -98,6 +98,7 @@ PreparedLaunch PrepareLaunch(const LaunchArgs& a) {
                       " holds an earlier run (launch.json); it is kept (--force overwrites it)");
   }
   o.timeout_s = a.timeout_s;
+  o.run_id_given = !a.run_id.empty();
   if (!a.update.empty()) {
     if (!spec.params.count("reset_controller"))
       throw InvalidSpec("--update: the deployment has no reset_controller");

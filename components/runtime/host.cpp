@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -15,11 +16,13 @@
 #include <ctime>
 #include <fstream>
 #include <map>
+#include <set>
 #include <thread>
 
 #include "common/errors.hpp"
 #include "common/format.hpp"
 #include "runtime/component.hpp"
+#include "runtime/deployment_digest.hpp"
 #include "runtime/host_check.hpp"
 #include "runtime/latency_histogram.hpp"
 #include "runtime/priority.hpp"
@@ -33,7 +36,11 @@ using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
 std::atomic<bool> g_stop{false};
-void OnStop(int) { g_stop = true; }
+std::atomic<int> g_signal{0};  // the one that stopped it (SIGHUP: its launcher died)
+void OnStop(int signal) {
+  g_signal = signal;
+  g_stop = true;
+}
 
 struct Hosted {
   std::string name;
@@ -48,6 +55,9 @@ struct Hosted {
     return stats->max_ns.load() == 0 && tick_stats->max_ns.load() > 0 ? *tick_stats : *stats;
   }
   ComponentState state = ComponentState::kConfigured;
+  // Why it failed when that came from outside it (a lost host, a failed peer, its launcher's
+  // death): its status says this instead of the component's own last error.
+  std::string failed_because;
   uint64_t last_samples = 0;  // at the previous status: the rate is samples per second
   // Run on the host thread from configuration until the trigger is bound: the component is ready
   // once every check is true and every probed subscription heard each of its writers' probes.
@@ -211,6 +221,7 @@ class ProcessHost {
     run_.expect_config = o_.expect_config;
     run_.with_launcher = o_.with_launcher;
     run_.run_dir = o_.run_dir;
+    digest_ = DigestDeployment(deploy_, run_.samples, run_.allow_uncertified);
   }
 
   void CreateBuses() {
@@ -234,8 +245,10 @@ class ProcessHost {
     if (!force && period < 0.1) return;
     for (Hosted& h : hosted_) {
       messages::ComponentStatus status = Status(h, period, ++status_k_);
-      if (h.state == ComponentState::kFailed && !peer_lost_.empty())
-        messages::SetText(status.last_error, peer_lost_);
+      PutEntry(digest_, status_k_, status);
+      status.launched = o_.with_launcher;
+      if (h.state == ComponentState::kFailed && !h.failed_because.empty())
+        messages::SetText(status.last_error, h.failed_because);
       seal_.Seal(status, process_->name);
       status_out_.Write(status);
       h.last_samples = h.component->counters().samples;
@@ -249,7 +262,18 @@ class ProcessHost {
       // Only what a component's own process says counts (a forged "running" for a host that is
       // not there started the clock: issue 35, finding 3).
       if (seal_.Admit(s)) {
-        seen_[messages::Text(s.name)] = s.state;
+        if (s.deployment != Digest{} && seal_.last_speaker() != process_->name) {
+          PeerDigest& peer = peer_digests_[seal_.last_speaker()];
+          TakeEntry(s, peer);
+          if (peer.whole != digest_.whole && first_other_digest_ == Clock::time_point{})
+            first_other_digest_ = Clock::now();
+        }
+        // A launcher's by its host (launcher@stage): each host's has its own recorder to link.
+        seen_[messages::Text(s.name) == "launcher" ? seal_.last_speaker()
+                                                   : messages::Text(s.name)] = s.state;
+        if (s.state >= ComponentState::kRunning) peer_ran_.insert(messages::Text(s.name));
+        if (s.launched) launched_.insert(messages::Text(s.name));
+        peer_errors_[messages::Text(s.name)] = messages::Text(s.last_error);
         heard_from_[seal_.last_speaker()] = Clock::now();
       } else if (seal_.refused() == 1 || Clock::now() - refusal_noted_ > 1s) {
         log_->warn(
@@ -292,7 +316,7 @@ class ProcessHost {
   // a stray writer discovered a little later still refuses the run. False: stopped, a stray
   // writer, or the peers never came.
   bool AwaitTheDeployment() {
-    bool said_ready = false;
+    bool said_ready = false, said_configured = false;
     for (;;) {
       bool here = true, changed = false;
       for (Hosted& h : hosted_) {
@@ -309,10 +333,29 @@ class ProcessHost {
         log_->info("ready");
         said_ready = true;
       }
-      PublishStatus(changed);
+      PublishStatus(changed || !said_configured);  // the first at once: peers learn of it
+      said_configured = true;
       CollectStatus();
+      // Every peer heard so far runs this deployment, or the start is refused (once what differs
+      // is known, or after kDigestWait: the entries come one a status).
+      // A QoS conflict the middleware reported: refused too, naming the file when the peer's
+      // digest says which (it may: the conflict may be on one direction only) within kDigestWait.
+      const std::string other = AnotherDeployment(false), conflicts = QosConflicts();
+      if (!conflicts.empty() && first_conflict_ == Clock::time_point{})
+        first_conflict_ = Clock::now();
+      if (!other.empty() || (!conflicts.empty() && Clock::now() - first_conflict_ >= kDigestWait)) {
+        ConfigurationFailed("refusing to start: " + other +
+                                (other.empty() || conflicts.empty() ? "" : "; ") + conflicts,
+                            1);
+        SayEveryEntry();
+        return false;
+      }
+      if (const std::string going = UnderWay(); !going.empty()) {
+        ConfigurationFailed("refusing to start: " + going, 1);
+        return false;
+      }
       const std::vector<std::string> missing = NotYet(ComponentState::kReady);
-      if (missing.empty()) return true;
+      if (missing.empty() && conflicts.empty() && AnotherDeployment(true).empty()) return true;
       if (g_stop) return false;
       if (Clock::now() > next_wait_note_) {  // every few seconds: who, and where
         log_->info("waiting for {} to report ready", Where(missing));
@@ -363,7 +406,17 @@ class ProcessHost {
   std::vector<std::string> NotYet(ComponentState state) {
     std::map<std::string, ComponentState> expected;
     for (const std::string& c : deploy_.Components()) expected[c] = state;
-    if (o_.with_launcher) expected["launcher"] = ComponentState::kReady;
+    // This process's launcher, and that of every host whose processes say a launcher started them
+    // (each records there too): a launcher says ready once its recorder heard the probe of every
+    // writer of loop signals, and the probes go on until every process here passes this barrier.
+    // (A launcher merely heard is not enough: secured, a far one was heard by some processes and
+    // not by the controller, which stopped probing, and the far recorder never became ready.)
+    if (o_.with_launcher) expected[LauncherProcess(host_->name)] = ComponentState::kReady;
+    for (const std::string& c : launched_) {
+      const HostSpec* there = nullptr;
+      if (deploy_.ProcessOf(c, &there) != nullptr)
+        expected[LauncherProcess(there->name)] = ComponentState::kReady;
+    }
     std::vector<std::string> missing;
     for (const auto& [name, at_least] : expected)
       if (!seen_.count(name) || seen_[name] < at_least) missing.push_back(name);
@@ -437,11 +490,12 @@ class ProcessHost {
       for (const ProcessSpec& p : h.processes) heard_from_[p.name] = Clock::now();
     while (!g_stop) {
       CollectStatus();
-      peer_lost_ = LostHost();
-      if (!peer_lost_.empty()) {
+      if (std::string why = PeerFailure();
+          !why.empty() || !(why = AnotherDeployment(true)).empty()) {
         for (Hosted& h : hosted_)
-          if (h.state == ComponentState::kRunning) h.state = ComponentState::kFailed;
-        log_->error("{}; stopping the process", peer_lost_);
+          if (h.state == ComponentState::kRunning)
+            h.state = ComponentState::kFailed, h.failed_because = why;
+        log_->error("{}; stopping the process", why);
         PublishStatus(true);
         return 1;
       }
@@ -469,14 +523,107 @@ class ProcessHost {
     return exit_code;
   }
 
-  // "" while every process of the other hosts is heard (or done), else which host is lost and
-  // what it runs. Only while a component here still runs: a peer's silence after our own end is
-  // the peer's stop.
-  std::string LostHost() const {
+  // "" while the other hosts run their part, else why this host's running components must fail:
+  // a component there failed (in its words: stopped before its end counts, see Stop) or a host is
+  // lost (LostHost). Only while a component here still runs: what a peer does after our own end
+  // is its own stop. (This host's failures are its launcher's to handle.)
+  std::string PeerFailure() const {
     const bool running = std::any_of(hosted_.begin(), hosted_.end(), [](const Hosted& h) {
       return h.state == ComponentState::kRunning;
     });
     if (!running) return "";
+    for (const auto& [name, state] : seen_) {
+      const HostSpec* there = nullptr;
+      if (deploy_.ProcessOf(name, &there) == nullptr || there == host_) continue;
+      if (state == ComponentState::kFailed) {
+        const std::string& why = peer_errors_.at(name);
+        return Placement(deploy_, name) + " failed" + (why.empty() ? "" : ": " + why);
+      }
+      // A component's states only go forward within its process: back is a new process.
+      if (state < ComponentState::kRunning && peer_ran_.count(name))
+        return Placement(deploy_, name) + " restarted during the run (it reports " +
+               messages::ToString(state) +
+               " again): a process that left a run does not rejoin it (its new process refuses "
+               "to start)";
+    }
+    return LostHost();
+  }
+
+  // "" while every process heard runs this deployment (the same digest), else which does not and
+  // what differs (deployment_digest.hpp). Not at once (at_once false): until what differs is known
+  // or kDigestWait has passed since the first different digest, "" (the start waits meanwhile).
+  std::string AnotherDeployment(bool at_once) const {
+    for (const auto& [process, peer] : peer_digests_) {
+      if (peer.whole == digest_.whole) continue;
+      const HostSpec* host = deploy_.FindHost(HostOfProcess(process));
+      const std::string host_name = host ? host->name : "?";
+      const std::vector<std::string> differs = Differences(digest_, peer, host_name);
+      if (!at_once && differs.empty() && !peer.Complete() &&
+          Clock::now() - first_other_digest_ < kDigestWait)
+        continue;
+      return "process " + process + " on host " + host_name + " runs another deployment (digest " +
+             ShortHex(peer.whole) + ", here " + ShortHex(digest_.whole) + "): " +
+             (differs.empty() ? std::string("which of its ") + std::to_string(peer.count) +
+                                    " entries differ did not arrive in time"
+                              : Joined(differs, "; ")) +
+             "; every host must run the same crest, deploy file, parameters, QoS and security "
+             "files";
+    }
+    return "";
+  }
+
+  // Every entry of this process's digest, three times over, before it goes: the peer it refused
+  // may not have heard which of them differ yet, and names them from these.
+  void SayEveryEntry() {
+    for (size_t i = 0; i < 3 * digest_.entries.size(); i += hosted_.size()) {
+      PublishStatus(true);
+      std::this_thread::sleep_for(10ms);
+    }
+  }
+
+  // "" unless another process of the run is past its start while this one has not said ready:
+  // nobody runs before every component said ready, so this one was restarted (or started late)
+  // into a run under way. It is refused: the run's loop and records began without it (issue 37,
+  // item 4: a far host restarted never got its controller ready; the actuator dropped 228 commands,
+  // no cause named). The others fail on its restart (PeerFailure).
+  std::string UnderWay() const {
+    // Once this process said ready, a peer may start running before this one has heard everyone
+    // else say so: only a process that has not said ready yet can come late.
+    if (std::any_of(hosted_.begin(), hosted_.end(),
+                    [](const Hosted& h) { return h.state != ComponentState::kConfigured; }))
+      return "";
+    for (const auto& [name, state] : seen_) {
+      if (state < ComponentState::kRunning || name.rfind("launcher@", 0) == 0) continue;
+      if (std::any_of(hosted_.begin(), hosted_.end(),
+                      [&](const Hosted& h) { return h.name == name; }))
+        continue;
+      return "the run is already under way (" + Placement(deploy_, name) + " reports " +
+             messages::ToString(state) +
+             "): a process that left a run, or comes after its start, cannot join it; start "
+             "every host anew, with a new " +
+             kRunIdVariable;
+    }
+    return "";
+  }
+
+  // The QoS incompatibilities the middleware reported on this process's DDS bus, "" when none.
+  std::string QosConflicts() const {
+    if (!external_) return "";
+    std::vector<std::string> out;
+    for (const transport::QosConflict& c : external_->QosConflicts()) out.push_back(c.Describe());
+    return Joined(out, "; ");
+  }
+
+  std::string HostOfProcess(const std::string& process) const {
+    for (const HostSpec& h : deploy_.hosts)
+      for (const ProcessSpec& p : h.processes)
+        if (p.name == process) return h.name;
+    return "";
+  }
+
+  // "" while every process of the other hosts is heard (or done), else which host is lost and
+  // what it runs.
+  std::string LostHost() const {
     const Clock::time_point now = Clock::now();
     for (const HostSpec& h : deploy_.hosts) {
       if (&h == host_) continue;
@@ -519,6 +666,7 @@ class ProcessHost {
           rate_loop_->rate_hz(), rate_loop_->missed(), rate_loop_->lateness().Summary());
     }
     for (Hosted& h : hosted_) {
+      const bool finished = h.component->Finished();  // its safe stop may finish its work
       h.component->BindTrigger({});
       h.component->SafeStop();
       h.component->Poll();
@@ -527,6 +675,26 @@ class ProcessHost {
         h.state = ComponentState::kFailed;
         log_->error("{} failed as it stopped: {}", h.name, h.component->last_error());
         failed_at_stop_ = true;
+      }
+      // Stopped before its end (a launcher interrupted, stopping a failed run, or killed): it
+      // did not do its part, and the other hosts of the run must learn so from its last status
+      // (before, an identifier interrupted at sample 4799 of 600000 said "finished" and the stage
+      // ran on to "ok true"). A requested stop is still a clean one (exit 0); a hang-up is not.
+      if (h.state == ComponentState::kRunning && !finished) {
+        const std::string at = std::to_string(h.component->counters().samples);
+        h.state = ComponentState::kFailed;
+        if (g_signal == SIGHUP) {
+          h.failed_because = "hung up at sample " + at +
+                             ", before the run's end (SIGHUP: its launcher, pid " +
+                             std::to_string(parent_) + ", died, or its terminal closed)";
+          log_->error("{} failed: {}", h.name, h.failed_because);
+          failed_at_stop_ = true;
+        } else {
+          const char* by = g_signal != 0 ? sigabbrev_np(g_signal) : nullptr;
+          h.failed_because = (by ? std::string("stopped by SIG") + by : std::string("stopped")) +
+                             " at sample " + at + ", before the run's end";
+          log_->info("{}: {}", h.name, h.failed_because);
+        }
       }
       if (h.state != ComponentState::kFailed) h.state = ComponentState::kFinished;
     }
@@ -570,9 +738,16 @@ class ProcessHost {
   std::vector<Hosted> hosted_;
   transport::Publisher<messages::ComponentStatus> status_out_;
   transport::Subscriber<messages::ComponentStatus> status_in_;
-  std::map<std::string, ComponentState> seen_;           // from sealed statuses only
+  std::map<std::string, ComponentState> seen_;      // from sealed statuses only
+  DeploymentDigest digest_;                         // what this process runs
+  std::map<std::string, PeerDigest> peer_digests_;  // what the others said they run
+  Clock::time_point first_other_digest_{};          // the first that differed
+  Clock::time_point first_conflict_{};              // the first QoS conflict reported
+  std::set<std::string> peer_ran_;                  // the components seen running (or past it)
+  std::set<std::string> launched_;  // the components whose process a launcher started
+  std::map<std::string, std::string> peer_errors_;       // component -> its last error, as seen_
   std::map<std::string, Clock::time_point> heard_from_;  // process -> its last sealed status
-  std::string peer_lost_;                                // LostHost's word, once a host is lost
+  const pid_t parent_ = getppid();  // its launcher, when one started it: named when it hangs up
   Clock::time_point next_wait_note_ = Clock::now() + 5s;
   StatusSeal seal_;
   Clock::time_point refusal_noted_{};
@@ -591,6 +766,7 @@ void InstallStopHandlers() {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGHUP, &sa, nullptr);
 }
 
 bool StopRequested() { return g_stop.load(); }

@@ -26,6 +26,10 @@ namespace crest::runtime {
 
 // Ten status periods: a host whose processes are silent this long is lost.
 inline constexpr std::chrono::milliseconds kPeerLease{1000};
+// How long a process waits, at most, for a peer that runs another deployment to say which of its
+// entries differ (one comes with each status: runtime/deployment_digest.hpp) before it refuses to
+// start without naming them.
+inline constexpr std::chrono::milliseconds kDigestWait{3000};
 
 struct ProcessOptions {
   std::filesystem::path deploy;

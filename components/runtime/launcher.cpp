@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -270,10 +271,40 @@ Launcher::~Launcher() {
   g_running.compare_exchange_strong(self, nullptr);
 }
 
+// A launcher given a run id another launcher may have: for the lease and a little more (statuses
+// come 10 a second, sealed), it listens before it starts anything; when this host's part of the
+// run is heard running already (its launcher, or a process of this host), it is refused with
+// nothing started and nothing of the run disturbed (issue 37, item 4: a second stage launcher
+// started by mistake was refused, but the run already going failed too, "process emulator died").
+void Launcher::RefuseASecondLauncherForThisHost() {
+  std::set<std::string> ours{LauncherProcess(host_->name)};
+  for (const ProcessSpec& p : host_->processes) ours.insert(p.name);
+  std::set<std::string> heard;
+  for (const auto until = Clock::now() + kPeerLease + 300ms; Clock::now() < until;) {
+    messages::ComponentStatus s;
+    while (statuses_.Take(s) == transport::ReadStatus::kNew)
+      if (seal_.Admit(s) && ours.count(seal_.last_speaker())) heard.insert(seal_.last_speaker());
+    std::this_thread::sleep_for(10ms);
+  }
+  seal_ = StatusSeal(spec_);  // what was heard here is not this run's judgement
+  if (heard.empty()) return;
+  std::error_code ec;
+  std::filesystem::remove(o_.run_dir / "launch.json", ec);  // this launcher's claim, not a run
+  throw InvalidSpec("host " + host_->name + "'s part of run " + summary_.run_tag +
+                    " is already running (heard from " +
+                    Joined(std::vector<std::string>(heard.begin(), heard.end())) +
+                    "): a second launcher for one host is refused, and nothing was started; "
+                    "the run going on is left alone (to run this host again, stop that one, or "
+                    "give every host a new " +
+                    kRunIdVariable + ")");
+}
+
 void Launcher::Start() {
   transport::BusOptions bus = BusOptionsFor(spec_, *host_, "crest:launcher", security::kOperator);
   bus.backend = LauncherBus(spec_);
   bus_ = transport::Bus::Create(bus);
+  statuses_ = bus_->CreateSubscriber<messages::ComponentStatus>();
+  if (o_.run_id_given) RefuseASecondLauncherForThisHost();
   signals_ = bus_->CreateSubscriber<messages::LoopSignals>();
   // The record is taken from the deployment's writer of loop signals alone: a writer is heard only
   // once its link probe came (the controller's come before the run), and from the first block no
@@ -281,7 +312,6 @@ void Launcher::Start() {
   signals_.gate()->RequireProbes();
   for (const std::string& c : spec_.Components())
     if (spec_.catalog.Get(c).Publishes(topics::kLoopSignals)) ++signal_writers_;
-  statuses_ = bus_->CreateSubscriber<messages::ComponentStatus>();
   answers_ = bus_->CreateSubscriber<messages::ConfigStatus>();
   responses_ = bus_->CreateSubscriber<messages::FrequencyResponse>();
   status_out_ = bus_->CreatePublisher<messages::ComponentStatus>();
@@ -478,7 +508,13 @@ bool Launcher::Poll() {
     messages::ComponentStatus s{};
     s.k = ++status_k_;
     messages::SetText(s.name, "launcher");
-    s.state = messages::ComponentState::kReady;
+    // Ready once the recorder's link is proven (the probe of each writer of loop signals heard):
+    // the processes start the clock only then, so the record has every sample from the first.
+    // (Secured across hosts, the start once passed before the recorder's secure match was whole
+    // and the record lacked samples 0 to 3899: issue 37, item 3.)
+    s.state = signal_writers_ == 0 || signals_.gate()->heard() >= signal_writers_
+                  ? messages::ComponentState::kReady
+                  : messages::ComponentState::kConfigured;
     seal_.Seal(s, LauncherProcess(host_->name));
     status_out_.Write(s);
     last_status_ = Clock::now();

@@ -53,6 +53,9 @@ struct LaunchOptions {
   std::filesystem::path run_dir = ".";
   bool force = false;  // an existing record is overwritten (else refused before anything starts)
   double timeout_s = 60.0;  // give up after this long without a loop-signal block
+  // The run id was given (--run-id, CREST_RUN_ID), not made by this launcher: another launcher
+  // may have it, and one for this host already running it refuses this one (Launcher::Start).
+  bool run_id_given = false;
   // A live controller update, sent before the start (transient local: the controller has it
   // before its first sample and applies it at config.k). Its process is started --expect-config.
   std::optional<messages::ControllerConfig> config;
@@ -145,6 +148,7 @@ class Launcher {
 
  private:
   void ClaimRunDir();
+  void RefuseASecondLauncherForThisHost();
   void TakeTelemetry();
   bool AllFinished() const;
   std::string NotRunning() const;

@@ -81,9 +81,10 @@ void ProcessSupervisor::Start(const std::string& name, const std::vector<std::st
     throw std::runtime_error("process " + name + ": fork failed: " + std::strerror(errno));
   }
   if (pid == 0) {
-    // The child dies with its supervisor, however that ends (kill -9 included): SIGTERM, a clean
-    // stop (the actuator to its safe value). Also when the supervisor died before this line.
-    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    // The child dies with its supervisor, however that ends (kill -9 included): SIGHUP, which a
+    // crest process takes as a clean stop (the actuator to its safe value) that fails what still
+    // ran (its launcher is gone: runtime/host.cpp). Also when the supervisor died before this line.
+    prctl(PR_SET_PDEATHSIG, SIGHUP);
     if (getppid() != parent) _exit(125);
     if (log_fd >= 0) dup2(log_fd, 2);
     // Nothing of the supervisor's but stdin, stdout and stderr: its DDS sockets (the middleware

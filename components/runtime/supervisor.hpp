@@ -45,7 +45,7 @@ class ProcessSupervisor {
   // Starts argv[0] with argv (stdout and stderr inherited, or stderr appended to stderr_file) and
   // this process's environment with each "NAME=VALUE" of environment set ("NAME" alone: removed).
   // Throws std::runtime_error when fork fails; an executable that cannot be run exits 127. The
-  // child gets SIGTERM when the thread that started it ends, however it ends (PR_SET_PDEATHSIG):
+  // child gets SIGHUP when the thread that started it ends, however it ends (PR_SET_PDEATHSIG):
   // no process of a deployment outlives a launcher killed with -9.
   void Start(const std::string& name, const std::vector<std::string>& argv,
              const std::optional<std::filesystem::path>& stderr_file = std::nullopt,

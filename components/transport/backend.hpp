@@ -4,9 +4,12 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "transport/qos.hpp"
 
@@ -88,9 +91,42 @@ class RawReader {
   virtual void SetDataCallback(std::function<void()> callback) = 0;
 };
 
+// An incompatibility the middleware reported: a reader whose requested QoS a writer of its topic
+// does not offer, or a writer that offers less than a reader requests. DDS never matches such a
+// pair, so nothing flows between them and, without this, nothing says why (issue 37, item 2: a
+// far host with another durability just hung until the timeout).
+struct QosConflict {
+  std::string topic;
+  bool reader = true;  // this participant's reader (requested), else its writer (offered)
+  std::string policy;  // the last policy found incompatible: "DURABILITY", "RELIABILITY", ...
+  uint64_t count = 0;  // incompatible matches so far
+  std::string Describe() const;  // "component_status: a reader here requests DURABILITY ..."
+};
+
+// The standard QoS policy ids (DDS 1.4, 2.2.3; both vendors number them so): "DURABILITY" for 2.
+std::string QosPolicyName(uint32_t id);
+inline constexpr uint32_t kPartitionPolicyId = 10;
+
+// What a backend's participant was told of its endpoints' conflicts, from the middleware's
+// threads; read by the process host. A PARTITION mismatch is not one (another run on the domain).
+class QosConflictLog {
+ public:
+  // The topic of an endpoint, by the handle the middleware calls back with.
+  void Remember(uint64_t endpoint, const std::string& topic);
+  void Add(uint64_t endpoint, bool reader, uint32_t policy_id, uint64_t total);
+  std::vector<QosConflict> Conflicts() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<uint64_t, std::string> topics_;
+  std::map<std::pair<uint64_t, bool>, QosConflict> conflicts_;  // by endpoint and side
+};
+
 class BusBackend {
  public:
   virtual ~BusBackend() = default;
+  // The QoS incompatibilities reported so far (none on a backend that cannot have them).
+  virtual std::vector<QosConflict> QosConflicts() const { return {}; }
   virtual std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) = 0;
   virtual std::unique_ptr<RawReader> CreateReader(const TopicSpec& spec) = 0;
   // The QoS a topic class gets in the current mode, as this backend's QoS file defines it.

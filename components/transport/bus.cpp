@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <iterator>
 
 #include "common/errors.hpp"
 #include "transport/memory/memory_backend.hpp"
@@ -26,6 +27,22 @@ bool IsIpv4(const std::string& text) {
   return inet_pton(AF_INET, text.c_str(), &probe) == 1;
 }
 
+// "10.213.77.0/24": the subnet's address and mask (host order), else nullopt.
+std::optional<std::pair<uint32_t, uint32_t>> Subnet(const std::string& text) {
+  const size_t slash = text.find('/');
+  if (slash == std::string::npos || slash + 1 >= text.size() || text.size() - slash > 3)
+    return std::nullopt;
+  const std::string bits = text.substr(slash + 1);
+  if (!std::all_of(bits.begin(), bits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return std::nullopt;
+  const int prefix = std::stoi(bits);
+  in_addr net{};
+  if (prefix > 32 || inet_pton(AF_INET, text.substr(0, slash).c_str(), &net) != 1)
+    return std::nullopt;
+  const uint32_t mask = prefix == 0 ? 0u : ~0u << (32 - prefix);
+  return std::pair{ntohl(net.s_addr) & mask, mask};
+}
+
 // The IPv4 interfaces of this host: (name, address).
 std::vector<std::pair<std::string, std::string>> LocalInterfaces() {
   std::vector<std::pair<std::string, std::string>> out;
@@ -43,6 +60,70 @@ std::vector<std::pair<std::string, std::string>> LocalInterfaces() {
 
 }  // namespace
 
+std::string QosPolicyName(uint32_t id) {
+  static const char* const kNames[] = {"INVALID",
+                                       "USER_DATA",
+                                       "DURABILITY",
+                                       "PRESENTATION",
+                                       "DEADLINE",
+                                       "LATENCY_BUDGET",
+                                       "OWNERSHIP",
+                                       "OWNERSHIP_STRENGTH",
+                                       "LIVELINESS",
+                                       "TIME_BASED_FILTER",
+                                       "PARTITION",
+                                       "RELIABILITY",
+                                       "DESTINATION_ORDER",
+                                       "HISTORY",
+                                       "RESOURCE_LIMITS",
+                                       "ENTITY_FACTORY",
+                                       "WRITER_DATA_LIFECYCLE",
+                                       "READER_DATA_LIFECYCLE",
+                                       "TOPIC_DATA",
+                                       "GROUP_DATA",
+                                       "TRANSPORT_PRIORITY",
+                                       "LIFESPAN",
+                                       "DURABILITY_SERVICE"};
+  return id < std::size(kNames) ? kNames[id] : "policy " + std::to_string(id);
+}
+
+std::string QosConflict::Describe() const {
+  return topic + ": " + (reader ? "a reader here requests" : "a writer here offers") + " " +
+         policy + " " + (reader ? "that a writer" : "that a reader") +
+         " of the topic elsewhere does not match (" + std::to_string(count) +
+         " incompatible match" + (count == 1 ? "" : "es") +
+         "; DDS connects neither): the hosts' QoS files differ";
+}
+
+void QosConflictLog::Remember(uint64_t endpoint, const std::string& topic) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  topics_[endpoint] = topic;
+}
+
+void QosConflictLog::Add(uint64_t endpoint, bool reader, uint32_t policy_id, uint64_t total) {
+  // Another partition is another run on the domain (runs are kept apart so), not a conflict:
+  // Cyclone DDS reports it as an incompatible PARTITION, Fast DDS does not.
+  if (policy_id == kPartitionPolicyId) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  QosConflict& c = conflicts_[{endpoint, reader}];
+  c.reader = reader;
+  c.policy = QosPolicyName(policy_id);
+  c.count = std::max(c.count, total);
+}
+
+// The topic named when it is asked for: the middleware may call back before the endpoint's
+// creation returned (and Remember was called).
+std::vector<QosConflict> QosConflictLog::Conflicts() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<QosConflict> out;
+  for (const auto& [key, c] : conflicts_) {
+    out.push_back(c);
+    const auto it = topics_.find(key.first);
+    out.back().topic = it == topics_.end() ? "a topic" : it->second;
+  }
+  return out;
+}
+
 std::string NetworkProblem(const NetworkOptions& network) {
   for (size_t i = 0; i < network.peers.size(); ++i) {
     if (!IsIpv4(network.peers[i]))
@@ -59,21 +140,28 @@ std::string NetworkProblem(const NetworkOptions& network) {
   const bool address_like = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
     return std::isdigit(static_cast<unsigned char>(c)) || c == '.';
   });
-  if (!IsIpv4(name) && (!name_like || address_like))
+  if (!IsIpv4(name) && !Subnet(name) && (!name_like || address_like))
     return "interface = '" + name +
-           "' is neither an IPv4 address nor an interface name (lo, eth0, 127.0.0.1)";
+           "' is neither an IPv4 address, an interface name nor a subnet (127.0.0.1, eth0, "
+           "192.168.10.0/24)";
   return "";
 }
 
 std::optional<std::string> LocalInterfaceAddress(const std::string& interface) {
-  for (const auto& [name, address] : LocalInterfaces())
+  const auto subnet = Subnet(interface);
+  for (const auto& [name, address] : LocalInterfaces()) {
     if (interface == name || interface == address) return address;
+    in_addr a{};
+    if (subnet && inet_pton(AF_INET, address.c_str(), &a) == 1 &&
+        (ntohl(a.s_addr) & subnet->second) == subnet->first)
+      return address;
+  }
   return std::nullopt;
 }
 
 std::string LocalInterfaceProblem(const std::string& interface) {
   if (LocalInterfaceAddress(interface)) return "";
-  return "'" + interface + "' is no IPv4 address or interface of this host (it has " +
+  return "'" + interface + "' is no IPv4 address, interface or subnet of this host (it has " +
          LocalInterfacesText() + ")";
 }
 
@@ -130,6 +218,9 @@ std::unique_ptr<Bus> Bus::Create(const BusOptions& input) {
     if (const std::string problem = LocalInterfaceProblem(options.network.interface);
         !problem.empty())
       throw InvalidSpec("bus.network.interface", "bus.network.interface = " + problem);
+    // A subnet is this host's address in it (one deploy file's interface for every host).
+    if (Subnet(options.network.interface))
+      options.network.interface = *LocalInterfaceAddress(options.network.interface);
   }
   std::unique_ptr<BusBackend> backend;
   if (options.backend == "memory") {

@@ -34,7 +34,8 @@ enum class ReadStatus {
 };
 
 struct NetworkOptions {
-  // Address or interface name the DDS backends use ("lo", "127.0.0.1", "10.0.0.1", "eth0").
+  // Address, interface name or subnet the DDS backends use ("lo", "127.0.0.1", "eth0",
+  // "192.168.10.0/24": this host's address in that subnet, so one value serves every host).
   std::string interface = "lo";
   // Unicast discovery peers (addresses); empty with multicast means multicast discovery only.
   std::vector<std::string> peers{"127.0.0.1"};
@@ -50,8 +51,8 @@ struct NetworkOptions {
 // only, the same on every host; LocalInterfaceAddress says what this host has.
 std::string NetworkProblem(const NetworkOptions& network);
 
-// The IPv4 address of interface on this host (an address one of its interfaces holds, or an
-// interface's name), else nullopt.
+// The IPv4 address of interface on this host (an address one of its interfaces holds, an
+// interface's name, or a subnet "A.B.C.D/N" one of its addresses is in), else nullopt.
 std::optional<std::string> LocalInterfaceAddress(const std::string& interface);
 
 // This host's IPv4 interfaces as "lo 127.0.0.1, eth0 10.0.0.2", for messages.
@@ -301,6 +302,8 @@ class Bus {
 
   const BusOptions& options() const { return options_; }
   QosPolicy Qos(TopicClass c) const { return backend_->Qos(c); }
+  // The QoS incompatibilities the middleware reported on this bus's readers and writers.
+  std::vector<QosConflict> QosConflicts() const { return backend_->QosConflicts(); }
 
   // The backends this build has ("memory", "fastdds", "cyclonedds").
   static std::vector<std::string> Backends();

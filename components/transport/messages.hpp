@@ -292,6 +292,17 @@ struct ComponentStatus {
   double step_time_last_us = 0.0;
   double step_time_max_us = 0.0;
   std::array<char, kReasonLength> last_error{};
+  // The deployment as the process's host has it (its digest), and entry `entry` of the `entries`
+  // it is made of, one in turn per status (runtime/deployment_digest.hpp): a process whose peers
+  // run another deployment refuses to start, naming what differs.
+  std::array<uint8_t, kSealLength> deployment{};
+  uint16_t entries = 0;
+  uint16_t entry = 0;
+  std::array<char, kReasonLength> entry_name{};
+  std::array<uint8_t, kSealLength> entry_digest{};
+  // Its process was started by its host's crest launch: the start waits for that launcher's
+  // recorder (runtime/host.cpp, NotYet).
+  bool launched = false;
   // Who said it: the first 16 bytes of an HMAC-SHA-256 of every other field, keyed by the run id
   // and the process that says it (runtime/status_seal.hpp): a status counts only from its process.
   std::array<uint8_t, kSealLength> seal{};

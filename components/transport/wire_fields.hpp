@@ -40,7 +40,7 @@
 #define CREST_WIRE_FIELDS_ComponentStatus(X) \
   X(k) X(stamp_ns) X(name) X(state) X(samples) X(late) X(missed_deadlines) X(sequence_gaps) \
   X(invalid_dropped) X(failed_writes) X(window_dropped) X(bounds_dropped) X(trips) X(rate_hz) X(step_time_last_us) X(step_time_max_us) \
-  X(last_error) X(seal)
+  X(last_error) X(deployment) X(entries) X(entry) X(entry_name) X(entry_digest) X(launched) X(seal)
 
 // Every message type, in the order of messages::MessageType.
 #define CREST_WIRE_MESSAGES(X) \

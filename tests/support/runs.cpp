@@ -168,19 +168,7 @@ TwoHosts::~TwoHosts() {
 
 std::string TwoHosts::RealtimeLab(
     const std::string& dir, const std::vector<std::pair<std::string, std::string>>& addresses) {
-  return Variant("lab-two-hosts.yaml", dir + "/lab.yaml",
-                 {{"mode: lockstep", "mode: realtime"},
-                  {"sample_rate_hz: 20000",
-                   "sample_rate_hz: 4000\ndeadline_periods: 100\nlatency_budget_samples: 4"},
-                  {"      controller: { bus: cyclonedds, components: [reset_controller] }\n", ""},
-                  {"      identifier: { bus: cyclonedds, components: [frequency_identifier] }",
-                   "      identifier: { bus: cyclonedds, components: [frequency_identifier] }\n"
-                   "      controller: { bus: cyclonedds, components: [reset_controller] }"},
-                  {"params/reset_controller.yaml", "params/realtime/reset_controller.yaml"},
-                  {"params/actuator_output.yaml", "params/realtime/actuator_output.yaml"},
-                  {"params/frequency_identifier.yaml", "params/realtime/frequency_identifier.yaml"},
-                  addresses[0],
-                  addresses[1]});
+  return Variant("lab-two-hosts-realtime.yaml", dir + "/lab.yaml", {addresses[0], addresses[1]});
 }
 
 bool TwoHosts::Cut() const {

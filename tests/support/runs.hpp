@@ -83,8 +83,8 @@ class TwoHosts {
   static constexpr const char* kStage = "10.213.77.1";
   static constexpr const char* kAnalysis = "10.213.77.2";
   // lab-two-hosts.yaml's example addresses to these.
-  // lab-two-hosts.yaml in realtime at 4 kHz (D = 4: the link's hops) with the controller on the
-  // analysis host, so that the loop crosses the link; written to dir/lab.yaml.
+  // lab-two-hosts-realtime.yaml (4 kHz, D = 4: the link's hops, the controller on the analysis
+  // host, so that the loop crosses the link), written to dir/lab.yaml.
   // addresses: the two hosts' (default: these namespaces'; 127.0.0.1 for both: one machine).
   static std::string RealtimeLab(
       const std::string& dir,

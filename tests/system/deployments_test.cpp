@@ -13,8 +13,11 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -270,12 +273,13 @@ TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
   EXPECT_EQ(Text(dir + "/stage.csv"), Text(dir + "/simulate.csv"));
 }
 
-// Both hosts of lab (launched with extra, into dir) under way, then the link cut once the stage has
-// recorded 4000 samples: the seconds from the cut until each host's launcher ended (stage,
+// Both hosts of lab (launched with extra, into dir) under way, then fault() once the stage has
+// recorded 4000 samples: the seconds from the fault until each host's launcher ended (stage,
 // analysis; -1 when one did not end within 40 s). Each host's stdout in dir/<host>.json, stderr in
 // dir/<host>.out, exit code in dir/<host>.rc.
-std::pair<double, double> CutTheLinkUnderWay(const TwoHosts& hosts, const std::string& lab,
-                                             const std::string& dir, const std::string& extra) {
+std::pair<double, double> FaultUnderWay(const TwoHosts& hosts, const std::string& lab,
+                                        const std::string& dir, const std::string& extra,
+                                        const std::function<bool()>& fault) {
   const std::string launch =
       std::string(CREST_EXECUTABLE) + " launch " + lab + extra + " --json --run-dir " + dir;
   RunCommand("(" + hosts.InStage(launch + "/stage --host stage --record " + dir + "/stage.csv") +
@@ -290,7 +294,7 @@ std::pair<double, double> CutTheLinkUnderWay(const TwoHosts& hosts, const std::s
     std::this_thread::sleep_for(20ms);
   EXPECT_GE(Lines(dir + "/stage.csv.partial"), 4000u)
       << Text(dir + "/stage.out") << Text(dir + "/analysis.out");
-  EXPECT_TRUE(hosts.Cut());
+  EXPECT_TRUE(fault());
   const auto cut = std::chrono::steady_clock::now();
   double stage_s = -1.0, analysis_s = -1.0;
   while ((stage_s < 0.0 || analysis_s < 0.0) && std::chrono::steady_clock::now() < cut + 40s) {
@@ -302,6 +306,55 @@ std::pair<double, double> CutTheLinkUnderWay(const TwoHosts& hosts, const std::s
   }
   std::this_thread::sleep_for(50ms);
   return {stage_s, analysis_s};
+}
+
+// Issue 37, item 5: on a lost link Cyclone DDS wrote "ddsi_udp_conn_write ... failed" 319 times
+// in 0.4 s, one for each port of the peer. Its log now reaches stderr throttled
+// (transport/cyclonedds): no text of it, its port numbers left out, twice within a second (by the
+// time of day that begins each line) by one process. Returns how many of its lines out holds.
+size_t ExpectCycloneLogThrottled(const std::string& out) {
+  std::map<std::string, double> last;  // text without ports -> when it was said (s of the day)
+  size_t lines = 0;
+  std::istringstream in(out);
+  const std::regex line_format(
+      R"(^\[(\d\d):(\d\d):(\d\d\.\d\d\d)\] \[cyclonedds ([^\]]+)\] \w+: (.*)$)");
+  for (std::string line; std::getline(in, line);) {
+    std::smatch m;
+    if (!std::regex_match(line, m, line_format)) continue;
+    const double at = std::stoi(m[1]) * 3600.0 + std::stoi(m[2]) * 60.0 + std::stod(m[3]);
+    // Each process throttles its own: by process, then text.
+    std::string text = m[4].str() + " " + std::regex_replace(m[5].str(), std::regex(":\\d+"), ":*");
+    if (const size_t held = text.find(" (and "); held != std::string::npos) text.resize(held);
+    if (m[5].str().front() == '(') continue;  // what was held back, said at the end
+    ++lines;
+    if (const auto it = last.find(text); it != last.end()) {
+      EXPECT_GE(at - it->second, 0.999) << "said twice within a second: " << line;
+    }
+    last[text] = at;
+  }
+  return lines;
+}
+
+// deploy/local.yaml with a peer that cannot be reached (10.255.255.1, beside 127.0.0.1): Cyclone
+// DDS fails its every discovery send there, to each of the peer's 32 ports, and once wrote a line
+// for each; now one a second, the rest counted.
+TEST(Logs, AnUnreachablePeersFailedSendsAreOneLineASecond) {
+  const std::string dir = crest::test::TempDir("log_flood");
+  const std::string deploy = Variant("local.yaml", dir + "/local.yaml",
+                                     {{"peers: [127.0.0.1]", "peers: [127.0.0.1, 10.255.255.1]"}});
+  const auto r = RunCommand(std::string(CREST_EXECUTABLE) + " launch " + deploy +
+                            " --domain 33 --duration-s 3 --run-dir " + dir + "/run 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  const size_t lines = ExpectCycloneLogThrottled(r.out);
+  EXPECT_GE(lines, 5u) << r.out;  // five processes (and the launcher) say it
+  EXPECT_NE(r.out.find("ddsi_udp_conn_write to udp/10.255.255.1:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("more like it since"), std::string::npos) << r.out;
+  std::cout << "an unreachable peer: " << lines << " lines of Cyclone DDS's log in a 3 s run\n";
+}
+
+std::pair<double, double> CutTheLinkUnderWay(const TwoHosts& hosts, const std::string& lab,
+                                             const std::string& dir, const std::string& extra) {
+  return FaultUnderWay(hosts, lab, dir, extra, [&] { return hosts.Cut(); });
 }
 
 TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesSafe) {
@@ -345,8 +398,10 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
   EXPECT_NE(Text(dir + "/analysis.out").find("host stage lost: no status from process "),
             std::string::npos)
       << Text(dir + "/analysis.out");
+  const size_t logged = ExpectCycloneLogThrottled(Text(dir + "/stage.out")) +
+                        ExpectCycloneLogThrottled(Text(dir + "/analysis.out"));
   std::cout << "realtime, link cut: the stage host ended " << stage_s << " s after, the far host "
-            << analysis_s << " s after\n";
+            << analysis_s << " s after; " << logged << " lines of Cyclone DDS's log\n";
 }
 
 // Issue 37, item 1: with the link down in lockstep both hosts stalled and exited 1 only when
@@ -386,8 +441,389 @@ TEST(TwoHosts, CuttingTheLinkInLockstepFailsBothHostsWithinTheLeaseNamingTheOthe
       << summary.dump(2);
   EXPECT_FALSE(fs::exists(dir + "/stage.csv"));
   EXPECT_TRUE(fs::exists(dir + "/stage.csv.partial"));
+  const size_t logged = ExpectCycloneLogThrottled(stage) + ExpectCycloneLogThrottled(analysis);
   std::cout << "lockstep, link cut: the stage host ended " << stage_s << " s after, the far host "
-            << analysis_s << " s after (the lease is 1 s; --timeout-s 30)\n";
+            << analysis_s << " s after (the lease is 1 s; --timeout-s 30); " << logged
+            << " lines of Cyclone DDS's log\n";
+}
+
+// Issue 37, item 1: the far host's launcher killed (kill -9) or interrupted (Ctrl-C) under way.
+// Killed, its processes end with it (each gets SIGHUP when its launcher dies); interrupted, the
+// launcher stops them (SIGTERM); either way each says in its last status that it stopped short of
+// its end. Before, the stage host took the far
+// identifier's "finished" at sample 4799 of 600000 as its end and ran on to "ok true". Now the
+// stage host fails on that status (at once, not a lease later), names the component, its host and
+// why, latches safe, and nothing of the far host is left running.
+TEST(TwoHosts, AFarLauncherKilledOrInterruptedFailsTheStageHostNamingWhy) {
+  const TwoHosts hosts;
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
+                    "far-launcher test did not run";
+  for (const auto& [signal, domain, rc, why] :
+       {std::tuple{"KILL", 109, "137\n", "failed: hung up at sample "},
+        std::tuple{"INT", 111, "1\n", "failed: stopped by SIGTERM at sample "}}) {
+    SCOPED_TRACE(signal);
+    const std::string dir = crest::test::TempDir(std::string("two_hosts_far_") + signal);
+    const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
+    const std::string far =
+        "'launc[h] " + lab + " .*--run-dir " + dir + "/analysis --host analysis'";
+    const auto [stage_s, analysis_s] = FaultUnderWay(
+        hosts, lab, dir, " --domain " + std::to_string(domain) + " --duration-s 30 --timeout-s 30",
+        [&] {
+          // The launcher alone (not the shell that started it: its command line matches too).
+          return RunCommand("for p in $(pgrep -f " + far +
+                            "); do [ \"$(cat /proc/$p/comm)\" = crest ] && kill -" + signal +
+                            " $p && echo signalled; done")
+                     .out == "signalled\n";
+        });
+    const std::string stage = Text(dir + "/stage.out");
+    EXPECT_EQ(Text(dir + "/stage.rc"), "1\n") << stage;
+    EXPECT_EQ(Text(dir + "/analysis.rc"), rc) << Text(dir + "/analysis.out");
+    const std::string named =
+        std::string("frequency_identifier (process identifier on host analysis) ") + why;
+    EXPECT_NE(stage.find(named), std::string::npos) << stage;
+    EXPECT_EQ(stage.find("no progress for"), std::string::npos) << stage;
+    const auto summary = nlohmann::json::parse(Text(dir + "/stage.json"), nullptr, false);
+    ASSERT_TRUE(summary.is_object()) << stage;
+    // The actuator failed on it (its safe stop drove the safe value).
+    EXPECT_NE(summary["components"]["actuator_output"]["last_error"].get<std::string>().find(named),
+              std::string::npos)
+        << summary.dump(2);
+    EXPECT_NE(summary["failure"].get<std::string>().find("stopped before the run finished"),
+              std::string::npos)
+        << summary.dump(2);
+    EXPECT_TRUE(fs::exists(dir + "/stage.csv.partial"));
+    EXPECT_FALSE(fs::exists(dir + "/stage.csv"));
+    // The far host's identifier went with its launcher.
+    EXPECT_NE(RunCommand("pgrep -f -- '--domai[n] " + std::to_string(domain) + " '").exit_code, 0)
+        << RunCommand("ps -ef | grep -- '--domai[n] " + std::to_string(domain) + " '").out;
+    std::cout << "far launcher " << signal << ": the stage host ended " << stage_s << " s after\n";
+  }
+}
+
+// deploy/ installed for one host in dir/<host> (cp -r, as the docs say), its lab file with these
+// namespaces' addresses; returns the lab file.
+std::string Installed(const std::string& dir, const std::string& host) {
+  const std::string folder = dir + "/" + host;
+  EXPECT_EQ(RunCommand("cp -r " + kDeploy + " " + folder).exit_code, 0);
+  std::string text = Text(folder + "/lab-two-hosts.yaml");
+  for (const auto& [from, to] : TwoHosts::Addresses())
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + 1))
+      text.replace(at, from.size(), to);
+  std::ofstream(folder + "/lab-two-hosts.yaml") << text;
+  return folder + "/lab-two-hosts.yaml";
+}
+
+// Replaces the first `from` in file with `to`.
+void Edit(const std::string& file, const std::string& from, const std::string& to) {
+  std::string text = Text(file);
+  const size_t at = text.find(from);
+  ASSERT_NE(at, std::string::npos) << from << " in " << file;
+  text.replace(at, from.size(), to);
+  std::ofstream(file) << text;
+}
+
+// The first 16 hex digits of sha256sum's digest of file.
+std::string Sha256Of(const std::string& file) {
+  return RunCommand("sha256sum " + file + " | cut -c1-16 | tr -d '\\n'").out;
+}
+
+// Issue 37, item 2: a far host with another parameter file (another reference amplitude) ran to
+// "ok true" with a loop the stage host's crest simulate does not predict; one with another
+// durability in its QoS file hung until the timeout, saying nothing. Each host now says, in its
+// statuses, the digest of the deployment it has (runtime/deployment_digest.hpp), and each refuses
+// to start when another's differs, naming the file and both digests (the SHA-256 of each host's
+// file, as sha256sum gives it); a status the middleware cannot deliver for a QoS conflict is
+// named by the vendor's incompatible-QoS report. Both hosts exit 1 within seconds, nothing is
+// recorded.
+TEST(TwoHosts, AFarHostWithAnotherParameterOrQosFileIsRefusedOnBothNamingTheFile) {
+  const TwoHosts hosts;
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
+                    "deployment-digest test did not run";
+  struct Case {
+    const char* name;
+    int domain;
+    const char* file;  // relative to the deploy folder
+    std::function<void(const std::string& file)> edit;
+  };
+  for (const Case& c :
+       {Case{"params", 114, "params/reset_controller.yaml",
+             [](const std::string& file) {
+               Edit(file, "amplitude_m: 1.0e-6", "amplitude_m: 2.0e-6");
+             }},
+        // The statuses' profile (health) transient-local on the far host, writer and reader.
+        Case{"qos", 115, "qos/cyclonedds.xml", [](const std::string& file) {
+               std::string xml = Text(file);
+               const size_t from = xml.find("<qos_profile name=\"health\">");
+               ASSERT_NE(from, std::string::npos);
+               for (int i = 0; i < 2; ++i)
+                 xml.replace(xml.find("VOLATILE_DURABILITY_QOS", from), 23,
+                             "TRANSIENT_LOCAL_DURABILITY_QOS");
+               std::ofstream(file) << xml;
+             }}}) {
+    SCOPED_TRACE(c.name);
+    const std::string dir = crest::test::TempDir(std::string("two_hosts_digest_") + c.name);
+    const std::string stage_lab = Installed(dir, "stage-install"),
+                      far_lab = Installed(dir, "analysis-install");
+    c.edit(dir + "/analysis-install/" + c.file);
+    const std::string args = " --domain " + std::to_string(c.domain) +
+                             " --duration-s 0.3 --timeout-s 30 --run-dir " + dir;
+    const auto started = std::chrono::steady_clock::now();
+    const auto r =
+        RunCommand(hosts.InStage(std::string(CREST_EXECUTABLE) + " launch " + stage_lab + args +
+                                 "/stage --host stage --record " + dir + "/stage.csv") +
+                   " > " + dir + "/stage.out 2>&1 & " +
+                   hosts.InAnalysis(std::string(CREST_EXECUTABLE) + " launch " + far_lab + args +
+                                    "/analysis --host analysis") +
+                   " > " + dir + "/analysis.out 2>&1; a=$?; wait $!; s=$?; echo $s $a");
+    const double took =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    const std::string stage = Text(dir + "/stage.out"), far = Text(dir + "/analysis.out");
+    EXPECT_EQ(r.out, "1 1\n") << stage << far;
+    const std::string here = Sha256Of(dir + "/stage-install/" + c.file),
+                      there = Sha256Of(dir + "/analysis-install/" + c.file);
+    ASSERT_NE(here, there);
+    // The stage host names the far host's file and both digests.
+    EXPECT_NE(stage.find("refusing to start: process identifier on host analysis runs another "
+                         "deployment (digest "),
+              std::string::npos)
+        << stage;
+    EXPECT_NE(
+        stage.find(std::string(c.file) + " differs: here " + here + ", on host analysis " + there),
+        std::string::npos)
+        << stage;
+    if (std::string(c.name) == "params") {
+      EXPECT_NE(
+          far.find(std::string(c.file) + " differs: here " + there + ", on host stage " + here),
+          std::string::npos)
+          << far;
+    } else {
+      // The far host's status reader asks for a durability the stage's writers do not offer: it
+      // hears no stage status at all, and names the conflict the middleware reported.
+      EXPECT_NE(far.find("component_status: a reader here requests DURABILITY that a writer of "
+                         "the topic elsewhere does not match"),
+                std::string::npos)
+          << far;
+    }
+    for (const std::string& out : {stage, far})
+      EXPECT_EQ(out.find("no progress for"), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(dir + "/stage.csv"));
+    EXPECT_LT(took, 15.0);
+    std::cout << c.name << ": both hosts refused " << took << " s after the start\n";
+    for (const std::string& out : {stage, far})
+      if (const size_t at = out.find("  FAILED: "); at != std::string::npos)
+        std::cout << out.substr(at, out.find('\n', at) - at) << "\n";
+  }
+}
+
+// Issue 37, item 4: a second stage launcher started by mistake (the same run id) was refused, but
+// the run already going failed too and said "process emulator died". Now the second one listens
+// before it starts anything, hears its host's part of the run running and is refused, naming
+// what it heard; the run going on finishes ok and records what crest simulate records.
+TEST(TwoHosts, AStrayLauncherForARunningHostIsRefusedAndTheRunGoesOnUndisturbed) {
+  const TwoHosts hosts;
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
+                    "stray-launcher test did not run";
+  const std::string dir = crest::test::TempDir("two_hosts_stray");
+  const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
+  const std::string launch =
+      std::string(CREST_EXECUTABLE) + " launch " + lab + " --domain 116 --duration-s 3 --run-dir ";
+  RunCommand("(" +
+             hosts.InStage(launch + dir + "/stage --host stage --record " + dir + "/stage.csv") +
+             " > " + dir + "/stage.out 2>&1; echo $? > " + dir + "/stage/rc) > /dev/null 2>&1 & (" +
+             hosts.InAnalysis(launch + dir + "/analysis --host analysis") + " > " + dir +
+             "/analysis.out 2>&1; echo $? > " + dir + "/analysis/rc) > /dev/null 2>&1 &");
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (Lines(dir + "/stage.csv.partial") < 4000 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  ASSERT_GE(Lines(dir + "/stage.csv.partial"), 4000u) << Text(dir + "/stage.out");
+  // The stray: the stage host's part again, into a folder of its own.
+  const auto stray = RunCommand(
+      hosts.InStage(launch + dir + "/stray --host stage --record " + dir + "/stray.csv") + " 2>&1");
+  EXPECT_EQ(stray.exit_code, 2) << stray.out;
+  EXPECT_NE(stray.out.find("host stage's part of run r"), std::string::npos) << stray.out;
+  EXPECT_NE(stray.out.find("is already running (heard from "), std::string::npos) << stray.out;
+  EXPECT_NE(stray.out.find("launcher@stage"), std::string::npos) << stray.out;
+  EXPECT_NE(stray.out.find("a second launcher for one host is refused, and nothing was started"),
+            std::string::npos)
+      << stray.out;
+  EXPECT_FALSE(fs::exists(dir + "/stray.csv.partial"));
+  EXPECT_FALSE(fs::exists(dir + "/stray/launch.json"));
+  // The run going on: undisturbed.
+  EXPECT_EQ(WaitForExitCode(dir + "/stage"), "0\n") << Text(dir + "/stage.out");
+  EXPECT_EQ(WaitForExitCode(dir + "/analysis"), "0\n") << Text(dir + "/analysis.out");
+  const auto sim = Crest("simulate " + lab + " --duration-s 3 --record " + dir + "/simulate.csv");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  EXPECT_EQ(Text(dir + "/stage.csv"), Text(dir + "/simulate.csv"));
+}
+
+// Issue 37, item 4: a far host's process killed and started again during the run (as a host
+// restarted within the lease does, or systemd's restart of a unit). The rule: a process that left
+// a run does not rejoin it. The new process hears the run under way and refuses to start, saying
+// so; the stage host fails on the restart (its statuses say "configured" again), naming it, or on
+// the old one's silence within the lease; its record stays .partial. (Before, a far host restarted
+// never got its controller ready and the actuator dropped 228 commands, no cause named.)
+TEST(TwoHosts, AFarProcessStartedAgainDuringTheRunIsRefusedAndTheStageFailsNamingTheRestart) {
+  const TwoHosts hosts;
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
+                    "restart test did not run";
+  const std::string dir = crest::test::TempDir("two_hosts_restart");
+  const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
+  const auto [stage_s, analysis_s] =
+      FaultUnderWay(hosts, lab, dir, " --domain 117 --duration-s 30 --timeout-s 30", [&] {
+        // The old process killed (the pattern does not match this shell's own command line)...
+        if (RunCommand("for p in $(pgrep -f -- '--process identifie[r] --domain 117 "
+                       ".*--with-launcher'); do kill -KILL $p && echo killed; done")
+                .out != "killed\n")
+          return false;
+        // ... and a new one started at once.
+        return RunCommand("(" +
+                          hosts.InAnalysis(std::string(CREST_EXECUTABLE) + " process " + lab +
+                                           " --process identifier --domain 117 --duration-s 30 "
+                                           "--run-dir " +
+                                           dir + "/restarted") +
+                          " > " + dir + "/restarted.out 2>&1; echo $? > " + dir +
+                          "/restarted.rc) > /dev/null 2>&1 &")
+                   .exit_code == 0;
+      });
+  const std::string stage = Text(dir + "/stage.out");
+  EXPECT_EQ(Text(dir + "/stage.rc"), "1\n") << stage;
+  // The new process's first statuses ("configured") name the restart; when none of them crossed
+  // the link within the lease, the old one's silence does ("host analysis lost").
+  const bool restart_named =
+      stage.find(
+          "frequency_identifier (process identifier on host analysis) restarted during "
+          "the run (it reports ") != std::string::npos;
+  EXPECT_TRUE(restart_named ||
+              stage.find("host analysis lost: no status from process identifier") !=
+                  std::string::npos)
+      << stage;
+  EXPECT_EQ(Text(dir + "/analysis.rc"), "1\n") << Text(dir + "/analysis.out");
+  EXPECT_TRUE(fs::exists(dir + "/stage.csv.partial"));
+  EXPECT_FALSE(fs::exists(dir + "/stage.csv"));
+  // The new process: refused.
+  for (const auto until = std::chrono::steady_clock::now() + 30s;
+       !fs::exists(dir + "/restarted.rc") && std::chrono::steady_clock::now() < until;)
+    std::this_thread::sleep_for(20ms);
+  const std::string restarted = Text(dir + "/restarted.out");
+  EXPECT_EQ(Text(dir + "/restarted.rc"), "1\n") << restarted;
+  EXPECT_NE(restarted.find("refusing to start: the run is already under way ("), std::string::npos)
+      << restarted;
+  EXPECT_NE(restarted.find("a process that left a run, or comes after its start, cannot join it"),
+            std::string::npos)
+      << restarted;
+  std::cout << "far process started again: the stage host ended " << stage_s << " s after, "
+            << (restart_named ? "naming the restart" : "finding the host lost") << "\n";
+}
+
+// Issue 37, item 3: secured across hosts, 1 of 5 lockstep runs once lost the stage recorder's
+// first 3900 samples and stalled (the start passed before the recorder's secure match was whole),
+// and `crest security check` failed on a host's folder split as the docs said. Now each host gets
+// its own folder (crest security export: exactly its processes' identities and the operator's),
+// checked alone (check --host), and the start waits until every launcher's recorder heard the
+// loop-signal writer's probe: 20 of 20 secured two-host runs record what crest simulate records.
+TEST(TwoHosts, TwentySecuredStartsFromPerHostFoldersEachRecordWhatSimulateRecords) {
+  const TwoHosts hosts;
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
+                    "secured two-host test did not run";
+  const std::string dir = crest::test::TempDir("two_hosts_secured");
+  const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
+  const auto init = Crest("security init " + lab + " --out " + dir + "/sec --domains 118-118");
+  ASSERT_EQ(init.exit_code, 0) << init.out;
+  std::map<std::string, std::set<std::string>> expected{
+      {"stage", {"actuator", "controller", "emulator", "encoder", "operator"}},
+      {"analysis", {"identifier", "operator"}}};
+  for (const auto& [host, identities] : expected) {
+    SCOPED_TRACE(host);
+    const std::string out = dir + "/" + host + "-sec";
+    const auto exported =
+        Crest("security export " + dir + "/sec " + lab + " --host " + host + " --out " + out);
+    ASSERT_EQ(exported.exit_code, 0) << exported.out;
+    std::set<std::string> found;
+    for (const auto& entry : fs::directory_iterator(out + "/identities"))
+      found.insert(entry.path().filename().string());
+    EXPECT_EQ(found, identities);
+    for (const char* f : {"ca.pem", "governance_encrypt.p7s", "governance_sign.p7s"})
+      EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+    const auto mine =
+        Crest("security check " + out + " " + lab + " --host " + host + " --domain 118");
+    EXPECT_EQ(mine.exit_code, 0) << mine.out;
+    EXPECT_NE(mine.out.find("  ok\n"), std::string::npos) << mine.out;
+    // The whole deployment's check on one host's folder: the other host's identities are missing.
+    const auto whole = Crest("security check " + out + " " + lab + " --domain 118");
+    EXPECT_EQ(whole.exit_code, 2) << whole.out;
+    EXPECT_NE(whole.out.find("INVALID: " + out + "/identities/"), std::string::npos) << whole.out;
+  }
+  const auto sim = Crest("simulate " + lab + " --duration-s 0.3 --record " + dir + "/simulate.csv");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  const std::string simulated = Text(dir + "/simulate.csv");
+  int whole_runs = 0;
+  double slowest_s = 0.0;
+  for (int run = 0; run < 20; ++run) {
+    const std::string at = dir + "/run" + std::to_string(run);
+    // A fresh run id for each (the env inside overrides the one InStage gives).
+    const std::string id =
+        "secured-two-hosts-" + std::to_string(getpid()) + "-" + std::to_string(run);
+    const std::string launch = "env CREST_RUN_ID=" + id + " " + CREST_EXECUTABLE + " launch " +
+                               lab + " --domain 118 --duration-s 0.3 --timeout-s 30 --run-dir " +
+                               at;
+    const auto started = std::chrono::steady_clock::now();
+    const auto r = RunCommand(hosts.InStage(launch + "/stage --security " + dir +
+                                            "/stage-sec --host stage --record " + at + ".csv") +
+                              " > " + at + ".stage.out 2>&1 & " +
+                              hosts.InAnalysis(launch + "/analysis --security " + dir +
+                                               "/analysis-sec --host analysis --json") +
+                              " > " + at + ".analysis.json 2> " + at +
+                              ".analysis.out; a=$?; wait $!; s=$?; echo $s $a");
+    slowest_s =
+        std::max(slowest_s,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+    const auto analysis = nlohmann::json::parse(Text(at + ".analysis.json"), nullptr, false);
+    const bool whole = r.out == "0 0\n" && Text(at + ".csv") == simulated && analysis.is_object() &&
+                       analysis["recorded"].get<uint64_t>() == 6000u;
+    EXPECT_TRUE(whole) << "run " << run << ": " << r.out << Text(at + ".stage.out")
+                       << Text(at + ".analysis.out");
+    whole_runs += whole ? 1 : 0;
+  }
+  EXPECT_EQ(whole_runs, 20);
+  std::cout << "secured two-host lockstep: " << whole_runs
+            << " of 20 starts recorded what crest simulate records; the slowest took " << slowest_s
+            << " s\n";
+}
+
+// Issue 37, item 1: the stage host started alone. It says every few seconds which components on
+// which host it waits for, ends at its --timeout-s with exit 1 naming them, and its loop record
+// stays .partial (it was written as loop.csv with 0 rows before).
+TEST(TwoHosts, TheStageHostAloneSaysWhatItWaitsForAndEndsWithAPartialRecord) {
+  const TwoHosts hosts;
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
+                    "stage-alone test did not run";
+  const std::string dir = crest::test::TempDir("two_hosts_stage_alone");
+  const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
+  const auto started = std::chrono::steady_clock::now();
+  const auto r = RunCommand(hosts.InStage(std::string(CREST_EXECUTABLE) + " launch " + lab +
+                                          " --host stage --domain 110 --timeout-s 12 --record " +
+                                          dir + "/stage.csv --run-dir " + dir + "/stage") +
+                            " 2>&1");
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  // At least two waiting lines (every 5 s), each naming the missing process and its host.
+  size_t waiting = 0;
+  for (size_t at = r.out.find("frequency_identifier (process identifier on host analysis)");
+       at != std::string::npos;
+       at = r.out.find("frequency_identifier (process identifier on host analysis)", at + 1))
+    ++waiting;
+  EXPECT_GE(waiting, 2u) << r.out;
+  EXPECT_LT(took, 20.0) << r.out;
+  EXPECT_TRUE(fs::exists(dir + "/stage.csv.partial")) << r.out;
+  EXPECT_FALSE(fs::exists(dir + "/stage.csv")) << r.out;
+  std::cout << r.out;
 }
 
 // The ports deploy/README.md documents for a firewall (issue 37, item 5): every UDP socket of a

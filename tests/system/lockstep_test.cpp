@@ -426,8 +426,8 @@ TEST(BadDeployment, InputsThatOnceHungOrNamedNothingAreRefusedNamingTheKey) {
   // An interface this host does not have: "Cyclone DDS could not create domain 205: Error" before.
   ExpectRefusedBeforeStarting(
       BrokenDeploy("interface", "interface: 127.0.0.1", "interface: 10.77.0.1"),
-      "local.yaml:10: network.interface = '10.77.0.1' is no IPv4 address or interface of this "
-      "host (it has ");
+      "local.yaml:10: network.interface = '10.77.0.1' is no IPv4 address, interface or subnet of "
+      "this host (it has ");
   // A peer that is no address: 60 s of no progress before.
   ExpectRefusedBeforeStarting(BrokenDeploy("peer", "peers: [127.0.0.1]", "peers: [999.1.1.1]"),
                               "network.peers[0] = '999.1.1.1' is not an IPv4 address");

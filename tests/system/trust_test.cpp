@@ -436,9 +436,9 @@ TEST(Attack, TheFarHostAbsentIsAStartFailureWhateverStatusesAreForged) {
   EXPECT_EQ(WaitForExitCode(dir), "1\n") << Text(dir + "/out");
   const std::string out = Text(dir + "/out");
   EXPECT_NE(out.find("FAILED: no progress for 6 s (recorded 0 of 12000 samples); the clock never "
-                     "started: never heard from its own process: frequency_identifier (process "
-                     "identifier on host analysis), reset_controller (process controller on host "
-                     "analysis); not running: plant_emulator ("),
+                     "started: never heard from its own process: reset_controller (process "
+                     "controller on host analysis), frequency_identifier (process identifier on "
+                     "host analysis); not running: plant_emulator ("),
             std::string::npos)
       << out;
   // The forged statuses were heard, and dropped, by the stage's processes.

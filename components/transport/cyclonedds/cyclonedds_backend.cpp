@@ -4,12 +4,18 @@
 #include <dds/dds.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
+#include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <string_view>
 #include <type_traits>
 
 #include "common/errors.hpp"
@@ -111,6 +117,18 @@ void OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t s, void* a
 void OnMatched(dds_entity_t, const dds_subscription_matched_status_t s, void* arg) {
   static_cast<Listener*>(arg)->matched = static_cast<int>(s.current_count);
 }
+// On the participant: its readers and writers inherit these (their own listeners leave them
+// unset), each called with the endpoint.
+void OnRequestedIncompatible(dds_entity_t reader, const dds_requested_incompatible_qos_status_t s,
+                             void* arg) {
+  static_cast<QosConflictLog*>(arg)->Add(static_cast<uint64_t>(reader), true, s.last_policy_id,
+                                         s.total_count);
+}
+void OnOfferedIncompatible(dds_entity_t writer, const dds_offered_incompatible_qos_status_t s,
+                           void* arg) {
+  static_cast<QosConflictLog*>(arg)->Add(static_cast<uint64_t>(writer), false, s.last_policy_id,
+                                         s.total_count);
+}
 
 template <typename Plain, typename Wire>
 class CycloneWriter : public RawWriter {
@@ -192,6 +210,94 @@ Domains& GetDomains() {
   return d;
 }
 
+// Cyclone DDS's log (its warnings and errors) to stderr in crest's format, at most one line a
+// second for each text with its port numbers left out: on a lost link it wrote
+// "ddsi_udp_conn_write to udp/10.213.77.2:7410 failed with retcode -1" 319 times in 0.4 s and 2321
+// in 15 s, one for each of the peer's ports (issue 37, item 5). So each peer address still gets its
+// line a second; the lines held back are counted on the next one let through ("(and 41 more like
+// it since)"), and said when the last participant goes.
+class ThrottledLog {
+ public:
+  static ThrottledLog& Get() {
+    static ThrottledLog log;
+    return log;
+  }
+  // who: the first participant's name, which every line carries ("crest:emulator").
+  void Install(const std::string& who) {
+    std::call_once(installed_, [&] {
+      who_ = who;
+      dds_set_log_sink(&ThrottledLog::Sink, this);
+    });
+  }
+  // What was held back and not said yet.
+  void Flush() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& [key, e] : texts_) {
+      if (e.held == 0) continue;
+      Say(e.level, "(" + std::to_string(e.held) + " more like \"" + e.last + "\" since)");
+      e.held = 0;
+    }
+  }
+
+ private:
+  struct Entry {
+    std::chrono::steady_clock::time_point said{};
+    uint64_t held = 0;
+    std::string last, level;  // the last text held back, and its level
+  };
+  static void Sink(void* self, const dds_log_data_t* d) {
+    std::string_view text(d->message, d->size);  // the log sink's has no header
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.remove_suffix(1);
+    const char* level = (d->priority & (DDS_LC_FATAL | DDS_LC_ERROR)) ? "error" : "warning";
+    static_cast<ThrottledLog*>(self)->Write(std::string(text), level);
+  }
+  // The text with each ":<digits>" (a port) as ":*".
+  static std::string KeyOf(const std::string& text) {
+    std::string key;
+    for (size_t i = 0; i < text.size(); ++i) {
+      key += text[i];
+      if (text[i] != ':' || i + 1 >= text.size() ||
+          !std::isdigit(static_cast<unsigned char>(text[i + 1])))
+        continue;
+      key += '*';
+      while (i + 1 < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1]))) ++i;
+    }
+    return key;
+  }
+  void Say(const std::string& level, const std::string& text) const {
+    const auto now = std::chrono::system_clock::now();
+    const std::time_t t = std::chrono::system_clock::to_time_t(now);
+    std::tm tm{};
+    localtime_r(&t, &tm);
+    const auto ms =
+        std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() %
+        1000;
+    std::fprintf(stderr, "[%02d:%02d:%02d.%03d] [cyclonedds %s] %s: %s\n", tm.tm_hour, tm.tm_min,
+                 tm.tm_sec, static_cast<int>(ms), who_.c_str(), level.c_str(), text.c_str());
+  }
+  void Write(const std::string& text, const char* level) {
+    const auto now = std::chrono::steady_clock::now();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (texts_.size() > 512) texts_.clear();  // a bound; a storm of distinct texts starts anew
+    Entry& e = texts_[KeyOf(text)];
+    if (e.said != std::chrono::steady_clock::time_point{} &&
+        now - e.said < std::chrono::seconds(1)) {
+      ++e.held;
+      e.last = text;
+      e.level = level;
+      return;
+    }
+    Say(level,
+        e.held > 0 ? text + " (and " + std::to_string(e.held) + " more like it since)" : text);
+    e.said = now;
+    e.held = 0;
+  }
+  std::once_flag installed_;
+  std::string who_;
+  std::mutex mutex_;
+  std::map<std::string, Entry> texts_;  // by KeyOf
+};
+
 }  // namespace
 
 std::string CycloneDdsDomainConfig(const BusOptions& o) {
@@ -225,7 +331,9 @@ std::string CycloneDdsDomainConfig(const BusOptions& o) {
       file.replace(at, 2, std::to_string(getpid()));
     x << "<Verbosity>finest</Verbosity><OutputFile>" << file << "</OutputFile>";
   } else {
-    x << "<Verbosity>warning</Verbosity><OutputFile>stderr</OutputFile>";
+    // Warnings and errors reach stderr by the log sink alone (ThrottledLog), at most one line per
+    // distinct text a second; the trace writes nothing.
+    x << "<Verbosity>none</Verbosity><OutputFile>stderr</OutputFile>";
   }
   x << "</Tracing>";
   if (o.security) {
@@ -258,6 +366,7 @@ class CycloneDdsBackend : public BusBackend {
  public:
   CycloneDdsBackend(const BusOptions& o, QosTable qos)
       : domain_id_(o.domain_id), qos_(std::move(qos)) {
+    ThrottledLog::Get().Install(o.participant_name);
     {
       Domains& d = GetDomains();
       std::lock_guard<std::mutex> lock(d.mutex);
@@ -275,7 +384,11 @@ class CycloneDdsBackend : public BusBackend {
     }
     dds_qos_t* pq = dds_create_qos();
     dds_qset_entity_name(pq, o.participant_name.c_str());
-    participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id_), pq, nullptr);
+    dds_listener_t* pl = dds_create_listener(conflicts_.get());
+    dds_lset_requested_incompatible_qos(pl, OnRequestedIncompatible);
+    dds_lset_offered_incompatible_qos(pl, OnOfferedIncompatible);
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id_), pq, pl);
+    dds_delete_listener(pl);
     dds_delete_qos(pq);
     if (participant_ < 0)
       throw InvalidSpec(std::string("bus: Cyclone DDS could not create a participant: ") +
@@ -296,9 +409,11 @@ class CycloneDdsBackend : public BusBackend {
       dds_delete(it->second.first);
       d.domains.erase(it);
     }
+    if (d.domains.empty()) ThrottledLog::Get().Flush();
   }
 
   QosPolicy Qos(TopicClass c) const override { return qos_.at(c); }
+  std::vector<QosConflict> QosConflicts() const override { return conflicts_->Conflicts(); }
 
   std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) override {
     switch (spec.type) {
@@ -311,6 +426,7 @@ class CycloneDdsBackend : public BusBackend {
     if (w < 0)                                                                                  \
       throw InvalidSpec("bus: Cyclone DDS could not create a writer for " + spec.topic + ": " + \
                         dds_strretcode(w));                                                     \
+    conflicts_->Remember(static_cast<uint64_t>(w), spec.topic);                                 \
     return std::make_unique<CycloneWriter<messages::Name, crest_msg_##Name>>(w);                \
   }
       CREST_WIRE_MESSAGES(CREST_CYC_WRITER)
@@ -336,6 +452,7 @@ class CycloneDdsBackend : public BusBackend {
     if (r < 0)                                                                                  \
       throw InvalidSpec("bus: Cyclone DDS could not create a reader for " + spec.topic + ": " + \
                         dds_strretcode(r));                                                     \
+    conflicts_->Remember(static_cast<uint64_t>(r), spec.topic);                                 \
     return std::make_unique<CycloneReader<messages::Name, crest_msg_##Name>>(                   \
         r, std::move(listener), &crest_msg_##Name##_desc);                                      \
   }
@@ -360,6 +477,8 @@ class CycloneDdsBackend : public BusBackend {
 
   int domain_id_;
   QosTable qos_;
+  // Before the participant, whose listener it is the argument of; after it in destruction.
+  std::unique_ptr<QosConflictLog> conflicts_ = std::make_unique<QosConflictLog>();
   dds_entity_t participant_ = 0, publisher_ = 0, subscriber_ = 0;
   std::mutex mutex_;
   std::map<std::string, dds_entity_t> topics_;

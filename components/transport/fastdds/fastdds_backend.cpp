@@ -11,6 +11,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -82,7 +83,13 @@ std::string InterfaceAddress(const std::string& interface) {
 
 class Listener : public dds::DataReaderListener {
  public:
-  explicit Listener(std::optional<std::chrono::nanoseconds> period) : deadline(period) {}
+  Listener(std::optional<std::chrono::nanoseconds> period, QosConflictLog* conflicts)
+      : deadline(period), conflicts_(conflicts) {}
+  void on_requested_incompatible_qos(dds::DataReader* r,
+                                     const dds::RequestedIncompatibleQosStatus& s) override {
+    conflicts_->Add(reinterpret_cast<uint64_t>(r), true, s.last_policy_id,
+                    static_cast<uint64_t>(s.total_count));
+  }
   void on_data_available(dds::DataReader*) override {
     {
       std::lock_guard<std::mutex> lock(mutex);
@@ -111,6 +118,23 @@ class Listener : public dds::DataReaderListener {
   std::function<void()> callback;
   std::atomic<uint64_t> liveliness_lost{0};
   std::atomic<int> matched{0};
+
+ private:
+  QosConflictLog* conflicts_;
+};
+
+// One for every writer of a participant: what it offers that a reader does not accept.
+class WriterListener : public dds::DataWriterListener {
+ public:
+  explicit WriterListener(QosConflictLog* conflicts) : conflicts_(conflicts) {}
+  void on_offered_incompatible_qos(dds::DataWriter* w,
+                                   const dds::OfferedIncompatibleQosStatus& s) override {
+    conflicts_->Add(reinterpret_cast<uint64_t>(w), false, s.last_policy_id,
+                    static_cast<uint64_t>(s.total_count));
+  }
+
+ private:
+  QosConflictLog* conflicts_;
 };
 
 template <typename Plain, typename Wire>
@@ -316,15 +340,19 @@ class FastDdsBackend : public BusBackend {
   }
 
   QosPolicy Qos(TopicClass c) const override { return policy_.at(c); }
+  std::vector<QosConflict> QosConflicts() const override { return conflicts_->Conflicts(); }
 
   std::unique_ptr<RawWriter> CreateWriter(const TopicSpec& spec) override {
     switch (spec.type) {
-#define CREST_FAST_WRITER(Name)                                                                  \
-  case messages::MessageType::k##Name: {                                                         \
-    dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                      \
-    dds::DataWriter* w = publisher_->create_datawriter(topic, writer_qos_.at(spec.topic_class)); \
-    if (!w) throw InvalidSpec("bus: Fast DDS could not create a writer for " + spec.topic);      \
-    return std::make_unique<FastWriter<messages::Name, crest::msg::Name>>(publisher_, w);        \
+#define CREST_FAST_WRITER(Name)                                                                   \
+  case messages::MessageType::k##Name: {                                                          \
+    dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                       \
+    dds::DataWriter* w =                                                                          \
+        publisher_->create_datawriter(topic, writer_qos_.at(spec.topic_class), &writer_listener_, \
+                                      dds::StatusMask::offered_incompatible_qos());               \
+    if (!w) throw InvalidSpec("bus: Fast DDS could not create a writer for " + spec.topic);       \
+    conflicts_->Remember(reinterpret_cast<uint64_t>(w), spec.topic);                              \
+    return std::make_unique<FastWriter<messages::Name, crest::msg::Name>>(publisher_, w);         \
   }
       CREST_WIRE_MESSAGES(CREST_FAST_WRITER)
 #undef CREST_FAST_WRITER
@@ -337,10 +365,11 @@ class FastDdsBackend : public BusBackend {
 #define CREST_FAST_READER(Name)                                                                  \
   case messages::MessageType::k##Name: {                                                         \
     dds::Topic* topic = GetTopic<crest::msg::Name##PubSubType>(spec.topic);                      \
-    auto listener = std::make_unique<Listener>(spec.qos.deadline);                               \
+    auto listener = std::make_unique<Listener>(spec.qos.deadline, conflicts_.get());             \
     dds::DataReader* r = subscriber_->create_datareader(topic, reader_qos_.at(spec.topic_class), \
                                                         listener.get(), dds::StatusMask::all()); \
     if (!r) throw InvalidSpec("bus: Fast DDS could not create a reader for " + spec.topic);      \
+    conflicts_->Remember(reinterpret_cast<uint64_t>(r), spec.topic);                             \
     return std::make_unique<FastReader<messages::Name, crest::msg::Name>>(subscriber_, r,        \
                                                                           std::move(listener));  \
   }
@@ -381,6 +410,9 @@ class FastDdsBackend : public BusBackend {
   }
 
   BusOptions options_;
+  // The listeners' state (the participant is deleted in the destructor's body, before these).
+  std::unique_ptr<QosConflictLog> conflicts_ = std::make_unique<QosConflictLog>();
+  WriterListener writer_listener_{conflicts_.get()};
   dds::DomainParticipant* participant_ = nullptr;
   dds::Publisher* publisher_ = nullptr;
   dds::Subscriber* subscriber_ = nullptr;

@@ -239,6 +239,11 @@ TEST(Deploy, NetworkAddressesAreCheckedAtLoadNamingTheKeyAndLine) {
   EXPECT_NE(e.find("deploy.yaml:2: network.interface = '10.0.0.300' is neither an IPv4 address"),
             std::string::npos)
       << e;
+  e = LoadError("subnet", "network:\n  interface: 10.0.0.0/33\n" + base);
+  EXPECT_NE(e.find("network.interface = '10.0.0.0/33' is neither an IPv4 address, an interface "
+                   "name nor a subnet"),
+            std::string::npos)
+      << e;
   e = LoadError("interface_spaces", "network: { interface: 'eth 0' }\n" + base);
   EXPECT_NE(e.find("network.interface = 'eth 0' is neither"), std::string::npos) << e;
   // A host's own network map is named as such.
@@ -248,7 +253,8 @@ TEST(Deploy, NetworkAddressesAreCheckedAtLoadNamingTheKeyAndLine) {
   EXPECT_NE(e.find("hosts.h.network.interface = '1.2.3' is neither"), std::string::npos) << e;
   // Names and addresses an interface may have load (whether this host has them is the launcher's
   // check: another host's interface is no error here).
-  for (const char* ok : {"lo", "eth0", "enp0s31f6", "veth-stage", "br0.100", "10.9.9.9"})
+  for (const char* ok :
+       {"lo", "eth0", "enp0s31f6", "veth-stage", "br0.100", "10.9.9.9", "192.168.10.0/24"})
     EXPECT_EQ(LoadError("ok_interface", std::string("network: { interface: ") + ok + " }\n" + base),
               "")
         << ok;

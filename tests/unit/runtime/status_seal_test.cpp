@@ -189,6 +189,12 @@ TEST(RunId, ThePartitionCarriesItsTagAndNotTheId) {
 TEST(StatusSeal, SealAndTagAreTheDocumentedHmacAndHash) {
   const DeploySpec lab = Lab(kId);
   messages::ComponentStatus s = StatusOf("reset_controller", 77);
+  s.deployment[0] = 0xab;  // the deployment's digest and entry are sealed too
+  s.entries = 12;
+  s.entry = 3;
+  messages::SetText(s.entry_name, "params/x.yaml");
+  s.entry_digest[15] = 0x5c;
+  s.launched = true;
   StatusSeal(lab).Seal(s, "controller");
   std::string mine;
   for (const uint8_t b : s.seal)
@@ -198,7 +204,9 @@ TEST(StatusSeal, SealAndTagAreTheDocumentedHmacAndHash) {
       "pad = lambda t, n: t.encode() + bytes(n - len(t))\n"
       "body = (b'crest status\\0controller\\0' + struct.pack('<Qq', 77, -3)"
       " + pad('reset_controller', 64) + struct.pack('<Q', 2) + struct.pack('<Q', 1234)"
-      " + struct.pack('<Q', 0) * 8 + struct.pack('<ddd', 20000.0, 0.0, 0.0) + pad('none', 256))\n"
+      " + struct.pack('<Q', 0) * 8 + struct.pack('<ddd', 20000.0, 0.0, 0.0) + pad('none', 256)"
+      " + bytes([0xab]) + bytes(15) + struct.pack('<QQ', 12, 3) + pad('params/x.yaml', 256)"
+      " + bytes(15) + bytes([0x5c]) + struct.pack('<Q', 1))\n"
       "key = b'crest status key\\0' + b'" +
       std::string(kId) +
       "'\n"

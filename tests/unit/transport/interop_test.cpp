@@ -4,7 +4,14 @@
 // (XCDR1, @final) by one vendor and deserialized by the other.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "common/errors.hpp"
 #include "support/bus_helpers.hpp"
+#include "support/run_command.hpp"
 #include "transport/bus.hpp"
 
 namespace crest::transport {
@@ -161,6 +168,112 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& param_info) {
       return param_info.param.first + "_to_" + param_info.param.second;
     });
+
+// Issue 37, item 2: a host whose QoS file asks for another durability (and reliability) than the
+// others' hung until the timeout, silently: DDS does not match such a reader and writer. Each
+// vendor reports the requested and offered incompatibilities, and the bus names them by topic,
+// side and policy. Here a Cyclone DDS participant whose lockstep samples are best effort and
+// transient-local meets one with the deploy folder's QoS (reliable, volatile) of either vendor:
+// the reliable reader finds the best-effort writer short of RELIABILITY, the transient-local
+// reader the volatile writer short of DURABILITY, and each writer finds the same.
+class QosConflicts : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(QosConflicts, EachVendorNamesTheTopicTheSideAndThePolicyThatDoNotMatch) {
+  const std::string dir = test::TempDir("qos_conflict_" + GetParam());
+  std::filesystem::copy(CREST_SOURCE_DIR "/deploy/qos", dir,
+                        std::filesystem::copy_options::recursive);
+  std::ifstream in(dir + "/cyclonedds.xml");
+  std::stringstream text;
+  text << in.rdbuf();
+  // Only the samples.lockstep profile: up to the next profile.
+  std::string xml = text.str();
+  const size_t from = xml.find("<qos_profile name=\"samples.lockstep\">");
+  const size_t to = xml.find("</qos_profile>", from);
+  ASSERT_NE(from, std::string::npos);
+  std::string profile = xml.substr(from, to - from);
+  profile = std::regex_replace(profile, std::regex("RELIABLE_RELIABILITY_QOS"),
+                               "BEST_EFFORT_RELIABILITY_QOS");
+  profile = std::regex_replace(profile, std::regex("VOLATILE_DURABILITY_QOS"),
+                               "TRANSIENT_LOCAL_DURABILITY_QOS");
+  xml.replace(from, to - from, profile);
+  std::ofstream(dir + "/cyclonedds.xml") << xml;
+
+  const int domain = GetParam() == "fastdds" ? 112 : 113;
+  auto ours = Bus::Create(test::LoopbackOptions(GetParam(), domain));
+  BusOptions other_options = test::LoopbackOptions("cyclonedds", domain);
+  other_options.qos_dir = dir;
+  auto other = Bus::Create(other_options);
+  auto our_writer = ours->CreatePublisher<messages::EncoderCounts>("encoder_counts");
+  auto our_reader = ours->CreateSubscriber<messages::EncoderCounts>("encoder_counts");
+  auto other_writer = other->CreatePublisher<messages::EncoderCounts>("encoder_counts");
+  auto other_reader = other->CreateSubscriber<messages::EncoderCounts>("encoder_counts");
+  ASSERT_TRUE(test::WaitUntil([&] {
+    return ours->QosConflicts().size() == 2 && other->QosConflicts().size() == 2;
+  })) << ours->QosConflicts().size()
+      << " and " << other->QosConflicts().size();
+  auto find = [](const std::vector<QosConflict>& conflicts, bool reader) {
+    for (const QosConflict& c : conflicts)
+      if (c.reader == reader) return c;
+    return QosConflict{};
+  };
+  const QosConflict our_read = find(ours->QosConflicts(), true),
+                    our_write = find(ours->QosConflicts(), false),
+                    other_read = find(other->QosConflicts(), true),
+                    other_write = find(other->QosConflicts(), false);
+  for (const QosConflict* c : {&our_read, &our_write, &other_read, &other_write}) {
+    EXPECT_EQ(c->topic, "encoder_counts");
+    EXPECT_EQ(c->count, 1u);
+  }
+  EXPECT_EQ(our_read.policy, "RELIABILITY");
+  EXPECT_EQ(other_write.policy, "RELIABILITY");
+  EXPECT_EQ(other_read.policy, "DURABILITY");
+  EXPECT_EQ(our_write.policy, "DURABILITY");
+  EXPECT_EQ(our_read.Describe(),
+            "encoder_counts: a reader here requests RELIABILITY that a writer of the topic "
+            "elsewhere does not match (1 incompatible match; DDS connects neither): the hosts' "
+            "QoS files differ");
+  // And nothing crossed: each reader matched its own participant's writer only.
+  EXPECT_EQ(our_reader.matched_writers(), 1);
+  EXPECT_EQ(other_reader.matched_writers(), 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, QosConflicts, ::testing::Values("fastdds", "cyclonedds"),
+                         [](const auto& param_info) { return param_info.param; });
+
+// Issue 37, item 5: an interface given as a subnet is this host's address in it, so one deploy
+// file's network.interface serves every host of a lab ("192.168.10.0/24"); a subnet this host has
+// no address in is refused, naming what it has.
+class Subnets : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Subnets, ASubnetIsThisHostsAddressInItAndOneItIsNotInIsRefused) {
+  BusOptions o = test::LoopbackOptions(GetParam(), GetParam() == "fastdds" ? 119 : 122);
+  o.network.interface = "127.0.0.0/8";
+  auto a = Bus::Create(o), b = Bus::Create(o);
+  EXPECT_EQ(a->options().network.interface, "127.0.0.1");
+  auto pub = a->CreatePublisher<messages::EncoderCounts>("subnet_counts");
+  auto sub = b->CreateSubscriber<messages::EncoderCounts>("subnet_counts");
+  ASSERT_TRUE(test::WaitUntil([&] { return pub.matched_readers() == 1; }));
+  messages::EncoderCounts sent = Valid<messages::EncoderCounts>(7), got{};
+  ASSERT_TRUE(test::WaitUntil([&] {
+    pub.Write(sent);
+    return sub.Take(got) == ReadStatus::kNew;
+  }));
+  EXPECT_TRUE(got == sent);
+  o.network.interface = "10.255.254.0/24";
+  try {
+    Bus::Create(o);
+    ADD_FAILURE() << "a subnet this host has no address in was taken";
+  } catch (const InvalidSpec& e) {
+    EXPECT_NE(std::string(e.what()).find("bus.network.interface = '10.255.254.0/24' is no IPv4 "
+                                         "address, interface or subnet of this host (it has lo "
+                                         "127.0.0.1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, Subnets, ::testing::Values("fastdds", "cyclonedds"),
+                         [](const auto& param_info) { return param_info.param; });
 
 }  // namespace
 }  // namespace crest::transport
