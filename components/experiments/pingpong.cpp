@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -36,19 +37,21 @@ void OnSignal(int) { g_stop = 1; }
 
 // qos: "realtime" (the realtime samples class: best effort, keep last 1, deadline watchdog) or
 // "lockstep" (reliable, bounded keep all, no deadline). Loopback only.
+// interface and peer: this end's address and the far host's (none: both ends on loopback).
 tr::BusOptions BenchBus(const std::string& backend, int domain, bool shared_memory,
                         const std::string& qos, const std::string& security_dir = "",
-                        const std::string& protection = "", const std::string& identity = "") {
+                        const std::string& protection = "", const std::string& identity = "",
+                        const std::string& interface = "", const std::string& peer = "") {
   tr::BusOptions o;
   o.backend = backend;
   o.domain_id = domain;
   o.mode = qos == "lockstep" ? tr::Mode::kLockstep : tr::Mode::kRealtime;
   o.sample_rate_hz = 1.0;  // the deadline watchdog of 4 periods out of the way (4 s)
   o.participant_name = "crest-bench";
-  o.network.interface = "127.0.0.1";
-  o.network.peers = {"127.0.0.1"};
+  o.network.interface = peer.empty() ? "127.0.0.1" : interface;
+  o.network.peers = {peer.empty() ? "127.0.0.1" : peer};
   o.network.multicast = false;
-  o.network.shared_memory = shared_memory;
+  o.network.shared_memory = shared_memory && peer.empty();
   if (!security_dir.empty()) {
     o.security = security::FilesOf(security_dir, identity, *security::ParseProtection(protection));
     security::CheckIdentity(*o.security, identity, domain);
@@ -101,8 +104,9 @@ T Payload(uint64_t i) {
 
 template <typename T>
 int EchoBus(const EchoOptions& o) {
-  auto bus = tr::Bus::Create(
-      BenchBus(o.backend, o.domain, o.shared_memory, o.qos, o.security_dir, o.protection, "echo"));
+  auto bus =
+      tr::Bus::Create(BenchBus(o.backend, o.domain, o.shared_memory, o.qos, o.security_dir,
+                               o.protection, "echo", InterfaceFor(o.interface, o.peer), o.peer));
   auto ping = bus->CreateSubscriber<T>("bench_ping");
   auto pong = bus->CreatePublisher<T>("bench_pong");
   T m{};
@@ -123,9 +127,19 @@ sockaddr_in Loopback(int port) {
   return addr;
 }
 
+// address:port (an IPv4 address; InvalidSpec naming option otherwise).
+sockaddr_in AddressOf(const std::string& address, int port, const std::string& option) {
+  sockaddr_in addr = Loopback(port);
+  if (inet_pton(AF_INET, address.c_str(), &addr.sin_addr) != 1)
+    throw InvalidSpec(option + " = '" + address + "' is not an IPv4 address");
+  return addr;
+}
+
 int EchoUdp(const EchoOptions& o) {
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in addr = Loopback(o.udp_port);
+  sockaddr_in addr = o.peer.empty()
+                         ? Loopback(o.udp_port)
+                         : AddressOf(InterfaceFor(o.interface, o.peer), o.udp_port, "--interface");
   if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) return 1;
   timeval tv{0, 100000};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
@@ -170,10 +184,13 @@ int FreeUdpPort() {
 template <typename T>
 LatencyStats PingUdp(const PingPongOptions& o) {
   EchoOptions e;
-  e.backend = "udp", e.udp_port = FreeUdpPort();
-  const Echo echo(o, e);
+  e.backend = "udp", e.udp_port = o.peer.empty() ? FreeUdpPort() : o.udp_port;
+  // With a peer the echo is `crest bench echo --peer` on the far host, started there.
+  const std::optional<Echo> echo =
+      o.peer.empty() ? std::optional<Echo>(std::in_place, o, e) : std::nullopt;
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  const sockaddr_in to = Loopback(e.udp_port);
+  const sockaddr_in to =
+      o.peer.empty() ? Loopback(e.udp_port) : AddressOf(o.peer, o.udp_port, "--peer");
   timeval tv{0, 200000};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   T out = Payload<T>(0), in{};
@@ -269,20 +286,38 @@ class PingLoop {
   T out_ = Payload<T>(1), in_{};
 };
 
+EchoOptions LocalEcho(const PingPongOptions& o, const std::string& backend, int domain,
+                      const std::string& dir, const std::string& protection) {
+  EchoOptions e;
+  e.backend = backend, e.payload = o.payload, e.domain = domain, e.shared_memory = o.shared_memory;
+  e.qos = o.qos, e.security_dir = dir, e.protection = protection;
+  return e;
+}
+
 template <typename T>
 LatencyStats PingBus(const PingPongOptions& o, const std::string& local, const std::string& remote,
                      int domain, const std::string& protection = "") {
   const std::string dir = protection.empty() ? "" : o.security_dir;
-  const Echo echo(o, {remote, o.payload, domain, 0, o.shared_memory, o.qos, dir, protection});
-  auto bus =
-      tr::Bus::Create(BenchBus(local, domain, o.shared_memory, o.qos, dir, protection, "ping"));
+  // With a peer the echo is `crest bench echo --peer` on the far host, started there.
+  const std::optional<Echo> echo =
+      o.peer.empty()
+          ? std::optional<Echo>(std::in_place, o, LocalEcho(o, remote, domain, dir, protection))
+          : std::nullopt;
+  auto bus = tr::Bus::Create(BenchBus(local, domain, o.shared_memory, o.qos, dir, protection,
+                                      "ping", InterfaceFor(o.interface, o.peer), o.peer));
   auto ping = bus->CreatePublisher<T>("bench_ping");
   auto pong = bus->CreateSubscriber<T>("bench_pong");
   const auto until = Clock::now() + 20s;
   while (Clock::now() < until && (ping.matched_readers() == 0 || pong.matched_writers() == 0))
     std::this_thread::sleep_for(10ms);
   if (ping.matched_readers() == 0 || pong.matched_writers() == 0)
-    throw std::runtime_error("bench: the " + remote + " echo never matched the " + local + " side");
+    throw std::runtime_error("bench: the " + remote + " echo never matched the " + local + " side" +
+                             (o.peer.empty()
+                                  ? std::string()
+                                  : " (is `crest bench echo --backend " + remote +
+                                        " --peer <this host> "
+                                        "--domain " +
+                                        std::to_string(domain) + "` running on " + o.peer + "?)"));
   std::this_thread::sleep_for(200ms);  // let discovery settle on both ends
   Losses lost;
   PingLoop<T> loop(ping, pong, o.warmup + o.samples, o.warmup);
@@ -464,6 +499,22 @@ void MakeBenchSecurity(const std::string& dir, int domain_min, int domain_max) {
       init);
 }
 
+std::string InterfaceFor(const std::string& interface, const std::string& peer) {
+  if (!interface.empty() || peer.empty()) return interface.empty() ? "127.0.0.1" : interface;
+  // The address this host sends to the peer from (no packet is sent: a UDP connect only routes).
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in to = AddressOf(peer, 9, "--peer"), from{};
+  socklen_t len = sizeof from;
+  const bool routed = connect(fd, reinterpret_cast<sockaddr*>(&to), sizeof to) == 0 &&
+                      getsockname(fd, reinterpret_cast<sockaddr*>(&from), &len) == 0;
+  close(fd);
+  if (!routed)
+    throw InvalidSpec("--peer = " + peer + ": this host has no route to it (give --interface)");
+  char buf[INET_ADDRSTRLEN];
+  inet_ntop(AF_INET, &from.sin_addr, buf, sizeof buf);
+  return buf;
+}
+
 void CheckPingPong(const PingPongOptions& o, const std::vector<std::string>& paths) {
   if (o.payload != "position" && o.payload != "loop_signals")
     throw InvalidSpec("--payload = " + o.payload + " must be position or loop_signals");
@@ -472,6 +523,11 @@ void CheckPingPong(const PingPongOptions& o, const std::vector<std::string>& pat
     throw InvalidSpec("--qos = " + o.qos + " must be realtime or lockstep");
   const auto& known = PingPongPaths();
   for (const auto& b : paths) {
+    if (!o.peer.empty() && b != "udp" && b != "fastdds" && b != "cyclonedds")
+      throw InvalidSpec("--backends: '" + b +
+                        "' with --peer: across hosts crest bench measures "
+                        "udp, fastdds or cyclonedds, one path a run (the far host's echo serves "
+                        "one)");
     if (std::find(known.begin(), known.end(), b) == known.end()) {
       throw InvalidSpec("--backends: '" + b +
                         "' is not udp, ddsperf, memory, fastdds, cyclonedds, fastdds-cyclonedds, "
@@ -489,6 +545,7 @@ std::vector<std::string> EchoArguments(const EchoOptions& o) {
   std::vector<std::string> args{"--backend", o.backend,  "--payload",
                                 o.payload,   "--domain", std::to_string(o.domain),
                                 "--qos",     o.qos,      o.shared_memory ? "--shm" : "--no-shm"};
+  if (!o.peer.empty()) args.insert(args.end(), {"--peer", o.peer, "--interface", o.interface});
   if (o.backend == "udp") args.insert(args.end(), {"--udp-port", std::to_string(o.udp_port)});
   if (!o.security_dir.empty())
     args.insert(args.end(), {"--security", o.security_dir, "--protection", o.protection});
@@ -498,7 +555,11 @@ std::vector<std::string> EchoArguments(const EchoOptions& o) {
 int RunEcho(const EchoOptions& o) {
   signal(SIGTERM, OnSignal);
   signal(SIGINT, OnSignal);
-  if (o.backend == "udp") return EchoUdp(o);
+  if (o.backend == "udp") {
+    EchoOptions udp = o;
+    if (!udp.peer.empty() && udp.udp_port == 0) udp.udp_port = 7399;  // transport --peer's default
+    return EchoUdp(udp);
+  }
   return o.payload == "loop_signals" ? EchoBus<msg::LoopSignals>(o) : EchoBus<msg::Position>(o);
 }
 

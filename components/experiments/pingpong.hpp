@@ -24,6 +24,11 @@ struct PingPongOptions {
   // A security folder with identities "ping" and "echo" (MakeBenchSecurity): what the secured
   // paths ("cyclonedds+sign", "fastdds+encrypt") authenticate with.
   std::string security_dir;
+  // Across hosts: the far host's address, where `crest bench echo --peer <this host>` runs (no
+  // echo is started here); this host's interface toward it (empty: the address the kernel sends
+  // to the peer from) and the raw-UDP echo's port there.
+  std::string peer, interface;
+  int udp_port = 7399;
 };
 
 // The secured paths: a DDS path with "+sign" or "+encrypt" (DDS-Security with that protection;
@@ -76,7 +81,13 @@ struct EchoOptions {
   bool shared_memory = true;
   std::string qos = "realtime";
   std::string security_dir, protection;  // secured with identity "echo" when set
+  std::string interface,
+      peer;  // on a far host: its interface and the measuring host (none: loopback)
 };
+
+// The interface a bench end uses toward peer: interface when given, else the address this host
+// sends to peer from ("127.0.0.1" without a peer). Throws InvalidSpec without a route.
+std::string InterfaceFor(const std::string& interface, const std::string& peer);
 // The echo's options as echo_command appends them.
 std::vector<std::string> EchoArguments(const EchoOptions& o);
 int RunEcho(const EchoOptions& o);

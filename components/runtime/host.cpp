@@ -1,5 +1,6 @@
 #include "runtime/host.hpp"
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <signal.h>
 #include <spdlog/sinks/stdout_sinks.h>
@@ -16,6 +17,7 @@
 #include <ctime>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
 
@@ -137,6 +139,12 @@ class ProcessHost {
     // launcher printing JSON.
     spdlog::set_default_logger(log_);
     InstallStopHandlers();
+    if (!o_.with_launcher) {
+      if (const std::string earlier = ClaimRunDir(); !earlier.empty()) {
+        log_->error("{}", earlier);  // (no failure file: the folder is the earlier run's)
+        return 2;
+      }
+    }
     try {
       LoadSettings();
       // The buses' threads at the middleware's priority (a realtime deployment's components step
@@ -185,6 +193,31 @@ class ProcessHost {
     ready_deadline_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                          std::chrono::duration<double>(o_.ready_timeout_s));
     return 0;
+  }
+
+  // A process started without a launcher (a systemd unit, by hand) claims its run folder as a
+  // launcher does (launch.json): "" once claimed, else why the folder is refused. A second start
+  // into it would rewrite the first's records (issue 37, item 6: a unit's second start silently
+  // overwrote identifier_raw.csv).
+  std::string ClaimRunDir() const {
+    std::error_code ec;
+    std::filesystem::create_directories(o_.run_dir, ec);
+    const std::filesystem::path claim = o_.run_dir / ("process-" + o_.process + ".json");
+    for (const std::filesystem::path& earlier : {claim, o_.run_dir / "launch.json"})
+      if (std::filesystem::exists(earlier, ec))
+        return "--run-dir " + o_.run_dir.string() + " holds an earlier run (" +
+               earlier.filename().string() +
+               "); it is kept: give each start a folder of its own (the systemd units do)";
+    const int fd = ::open(claim.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0)
+      return errno == EEXIST ? "--run-dir " + o_.run_dir.string() +
+                                   " was claimed by another start of process " + o_.process
+                             : claim.string() + ": cannot be created: " + std::strerror(errno);
+    const std::string text =
+        nlohmann::json{{"process", o_.process}, {"deploy", o_.deploy.string()}}.dump() + "\n";
+    const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+    ::close(fd);
+    return written ? "" : claim.string() + ": cannot be written";
   }
 
   // Why the process could not be configured: logged, and kept in the run folder for the launcher's

@@ -795,6 +795,83 @@ TEST(TwoHosts, TwentySecuredStartsFromPerHostFoldersEachRecordWhatSimulateRecord
             << " s\n";
 }
 
+// Issue 37, item 5: crest bench transport had no peer option, so a hop across hosts could not be
+// measured. With --peer the echo runs on the far host (`crest bench echo --peer`), and the figures
+// are one hop across the veth pair, raw UDP and Cyclone DDS.
+TEST(TwoHosts, BenchTransportMeasuresAHopAcrossTheLinkToAPeersEcho) {
+  const TwoHosts hosts;
+  if (!hosts.ok())
+    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
+                    "bench-peer test did not run";
+  const std::string dir = crest::test::TempDir("bench_peer");
+  for (const auto& [path, domain] : {std::pair{"udp", 119}, std::pair{"cyclonedds", 120}}) {
+    SCOPED_TRACE(path);
+    RunCommand("(" +
+               hosts.InAnalysis(std::string(CREST_EXECUTABLE) + " bench echo --backend " + path +
+                                " --peer " + TwoHosts::kStage + " --domain " +
+                                std::to_string(domain)) +
+               " > " + dir + "/" + path + ".echo 2>&1 & echo $! > " + dir + "/" + path +
+               ".pid) > /dev/null 2>&1");
+    std::this_thread::sleep_for(300ms);
+    const auto r =
+        RunCommand(hosts.InStage(std::string(CREST_EXECUTABLE) + " bench transport --backends " +
+                                 path + " --peer " + TwoHosts::kAnalysis + " --domain " +
+                                 std::to_string(domain) + " --samples 2000 --warmup 200 --json"));
+    RunCommand("pkill -INT -f 'bench echo --backend " + std::string(path) + " --peer " +
+               TwoHosts::kStage + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.out << Text(dir + "/" + path + ".echo");
+    const auto j = nlohmann::json::parse(r.out, nullptr, false);
+    ASSERT_TRUE(j.is_object()) << r.out;
+    const auto& result = j["results"][0];
+    EXPECT_EQ(result["path"], path);
+    EXPECT_EQ(result["round_trips"].get<int>(), 2000);
+    const double median = result["median_us"].get<double>();
+    EXPECT_GT(median, 1.0);  // a veth hop, not a loopback one in this process
+    EXPECT_LT(median, 5000.0);
+    EXPECT_LE(result["lost"].get<int>(), 20) << result.dump(2);
+    std::cout << path << " across the veth pair: one hop median " << median << " us, p99 "
+              << result["p99_us"].get<double>() << " us, lost " << result["lost"] << "\n";
+  }
+}
+
+// Issue 37, item 6: the docs said "copy the binary", but it needs about a dozen Debian runtime
+// libraries, named nowhere. deploy/runtime-packages.txt lists them: every library that crest and
+// the component binaries link (ldd) belongs (dpkg -S) to a package on the list, and every package
+// on the list's linked part is one that some binary links.
+TEST(Package, TheRuntimePackageListIsWhatTheBinariesLink) {
+  std::set<std::string> listed, run_only;
+  {
+    std::istringstream in(Text(kDeploy + "/runtime-packages.txt"));
+    bool linked_part = true;
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("# run, not linked", 0) == 0) linked_part = false;
+      if (line.empty() || line[0] == '#') continue;
+      (linked_part ? listed : run_only).insert(line);
+    }
+  }
+  ASSERT_FALSE(listed.empty());
+  const auto owners = RunCommand(
+      "for b in " CREST_EXECUTABLE " " CREST_BINARY_DIR "/tools/crest-udp-floor " CREST_BINARY_DIR
+      "/components/crest-*; do ldd $b | awk '/=>/ {print $3}'; done | sort -u | while read lib; do "
+      "o=''; for p in \"$lib\" \"$(readlink -f $lib)\" \"$(echo $lib | sed 's#^/usr/lib#/lib#')\" "
+      "\"$(readlink -f $lib | sed 's#^/usr/lib#/lib#')\"; do o=$(dpkg -S \"$p\" 2>/dev/null | cut "
+      "-d: -f1 | head -1); [ -n \"$o\" ] && break; done; echo \"${o:-unowned:$lib}\"; done | sort "
+      "-u");
+  std::set<std::string> linked;
+  std::istringstream in(owners.out);
+  for (std::string owner; std::getline(in, owner);) {
+    EXPECT_EQ(owner.rfind("unowned:", 0), std::string::npos) << "no package owns " << owner;
+    linked.insert(owner);
+  }
+  for (const std::string& p : linked)
+    EXPECT_TRUE(listed.count(p)) << p << " is linked but not in deploy/runtime-packages.txt";
+  for (const std::string& p : listed)
+    EXPECT_TRUE(linked.count(p)) << p << " is listed but no binary links it";
+  for (const std::string& p : run_only)
+    EXPECT_EQ(RunCommand("apt-cache show " + p + " > /dev/null 2>&1").exit_code, 0) << p;
+  std::cout << linked.size() << " packages linked, " << run_only.size() << " run\n";
+}
+
 // Issue 37, item 1: the stage host started alone. It says every few seconds which components on
 // which host it waits for, ends at its --timeout-s with exit 1 naming them, and its loop record
 // stays .partial (it was written as loop.csv with 0 rows before).
@@ -870,35 +947,124 @@ TEST(Ports, EveryProcessListensOnlyOnTheDomainsDocumentedPorts) {
   }
 }
 
+// A unit's ExecStart (deploy/systemd/<unit>) as this build runs it: %i, %% and the installed
+// binary's path filled in, and the environment file's variables and systemd's INVOCATION_ID set.
+std::string UnitCommand(const std::string& unit, const std::string& instance,
+                        const std::string& deploy, int domain, const std::string& run_dir,
+                        const std::string& invocation) {
+  const std::string text = Text(kDeploy + "/systemd/" + unit);
+  const size_t at = text.find("\nExecStart=");
+  EXPECT_NE(at, std::string::npos) << unit;
+  std::string command = text.substr(at + 11, text.find('\n', at + 1) - at - 11);
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"/usr/local/bin/crest", CREST_EXECUTABLE}, {"%i", instance}, {"%%", "%"}})
+    for (size_t i = 0; (i = command.find(from, i)) != std::string::npos; i += to.size())
+      command.replace(i, from.size(), to);
+  return "env CREST_DEPLOY=" + deploy + " CREST_DOMAIN=" + std::to_string(domain) +
+         " CREST_RUN_DIR=" + run_dir + " INVOCATION_ID=" + invocation + " " + command;
+}
+
 TEST(Systemd, TheUnitTemplateRunsEveryProcessOfADeploymentWithoutALauncher) {
-  // deploy/systemd/crest@.service's ExecStart, with the environment file's variables and %i filled
-  // in, for each process of deploy/local.yaml: the five start, find each other and finish.
-  const std::string unit = Text(kDeploy + "/systemd/crest@.service");
-  const size_t at = unit.find("\nExecStart=");
-  ASSERT_NE(at, std::string::npos);
-  const std::string exec = unit.substr(at + 11, unit.find('\n', at + 1) - at - 11);
+  // deploy/systemd/crest@.service's ExecStart for each process of deploy/local.yaml: the five
+  // start, find each other and finish, each recording into a folder of its own for this start.
   const std::string dir = crest::test::TempDir("systemd");
   std::string script = "pids=''; ";
-  for (const std::string process :
-       {"emulator", "encoder", "controller", "actuator", "identifier"}) {
-    std::string command = exec;
-    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
-             {"/usr/local/bin/crest", CREST_EXECUTABLE},
-             {"${CREST_DEPLOY}", kDeploy + "/local.yaml"},
-             {"${CREST_DOMAIN}", "102"},
-             {"${CREST_RUN_DIR}", dir},
-             {"%i", process}})
-      for (size_t i; (i = command.find(from)) != std::string::npos;)
-        command.replace(i, from.size(), to);
-    script += command + " > " + dir + "/" + process + ".log 2>&1 & pids=\"$pids $!\"; ";
-  }
+  for (const std::string process : {"emulator", "encoder", "controller", "actuator", "identifier"})
+    script += UnitCommand("crest@.service", process, kDeploy + "/local.yaml", 102, dir, "first") +
+              " > " + dir + "/" + process + ".log 2>&1 & pids=\"$pids $!\"; ";
   script += "rc=0; for p in $pids; do wait $p || rc=1; done; echo $rc";
   const auto r = RunCommand(script);
   EXPECT_EQ(r.out, "0\n") << Text(dir + "/controller.log") << Text(dir + "/emulator.log");
   EXPECT_NE(Text(dir + "/controller.log").find("reset_controller: 24000 samples, 0 sequence gaps"),
             std::string::npos)
       << Text(dir + "/controller.log");
-  EXPECT_TRUE(fs::exists(dir + "/identifier/identifier_raw.csv"));
+  // CREST_RUN_DIR/identifier/<UTC start>Z-<invocation id>/identifier_raw.csv
+  std::vector<fs::path> starts;
+  for (const auto& e : fs::directory_iterator(dir + "/identifier")) starts.push_back(e.path());
+  ASSERT_EQ(starts.size(), 1u);
+  EXPECT_TRUE(std::regex_match(starts[0].filename().string(), std::regex(R"(\d{8}T\d{6}Z-first)")))
+      << starts[0];
+  EXPECT_TRUE(fs::exists(starts[0] / "identifier_raw.csv"));
+  EXPECT_TRUE(fs::exists(starts[0] / "process-identifier.json"));
+}
+
+// Issue 37, item 6: a unit's second start silently overwrote identifier_raw.csv. A process
+// without a launcher now claims its run folder as a launcher does; a second start into it is
+// refused (exit 2) and the first's records are kept byte for byte. (The units give each start a
+// folder of its own, so their second start records beside the first.)
+TEST(Systemd, ASecondStartIntoAProcessesRunFolderIsRefusedAndTheRecordsAreKept) {
+  const std::string dir = crest::test::TempDir("second_start");
+  // The five processes of local.yaml by hand, each into dir/<process>, twice.
+  auto start = [&](const std::string& tag) {
+    std::string script = "pids=''; ";
+    for (const std::string process :
+         {"emulator", "encoder", "controller", "actuator", "identifier"})
+      script += std::string(CREST_EXECUTABLE) + " process " + kDeploy + "/local.yaml --process " +
+                process + " --domain 103 --duration-s 0.2 --exit-when-finished --run-dir " + dir +
+                "/" + process + " > " + dir + "/" + process + "." + tag +
+                ".log 2>&1 & pids=\"$pids $!\"; ";
+    return RunCommand(script + "for p in $pids; do wait $p; echo $?; done").out;
+  };
+  ASSERT_EQ(start("first"), "0\n0\n0\n0\n0\n") << Text(dir + "/identifier.first.log");
+  const std::string raw = Text(dir + "/identifier/identifier_raw.csv");
+  ASSERT_FALSE(raw.empty());
+  EXPECT_EQ(start("second"), "2\n2\n2\n2\n2\n");
+  const std::string refused = Text(dir + "/identifier.second.log");
+  EXPECT_NE(refused.find("--run-dir " + dir +
+                         "/identifier holds an earlier run "
+                         "(process-identifier.json); it is kept: give each start a folder of its "
+                         "own"),
+            std::string::npos)
+      << refused;
+  EXPECT_EQ(Text(dir + "/identifier/identifier_raw.csv"), raw);
+}
+
+// The launcher's unit (deploy/systemd/crest-launch@.service): one host's part with its launcher,
+// the records (the loop's too) and the summary in a folder of its own per start.
+TEST(Systemd, TheLauncherUnitKeepsEachStartsRecordsInAFolderOfItsOwn) {
+  const std::string dir = crest::test::TempDir("systemd_launch");
+  for (const std::string invocation : {"one", "two"}) {
+    const auto r = RunCommand(UnitCommand("crest-launch@.service", "local", kDeploy + "/local.yaml",
+                                          104, dir, invocation) +
+                              " 2>&1");
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+  }
+  std::vector<fs::path> starts;
+  for (const auto& e : fs::directory_iterator(dir + "/launch-local")) starts.push_back(e.path());
+  ASSERT_EQ(starts.size(), 2u);
+  for (const fs::path& start : starts) {
+    EXPECT_EQ(Lines((start / "loop.csv").string()), 24001u) << start;
+    const auto summary =
+        nlohmann::json::parse(Text((start / "launch.json").string()), nullptr, false);
+    ASSERT_TRUE(summary.is_object()) << start;
+    EXPECT_TRUE(summary["ok"].get<bool>()) << summary.dump(2);
+    EXPECT_TRUE(fs::exists(start / "identifier_raw.csv"));
+  }
+}
+
+// Issue 37, item 6: the unit ran as root with no hardening (`systemd-analyze security`: 9.6
+// UNSAFE). Both units now run unprivileged with the two capabilities a realtime loop needs, and
+// score at most 5 (systemd's own offline analysis of the unit files).
+TEST(Systemd, BothUnitsScoreAtMostFiveInSystemdsSecurityAnalysis) {
+  const std::string dir = crest::test::TempDir("systemd_analyze");
+  for (const std::string unit : {"crest@.service", "crest-launch@.service"}) {
+    SCOPED_TRACE(unit);
+    fs::copy_file(kDeploy + "/systemd/" + unit, dir + "/" + unit);
+    const auto r =
+        RunCommand("systemd-analyze security --offline=yes " + dir + "/" + unit + " 2>&1");
+    std::smatch m;
+    ASSERT_TRUE(
+        std::regex_search(r.out, m, std::regex(R"(Overall exposure level for \S+: ([0-9.]+))")))
+        << r.out;
+    const double score = std::stod(m[1]);
+    EXPECT_LE(score, 5.0) << r.out;
+    for (const char* setting : {"User=crest", "NoNewPrivileges=yes", "ProtectSystem=strict",
+                                "AmbientCapabilities=CAP_SYS_NICE CAP_IPC_LOCK", "Restart=no"})
+      EXPECT_NE(Text(kDeploy + "/systemd/" + unit).find(std::string("\n") + setting + "\n"),
+                std::string::npos)
+          << setting;
+    std::cout << unit << ": systemd-analyze security " << score << "\n";
+  }
 }
 
 TEST(ComponentExecutables, EachRunsItsProcessOfADeploymentLinkedWithItsOwnComponentOnly) {

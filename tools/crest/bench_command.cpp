@@ -154,6 +154,13 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
   transport->add_flag("!--no-shm", c->run.shared_memory,
                       "Fast DDS over UDP only (no shared memory)");
   transport->add_option("--qos", c->run.qos, "samples QoS class: realtime (default) or lockstep");
+  transport->add_option("--peer", c->run.peer,
+                        "across hosts: the far host's address, where `crest bench echo --backend B "
+                        "--peer <this host>` runs (one path a run: udp, fastdds or cyclonedds)");
+  transport->add_option("--interface", c->run.interface,
+                        "with --peer: this host's address toward it (default: the routed one)");
+  transport->add_option("--udp-port", c->run.udp_port, "with --peer: the udp echo's port there")
+      ->check(Within(1, 65535));
   transport->add_flag("--json", c->json, "print JSON");
   transport->add_flag(
       "--secure", c->secure,
@@ -163,12 +170,18 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
       [c, exit_code] { *exit_code = Guard("bench transport", [&] { return RunBench(*c); }); });
 
   auto e = std::make_shared<experiments::EchoOptions>();
-  CLI::App* echo = bench->add_subcommand("echo", "(internal) echo side of crest bench transport");
-  echo->group("");
-  echo->add_option("--backend", e->backend)->required();
+  CLI::App* echo = bench->add_subcommand(
+      "echo",
+      "The echo side of crest bench transport; on a far host with --peer: crest bench echo "
+      "--backend cyclonedds --peer <measuring host> (until Ctrl-C)");
+  echo->add_option("--backend", e->backend, "udp, fastdds or cyclonedds")->required();
+  echo->add_option("--peer", e->peer, "the measuring host's address (none: loopback)");
+  echo->add_option("--interface", e->interface,
+                   "with --peer: this host's address toward it (default: the routed one)");
   echo->add_option("--payload", e->payload);
   echo->add_option("--domain", e->domain)->check(Within(0, kMaxDomainId));
-  echo->add_option("--udp-port", e->udp_port)->check(Within(0, 65535));
+  echo->add_option("--udp-port", e->udp_port, "udp: the port to answer on (--peer: 7399)")
+      ->check(Within(0, 65535));
   echo->add_flag("--shm,!--no-shm", e->shared_memory);
   echo->add_option("--qos", e->qos);
   echo->add_option("--security", e->security_dir);

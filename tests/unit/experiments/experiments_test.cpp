@@ -166,7 +166,7 @@ TEST(PingPong, BadOptionsAreRefusedNamingTheOption) {
   o.payload = "loop_signals", o.qos = "fast";
   EXPECT_THROW(CheckPingPong(o, {"udp"}), crest::InvalidSpec);
   // The echo's arguments carry every option it needs (the udp port only for udp).
-  EchoOptions e{"cyclonedds", "loop_signals", 181, 0, false, "lockstep", "", ""};
+  EchoOptions e{"cyclonedds", "loop_signals", 181, 0, false, "lockstep", "", "", "", ""};
   EXPECT_EQ(EchoArguments(e),
             (std::vector<std::string>{"--backend", "cyclonedds", "--payload", "loop_signals",
                                       "--domain", "181", "--qos", "lockstep", "--no-shm"}));

@@ -94,6 +94,7 @@ class Host : public ::testing::Test {
     ProcessOptions o;
     o.deploy = dir_ / "deploy.yaml";
     o.process = "stage";
+    o.run_dir = dir_ / ("run" + std::to_string(++runs_));  // each start claims a folder of its own
     o.exit_when_finished = true;
     o.ready_timeout_s = 5.0;
     // A kind crest does not ship: the catalog is all a process needs to know of its components.
@@ -110,6 +111,7 @@ class Host : public ::testing::Test {
   }
 
   fs::path dir_;
+  int runs_ = 0;
   std::atomic<int> safe_stops_{0};
   std::string last_error_;
 };
