@@ -63,6 +63,12 @@ StalledRun RunWithTheControllerStalled(const std::string& dir, int domain,
 // or 0 when none is.
 size_t FirstSafeTick(const std::vector<std::vector<std::string>>& ticks);
 
+// In a test: skips it, saying what did not run ("the link test did not run"), where the two
+// network namespaces of hosts (a TwoHosts) cannot be made.
+#define CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, what) \
+  if (!(hosts).ok())                              \
+  GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the " what
+
 // Two network namespaces joined by a veth pair, with addresses only this test uses; removed (with
 // the pair) when it goes out of scope.
 class TwoHosts {

@@ -247,9 +247,7 @@ TEST(Records, ASecondLaunchIntoAFolderARunIsUsingIsRefusedAndTheFirstRunIsKept) 
 
 TEST(TwoHosts, TheLabFileAcrossTwoNetworkNamespacesRecordsWhatOneHostRecords) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the two-host "
-                    "test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "two-host test did not run");
   const std::string dir = crest::test::TempDir("two_hosts");
   const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
   const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab +
@@ -359,9 +357,7 @@ std::pair<double, double> CutTheLinkUnderWay(const TwoHosts& hosts, const std::s
 
 TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesSafe) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the link "
-                    "test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "link test did not run");
   const std::string dir = crest::test::TempDir("two_hosts_cut");
   // The lab file in realtime at 4 kHz with the controller on the analysis host: the loop crosses
   // the link. A launcher's own timeout (10 s) is not what ends it.
@@ -411,9 +407,7 @@ TEST(TwoHosts, CuttingTheLinkUnderARemoteControllerIsDetectedAndTheActuatorGoesS
 // the stage's record stays .partial.
 TEST(TwoHosts, CuttingTheLinkInLockstepFailsBothHostsWithinTheLeaseNamingTheOther) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the link "
-                    "test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "link test did not run");
   const std::string dir = crest::test::TempDir("two_hosts_cut_lockstep");
   const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
   const auto [stage_s, analysis_s] =
@@ -450,15 +444,13 @@ TEST(TwoHosts, CuttingTheLinkInLockstepFailsBothHostsWithinTheLeaseNamingTheOthe
 // Issue 37, item 1: the far host's launcher killed (kill -9) or interrupted (Ctrl-C) under way.
 // Killed, its processes end with it (each gets SIGHUP when its launcher dies); interrupted, the
 // launcher stops them (SIGTERM); either way each says in its last status that it stopped short of
-// its end. Before, the stage host took the far
-// identifier's "finished" at sample 4799 of 600000 as its end and ran on to "ok true". Now the
-// stage host fails on that status (at once, not a lease later), names the component, its host and
-// why, latches safe, and nothing of the far host is left running.
+// its end. Before, the stage host took the far identifier's "finished" at sample 4799 of 600000 as
+// its end and ran on to "ok true". Now the stage host fails on that status (at once, not a lease
+// later), names the component, its host and why, latches safe, and nothing of the far host is
+// left running.
 TEST(TwoHosts, AFarLauncherKilledOrInterruptedFailsTheStageHostNamingWhy) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
-                    "far-launcher test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "far-launcher test did not run");
   for (const auto& [signal, domain, rc, why] :
        {std::tuple{"KILL", 109, "137\n", "failed: hung up at sample "},
         std::tuple{"INT", 111, "1\n", "failed: stopped by SIGTERM at sample "}}) {
@@ -538,9 +530,7 @@ std::string Sha256Of(const std::string& file) {
 // recorded.
 TEST(TwoHosts, AFarHostWithAnotherParameterOrQosFileIsRefusedOnBothNamingTheFile) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
-                    "deployment-digest test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "deployment-digest test did not run");
   struct Case {
     const char* name;
     int domain;
@@ -623,9 +613,7 @@ TEST(TwoHosts, AFarHostWithAnotherParameterOrQosFileIsRefusedOnBothNamingTheFile
 // what it heard; the run going on finishes ok and records what crest simulate records.
 TEST(TwoHosts, AStrayLauncherForARunningHostIsRefusedAndTheRunGoesOnUndisturbed) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
-                    "stray-launcher test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "stray-launcher test did not run");
   const std::string dir = crest::test::TempDir("two_hosts_stray");
   const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
   const std::string launch =
@@ -667,9 +655,7 @@ TEST(TwoHosts, AStrayLauncherForARunningHostIsRefusedAndTheRunGoesOnUndisturbed)
 // never got its controller ready and the actuator dropped 228 commands, no cause named.)
 TEST(TwoHosts, AFarProcessStartedAgainDuringTheRunIsRefusedAndTheStageFailsNamingTheRestart) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
-                    "restart test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "restart test did not run");
   const std::string dir = crest::test::TempDir("two_hosts_restart");
   const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
   const auto [stage_s, analysis_s] =
@@ -727,9 +713,7 @@ TEST(TwoHosts, AFarProcessStartedAgainDuringTheRunIsRefusedAndTheStageFailsNamin
 // loop-signal writer's probe: 20 of 20 secured two-host runs record what crest simulate records.
 TEST(TwoHosts, TwentySecuredStartsFromPerHostFoldersEachRecordWhatSimulateRecords) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
-                    "secured two-host test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "secured two-host test did not run");
   const std::string dir = crest::test::TempDir("two_hosts_secured");
   const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
   const auto init = Crest("security init " + lab + " --out " + dir + "/sec --domains 118-118");
@@ -800,9 +784,7 @@ TEST(TwoHosts, TwentySecuredStartsFromPerHostFoldersEachRecordWhatSimulateRecord
 // are one hop across the veth pair, raw UDP and Cyclone DDS.
 TEST(TwoHosts, BenchTransportMeasuresAHopAcrossTheLinkToAPeersEcho) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
-                    "bench-peer test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "bench-peer test did not run");
   const std::string dir = crest::test::TempDir("bench_peer");
   for (const auto& [path, domain] : {std::pair{"udp", 119}, std::pair{"cyclonedds", 120}}) {
     SCOPED_TRACE(path);
@@ -877,9 +859,7 @@ TEST(Package, TheRuntimePackageListIsWhatTheBinariesLink) {
 // stays .partial (it was written as loop.csv with 0 rows before).
 TEST(TwoHosts, TheStageHostAloneSaysWhatItWaitsForAndEndsWithAPartialRecord) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2): the "
-                    "stage-alone test did not run";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "stage-alone test did not run");
   const std::string dir = crest::test::TempDir("two_hosts_stage_alone");
   const std::string lab = Variant("lab-two-hosts.yaml", dir + "/lab.yaml", TwoHosts::Addresses());
   const auto started = std::chrono::steady_clock::now();

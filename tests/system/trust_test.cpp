@@ -373,8 +373,7 @@ TEST(Attack, ASecondDeploymentOnTheSameDomainIsIsolatedAndNeverMerges) {
 
 TEST(Replay, TheLabAcrossTwoNamespacesWithTheControllerFarAwayIsReplayedByteForByte) {
   const TwoHosts hosts;
-  if (!hosts.ok())
-    GTEST_SKIP() << "cannot create network namespaces here (needs root and iproute2)";
+  CREST_SKIP_WITHOUT_TWO_HOSTS(hosts, "replay test did not run");
   const std::string dir = crest::test::TempDir("replay_two_hosts");
   const std::string lab = TwoHosts::RealtimeLab(dir);
   const std::string launch = std::string(CREST_EXECUTABLE) + " launch " + lab +
