@@ -1,11 +1,14 @@
 #include "io/strict_yaml.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 #include <yaml-cpp/eventhandler.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -385,6 +388,17 @@ void StrictMap::Finish() const {
       Fail(key, "unknown key " + PathOf(key));
     }
   }
+}
+
+bool CreateNewFile(const std::filesystem::path& path, const std::string& content) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0 && errno == EEXIST) return false;
+  if (fd < 0) throw InvalidSpec(path.string() + ": cannot be created: " + std::strerror(errno));
+  const bool written =
+      ::write(fd, content.data(), content.size()) == static_cast<ssize_t>(content.size());
+  ::close(fd);
+  if (!written) throw InvalidSpec(path.string() + ": cannot be written");
+  return true;
 }
 
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& content) {

@@ -125,6 +125,11 @@ std::string LocateKey(const std::filesystem::path& file, const std::string& key)
 // path on failure.
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& content);
 
+// Creates path with content only if no file is there yet (O_EXCL: of two starts at the same moment
+// one wins): false when one already is. A folder's claim by a run (launch.json, process-P.json).
+// Throws InvalidSpec naming the path when it cannot be created or written.
+bool CreateNewFile(const std::filesystem::path& path, const std::string& content);
+
 }  // namespace crest::io
 
 #include "io/strict_yaml_inl.hpp"

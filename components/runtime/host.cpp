@@ -1,6 +1,5 @@
 #include "runtime/host.hpp"
 
-#include <fcntl.h>
 #include <pthread.h>
 #include <signal.h>
 #include <spdlog/sinks/stdout_sinks.h>
@@ -208,16 +207,17 @@ class ProcessHost {
         return "--run-dir " + o_.run_dir.string() + " holds an earlier run (" +
                earlier.filename().string() +
                "); it is kept: give each start a folder of its own (the systemd units do)";
-    const int fd = ::open(claim.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd < 0)
-      return errno == EEXIST ? "--run-dir " + o_.run_dir.string() +
-                                   " was claimed by another start of process " + o_.process
-                             : claim.string() + ": cannot be created: " + std::strerror(errno);
-    const std::string text =
-        nlohmann::json{{"process", o_.process}, {"deploy", o_.deploy.string()}}.dump() + "\n";
-    const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
-    ::close(fd);
-    return written ? "" : claim.string() + ": cannot be written";
+    try {
+      return io::CreateNewFile(
+                 claim,
+                 nlohmann::json{{"process", o_.process}, {"deploy", o_.deploy.string()}}.dump() +
+                     "\n")
+                 ? ""
+                 : "--run-dir " + o_.run_dir.string() +
+                       " was claimed by another start of process " + o_.process;
+    } catch (const InvalidSpec& e) {
+      return e.what();
+    }
   }
 
   // Why the process could not be configured: logged, and kept in the run folder for the launcher's
@@ -588,8 +588,7 @@ class ProcessHost {
   std::string AnotherDeployment(bool at_once) const {
     for (const auto& [process, peer] : peer_digests_) {
       if (peer.whole == digest_.whole) continue;
-      const HostSpec* host = deploy_.FindHost(HostOfProcess(process));
-      const std::string host_name = host ? host->name : "?";
+      const std::string host_name = HostOfProcess(process);
       const std::vector<std::string> differs = Differences(digest_, peer, host_name);
       if (!at_once && differs.empty() && !peer.Complete() &&
           Clock::now() - first_other_digest_ < kDigestWait)
@@ -647,11 +646,12 @@ class ProcessHost {
     return Joined(out, "; ");
   }
 
+  // The host of a process of the deployment ("?" for a name it does not have).
   std::string HostOfProcess(const std::string& process) const {
     for (const HostSpec& h : deploy_.hosts)
       for (const ProcessSpec& p : h.processes)
         if (p.name == process) return h.name;
-    return "";
+    return "?";
   }
 
   // "" while every process of the other hosts is heard (or done), else which host is lost and

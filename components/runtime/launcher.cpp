@@ -248,14 +248,9 @@ void Launcher::ClaimRunDir() {
     io::WriteFileAtomically(file, text);
     return;
   }
-  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0 && errno == EEXIST)
+  if (!io::CreateNewFile(file, text))
     throw InvalidSpec("--run-dir " + o_.run_dir.string() +
                       " holds an earlier run (launch.json); it is kept (--force overwrites it)");
-  if (fd < 0) throw InvalidSpec(file.string() + ": cannot be created: " + std::strerror(errno));
-  const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
-  ::close(fd);
-  if (!written) throw InvalidSpec(file.string() + ": cannot be written");
 }
 
 std::string OperatorName() {
